@@ -1,0 +1,392 @@
+"""SymPy expressions -> deterministic Numba source (``sympy.cse`` + a printer).
+
+One generated module serves one *expression set* (the pieces' U1, U2, U3 and
+V1, V2 with their parameter symbols); parameter values, ranges and folds are
+runtime arguments, so one module serves a whole family.  The module has, for
+every kernel family, a scalar function per piece (``_forms_0`` ...) and a
+driver loop over points (``forms(pid, u, v, h, eps, params, out)``).
+
+The output is deterministic: fixed symbol order, fixed CSE naming, floats
+printed with ``repr``.  The header carries the SHA-256 of the symbolic
+inputs, the generator, SymPy and Numba versions, and each kernel its op
+count.  Files are written atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import sympy as sp
+from sympy.printing.precedence import precedence
+from sympy.printing.pycode import PythonCodePrinter
+
+from . import derive
+from .atomic import write_atomic
+from .symbols import eps, h, u, v
+
+__all__ = [
+    "GENERATOR_VERSION",
+    "FAMILIES",
+    "ExpressionSet",
+    "Family",
+    "family_expressions",
+    "module_source",
+    "generate",
+    "inputs_hash",
+]
+
+#: Bump when the generated text changes for the same inputs.
+GENERATOR_VERSION = "1"
+
+
+class KernelPrinter(PythonCodePrinter):
+    """Python printer tuned for Numba: integer powers as products, sqrt calls, repr floats."""
+
+    def __init__(self) -> None:
+        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        return repr(float(expr))
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return repr(float(expr)) if abs(int(expr)) < 2**53 else repr(int(expr))
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        base, ex = expr.args
+        b = self.parenthesize(base, precedence(sp.Mul(2, 3, evaluate=False)) + 1, strict=False)
+        if ex.is_Integer:
+            n = int(ex)
+            if 1 <= n <= 4:
+                return "(" + "*".join([b] * n) + ")"
+            if -4 <= n <= -1:
+                return "(1.0/(" + "*".join([b] * (-n)) + "))"
+        if ex == sp.Rational(1, 2):
+            return f"math.sqrt({self._print(base)})"
+        if ex == sp.Rational(-1, 2):
+            return f"(1.0/math.sqrt({self._print(base)}))"
+        if ex == sp.Rational(3, 2):
+            return f"({b}*math.sqrt({self._print(base)}))"
+        if ex == sp.Rational(-3, 2):
+            return f"(1.0/({b}*math.sqrt({self._print(base)})))"
+        return f"({b}**{self.parenthesize(ex, precedence(expr), strict=False)})"
+
+
+_PRINTER = KernelPrinter()
+
+
+def pycode(expr: sp.Expr) -> str:
+    """Print ``expr`` as Numba-ready Python source.
+
+    >>> pycode(sp.sqrt(u) / u**2)
+    '(1.0/(u*u))*math.sqrt(u)'
+    """
+    return _PRINTER.doprint(expr)
+
+
+# --------------------------------------------------------------------------
+# What is generated
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Family:
+    """A kernel family: one scalar function per piece plus a driver loop.
+
+    ``axis`` is ``"u"`` (piecewise, needs pid), ``"v"`` (meridian only) or
+    ``"uv"`` (piecewise, needs pid).
+    """
+
+    name: str
+    args: tuple[str, ...]
+    outputs: tuple[str, ...]
+    axis: str
+
+
+FAMILIES: dict[str, Family] = {
+    f.name: f
+    for f in (
+        Family("profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u"),
+        Family("theta", ("u", "h"), ("D", "f", "f_u", "ft_abs", "U3"), "u"),
+        Family("meridian", ("v", "h"), ("V1", "V2", "V1_1", "V2_1", "Dz"), "v"),
+        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
+        Family("forms_rest", ("u", "v", "tau"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
+        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv"),
+        Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
+        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv"),
+        Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
+    )
+}
+
+#: The families a full model needs (shape, forms, curvature, fold normals).
+ALL_FAMILIES: tuple[str, ...] = tuple(FAMILIES)
+
+
+@dataclass(frozen=True)
+class ExpressionSet:
+    """The symbolic inputs of one generated module.
+
+    Parameters
+    ----------
+    pieces : tuple of (U1, U2, U3)
+        SymPy expressions in ``u`` and the parameters, one triple per piece.
+    V1, V2 : sympy.Expr
+        Expressions in ``v`` and the parameters.
+    params : tuple of str
+        Parameter names in the order of the kernels' ``params`` array.
+    families : tuple of str
+        Kernel families to generate.
+    name : str
+        Module name (file stem).
+    """
+
+    pieces: tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]
+    V1: sp.Expr
+    V2: sp.Expr
+    params: tuple[str, ...]
+    families: tuple[str, ...] = ALL_FAMILIES
+    name: str = "surface"
+
+
+def inputs_hash(es: ExpressionSet) -> str:
+    """SHA-256 of everything that determines the generated text (not the versions)."""
+    parts = [f"generator={GENERATOR_VERSION}", f"params={','.join(es.params)}", f"families={','.join(es.families)}"]
+    for k, (a, b, c) in enumerate(es.pieces):
+        parts.append(f"piece{k}:{sp.srepr(a)}|{sp.srepr(b)}|{sp.srepr(c)}")
+    parts.append(f"V:{sp.srepr(es.V1)}|{sp.srepr(es.V2)}")
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+@lru_cache(maxsize=None)
+def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
+    """Every output of every family as an expression in jet symbols."""
+    js = derive.jet_symbols()
+    U1, U2, U3 = js["U1"], js["U2"], js["U3"]
+    V1, V2 = js["V1"], js["V2"]
+    p = derive.general_profile(u3_zero)
+    out: dict[str, sp.Expr] = {
+        "U1": U1[0],
+        "U2": U2[0],
+        "U1_1": U1[1],
+        "U2_1": U2[1],
+        "w": U1[0] * U2[1] - U2[0] * U1[1],
+        "P": U1[0] ** 2 + U2[0] ** 2,
+        "c2": U1[1] ** 2 + U2[1] ** 2,
+        "U3": sp.Integer(0) if u3_zero else U3[0],
+        "D": derive.to_jets(derive.theta_rate_difference(p), p),
+        "V1": V1[0],
+        "V2": V2[0],
+        "V1_1": V1[1],
+        "V2_1": V2[1],
+        "Dz": derive.to_jets(derive.z_rate_difference(p), p),
+    }
+    for state, suffix in (("deformed", ""), ("rest", "_rest")):
+        g = derive.jet_geometry(u3_zero, state)
+        gg = dict(g)
+        W2 = g["W"] ** 2
+        K = (g["L"] * g["N"] - g["M"] ** 2) / W2
+        H = (g["L"] * g["G"] - 2 * g["M"] * g["F"] + g["N"] * g["E"]) / (2 * W2)
+        s = sp.sqrt(sp.Max(H**2 - K, 0))
+        gg.update({"K": K, "H": H, "k1": H + s, "k2": H - s})
+        if suffix == "":
+            gg["ft_abs"] = g["ft"].subs(eps, 1)  # sqrt(Q)/f >= 0
+            out.update({k: gg[k] for k in ("f", "f_u", "ft_abs")})
+        for k, e in gg.items():
+            out[k + suffix] = e
+    return {k: _drop_even_sign_powers(e) for k, e in out.items()}
+
+
+def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
+    """eps**2 = tau**2 = 1, without expanding."""
+    return expr.replace(
+        lambda e: e.is_Pow and e.base in (eps, derive.tau) and e.exp.is_Integer and int(e.exp) % 2 == 0,
+        lambda e: sp.Integer(1),
+    )
+
+
+def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
+    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``)."""
+    fam = FAMILIES[family]
+    g = _generic(u3_zero)
+    suffix = "_rest" if family.endswith("_rest") else ""
+    if family in ("profile", "theta", "meridian"):
+        suffix = ""
+    if family == "theta":
+        return [g["D"], g["f"], g["f_u"], g["ft_abs"], g["U3"]]
+    return [g[o + suffix] if (o + suffix) in g else g[o] for o in fam.outputs]
+
+
+# --------------------------------------------------------------------------
+# Source text
+# --------------------------------------------------------------------------
+
+_HEADER = """\
+# Generated by goursat_sym.codegen (generator {gen}) -- DO NOT EDIT.
+# Regenerate: python scripts/generate_kernels.py   (user surfaces regenerate themselves)
+# inputs-sha256: {sha}
+# sympy {sympy_v}, numba {numba_v}
+# module: {name}; pieces: {npieces}; params: {params}
+# body-sha256: {body_sha}
+# end-of-header
+"""
+
+_DECOR = '@numba.njit(cache=True, error_model="numpy")'
+
+
+def _jet_definitions(piece: tuple[sp.Expr, sp.Expr, sp.Expr], V1: sp.Expr, V2: sp.Expr) -> dict[sp.Symbol, sp.Expr]:
+    js = derive.jet_symbols()
+    defs: dict[sp.Symbol, sp.Expr] = {}
+    for name, expr in zip(("U1", "U2", "U3"), piece):
+        for k, s in enumerate(js[name]):
+            defs[s] = sp.diff(expr, u, k)
+    for name, expr in (("V1", V1), ("V2", V2)):
+        for k, s in enumerate(js[name]):
+            defs[s] = sp.diff(expr, v, k)
+    return defs
+
+
+def _param_symbols(names: Sequence[str]) -> dict[sp.Symbol, sp.Symbol]:
+    return {sp.Symbol(n, real=True): sp.Symbol(f"p_{n}") for n in names}
+
+
+def _rename_params(expr: sp.Expr, names: Sequence[str]) -> sp.Expr:
+    rep = {s: sp.Symbol(f"p_{s.name}") for s in expr.free_symbols if s.name in set(names)}
+    return expr.xreplace(rep)
+
+
+def _ops(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], exprs: Sequence[sp.Expr]) -> int:
+    return int(sum(sp.count_ops(e) for _, e in pairs) + sum(sp.count_ops(e) for e in exprs))
+
+
+def _scalar_function(
+    fname: str,
+    fam: Family,
+    outputs: list[sp.Expr],
+    jets: dict[sp.Symbol, sp.Expr],
+    params: tuple[str, ...],
+) -> tuple[str, int]:
+    """Source of one scalar kernel and its op count."""
+    needed: list[sp.Symbol] = []
+    seen: set[sp.Symbol] = set()
+    for e in outputs:
+        for s in sorted(e.free_symbols, key=lambda s: s.name):
+            if s in jets and s not in seen:
+                seen.add(s)
+                needed.append(s)
+    needed.sort(key=lambda s: s.name)
+    jet_exprs = [_rename_params(jets[s], params) for s in needed]
+    jpairs, jred = sp.cse(jet_exprs, symbols=sp.numbered_symbols("_j"), order="canonical")
+    opairs, ored = sp.cse(outputs, symbols=sp.numbered_symbols("_x"), order="canonical")
+    used_params = sorted(
+        {s.name[2:] for e in [*jred, *(x for _, x in jpairs)] for s in e.free_symbols if s.name.startswith("p_")}
+    )
+    ops = _ops(jpairs, jred) + _ops(opairs, ored)
+    lines = [_DECOR, f"def {fname}({', '.join(fam.args)}, params):", f"    # ops: {ops}"]
+    for name in used_params:
+        lines.append(f"    p_{name} = params[{params.index(name)}]")
+    for s, e in jpairs:
+        lines.append(f"    {s} = {pycode(e)}")
+    for s, e in zip(needed, jred):
+        lines.append(f"    {s} = {pycode(e)}")
+    for s, e in opairs:
+        lines.append(f"    {s} = {pycode(e)}")
+    rets = ", ".join(pycode(e) for e in ored)
+    lines.append(f"    return ({rets},)")
+    return "\n".join(lines) + "\n", ops
+
+
+def _driver(fam: Family, npieces: int) -> str:
+    """The loop over points that dispatches on the piece index."""
+    n_out = len(fam.outputs)
+    arrays = ", ".join(fam.args)
+    if fam.axis == "v":
+        head = f"def {fam.name}({arrays}, params, out):"
+        call = f"_{fam.name}_0({', '.join(a + '[i]' for a in fam.args)}, params)"
+        body = [f"        r = {call}"]
+    else:
+        head = f"def {fam.name}(pid, {arrays}, params, out):"
+        body = ["        k = pid[i]"]
+        for k in range(npieces):
+            kw = "if" if k == 0 else "elif"
+            call = f"_{fam.name}_{k}({', '.join(a + '[i]' for a in fam.args)}, params)"
+            body.append(f"        {kw} k == {k}:")
+            body.append(f"            r = {call}")
+        body.append("        else:")
+        body.append(f"            r = ({', '.join(['math.nan'] * n_out)},)")
+    lines = [_DECOR, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in range({fam.args[0]}.shape[0]):"]
+    lines += body
+    for j in range(n_out):
+        lines.append(f"        out[i, {j}] = r[{j}]")
+    return "\n".join(lines) + "\n"
+
+
+def module_source(es: ExpressionSet) -> str:
+    """The full text of the generated module for ``es`` (deterministic)."""
+    import numba
+
+    sha = inputs_hash(es)
+    parts = [
+        '"""Numba kernels of a Goursat surface, generated by goursat_sym. Do not edit."""\n',
+        "import math\n\nimport numba\n",
+        f'INPUTS_SHA256 = "{sha}"',
+        f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
+        f"PARAMS = {tuple(es.params)!r}",
+        f"N_PIECES = {len(es.pieces)}",
+        f"U3_ZERO = {tuple(bool(sp.sympify(p[2]) == 0) for p in es.pieces)!r}",
+        f"FAMILIES = {tuple(es.families)!r}",
+        "OUTPUTS = {",
+    ]
+    for fname in es.families:
+        parts.append(f"    {fname!r}: {FAMILIES[fname].outputs!r},")
+    parts.append("}")
+    op_lines = ["OPS = {"]
+    bodies: list[str] = []
+    for fname in es.families:
+        fam = FAMILIES[fname]
+        counts = []
+        targets = range(1) if fam.axis == "v" else range(len(es.pieces))
+        for k in targets:
+            piece = es.pieces[0 if fam.axis == "v" else k]
+            u3_zero = bool(sp.sympify(piece[2]) == 0)
+            jets = _jet_definitions(piece, es.V1, es.V2)
+            src, ops = _scalar_function(f"_{fname}_{k}", fam, family_expressions(fname, u3_zero), jets, es.params)
+            bodies.append(src)
+            counts.append(ops)
+        bodies.append(_driver(fam, len(es.pieces)))
+        op_lines.append(f"    {fname!r}: {tuple(counts)!r},")
+    op_lines.append("}")
+    parts += op_lines
+    body = "\n".join(parts) + "\n\n\n" + "\n\n".join(bodies)
+    header = _HEADER.format(
+        gen=GENERATOR_VERSION,
+        sha=sha,
+        sympy_v=sp.__version__,
+        numba_v=numba.__version__,
+        name=es.name,
+        npieces=len(es.pieces),
+        params=", ".join(es.params) or "(none)",
+        body_sha=hashlib.sha256(body.encode()).hexdigest(),
+    )
+    return header + body
+
+
+def generate(es: ExpressionSet, directory: str | Path, filename: str | None = None) -> Path:
+    """Write the module for ``es`` into ``directory`` atomically; return its path.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> es = ExpressionSet(pieces=((2 + sp.cos(u), sp.sin(u), sp.Integer(0)),),
+    ...                    V1=sp.cos(v), V2=2*sp.sin(v), params=(), families=("profile",), name="demo")
+    >>> generate(es, tempfile.mkdtemp()).name
+    'demo.py'
+    """
+    path = Path(directory) / (filename or f"{es.name}.py")
+    write_atomic(path, module_source(es))
+    return path

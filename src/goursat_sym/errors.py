@@ -1,0 +1,90 @@
+"""Typed errors of goursat_sym.
+
+Every error says what was expected, what was got and what to do. All of them
+derive from :class:`GoursatError` and from the builtin that fits
+(``ValueError`` or ``TypeError``) so that callers can catch either.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "GoursatError",
+    "ExpressionError",
+    "UnknownSymbolError",
+    "MissingParameterError",
+    "RangeError",
+    "PieceError",
+    "FoldError",
+    "DegenerateSurfaceError",
+    "DomainError",
+    "DeformationError",
+    "NonFiniteError",
+    "IsometryError",
+    "KernelError",
+    "StaleKernelError",
+]
+
+
+class GoursatError(Exception):
+    """Base class of every error raised on purpose by goursat_sym."""
+
+
+def _message(what: str, expected: str, got: str, fix: str) -> str:
+    return f"{what}: expected {expected}, got {got}. {fix}"
+
+
+class ExpressionError(GoursatError, ValueError):
+    """A profile function could not be parsed or is not a real expression."""
+
+
+class UnknownSymbolError(GoursatError, ValueError):
+    """An expression uses a symbol that is neither a coordinate nor a parameter."""
+
+
+class MissingParameterError(GoursatError, ValueError):
+    """A parameter symbol has no value."""
+
+
+class RangeError(GoursatError, ValueError):
+    """A u or v range is malformed (reversed, empty or non-finite)."""
+
+
+class PieceError(GoursatError, ValueError):
+    """Pieces of a piecewise profile leave a gap, overlap or jump."""
+
+
+class FoldError(GoursatError, ValueError):
+    """Fold positions are outside the u range, unsorted or duplicated."""
+
+
+class DegenerateSurfaceError(GoursatError, ValueError):
+    """The parametrisation degenerates: U1^2+U2^2 = 0, V1+U3 = 0, U' = 0 ..."""
+
+
+class DomainError(GoursatError, ValueError):
+    """A coordinate (u or v) lies outside the surface's ranges."""
+
+
+class DeformationError(GoursatError, ValueError):
+    """The deformation parameter h is negative, above h_max or not finite."""
+
+
+class NonFiniteError(GoursatError, ValueError):
+    """A computed quantity is not finite; the message gives where."""
+
+
+class IsometryError(GoursatError, ValueError):
+    """The first fundamental form depends on h (or M is not zero)."""
+
+
+class KernelError(GoursatError, RuntimeError):
+    """A generated kernel module is missing, corrupt or cannot be built."""
+
+
+class StaleKernelError(KernelError):
+    """A generated kernel module does not match the expressions it serves."""
+
+
+def expected_got(what: str, expected: str, got: str, fix: str) -> str:
+    """Format the standard 'what: expected ..., got .... fix' message."""
+    return _message(what, expected, got, fix)

@@ -1,0 +1,109 @@
+"""Pointwise fields: fundamental forms, curvatures, normals and fold angles.
+
+For h > 0 the ``*`` kernels take eps(u); at h = 0 the ``*_rest`` kernels
+take tau(u) = eps sign(w) and contain no sqrt(w^2), so they stay finite on
+tangency lines.  Every result is checked: a non-finite value raises
+:class:`~goursat_sym.errors.NonFiniteError` with the (u, v, h) where it
+happened.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import FoldError, NonFiniteError
+from .profile import piece_index
+from .validate import check_h, check_u, check_v
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["Curvatures", "evaluate", "normal", "fold_angle"]
+
+
+@dataclass(frozen=True)
+class Curvatures:
+    """Gaussian K, mean H and principal k1 >= k2 curvatures (arrays of one shape)."""
+
+    K: np.ndarray
+    H: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+
+
+def _raw(s: GoursatSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray,
+         side: int | None = None) -> np.ndarray:
+    """Run ``family`` (or its rest variant where h == 0) on flat arrays.
+
+    ``side=None``: piece, eps and tau of the interval containing u (half open);
+    ``side=-1``: those of the interval just before a breakpoint u.
+    """
+    st = s.structure
+    if side == -1:
+        pid = piece_index(s, uu, side="left")
+        k = np.clip(st.interval(uu) - 1, 0, len(st.eps) - 1)
+    else:
+        pid = piece_index(s, uu)
+        k = st.interval(uu)
+    out = np.empty((uu.size, len(s.kernels.outputs(family))))
+    rest = hh == 0.0
+    if rest.any():
+        out[rest] = s.kernels(family + "_rest", s.param_values, uu[rest], vv[rest], st.tau[k[rest]], pid=pid[rest])
+    de = ~rest
+    if de.any():
+        out[de] = s.kernels(family, s.param_values, uu[de], vv[de], hh[de], st.eps[k[de]], pid=pid[de])
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i = int(np.argwhere(bad)[0, 0])
+        raise NonFiniteError(
+            f"{family}: expected finite values, got {out[i].tolist()} at (u, v, h)=({uu[i]!r}, {vv[i]!r}, {hh[i]!r}). "
+            "Curvature diverges where V2'^2 - h V1'^2 = 0 (v at the ends for h = h_max); evaluate inside."
+        )
+    return out
+
+
+def evaluate(s: GoursatSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
+    """Kernel ``family`` on broadcast (u, v, h); shape broadcast + (n_outputs,)."""
+    uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
+    shape = uu.shape
+    out = _raw(s, family, uu.ravel(), vv.ravel(), hh.ravel())
+    return out.reshape(shape + (out.shape[1],))
+
+
+def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
+    c, si = np.cos(th), np.sin(th)
+    return np.stack([n[:, 0] * c - n[:, 1] * si, n[:, 0] * si + n[:, 1] * c, n[:, 2]], axis=1)
+
+
+def normal(s: GoursatSurface, u: Any, v: Any, h: Any) -> np.ndarray:
+    """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3)."""
+    uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
+    shape = uu.shape
+    n = _raw(s, "normal", uu.ravel(), vv.ravel(), hh.ravel())
+    th = s.shape.theta(uu.ravel(), hh.ravel())
+    return _frame_to_xyz(n, th).reshape(shape + (3,))
+
+
+def fold_angle(s: GoursatSurface, i: int, v: Any, h: Any) -> np.ndarray:
+    """alpha_i(v, h) in [0, pi]: the angle between the normals on both sides of fold i.
+
+    Both one-sided normals are taken at u = u_fold,i in the same moving frame
+    (theta is continuous across the fold); the side before the fold uses the
+    piece and eps before it, the side after uses those after it.
+    alpha = atan2(|n- x n+|, n- . n+) is accurate for every angle.
+    """
+    if not isinstance(i, (int, np.integer)) or not 0 <= i < len(s.folds):
+        raise FoldError(f"fold index: expected an integer in [0, {len(s.folds)}), got {i!r}. Use 0 for the first fold.")
+    uf = s.folds[int(i)]
+    vv, hh = np.broadcast_arrays(check_v(s, v), check_h(s, h))
+    shape = vv.shape
+    vv, hh = vv.ravel(), hh.ravel()
+    uu = np.full(vv.shape, uf)
+    left = _raw(s, "normal", uu, vv, hh, side=-1)
+    right = _raw(s, "normal", uu, vv, hh)
+    cr = np.linalg.norm(np.cross(left, right), axis=1)
+    dot = np.einsum("ij,ij->i", left, right)
+    return np.arctan2(cr, dot).reshape(shape)

@@ -1,0 +1,87 @@
+"""Symbolic proofs: Goursat's theorem in general and the isometry of one surface.
+
+``verify_goursat_theorem()`` works on undefined functions U1(u), ..., V2(v)
+with eps^2 = 1: E, F, G do not depend on h and M = 0 identically.
+``verify_isometry(surface)`` repeats the proof on the user's expressions
+(each piece), and raises :class:`~goursat_sym.errors.IsometryError` with the
+simplified non-zero difference when it fails.  The ``inputs`` argument
+takes another deformation rule (a function Profile -> FrameInputs), which is
+how the tests check that a family not of Goursat form is rejected.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import sympy as sp
+
+from . import derive
+from .errors import IsometryError
+from .symbols import h
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["simplify_zero", "verify_goursat_theorem", "verify_isometry", "isometry_differences"]
+
+Rule = Callable[[derive.Profile], derive.FrameInputs]
+
+
+def simplify_zero(expr: sp.Expr) -> sp.Expr:
+    """Simplify an expression expected to vanish: eps^2 = 1, common denominator, expand, then simplify."""
+    e = derive.reduce_eps(sp.together(expr))
+    num = sp.expand(sp.numer(sp.together(e)))
+    num = derive.reduce_eps(num)
+    if num == 0:
+        return sp.Integer(0)
+    s = sp.simplify(num)
+    if s == 0:
+        return sp.Integer(0)
+    return sp.simplify(e)
+
+
+def isometry_differences(p: derive.Profile, rule: Rule = derive.deformed_inputs) -> dict[str, sp.Expr]:
+    """Simplified E(h) - E(0), F(h) - F(0), G(h) - G(0) and det(S_uv, S_u, S_v)."""
+    g = derive.derive_geometry(p, rule(p))
+    out = {n: simplify_zero(getattr(g, n) - getattr(g, n).subs(h, 0)) for n in ("E", "F", "G")}
+    out["M"] = simplify_zero(g.det_uv)
+    return out
+
+
+def _raise_if_nonzero(diffs: dict[str, sp.Expr], where: str) -> dict[str, sp.Expr]:
+    bad = {k: d for k, d in diffs.items() if d != 0}
+    if bad:
+        shown = "; ".join(f"{k}(h) - {k}(0) = {d}" if k != "M" else f"M numerator = {d}" for k, d in bad.items())
+        raise IsometryError(
+            f"{where}: expected E, F, G independent of h and M = 0, got {shown}. "
+            "The surface is not of Goursat form (or the derivation is wrong)."
+        )
+    return diffs
+
+
+def verify_goursat_theorem(rule: Rule = derive.deformed_inputs, u3_zero: bool = False) -> dict[str, sp.Expr]:
+    """Prove E, F, G independent of h and M = 0 for arbitrary U1, U2, U3, V1, V2 and eps^2 = 1.
+
+    Returns the simplified differences (all zero) or raises IsometryError.
+
+    Examples
+    --------
+    >>> verify_goursat_theorem()
+    {'E': 0, 'F': 0, 'G': 0, 'M': 0}
+    """
+    p = derive.general_profile(u3_zero)
+    return _raise_if_nonzero(isometry_differences(p, rule), "Goursat theorem")
+
+
+def verify_isometry(surface: GoursatSurface, rule: Rule = derive.deformed_inputs) -> dict[str, sp.Expr]:
+    """The same proof on the user's expressions, piece by piece."""
+    result: dict[str, sp.Expr] = {}
+    for k, piece in enumerate(surface.pieces):
+        p = derive.Profile(piece.U1, piece.U2, piece.U3, surface.V1, surface.V2)
+        diffs = _raise_if_nonzero(isometry_differences(p, rule), f"piece {k}")
+        result.update(diffs)
+    return result
+
+
+

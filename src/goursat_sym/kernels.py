@@ -1,0 +1,151 @@
+"""Finding, checking, (re)generating and loading generated kernel modules.
+
+Built-in surfaces (those with a ``name``) look first in the repository's
+``generated/`` folder; user surfaces live in the user cache directory:
+``$GOURSAT_SYM_CACHE`` if set, else ``$XDG_CACHE_HOME/goursat_sym`` or
+``~/.cache/goursat_sym``.  A module is used only if the SHA-256 of the
+symbolic inputs in its header equals the surface's and the SHA-256 of its
+body matches the header; otherwise it is regenerated in the cache directory
+(``generated/`` is never rewritten behind the user's back: run
+``python scripts/generate_kernels.py`` for that).
+
+Numba compiles each kernel family on its first call (``cache=True`` keeps
+the machine code next to the module), so a caller that only asks for points
+never compiles the curvature kernels.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import re
+import sys
+import threading
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .codegen import FAMILIES, ExpressionSet, generate, inputs_hash
+from .errors import KernelError, StaleKernelError
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["cache_dir", "generated_dir", "module_status", "load_module", "Kernels"]
+
+_LOCK = threading.Lock()
+_LOADED: dict[str, ModuleType] = {}
+_SHA_RE = re.compile(r"^# inputs-sha256: ([0-9a-f]{64})$", re.M)
+_BODY_RE = re.compile(r"^# body-sha256: ([0-9a-f]{64})$", re.M)
+
+
+def cache_dir() -> Path:
+    """Directory of generated modules for user surfaces."""
+    env = os.environ.get("GOURSAT_SYM_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "goursat_sym"
+
+
+def generated_dir() -> Path:
+    """The repository's ``generated/`` folder (built-in surfaces)."""
+    return Path(__file__).resolve().parents[2] / "generated"
+
+
+def module_status(path: Path, es: ExpressionSet) -> str:
+    """'ok', 'missing', 'stale' (other inputs) or 'corrupt' (edited or truncated)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return "missing"
+    except (OSError, UnicodeDecodeError):
+        return "corrupt"
+    m, b = _SHA_RE.search(text), _BODY_RE.search(text)
+    if not m or not b:
+        return "corrupt"
+    if m.group(1) != inputs_hash(es):
+        return "stale"
+    body = text.split("\n# end-of-header\n", 1)
+    if len(body) != 2 or hashlib.sha256(body[1].encode()).hexdigest() != b.group(1):
+        return "corrupt"
+    return "ok"
+
+
+def _import(path: Path, sha: str) -> ModuleType:
+    name = f"goursat_sym_generated.{path.stem}_{sha[:12]}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise KernelError(f"kernel module: expected an importable file, got {path}. Delete it to regenerate.")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except Exception as exc:  # pragma: no cover - corrupt file that passed the hash check
+        del sys.modules[name]
+        raise KernelError(f"kernel module {path}: expected it to import, got {exc!r}. Delete it to regenerate.") from exc
+    if getattr(mod, "INPUTS_SHA256", None) != sha:
+        raise StaleKernelError(f"kernel module {path}: expected inputs hash {sha}, got another. Delete it to regenerate.")
+    return mod
+
+
+def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
+    """Return the loaded kernel module for ``es``, generating it if needed."""
+    sha = inputs_hash(es)
+    with _LOCK:
+        if sha in _LOADED:
+            return _LOADED[sha]
+        candidates = []
+        if builtin:
+            candidates.append(generated_dir() / f"{es.name}.py")
+        cached = cache_dir() / (f"{es.name}_{sha[:16]}.py" if builtin else f"{es.name}.py")
+        candidates.append(cached)
+        for path in candidates:
+            status = module_status(path, es)
+            if status == "ok":
+                mod = _import(path, sha)
+                break
+            if builtin and path.parent == generated_dir() and status != "missing":
+                warnings.warn(
+                    f"{path} is {status}; using a regenerated copy in {cached.parent}. "
+                    "Run `python scripts/generate_kernels.py` to update generated/.",
+                    stacklevel=3,
+                )
+        else:
+            path = generate(es, cached.parent, filename=cached.name)
+            mod = _import(path, sha)
+        _LOADED[sha] = mod
+        return mod
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """Typed access to one generated module: arrays in, (n, n_out) arrays out."""
+
+    module: ModuleType
+
+    @classmethod
+    def for_surface(cls, surface: GoursatSurface) -> Kernels:
+        return cls(load_module(surface.expression_set, builtin=surface.name is not None))
+
+    def outputs(self, family: str) -> tuple[str, ...]:
+        return FAMILIES[family].outputs
+
+    def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
+        """Run the driver of ``family`` on 1-D arrays; returns shape (n, n_outputs)."""
+        fam = FAMILIES[family]
+        arrays = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
+        n = arrays[0].shape[0]
+        out = np.empty((n, len(fam.outputs)), dtype=np.float64)
+        fn = getattr(self.module, family)
+        if fam.axis == "v":
+            fn(*arrays, params, out)
+        else:
+            assert pid is not None
+            fn(np.ascontiguousarray(pid, dtype=np.int64).reshape(-1), *arrays, params, out)
+        return out

@@ -1,0 +1,180 @@
+"""The u direction: pieces, folds, tangency points, eps and tau, the rest angle.
+
+Breakpoints in u are the ends of u_range, the piece junctions, the folds and
+the zeros of w = U1 U2' - U2 U1' (tangency points: the radial line touches
+the profile there).  Between two consecutive breakpoints eps and
+tau = eps sign(w) are constant.  Intervals are half open, [b_i, b_{i+1}),
+the last one closed: a point on a fold belongs to the panel after it.
+
+At h = 0, theta_u^eps = eps |w| / P = tau (d phi / du) with phi the polar
+angle of (U1, U2), so theta^eps(u, 0) is a sum of signed polar-angle
+increments, computed exactly with ``atan2`` of cross and dot products between
+knots less than pi/2 apart.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import brentq
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["ProfileStructure", "find_tangency_points"]
+
+_SCAN = 1025
+
+
+def _profile_values(surface: GoursatSurface, uu: np.ndarray, pid: np.ndarray) -> np.ndarray:
+    return surface.kernels("profile", surface.param_values, uu, pid=pid)
+
+
+def piece_index(surface: GoursatSurface, uu: np.ndarray, side: str = "right") -> np.ndarray:
+    """Index of the piece containing each u (junctions go to the piece on ``side``)."""
+    j = np.asarray(surface.junctions, dtype=float)
+    return np.searchsorted(j, uu, side=side).astype(np.int64)
+
+
+def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
+    """Zeros of w on u_range: sign changes refined by ``scipy.optimize.brentq``.
+
+    Each piece is scanned on 1025 points; a zero at a piece end is taken when
+    |w| there is below 1e-12 |U||U'| or when w changes sign across a junction.
+    Double zeros that do not change sign are not breakpoints (theta is smooth
+    there) and are not reported.
+    """
+    zeros: list[float] = []
+    prev_end: tuple[float, float] | None = None
+    for k, piece in enumerate(surface.pieces):
+        a, b = piece.u_range
+        uu = np.linspace(a, b, _SCAN)
+        vals = _profile_values(surface, uu, np.full(_SCAN, k))
+        w = vals[:, 4]
+        scale = np.sqrt(vals[:, 5] * vals[:, 6])
+        tiny = np.abs(w) <= 1e-12 * scale
+        if tiny[0]:
+            zeros.append(a)
+        if tiny[-1]:
+            zeros.append(b)
+        if prev_end is not None and not tiny[0] and prev_end[1] * w[0] < 0:
+            zeros.append(a)
+
+        def wfun(x: float, k: int = k) -> float:
+            return float(_profile_values(surface, np.array([x]), np.array([k]))[0, 4])
+
+        s = np.where(tiny, 0.0, np.sign(w))
+        for i in range(_SCAN - 1):
+            if s[i] * s[i + 1] < 0:
+                zeros.append(brentq(wfun, uu[i], uu[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps))
+        prev_end = (b, float(w[-1]) if not tiny[-1] else 0.0)
+    zeros.sort()
+    out: list[float] = []
+    L = surface.u_range[1] - surface.u_range[0]
+    for z in zeros:
+        if not out or z - out[-1] > 1e-12 * L:
+            out.append(float(z))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ProfileStructure:
+    """Breakpoints and signs along u, and the exact rest angle theta^eps(u, 0).
+
+    Attributes
+    ----------
+    breaks : ndarray, shape (m + 1,)
+        Sorted breakpoints, from u_range[0] to u_range[1].
+    eps, tau : ndarray, shape (m,)
+        eps and tau = eps sign(w) on each interval.
+    tangency : tuple of float
+        Zeros of w (tangency points).
+    knots, knot_theta, knot_U, knot_tau : ndarray
+        Knots for the rest angle: theta(knot, 0), U at the knot, tau after it.
+    """
+
+    breaks: np.ndarray
+    eps: np.ndarray
+    tau: np.ndarray
+    tangency: tuple[float, ...]
+    knots: np.ndarray
+    knot_theta: np.ndarray
+    knot_U: np.ndarray
+    knot_tau: np.ndarray
+    theta0: float
+
+    @classmethod
+    def build(cls, surface: GoursatSurface) -> ProfileStructure:
+        a, b = surface.u_range
+        tang = find_tangency_points(surface)
+        pts = {a, b, *surface.junctions, *surface.folds, *tang}
+        L = b - a
+        br: list[float] = []
+        for x in sorted(pts):
+            if not br or x - br[-1] > 1e-12 * L:
+                br.append(float(x))
+        br[-1] = b
+        breaks = np.array(br)
+        mids = 0.5 * (breaks[:-1] + breaks[1:])
+        nfold = np.searchsorted(np.asarray(surface.folds, dtype=float), mids)
+        eps = np.where(nfold % 2 == 0, 1.0, -1.0)
+        w_mid = _profile_values(surface, mids, piece_index(surface, mids))[:, 4]
+        tau = eps * np.where(w_mid < 0, -1.0, 1.0)
+        # Knots: split each interval until the polar angle moves < pi/2 between knots.
+        knots: list[float] = []
+        ktau: list[float] = []
+        for i in range(len(breaks) - 1):
+            lo, hi = breaks[i], breaks[i + 1]
+            n = 16
+            while True:
+                x = np.linspace(lo, hi, n + 1)
+                U = _profile_values(surface, x, piece_index(surface, x))[:, :2]
+                # consecutive angle increments, exact atan2
+                d = np.arctan2(U[:-1, 0] * U[1:, 1] - U[:-1, 1] * U[1:, 0], np.einsum("ij,ij->i", U[:-1], U[1:]))
+                if np.max(np.abs(d)) < math.pi / 4 or n > 2**16:
+                    break
+                n *= 4
+            knots.extend(x[:-1])
+            ktau.extend([tau[i]] * n)
+        knots.append(b)
+        ktau.append(tau[-1])
+        K = np.array(knots)
+        # U at the knots, each from the piece of its own interval (C0 makes the side irrelevant).
+        KU = _profile_values(surface, K, piece_index(surface, K))[:, :2]
+        inc = np.arctan2(KU[:-1, 0] * KU[1:, 1] - KU[:-1, 1] * KU[1:, 0], np.einsum("ij,ij->i", KU[:-1], KU[1:]))
+        theta0 = float(math.atan2(KU[0, 1], KU[0, 0]))
+        kt = np.empty_like(K)
+        kt[0] = theta0
+        kt[1:] = theta0 + np.cumsum(np.asarray(ktau[:-1]) * inc)
+        return cls(
+            breaks=breaks,
+            eps=eps,
+            tau=tau,
+            tangency=tang,
+            knots=K,
+            knot_theta=kt,
+            knot_U=KU,
+            knot_tau=np.asarray(ktau),
+            theta0=theta0,
+        )
+
+    def interval(self, uu: np.ndarray) -> np.ndarray:
+        """Index of the interval [b_i, b_{i+1}) containing each u (last one closed)."""
+        i = np.searchsorted(self.breaks, uu, side="right") - 1
+        return np.clip(i, 0, len(self.eps) - 1)
+
+    def eps_at(self, uu: np.ndarray) -> np.ndarray:
+        return self.eps[self.interval(uu)]
+
+    def tau_at(self, uu: np.ndarray) -> np.ndarray:
+        return self.tau[self.interval(uu)]
+
+    def rest_theta(self, uu: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """theta^eps(u, 0) given U(u) (shape (n, 2)): exact polar-angle increments."""
+        k = np.clip(np.searchsorted(self.knots, uu, side="right") - 1, 0, len(self.knots) - 1)
+        K = self.knot_U[k]
+        d = np.arctan2(K[:, 0] * U[:, 1] - K[:, 1] * U[:, 0], np.einsum("ij,ij->i", K, U))
+        return self.knot_theta[k] + self.knot_tau[k] * d

@@ -1,0 +1,159 @@
+"""Adaptive piecewise-Chebyshev cumulative integration.
+
+``cumulative(func, segments)`` returns F(x) = int_{x0}^{x} func, for a
+vector-valued ``func``, as a piecewise Chebyshev expansion: on each panel
+the integrand is sampled at the n Chebyshev points of the first kind (so
+never at a panel end: breakpoints where the integrand has a kink or a jump
+are never evaluated), its coefficients come from ``scipy.fft.dct``, the
+antiderivative from ``numpy.polynomial.chebyshev.chebint``, and evaluation
+anywhere from ``chebvander``.  A panel is split in two until its last two
+coefficients fall below ``rtol`` times the largest integrand value seen
+(Chebyshev tail criterion, as in Chebfun).  Splitting in halves refines
+geometrically toward layers, such as the sqrt(h)-wide layer of theta_u
+around a zero of w, or the square-root end behaviour of z' near h_max.
+
+scipy.integrate has no cumulative integrator that is both adaptive and
+evaluable at arbitrary points (``cumulative_trapezoid``/``cumulative_simpson``
+work on fixed samples), which is why this small routine exists.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import chebyshev as C
+from scipy.fft import dct
+
+from .errors import NonFiniteError
+
+__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes"]
+
+N_NODES = 16
+MAX_PANELS = 200_000
+
+
+def chebyshev_nodes(n: int = N_NODES) -> np.ndarray:
+    """Chebyshev points of the first kind on [-1, 1], in DCT-II order (descending)."""
+    return np.cos(np.pi * (np.arange(n) + 0.5) / n)
+
+
+@dataclass(frozen=True)
+class PiecewiseChebyshev:
+    """F(x) = offset[p] + half_width[p] * sum_j coef[p, j] T_j(t), t local in [-1, 1].
+
+    Attributes
+    ----------
+    breaks : ndarray, shape (P + 1,)
+    coef : ndarray, shape (P, n + 1, k)
+    offset : ndarray, shape (P, k)
+    """
+
+    breaks: np.ndarray
+    coef: np.ndarray
+    offset: np.ndarray
+
+    @property
+    def n_panels(self) -> int:
+        return len(self.breaks) - 1
+
+    @property
+    def total(self) -> np.ndarray:
+        """F at the right end, shape (k,)."""
+        hw = 0.5 * (self.breaks[-1] - self.breaks[-2])
+        return self.offset[-1] + hw * self.coef[-1].sum(axis=0)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """F at the points x (1-D), shape (len(x), k)."""
+        x = np.asarray(x, dtype=float)
+        p = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, self.n_panels - 1)
+        a, b = self.breaks[p], self.breaks[p + 1]
+        hw = 0.5 * (b - a)
+        t = np.clip((x - 0.5 * (a + b)) / hw, -1.0, 1.0)
+        T = C.chebvander(t, self.coef.shape[1] - 1)
+        return self.offset[p] + hw[:, None] * np.einsum("mj,mjk->mk", T, self.coef[p])
+
+
+def cumulative(
+    func: Callable[[np.ndarray], np.ndarray],
+    segments: Sequence[float],
+    rtol: float = 1e-14,
+    n: int = N_NODES,
+    what: str = "integrand",
+) -> PiecewiseChebyshev:
+    """Adaptive cumulative integral of ``func`` over the sorted ``segments`` breakpoints.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(x)`` for x of shape (m,) returns shape (m, k) (or (m,)).
+        It is only evaluated strictly inside the segments.
+    segments : sequence of float, length >= 2
+        Breakpoints; panels never straddle one.
+    rtol : float
+        Tail tolerance relative to max |func|.
+    n : int
+        Chebyshev points per panel.
+
+    Returns
+    -------
+    PiecewiseChebyshev
+        F(x) = int_{segments[0]}^{x} func.
+
+    Examples
+    --------
+    >>> F = cumulative(lambda x: np.cos(x), [0.0, 1.0, 3.0])
+    >>> bool(abs(F(np.array([2.0]))[0, 0] - np.sin(2.0)) < 1e-14)
+    True
+    """
+    br = np.asarray(segments, dtype=float)
+    nodes = chebyshev_nodes(n)
+    active = np.stack([br[:-1], br[1:]], axis=1)
+    done_ab: list[np.ndarray] = []
+    done_c: list[np.ndarray] = []
+    scale = 0.0
+    length = float(br[-1] - br[0])
+    min_width = 1e-15 * max(length, np.max(np.abs(br)))
+    total = 0
+    while len(active):
+        mid = 0.5 * (active[:, 0] + active[:, 1])
+        hw = 0.5 * (active[:, 1] - active[:, 0])
+        x = mid[:, None] + hw[:, None] * nodes[None, :]
+        vals = np.asarray(func(x.reshape(-1)), dtype=float)
+        vals = vals.reshape(len(active), n, -1)
+        bad = ~np.isfinite(vals)
+        if bad.any():
+            i, j, _ = np.argwhere(bad)[0]
+            raise NonFiniteError(
+                f"{what}: expected finite values, got {vals[i, j].tolist()} at x={x[i, j]!r}. "
+                "The integrand is singular there; check the domain (h <= h_max, U1^2+U2^2 > 0)."
+            )
+        scale = max(scale, float(np.max(np.abs(vals))))
+        c = dct(vals, type=2, axis=1) / n
+        c[:, 0] *= 0.5
+        tail = np.max(np.abs(c[:, -2:, :]), axis=(1, 2))
+        ok = (tail <= rtol * scale) | (hw <= min_width)
+        if ok.any():
+            done_ab.append(active[ok])
+            done_c.append(c[ok])
+        rest = active[~ok]
+        mids = 0.5 * (rest[:, 0] + rest[:, 1])
+        active = np.concatenate([np.stack([rest[:, 0], mids], 1), np.stack([mids, rest[:, 1]], 1)])
+        total += int(ok.sum())
+        if total + len(active) > MAX_PANELS:
+            raise NonFiniteError(
+                f"{what}: expected convergence within {MAX_PANELS} panels, got more. "
+                "The integrand is not resolvable (singular?); check the inputs."
+            )
+    ab = np.concatenate(done_ab)
+    cc = np.concatenate(done_c)
+    order = np.argsort(ab[:, 0])
+    ab, cc = ab[order], cc[order]
+    ci = C.chebint(cc, m=1, lbnd=-1, axis=1)
+    hw = 0.5 * (ab[:, 1] - ab[:, 0])
+    panel_tot = hw[:, None] * ci.sum(axis=1)
+    offset = np.zeros_like(panel_tot)
+    offset[1:] = np.cumsum(panel_tot[:-1], axis=0)
+    breaks = np.append(ab[:, 0], ab[-1, 1])
+    return PiecewiseChebyshev(breaks=breaks, coef=ci, offset=offset)

@@ -1,0 +1,203 @@
+"""The deformed shape: theta^eps(u, h), the U3 integral, z(v, h), points, meshes.
+
+    S(u, v, h) = V1(v) f(u, h) e_r(theta) + int_{u0}^{u} U3 Gamma dt + z(v, h) e_z
+
+* theta^eps(u, h) = theta^eps(u, 0) + int_{u0}^{u} eps D(t, h) dt, where the
+  rest angle is exact (polar-angle increments, :mod:`goursat_sym.profile`)
+  and D = |theta_u(h)| - |theta_u(0)| is generated in a cancellation-free
+  form, integrated by :func:`goursat_sym.quadrature.cumulative` with
+  breakpoints at junctions, folds and zeros of w.
+* z(v, h) = V2(v) + int_{v_a}^{v} Dz, Dz = sqrt(V2'^2 - h V1'^2) - V2'.
+* The U3 term is computed only for pieces with U3 != 0.
+
+Per-h integrals are cached (a small LRU per surface).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .meridian import anchor
+from .profile import piece_index
+from .quadrature import PiecewiseChebyshev, cumulative
+from .validate import check_h, check_u, check_v
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["ShapeEvaluator"]
+
+_CACHE_SIZE = 64
+RTOL = 1e-14
+
+
+class _LRU(OrderedDict):
+    def get_or(self, key: float, make):  # type: ignore[no-untyped-def]
+        if key in self:
+            self.move_to_end(key)
+            return self[key]
+        val = make()
+        self[key] = val
+        if len(self) > _CACHE_SIZE:
+            self.popitem(last=False)
+        return val
+
+
+class ShapeEvaluator:
+    """Evaluates theta, z and points of one surface (created by ``surface.shape``)."""
+
+    def __init__(self, surface: GoursatSurface) -> None:
+        self.s = surface
+        self._theta = _LRU()
+        self._u3 = _LRU()
+        self._z = _LRU()
+        self.has_u3 = any(p.U3 != 0 for p in surface.pieces)
+
+    # ---------------------------------------------------------------- theta
+    def _kernel(self, family: str, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
+        return self.s.kernels(family, self.s.param_values, *args, pid=pid)
+
+    def theta_delta(self, h: float) -> PiecewiseChebyshev | None:
+        """int_{u0}^{u} eps D(t, h) dt as a piecewise Chebyshev expansion (None at h = 0)."""
+        if h == 0.0:
+            return None
+        st = self.s.structure
+
+        def integrand(x: np.ndarray) -> np.ndarray:
+            pid = piece_index(self.s, x)
+            D = self._kernel("theta", x, np.full(x.shape, h), pid=pid)[:, 0]
+            return st.eps_at(x) * D
+
+        return self._theta.get_or(h, lambda: cumulative(integrand, st.breaks, rtol=RTOL, what="theta_u(u, h)"))
+
+    def _theta_raw(self, uu: np.ndarray, h: float) -> np.ndarray:
+        st = self.s.structure
+        U = self._kernel("profile", uu, pid=piece_index(self.s, uu))[:, :2]
+        th = st.rest_theta(uu, U)
+        d = self.theta_delta(h)
+        if d is not None:
+            th = th + d(uu)[:, 0]
+        return th
+
+    def u3_integral(self, h: float) -> PiecewiseChebyshev | None:
+        """int_{u0}^{u} U3 Gamma dt (x, y components), None when U3 = 0 on every piece."""
+        if not self.has_u3:
+            return None
+        st = self.s.structure
+
+        def integrand(x: np.ndarray) -> np.ndarray:
+            pid = piece_index(self.s, x)
+            out = self._kernel("theta", x, np.full(x.shape, h), pid=pid)
+            f_u, ft, U3 = out[:, 2], st.eps_at(x) * out[:, 3], out[:, 4]
+            th = self._theta_raw(x, h)
+            c, s = np.cos(th), np.sin(th)
+            return np.stack([U3 * (f_u * c - ft * s), U3 * (f_u * s + ft * c)], axis=1)
+
+        return self._u3.get_or(h, lambda: cumulative(integrand, st.breaks, rtol=RTOL, what="U3 Gamma(u, h)"))
+
+    # -------------------------------------------------------------------- z
+    def z_delta(self, h: float) -> PiecewiseChebyshev | None:
+        """int_{v_range[0]}^{v} Dz(t, h) dt (None at h = 0)."""
+        if h == 0.0:
+            return None
+        a, b = self.s.v_range
+        va = anchor(self.s)
+        br = sorted({a, va, b})
+
+        def integrand(x: np.ndarray) -> np.ndarray:
+            return self._kernel("meridian", x, np.full(x.shape, h))[:, 4]
+
+        return self._z.get_or(h, lambda: cumulative(integrand, br, rtol=RTOL, what="z'(v, h)"))
+
+    def _z_raw(self, vv: np.ndarray, h: float) -> np.ndarray:
+        V2 = self._kernel("meridian", vv, np.zeros_like(vv))[:, 1]
+        d = self.z_delta(h)
+        if d is None:
+            return V2
+        va = np.array([anchor(self.s)])
+        return V2 + d(vv)[:, 0] - d(va)[0, 0]
+
+    # ------------------------------------------------------------ public API
+    def _by_h(self, hh: np.ndarray, fn, *arrays: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+        """Apply fn(h, *subarrays) to groups of equal h; arrays are flat."""
+        out = None
+        for hv in np.unique(hh):
+            m = hh == hv
+            r = fn(float(hv), *(a[m] for a in arrays))
+            if out is None:
+                out = np.empty((hh.size,) + r.shape[1:], dtype=np.float64)
+            out[m] = r
+        assert out is not None
+        return out
+
+    def theta(self, u: Any, h: Any) -> np.ndarray:
+        """theta^eps(u, h), shape broadcast(u, h)."""
+        uu, hh = np.broadcast_arrays(check_u(self.s, u), check_h(self.s, h))
+        shape = uu.shape
+        res = self._by_h(hh.ravel(), lambda hv, x: self._theta_raw(x, hv), uu.ravel())
+        return res.reshape(shape)
+
+    def z(self, v: Any, h: Any) -> np.ndarray:
+        """z(v, h), shape broadcast(v, h)."""
+        vv, hh = np.broadcast_arrays(check_v(self.s, v), check_h(self.s, h))
+        shape = vv.shape
+        return self._by_h(hh.ravel(), lambda hv, x: self._z_raw(x, hv), vv.ravel()).reshape(shape)
+
+    def _points_raw(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        pid = piece_index(self.s, uu)
+        f = self._kernel("theta", uu, np.full(uu.shape, h), pid=pid)[:, 1]
+        V1 = self._kernel("meridian", vv, np.zeros_like(vv))[:, 0]
+        th = self._theta_raw(uu, h)
+        r = V1 * f
+        out = np.empty((uu.size, 3))
+        out[:, 0] = r * np.cos(th)
+        out[:, 1] = r * np.sin(th)
+        out[:, 2] = self._z_raw(vv, h)
+        I3 = self.u3_integral(h)
+        if I3 is not None:
+            out[:, :2] += I3(uu)
+        return out
+
+    def points(self, u: Any, v: Any, h: Any) -> np.ndarray:
+        """S(u, v, h), shape broadcast(u, v, h).shape + (3,).
+
+        Examples
+        --------
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                       u_range=(0, 2), v_range=(-1, 1))
+        >>> s.points([0.0, 1.0], 0.5, 0.0).shape
+        (2, 3)
+        """
+        uu, vv, hh = np.broadcast_arrays(check_u(self.s, u), check_v(self.s, v), check_h(self.s, h))
+        shape = uu.shape
+        res = self._by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
+        return res.reshape(shape + (3,))
+
+    def mesh(self, h: float, nu: int = 64, nv: int = 64) -> tuple[np.ndarray, np.ndarray]:
+        """Structured triangle mesh at deformation h.
+
+        Returns
+        -------
+        vertices : ndarray, shape (nu * nv, 3)
+            Vertex (i, j) (u index i, v index j) is row i * nv + j.
+        triangles : ndarray of int64, shape (2 (nu - 1) (nv - 1), 3)
+            Counter-clockwise in (u, v), so normals follow S_u x S_v.
+        """
+        from .errors import DomainError
+
+        for name, n in (("nu", nu), ("nv", nv)):
+            if not isinstance(n, (int, np.integer)) or n < 2:
+                raise DomainError(f"mesh {name}: expected an integer >= 2, got {n!r}. Pass e.g. {name}=64.")
+        uu = np.linspace(*self.s.u_range, nu)
+        vv = np.linspace(*self.s.v_range, nv)
+        U, V = np.meshgrid(uu, vv, indexing="ij")
+        verts = self.points(U.ravel(), V.ravel(), float(h))
+        i, j = np.meshgrid(np.arange(nu - 1), np.arange(nv - 1), indexing="ij")
+        a = (i * nv + j).ravel()
+        b = a + nv
+        tri = np.concatenate([np.stack([a, b, b + 1], 1), np.stack([a, b + 1, a + 1], 1)]).astype(np.int64)
+        return verts, tri

@@ -1,0 +1,486 @@
+"""User inputs: :class:`Piece` and :class:`GoursatSurface` (frozen, validated).
+
+A Goursat surface is given by U1, U2, U3 (functions of u, possibly a list of
+contiguous smooth pieces), V1, V2 (functions of v), the ranges, the fold
+positions (where eps switches sign; eps = +1 on the first panel) and the
+values of free parameters.  The numerical machinery (kernels, shape,
+curvatures) hangs off the surface as cached properties; nothing numeric is
+stored in the frozen fields.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from .errors import (
+    DegenerateSurfaceError,
+    ExpressionError,
+    FoldError,
+    MissingParameterError,
+    PieceError,
+    RangeError,
+)
+from .symbols import check_param_name, to_expr, u, v
+
+__all__ = ["Piece", "GoursatSurface", "ExprLike"]
+
+ExprLike = sp.Expr | str | float | int
+
+#: Samples per piece (and along v) for the numerical domain checks.
+CHECK_SAMPLES = 2049
+
+
+def _range(value: Any, what: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise RangeError(
+            f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1)."
+        ) from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.")
+    if not a < b:
+        raise RangeError(
+            f"{what}: expected a < b, got ({a!r}, {b!r}). "
+            + ("Swap the bounds." if a > b else "Give an interval of positive length.")
+        )
+    return (a, b)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One smooth piece of the profile: U1, U2, U3 on ``u_range``.
+
+    Parameters
+    ----------
+    U1, U2 : sympy.Expr or str
+        The profile curve (U1(u), U2(u)) in the z = 0 plane.
+    U3 : sympy.Expr or str, default 0
+        The third generating function (offsets the surface along Gamma).
+    u_range : (float, float)
+        The u interval of this piece; pieces must be contiguous.
+
+    Examples
+    --------
+    >>> Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)).U1
+    cos(u) + 2
+    """
+
+    U1: ExprLike
+    U2: ExprLike
+    U3: ExprLike = 0
+    u_range: tuple[float, float] = (0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        for name in ("U1", "U2", "U3"):
+            expr = to_expr(getattr(self, name), name, allowed=None, forbidden=("v", "h", "eps"))
+            object.__setattr__(self, name, expr)
+        object.__setattr__(self, "u_range", _range(self.u_range, "u_range"))
+
+
+@dataclass(frozen=True, eq=False)
+class GoursatSurface:
+    """A (folded) Goursat surface and its one-parameter isometric deformation.
+
+    Parameters
+    ----------
+    U1, U2, U3 : sympy.Expr or str
+        Profile functions of ``u`` (single smooth piece); or give ``pieces``.
+    V1, V2 : sympy.Expr or str
+        Meridian functions of ``v``.  V2' > 0 on ``v_range`` is required
+        (replace V2 by -V2 otherwise).
+    u_range, v_range : (float, float)
+        Ranges of the coordinates.  ``u_range`` is implied by ``pieces``.
+    folds : sequence of float
+        u positions where eps switches sign (eps = +1 on the first panel).
+    params : mapping str -> float
+        Values of the free symbols of the expressions.
+    pieces : sequence of Piece
+        Contiguous smooth pieces (alternative to U1, U2, U3, u_range).
+    name : str, optional
+        Name of the generated kernel module (built-in families only).
+
+    Conventions: n = S_u x S_v / |S_u x S_v|; k1 = H + sqrt(H^2 - K) >= k2;
+    theta(u0, h) = atan2(U2(u0), U1(u0)) at u0 = u_range[0] (so the rest
+    state is S(u, v, 0) = V1 (U1, U2, 0) + (0, 0, V2) when U3 = 0 and
+    eps = sign(w)); z(v_a, h) = V2(v_a) with v_a = 0 clipped to v_range;
+    the U3 integral starts at u0.
+
+    Examples
+    --------
+    >>> import goursat_sym as gs
+    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    >>> round(s.h_max, 6)
+    1.541798
+    """
+
+    U1: ExprLike | None = None
+    U2: ExprLike | None = None
+    U3: ExprLike = 0
+    V1: ExprLike | None = None
+    V2: ExprLike | None = None
+    u_range: tuple[float, float] | None = None
+    v_range: tuple[float, float] | None = None
+    folds: Sequence[float] = ()
+    params: Mapping[str, float] = field(default_factory=dict)
+    pieces: Sequence[Piece] | None = None
+    name: str | None = None
+
+    # ------------------------------------------------------------------ init
+    def __post_init__(self) -> None:
+        params = self._normalise_params(self.params)
+        object.__setattr__(self, "params", params)
+        psyms = [sp.Symbol(n, real=True) for n in params]
+        pieces = self._normalise_pieces(psyms)
+        object.__setattr__(self, "pieces", pieces)
+        object.__setattr__(self, "u_range", (pieces[0].u_range[0], pieces[-1].u_range[1]))
+        if len(pieces) == 1:
+            for n in ("U1", "U2", "U3"):
+                object.__setattr__(self, n, getattr(pieces[0], n))
+        for n in ("V1", "V2"):
+            if getattr(self, n) is None:
+                raise ExpressionError(f"{n}: expected an expression of v, got None. Give {n}=..., e.g. 'cos(v)'.")
+            object.__setattr__(self, n, to_expr(getattr(self, n), n, allowed=[v, *psyms]))
+        if self.v_range is None:
+            raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).")
+        object.__setattr__(self, "v_range", _range(self.v_range, "v_range"))
+        object.__setattr__(self, "folds", self._normalise_folds(self.folds))
+        if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
+            raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
+        self._check_domain()
+
+    @staticmethod
+    def _normalise_params(params: Any) -> dict[str, float]:
+        if not isinstance(params, Mapping):
+            raise MissingParameterError(
+                f"params: expected a mapping name -> float, got {type(params).__name__}. Give params={{'a': 1.0}}."
+            )
+        out: dict[str, float] = {}
+        for k in sorted(params):
+            check_param_name(k)
+            try:
+                val = float(params[k])
+            except (TypeError, ValueError):
+                raise MissingParameterError(
+                    f"params[{k!r}]: expected a real number, got {params[k]!r}. Give a float."
+                ) from None
+            if not math.isfinite(val):
+                raise MissingParameterError(f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.")
+            out[k] = val
+        return out
+
+    def _normalise_pieces(self, psyms: list[sp.Symbol]) -> tuple[Piece, ...]:
+        if self.pieces is not None:
+            if self.U1 is not None or self.U2 is not None or self.u_range is not None:
+                raise PieceError(
+                    "pieces: expected either pieces=[...] or U1, U2, U3, u_range, got both. Give only one of them."
+                )
+            pieces = tuple(self.pieces)
+            if not pieces or not all(isinstance(p, Piece) for p in pieces):
+                raise PieceError(
+                    f"pieces: expected a non-empty list of gs.Piece, got {self.pieces!r}. Build pieces with gs.Piece(...)."
+                )
+        else:
+            if self.U1 is None or self.U2 is None:
+                raise ExpressionError("U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].")
+            if self.u_range is None:
+                raise RangeError("u_range: expected a pair (a, b), got None. Give u_range=(a, b).")
+            pieces = (Piece(U1=self.U1, U2=self.U2, U3=self.U3, u_range=self.u_range),)
+        allowed = {u, *psyms}
+        names = {s.name for s in psyms}
+        for k, p in enumerate(pieces):
+            for n in ("U1", "U2", "U3"):
+                expr = getattr(p, n)
+                unknown = sorted(s.name for s in expr.free_symbols if s.name not in names and s != u)
+                if unknown:
+                    from .errors import UnknownSymbolError
+
+                    raise UnknownSymbolError(
+                        f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
+                        "Add them to params=... with values, or fix the expression."
+                    )
+                rebind = {s: sp.Symbol(s.name, real=True) for s in expr.free_symbols if s not in allowed}
+                if rebind:
+                    rebound = dict(U1=p.U1, U2=p.U2, U3=p.U3)
+                    rebound[n] = expr.xreplace(rebind)
+                    p = Piece(**rebound, u_range=p.u_range)
+                    pieces = pieces[:k] + (p,) + pieces[k + 1 :]
+        for k in range(len(pieces) - 1):
+            b, a = pieces[k].u_range[1], pieces[k + 1].u_range[0]
+            scale = max(1.0, abs(a), abs(b))
+            if abs(a - b) > 1e-12 * scale:
+                kind = "gap" if a > b else "overlap"
+                raise PieceError(
+                    f"pieces {k} and {k + 1}: expected contiguous u ranges, got a {kind} "
+                    f"(piece {k} ends at {b!r}, piece {k + 1} starts at {a!r}). Make each piece start where the last ends."
+                )
+        return pieces
+
+    def _normalise_folds(self, folds: Any) -> tuple[float, ...]:
+        try:
+            fl = tuple(float(x) for x in folds)
+        except (TypeError, ValueError):
+            raise FoldError(f"folds: expected a sequence of numbers, got {folds!r}. Give folds=(u1, u2, ...).") from None
+        a, b = self.u_range
+        for x in fl:
+            if not (math.isfinite(x) and a < x < b):
+                raise FoldError(
+                    f"folds: expected positions strictly inside u_range=({a!r}, {b!r}), got {x!r}. "
+                    "Move the fold inside the range or drop it."
+                )
+        if any(y <= x for x, y in zip(fl, fl[1:])):
+            raise FoldError(
+                f"folds: expected strictly increasing positions, got {fl!r}. Sort them and remove duplicates."
+            )
+        return fl
+
+    # ------------------------------------------------------------ properties
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        """Parameter names in kernel order (sorted)."""
+        return tuple(self.params)
+
+    @property
+    def param_values(self) -> np.ndarray:
+        """Parameter values, shape (n_params,), in the order of :attr:`param_names`."""
+        return np.array([self.params[n] for n in self.param_names], dtype=np.float64)
+
+    @property
+    def junctions(self) -> tuple[float, ...]:
+        """u positions where one piece ends and the next begins."""
+        return tuple(p.u_range[1] for p in self.pieces[:-1])
+
+    def with_params(self, **values: float) -> GoursatSurface:
+        """A copy with some parameter values changed (same kernel module).
+
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)",
+        ...                       u_range=(0, 1), v_range=(-1, 1), params={"a": 2})
+        >>> s.with_params(a=3).params["a"]
+        3.0
+        """
+        missing = sorted(set(values) - set(self.params))
+        if missing:
+            raise MissingParameterError(
+                f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter."
+            )
+        return dataclasses.replace(self, params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None)
+
+    # --------------------------------------------------------- numeric checks
+    def _lambdified(self) -> list[Any]:
+        psyms = [sp.Symbol(n, real=True) for n in self.param_names]
+        out = []
+        for p in self.pieces:
+            exprs = [p.U1, p.U2, p.U3, sp.diff(p.U1, u), sp.diff(p.U2, u)]
+            out.append(sp.lambdify((u, *psyms), exprs, modules="numpy"))
+        return out
+
+    def _check_domain(self) -> None:
+        """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions."""
+        psyms = [sp.Symbol(n, real=True) for n in self.param_names]
+        pv = list(self.param_values)
+        U3_min, U3_max = math.inf, -math.inf
+        ends: list[tuple[np.ndarray, np.ndarray]] = []
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            for k, (p, fn) in enumerate(zip(self.pieces, self._lambdified())):
+                a, b = p.u_range
+                uu = np.linspace(a, b, CHECK_SAMPLES)
+                vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in fn(uu, *pv)]
+                for name, x in zip(("U1", "U2", "U3", "U1'", "U2'"), vals):
+                    bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
+                    if bad.any():
+                        raise ExpressionError(
+                            f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
+                            f"{x[bad][0]} at u={uu[bad][0]!r}. Restrict u_range or fix the expression."
+                        )
+                U1, U2, U3, d1, d2 = (x.real for x in vals)
+                P = U1**2 + U2**2
+                scale = max(1.0, float(np.max(P)))
+                if np.min(P) <= 1e-24 * scale:
+                    i = int(np.argmin(P))
+                    raise DegenerateSurfaceError(
+                        f"piece {k}: expected U1^2 + U2^2 > 0 on the domain, got {P[i]:.3g} at u={uu[i]!r}. "
+                        "Move the profile off the z axis (the surface pinches there)."
+                    )
+                c2 = d1**2 + d2**2
+                if np.min(c2) <= 1e-24 * max(1.0, float(np.max(c2))):
+                    i = int(np.argmin(c2))
+                    raise DegenerateSurfaceError(
+                        f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={uu[i]!r}. "
+                        "Reparametrise the profile so that it never stops."
+                    )
+                U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
+                ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
+            self._check_junctions(ends)
+            vv = np.linspace(*self.v_range, CHECK_SAMPLES)
+            fv = sp.lambdify((v, *psyms), [self.V1, sp.diff(self.V2, v), self.V2], modules="numpy")
+            V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in fv(vv, *pv))
+            for name, x in (("V1", V1), ("V2'", dV2), ("V2", V2)):
+                bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
+                if bad.any():
+                    raise ExpressionError(
+                        f"{name}: expected real finite values on v_range={self.v_range!r}, got {x[bad][0]} at "
+                        f"v={vv[bad][0]!r}. Restrict v_range or fix the expression."
+                    )
+            V1, dV2 = V1.real, dV2.real
+        if np.min(dV2) <= 0:
+            i = int(np.argmin(dV2))
+            raise DegenerateSurfaceError(
+                f"V2': expected V2' > 0 on v_range={self.v_range!r}, got {dV2[i]:.3g} at v={vv[i]!r}. "
+                "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0."
+            )
+        lo, hi = float(V1.min()), float(V1.max())
+        if -U3_max <= hi and -U3_min >= lo:
+            raise DegenerateSurfaceError(
+                f"V1 + U3: expected no zero on the domain, got V1 in [{lo:.6g}, {hi:.6g}] and -U3 in "
+                f"[{-U3_max:.6g}, {-U3_min:.6g}], which overlap. The surface degenerates where V1 = -U3: shift V1 or U3."
+            )
+
+    def _check_junctions(self, ends: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        breaks = []
+        for k in range(len(ends) - 1):
+            left, right = ends[k][1], ends[k + 1][0]
+            scale = max(1.0, float(np.max(np.abs(left[:3]))))
+            jump = float(np.max(np.abs(left[:3] - right[:3])))
+            if jump > 1e-9 * scale:
+                raise PieceError(
+                    f"pieces {k} and {k + 1}: expected a continuous profile at u={self.pieces[k].u_range[1]!r}, "
+                    f"got a jump of {jump:.3g} in (U1, U2, U3). Make the pieces meet (C0)."
+                )
+            tl = left[3:] / np.hypot(*left[3:])
+            tr = right[3:] / np.hypot(*right[3:])
+            angle = float(np.arctan2(abs(tl[0] * tr[1] - tl[1] * tr[0]), float(tl @ tr)))
+            if angle > 1e-9:
+                breaks.append((self.pieces[k].u_range[1], angle))
+        object.__setattr__(self, "_c1_breaks", tuple(breaks))
+
+    @property
+    def c1_breaks(self) -> tuple[tuple[float, float], ...]:
+        """Junctions where the profile is only C0: (u, tangent angle jump in radians)."""
+        return self._c1_breaks  # type: ignore[attr-defined]
+
+    @cached_property
+    def h_max(self) -> float:
+        """sup of h keeping V2'^2 - h V1'^2 >= 0 on v_range (min of V2'^2 / V1'^2)."""
+        from .meridian import h_max
+
+        return h_max(self)
+
+    # ------------------------------------------------------- symbolic layer
+    @cached_property
+    def expression_set(self):  # -> codegen.ExpressionSet
+        """The symbolic inputs of this surface's kernel module."""
+        from .codegen import ExpressionSet, inputs_hash
+
+        es = ExpressionSet(
+            pieces=tuple((p.U1, p.U2, p.U3) for p in self.pieces),
+            V1=self.V1,
+            V2=self.V2,
+            params=self.param_names,
+            name=self.name or "surface",
+        )
+        if self.name is None:
+            es = dataclasses.replace(es, name=f"surface_{inputs_hash(es)[:16]}")
+        return es
+
+    def verify_isometry(self, simplify: bool = True) -> dict[str, sp.Expr]:
+        """Prove symbolically that E, F, G do not depend on h and that M = 0.
+
+        Returns the (zero) simplified differences; raises
+        :class:`~goursat_sym.errors.IsometryError` with the non-zero ones.
+        """
+        from .isometry import verify_isometry
+
+        return verify_isometry(self)
+
+    @cached_property
+    def kernels(self):  # -> kernels.Kernels
+        """The compiled kernel module (generated and loaded on first use)."""
+        from .kernels import Kernels
+
+        return Kernels.for_surface(self)
+
+    @cached_property
+    def structure(self):  # -> profile.ProfileStructure
+        """Breakpoints in u: junctions, folds, tangency points; eps and tau per interval."""
+        from .profile import ProfileStructure
+
+        return ProfileStructure.build(self)
+
+    @cached_property
+    def shape(self):  # -> shape.ShapeEvaluator
+        """Evaluator of theta, z and the points of the deformed surface."""
+        from .shape import ShapeEvaluator
+
+        return ShapeEvaluator(self)
+
+    def tangency_points(self) -> tuple[float, ...]:
+        """u positions in u_range where w = U1 U2' - U2 U1' vanishes (sorted)."""
+        return self.structure.tangency
+
+    # ---------------------------------------------------------- numerics API
+    def theta(self, u: Any, h: Any) -> np.ndarray:
+        """theta^eps(u, h); numpy broadcasting of u and h."""
+        return self.shape.theta(u, h)
+
+    def z(self, v: Any, h: Any) -> np.ndarray:
+        """z(v, h) = V2(v_a) + int_{v_a}^{v} sqrt(V2'^2 - h V1'^2)."""
+        return self.shape.z(v, h)
+
+    def points(self, u: Any, v: Any, h: Any) -> np.ndarray:
+        """Points S(u, v, h), shape broadcast(u, v, h).shape + (3,)."""
+        return self.shape.points(u, v, h)
+
+    def mesh(self, h: float, nu: int = 64, nv: int = 64) -> tuple[np.ndarray, np.ndarray]:
+        """Triangle mesh of the surface at h: vertices (nu*nv, 3), triangles (2(nu-1)(nv-1), 3)."""
+        return self.shape.mesh(h, nu, nv)
+
+    def first_form(self, u: Any, v: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(E, F, G), independent of h."""
+        from .fields import evaluate
+
+        out = evaluate(self, "forms", u, v, 0.0)
+        return out[..., 0], out[..., 1], out[..., 2]
+
+    def second_form(self, u: Any, v: Any, h: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(L, M, N) with n = S_u x S_v / |S_u x S_v|."""
+        from .fields import evaluate
+
+        out = evaluate(self, "forms", u, v, h)
+        return out[..., 3], out[..., 4], out[..., 5]
+
+    def area_element(self, u: Any, v: Any) -> np.ndarray:
+        """sqrt(EG - F^2), independent of h."""
+        from .fields import evaluate
+
+        return evaluate(self, "forms", u, v, 0.0)[..., 6]
+
+    def curvatures(self, u: Any, v: Any, h: Any):  # -> fields.Curvatures
+        """K, H, k1, k2 (k1 = H + sqrt(H^2 - K) >= k2, rounding-negative H^2 - K clamped to 0)."""
+        from .fields import Curvatures, evaluate
+
+        out = evaluate(self, "curvature", u, v, h)
+        return Curvatures(K=out[..., 0], H=out[..., 1], k1=out[..., 2], k2=out[..., 3])
+
+    def normal(self, u: Any, v: Any, h: Any) -> np.ndarray:
+        """Unit normal in Cartesian coordinates, shape (..., 3)."""
+        from .fields import normal
+
+        return normal(self, u, v, h)
+
+    def fold_angle(self, i: int, v: Any, h: Any) -> np.ndarray:
+        """Angle alpha_i(v, h) in [0, pi] between the one-sided normals at fold i."""
+        from .fields import fold_angle
+
+        return fold_angle(self, i, v, h)

@@ -1,0 +1,70 @@
+"""Checks of numeric arguments before any kernel runs (typed errors, never NaN)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import DeformationError, DomainError
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["as_float_array", "check_u", "check_v", "check_h"]
+
+
+def as_float_array(x: Any, what: str) -> np.ndarray:
+    """``x`` as a float64 array; TypeError-like DomainError for non-numbers."""
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise DomainError(f"{what}: expected real numbers (scalar or array), got {type(x).__name__}. Pass floats.") from None
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0]
+        raise DomainError(f"{what}: expected finite numbers, got {bad!r}. Remove NaN and inf values.")
+    return arr
+
+
+def _check_range(x: np.ndarray, rng: tuple[float, float], what: str) -> np.ndarray:
+    a, b = rng
+    tol = 1e-12 * max(1.0, abs(a), abs(b))
+    bad = (x < a - tol) | (x > b + tol)
+    if bad.any():
+        got = x[bad].ravel()[0]
+        raise DomainError(
+            f"{what}: expected values in {what}_range=({a!r}, {b!r}), got {got!r}. "
+            f"Evaluate inside the range or widen {what}_range."
+        )
+    return np.clip(x, a, b)
+
+
+def check_u(surface: GoursatSurface, x: Any) -> np.ndarray:
+    return _check_range(as_float_array(x, "u"), surface.u_range, "u")
+
+
+def check_v(surface: GoursatSurface, x: Any) -> np.ndarray:
+    return _check_range(as_float_array(x, "v"), surface.v_range, "v")
+
+
+def check_h(surface: GoursatSurface, x: Any) -> np.ndarray:
+    """h must be finite and in [0, h_max]."""
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise DeformationError(f"h: expected real numbers, got {type(x).__name__}. Pass floats.") from None
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0]
+        raise DeformationError(f"h: expected a finite deformation, got {bad!r}. Pass 0 <= h <= h_max.")
+    if np.any(arr < 0):
+        bad = arr[arr < 0].ravel()[0]
+        raise DeformationError(f"h: expected h >= 0, got {bad!r}. The Goursat deformation is defined for h >= 0.")
+    hm = surface.h_max
+    if math.isfinite(hm) and np.any(arr > hm):
+        bad = arr[arr > hm].ravel()[0]
+        raise DeformationError(
+            f"h: expected h <= h_max={hm!r} (V2'^2 - h V1'^2 >= 0 on v_range={surface.v_range!r}), got {bad!r}. "
+            "Reduce h or narrow v_range."
+        )
+    return arr

@@ -17,7 +17,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import sympy as sp
@@ -26,7 +26,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from . import derive
 from .atomic import write_atomic
-from .symbols import eps, h, u, v
+from .symbols import eps, u, v
 
 __all__ = [
     "GENERATOR_VERSION",
@@ -163,7 +163,7 @@ def inputs_hash(es: ExpressionSet) -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
     """Every output of every family as an expression in jet symbols."""
     js = derive.jet_symbols()

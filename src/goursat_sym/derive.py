@@ -30,7 +30,7 @@ user's explicit expressions (the isometry check of one surface).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -246,7 +246,7 @@ def z_rate_difference(p: Profile) -> sp.Expr:
 JET_ORDER = {"U1": 3, "U2": 3, "U3": 2, "V1": 2, "V2": 2}
 
 
-@lru_cache(maxsize=None)
+@cache
 def jet_symbols() -> dict[str, tuple[sp.Symbol, ...]]:
     """Symbols U1_0, U1_1, ... standing for U1, U1', ... (real)."""
     return {n: tuple(sp.Symbol(f"{n}_{k}", real=True) for k in range(m + 1)) for n, m in JET_ORDER.items()}
@@ -266,7 +266,7 @@ def to_jets(expr: sp.Expr, p: Profile) -> sp.Expr:
     return expr.xreplace(rep)
 
 
-@lru_cache(maxsize=None)
+@cache
 def jet_geometry(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
     """Kernel-ready expressions in jet symbols, cached.
 

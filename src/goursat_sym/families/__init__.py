@@ -5,3 +5,43 @@ from __future__ import annotations
 from .banana import banana_surface, builtin_expression_sets
 
 __all__ = ["banana_surface", "builtin_expression_sets"]
+
+
+def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  # noqa: ANN001
+    """Write (or, with ``check``, compare) the built-in modules in ``directory``.
+
+    Parameters
+    ----------
+    directory : path, optional
+        Defaults to the repository's ``generated/``.
+    check : bool
+        Only compare: nothing is written.
+
+    Returns
+    -------
+    dict
+        file path -> "ok", "written", "stale" or "missing".
+    """
+    from pathlib import Path
+
+    from ..atomic import write_atomic
+    from ..codegen import module_source
+    from ..kernels import generated_dir
+
+    out: dict[str, str] = {}
+    d = Path(directory) if directory is not None else generated_dir()
+    for es in builtin_expression_sets():
+        path = d / f"{es.name}.py"
+        text = module_source(es)
+        old = path.read_text(encoding="utf-8") if path.exists() else None
+        if old == text:
+            out[str(path)] = "ok"
+        elif check:
+            out[str(path)] = "missing" if old is None else "stale"
+        else:
+            write_atomic(path, text)
+            out[str(path)] = "written"
+    return out
+
+
+__all__ += ["generate_builtins"]

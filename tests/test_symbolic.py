@@ -89,3 +89,18 @@ def test_user_surface_broken_rule_shows_difference(fold_u3: gs.GoursatSurface) -
         verify_isometry(fold_u3, rule=_no_h_in_theta)
     msg = str(info.value)
     assert "piece 0" in msg and "E(h) - E(0) =" in msg and "h" in msg.split("=", 1)[1]
+
+
+def test_fold_cosine_matches_one_sided_normals(fold_u3: gs.GoursatSurface) -> None:
+    """The symbolic n+ . n- at the fold equals cos of the kernels' fold angle."""
+    import numpy as np
+
+    piece = fold_u3.pieces[0]
+    p = derive.Profile(piece.U1, piece.U2, piece.U3, fold_u3.V1, fold_u3.V2)
+    c = sp.lambdify((u, v, h), derive.fold_cosine(p), "numpy")
+    uf = fold_u3.folds[0]
+    for vv in (-0.7, 0.0, 0.4):
+        for hh in (0.0, 0.3, 0.9 * fold_u3.h_max):
+            alpha = float(fold_u3.fold_angle(0, vv, hh))
+            assert abs(np.cos(alpha) - c(uf, vv, hh)) < 1e-13
+            assert 0.0 < alpha < np.pi

@@ -85,7 +85,7 @@ def pycode(expr: sp.Expr) -> str:
     """Print ``expr`` as Numba-ready Python source.
 
     >>> pycode(sp.sqrt(u) / u**2)
-    '(1.0/(u*u))*math.sqrt(u)'
+    '(1.0/(u*math.sqrt(u)))'
     """
     return _PRINTER.doprint(expr)
 

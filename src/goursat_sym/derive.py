@@ -312,3 +312,18 @@ def jet_geometry(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
         "ft": g.f * g.theta_u,
     }
     return {k: to_jets(e, p) for k, e in out.items()}
+
+
+def fold_cosine(p: Profile, hh: sp.Expr = h) -> sp.Expr:
+    """cos alpha at a fold inside one piece: n(eps = +1) . n(eps = -1), symbolically.
+
+    Both one-sided surfaces share S_v and |S_u x S_v| (= W); only the sign
+    of theta_u differs, so cos alpha = (S_u+ x S_v) . (S_u- x S_v) / W^2.
+    (The paper's eq. 1.4.3 prints N+ with -f theta_u e_theta; ERRATA 8.)
+    """
+    gp = derive_geometry(p, deformed_inputs(p, hh, sp.Integer(1)))
+    gm = derive_geometry(p, deformed_inputs(p, hh, sp.Integer(-1)))
+    return _dot(gp.cross, gm.cross) / gp.W2
+
+
+__all__ += ["fold_cosine"]

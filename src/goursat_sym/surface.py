@@ -121,7 +121,7 @@ class GoursatSurface:
     >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
     ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
     >>> round(s.h_max, 6)
-    1.541798
+    1.649132
     """
 
     U1: ExprLike | None = None

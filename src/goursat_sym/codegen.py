@@ -121,6 +121,8 @@ FAMILIES: dict[str, Family] = {
         Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
         Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv"),
         Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
+        Family("bending", ("u", "v", "h", "eps"), ("dH2W", "ds2W", "trA2W", "trAsqW"), "uv"),
+        Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
     )
 }
 
@@ -199,7 +201,51 @@ def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
             out.update({k: gg[k] for k in ("f", "f_u", "ft_abs")})
         for k, e in gg.items():
             out[k + suffix] = e
+    out.update(_energy_expressions(derive.jet_geometry(u3_zero, "deformed")))
     return {k: _drop_even_sign_powers(e) for k, e in out.items()}
+
+
+def _energy_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
+    """Bending densities and normal differences, all through cancellation-free deltas.
+
+    K is h-invariant, E, F, G, W are h-free, so with Delta L = L(h) - L(0),
+    Delta N = N(h) - N(0) (rewritten by :func:`goursat_sym.difference.delta`):
+
+        Delta H = (Delta L G + Delta N E) / (2 W^2)          (M = 0)
+        Delta s = Delta H (H + H0) / (s + s0),   s = sqrt(H^2 - K)
+
+    (from s^2 - s0^2 = H^2 - H0^2).  The paper's density
+    (Dk1)^2 + 2 nu Dk1 Dk2 + (Dk2)^2 = 2(1+nu) DH^2 + 2(1-nu) Ds^2, so the
+    kernel returns DH^2 W and Ds^2 W; the Koiter density
+    (1-nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2 needs tr(A^2) W and (tr A)^2 W
+    with A = g^-1 diag(DL, DN).
+    """
+    from .difference import delta_triple
+
+    E, F, G, W = g["E"], g["F"], g["G"], g["W"]
+    _, L0, dL = delta_triple(g["L"])
+    _, N0, dN = delta_triple(g["N"])
+    W2 = W**2
+    dH = (dL * G + dN * E) / (2 * W2)
+    H0 = (L0 * G + N0 * E) / (2 * W2)
+    K = L0 * N0 / W2
+    H = H0 + dH
+    s0 = sp.sqrt(sp.Max(H0**2 - K, 0))
+    s1 = sp.sqrt(sp.Max(H**2 - K, 0))
+    ds = sp.Piecewise((sp.Integer(0), sp.Eq(s1 + s0, 0)), (dH * (H + H0) / (s1 + s0), True))
+    a11, a12 = G * dL / W2, -F * dN / W2
+    a21, a22 = -F * dL / W2, E * dN / W2
+    out = {
+        "dH2W": dH**2 * W,
+        "ds2W": ds**2 * W,
+        "trA2W": (a11**2 + 2 * a12 * a21 + a22**2) * W,
+        "trAsqW": (a11 + a22) ** 2 * W,
+    }
+    for c in ("r", "t", "z"):
+        _, n0, dn = delta_triple(g[f"n_{c}"])
+        out[f"n0_{c}"] = n0
+        out[f"dn_{c}"] = dn
+    return out
 
 
 def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:

@@ -44,8 +44,10 @@ def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
 
     Each piece is scanned on 1025 points; a zero at a piece end is taken when
     |w| there is below 1e-12 |U||U'| or when w changes sign across a junction.
-    Double zeros that do not change sign are not breakpoints (theta is smooth
-    there) and are not reported.
+    Such a zero may be double (the banana's u_jun,1: w touches 0 from above on
+    both sides): a fold there still has rest angle 0, because the mirror
+    plane is tangent to the surface.  Interior double zeros (w touching 0
+    inside a piece without crossing) are not detected.
     """
     zeros: list[float] = []
     prev_end: tuple[float, float] | None = None

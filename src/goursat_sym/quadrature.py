@@ -81,6 +81,7 @@ def cumulative(
     rtol: float = 1e-14,
     n: int = N_NODES,
     what: str = "integrand",
+    scale_floor: float = 0.0,
 ) -> PiecewiseChebyshev:
     """Adaptive cumulative integral of ``func`` over the sorted ``segments`` breakpoints.
 
@@ -95,6 +96,10 @@ def cumulative(
         Tail tolerance relative to max |func|.
     n : int
         Chebyshev points per panel.
+    scale_floor : float
+        Lower bound of the magnitude ``rtol`` refers to (default 0: max |func|
+        seen).  Give it when ``func`` is a small correction whose rounding
+        floor does not shrink with it (theta's D at small h near a zero of w).
 
     Returns
     -------
@@ -112,7 +117,7 @@ def cumulative(
     active = np.stack([br[:-1], br[1:]], axis=1)
     done_ab: list[np.ndarray] = []
     done_c: list[np.ndarray] = []
-    scale = 0.0
+    scale = float(scale_floor)
     length = float(br[-1] - br[0])
     min_width = 1e-15 * max(length, np.max(np.abs(br)))
     total = 0

@@ -71,7 +71,15 @@ class ShapeEvaluator:
             D = self._kernel("theta", x, np.full(x.shape, h), pid=pid)[:, 0]
             return st.eps_at(x) * D
 
-        return self._theta.get_or(h, lambda: cumulative(integrand, st.breaks, rtol=RTOL, what="theta_u(u, h)"))
+        def make() -> PiecewiseChebyshev:
+            # rtol refers to max |U'|/|U| >= |theta_u(h)| (every h), not only to max |D| ~ sqrt(h):
+            # near a zero of w the rounding of w = U1 U2' - U2 U1' puts a floor ~ 1e-16 under D.
+            K = st.knots
+            pr = self._kernel("profile", K, pid=piece_index(self.s, K))
+            bound = float(np.max(np.sqrt(pr[:, 6] / pr[:, 5])))
+            return cumulative(integrand, st.breaks, rtol=RTOL, what="theta_u(u, h)", scale_floor=bound)
+
+        return self._theta.get_or(h, make)
 
     def _theta_raw(self, uu: np.ndarray, h: float) -> np.ndarray:
         st = self.s.structure

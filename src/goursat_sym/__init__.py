@@ -12,6 +12,7 @@ from __future__ import annotations
 from . import errors
 from .fields import Curvatures
 from .isometry import verify_goursat_theorem, verify_isometry
+from .energy import AccuracyWarning, EnergyError
 from .surface import GoursatSurface, Piece
 from .symbols import eps, h, u, v
 
@@ -19,6 +20,8 @@ __all__ = [
     "GoursatSurface",
     "Piece",
     "Curvatures",
+    "AccuracyWarning",
+    "EnergyError",
     "verify_goursat_theorem",
     "verify_isometry",
     "errors",

@@ -162,3 +162,92 @@ def cumulative(
     offset[1:] = np.cumsum(panel_tot[:-1], axis=0)
     breaks = np.append(ab[:, 0], ab[-1, 1])
     return PiecewiseChebyshev(breaks=breaks, coef=ci, offset=offset)
+
+
+# --------------------------------------------------------------------------
+# Gauss-Legendre panels (energies)
+# --------------------------------------------------------------------------
+
+
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights on [-1, 1] from ``scipy.special.roots_legendre`` (cached)."""
+    if n not in _GL:
+        from scipy.special import roots_legendre
+
+        x, w = roots_legendre(n)
+        _GL[n] = (np.asarray(x), np.asarray(w))
+    return _GL[n]
+
+
+_GL: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def panel_nodes(breaks: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on every panel of ``breaks``: shapes (P, n)."""
+    x, w = gauss_legendre(n)
+    a, b = breaks[:-1, None], breaks[1:, None]
+    hw = 0.5 * (b - a)
+    return 0.5 * (a + b) + hw * x[None, :], hw * w[None, :]
+
+
+def legendre_tail_matrix(n: int) -> np.ndarray:
+    """Matrix T (2, n): T @ values gives the last two Legendre coefficients of the interpolant at GL nodes."""
+    from numpy.polynomial import legendre as Lg
+
+    x, w = gauss_legendre(n)
+    V = Lg.legvander(x, n - 1)  # (n, n): P_k(x_j)
+    k = np.arange(n)
+    coef = ((2 * k + 1) / 2)[:, None] * (V.T * w[None, :])  # c_k = (2k+1)/2 sum_j w_j P_k(x_j) f_j
+    return coef[-2:]
+
+
+def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | None,
+                  ratio: float = 0.3, n_base: int = 2) -> np.ndarray:
+    """Breakpoints of [a, b]: ``n_base`` equal panels, then geometric grading toward an end.
+
+    ``toward_a`` (``toward_b``) is the smallest panel width wanted at that end
+    (None: no grading); the panels shrink by ``ratio`` from the base width.
+    """
+    L = b - a
+    pts = list(np.linspace(a, b, n_base + 1))
+    for end, target, sign in ((a, toward_a, 1.0), (b, toward_b, -1.0)):
+        if target is None or target >= L / n_base:
+            continue
+        d = L / n_base * ratio
+        while d > target:
+            pts.append(end + sign * d)
+            d *= ratio
+        pts.append(end + sign * max(target, 1e-15 * max(1.0, abs(end))))
+    return np.unique(np.clip(pts, a, b))
+
+
+def gauss_kronrod(n: int = 15) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kronrod nodes x (n,), Kronrod weights wk (n,), embedded Gauss weights wg (n,; 0 off the Gauss nodes).
+
+    From SciPy's ``scipy.integrate._rules.GaussKronrodQuadrature`` (the rule
+    behind ``scipy.integrate.cubature``; not re-derived here).
+    """
+    if n not in _GK:
+        from scipy.integrate._rules import GaussKronrodQuadrature
+
+        r = GaussKronrodQuadrature(n)
+        x, wk = (np.asarray(a, dtype=float).ravel() for a in r.nodes_and_weights)
+        xg, wgl = (np.asarray(a, dtype=float).ravel() for a in r.lower_nodes_and_weights)
+        order = np.argsort(x)
+        x, wk = x[order], wk[order]
+        wg = np.zeros_like(x)
+        for xi, wi in zip(xg, wgl):
+            wg[int(np.argmin(np.abs(x - xi)))] = wi
+        _GK[n] = (x, wk, wg)
+    return _GK[n]
+
+
+_GK: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def kronrod_panels(breaks: np.ndarray, n: int = 15) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kronrod nodes (P, n) and Kronrod / Gauss weights (P, n) on every panel of ``breaks``."""
+    x, wk, wg = gauss_kronrod(n)
+    a, b = breaks[:-1, None], breaks[1:, None]
+    hw = 0.5 * (b - a)
+    return 0.5 * (a + b) + hw * x[None, :], hw * wk[None, :], hw * wg[None, :]

@@ -484,3 +484,25 @@ class GoursatSurface:
         from .fields import fold_angle
 
         return fold_angle(self, i, v, h)
+
+    # -------------------------------------------------------------- energies
+    def bending_energy(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
+                       model: str = "paper", return_error: bool = False):  # noqa: ANN201
+        """Bending energy, see :func:`goursat_sym.energy.bending_energy`."""
+        from .energy import bending_energy
+
+        return bending_energy(self, h, nu=nu, B=B, rtol=rtol, model=model, return_error=return_error)
+
+    def fold_energy(self, h: Any, sigma: float = 2 / 3**0.5, B: float = 1.0, rtol: float = 1e-8,
+                    per_fold: bool = False, return_error: bool = False):  # noqa: ANN201
+        """Fold energy, see :func:`goursat_sym.energy.fold_energy`."""
+        from .energy import fold_energy
+
+        return fold_energy(self, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold, return_error=return_error)
+
+    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = 2 / 3**0.5, B: float = 1.0,
+                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False):  # noqa: ANN201
+        """Bending plus fold energies, see :func:`goursat_sym.energy.total_energy`."""
+        from .energy import total_energy
+
+        return total_energy(self, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model, return_error=return_error)

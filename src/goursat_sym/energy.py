@@ -1,0 +1,375 @@
+"""Bending, fold and total energies with an accuracy knob (``rtol``).
+
+Bending (paper eq. 1.3.10, ``model="paper"``)::
+
+    E_b = int int B ((Dk1)^2 + 2 nu Dk1 Dk2 + (Dk2)^2) sqrt(EG - F^2) du dv
+        = int int B (2 (1 + nu) DH^2 + 2 (1 - nu) Ds^2) W du dv,
+
+Dk_i = k_i(h) - k_i(0), s = sqrt(H^2 - K); or ``model="koiter"``:
+B [(1 - nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2] W with DII = II(h) - II(0).
+The kernels compute DL, DN in cancellation-free form
+(:mod:`goursat_sym.difference`), and DH, Ds from them (K is h-invariant), so
+E_b/h^2 stays accurate down to h ~ 1e-12.  Rest-state values are formed
+inside the same kernel pass (never in a separate subtraction).
+
+Fold i (eq. 1.4.1)::
+
+    E_fo,i = int B sigma/2 (cos(alpha/2) - cos(alpha_0/2))^2 sqrt(G(u_fo,i, v)) dv
+
+with cos(alpha/2) = |n- + n+| / 2 (accurate near alpha = pi) and the
+difference written as (Dm . (m + m0)) / (2 (|m| + |m0|)), m = n- + n+,
+Dm from the cancellation-free normal differences.
+
+Quadrature: tensor Gauss-Kronrod (7, 15) panels (SciPy's rule),
+u panels broken at junctions, folds and zeros of w and graded geometrically
+toward each zero of w down to the layer width (~ sqrt(h)), v panels graded
+toward the ends as h -> h_max.  Per cell the Kronrod-Gauss differences in u and in v
+estimate the error; the panels with the largest ones are split until the
+summed estimate is below rtol |Q|.  Why not ``scipy.integrate.cubature``: it bisects regions in both
+directions and needs ~10^4 subdivisions for the sqrt(h) line layer at
+h = 1e-4 (measured 18 s against milliseconds here); it serves as a reference
+in the tests instead.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import DeformationError, GoursatError, NonFiniteError
+from .profile import piece_index
+from .quadrature import graded_breaks, kronrod_panels
+from .validate import check_h
+
+if TYPE_CHECKING:
+    from .surface import GoursatSurface
+
+__all__ = ["EnergyError", "AccuracyWarning", "bending_energy", "fold_energy", "total_energy", "Integral"]
+
+MAX_ITER = 40
+MAX_NODES = 4_000_000
+
+
+class EnergyError(GoursatError, ValueError):
+    """A material or accuracy argument is out of range."""
+
+
+class AccuracyWarning(RuntimeWarning):
+    """The requested rtol was not reached; the returned error estimate says by how much."""
+
+
+@dataclass(frozen=True)
+class Integral:
+    """An integral value, its error estimate and the number of integrand evaluations."""
+
+    value: float
+    error: float
+    nodes: int
+
+
+# ------------------------------------------------------------------ checks
+def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None) -> None:
+    for name, x in (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not None else ()):
+        if not isinstance(x, (int, float, np.floating, np.integer)) or not math.isfinite(float(x)):
+            raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
+    if not -1.0 < nu <= 0.5:
+        raise EnergyError(f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3.")
+    if not B > 0:
+        raise EnergyError(f"B: expected a bending modulus > 0, got {B!r}. Pass e.g. B=1.0.")
+    if sigma is not None and not sigma > 0:
+        raise EnergyError(f"sigma: expected a fold constant > 0, got {sigma!r}. Pass e.g. sigma=2/sqrt(3).")
+    if not 1e-14 <= rtol <= 1e-1:
+        raise EnergyError(f"rtol: expected 1e-14 <= rtol <= 1e-1, got {rtol!r}. Pass e.g. rtol=1e-8.")
+
+
+# ---------------------------------------------------------------- panels
+def _profile(s: GoursatSurface, x: np.ndarray) -> np.ndarray:
+    return s.kernels("profile", s.param_values, x, pid=piece_index(s, x))
+
+
+def u_breaks(s: GoursatSurface, h: float) -> np.ndarray:
+    """u panels: breakpoints, then grading toward each zero of w down to its layer width."""
+    st = s.structure
+    br = st.breaks
+    L = s.u_range[1] - s.u_range[0]
+    widths: dict[float, float] = {}
+    ks = L * 2.0 ** -np.arange(1, 55)
+    for z in st.tangency:
+        pr = _profile(s, np.array([z]))
+        thr = math.sqrt(h * pr[0, 6])
+        best = None
+        for sign in (1.0, -1.0):
+            x = z + sign * ks
+            inside = (x > s.u_range[0]) & (x < s.u_range[1])
+            if not inside.any():
+                continue
+            w = np.abs(_profile(s, x[inside])[:, 4])
+            small = np.nonzero(w < thr)[0]
+            d = ks[inside][small[0]] if small.size else ks[inside][0]
+            best = d if best is None else min(best, d)
+        widths[float(z)] = 0.5 * (best if best is not None else L)
+    out = []
+    for a, b in zip(br[:-1], br[1:]):
+        ta = widths.get(float(a)) if h > 0 else None
+        tb = widths.get(float(b)) if h > 0 else None
+        out.append(graded_breaks(a, b, ta, tb))
+    return np.unique(np.concatenate(out))
+
+
+def v_breaks(s: GoursatSurface, h: float) -> np.ndarray:
+    """v panels: graded toward an end where V2'^2 - h V1'^2 is small (h near h_max)."""
+    a, b = s.v_range
+    L = b - a
+    d = 1e-3 * L
+    x = np.array([a, a + d, b - d, b])
+    m = s.kernels("meridian", s.param_values, x, np.zeros(4))
+    z2 = m[:, 3] ** 2 - h * m[:, 2] ** 2
+    targets = []
+    for e, i in ((0, 1), (3, 2)):
+        slope = abs(z2[i] - z2[e]) / d
+        width = z2[e] / slope if slope > 0 else math.inf
+        targets.append(0.5 * width if width < L / 4 else None)
+    return graded_breaks(a, b, targets[0], targets[1], n_base=2)
+
+
+# ------------------------------------------------------------- bending
+def _bending_grid(s: GoursatSurface, h: float, ub: np.ndarray, vb: np.ndarray, model: str, nu: float):
+    """Density on the Kronrod tensor grid of panels ub x vb: values (Pu, n, Pv, n) and weights."""
+    un, uk, ug = kronrod_panels(ub)
+    vn, vk, vg = kronrod_panels(vb)
+    uf, vf = un.ravel(), vn.ravel()
+    nu_, nv_ = uf.size, vf.size
+    if nu_ * nv_ > MAX_NODES:
+        raise NonFiniteError(
+            f"bending energy at h={h!r}: expected convergence within {MAX_NODES} nodes, got more. "
+            "Loosen rtol or keep h away from h_max."
+        )
+    pid = piece_index(s, uf)
+    eps = s.structure.eps_at(uf)
+    U = np.repeat(uf, nv_)
+    V = np.tile(vf, nu_)
+    out = s.kernels("bending", s.param_values, U, V, np.full(U.size, h), np.repeat(eps, nv_), pid=np.repeat(pid, nv_))
+    if model == "paper":
+        dens = 2 * (1 + nu) * out[:, 0] + 2 * (1 - nu) * out[:, 1]
+    else:
+        dens = (1 - nu) * out[:, 2] + nu * out[:, 3]
+    bad = ~np.isfinite(dens)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise NonFiniteError(
+            f"bending density: expected finite values, got {dens[i]!r} at (u, v, h)=({U[i]!r}, {V[i]!r}, {h!r}). "
+            "Keep h below h_max and the domain away from degenerate points."
+        )
+    return dens.reshape(un.shape[0], un.shape[1], vn.shape[0], vn.shape[1]), (uk, ug), (vk, vg)
+
+
+def _refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
+    return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
+
+
+def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
+    """Adaptive tensor Gauss-Kronrod (7, 15) on graded panels.
+
+    Per cell, |K x K - G x K| and |K x K - K x G| are the error estimates in u
+    and in v (QUADPACK's estimate, unscaled: conservative for the Kronrod
+    value, which is returned).  The u (v) panels whose summed u (v) error is
+    within a factor 4 of the largest are split, until the total estimate is
+    below rtol |Q|.  Two rejected alternatives, measured on the banana: a
+    same-panel two-order estimate |Q_12 - Q_8| (40x optimistic at h = 0.1:
+    umbilic kinks make both orders agree while wrong) and Legendre-tail
+    indicators (they rank smooth panels first and miss the width-h sub-layer
+    of Ds at the tangency lines, 1e-8 relative at h = 1e-8).
+    """
+    ub, vb = u_breaks(s, h), v_breaks(s, h)
+    nodes = 0
+    err = math.inf
+    Q = 0.0
+    for _ in range(MAX_ITER):
+        F, (uk, ug), (vk, vg) = _bending_grid(s, h, ub, vb, model, nu)
+        nodes += F.size
+        QKK = np.einsum("pa,pavb,vb->pv", uk, F, vk)
+        eu = np.abs(QKK - np.einsum("pa,pavb,vb->pv", ug, F, vk))
+        ev = np.abs(QKK - np.einsum("pa,pavb,vb->pv", uk, F, vg))
+        Q = float(QKK.sum())
+        err = float(eu.sum() + ev.sum())
+        if err <= rtol * abs(Q) or Q == 0.0:
+            break
+        ind_u, ind_v = eu.sum(axis=1), ev.sum(axis=0)
+        thr = 0.25 * max(ind_u.max(), ind_v.max())
+        ub, vb = _refine(ub, ind_u >= thr), _refine(vb, ind_v >= thr)
+    else:
+        warnings.warn(
+            f"bending energy at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
+            AccuracyWarning,
+            stacklevel=3,
+        )
+    return Integral(Q, err, nodes)
+
+
+def _as_h(s: GoursatSurface, h: Any) -> np.ndarray:
+    try:
+        return check_h(s, h)
+    except DeformationError:
+        raise
+
+
+def bending_energy(
+    s: GoursatSurface,
+    h: Any,
+    nu: float = 0.3,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+    return_error: bool = False,
+):
+    """Bending energy E_b(h) of the surface over u_range x v_range.
+
+    Parameters
+    ----------
+    s : GoursatSurface
+    h : float or array_like
+        Deformation(s), 0 <= h <= h_max.
+    nu : float
+        Poisson's ratio in (-1, 0.5].
+    B : float
+        Bending modulus > 0.
+    rtol : float
+        Relative accuracy, 1e-14 <= rtol <= 1e-1.
+    model : {"paper", "koiter"}
+        Density in principal curvatures (eq. 1.3.10) or the Koiter form.
+    return_error : bool
+        Also return the error estimate(s).
+
+    Returns
+    -------
+    float or ndarray (shape of h), and the error estimate(s) if asked.
+
+    Examples
+    --------
+    >>> import goursat_sym as gs
+    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 2), v_range=(-1, 1))
+    >>> float(s.bending_energy(0.0))
+    0.0
+    """
+    _check_material(nu, B, rtol)
+    if model not in ("paper", "koiter"):
+        raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
+    hh = _as_h(s, h)
+    vals = np.zeros(hh.shape)
+    errs = np.zeros(hh.shape)
+    for idx, hv in np.ndenumerate(hh):
+        if hv == 0.0:
+            continue
+        r = _bending_once(s, float(hv), rtol, model, nu)
+        vals[idx], errs[idx] = B * r.value, B * r.error
+    return _shape_out(vals, errs, np.ndim(h), return_error)
+
+
+def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
+    if ndim == 0:
+        v, e = float(vals), float(errs)
+        return (v, e) if return_error else v
+    return (vals, errs) if return_error else vals
+
+
+# ----------------------------------------------------------------- folds
+def _fold_integrand(s: GoursatSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+    """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
+    from .fields import _raw
+
+    uf = s.folds[i]
+    uu = np.full(v.shape, uf)
+    hh = np.full(v.shape, h)
+    left = _raw(s, "normal_delta", uu, v, hh, side=-1)
+    right = _raw(s, "normal_delta", uu, v, hh)
+    m0 = left[:, :3] + right[:, :3]
+    dm = left[:, 3:] + right[:, 3:]
+    m = m0 + dm
+    nm, nm0 = np.linalg.norm(m, axis=1), np.linalg.norm(m0, axis=1)
+    den = nm + nm0
+    dc = np.where(den > 0, np.einsum("ij,ij->i", dm, m + m0) / np.where(den > 0, 2 * den, 1.0), 0.0)
+    G = _raw(s, "forms", uu, v, np.zeros_like(v))[:, 2]
+    return dc**2 * np.sqrt(G)
+
+
+def _fold_once(s: GoursatSurface, i: int, h: float, rtol: float) -> Integral:
+    """Adaptive Gauss-Kronrod (7, 15) in v, the same scheme as the bending energy."""
+    vb = v_breaks(s, h)
+    nodes = 0
+    Q, err = 0.0, math.inf
+    for _ in range(MAX_ITER):
+        vn, vk, vg = kronrod_panels(vb)
+        f = _fold_integrand(s, i, vn.ravel(), h).reshape(vn.shape)
+        nodes += f.size
+        qk = np.sum(vk * f, axis=1)
+        e = np.abs(qk - np.sum(vg * f, axis=1))
+        Q, err = float(qk.sum()), float(e.sum())
+        if err <= rtol * abs(Q) or Q == 0.0:
+            break
+        vb = _refine(vb, e >= 0.25 * e.max())
+    else:
+        warnings.warn(f"fold energy at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning,
+                      stacklevel=3)
+    return Integral(Q, err, nodes)
+
+
+def fold_energy(
+    s: GoursatSurface,
+    h: Any,
+    sigma: float = 2 / math.sqrt(3),
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    per_fold: bool = False,
+    return_error: bool = False,
+):
+    """Fold energy sum_i E_fo,i(h) (eq. 1.4.1), or per fold with ``per_fold=True``.
+
+    Returns a float (array for array h; last axis over folds if ``per_fold``).
+
+    Examples
+    --------
+    >>> import goursat_sym as gs
+    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    >>> float(s.fold_energy(0.0))
+    0.0
+    """
+    _check_material(0.3, B, rtol, sigma)
+    hh = _as_h(s, h)
+    nf = len(s.folds)
+    vals = np.zeros(hh.shape + (nf,))
+    errs = np.zeros(hh.shape + (nf,))
+    for idx, hv in np.ndenumerate(hh):
+        if hv == 0.0:
+            continue
+        for i in range(nf):
+            r = _fold_once(s, i, float(hv), rtol)
+            vals[idx + (i,)] = 0.5 * B * sigma * r.value
+            errs[idx + (i,)] = 0.5 * B * sigma * r.error
+    if not per_fold:
+        vals, errs = vals.sum(axis=-1), errs.sum(axis=-1)
+        return _shape_out(vals, errs, np.ndim(h), return_error)
+    if np.ndim(h) == 0:
+        return (vals[()], errs[()]) if return_error else vals[()]
+    return (vals, errs) if return_error else vals
+
+
+def total_energy(
+    s: GoursatSurface,
+    h: Any,
+    nu: float = 0.3,
+    sigma: float = 2 / math.sqrt(3),
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+    return_error: bool = False,
+):
+    """Bending plus the sum of fold energies."""
+    b, eb = bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
+    f, ef = fold_energy(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
+    return (b + f, eb + ef) if return_error else b + f

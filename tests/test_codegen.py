@@ -70,7 +70,7 @@ def test_header_hash_versions_and_op_counts() -> None:
     assert f"# inputs-sha256: {codegen.inputs_hash(es)}" in text
     assert f"sympy {sp.__version__}" in text and "numba " in text
     ops = [int(x) for x in re.findall(r"# ops: (\d+)", text)]
-    n_kernels = len(re.findall(r"^def _\w+_\d+\(", text, re.M))
+    n_kernels = len(re.findall(r"^def _\w+\(", text, re.M))
     assert len(ops) == n_kernels > 10 and min(ops) > 0
     assert kernels.module_status(ROOT / "generated" / "banana.py", es) == "ok"
 

@@ -10,9 +10,9 @@
 from __future__ import annotations
 
 from . import errors
+from .energy import AccuracyWarning, EnergyError
 from .fields import Curvatures
 from .isometry import verify_goursat_theorem, verify_isometry
-from .energy import AccuracyWarning, EnergyError
 from .surface import GoursatSurface, Piece
 from .symbols import eps, h, u, v
 

@@ -1,5 +1,10 @@
 """SymPy expressions -> deterministic Numba source (``sympy.cse`` + a printer).
 
+A family may set ``parallel=True`` (a ``numba.prange`` driver); none does:
+measured on this 2-core machine with the OpenMP layer, a parallel driver
+cost ~6 ms of fixed overhead per call (400 ns/node at 2e4 nodes against
+130 ns/node serial), and the energy integrator makes many small calls.
+
 One generated module serves one *expression set* (the pieces' U1, U2, U3 and
 V1, V2 with their parameter symbols); parameter values, ranges and folds are
 runtime arguments, so one module serves a whole family.  The module has, for
@@ -107,6 +112,7 @@ class Family:
     args: tuple[str, ...]
     outputs: tuple[str, ...]
     axis: str
+    parallel: bool = False
 
 
 FAMILIES: dict[str, Family] = {
@@ -125,6 +131,9 @@ FAMILIES: dict[str, Family] = {
         Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
     )
 }
+
+#: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
+GRID_FAMILIES: tuple[str, ...] = ("bending",)
 
 #: The families a full model needs (shape, forms, curvature, fold normals).
 ALL_FAMILIES: tuple[str, ...] = tuple(FAMILIES)
@@ -365,11 +374,141 @@ def _driver(fam: Family, npieces: int) -> str:
             body.append(f"            r = {call}")
         body.append("        else:")
         body.append(f"            r = ({', '.join(['math.nan'] * n_out)},)")
-    lines = [_DECOR, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in range({fam.args[0]}.shape[0]):"]
+    decor = _DECOR[:-1] + ", parallel=True)" if fam.parallel else _DECOR
+    loop = "numba.prange" if fam.parallel else "range"
+    lines = [decor, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in {loop}({fam.args[0]}.shape[0]):"]
     lines += body
     for j in range(n_out):
         lines.append(f"        out[i, {j}] = r[{j}]")
     return "\n".join(lines) + "\n"
+
+
+def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol], v_atoms: set[sp.Symbol]):
+    """Split CSE replacements into u-only, v-only (incl. constant) and mixed, keeping order."""
+    dep: dict[sp.Symbol, tuple[bool, bool]] = {}
+
+    def deps(e: sp.Expr) -> tuple[bool, bool]:
+        du = dv = False
+        for x in e.free_symbols:
+            if x in u_atoms:
+                du = True
+            elif x in v_atoms:
+                dv = True
+            elif x in dep:
+                a, b = dep[x]
+                du, dv = du or a, dv or b
+        return du, dv
+
+    uo, vo, mx = [], [], []
+    for sym, e in pairs:
+        dep[sym] = deps(e)
+        du, dv = dep[sym]
+        (mx if du and dv else uo if du else vo).append((sym, e))
+    return uo, vo, mx, deps
+
+
+def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
+    """A tensor-grid driver ``<fname>_grid``: u-only work once per u node, v-only once per v node.
+
+    The jet-level CSE of the family is split into replacements that depend
+    on the U jets (and eps) only, on the V jets only, or on both; the grid
+    driver evaluates the first kind nu times, the second nv times and only
+    the mixed kind nu nv times.
+    """
+    fam = FAMILIES[fname]
+    js = derive.jet_symbols()
+    U_jets = {x for n in ("U1", "U2", "U3") for x in js[n]}
+    V_jets = {x for n in ("V1", "V2") for x in js[n]}
+    u_atoms = U_jets | {eps}
+    bodies: list[str] = []
+    variants = sorted({bool(sp.sympify(p[2]) == 0) for p in es.pieces}, reverse=True)
+    vjets = _jet_definitions(es.pieces[0], es.V1, es.V2)
+    ops_out: list[int] = []
+    for z in variants:
+        tag = "z" if z else "g"
+        outputs = family_expressions(fname, z)
+        pairs, red = sp.cse(outputs, symbols=sp.numbered_symbols("_x"), order="canonical")
+        uo, vo, mx, deps = _classify(pairs, u_atoms, V_jets)
+        mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
+        u_export = sorted((x for x in mixed_syms if x in U_jets or x in {q for q, _ in uo} or x == eps),
+                          key=lambda q: q.name)
+        v_export = sorted((x for x in mixed_syms if x in V_jets or x in {q for q, _ in vo}), key=lambda q: q.name)
+        # v part (shared by all pieces of this variant)
+        need_v = sorted({x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
+                        key=lambda q: q.name)
+        jp, jr = sp.cse([_rename_params(vjets[x], es.params) for x in need_v], symbols=sp.numbered_symbols("_k"),
+                        order="canonical")
+        lines = [_DECOR, f"def _{fname}_vpart_{tag}(v, h, params):", f"    # ops: {_ops(jp, jr) + _ops(vo, [])}"]
+        lines += _param_lines([*jr, *(e for _, e in jp)], es.params)
+        lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need_v, jr)]
+        lines += [f"    {a} = {pycode(e)}" for a, e in vo]
+        lines.append(f"    return ({', '.join(map(str, v_export))},)" if v_export else "    return (0.0,)")
+        bodies.append("\n".join(lines) + "\n")
+        # mixed part
+        lines = [_DECOR, f"def _{fname}_mixed_{tag}(a, b, h):", f"    # ops: {_ops(mx, red)}"]
+        lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
+        lines += [f"    {x} = b[{i}]" for i, x in enumerate(v_export)]
+        lines += [f"    {a} = {pycode(e)}" for a, e in mx]
+        lines.append(f"    return ({', '.join(pycode(e) for e in red)},)")
+        bodies.append("\n".join(lines) + "\n")
+        ops_out.append(_ops(mx, red))
+        # u part per piece of this variant
+        for k, piece in enumerate(es.pieces):
+            if bool(sp.sympify(piece[2]) == 0) != z:
+                continue
+            ujets = _jet_definitions(piece, es.V1, es.V2)
+            need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
+                            key=lambda q: q.name)
+            jp, jr = sp.cse([_rename_params(ujets[x], es.params) for x in need_u], symbols=sp.numbered_symbols("_j"),
+                            order="canonical")
+            lines = [_DECOR, f"def _{fname}_upart_{k}(u, h, eps, params):", f"    # ops: {_ops(jp, jr) + _ops(uo, [])}"]
+            lines += _param_lines([*jr, *(e for _, e in jp)], es.params)
+            lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need_u, jr)]
+            lines += [f"    {a} = {pycode(e)}" for a, e in uo]
+            lines.append(f"    return ({', '.join(map(str, u_export))},)" if u_export else "    return (0.0,)")
+            bodies.append("\n".join(lines) + "\n")
+    # driver
+    n_out = len(fam.outputs)
+    lines = [
+        _DECOR,
+        f"def {fname}_grid(pid, u, v, h, eps, params, out):",
+        f'    """Outputs {", ".join(fam.outputs)} on the grid u x v: row i * len(v) + j."""',
+        "    nv = v.shape[0]",
+    ]
+    for z in variants:
+        tag = "z" if z else "g"
+        lines += [
+            f"    r0 = _{fname}_vpart_{tag}(v[0], h, params)",
+            f"    B{tag} = np.empty((nv, len(r0)))",
+            "    for j in range(nv):",
+            f"        r = _{fname}_vpart_{tag}(v[j], h, params)",
+            "        for q in range(len(r)):",
+            f"            B{tag}[j, q] = r[q]",
+        ]
+    lines.append("    for i in range(u.shape[0]):")
+    lines.append("        k = pid[i]")
+    for k, piece in enumerate(es.pieces):
+        tag = "z" if bool(sp.sympify(piece[2]) == 0) else "g"
+        kw = "if" if k == 0 else "elif"
+        lines += [
+            f"        {kw} k == {k}:",
+            f"            ra = _{fname}_upart_{k}(u[i], h, eps[i], params)",
+            "            a = np.empty(len(ra))",
+            "            for q in range(len(ra)):",
+            "                a[q] = ra[q]",
+            "            for j in range(nv):",
+            f"                r = _{fname}_mixed_{tag}(a, B{tag}[j], h)",
+        ]
+        lines += [f"                out[i * nv + j, {o}] = r[{o}]" for o in range(n_out)]
+    lines += ["        else:", "            for j in range(nv):"]
+    lines += [f"                out[i * nv + j, {o}] = math.nan" for o in range(n_out)]
+    bodies.append("\n".join(lines) + "\n")
+    return "\n\n".join(bodies), tuple(ops_out)
+
+
+def _param_lines(exprs: Sequence[sp.Expr], params: tuple[str, ...]) -> list[str]:
+    used = sorted({x.name[2:] for e in exprs for x in e.free_symbols if x.name.startswith("p_")})
+    return [f"    p_{n} = params[{params.index(n)}]" for n in used]
 
 
 def module_source(es: ExpressionSet) -> str:
@@ -379,7 +518,7 @@ def module_source(es: ExpressionSet) -> str:
     sha = inputs_hash(es)
     parts = [
         '"""Numba kernels of a Goursat surface, generated by goursat_sym. Do not edit."""\n',
-        "import math\n\nimport numba\n",
+        "import math\n\nimport numba\nimport numpy as np\n",
         f'INPUTS_SHA256 = "{sha}"',
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
         f"PARAMS = {tuple(es.params)!r}",
@@ -406,6 +545,10 @@ def module_source(es: ExpressionSet) -> str:
             counts.append(ops)
         bodies.append(_driver(fam, len(es.pieces)))
         op_lines.append(f"    {fname!r}: {tuple(counts)!r},")
+        if fname in GRID_FAMILIES:
+            src, gops = _grid_source(fname, es)
+            bodies.append(src)
+            op_lines.append(f"    {fname + '_grid'!r}: {gops!r},  # mixed (per grid point) part only")
     op_lines.append("}")
     parts += op_lines
     body = "\n".join(parts) + "\n\n\n" + "\n\n".join(bodies)

@@ -42,7 +42,7 @@ import numpy as np
 
 from .errors import DeformationError, GoursatError, NonFiniteError
 from .profile import piece_index
-from .quadrature import graded_breaks, kronrod_panels
+from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
 from .validate import check_h
 
 if TYPE_CHECKING:
@@ -171,34 +171,94 @@ def _refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
 
 
+def _cells(s: GoursatSurface, h: float, up: np.ndarray, vp: np.ndarray, model: str, nu: float):
+    """Kronrod value and u/v error estimates of the cells up x vp (panels as (P, 2) arrays)."""
+    if len(up) == 0 or len(vp) == 0:
+        z = np.zeros((len(up), len(vp)))
+        return z, z, z, 0
+    # Panels need not be contiguous: evaluate on the breakpoints of each panel separately.
+    x, wk, wg = gauss_kronrod()
+    def nodes(p: np.ndarray):
+        hw = 0.5 * (p[:, 1:2] - p[:, 0:1])
+        return 0.5 * (p[:, 0:1] + p[:, 1:2]) + hw * x[None, :], hw * wk[None, :], hw * wg[None, :]
+    un, uk, ug = nodes(up)
+    vn, vk, vg = nodes(vp)
+    uf, vf = un.ravel(), vn.ravel()
+    nv_ = vf.size
+    pid = piece_index(s, uf)
+    eps = s.structure.eps_at(uf)
+    out = s.kernels.grid("bending", s.param_values, pid, uf, vf, h, eps)
+    if model == "paper":
+        dens = 2 * (1 + nu) * out[:, 0] + 2 * (1 - nu) * out[:, 1]
+    else:
+        dens = (1 - nu) * out[:, 2] + nu * out[:, 3]
+    bad = ~np.isfinite(dens)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise NonFiniteError(
+            f"bending density: expected finite values, got {dens[i]!r} at (u, v, h)=({uf[i // nv_]!r}, "
+            f"{vf[i % nv_]!r}, {h!r}). Keep h below h_max and the domain away from degenerate points."
+        )
+    F = dens.reshape(un.shape[0], un.shape[1], vn.shape[0], vn.shape[1])
+    QKK = np.einsum("pa,pavb,vb->pv", uk, F, vk)
+    eu = np.abs(QKK - np.einsum("pa,pavb,vb->pv", ug, F, vk))
+    ev = np.abs(QKK - np.einsum("pa,pavb,vb->pv", uk, F, vg))
+    return QKK, eu, ev, F.size
+
+
+def _panels(breaks: np.ndarray) -> list[tuple[float, float]]:
+    return list(zip(breaks[:-1].tolist(), breaks[1:].tolist()))
+
+
 def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on graded panels.
 
     Per cell, |K x K - G x K| and |K x K - K x G| are the error estimates in u
     and in v (QUADPACK's estimate, unscaled: conservative for the Kronrod
-    value, which is returned).  The u (v) panels whose summed u (v) error is
+    value, which is returned; measured 3-100x above the true error on the
+    banana, see docs/tradeoff.md).  QUADPACK's scaling
+    resasc min(1, (200 |K-G|/resasc)^1.5) was tried per direction and was
+    more pessimistic still in 2-D (cells where the density varies strongly
+    have large resasc).  The u (v) panels whose summed u (v) error is
     within a factor 4 of the largest are split, until the total estimate is
-    below rtol |Q|.  Two rejected alternatives, measured on the banana: a
-    same-panel two-order estimate |Q_12 - Q_8| (40x optimistic at h = 0.1:
-    umbilic kinks make both orders agree while wrong) and Legendre-tail
-    indicators (they rank smooth panels first and miss the width-h sub-layer
-    of Ds at the tangency lines, 1e-8 relative at h = 1e-8).
+    below rtol |Q|; cells untouched by a refinement are not re-evaluated.
+    Two rejected alternatives, measured on the banana: a same-panel
+    two-order estimate |Q_12 - Q_8| (40x optimistic at h = 0.1: umbilic
+    kinks make both orders agree while wrong) and Legendre-tail indicators
+    (they rank smooth panels first and miss the width-h sub-layer of Ds at
+    the tangency lines, 1e-8 relative at h = 1e-8).
     """
     ub, vb = u_breaks(s, h), v_breaks(s, h)
+    cache: dict[tuple[tuple[float, float], tuple[float, float]], tuple[float, float, float]] = {}
+    seen_u: set[tuple[float, float]] = set()
+    seen_v: set[tuple[float, float]] = set()
     nodes = 0
     err = math.inf
     Q = 0.0
     for _ in range(MAX_ITER):
-        F, (uk, ug), (vk, vg) = _bending_grid(s, h, ub, vb, model, nu)
-        nodes += F.size
-        QKK = np.einsum("pa,pavb,vb->pv", uk, F, vk)
-        eu = np.abs(QKK - np.einsum("pa,pavb,vb->pv", ug, F, vk))
-        ev = np.abs(QKK - np.einsum("pa,pavb,vb->pv", uk, F, vg))
-        Q = float(QKK.sum())
-        err = float(eu.sum() + ev.sum())
+        up, vp = _panels(ub), _panels(vb)
+        new_u = [p for p in up if p not in seen_u]
+        new_v = [q for q in vp if q not in seen_v]
+        old_u = [p for p in up if p in seen_u]
+        for us, vs in ((new_u, vp), (old_u, new_v)):
+            q, eu, ev, n = _cells(s, h, np.array(us).reshape(-1, 2), np.array(vs).reshape(-1, 2), model, nu)
+            nodes += n
+            if nodes > MAX_NODES:
+                raise NonFiniteError(
+                    f"bending energy at h={h!r}: expected convergence within {MAX_NODES} nodes, got more. "
+                    "Loosen rtol or keep h away from h_max."
+                )
+            for i, pu in enumerate(us):
+                for j, pv in enumerate(vs):
+                    cache[(pu, pv)] = (q[i, j], eu[i, j], ev[i, j])
+        seen_u.update(new_u)
+        seen_v.update(new_v)
+        cells = np.array([[cache[(pu, pv)] for pv in vp] for pu in up])  # (Pu, Pv, 3)
+        Q = float(cells[..., 0].sum())
+        err = float(cells[..., 1].sum() + cells[..., 2].sum())
         if err <= rtol * abs(Q) or Q == 0.0:
             break
-        ind_u, ind_v = eu.sum(axis=1), ev.sum(axis=0)
+        ind_u, ind_v = cells[..., 1].sum(axis=1), cells[..., 2].sum(axis=0)
         thr = 0.25 * max(ind_u.max(), ind_v.max())
         ub, vb = _refine(ub, ind_u >= thr), _refine(vb, ind_v >= thr)
     else:

@@ -136,6 +136,17 @@ class Kernels:
     def outputs(self, family: str) -> tuple[str, ...]:
         return FAMILIES[family].outputs
 
+    def grid(self, family: str, params: np.ndarray, pid: np.ndarray, u: np.ndarray, v: np.ndarray, h: float,
+             eps: np.ndarray) -> np.ndarray:
+        """``family`` on the tensor grid u x v (u-only work once per u); shape (len(u) * len(v), n_outputs)."""
+        fam = FAMILIES[family]
+        uu = np.ascontiguousarray(u, dtype=np.float64)
+        vv = np.ascontiguousarray(v, dtype=np.float64)
+        out = np.empty((uu.size * vv.size, len(fam.outputs)), dtype=np.float64)
+        getattr(self.module, family + "_grid")(np.ascontiguousarray(pid, dtype=np.int64), uu, vv, float(h),
+                                               np.ascontiguousarray(eps, dtype=np.float64), params, out)
+        return out
+
     def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
         """Run the driver of ``family`` on 1-D arrays; returns shape (n, n_outputs)."""
         fam = FAMILIES[family]

@@ -213,11 +213,12 @@ def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | 
     for end, target, sign in ((a, toward_a, 1.0), (b, toward_b, -1.0)):
         if target is None or target >= L / n_base:
             continue
+        target = max(target, 1e-15 * max(1.0, abs(end)))  # target <= 0 (rounding at h = h_max) looped forever
         d = L / n_base * ratio
         while d > target:
             pts.append(end + sign * d)
             d *= ratio
-        pts.append(end + sign * max(target, 1e-15 * max(1.0, abs(end))))
+        pts.append(end + sign * target)
     return np.unique(np.clip(pts, a, b))
 
 

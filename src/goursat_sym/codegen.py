@@ -165,9 +165,28 @@ class ExpressionSet:
     name: str = "surface"
 
 
+@cache
+def generator_fingerprint() -> str:
+    """SHA-256 of the generator's own source (codegen, derive, difference).
+
+    Part of every inputs hash, so that a change of the generator makes every
+    cached module stale without anyone having to remember to bump
+    ``GENERATOR_VERSION``.
+    """
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in ("codegen.py", "derive.py", "difference.py"):
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
 def inputs_hash(es: ExpressionSet) -> str:
     """SHA-256 of everything that determines the generated text (not the versions)."""
-    parts = [f"generator={GENERATOR_VERSION}", f"params={','.join(es.params)}", f"families={','.join(es.families)}"]
+    parts = [
+        f"generator={GENERATOR_VERSION}:{generator_fingerprint()}",
+        f"params={','.join(es.params)}",
+        f"families={','.join(es.families)}",
+    ]
     for k, (a, b, c) in enumerate(es.pieces):
         parts.append(f"piece{k}:{sp.srepr(a)}|{sp.srepr(b)}|{sp.srepr(c)}")
     parts.append(f"V:{sp.srepr(es.V1)}|{sp.srepr(es.V2)}")

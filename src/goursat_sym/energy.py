@@ -243,11 +243,6 @@ def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: floa
         for us, vs in ((new_u, vp), (old_u, new_v)):
             q, eu, ev, n = _cells(s, h, np.array(us).reshape(-1, 2), np.array(vs).reshape(-1, 2), model, nu)
             nodes += n
-            if nodes > MAX_NODES:
-                raise NonFiniteError(
-                    f"bending energy at h={h!r}: expected convergence within {MAX_NODES} nodes, got more. "
-                    "Loosen rtol or keep h away from h_max."
-                )
             for i, pu in enumerate(us):
                 for j, pv in enumerate(vs):
                     cache[(pu, pv)] = (q[i, j], eu[i, j], ev[i, j])
@@ -257,6 +252,15 @@ def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: floa
         Q = float(cells[..., 0].sum())
         err = float(cells[..., 1].sum() + cells[..., 2].sum())
         if err <= rtol * abs(Q) or Q == 0.0:
+            break
+        if nodes > MAX_NODES:
+            warnings.warn(
+                f"bending energy at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
+                f"(error estimate {err:.3g} for value {Q:.6g}); near h_max the density is only known to about "
+                "eps / (V2'^2 - h V1'^2) at the v ends. Loosen rtol or keep h further from h_max.",
+                AccuracyWarning,
+                stacklevel=3,
+            )
             break
         ind_u, ind_v = cells[..., 1].sum(axis=1), cells[..., 2].sum(axis=0)
         thr = 0.25 * max(ind_u.max(), ind_v.max())

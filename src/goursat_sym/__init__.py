@@ -12,6 +12,7 @@ from __future__ import annotations
 from . import errors
 from .energy import AccuracyWarning, EnergyError
 from .fields import Curvatures
+from .families import Banana, banana
 from .isometry import verify_goursat_theorem, verify_isometry
 from .surface import GoursatSurface, Piece
 from .symbols import eps, h, u, v
@@ -20,6 +21,8 @@ __all__ = [
     "GoursatSurface",
     "Piece",
     "Curvatures",
+    "Banana",
+    "banana",
     "AccuracyWarning",
     "EnergyError",
     "verify_goursat_theorem",

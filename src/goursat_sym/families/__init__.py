@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from .banana import banana_surface, builtin_expression_sets
+from .banana import Banana, banana, banana_surface, builtin_expression_sets
 
-__all__ = ["banana_surface", "builtin_expression_sets"]
+__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets"]
 
 
 def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  # noqa: ANN001

@@ -27,7 +27,7 @@ from ..errors import RangeError
 from ..surface import GoursatSurface, Piece
 from ..symbols import u
 
-__all__ = ["PARAMS", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions"]
+__all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
 
 PARAMS = ("R1", "alpha1", "alpha2", "b", "c", "d")
 R1, a1, a2, b, c, d = (sp.Symbol(n, real=True) for n in PARAMS)
@@ -117,3 +117,211 @@ def builtin_expression_sets() -> list[ExpressionSet]:
     three = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).expression_set
     two = banana_surface(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94).expression_set
     return [three, two]
+
+
+# --------------------------------------------------------------------------
+# The shell object of section 3
+# --------------------------------------------------------------------------
+
+FOLDS = ("none", "jun1", "jun2", "tangent")
+
+
+def lambda_of(v0: float, c: float, d: float, h: float) -> float:
+    """lambda = z(v0, h) / z(v0, 0) = int_0^v0 sqrt(d^2 cos^2 - h c^2 sin^2) / (d sin v0) (ERRATA 5).
+
+    Integrated with ``scipy.integrate.quad`` (the closed form is the
+    incomplete elliptic integral d E(v0 | 1 + h c^2/d^2), whose parameter
+    exceeds 1, outside ``scipy.special.ellipeinc``; the tests check against
+    ``mpmath.ellipe``).
+    """
+    from scipy.integrate import quad
+
+    val, _ = quad(lambda t: math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)), 0.0, v0,
+                  epsabs=0.0, epsrel=1e-13, limit=200)
+    return val / (d * math.sin(v0))
+
+
+class Banana:
+    """The banana-shaped seedpod shell: a three-arc GoursatSurface plus the paper's section-3 quantities.
+
+    Parameters
+    ----------
+    R1, alpha1, alpha2, b, c, d, v0 : float
+        0 < alpha2 <= alpha1 < pi/2; R1, b, c, d > 0; 0 < v0 < pi/2.
+    fold : {"none", "jun1", "jun2", "tangent"} or float
+        "none": eps = 1 (the Goursat surface); "jun1"/"jun2": eps switches at
+        u_jun,1 / u_jun,2; "tangent": eps switches exactly where w changes
+        sign (no apparent fold at rest); a number: a fold at that u.
+
+    Examples
+    --------
+    >>> sh = Banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94, fold="jun1")
+    >>> round(sh.h_max, 4), round(sh.lambda_max, 5)
+    (0.5334, 0.87435)
+    """
+
+    def __init__(self, R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
+                 fold: str | float = "none") -> None:
+        self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = (
+            float(R1), float(alpha1), float(alpha2), float(b), float(c), float(d), float(v0))
+        _check(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+        self.u_jun1, self.u_jun2, self.u_cl0 = junctions(self.R1, self.alpha1, self.alpha2)
+        base = banana_surface(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+        self.tangency = base.tangency_points()
+        self.fold = fold
+        self.surface = banana_surface(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0,
+                                      folds=self._fold_positions(base))
+        self.h_max = self.surface.h_max
+        self.lambda_max = lambda_of(self.v0, self.c, self.d, self.h_max)
+
+    def _fold_positions(self, base: GoursatSurface) -> tuple[float, ...]:
+        f = self.fold
+        if isinstance(f, str):
+            if f not in FOLDS:
+                raise RangeError(f"banana fold: expected one of {FOLDS} or a number, got {f!r}. Pick one of those.")
+            if f == "none":
+                return ()
+            if f == "jun1":
+                return (self.u_jun1,)
+            if f == "jun2":
+                if self.u_jun2 <= self.u_jun1:
+                    raise RangeError(
+                        f"banana fold='jun2': expected alpha2 < alpha1 (a C1r arc), got alpha1 = alpha2 = {self.alpha1!r}, "
+                        "where u_jun2 = u_jun1. Use fold='jun1'."
+                    )
+                return (self.u_jun2,)
+            return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
+        try:
+            x = float(f)
+        except (TypeError, ValueError):
+            raise RangeError(f"banana fold: expected one of {FOLDS} or a number, got {f!r}. Pick one of those.") from None
+        return (x,)
+
+    @staticmethod
+    def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
+        import numpy as np
+
+        from ..profile import piece_index
+
+        d = 1e-7 * (s.u_range[1] - s.u_range[0])
+        x = np.array([z - d, z + d])
+        w = s.kernels("profile", s.param_values, x, pid=piece_index(s, x))[:, 4]
+        return bool(w[0] * w[1] < 0)
+
+    @property
+    def folds(self) -> tuple[float, ...]:
+        return self.surface.folds
+
+    def rest_fold_angles(self, v: float = 0.0) -> tuple[float, ...]:
+        """Rest dihedral angle alpha_i(v, 0) of each fold (0 exactly on a tangency line)."""
+        return tuple(float(self.surface.fold_angle(i, v, 0.0)) for i in range(len(self.folds)))
+
+    def vertical_deformation(self, h: float) -> float:
+        """lambda(h) = z(v0, h) / z(v0, 0)."""
+        from ..validate import check_h
+
+        check_h(self.surface, h)
+        return lambda_of(self.v0, self.c, self.d, float(h))
+
+    def volume(self) -> float:
+        """Inner volume of the closed rest shell (contour mirrored y -> -y, planar caps at z = +-d sin v0).
+
+        The rest section at height z = d sin v is the rest contour (x, y)(u, 0, 0)
+        scaled by cos v, so Vol = A0 c^2 d int_{-v0}^{v0} cos^3 v dv, with A0 the
+        area inside the mirrored contour, int (x y' - y x') du over [0, u_cl0]
+        (Green; the closing segment lies on the x axis) by Gauss-Kronrod panels
+        between the breakpoints.
+        """
+        import numpy as np
+
+        from ..profile import piece_index
+        from ..quadrature import kronrod_panels
+
+        s = self.surface
+        breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(*s.u_range, 65)]))
+        xn, wk, _ = kronrod_panels(breaks)
+        uu = xn.ravel()
+        w = s.kernels("profile", s.param_values, uu, pid=piece_index(s, uu))[:, 4]
+        # x y' - y x' = r^2 dtheta/du = tau w at rest (tau = eps sign(w)).
+        A0 = abs(float(np.sum(wk.ravel() * s.structure.tau_at(uu) * w)))
+        cubic = 2 * math.sin(self.v0) - (2.0 / 3.0) * math.sin(self.v0) ** 3
+        return A0 * self.c**2 * self.d * cubic
+
+    # ------------------------------------------------------------ opening
+    def opening_area(self, h: float, normalised: bool = False) -> float:
+        """Delta S(h) = int_{-v0}^{v0} y(u_cl0, v, h) z'(v, h) dv; divided by Vol^(2/3) if ``normalised``.
+
+        With U3 = 0, y(u_cl0, v, h) = V1(v) f(u_cl0, h) sin theta(u_cl0, h), so
+        Delta S = y(u_cl0, 0, h)/c * int c cos v sqrt(d^2 cos^2 v - h c^2 sin^2 v) dv
+        (``scipy.integrate.quad``).  Positive: a gap (opening); negative: overlap.
+        """
+        from scipy.integrate import quad
+
+        y0 = float(self.surface.points(self.u_cl0, 0.0, h)[1])
+        c, d = self.c, self.d
+        val, _ = quad(lambda t: c * math.cos(t) * math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)),
+                      -self.v0, self.v0, epsabs=0.0, epsrel=1e-13, limit=200)
+        dS = y0 / c * val
+        return dS / self.volume() ** (2.0 / 3.0) if normalised else dS
+
+    # ---------------------------------------------------------- closure
+    def deformation_for(self, lam: float) -> float:
+        """h with lambda(h) = lam (``scipy.optimize.brentq``); lambda_max <= lam <= 1."""
+        from scipy.optimize import brentq
+
+        if not (self.lambda_max <= lam <= 1.0):
+            raise RangeError(
+                f"lambda: expected lambda_max={self.lambda_max:.6g} <= lambda <= 1, got {lam!r}. "
+                "Vertical deformations beyond lambda_max make the shell's ends imaginary."
+            )
+        if lam == 1.0:
+            return 0.0
+        if lam == self.lambda_max:
+            return self.h_max
+        return float(brentq(lambda x: lambda_of(self.v0, self.c, self.d, x) - lam, 0.0, self.h_max, xtol=1e-15,
+                            rtol=8.9e-16))
+
+    def seal(self, lam: float) -> tuple[float, float]:
+        """(u_c, h_lambda) of eq. 2.2: the aperture u_c that closes the shell at vertical deformation lam.
+
+        h_lambda solves lambda(h) = lam; u_c is the first u in (0, u_cl0] where
+        the deformed section returns to the plane y = 0, sin theta(u, h_lambda) = 0
+        (ERRATA 12; for U3 = 0, y = V1 f sin theta vanishes there for every v).
+        """
+        import numpy as np
+        from scipy.optimize import brentq
+
+        hl = self.deformation_for(lam)
+        s = self.surface
+        uu = np.linspace(*s.u_range, 2049)[1:]
+        sn = np.sin(s.theta(uu, hl))
+        idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
+        if idx.size == 0:
+            raise RangeError(
+                f"seal: expected the section to return to y = 0 before u_cl0={self.u_cl0:.6g} at h={hl:.6g}, got "
+                f"sin(theta(u_cl0)) = {sn[-1]:.3g} (the shell opens there). Choose a fold that closes, or another lambda."
+            )
+        i = int(idx[0])
+        if sn[i + 1] == 0.0:
+            return float(uu[i + 1]), hl
+        uc = brentq(lambda x: math.sin(float(s.theta(x, hl))), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16)
+        return float(uc), hl
+
+    # ---------------------------------------------------------- saddle
+    def saddle_curvatures(self, h):  # noqa: ANN001, ANN201
+        """(meridional, longitudinal) normal curvatures L/E, N/G at the saddle point (u, v) = (0, 0).
+
+        F = 0 there (V1'(0) = 0), so these are the principal curvatures and their
+        product is K, which the isometry conserves.
+        """
+        import numpy as np
+
+        E, _, G = self.surface.first_form(0.0, 0.0)
+        L, _, N = self.surface.second_form(0.0, 0.0, h)
+        return np.asarray(L / E), np.asarray(N / G)
+
+
+def banana(R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
+           fold: str | float = "none") -> Banana:
+    """The banana seedpod shell (see :class:`Banana`)."""
+    return Banana(R1, alpha1, alpha2, b, c, d, v0, fold=fold)

@@ -1,0 +1,147 @@
+"""The banana seedpod family (section 3): geometry, lambda, h_max, opening, closure, saddle curvatures."""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+import goursat_sym as gs
+from goursat_sym.errors import RangeError
+from goursat_sym.families.banana import banana_arcs, junctions, lambda_of
+from goursat_sym.symbols import u
+
+FIG3 = (1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94)
+FIG4 = (0.71, 0.54, 0.37, 0.5, 10.0, 10.0 / 0.71**2, 0.94)
+THREE = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+
+
+def _arc_values(params: dict, k: int, x: float) -> np.ndarray:
+    U1, U2 = banana_arcs()[k]
+    sub = {sp.Symbol(n, real=True): val for n, val in params.items()}
+    f = sp.lambdify(u, [U1.subs(sub), U2.subs(sub), sp.diff(U1, u).subs(sub), sp.diff(U2, u).subs(sub)], "mpmath")
+    with mp.workdps(30):
+        return np.array([float(y) for y in f(mp.mpf(x))])
+
+
+@pytest.mark.parametrize("pars", [THREE, FIG4])
+def test_profile_is_C1_at_both_junctions(pars: tuple) -> None:
+    R1, a1, a2, b, c, d, _ = pars
+    params = dict(R1=R1, alpha1=a1, alpha2=a2, b=b, c=c, d=d)
+    uj1, uj2, ucl = junctions(R1, a1, a2)
+    for k, x in ((0, uj1), (1, uj2)):
+        left, right = _arc_values(params, k, x), _arc_values(params, k + 1, x)
+        assert np.max(np.abs(left - right)) < 1e-12, (k, left, right)
+    end = _arc_values(params, 2, ucl)
+    assert abs(end[1]) < 1e-12 and abs(end[2]) < 1e-12  # C2 ends on the x axis, vertical tangent
+
+
+def test_printed_C1r_formula_is_discontinuous() -> None:
+    """ERRATA 6: the printed second arc starts at angle 0 of C1r, not at -alpha1."""
+    R1, a1, a2, b = 1.0, 0.7752, 0.5, 1.0
+    x1 = R1 / math.cos(a1)
+    x1r, y1r = R1 * (1 / math.cos(a1) - 2 * math.cos(a1)), 2 * R1 * math.sin(a1)
+    uj1 = R1 * a1
+    c1_end = np.array([x1 + R1 * math.cos(math.pi - uj1 / R1), b * R1 * math.sin(math.pi - uj1 / R1)])
+    printed = np.array([x1r + R1 * math.cos(0.0), b * (y1r + R1 * math.sin(0.0))])
+    assert np.linalg.norm(printed - c1_end) > 0.5
+    params = dict(R1=R1, alpha1=a1, alpha2=a2, b=b, c=1.0, d=1.0)
+    assert np.linalg.norm(_arc_values(params, 1, uj1)[:2] - c1_end) < 1e-12
+
+
+def test_h_max_lambda_max_and_their_formulas() -> None:
+    sh = gs.banana(*FIG3, fold="jun1")
+    assert abs(sh.h_max - 10.0**2 / (10.0**2 * math.tan(0.94) ** 2)) < 1e-14
+    assert abs(sh.lambda_max - 0.87435) < 5e-6
+    for c, d in ((10.0, 30.0), (3.0, 1.0), (7.0, 50.0)):
+        hm = d**2 / (c**2 * math.tan(0.94) ** 2)
+        assert abs(lambda_of(0.94, c, d, hm) - sh.lambda_max) < 1e-12  # depends on v0 only
+    other = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 30.0, 0.94, fold="none")
+    assert abs(other.h_max - 30.0**2 / (10.0**2 * math.tan(0.94) ** 2)) < 1e-12 * other.h_max
+
+
+@pytest.mark.parametrize("h_frac", [0.0, 1e-6, 0.3, 0.999])
+def test_vertical_deformation_against_mpmath_ellipe(h_frac: float) -> None:
+    """z(v0, h) = int_0^v0 sqrt(d^2 - (d^2 + h c^2) sin^2) = d E(v0 | 1 + h c^2 / d^2)."""
+    R1, a1, a2, b, c, d, v0 = 1.0, 0.7752, 0.5, 1.0, 10.0, 30.0, 0.94
+    sh = gs.banana(R1, a1, a2, b, c, d, v0)
+    h = h_frac * sh.h_max
+    with mp.workdps(30):
+        ref = float(d * mp.ellipe(v0, 1 + mp.mpf(h) * c**2 / d**2) / (d * mp.sin(v0)))
+    assert abs(sh.vertical_deformation(h) - ref) < 1e-13
+    z = sh.surface.z(np.array([v0]), h)[0] / sh.surface.z(np.array([v0]), 0.0)[0]
+    assert abs(z - ref) < 1e-13
+
+
+def test_deformation_for_inverts_lambda() -> None:
+    sh = gs.banana(*FIG3, fold="jun1")
+    for lam in (0.999, 0.95, 0.9, sh.lambda_max + 1e-9):
+        assert abs(sh.vertical_deformation(sh.deformation_for(lam)) - lam) < 1e-12
+    with pytest.raises(RangeError, match="lambda_max"):
+        sh.deformation_for(0.5)
+
+
+def test_fold_options() -> None:
+    three_tangent = gs.banana(*THREE, fold="tangent")
+    (uf,) = three_tangent.folds
+    assert abs(uf - three_tangent.tangency[1]) < 1e-15 and uf > three_tangent.u_jun2  # ERRATA 7
+    assert three_tangent.rest_fold_angles(0.3) == (0.0,)
+    fig4_jun2 = gs.banana(*FIG4, fold="jun2")
+    alpha0 = fig4_jun2.rest_fold_angles(0.0)[0]
+    assert 0.3 < alpha0 < 0.5  # a visible fold at rest: u_jun2 is not a tangency point
+    assert gs.banana(*FIG3, fold="jun1").rest_fold_angles(0.5) == (0.0,)
+    assert gs.banana(*FIG3, fold="none").folds == ()
+    assert gs.banana(*FIG3, fold=1.2).folds == (1.2,)
+    with pytest.raises(RangeError, match="alpha2 < alpha1"):
+        gs.banana(*FIG3, fold="jun2")
+    with pytest.raises(RangeError, match="expected one of"):
+        gs.banana(*FIG3, fold="middle")
+    for bad in ((1.0, 0.5, 0.7, 1.0, 1.0, 1.0, 0.9), (1.0, 0.5, 0.4, 1.0, -1.0, 1.0, 0.9), (1.0, 0.5, 0.4, 1.0, 1.0, 1.0, 1.6)):
+        with pytest.raises(RangeError, match="expected"):
+            gs.banana(*bad)
+
+
+def test_fig3_shell_closes_and_seal_round_trip() -> None:
+    """Fig. 3 (circle, eps = sign(u_jun1 - u)): the opening is negative (closing), and seal() closes it."""
+    sh = gs.banana(*FIG3, fold="jun1")
+    assert abs(sh.opening_area(0.0)) < 1e-10
+    dS = [sh.opening_area(f * sh.h_max) for f in (0.1, 0.5, 0.99)]
+    assert dS[0] < 0 and dS[1] < dS[0] and dS[2] < dS[1]
+    for lam in (0.95, sh.lambda_max * 1.0001):
+        uc, hl = sh.seal(lam)
+        assert 0 < uc < sh.u_cl0 and abs(sh.vertical_deformation(hl) - lam) < 1e-12
+        y = sh.surface.points(uc, np.linspace(-sh.v0, sh.v0, 41), hl)[:, 1]
+        assert np.max(np.abs(y)) < 1e-10
+
+
+def test_opening_area_closed_form() -> None:
+    """int c cos v sqrt(d^2 cos^2 v - h c^2 sin^2 v) dv has a closed form in s = sin v."""
+    sh = gs.banana(*FIG4, fold="tangent")
+    h = 0.4 * sh.h_max
+    c, d, v0 = sh.c, sh.d, sh.v0
+    k2 = d * d + h * c * c
+    S = math.sin(v0)
+
+    def F(x: float) -> float:
+        return 0.5 * (x * math.sqrt(d * d - k2 * x * x) + d * d / math.sqrt(k2) * math.asin(math.sqrt(k2) * x / d))
+
+    integral = c * (F(S) - F(-S))
+    y0 = float(sh.surface.points(sh.u_cl0, 0.0, h)[1])
+    assert abs(sh.opening_area(h) - y0 / c * integral) < 1e-10 * abs(y0 / c * integral)
+
+
+@pytest.mark.parametrize("pars, fold", [(FIG3, "jun1"), (FIG4, "tangent")])
+def test_saddle_curvatures_conserve_K(pars: tuple, fold: str) -> None:
+    sh = gs.banana(*pars, fold=fold)
+    k0m, k0l = sh.saddle_curvatures(0.0)
+    K0 = k0m * k0l
+    assert K0 < 0  # a saddle
+    prev_m, prev_l = abs(k0m), abs(k0l)
+    for f in (0.2, 0.5, 0.9):
+        km, kl = sh.saddle_curvatures(f * sh.h_max)
+        assert abs(km * kl - K0) < 1e-12 * abs(K0)
+        assert abs(km) < prev_m and abs(kl) > prev_l  # meridional decreases, longitudinal increases (Fig. 3c, d)
+        prev_m, prev_l = abs(km), abs(kl)

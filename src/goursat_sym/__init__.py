@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from . import errors
 from .energy import AccuracyWarning, EnergyError
-from .fields import Curvatures
 from .families import Banana, banana
+from .fields import Curvatures
 from .isometry import verify_goursat_theorem, verify_isometry
 from .surface import GoursatSurface, Piece
 from .symbols import eps, h, u, v

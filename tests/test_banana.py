@@ -145,3 +145,43 @@ def test_saddle_curvatures_conserve_K(pars: tuple, fold: str) -> None:
         assert abs(km * kl - K0) < 1e-12 * abs(K0)
         assert abs(km) < prev_m and abs(kl) > prev_l  # meridional decreases, longitudinal increases (Fig. 3c, d)
         prev_m, prev_l = abs(km), abs(kl)
+
+
+def _dS(sh: gs.Banana, fracs: tuple[float, ...]) -> list[float]:
+    return [sh.opening_area(f * sh.h_max) for f in fracs]
+
+
+FR = (0.01, 0.1, 0.5, 0.99)
+
+
+def test_closing_point_follows_eps() -> None:
+    """ERRATA 12: u_cl,0 is the first return of the rest section to y = 0 for the chosen eps."""
+    tangent = gs.banana(*THREE, fold="tangent")
+    assert tangent.u_cl0 == tangent.u_arc_end
+    goursat = gs.banana(*FIG3, fold="none")  # eps = 1 on the circle: theta reaches pi past the far point
+    assert goursat.u_cl0 > goursat.u_arc_end
+    assert abs(float(goursat.surface.theta(goursat.u_cl0, 0.0)) - math.pi) < 1e-12
+    off = gs.banana(*FIG3, fold=1.5)  # a fold off the tangency line: closes later, at theta = 0
+    assert abs(float(off.surface.theta(off.u_cl0, 0.0))) < 1e-12 and off.u_cl0 > off.u_arc_end
+    for sh in (tangent, goursat, off):
+        assert abs(sh.opening_area(0.0)) < 1e-9
+
+
+def test_fig2_behaviours() -> None:
+    """The four configurations of Fig. 2b, as measured (docs/paper.md records them against the captions)."""
+    one = _dS(gs.banana(*FIG3, fold="none"), FR)  # (1) Goursat surface, eps = 1
+    assert one[0] < 0 and one[1] < 0 and one[3] > 0  # closes first, opens only near h_max
+    two = _dS(gs.banana(*FIG3, fold="jun1"), FR)  # (2) fold on the tangency line
+    assert all(x < 0 for x in two)  # closes throughout (as the caption says)
+    three = _dS(gs.banana(*FIG3, fold=1.5), FR)  # (3) fold further along the circle
+    assert all(x > 0 for x in three)  # opening dominates (as the caption says)
+    four = _dS(gs.banana(*THREE, fold="tangent"), FR)  # (4) alpha1 > alpha2, tangent fold in C2
+    assert four[0] > 0 and four[1] > 0 and four[3] < 0  # opens at small h, closes near h_max
+
+
+def test_fig1_closes_and_fig4_opens_then_closes() -> None:
+    fig1 = gs.banana(0.58, 0.7752, 0.7752, 0.5, 10.0, 30.0, 0.94, fold="jun1")  # ERRATA 10
+    assert fig1.opening_area(0.05) < 0
+    fig4 = gs.banana(*FIG4, fold="tangent")
+    dS = _dS(fig4, FR)
+    assert dS[0] > 0 and dS[2] < 0

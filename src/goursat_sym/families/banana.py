@@ -78,9 +78,13 @@ def _check(R1v: float, alpha1: float, alpha2: float, bv: float, cv: float, dv: f
 
 
 def banana_surface(
-    R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float, folds: tuple[float, ...] = ()
+    R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float, folds: tuple[float, ...] = (),
+    u_end: float | None = None,
 ) -> GoursatSurface:
-    """The banana GoursatSurface on u in [0, u_cl0], v in [-v0, v0].
+    """The banana GoursatSurface on u in [0, u_end], v in [-v0, v0] (u_end defaults to u_cl0).
+
+    ``u_end`` beyond u_cl0 continues the circle C2 below the x axis (ERRATA 12:
+    where eps does not follow sign(w), the section closes elsewhere).
 
     Examples
     --------
@@ -90,6 +94,10 @@ def banana_surface(
     """
     _check(R1, alpha1, alpha2, b, c, d, v0)
     uj1, uj2, ucl = junctions(R1, alpha1, alpha2)
+    if u_end is not None:
+        if not u_end > uj2:
+            raise RangeError(f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.")
+        ucl = float(u_end)
     arcs = banana_arcs()
     params = dict(R1=R1, alpha1=alpha1, alpha2=alpha2, b=b, c=c, d=d)
     if uj2 > uj1:
@@ -165,12 +173,14 @@ class Banana:
         self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = (
             float(R1), float(alpha1), float(alpha2), float(b), float(c), float(d), float(v0))
         _check(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
-        self.u_jun1, self.u_jun2, self.u_cl0 = junctions(self.R1, self.alpha1, self.alpha2)
-        base = banana_surface(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+        self.u_jun1, self.u_jun2, self.u_arc_end = junctions(self.R1, self.alpha1, self.alpha2)
+        args = (self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+        base = banana_surface(*args)
         self.tangency = base.tangency_points()
         self.fold = fold
-        self.surface = banana_surface(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0,
-                                      folds=self._fold_positions(base))
+        folds = self._fold_positions(base)
+        self.u_cl0 = self._closing_point(args, folds)
+        self.surface = banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
         self.lambda_max = lambda_of(self.v0, self.c, self.d, self.h_max)
 
@@ -196,6 +206,36 @@ class Banana:
         except (TypeError, ValueError):
             raise RangeError(f"banana fold: expected one of {FOLDS} or a number, got {f!r}. Pick one of those.") from None
         return (x,)
+
+    def _closing_point(self, args: tuple, folds: tuple[float, ...]) -> float:
+        """u_cl,0: the first u > 0 where the rest section returns to y = 0, sin theta^eps(u, 0) = 0 (ERRATA 12).
+
+        It is the end of C2 when eps follows sign(w) (tangent folds); otherwise
+        the profile is continued around C2 and the root found with brentq.
+        """
+        import numpy as np
+        from scipy.optimize import brentq
+
+        R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
+        ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
+        if abs(math.sin(float(ext.theta(self.u_arc_end, 0.0)))) < 1e-12 and all(
+            f < self.u_arc_end for f in folds
+        ):
+            first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
+            if np.all(np.abs(np.sin(ext.theta(first, 0.0))) > 1e-12):
+                return self.u_arc_end
+        uu = np.linspace(*ext.u_range, 8193)[1:]
+        sn = np.sin(ext.theta(uu, 0.0))
+        idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
+        if idx.size == 0:
+            raise RangeError(
+                f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
+                f"u={ext.u_range[1]:.6g}. Choose another fold position."
+            )
+        i = int(idx[0])
+        if sn[i + 1] == 0.0:
+            return float(uu[i + 1])
+        return float(brentq(lambda x: math.sin(float(ext.theta(x, 0.0))), uu[i], uu[i + 1], xtol=1e-14, rtol=8.9e-16))
 
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,6 +19,12 @@ if TYPE_CHECKING:
 __all__ = ["h_max", "anchor"]
 
 _SAMPLES = 4097
+
+
+@lru_cache(maxsize=256)
+def _lambdify_slopes(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]):  # noqa: ANN202
+    psyms = [sp.Symbol(n, real=True) for n in names]
+    return sp.lambdify((v, *psyms), [sp.diff(V1, v), sp.diff(V2, v)], modules="numpy")
 
 
 def h_max(surface: GoursatSurface) -> float:
@@ -36,9 +43,8 @@ def h_max(surface: GoursatSurface) -> float:
     >>> abs(s.h_max - 1 / math.tan(0.94) ** 2) < 1e-14
     True
     """
-    psyms = [sp.Symbol(n, real=True) for n in surface.param_names]
     pv = list(surface.param_values)
-    fn = sp.lambdify((v, *psyms), [sp.diff(surface.V1, v), sp.diff(surface.V2, v)], modules="numpy")
+    fn = _lambdify_slopes(surface.V1, surface.V2, surface.param_names)
 
     def ratio(x: np.ndarray | float) -> np.ndarray:
         d1, d2 = (np.broadcast_to(np.asarray(y, dtype=float), np.shape(x)) for y in fn(x, *pv))

@@ -15,7 +15,7 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -37,6 +37,20 @@ ExprLike = sp.Expr | str | float | int
 
 #: Samples per piece (and along v) for the numerical domain checks.
 CHECK_SAMPLES = 2049
+
+
+@lru_cache(maxsize=256)
+def _lambdify_piece(U1: sp.Expr, U2: sp.Expr, U3: sp.Expr, names: tuple[str, ...]) -> Any:
+    """NumPy functions (U1, U2, U3, U1', U2') of (u, *params), cached per expression set (checks only)."""
+    psyms = [sp.Symbol(n, real=True) for n in names]
+    return sp.lambdify((u, *psyms), [U1, U2, U3, sp.diff(U1, u), sp.diff(U2, u)], modules="numpy")
+
+
+@lru_cache(maxsize=256)
+def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
+    """NumPy functions (V1, V2', V2) of (v, *params), cached."""
+    psyms = [sp.Symbol(n, real=True) for n in names]
+    return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules="numpy")
 
 
 def _range(value: Any, what: str) -> tuple[float, float]:
@@ -278,16 +292,10 @@ class GoursatSurface:
 
     # --------------------------------------------------------- numeric checks
     def _lambdified(self) -> list[Any]:
-        psyms = [sp.Symbol(n, real=True) for n in self.param_names]
-        out = []
-        for p in self.pieces:
-            exprs = [p.U1, p.U2, p.U3, sp.diff(p.U1, u), sp.diff(p.U2, u)]
-            out.append(sp.lambdify((u, *psyms), exprs, modules="numpy"))
-        return out
+        return [_lambdify_piece(p.U1, p.U2, p.U3, self.param_names) for p in self.pieces]
 
     def _check_domain(self) -> None:
         """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions."""
-        psyms = [sp.Symbol(n, real=True) for n in self.param_names]
         pv = list(self.param_values)
         U3_min, U3_max = math.inf, -math.inf
         ends: list[tuple[np.ndarray, np.ndarray]] = []
@@ -324,7 +332,7 @@ class GoursatSurface:
                 ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
             self._check_junctions(ends)
             vv = np.linspace(*self.v_range, CHECK_SAMPLES)
-            fv = sp.lambdify((v, *psyms), [self.V1, sp.diff(self.V2, v), self.V2], modules="numpy")
+            fv = _lambdify_v(self.V1, self.V2, self.param_names)
             V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in fv(vv, *pv))
             for name, x in (("V1", V1), ("V2'", dV2), ("V2", V2)):
                 bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)

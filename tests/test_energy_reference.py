@@ -489,3 +489,29 @@ def test_tangent_fold_energy_against_fold_angle(banana, hh):  # noqa: ANN001
     got = banana.fold_energy(hh, rtol=1e-12)
     assert _rel(got, want) < 1e-9, f"banana tangent fold h={hh!r}: {got!r} vs quad {want!r}"
     assert _rel(banana.total_energy(hh, rtol=1e-12), banana.bending_energy(hh, rtol=1e-12) + got) < 1e-14
+
+
+def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None:
+    """Fixed tensor GK15 panels, refined uniformly: the error of the plain shell's E_b(0.3) falls at a fitted
+    order that grows with refinement (5.9, then 8.6 measured: the integrand is analytic, so convergence is
+    faster than any fixed algebraic order).
+
+    The reference is the adaptive value at rtol = 1e-13 (itself checked against dblquad above).
+    """
+    import numpy as np
+
+    from goursat_sym import energy as en
+
+    h = 0.3
+    ref = plain.bending_energy(h, rtol=1e-13)
+    sizes, errs = [], []
+    for m in (1, 2, 4):
+        ub = np.linspace(*plain.u_range, m + 1)
+        vb = np.linspace(*plain.v_range, m + 1)
+        q, _, _, _ = en._cells(plain, h, np.stack([ub[:-1], ub[1:]], 1), np.stack([vb[:-1], vb[1:]], 1), "paper", 0.3)
+        sizes.append(1.0 / m)
+        errs.append(abs(q.sum() - ref) / ref)
+    first = np.polyfit(np.log(sizes[:2]), np.log(errs[:2]), 1)[0]
+    second = np.polyfit(np.log(sizes[1:]), np.log(errs[1:]), 1)[0]
+    assert first > 5 and second > 8 and second > first, (errs, first, second)
+    assert errs[-1] < 1e-10

@@ -185,3 +185,17 @@ def test_fig1_closes_and_fig4_opens_then_closes() -> None:
     fig4 = gs.banana(*FIG4, fold="tangent")
     dS = _dS(fig4, FR)
     assert dS[0] > 0 and dS[2] < 0
+
+
+def test_trace_and_mirror_planes() -> None:
+    sh = gs.banana(*THREE, fold="tangent")
+    x, y = sh.trace(0.0, n=200)
+    assert x.shape == y.shape == (400,)
+    assert abs(y[0]) < 1e-12 and abs(y[199]) < 1e-12  # starts and closes on the x axis at rest
+    assert np.all(y[1:199] > 0) and np.all(y[201:399] < 0)
+    (gamma,) = sh.mirror_planes()
+    uf = sh.folds[0]
+    p = sh.surface.points(uf, 0.0, 0.0)
+    assert abs(math.atan2(p[1], p[0]) - gamma) < 1e-12  # the mirror plane contains the fold line at rest
+    xh, yh = sh.trace(0.3 * sh.h_max, n=200, mirror=False)
+    assert xh.shape == (200,) and abs(yh[0]) < 1e-12

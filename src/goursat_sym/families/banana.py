@@ -347,6 +347,25 @@ class Banana:
         uc = brentq(lambda x: math.sin(float(s.theta(x, hl))), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16)
         return float(uc), hl
 
+    # ----------------------------------------------------------- traces
+    def trace(self, h: float, n: int = 400, mirror: bool = True, v: float = 0.0):  # noqa: ANN201
+        """The horizontal section at v (z = z(v, h)): (x, y) arrays, the mirror half y -> -y appended.
+
+        Shape (n,) each, or (2 n,) with the mirror (traversed back, so the curve is continuous).
+        """
+        import numpy as np
+
+        uu = np.linspace(*self.surface.u_range, n)
+        p = self.surface.points(uu, v, h)
+        x, y = p[:, 0], p[:, 1]
+        if mirror:
+            x, y = np.concatenate([x, x[::-1]]), np.concatenate([y, -y[::-1]])
+        return x, y
+
+    def mirror_planes(self) -> tuple[float, ...]:
+        """Polar angles gamma_i = theta(u_fold,i, 0) of the mirror planes (vertical planes through the z axis)."""
+        return tuple(float(self.surface.theta(f, 0.0)) for f in self.folds)
+
     # ---------------------------------------------------------- saddle
     def saddle_curvatures(self, h):  # noqa: ANN001, ANN201
         """(meridional, longitudinal) normal curvatures L/E, N/G at the saddle point (u, v) = (0, 0).

@@ -27,9 +27,7 @@ import argparse
 import io
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -66,21 +64,12 @@ class Output:
         self.files.append(name)
 
     def png(self, fig: plt.Figure, name: str, dpi: int = 130) -> None:
-        path = self.dir / name
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".{name}.", suffix=".tmp")
-        os.close(fd)
+        buf = io.BytesIO()
         try:
-            fig.savefig(tmp, format="png", dpi=dpi)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
+            fig.savefig(buf, format="png", dpi=dpi)
         finally:
             plt.close(fig)
+        write_atomic(self.dir / name, buf.getvalue())
         self.files.append(name)
 
     def json(self, name: str, obj: dict) -> None:

@@ -154,7 +154,7 @@ def _dblquad_energy(ref: Reference, hh: float, model: str, epsrel: float = 1e-12
 
 
 def _kernel_bending(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float) -> np.ndarray:
-    """The ``bending`` kernel as energy._bending_grid calls it: dH2W, ds2W, trA2W, trAsqW."""
+    """The ``bending`` kernel as energy._cells calls it (flat driver): dH2W, ds2W, trA2W, trAsqW."""
     return s.kernels("bending", s.param_values, uu, vv, np.full(uu.size, hh), s.structure.eps_at(uu),
                      pid=piece_index(s, uu))
 

@@ -137,36 +137,6 @@ def v_breaks(s: GoursatSurface, h: float) -> np.ndarray:
 
 
 # ------------------------------------------------------------- bending
-def _bending_grid(s: GoursatSurface, h: float, ub: np.ndarray, vb: np.ndarray, model: str, nu: float):
-    """Density on the Kronrod tensor grid of panels ub x vb: values (Pu, n, Pv, n) and weights."""
-    un, uk, ug = kronrod_panels(ub)
-    vn, vk, vg = kronrod_panels(vb)
-    uf, vf = un.ravel(), vn.ravel()
-    nu_, nv_ = uf.size, vf.size
-    if nu_ * nv_ > MAX_NODES:
-        raise NonFiniteError(
-            f"bending energy at h={h!r}: expected convergence within {MAX_NODES} nodes, got more. "
-            "Loosen rtol or keep h away from h_max."
-        )
-    pid = piece_index(s, uf)
-    eps = s.structure.eps_at(uf)
-    U = np.repeat(uf, nv_)
-    V = np.tile(vf, nu_)
-    out = s.kernels("bending", s.param_values, U, V, np.full(U.size, h), np.repeat(eps, nv_), pid=np.repeat(pid, nv_))
-    if model == "paper":
-        dens = 2 * (1 + nu) * out[:, 0] + 2 * (1 - nu) * out[:, 1]
-    else:
-        dens = (1 - nu) * out[:, 2] + nu * out[:, 3]
-    bad = ~np.isfinite(dens)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise NonFiniteError(
-            f"bending density: expected finite values, got {dens[i]!r} at (u, v, h)=({U[i]!r}, {V[i]!r}, {h!r}). "
-            "Keep h below h_max and the domain away from degenerate points."
-        )
-    return dens.reshape(un.shape[0], un.shape[1], vn.shape[0], vn.shape[1]), (uk, ug), (vk, vg)
-
-
 def _refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
 

@@ -149,6 +149,22 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
     return val / (d * math.sin(v0))
 
 
+def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
+    """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then ``scipy.optimize.brentq``), or None."""
+    import numpy as np
+    from scipy.optimize import brentq
+
+    uu = np.linspace(*s.u_range, n + 1)[1:]
+    sn = np.sin(s.theta(uu, h))
+    idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
+    if idx.size == 0:
+        return None
+    i = int(idx[0])
+    if sn[i + 1] == 0.0:
+        return float(uu[i + 1])
+    return float(brentq(lambda x: math.sin(float(s.theta(x, h))), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16))
+
+
 class Banana:
     """The banana-shaped seedpod shell: a three-arc GoursatSurface plus the paper's section-3 quantities.
 
@@ -214,7 +230,6 @@ class Banana:
         the profile is continued around C2 and the root found with brentq.
         """
         import numpy as np
-        from scipy.optimize import brentq
 
         R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
         ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
@@ -224,18 +239,13 @@ class Banana:
             first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
             if np.all(np.abs(np.sin(ext.theta(first, 0.0))) > 1e-12):
                 return self.u_arc_end
-        uu = np.linspace(*ext.u_range, 8193)[1:]
-        sn = np.sin(ext.theta(uu, 0.0))
-        idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
-        if idx.size == 0:
+        u_cl = first_return(ext, 0.0, 8192)
+        if u_cl is None:
             raise RangeError(
                 f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
                 f"u={ext.u_range[1]:.6g}. Choose another fold position."
             )
-        i = int(idx[0])
-        if sn[i + 1] == 0.0:
-            return float(uu[i + 1])
-        return float(brentq(lambda x: math.sin(float(ext.theta(x, 0.0))), uu[i], uu[i + 1], xtol=1e-14, rtol=8.9e-16))
+        return u_cl
 
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
@@ -328,24 +338,16 @@ class Banana:
         the deformed section returns to the plane y = 0, sin theta(u, h_lambda) = 0
         (ERRATA 12; for U3 = 0, y = V1 f sin theta vanishes there for every v).
         """
-        import numpy as np
-        from scipy.optimize import brentq
 
         hl = self.deformation_for(lam)
-        s = self.surface
-        uu = np.linspace(*s.u_range, 2049)[1:]
-        sn = np.sin(s.theta(uu, hl))
-        idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
-        if idx.size == 0:
+        uc = first_return(self.surface, hl, 2048)
+        if uc is None:
+            sn = math.sin(float(self.surface.theta(self.u_cl0, hl)))
             raise RangeError(
                 f"seal: expected the section to return to y = 0 before u_cl0={self.u_cl0:.6g} at h={hl:.6g}, got "
-                f"sin(theta(u_cl0)) = {sn[-1]:.3g} (the shell opens there). Choose a fold that closes, or another lambda."
+                f"sin(theta(u_cl0)) = {sn:.3g} (the shell opens there). Choose a fold that closes, or another lambda."
             )
-        i = int(idx[0])
-        if sn[i + 1] == 0.0:
-            return float(uu[i + 1]), hl
-        uc = brentq(lambda x: math.sin(float(s.theta(x, hl))), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16)
-        return float(uc), hl
+        return uc, hl
 
     # ----------------------------------------------------------- traces
     def trace(self, h: float, n: int = 400, mirror: bool = True, v: float = 0.0):  # noqa: ANN201

@@ -76,7 +76,12 @@ def vary_b(R1_values=R1_VALUES, d: float = 50.0, n: int = 24, rtol: float = 1e-6
 
 @dataclass(frozen=True)
 class ConstantOpeningStudy:
-    """Fig. 4d for one R1,0: R1 values, solved angles, cost W(h*) / min W, and the solver residuals."""
+    """Fig. 4d for one R1,0: R1 values, solved angles, cost W(h*) / min W, residuals and feasibility.
+
+    ``feasible[k]`` is False when a scan along the constant-volume curve in (alpha1, alpha2) finds no
+    sign change of the opening residual (or no constant-volume angles at all): then no solution
+    exists in 0 < alpha2 <= alpha1 < pi/2 and the entry is NaN by proof of scan, not by solver failure.
+    """
 
     R10: float
     h_star: float
@@ -85,6 +90,7 @@ class ConstantOpeningStudy:
     alpha2: np.ndarray
     W: np.ndarray
     residual: np.ndarray
+    feasible: np.ndarray
 
     @property
     def W_normalised(self) -> np.ndarray:
@@ -96,14 +102,53 @@ class ConstantOpeningStudy:
 
 
 RATIOS = tuple(np.linspace(0.1, 1.9, 10))
+_SCAN_A1 = tuple(np.linspace(0.06, 1.5, 13))
 
 
-def vary_R1_constant_opening(R10: float, ratios=RATIOS, b: float = 1.0,
-                             rtol: float = 1e-6) -> ConstantOpeningStudy:
+def _residuals(R1: float, R10: float, b: float, d: float, h_star: float, dS0: float, vol_unit0: float,
+               a1: float, a2: float) -> np.ndarray:
+    if not (0 < a2 <= a1 < math.pi / 2):
+        return np.array([1e3, 1e3])
+    try:
+        unit = Banana(1.0, a1, a2, 1.0, 1.0, 1.0, V0, fold="tangent").volume()
+        sh = Banana(R1, a1, a2, b, C, d, V0, fold="tangent")
+        return np.array([unit * R1**2 / (vol_unit0 * R10**2) - 1.0, sh.opening_area(h_star) / dS0 - 1.0])
+    except Exception:  # noqa: BLE001 - outside the family's valid range (no tangency, no closing point)
+        return np.array([1e3, 1e3])
+
+
+def _scan_volume_curve(R1: float, R10: float, vol_unit0: float, res) -> tuple[bool, np.ndarray | None]:  # noqa: ANN001
+    """Walk the constant-volume curve alpha2(alpha1) (brentq) and look for a sign change of the opening residual."""
+    from scipy.optimize import brentq
+
+    pts = []
+    for a1 in _SCAN_A1:
+        def vol(a2: float, a1: float = a1) -> float:
+            return Banana(1.0, a1, a2, 1.0, 1.0, 1.0, V0, fold="tangent").volume() * R1**2 / (vol_unit0 * R10**2) - 1
+        try:
+            lo, hi = 1e-3, a1 * (1 - 1e-9)
+            if vol(lo) * vol(hi) > 0:
+                continue
+            a2 = brentq(vol, lo, hi, xtol=1e-6)
+        except Exception:  # noqa: BLE001
+            continue
+        r = res(np.array([a1, a2]))
+        if abs(r[1]) < 1e2:
+            pts.append((a1, a2, r[1]))
+    for (a1, a2, r), (b1, b2, q) in zip(pts, pts[1:]):
+        if r * q <= 0:
+            t = r / (r - q)
+            return True, np.array([a1 + t * (b1 - a1), a2 + t * (b2 - a2)])
+    return False, None
+
+
+def vary_R1_constant_opening(R10: float, ratios=RATIOS, b: float = 1.0, rtol: float = 1e-6) -> ConstantOpeningStudy:
     """Fig. 4d: R1 = ratio R1,0 at constant rest volume and constant Delta S(h*), solving (alpha1, alpha2).
 
     Unit-shape volume: Vol(1, a1, a2, 1, 1, 1, v0) R1^2 = Vol(1, a1_0, a2_0, 1, 1, 1, v0) R1_0^2, and
-    Delta S(R1, a1, a2, b, c, d, v0, h*) = Delta S(R1_0, a1_0, a2_0, ...), with ``scipy.optimize.fsolve``.
+    Delta S(R1, a1, a2, b, c, d, v0, h*) = Delta S(R1_0, a1_0, a2_0, ...), by ``scipy.optimize.fsolve``
+    from the previous solution; where that fails, a scan of the constant-volume curve either brackets
+    a root (and fsolve restarts there) or shows that none exists.
     """
     d = 10.0 / R10**2
     ref = Banana(R10, ALPHA1, ALPHA2, b, C, d, V0, fold="tangent")
@@ -111,34 +156,43 @@ def vary_R1_constant_opening(R10: float, ratios=RATIOS, b: float = 1.0,
     h_star = float(curve.h[curve.i_max])
     dS0 = ref.opening_area(h_star)
     vol_unit0 = Banana(1.0, ALPHA1, ALPHA2, 1.0, 1.0, 1.0, V0, fold="tangent").volume()
-    R1s, a1s, a2s, Ws, res = [], [], [], [], []
+    out: dict[str, list[float]] = {k: [] for k in ("R1", "a1", "a2", "W", "res", "ok")}
     guess = np.array([ALPHA1, ALPHA2])
-    for r in ratios:
-        R1 = float(r * R10)
+    # walk outward from ratio 1 so that every solve starts next to a solution
+    order = sorted(range(len(ratios)), key=lambda k: abs(ratios[k] - 1.0))
+    rows: dict[int, tuple[float, ...]] = {}
+    guesses = {"low": guess, "high": guess}
+    infeasible_seen = {"low": False, "high": False}
+    for k in order:
+        R1 = float(ratios[k] * R10)
+        side = "low" if ratios[k] <= 1.0 else "high"
 
-        def equations(x: np.ndarray, R1: float = R1) -> np.ndarray:
-            a1, a2 = float(x[0]), float(x[1])
-            if not (0 < a2 <= a1 < math.pi / 2):
-                return np.array([1e3, 1e3])
-            try:
-                unit = Banana(1.0, a1, a2, 1.0, 1.0, 1.0, V0, fold="tangent").volume()
-                sh = Banana(R1, a1, a2, b, C, d, V0, fold="tangent")
-                return np.array([unit * R1**2 / (vol_unit0 * R10**2) - 1.0, sh.opening_area(h_star) / dS0 - 1.0])
-            except Exception:  # noqa: BLE001 - outside the family's valid range
-                return np.array([1e3, 1e3])
+        def res(x: np.ndarray, R1: float = R1) -> np.ndarray:
+            return _residuals(R1, R10, b, d, h_star, dS0, vol_unit0, float(x[0]), float(x[1]))
 
-        sol, info, ier, _ = fsolve(equations, guess, full_output=True, xtol=1e-12)
-        resid = float(np.max(np.abs(info["fvec"])))
-        R1s.append(R1)
+        if infeasible_seen[side]:  # farther from R1,0 than an infeasible R1: go straight to the scan
+            ier, resid, sol = 0, math.inf, guesses[side]
+        else:
+            sol, info, ier, _ = fsolve(res, guesses[side], full_output=True, xtol=1e-12)
+            resid = float(np.max(np.abs(info["fvec"])))
+        feasible = True
+        if not (ier == 1 and resid < 1e-8):
+            feasible, start = _scan_volume_curve(R1, R10, vol_unit0, res)
+            if feasible:
+                sol, info, ier, _ = fsolve(res, start, full_output=True, xtol=1e-12)
+                resid = float(np.max(np.abs(info["fvec"])))
+            else:
+                infeasible_seen[side] = True
+                resid = float(np.max(np.abs(res(guesses[side]))))
         if ier == 1 and resid < 1e-8:
             a1, a2 = float(sol[0]), float(sol[1])
-            sh = Banana(R1, a1, a2, b, C, d, V0, fold="tangent")
-            W = float(sh.surface.total_energy(h_star, rtol=rtol))
-            guess = sol
+            W = float(Banana(R1, a1, a2, b, C, d, V0, fold="tangent").surface.total_energy(h_star, rtol=rtol))
+            guesses[side] = sol
         else:
             a1 = a2 = W = math.nan
-        a1s.append(a1)
-        a2s.append(a2)
-        Ws.append(W)
-        res.append(resid)
-    return ConstantOpeningStudy(R10, h_star, np.array(R1s), np.array(a1s), np.array(a2s), np.array(Ws), np.array(res))
+        rows[k] = (R1, a1, a2, W, resid, float(feasible))
+    for k in range(len(ratios)):
+        for key, val in zip(("R1", "a1", "a2", "W", "res", "ok"), rows[k]):
+            out[key].append(val)
+    return ConstantOpeningStudy(R10, h_star, np.array(out["R1"]), np.array(out["a1"]), np.array(out["a2"]),
+                                np.array(out["W"]), np.array(out["res"]), np.array(out["ok"], dtype=bool))

@@ -429,6 +429,8 @@ def figure4(out: Output, quick: bool, bar: tqdm) -> dict:
             "R1": st.R1,
             "W": st.W,
             "fsolve_residual": st.residual,
+            "feasible": st.feasible.tolist(),
+            "n_feasible": int(st.feasible.sum()),
         }
         bar.update()
     ax.set_xlabel("R1")

@@ -199,3 +199,21 @@ def test_trace_and_mirror_planes() -> None:
     assert abs(math.atan2(p[1], p[0]) - gamma) < 1e-12  # the mirror plane contains the fold line at rest
     xh, yh = sh.trace(0.3 * sh.h_max, n=200, mirror=False)
     assert xh.shape == (200,) and abs(yh[0]) < 1e-12
+
+
+def test_saddle_curvatures_against_finite_differences_of_points() -> None:
+    """Normal curvatures at (0, 0) from central differences of points(): S_uu . n / |S_u|^2 and S_vv . n / |S_v|^2."""
+    sh = gs.banana(*FIG4, fold="tangent")
+    s = sh.surface
+    for h in (0.0, 0.3 * sh.h_max):
+        du, dv = 2e-4, 2e-4
+        P = lambda uu, vv, h=h: s.points(uu, vv, h)  # noqa: E731
+        Su = (P(du, 0.0) - P(0.0, 0.0)) / du  # one-sided in u: u = 0 is the end of the range
+        Suu = (P(2 * du, 0.0) - 2 * P(du, 0.0) + P(0.0, 0.0)) / du**2
+        Sv = (P(0.0, dv) - P(0.0, -dv)) / (2 * dv)
+        Svv = (P(0.0, dv) - 2 * P(0.0, 0.0) + P(0.0, -dv)) / dv**2
+        n = s.normal(0.0, 0.0, h)
+        km, kl = sh.saddle_curvatures(h)
+        # one-sided second difference at the end has O(du) error: compare to 1e-3 relative
+        assert abs(Suu @ n / (Su @ Su) - km) < 1e-3 * abs(km)
+        assert abs(Svv @ n / (Sv @ Sv) - kl) < 1e-6 * abs(kl)

@@ -1,4 +1,4 @@
-"""scripts/reproduce_figures.py end to end (coarse grids)."""
+"""scripts/reproduce_figures.py end to end: the full figure run (~80 s here), once per CI run."""
 
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 @pytest.mark.slow
-def test_reproduce_figures_quick(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--quiet", "--out", str(tmp_path)],
+def test_reproduce_figures_full(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--quiet", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert "wall time" in proc.stdout
@@ -48,3 +48,8 @@ def test_reproduce_figures_quick(tmp_path: Path) -> None:
     _, energy = _read_csv(tmp_path / "fig3e_energy.csv")
     np.testing.assert_allclose(energy[:, 3], energy[:, 1] + energy[:, 2], rtol=1e-12)
     assert np.all(np.diff(energy[:, 0]) > 0)
+
+    # Fig. 4d: converged wherever an admissible shape exists (see studies.vary_R1_constant_opening)
+    d4 = summary["fig4"]
+    for key, entry in d4["fig4d"].items():
+        assert entry["n_converged"] == entry["n_feasible"] >= 5, key  # every feasible R1 converged

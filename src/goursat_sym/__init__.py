@@ -15,11 +15,13 @@ from .families import Banana, banana
 from .fields import Curvatures
 from .isometry import verify_goursat_theorem, verify_isometry
 from .surface import GoursatSurface, Piece
+from .sweep import sweep
 from .symbols import eps, h, u, v
 
 __all__ = [
     "GoursatSurface",
     "Piece",
+    "sweep",
     "Curvatures",
     "Banana",
     "banana",

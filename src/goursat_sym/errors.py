@@ -22,6 +22,7 @@ __all__ = [
     "IsometryError",
     "KernelError",
     "StaleKernelError",
+    "SceneError",
 ]
 
 
@@ -88,3 +89,16 @@ class StaleKernelError(KernelError):
 def expected_got(what: str, expected: str, got: str, fix: str) -> str:
     """Format the standard 'what: expected ..., got .... fix' message."""
     return _message(what, expected, got, fix)
+
+
+class SceneError(GoursatError, ValueError):
+    """A scene file (TOML) is malformed, or one of its outputs cannot be produced.
+
+    ``key`` is the dotted path of the offending entry (e.g. ``"outputs.energy.rtol"``),
+    ``path`` the scene file (None for built-in or in-memory scenes).
+    """
+
+    def __init__(self, message: str, key: str | None = None, path: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+        self.path = path

@@ -11,7 +11,10 @@ body matches the header; otherwise it is regenerated in the cache directory
 
 Numba compiles each kernel family on its first call (``cache=True`` keeps
 the machine code next to the module), so a caller that only asks for points
-never compiles the curvature kernels.
+never compiles the curvature kernels.  A surface built with
+``families=(...)`` gets a module with only those families (a different
+inputs hash, so a different file); calling one that was left out raises
+:class:`~goursat_sym.errors.KernelError` naming the family and the fix.
 """
 
 from __future__ import annotations
@@ -30,13 +33,32 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .codegen import FAMILIES, ExpressionSet, generate, inputs_hash
+from .codegen import ALL_FAMILIES, FAMILIES, ExpressionSet, generate, inputs_hash
 from .errors import KernelError, StaleKernelError
 
 if TYPE_CHECKING:
     from .surface import GoursatSurface
 
-__all__ = ["cache_dir", "generated_dir", "module_status", "load_module", "Kernels"]
+__all__ = ["cache_dir", "generated_dir", "module_status", "load_module", "Kernels", "SHAPE_FAMILIES",
+           "normalise_families"]
+
+#: Families every surface needs (its structure, theta, z and points); always generated.
+SHAPE_FAMILIES: tuple[str, ...] = ("profile", "theta", "meridian")
+
+#: What asks for each family (for error messages).
+_USED_BY = {
+    "profile": "every evaluation",
+    "theta": "theta(), points(), mesh()",
+    "meridian": "z(), points(), mesh(), energies",
+    "forms": "first_form()/second_form()/area_element() at h > 0",
+    "forms_rest": "first_form(), area_element(), second_form() at h = 0, fold_energy()",
+    "curvature": "curvatures() at h > 0",
+    "curvature_rest": "curvatures() at h = 0",
+    "normal": "normal(), fold_angle() at h > 0",
+    "normal_rest": "normal(), fold_angle() at h = 0",
+    "bending": "bending_energy(), total_energy()",
+    "normal_delta": "fold_energy(), total_energy() with folds",
+}
 
 _LOCK = threading.Lock()
 _LOADED: dict[str, ModuleType] = {}
@@ -123,6 +145,27 @@ def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
         return mod
 
 
+def normalise_families(families: object) -> tuple[str, ...]:
+    """Known family names in canonical (``codegen.FAMILIES``) order, the shape families added.
+
+    >>> normalise_families(["curvature", "curvature_rest"])
+    ('profile', 'theta', 'meridian', 'curvature', 'curvature_rest')
+    """
+    if isinstance(families, str) or not isinstance(families, (tuple, list, set, frozenset)):
+        raise KernelError(
+            f"families: expected a sequence of family names such as ('curvature', 'curvature_rest'), got "
+            f"{families!r}. Give a tuple of names among {list(ALL_FAMILIES)}, or None for all."
+        )
+    unknown = sorted(repr(f) for f in families if not (isinstance(f, str) and f in FAMILIES))
+    if unknown:
+        raise KernelError(
+            f"families: expected names among {list(ALL_FAMILIES)}, got unknown {unknown}. "
+            "Fix the spelling, or pass families=None for all."
+        )
+    wanted = set(families) | set(SHAPE_FAMILIES)
+    return tuple(f for f in ALL_FAMILIES if f in wanted)
+
+
 @dataclass(frozen=True)
 class Kernels:
     """Typed access to one generated module: arrays in, (n, n_out) arrays out."""
@@ -136,19 +179,48 @@ class Kernels:
     def outputs(self, family: str) -> tuple[str, ...]:
         return FAMILIES[family].outputs
 
+    @property
+    def families(self) -> tuple[str, ...]:
+        """The kernel families this module provides."""
+        return tuple(getattr(self.module, "FAMILIES", ALL_FAMILIES))
+
+    def _require(self, family: str) -> None:
+        available = self.families
+        if family in available:
+            return
+        if family not in FAMILIES:
+            raise KernelError(
+                f"kernel family: expected one of {list(ALL_FAMILIES)}, got {family!r}. Fix the family name."
+            )
+        path = getattr(self.module, "__file__", None) or self.module.__name__
+        raise KernelError(
+            f"kernel family {family!r} (needed by {_USED_BY.get(family, family)}): expected it in the generated "
+            f"module, got a module with only {list(available)} ({path}). Build the surface with "
+            f"families=None (all families) or add {family!r} to families=...; in a scene, request an output "
+            "that needs it."
+        )
+
     def grid(self, family: str, params: np.ndarray, pid: np.ndarray, u: np.ndarray, v: np.ndarray, h: float,
              eps: np.ndarray) -> np.ndarray:
         """``family`` on the tensor grid u x v (u-only work once per u); shape (len(u) * len(v), n_outputs)."""
+        self._require(family)
+        driver = getattr(self.module, family + "_grid", None)
+        if driver is None:
+            raise KernelError(
+                f"kernel family {family!r}: expected a tensor-grid driver, got none (only the families in "
+                "codegen.GRID_FAMILIES have one). Call the pointwise driver kernels(family, ...) instead."
+            )
         fam = FAMILIES[family]
         uu = np.ascontiguousarray(u, dtype=np.float64)
         vv = np.ascontiguousarray(v, dtype=np.float64)
         out = np.empty((uu.size * vv.size, len(fam.outputs)), dtype=np.float64)
-        getattr(self.module, family + "_grid")(np.ascontiguousarray(pid, dtype=np.int64), uu, vv, float(h),
-                                               np.ascontiguousarray(eps, dtype=np.float64), params, out)
+        driver(np.ascontiguousarray(pid, dtype=np.int64), uu, vv, float(h), np.ascontiguousarray(eps, dtype=np.float64),
+               params, out)
         return out
 
     def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
         """Run the driver of ``family`` on 1-D arrays; returns shape (n, n_outputs)."""
+        self._require(family)
         fam = FAMILIES[family]
         arrays = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
         n = arrays[0].shape[0]

@@ -122,6 +122,12 @@ class GoursatSurface:
         Contiguous smooth pieces (alternative to U1, U2, U3, u_range).
     name : str, optional
         Name of the generated kernel module (built-in families only).
+    families : sequence of str, optional
+        Kernel families to generate (names of ``codegen.FAMILIES``); None
+        (default) generates all of them.  The shape families ``profile``,
+        ``theta`` and ``meridian`` are always included; calling a family
+        that was left out raises :class:`~goursat_sym.errors.KernelError`.
+        A scene (:mod:`goursat_sym.scene`) sets this to what its outputs need.
 
     Conventions: n = S_u x S_v / |S_u x S_v|; k1 = H + sqrt(H^2 - K) >= k2;
     theta(u0, h) = atan2(U2(u0), U1(u0)) at u0 = u_range[0] (so the rest
@@ -149,6 +155,7 @@ class GoursatSurface:
     params: Mapping[str, float] = field(default_factory=dict)
     pieces: Sequence[Piece] | None = None
     name: str | None = None
+    families: tuple[str, ...] | None = None
 
     # ------------------------------------------------------------------ init
     def __post_init__(self) -> None:
@@ -171,6 +178,10 @@ class GoursatSurface:
         object.__setattr__(self, "folds", self._normalise_folds(self.folds))
         if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
             raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
+        if self.families is not None:
+            from .kernels import normalise_families
+
+            object.__setattr__(self, "families", normalise_families(self.families))
         self._check_domain()
 
     @staticmethod
@@ -389,13 +400,14 @@ class GoursatSurface:
     @cached_property
     def expression_set(self):  # -> codegen.ExpressionSet
         """The symbolic inputs of this surface's kernel module."""
-        from .codegen import ExpressionSet, inputs_hash
+        from .codegen import ALL_FAMILIES, ExpressionSet, inputs_hash
 
         es = ExpressionSet(
             pieces=tuple((p.U1, p.U2, p.U3) for p in self.pieces),
             V1=self.V1,
             V2=self.V2,
             params=self.param_names,
+            families=ALL_FAMILIES if self.families is None else self.families,
             name=self.name or "surface",
         )
         if self.name is None:

@@ -1,0 +1,261 @@
+"""``goursat-sym``: the command line.
+
+    goursat-sym generate [--check] [SCENE]      kernels of the built-ins (or of a scene's surface)
+    goursat-sym verify [SCENE]                  symbolic isometry proof, printing the differences
+    goursat-sym run SCENE [--out DIR]           compute a scene's outputs
+    goursat-sym energy [SCENE] --h H [H ...]    E(h) table: text, --csv or --json
+    goursat-sym mesh [SCENE] --h H --out FILE   export a mesh (vtu, vtk, ply, obj, stl)
+    goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
+    goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
+    goursat-sym bench                           a short kernel benchmark
+
+Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  Exit codes: 0
+success, 1 failure (one line naming the problem and the fix; ``--debug`` adds the traceback),
+2 usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import GoursatError
+
+__all__ = ["main"]
+
+
+def _scene(name: str | None):  # noqa: ANN202
+    from . import scene as sc
+
+    if name is None:
+        return sc.builtin_scene("quickstart")
+    p = Path(name)
+    if p.suffix == ".toml" or p.exists():
+        return sc.load_scene(p)
+    return sc.builtin_scene(name)
+
+
+def _cmd_generate(a: argparse.Namespace) -> int:
+    if a.scene:
+        from .kernels import load_module
+
+        s = _scene(a.scene).surface()
+        load_module(s.expression_set, builtin=s.name is not None)
+        print(f"ok       {s.expression_set.name} ({len(s.expression_set.families)} families)")
+        return 0
+    from .families import generate_builtins
+
+    status = generate_builtins(a.out, check=a.check)
+    bad = [p for p, st in status.items() if st in ("stale", "missing")]
+    for p, st in status.items():
+        print(f"{st:8s} {p}")
+    if bad:
+        print(f"error: {bad[0]} is stale; run `goursat-sym generate` to update it.", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_verify(a: argparse.Namespace) -> int:
+    from .isometry import verify_goursat_theorem
+
+    if a.general:
+        diffs = verify_goursat_theorem()
+        label = "general theorem (undefined U1..V2, eps^2 = 1)"
+    else:
+        s = _scene(a.scene).surface()
+        diffs = s.verify_isometry()
+        label = f"surface {s.expression_set.name}"
+    print(f"{label}: isometric")
+    for k, d in diffs.items():
+        print(f"  {k}(h) - {k}(0) = {d}" if k != "M" else f"  M = {d}")
+    return 0
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    written = _scene(a.scene).run(Path(a.out))
+    for kind, paths in written.items():
+        for p in paths if isinstance(paths, (list, tuple)) else [paths]:
+            print(f"{kind:10s} {p}")
+    return 0
+
+
+def _cmd_energy(a: argparse.Namespace) -> int:
+    import numpy as np
+
+    s = _scene(a.scene).surface()
+    hs = np.asarray(a.h, dtype=float)
+    Eb, eb = s.bending_energy(hs, nu=a.nu, rtol=a.rtol, return_error=True)
+    Ef, ef = s.fold_energy(hs, rtol=a.rtol, return_error=True) if s.folds else (np.zeros_like(hs), np.zeros_like(hs))
+    rows = [dict(h=float(h), E_b=float(b), E_fold=float(f), E_total=float(b + f), error=float(x + y))
+            for h, b, f, x, y in zip(hs, Eb, Ef, eb, ef)]
+    if a.json:
+        print(json.dumps(rows, indent=2))
+    elif a.csv:
+        print("h,E_b,E_fold,E_total,error")
+        for r in rows:
+            print(",".join(repr(r[k]) for k in ("h", "E_b", "E_fold", "E_total", "error")))
+    else:
+        print(f"{'h':>12s} {'E_b':>18s} {'E_fold':>18s} {'E_total':>18s} {'error':>9s}")
+        for r in rows:
+            print(f"{r['h']:12.6g} {r['E_b']:18.12g} {r['E_fold']:18.12g} {r['E_total']:18.12g} {r['error']:9.1e}")
+    return 0
+
+
+def _cmd_mesh(a: argparse.Namespace) -> int:
+    from .export import write_mesh
+
+    s = _scene(a.scene).surface()
+    path = write_mesh(s, Path(a.out), h=a.h, nu=a.nu, nv=a.nv, fmt=a.format, mirror=a.mirror, caps=a.caps)
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_figures(a: argparse.Namespace) -> int:
+    import runpy
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "reproduce_figures.py"
+    if not script.exists():
+        raise GoursatError(f"figures: expected {script}, got no such file. Run from a source checkout.")
+    argv = [str(script), "--out", a.out] + (["--quick"] if a.quick else []) + (["--quiet"] if a.quiet else [])
+    old = sys.argv
+    sys.argv = argv
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    finally:
+        sys.argv = old
+    return 0
+
+
+def _parse_grid(items: Sequence[str]) -> dict[str, list[float]]:
+    grid: dict[str, list[float]] = {}
+    for it in items:
+        if "=" not in it:
+            raise GoursatError(f"sweep --grid: expected NAME=v1,v2,..., got {it!r}. Write e.g. --grid R1=0.7,1.0")
+        k, vals = it.split("=", 1)
+        try:
+            grid[k.strip()] = [float(x) for x in vals.split(",") if x.strip()]
+        except ValueError:
+            raise GoursatError(f"sweep --grid {k}: expected numbers, got {vals!r}. Separate values by commas.") from None
+    return grid
+
+
+def _cmd_sweep(a: argparse.Namespace) -> int:
+    from .sweep import sweep
+
+    table = sweep(a.quantity, _parse_grid(a.grid), workers=a.workers, progress=not a.quiet and None)
+    if a.out:
+        table.to_csv(Path(a.out))
+        print(f"wrote {a.out}")
+    else:
+        print(",".join(table.columns))
+        for row in table.rows:
+            print(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
+    return 0
+
+
+def _cmd_bench(a: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .families import banana_surface
+
+    s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+    n = a.n
+    rng = np.random.default_rng(0)
+    u = rng.uniform(0.0, s.junctions[0], n)
+    v = rng.uniform(*s.v_range, n)
+    args = (u, v, np.full(n, 0.3), np.ones(n))
+    pid = np.zeros(n, dtype=np.int64)
+    s.kernels("curvature", s.param_values, *args, pid=pid)  # compile / load
+    best = min(_timed(lambda: s.kernels("curvature", s.param_values, *args, pid=pid)) for _ in range(5))
+    print(f"curvature kernel (K, H, k1, k2), {n} points of one banana arc: {best / n * 1e9:.1f} ns/point")
+    t = _timed(lambda: s.bending_energy(0.1, rtol=1e-8))
+    print(f"bending energy, three-arc banana, rtol 1e-8: {t * 1e3:.1f} ms per h value")
+    print("full comparisons against peers: python scripts/bench_kernels.py, python scripts/bench_tradeoff.py")
+    return 0
+
+
+def _timed(fn) -> float:  # noqa: ANN001
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="goursat-sym", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    g = sub.add_parser("generate", help="generate kernels (built-ins, or a scene's surface)")
+    g.add_argument("scene", nargs="?")
+    g.add_argument("--check", action="store_true", help="exit 1 if generated/ is stale")
+    g.add_argument("--out", default=None, help="directory for the built-ins (default: generated/)")
+    g.set_defaults(fn=_cmd_generate)
+    v = sub.add_parser("verify", help="symbolic isometry proof")
+    v.add_argument("scene", nargs="?")
+    v.add_argument("--general", action="store_true", help="prove Goursat's theorem for arbitrary functions")
+    v.set_defaults(fn=_cmd_verify)
+    r = sub.add_parser("run", help="compute a scene's outputs")
+    r.add_argument("scene")
+    r.add_argument("--out", default="goursat_out")
+    r.set_defaults(fn=_cmd_run)
+    e = sub.add_parser("energy", help="energies against h")
+    e.add_argument("scene", nargs="?")
+    e.add_argument("--h", type=float, nargs="+", required=True)
+    e.add_argument("--rtol", type=float, default=1e-8)
+    e.add_argument("--nu", type=float, default=0.3)
+    fmt = e.add_mutually_exclusive_group()
+    fmt.add_argument("--csv", action="store_true")
+    fmt.add_argument("--json", action="store_true")
+    e.set_defaults(fn=_cmd_energy)
+    m = sub.add_parser("mesh", help="export a mesh")
+    m.add_argument("scene", nargs="?")
+    m.add_argument("--h", type=float, default=0.0)
+    m.add_argument("--nu", type=int, default=64)
+    m.add_argument("--nv", type=int, default=64)
+    m.add_argument("--format", default=None, help="vtu, vtk, ply, obj, stl (default: from the suffix)")
+    m.add_argument("--mirror", action="store_true")
+    m.add_argument("--caps", action="store_true")
+    m.add_argument("--out", required=True)
+    m.set_defaults(fn=_cmd_mesh)
+    f = sub.add_parser("figures", help="regenerate the paper's figures")
+    f.add_argument("--out", default="docs/figures")
+    f.add_argument("--quick", action="store_true")
+    f.add_argument("--quiet", action="store_true")
+    f.set_defaults(fn=_cmd_figures)
+    w = sub.add_parser("sweep", help="banana parameter sweep")
+    w.add_argument("quantity")
+    w.add_argument("--grid", nargs="+", required=True, help="NAME=v1,v2 ... (R1, b, d, h_frac, ...)")
+    w.add_argument("--workers", type=int, default=None)
+    w.add_argument("--out", default=None, help="CSV file (default: stdout)")
+    w.add_argument("--quiet", action="store_true")
+    w.set_defaults(fn=_cmd_sweep)
+    b = sub.add_parser("bench", help="a short kernel and energy benchmark")
+    b.add_argument("--n", type=int, default=100_000)
+    b.set_defaults(fn=_cmd_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``goursat-sym``; returns the exit code."""
+    parser = _parser()
+    a = parser.parse_args(argv)
+    try:
+        return int(a.fn(a))
+    except GoursatError as exc:
+        if a.debug:
+            traceback.print_exc()
+        print(f"goursat-sym {a.cmd}: {exc}", file=sys.stderr)
+        return 1
+    except (OSError, ImportError) as exc:
+        if a.debug:
+            traceback.print_exc()
+        print(f"goursat-sym {a.cmd}: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""Matplotlib figures: the shell coloured by a field, energies against h, z = 0 traces.
+
+Matplotlib is imported inside the functions; figures are built on the Agg
+canvas (``matplotlib.figure.Figure``, no pyplot state), so nothing here needs
+a display.  Each ``plot_*`` function returns its Figure (the one of ``ax``
+when an axes is given); :func:`save_figure` writes it atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .atomic import write_atomic
+from .errors import GoursatError
+
+__all__ = ["PlotError", "FIELDS", "plot_shell", "plot_energy", "plot_traces", "save_figure"]
+
+#: Field name -> colour bar label; "bending" is an alias of "bending_density".
+FIELDS = {
+    "K": "Gaussian curvature K",
+    "H": "mean curvature H",
+    "k1": "principal curvature k1",
+    "k2": "principal curvature k2",
+    "bending_density": "bending density Dk1² + 2ν Dk1 Dk2 + Dk2²",
+}
+_ALIASES = {"bending": "bending_density"}
+
+
+class PlotError(GoursatError, ValueError):
+    """A plot argument is not understood (field name, axes, file format)."""
+
+
+def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 4.8)):  # noqa: ANN202
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if ax is not None:
+        if projection == "3d" and getattr(ax, "name", None) != "3d":
+            raise PlotError(
+                f"ax: expected a 3-D axes (projection='3d'), got {type(ax).__name__}. "
+                "Create it with fig.add_subplot(projection='3d') or pass ax=None."
+            )
+        return ax.figure, ax
+    fig = Figure(figsize=figsize, dpi=120)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot(projection=projection) if projection else fig.add_subplot()
+
+
+def _surface_of(obj: Any):  # noqa: ANN202
+    from .export import _as_surface
+
+    return _as_surface(obj)
+
+
+def plot_shell(surface: Any, h: float, field: str = "K", nu: int = 64, nv: int = 64, mirror: bool = False,
+               ax: Any = None, poisson: float = 0.3):  # noqa: ANN201
+    """3-D view of the shell at h, each triangle coloured by the mean of ``field`` at its vertices.
+
+    ``field`` is one of K, H, k1, k2, bending_density (alias bending); see
+    :func:`goursat_sym.export.mesh_fields`.
+    """
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from .export import _build, _check_poisson, _gather, _grid_fields
+
+    name = _ALIASES.get(field, field)
+    if name not in FIELDS:
+        raise PlotError(f"field: expected one of {sorted(FIELDS) + sorted(_ALIASES)}, got {field!r}. Pick one of those.")
+    s = _surface_of(surface)
+    p = _check_poisson(poisson)
+    V, T, src = _build(s, h, nu, nv, mirror, False)
+    vals = _gather(_grid_fields(s, float(h), nu, nv, p), src)[name][T].mean(axis=1)
+    fig, ax = _new_figure(ax, "3d", figsize=(7.0, 5.6))
+    lo, hi = float(np.min(vals)), float(np.max(vals))
+    if not hi > lo:
+        lo, hi = lo - 0.5 * max(abs(lo), 1e-300), hi + 0.5 * max(abs(hi), 1e-300)
+    norm = Normalize(lo, hi)
+    cmap = colormaps["viridis"]
+    poly = Poly3DCollection(V[T], facecolors=cmap(norm(vals)), edgecolors="none", linewidths=0.0)
+    ax.add_collection3d(poly)
+    lo_v, hi_v = V.min(axis=0), V.max(axis=0)
+    mid, half = 0.5 * (lo_v + hi_v), 0.5 * float(np.max(hi_v - lo_v))
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.set_title(f"{name} at h = {float(h):.4g}")
+    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7, label=FIELDS[name])
+    return fig
+
+
+def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):  # noqa: ANN201
+    """Bending, fold and total (= bending + fold) energy against h; ``energy_kw`` go to the energies (nu, B, sigma, rtol)."""
+    s = _surface_of(surface)
+    hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
+    if hh.ndim != 1 or hh.size == 0:
+        raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9).")
+    bend_kw = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}
+    fold_kw = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}
+    eb = np.asarray(s.bending_energy(hh, **bend_kw), dtype=np.float64)
+    ef = np.asarray(s.fold_energy(hh, **fold_kw), dtype=np.float64)
+    fig, ax = _new_figure(ax)
+    ax.plot(hh, eb, "o-", label="bending")
+    ax.plot(hh, ef, "s-", label=f"fold ({len(s.folds)} fold{'s' if len(s.folds) != 1 else ''})")
+    ax.plot(hh, eb + ef, "k-", lw=2, label="total")
+    ax.set_xlabel("h")
+    ax.set_ylabel("energy (B = 1 units)" if "B" not in energy_kw else "energy")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def plot_traces(surface_or_banana: Any, hs: Any, ax: Any = None, n: int = 400):  # noqa: ANN201
+    """Horizontal sections points(u, v_a, h), v_a = 0 clipped to v_range (the z = 0 trace when V2(0) = 0).
+
+    A :class:`~goursat_sym.families.Banana` also draws the mirror half y -> -y.
+    """
+    from matplotlib import colormaps
+
+    s = _surface_of(surface_or_banana)
+    mirror = s is not surface_or_banana  # a Banana
+    hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
+    if hh.ndim != 1 or hh.size == 0:
+        raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.1, 0.2].")
+    va = float(np.clip(0.0, *s.v_range))
+    uu = np.linspace(*s.u_range, int(n))
+    fig, ax = _new_figure(ax)
+    cmap = colormaps["plasma"]
+    for k, hv in enumerate(hh):
+        p = s.points(uu, va, float(hv))
+        x, y = p[:, 0], p[:, 1]
+        if mirror:
+            x, y = np.concatenate([x, x[::-1]]), np.concatenate([y, -y[::-1]])
+        ax.plot(x, y, color=cmap(k / max(hh.size - 1, 1) * 0.85), label=f"h = {hv:.4g}")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"sections at v = {va:.4g}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return fig
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], dpi: float | None = None) -> Path:
+    """Render ``fig`` to memory in the format of the suffix of ``path`` and write it atomically."""
+    path = Path(path)
+    fmt = path.suffix.lower().lstrip(".")
+    supported = sorted(fig.canvas.get_supported_filetypes())
+    if fmt not in supported:
+        raise PlotError(
+            f"figure format: expected a suffix among {', '.join(supported)}, got {path.suffix or 'none'!r} in "
+            f"{path.name!r}. Use e.g. .png."
+        )
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi if dpi is not None else "figure")
+    return write_atomic(path, buf.getvalue())

@@ -1,0 +1,71 @@
+"""The goursat-sym command line: exit codes 0/1/2, one-line errors, real output."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from goursat_sym.cli import main
+
+
+def test_verify_general(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", "--general"]) == 0
+    out = capsys.readouterr().out
+    assert "isometric" in out and "E(h) - E(0) = 0" in out and "M = 0" in out
+
+
+def test_generate_check_passes_on_a_clean_tree(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["generate", "--check"]) == 0
+    assert "ok" in capsys.readouterr().out
+
+
+def test_usage_error_exits_2() -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["no-such-command"])
+    assert info.value.code == 2
+
+
+def test_every_subcommand_has_help() -> None:
+    for cmd in ("generate", "verify", "run", "energy", "mesh", "figures", "sweep", "bench"):
+        with pytest.raises(SystemExit) as info:
+            main([cmd, "--help"])
+        assert info.value.code == 0
+
+
+def test_energy_json_and_one_line_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["energy", "--h", "0.0", "0.1", "--rtol", "1e-6", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert rows[0]["E_b"] == 0.0 and rows[1]["E_total"] > 0 and rows[1]["error"] <= 1e-6 * rows[1]["E_total"]
+    assert main(["energy", "--h", "-1"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "expected h >= 0" in err[0] and "Traceback" not in err[0]
+
+
+def test_sweep_grid_parse_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sweep", "opening", "--grid", "R1"]) == 1
+    assert "NAME=v1,v2" in capsys.readouterr().err
+
+
+def test_console_script_runs() -> None:
+    res = subprocess.run([sys.executable, "-m", "goursat_sym.cli", "bench", "--n", "2000"], capture_output=True,
+                         text=True, check=False, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "ns/point" in res.stdout and "ms per h value" in res.stdout
+
+
+def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # noqa: ANN001
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "opening", "--grid", "R1=0.7,1.0", "b=0.5", "d=10", "h_frac=0.01", "--workers", "1",
+                 "--quiet", "--out", str(out)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == "R1,b,d,h_frac,h,dS_bar" and len(lines) == 3 and float(lines[1].split(",")[-1]) > 0
+    mesh = tmp_path / "m.stl"
+    assert main(["mesh", "shape_only", "--h", "0.1", "--nu", "8", "--nv", "8", "--out", str(mesh)]) == 0
+    assert mesh.stat().st_size > 1000
+    assert main(["mesh", "--h", "0.1", "--out", str(tmp_path / "m.gltf")]) == 1
+    assert "expected a suffix among" in capsys.readouterr().err
+    assert main(["run", "shape_only", "--out", str(tmp_path / "run")]) == 0
+    assert (tmp_path / "run" / "points.csv").exists()

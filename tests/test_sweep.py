@@ -1,0 +1,196 @@
+"""sweep(): serial, local processes and a Dask cluster give bit-identical tidy tables; typed errors."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import struct
+import warnings
+
+import numpy as np
+import pytest
+
+from goursat_sym.errors import GoursatError
+from goursat_sym.families.banana import Banana
+from goursat_sym.sweep import DEFAULTS, SweepError, Table, sweep
+
+#: 8 points, 4 shells (R1 x d), 2 deformations each.
+GRID = {"R1": [0.71, 1.23], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}
+
+
+def many(sh: Banana, h: float) -> dict[str, float]:
+    """Several quantities at once (a top-level function: picklable for worker processes)."""
+    km, kl = sh.saddle_curvatures(h)
+    return {"dS_bar": sh.opening_area(h, normalised=True), "lambda": sh.vertical_deformation(h),
+            "W": float(sh.surface.total_energy(h, rtol=1e-6)), "k_mer": float(km), "k_lon": float(kl)}
+
+
+def warns(sh: Banana, h: float) -> float:
+    warnings.warn("look at me", UserWarning, stacklevel=1)
+    return h
+
+
+def bits(t: Table) -> list[tuple]:
+    """Rows with every float replaced by its IEEE-754 bytes (exact comparison, NaN and -0.0 included)."""
+    return [tuple(struct.pack("<d", x) if isinstance(x, float) else x for x in r) for r in t.rows]
+
+
+@pytest.fixture(scope="module")
+def serial() -> Table:
+    return sweep(many, GRID, workers=1, progress=False)
+
+
+def test_serial_table(serial: Table) -> None:
+    assert serial.columns == ("R1", "b", "d", "h_frac", "h", "dS_bar", "lambda", "W", "k_mer", "k_lon")
+    assert len(serial) == 8
+    # grid order: cartesian product, last name fastest
+    assert [r[:4] for r in serial.rows] == list(itertools.product(*GRID.values()))
+    sh = Banana(1.23, DEFAULTS["alpha1"], DEFAULTS["alpha2"], 0.5, DEFAULTS["c"], 20.0, DEFAULTS["v0"], fold="tangent")
+    row = serial.rows[-1]
+    assert row[4] == 0.6 * sh.h_max
+    assert row[5:] == tuple(many(sh, 0.6 * sh.h_max).values())
+
+
+def test_local_processes_identical(serial: Table) -> None:
+    # chunk=1: every point is its own task, shells are rebuilt in other processes; the values must not move a bit
+    par = sweep(many, GRID, workers=2, chunk=1, progress=False)
+    assert par.columns == serial.columns
+    assert bits(par) == bits(serial)
+
+
+def test_dask_cluster_identical(serial: Table) -> None:
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        par = sweep(many, GRID, client=client, chunk=3, progress=False)
+        with pytest.raises(SweepError, match=r"R1=0.71.*h=5.0.*DeformationError"):
+            sweep("lambda", {"R1": [0.71], "b": [0.5], "d": [10.0], "h": [0.1, 5.0]}, client=client)
+    assert bits(par) == bits(serial)
+
+
+@pytest.mark.parametrize("quantity, method", [
+    ("opening", lambda sh, h: (sh.opening_area(h, normalised=True),)),
+    ("lambda", lambda sh, h: (sh.vertical_deformation(h),)),
+    ("bending", lambda sh, h: (float(sh.surface.bending_energy(h, rtol=1e-6)),)),
+    ("fold", lambda sh, h: (float(sh.surface.fold_energy(h, rtol=1e-6)),)),
+    ("total", lambda sh, h: (float(sh.surface.total_energy(h, rtol=1e-6)),)),
+    ("volume", lambda sh, h: (sh.volume(),)),
+    ("saddle", lambda sh, h: tuple(float(k) for k in sh.saddle_curvatures(h))),
+])
+def test_named_quantities(quantity: str, method) -> None:  # noqa: ANN001
+    t = sweep(quantity, {"R1": [0.96], "b": [0.5], "d": [10.0], "h": [0.0, 0.3]}, workers=1, rtol=1e-6)
+    sh = Banana(0.96, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94, fold="tangent")
+    assert [r[4:] for r in t.rows] == [method(sh, 0.0), method(sh, 0.3)]
+    assert t.columns[:4] == ("R1", "b", "d", "h") and len(t.columns) == 4 + len(t.rows[0][4:])
+
+
+def test_volume_needs_no_h_and_rows_in_grid_order() -> None:
+    t = sweep("volume", {"d": [20.0, 10.0], "R1": [1.0], "b": [0.5, 1.0]}, workers=1, chunk=1)
+    assert t.columns == ("d", "R1", "b", "volume")
+    assert [r[:3] for r in t.rows] == [(20.0, 1.0, 0.5), (20.0, 1.0, 1.0), (10.0, 1.0, 0.5), (10.0, 1.0, 1.0)]
+    v = t.column("volume")
+    assert v[0] == pytest.approx(2 * v[2], rel=1e-12) and v[1] == pytest.approx(2 * v[0], rel=1e-12)  # Vol ~ b d
+
+
+def test_row_list_and_fold_column() -> None:
+    rows = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.5},
+            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "jun1", "h_frac": 0.5},
+            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.0}]
+    t = sweep("opening", rows, workers=1)
+    assert [r[3] for r in t.rows] == ["tangent", "jun1", "tangent"]
+    assert abs(t.rows[2][-1]) < 1e-12 and t.rows[0][-1] != t.rows[1][-1]
+    arr = t.as_arrays()
+    assert arr["fold"].dtype == object and arr["dS_bar"].dtype == np.float64
+
+
+def test_csv_round_trip(tmp_path, serial: Table) -> None:  # noqa: ANN001
+    rows = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": f, "h": 0.1} for f in ("tangent", "jun1")]
+    for t in (serial, sweep("saddle", rows, workers=1)):
+        p = t.to_csv(tmp_path / "out" / "t.csv")
+        assert not [q for q in p.parent.iterdir() if q.name != "t.csv"]  # no temporary left behind
+        back = Table.from_csv(p)
+        assert back == t and bits(back) == bits(t)
+        for k, a in t.as_arrays().items():
+            assert np.array_equal(back.as_arrays()[k], a)
+    assert (tmp_path / "out" / "t.csv").read_text().splitlines()[0] == "R1,b,d,fold,h,k_meridional,k_longitudinal"
+
+
+def test_progress_bar(capsys) -> None:  # noqa: ANN001
+    pytest.importorskip("tqdm")
+    sweep("lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.1, 0.2]}, workers=1, chunk=1, progress=True)
+    assert "2/2" in capsys.readouterr().err
+    sweep("lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.1]}, workers=1)  # stderr is not a TTY here
+    assert capsys.readouterr().err == ""
+
+
+def test_worker_warnings_are_reemitted_with_the_point() -> None:
+    with pytest.warns(UserWarning, match=r"sweep point \(R1=1.0, b=1.0, d=10.0, h_frac=0.5, h=.*\): look at me"):
+        t = sweep(warns, {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.5]}, workers=1)
+    assert t.columns[-1] == "value"
+
+
+# ------------------------------------------------------------------ errors
+
+BASE = {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.5]}
+
+ERRORS = [
+    ("unknown quantity", "openin", BASE, r"quantity.*got 'openin'.*Did you mean 'opening'"),
+    ("not a quantity", 3, BASE, r"quantity.*callable"),
+    ("empty grid", "lambda", {}, r"empty mapping"),
+    ("empty rows", "lambda", [], r"empty list"),
+    ("empty axis", "lambda", {**BASE, "d": []}, r"grid 'd'.*at least one value"),
+    ("scalar axis", "lambda", {**BASE, "d": 10.0}, r"grid 'd'.*1-D sequence.*Wrap it in a list"),
+    ("unknown name", "lambda", {**BASE, "R2": [1.0]}, r"unknown parameter 'R2'.*Did you mean 'R1'"),
+    ("missing R1", "lambda", {"b": [1.0], "d": [10.0], "h": [0.1]}, r"missing parameter 'R1'.*Add 'R1'"),
+    ("missing h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0]}, r"missing parameter 'h'.*h_frac"),
+    ("h and h_frac", "lambda", {**BASE, "h": [0.1]}, r"got both"),
+    ("negative R1", "lambda", {**BASE, "R1": [1.0, -1.0]}, r"sweep R1: expected a number > 0, got -1.0.*Give R1 > 0"),
+    ("nan d", "lambda", {**BASE, "d": [math.nan]}, r"sweep d: expected a finite number"),
+    ("text b", "lambda", {**BASE, "b": ["1"]}, r"sweep b: expected a real number, got '1'"),
+    ("h_frac > 1", "lambda", {**BASE, "h_frac": [1.5]}, r"sweep h_frac: expected 0 <= h_frac <= 1"),
+    ("negative h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h": [-0.1]}, r"sweep h: expected h >= 0"),
+    ("bad fold", "lambda", {**BASE, "fold": ["jun3"]}, r"sweep fold: expected one of"),
+    ("alpha order", "lambda", {**BASE, "alpha1": [0.3]}, r"alpha2 <= alpha1.*alpha1=0.3, alpha2=0.37"),
+    ("alpha range", "lambda", {**BASE, "alpha1": [2.0]}, r"sweep alpha1: expected 0 < alpha1 < pi/2"),
+    ("ragged rows", "lambda", [{"R1": 1.0, "b": 1.0, "d": 10.0, "h": 0.1}, {"R1": 1.0, "b": 1.0, "h": 0.1}],
+     r"row 1.*missing \['d'\]"),
+]
+
+
+@pytest.mark.parametrize("label, quantity, grid, match", ERRORS, ids=[e[0] for e in ERRORS])
+def test_request_errors(label: str, quantity, grid, match: str) -> None:  # noqa: ANN001
+    with pytest.raises(SweepError, match=match) as info:
+        sweep(quantity, grid, workers=1)
+    assert isinstance(info.value, GoursatError) and isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize("kw, match", [({"workers": 0}, "workers"), ({"chunk": 0}, "chunk"), ({"rtol": 1.0}, "rtol"),
+                                       ({"workers": 2.0}, "workers")])
+def test_option_errors(kw: dict, match: str) -> None:
+    with pytest.raises(SweepError, match=match):
+        sweep("lambda", BASE, **kw)
+
+
+def test_failing_points_name_their_parameters() -> None:
+    # h above h_max (0.533 for c = d = 10) fails in evaluation; fold="none" fails when building the shell
+    grid = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 0.1},
+            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 5.0},
+            {"R1": 0.71, "b": 0.5, "d": 10.0, "fold": "none", "h": 0.1}]
+    with pytest.raises(SweepError) as info:
+        sweep("opening", grid, workers=1)
+    e = info.value
+    assert e.point == grid[1]
+    msg = str(e)
+    assert "point 1 failed (R1=1.0, b=1.0, d=10.0, fold='tangent', h=5.0, h_max=0.533" in msg
+    assert "DeformationError: h: expected h <= h_max" in msg and "1 more failing point" in msg
+    assert "Traceback" not in msg
+    assert [f[0] for f in e.failures] == [1, 2]
+    assert "fold='none'" in e.failures[1][2] and "building the shell: RangeError" in e.failures[1][2]
+
+
+def test_failing_point_in_worker_process_and_unpicklable_callable() -> None:
+    grid = {"R1": [1.0], "b": [1.0], "d": [10.0], "h": [0.1, 0.2, 5.0]}
+    with pytest.raises(SweepError, match=r"point 2 failed \(R1=1.0, b=1.0, d=10.0, h=5.0.*DeformationError"):
+        sweep("lambda", grid, workers=2, chunk=1)
+    with pytest.raises(SweepError, match=r"picklable.*top level"):
+        sweep(lambda sh, h: h, grid, workers=2, chunk=1)

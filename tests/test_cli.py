@@ -29,7 +29,7 @@ def test_usage_error_exits_2() -> None:
 
 
 def test_every_subcommand_has_help() -> None:
-    for cmd in ("generate", "verify", "run", "energy", "mesh", "figures", "sweep", "bench"):
+    for cmd in ("generate", "verify", "run", "energy", "mesh", "plot", "figures", "sweep", "bench"):
         with pytest.raises(SystemExit) as info:
             main([cmd, "--help"])
         assert info.value.code == 0
@@ -69,3 +69,11 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
     assert "expected a suffix among" in capsys.readouterr().err
     assert main(["run", "shape_only", "--out", str(tmp_path / "run")]) == 0
     assert (tmp_path / "run" / "points.csv").exists()
+
+
+def test_plot_commands(tmp_path) -> None:  # noqa: ANN001
+    for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--nu", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
+                        ("traces", ["--h", "0.0", "0.3"])):
+        out = tmp_path / f"{what}.png"
+        assert main(["plot", what, *extra, "--out", str(out)]) == 0
+        assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000

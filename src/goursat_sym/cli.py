@@ -5,6 +5,7 @@
     goursat-sym run SCENE [--out DIR]           compute a scene's outputs
     goursat-sym energy [SCENE] --h H [H ...]    E(h) table: text, --csv or --json
     goursat-sym mesh [SCENE] --h H --out FILE   export a mesh (vtu, vtk, ply, obj, stl)
+    goursat-sym plot shell|energy|traces [SCENE] --h H ... --out FILE.png
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
     goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
     goursat-sym bench                           a short kernel benchmark
@@ -115,6 +116,20 @@ def _cmd_mesh(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plot(a: argparse.Namespace) -> int:
+    from . import plots
+
+    s = _scene(a.scene).surface(all_families=True)
+    if a.what == "shell":
+        fig = plots.plot_shell(s, a.h[0], field=a.field, nu=a.nu, nv=a.nu)
+    elif a.what == "energy":
+        fig = plots.plot_energy(s, a.h)
+    else:
+        fig = plots.plot_traces(s, a.h)
+    print(f"wrote {plots.save_figure(fig, Path(a.out))}")
+    return 0
+
+
 def _cmd_figures(a: argparse.Namespace) -> int:
     import runpy
 
@@ -221,6 +236,14 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--caps", action="store_true")
     m.add_argument("--out", required=True)
     m.set_defaults(fn=_cmd_mesh)
+    pl = sub.add_parser("plot", help="a shell coloured by a field, energy against h, or z = 0 traces (PNG)")
+    pl.add_argument("what", choices=("shell", "energy", "traces"))
+    pl.add_argument("scene", nargs="?")
+    pl.add_argument("--h", type=float, nargs="+", default=[0.0])
+    pl.add_argument("--field", default="K", help="K, H, k1, k2 or bending_density (shell)")
+    pl.add_argument("--nu", type=int, default=48)
+    pl.add_argument("--out", required=True)
+    pl.set_defaults(fn=_cmd_plot)
     f = sub.add_parser("figures", help="regenerate the paper's figures")
     f.add_argument("--out", default="docs/figures")
     f.add_argument("--quick", action="store_true")

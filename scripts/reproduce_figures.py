@@ -453,7 +453,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("docs/figures"), help="output folder (default docs/figures)")
     ap.add_argument("--quick", action="store_true", help="coarse grids (for tests)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    ap.add_argument("--only", default=None, help="comma-separated subset, e.g. fig1,fig3 (default: all)")
     args = ap.parse_args(argv)
+    only = None if args.only is None else {x.strip() for x in args.only.split(",") if x.strip()}
     t0 = time.perf_counter()
     verbose = not args.quiet and sys.stderr.isatty()
     out = Output(args.out)
@@ -464,6 +466,8 @@ def main(argv: list[str] | None = None) -> int:
              ("fig3", 6, lambda bar: figure3(out, args.quick, bar)),
              ("fig4", 3 + len(R10_VALUES), lambda bar: figure4(out, args.quick, bar)))
     for name, total, fn in steps:
+        if only is not None and name not in only:
+            continue
         t = time.perf_counter()
         with tqdm(total=total, desc=name, disable=not verbose) as bar:
             summary[name] = fn(bar)

@@ -414,9 +414,10 @@ def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> Non
     assert list(tmp_path.iterdir()) == []
 
 
-def test_run_refuses_figures_before_writing(tmp_path: Path) -> None:
-    scene = sc.parse_scene(RUN_SURFACE + '\n[outputs]\npoints = {h = 0.0, nu = 3, nv = 3}\nfigures = ["fig3"]\n')
-    with pytest.raises(SceneError) as info:
-        scene.run(tmp_path)
-    assert info.value.key == "outputs.figures" and "reproduce_figures.py" in str(info.value)
-    assert list(tmp_path.iterdir()) == []
+def test_run_renders_figures(tmp_path: Path) -> None:
+    """outputs.figures renders the named paper figures (scripts/reproduce_figures.py --only) next to the CSVs."""
+    scene = sc.parse_scene(RUN_SURFACE + '\n[outputs]\npoints = {h = 0.0, nu = 3, nv = 3}\nfigures = ["fig1"]\n')
+    out = scene.run(tmp_path)
+    (png,) = out["figures"]
+    assert png == tmp_path / "fig1.png" and png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig1.png", "points.csv"]  # no staging folder left

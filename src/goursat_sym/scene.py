@@ -31,7 +31,7 @@ family ``[banana]``, and the outputs in ``[outputs]``::
     energy = {h = [0.01, 0.1], rtol = 1e-6, nu = 0.3}    # nu is Poisson's ratio here; sigma, B, model
     fold_angles = {h = [0.1], nv = 32}
     mesh = {h = 0.1, nu = 64, nv = 64, format = "vtu", mirror = true}   # fields = true: K, H, k1, k2 data
-    figures = ["fig3"]                                   # not implemented yet (TODO): run() refuses it
+    figures = ["fig3"]                                   # rendered by scripts/reproduce_figures.py
 
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved
 against the surface's h_max.  Every mistake raises :class:`~goursat_sym.errors.SceneError`
@@ -278,7 +278,7 @@ class MeshOutput(Output):
 
 @dataclass(frozen=True)
 class FiguresOutput(Output):
-    """Paper figures by name (not implemented in scenes yet: run() raises SceneError)."""
+    """Paper figures by name, rendered by scripts/reproduce_figures.py (source checkouts) into ``<name>.png``."""
 
     kind: ClassVar[str] = "figures"
     names: tuple[str, ...]
@@ -429,12 +429,27 @@ class Scene:
                             f"{exc.__class__.__name__}: {exc}. Fix: pip install 'goursat_sym[export]' (meshio), "
                             "or remove outputs.mesh.", key="outputs.mesh", path=self.source) from exc
                     staged.append((staging / name, outdir / name))
+            figs = self.output("figures")
+            if isinstance(figs, FiguresOutput):
+                outdir.mkdir(parents=True, exist_ok=True)
+                if staging is None:
+                    staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
+                fig_dir = staging / "figures"
+                _run_figures_script(figs.names, fig_dir, self.where, self.source)
+                for name in figs.names:
+                    staged.append((fig_dir / f"{name}.png", outdir / f"{name}.png"))
+                written_figs = tuple(outdir / f"{name}.png" for name in figs.names)
+            else:
+                written_figs = ()
             for kind, (path, text) in texts.items():
                 written[kind] = (write_atomic(path, text),)
             for tmp, final in staged:
                 os.replace(tmp, final)
-            if staged:
-                written["mesh"] = tuple(final for _, final in staged)
+            meshes = tuple(final for _, final in staged if final not in written_figs)
+            if meshes:
+                written["mesh"] = meshes
+            if written_figs:
+                written["figures"] = written_figs
             ok = True
         finally:
             if staging is not None:
@@ -446,11 +461,10 @@ class Scene:
     def _preflight(self):  # noqa: ANN202
         """Refuse what cannot be produced before anything is computed or written."""
         figs = self.output("figures")
-        if isinstance(figs, FiguresOutput):
+        if isinstance(figs, FiguresOutput) and _figures_script() is None:
             raise SceneError(
-                f"scene {self.where}: outputs.figures: expected outputs that scenes can produce, got figures "
-                f"{list(figs.names)}, which are not implemented in scenes yet (TODO, issue 5). Remove "
-                "outputs.figures and run `python scripts/reproduce_figures.py` for the paper's figures.",
+                f"scene {self.where}: outputs.figures: expected scripts/reproduce_figures.py next to the package "
+                "(a source checkout), got none. Run from a checkout, or remove outputs.figures.",
                 key="outputs.figures", path=self.source)
         if self.output("mesh") is None:
             return None
@@ -468,6 +482,29 @@ class Scene:
                 "in this installation (not implemented yet). Remove outputs.mesh, or update goursat_sym.",
                 key="outputs.mesh", path=self.source)
         return fn
+
+
+def _figures_script() -> Path | None:
+    """scripts/reproduce_figures.py of the source checkout this package runs from, if any."""
+    p = Path(__file__).resolve().parents[2] / "scripts" / "reproduce_figures.py"
+    return p if p.is_file() else None
+
+
+def _run_figures_script(names: tuple[str, ...], out: Path, where: str, source: str | None) -> None:
+    """Render the named paper figures into ``out`` with scripts/reproduce_figures.py (a subprocess)."""
+    import subprocess
+    import sys
+
+    script = _figures_script()
+    assert script is not None
+    res = subprocess.run([sys.executable, str(script), "--quiet", "--out", str(out), "--only", ",".join(names)],
+                         capture_output=True, text=True, check=False)
+    missing = [n for n in names if not (out / f"{n}.png").is_file()]
+    if res.returncode != 0 or missing:
+        tail = (res.stderr or res.stdout).strip().splitlines()[-1:] or ["no output"]
+        raise SceneError(f"scene {where}: outputs.figures: expected {list(names)} rendered, got exit code "
+                         f"{res.returncode} ({tail[0]}). Run scripts/reproduce_figures.py directly to see why.",
+                         key="outputs.figures", path=source)
 
 
 def _build_user_surface(spec: SurfaceSpec, families: tuple[str, ...] | None, where: str,

@@ -40,6 +40,7 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import goursat_sym as gs  # noqa: E402
+from goursat_sym import plots  # noqa: E402
 from goursat_sym.atomic import write_atomic  # noqa: E402
 from goursat_sym.families import studies  # noqa: E402
 
@@ -321,14 +322,10 @@ def figure3(out: Output, quick: bool, bar: tqdm) -> dict:
     Et = Eb + Ef
     out.csv("fig3e_energy.csv", {"h": hs, "E_b": Eb, "E_fold": Ef, "E_total": Et})
     ax = fig.add_subplot(gsp[1, 9:12])
-    ax.plot(hs, Eb, "k:", label="bending")
-    ax.plot(hs, Ef, "k--", label="fold")
-    ax.plot(hs, Et, "k-", label="total")
+    plots.energy_lines(ax, hs, Eb, Ef, paper_style=True)
     ax.axvline(hm, color="0.6", ls=":", lw=0.8)
-    ax.set_xlabel("h")
     ax.set_ylabel("energy")
     ax.set_title("(e) energies (nu = 0.3, sigma = 2/sqrt 3)", fontsize=10)
-    ax.legend(fontsize=8)
     bar.update()
     fig.suptitle(f"Fig. 3  R1 = 1, a1 = a2 = 0.7752, b = 1, c = d = 10, v0 = 0.94, fold at u_jun,1; "
                  f"h_max = {hm:.4f}, lambda_max = {sh.lambda_max:.5f}", fontsize=11)

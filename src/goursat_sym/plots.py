@@ -111,14 +111,23 @@ def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):  # noq
     eb = np.asarray(s.bending_energy(hh, **bend_kw), dtype=np.float64)
     ef = np.asarray(s.fold_energy(hh, **fold_kw), dtype=np.float64)
     fig, ax = _new_figure(ax)
-    ax.plot(hh, eb, "o-", label="bending")
-    ax.plot(hh, ef, "s-", label=f"fold ({len(s.folds)} fold{'s' if len(s.folds) != 1 else ''})")
-    ax.plot(hh, eb + ef, "k-", lw=2, label="total")
-    ax.set_xlabel("h")
+    energy_lines(ax, hh, eb, ef, fold_label=f"fold ({len(s.folds)} fold{'s' if len(s.folds) != 1 else ''})")
     ax.set_ylabel("energy (B = 1 units)" if "B" not in energy_kw else "energy")
     ax.grid(True, alpha=0.3)
-    ax.legend()
     return fig
+
+
+def energy_lines(ax: Any, hs: Any, E_b: Any, E_fold: Any, paper_style: bool = False, fold_label: str = "fold") -> None:
+    """Draw bending, fold and total energy against h on ``ax`` (already computed values).
+
+    ``paper_style``: black dotted / dashed / plain lines, as in the paper's Fig. 3e caption.
+    """
+    styles = (("k:", "k--", "k-") if paper_style else ("o-", "s-", "k-"))
+    ax.plot(hs, E_b, styles[0], label="bending")
+    ax.plot(hs, E_fold, styles[1], label=fold_label)
+    ax.plot(hs, np.asarray(E_b) + np.asarray(E_fold), styles[2], lw=1.5 if paper_style else 2, label="total")
+    ax.set_xlabel("h")
+    ax.legend(fontsize=8 if paper_style else None)
 
 
 def plot_traces(surface_or_banana: Any, hs: Any, ax: Any = None, n: int = 400):  # noqa: ANN201

@@ -28,7 +28,7 @@ from scipy.fft import dct
 
 from .errors import NonFiniteError
 
-__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes"]
+__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes", "graded_breaks", "gauss_kronrod", "kronrod_panels"]
 
 N_NODES = 16
 MAX_PANELS = 200_000
@@ -165,40 +165,8 @@ def cumulative(
 
 
 # --------------------------------------------------------------------------
-# Gauss-Legendre panels (energies)
+# Panels for the energies: grading and Gauss-Kronrod rules
 # --------------------------------------------------------------------------
-
-
-def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Nodes and weights on [-1, 1] from ``scipy.special.roots_legendre`` (cached)."""
-    if n not in _GL:
-        from scipy.special import roots_legendre
-
-        x, w = roots_legendre(n)
-        _GL[n] = (np.asarray(x), np.asarray(w))
-    return _GL[n]
-
-
-_GL: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def panel_nodes(breaks: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre nodes and weights on every panel of ``breaks``: shapes (P, n)."""
-    x, w = gauss_legendre(n)
-    a, b = breaks[:-1, None], breaks[1:, None]
-    hw = 0.5 * (b - a)
-    return 0.5 * (a + b) + hw * x[None, :], hw * w[None, :]
-
-
-def legendre_tail_matrix(n: int) -> np.ndarray:
-    """Matrix T (2, n): T @ values gives the last two Legendre coefficients of the interpolant at GL nodes."""
-    from numpy.polynomial import legendre as Lg
-
-    x, w = gauss_legendre(n)
-    V = Lg.legvander(x, n - 1)  # (n, n): P_k(x_j)
-    k = np.arange(n)
-    coef = ((2 * k + 1) / 2)[:, None] * (V.T * w[None, :])  # c_k = (2k+1)/2 sum_j w_j P_k(x_j) f_j
-    return coef[-2:]
 
 
 def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | None,

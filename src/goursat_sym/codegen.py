@@ -423,7 +423,7 @@ def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol
         dep[sym] = deps(e)
         du, dv = dep[sym]
         (mx if du and dv else uo if du else vo).append((sym, e))
-    return uo, vo, mx, deps
+    return uo, vo, mx
 
 
 def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
@@ -447,7 +447,7 @@ def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         tag = "z" if z else "g"
         outputs = family_expressions(fname, z)
         pairs, red = sp.cse(outputs, symbols=sp.numbered_symbols("_x"), order="canonical")
-        uo, vo, mx, deps = _classify(pairs, u_atoms, V_jets)
+        uo, vo, mx = _classify(pairs, u_atoms, V_jets)
         mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
         u_export = sorted((x for x in mixed_syms if x in U_jets or x in {q for q, _ in uo} or x == eps),
                           key=lambda q: q.name)
@@ -455,14 +455,8 @@ def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         # v part (shared by all pieces of this variant)
         need_v = sorted({x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
                         key=lambda q: q.name)
-        jp, jr = sp.cse([_rename_params(vjets[x], es.params) for x in need_v], symbols=sp.numbered_symbols("_k"),
-                        order="canonical")
-        lines = [_DECOR, f"def _{fname}_vpart_{tag}(v, h, params):", f"    # ops: {_ops(jp, jr) + _ops(vo, [])}"]
-        lines += _param_lines([*jr, *(e for _, e in jp)], es.params)
-        lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need_v, jr)]
-        lines += [f"    {a} = {pycode(e)}" for a, e in vo]
-        lines.append(f"    return ({', '.join(map(str, v_export))},)" if v_export else "    return (0.0,)")
-        bodies.append("\n".join(lines) + "\n")
+        bodies.append(_part_source(f"_{fname}_vpart_{tag}(v, h, params)", vjets, need_v, vo, v_export,
+                                   es.params, "_k"))
         # mixed part
         lines = [_DECOR, f"def _{fname}_mixed_{tag}(a, b, h):", f"    # ops: {_ops(mx, red)}"]
         lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
@@ -478,14 +472,8 @@ def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
             ujets = _jet_definitions(piece, es.V1, es.V2)
             need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
                             key=lambda q: q.name)
-            jp, jr = sp.cse([_rename_params(ujets[x], es.params) for x in need_u], symbols=sp.numbered_symbols("_j"),
-                            order="canonical")
-            lines = [_DECOR, f"def _{fname}_upart_{k}(u, h, eps, params):", f"    # ops: {_ops(jp, jr) + _ops(uo, [])}"]
-            lines += _param_lines([*jr, *(e for _, e in jp)], es.params)
-            lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need_u, jr)]
-            lines += [f"    {a} = {pycode(e)}" for a, e in uo]
-            lines.append(f"    return ({', '.join(map(str, u_export))},)" if u_export else "    return (0.0,)")
-            bodies.append("\n".join(lines) + "\n")
+            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", ujets, need_u, uo, u_export,
+                                       es.params, "_j"))
     # driver
     n_out = len(fam.outputs)
     lines = [
@@ -523,6 +511,20 @@ def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     lines += [f"                out[i * nv + j, {o}] = math.nan" for o in range(n_out)]
     bodies.append("\n".join(lines) + "\n")
     return "\n\n".join(bodies), tuple(ops_out)
+
+
+def _part_source(signature: str, jets: dict[sp.Symbol, sp.Expr], need: list[sp.Symbol],
+                 repls: Sequence[tuple[sp.Symbol, sp.Expr]], export: list[sp.Symbol], params: tuple[str, ...],
+                 prefix: str) -> str:
+    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values."""
+    jp, jr = sp.cse([_rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix),
+                    order="canonical")
+    lines = [_DECOR, f"def {signature}:", f"    # ops: {_ops(jp, jr) + _ops(repls, [])}"]
+    lines += _param_lines([*jr, *(e for _, e in jp)], params)
+    lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
+    lines += [f"    {a} = {pycode(e)}" for a, e in repls]
+    lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
+    return "\n".join(lines) + "\n"
 
 
 def _param_lines(exprs: Sequence[sp.Expr], params: tuple[str, ...]) -> list[str]:

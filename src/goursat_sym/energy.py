@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import DeformationError, GoursatError, NonFiniteError
+from .errors import GoursatError, NonFiniteError
 from .profile import piece_index
 from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
 from .validate import check_h
@@ -244,13 +244,6 @@ def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: floa
     return Integral(Q, err, nodes)
 
 
-def _as_h(s: GoursatSurface, h: Any) -> np.ndarray:
-    try:
-        return check_h(s, h)
-    except DeformationError:
-        raise
-
-
 def bending_energy(
     s: GoursatSurface,
     h: Any,
@@ -293,7 +286,7 @@ def bending_energy(
     _check_material(nu, B, rtol)
     if model not in ("paper", "koiter"):
         raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
-    hh = _as_h(s, h)
+    hh = check_h(s, h)
     vals = np.zeros(hh.shape)
     errs = np.zeros(hh.shape)
     for idx, hv in np.ndenumerate(hh):
@@ -374,7 +367,7 @@ def fold_energy(
     0.0
     """
     _check_material(0.3, B, rtol, sigma)
-    hh = _as_h(s, h)
+    hh = check_h(s, h)
     nf = len(s.folds)
     vals = np.zeros(hh.shape + (nf,))
     errs = np.zeros(hh.shape + (nf,))

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy as sp
 
@@ -136,3 +137,16 @@ def test_printer_handles_powers_inside_products() -> None:
     src = codegen.pycode(x / y**2 + y**-3 * sp.sqrt(x) + x ** sp.Rational(3, 2) / y)
     f = eval("lambda x, y: " + src, {"math": __import__("math")})
     assert abs(f(1.7, 0.3) - (1.7 / 0.09 + 0.3**-3 * 1.7**0.5 + 1.7**1.5 / 0.3)) < 1e-12
+
+
+def test_threaded_driver_is_bit_identical_and_checks_threads() -> None:
+    s = gs.families.banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+    n = 3 * 2 ** 14 + 7  # three chunks of unequal length
+    rng = np.random.default_rng(3)
+    args = (rng.uniform(0.0, s.junctions[0], n), rng.uniform(*s.v_range, n), np.full(n, 0.3), np.ones(n))
+    pid = np.zeros(n, dtype=np.int64)
+    one = s.kernels("curvature", s.param_values, *args, pid=pid)
+    three = s.kernels("curvature", s.param_values, *args, pid=pid, threads=3)
+    assert np.array_equal(one, three) and np.isfinite(one).all()
+    with pytest.raises(gs.errors.KernelError, match="positive integer"):
+        s.kernels("curvature", s.param_values, *args, pid=pid, threads=0)

@@ -310,7 +310,8 @@ _HEADER = """\
 # end-of-header
 """
 
-_DECOR = '@numba.njit(cache=True, error_model="numpy")'
+#: ``nogil=True`` lets :meth:`goursat_sym.kernels.Kernels.__call__` run chunks on threads.
+_DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'
 
 
 def _jet_definitions(piece: tuple[sp.Expr, sp.Expr, sp.Expr], V1: sp.Expr, V2: sp.Expr) -> dict[sp.Symbol, sp.Expr]:

@@ -26,6 +26,7 @@ import re
 import sys
 import threading
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -63,6 +64,7 @@ _USED_BY = {
 _LOCK = threading.Lock()
 _LOADED: dict[str, ModuleType] = {}
 _SHA_RE = re.compile(r"^# inputs-sha256: ([0-9a-f]{64})$", re.M)
+_MIN_CHUNK = 2 ** 14
 _BODY_RE = re.compile(r"^# body-sha256: ([0-9a-f]{64})$", re.M)
 
 
@@ -218,17 +220,35 @@ class Kernels:
                params, out)
         return out
 
-    def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
-        """Run the driver of ``family`` on 1-D arrays; returns shape (n, n_outputs)."""
+    def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None,
+                 threads: int = 1) -> np.ndarray:
+        """Run the driver of ``family`` on 1-D arrays of length n; returns shape (n, n_outputs).
+
+        ``threads > 1`` splits the points into that many contiguous chunks run
+        on a thread pool (the drivers are compiled ``nogil=True``); the result
+        is bit-identical to ``threads=1``.  Below 2 ** 14 points per thread the
+        pool's start-up costs more than it saves, so fewer threads are used.
+        """
         self._require(family)
+        if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
+            raise KernelError(f"threads: expected a positive integer, got {threads!r}. Pass threads=1 (default) "
+                              f"or up to os.cpu_count() = {os.cpu_count()}.")
         fam = FAMILIES[family]
         arrays = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
         n = arrays[0].shape[0]
         out = np.empty((n, len(fam.outputs)), dtype=np.float64)
         fn = getattr(self.module, family)
-        if fam.axis == "v":
-            fn(*arrays, params, out)
-        else:
+        if fam.axis != "v":
             assert pid is not None
-            fn(np.ascontiguousarray(pid, dtype=np.int64).reshape(-1), *arrays, params, out)
+            arrays.insert(0, np.ascontiguousarray(pid, dtype=np.int64).reshape(-1))
+        chunks = max(1, min(int(threads), n // _MIN_CHUNK))
+        if chunks == 1:
+            fn(*arrays, params, out)
+            return out
+        edges = np.linspace(0, n, chunks + 1).astype(np.int64)
+        with ThreadPoolExecutor(max_workers=chunks) as pool:
+            jobs = [pool.submit(fn, *(a[lo:hi] for a in arrays), params, out[lo:hi])
+                    for lo, hi in zip(edges[:-1], edges[1:])]
+            for job in jobs:
+                job.result()
         return out

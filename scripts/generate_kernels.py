@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     status = generate_builtins(args.out, check=args.check)
-    bad = {p: s for p, s in status.items() if s in ("stale", "missing")}
+    bad = {p: s for p, s in status.items() if s not in ("ok", "written")}
     for path, s in status.items():
         print(f"{s:8s} {path}")
     print(f"({time.perf_counter() - t0:.1f} s)")

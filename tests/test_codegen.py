@@ -31,7 +31,7 @@ def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
         )
 
 
-def test_check_script_flags_a_stale_file(tmp_path: Path) -> None:
+def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
     generate_builtins(tmp_path)
     target = tmp_path / "banana.py"
     target.write_text(target.read_text().replace("math.sqrt", "math.sqrt ", 1))
@@ -40,7 +40,7 @@ def test_check_script_flags_a_stale_file(tmp_path: Path) -> None:
         capture_output=True, text=True, check=False,
     )
     assert res.returncode == 1
-    assert "banana.py is stale" in res.stderr and "python scripts/generate_kernels.py" in res.stderr
+    assert "banana.py is corrupt" in res.stderr and "python scripts/generate_kernels.py" in res.stderr
     assert "banana_circle.py" not in res.stderr
 
 

@@ -21,6 +21,7 @@ import pytest
 import sympy as sp
 from scipy import integrate
 
+import goursat_sym as gs
 from goursat_sym import derive
 from goursat_sym.difference import delta
 from goursat_sym.energy import EnergyError
@@ -309,3 +310,20 @@ def test_banana_very_close_to_h_max_typed_error_or_value(banana):
     print(f"\nbanana delta=1e-12, rtol=1e-6: E_b = {e6:.10g} (estimate {err6 / e6:.1e}); E_b(1e-9) = {e9:.10g}")
     assert err6 <= 1e-6 * e6
     assert 2.5 * 9.0 < e6 - e9 < 3.5 * 9.6  # three more decades at ~9.4 per decade
+
+
+@pytest.mark.parametrize("delta", [1e-3, 1e-6, 1e-9, 1e-14, 0.0])
+def test_height_up_to_h_max_against_mpmath(delta: float) -> None:
+    """z(v, h) = V2(0) + int_0^v sqrt(V2'^2 - h V1'^2) has square-root end points at h = h_max: rounding floors
+    the Chebyshev tails there, and the integrator must still converge (it used to give up after 2e5 panels)."""
+    import mpmath as mp
+
+    s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1))
+    h = s.h_max * (1 - delta)
+    vs = np.array([-1.0, -0.3, 0.5, 1.0])
+    got = s.z(vs, h)
+    with mp.workdps(30):
+        hh = mp.mpf(h)
+        want = [mp.quad(lambda x: mp.sqrt(max(4 * mp.cos(x) ** 2 - hh * mp.sin(x) ** 2, 0)), [0, float(x)]) for x in vs]
+    assert np.max(np.abs(got - np.array([float(w) for w in want]))) < 1e-14
+    assert np.isfinite(s.points(np.array([0.3, 1.7]), np.array([1.0, -1.0]), h)).all()

@@ -329,3 +329,16 @@ def test_theta_tangent_against_mpmath(tangent, hv):
             ref.append(float(mpmath.quad(rate, pts)))
     err = np.max(np.abs(tangent.theta(np.array(uu), hv) - np.array(ref)))
     assert err < 1e-13, f"tangent theta(u, {hv}) differs from the mpmath integral by {err:.3g}"
+
+
+def test_flipped_eps_mirrors_the_shell(fold_u3):  # noqa: ANN001
+    """eps0 = -1 flips every eps: theta -> 2 theta(u0) - theta (here theta(u0) = 0, so y -> -y), same energies."""
+    f = fold_u3.flipped()
+    assert f.eps0 == -1 and f.flipped().eps0 == 1
+    uu, vv = np.linspace(*fold_u3.u_range, 7), np.linspace(*fold_u3.v_range, 7)
+    for hv in (0.0, 0.3 * fold_u3.h_max):
+        p, q = fold_u3.points(uu, vv, hv), f.points(uu, vv, hv)
+        np.testing.assert_allclose(q, p * np.array([1.0, -1.0, 1.0]), rtol=0, atol=1e-14)
+    hv = 0.3 * fold_u3.h_max
+    assert f.bending_energy(hv) == pytest.approx(fold_u3.bending_energy(hv), rel=1e-12)
+    assert f.fold_energy(hv) == pytest.approx(fold_u3.fold_energy(hv), rel=1e-12)

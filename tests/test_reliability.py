@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 _SURF = ("import goursat_sym as gs; "
          "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', "
          "u_range=(0, 1), v_range=(-0.5, 0.5)); ")
@@ -40,22 +42,17 @@ def test_generation_killed_mid_write_leaves_the_previous_file(tmp_path: Path) ->
     subprocess.run([sys.executable, "-c", code], env=_env(tmp_path), check=True, capture_output=True, timeout=300)
     (mod,) = tmp_path.glob("surface_*.py")
     before = mod.read_bytes()
-    # A writer that writes half of the new text, then hangs: killed there, it must not touch `mod`.
+    # The real write_atomic, stopped after the new text is in its temporary file (at fsync) and killed there.
     slow = (
-        "import os, sys, time, goursat_sym.atomic as A\n"
-        "def slow(path, data):\n"
-        "    import tempfile\n"
-        "    raw = data.encode() if isinstance(data, str) else data\n"
-        "    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(str(path)), prefix='.x.', suffix='.tmp')\n"
-        "    os.write(fd, raw[: len(raw) // 2]); print('half', flush=True); time.sleep(60)\n"
-        "A.write_atomic = slow\n"
-        "import goursat_sym.codegen as C; C.write_atomic = slow\n"
-        "sys.argv = ['x']\n"
+        "import os, time\n"
+        "def hang(fd):\n"
+        "    print('half', flush=True); time.sleep(60)\n"
+        "os.fsync = hang\n"
         "from goursat_sym import codegen\n"
         "import goursat_sym as gs\n"
         "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', u_range=(0, 1), "
-        "v_range=(-0.5, 0.5))\n"
-        f"codegen.generate(s.expression_set, r'{tmp_path}')\n"
+        "v_range=(-0.5, 0.5), families=('curvature',))\n"
+        f"codegen.generate(s.expression_set, r'{tmp_path}', filename='{mod.name}')\n"
     )
     p = subprocess.Popen([sys.executable, "-c", slow], env=_env(tmp_path), stdout=subprocess.PIPE, text=True)
     assert p.stdout is not None and p.stdout.readline().strip() == "half"
@@ -66,3 +63,32 @@ def test_generation_killed_mid_write_leaves_the_previous_file(tmp_path: Path) ->
     res = subprocess.run([sys.executable, "-c", code + "; print('ok')"], env=_env(tmp_path), capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0 and res.stdout.strip().endswith("ok")
+
+
+@pytest.mark.parametrize("damage", ["truncated", "edited", "other-sympy"])
+def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, damage: str) -> None:
+    """A damaged committed module is never used nor rewritten: a warning names the problem and the command."""
+    import sympy
+
+    from goursat_sym import codegen, kernels
+    from goursat_sym.errors import StaleKernelWarning
+    from goursat_sym.families import builtin_expression_sets, generate_builtins
+
+    gen = tmp_path / "generated"
+    generate_builtins(gen)
+    es = next(e for e in builtin_expression_sets() if e.name == "banana_circle")
+    path = gen / "banana_circle.py"
+    text = path.read_text()
+    bad = {"truncated": text[: len(text) // 3],
+           "edited": text.replace("math.sqrt", "math.fabs", 1),
+           "other-sympy": text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1)}[damage]
+    path.write_text(bad)
+    monkeypatch.setattr(kernels, "generated_dir", lambda: gen)
+    monkeypatch.setattr(kernels, "_LOADED", {})
+    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path / "cache"))
+    with pytest.warns(StaleKernelWarning, match=r"python scripts/generate_kernels\.py") as rec:
+        mod = kernels.load_module(es, builtin=True)
+    reason = {"truncated": "corrupt", "edited": "corrupt", "other-sympy": "sympy 1.12"}[damage]
+    assert reason in str(rec[0].message)
+    assert mod.INPUTS_SHA256 == codegen.inputs_hash(es) and Path(mod.__file__).parent == tmp_path / "cache"
+    assert path.read_text() == bad  # generated/ untouched

@@ -6,7 +6,27 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_atomic"]
+from .errors import OutputError
+
+__all__ = ["write_atomic", "ensure_dir"]
+
+
+def ensure_dir(path: str | os.PathLike[str]) -> Path:
+    """Create the folder ``path`` (and parents) if needed; :class:`~goursat_sym.errors.OutputError` if it cannot be.
+
+    >>> import tempfile, pathlib
+    >>> ensure_dir(pathlib.Path(tempfile.mkdtemp()) / "a" / "b").is_dir()
+    True
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(
+            f"output folder {path}: expected a folder that can be created, got {exc.__class__.__name__}: "
+            f"{exc.strerror or exc}. Choose another output location or fix its permissions."
+        ) from exc
+    return path
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
@@ -15,6 +35,8 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
     The data goes to a temporary file in the destination folder, is flushed
     and fsynced, and replaces ``path`` with :func:`os.replace` (atomic on
     POSIX and Windows).  Concurrent writers of identical data are safe.
+    A folder that cannot be created or written, or a failed write, raises
+    :class:`~goursat_sym.errors.OutputError` and leaves ``path`` as it was.
 
     Examples
     --------
@@ -25,9 +47,15 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
     'hello'
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    ensure_dir(path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise OutputError(
+            f"output {path}: expected a writable directory {path.parent}, got {exc.__class__.__name__}: "
+            f"{exc.strerror or exc}. Choose another output location or fix its permissions."
+        ) from exc
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(raw)
@@ -35,10 +63,15 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise OutputError(
+                f"output {path}: expected to write {len(raw)} bytes, got {exc.__class__.__name__}: "
+                f"{exc.strerror or exc}. Free disk space or choose another output location; nothing was written."
+            ) from exc
         raise
     return path

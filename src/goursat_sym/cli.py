@@ -52,11 +52,13 @@ def _cmd_generate(a: argparse.Namespace) -> int:
     from .families import generate_builtins
 
     status = generate_builtins(a.out, check=a.check)
-    bad = [p for p, st in status.items() if st in ("stale", "missing")]
+    bad = [(p, st) for p, st in status.items() if st not in ("ok", "written")]
     for p, st in status.items():
         print(f"{st:8s} {p}")
     if bad:
-        print(f"error: {bad[0]} is stale; run `goursat-sym generate` to update it.", file=sys.stderr)
+        print(f"goursat-sym generate: StaleKernelError: {bad[0][0]}: expected the module this SymPy/Numba and "
+              f"generator write, got a {bad[0][1]} file. Run `goursat-sym generate` (or python "
+              "scripts/generate_kernels.py) to rewrite it.", file=sys.stderr)
         return 1
     return 0
 
@@ -147,15 +149,17 @@ def _cmd_figures(a: argparse.Namespace) -> int:
 
 
 def _parse_grid(items: Sequence[str]) -> dict[str, list[float]]:
+    from .sweep import SweepError
+
     grid: dict[str, list[float]] = {}
     for it in items:
         if "=" not in it:
-            raise GoursatError(f"sweep --grid: expected NAME=v1,v2,..., got {it!r}. Write e.g. --grid R1=0.7,1.0")
+            raise SweepError(f"sweep --grid: expected NAME=v1,v2,..., got {it!r}. Write e.g. --grid R1=0.7,1.0")
         k, vals = it.split("=", 1)
         try:
             grid[k.strip()] = [float(x) for x in vals.split(",") if x.strip()]
         except ValueError:
-            raise GoursatError(f"sweep --grid {k}: expected numbers, got {vals!r}. Separate values by commas.") from None
+            raise SweepError(f"sweep --grid {k}: expected numbers, got {vals!r}. Separate values by commas.") from None
     return grid
 
 
@@ -271,7 +275,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GoursatError as exc:
         if a.debug:
             traceback.print_exc()
-        print(f"goursat-sym {a.cmd}: {exc}", file=sys.stderr)
+        print(f"goursat-sym {a.cmd}: {exc.__class__.__name__}: {exc}", file=sys.stderr)
         return 1
     except (OSError, ImportError) as exc:
         if a.debug:

@@ -166,8 +166,8 @@ def _cells(s: GoursatSurface, h: float, up: np.ndarray, vp: np.ndarray, model: s
     if bad.any():
         i = int(np.argmax(bad))
         raise NonFiniteError(
-            f"bending density: expected finite values, got {dens[i]!r} at (u, v, h)=({uf[i // nv_]!r}, "
-            f"{vf[i % nv_]!r}, {h!r}). Keep h below h_max and the domain away from degenerate points."
+            f"bending density: expected finite values, got {float(dens[i])!r} at (u, v, h)=({float(uf[i // nv_])!r}, "
+            f"{float(vf[i % nv_])!r}, {float(h)!r}). Keep h below h_max and the domain away from degenerate points."
         )
     F = dens.reshape(un.shape[0], un.shape[1], vn.shape[0], vn.shape[1])
     QKK = np.einsum("pa,pavb,vb->pv", uk, F, vk)

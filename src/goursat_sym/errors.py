@@ -23,6 +23,8 @@ __all__ = [
     "KernelError",
     "StaleKernelError",
     "SceneError",
+    "OutputError",
+    "StaleKernelWarning",
 ]
 
 
@@ -84,6 +86,14 @@ class KernelError(GoursatError, RuntimeError):
 
 class StaleKernelError(KernelError):
     """A generated kernel module does not match the expressions it serves."""
+
+
+class StaleKernelWarning(UserWarning):
+    """A committed module in ``generated/`` is stale, corrupt or from another SymPy/Numba; a fresh copy is used."""
+
+
+class OutputError(GoursatError, OSError):
+    """An output file or directory cannot be written (not a directory, no permission, disk full)."""
 
 
 def expected_got(what: str, expected: str, got: str, fix: str) -> str:

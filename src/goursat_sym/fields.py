@@ -59,7 +59,7 @@ def _raw(s: GoursatSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.
     if bad.any():
         i = int(np.argwhere(bad)[0, 0])
         raise NonFiniteError(
-            f"{family}: expected finite values, got {out[i].tolist()} at (u, v, h)=({uu[i]!r}, {vv[i]!r}, {hh[i]!r}). "
+            f"{family}: expected finite values, got {out[i].tolist()} at (u, v, h)=({float(uu[i])!r}, {float(vv[i])!r}, {float(hh[i])!r}). "
             "Curvature diverges where V2'^2 - h V1'^2 = 0 (v at the ends for h = h_max); evaluate inside."
         )
     return out

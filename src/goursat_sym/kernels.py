@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .codegen import ALL_FAMILIES, FAMILIES, ExpressionSet, generate, inputs_hash
-from .errors import KernelError, StaleKernelError
+from .errors import KernelError, StaleKernelError, StaleKernelWarning
 
 if TYPE_CHECKING:
     from .surface import GoursatSurface
@@ -66,6 +66,7 @@ _LOADED: dict[str, ModuleType] = {}
 _SHA_RE = re.compile(r"^# inputs-sha256: ([0-9a-f]{64})$", re.M)
 _MIN_CHUNK = 2 ** 14
 _BODY_RE = re.compile(r"^# body-sha256: ([0-9a-f]{64})$", re.M)
+_TOOLS_RE = re.compile(r"^# sympy (\S+), numba (\S+)$", re.M)
 
 
 def cache_dir() -> Path:
@@ -83,7 +84,13 @@ def generated_dir() -> Path:
 
 
 def module_status(path: Path, es: ExpressionSet) -> str:
-    """'ok', 'missing', 'stale' (other inputs) or 'corrupt' (edited or truncated)."""
+    """The state of the module file at ``path`` for the expression set ``es``.
+
+    'ok'; 'missing'; 'stale' (written for other inputs or by another
+    generator); 'toolchain' (written by another SymPy or Numba version than the
+    one running, so the text this generator would write may differ); or
+    'corrupt' (no valid header, edited or truncated: the body hash differs).
+    """
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -98,7 +105,36 @@ def module_status(path: Path, es: ExpressionSet) -> str:
     body = text.split("\n# end-of-header\n", 1)
     if len(body) != 2 or hashlib.sha256(body[1].encode()).hexdigest() != b.group(1):
         return "corrupt"
+    if _written_by(text) != _toolchain():
+        return "toolchain"
     return "ok"
+
+
+def _toolchain() -> tuple[str, str]:
+    import numba
+    import sympy
+
+    return sympy.__version__, numba.__version__
+
+
+def _written_by(text: str) -> tuple[str, str] | None:
+    t = _TOOLS_RE.search(text)
+    return (t.group(1), t.group(2)) if t else None
+
+
+def _why(path: Path, status: str) -> str:
+    """One sentence on what is wrong with the module at ``path``."""
+    if status == "toolchain":
+        try:
+            old = _written_by(path.read_text(encoding="utf-8"))
+        except OSError:
+            old = None
+        now = _toolchain()
+        return (f"{path} was written by sympy {old[0] if old else '?'}, numba {old[1] if old else '?'}; this is "
+                f"sympy {now[0]}, numba {now[1]}")
+    return {"stale": f"{path} was generated for other expressions or by another generator",
+            "corrupt": f"{path} is corrupt (its body does not match its body-sha256: edited or truncated)"}.get(
+        status, f"{path} is {status}")
 
 
 def _import(path: Path, sha: str) -> ModuleType:
@@ -136,8 +172,9 @@ def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
                 break
             if builtin and path.parent == generated_dir() and status != "missing":
                 warnings.warn(
-                    f"{path} is {status}; using a regenerated copy in {cached.parent}. "
+                    f"{_why(path, status)}; using a regenerated copy in {cached.parent}. "
                     "Run `python scripts/generate_kernels.py` to update generated/.",
+                    StaleKernelWarning,
                     stacklevel=3,
                 )
         else:

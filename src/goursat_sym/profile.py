@@ -122,7 +122,7 @@ class ProfileStructure:
         breaks = np.array(br)
         mids = 0.5 * (breaks[:-1] + breaks[1:])
         nfold = np.searchsorted(np.asarray(surface.folds, dtype=float), mids)
-        eps = np.where(nfold % 2 == 0, 1.0, -1.0)
+        eps = surface.eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
         w_mid = _profile_values(surface, mids, piece_index(surface, mids))[:, 4]
         tau = eps * np.where(w_mid < 0, -1.0, 1.0)
         # Knots: split each interval until the polar angle moves < pi/2 between knots.

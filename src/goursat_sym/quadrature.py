@@ -93,7 +93,10 @@ def cumulative(
     segments : sequence of float, length >= 2
         Breakpoints; panels never straddle one.
     rtol : float
-        Tail tolerance relative to max |func|.
+        Tail tolerance relative to max |func|.  A panel whose tail exceeds it
+        is still accepted when tail x width <= rtol x max |func| x length /
+        MAX_PANELS, so the integral's error stays below rtol x max |func| x
+        length where rounding floors the tail (square-root end points).
     n : int
         Chebyshev points per panel.
     scale_floor : float
@@ -138,7 +141,10 @@ def cumulative(
         c = dct(vals, type=2, axis=1) / n
         c[:, 0] *= 0.5
         tail = np.max(np.abs(c[:, -2:, :]), axis=(1, 2))
-        ok = (tail <= rtol * scale) | (hw <= min_width)
+        # Accept a panel whose tail meets rtol, or whose integrated tail (<= tail * width) fits the
+        # per-panel share of the total error budget rtol * scale * length: near a square-root end
+        # point (z' at h = h_max) rounding puts a floor under the tail that bisection cannot lower.
+        ok = (tail <= rtol * scale) | (tail * 2 * hw <= rtol * scale * length / MAX_PANELS) | (hw <= min_width)
         if ok.any():
             done_ab.append(active[ok])
             done_c.append(c[ok])
@@ -148,8 +154,9 @@ def cumulative(
         total += int(ok.sum())
         if total + len(active) > MAX_PANELS:
             raise NonFiniteError(
-                f"{what}: expected convergence within {MAX_PANELS} panels, got more. "
-                "The integrand is not resolvable (singular?); check the inputs."
+                f"{what}: expected convergence within {MAX_PANELS} panels, got more, unresolved in "
+                f"[{float(active[:, 0].min())!r}, {float(active[:, 1].max())!r}]. The integrand is not resolvable "
+                "there (singular?); check the inputs."
             )
     ab = np.concatenate(done_ab)
     cc = np.concatenate(done_c)
@@ -181,7 +188,9 @@ def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | 
     for end, target, sign in ((a, toward_a, 1.0), (b, toward_b, -1.0)):
         if target is None or target >= L / n_base:
             continue
-        target = max(target, 1e-15 * max(1.0, abs(end)))  # target <= 0 (rounding at h = h_max) looped forever
+        # Floor: target <= 0 (rounding at h = h_max) looped forever, and below ~1e-12 |end| the Gauss-Kronrod
+        # nodes of the last panel round onto the end itself (a zero of w, where densities are 0/0, at h ~ 1e-300).
+        target = max(target, 1e-12 * max(1.0, abs(end)))
         d = L / n_base * ratio
         while d > target:
             pts.append(end + sign * d)

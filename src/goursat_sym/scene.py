@@ -375,7 +375,7 @@ class Scene:
         import shutil
         import tempfile
 
-        from .atomic import write_atomic
+        from .atomic import ensure_dir, write_atomic
 
         outdir = Path(outdir)
         write_mesh = self._preflight()
@@ -406,7 +406,7 @@ class Scene:
         ok = False
         try:
             if isinstance(mesh, MeshOutput):
-                outdir.mkdir(parents=True, exist_ok=True)
+                ensure_dir(outdir)
                 staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
                 kw: dict[str, Any] = dict(nu=mesh.nu, nv=mesh.nv, mirror=mesh.mirror, fmt=mesh.format,
                                           fields=mesh.fields)
@@ -431,7 +431,7 @@ class Scene:
                     staged.append((staging / name, outdir / name))
             figs = self.output("figures")
             if isinstance(figs, FiguresOutput):
-                outdir.mkdir(parents=True, exist_ok=True)
+                ensure_dir(outdir)
                 if staging is None:
                     staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
                 fig_dir = staging / "figures"

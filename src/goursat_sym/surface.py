@@ -55,6 +55,8 @@ def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
 
 def _range(value: Any, what: str) -> tuple[float, float]:
     try:
+        if isinstance(value, (str, bytes)) or any(isinstance(x, (str, bytes, bool)) for x in value):
+            raise TypeError(value)
         a, b = (float(x) for x in value)
     except (TypeError, ValueError):
         raise RangeError(
@@ -122,6 +124,10 @@ class GoursatSurface:
         Contiguous smooth pieces (alternative to U1, U2, U3, u_range).
     name : str, optional
         Name of the generated kernel module (built-in families only).
+    eps0 : {1, -1}
+        The sign of eps on the first panel (default +1).  ``eps0=-1`` flips
+        every eps: the deformed shell, and the rest state it bends from, are
+        mirrored in the plane theta = theta(u0), so every energy is unchanged.
     families : sequence of str, optional
         Kernel families to generate (names of ``codegen.FAMILIES``); None
         (default) generates all of them.  The shape families ``profile``,
@@ -156,6 +162,7 @@ class GoursatSurface:
     pieces: Sequence[Piece] | None = None
     name: str | None = None
     families: tuple[str, ...] | None = None
+    eps0: int = 1
 
     # ------------------------------------------------------------------ init
     def __post_init__(self) -> None:
@@ -178,6 +185,10 @@ class GoursatSurface:
         object.__setattr__(self, "folds", self._normalise_folds(self.folds))
         if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
             raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
+        if isinstance(self.eps0, bool) or self.eps0 not in (1, -1):
+            raise FoldError(f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {self.eps0!r}. "
+                            "Give eps0=1 (default) or eps0=-1 to flip every eps.")
+        object.__setattr__(self, "eps0", int(self.eps0))
         if self.families is not None:
             from .kernels import normalise_families
 
@@ -244,9 +255,9 @@ class GoursatSurface:
             b, a = pieces[k].u_range[1], pieces[k + 1].u_range[0]
             scale = max(1.0, abs(a), abs(b))
             if abs(a - b) > 1e-12 * scale:
-                kind = "gap" if a > b else "overlap"
+                kind = "a gap" if a > b else "an overlap"
                 raise PieceError(
-                    f"pieces {k} and {k + 1}: expected contiguous u ranges, got a {kind} "
+                    f"pieces {k} and {k + 1}: expected contiguous u ranges, got {kind} "
                     f"(piece {k} ends at {b!r}, piece {k + 1} starts at {a!r}). Make each piece start where the last ends."
                 )
         return pieces
@@ -301,6 +312,17 @@ class GoursatSurface:
             )
         return dataclasses.replace(self, params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None)
 
+    def flipped(self) -> GoursatSurface:
+        """A copy with every eps flipped (``eps0 -> -eps0``): the mirror-image deformation, same energies.
+
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)",
+        ...                       u_range=(0, 1), v_range=(-1, 1))
+        >>> s.flipped().eps0
+        -1
+        """
+        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None)
+
     # --------------------------------------------------------- numeric checks
     def _lambdified(self) -> list[Any]:
         return [_lambdify_piece(p.U1, p.U2, p.U3, self.param_names) for p in self.pieces]
@@ -321,7 +343,7 @@ class GoursatSurface:
                     if bad.any():
                         raise ExpressionError(
                             f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
-                            f"{x[bad][0]} at u={uu[bad][0]!r}. Restrict u_range or fix the expression."
+                            f"{x[bad][0]} at u={float(uu[bad][0])!r}. Restrict u_range or fix the expression."
                         )
                 U1, U2, U3, d1, d2 = (x.real for x in vals)
                 P = U1**2 + U2**2
@@ -329,14 +351,14 @@ class GoursatSurface:
                 if np.min(P) <= 1e-24 * scale:
                     i = int(np.argmin(P))
                     raise DegenerateSurfaceError(
-                        f"piece {k}: expected U1^2 + U2^2 > 0 on the domain, got {P[i]:.3g} at u={uu[i]!r}. "
+                        f"piece {k}: expected U1^2 + U2^2 > 0 on the domain, got {P[i]:.3g} at u={float(uu[i])!r}. "
                         "Move the profile off the z axis (the surface pinches there)."
                     )
                 c2 = d1**2 + d2**2
                 if np.min(c2) <= 1e-24 * max(1.0, float(np.max(c2))):
                     i = int(np.argmin(c2))
                     raise DegenerateSurfaceError(
-                        f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={uu[i]!r}. "
+                        f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={float(uu[i])!r}. "
                         "Reparametrise the profile so that it never stops."
                     )
                 U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
@@ -356,7 +378,7 @@ class GoursatSurface:
         if np.min(dV2) <= 0:
             i = int(np.argmin(dV2))
             raise DegenerateSurfaceError(
-                f"V2': expected V2' > 0 on v_range={self.v_range!r}, got {dV2[i]:.3g} at v={vv[i]!r}. "
+                f"V2': expected V2' > 0 on v_range={self.v_range!r}, got {dV2[i]:.3g} at v={float(vv[i])!r}. "
                 "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0."
             )
         lo, hi = float(V1.min()), float(V1.max())

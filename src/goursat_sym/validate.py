@@ -15,6 +15,14 @@ if TYPE_CHECKING:
 __all__ = ["as_float_array", "check_u", "check_v", "check_h"]
 
 
+def _first(arr: np.ndarray, mask: np.ndarray) -> str:
+    """The first offending value, with its index when ``arr`` is not a scalar: '-0.1 (index 3 of 10)'."""
+    flat, m = arr.ravel(), np.asarray(mask).ravel()
+    i = int(np.argmax(m))
+    where = f" (index {np.unravel_index(i, arr.shape) if arr.ndim > 1 else i} of {arr.size})" if arr.size > 1 else ""
+    return f"{float(flat[i])!r}{where}"
+
+
 def as_float_array(x: Any, what: str) -> np.ndarray:
     """``x`` as a float64 array; TypeError-like DomainError for non-numbers."""
     try:
@@ -22,8 +30,8 @@ def as_float_array(x: Any, what: str) -> np.ndarray:
     except (TypeError, ValueError):
         raise DomainError(f"{what}: expected real numbers (scalar or array), got {type(x).__name__}. Pass floats.") from None
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].ravel()[0]
-        raise DomainError(f"{what}: expected finite numbers, got {bad!r}. Remove NaN and inf values.")
+        raise DomainError(f"{what}: expected finite numbers, got {_first(arr, ~np.isfinite(arr))}. "
+                          "Remove NaN and inf values.")
     return arr
 
 
@@ -32,9 +40,8 @@ def _check_range(x: np.ndarray, rng: tuple[float, float], what: str) -> np.ndarr
     tol = 1e-12 * max(1.0, abs(a), abs(b))
     bad = (x < a - tol) | (x > b + tol)
     if bad.any():
-        got = x[bad].ravel()[0]
         raise DomainError(
-            f"{what}: expected values in {what}_range=({a!r}, {b!r}), got {got!r}. "
+            f"{what}: expected values in {what}_range=({a!r}, {b!r}), got {_first(x, bad)}. "
             f"Evaluate inside the range or widen {what}_range."
         )
     return np.clip(x, a, b)
@@ -55,16 +62,16 @@ def check_h(surface: GoursatSurface, x: Any) -> np.ndarray:
     except (TypeError, ValueError):
         raise DeformationError(f"h: expected real numbers, got {type(x).__name__}. Pass floats.") from None
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].ravel()[0]
-        raise DeformationError(f"h: expected a finite deformation, got {bad!r}. Pass 0 <= h <= h_max.")
+        raise DeformationError(f"h: expected a finite deformation, got {_first(arr, ~np.isfinite(arr))}. "
+                               "Pass 0 <= h <= h_max.")
     if np.any(arr < 0):
-        bad = arr[arr < 0].ravel()[0]
-        raise DeformationError(f"h: expected h >= 0, got {bad!r}. The Goursat deformation is defined for h >= 0.")
+        raise DeformationError(f"h: expected h >= 0, got {_first(arr, arr < 0)}. "
+                               "The Goursat deformation is defined for h >= 0.")
     hm = surface.h_max
     if math.isfinite(hm) and np.any(arr > hm):
-        bad = arr[arr > hm].ravel()[0]
         raise DeformationError(
-            f"h: expected h <= h_max={hm!r} (V2'^2 - h V1'^2 >= 0 on v_range={surface.v_range!r}), got {bad!r}. "
+            f"h: expected h <= h_max={hm!r} (V2'^2 - h V1'^2 >= 0 on v_range={surface.v_range!r}), got "
+            f"{_first(arr, arr > hm)}. "
             "Reduce h or narrow v_range."
         )
     return arr

@@ -20,13 +20,15 @@ def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  #
     Returns
     -------
     dict
-        file path -> "ok", "written", "stale" or "missing".
+        file path -> "ok", "written", or (with ``check``) "missing", "corrupt"
+        (edited or truncated), "toolchain" (written by another SymPy/Numba) or
+        "stale" (any other difference).
     """
     from pathlib import Path
 
     from ..atomic import write_atomic
     from ..codegen import module_source
-    from ..kernels import generated_dir
+    from ..kernels import generated_dir, module_status
 
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()
@@ -37,7 +39,8 @@ def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  #
         if old == text:
             out[str(path)] = "ok"
         elif check:
-            out[str(path)] = "missing" if old is None else "stale"
+            status = "missing" if old is None else module_status(path, es)
+            out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
         else:
             write_atomic(path, text)
             out[str(path)] = "written"

@@ -1,0 +1,312 @@
+"""The catalogue of bad inputs behind docs/errors.md (issue 6): one row per case.
+
+Each :class:`Case` is run by ``tests/test_error_catalogue.py`` (one parametrised
+test per row) and by ``scripts/error_report.py``, which writes the table of
+docs/errors.md with the messages actually raised.  API rows are Python
+statements executed with the names of :func:`namespace`; CLI rows are the
+arguments of ``goursat-sym``, run in-process (``goursat_sym.cli.main``) in a
+scratch working directory.  ``setup`` (shown as "given") prepares files there.
+
+A row either raises (``exc``; for the CLI: exit status 1 and one stderr line
+``goursat-sym CMD: ExcName: message``, or argparse's exit status 2), or, for
+kernel files that can be rebuilt, *recovers*: ``exc`` is None, the call
+succeeds and the file is regenerated.  Every row must leave no temporary or
+half-written file behind, and ``writes`` must not exist afterwards.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import shlex
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import goursat_sym as gs
+from goursat_sym import errors as E
+from goursat_sym.energy import EnergyError
+from goursat_sym.export import MeshExportError
+from goursat_sym.sweep import SweepError
+
+#: A small valid surface (the README's, without U3): h_max = 4 cot^2(1) is reached at v = +-1.
+BASE = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0),
+            folds=(1.0,))
+
+#: A scene computing points only (a 3-family module, ~1 s to compile).
+POINTS_SCENE = """[scene]
+name = "bad"
+[surface]
+U1 = "2 + cos(u)"
+U2 = "sin(u)"
+V1 = "cos(v)"
+V2 = "2*sin(v)"
+u_range = [0.0, 2.0]
+v_range = [-1.0, 1.0]
+[outputs]
+points = {h = [0.0, 0.5], nu = 8, nv = 8}
+"""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: what it is, how it is given, what must happen."""
+
+    id: str
+    area: str  # "API" or "CLI"
+    bad: str  # what is wrong, in words
+    code: str  # API: a Python statement; CLI: the arguments of goursat-sym
+    exc: type[BaseException] | None  # None: the call recovers (a kernel file is rebuilt)
+    fragment: str  # must appear in the message (or, for recovery, in the status after)
+    setup: str = ""  # Python run first in the scratch directory
+    writes: str = ""  # a path (relative to the scratch directory) that must not exist afterwards
+
+
+def namespace(tmp: Path) -> dict[str, Any]:
+    """Names the API rows and setups may use."""
+    from goursat_sym import codegen, kernels
+
+    return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), kernels=kernels,
+                codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os)
+
+
+_SURFACE: list[gs.GoursatSurface] = []
+
+
+def surface() -> gs.GoursatSurface:
+    """The valid surface of the API rows (built once)."""
+    if not _SURFACE:
+        _SURFACE.append(gs.GoursatSurface(**BASE))
+    return _SURFACE[0]
+
+
+def _fresh(tag: str) -> str:
+    """Source of a surface with a module nobody has loaded (so that it is generated in this process)."""
+    return (f"gs.GoursatSurface(U1='{tag} + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', u_range=(0, 1), "
+            "v_range=(-0.5, 0.5), families=())")
+
+
+_G = "gs.GoursatSurface(**{**BASE, %s})"
+_SCENE = "Path('s.toml').write_text(POINTS_SCENE%s)"
+
+CASES: tuple[Case, ...] = (
+    # ------------------------------------------------------------ surfaces
+    Case("unparsable", "API", "unparsable string", _G % "'U1': '2 + cos(u'", E.ExpressionError, "parse"),
+    Case("wrong-type", "API", "wrong type for an expression", _G % "'U1': [1, 2]", E.ExpressionError,
+         "expected a SymPy expression"),
+    Case("bool-expression", "API", "a bool as an expression", _G % "'U2': True", E.ExpressionError,
+         "expected a SymPy expression"),
+    Case("unknown-symbol", "API", "unknown symbol", _G % "'U2': 'a*sin(u)'", E.UnknownSymbolError, "params"),
+    Case("v-in-U", "API", "U depends on v", _G % "'U1': '2 + cos(u) + v'", E.UnknownSymbolError, "function of u"),
+    Case("param-not-number", "API", "a parameter value that is not a number",
+         _G % "'U1': 'a + cos(u)', 'params': {'a': 'x'}", E.MissingParameterError, "real number"),
+    Case("param-nan", "API", "NaN parameter value", _G % "'U1': 'a + cos(u)', 'params': {'a': math.nan}",
+         E.MissingParameterError, "finite"),
+    Case("reserved-param", "API", "a parameter named like a coordinate",
+         _G % "'U1': 'h + cos(u)', 'params': {'h': 1.0}", E.ExpressionError, "Rename"),
+    Case("complex-constant", "API", "complex-valued expression", _G % "'U1': '2 + I*u'", E.ExpressionError, "real"),
+    Case("complex-on-domain", "API", "complex on part of the domain", _G % "'U1': 'sqrt(u - 1) + 2'",
+         E.ExpressionError, "real finite"),
+    Case("P-zero", "API", "U1^2 + U2^2 = 0 on the domain", _G % "'U1': 'u - 1', 'U2': '0*u + (u - 1)'",
+         E.DegenerateSurfaceError, "U1^2 + U2^2 > 0"),
+    Case("V1-plus-U3-zero", "API", "V1 + U3 = 0 on the domain", _G % "'U3': '-0.7'", E.DegenerateSurfaceError,
+         "V1 + U3"),
+    Case("V2-decreasing", "API", "V2' < 0 (meridian runs downwards)", _G % "'V2': '-2*sin(v)'",
+         E.DegenerateSurfaceError, "-V2"),
+    Case("singular-profile", "API", "U' = 0 at a point", _G % "'U1': '2 + (u - 1)**2', 'U2': '(u - 1)**2'",
+         E.DegenerateSurfaceError, "regular"),
+    Case("reversed-range", "API", "reversed range", _G % "'u_range': (2.0, 0.0)", E.RangeError, "Swap"),
+    Case("empty-range", "API", "empty range", _G % "'v_range': (1.0, 1.0)", E.RangeError, "positive length"),
+    Case("nan-range", "API", "NaN in a range", _G % "'u_range': (0.0, math.nan)", E.RangeError, "finite"),
+    Case("string-range", "API", "a string as a range", _G % "'u_range': '02'", E.RangeError, "pair of finite"),
+    Case("fold-outside", "API", "fold outside the range", _G % "'folds': (2.5,)", E.FoldError, "inside"),
+    Case("fold-at-end", "API", "fold on the range's end", _G % "'folds': (0.0,)", E.FoldError, "strictly inside"),
+    Case("fold-duplicated", "API", "duplicated folds", _G % "'folds': (1.0, 1.0)", E.FoldError, "increasing"),
+    Case("eps0", "API", "eps0 not +-1", _G % "'eps0': 0", E.FoldError, "eps0"),
+    Case("piece-gap", "API", "pieces with a gap",
+         "gs.GoursatSurface(pieces=[gs.Piece('2+cos(u)', 'sin(u)', u_range=(0, 1)), "
+         "gs.Piece('2+cos(u)', 'sin(u)', u_range=(1.1, 2))], V1='cos(v)', V2='sin(v)', v_range=(-1, 1))",
+         E.PieceError, "gap"),
+    Case("piece-overlap", "API", "overlapping pieces",
+         "gs.GoursatSurface(pieces=[gs.Piece('2+cos(u)', 'sin(u)', u_range=(0, 1)), "
+         "gs.Piece('2+cos(u)', 'sin(u)', u_range=(0.9, 2))], V1='cos(v)', V2='sin(v)', v_range=(-1, 1))",
+         E.PieceError, "overlap"),
+    Case("piece-jump", "API", "pieces that jump",
+         "gs.GoursatSurface(pieces=[gs.Piece('2+cos(u)', 'sin(u)', u_range=(0, 1)), "
+         "gs.Piece('3+cos(u)', 'sin(u)', u_range=(1, 2))], V1='cos(v)', V2='sin(v)', v_range=(-1, 1))",
+         E.PieceError, "jump"),
+    Case("unknown-family", "API", "misspelt kernel family", _G % "'families': ('curvatur',)", E.KernelError,
+         "unknown"),
+    Case("with-params-unknown", "API", "changing a parameter the surface does not have", "S.with_params(a=2.0)",
+         E.MissingParameterError, "existing parameter"),
+    # ---------------------------------------------------------- evaluation
+    Case("h-negative", "API", "h < 0", "S.points(0.5, 0.1, -0.1)", E.DeformationError, "h >= 0"),
+    Case("h-above-hmax", "API", "h > h_max", "S.points(0.5, 0.1, 1.01 * S.h_max)", E.DeformationError, "h_max"),
+    Case("h-nan", "API", "h = NaN", "S.theta(0.5, math.nan)", E.DeformationError, "finite"),
+    Case("h-inf", "API", "h = inf", "S.bending_energy(math.inf)", E.DeformationError, "finite"),
+    Case("u-inf", "API", "u = inf", "S.curvatures(math.inf, 0.1, 0.1)", E.DomainError, "finite"),
+    Case("u-outside", "API", "u outside u_range", "S.points(2.5, 0.1, 0.1)", E.DomainError, "u_range"),
+    Case("v-outside", "API", "v outside v_range", "S.normal(0.5, -1.5, 0.1)", E.DomainError, "v_range"),
+    Case("fold-index", "API", "fold index out of range", "S.fold_angle(3, 0.0, 0.1)", E.FoldError, "fold index"),
+    Case("curvature-at-hmax", "API", "curvature where it diverges (v end at h = h_max)",
+         "S.curvatures(0.5, 1.0, S.h_max)", E.NonFiniteError, "at (u, v, h)=(0.5, 1.0,"),
+    Case("energy-at-hmax", "API", "bending energy at h = h_max (diverges like log)", "S.bending_energy(S.h_max)",
+         E.NonFiniteError, "at (u, v, h)="),
+    Case("rtol-small", "API", "rtol below 1e-14", "S.bending_energy(0.1, rtol=1e-20)", EnergyError, "rtol"),
+    Case("rtol-nan", "API", "rtol = NaN", "S.fold_energy(0.1, rtol=math.nan)", EnergyError, "finite real"),
+    Case("poisson", "API", "Poisson ratio out of range", "S.bending_energy(0.1, nu=0.7)", EnergyError, "Poisson"),
+    Case("family-not-generated", "API", "an energy of a surface built without its kernels",
+         _G % "'families': ('curvature',)" + ".bending_energy(0.1)", E.KernelError, "families=None"),
+    # -------------------------------------------------------------- banana
+    Case("banana-angles", "API", "banana alpha2 > alpha1", "gs.banana(1.0, 0.5, 0.7752, 1.0, 10.0, 10.0, 0.94)",
+         E.RangeError, "0 < alpha2 <= alpha1"),
+    Case("banana-R1", "API", "banana R1 <= 0", "gs.banana(-1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)",
+         E.RangeError, "R1 > 0"),
+    Case("banana-v0", "API", "banana v0 >= pi/2", "gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 2.0)",
+         E.RangeError, "v0 in (0, pi/2)"),
+    Case("banana-fold", "API", "unknown banana fold", "gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, "
+         "fold='jun3')", E.RangeError, "tangent"),
+    Case("sweep-quantity", "API", "unknown sweep quantity", "gs.sweep('nothing', {'R1': [1.0]})", SweepError,
+         "callable"),
+    # ------------------------------------------------------------- outputs
+    Case("mesh-into-a-file", "API", "mesh output folder is a file",
+         "gs.export.write_mesh(S, tmp / 'afile' / 'm.vtu', h=0.1)", MeshExportError, "writable folder",
+         setup="(tmp / 'afile').write_text('x')", writes="afile/m.vtu"),
+    Case("write-into-a-file", "API", "output folder is a file (every writer)",
+         "gs.atomic.write_atomic(tmp / 'afile' / 'x.csv', 'a,b')", E.OutputError, "expected a folder",
+         setup="(tmp / 'afile').write_text('x')", writes="afile/x.csv"),
+    Case("cache-unwritable", "API", "the kernel cache folder cannot be created",
+         _fresh("2.0625") + ".points(0.5, 0.1, 0.1)", E.OutputError, "Choose another output location",
+         setup="(tmp / 'afile').write_text('x'); os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'afile' / 'cache')",
+         writes="afile/cache"),
+    Case("module-truncated", "API", "a truncated generated module (cache)",
+         "s.points(0.5, 0.1, 0.1)", None, "ok",
+         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.125") + "; "
+         "p = codegen.generate(s.expression_set, tmp / 'cache'); p.write_text(p.read_text()[:3000]); "
+         "assert kernels.module_status(p, s.expression_set) == 'corrupt'"),
+    Case("module-hand-edited", "API", "a hand-edited generated module (cache)",
+         "s.points(0.5, 0.1, 0.1)", None, "ok",
+         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.1875") + "; "
+         "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+         "p.write_text(p.read_text().replace('math.cos', 'math.sin', 1)); "
+         "assert kernels.module_status(p, s.expression_set) == 'corrupt'"),
+    Case("module-other-sympy", "API", "a module written by another SymPy version (cache)",
+         "s.points(0.5, 0.1, 0.1)", None, "ok",
+         setup="import sympy; os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.25") + "; "
+         "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+         "p.write_text(p.read_text().replace('# sympy ' + sympy.__version__, '# sympy 1.12', 1)); "
+         "assert kernels.module_status(p, s.expression_set) == 'toolchain'"),
+    # ----------------------------------------------------------------- CLI
+    Case("cli-h-negative", "CLI", "h < 0 on the command line", "energy --h -1", E.DeformationError, "h >= 0"),
+    Case("cli-h-not-a-number", "CLI", "h that is not a number", "energy --h abc", SystemExit,
+         "invalid float value"),
+    Case("cli-rtol", "CLI", "rtol out of range", "energy --h 0.1 --rtol 2", EnergyError, "rtol"),
+    Case("cli-scene-missing", "CLI", "scene file that does not exist", "run nosuch.toml --out out", E.SceneError,
+         "nosuch.toml", writes="out"),
+    Case("cli-scene-syntax", "CLI", "scene file that is not TOML", "run s.toml --out out", E.SceneError, "TOML",
+         setup="Path('s.toml').write_text('[surface\\nU1 = 1')", writes="out"),
+    Case("cli-scene-unknown-key", "CLI", "unknown key in a scene", "run s.toml --out out", E.SceneError, "U4",
+         setup=_SCENE % ".replace('U1 =', 'U4 = \"u\"\\nU1 =')", writes="out"),
+    Case("cli-scene-wrong-type", "CLI", "wrong type in a scene", "run s.toml --out out", E.SceneError, "nu",
+         setup=_SCENE % ".replace('nu = 8', 'nu = \"many\"')", writes="out"),
+    Case("cli-scene-bad-expression", "CLI", "unparsable expression in a scene", "run s.toml --out out",
+         E.SceneError, "surface.V1", setup=_SCENE % ".replace('\"cos(v)\"', '\"cos(v\"')", writes="out"),
+    Case("cli-scene-h-above-hmax", "CLI", "a scene output past h_max: nothing is written",
+         "run s.toml --out out", E.SceneError, "h_max", setup=_SCENE % ".replace('0.5]', '99.0]')",
+         writes="out/points.csv"),
+    Case("cli-out-is-a-file", "CLI", "output directory is a file", "run s.toml --out afile", E.OutputError,
+         "afile", setup=_SCENE % "" + "; Path('afile').write_text('x')", writes="afile/points.csv"),
+    Case("cli-mesh-format", "CLI", "unknown mesh format", "mesh --out m.xyz", MeshExportError, "format",
+         writes="m.xyz"),
+    Case("cli-sweep-grid", "CLI", "malformed sweep grid", "sweep volume --grid R1", SweepError, "NAME=v1,v2"),
+    Case("cli-generated-corrupt", "CLI", "a truncated module in generated/ (check)",
+         "generate --check --out gen", E.StaleKernelError, "corrupt",
+         setup="from goursat_sym.families import generate_builtins; generate_builtins('gen'); "
+         "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
+)
+
+
+@dataclass
+class Outcome:
+    """What a case did: the exception (or exit status) and the message."""
+
+    exc: type[BaseException] | None
+    message: str
+    status: str = ""  # recovery rows: the module status after the call
+
+
+def run_case(case: Case, tmp: Path) -> Outcome:
+    """Run ``case`` in the scratch directory ``tmp`` (cwd and GOURSAT_SYM_CACHE restored after)."""
+    cwd, env = os.getcwd(), os.environ.get("GOURSAT_SYM_CACHE")
+    os.chdir(tmp)
+    try:
+        ns = namespace(tmp)
+        if case.setup:
+            exec(case.setup, ns)  # noqa: S102 - the catalogue's own code
+        if case.area == "CLI":
+            return _run_cli(case)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                exec(case.code, ns)  # noqa: S102
+        except Exception as exc:  # noqa: BLE001 - recorded, compared by the caller
+            return Outcome(type(exc), str(exc))
+        status = ""
+        if case.exc is None:
+            s = ns["s"]
+            from goursat_sym.kernels import cache_dir, module_status
+
+            status = module_status(cache_dir() / f"{s.expression_set.name}.py", s.expression_set)
+        return Outcome(None, "", status)
+    finally:
+        os.chdir(cwd)
+        if env is None:
+            os.environ.pop("GOURSAT_SYM_CACHE", None)
+        else:
+            os.environ["GOURSAT_SYM_CACHE"] = env
+
+
+def _run_cli(case: Case) -> Outcome:
+    from goursat_sym.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(shlex.split(case.code))
+        except SystemExit as exc:
+            return Outcome(SystemExit, f"exit {exc.code}: " + err.getvalue().strip().splitlines()[-1])
+    text = err.getvalue().strip()
+    if code == 0:
+        return Outcome(None, text)
+    lines = text.splitlines()
+    line = lines[-1] if lines else ""
+    prefix = f"goursat-sym {shlex.split(case.code)[0]}: "
+    name = line[len(prefix):].split(":", 1)[0] if line.startswith(prefix) else ""
+    exc = _EXC_BY_NAME.get(name, RuntimeError)
+    return Outcome(exc, f"exit {code}: {line}" + ("" if len(lines) == 1 else f" (+{len(lines) - 1} lines)"))
+
+
+def _all_exceptions() -> dict[str, type[BaseException]]:
+    out: dict[str, type[BaseException]] = {n: getattr(E, n) for n in E.__all__}
+    out.update(EnergyError=EnergyError, MeshExportError=MeshExportError, SweepError=SweepError)
+    return out
+
+
+_EXC_BY_NAME = _all_exceptions()
+
+
+def leftovers(tmp: Path) -> list[str]:
+    """Temporary or staging files left anywhere under ``tmp``."""
+    return sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*")
+                  if ".tmp" in p.name or p.name.startswith(".scene-staging-"))
+
+
+def display(case: Case) -> str:
+    """How the row's input is shown in docs/errors.md."""
+    return ("goursat-sym " + case.code) if case.area == "CLI" else case.code
+

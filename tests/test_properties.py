@@ -144,3 +144,59 @@ def test_banana_gauss_curvature_is_invariant(bn: gs.Banana, seed: int) -> None:
 @given(bn=bananas(), seed=SEEDS)
 def test_banana_energies(bn: gs.Banana, seed: int) -> None:
     _check_energies(bn.surface, seed)
+
+
+@settings(SETTINGS, max_examples=6)
+@given(bn=bananas(), seed=SEEDS, scale=st.floats(0.25, 4.0))
+def test_banana_scale_law(bn: gs.Banana, seed: int, scale: float) -> None:
+    """R1 -> s R1 scales U1, U2 and the arc length u; d -> s d scales V2 (V1 = c cos v fixed); h -> s^2 h.
+
+    The deformed shell is then the old one scaled by s, so the bending energy
+    (integral of curvature squared over area) is unchanged and the fold energy
+    (an integral along the crease) grows by s.
+    """
+    big = gs.banana(scale * bn.R1, bn.alpha1, bn.alpha2, bn.b, bn.c, scale * bn.d, bn.v0, fold=bn.fold)
+    assert math.isclose(big.h_max, scale**2 * bn.h_max, rel_tol=1e-12)
+    for h in _hs(bn.surface, seed):
+        assert math.isclose(big.surface.bending_energy(scale**2 * h, rtol=1e-11),
+                            bn.surface.bending_energy(h, rtol=1e-11), rel_tol=1e-9)
+        if bn.surface.folds:
+            assert math.isclose(big.surface.fold_energy(scale**2 * h, rtol=1e-11),
+                                scale * bn.surface.fold_energy(h, rtol=1e-11), rel_tol=1e-9)
+
+
+def _aligned_edge_discrepancy(s: gs.GoursatSurface, h: float, counts: np.ndarray, nv: int) -> float:
+    """Max relative change of edge length, rest to h, on a grid whose u lines include every break.
+
+    ``counts[k]`` uniform subintervals between consecutive ``s.structure.breaks``
+    (junctions, folds, tangency points), ``nv - 1`` in v; edges along u, along v
+    and one diagonal per cell, so no edge crosses a junction or a crease.
+    """
+    br = s.structure.breaks
+    uu = np.unique(np.concatenate([np.linspace(a, b, m + 1) for a, b, m in zip(br[:-1], br[1:], counts)]))
+    vv = np.linspace(*s.v_range, nv)
+    U, V = np.meshgrid(uu, vv, indexing="ij")
+    X0, X1 = (s.points(U.ravel(), V.ravel(), x).reshape(*U.shape, 3) for x in (0.0, h))
+    d = 0.0
+    for sl_a, sl_b in (((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+                       ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+                       ((slice(1, None), slice(1, None)), (slice(None, -1), slice(None, -1)))):
+        l0 = np.linalg.norm(X0[sl_a] - X0[sl_b], axis=-1)
+        l1 = np.linalg.norm(X1[sl_a] - X1[sl_b], axis=-1)
+        d = max(d, float(np.max(np.abs(l1 - l0) / l0)))
+    return d
+
+
+@settings(SETTINGS, max_examples=6)
+@given(bn=bananas(), seed=SEEDS)
+def test_banana_mesh_is_isometric_to_second_order(bn: gs.Banana, seed: int) -> None:
+    """Meshes with grid lines on the junctions and the fold; halving every cell quarters the edge-length change."""
+    s = bn.surface
+    h = _hs(s, seed)[1]
+    br = s.structure.breaks
+    counts = np.maximum(1, np.round(64 * np.diff(br) / (br[-1] - br[0]))).astype(int)
+    coarse = _aligned_edge_discrepancy(s, h, counts, 65)
+    fine = _aligned_edge_discrepancy(s, h, 2 * counts, 129)
+    # order >= 1.15 (2 expected; 55 random bananas off-line: ratio 0.26-0.36 at these sizes, pre-asymptotic
+    # higher at 32 -> 64 cells near h_max and beside short intervals)
+    assert fine < 0.02 and fine <= 0.45 * coarse, (coarse, fine)

@@ -1,4 +1,4 @@
-"""scripts/reproduce_figures.py end to end: the full figure run (~80 s here), once per CI run."""
+"""scripts/reproduce_figures.py end to end: the full figure run (~250 s on the 2-core machine of 2026-12-16), once per CI run."""
 
 from __future__ import annotations
 

@@ -693,7 +693,8 @@ def check_peers(peers: Peers, h: float, seed: int, rep: Report) -> None:
     rng = np.random.default_rng(seed)
     uu, vv = rng.uniform(*s.u_range, 4000), rng.uniform(*s.v_range, 4000)
     mine, ref = density_np(peers, uu, vv, h), bt.density(s, uu, vv, h, NU)
-    scalar = np.array([scalar_density(peers, a, b, h) for a, b in zip(uu[:500], vv[:500])])
+    f = density_math(peers, h)
+    scalar = np.array([f(a, b) for a, b in zip(uu[:500], vv[:500])])
     rep.check(f"bending density at h={h:g}: lambdified NumPy vs compiled (4000 random points)",
               rel1d(mine, ref), DENSITY_TOL)
     rep.check(f"bending density at h={h:g}: lambdified math (nquad's) vs compiled (500 points)",
@@ -713,11 +714,24 @@ def rel1d(a: np.ndarray, ref: np.ndarray) -> float:
     return bk.max_rel_diff(np.asarray(a, float)[:, None], np.asarray(ref, float)[:, None])
 
 
-def scalar_density(peers: Peers, u: float, v: float, h: float) -> float:
-    st = peers.s.structure
-    k = bisect.bisect_right(peers.s.junctions, u)
-    i = min(max(bisect.bisect_right(st.breaks.tolist(), u) - 1, 0), len(st.eps) - 1)
-    return peers.bend_math[k](u, v, h, float(st.eps[i]))
+def density_math(peers: Peers, h: float, count: list[int] | None = None) -> Callable[[float, float], float]:
+    """The scalar bending density f(u, v) that nquad integrates (piece and eps looked up by ``bisect``).
+
+    ``count[0]`` is incremented once per call when ``count`` is given.
+    """
+    s = peers.s
+    st = s.structure
+    junc, br, eps_ = list(s.junctions), st.breaks.tolist(), st.eps.tolist()
+    funcs = peers.bend_math
+    calls = [0] if count is None else count
+
+    def f(u: float, v: float) -> float:
+        calls[0] += 1
+        k = bisect.bisect_right(junc, u)
+        i = min(max(bisect.bisect_right(br, u) - 1, 0), len(eps_) - 1)
+        return funcs[k](u, v, h, eps_[i])
+
+    return f
 
 
 def nquad_energy(peers: Peers, h: float, epsrel: float) -> tuple[float, int, int]:
@@ -730,17 +744,9 @@ def nquad_energy(peers: Peers, h: float, epsrel: float) -> tuple[float, int, int
     from scipy import integrate
 
     s = peers.s
-    st = s.structure
-    junc, br, eps_ = list(s.junctions), st.breaks.tolist(), st.eps.tolist()
-    funcs = peers.bend_math
+    br = s.structure.breaks.tolist()
     count = [0]
-
-    def f(u: float, v: float) -> float:
-        count[0] += 1
-        k = bisect.bisect_right(junc, u)
-        i = min(max(bisect.bisect_right(br, u) - 1, 0), len(eps_) - 1)
-        return funcs[k](u, v, h, eps_[i])
-
+    f = density_math(peers, h, count)
     opts = {"epsrel": epsrel, "epsabs": 0.0, "limit": 200}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

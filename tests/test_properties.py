@@ -190,7 +190,7 @@ def _aligned_edge_discrepancy(s: gs.GoursatSurface, h: float, counts: np.ndarray
 @settings(SETTINGS, max_examples=6)
 @given(bn=bananas(), seed=SEEDS)
 def test_banana_mesh_is_isometric_to_second_order(bn: gs.Banana, seed: int) -> None:
-    """Meshes with grid lines on the junctions and the fold; halving every cell quarters the edge-length change."""
+    """Meshes with grid lines on the junctions and the fold; halving every cell must cut the edge-length change."""
     s = bn.surface
     h = _hs(s, seed)[1]
     br = s.structure.breaks

@@ -208,7 +208,7 @@ def family_exprs(s: Any, k: int, family: str) -> list[Any]:
     import sympy as sp
 
     from goursat_sym import codegen
-    from goursat_sym.symbols import eps, h, u, v
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     piece = s.pieces[k]
     pvals = {sp.Symbol(n, real=True): sp.Float(x) for n, x in zip(s.param_names, s.param_values)}
@@ -431,8 +431,8 @@ def build_kernel_case(n_max: int, seed: int) -> KernelCase:
     """Points, the generated kernel and the lambdify / SymEngine peers on the same expressions."""
     import sympy as sp
 
-    from goursat_sym.families import banana_surface
-    from goursat_sym.symbols import eps, h, u, v
+    from goursat_sym.model.families import banana_surface
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     s = banana_surface(*bk.SURFACE_ARGS)
     piece = s.pieces[bk.PIECE]
@@ -614,8 +614,8 @@ def build_peers(s: Any) -> Peers:
     """``sympy.lambdify`` (cse=True) of the bending density and of the fold integrand's parts."""
     import sympy as sp
 
-    from goursat_sym.profile import piece_index
-    from goursat_sym.symbols import eps, h, u, v
+    from goursat_sym.runtime.profile import piece_index
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     t0 = time.perf_counter()
     bm, bn = [], []
@@ -670,7 +670,7 @@ def fold_vector(fd: dict[str, Any], v: np.ndarray, h: float) -> np.ndarray:
 
 def density_np(peers: Peers, uu: np.ndarray, vv: np.ndarray, h: float, chunk: int = 65_536) -> np.ndarray:
     """The lambdified bending density on points (piece and eps by u, as the integrator; chunked for memory)."""
-    from goursat_sym.profile import piece_index
+    from goursat_sym.runtime.profile import piece_index
 
     s = peers.s
     out = np.empty(uu.shape)
@@ -687,7 +687,7 @@ def density_np(peers: Peers, uu: np.ndarray, vv: np.ndarray, h: float, chunk: in
 
 def check_peers(peers: Peers, h: float, seed: int, rep: Report) -> None:
     """Pointwise agreement of the lambdified integrands with goursat_sym's compiled ones."""
-    from goursat_sym.energy import _fold_integrand
+    from goursat_sym.runtime.energy import _fold_integrand
 
     s = peers.s
     rng = np.random.default_rng(seed)
@@ -775,7 +775,7 @@ def trapezoid_energy(peers: Peers, h: float, n: int) -> float:
 
 def reference_total(s: Any, h: float) -> tuple[float, float, float]:
     """Reference bending (bench_tradeoff.reference) plus fold at rtol 1e-14; value, estimate, rtol used."""
-    from goursat_sym.energy import AccuracyWarning
+    from goursat_sym.runtime.energy import AccuracyWarning
 
     vb, eb, r = bt.reference(s, h)
     with warnings.catch_warnings():
@@ -800,7 +800,7 @@ class Run:
 
 
 def goursat_runs(s: Any, h: float, ref: float, rtols: Sequence[float], repeats: int) -> list[Run]:
-    from goursat_sym.energy import AccuracyWarning, _bending_once, _fold_once
+    from goursat_sym.runtime.energy import AccuracyWarning, _bending_once, _fold_once
 
     runs = []
     for rtol in rtols:
@@ -895,7 +895,7 @@ def write_energy_section(cfg: Config, rep: Report, s: Any, peers: Peers, runs: l
 
 def energy_profile(cfg: Config, s: Any, rep: Report) -> None:
     """Where the 1e-8 time goes (cProfile), and how many nodes an exact error estimate would need."""
-    from goursat_sym.energy import AccuracyWarning, _bending_once
+    from goursat_sym.runtime.energy import AccuracyWarning, _bending_once
 
     h = cfg.hs[0]
     ref = rep.values["energy_refs"][h][0]
@@ -935,14 +935,14 @@ import sympy
 t.append(time.perf_counter())
 import numba
 t.append(time.perf_counter())
-from goursat_sym import kernels
-from goursat_sym.families import banana_surface
+from goursat_sym import codegen, kernelspec
+from goursat_sym.model.families import banana_surface
 t.append(time.perf_counter())
 args, mode, h, rtol = json.loads(sys.argv[1])
 s0 = banana_surface(*args)
 t.append(time.perf_counter())
 # "user": the module from GOURSAT_SYM_CACHE (generated there if missing); "builtin": generated/ as shipped
-mod = kernels.load_module(s0.expression_set, builtin=False) if mode == "user" else s0.kernels.module
+mod = load_module(s0.expression_set, builtin=False) if mode == "user" else s0.kernels.module
 t.append(time.perf_counter())
 s = banana_surface(*args, folds=(s0.tangency_points()[1],))
 assert s.kernels.module is mod
@@ -1010,7 +1010,7 @@ def section_start(cfg: Config, rep: Report, tmp: str) -> None:
             f"A new process computes `total_energy(h={h}, rtol={rtol:g})` of the folded banana and exits; seconds "
             "per stage, timed inside the process, and the process wall time measured by the parent.", "",
             "* **(a) no cache**: `GOURSAT_SYM_CACHE` is a new empty temporary directory and the process loads "
-            "the banana kernels with `kernels.load_module(es, builtin=False)`, the path of a user-defined surface: "
+            "the banana kernels with `load_module(es, builtin=False)`, the path of a user-defined surface: "
             "the module is derived (SymPy jets and geometry), CSE'd, printed and written there, imported, and "
             "Numba compiles every family the energy uses, writing its cache to `__pycache__` beside it. "
             "Not cold: Python's own bytecode caches and the OS file cache (the packages were imported before).",
@@ -1029,7 +1029,7 @@ def _where(path: str) -> str:
 
 # --------------------------------------------------------------------------- 4. scaling
 def section_scaling(cfg: Config, rep: Report, s: Any) -> None:
-    from goursat_sym.profile import piece_index
+    from goursat_sym.runtime.profile import piece_index
 
     hmax = s.h_max
     rows, ts = [], []

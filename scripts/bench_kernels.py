@@ -56,11 +56,11 @@ _CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 import numpy as np
-from goursat_sym import kernels
-from goursat_sym.families import banana_surface
+from goursat_sym.model.loading import load_module
+from goursat_sym.model.families import banana_surface
 t1 = time.perf_counter()
 s = banana_surface(*json.loads(sys.argv[1]))
-mod = kernels.load_module(s.expression_set, builtin=False)
+mod = load_module(s.expression_set, builtin=False)
 assert s.kernels.module is mod
 t2 = time.perf_counter()
 n = 1000
@@ -150,9 +150,11 @@ def _run(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     import numba
     import sympy as sp
 
-    from goursat_sym import codegen, derive, kernels
-    from goursat_sym.families import banana_surface
-    from goursat_sym.symbols import eps, h, u, v
+    from goursat_sym import codegen
+    from goursat_sym.model.loading import load_module
+    from goursat_sym.symbolic import derive
+    from goursat_sym.model.families import banana_surface
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     t_import = time.perf_counter() - t0
     try:
@@ -215,7 +217,7 @@ def _run(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     params = s.param_values
 
     # --------------------------------------------------------------- Numba
-    mod = kernels.load_module(es, builtin=False)  # warm, from tmp; s.kernels then finds it loaded
+    mod = load_module(es, builtin=False)  # warm, from tmp; s.kernels then finds it loaded
     kern = s.kernels
     assert kern.module is mod, "expected s.kernels to use the benchmarked module"
     methods: dict[str, Callable[[], Any]] = {"numba": lambda: kern("curvature", params, uu, vv, hh, ee, pid=pid)}

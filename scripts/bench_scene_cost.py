@@ -31,7 +31,7 @@ from pathlib import Path
 
 
 def _scene(name: str):  # noqa: ANN202
-    from goursat_sym import scene as sc
+    from goursat_sym.app import scene as sc
 
     return sc.load_scene(name) if name.endswith(".toml") or os.path.exists(name) else sc.builtin_scene(name)
 
@@ -42,7 +42,7 @@ def _generate(name: str) -> dict:
 
     from goursat_sym import codegen
     from goursat_sym.atomic import write_atomic
-    from goursat_sym.kernels import cache_dir
+    from goursat_sym.codegen.store import cache_dir
 
     t0 = time.perf_counter()
     s = _scene(name).surface()
@@ -63,7 +63,7 @@ def _kernel_calls(name: str) -> dict:
     """Call every driver of the module once; per-family wall times (compile on a cold Numba cache)."""
     import numpy as np
 
-    from goursat_sym.codegen import FAMILIES, GRID_FAMILIES
+    from goursat_sym.kernelspec import FAMILIES, GRID_FAMILIES
 
     t0 = time.perf_counter()
     s = _scene(name).surface()
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.child:
         _child(*a.child)
         return 0
-    from goursat_sym.scene import BananaSpec
+    from goursat_sym.app.scene import BananaSpec
 
     for name in a.scenes:
         if isinstance(_scene(name).spec, BananaSpec):

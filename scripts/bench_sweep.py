@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Wall time of goursat_sym.sweep on 1 and 2 workers: local processes and a Dask LocalCluster.
+"""Wall time of goursat_sym.app.sweep on 1 and 2 workers: local processes and a Dask LocalCluster.
 
 The grid is the Fig. 4 banana family (alpha1 = 0.54, alpha2 = 0.37, b = 0.5,
 c = 10, v0 = 0.94, tangent fold): R1 (4 values) x d (2) x h (5 fractions of
@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from goursat_sym.sweep import sweep
+from goursat_sym.app.sweep import sweep
 
 GRID = {"R1": [0.71, 0.96, 1.23, 1.48], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.1, 0.3, 0.5, 0.7, 0.9]}
 

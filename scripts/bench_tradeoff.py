@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 from scipy import integrate
 
-from goursat_sym.energy import AccuracyWarning, bending_energy, fold_energy
-from goursat_sym.families import banana_surface
-from goursat_sym.profile import piece_index
+from goursat_sym.runtime.energy import AccuracyWarning, bending_energy, fold_energy
+from goursat_sym.model.families import banana_surface
+from goursat_sym.runtime.profile import piece_index
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,7 +105,7 @@ def main() -> None:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", AccuracyWarning)
                 t, (v, e) = best_time(lambda h=h, rtol=rtol: bending_energy(s, h, rtol=rtol, return_error=True))
-            from goursat_sym.energy import _bending_once
+            from goursat_sym.runtime.energy import _bending_once
 
             nodes = _bending_once(s, h, rtol, "paper", 0.3).nodes
             rows.append((h, rtol, v, abs(v - ref) / ref, e / ref, nodes, t))

@@ -34,7 +34,7 @@ from nan_probe import banana_calls, classify, draw_profile, random_family, surfa
 
 import goursat_sym as gs  # noqa: E402
 from goursat_sym.atomic import write_atomic  # noqa: E402
-from goursat_sym.kernels import cache_dir  # noqa: E402
+from goursat_sym.codegen.store import cache_dir  # noqa: E402
 
 HEADER = """# Errors: every bad input gets a typed error
 

@@ -14,7 +14,7 @@ import argparse
 import sys
 import time
 
-from goursat_sym.families import generate_builtins
+from goursat_sym.model.families import generate_builtins
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -40,9 +40,9 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import goursat_sym as gs  # noqa: E402
-from goursat_sym import plots  # noqa: E402
+from goursat_sym.app import plots  # noqa: E402
 from goursat_sym.atomic import write_atomic  # noqa: E402
-from goursat_sym.families import studies  # noqa: E402
+from goursat_sym.model.families import studies  # noqa: E402
 
 R10_VALUES = (0.71, 0.96, 1.23, 1.48, 1.73)
 SECTION_COLOURS = ("tab:red", "tab:green", "gold")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import goursat_sym as gs
-from goursat_sym.families import banana_surface
+from goursat_sym.model.families import banana_surface
 
 #: Torus-like profile with U3 != 0 and one fold (no tangency point on [0, 2]).
 FOLD_U3 = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",

@@ -4,7 +4,7 @@ Each :class:`Case` is run by ``tests/test_error_catalogue.py`` (one parametrised
 test per row) and by ``scripts/error_report.py``, which writes the table of
 docs/errors.md with the messages actually raised.  API rows are Python
 statements executed with the names of :func:`namespace`; CLI rows are the
-arguments of ``goursat-sym``, run in-process (``goursat_sym.cli.main``) in a
+arguments of ``goursat-sym``, run in-process (``goursat_sym.app.cli.main``) in a
 scratch working directory.  ``setup`` (shown as "given") prepares files there.
 
 A row either raises (``exc``; for the CLI: exit status 1 and one stderr line
@@ -30,9 +30,9 @@ import numpy as np
 
 import goursat_sym as gs
 from goursat_sym import errors as E
-from goursat_sym.energy import EnergyError
-from goursat_sym.export import MeshExportError
-from goursat_sym.sweep import SweepError
+from goursat_sym.errors import EnergyError
+from goursat_sym.errors import MeshExportError
+from goursat_sym.errors import SweepError
 
 #: A small valid surface (the README's, without U3): h_max = 4 cot^2(1) is reached at v = +-1.
 BASE = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0),
@@ -69,9 +69,12 @@ class Case:
 
 def namespace(tmp: Path) -> dict[str, Any]:
     """Names the API rows and setups may use."""
-    from goursat_sym import codegen, kernels
+    from goursat_sym import codegen
+    from goursat_sym.model.loading import load_module
 
-    return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), kernels=kernels,
+    from goursat_sym.app.export import write_mesh
+
+    return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), load_module=load_module, write_mesh=write_mesh,
                 codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os)
 
 
@@ -175,7 +178,7 @@ CASES: tuple[Case, ...] = (
          "callable"),
     # ------------------------------------------------------------- outputs
     Case("mesh-into-a-file", "API", "mesh output folder is a file",
-         "gs.export.write_mesh(S, tmp / 'afile' / 'm.vtu', h=0.1)", MeshExportError, "writable folder",
+         "write_mesh(S, tmp / 'afile' / 'm.vtu', h=0.1)", MeshExportError, "writable folder",
          setup="(tmp / 'afile').write_text('x')", writes="afile/m.vtu"),
     Case("write-into-a-file", "API", "output folder is a file (every writer)",
          "gs.atomic.write_atomic(tmp / 'afile' / 'x.csv', 'a,b')", E.OutputError, "expected a folder",
@@ -188,19 +191,19 @@ CASES: tuple[Case, ...] = (
          "s.points(0.5, 0.1, 0.1)", None, "ok",
          setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.125") + "; "
          "p = codegen.generate(s.expression_set, tmp / 'cache'); p.write_text(p.read_text()[:3000]); "
-         "assert kernels.module_status(p, s.expression_set) == 'corrupt'"),
+         "assert codegen.module_status(p, s.expression_set) == 'corrupt'"),
     Case("module-hand-edited", "API", "a hand-edited generated module (cache)",
          "s.points(0.5, 0.1, 0.1)", None, "ok",
          setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.1875") + "; "
          "p = codegen.generate(s.expression_set, tmp / 'cache'); "
          "p.write_text(p.read_text().replace('math.cos', 'math.sin', 1)); "
-         "assert kernels.module_status(p, s.expression_set) == 'corrupt'"),
+         "assert codegen.module_status(p, s.expression_set) == 'corrupt'"),
     Case("module-other-sympy", "API", "a module written by another SymPy version (cache)",
          "s.points(0.5, 0.1, 0.1)", None, "ok",
          setup="import sympy; os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.25") + "; "
          "p = codegen.generate(s.expression_set, tmp / 'cache'); "
          "p.write_text(p.read_text().replace('# sympy ' + sympy.__version__, '# sympy 1.12', 1)); "
-         "assert kernels.module_status(p, s.expression_set) == 'toolchain'"),
+         "assert codegen.module_status(p, s.expression_set) == 'toolchain'"),
     # ----------------------------------------------------------------- CLI
     Case("cli-h-negative", "CLI", "h < 0 on the command line", "energy --h -1", E.DeformationError, "h >= 0"),
     Case("cli-h-not-a-number", "CLI", "h that is not a number", "energy --h abc", SystemExit,
@@ -226,7 +229,7 @@ CASES: tuple[Case, ...] = (
     Case("cli-sweep-grid", "CLI", "malformed sweep grid", "sweep volume --grid R1", SweepError, "NAME=v1,v2"),
     Case("cli-generated-corrupt", "CLI", "a truncated module in generated/ (check)",
          "generate --check --out gen", E.StaleKernelError, "corrupt",
-         setup="from goursat_sym.families import generate_builtins; generate_builtins('gen'); "
+         setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
          "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
 )
 
@@ -259,7 +262,7 @@ def run_case(case: Case, tmp: Path) -> Outcome:
         status = ""
         if case.exc is None:
             s = ns["s"]
-            from goursat_sym.kernels import cache_dir, module_status
+            from goursat_sym.codegen.store import cache_dir, module_status
 
             status = module_status(cache_dir() / f"{s.expression_set.name}.py", s.expression_set)
         return Outcome(None, "", status)
@@ -272,7 +275,7 @@ def run_case(case: Case, tmp: Path) -> Outcome:
 
 
 def _run_cli(case: Case) -> Outcome:
-    from goursat_sym.cli import main
+    from goursat_sym.app.cli import main
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):

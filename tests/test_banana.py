@@ -11,8 +11,8 @@ import sympy as sp
 
 import goursat_sym as gs
 from goursat_sym.errors import RangeError
-from goursat_sym.families.banana import banana_arcs, junctions, lambda_of
-from goursat_sym.symbols import u
+from goursat_sym.model.families.banana import banana_arcs, junctions, lambda_of
+from goursat_sym.symbolic.symbols import u
 
 FIG3 = (1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94)
 FIG4 = (0.71, 0.54, 0.37, 0.5, 10.0, 10.0 / 0.71**2, 0.94)

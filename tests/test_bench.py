@@ -57,7 +57,7 @@ def test_waste_counts_parameter_trig_duplicate_jets_and_distinct_calls(bench):
 
 
 def test_kernel_op_comments_agree_with_the_ops_table(bench):
-    from goursat_sym.families import banana_surface
+    from goursat_sym.model.families import banana_surface
 
     mod = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).kernels.module
     for piece in range(3):

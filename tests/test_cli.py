@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from goursat_sym.cli import main
+from goursat_sym.app.cli import main
 
 
 def test_verify_general(capsys: pytest.CaptureFixture[str]) -> None:
@@ -50,7 +50,7 @@ def test_sweep_grid_parse_error(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_console_script_runs() -> None:
-    res = subprocess.run([sys.executable, "-m", "goursat_sym.cli", "bench", "--n", "2000"], capture_output=True,
+    res = subprocess.run([sys.executable, "-m", "goursat_sym.app.cli", "bench", "--n", "2000"], capture_output=True,
                          text=True, check=False, timeout=300)
     assert res.returncode == 0, res.stderr
     assert "ns/point" in res.stdout and "ms per h value" in res.stdout

@@ -5,7 +5,7 @@ its pieces, V1, V2, the parameter values, ``folds``, the ranges) and use
 none of the package's kernels, cancellation-free differences, panels or
 quadrature:
 
-* the geometry comes from :func:`goursat_sym.derive.derive_geometry` run on
+* the geometry comes from :func:`goursat_sym.symbolic.derive.derive_geometry` run on
   the explicit expressions with eps = +-1 substituted (eps = +1 before the
   first fold, flipping at each fold), and the rest state from the same
   formulas at h = 0 (so theta_u = eps sqrt(w^2) / P, no tau);
@@ -41,9 +41,8 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 import goursat_sym as gs
-from goursat_sym import derive
-from goursat_sym.profile import piece_index
-from goursat_sym.symbols import h, u, v
+from goursat_sym.symbolic import derive
+from goursat_sym.symbolic.symbols import h, u, v
 
 SIGMA = 2 / math.sqrt(3)
 NU = 0.3
@@ -156,7 +155,7 @@ def _dblquad_energy(ref: Reference, hh: float, model: str, epsrel: float = 1e-12
 def _kernel_bending(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float) -> np.ndarray:
     """The ``bending`` kernel as energy._cells calls it (flat driver): dH2W, ds2W, trA2W, trAsqW."""
     return s.kernels("bending", s.param_values, uu, vv, np.full(uu.size, hh), s.structure.eps_at(uu),
-                     pid=piece_index(s, uu))
+                     pid=s.compiled.piece_index(uu))
 
 
 def _kernel_densities(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float, nu: float = NU):
@@ -500,7 +499,7 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     """
     import numpy as np
 
-    from goursat_sym import energy as en
+    from goursat_sym.runtime import energy as en
 
     h = 0.3
     ref = plain.bending_energy(h, rtol=1e-13)
@@ -508,7 +507,7 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     for m in (1, 2, 4):
         ub = np.linspace(*plain.u_range, m + 1)
         vb = np.linspace(*plain.v_range, m + 1)
-        q, _, _, _ = en._cells(plain, h, np.stack([ub[:-1], ub[1:]], 1), np.stack([vb[:-1], vb[1:]], 1), "paper", 0.3)
+        q, _, _, _ = en._cells(plain.compiled, h, np.stack([ub[:-1], ub[1:]], 1), np.stack([vb[:-1], vb[1:]], 1), "paper", 0.3)
         sizes.append(1.0 / m)
         errs.append(abs(q.sum() - ref) / ref)
     first = np.polyfit(np.log(sizes[:2]), np.log(errs[:2]), 1)[0]

@@ -1,6 +1,6 @@
 """Numerical stability of the energies: h -> 0, tangency layers, h -> h_max, rtol, bad input.
 
-Sections: 1. :func:`goursat_sym.difference.delta` against 50-digit mpmath;
+Sections: 1. :func:`goursat_sym.symbolic.difference.delta` against 50-digit mpmath;
 2. E_b / h^2 -> const without tangency points (``plain``); 3. E_b ~ sqrt(h)
 with a tangency line (``tangent``) and a nested-quad reference; 4. the
 log(1 / (h_max - h)) growth of E_b and the bounded fold energy (``banana``);
@@ -22,13 +22,12 @@ import sympy as sp
 from scipy import integrate
 
 import goursat_sym as gs
-from goursat_sym import derive
-from goursat_sym.difference import delta
-from goursat_sym.energy import EnergyError
+from goursat_sym.symbolic import derive
+from goursat_sym.symbolic.difference import delta
+from goursat_sym.errors import EnergyError
 from goursat_sym.errors import DeformationError, NonFiniteError
-from goursat_sym.profile import piece_index
-from goursat_sym.symbols import eps as eps_sym
-from goursat_sym.symbols import h as h_sym
+from goursat_sym.symbolic.symbols import eps as eps_sym
+from goursat_sym.symbolic.symbols import h as h_sym
 
 NU = 0.3
 
@@ -122,7 +121,7 @@ def _nested_quad_reference(s, h: float, epsrel: float = 1e-10) -> float:
     ustar = s.tangency_points()[0]
     a, b = s.u_range
     mid = np.array([0.5 * (a + ustar), 0.5 * (ustar + b)])
-    epsv, pid = s.structure.eps_at(mid), piece_index(s, mid)
+    epsv, pid = s.structure.eps_at(mid), s.compiled.piece_index(mid)
     U, V, H = np.zeros(1), np.zeros(1), np.full(1, h)
     c1, c2 = 2 * (1 + NU), 2 * (1 - NU)
 
@@ -190,7 +189,7 @@ def test_banana_at_h_max_raises_typed_error(banana):
     is checked first in a memory- and time-limited subprocess.)
     """
     code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30)); "
-            "from goursat_sym.quadrature import graded_breaks; "
+            "from goursat_sym.runtime.quadrature import graded_breaks; "
             "print(len(graded_breaks(-0.94, 0.94, -7.1e-15, -7.1e-15)))")
     try:
         run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

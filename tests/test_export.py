@@ -10,7 +10,8 @@ import pytest
 
 import goursat_sym as gs
 from goursat_sym.errors import GoursatError
-from goursat_sym.export import FIELD_NAMES, FORMATS, MeshExportError, mesh_arrays, mesh_fields, write_mesh
+from goursat_sym.errors import MeshExportError
+from goursat_sym.app.export import FIELD_NAMES, FORMATS, mesh_arrays, mesh_fields, write_mesh
 
 meshio = pytest.importorskip("meshio")
 trimesh = pytest.importorskip("trimesh")
@@ -194,7 +195,8 @@ def test_mirror_and_caps_errors(shell, plain):
 
 # ---------------------------------------------------------------- plots
 def test_plots_png(shell, tmp_path):
-    from goursat_sym.plots import PlotError, plot_energy, plot_shell, plot_traces, save_figure
+    from goursat_sym.errors import PlotError
+    from goursat_sym.app.plots import plot_energy, plot_shell, plot_traces, save_figure
 
     s = shell.surface
     figs = {

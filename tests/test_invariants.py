@@ -20,10 +20,10 @@ import pytest
 import sympy as sp
 from scipy.integrate import quad
 
-from goursat_sym import derive
-from goursat_sym.families import banana_surface
-from goursat_sym.families.banana import banana_arcs
-from goursat_sym.symbols import eps, h, u, v
+from goursat_sym.symbolic import derive
+from goursat_sym.model.families import banana_surface
+from goursat_sym.model.families.banana import banana_arcs
+from goursat_sym.symbolic.symbols import eps, h, u, v
 
 SEED = 20240607
 BANANA = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)

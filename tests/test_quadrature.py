@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import ellipeinc
 
-from goursat_sym.quadrature import cumulative, gauss_kronrod, graded_breaks, kronrod_panels
+from goursat_sym.runtime.quadrature import cumulative, gauss_kronrod, graded_breaks, kronrod_panels
 
 
 def test_kronrod_and_gauss_exactness() -> None:

@@ -28,7 +28,7 @@ def test_four_processes_generate_and_compile_the_same_module(tmp_path: Path) -> 
     assert len({o.strip() for o, _ in outs}) == 1  # identical results
     mods = list(tmp_path.glob("surface_*.py"))
     assert len(mods) == 1 and not list(tmp_path.glob(".*.tmp"))
-    check = (_SURF + "from goursat_sym.kernels import module_status; from pathlib import Path; "
+    check = (_SURF + "from goursat_sym.codegen.store import module_status; from pathlib import Path; "
              f"print(module_status(Path(r'{mods[0]}'), s.expression_set)); s.curvatures(0.3, 0.1, 0.05); "
              "print(sum(s.kernels.module.curvature.stats.cache_hits.values()))")
     res = subprocess.run([sys.executable, "-c", check], env=_env(tmp_path), capture_output=True, text=True,
@@ -70,9 +70,10 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
     """A damaged committed module is never used nor rewritten: a warning names the problem and the command."""
     import sympy
 
-    from goursat_sym import codegen, kernels
+    from goursat_sym import codegen
+    from goursat_sym.model.loading import load_module
     from goursat_sym.errors import StaleKernelWarning
-    from goursat_sym.families import builtin_expression_sets, generate_builtins
+    from goursat_sym.model.families import builtin_expression_sets, generate_builtins
 
     gen = tmp_path / "generated"
     generate_builtins(gen)
@@ -83,11 +84,14 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
            "edited": text.replace("math.sqrt", "math.fabs", 1),
            "other-sympy": text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1)}[damage]
     path.write_text(bad)
-    monkeypatch.setattr(kernels, "generated_dir", lambda: gen)
-    monkeypatch.setattr(kernels, "_LOADED", {})
+    from goursat_sym.codegen import store
+    from goursat_sym.runtime import loader
+
+    monkeypatch.setattr(store, "generated_dir", lambda: gen)
+    monkeypatch.setattr(loader, "_LOADED", {})
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path / "cache"))
     with pytest.warns(StaleKernelWarning, match=r"python scripts/generate_kernels\.py") as rec:
-        mod = kernels.load_module(es, builtin=True)
+        mod = load_module(es, builtin=True)
     reason = {"truncated": "corrupt", "edited": "corrupt", "other-sympy": "sympy 1.12"}[damage]
     assert reason in str(rec[0].message)
     assert mod.INPUTS_SHA256 == codegen.inputs_hash(es) and Path(mod.__file__).parent == tmp_path / "cache"

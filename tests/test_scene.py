@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import goursat_sym as gs
-from goursat_sym import codegen, kernels
-from goursat_sym import scene as sc
+from goursat_sym import kernelspec
+from goursat_sym.model.loading import load_module
+from goursat_sym.app import scene as sc
 from goursat_sym.errors import KernelError, SceneError
 
 SHAPE = ("profile", "theta", "meridian")
@@ -75,19 +76,19 @@ def test_builtin_figures_use_the_papers_parameters() -> None:
     assert (f1.R1, f1.b, f1.d, f1.fold) == (0.58, 0.5, 30.0, "jun1")
     assert (f3.R1, f3.alpha1, f3.alpha2, f3.b, f3.c, f3.d, f3.v0, f3.fold) == (1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0,
                                                                                0.94, "jun1")
-    from goursat_sym.families import studies
+    from goursat_sym.model.families import studies
 
     assert (f4.alpha1, f4.alpha2, f4.c, f4.v0, f4.fold) == (studies.ALPHA1, studies.ALPHA2, studies.C, studies.V0,
                                                            "tangent")
     assert f4.R1 in studies.R1_VALUES and f4.d == pytest.approx(10.0 / f4.R1**2, rel=1e-15)
-    assert sc.builtin_scene("fig3").families() == codegen.ALL_FAMILIES
+    assert sc.builtin_scene("fig3").families() == kernelspec.ALL_FAMILIES
     energy = sc.builtin_scene("fig3").output("energy")
     assert energy.h[-1] == sc.HValue(0.999, True) and energy.rtol == 1e-6
 
 
 def test_quickstart_is_the_readme_surface_with_every_family() -> None:
     scene = sc.builtin_scene("quickstart")
-    assert scene.families() == codegen.ALL_FAMILIES
+    assert scene.families() == kernelspec.ALL_FAMILIES
     s = scene.surface()
     assert s.families is None  # all families: the same module as gs.GoursatSurface(**README)
     assert s.expression_set == gs.GoursatSurface(**README).expression_set
@@ -119,7 +120,7 @@ def test_unknown_builtin_scene_suggests_a_name() -> None:
 ])
 def test_families_follow_the_outputs(outputs: str, folds: bool, extra: tuple[str, ...]) -> None:
     fam = _scene(outputs, folds=folds).families()
-    assert fam == tuple(f for f in codegen.ALL_FAMILIES if f in SHAPE + extra)
+    assert fam == tuple(f for f in kernelspec.ALL_FAMILIES if f in SHAPE + extra)
 
 
 def test_banana_scene_families_and_fold() -> None:
@@ -137,7 +138,7 @@ def test_surface_families_are_canonical_and_kept_by_with_params() -> None:
     assert a.expression_set.name != gs.GoursatSurface(**kw).expression_set.name
     c = a.with_params(a=2.5)
     assert c.families == a.families and c.expression_set == a.expression_set
-    assert gs.GoursatSurface(**kw).expression_set.families == codegen.ALL_FAMILIES  # default unchanged
+    assert gs.GoursatSurface(**kw).expression_set.families == kernelspec.ALL_FAMILIES  # default unchanged
     with pytest.raises(KernelError, match="curvatures"):
         gs.GoursatSurface(**kw, families=("curvatures",))
     with pytest.raises(KernelError, match="sequence of family names"):
@@ -175,13 +176,16 @@ def test_missing_family_raises_kernel_error(shape_only: sc.Scene) -> None:
 
 
 def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from goursat_sym.runtime import loader
+
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
+    monkeypatch.setattr(loader, "_LOADED", {})  # another test of this process may have loaded it from elsewhere
     scene = _scene('points = {h = 0.1}\ncurvature = {h = 0.1}\nenergy = {h = 0.1}\nfold_angles = {h = 0.1}\n')
-    assert scene.families() == codegen.ALL_FAMILIES
-    mod = kernels.load_module(scene.surface().expression_set)
+    assert scene.families() == kernelspec.ALL_FAMILIES
+    mod = load_module(scene.surface().expression_set)
     path, text = Path(mod.__file__), Path(mod.__file__).read_text(encoding="utf-8")
     assert path.parent == cold_cache
-    for fam in codegen.ALL_FAMILIES:
+    for fam in kernelspec.ALL_FAMILIES:
         assert f"def _{fam}_0(" in text
     assert "def bending_grid(" in text
 
@@ -189,7 +193,7 @@ def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytes
 def test_surface_without_folds_has_no_normal_delta_kernel(cold_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
     scene = _scene('energy = {h = [0.1]}\nfold_angles = {h = [0.1]}\n', folds=False)
-    mod = kernels.load_module(scene.surface().expression_set)
+    mod = load_module(scene.surface().expression_set)
     text = Path(mod.__file__).read_text(encoding="utf-8")
     assert Path(mod.__file__).parent == cold_cache
     assert "def _bending_0(" in text and "def bending_grid(" in text and "def _forms_rest_0(" in text
@@ -360,7 +364,7 @@ def test_run_fold_angles_without_folds_writes_a_header(tmp_path: Path, shape_onl
 
 class _FakeExport(types.ModuleType):
     def __init__(self) -> None:
-        super().__init__("goursat_sym.export")
+        super().__init__("goursat_sym.app.export")
         self.calls: list[tuple] = []
 
     def write_mesh(self, surface, path, h, nu=64, nv=64, fmt=None, mirror=False, caps=False, fields=True,  # noqa: ANN001
@@ -371,8 +375,10 @@ class _FakeExport(types.ModuleType):
 
 
 def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, shape_only: sc.Scene) -> None:
+    from goursat_sym.app import export
+
     fake = _FakeExport()
-    monkeypatch.setitem(sys.modules, "goursat_sym.export", fake)
+    monkeypatch.setattr(export, "write_mesh", fake.write_mesh)
     scene = sc.Scene("m", shape_only.spec, (sc.MeshOutput((sc.HValue(0.0), sc.HValue(0.5, True)), nu=6, nv=5,
                                                           format="ply", mirror=True),))
     out = scene.run(tmp_path)
@@ -384,18 +390,9 @@ def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyP
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mesh_h0.5hmax.ply", "mesh_h0.ply"]  # staging removed
 
 
-def test_run_without_export_module_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                                  shape_only: sc.Scene) -> None:
-    monkeypatch.setitem(sys.modules, "goursat_sym.export", None)  # import raises ModuleNotFoundError
-    with pytest.raises(SceneError) as info:
-        shape_only.run(tmp_path / "out")
-    assert info.value.key == "outputs.mesh" and "goursat_sym.export.write_mesh" in str(info.value)
-    assert not (tmp_path / "out").exists()
-
-
 def test_run_with_real_export_shape_only(tmp_path: Path, shape_only: sc.Scene) -> None:
     pytest.importorskip("meshio")
-    pytest.importorskip("goursat_sym.export")
+    pytest.importorskip("goursat_sym.app.export")
     out = shape_only.run(tmp_path)  # a vtu without fields: no curvature kernel needed
     assert out["mesh"][0].name == "mesh_h0.5.vtu" and out["mesh"][0].stat().st_size > 0
     assert out["points"][0].exists()
@@ -403,7 +400,7 @@ def test_run_with_real_export_shape_only(tmp_path: Path, shape_only: sc.Scene) -
 
 def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> None:
     pytest.importorskip("meshio")
-    pytest.importorskip("goursat_sym.export")
+    pytest.importorskip("goursat_sym.app.export")
     # built directly (load_scene would refuse caps on a user surface): the exporter fails, after the points
     scene = sc.Scene("bad_mesh", shape_only.spec, (sc.PointsOutput((sc.HValue(0.0),), nu=3, nv=3),
                                                    sc.MeshOutput((sc.HValue(0.1),), nu=6, nv=5, mirror=True,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from goursat_sym.families import studies as st
+from goursat_sym.model.families import studies as st
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_infeasibility_above_R10_is_real() -> None:
     """Independent of the scan: fsolve from a grid of starts never gets the residual below 1e-3 at R1 = 1.3 R1,0."""
     from scipy.optimize import fsolve
 
-    from goursat_sym.families.banana import Banana
+    from goursat_sym.model.families.banana import Banana
 
     R10 = 0.96
     d = 10.0 / R10**2

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from goursat_sym.errors import GoursatError
-from goursat_sym.families.banana import Banana
-from goursat_sym.sweep import DEFAULTS, SweepError, Table, sweep
+from goursat_sym.model.families.banana import Banana
+from goursat_sym.app.sweep import DEFAULTS, Table, sweep
+from goursat_sym.errors import SweepError
 
 #: 8 points, 4 shells (R1 x d), 2 deformations each.
 GRID = {"R1": [0.71, 1.23], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}

@@ -6,10 +6,10 @@ import pytest
 import sympy as sp
 
 import goursat_sym as gs
-from goursat_sym import derive
+from goursat_sym.symbolic import derive
 from goursat_sym.errors import IsometryError
-from goursat_sym.isometry import isometry_differences, verify_isometry
-from goursat_sym.symbols import eps, h, u, v
+from goursat_sym.symbolic.isometry import isometry_differences, verify_isometry
+from goursat_sym.symbolic.symbols import eps, h, u, v
 
 
 @pytest.mark.parametrize("u3_zero", [False, True])
@@ -86,7 +86,7 @@ def test_user_surface_isometry(fold_u3: gs.GoursatSurface, banana: gs.GoursatSur
 
 def test_user_surface_broken_rule_shows_difference(fold_u3: gs.GoursatSurface) -> None:
     with pytest.raises(IsometryError) as info:
-        verify_isometry(fold_u3, rule=_no_h_in_theta)
+        verify_isometry([(p.U1, p.U2, p.U3) for p in fold_u3.pieces], fold_u3.V1, fold_u3.V2, rule=_no_h_in_theta)
     msg = str(info.value)
     assert "piece 0" in msg and "E(h) - E(0) =" in msg and "h" in msg.split("=", 1)[1]
 

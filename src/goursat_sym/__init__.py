@@ -1,5 +1,8 @@
 """goursat_sym: folded Goursat surfaces, their isometric deformations and energies.
 
+The public names are imported on first use (PEP 562), so ``import goursat_sym``
+costs nothing and a runtime-only process never imports SymPy.
+
 >>> import goursat_sym as gs
 >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
 ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
@@ -9,31 +12,43 @@
 
 from __future__ import annotations
 
-from . import errors
-from .energy import AccuracyWarning, EnergyError
-from .families import Banana, banana
-from .fields import Curvatures
-from .isometry import verify_goursat_theorem, verify_isometry
-from .surface import GoursatSurface, Piece
-from .sweep import sweep
-from .symbols import eps, h, u, v
+import importlib
+from typing import Any
 
-__all__ = [
-    "GoursatSurface",
-    "Piece",
-    "sweep",
-    "Curvatures",
-    "Banana",
-    "banana",
-    "AccuracyWarning",
-    "EnergyError",
-    "verify_goursat_theorem",
-    "verify_isometry",
-    "errors",
-    "u",
-    "v",
-    "h",
-    "eps",
-]
+from .constants import VERSION as __version__
 
-__version__ = "0.1.0"
+#: Public name -> module that defines it.
+_EXPORTS: dict[str, str] = {
+    "GoursatSurface": "goursat_sym.model.surface",
+    "Piece": "goursat_sym.model.surface",
+    "verify_isometry": "goursat_sym.model.surface",
+    "Banana": "goursat_sym.model.families",
+    "banana": "goursat_sym.model.families",
+    "sweep": "goursat_sym.app.sweep",
+    "Curvatures": "goursat_sym.runtime.fields",
+    "AccuracyWarning": "goursat_sym.errors",
+    "EnergyError": "goursat_sym.errors",
+    "verify_goursat_theorem": "goursat_sym.symbolic.isometry",
+    "u": "goursat_sym.symbolic.symbols",
+    "v": "goursat_sym.symbolic.symbols",
+    "h": "goursat_sym.symbolic.symbols",
+    "eps": "goursat_sym.symbolic.symbols",
+}
+
+__all__ = [*_EXPORTS, "errors", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "errors":
+        return importlib.import_module("goursat_sym.errors")
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'goursat_sym' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

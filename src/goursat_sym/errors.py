@@ -7,6 +7,8 @@ derive from :class:`GoursatError` and from the builtin that fits
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "GoursatError",
     "ExpressionError",
@@ -24,16 +26,18 @@ __all__ = [
     "StaleKernelError",
     "SceneError",
     "OutputError",
+    "EnergyError",
+    "PlotError",
+    "MeshExportError",
+    "SweepError",
+    "RenamedArgumentError",
     "StaleKernelWarning",
+    "AccuracyWarning",
 ]
 
 
 class GoursatError(Exception):
     """Base class of every error raised on purpose by goursat_sym."""
-
-
-def _message(what: str, expected: str, got: str, fix: str) -> str:
-    return f"{what}: expected {expected}, got {got}. {fix}"
 
 
 class ExpressionError(GoursatError, ValueError):
@@ -96,11 +100,6 @@ class OutputError(GoursatError, OSError):
     """An output file or directory cannot be written (not a directory, no permission, disk full)."""
 
 
-def expected_got(what: str, expected: str, got: str, fix: str) -> str:
-    """Format the standard 'what: expected ..., got .... fix' message."""
-    return _message(what, expected, got, fix)
-
-
 class SceneError(GoursatError, ValueError):
     """A scene file (TOML) is malformed, or one of its outputs cannot be produced.
 
@@ -112,3 +111,41 @@ class SceneError(GoursatError, ValueError):
         super().__init__(message)
         self.key = key
         self.path = path
+
+
+class RenamedArgumentError(GoursatError, TypeError):
+    """An argument was given under a spelling that was renamed (or is unknown); the message names the new one."""
+
+
+class EnergyError(GoursatError, ValueError):
+    """A material or accuracy argument of an energy is out of range."""
+
+
+class PlotError(GoursatError, ValueError):
+    """A plot argument is not understood (field name, axes, file format)."""
+
+
+class MeshExportError(GoursatError, ValueError):
+    """A mesh cannot be built or written as asked (format, mirror, caps, destination)."""
+
+
+class SweepError(GoursatError, ValueError):
+    """A sweep request is malformed, or a grid point failed (``point`` holds its parameters, ``cause`` the error).
+
+    ``failures`` lists every failing point as ``(index, parameters, message)``, in grid order.
+    """
+
+    def __init__(self, message: str, point: dict[str, Any] | None = None, cause: str | None = None,
+                 failures: tuple[tuple[int, dict[str, Any], str], ...] = ()) -> None:
+        super().__init__(message)
+        self.point = point
+        self.cause = cause
+        self.failures = failures
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Keep the attributes through pickling (worker processes)."""
+        return (type(self), (self.args[0], self.point, self.cause, self.failures))
+
+
+class AccuracyWarning(RuntimeWarning):
+    """The requested rtol was not reached; the returned error estimate says by how much."""

@@ -3,9 +3,10 @@
 A Goursat surface is given by U1, U2, U3 (functions of u, possibly a list of
 contiguous smooth pieces), V1, V2 (functions of v), the ranges, the fold
 positions (where eps switches sign; eps = +1 on the first panel) and the
-values of free parameters.  The numerical machinery (kernels, shape,
-curvatures) hangs off the surface as cached properties; nothing numeric is
-stored in the frozen fields.
+values of free parameters.  :class:`GoursatSurface` is a facade: its
+numerical methods delegate to a frozen
+:class:`~goursat_sym.runtime.compiled.CompiledSurface` (kernels, profile
+structure, h_max), built once on first use (:attr:`GoursatSurface.compiled`).
 """
 
 from __future__ import annotations
@@ -21,17 +22,29 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from .errors import (
+from ..codegen import ExpressionSet, inputs_hash
+from ..constants import SIGMA
+from ..errors import (
     DegenerateSurfaceError,
     ExpressionError,
     FoldError,
     MissingParameterError,
     PieceError,
     RangeError,
+    UnknownSymbolError,
 )
-from .symbols import check_param_name, to_expr, u, v
+from ..kernelspec import ALL_FAMILIES, normalise_families
+from ..runtime import energy, fields
+from ..runtime.compiled import CompiledSurface
+from ..runtime.kernels import Kernels
+from ..runtime.profile import ProfileStructure
+from ..runtime.shape import ShapeEvaluator, shape_of
+from ..symbolic import isometry
+from ..symbolic.symbols import check_param_name, to_expr, u, v
+from .loading import load_module
+from .renamed import check_renamed
 
-__all__ = ["Piece", "GoursatSurface", "ExprLike"]
+__all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
 
 ExprLike = sp.Expr | str | float | int
 
@@ -190,8 +203,6 @@ class GoursatSurface:
                             "Give eps0=1 (default) or eps0=-1 to flip every eps.")
         object.__setattr__(self, "eps0", int(self.eps0))
         if self.families is not None:
-            from .kernels import normalise_families
-
             object.__setattr__(self, "families", normalise_families(self.families))
         self._check_domain()
 
@@ -239,8 +250,6 @@ class GoursatSurface:
                 expr = getattr(p, n)
                 unknown = sorted(s.name for s in expr.free_symbols if s.name not in names and s != u)
                 if unknown:
-                    from .errors import UnknownSymbolError
-
                     raise UnknownSymbolError(
                         f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
                         "Add them to params=... with values, or fix the expression."
@@ -411,19 +420,10 @@ class GoursatSurface:
         """Junctions where the profile is only C0: (u, tangent angle jump in radians)."""
         return self._c1_breaks  # type: ignore[attr-defined]
 
-    @cached_property
-    def h_max(self) -> float:
-        """sup of h keeping V2'^2 - h V1'^2 >= 0 on v_range (min of V2'^2 / V1'^2)."""
-        from .meridian import h_max
-
-        return h_max(self)
-
     # ------------------------------------------------------- symbolic layer
     @cached_property
-    def expression_set(self):  # -> codegen.ExpressionSet
+    def expression_set(self) -> ExpressionSet:
         """The symbolic inputs of this surface's kernel module."""
-        from .codegen import ALL_FAMILIES, ExpressionSet, inputs_hash
-
         es = ExpressionSet(
             pieces=tuple((p.U1, p.U2, p.U3) for p in self.pieces),
             V1=self.V1,
@@ -442,30 +442,40 @@ class GoursatSurface:
         Returns the (zero) simplified differences; raises
         :class:`~goursat_sym.errors.IsometryError` with the non-zero ones.
         """
-        from .isometry import verify_isometry
-
         return verify_isometry(self)
 
+    # ------------------------------------------------------- runtime object
     @cached_property
-    def kernels(self):  # -> kernels.Kernels
+    def compiled(self) -> CompiledSurface:
+        """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
+        return CompiledSurface.build(
+            load_module(self.expression_set, builtin=self.name is not None),
+            piece_ranges=tuple(p.u_range for p in self.pieces),
+            v_range=self.v_range,
+            folds=self.folds,
+            eps0=self.eps0,
+            params=self.params,
+        )
+
+    @property
+    def h_max(self) -> float:
+        """sup of h keeping V2'^2 - h V1'^2 >= 0 on v_range (min of V2'^2 / V1'^2)."""
+        return self.compiled.h_max
+
+    @property
+    def kernels(self) -> Kernels:
         """The compiled kernel module (generated and loaded on first use)."""
-        from .kernels import Kernels
+        return self.compiled.kernels
 
-        return Kernels.for_surface(self)
-
-    @cached_property
-    def structure(self):  # -> profile.ProfileStructure
+    @property
+    def structure(self) -> ProfileStructure:
         """Breakpoints in u: junctions, folds, tangency points; eps and tau per interval."""
-        from .profile import ProfileStructure
+        return self.compiled.structure
 
-        return ProfileStructure.build(self)
-
-    @cached_property
-    def shape(self):  # -> shape.ShapeEvaluator
+    @property
+    def shape(self) -> ShapeEvaluator:
         """Evaluator of theta, z and the points of the deformed surface."""
-        from .shape import ShapeEvaluator
-
-        return ShapeEvaluator(self)
+        return shape_of(self.compiled)
 
     def tangency_points(self) -> tuple[float, ...]:
         """u positions in u_range where w = U1 U2' - U2 U1' vanishes (sorted)."""
@@ -484,67 +494,68 @@ class GoursatSurface:
         """Points S(u, v, h), shape broadcast(u, v, h).shape + (3,)."""
         return self.shape.points(u, v, h)
 
-    def mesh(self, h: float, nu: int = 64, nv: int = 64) -> tuple[np.ndarray, np.ndarray]:
-        """Triangle mesh of the surface at h: vertices (nu*nv, 3), triangles (2(nu-1)(nv-1), 3)."""
-        return self.shape.mesh(h, nu, nv)
+    def mesh(self, h: float, n_u: int = 64, n_v: int = 64, **renamed: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Triangle mesh of the surface at h: vertices (n_u*n_v, 3), triangles (2(n_u-1)(n_v-1), 3).
+
+        ``nu``/``nv`` were renamed ``n_u``/``n_v`` (``nu`` is Poisson's ratio everywhere).
+        """
+        check_renamed("mesh", renamed)
+        return self.shape.mesh(h, n_u, n_v)
 
     def first_form(self, u: Any, v: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(E, F, G), independent of h."""
-        from .fields import evaluate
-
-        out = evaluate(self, "forms", u, v, 0.0)
+        out = fields.evaluate(self.compiled, "forms", u, v, 0.0)
         return out[..., 0], out[..., 1], out[..., 2]
 
     def second_form(self, u: Any, v: Any, h: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(L, M, N) with n = S_u x S_v / |S_u x S_v|."""
-        from .fields import evaluate
-
-        out = evaluate(self, "forms", u, v, h)
+        out = fields.evaluate(self.compiled, "forms", u, v, h)
         return out[..., 3], out[..., 4], out[..., 5]
 
     def area_element(self, u: Any, v: Any) -> np.ndarray:
         """sqrt(EG - F^2), independent of h."""
-        from .fields import evaluate
+        return fields.evaluate(self.compiled, "forms", u, v, 0.0)[..., 6]
 
-        return evaluate(self, "forms", u, v, 0.0)[..., 6]
-
-    def curvatures(self, u: Any, v: Any, h: Any):  # -> fields.Curvatures
+    def curvatures(self, u: Any, v: Any, h: Any) -> fields.Curvatures:
         """K, H, k1, k2 (k1 = H + sqrt(H^2 - K) >= k2, rounding-negative H^2 - K clamped to 0)."""
-        from .fields import Curvatures, evaluate
-
-        out = evaluate(self, "curvature", u, v, h)
-        return Curvatures(K=out[..., 0], H=out[..., 1], k1=out[..., 2], k2=out[..., 3])
+        out = fields.evaluate(self.compiled, "curvature", u, v, h)
+        return fields.Curvatures(K=out[..., 0], H=out[..., 1], k1=out[..., 2], k2=out[..., 3])
 
     def normal(self, u: Any, v: Any, h: Any) -> np.ndarray:
         """Unit normal in Cartesian coordinates, shape (..., 3)."""
-        from .fields import normal
-
-        return normal(self, u, v, h)
+        return fields.normal(self.compiled, u, v, h)
 
     def fold_angle(self, i: int, v: Any, h: Any) -> np.ndarray:
         """Angle alpha_i(v, h) in [0, pi] between the one-sided normals at fold i."""
-        from .fields import fold_angle
-
-        return fold_angle(self, i, v, h)
+        return fields.fold_angle(self.compiled, i, v, h)
 
     # -------------------------------------------------------------- energies
     def bending_energy(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
-                       model: str = "paper", return_error: bool = False):  # noqa: ANN201
-        """Bending energy, see :func:`goursat_sym.energy.bending_energy`."""
-        from .energy import bending_energy
+                       model: str = "paper", return_error: bool = False) -> Any:
+        """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`."""
+        return energy.bending_energy(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model,
+                                     return_error=return_error)
 
-        return bending_energy(self, h, nu=nu, B=B, rtol=rtol, model=model, return_error=return_error)
+    def fold_energy(self, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
+                    per_fold: bool = False, return_error: bool = False) -> Any:
+        """Fold energy, see :func:`goursat_sym.runtime.energy.fold_energy`."""
+        return energy.fold_energy(self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold,
+                                  return_error=return_error)
 
-    def fold_energy(self, h: Any, sigma: float = 2 / 3**0.5, B: float = 1.0, rtol: float = 1e-8,
-                    per_fold: bool = False, return_error: bool = False):  # noqa: ANN201
-        """Fold energy, see :func:`goursat_sym.energy.fold_energy`."""
-        from .energy import fold_energy
+    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
+                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False) -> Any:
+        """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`."""
+        return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
+                                   return_error=return_error)
 
-        return fold_energy(self, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold, return_error=return_error)
 
-    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = 2 / 3**0.5, B: float = 1.0,
-                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False):  # noqa: ANN201
-        """Bending plus fold energies, see :func:`goursat_sym.energy.total_energy`."""
-        from .energy import total_energy
+def verify_isometry(surface: GoursatSurface) -> dict[str, sp.Expr]:
+    """Prove symbolically that ``surface`` is isometric: E, F, G independent of h and M = 0, piece by piece.
 
-        return total_energy(self, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model, return_error=return_error)
+    >>> import goursat_sym as gs
+    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 2), v_range=(-1, 1))
+    >>> verify_isometry(s)
+    {'E': 0, 'F': 0, 'G': 0, 'M': 0}
+    """
+    return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in surface.pieces], surface.V1, surface.V2)

@@ -16,19 +16,19 @@ Per-h integrals are cached (a small LRU per surface).
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
+from ..errors import DomainError
+from .compiled import CompiledSurface
 from .meridian import anchor
-from .profile import piece_index
 from .quadrature import PiecewiseChebyshev, cumulative
 from .validate import check_h, check_u, check_v
 
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
 
-__all__ = ["ShapeEvaluator"]
+__all__ = ["ShapeEvaluator", "shape_of", "group_by_h"]
 
 _CACHE_SIZE = 64
 RTOL = 1e-14
@@ -46,15 +46,36 @@ class _LRU(OrderedDict):
         return val
 
 
-class ShapeEvaluator:
-    """Evaluates theta, z and points of one surface (created by ``surface.shape``)."""
+def group_by_h(hh: np.ndarray, fn: Callable[..., np.ndarray], *arrays: np.ndarray) -> np.ndarray:
+    """Apply ``fn(h, *subarrays)`` to the groups of equal h; ``hh`` and the arrays are flat."""
+    out = None
+    for hv in np.unique(hh):
+        m = hh == hv
+        r = fn(float(hv), *(a[m] for a in arrays))
+        if out is None:
+            out = np.empty((hh.size,) + r.shape[1:], dtype=np.float64)
+        out[m] = r
+    assert out is not None
+    return out
 
-    def __init__(self, surface: GoursatSurface) -> None:
+
+def shape_of(surface: CompiledSurface) -> ShapeEvaluator:
+    """The shape evaluator of ``surface`` (one per compiled surface, with its integral caches)."""
+    ev = surface.memo.get("shape")
+    if ev is None:
+        ev = surface.memo.setdefault("shape", ShapeEvaluator(surface))
+    return ev
+
+
+class ShapeEvaluator:
+    """Evaluates theta, z and points of one compiled surface (get it with :func:`shape_of`)."""
+
+    def __init__(self, surface: CompiledSurface) -> None:
         self.s = surface
         self._theta = _LRU()
         self._u3 = _LRU()
         self._z = _LRU()
-        self.has_u3 = any(p.U3 != 0 for p in surface.pieces)
+        self.has_u3 = surface.has_u3
 
     # ---------------------------------------------------------------- theta
     def _kernel(self, family: str, *args: np.ndarray, pid: np.ndarray | None = None) -> np.ndarray:
@@ -67,7 +88,7 @@ class ShapeEvaluator:
         st = self.s.structure
 
         def integrand(x: np.ndarray) -> np.ndarray:
-            pid = piece_index(self.s, x)
+            pid = self.s.piece_index(x)
             D = self._kernel("theta", x, np.full(x.shape, h), pid=pid)[:, 0]
             return st.eps_at(x) * D
 
@@ -75,7 +96,7 @@ class ShapeEvaluator:
             # rtol refers to max |U'|/|U| >= |theta_u(h)| (every h), not only to max |D| ~ sqrt(h):
             # near a zero of w the rounding of w = U1 U2' - U2 U1' puts a floor ~ 1e-16 under D.
             K = st.knots
-            pr = self._kernel("profile", K, pid=piece_index(self.s, K))
+            pr = self._kernel("profile", K, pid=self.s.piece_index(K))
             bound = float(np.max(np.sqrt(pr[:, 6] / pr[:, 5])))
             return cumulative(integrand, st.breaks, rtol=RTOL, what="theta_u(u, h)", scale_floor=bound)
 
@@ -83,7 +104,7 @@ class ShapeEvaluator:
 
     def _theta_raw(self, uu: np.ndarray, h: float) -> np.ndarray:
         st = self.s.structure
-        U = self._kernel("profile", uu, pid=piece_index(self.s, uu))[:, :2]
+        U = self._kernel("profile", uu, pid=self.s.piece_index(uu))[:, :2]
         th = st.rest_theta(uu, U)
         d = self.theta_delta(h)
         if d is not None:
@@ -97,7 +118,7 @@ class ShapeEvaluator:
         st = self.s.structure
 
         def integrand(x: np.ndarray) -> np.ndarray:
-            pid = piece_index(self.s, x)
+            pid = self.s.piece_index(x)
             out = self._kernel("theta", x, np.full(x.shape, h), pid=pid)
             f_u, ft, U3 = out[:, 2], st.eps_at(x) * out[:, 3], out[:, 4]
             th = self._theta_raw(x, h)
@@ -112,7 +133,7 @@ class ShapeEvaluator:
         if h == 0.0:
             return None
         a, b = self.s.v_range
-        va = anchor(self.s)
+        va = anchor(self.s.v_range)
         br = sorted({a, va, b})
 
         def integrand(x: np.ndarray) -> np.ndarray:
@@ -125,37 +146,25 @@ class ShapeEvaluator:
         d = self.z_delta(h)
         if d is None:
             return V2
-        va = np.array([anchor(self.s)])
+        va = np.array([anchor(self.s.v_range)])
         return V2 + d(vv)[:, 0] - d(va)[0, 0]
 
     # ------------------------------------------------------------ public API
-    def _by_h(self, hh: np.ndarray, fn, *arrays: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
-        """Apply fn(h, *subarrays) to groups of equal h; arrays are flat."""
-        out = None
-        for hv in np.unique(hh):
-            m = hh == hv
-            r = fn(float(hv), *(a[m] for a in arrays))
-            if out is None:
-                out = np.empty((hh.size,) + r.shape[1:], dtype=np.float64)
-            out[m] = r
-        assert out is not None
-        return out
-
     def theta(self, u: Any, h: Any) -> np.ndarray:
         """theta^eps(u, h), shape broadcast(u, h)."""
         uu, hh = np.broadcast_arrays(check_u(self.s, u), check_h(self.s, h))
         shape = uu.shape
-        res = self._by_h(hh.ravel(), lambda hv, x: self._theta_raw(x, hv), uu.ravel())
+        res = group_by_h(hh.ravel(), lambda hv, x: self._theta_raw(x, hv), uu.ravel())
         return res.reshape(shape)
 
     def z(self, v: Any, h: Any) -> np.ndarray:
         """z(v, h), shape broadcast(v, h)."""
         vv, hh = np.broadcast_arrays(check_v(self.s, v), check_h(self.s, h))
         shape = vv.shape
-        return self._by_h(hh.ravel(), lambda hv, x: self._z_raw(x, hv), vv.ravel()).reshape(shape)
+        return group_by_h(hh.ravel(), lambda hv, x: self._z_raw(x, hv), vv.ravel()).reshape(shape)
 
     def _points_raw(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
-        pid = piece_index(self.s, uu)
+        pid = self.s.piece_index(uu)
         f = self._kernel("theta", uu, np.full(uu.shape, h), pid=pid)[:, 1]
         V1 = self._kernel("meridian", vv, np.zeros_like(vv))[:, 0]
         th = self._theta_raw(uu, h)
@@ -182,30 +191,28 @@ class ShapeEvaluator:
         """
         uu, vv, hh = np.broadcast_arrays(check_u(self.s, u), check_v(self.s, v), check_h(self.s, h))
         shape = uu.shape
-        res = self._by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
+        res = group_by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
         return res.reshape(shape + (3,))
 
-    def mesh(self, h: float, nu: int = 64, nv: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    def mesh(self, h: float, n_u: int = 64, n_v: int = 64) -> tuple[np.ndarray, np.ndarray]:
         """Structured triangle mesh at deformation h.
 
         Returns
         -------
-        vertices : ndarray, shape (nu * nv, 3)
-            Vertex (i, j) (u index i, v index j) is row i * nv + j.
-        triangles : ndarray of int64, shape (2 (nu - 1) (nv - 1), 3)
+        vertices : ndarray, shape (n_u * n_v, 3)
+            Vertex (i, j) (u index i, v index j) is row i * n_v + j.
+        triangles : ndarray of int64, shape (2 (n_u - 1) (n_v - 1), 3)
             Counter-clockwise in (u, v), so normals follow S_u x S_v.
         """
-        from .errors import DomainError
-
-        for name, n in (("nu", nu), ("nv", nv)):
-            if not isinstance(n, (int, np.integer)) or n < 2:
+        for name, n in (("n_u", n_u), ("n_v", n_v)):
+            if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 2:
                 raise DomainError(f"mesh {name}: expected an integer >= 2, got {n!r}. Pass e.g. {name}=64.")
-        uu = np.linspace(*self.s.u_range, nu)
-        vv = np.linspace(*self.s.v_range, nv)
+        uu = np.linspace(*self.s.u_range, n_u)
+        vv = np.linspace(*self.s.v_range, n_v)
         U, V = np.meshgrid(uu, vv, indexing="ij")
         verts = self.points(U.ravel(), V.ravel(), float(h))
-        i, j = np.meshgrid(np.arange(nu - 1), np.arange(nv - 1), indexing="ij")
-        a = (i * nv + j).ravel()
-        b = a + nv
+        i, j = np.meshgrid(np.arange(n_u - 1), np.arange(n_v - 1), indexing="ij")
+        a = (i * n_v + j).ravel()
+        b = a + n_v
         tri = np.concatenate([np.stack([a, b, b + 1], 1), np.stack([a, b + 1, a + 1], 1)]).astype(np.int64)
         return verts, tri

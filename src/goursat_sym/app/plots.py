@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import write_atomic
-from .errors import GoursatError
+from ..atomic import write_atomic
+from ..errors import PlotError
 
 __all__ = ["PlotError", "FIELDS", "plot_shell", "plot_energy", "plot_traces", "save_figure"]
 
@@ -29,10 +29,6 @@ FIELDS = {
     "bending_density": "bending density Dk1² + 2ν Dk1 Dk2 + Dk2²",
 }
 _ALIASES = {"bending": "bending_density"}
-
-
-class PlotError(GoursatError, ValueError):
-    """A plot argument is not understood (field name, axes, file format)."""
 
 
 def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 4.8)):  # noqa: ANN202
@@ -62,7 +58,7 @@ def plot_shell(surface: Any, h: float, field: str = "K", nu: int = 64, nv: int =
     """3-D view of the shell at h, each triangle coloured by the mean of ``field`` at its vertices.
 
     ``field`` is one of K, H, k1, k2, bending_density (alias bending); see
-    :func:`goursat_sym.export.mesh_fields`.
+    :func:`goursat_sym.app.export.mesh_fields`.
     """
     from matplotlib import colormaps
     from matplotlib.cm import ScalarMappable

@@ -26,9 +26,9 @@ def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  #
     """
     from pathlib import Path
 
-    from ..atomic import write_atomic
-    from ..codegen import module_source
-    from ..kernels import generated_dir, module_status
+    from ...atomic import write_atomic
+    from ...codegen import module_source
+    from ...codegen.store import generated_dir, module_status
 
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()

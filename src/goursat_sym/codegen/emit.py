@@ -1,304 +1,44 @@
-"""SymPy expressions -> deterministic Numba source (``sympy.cse`` + a printer).
+"""Emission: an :class:`~goursat_sym.codegen.expression_set.ExpressionSet` -> deterministic Numba source.
 
-A family may set ``parallel=True`` (a ``numba.prange`` driver); none does:
-measured on this 2-core machine with the OpenMP layer, a parallel driver
-cost ~6 ms of fixed overhead per call (400 ns/node at 2e4 nodes against
-130 ns/node serial), and the energy integrator makes many small calls.
-
-One generated module serves one *expression set* (the pieces' U1, U2, U3 and
+One generated module serves one expression set (the pieces' U1, U2, U3 and
 V1, V2 with their parameter symbols); parameter values, ranges and folds are
 runtime arguments, so one module serves a whole family.  The module has, for
 every kernel family, a scalar function per piece (``_forms_0`` ...) and a
-driver loop over points (``forms(pid, u, v, h, eps, params, out)``).
+driver loop over points (``forms(pid, u, v, h, eps, params, out)``); the
+families of :data:`~goursat_sym.kernelspec.GRID_FAMILIES` also get a
+tensor-grid driver.
 
-The output is deterministic: fixed symbol order, fixed CSE naming, floats
-printed with ``repr``.  The header carries the SHA-256 of the symbolic
-inputs, the generator, SymPy and Numba versions, and each kernel its op
-count.  Files are written atomically.
+The output is deterministic: fixed symbol order, fixed CSE naming
+(``sympy.cse(..., order="canonical")``), floats printed with ``repr``.  The
+header carries the SHA-256 of the symbolic inputs and of the body, the
+generator, SymPy and Numba versions, and each kernel its op count.  Files are
+written atomically.
+
+Drivers are serial loops: measured on this 2-core machine with the OpenMP
+layer, a ``numba.prange`` driver cost ~6 ms of fixed overhead per call
+(400 ns/node at 2e4 nodes against 130 ns/node serial), and the energy
+integrator makes many small calls; threads are used one level up instead
+(:class:`goursat_sym.runtime.kernels.Kernels`, the drivers are ``nogil``).
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
-from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import sympy as sp
-from sympy.printing.precedence import precedence
-from sympy.printing.pycode import PythonCodePrinter
 
-from . import derive
-from .atomic import write_atomic
-from .symbols import eps, u, v
+from ..atomic import write_atomic
+from ..kernelspec import FAMILIES, GRID_FAMILIES, Family
+from ..symbolic import derive
+from ..symbolic.expressions import family_expressions
+from ..symbolic.symbols import eps, u, v
+from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
+from .printer import pycode
 
-__all__ = [
-    "GENERATOR_VERSION",
-    "FAMILIES",
-    "ExpressionSet",
-    "Family",
-    "family_expressions",
-    "module_source",
-    "generate",
-    "inputs_hash",
-]
+__all__ = ["module_source", "generate"]
 
-#: Bump when the generated text changes for the same inputs.
-GENERATOR_VERSION = "1"
-
-
-class KernelPrinter(PythonCodePrinter):
-    """Python printer tuned for Numba: integer powers as products, sqrt calls, repr floats."""
-
-    def __init__(self) -> None:
-        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
-
-    def _print_Float(self, expr: sp.Float) -> str:
-        return repr(float(expr))
-
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return f"({float(expr.p)!r}/{float(expr.q)!r})"
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return repr(float(expr)) if abs(int(expr)) < 2**53 else repr(int(expr))
-
-    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
-        base, ex = expr.args
-        b = self.parenthesize(base, precedence(sp.Mul(2, 3, evaluate=False)) + 1, strict=False)
-        if ex.is_Integer:
-            n = int(ex)
-            if 1 <= n <= 4:
-                return "(" + "*".join([b] * n) + ")"
-            if -4 <= n <= -1:
-                return "(1.0/(" + "*".join([b] * (-n)) + "))"
-        if ex == sp.Rational(1, 2):
-            return f"math.sqrt({self._print(base)})"
-        if ex == sp.Rational(-1, 2):
-            return f"(1.0/math.sqrt({self._print(base)}))"
-        if ex == sp.Rational(3, 2):
-            return f"({b}*math.sqrt({self._print(base)}))"
-        if ex == sp.Rational(-3, 2):
-            return f"(1.0/({b}*math.sqrt({self._print(base)})))"
-        return f"({b}**{self.parenthesize(ex, precedence(expr), strict=False)})"
-
-
-_PRINTER = KernelPrinter()
-
-
-def pycode(expr: sp.Expr) -> str:
-    """Print ``expr`` as Numba-ready Python source.
-
-    >>> pycode(sp.sqrt(u) / u**2)
-    '(1.0/(u*math.sqrt(u)))'
-    """
-    return _PRINTER.doprint(expr)
-
-
-# --------------------------------------------------------------------------
-# What is generated
-# --------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Family:
-    """A kernel family: one scalar function per piece plus a driver loop.
-
-    ``axis`` is ``"u"`` (piecewise, needs pid), ``"v"`` (meridian only) or
-    ``"uv"`` (piecewise, needs pid).
-    """
-
-    name: str
-    args: tuple[str, ...]
-    outputs: tuple[str, ...]
-    axis: str
-    parallel: bool = False
-
-
-FAMILIES: dict[str, Family] = {
-    f.name: f
-    for f in (
-        Family("profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u"),
-        Family("theta", ("u", "h"), ("D", "f", "f_u", "ft_abs", "U3"), "u"),
-        Family("meridian", ("v", "h"), ("V1", "V2", "V1_1", "V2_1", "Dz"), "v"),
-        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
-        Family("forms_rest", ("u", "v", "tau"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
-        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv"),
-        Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
-        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv"),
-        Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
-        Family("bending", ("u", "v", "h", "eps"), ("dH2W", "ds2W", "trA2W", "trAsqW"), "uv"),
-        Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
-    )
-}
-
-#: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
-GRID_FAMILIES: tuple[str, ...] = ("bending",)
-
-#: The families a full model needs (shape, forms, curvature, fold normals).
-ALL_FAMILIES: tuple[str, ...] = tuple(FAMILIES)
-
-
-@dataclass(frozen=True)
-class ExpressionSet:
-    """The symbolic inputs of one generated module.
-
-    Parameters
-    ----------
-    pieces : tuple of (U1, U2, U3)
-        SymPy expressions in ``u`` and the parameters, one triple per piece.
-    V1, V2 : sympy.Expr
-        Expressions in ``v`` and the parameters.
-    params : tuple of str
-        Parameter names in the order of the kernels' ``params`` array.
-    families : tuple of str
-        Kernel families to generate.
-    name : str
-        Module name (file stem).
-    """
-
-    pieces: tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]
-    V1: sp.Expr
-    V2: sp.Expr
-    params: tuple[str, ...]
-    families: tuple[str, ...] = ALL_FAMILIES
-    name: str = "surface"
-
-
-@cache
-def generator_fingerprint() -> str:
-    """SHA-256 of the generator's own source (codegen, derive, difference).
-
-    Part of every inputs hash, so that a change of the generator makes every
-    cached module stale without anyone having to remember to bump
-    ``GENERATOR_VERSION``.
-    """
-    here = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for name in ("codegen.py", "derive.py", "difference.py"):
-        h.update((here / name).read_bytes())
-    return h.hexdigest()
-
-
-def inputs_hash(es: ExpressionSet) -> str:
-    """SHA-256 of everything that determines the generated text (not the versions)."""
-    parts = [
-        f"generator={GENERATOR_VERSION}:{generator_fingerprint()}",
-        f"params={','.join(es.params)}",
-        f"families={','.join(es.families)}",
-    ]
-    for k, (a, b, c) in enumerate(es.pieces):
-        parts.append(f"piece{k}:{sp.srepr(a)}|{sp.srepr(b)}|{sp.srepr(c)}")
-    parts.append(f"V:{sp.srepr(es.V1)}|{sp.srepr(es.V2)}")
-    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
-
-
-@cache
-def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
-    """Every output of every family as an expression in jet symbols."""
-    js = derive.jet_symbols()
-    U1, U2, U3 = js["U1"], js["U2"], js["U3"]
-    V1, V2 = js["V1"], js["V2"]
-    p = derive.general_profile(u3_zero)
-    out: dict[str, sp.Expr] = {
-        "U1": U1[0],
-        "U2": U2[0],
-        "U1_1": U1[1],
-        "U2_1": U2[1],
-        "w": U1[0] * U2[1] - U2[0] * U1[1],
-        "P": U1[0] ** 2 + U2[0] ** 2,
-        "c2": U1[1] ** 2 + U2[1] ** 2,
-        "U3": sp.Integer(0) if u3_zero else U3[0],
-        "D": derive.to_jets(derive.theta_rate_difference(p), p),
-        "V1": V1[0],
-        "V2": V2[0],
-        "V1_1": V1[1],
-        "V2_1": V2[1],
-        "Dz": derive.to_jets(derive.z_rate_difference(p), p),
-    }
-    for state, suffix in (("deformed", ""), ("rest", "_rest")):
-        g = derive.jet_geometry(u3_zero, state)
-        gg = dict(g)
-        W2 = g["W"] ** 2
-        K = (g["L"] * g["N"] - g["M"] ** 2) / W2
-        H = (g["L"] * g["G"] - 2 * g["M"] * g["F"] + g["N"] * g["E"]) / (2 * W2)
-        s = sp.sqrt(sp.Max(H**2 - K, 0))
-        gg.update({"K": K, "H": H, "k1": H + s, "k2": H - s})
-        if suffix == "":
-            gg["ft_abs"] = g["ft"].subs(eps, 1)  # sqrt(Q)/f >= 0
-            out.update({k: gg[k] for k in ("f", "f_u", "ft_abs")})
-        for k, e in gg.items():
-            out[k + suffix] = e
-    out.update(_energy_expressions(derive.jet_geometry(u3_zero, "deformed")))
-    return {k: _drop_even_sign_powers(e) for k, e in out.items()}
-
-
-def _energy_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
-    """Bending densities and normal differences, all through cancellation-free deltas.
-
-    K is h-invariant, E, F, G, W are h-free, so with Delta L = L(h) - L(0),
-    Delta N = N(h) - N(0) (rewritten by :func:`goursat_sym.difference.delta`):
-
-        Delta H = (Delta L G + Delta N E) / (2 W^2)          (M = 0)
-        Delta s = Delta H (H + H0) / (s + s0),   s = sqrt(H^2 - K)
-
-    (from s^2 - s0^2 = H^2 - H0^2).  The paper's density
-    (Dk1)^2 + 2 nu Dk1 Dk2 + (Dk2)^2 = 2(1+nu) DH^2 + 2(1-nu) Ds^2, so the
-    kernel returns DH^2 W and Ds^2 W; the Koiter density
-    (1-nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2 needs tr(A^2) W and (tr A)^2 W
-    with A = g^-1 diag(DL, DN).
-    """
-    from .difference import delta_triple
-
-    E, F, G, W = g["E"], g["F"], g["G"], g["W"]
-    _, L0, dL = delta_triple(g["L"])
-    _, N0, dN = delta_triple(g["N"])
-    W2 = W**2
-    dH = (dL * G + dN * E) / (2 * W2)
-    H0 = (L0 * G + N0 * E) / (2 * W2)
-    K = L0 * N0 / W2
-    H = H0 + dH
-    s0 = sp.sqrt(sp.Max(H0**2 - K, 0))
-    s1 = sp.sqrt(sp.Max(H**2 - K, 0))
-    ds = sp.Piecewise((sp.Integer(0), sp.Eq(s1 + s0, 0)), (dH * (H + H0) / (s1 + s0), True))
-    a11, a12 = G * dL / W2, -F * dN / W2
-    a21, a22 = -F * dL / W2, E * dN / W2
-    out = {
-        "dH2W": dH**2 * W,
-        "ds2W": ds**2 * W,
-        "trA2W": (a11**2 + 2 * a12 * a21 + a22**2) * W,
-        "trAsqW": (a11 + a22) ** 2 * W,
-    }
-    for c in ("r", "t", "z"):
-        _, n0, dn = delta_triple(g[f"n_{c}"])
-        out[f"n0_{c}"] = n0
-        out[f"dn_{c}"] = dn
-    return out
-
-
-def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
-    """eps**2 = tau**2 = 1, without expanding."""
-    return expr.replace(
-        lambda e: e.is_Pow and e.base in (eps, derive.tau) and e.exp.is_Integer and int(e.exp) % 2 == 0,
-        lambda e: sp.Integer(1),
-    )
-
-
-def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
-    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``)."""
-    fam = FAMILIES[family]
-    g = _generic(u3_zero)
-    suffix = "_rest" if family.endswith("_rest") else ""
-    if family in ("profile", "theta", "meridian"):
-        suffix = ""
-    if family == "theta":
-        return [g["D"], g["f"], g["f_u"], g["ft_abs"], g["U3"]]
-    return [g[o + suffix] if (o + suffix) in g else g[o] for o in fam.outputs]
-
-
-# --------------------------------------------------------------------------
-# Source text
-# --------------------------------------------------------------------------
 
 _HEADER = """\
 # Generated by goursat_sym.codegen (generator {gen}) -- DO NOT EDIT.
@@ -310,7 +50,7 @@ _HEADER = """\
 # end-of-header
 """
 
-#: ``nogil=True`` lets :meth:`goursat_sym.kernels.Kernels.__call__` run chunks on threads.
+#: ``nogil=True`` lets :meth:`goursat_sym.runtime.kernels.Kernels.__call__` run chunks on threads.
 _DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'
 
 
@@ -324,10 +64,6 @@ def _jet_definitions(piece: tuple[sp.Expr, sp.Expr, sp.Expr], V1: sp.Expr, V2: s
         for k, s in enumerate(js[name]):
             defs[s] = sp.diff(expr, v, k)
     return defs
-
-
-def _param_symbols(names: Sequence[str]) -> dict[sp.Symbol, sp.Symbol]:
-    return {sp.Symbol(n, real=True): sp.Symbol(f"p_{n}") for n in names}
 
 
 def _rename_params(expr: sp.Expr, names: Sequence[str]) -> sp.Expr:
@@ -394,9 +130,7 @@ def _driver(fam: Family, npieces: int) -> str:
             body.append(f"            r = {call}")
         body.append("        else:")
         body.append(f"            r = ({', '.join(['math.nan'] * n_out)},)")
-    decor = _DECOR[:-1] + ", parallel=True)" if fam.parallel else _DECOR
-    loop = "numba.prange" if fam.parallel else "range"
-    lines = [decor, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in {loop}({fam.args[0]}.shape[0]):"]
+    lines = [_DECOR, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in range({fam.args[0]}.shape[0]):"]
     lines += body
     for j in range(n_out):
         lines.append(f"        out[i, {j}] = r[{j}]")

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .errors import DeformationError, DomainError
+from .compiled import CompiledSurface
+from ..errors import DeformationError, DomainError
 
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
 
 __all__ = ["as_float_array", "check_u", "check_v", "check_h"]
 
@@ -47,15 +46,15 @@ def _check_range(x: np.ndarray, rng: tuple[float, float], what: str) -> np.ndarr
     return np.clip(x, a, b)
 
 
-def check_u(surface: GoursatSurface, x: Any) -> np.ndarray:
+def check_u(surface: CompiledSurface, x: Any) -> np.ndarray:
     return _check_range(as_float_array(x, "u"), surface.u_range, "u")
 
 
-def check_v(surface: GoursatSurface, x: Any) -> np.ndarray:
+def check_v(surface: CompiledSurface, x: Any) -> np.ndarray:
     return _check_range(as_float_array(x, "v"), surface.v_range, "v")
 
 
-def check_h(surface: GoursatSurface, x: Any) -> np.ndarray:
+def check_h(surface: CompiledSurface, x: Any) -> np.ndarray:
     """h must be finite and in [0, h_max]."""
     try:
         arr = np.asarray(x, dtype=np.float64)

@@ -67,11 +67,11 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from .errors import GoursatError, KernelError, SceneError
+from ...errors import GoursatError, KernelError, SceneError
 
 if TYPE_CHECKING:
-    from .families.banana import Banana
-    from .surface import GoursatSurface
+    from ...model.families.banana import Banana
+    from ...model.surface import GoursatSurface
 
 __all__ = [
     "HValue",
@@ -153,7 +153,7 @@ class SurfaceSpec:
 
     def build(self, families: tuple[str, ...] | None = None) -> GoursatSurface:
         """The GoursatSurface (generating only ``families``; None = all)."""
-        from .surface import GoursatSurface, Piece
+        from ...model.surface import GoursatSurface, Piece
 
         common = dict(V1=self.V1, V2=self.V2, v_range=self.v_range, folds=self.folds, params=dict(self.params),
                       families=families)
@@ -186,7 +186,7 @@ class BananaSpec:
         return (-self.v0, self.v0)
 
     def build(self) -> Banana:
-        from .families.banana import Banana
+        from ...model.families.banana import Banana
 
         return Banana(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0, fold=self.fold)
 
@@ -318,7 +318,7 @@ class Scene:
 
     def families(self) -> tuple[str, ...]:
         """The kernel families the outputs need, in ``codegen.FAMILIES`` order (shape families always)."""
-        from .kernels import normalise_families
+        from ...kernelspec import normalise_families
 
         wanted: set[str] = set(SHAPE_FAMILIES)
         for o in self.outputs:
@@ -375,7 +375,7 @@ class Scene:
         import shutil
         import tempfile
 
-        from .atomic import ensure_dir, write_atomic
+        from ...atomic import ensure_dir, write_atomic
 
         outdir = Path(outdir)
         write_mesh = self._preflight()
@@ -468,25 +468,14 @@ class Scene:
                 key="outputs.figures", path=self.source)
         if self.output("mesh") is None:
             return None
-        try:
-            export = importlib.import_module("goursat_sym.export")
-        except ModuleNotFoundError as exc:
-            if exc.name != "goursat_sym.export":
-                raise
-            export = None
-        fn = getattr(export, "write_mesh", None)
-        if fn is None:
-            raise SceneError(
-                f"scene {self.where}: outputs.mesh: expected the mesh exporter goursat_sym.export.write_mesh, got "
-                f"{'no goursat_sym.export module' if export is None else 'a goursat_sym.export without write_mesh'} "
-                "in this installation (not implemented yet). Remove outputs.mesh, or update goursat_sym.",
-                key="outputs.mesh", path=self.source)
-        return fn
+        from .. import export
+
+        return export.write_mesh
 
 
 def _figures_script() -> Path | None:
     """scripts/reproduce_figures.py of the source checkout this package runs from, if any."""
-    p = Path(__file__).resolve().parents[2] / "scripts" / "reproduce_figures.py"
+    p = Path(__file__).resolve().parents[4] / "scripts" / "reproduce_figures.py"
     return p if p.is_file() else None
 
 
@@ -509,7 +498,7 @@ def _run_figures_script(names: tuple[str, ...], out: Path, where: str, source: s
 
 def _build_user_surface(spec: SurfaceSpec, families: tuple[str, ...] | None, where: str,
                         source: str | None) -> GoursatSurface:
-    from .codegen import ALL_FAMILIES
+    from ...kernelspec import ALL_FAMILIES
 
     if families is not None and tuple(families) == ALL_FAMILIES:
         families = None
@@ -771,7 +760,7 @@ class _Parser:
     def expression(self, value: Any, key: str, var: str, params: tuple[str, ...]) -> str:
         import sympy as sp
 
-        from .symbols import to_expr, u, v
+        from ...symbolic.symbols import to_expr, u, v
 
         if value is _MISSING:
             example = "2 + cos(u)" if var == "u" else "cos(v)"
@@ -789,7 +778,7 @@ class _Parser:
 
     # -------------------------------------------------------------- sections
     def surface(self, t: dict) -> SurfaceSpec:
-        from .symbols import check_param_name
+        from ...symbolic.symbols import check_param_name
 
         self.keys(t, "surface", ("U1", "U2", "U3", "V1", "V2", "u_range", "v_range", "folds", "params", "pieces"))
         params: list[tuple[str, float]] = []
@@ -960,7 +949,7 @@ class _Parser:
             raise self.error("banana", "either [surface] or [banana]", "both", "keep only one of them.", raw=True)
         if "banana" in doc:
             spec: SurfaceSpec | BananaSpec = self.banana(self.table(doc, "", "banana"))
-            from .families.banana import banana_surface
+            from ...model.families.banana import banana_surface
 
             try:  # h_max only depends on V1, V2 and v_range: no kernel is loaded here
                 h_max = banana_surface(spec.R1, spec.alpha1, spec.alpha2, spec.b, spec.c, spec.d, spec.v0).h_max
@@ -1015,7 +1004,7 @@ def load_scene(path: str | Path) -> Scene:
 def _scenes_dir():  # noqa: ANN202
     from importlib.resources import files
 
-    return files("goursat_sym") / "scenes"
+    return files("goursat_sym.app.scene") / "builtin"
 
 
 def list_builtin_scenes() -> tuple[str, ...]:

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 from scipy.fft import dct
 
-from .errors import NonFiniteError
+from ..errors import NonFiniteError
 
 __all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes", "graded_breaks", "gauss_kronrod", "kronrod_panels"]
 

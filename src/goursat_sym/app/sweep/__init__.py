@@ -1,6 +1,6 @@
 """Parameter sweeps of the banana family, serial, on local worker processes or on a Dask cluster.
 
->>> from goursat_sym.sweep import sweep
+>>> from goursat_sym.app.sweep import sweep
 >>> t = sweep("lambda", {"R1": [0.71], "b": [0.5], "d": [10.0], "h_frac": [0.0, 1.0]}, workers=1)
 >>> t.columns
 ('R1', 'b', 'd', 'h_frac', 'h', 'lambda')
@@ -41,27 +41,10 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import write_atomic
-from .errors import GoursatError
+from ...atomic import write_atomic
+from ...errors import SweepError
 
 __all__ = ["SweepError", "Table", "sweep", "QUANTITIES", "DEFAULTS", "PARAMETERS"]
-
-
-class SweepError(GoursatError, ValueError):
-    """A sweep request is malformed, or a grid point failed (``point`` holds its parameters, ``cause`` the error).
-
-    ``failures`` lists every failing point as ``(index, parameters, message)``, in grid order.
-    """
-
-    def __init__(self, message: str, point: dict[str, Any] | None = None, cause: str | None = None,
-                 failures: tuple[tuple[int, dict[str, Any], str], ...] = ()) -> None:
-        super().__init__(message)
-        self.point = point
-        self.cause = cause
-        self.failures = failures
-
-    def __reduce__(self):  # noqa: ANN204 - keep the attributes through pickling
-        return (type(self), (self.args[0], self.point, self.cause, self.failures))
 
 
 #: Quantity name -> output columns.
@@ -352,8 +335,8 @@ def _run_chunk(quantity: str | Callable, rtol: float, task: list) -> list[tuple]
     Errors are caught per point and returned as text, so a failing point never
     loses the rest of the chunk and nothing unpicklable crosses processes.
     """
-    from .families.banana import Banana
-    from .validate import check_h
+    from ...model.families.banana import Banana
+    from ...runtime.validate import check_h
 
     out = []
     for key, pts in task:
@@ -375,7 +358,7 @@ def _run_chunk(quantity: str | Callable, rtol: float, task: list) -> list[tuple]
                 warnings.simplefilter("always")
                 try:
                     if h is not None:
-                        check_h(sh.surface, h)
+                        check_h(sh.surface.compiled, h)
                     val, perr = _evaluate(quantity, sh, h, rtol), None
                 except Exception as e:  # noqa: BLE001 - reported with the point's parameters
                     val, perr = None, _error_text(e)

@@ -16,30 +16,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
+from .kernels import Kernels
 
-__all__ = ["ProfileStructure", "find_tangency_points"]
+__all__ = ["ProfileStructure", "find_tangency_points", "piece_index", "junctions_of"]
 
 _SCAN = 1025
 
-
-def _profile_values(surface: GoursatSurface, uu: np.ndarray, pid: np.ndarray) -> np.ndarray:
-    return surface.kernels("profile", surface.param_values, uu, pid=pid)
+PieceRanges = tuple[tuple[float, float], ...]
 
 
-def piece_index(surface: GoursatSurface, uu: np.ndarray, side: str = "right") -> np.ndarray:
+def junctions_of(piece_ranges: PieceRanges) -> tuple[float, ...]:
+    """u positions where one piece ends and the next begins."""
+    return tuple(r[1] for r in piece_ranges[:-1])
+
+
+def piece_index(junctions: tuple[float, ...], uu: np.ndarray, side: str = "right") -> np.ndarray:
     """Index of the piece containing each u (junctions go to the piece on ``side``)."""
-    j = np.asarray(surface.junctions, dtype=float)
+    j = np.asarray(junctions, dtype=float)
     return np.searchsorted(j, uu, side=side).astype(np.int64)
 
 
-def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
+def _profile_values(kernels: Kernels, params: np.ndarray, uu: np.ndarray, pid: np.ndarray) -> np.ndarray:
+    return kernels("profile", params, uu, pid=pid)
+
+
+def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges) -> tuple[float, ...]:
     """Zeros of w on u_range: sign changes refined by ``scipy.optimize.brentq``.
 
     Each piece is scanned on 1025 points; a zero at a piece end is taken when
@@ -51,10 +56,9 @@ def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
     """
     zeros: list[float] = []
     prev_end: tuple[float, float] | None = None
-    for k, piece in enumerate(surface.pieces):
-        a, b = piece.u_range
+    for k, (a, b) in enumerate(piece_ranges):
         uu = np.linspace(a, b, _SCAN)
-        vals = _profile_values(surface, uu, np.full(_SCAN, k))
+        vals = _profile_values(kernels, params, uu, np.full(_SCAN, k))
         w = vals[:, 4]
         scale = np.sqrt(vals[:, 5] * vals[:, 6])
         tiny = np.abs(w) <= 1e-12 * scale
@@ -66,7 +70,7 @@ def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
             zeros.append(a)
 
         def wfun(x: float, k: int = k) -> float:
-            return float(_profile_values(surface, np.array([x]), np.array([k]))[0, 4])
+            return float(_profile_values(kernels, params, np.array([x]), np.array([k]))[0, 4])
 
         s = np.where(tiny, 0.0, np.sign(w))
         for i in range(_SCAN - 1):
@@ -75,7 +79,7 @@ def find_tangency_points(surface: GoursatSurface) -> tuple[float, ...]:
         prev_end = (b, float(w[-1]) if not tiny[-1] else 0.0)
     zeros.sort()
     out: list[float] = []
-    L = surface.u_range[1] - surface.u_range[0]
+    L = piece_ranges[-1][1] - piece_ranges[0][0]
     for z in zeros:
         if not out or z - out[-1] > 1e-12 * L:
             out.append(float(z))
@@ -109,10 +113,17 @@ class ProfileStructure:
     theta0: float
 
     @classmethod
-    def build(cls, surface: GoursatSurface) -> ProfileStructure:
-        a, b = surface.u_range
-        tang = find_tangency_points(surface)
-        pts = {a, b, *surface.junctions, *surface.folds, *tang}
+    def build(cls, kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges, folds: tuple[float, ...],
+              eps0: int) -> ProfileStructure:
+        """Breakpoints, signs and rest-angle knots of the profile given by ``kernels`` at ``params``."""
+        a, b = piece_ranges[0][0], piece_ranges[-1][1]
+        junctions = junctions_of(piece_ranges)
+        tang = find_tangency_points(kernels, params, piece_ranges)
+
+        def values(x: np.ndarray) -> np.ndarray:
+            return _profile_values(kernels, params, x, piece_index(junctions, x))
+
+        pts = {a, b, *junctions, *folds, *tang}
         L = b - a
         br: list[float] = []
         for x in sorted(pts):
@@ -121,9 +132,9 @@ class ProfileStructure:
         br[-1] = b
         breaks = np.array(br)
         mids = 0.5 * (breaks[:-1] + breaks[1:])
-        nfold = np.searchsorted(np.asarray(surface.folds, dtype=float), mids)
-        eps = surface.eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
-        w_mid = _profile_values(surface, mids, piece_index(surface, mids))[:, 4]
+        nfold = np.searchsorted(np.asarray(folds, dtype=float), mids)
+        eps = eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
+        w_mid = values(mids)[:, 4]
         tau = eps * np.where(w_mid < 0, -1.0, 1.0)
         # Knots: split each interval until the polar angle moves < pi/2 between knots.
         knots: list[float] = []
@@ -133,7 +144,7 @@ class ProfileStructure:
             n = 16
             while True:
                 x = np.linspace(lo, hi, n + 1)
-                U = _profile_values(surface, x, piece_index(surface, x))[:, :2]
+                U = values(x)[:, :2]
                 # consecutive angle increments, exact atan2
                 d = np.arctan2(U[:-1, 0] * U[1:, 1] - U[:-1, 1] * U[1:, 0], np.einsum("ij,ij->i", U[:-1], U[1:]))
                 if np.max(np.abs(d)) < math.pi / 4 or n > 2**16:
@@ -145,7 +156,7 @@ class ProfileStructure:
         ktau.append(tau[-1])
         K = np.array(knots)
         # U at the knots, each from the piece of its own interval (C0 makes the side irrelevant).
-        KU = _profile_values(surface, K, piece_index(surface, K))[:, :2]
+        KU = values(K)[:, :2]
         inc = np.arctan2(KU[:-1, 0] * KU[1:, 1] - KU[:-1, 1] * KU[1:, 0], np.einsum("ij,ij->i", KU[:-1], KU[1:]))
         theta0 = float(math.atan2(KU[0, 1], KU[0, 0]))
         kt = np.empty_like(K)

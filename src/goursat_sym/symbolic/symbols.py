@@ -11,7 +11,7 @@ from collections.abc import Iterable
 
 import sympy as sp
 
-from .errors import ExpressionError, UnknownSymbolError
+from ..errors import ExpressionError, UnknownSymbolError
 
 __all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "check_param_name"]
 

@@ -25,7 +25,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import GoursatError
+from ..errors import GoursatError
 
 __all__ = ["main"]
 
@@ -43,13 +43,13 @@ def _scene(name: str | None):  # noqa: ANN202
 
 def _cmd_generate(a: argparse.Namespace) -> int:
     if a.scene:
-        from .kernels import load_module
+        from ..model.surface import load_module
 
         s = _scene(a.scene).surface()
         load_module(s.expression_set, builtin=s.name is not None)
         print(f"ok       {s.expression_set.name} ({len(s.expression_set.families)} families)")
         return 0
-    from .families import generate_builtins
+    from ..model.families import generate_builtins
 
     status = generate_builtins(a.out, check=a.check)
     bad = [(p, st) for p, st in status.items() if st not in ("ok", "written")]
@@ -64,7 +64,7 @@ def _cmd_generate(a: argparse.Namespace) -> int:
 
 
 def _cmd_verify(a: argparse.Namespace) -> int:
-    from .isometry import verify_goursat_theorem
+    from ..symbolic.isometry import verify_goursat_theorem
 
     if a.general:
         diffs = verify_goursat_theorem()
@@ -149,7 +149,7 @@ def _cmd_figures(a: argparse.Namespace) -> int:
 
 
 def _parse_grid(items: Sequence[str]) -> dict[str, list[float]]:
-    from .sweep import SweepError
+    from ..errors import SweepError
 
     grid: dict[str, list[float]] = {}
     for it in items:
@@ -180,7 +180,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 def _cmd_bench(a: argparse.Namespace) -> int:
     import numpy as np
 
-    from .families import banana_surface
+    from ..model.families import banana_surface
 
     s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
     n = a.n

@@ -22,10 +22,10 @@ import math
 
 import sympy as sp
 
-from ..codegen import ExpressionSet
-from ..errors import RangeError
+from ...codegen import ExpressionSet
+from ...errors import RangeError
 from ..surface import GoursatSurface, Piece
-from ..symbols import u
+from ...symbolic.symbols import u
 
 __all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
 
@@ -251,11 +251,10 @@ class Banana:
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
         import numpy as np
 
-        from ..profile import piece_index
 
         d = 1e-7 * (s.u_range[1] - s.u_range[0])
         x = np.array([z - d, z + d])
-        w = s.kernels("profile", s.param_values, x, pid=piece_index(s, x))[:, 4]
+        w = s.kernels("profile", s.param_values, x, pid=s.compiled.piece_index(x))[:, 4]
         return bool(w[0] * w[1] < 0)
 
     @property
@@ -268,9 +267,9 @@ class Banana:
 
     def vertical_deformation(self, h: float) -> float:
         """lambda(h) = z(v0, h) / z(v0, 0)."""
-        from ..validate import check_h
+        from ...runtime.validate import check_h
 
-        check_h(self.surface, h)
+        check_h(self.surface.compiled, h)
         return lambda_of(self.v0, self.c, self.d, float(h))
 
     def volume(self) -> float:
@@ -284,14 +283,13 @@ class Banana:
         """
         import numpy as np
 
-        from ..profile import piece_index
-        from ..quadrature import kronrod_panels
+        from ...runtime.quadrature import kronrod_panels
 
         s = self.surface
         breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(*s.u_range, 65)]))
         xn, wk, _ = kronrod_panels(breaks)
         uu = xn.ravel()
-        w = s.kernels("profile", s.param_values, uu, pid=piece_index(s, uu))[:, 4]
+        w = s.kernels("profile", s.param_values, uu, pid=s.compiled.piece_index(uu))[:, 4]
         # x y' - y x' = r^2 dtheta/du = tau w at rest (tau = eps sign(w)).
         A0 = abs(float(np.sum(wk.ravel() * s.structure.tau_at(uu) * w)))
         cubic = 2 * math.sin(self.v0) - (2.0 / 3.0) * math.sin(self.v0) ** 3

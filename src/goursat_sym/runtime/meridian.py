@@ -1,39 +1,28 @@
-"""The meridian direction v: h_max and the height z(v, h)."""
+"""The meridian direction v: h_max and the anchor of the height z(v, h)."""
 
 from __future__ import annotations
 
 import math
 import warnings
-from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 from scipy.optimize import minimize_scalar
 
-from .symbols import v
-
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
+from .kernels import Kernels
 
 __all__ = ["h_max", "anchor"]
 
 _SAMPLES = 4097
 
 
-@lru_cache(maxsize=256)
-def _lambdify_slopes(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]):  # noqa: ANN202
-    psyms = [sp.Symbol(n, real=True) for n in names]
-    return sp.lambdify((v, *psyms), [sp.diff(V1, v), sp.diff(V2, v)], modules="numpy")
-
-
-def h_max(surface: GoursatSurface) -> float:
+def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> float:
     """sup of h with V2'^2 - h V1'^2 >= 0 on the whole v_range.
 
     That is min over v_range of V2'^2 / V1'^2 (``inf`` when V1' = 0
-    throughout).  Sampled on 4097 points, then the smallest sample is
-    refined with :func:`scipy.optimize.minimize_scalar` (bounded) between
-    its neighbours; end points are exact samples.
+    throughout), with V1', V2' from the generated ``meridian`` kernel.
+    Sampled on 4097 points, then the smallest sample is refined with
+    :func:`scipy.optimize.minimize_scalar` (bounded) between its neighbours;
+    end points are exact samples.
 
     Examples
     --------
@@ -43,16 +32,15 @@ def h_max(surface: GoursatSurface) -> float:
     >>> abs(s.h_max - 1 / math.tan(0.94) ** 2) < 1e-14
     True
     """
-    pv = list(surface.param_values)
-    fn = _lambdify_slopes(surface.V1, surface.V2, surface.param_names)
+    i1, i2 = kernels.column("meridian", "V1_1"), kernels.column("meridian", "V2_1")
 
-    def ratio(x: np.ndarray | float) -> np.ndarray:
-        d1, d2 = (np.broadcast_to(np.asarray(y, dtype=float), np.shape(x)) for y in fn(x, *pv))
+    def ratio(x: np.ndarray) -> np.ndarray:
+        m = kernels("meridian", params, x, np.zeros_like(x))
+        d1, d2 = m[:, i1], m[:, i2]
         with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(d1 == 0, np.inf, d2**2 / np.where(d1 == 0, 1.0, d1**2))
-        return r
+            return np.where(d1 == 0, np.inf, d2**2 / np.where(d1 == 0, 1.0, d1**2))
 
-    a, b = surface.v_range
+    a, b = v_range
     vv = np.linspace(a, b, _SAMPLES)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -70,7 +58,7 @@ def h_max(surface: GoursatSurface) -> float:
     return best
 
 
-def anchor(surface: GoursatSurface) -> float:
+def anchor(v_range: tuple[float, float]) -> float:
     """v_a, where z(v_a, h) = V2(v_a) for every h: 0 clipped to v_range."""
-    a, b = surface.v_range
+    a, b = v_range
     return float(min(max(0.0, a), b))

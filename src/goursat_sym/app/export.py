@@ -41,10 +41,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import DomainError, GoursatError
+from ..errors import DomainError, MeshExportError
 
 if TYPE_CHECKING:
-    from .surface import GoursatSurface
+    from ..model.surface import GoursatSurface
 
 __all__ = ["FORMATS", "FIELD_NAMES", "MeshExportError", "mesh_arrays", "mesh_fields", "write_mesh"]
 
@@ -57,13 +57,9 @@ SEAM_RTOL = 1e-9
 _BANANA_NAMES = ("banana", "banana_circle")
 
 
-class MeshExportError(GoursatError, ValueError):
-    """A mesh cannot be built or written as asked (format, mirror, caps, destination)."""
-
-
 def _as_surface(surface: Any) -> GoursatSurface:
     """Accept a GoursatSurface or a Banana (its ``.surface``)."""
-    from .surface import GoursatSurface
+    from ..model.surface import GoursatSurface
 
     inner = getattr(surface, "surface", None)
     if isinstance(inner, GoursatSurface):

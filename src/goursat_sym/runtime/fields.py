@@ -10,18 +10,17 @@ happened.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .errors import FoldError, NonFiniteError
-from .profile import piece_index
+from .compiled import CompiledSurface
+from ..errors import FoldError, NonFiniteError
+from .shape import shape_of
 from .validate import check_h, check_u, check_v
 
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
 
-__all__ = ["Curvatures", "evaluate", "normal", "fold_angle"]
+__all__ = ["Curvatures", "evaluate", "evaluate_flat", "normal", "fold_angle"]
 
 
 @dataclass(frozen=True)
@@ -34,7 +33,7 @@ class Curvatures:
     k2: np.ndarray
 
 
-def _raw(s: GoursatSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray,
+def evaluate_flat(s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray,
          side: int | None = None) -> np.ndarray:
     """Run ``family`` (or its rest variant where h == 0) on flat arrays.
 
@@ -43,10 +42,10 @@ def _raw(s: GoursatSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.
     """
     st = s.structure
     if side == -1:
-        pid = piece_index(s, uu, side="left")
+        pid = s.piece_index(uu, side="left")
         k = np.clip(st.interval(uu) - 1, 0, len(st.eps) - 1)
     else:
-        pid = piece_index(s, uu)
+        pid = s.piece_index(uu)
         k = st.interval(uu)
     out = np.empty((uu.size, len(s.kernels.outputs(family))))
     rest = hh == 0.0
@@ -65,11 +64,11 @@ def _raw(s: GoursatSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.
     return out
 
 
-def evaluate(s: GoursatSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
+def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
     """Kernel ``family`` on broadcast (u, v, h); shape broadcast + (n_outputs,)."""
     uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
     shape = uu.shape
-    out = _raw(s, family, uu.ravel(), vv.ravel(), hh.ravel())
+    out = evaluate_flat(s, family, uu.ravel(), vv.ravel(), hh.ravel())
     return out.reshape(shape + (out.shape[1],))
 
 
@@ -78,16 +77,16 @@ def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
     return np.stack([n[:, 0] * c - n[:, 1] * si, n[:, 0] * si + n[:, 1] * c, n[:, 2]], axis=1)
 
 
-def normal(s: GoursatSurface, u: Any, v: Any, h: Any) -> np.ndarray:
+def normal(s: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
     """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3)."""
     uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
     shape = uu.shape
-    n = _raw(s, "normal", uu.ravel(), vv.ravel(), hh.ravel())
-    th = s.shape.theta(uu.ravel(), hh.ravel())
+    n = evaluate_flat(s, "normal", uu.ravel(), vv.ravel(), hh.ravel())
+    th = shape_of(s).theta(uu.ravel(), hh.ravel())
     return _frame_to_xyz(n, th).reshape(shape + (3,))
 
 
-def fold_angle(s: GoursatSurface, i: int, v: Any, h: Any) -> np.ndarray:
+def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
     """alpha_i(v, h) in [0, pi]: the angle between the normals on both sides of fold i.
 
     Both one-sided normals are taken at u = u_fold,i in the same moving frame
@@ -102,8 +101,8 @@ def fold_angle(s: GoursatSurface, i: int, v: Any, h: Any) -> np.ndarray:
     shape = vv.shape
     vv, hh = vv.ravel(), hh.ravel()
     uu = np.full(vv.shape, uf)
-    left = _raw(s, "normal", uu, vv, hh, side=-1)
-    right = _raw(s, "normal", uu, vv, hh)
+    left = evaluate_flat(s, "normal", uu, vv, hh, side=-1)
+    right = evaluate_flat(s, "normal", uu, vv, hh)
     cr = np.linalg.norm(np.cross(left, right), axis=1)
     dot = np.einsum("ij,ij->i", left, right)
     return np.arctan2(cr, dot).reshape(shape)

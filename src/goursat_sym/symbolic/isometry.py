@@ -2,8 +2,8 @@
 
 ``verify_goursat_theorem()`` works on undefined functions U1(u), ..., V2(v)
 with eps^2 = 1: E, F, G do not depend on h and M = 0 identically.
-``verify_isometry(surface)`` repeats the proof on the user's expressions
-(each piece), and raises :class:`~goursat_sym.errors.IsometryError` with the
+``verify_isometry(pieces, V1, V2)`` repeats the proof on the user's
+expressions (each piece (U1, U2, U3)), and raises :class:`~goursat_sym.errors.IsometryError` with the
 simplified non-zero difference when it fails.  The ``inputs`` argument
 takes another deformation rule (a function Profile -> FrameInputs), which is
 how the tests check that a family not of Goursat form is rejected.
@@ -11,17 +11,13 @@ how the tests check that a family not of Goursat form is rejected.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 
 from . import derive
-from .errors import IsometryError
+from ..errors import IsometryError
 from .symbols import h
-
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
 
 __all__ = ["simplify_zero", "verify_goursat_theorem", "verify_isometry", "isometry_differences"]
 
@@ -74,11 +70,19 @@ def verify_goursat_theorem(rule: Rule = derive.deformed_inputs, u3_zero: bool = 
     return _raise_if_nonzero(isometry_differences(p, rule), "Goursat theorem")
 
 
-def verify_isometry(surface: GoursatSurface, rule: Rule = derive.deformed_inputs) -> dict[str, sp.Expr]:
-    """The same proof on the user's expressions, piece by piece."""
+def verify_isometry(pieces: Sequence[tuple[sp.Expr, sp.Expr, sp.Expr]], V1: sp.Expr, V2: sp.Expr,
+                    rule: Rule = derive.deformed_inputs) -> dict[str, sp.Expr]:
+    """The same proof on concrete expressions, piece by piece: ``pieces`` holds (U1, U2, U3) triples.
+
+    Examples
+    --------
+    >>> from goursat_sym.symbolic.symbols import u, v
+    >>> verify_isometry([(2 + sp.cos(u), sp.sin(u), sp.Integer(0))], sp.cos(v), 2 * sp.sin(v))
+    {'E': 0, 'F': 0, 'G': 0, 'M': 0}
+    """
     result: dict[str, sp.Expr] = {}
-    for k, piece in enumerate(surface.pieces):
-        p = derive.Profile(piece.U1, piece.U2, piece.U3, surface.V1, surface.V2)
+    for k, (U1, U2, U3) in enumerate(pieces):
+        p = derive.Profile(U1, U2, U3, V1, V2)
         diffs = _raise_if_nonzero(isometry_differences(p, rule), f"piece {k}")
         result.update(diffs)
     return result

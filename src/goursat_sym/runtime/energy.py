@@ -36,30 +36,22 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .errors import GoursatError, NonFiniteError
-from .profile import piece_index
+from .compiled import CompiledSurface
+from ..constants import SIGMA
+from ..errors import AccuracyWarning, EnergyError, NonFiniteError
+from .fields import evaluate_flat
 from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
 from .validate import check_h
 
-if TYPE_CHECKING:
-    from .surface import GoursatSurface
 
-__all__ = ["EnergyError", "AccuracyWarning", "bending_energy", "fold_energy", "total_energy", "Integral"]
+__all__ = ["bending_energy", "fold_energy", "total_energy", "Integral"]
 
 MAX_ITER = 40
 MAX_NODES = 4_000_000
-
-
-class EnergyError(GoursatError, ValueError):
-    """A material or accuracy argument is out of range."""
-
-
-class AccuracyWarning(RuntimeWarning):
-    """The requested rtol was not reached; the returned error estimate says by how much."""
 
 
 @dataclass(frozen=True)
@@ -87,11 +79,11 @@ def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None
 
 
 # ---------------------------------------------------------------- panels
-def _profile(s: GoursatSurface, x: np.ndarray) -> np.ndarray:
-    return s.kernels("profile", s.param_values, x, pid=piece_index(s, x))
+def _profile(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
+    return s.kernels("profile", s.param_values, x, pid=s.piece_index(x))
 
 
-def u_breaks(s: GoursatSurface, h: float) -> np.ndarray:
+def u_breaks(s: CompiledSurface, h: float) -> np.ndarray:
     """u panels: breakpoints, then grading toward each zero of w down to its layer width."""
     st = s.structure
     br = st.breaks
@@ -120,7 +112,7 @@ def u_breaks(s: GoursatSurface, h: float) -> np.ndarray:
     return np.unique(np.concatenate(out))
 
 
-def v_breaks(s: GoursatSurface, h: float) -> np.ndarray:
+def v_breaks(s: CompiledSurface, h: float) -> np.ndarray:
     """v panels: graded toward an end where V2'^2 - h V1'^2 is small (h near h_max)."""
     a, b = s.v_range
     L = b - a
@@ -141,7 +133,7 @@ def _refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
 
 
-def _cells(s: GoursatSurface, h: float, up: np.ndarray, vp: np.ndarray, model: str, nu: float):
+def _cells(s: CompiledSurface, h: float, up: np.ndarray, vp: np.ndarray, model: str, nu: float):
     """Kronrod value and u/v error estimates of the cells up x vp (panels as (P, 2) arrays)."""
     if len(up) == 0 or len(vp) == 0:
         z = np.zeros((len(up), len(vp)))
@@ -155,7 +147,7 @@ def _cells(s: GoursatSurface, h: float, up: np.ndarray, vp: np.ndarray, model: s
     vn, vk, vg = nodes(vp)
     uf, vf = un.ravel(), vn.ravel()
     nv_ = vf.size
-    pid = piece_index(s, uf)
+    pid = s.piece_index(uf)
     eps = s.structure.eps_at(uf)
     out = s.kernels.grid("bending", s.param_values, pid, uf, vf, h, eps)
     if model == "paper":
@@ -180,7 +172,7 @@ def _panels(breaks: np.ndarray) -> list[tuple[float, float]]:
     return list(zip(breaks[:-1].tolist(), breaks[1:].tolist()))
 
 
-def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
+def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on graded panels.
 
     Per cell, |K x K - G x K| and |K x K - K x G| are the error estimates in u
@@ -245,7 +237,7 @@ def _bending_once(s: GoursatSurface, h: float, rtol: float, model: str, nu: floa
 
 
 def bending_energy(
-    s: GoursatSurface,
+    s: CompiledSurface,
     h: Any,
     nu: float = 0.3,
     B: float = 1.0,
@@ -257,7 +249,7 @@ def bending_energy(
 
     Parameters
     ----------
-    s : GoursatSurface
+    s : CompiledSurface
     h : float or array_like
         Deformation(s), 0 <= h <= h_max.
     nu : float
@@ -305,26 +297,24 @@ def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool
 
 
 # ----------------------------------------------------------------- folds
-def _fold_integrand(s: GoursatSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
-    from .fields import _raw
-
     uf = s.folds[i]
     uu = np.full(v.shape, uf)
     hh = np.full(v.shape, h)
-    left = _raw(s, "normal_delta", uu, v, hh, side=-1)
-    right = _raw(s, "normal_delta", uu, v, hh)
+    left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1)
+    right = evaluate_flat(s, "normal_delta", uu, v, hh)
     m0 = left[:, :3] + right[:, :3]
     dm = left[:, 3:] + right[:, 3:]
     m = m0 + dm
     nm, nm0 = np.linalg.norm(m, axis=1), np.linalg.norm(m0, axis=1)
     den = nm + nm0
     dc = np.where(den > 0, np.einsum("ij,ij->i", dm, m + m0) / np.where(den > 0, 2 * den, 1.0), 0.0)
-    G = _raw(s, "forms", uu, v, np.zeros_like(v))[:, 2]
+    G = evaluate_flat(s, "forms", uu, v, np.zeros_like(v))[:, 2]
     return dc**2 * np.sqrt(G)
 
 
-def _fold_once(s: GoursatSurface, i: int, h: float, rtol: float) -> Integral:
+def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
     """Adaptive Gauss-Kronrod (7, 15) in v, the same scheme as the bending energy."""
     vb = v_breaks(s, h)
     nodes = 0
@@ -346,9 +336,9 @@ def _fold_once(s: GoursatSurface, i: int, h: float, rtol: float) -> Integral:
 
 
 def fold_energy(
-    s: GoursatSurface,
+    s: CompiledSurface,
     h: Any,
-    sigma: float = 2 / math.sqrt(3),
+    sigma: float = SIGMA,
     B: float = 1.0,
     rtol: float = 1e-8,
     per_fold: bool = False,
@@ -387,10 +377,10 @@ def fold_energy(
 
 
 def total_energy(
-    s: GoursatSurface,
+    s: CompiledSurface,
     h: Any,
     nu: float = 0.3,
-    sigma: float = 2 / math.sqrt(3),
+    sigma: float = SIGMA,
     B: float = 1.0,
     rtol: float = 1e-8,
     model: str = "paper",

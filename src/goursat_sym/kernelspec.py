@@ -1,0 +1,116 @@
+"""The kernel families: names, arguments, outputs and who needs them (no SymPy, no Numba).
+
+This is the contract between :mod:`goursat_sym.codegen` (which writes one
+scalar function per piece and a driver loop for each family) and
+:mod:`goursat_sym.runtime` (which calls the drivers and reads their output
+columns by name).  Every generated module also records the outputs it was
+written with (``OUTPUTS``), so the runtime never needs the generator.
+
+Outputs (columns of the driver's ``out`` array):
+
+* ``profile``: U1, U2, U1', U2', w = U1 U2' - U2 U1', P = U1^2 + U2^2,
+  c2 = U1'^2 + U2'^2, U3.
+* ``theta``: ``dtheta_u`` = |theta_u(h)| - |theta_u(0)| (cancellation-free),
+  f = sqrt(P + h), f_u, ``f_theta_u_abs`` = f |theta_u(h)|, U3.
+* ``meridian``: V1, V2, V1', V2', ``dz_v`` = sqrt(V2'^2 - h V1'^2) - V2'.
+* ``forms`` / ``forms_rest``: E, F, G, L, M, N, W = sqrt(EG - F^2).
+* ``curvature`` / ``curvature_rest``: K, H, k1, k2.
+* ``normal`` / ``normal_rest``: the unit normal in the moving frame (e_r, e_theta, e_z).
+* ``bending``: ``dH_sq_W`` = (Delta H)^2 W, ``ds_sq_W`` = (Delta s)^2 W with
+  s = sqrt(H^2 - K), ``tr_AA_W`` = tr(A A) W and ``trA_sq_W`` = (tr A)^2 W
+  with A = g^-1 Delta II (Koiter).
+* ``normal_delta``: the rest normal n0 and n(h) - n0 (cancellation-free), moving frame.
+
+``*_rest`` families take tau = eps sign(w) instead of (h, eps) and contain
+no sqrt(w^2), so they stay finite on tangency lines.
+
+>>> FAMILIES["meridian"].outputs
+('V1', 'V2', 'V1_1', 'V2_1', 'dz_v')
+>>> normalise_families(["curvature", "curvature_rest"])
+('profile', 'theta', 'meridian', 'curvature', 'curvature_rest')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .errors import KernelError
+
+__all__ = ["Family", "FAMILIES", "ALL_FAMILIES", "GRID_FAMILIES", "SHAPE_FAMILIES", "USED_BY", "normalise_families"]
+
+
+@dataclass(frozen=True)
+class Family:
+    """A kernel family: one scalar function per piece plus a driver loop.
+
+    ``axis`` is ``"u"`` (piecewise, the driver takes the piece index ``pid``),
+    ``"v"`` (meridian only, no ``pid``) or ``"uv"`` (piecewise, ``pid``).
+    """
+
+    name: str
+    args: tuple[str, ...]
+    outputs: tuple[str, ...]
+    axis: str
+
+
+FAMILIES: dict[str, Family] = {
+    f.name: f
+    for f in (
+        Family("profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u"),
+        Family("theta", ("u", "h"), ("dtheta_u", "f", "f_u", "f_theta_u_abs", "U3"), "u"),
+        Family("meridian", ("v", "h"), ("V1", "V2", "V1_1", "V2_1", "dz_v"), "v"),
+        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
+        Family("forms_rest", ("u", "v", "tau"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
+        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv"),
+        Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
+        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv"),
+        Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
+        Family("bending", ("u", "v", "h", "eps"), ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"), "uv"),
+        Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
+    )
+}
+
+#: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
+GRID_FAMILIES: tuple[str, ...] = ("bending",)
+
+#: Every family, in canonical order (a full model).
+ALL_FAMILIES: tuple[str, ...] = tuple(FAMILIES)
+
+#: Families every surface needs (its structure, theta, z and points); always generated.
+SHAPE_FAMILIES: tuple[str, ...] = ("profile", "theta", "meridian")
+
+#: What asks for each family (for error messages).
+USED_BY: dict[str, str] = {
+    "profile": "every evaluation",
+    "theta": "theta(), points(), mesh()",
+    "meridian": "z(), points(), mesh(), energies",
+    "forms": "first_form()/second_form()/area_element() at h > 0",
+    "forms_rest": "first_form(), area_element(), second_form() at h = 0, fold_energy()",
+    "curvature": "curvatures() at h > 0",
+    "curvature_rest": "curvatures() at h = 0",
+    "normal": "normal(), fold_angle() at h > 0",
+    "normal_rest": "normal(), fold_angle() at h = 0",
+    "bending": "bending_energy(), total_energy()",
+    "normal_delta": "fold_energy(), total_energy() with folds",
+}
+
+
+def normalise_families(families: object) -> tuple[str, ...]:
+    """Known family names in canonical (:data:`FAMILIES`) order, the shape families added.
+
+    Raises :class:`~goursat_sym.errors.KernelError` for anything but a
+    sequence of known names.
+    """
+    if isinstance(families, str) or not isinstance(families, (tuple, list, set, frozenset)):
+        raise KernelError(
+            f"families: expected a sequence of family names such as ('curvature', 'curvature_rest'), got "
+            f"{families!r}. Give a tuple of names among {list(ALL_FAMILIES)}, or None for all."
+        )
+    unknown = sorted(repr(f) for f in families if not (isinstance(f, str) and f in FAMILIES))
+    if unknown:
+        raise KernelError(
+            f"families: expected names among {list(ALL_FAMILIES)}, got unknown {unknown}. "
+            "Fix the spelling, or pass families=None for all."
+        )
+    wanted = set(families) | set(SHAPE_FAMILIES)
+    return tuple(f for f in ALL_FAMILIES if f in wanted)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -63,7 +64,7 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
     lines = out.read_text().splitlines()
     assert lines[0] == "R1,b,d,h_frac,h,dS_bar" and len(lines) == 3 and float(lines[1].split(",")[-1]) > 0
     mesh = tmp_path / "m.stl"
-    assert main(["mesh", "shape_only", "--h", "0.1", "--nu", "8", "--nv", "8", "--out", str(mesh)]) == 0
+    assert main(["mesh", "shape_only", "--h", "0.1", "--n-u", "8", "--n-v", "8", "--out", str(mesh)]) == 0
     assert mesh.stat().st_size > 1000
     assert main(["mesh", "--h", "0.1", "--out", str(tmp_path / "m.gltf")]) == 1
     assert "expected a suffix among" in capsys.readouterr().err
@@ -72,8 +73,21 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
 
 
 def test_plot_commands(tmp_path) -> None:  # noqa: ANN001
-    for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--nu", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
+    for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--n-u", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
                         ("traces", ["--h", "0.0", "0.3"])):
         out = tmp_path / f"{what}.png"
         assert main(["plot", what, *extra, "--out", str(out)]) == 0
         assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["mesh", "--h", "0.1", "--nv", "8", "--out", "x.vtu"], "--n-v 8"),
+    (["mesh", "--h", "0.1", "--nu", "8", "--out", "x.vtu"], "--n-u 8"),
+    (["plot", "shell", "--h", "0.1", "--nv", "16", "--out", "x.png"], "--n-v 16"),
+])
+def test_renamed_grid_flags_name_the_new_spelling(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str],
+                                                  tmp_path: Path) -> None:
+    argv = [a if not a.startswith("x.") else str(tmp_path / a) for a in argv]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "RenamedArgumentError" in err and fragment in err and not (tmp_path / "x.vtu").exists()

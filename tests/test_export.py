@@ -34,7 +34,7 @@ def _tmp_files(folder: Path) -> list[str]:
 def test_round_trip(shell, tmp_path, fmt, mirror, caps):
     s = shell.surface
     V, T = mesh_arrays(s, 0.1, 24, 12, mirror=mirror, caps=caps)
-    p = write_mesh(s, tmp_path / f"shell.{fmt}", 0.1, nu=24, nv=12, mirror=mirror, caps=caps)
+    p = write_mesh(s, tmp_path / f"shell.{fmt}", 0.1, n_u=24, n_v=12, mirror=mirror, caps=caps)
     assert p == tmp_path / f"shell.{fmt}"
     m = meshio.read(p)
     assert len(m.points) == len(V)
@@ -45,7 +45,7 @@ def test_round_trip(shell, tmp_path, fmt, mirror, caps):
 
 
 def test_explicit_format_overrides_suffix(shell, tmp_path):
-    p = write_mesh(shell.surface, tmp_path / "shell.dat", 0.0, nu=8, nv=5, fmt="VTU")
+    p = write_mesh(shell.surface, tmp_path / "shell.dat", 0.0, n_u=8, n_v=5, fmt="VTU")
     assert len(meshio.read(p, file_format="vtu").points) == 40
 
 
@@ -60,7 +60,7 @@ def test_plain_grid_layout(plain, tmp_path):
 # ---------------------------------------------------------------- fields
 def test_vtu_fields_isometry(shell, tmp_path):
     s, nu, nv, h = shell.surface, 40, 24, 0.2
-    p = write_mesh(s, tmp_path / "f.vtu", h, nu=nu, nv=nv, mirror=True, caps=True)
+    p = write_mesh(s, tmp_path / "f.vtu", h, n_u=nu, n_v=nv, mirror=True, caps=True)
     m = meshio.read(p)
     for name in FIELD_NAMES:
         assert np.all(np.isfinite(m.point_data[name])), name
@@ -89,14 +89,14 @@ def test_vtu_fields_isometry(shell, tmp_path):
 
 
 def test_rest_bending_density_vanishes(shell):
-    f = mesh_fields(shell.surface, 0.0, 16, 8, poisson=0.4)
+    f = mesh_fields(shell.surface, 0.0, 16, 8, nu=0.4)
     assert np.all(f["bending_density"] == 0.0)
 
 
 # ---------------------------------------------------------------- watertight banana
 @pytest.mark.parametrize("fmt", ["stl", "ply"])
 def test_banana_rest_watertight(shell, tmp_path, fmt):
-    p = write_mesh(shell.surface, tmp_path / f"closed.{fmt}", 0.0, nu=128, nv=128, mirror=True, caps=True)
+    p = write_mesh(shell.surface, tmp_path / f"closed.{fmt}", 0.0, n_u=128, n_v=128, mirror=True, caps=True)
     tm = trimesh.load(p)
     assert tm.is_watertight
     assert tm.is_winding_consistent
@@ -121,7 +121,7 @@ def test_banana_rest_orientation_outward(shell):
 def test_banana_deformed_exported(shell, tmp_path, h):
     """At h > 0 the shell opens (h = 0.05) or overlaps (h = 0.2): the seam at u_cl0 stays open."""
     nu, nv = 64, 32
-    p = write_mesh(shell.surface, tmp_path / "open.ply", h, nu=nu, nv=nv, mirror=True, caps=True)
+    p = write_mesh(shell.surface, tmp_path / "open.ply", h, n_u=nu, n_v=nv, mirror=True, caps=True)
     tm = trimesh.load(p)
     assert len(tm.vertices) == 2 * nu * nv - nv + 2  # only the u = 0 seam is welded
     assert len(tm.faces) == 4 * (nu - 1) * (nv - 1) + 2 * (2 * nu - 1)
@@ -133,11 +133,11 @@ def test_banana_deformed_exported(shell, tmp_path, h):
 # ---------------------------------------------------------------- errors
 def test_unknown_format(shell, tmp_path):
     with pytest.raises(MeshExportError) as ei:
-        write_mesh(shell.surface, tmp_path / "x.foo", 0.0, nu=4, nv=4)
+        write_mesh(shell.surface, tmp_path / "x.foo", 0.0, n_u=4, n_v=4)
     msg = str(ei.value)
     assert "\n" not in msg and "'.foo'" in msg and "vtu, vtk, ply, obj, stl" in msg
     with pytest.raises(MeshExportError, match=r"vtu, vtk, ply, obj, stl, got 'gltf'"):
-        write_mesh(shell.surface, tmp_path / "x.vtu", 0.0, nu=4, nv=4, fmt="gltf")
+        write_mesh(shell.surface, tmp_path / "x.vtu", 0.0, n_u=4, n_v=4, fmt="gltf")
     assert isinstance(ei.value, GoursatError) and isinstance(ei.value, ValueError)
     assert list(tmp_path.iterdir()) == []
 
@@ -146,7 +146,7 @@ def test_unwritable_destination(shell, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(MeshExportError, match="writable folder"):
-        write_mesh(shell.surface, blocker / "x.vtu", 0.0, nu=4, nv=4)
+        write_mesh(shell.surface, blocker / "x.vtu", 0.0, n_u=4, n_v=4)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
@@ -157,7 +157,7 @@ def test_read_only_directory(shell, tmp_path):
     ro.chmod(0o555)
     try:
         with pytest.raises(MeshExportError, match="writable folder"):
-            write_mesh(shell.surface, ro / "x.stl", 0.0, nu=4, nv=4)
+            write_mesh(shell.surface, ro / "x.stl", 0.0, n_u=4, n_v=4)
         assert list(ro.iterdir()) == []
     finally:
         ro.chmod(0o755)
@@ -173,7 +173,7 @@ def test_failed_write_leaves_nothing(shell, tmp_path, monkeypatch):
 
     monkeypatch.setattr(meshio, "write", broken)
     with pytest.raises(RuntimeError, match="disk full"):
-        write_mesh(shell.surface, target, 0.0, nu=4, nv=4)
+        write_mesh(shell.surface, target, 0.0, n_u=4, n_v=4)
     assert target.read_bytes() == b"old"
     assert _tmp_files(tmp_path) == []
 
@@ -189,8 +189,8 @@ def test_mirror_and_caps_errors(shell, plain):
         mesh_arrays(plain, 0.0, 8, 4, mirror=True, caps=True)
     with pytest.raises(gs.errors.DomainError):
         mesh_arrays(plain, 0.0, 1, 4)
-    with pytest.raises(MeshExportError, match="poisson"):
-        mesh_fields(plain, 0.1, 4, 4, poisson=0.7)
+    with pytest.raises(MeshExportError, match="Poisson"):
+        mesh_fields(plain, 0.1, 4, 4, nu=0.7)
 
 
 # ---------------------------------------------------------------- plots
@@ -200,8 +200,8 @@ def test_plots_png(shell, tmp_path):
 
     s = shell.surface
     figs = {
-        "shell_K": plot_shell(s, 0.1, "K", nu=16, nv=10),
-        "shell_bending": plot_shell(s, 0.1, "bending", nu=16, nv=10, mirror=True),
+        "shell_K": plot_shell(s, 0.1, "K", n_u=16, n_v=10),
+        "shell_bending": plot_shell(s, 0.1, "bending", n_u=16, n_v=10, mirror=True),
         "energy": plot_energy(s, [0.0, 0.05, 0.1]),
         "traces": plot_traces(shell, [0.0, 0.1, 0.2]),
         "traces_surface": plot_traces(s, [0.0, 0.1]),
@@ -212,6 +212,6 @@ def test_plots_png(shell, tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert _tmp_files(tmp_path) == []
     with pytest.raises(PlotError, match="field"):
-        plot_shell(s, 0.1, "curl", nu=4, nv=4)
+        plot_shell(s, 0.1, "curl", n_u=4, n_v=4)
     with pytest.raises(PlotError, match="figure format"):
         save_figure(figs["energy"], tmp_path / "x.unknown")

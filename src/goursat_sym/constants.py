@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["VERSION", "SIGMA", "FOLD_KINDS", "MESH_FORMATS", "MESH_FIELD_FORMATS", "BANANA_DEFAULTS", "POISSON"]
+__all__ = ["VERSION", "SIGMA", "FOLD_KINDS", "MESH_FORMATS", "MESH_FIELD_FORMATS", "BANANA_DEFAULTS", "FIG4_DEFAULTS",
+           "POISSON"]
 
 #: The package version (``pyproject.toml`` reads it from here).
 VERSION = "0.2.0"
@@ -30,3 +31,7 @@ MESH_FIELD_FORMATS: tuple[str, ...] = ("vtu", "vtk")
 BANANA_DEFAULTS: dict[str, float | str] = {
     "R1": 1.0, "alpha1": 0.7752, "alpha2": 0.7752, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94, "fold": "none",
 }
+
+#: The biomimetic banana family of Fig. 4 (tangent fold): the shape parameters a sweep may leave out
+#: (R1, b and d vary along the figure and have no default).
+FIG4_DEFAULTS: dict[str, float | str] = {"alpha1": 0.54, "alpha2": 0.37, "c": 10.0, "v0": 0.94, "fold": "tangent"}

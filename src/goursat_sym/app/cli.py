@@ -22,15 +22,20 @@ import json
 import sys
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..errors import GoursatError
+from ..constants import POISSON
+from ..errors import GoursatError, RenamedArgumentError
+
+if TYPE_CHECKING:
+    from . import scene as sc
 
 __all__ = ["main"]
 
 
-def _scene(name: str | None):  # noqa: ANN202
+def _scene(name: str | None) -> sc.Scene:
     from . import scene as sc
 
     if name is None:
@@ -43,7 +48,7 @@ def _scene(name: str | None):  # noqa: ANN202
 
 def _cmd_generate(a: argparse.Namespace) -> int:
     if a.scene:
-        from ..model.surface import load_module
+        from ..model.loading import load_module
 
         s = _scene(a.scene).surface()
         load_module(s.expression_set, builtin=s.name is not None)
@@ -112,18 +117,33 @@ def _cmd_energy(a: argparse.Namespace) -> int:
 def _cmd_mesh(a: argparse.Namespace) -> int:
     from .export import write_mesh
 
+    _check_old_grid_flags(a)
     s = _scene(a.scene).surface()
-    path = write_mesh(s, Path(a.out), h=a.h, nu=a.nu, nv=a.nv, fmt=a.format, mirror=a.mirror, caps=a.caps)
+    path = write_mesh(s, Path(a.out), h=a.h, n_u=a.n_u, n_v=a.n_v, fmt=a.format, mirror=a.mirror, caps=a.caps,
+                      nu=a.nu)
     print(f"wrote {path}")
     return 0
+
+
+def _check_old_grid_flags(a: argparse.Namespace) -> None:
+    """``--nv`` (and ``--nu`` with an integer meant as a grid count) were renamed ``--n-v``/``--n-u``."""
+    if a.old_nv is not None:
+        raise RenamedArgumentError(f"{a.cmd} --nv: expected --n-v N, got --nv {a.old_nv} (renamed in 0.2: --nu is "
+                                   f"Poisson's ratio everywhere, --n-u/--n-v count grid points). Write --n-v {a.old_nv}.")
+    if a.nu is not None and (a.nu > 0.5 or a.nu <= -1) and float(a.nu).is_integer():
+        raise RenamedArgumentError(f"{a.cmd} --nu: expected Poisson's ratio in (-1, 0.5], got --nu {a.nu:g}, a grid "
+                                   f"count? (renamed in 0.2). Write --n-u {int(a.nu)} for the grid.")
+    if a.nu is None:
+        a.nu = POISSON
 
 
 def _cmd_plot(a: argparse.Namespace) -> int:
     from . import plots
 
+    _check_old_grid_flags(a)
     s = _scene(a.scene).surface(all_families=True)
     if a.what == "shell":
-        fig = plots.plot_shell(s, a.h[0], field=a.field, nu=a.nu, nv=a.nu)
+        fig = plots.plot_shell(s, a.h[0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
     elif a.what == "energy":
         fig = plots.plot_energy(s, a.h)
     else:
@@ -198,7 +218,7 @@ def _cmd_bench(a: argparse.Namespace) -> int:
     return 0
 
 
-def _timed(fn) -> float:  # noqa: ANN001
+def _timed(fn: Callable[[], object]) -> float:
     t = time.perf_counter()
     fn()
     return time.perf_counter() - t
@@ -233,8 +253,11 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("mesh", help="export a mesh")
     m.add_argument("scene", nargs="?")
     m.add_argument("--h", type=float, default=0.0)
-    m.add_argument("--nu", type=int, default=64)
-    m.add_argument("--nv", type=int, default=64)
+    m.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
+    m.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
+    m.add_argument("--nu", type=float, default=None,
+                   help=f"Poisson's ratio in the bending density field (default {POISSON})")
+    m.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     m.add_argument("--format", default=None, help="vtu, vtk, ply, obj, stl (default: from the suffix)")
     m.add_argument("--mirror", action="store_true")
     m.add_argument("--caps", action="store_true")
@@ -245,7 +268,11 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("scene", nargs="?")
     pl.add_argument("--h", type=float, nargs="+", default=[0.0])
     pl.add_argument("--field", default="K", help="K, H, k1, k2 or bending_density (shell)")
-    pl.add_argument("--nu", type=int, default=48)
+    pl.add_argument("--n-u", dest="n_u", type=int, default=48, help="grid points along u for plot shell (default 48)")
+    pl.add_argument("--n-v", dest="n_v", type=int, default=48, help="grid points along v for plot shell (default 48)")
+    pl.add_argument("--nu", type=float, default=None,
+                    help=f"Poisson's ratio for the bending density field (default {POISSON})")
+    pl.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     pl.add_argument("--out", required=True)
     pl.set_defaults(fn=_cmd_plot)
     f = sub.add_parser("figures", help="regenerate the paper's figures")

@@ -16,9 +16,12 @@ from typing import Any
 import numpy as np
 
 from ..atomic import write_atomic
+from ..constants import POISSON
 from ..errors import PlotError
+from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
+from .meshing import as_surface, build_mesh, check_poisson_ratio, gather_fields, grid_fields
 
-__all__ = ["PlotError", "FIELDS", "plot_shell", "plot_energy", "plot_traces", "save_figure"]
+__all__ = ["FIELDS", "plot_shell", "plot_energy", "plot_traces", "save_figure"]
 
 #: Field name -> colour bar label; "bending" is an alias of "bending_density".
 FIELDS = {
@@ -31,7 +34,7 @@ FIELDS = {
 _ALIASES = {"bending": "bending_density"}
 
 
-def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 4.8)):  # noqa: ANN202
+def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 4.8)):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -47,14 +50,8 @@ def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, fl
     return fig, fig.add_subplot(projection=projection) if projection else fig.add_subplot()
 
 
-def _surface_of(obj: Any):  # noqa: ANN202
-    from .export import _as_surface
-
-    return _as_surface(obj)
-
-
-def plot_shell(surface: Any, h: float, field: str = "K", nu: int = 64, nv: int = 64, mirror: bool = False,
-               ax: Any = None, poisson: float = 0.3):  # noqa: ANN201
+def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False,
+               ax: Any = None, nu: float = POISSON, **renamed: Any) -> Any:
     """3-D view of the shell at h, each triangle coloured by the mean of ``field`` at its vertices.
 
     ``field`` is one of K, H, k1, k2, bending_density (alias bending); see
@@ -65,15 +62,14 @@ def plot_shell(surface: Any, h: float, field: str = "K", nu: int = 64, nv: int =
     from matplotlib.colors import Normalize
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from .export import _build, _check_poisson, _gather, _grid_fields
-
+    check_renamed("plot_shell", renamed, RENAMED_WITH_POISSON)
     name = _ALIASES.get(field, field)
     if name not in FIELDS:
         raise PlotError(f"field: expected one of {sorted(FIELDS) + sorted(_ALIASES)}, got {field!r}. Pick one of those.")
-    s = _surface_of(surface)
-    p = _check_poisson(poisson)
-    V, T, src = _build(s, h, nu, nv, mirror, False)
-    vals = _gather(_grid_fields(s, float(h), nu, nv, p), src)[name][T].mean(axis=1)
+    s = as_surface(surface)
+    p = check_poisson_ratio(nu)
+    V, T, src = build_mesh(s, h, n_u, n_v, mirror, False)
+    vals = gather_fields(grid_fields(s, float(h), n_u, n_v, p), src)[name][T].mean(axis=1)
     fig, ax = _new_figure(ax, "3d", figsize=(7.0, 5.6))
     lo, hi = float(np.min(vals)), float(np.max(vals))
     if not hi > lo:
@@ -96,9 +92,9 @@ def plot_shell(surface: Any, h: float, field: str = "K", nu: int = 64, nv: int =
     return fig
 
 
-def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):  # noqa: ANN201
+def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):
     """Bending, fold and total (= bending + fold) energy against h; ``energy_kw`` go to the energies (nu, B, sigma, rtol)."""
-    s = _surface_of(surface)
+    s = as_surface(surface)
     hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
         raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9).")
@@ -126,14 +122,14 @@ def energy_lines(ax: Any, hs: Any, E_b: Any, E_fold: Any, paper_style: bool = Fa
     ax.legend(fontsize=8 if paper_style else None)
 
 
-def plot_traces(surface_or_banana: Any, hs: Any, ax: Any = None, n: int = 400):  # noqa: ANN201
+def plot_traces(surface_or_banana: Any, hs: Any, ax: Any = None, n: int = 400):
     """Horizontal sections points(u, v_a, h), v_a = 0 clipped to v_range (the z = 0 trace when V2(0) = 0).
 
     A :class:`~goursat_sym.families.Banana` also draws the mirror half y -> -y.
     """
     from matplotlib import colormaps
 
-    s = _surface_of(surface_or_banana)
+    s = as_surface(surface_or_banana)
     mirror = s is not surface_or_banana  # a Banana
     hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:

@@ -40,13 +40,12 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import CompiledSurface
 from ..constants import SIGMA
 from ..errors import AccuracyWarning, EnergyError, NonFiniteError
+from .compiled import CompiledSurface
 from .fields import evaluate_flat
 from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
 from .validate import check_h
-
 
 __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral"]
 

@@ -14,11 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import CompiledSurface
 from ..errors import FoldError, NonFiniteError
+from .compiled import CompiledSurface
 from .shape import shape_of
 from .validate import check_h, check_u, check_v
-
 
 __all__ = ["Curvatures", "evaluate", "evaluate_flat", "normal", "fold_angle"]
 

@@ -27,7 +27,6 @@ from .meridian import anchor
 from .quadrature import PiecewiseChebyshev, cumulative
 from .validate import check_h, check_u, check_v
 
-
 __all__ = ["ShapeEvaluator", "shape_of", "group_by_h"]
 
 _CACHE_SIZE = 64

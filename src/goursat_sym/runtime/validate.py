@@ -7,9 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import CompiledSurface
 from ..errors import DeformationError, DomainError
-
+from .compiled import CompiledSurface
 
 __all__ = ["as_float_array", "check_u", "check_v", "check_h"]
 

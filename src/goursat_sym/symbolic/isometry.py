@@ -15,8 +15,8 @@ from collections.abc import Callable, Sequence
 
 import sympy as sp
 
-from . import derive
 from ..errors import IsometryError
+from . import derive
 from .symbols import h
 
 __all__ = ["simplify_zero", "verify_goursat_theorem", "verify_isometry", "isometry_differences"]

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
+from ...atomic import write_atomic
+from ...codegen import generated_dir, module_source, module_status
 from .banana import Banana, banana, banana_surface, builtin_expression_sets
 
-__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets"]
+__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins"]
 
 
-def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  # noqa: ANN001
+def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bool = False) -> dict[str, str]:
     """Write (or, with ``check``, compare) the built-in modules in ``directory``.
 
     Parameters
@@ -24,12 +29,6 @@ def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  #
         (edited or truncated), "toolchain" (written by another SymPy/Numba) or
         "stale" (any other difference).
     """
-    from pathlib import Path
-
-    from ...atomic import write_atomic
-    from ...codegen import module_source
-    from ...codegen.store import generated_dir, module_status
-
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()
     for es in builtin_expression_sets():
@@ -46,5 +45,3 @@ def generate_builtins(directory=None, check: bool = False) -> dict[str, str]:  #
             out[str(path)] = "written"
     return out
 
-
-__all__ += ["generate_builtins"]

@@ -19,13 +19,18 @@ the middle arc is empty and the two-arc module ``banana_circle`` serves.
 from __future__ import annotations
 
 import math
+from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from ...codegen import ExpressionSet
+from ...constants import FOLD_KINDS
 from ...errors import RangeError
-from ..surface import GoursatSurface, Piece
+from ...runtime.quadrature import kronrod_panels
+from ...runtime.validate import check_h
 from ...symbolic.symbols import u
+from ..surface import GoursatSurface, Piece
 
 __all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
 
@@ -131,7 +136,7 @@ def builtin_expression_sets() -> list[ExpressionSet]:
 # The shell object of section 3
 # --------------------------------------------------------------------------
 
-FOLDS = ("none", "jun1", "jun2", "tangent")
+
 
 
 def lambda_of(v0: float, c: float, d: float, h: float) -> float:
@@ -151,7 +156,6 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
 
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
     """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then ``scipy.optimize.brentq``), or None."""
-    import numpy as np
     from scipy.optimize import brentq
 
     uu = np.linspace(*s.u_range, n + 1)[1:]
@@ -203,8 +207,8 @@ class Banana:
     def _fold_positions(self, base: GoursatSurface) -> tuple[float, ...]:
         f = self.fold
         if isinstance(f, str):
-            if f not in FOLDS:
-                raise RangeError(f"banana fold: expected one of {FOLDS} or a number, got {f!r}. Pick one of those.")
+            if f not in FOLD_KINDS:
+                raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.")
             if f == "none":
                 return ()
             if f == "jun1":
@@ -220,7 +224,7 @@ class Banana:
         try:
             x = float(f)
         except (TypeError, ValueError):
-            raise RangeError(f"banana fold: expected one of {FOLDS} or a number, got {f!r}. Pick one of those.") from None
+            raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.") from None
         return (x,)
 
     def _closing_point(self, args: tuple, folds: tuple[float, ...]) -> float:
@@ -229,8 +233,6 @@ class Banana:
         It is the end of C2 when eps follows sign(w) (tangent folds); otherwise
         the profile is continued around C2 and the root found with brentq.
         """
-        import numpy as np
-
         R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
         ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
         if abs(math.sin(float(ext.theta(self.u_arc_end, 0.0)))) < 1e-12 and all(
@@ -249,8 +251,6 @@ class Banana:
 
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
-        import numpy as np
-
 
         d = 1e-7 * (s.u_range[1] - s.u_range[0])
         x = np.array([z - d, z + d])
@@ -267,8 +267,6 @@ class Banana:
 
     def vertical_deformation(self, h: float) -> float:
         """lambda(h) = z(v0, h) / z(v0, 0)."""
-        from ...runtime.validate import check_h
-
         check_h(self.surface.compiled, h)
         return lambda_of(self.v0, self.c, self.d, float(h))
 
@@ -281,10 +279,6 @@ class Banana:
         (Green; the closing segment lies on the x axis) by Gauss-Kronrod panels
         between the breakpoints.
         """
-        import numpy as np
-
-        from ...runtime.quadrature import kronrod_panels
-
         s = self.surface
         breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(*s.u_range, 65)]))
         xn, wk, _ = kronrod_panels(breaks)
@@ -348,13 +342,11 @@ class Banana:
         return uc, hl
 
     # ----------------------------------------------------------- traces
-    def trace(self, h: float, n: int = 400, mirror: bool = True, v: float = 0.0):  # noqa: ANN201
+    def trace(self, h: float, n: int = 400, mirror: bool = True, v: float = 0.0) -> tuple[Any, Any]:
         """The horizontal section at v (z = z(v, h)): (x, y) arrays, the mirror half y -> -y appended.
 
         Shape (n,) each, or (2 n,) with the mirror (traversed back, so the curve is continuous).
         """
-        import numpy as np
-
         uu = np.linspace(*self.surface.u_range, n)
         p = self.surface.points(uu, v, h)
         x, y = p[:, 0], p[:, 1]
@@ -367,14 +359,12 @@ class Banana:
         return tuple(float(self.surface.theta(f, 0.0)) for f in self.folds)
 
     # ---------------------------------------------------------- saddle
-    def saddle_curvatures(self, h):  # noqa: ANN001, ANN201
+    def saddle_curvatures(self, h: float) -> tuple[Any, Any]:
         """(meridional, longitudinal) normal curvatures L/E, N/G at the saddle point (u, v) = (0, 0).
 
         F = 0 there (V1'(0) = 0), so these are the principal curvatures and their
         product is K, which the isometry conserves.
         """
-        import numpy as np
-
         E, _, G = self.surface.first_form(0.0, 0.0)
         L, _, N = self.surface.second_form(0.0, 0.0, h)
         return np.asarray(L / E), np.asarray(N / G)

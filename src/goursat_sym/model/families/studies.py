@@ -13,6 +13,7 @@ Interpretations (recorded in docs/paper.md):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,11 +114,11 @@ def _residuals(R1: float, R10: float, b: float, d: float, h_star: float, dS0: fl
         unit = Banana(1.0, a1, a2, 1.0, 1.0, 1.0, V0, fold="tangent").volume()
         sh = Banana(R1, a1, a2, b, C, d, V0, fold="tangent")
         return np.array([unit * R1**2 / (vol_unit0 * R10**2) - 1.0, sh.opening_area(h_star) / dS0 - 1.0])
-    except Exception:  # noqa: BLE001 - outside the family's valid range (no tangency, no closing point)
+    except Exception:  # outside the family's valid range (no tangency, no closing point)
         return np.array([1e3, 1e3])
 
 
-def _scan_volume_curve(R1: float, R10: float, vol_unit0: float, res) -> tuple[bool, np.ndarray | None]:  # noqa: ANN001
+def _scan_volume_curve(R1: float, R10: float, vol_unit0: float, res: Callable[[np.ndarray], np.ndarray]) -> tuple[bool, np.ndarray | None]:
     """Walk the constant-volume curve alpha2(alpha1) (brentq) and look for a sign change of the opening residual."""
     from scipy.optimize import brentq
 
@@ -130,7 +131,7 @@ def _scan_volume_curve(R1: float, R10: float, vol_unit0: float, res) -> tuple[bo
             if vol(lo) * vol(hi) > 0:
                 continue
             a2 = brentq(vol, lo, hi, xtol=1e-6)
-        except Exception:  # noqa: BLE001
+        except Exception:  # outside the family's valid range
             continue
         r = res(np.array([a1, a2]))
         if abs(r[1]) < 1e2:

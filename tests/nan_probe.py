@@ -4,8 +4,9 @@ Used by ``tests/test_properties.py`` (a bounded number of Hypothesis-drawn
 seeds) and by ``scripts/error_report.py`` (many seeds, reported in
 docs/errors.md).  A call's outcome is ``"finite"``, ``"typed:<Error>"`` (a
 :class:`goursat_sym.errors.GoursatError` whose message gives the location),
-``"nan"`` (a non-finite number returned: a bug) or ``"untyped:<Error>"`` (any
-other exception: a bug).  Inputs are drawn from the valid domain with a bias
+``"inf"`` (an infinite value where the quantity truly diverges: the bending energy
+and the longitudinal curvature at h = h_max, documented), ``"nan"`` (a NaN returned:
+a bug) or ``"untyped:<Error>"`` (any other exception: a bug).  Inputs are drawn from the valid domain with a bias
 toward its edges: range ends, folds, junctions, tangency points, 1e-12 off
 them, h = 0, 1e-300, h_max (1 - 1e-12) and h_max itself.
 """
@@ -129,8 +130,11 @@ def classify(fn: Callable[[], Any]) -> tuple[str, str]:
             res = fn()
     except GoursatError as exc:
         return f"typed:{type(exc).__name__}", str(exc)
-    except Exception as exc:  # noqa: BLE001 - that is the bug being looked for
+    except Exception as exc:  # that is the bug being looked for
         return f"untyped:{type(exc).__name__}", str(exc)
-    if not all(np.isfinite(a).all() for a in _values(res)):
+    vals = _values(res)
+    if any(np.isnan(a).any() for a in vals):
         return "nan", repr(res)[:300]
+    if not all(np.isfinite(a).all() for a in vals):
+        return "inf", repr(res)[:300]
     return "finite", ""

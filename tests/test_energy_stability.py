@@ -25,7 +25,7 @@ import goursat_sym as gs
 from goursat_sym.symbolic import derive
 from goursat_sym.symbolic.difference import delta
 from goursat_sym.errors import EnergyError
-from goursat_sym.errors import DeformationError, NonFiniteError
+from goursat_sym.errors import DeformationError, DivergenceWarning
 from goursat_sym.symbolic.symbols import eps as eps_sym
 from goursat_sym.symbolic.symbols import h as h_sym
 
@@ -181,7 +181,8 @@ def test_banana_near_h_max_log_growth_and_bounded_fold(banana):
     assert rel < 1e-3
 
 
-def test_banana_at_h_max_raises_typed_error(banana):
+@pytest.mark.slow
+def test_banana_at_h_max_is_infinite_with_a_warning(banana):
     """E_b(h_max) is infinite; at h = h_max V2'^2 - h V1'^2 rounds to -7e-15 at v = +-v0.
 
     (Before the fix in quadrature.graded_breaks the negative grading target
@@ -197,14 +198,11 @@ def test_banana_at_h_max_raises_typed_error(banana):
         pytest.fail("graded_breaks with a negative target does not terminate")
     assert run.returncode == 0, run.stderr[-500:]
     assert int(run.stdout) < 200
-    with pytest.raises(NonFiniteError, match="expected.*got"):
-        banana.bending_energy(banana.h_max)
-    try:
-        f = banana.fold_energy(banana.h_max)
-    except NonFiniteError as exc:
-        assert "expected" in str(exc) and "got" in str(exc)
-    else:
-        assert math.isfinite(f)
+    with pytest.warns(DivergenceWarning, match=r"h_max.*log\(1/delta\)"):
+        assert banana.bending_energy(banana.h_max) == math.inf
+    f = banana.fold_energy(banana.h_max)
+    assert math.isfinite(f) and f > 0
+    assert abs(f / banana.fold_energy(banana.h_max * (1 - 1e-9)) - 1) < 1e-6
 
 
 # ========================================================== 5. rtol honoured

@@ -90,7 +90,7 @@ def test_no_silent_nan(family: gs.GoursatSurface, seed: int) -> None:
     bn = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold=["none", "tangent"][seed % 2])
     for name, fn in surface_calls(s, rng) + surface_calls(bn.surface, rng) + banana_calls(bn, rng):
         outcome, msg = classify(fn)
-        assert outcome == "finite" or outcome.startswith("typed:"), f"{name}: {outcome}: {msg}"
+        assert outcome in ("finite", "inf") or outcome.startswith("typed:"), f"{name}: {outcome}: {msg}"
         if outcome == "typed:NonFiniteError":  # says where
             assert any(k in msg for k in ("(u, v, h)=", "x=", "unresolved in")), msg
 

@@ -6,14 +6,16 @@ import itertools
 import math
 import struct
 import warnings
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from goursat_sym.errors import GoursatError
+from goursat_sym.app.sweep import DEFAULTS, QUANTITIES, Table, sweep
+from goursat_sym.constants import FIG4_DEFAULTS
+from goursat_sym.errors import GoursatError, SweepError
 from goursat_sym.model.families.banana import Banana
-from goursat_sym.app.sweep import DEFAULTS, Table, sweep
-from goursat_sym.errors import SweepError
 
 #: 8 points, 4 shells (R1 x d), 2 deformations each.
 GRID = {"R1": [0.71, 1.23], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}
@@ -52,6 +54,7 @@ def test_serial_table(serial: Table) -> None:
     assert row[5:] == tuple(many(sh, 0.6 * sh.h_max).values())
 
 
+@pytest.mark.slow
 def test_local_processes_identical(serial: Table) -> None:
     # chunk=1: every point is its own task, shells are rebuilt in other processes; the values must not move a bit
     par = sweep(many, GRID, workers=2, chunk=1, progress=False)
@@ -59,6 +62,7 @@ def test_local_processes_identical(serial: Table) -> None:
     assert bits(par) == bits(serial)
 
 
+@pytest.mark.slow
 def test_dask_cluster_identical(serial: Table) -> None:
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -78,11 +82,22 @@ def test_dask_cluster_identical(serial: Table) -> None:
     ("volume", lambda sh, h: (sh.volume(),)),
     ("saddle", lambda sh, h: tuple(float(k) for k in sh.saddle_curvatures(h))),
 ])
-def test_named_quantities(quantity: str, method) -> None:  # noqa: ANN001
+def test_named_quantities(quantity: str, method: Callable) -> None:
     t = sweep(quantity, {"R1": [0.96], "b": [0.5], "d": [10.0], "h": [0.0, 0.3]}, workers=1, rtol=1e-6)
     sh = Banana(0.96, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94, fold="tangent")
     assert [r[4:] for r in t.rows] == [method(sh, 0.0), method(sh, 0.3)]
     assert t.columns[:4] == ("R1", "b", "d", "h") and len(t.columns) == 4 + len(t.rows[0][4:])
+
+
+def test_one_registry_of_quantities() -> None:
+    # names, columns and which quantities need a deformation, from the single registry
+    assert {n: (q.name, q.columns, q.needs_h) for n, q in QUANTITIES.items()} == {
+        "opening": ("opening", ("dS_bar",), True), "lambda": ("lambda", ("lambda",), True),
+        "bending": ("bending", ("E_b",), True), "fold": ("fold", ("E_fold",), True), "total": ("total", ("W",), True),
+        "volume": ("volume", ("volume",), False), "saddle": ("saddle", ("k_meridional", "k_longitudinal"), True)}
+    assert DEFAULTS == FIG4_DEFAULTS == {"alpha1": 0.54, "alpha2": 0.37, "c": 10.0, "v0": 0.94, "fold": "tangent"}
+    with pytest.raises(SweepError, match=r"missing parameter 'h'.*'saddle'"):
+        sweep("saddle", {"R1": [1.0], "b": [1.0], "d": [10.0]}, workers=1)
 
 
 def test_volume_needs_no_h_and_rows_in_grid_order() -> None:
@@ -104,7 +119,7 @@ def test_row_list_and_fold_column() -> None:
     assert arr["fold"].dtype == object and arr["dS_bar"].dtype == np.float64
 
 
-def test_csv_round_trip(tmp_path, serial: Table) -> None:  # noqa: ANN001
+def test_csv_round_trip(tmp_path: Path, serial: Table) -> None:
     rows = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": f, "h": 0.1} for f in ("tangent", "jun1")]
     for t in (serial, sweep("saddle", rows, workers=1)):
         p = t.to_csv(tmp_path / "out" / "t.csv")
@@ -116,7 +131,7 @@ def test_csv_round_trip(tmp_path, serial: Table) -> None:  # noqa: ANN001
     assert (tmp_path / "out" / "t.csv").read_text().splitlines()[0] == "R1,b,d,fold,h,k_meridional,k_longitudinal"
 
 
-def test_progress_bar(capsys) -> None:  # noqa: ANN001
+def test_progress_bar(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("tqdm")
     sweep("lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.1, 0.2]}, workers=1, chunk=1, progress=True)
     assert "2/2" in capsys.readouterr().err
@@ -159,7 +174,7 @@ ERRORS = [
 
 
 @pytest.mark.parametrize("label, quantity, grid, match", ERRORS, ids=[e[0] for e in ERRORS])
-def test_request_errors(label: str, quantity, grid, match: str) -> None:  # noqa: ANN001
+def test_request_errors(label: str, quantity: object, grid: object, match: str) -> None:
     with pytest.raises(SweepError, match=match) as info:
         sweep(quantity, grid, workers=1)
     assert isinstance(info.value, GoursatError) and isinstance(info.value, ValueError)
@@ -189,6 +204,7 @@ def test_failing_points_name_their_parameters() -> None:
     assert "fold='none'" in e.failures[1][2] and "building the shell: RangeError" in e.failures[1][2]
 
 
+@pytest.mark.slow
 def test_failing_point_in_worker_process_and_unpicklable_callable() -> None:
     grid = {"R1": [1.0], "b": [1.0], "d": [10.0], "h": [0.1, 0.2, 5.0]}
     with pytest.raises(SweepError, match=r"point 2 failed \(R1=1.0, b=1.0, d=10.0, h=5.0.*DeformationError"):

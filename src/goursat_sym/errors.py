@@ -33,6 +33,8 @@ __all__ = [
     "RenamedArgumentError",
     "StaleKernelWarning",
     "AccuracyWarning",
+    "DivergenceWarning",
+    "RestShapeWarning",
 ]
 
 
@@ -149,3 +151,15 @@ class SweepError(GoursatError, ValueError):
 
 class AccuracyWarning(RuntimeWarning):
     """The requested rtol was not reached; the returned error estimate says by how much."""
+
+
+class DivergenceWarning(RuntimeWarning):
+    """A quantity is infinite where it is asked (the bending energy at h = h_max); the value returned is +-inf."""
+
+
+class RestShapeWarning(UserWarning):
+    """The rest surface (h = 0) is not the entered profile: w = U1 U2' - U2 U1' changes sign inside a fold-free panel.
+
+    Past such a point theta^eps(u, 0) keeps turning while the polar angle of the profile turns back, so the
+    rest surface is the entered profile reflected there.  ``folds="tangent"`` (or a fold at that u) avoids it.
+    """

@@ -210,7 +210,10 @@ def grid_fields(s: GoursatSurface, h: float, n_u: int, n_v: int, nu: float) -> d
     c = s.curvatures(U, V, h)
     c0 = s.curvatures(U, V, 0.0)
     d1, d2 = c.k1 - c0.k1, c.k2 - c0.k2
-    dens = d1 * d1 + 2.0 * nu * d1 * d2 + d2 * d2
+    with np.errstate(invalid="ignore"):
+        dens = d1 * d1 + 2.0 * nu * d1 * d2 + d2 * d2
+    # A positive definite form (|nu| < 1) of an infinite curvature change is +inf (h = h_max at the v ends).
+    dens = np.where(np.isfinite(d1) & np.isfinite(d2), dens, np.inf)
     return {"K": c.K, "H": c.H, "k1": c.k1, "k2": c.k2, "bending_density": dens}
 
 

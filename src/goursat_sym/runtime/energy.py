@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ..constants import SIGMA
-from ..errors import AccuracyWarning, EnergyError, NonFiniteError
+from ..errors import AccuracyWarning, DivergenceWarning, EnergyError, NonFiniteError
 from .compiled import CompiledSurface
 from .fields import evaluate_flat
 from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
@@ -265,6 +265,10 @@ def bending_energy(
     Returns
     -------
     float or ndarray (shape of h), and the error estimate(s) if asked.
+        At h = h_max the value is ``+inf`` (error 0) with a
+        :class:`~goursat_sym.errors.DivergenceWarning`: the energy diverges
+        like log(1/delta) at h = h_max (1 - delta).  Every other entry is what
+        it would be alone.
 
     Examples
     --------
@@ -283,9 +287,30 @@ def bending_energy(
     for idx, hv in np.ndenumerate(hh):
         if hv == 0.0:
             continue
+        if diverges_at(s, float(hv)):
+            vals[idx] = math.inf
+            continue
         r = _bending_once(s, float(hv), rtol, model, nu)
         vals[idx], errs[idx] = B * r.value, B * r.error
+    if np.isinf(vals).any():
+        warnings.warn(
+            f"bending energy at h = h_max = {s.h_max!r}: +inf. Where V2'^2 - h V1'^2 vanishes (at the v ends of "
+            f"v_range={s.v_range!r} for a banana) the longitudinal curvature diverges like 1/sqrt(v0 - v), and E_b "
+            "like log(1/delta) at h = h_max (1 - delta). The other entries are unaffected; evaluate at h < h_max "
+            "(e.g. 0.999 * h_max) for finite values.",
+            DivergenceWarning,
+            stacklevel=3,
+        )
     return _shape_out(vals, errs, np.ndim(h), return_error)
+
+
+#: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.
+H_MAX_RTOL = 4e-16
+
+
+def diverges_at(s: CompiledSurface, h: float) -> bool:
+    """Whether the bending energy is infinite at h: h = h_max (to rounding), where z' vanishes on a u line."""
+    return math.isfinite(s.h_max) and s.h_max > 0 and h >= s.h_max * (1.0 - H_MAX_RTOL)
 
 
 def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):

@@ -9,22 +9,24 @@ happened.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..errors import FoldError, NonFiniteError
 from .compiled import CompiledSurface
+from .edge import LIMIT_FAMILIES, at_edge, edge_limits, inside_h
 from .shape import shape_of
 from .validate import check_h, check_u, check_v
 
 __all__ = ["Curvatures", "evaluate", "evaluate_flat", "normal", "fold_angle"]
 
 
-@dataclass(frozen=True)
-class Curvatures:
-    """Gaussian K, mean H and principal k1 >= k2 curvatures (arrays of one shape)."""
+class Curvatures(NamedTuple):
+    """Gaussian K, mean H and principal k1 >= k2 curvatures (arrays of one shape).
+
+    A named tuple: ``K, H, k1, k2 = s.curvatures(u, v, h)`` and ``c.K`` both work.
+    """
 
     K: np.ndarray
     H: np.ndarray
@@ -53,14 +55,29 @@ def evaluate_flat(s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarra
     de = ~rest
     if de.any():
         out[de] = s.kernels(family, s.param_values, uu[de], vv[de], hh[de], st.eps[k[de]], pid=pid[de])
-    bad = ~np.isfinite(out)
+    bad = ~np.isfinite(out).all(axis=1)
     if bad.any():
-        i = int(np.argwhere(bad)[0, 0])
-        raise NonFiniteError(
-            f"{family}: expected finite values, got {out[i].tolist()} at (u, v, h)=({float(uu[i])!r}, {float(vv[i])!r}, {float(hh[i])!r}). "
-            "Curvature diverges where V2'^2 - h V1'^2 = 0 (v at the ends for h = h_max); evaluate inside."
-        )
+        _edge_or_raise(s, family, out, bad, uu, vv, hh, pid, st.eps[k], st.tau[k])
     return out
+
+
+def _edge_or_raise(s: CompiledSurface, family: str, out: np.ndarray, bad: np.ndarray, uu: np.ndarray,
+                   vv: np.ndarray, hh: np.ndarray, pid: np.ndarray, eps: np.ndarray, tau: np.ndarray) -> None:
+    """Replace non-finite rows on the edge V2'^2 = h V1'^2 by their limits (in place); raise for any other."""
+    edge = np.zeros_like(bad)
+    if family in LIMIT_FAMILIES:
+        edge[bad] = at_edge(s, vv[bad], hh[bad])
+    other = bad & ~edge
+    if other.any():
+        i = int(np.argmax(other))
+        raise NonFiniteError(
+            f"{family}: expected finite values, got {out[i].tolist()} at (u, v, h)=({float(uu[i])!r}, "
+            f"{float(vv[i])!r}, {float(hh[i])!r}). Check the surface's domain (degenerate points) or report it."
+        )
+    e = np.nonzero(edge)[0]
+    rest = s.kernels(family + "_rest", s.param_values, uu[e], vv[e], tau[e], pid=pid[e])
+    inside = s.kernels(family, s.param_values, uu[e], vv[e], inside_h(hh[e]), eps[e], pid=pid[e])
+    out[e] = edge_limits(family, rest, inside)
 
 
 def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:

@@ -1,0 +1,194 @@
+"""Where a sweep runs: its points cut into tasks, evaluated in this process, on local processes or on Dask.
+
+A task is a list of segments ``(shell parameters, [(index, kind, value), ...])``
+where ``kind`` is ``"h"``, ``"h_frac"`` or ``None`` (no deformation).
+:func:`run_task` builds each segment's shell once and evaluates its points one
+scalar h at a time, so every executor returns the same bits.
+
+>>> points = [{"R1": 1.0, "b": 0.5, "d": d, "h_frac": f} for d in (10.0, 20.0) for f in (0.1, 0.5)]
+>>> [[(key[5], [i for i, _, _ in pts]) for key, pts in task] for task in plan_tasks(points, 3)]
+[[(10.0, [0, 1])], [(20.0, [2, 3])]]
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+from ...errors import SweepError
+from .grid import describe_point, shell_parameters
+from .quantities import evaluate
+
+__all__ = ["plan_tasks", "run_task", "run_serial", "run_local_processes", "run_on_dask", "progress_bar",
+           "error_text", "Task", "PointResult"]
+
+#: (point index, "h" | "h_frac" | None, value of h or h_frac).
+PointJob = tuple[int, str | None, float]
+#: One shell (its Banana arguments) and the points evaluated on it.
+Segment = tuple[tuple, list[PointJob]]
+Task = list[Segment]
+#: (index, h, h_max, value or None, error text or None, [(warning category, message)]).
+PointResult = tuple[int, float | None, float | None, Any, str | None, list[tuple[type, str]]]
+#: A registered quantity name, or a callable f(shell, h).
+QuantitySpec = str | Callable[..., Any]
+
+
+def plan_tasks(points: list[dict[str, Any]], chunk: int) -> list[Task]:
+    """Tasks of at most ``chunk`` points each; points of one shell stay in one task unless they are more than ``chunk``."""
+    groups: dict[tuple, list[PointJob]] = {}
+    for i, p in enumerate(points):
+        kind = "h" if "h" in p else "h_frac" if "h_frac" in p else None
+        groups.setdefault(shell_parameters(p), []).append((i, kind, p.get(kind, 0.0) if kind else 0.0))
+    tasks: list[Task] = []
+    current: Task = []
+    n = 0
+    for key, pts in groups.items():
+        if n and n + len(pts) > chunk and len(pts) <= chunk:
+            tasks.append(current)
+            current, n = [], 0
+        while pts:
+            take = min(len(pts), chunk - n)
+            current.append((key, pts[:take]))
+            pts = pts[take:]
+            n += take
+            if n == chunk:
+                tasks.append(current)
+                current, n = [], 0
+    if current:
+        tasks.append(current)
+    return tasks
+
+
+def error_text(e: BaseException) -> str:
+    """``"TypeName: message"``: an exception as plain (picklable) text."""
+    return f"{type(e).__name__}: {e}"
+
+
+def run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResult]:
+    """Evaluate one task; returns (index, h, h_max, value or None, error text or None, warnings) per point.
+
+    Top level (picklable by reference) for "spawn" worker processes and Dask.
+    Errors are caught per point and returned as text, so a failing point never
+    loses the rest of the task and nothing unpicklable crosses processes.
+    """
+    # Imported here, not at the top: the process that only plans and collects a
+    # sweep (the parent of worker processes, a Dask client) never imports SymPy or SciPy.
+    from ...model.families.banana import Banana
+    from ...runtime.validate import check_h
+
+    out: list[PointResult] = []
+    for key, pts in task:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                *shape, fold = key
+                shell, build_error = Banana(*shape, fold=fold), None
+            except Exception as e:
+                shell, build_error = None, "building the shell: " + error_text(e)
+        pending = [(w.category, str(w.message)) for w in caught]  # the build's warnings go with the first point
+        for i, kind, x in pts:
+            if shell is None:
+                out.append((i, None, None, None, build_error, pending))
+                continue
+            h = x * shell.h_max if kind == "h_frac" else x if kind == "h" else None
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    if h is not None:
+                        check_h(shell.surface.compiled, h)
+                    value, point_error = evaluate(quantity, shell, h, rtol), None
+                except Exception as e:
+                    value, point_error = None, error_text(e)
+            caught_here = pending + [(w.category, str(w.message)) for w in caught]
+            pending = []
+            out.append((i, h, shell.h_max, value, point_error, caught_here))
+    return out
+
+
+def progress_bar(total: int, progress: bool | None) -> Any:
+    """A tqdm bar over ``total`` tasks, or None (``progress=None``: only when stderr is a terminal and tqdm is there)."""
+    if progress is None:
+        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
+        if not progress:
+            return None
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            return None
+    elif not progress:
+        return None
+    else:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            raise SweepError("sweep progress=True: expected tqdm to be installed, got ImportError. "
+                             "pip install tqdm, or pass progress=False.") from None
+    return tqdm(total=total, desc="sweep", unit="chunk", file=sys.stderr)
+
+
+def _worker_failure(task: Task, points: list[dict[str, Any]], e: BaseException) -> SweepError:
+    """The SweepError for a task that failed as a whole (not one of its points), naming its first point."""
+    first = points[task[0][1][0][0]]
+    return SweepError(f"sweep: a worker failed on the chunk starting at point ({describe_point(first)}): "
+                      f"{error_text(e)}. Check that the quantity is importable on the workers (a top-level function) "
+                      "and that goursat_sym is installed there.", point=first, cause=error_text(e))
+
+
+def run_serial(quantity: QuantitySpec, rtol: float, tasks: list[Task], bar: Any) -> list[list[PointResult]]:
+    """Every task in this process, in order."""
+    results = []
+    for task in tasks:
+        results.append(run_task(quantity, rtol, task))
+        if bar is not None:
+            bar.update(1)
+    return results
+
+
+def run_local_processes(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+                        workers: int) -> list[list[PointResult]]:
+    """The tasks on ``workers`` new "spawn" processes; results in task order."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    results: list[list[PointResult] | None] = [None] * len(tasks)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        futures = {ex.submit(run_task, quantity, rtol, t): k for k, t in enumerate(tasks)}
+        try:
+            for f in as_completed(futures):
+                k = futures[f]
+                try:
+                    results[k] = f.result()
+                except Exception as e:  # e.g. BrokenProcessPool
+                    raise _worker_failure(tasks[k], points, e) from e
+                if bar is not None:
+                    bar.update(1)
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+    return results  # type: ignore[return-value]
+
+
+def run_on_dask(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+                client: Any) -> list[list[PointResult]]:
+    """The tasks on a dask.distributed ``client`` (``client.map`` / ``client.gather``); results in task order."""
+    n = len(tasks)
+    futures = client.map(run_task, [quantity] * n, [rtol] * n, tasks, pure=False)
+    try:
+        if bar is not None:
+            from distributed import as_completed
+
+            for _ in as_completed(futures):
+                bar.update(1)
+        try:
+            return client.gather(futures)
+        except Exception as e:  # a task (not a point) failed
+            for k, f in enumerate(futures):
+                if f.status == "error":
+                    raise _worker_failure(tasks[k], points, e) from e
+            raise _worker_failure(tasks[0], points, e) from e
+    finally:
+        client.cancel(futures)

@@ -1,0 +1,66 @@
+"""Where the meridian's slope vanishes: V2'^2 - h V1'^2 = 0 (h = h_max at the v where the minimum is).
+
+There z'(v, h) = sqrt(V2'^2 - h V1'^2) = 0 and the deformed surface has a vertical
+tangent along a u line.  The kernels then divide by z' and return inf or NaN
+(0 * inf).  The true limits as h -> h_max are known:
+
+* K is h-invariant (isometry): its rest value;
+* E, F, G and sqrt(EG - F^2) are h-free: their rest values;
+* L = (V1 + U3)^2 z' delta / W -> 0 and M = 0, while N ~ 1/z' -> +-inf;
+* H -> +-inf, and of k1 = H + sqrt(H^2 - K), k2 = H - sqrt(H^2 - K) one diverges with H
+  while the other -> K / (2 H) -> 0 (their product stays K).
+
+The sign of each divergence is that of the value at h (1 - 1e-9), just inside.
+Any other non-finite value is a real error and raises
+:class:`~goursat_sym.errors.NonFiniteError`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .compiled import CompiledSurface
+
+__all__ = ["EDGE_RTOL", "at_edge", "edge_limits", "LIMIT_FAMILIES"]
+
+#: V2'^2 - h V1'^2 <= EDGE_RTOL * V2'^2 counts as zero (rounding of h_max itself).
+EDGE_RTOL = 1e-12
+
+#: Families whose edge limits are known (see the module docstring).
+LIMIT_FAMILIES = ("forms", "curvature")
+
+_INSIDE = 1e-9
+
+
+def at_edge(s: CompiledSurface, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
+    """True where V2'^2 - h V1'^2 vanishes to rounding (flat arrays of one length)."""
+    m = s.kernels("meridian", s.param_values, vv, np.zeros_like(vv))
+    d1 = m[:, s.kernels.column("meridian", "V1_1")]
+    d2 = m[:, s.kernels.column("meridian", "V2_1")]
+    return (hh > 0) & (d2 * d2 - hh * d1 * d1 <= EDGE_RTOL * d2 * d2)
+
+
+def edge_limits(family: str, rest: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """The limits of ``family``'s outputs at the edge, from its rest values and its values just inside.
+
+    ``rest`` and ``inside`` have shape (n, n_outputs) in the column order of
+    :data:`goursat_sym.kernelspec.FAMILIES` (forms: E, F, G, L, M, N, W; curvature: K, H, k1, k2).
+    """
+    out = np.array(rest, dtype=np.float64, copy=True)
+    if family == "forms":
+        out[:, 3] = 0.0
+        out[:, 4] = 0.0
+        out[:, 5] = np.copysign(np.inf, inside[:, 5])
+    elif family == "curvature":
+        up = inside[:, 1] >= 0
+        out[:, 1] = np.where(up, np.inf, -np.inf)
+        out[:, 2] = np.where(up, np.inf, 0.0)
+        out[:, 3] = np.where(up, 0.0, -np.inf)
+    else:  # pragma: no cover - guarded by LIMIT_FAMILIES
+        raise ValueError(family)
+    return out
+
+
+def inside_h(hh: np.ndarray) -> np.ndarray:
+    """h moved just inside the domain, where the kernels are finite and have the sign of the limit."""
+    return hh * (1.0 - _INSIDE)

@@ -7,14 +7,27 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import goursat_sym as gs
+from goursat_sym.codegen import module_path, module_status
+
+
+def _cache_state(s: gs.GoursatSurface) -> str:
+    """Whether this surface's kernels were already generated and compiled (before anything runs)."""
+    path = module_path(s.expression_set, builtin=False)
+    if module_status(path, s.expression_set) != "ok":
+        return "including kernel generation and compilation (cold cache)"
+    compiled = any(Path(path.parent, "__pycache__").glob(f"{path.stem}.*.nbi"))
+    return ("warm cache: generated and compiled kernels loaded from " + str(path.parent) if compiled
+            else "including compilation of the cached kernel module")
 
 
 def main() -> None:
     t0 = time.perf_counter()
     s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
                           u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    state = _cache_state(s)
     print("symbolic proof E(h)-E(0), F(h)-F(0), G(h)-G(0), M:", s.verify_isometry())
     print(f"h_max = {s.h_max:.10g}")
     for h in (0.0, 0.5):
@@ -22,7 +35,7 @@ def main() -> None:
         c = s.curvatures(1.5, 0.3, h)
         print(f"h = {h}: S(1.5, 0.3) = {p.round(12).tolist()}  K = {float(c.K):.15g}  k1 = {float(c.k1):.12g}")
     print(f"fold angle at v = 0.3, h = 0.5: {float(s.fold_angle(0, 0.3, 0.5)):.12g} rad")
-    print(f"({time.perf_counter() - t0:.1f} s, including kernel generation and compilation on a cold cache)")
+    print(f"({time.perf_counter() - t0:.1f} s, {state})")
 
 
 if __name__ == "__main__":

@@ -28,8 +28,8 @@ CONSTRUCTION = [
     ("fold outside", dict(folds=(2.5,)), E.FoldError, "inside"),
     ("fold at end", dict(folds=(0.0,)), E.FoldError, "strictly inside"),
     ("folds duplicated", dict(folds=(1.0, 1.0)), E.FoldError, "increasing"),
-    ("missing param value", dict(U1="a + cos(u)", params={"a": "x"}), E.MissingParameterError, "real number"),
-    ("nan param", dict(U1="a + cos(u)", params={"a": math.nan}), E.MissingParameterError, "finite"),
+    ("bad param value", dict(U1="a + cos(u)", params={"a": "x"}), E.ParameterValueError, "real number"),
+    ("nan param", dict(U1="a + cos(u)", params={"a": math.nan}), E.ParameterValueError, "finite"),
     ("reserved param", dict(U1="h + cos(u)", params={"h": 1.0}), E.ExpressionError, "Rename"),
     ("bool expression", dict(U2=True), E.ExpressionError, "expected a SymPy expression"),
 ]

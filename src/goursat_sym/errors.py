@@ -14,6 +14,7 @@ __all__ = [
     "ExpressionError",
     "UnknownSymbolError",
     "MissingParameterError",
+    "ParameterValueError",
     "RangeError",
     "PieceError",
     "FoldError",
@@ -52,6 +53,10 @@ class UnknownSymbolError(GoursatError, ValueError):
 
 class MissingParameterError(GoursatError, ValueError):
     """A parameter symbol has no value."""
+
+
+class ParameterValueError(GoursatError, ValueError):
+    """A parameter value is not a finite real number (NaN, inf, a string, ...)."""
 
 
 class RangeError(GoursatError, ValueError):
@@ -163,3 +168,7 @@ class RestShapeWarning(UserWarning):
     Past such a point theta^eps(u, 0) keeps turning while the polar angle of the profile turns back, so the
     rest surface is the entered profile reflected there.  ``folds="tangent"`` (or a fold at that u) avoids it.
     """
+
+
+class UnusedParameterWarning(UserWarning):
+    """A parameter was given a value but no expression of the surface uses it (a typo, or a leftover)."""

@@ -21,7 +21,7 @@ from ..errors import PlotError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_poisson_ratio, gather_fields, grid_fields
 
-__all__ = ["FIELDS", "plot_shell", "plot_energy", "plot_traces", "save_figure"]
+__all__ = ["FIELDS", "plot_shell", "plot_shells", "plot_energy", "plot_traces", "save_figure"]
 
 #: Field name -> colour bar label; "bending" is an alias of "bending_density".
 FIELDS = {
@@ -71,7 +71,8 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
     V, T, src = build_mesh(s, h, n_u, n_v, mirror, False)
     vals = gather_fields(grid_fields(s, float(h), n_u, n_v, p), src)[name][T].mean(axis=1)
     fig, ax = _new_figure(ax, "3d", figsize=(7.0, 5.6))
-    lo, hi = float(np.min(vals)), float(np.max(vals))
+    finite = vals[np.isfinite(vals)]  # +-inf at h = h_max on the v ends: drawn with the end colours
+    lo, hi = (float(np.min(finite)), float(np.max(finite))) if finite.size else (0.0, 1.0)
     if not hi > lo:
         lo, hi = lo - 0.5 * max(abs(lo), 1e-300), hi + 0.5 * max(abs(hi), 1e-300)
     norm = Normalize(lo, hi)
@@ -89,6 +90,25 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
     ax.set_zlabel("z")
     ax.set_title(f"{name} at h = {float(h):.4g}")
     fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7, label=FIELDS[name])
+    return fig
+
+
+def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False,
+                nu: float = POISSON) -> Any:
+    """One 3-D panel per h (side by side), each as :func:`plot_shell` draws it; returns the Figure."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
+    if hh.ndim != 1 or hh.size == 0:
+        raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.3].")
+    if hh.size > 6:
+        raise PlotError(f"hs: expected at most 6 panels, got {hh.size} values of h. Pass fewer, or use plot energy.")
+    fig = Figure(figsize=(6.0 * hh.size, 5.2), dpi=120)
+    FigureCanvasAgg(fig)
+    for k, hv in enumerate(hh):
+        ax = fig.add_subplot(1, hh.size, k + 1, projection="3d")
+        plot_shell(surface, float(hv), field=field, n_u=n_u, n_v=n_v, mirror=mirror, ax=ax, nu=nu)
     return fig
 
 

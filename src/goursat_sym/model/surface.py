@@ -2,7 +2,8 @@
 
 A Goursat surface is given by U1, U2, U3 (functions of u, possibly a list of
 contiguous smooth pieces), V1, V2 (functions of v), the ranges, the fold
-positions (where eps switches sign; eps = +1 on the first panel) and the
+positions (where eps switches sign; eps = +1 on the first panel, or
+``folds="tangent"``: where w changes sign, see :mod:`.rest_shape`) and the
 values of free parameters.  :class:`GoursatSurface` is a facade: its
 numerical methods delegate to a frozen
 :class:`~goursat_sym.runtime.compiled.CompiledSurface` (kernels, profile
@@ -29,9 +30,12 @@ from ..errors import (
     ExpressionError,
     FoldError,
     MissingParameterError,
+    ParameterValueError,
     PieceError,
     RangeError,
+    RestShapeWarning,
     UnknownSymbolError,
+    UnusedParameterWarning,
 )
 from ..kernelspec import ALL_FAMILIES, normalise_families
 from ..runtime import energy, fields
@@ -43,6 +47,7 @@ from ..symbolic import isometry
 from ..symbolic.symbols import check_param_name, to_expr, u, v
 from .loading import load_module
 from .renamed import check_renamed
+from .rest_shape import WSamples, rest_shape_message, sign_changes, unfolded
 
 __all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
 
@@ -129,16 +134,26 @@ class GoursatSurface:
         (replace V2 by -V2 otherwise).
     u_range, v_range : (float, float)
         Ranges of the coordinates.  ``u_range`` is implied by ``pieces``.
-    folds : sequence of float
-        u positions where eps switches sign (eps = +1 on the first panel).
+    folds : sequence of float, or "tangent"
+        u positions where eps switches sign (eps = eps0 on the first panel).
+        ``"tangent"``: the sign changes of w = U1 U2' - U2 U1' in u_range
+        (:attr:`w_sign_changes`), so eps follows sign(w) and the rest surface
+        is the entered profile, with no crease at rest; :attr:`folds` then
+        holds the resolved positions and :attr:`fold_rule` is ``"tangent"``
+        (kept, and recomputed, by :meth:`with_params` and :meth:`flipped`).
+        Where w changes sign inside a panel with no fold there, the rest
+        surface is the entered profile reflected past that point, and a
+        :class:`~goursat_sym.errors.RestShapeWarning` names the u.
     params : mapping str -> float
         Values of the free symbols of the expressions.
     pieces : sequence of Piece
         Contiguous smooth pieces (alternative to U1, U2, U3, u_range).
     name : str, optional
         Name of the generated kernel module (built-in families only).
-    eps0 : {1, -1}
-        The sign of eps on the first panel (default +1).  ``eps0=-1`` flips
+    eps0 : {1, -1}, optional
+        The sign of eps on the first panel.  Default: +1, or with
+        ``folds="tangent"`` sign(w) on the first panel (so that theta^eps(u, 0)
+        follows the polar angle of (U1, U2)).  ``eps0=-1`` flips
         every eps: the deformed shell, and the rest state it bends from, are
         mirrored in the plane theta = theta(u0), so every energy is unchanged.
     families : sequence of str, optional
@@ -170,12 +185,14 @@ class GoursatSurface:
     V2: ExprLike | None = None
     u_range: tuple[float, float] | None = None
     v_range: tuple[float, float] | None = None
-    folds: Sequence[float] = ()
+    folds: Sequence[float] | str = ()
     params: Mapping[str, float] = field(default_factory=dict)
     pieces: Sequence[Piece] | None = None
     name: str | None = None
     families: tuple[str, ...] | None = None
-    eps0: int = 1
+    eps0: int | None = None
+    #: "tangent" when the folds were chosen as the sign changes of w (``folds="tangent"``), else None.
+    fold_rule: str | None = field(default=None, init=False)
 
     # ------------------------------------------------------------------ init
     def __post_init__(self) -> None:
@@ -195,16 +212,39 @@ class GoursatSurface:
         if self.v_range is None:
             raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).")
         object.__setattr__(self, "v_range", _range(self.v_range, "v_range"))
-        object.__setattr__(self, "folds", self._normalise_folds(self.folds))
+        tangent = isinstance(self.folds, str) and self.folds == "tangent"
+        object.__setattr__(self, "fold_rule", "tangent" if tangent else None)
+        if not tangent:
+            object.__setattr__(self, "folds", self._normalise_folds(self.folds))
         if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
             raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
-        if isinstance(self.eps0, bool) or self.eps0 not in (1, -1):
+        if self.eps0 is not None and (isinstance(self.eps0, bool) or self.eps0 not in (1, -1)):
             raise FoldError(f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {self.eps0!r}. "
                             "Give eps0=1 (default) or eps0=-1 to flip every eps.")
-        object.__setattr__(self, "eps0", int(self.eps0))
         if self.families is not None:
             object.__setattr__(self, "families", normalise_families(self.families))
         self._check_domain()
+        self._warn_unused_params()
+        if tangent:
+            object.__setattr__(self, "folds", self.w_sign_changes)
+        eps0 = self.eps0 if self.eps0 is not None else (self._w_sign0 if tangent else 1)
+        object.__setattr__(self, "eps0", int(eps0))
+        reflected = unfolded(self.w_sign_changes, self.folds, self.u_range)
+        if reflected:
+            warnings.warn(rest_shape_message(reflected), RestShapeWarning, stacklevel=4)
+
+    def _warn_unused_params(self) -> None:
+        """A value for a parameter that no expression uses is almost always a typo: say so (user surfaces)."""
+        if self.name is not None:
+            return  # built-in families keep one parameter list for all their modules
+        used = {x.name for p in self.pieces for e in (p.U1, p.U2, p.U3) for x in e.free_symbols}
+        used |= {x.name for e in (self.V1, self.V2) for x in e.free_symbols}
+        unused = sorted(set(self.params) - used)
+        if unused:
+            warnings.warn(
+                f"GoursatSurface: params {unused} are given values but no expression uses them (U1..V2 use "
+                f"{sorted(used - {'u', 'v'})}). Check the spelling, or drop them from params.",
+                UnusedParameterWarning, stacklevel=4)
 
     @staticmethod
     def _normalise_params(params: Any) -> dict[str, float]:
@@ -215,14 +255,15 @@ class GoursatSurface:
         out: dict[str, float] = {}
         for k in sorted(params):
             check_param_name(k)
+            raw = params[k]
             try:
-                val = float(params[k])
+                val = float(raw)
             except (TypeError, ValueError):
-                raise MissingParameterError(
-                    f"params[{k!r}]: expected a real number, got {params[k]!r}. Give a float."
+                raise ParameterValueError(
+                    f"params[{k!r}]: expected a real number, got {raw!r}. Give a float."
                 ) from None
             if not math.isfinite(val):
-                raise MissingParameterError(f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.")
+                raise ParameterValueError(f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.")
             out[k] = val
         return out
 
@@ -273,9 +314,14 @@ class GoursatSurface:
 
     def _normalise_folds(self, folds: Any) -> tuple[float, ...]:
         try:
+            if isinstance(folds, (str, bytes)):
+                raise TypeError(folds)
             fl = tuple(float(x) for x in folds)
         except (TypeError, ValueError):
-            raise FoldError(f"folds: expected a sequence of numbers, got {folds!r}. Give folds=(u1, u2, ...).") from None
+            raise FoldError(
+                f'folds: expected a sequence of numbers or "tangent", got {folds!r}. '
+                'Give folds=(u1, u2, ...), or folds="tangent" for folds where w changes sign.'
+            ) from None
         a, b = self.u_range
         for x in fl:
             if not (math.isfinite(x) and a < x < b):
@@ -319,7 +365,11 @@ class GoursatSurface:
             raise MissingParameterError(
                 f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter."
             )
-        return dataclasses.replace(self, params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None)
+        changed = dict(params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None)
+        if self.fold_rule != "tangent":
+            return dataclasses.replace(self, **changed)
+        new = dataclasses.replace(self, **changed, folds="tangent", eps0=None)  # folds, eps0 = sign(w) anew
+        return new if self.eps0 == self._w_sign0 else new.flipped()
 
     def flipped(self) -> GoursatSurface:
         """A copy with every eps flipped (``eps0 -> -eps0``): the mirror-image deformation, same energies.
@@ -330,17 +380,22 @@ class GoursatSurface:
         >>> s.flipped().eps0
         -1
         """
-        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None)
+        keep = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
+        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **keep)
 
     # --------------------------------------------------------- numeric checks
     def _lambdified(self) -> list[Any]:
         return [_lambdify_piece(p.U1, p.U2, p.U3, self.param_names) for p in self.pieces]
 
     def _check_domain(self) -> None:
-        """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions."""
+        """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions.
+
+        Also finds the sign changes of w (:attr:`w_sign_changes`) on the same samples.
+        """
         pv = list(self.param_values)
         U3_min, U3_max = math.inf, -math.inf
         ends: list[tuple[np.ndarray, np.ndarray]] = []
+        w_samples: list[WSamples] = []
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             for k, (p, fn) in enumerate(zip(self.pieces, self._lambdified())):
@@ -371,8 +426,10 @@ class GoursatSurface:
                         "Reparametrise the profile so that it never stops."
                     )
                 U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
+                w_samples.append(WSamples.of(uu, U1, U2, d1, d2))
                 ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
             self._check_junctions(ends)
+            self._find_w_sign_changes(w_samples, pv)
             vv = np.linspace(*self.v_range, CHECK_SAMPLES)
             fv = _lambdify_v(self.V1, self.V2, self.param_names)
             V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in fv(vv, *pv))
@@ -414,6 +471,32 @@ class GoursatSurface:
             if angle > 1e-9:
                 breaks.append((self.pieces[k].u_range[1], angle))
         object.__setattr__(self, "_c1_breaks", tuple(breaks))
+
+    def _find_w_sign_changes(self, w_samples: list[WSamples], pv: list[float]) -> None:
+        fns = self._lambdified()
+
+        def w_of(k: int, x: float) -> float:
+            U1, U2, _, d1, d2 = fns[k](x, *pv)
+            return float(U1 * d2 - U2 * d1)
+
+        changes, sign0 = sign_changes(w_samples, w_of)
+        object.__setattr__(self, "_w_sign_changes", changes)
+        object.__setattr__(self, "_w_sign0", sign0)
+
+    @property
+    def w_sign_changes(self) -> tuple[float, ...]:
+        """u positions inside u_range where w = U1 U2' - U2 U1' changes sign (what ``folds="tangent"`` uses).
+
+        Found on the domain-check samples (2049 per piece), refined by ``scipy.optimize.brentq``; a
+        junction counts where the sign differs across it; a double zero of w does not count.
+
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="3 + cos(u)", U2="sin(u)", V1="cos(v)", V2="1.5*sin(v)",
+        ...                       u_range=(0, 6), v_range=(-1, 1), folds="tangent")
+        >>> [round(x, 4) for x in s.w_sign_changes], s.folds == s.w_sign_changes, s.fold_rule, s.eps0
+        ([1.9106, 4.3726], True, 'tangent', 1)
+        """
+        return self._w_sign_changes  # type: ignore[attr-defined]
 
     @property
     def c1_breaks(self) -> tuple[tuple[float, float], ...]:

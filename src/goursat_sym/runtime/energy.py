@@ -217,8 +217,8 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
         if nodes > MAX_NODES:
             warnings.warn(
                 f"bending energy at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
-                f"(error estimate {err:.3g} for value {Q:.6g}); near h_max the density is only known to about "
-                "eps / (V2'^2 - h V1'^2) at the v ends. Loosen rtol or keep h further from h_max.",
+                f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
+                f"{_budget_cause(s, h, up, vp, cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
                 AccuracyWarning,
                 stacklevel=3,
             )
@@ -233,6 +233,25 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
             stacklevel=3,
         )
     return Integral(Q, err, nodes)
+
+
+def _budget_cause(s: CompiledSurface, h: float, up: list[tuple[float, float]], vp: list[tuple[float, float]],
+                  cells: np.ndarray) -> str:
+    """Why the node budget ran out: where the largest cell error sits, and what makes it hard there."""
+    i, j = np.unravel_index(int(np.argmax(cells[..., 1] + cells[..., 2])), cells.shape[:2])
+    (ua, ub), (va, vb) = up[i], vp[j]
+    where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
+    at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
+    if at_v_end and h > 0.5 * s.h_max:
+        return (f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
+                "and the density there is only known to about eps / (V2'^2 - h V1'^2).")
+    L = s.u_range[1] - s.u_range[0]
+    near = [z for z in s.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
+    if near:
+        return (f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "
+                f"across a layer of width ~sqrt(h) = {math.sqrt(h):.2g} and the density is known only to rounding.")
+    return (f"{where}; the estimate stops decreasing there: it has reached the rounding floor of the density "
+            "(float64), not a feature of the surface.")
 
 
 def bending_energy(

@@ -19,6 +19,7 @@ the middle arc is empty and the two-arc module ``banana_circle`` serves.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,7 @@ import sympy as sp
 
 from ...codegen import ExpressionSet
 from ...constants import FOLD_KINDS
-from ...errors import RangeError
+from ...errors import RangeError, RestShapeWarning
 from ...runtime.quadrature import kronrod_panels
 from ...runtime.validate import check_h
 from ...symbolic.symbols import u
@@ -91,6 +92,12 @@ def banana_surface(
     ``u_end`` beyond u_cl0 continues the circle C2 below the x axis (ERRATA 12:
     where eps does not follow sign(w), the section closes elsewhere).
 
+    No :class:`~goursat_sym.errors.RestShapeWarning`: without a fold at the
+    sign change of w on C2 (every fold option but "tangent") the rest section
+    is the three-arc profile reflected past that point (tau = eps sign(w) =
+    -1 on part of it, see ``structure.tau``); that is the paper's model of
+    those fold options, and of the helper surfaces :class:`Banana` builds.
+
     Examples
     --------
     >>> s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
@@ -114,15 +121,17 @@ def banana_surface(
         chosen = (arcs[0], arcs[2])
         name = "banana_circle"
     pieces = [Piece(U1=x, U2=y, U3=0, u_range=sp_) for (x, y), sp_ in zip(chosen, spans)]
-    return GoursatSurface(
-        pieces=pieces,
-        V1=sp.Symbol("c", real=True) * sp.cos(v),
-        V2=sp.Symbol("d", real=True) * sp.sin(v),
-        v_range=(-v0, v0),
-        folds=tuple(folds),
-        params=params,
-        name=name,
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RestShapeWarning)
+        return GoursatSurface(
+            pieces=pieces,
+            V1=sp.Symbol("c", real=True) * sp.cos(v),
+            V2=sp.Symbol("d", real=True) * sp.sin(v),
+            v_range=(-v0, v0),
+            folds=tuple(folds),
+            params=params,
+            name=name,
+        )
 
 
 def builtin_expression_sets() -> list[ExpressionSet]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 import goursat_sym as gs
+from goursat_sym.errors import RestShapeWarning
 from goursat_sym.model.families import banana_surface
 
 #: Torus-like profile with U3 != 0 and one fold (no tangency point on [0, 2]).
@@ -29,7 +30,9 @@ def plain() -> gs.GoursatSurface:
 
 @pytest.fixture(scope="session")
 def tangent() -> gs.GoursatSurface:
-    return gs.GoursatSurface(**TANGENT)
+    """No fold at the tangency point on purpose (the sqrt(h) layer of an unfolded zero of w)."""
+    with pytest.warns(RestShapeWarning, match="2.300523983"):
+        return gs.GoursatSurface(**TANGENT)
 
 
 @pytest.fixture(scope="session")

@@ -44,7 +44,8 @@ from ..constants import SIGMA
 from ..errors import AccuracyWarning, DivergenceWarning, EnergyError, NonFiniteError
 from .compiled import CompiledSurface
 from .fields import evaluate_flat
-from .quadrature import gauss_kronrod, graded_breaks, kronrod_panels
+from .panels import panel_list, refine, u_breaks, v_breaks
+from .quadrature import gauss_kronrod, kronrod_panels
 from .validate import check_h
 
 __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral"]
@@ -77,61 +78,7 @@ def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None
         raise EnergyError(f"rtol: expected 1e-14 <= rtol <= 1e-1, got {rtol!r}. Pass e.g. rtol=1e-8.")
 
 
-# ---------------------------------------------------------------- panels
-def _profile(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
-    return s.kernels("profile", s.param_values, x, pid=s.piece_index(x))
-
-
-def u_breaks(s: CompiledSurface, h: float) -> np.ndarray:
-    """u panels: breakpoints, then grading toward each zero of w down to its layer width."""
-    st = s.structure
-    br = st.breaks
-    L = s.u_range[1] - s.u_range[0]
-    widths: dict[float, float] = {}
-    ks = L * 2.0 ** -np.arange(1, 55)
-    for z in st.tangency:
-        pr = _profile(s, np.array([z]))
-        thr = math.sqrt(h * pr[0, 6])
-        best = None
-        for sign in (1.0, -1.0):
-            x = z + sign * ks
-            inside = (x > s.u_range[0]) & (x < s.u_range[1])
-            if not inside.any():
-                continue
-            w = np.abs(_profile(s, x[inside])[:, 4])
-            small = np.nonzero(w < thr)[0]
-            d = ks[inside][small[0]] if small.size else ks[inside][0]
-            best = d if best is None else min(best, d)
-        widths[float(z)] = 0.5 * (best if best is not None else L)
-    out = []
-    for a, b in zip(br[:-1], br[1:]):
-        ta = widths.get(float(a)) if h > 0 else None
-        tb = widths.get(float(b)) if h > 0 else None
-        out.append(graded_breaks(a, b, ta, tb))
-    return np.unique(np.concatenate(out))
-
-
-def v_breaks(s: CompiledSurface, h: float) -> np.ndarray:
-    """v panels: graded toward an end where V2'^2 - h V1'^2 is small (h near h_max)."""
-    a, b = s.v_range
-    L = b - a
-    d = 1e-3 * L
-    x = np.array([a, a + d, b - d, b])
-    m = s.kernels("meridian", s.param_values, x, np.zeros(4))
-    z2 = m[:, 3] ** 2 - h * m[:, 2] ** 2
-    targets = []
-    for e, i in ((0, 1), (3, 2)):
-        slope = abs(z2[i] - z2[e]) / d
-        width = z2[e] / slope if slope > 0 else math.inf
-        targets.append(0.5 * width if width < L / 4 else None)
-    return graded_breaks(a, b, targets[0], targets[1], n_base=2)
-
-
 # ------------------------------------------------------------- bending
-def _refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
-    return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
-
-
 def _cells(s: CompiledSurface, h: float, up: np.ndarray, vp: np.ndarray, model: str, nu: float):
     """Kronrod value and u/v error estimates of the cells up x vp (panels as (P, 2) arrays)."""
     if len(up) == 0 or len(vp) == 0:
@@ -167,10 +114,6 @@ def _cells(s: CompiledSurface, h: float, up: np.ndarray, vp: np.ndarray, model: 
     return QKK, eu, ev, F.size
 
 
-def _panels(breaks: np.ndarray) -> list[tuple[float, float]]:
-    return list(zip(breaks[:-1].tolist(), breaks[1:].tolist()))
-
-
 def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on graded panels.
 
@@ -197,7 +140,7 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
     err = math.inf
     Q = 0.0
     for _ in range(MAX_ITER):
-        up, vp = _panels(ub), _panels(vb)
+        up, vp = panel_list(ub), panel_list(vb)
         new_u = [p for p in up if p not in seen_u]
         new_v = [q for q in vp if q not in seen_v]
         old_u = [p for p in up if p in seen_u]
@@ -225,7 +168,7 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
             break
         ind_u, ind_v = cells[..., 1].sum(axis=1), cells[..., 2].sum(axis=0)
         thr = 0.25 * max(ind_u.max(), ind_v.max())
-        ub, vb = _refine(ub, ind_u >= thr), _refine(vb, ind_v >= thr)
+        ub, vb = refine(ub, ind_u >= thr), refine(vb, ind_v >= thr)
     else:
         warnings.warn(
             f"bending energy at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
@@ -371,7 +314,7 @@ def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
         Q, err = float(qk.sum()), float(e.sum())
         if err <= rtol * abs(Q) or Q == 0.0:
             break
-        vb = _refine(vb, e >= 0.25 * e.max())
+        vb = refine(vb, e >= 0.25 * e.max())
     else:
         warnings.warn(f"fold energy at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning,
                       stacklevel=3)

@@ -49,7 +49,7 @@ V2 = "2*sin(v)"
 u_range = [0.0, 2.0]
 v_range = [-1.0, 1.0]
 [outputs]
-points = {h = [0.0, 0.5], nu = 8, nv = 8}
+points = {h = [0.0, 0.5], n_u = 8, n_v = 8}
 """
 
 
@@ -211,8 +211,8 @@ CASES: tuple[Case, ...] = (
          setup="Path('s.toml').write_text('[surface\\nU1 = 1')", writes="out"),
     Case("cli-scene-unknown-key", "CLI", "unknown key in a scene", "run s.toml --out out", E.SceneError, "U4",
          setup=_SCENE % ".replace('U1 =', 'U4 = \"u\"\\nU1 =')", writes="out"),
-    Case("cli-scene-wrong-type", "CLI", "wrong type in a scene", "run s.toml --out out", E.SceneError, "nu",
-         setup=_SCENE % ".replace('nu = 8', 'nu = \"many\"')", writes="out"),
+    Case("cli-scene-wrong-type", "CLI", "wrong type in a scene", "run s.toml --out out", E.SceneError, "n_u",
+         setup=_SCENE % ".replace('n_u = 8', 'n_u = \"many\"')", writes="out"),
     Case("cli-scene-bad-expression", "CLI", "unparsable expression in a scene", "run s.toml --out out",
          E.SceneError, "surface.V1", setup=_SCENE % ".replace('\"cos(v)\"', '\"cos(v\"')", writes="out"),
     Case("cli-scene-h-above-hmax", "CLI", "a scene output past h_max: nothing is written",

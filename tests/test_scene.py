@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import types
 from pathlib import Path
 
@@ -12,9 +11,9 @@ import pytest
 
 import goursat_sym as gs
 from goursat_sym import kernelspec
-from goursat_sym.model.loading import load_module
 from goursat_sym.app import scene as sc
-from goursat_sym.errors import KernelError, SceneError
+from goursat_sym.errors import KernelError, RenamedArgumentError, SceneError
+from goursat_sym.model.loading import load_module
 
 SHAPE = ("profile", "theta", "meridian")
 #: The README surface (tests/conftest.py README).
@@ -53,7 +52,7 @@ def cold_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def shape_only(cold_cache: Path) -> sc.Scene:
     """A shape-only scene whose module is generated (and loaded) in a fresh GOURSAT_SYM_CACHE."""
-    scene = _scene('points = {h = [0.0, 0.5], nu = 5, nv = 4}\nmesh = {h = 0.5, nu = 6, nv = 5}\n')
+    scene = _scene('points = {h = [0.0, 0.5], n_u = 5, n_v = 4}\nmesh = {h = 0.5, n_u = 6, n_v = 5}\n')
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
         scene.surface().kernels  # noqa: B018 - generate and import now, inside the temporary cache
@@ -175,6 +174,7 @@ def test_missing_family_raises_kernel_error(shape_only: sc.Scene) -> None:
         s.first_form(1.5, 0.3)
 
 
+@pytest.mark.slow
 def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from goursat_sym.runtime import loader
 
@@ -204,20 +204,27 @@ def test_surface_without_folds_has_no_normal_delta_kernel(cold_cache: Path, monk
 BANANA = "[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.7752\nb = 1.0\nc = 10.0\nd = 10.0\nv0 = 0.94\n"
 OK_SURFACE = SURFACE + FOLDS
 OUT = "\n[outputs]\npoints = {h = [0.1]}\n"
+#: Two pieces: the first the README arc on [0, 1]; the second's U1, U2 and u_range to fill in.
+_PIECES = ('[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\n'
+           '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
+           '[[surface.pieces]]\nU1 = "%s"\nU2 = "%s"\nu_range = %s\n' + OUT)
 
 BAD = {
     "missing V2": (OK_SURFACE.replace('V2 = "2*sin(v)"\n', "") + OUT, "surface.V2"),
     "missing u_range": (OK_SURFACE.replace("u_range = [0.0, 2.0]\n", "") + OUT, "surface.u_range"),
     "missing banana d": (BANANA.replace("d = 10.0\n", "") + OUT, "banana.d"),
-    "missing h": (OK_SURFACE + "\n[outputs]\npoints = {nu = 4}\n", "outputs.points.h"),
+    "missing h": (OK_SURFACE + "\n[outputs]\npoints = {n_u = 4}\n", "outputs.points.h"),
     "missing surface": (OUT, "surface"),
     "missing outputs": (OK_SURFACE, "outputs"),
     "empty outputs": (OK_SURFACE + "\n[outputs]\n", "outputs"),
     "rtol is a string": (OK_SURFACE + '\n[outputs]\nenergy = {h = [0.1], rtol = "small"}\n', "outputs.energy.rtol"),
     "rtol out of range": (OK_SURFACE + "\n[outputs]\nenergy = {h = [0.1], rtol = 1.0}\n", "outputs.energy.rtol"),
     "poisson out of range": (OK_SURFACE + "\n[outputs]\nenergy = {h = [0.1], nu = 0.7}\n", "outputs.energy.nu"),
-    "nu is a float": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1], nu = 3.5}\n", "outputs.points.nu"),
-    "nu is a bool": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1], nu = true}\n", "outputs.points.nu"),
+    "n_u is a float": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1], n_u = 3.5}\n", "outputs.points.n_u"),
+    "n_u is a bool": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1], n_u = true}\n", "outputs.points.n_u"),
+    "old nu in points": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1], nu = 32}\n", "outputs.points.nu"),
+    "old nv in mesh": (OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, n_u = 8, nv = 8}\n", "outputs.mesh.nv"),
+    "old nv in fold angles": (OK_SURFACE + "\n[outputs]\nfold_angles = {h = 0.1, nv = 8}\n", "outputs.fold_angles.nv"),
     "u_range not a pair": (OK_SURFACE.replace("u_range = [0.0, 2.0]", "u_range = [0.0]") + OUT, "surface.u_range"),
     "v_range reversed": (OK_SURFACE.replace("v_range = [-1.0, 1.0]", "v_range = [1.0, -1.0]") + OUT,
                          "surface.v_range"),
@@ -231,9 +238,9 @@ BAD = {
     "v in a profile": (OK_SURFACE.replace('"sin(u)"', '"sin(u) * v"') + OUT, "surface.U2"),
     "expression is an array": (OK_SURFACE.replace('"cos(v)"', "[1, 2]") + OUT, "surface.V1"),
     "V2 decreasing": (OK_SURFACE.replace('"2*sin(v)"', '"-2*sin(v)"') + OUT, "surface.V2"),
-    "fold outside": (SURFACE + "folds = [3.0]\n" + OUT, "surface.folds[0]"),
-    "folds unsorted": (SURFACE + "folds = [1.5, 1.0]\n" + OUT, "surface.folds[1]"),
-    "h above h_max": (OK_SURFACE + "\n[outputs]\npoints = {h = [0.1, 10.0]}\n", "outputs.points.h[1]"),
+    "fold outside": (SURFACE + "folds = [3.0]\n" + OUT, "surface.folds"),
+    "folds unsorted": (SURFACE + "folds = [1.5, 1.0]\n" + OUT, "surface.folds"),
+    "fold not a number": (SURFACE + 'folds = ["1"]\n' + OUT, "surface.folds[0]"),
     "h negative": (OK_SURFACE + "\n[outputs]\npoints = {h = -0.1}\n", "outputs.points.h"),
     "h bad string": (OK_SURFACE + '\n[outputs]\npoints = {h = ["0.5*hmax"]}\n', "outputs.points.h[0]"),
     "h fraction above 1": (OK_SURFACE + '\n[outputs]\npoints = {h = ["1.5*h_max"]}\n', "outputs.points.h[0]"),
@@ -250,6 +257,20 @@ BAD = {
                    '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
                    '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [1.5, 2]\n' + OUT,
                    "surface.pieces[1].u_range"),
+    "pieces do not meet": (_PIECES % ("3 + cos(u)", "sin(u)", "[1, 2]"), "surface.pieces[1]"),
+    "piece range reversed": (_PIECES % ("2 + cos(u)", "sin(u)", "[2, 1]"), "surface.pieces[1].u_range"),
+    "piece with an unknown symbol": (_PIECES % ("2 + cos(u)", "q*sin(u)", "[1, 2]"), "surface.pieces[1].U2"),
+    "piece not real": (_PIECES % ("log(u - 1.5)", "sin(u)", "[1, 2]"), "surface.pieces[1].U1"),
+    "piece through the axis": (_PIECES % ("2 - u", "0", "[1, 2]"), "surface.pieces[1]"),
+    "V1 not real": (OK_SURFACE.replace('"cos(v)"', '"sqrt(v)"') + OUT, "surface.V1"),
+    "V1 with an unknown symbol": (OK_SURFACE.replace('"cos(v)"', '"k*cos(v)"') + OUT, "surface.V1"),
+    "V1 + U3 vanishes": (OK_SURFACE.replace('"cos(v)"', '"cos(v) - 0.8"') + OUT, "surface"),
+    "profile through the axis": (OK_SURFACE.replace('"a + cos(u)"', '"a*(1 - u)"').replace('"sin(u)"', '"0"') + OUT,
+                                 "surface"),
+    "param name reserved": (OK_SURFACE.replace("a = 2.25", "a = 2.25, h = 1.0") + OUT, "surface.params.h"),
+    "param not finite": (OK_SURFACE.replace("a = 2.25", "a = inf") + OUT, "surface.params.a"),
+    "banana R1 negative": (BANANA.replace("R1 = 1.0", "R1 = -1.0") + OUT, "banana.R1"),
+    "banana fold outside": (BANANA + "fold = 99.0\n" + OUT, "banana.fold"),
     "banana alpha2 > alpha1": (BANANA.replace("alpha2 = 0.7752", "alpha2 = 0.8") + OUT, "banana.alpha2"),
     "banana fold name": (BANANA + 'fold = "jun3"\n' + OUT, "banana.fold"),
     "banana jun2 without middle arc": (BANANA + 'fold = "jun2"\n' + OUT, "banana.fold"),
@@ -271,6 +292,53 @@ def test_bad_scene_raises_scene_error_naming_the_key(case: str, tmp_path: Path) 
     assert key in msg and str(path) in msg and "expected" in msg and "got" in msg, msg
     assert isinstance(err, ValueError) and isinstance(err, gs.errors.GoursatError)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]  # nothing written
+
+
+def test_old_grid_count_keys_name_the_new_spelling() -> None:
+    with pytest.raises(SceneError) as info:
+        sc.parse_scene(OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, nu = 64}\n")
+    assert info.value.key == "outputs.mesh.nu"
+    assert "renamed n_u" in str(info.value) and "write n_u = 64" in str(info.value)
+    with pytest.raises(SceneError, match="write n_v = 17"):
+        sc.parse_scene(OK_SURFACE + "\n[outputs]\nfold_angles = {h = 0.1, nv = 17}\n")
+    energy = sc.parse_scene(OK_SURFACE + "\n[outputs]\nenergy = {h = 0.1, nu = 0.25}\n").output("energy")
+    assert energy.nu == 0.25  # Poisson's ratio
+    with pytest.raises(RenamedArgumentError, match="n_u=6"):
+        sc.MeshOutput((sc.HValue(0.1),), nu=6)
+    with pytest.raises(RenamedArgumentError, match="n_v=5"):
+        sc.FoldAnglesOutput((sc.HValue(0.1),), nv=5)
+    assert sc.EnergyOutput((sc.HValue(0.1),), nu=0.25).nu == 0.25
+
+
+def test_model_errors_keep_their_message_and_add_the_key() -> None:
+    with pytest.raises(SceneError) as info:
+        sc.parse_scene(BAD["pieces gap"][0])
+    msg = str(info.value)
+    assert "surface.pieces[1].u_range: pieces 0 and 1: expected contiguous u ranges, got a gap" in msg
+    with pytest.raises(SceneError) as info:
+        sc.parse_scene(BAD["unknown symbol"][0])
+    assert "['b']" in str(info.value) and "params = {name = value}" in str(info.value)
+    assert isinstance(info.value.__cause__, gs.errors.UnknownSymbolError)
+
+
+def test_tangent_folds_pass_through_to_the_model() -> None:
+    scene = sc.parse_scene(OK_SURFACE.replace("folds = [1.0]", 'folds = "tangent"') + OUT)
+    assert scene.spec.folds == "tangent" and scene.has_folds
+    with pytest.raises(SceneError) as info:
+        sc.parse_scene(OK_SURFACE.replace("folds = [1.0]", 'folds = "tangents"') + OUT)
+    assert info.value.key == "surface.folds"
+
+
+def test_h_above_h_max_is_refused_before_anything_is_written(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(RUN_SURFACE + "\n[outputs]\npoints = {h = [0.1, 10.0]}\n", encoding="utf-8")
+    scene = sc.load_scene(path)  # h_max needs the compiled meridian: checked by check() and run()
+    for call in (scene.check, lambda: scene.run(tmp_path / "out")):
+        with pytest.raises(SceneError) as info:
+            call()
+        assert info.value.key == "outputs.points.h[1]"
+        assert "expected 0 <= h <= h_max=" in str(info.value) and str(path) in str(info.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
 
 
 def test_error_messages_suggest_fixes() -> None:
@@ -324,10 +392,10 @@ def test_run_writes_finite_csvs(tmp_path: Path) -> None:
     # the README surface with every family: the module other tests use (compiled once per session)
     scene = sc.parse_scene(RUN_SURFACE + """
 [outputs]
-points = {h = [0.0, "0.5*h_max"], nu = 5, nv = 4}
-curvature = {h = [0.0, 0.5], nu = 4, nv = 3}
+points = {h = [0.0, "0.5*h_max"], n_u = 5, n_v = 4}
+curvature = {h = [0.0, 0.5], n_u = 4, n_v = 3}
 energy = {h = [0.0, 0.1], rtol = 1e-6, nu = 0.3}
-fold_angles = {h = [0.5], nv = 5}
+fold_angles = {h = [0.5], n_v = 5}
 """, name="small")
     written = scene.run(tmp_path / "out")
     assert set(written) == {"points", "curvature", "energy", "fold_angles"}
@@ -355,7 +423,7 @@ fold_angles = {h = [0.5], nv = 5}
 # The scenes below need only the shape families of SURFACE: the same expression set, so the module
 # that the shape_only fixture generated in the temporary cache (folds are runtime data).
 def test_run_fold_angles_without_folds_writes_a_header(tmp_path: Path, shape_only: sc.Scene) -> None:
-    scene = _scene("fold_angles = {h = [0.1], nv = 4}", folds=False)
+    scene = _scene("fold_angles = {h = [0.1], n_v = 4}", folds=False)
     assert scene.families() == SHAPE
     assert scene.surface().kernels.module is shape_only.surface().kernels.module
     out = scene.run(tmp_path)
@@ -367,9 +435,9 @@ class _FakeExport(types.ModuleType):
         super().__init__("goursat_sym.app.export")
         self.calls: list[tuple] = []
 
-    def write_mesh(self, surface, path, h, nu=64, nv=64, fmt=None, mirror=False, caps=False, fields=True,  # noqa: ANN001
-                   poisson=0.3) -> Path:
-        self.calls.append((surface, Path(path).name, h, nu, nv, fmt, mirror, caps, fields))
+    def write_mesh(self, surface, path, h, n_u=64, n_v=64, fmt=None, mirror=False, caps=False, fields=True,
+                   nu=0.3) -> Path:
+        self.calls.append((surface, Path(path).name, h, n_u, n_v, fmt, mirror, caps, fields))
         Path(path).write_text("mesh")
         return Path(path)
 
@@ -379,7 +447,7 @@ def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyP
 
     fake = _FakeExport()
     monkeypatch.setattr(export, "write_mesh", fake.write_mesh)
-    scene = sc.Scene("m", shape_only.spec, (sc.MeshOutput((sc.HValue(0.0), sc.HValue(0.5, True)), nu=6, nv=5,
+    scene = sc.Scene("m", shape_only.spec, (sc.MeshOutput((sc.HValue(0.0), sc.HValue(0.5, True)), n_u=6, n_v=5,
                                                           format="ply", mirror=True),))
     out = scene.run(tmp_path)
     s = scene.surface()
@@ -402,8 +470,8 @@ def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> Non
     pytest.importorskip("meshio")
     pytest.importorskip("goursat_sym.app.export")
     # built directly (load_scene would refuse caps on a user surface): the exporter fails, after the points
-    scene = sc.Scene("bad_mesh", shape_only.spec, (sc.PointsOutput((sc.HValue(0.0),), nu=3, nv=3),
-                                                   sc.MeshOutput((sc.HValue(0.1),), nu=6, nv=5, mirror=True,
+    scene = sc.Scene("bad_mesh", shape_only.spec, (sc.PointsOutput((sc.HValue(0.0),), n_u=3, n_v=3),
+                                                   sc.MeshOutput((sc.HValue(0.1),), n_u=6, n_v=5, mirror=True,
                                                                  caps=True)))
     with pytest.raises(SceneError) as info:
         scene.run(tmp_path)
@@ -411,9 +479,10 @@ def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> Non
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_run_renders_figures(tmp_path: Path) -> None:
-    """outputs.figures renders the named paper figures (scripts/reproduce_figures.py --only) next to the CSVs."""
-    scene = sc.parse_scene(RUN_SURFACE + '\n[outputs]\npoints = {h = 0.0, nu = 3, nv = 3}\nfigures = ["fig1"]\n')
+    """outputs.figures renders the named paper figures (goursat_sym.app.figures, in process) next to the CSVs."""
+    scene = sc.parse_scene(RUN_SURFACE + '\n[outputs]\npoints = {h = 0.0, n_u = 3, n_v = 3}\nfigures = ["fig1"]\n')
     out = scene.run(tmp_path)
     (png,) = out["figures"]
     assert png == tmp_path / "fig1.png" and png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000

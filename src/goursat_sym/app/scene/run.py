@@ -1,0 +1,280 @@
+"""A scene and its run: the surface with only the kernel families its outputs need, and the files written.
+
+:meth:`Scene.run` is all or nothing: every table is computed and every mesh and figure
+rendered (into a staging folder inside the output folder) before the first file is put
+in place, each atomically.  CSV files have a header line and ``%.17g`` numbers.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import io
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...atomic import ensure_dir, write_atomic
+from ...errors import GoursatError, KernelError, SceneError
+from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
+from ...model.families.banana import Banana
+from ...model.surface import GoursatSurface
+from .. import export, figures
+from .build import scene_error
+from .spec import (
+    BananaSpec,
+    CurvatureOutput,
+    EnergyOutput,
+    FiguresOutput,
+    FoldAnglesOutput,
+    MeshOutput,
+    Output,
+    PointsOutput,
+    SurfaceSpec,
+)
+
+__all__ = ["Scene"]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A surface (or built-in family) spec and the outputs to compute from it.
+
+    Build one with :func:`~goursat_sym.app.scene.load_scene`, :func:`~goursat_sym.app.scene.parse_scene`
+    or :func:`~goursat_sym.app.scene.builtin_scene` (they validate everything); direct
+    construction trusts its arguments until the model is built.
+    """
+
+    name: str
+    spec: SurfaceSpec | BananaSpec
+    outputs: tuple[Output, ...]
+    description: str = ""
+    source: str | None = field(default=None, compare=False)
+
+    @property
+    def where(self) -> str:
+        """The scene file, or ``<name>``, for messages."""
+        return self.source or f"<{self.name}>"
+
+    @property
+    def has_folds(self) -> bool:
+        return self.spec.has_folds
+
+    def output(self, kind: str) -> Output | None:
+        """The output spec of ``kind``, or None."""
+        return next((o for o in self.outputs if o.kind == kind), None)
+
+    def families(self) -> tuple[str, ...]:
+        """The kernel families the outputs need, in ``kernelspec.FAMILIES`` order (shape families always)."""
+        wanted: set[str] = set(SHAPE_FAMILIES)
+        for o in self.outputs:
+            wanted.update(o.families(self.has_folds))
+        return normalise_families(tuple(wanted))
+
+    # ------------------------------------------------------------ surface
+    @cached_property
+    def _surface(self) -> GoursatSurface:
+        if isinstance(self.spec, BananaSpec):
+            return self.banana().surface
+        families = self.families()
+        return self.spec.build(None if families == ALL_FAMILIES else families, self.where, self.source)
+
+    def surface(self, all_families: bool = False) -> GoursatSurface:
+        """The GoursatSurface; its module has only :meth:`families` unless ``all_families``.
+
+        A ``[banana]`` scene returns ``Banana(...).surface``, served by the committed
+        ``generated/`` module (all families, nothing to generate).
+        """
+        if all_families and isinstance(self.spec, SurfaceSpec):
+            return self.spec.build(None, self.where, self.source)
+        return self._surface
+
+    def banana(self) -> Banana:
+        """The :class:`~goursat_sym.Banana` shell of a ``[banana]`` scene."""
+        if not isinstance(self.spec, BananaSpec):
+            raise scene_error(self.where, self.source, "banana", "expected a [banana] scene, got a [surface] scene. "
+                              "Use scene.surface() for user surfaces.")
+        return self.spec.build(self.where, self.source)
+
+    def h_values(self, o: Output) -> list[float]:
+        """The deformations of output ``o`` on this surface; SceneError (``outputs.<kind>.h[i]``) outside [0, h_max]."""
+        h_max = self.surface().h_max
+        out = []
+        for i, hv in enumerate(getattr(o, "h", ())):
+            x = hv.resolve(h_max)
+            if not (math.isfinite(x) and 0.0 <= x <= h_max):
+                raise scene_error(self.where, self.source, f"outputs.{o.kind}.h[{i}]",
+                                  f"expected 0 <= h <= h_max={h_max!r}, got {hv} = {x!r}. Fix: reduce h, or write "
+                                  "it as a fraction of h_max, e.g. \"0.99*h_max\".")
+            out.append(x)
+        return out
+
+    def check(self) -> None:
+        """Build the surface (loading its kernels, for h_max) and check every output's h against h_max."""
+        for o in self.outputs:
+            self.h_values(o)
+
+    # ---------------------------------------------------------------- run
+    def run(self, outdir: str | Path) -> dict[str, tuple[Path, ...]]:
+        """Compute every output and write it into ``outdir``; returns kind -> written paths.
+
+        Files: ``points.csv``, ``curvature.csv``, ``energy.csv``, ``fold_angles.csv``,
+        ``mesh_h<h>.<format>`` (by :func:`goursat_sym.app.export.write_mesh`, e.g.
+        ``mesh_h0.26.vtu``, ``mesh_h0.999hmax.vtu``) and ``<figure>.png`` (by
+        :func:`goursat_sym.app.figures.render_figures`).  All or nothing: everything is
+        checked and computed first (meshes and figures into a staging folder inside
+        ``outdir``), then each file is put in place atomically
+        (:func:`goursat_sym.atomic.write_atomic`, :func:`os.replace`).
+        """
+        outdir = Path(outdir)
+        self._preflight()
+        self.check()
+        s = self.surface()
+        tables = {o.kind: (outdir / f"{o.kind}.csv", self._table(s, o)) for o in self.outputs if type(o) in _TABLES}
+        mesh, figs = self.output("mesh"), self.output("figures")
+        written: dict[str, tuple[Path, ...]] = {}
+        staging = None
+        created = not outdir.exists()
+        ok = False
+        try:
+            staged: dict[str, list[tuple[Path, Path]]] = {}
+            if isinstance(mesh, MeshOutput) or isinstance(figs, FiguresOutput):
+                ensure_dir(outdir)
+                staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
+            if isinstance(mesh, MeshOutput) and staging is not None:
+                staged["mesh"] = self._meshes(s, mesh, staging, outdir)
+            if isinstance(figs, FiguresOutput) and staging is not None:
+                staged["figures"] = self._figures(figs, staging / "figures", outdir)
+            for kind, (path, text) in tables.items():
+                written[kind] = (write_atomic(path, text),)
+            for kind, moves in staged.items():
+                for tmp, final in moves:
+                    os.replace(tmp, final)
+                written[kind] = tuple(final for _, final in moves)
+            ok = True
+        finally:
+            if staging is not None:
+                shutil.rmtree(staging, ignore_errors=True)
+                if not ok and created:
+                    shutil.rmtree(outdir, ignore_errors=True)  # empty: it held only the staging folder
+        return written
+
+    def _preflight(self) -> None:
+        """Refuse what cannot be produced (a missing optional dependency) before anything is computed."""
+        needs = {"mesh": ("meshio", "export"), "figures": ("matplotlib", "plot")}
+        for kind, (package, extra) in needs.items():
+            if self.output(kind) is not None and importlib.util.find_spec(package) is None:
+                raise scene_error(self.where, self.source, f"outputs.{kind}",
+                                  f"expected the {package} package, got none installed. Fix: pip install "
+                                  f"'goursat_sym[{extra}]', or remove outputs.{kind}.")
+
+    def _failed(self, kind: str, exc: GoursatError) -> SceneError:
+        return scene_error(self.where, self.source, f"outputs.{kind}", str(exc))
+
+    def _table(self, s: GoursatSurface, o: Output) -> str:
+        hs = self.h_values(o)
+        try:
+            return _TABLES[type(o)](s, o, hs)
+        except (SceneError, KernelError):
+            raise
+        except GoursatError as exc:
+            raise self._failed(o.kind, exc) from exc
+
+    def _meshes(self, s: GoursatSurface, mesh: MeshOutput, staging: Path, outdir: Path) -> list[tuple[Path, Path]]:
+        moves = []
+        for hv, h in zip(mesh.h, self.h_values(mesh)):
+            name = f"mesh_h{hv.label}.{mesh.format}"
+            try:
+                export.write_mesh(s, staging / name, h=h, n_u=mesh.n_u, n_v=mesh.n_v, fmt=mesh.format,
+                                  mirror=mesh.mirror, caps=mesh.caps, fields=mesh.fields, nu=mesh.poisson)
+            except (SceneError, KernelError):
+                raise
+            except GoursatError as exc:
+                raise self._failed("mesh", exc) from exc
+            moves.append((staging / name, outdir / name))
+        return moves
+
+    def _figures(self, figs: FiguresOutput, fig_dir: Path, outdir: Path) -> list[tuple[Path, Path]]:
+        try:
+            figures.render_figures(figs.names, fig_dir, quiet=True)
+        except GoursatError as exc:  # PlotError, OutputError
+            raise self._failed("figures", exc) from exc
+        return [(fig_dir / f"{n}.png", outdir / f"{n}.png") for n in figs.names]
+
+
+# --------------------------------------------------------------------------- tables
+def _csv(columns: dict[str, np.ndarray]) -> str:
+    data = np.column_stack([np.asarray(c, dtype=float).ravel() for c in columns.values()])
+    if data.shape[0] == 0:
+        return ",".join(columns) + "\n"
+    buf = io.StringIO()
+    np.savetxt(buf, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+    return buf.getvalue()
+
+
+def _grid(s: GoursatSurface, n_u: int, n_v: int, v: tuple[float, ...] | None) -> tuple[np.ndarray, np.ndarray]:
+    uu = np.linspace(*s.u_range, n_u)
+    vv = np.asarray(v, dtype=float) if v is not None else np.linspace(*s.v_range, n_v)
+    U, V = np.meshgrid(uu, vv, indexing="ij")
+    return U.ravel(), V.ravel()
+
+
+def _stack(blocks: list[tuple[np.ndarray, ...]], names: tuple[str, ...]) -> str:
+    """One CSV of the row blocks (one tuple of columns per h, or per fold and h)."""
+    if not blocks:
+        return _csv({k: np.zeros(0) for k in names})
+    return _csv({k: np.concatenate([b[i] for b in blocks]) for i, k in enumerate(names)})
+
+
+def _points_csv(s: GoursatSurface, o: PointsOutput, hs: list[float]) -> str:
+    U, V = _grid(s, o.n_u, o.n_v, o.v)
+    blocks = []
+    for h in hs:
+        P = s.points(U, V, h)
+        blocks.append((np.full(U.shape, h), U, V, P[:, 0], P[:, 1], P[:, 2]))
+    return _stack(blocks, ("h", "u", "v", "x", "y", "z"))
+
+
+def _curvature_csv(s: GoursatSurface, o: CurvatureOutput, hs: list[float]) -> str:
+    U, V = _grid(s, o.n_u, o.n_v, None)
+    blocks = []
+    for h in hs:
+        c = s.curvatures(U, V, h)
+        blocks.append((np.full(U.shape, h), U, V, c.K, c.H, c.k1, c.k2))
+    return _stack(blocks, ("h", "u", "v", "K", "H", "k1", "k2"))
+
+
+def _energy_csv(s: GoursatSurface, o: EnergyOutput, hs: list[float]) -> str:
+    h = np.asarray(hs, dtype=float)
+    Eb, eb = s.bending_energy(h, nu=o.nu, B=o.B, rtol=o.rtol, model=o.model, return_error=True)
+    if s.folds:
+        Ef, ef = s.fold_energy(h, sigma=o.sigma, B=o.B, rtol=o.rtol, return_error=True)
+    else:
+        Ef, ef = np.zeros_like(h), np.zeros_like(h)
+    return _csv({"h": h, "E_b": Eb, "E_fold": Ef, "E_total": np.asarray(Eb) + Ef, "error": np.asarray(eb) + ef})
+
+
+def _fold_angles_csv(s: GoursatSurface, o: FoldAnglesOutput, hs: list[float]) -> str:
+    vv = np.linspace(*s.v_range, o.n_v)
+    blocks = []
+    for i, uf in enumerate(s.folds):
+        for h in hs:
+            blocks.append((np.full(vv.shape, i), np.full(vv.shape, uf), vv, np.full(vv.shape, h),
+                           s.fold_angle(i, vv, h)))
+    return _stack(blocks, ("fold", "u", "v", "h", "alpha"))
+
+
+#: Output spec class -> the writer of its CSV table.
+_TABLES: dict[type[Output], Callable[[GoursatSurface, Any, list[float]], str]] = {
+    PointsOutput: _points_csv,
+    CurvatureOutput: _curvature_csv,
+    EnergyOutput: _energy_csv,
+    FoldAnglesOutput: _fold_angles_csv,
+}

@@ -25,6 +25,7 @@ _EXPORTS: dict[str, str] = {
     "Banana": "goursat_sym.model.families",
     "banana": "goursat_sym.model.families",
     "sweep": "goursat_sym.app.sweep",
+    "view": "goursat_sym.app.view",
     "Curvatures": "goursat_sym.runtime.fields",
     "AccuracyWarning": "goursat_sym.errors",
     "EnergyError": "goursat_sym.errors",

@@ -31,6 +31,8 @@ __all__ = [
     "PlotError",
     "MeshExportError",
     "SweepError",
+    "ViewError",
+    "ExtraNotInstalledError",
     "RenamedArgumentError",
     "StaleKernelWarning",
     "AccuracyWarning",
@@ -134,6 +136,14 @@ class PlotError(GoursatError, ValueError):
 
 class MeshExportError(GoursatError, ValueError):
     """A mesh cannot be built or written as asked (format, mirror, caps, destination)."""
+
+
+class ViewError(GoursatError, ValueError):
+    """An interactive view cannot be drawn as asked (field, h values, grid too large for a browser)."""
+
+
+class ExtraNotInstalledError(GoursatError, ImportError):
+    """An optional dependency is missing; the message names the extra to install (``pip install 'goursat_sym[...]'``)."""
 
 
 class SweepError(GoursatError, ValueError):

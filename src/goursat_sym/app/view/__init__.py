@@ -1,0 +1,222 @@
+"""See the shell move: one self-contained HTML file with a 3-D view of the shell and an h slider.
+
+:func:`view` draws the shell as a triangle mesh coloured by a field (K, H,
+k1, k2 or bending_density, one colour scale for every frame), one frame per
+h with a slider and a play button, the folds as lines, and a small E(h)
+panel (bending, fold, total) whose markers follow the slider.  The file
+inlines plotly.js, so it opens from disk with no server and no network.
+
+plotly is the optional extra ``view`` (``pip install 'goursat_sym[view]'``);
+without it :func:`view` raises :class:`~goursat_sym.errors.ExtraNotInstalledError`.
+The model classes reach this function through an explicit call-time lookup
+(:func:`goursat_sym.model.plugins.app_function`): ``GoursatSurface.view`` and
+``Banana.view`` are ``gs.view(self, ...)``.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import os
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...atomic import write_atomic
+from ...constants import POISSON
+from ...errors import DeformationError, ExtraNotInstalledError, MeshExportError, ViewError
+from ...model.surface import GoursatSurface
+from ..meshing import FIELD_NAMES, as_surface, check_grid, check_poisson_ratio
+from ..plots import FIELDS
+from .figure import build_figure
+from .frames import ViewFrames, compute_frames
+
+__all__ = ["DEFAULT_FRAMES", "MAX_VERTEX_FRAMES", "ShellView", "view", "check_hs"]
+
+#: Frames when ``h`` is None: this many values evenly spaced in [0, 0.99 h_max].
+DEFAULT_FRAMES = 24
+#: Largest (vertices drawn, mirror included) x (frames).  Each vertex-frame costs 16 bytes of float32
+#: (x, y, z, intensity), 21.3 bytes once base64-encoded: 10^6 of them make about 21 MB of data next to
+#: plotly.js (4.8 MB); the browser keeps every frame decoded in memory and re-uploads the mesh to WebGL
+#: on each step.  The default view (64 x 64 grid, mirror, 24 frames) uses 196,608.
+MAX_VERTEX_FRAMES = 1_000_000
+#: plotly escapes "/" as \u002f in its JSON (with "<" and ">", so no "</script>" can appear); base64 strings hold
+#: no "<", so their "/" go back to one byte (base64 has 1 "/" in 64 characters: the file is 7.8 % shorter).
+_BDATA = re.compile(r'"bdata":"[^"]*"')
+_BANANA_NAMES = ("banana", "banana_circle")
+_BANANA_PARAMS = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
+
+
+@dataclass(frozen=True)
+class ShellView:
+    """The written view: ``path`` (the HTML file) and ``figure`` (the plotly Figure it holds).
+
+    It is path-like (``open(sv)``, ``Path(sv)``, ``str(sv)`` give the file) and
+    displays itself in Jupyter: ``_repr_html_`` embeds the file in an iframe
+    (``srcdoc``, so the notebook needs no server route and no network).
+    ``seconds`` is the time it took to build and write the file.
+    """
+
+    path: Path
+    figure: Any = field(repr=False)
+    seconds: float = 0.0
+
+    def __fspath__(self) -> str:
+        return os.fspath(self.path)
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    @property
+    def size(self) -> int:
+        """Size of the file in bytes."""
+        return self.path.stat().st_size
+
+    def _repr_html_(self) -> str:
+        try:
+            doc = self.path.read_text(encoding="utf-8")
+        except OSError:
+            doc = self.figure.to_html(include_plotlyjs=True, full_html=True, auto_play=False)
+        return (f'<iframe srcdoc="{html.escape(doc, quote=True)}" style="width: 100%; height: 700px; border: 0;" '
+                'sandbox="allow-scripts"></iframe>')
+
+
+def _plotly() -> Any:
+    try:
+        import plotly
+        import plotly.graph_objects as go
+    except ImportError as exc:
+        raise ExtraNotInstalledError(
+            f"view: expected plotly (the optional extra 'view'), got ImportError: {exc}. "
+            "Install it with pip install 'goursat_sym[view]' (or pip install plotly)."
+        ) from exc
+    major = int(str(plotly.__version__).split(".")[0])
+    if major < 6:
+        raise ExtraNotInstalledError(
+            f"view: expected plotly >= 6 (it writes float arrays as base64, which keeps the file small), got "
+            f"plotly {plotly.__version__}. Upgrade with pip install -U 'goursat_sym[view]'."
+        )
+    return go
+
+
+def _plain_slashes(m: re.Match[str]) -> str:
+    return m.group(0).replace("\\u002f", "/")
+
+
+def check_hs(h: Any, h_max: float) -> np.ndarray:
+    """The frames' h values: None gives :data:`DEFAULT_FRAMES` values in [0, 0.99 h_max]; else each in [0, h_max]."""
+    if h is None:
+        if not math.isfinite(h_max):
+            raise ViewError(f"h: expected explicit h values for a surface with h_max = {h_max!r} (the default "
+                            "frames span [0, 0.99 h_max]), got h=None. Pass e.g. h=[0, 0.5, 1].")
+        return np.linspace(0.0, 0.99 * h_max, DEFAULT_FRAMES)
+    try:
+        hs = np.atleast_1d(np.asarray(h, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise DeformationError(f"h: expected a number or a sequence of numbers, got {h!r}. Pass e.g. "
+                               "h=[0, 0.1, 0.2], or h=None for the default frames.") from None
+    if hs.ndim != 1 or hs.size == 0:
+        raise ViewError(f"h: expected a non-empty 1-D sequence of h values, got shape {hs.shape}. "
+                        "Pass e.g. h=[0, 0.1, 0.2], or h=None for the default frames.")
+    bad = ~np.isfinite(hs) | (hs < 0) | (hs > h_max)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise DeformationError(f"h: expected every h in [0, h_max] = [0, {h_max!r}], got {float(hs[k])!r} "
+                               f"(index {k} of {hs.size}). Pass h values in that range, or leave h out (h=None, no --h) for "
+                               f"{DEFAULT_FRAMES} values in [0, 0.99 h_max].")
+    return hs
+
+
+def _title(obj: Any, s: GoursatSurface, field_name: str, n_u: int, n_v: int, mirror: bool) -> str:
+    if all(hasattr(obj, p) for p in _BANANA_PARAMS) and hasattr(obj, "fold"):
+        what = "banana " + ", ".join(f"{p}={getattr(obj, p):.6g}" for p in _BANANA_PARAMS) + f", fold={obj.fold!r}"
+    else:
+        what = s.name or "surface"
+        if s.params:
+            what += " " + ", ".join(f"{k}={float(x):.6g}" for k, x in s.params.items())
+        elif len(s.pieces) == 1:
+            what += f" U1={s.U1}, U2={s.U2}, U3={s.U3}, V1={s.V1}, V2={s.V2}"
+        what = what if len(what) <= 160 else what[:157] + "..."
+    folds = ", ".join(f"{f:.6g}" for f in s.folds) or "none"
+    return (f"{what}<br>h_max = {s.h_max:.6g} · folds at u = {folds} · colour: {field_name} · grid {n_u} x {n_v}"
+            f"{' + mirror' if mirror else ''}")
+
+
+def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.PathLike[str] = "shell.html",
+         n_u: int = 64, n_v: int = 64, mirror: bool | None = None, nu: float = POISSON,
+         energy: bool = True) -> ShellView:
+    """Write an interactive 3-D view of the shell (one self-contained HTML file); returns a :class:`ShellView`.
+
+    Parameters
+    ----------
+    surface_or_banana : GoursatSurface or Banana
+    h : float, sequence of float, or None
+        One frame per value, each in [0, h_max]; None: 24 values evenly spaced in [0, 0.99 h_max].
+    field : {"K", "H", "k1", "k2", "bending_density"}
+        The colour (one scale for all frames, from their finite values; +-inf at h = h_max is clipped).
+    out : path
+        The HTML file, written atomically.
+    n_u, n_v : int
+        Grid points along u and v (:func:`goursat_sym.app.meshing.mesh_arrays`).
+    mirror : bool or None
+        Append the mirror image y -> -y; None: True for a Banana or a banana-family surface, else False.
+    nu : float
+        Poisson's ratio (bending density and bending energy).
+    energy : bool
+        Draw the E(h) panel (bending, fold and total energy at rtol 1e-6); False skips the energies.
+
+    Returns
+    -------
+    ShellView
+        ``.path`` the file, ``.figure`` the plotly Figure; path-like, and shown inline by Jupyter.
+
+    Raises
+    ------
+    ViewError
+        Unknown field, a wrong surface type, nu out of range, or more than :data:`MAX_VERTEX_FRAMES`
+        vertex-frames.
+    DeformationError
+        An h outside [0, h_max].
+    OutputError
+        ``out`` cannot be written (nothing is left behind).
+    ExtraNotInstalledError
+        plotly (>= 6) is not installed.
+
+    Examples
+    --------
+    >>> import goursat_sym as gs
+    >>> b = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
+    >>> b.view(out="shell.html").path  # doctest: +SKIP
+    PosixPath('shell.html')
+    >>> gs.view(b.surface, [0.0, 0.2], field="K", out="k.html", n_u=32, n_v=32)  # doctest: +SKIP
+    """
+    t0 = time.perf_counter()
+    if field not in FIELD_NAMES:
+        raise ViewError(f"field: expected one of {', '.join(FIELD_NAMES)}, got {field!r}. Pick one of those.")
+    try:
+        s = as_surface(surface_or_banana)
+        p = check_poisson_ratio(nu)
+    except MeshExportError as exc:
+        raise ViewError(f"view {exc}") from None
+    check_grid(n_u, n_v)
+    if mirror is None:
+        mirror = s is not surface_or_banana or s.name in _BANANA_NAMES
+    hs = check_hs(h, s.h_max)
+    drawn = n_u * n_v * (2 if mirror else 1)
+    if drawn * hs.size > MAX_VERTEX_FRAMES:
+        raise ViewError(
+            f"grid: expected at most {MAX_VERTEX_FRAMES:,} vertex-frames (vertices drawn x frames) for a browser, "
+            f"got {n_u} x {n_v}{' x 2 (mirror)' if mirror else ''} x {hs.size} frames = {drawn * hs.size:,}. "
+            "Use fewer frames or a coarser grid (e.g. n_u=n_v=64, 24 frames)."
+        )
+    go = _plotly()
+    frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
+    fig = build_figure(go, frames, FIELDS[field], _title(surface_or_banana, s, field, n_u, n_v, bool(mirror)))
+    text = fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view",
+                       config={"displaylogo": False, "responsive": True})
+    path = write_atomic(Path(out), _BDATA.sub(_plain_slashes, text))
+    return ShellView(path=path, figure=fig, seconds=time.perf_counter() - t0)

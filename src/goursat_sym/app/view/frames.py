@@ -1,0 +1,127 @@
+"""The numbers behind the interactive view: vertices, one field, fold lines and energies at each h (NumPy only).
+
+Every frame shares one triangulation: the structured (u, v) grid of
+:func:`~goursat_sym.app.meshing.mesh_arrays` (``mirror=False``, no caps) and,
+with ``mirror``, its image y -> -y appended with every triangle reversed.
+The mirror is not welded at the seams (unlike the exported mesh, whose
+welding depends on h: the closing seam of a banana opens for h > 0), so the
+vertex count and the triangles are the same in every frame and a frame only
+carries new coordinates and field values.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import DivergenceWarning, ViewError
+from ...model.surface import GoursatSurface
+from ..meshing import mesh_arrays, mesh_fields
+
+__all__ = ["ENERGY_RTOL", "ENERGY_CURVE_POINTS", "ViewFrames", "compute_frames", "colour_range"]
+
+#: Relative accuracy of the energies of the E(h) panel (a plot, not a table).
+ENERGY_RTOL = 1e-6
+#: Points of the E(h) curve on [0, 0.99 h_max], besides the frames' own h values.
+ENERGY_CURVE_POINTS = 33
+_MIRROR = np.array([1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class ViewFrames:
+    """Per-frame arrays of the view (frame k is h = ``hs[k]``).
+
+    Attributes
+    ----------
+    hs : (F,) float64
+    triangles : (m, 3) int32, shared by every frame
+    vertices : (F, n, 3) float32
+    values : (F, n) float64, the field at each vertex (+-inf where it diverges at h = h_max)
+    folds : (F, L, 3) float32, the fold lines u = u_fold (and their mirror images) as one
+        polyline with NaN rows between the pieces; L = 0 without folds
+    energy_h : (P,) float64, sorted h of the E(h) curve (includes every frame's h); empty without energies
+    energies : dict "bending", "fold", "total" -> (P,) float64 (+inf where divergent); empty without energies
+    frame_index : (F,) int, position of ``hs[k]`` in ``energy_h``
+    """
+
+    hs: np.ndarray
+    triangles: np.ndarray
+    vertices: np.ndarray
+    values: np.ndarray
+    folds: np.ndarray
+    energy_h: np.ndarray
+    energies: dict[str, np.ndarray]
+    frame_index: np.ndarray
+
+
+def _mirrored(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Append the image y -> -y of every vertex; mirror triangles reversed (a reflection flips orientation)."""
+    return np.concatenate([V, V * _MIRROR]), np.concatenate([T, T[:, ::-1] + V.shape[0]])
+
+
+def _fold_lines(s: GoursatSurface, h: float, n_v: int, mirror: bool) -> np.ndarray:
+    """S(u_fold, v, h) for v on the grid's n_v values, per fold (and mirror copy), NaN rows between them."""
+    vv = np.linspace(*s.v_range, n_v)
+    pieces: list[np.ndarray] = []
+    for uf in s.folds:
+        p = s.points(float(uf), vv, h)
+        pieces.extend([p, p * _MIRROR] if mirror else [p])
+    if not pieces:
+        return np.zeros((0, 3), dtype=np.float32)
+    gap = np.full((1, 3), np.nan)
+    rows = [x for p in pieces for x in (p, gap)][:-1]
+    return np.concatenate(rows).astype(np.float32)
+
+
+def _energies(s: GoursatSurface, hs: np.ndarray, nu: float) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """Bending, fold and total energy on [0, 0.99 h_max] plus the frames' h (sorted, unique)."""
+    grid = np.linspace(0.0, 0.99 * s.h_max, ENERGY_CURVE_POINTS)
+    eh = np.unique(np.concatenate([grid, hs]))
+    with warnings.catch_warnings():
+        # +inf at h = h_max is expected here: the panel leaves that point out.
+        warnings.simplefilter("ignore", DivergenceWarning)
+        eb = np.asarray(s.bending_energy(eh, nu=nu, rtol=ENERGY_RTOL), dtype=np.float64)
+    ef = (np.asarray(s.fold_energy(eh, rtol=ENERGY_RTOL), dtype=np.float64) if s.folds else np.zeros_like(eh))
+    idx = np.searchsorted(eh, hs)
+    return eh, {"bending": eb, "fold": ef, "total": eb + ef}, idx
+
+
+def compute_frames(s: GoursatSurface, hs: np.ndarray, field: str, n_u: int, n_v: int, mirror: bool, nu: float,
+                   energy: bool) -> ViewFrames:
+    """The arrays of every frame (arguments already checked by :func:`goursat_sym.app.view.view`)."""
+    verts, vals, folds = [], [], []
+    T0: np.ndarray | None = None
+    tri = np.zeros((0, 3), dtype=np.int64)
+    for h in hs:
+        V, T = mesh_arrays(s, float(h), n_u, n_v, False, False)
+        f = mesh_fields(s, float(h), n_u, n_v, False, False, nu)[field]
+        if T0 is None:
+            T0 = T
+        elif not np.array_equal(T, T0):
+            raise ViewError(f"mesh: expected one triangulation for every h, got a different one at h = {float(h)!r} "
+                            f"({T.shape[0]} triangles, {T0.shape[0]} at h = {float(hs[0])!r}). Draw one h at a time.")
+        if mirror:
+            V, T = _mirrored(V, T)
+            f = np.concatenate([f, f])
+        tri = T
+        verts.append(V.astype(np.float32))
+        vals.append(np.asarray(f, dtype=np.float64))
+        folds.append(_fold_lines(s, float(h), n_v, mirror))
+    if energy:
+        eh, en, idx = _energies(s, hs, nu)
+    else:
+        eh, en, idx = np.zeros(0), {}, np.zeros(hs.size, dtype=np.int64)
+    return ViewFrames(hs=hs, triangles=tri.astype(np.int32), vertices=np.stack(verts), values=np.stack(vals),
+                      folds=np.stack(folds), energy_h=eh, energies=en, frame_index=idx)
+
+
+def colour_range(values: np.ndarray) -> tuple[float, float]:
+    """(cmin, cmax) over every frame's finite values; a constant field gets a symmetric margin."""
+    finite = values[np.isfinite(values)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    if not hi > lo:
+        pad = 0.5 * max(abs(lo), 1.0)
+        lo, hi = lo - pad, hi + pad
+    return lo, hi

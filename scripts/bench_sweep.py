@@ -1,19 +1,9 @@
 #!/usr/bin/env python
 """Wall time of goursat_sym.app.sweep on 1 and 2 workers: local processes and a Dask LocalCluster.
 
-The grid is the Fig. 4 banana family (alpha1 = 0.54, alpha2 = 0.37, b = 0.5,
-c = 10, v0 = 0.94, tangent fold): R1 (4 values) x d (2) x h (5 fractions of
-h_max) = 40 points, 8 shells; the quantity is the total energy W at rtol = 1e-8.
-
-* local, 1 worker: ``workers=1`` runs in this process (kernels warmed first);
-* local, 2 workers: ``workers=2`` starts a "spawn" process pool per call, so
-  its time includes the start-up (import, numba cache load) of each worker;
-  the start-up alone is measured on a 2-point grid and printed;
-* Dask: a LocalCluster(n_workers=1 or 2, threads_per_worker=1, processes=True);
-  each cluster is warmed by one sweep, then timed (the cluster outlives a
-  sweep, so its start-up is paid once; printed separately).
-
-Every parallel table is checked bit for bit against the serial one.
+The Fig. 4 banana family, 40 points (8 shells), total energy at rtol 1e-8; every
+parallel table is checked bit for bit against the serial one.  The measurement is
+:func:`goursat_sym.app.bench.run_sweep_bench`.
 
     python scripts/bench_sweep.py                 # ~1 min
     python scripts/bench_sweep.py --rtol 1e-10    # heavier points
@@ -22,90 +12,21 @@ Every parallel table is checked bit for bit against the serial one.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import time
+import sys
 
-import numpy as np
-
-from goursat_sym.app.sweep import sweep
-
-GRID = {"R1": [0.71, 0.96, 1.23, 1.48], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.1, 0.3, 0.5, 0.7, 0.9]}
+from goursat_sym.app.bench import run_sweep_bench
 
 
-def timed(fn, repeat: int = 1):  # noqa: ANN001, ANN201
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
-
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--quantity", default="total")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--repeat", type=int, default=2, help="best of N timed runs")
     ap.add_argument("--no-dask", action="store_true")
-    args = ap.parse_args()
-    q, rtol, rep = args.quantity, args.rtol, args.repeat
-    n = int(np.prod([len(v) for v in GRID.values()]))
-    print(f"sweep {q!r} rtol={rtol:g}: {n} points, {len(GRID['R1']) * len(GRID['d'])} shells; "
-          f"{os.cpu_count()} CPUs, Python {platform.python_version()}")
-
-    sweep(q, {"R1": [1.0], "b": [0.5], "d": [10.0], "h_frac": [0.5]}, workers=1, rtol=rtol)  # warm kernels here
-    t1, ref = timed(lambda: sweep(q, GRID, workers=1, rtol=rtol, progress=False), rep)
-    t_up, _ = timed(lambda: sweep(q, {"R1": [1.0, 1.1], "b": [0.5], "d": [10.0], "h_frac": [0.5]}, workers=2,
-                                  chunk=1, rtol=rtol, progress=False), rep)
-    t2, par = timed(lambda: sweep(q, GRID, workers=2, rtol=rtol, progress=False), rep)
-    assert par.rows == ref.rows, "local processes differ from the serial table"
-    print("\nlocal processes (ProcessPoolExecutor, spawn)")
-    print(f"  1 worker (in-process) : {t1:7.2f} s  ({1e3 * t1 / n:.1f} ms/point)")
-    print(f"  2 workers             : {t2:7.2f} s  speed-up {t1 / t2:.2f}x  (identical: yes)")
-    print(f"  pool start-up         : {t_up:7.2f} s  (a 2-worker sweep of 2 points: spawn, imports, numba cache load)")
-
-    if args.no_dask:
-        return
-
-    import dask
-
-    # Nanny-started workers get MALLOC_TRIM_THRESHOLD_=65536 (dask's default pre-spawn-environ), which
-    # turns off glibc's dynamic mmap threshold: the integrators' large temporary arrays are then mmapped
-    # and page-faulted afresh each time, ~1.35x slower here. The second pass runs them with glibc's default.
-    for label, cfg in (("default config", {}),
-                       ("MALLOC_TRIM_THRESHOLD_ unset", {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})):
-        saved = dict(os.environ)  # a LocalCluster's nannies write pre-spawn-environ into this process's environ
-        os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-        try:
-            with dask.config.set(cfg):
-                dask_pass(label, q, rtol, rep, ref, t1)
-        finally:
-            os.environ.clear()
-            os.environ.update(saved)
-
-
-def dask_pass(label: str, q: str, rtol: float, rep: int, ref, t1: float) -> None:  # noqa: ANN001
-    from distributed import Client, LocalCluster
-
-    n = len(ref)
-    times = {}
-    print(f"\ndask LocalCluster ({label})")
-    for nw in (1, 2):
-        t0 = time.perf_counter()
-        with LocalCluster(n_workers=nw, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster, Client(cluster) as client:
-            client.wait_for_workers(nw)
-            t_start = time.perf_counter() - t0
-            t_warm, _ = timed(lambda c=client: sweep(q, GRID, client=c, rtol=rtol, progress=False))
-            t, out = timed(lambda c=client: sweep(q, GRID, client=c, rtol=rtol, progress=False), rep)
-        assert out.rows == ref.rows, f"dask ({nw} workers) differs from the serial table"
-        times[nw] = t
-        print(f"  {nw} worker(s): cluster start {t_start:5.2f} s, first sweep {t_warm:5.2f} s, warm sweep {t:5.2f} s "
-              f"({1e3 * t / n:.1f} ms/point; identical: yes)")
-    print(f"  speed-up 2 vs 1 worker (warm): {times[1] / times[2]:.2f}x;  2 workers vs in-process serial: "
-          f"{t1 / times[2]:.2f}x")
+    a = ap.parse_args(argv)
+    run_sweep_bench(a.quantity, a.rtol, a.repeat, dask=not a.no_dask)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -7,7 +7,8 @@ shown as ``<tmp>``), then draws ``--seeds`` random valid calls of every public
 numeric function (``tests/nan_probe.py``: random profiles of a parametrised
 family and two bananas, edges of the domain favoured) and counts the
 outcomes.  Exit status 1 if a case does not raise what the catalogue says,
-or if any call returned NaN/inf or raised an untyped error.
+or if any call returned NaN or raised an untyped error (+-inf is reported: it is the
+documented value where a quantity diverges, at h = h_max).
 
     python scripts/error_report.py               # 400 seeds (~1 min)
     python scripts/error_report.py --seeds 50 --out /tmp/errors.md
@@ -124,7 +125,7 @@ def fuzz(seeds: int) -> tuple[dict[str, collections.Counter], int, list[str], di
                 surf = s if name.startswith("profile.") else bn.surface
                 m = _AT_H.search(msg)
                 where[name.split(".")[-1]]["at h_max" if m and float(m.group(1)) == surf.h_max else "elsewhere"] += 1
-            if not (outcome == "finite" or outcome.startswith("typed:")):
+            if not (outcome in ("finite", "inf") or outcome.startswith("typed:")):
                 bad.append(f"seed {seed} {name}: {outcome}: {msg[:200]}")
     return counts, rejected, bad, examples, where
 
@@ -157,18 +158,19 @@ def main(argv: list[str] | None = None) -> int:
             "them; h = 0, 1e-300, 1e-12, h_max(1 - 1e-12), h_max). A typed error must say where; "
             "`tests/test_properties.py::test_no_silent_nan` runs the same check on Hypothesis-drawn seeds in CI.\n",
             f"**Inputs tried: {n_calls}. Finite results: {total['finite']}. Typed errors: "
-            f"{sum(v for k, v in total.items() if k.startswith('typed:'))}. NaN/inf returned: {n_nan}. "
+            f"{sum(v for k, v in total.items() if k.startswith('typed:'))}. +-inf returned (h = h_max): "
+            f"{total['inf']}. NaN returned: {n_nan}. "
             f"Untyped exceptions: {n_untyped}.**\n",
-            "| function | calls | finite | typed errors |", "|---|---|---|---|"]
+            "| function | calls | finite | +-inf | typed errors |", "|---|---|---|---|---|"]
     for name in sorted(counts):
         c = counts[name]
         typed = ", ".join(f"{k[6:]} {v}" for k, v in sorted(c.items()) if k.startswith("typed:")) or "0"
-        text.append(f"| `{name}` | {sum(c.values())} | {c['finite']} | {typed} |")
+        text.append(f"| `{name}` | {sum(c.values())} | {c['finite']} | {c['inf']} | {typed} |")
     at_max = sum(c["at h_max"] for c in where.values())
     elsewhere = sum(c["elsewhere"] for c in where.values())
-    text.append(f"\nOf the typed errors, {at_max} report h = h_max exactly (the curvature diverges at the meridian's "
-                f"ends there, V2'^2 - h V1'^2 = 0, and the bending energy like log(1/(h_max - h))) and {elsewhere} "
-                "another h (or none).")
+    text.append(f"\nAt h = h_max the bending energy is +inf (it grows like log(1/(h_max - h))) and the curvatures that "
+                "diverge at the meridian's ends (V2'^2 - h V1'^2 = 0) are +-inf: those are the +-inf results. "
+                f"Of the typed errors, {at_max} report h = h_max exactly and {elsewhere} another h (or none).")
     text.append("\nFound and fixed by this fuzz (2026-12-13): at h = 1e-300 the grading toward a zero of w went "
                 "below 1e-15, so Gauss-Kronrod nodes rounded onto the zero itself, where the bending density is "
                 "0/0 (a NonFiniteError at h = 1e-300); panel widths are now floored at 1e-12 |u|. Before that, "

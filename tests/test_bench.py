@@ -1,35 +1,30 @@
-"""The pure helpers of scripts/bench.py (the benchmark itself is run by hand: it times, tests don't)."""
+"""goursat_sym.app.bench: the pure helpers, and the entry points on tiny sizes (the benchmarks time, tests don't)."""
 
 from __future__ import annotations
 
-import importlib.util
+import json
 import math
+import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from goursat_sym.app import bench
+from goursat_sym.app.bench.common import Report, max_rel_diff, run_python, table
+
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
-@pytest.fixture(scope="module")
-def bench():
-    spec = importlib.util.spec_from_file_location("bench", SCRIPTS / "bench.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["bench"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_fit_exponent_recovers_a_power_law(bench):
+def test_fit_exponent_recovers_a_power_law():
     x = np.array([10.0, 100.0, 1000.0, 1e4])
     assert math.isclose(bench.fit_exponent(x, 3.0 * x**1.7), 1.7, rel_tol=1e-12)
     noisy = 2e-3 * x * np.array([1.1, 0.9, 1.05, 0.97])
     assert abs(bench.fit_exponent(x, noisy) - 1.0) < 0.05
 
 
-def test_equal_error_ratio_takes_the_fastest_run_at_least_as_accurate(bench):
+def test_equal_error_ratio_takes_the_fastest_run_at_least_as_accurate():
     R = bench.Run
     ours = [R(0.1, "goursat_sym", "rtol 1e-4", 1.0, 1e-7, 0.002), R(0.1, "goursat_sym", "rtol 1e-8", 1.0, 1e-10, 0.01),
             R(0.1, "goursat_sym", "rtol 1e-12", 1.0, 1e-14, 0.05), R(1e-4, "goursat_sym", "rtol 1e-4", 1.0, 1e-9, 1e-4)]
@@ -40,7 +35,7 @@ def test_equal_error_ratio_takes_the_fastest_run_at_least_as_accurate(bench):
     assert bench.equal_error_ratio(R(0.1, "nquad", "x", 1.0, 1e-16, 9.0), ours) == (None, None)
 
 
-def test_waste_counts_parameter_trig_duplicate_jets_and_distinct_calls(bench):
+def test_waste_counts_parameter_trig_duplicate_jets_and_distinct_calls():
     src = (
         "def _curvature_0(u, v, h, eps, params, out):\n"
         "    _j0 = math.sin(u)\n"
@@ -56,7 +51,7 @@ def test_waste_counts_parameter_trig_duplicate_jets_and_distinct_calls(bench):
     assert bench.trig_counts(src) == {"sin": 5, "cos": 2, "sqrt": 0, "div": 0}
 
 
-def test_kernel_op_comments_agree_with_the_ops_table(bench):
+def test_kernel_op_comments_agree_with_the_ops_table():
     from goursat_sym.model.families import banana_surface
 
     mod = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).kernels.module
@@ -65,3 +60,95 @@ def test_kernel_op_comments_agree_with_the_ops_table(bench):
         src = bench.kernel_source(mod, f"_curvature_{piece}")
         assert ops == mod.OPS["curvature"][piece] and ops > 50
         assert src.startswith(f"def _curvature_{piece}(") and "@numba" not in src
+
+
+def test_report_checks_and_tables():
+    rep = Report()
+    rep.check("a", 1e-12, 1e-10)
+    rep.check("b", 2.0, 1.0)
+    assert [c.ok for c in rep.checks] == [True, False]
+    assert table(("x",), [[1], [2]]) == ["| x |", "|---|", "| 1 |", "| 2 |", ""]
+    assert max_rel_diff(np.ones((3, 2)), np.ones((3, 2))) == 0.0
+    assert max_rel_diff(np.ones((3, 2)), np.ones((2, 3))) == math.inf  # shape mismatch fails
+    assert max_rel_diff(np.array([[np.nan]]), np.array([[1.0]])) == math.inf
+
+
+def test_run_python_returns_the_childs_json_and_its_wall_time():
+    out = run_python("import json, sys; print('noise'); print(json.dumps({'x': int(sys.argv[1])}))", "7")
+    assert out["x"] == 7 and 0 < out["wall"] < 60
+    with pytest.raises(RuntimeError, match="exit status 0, got 3"):
+        run_python("import sys; sys.exit(3)", what="failing")
+
+
+@pytest.mark.slow
+def test_lambdified_peers_agree_with_the_compiled_integrands():
+    """The peers of section 2 integrate what goursat_sym integrates (density and fold to 1e-10)."""
+    from goursat_sym.app.bench.cases import folded_surface
+    from goursat_sym.app.bench.peers import build_peers, check_peers
+
+    rep = Report()
+    check_peers(build_peers(folded_surface()), 0.1, 1, rep)
+    assert len(rep.checks) == 4 and all(c.ok for c in rep.checks), [(c.label, c.value) for c in rep.checks]
+
+
+def test_bench_script_rejects_bad_repeats():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--repeats", "0"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and "--repeats must be >= 1" in proc.stderr
+
+
+@pytest.mark.slow
+def test_bench_script_quick_writes_the_document(tmp_path: Path):
+    out = tmp_path / "b.md"
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out)],
+                          capture_output=True, text=True, timeout=1800)
+    text = out.read_text(encoding="utf-8")
+    assert proc.returncode == 0, proc.stderr + text[-3000:]
+    for heading in ("## 1. Curvature kernels", "## 2. Energies", "## 3. Cold start", "## 4. Scaling",
+                    "## 5. Peak memory", "## 6. Targets", "## Cross-checks"):
+        assert heading in text, heading
+    assert "**FAILED**" not in text and "`generated/banana.py`" in text
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.slow
+def test_bench_tradeoff_script_quick(tmp_path: Path):
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_tradeoff.py"), "--quick", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    md = (tmp_path / "tradeoff.md").read_text(encoding="utf-8")
+    assert "## goursat_sym (adaptive tensor Gauss-Kronrod)" in md and "| 0.1 | ref (rtol" in md
+    assert (tmp_path / "tradeoff.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_bench_kernels_script_quick():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_kernels.py"), "--quick", "--repeats", "1"],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
+    assert "max relative difference" in proc.stdout and ": OK" in proc.stdout
+
+
+def test_bench_scene_cost_script_refuses_a_banana_scene():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "fig3"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "got fig3, a [banana] scene" in proc.stderr
+
+
+@pytest.mark.slow
+def test_bench_scene_cost_script_measures_a_user_surface():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "shape_only", "--json"],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    (r,) = json.loads(proc.stdout)["shape_only"]
+    assert set(r["generate"]["families"]) == {"profile", "theta", "meridian"}
+    assert r["sizes"]["njit_functions"] > 0 and r["sizes"]["numba_cache_bytes"] > 0  # compiled, cached
+    assert set(r["cold"]["per_family_s"]) == set(r["warm"]["per_family_s"]) == {"profile", "theta", "meridian"}
+
+
+@pytest.mark.slow
+def test_bench_sweep_script_local_processes():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_sweep.py"), "--no-dask", "--repeat", "1"],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    assert "40 points, 8 shells" in proc.stdout and "(identical: yes)" in proc.stdout

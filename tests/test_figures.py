@@ -1,4 +1,7 @@
-"""scripts/reproduce_figures.py end to end: the full figure run (~250 s on the 2-core machine of 2026-12-16), once per CI run."""
+"""goursat_sym.app.figures: single figures in-process (coarse grids), and scripts/reproduce_figures.py end to end.
+
+The full run (~90-250 s on the 2-core machine of 2026-12-16) runs once per CI run.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +13,63 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from goursat_sym.app.figures import FIGURES, render_figures
+from goursat_sym.errors import PlotError
+
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "reproduce_figures.py"
 
 
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
     return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def _is_png(path: Path, min_size: int = 20_000) -> bool:
+    return path.is_file() and path.stat().st_size > min_size and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_render_figures_quick_returns_the_files_of_each_figure(tmp_path: Path) -> None:
+    written = render_figures(("fig3", "fig1"), tmp_path, quick=True, quiet=True)
+    assert list(written) == ["fig1", "fig3", "summary"]  # the package's order, whatever the order asked
+    for name in ("fig1", "fig3"):
+        png, *csvs = written[name]
+        assert png == tmp_path / f"{name}.png" and _is_png(png)
+        assert csvs and all(p.suffix == ".csv" and p.parent == tmp_path and p.is_file() for p in csvs)
+        assert all(p.name.startswith(name) for p in csvs)
+    files = sorted(p for paths in written.values() for p in paths)
+    assert files == sorted(tmp_path.iterdir())  # nothing else written, no temporary file left
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    assert summary["quick"] is True and set(summary) == {"quick", "fig1", "fig3", "wall_time_s"}
+    assert summary["fig3"]["h_max"] == pytest.approx(0.5334, abs=1e-4)
+    assert summary["fig1"]["folds"] == [pytest.approx(summary["fig1"]["u_jun1"])]
+    _, energy = _read_csv(tmp_path / "fig3e_energy.csv")
+    np.testing.assert_allclose(energy[:, 3], energy[:, 1] + energy[:, 2], rtol=1e-12)
+    assert energy.shape == (12, 4) and np.all(np.diff(energy[:, 0]) > 0) and np.all(energy[1:, 1] > 0)
+
+
+def test_render_figures_rejects_an_unknown_name_before_computing(tmp_path: Path) -> None:
+    with pytest.raises(PlotError, match=r"expected names among fig1, fig2, fig3, fig4, got 'fig5'"):
+        render_figures("fig1,fig5", tmp_path / "out", quick=True, quiet=True)
+    assert not (tmp_path / "out").exists()
+    assert list(FIGURES) == ["fig1", "fig2", "fig3", "fig4"]
+
+
+def test_script_renders_one_quick_figure(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--quiet", "--only", "fig2", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert f"to {tmp_path}" in proc.stdout and "wall time" in proc.stdout
+    assert _is_png(tmp_path / "fig2.png") and not (tmp_path / "fig1.png").exists()
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    # config (1) has no fold: it never closes; the tangent-fold config (4) closes near h_max
+    assert summary["fig2"]["config1"]["folds_u"] == []
+    assert summary["fig2"]["config4"]["opening_area_sign"]["0.99"] == -1
+
+
+def test_script_reports_an_unknown_figure_as_a_usage_error(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--only", "fig9", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "got 'fig9'" in proc.stderr
 
 
 @pytest.mark.slow
@@ -25,9 +79,7 @@ def test_reproduce_figures_full(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert "wall time" in proc.stdout
     for k in range(1, 5):
-        png = tmp_path / f"fig{k}.png"
-        assert png.is_file() and png.stat().st_size > 20_000, png
-        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert _is_png(tmp_path / f"fig{k}.png"), k
     assert not list(tmp_path.glob(".*.tmp")), "temporary files left behind"
 
     summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))

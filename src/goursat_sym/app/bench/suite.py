@@ -1,0 +1,106 @@
+"""The full benchmark in one run: sections 1-6 measured in order, then docs/benchmarks.md written atomically."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ...atomic import write_atomic
+from .common import Config, Report, make_config, render_document
+from .energies import energy_profile, section_energies
+from .kernels import kernel_profile, section_kernels
+from .machine import machine_lines
+from .memory import section_memory
+from .scaling import section_scaling
+from .start import section_start
+from .targets import section_targets
+
+__all__ = ["run_benchmark", "run_config"]
+
+
+def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) -> int:
+    """Measure every section with the sizes of ``cfg`` and write the document to ``out``; the exit status.
+
+    Returns 1 if a cross-check failed (the document is still written, the failure marked), else 0.
+    """
+    t_start = time.perf_counter()
+    load0 = os.getloadavg()[0]
+    machine = machine_lines(cfg, load0)
+    rep = Report()
+    tmp = tempfile.mkdtemp(prefix="goursat_bench_")
+
+    def step(name: str, fn: Callable[[], Any]) -> Any:
+        res = fn()
+        if progress:
+            print(f"[{time.perf_counter() - t_start:6.1f} s] {name}", flush=True)
+        return res
+
+    try:
+        kc = step("1. kernels", lambda: section_kernels(cfg, rep))
+        step("1. kernel profile", lambda: kernel_profile(cfg, kc, rep))
+        s, _ = step("2. energies", lambda: section_energies(cfg, rep))
+        step("2. energy profile", lambda: energy_profile(cfg, s, rep))
+        step("3. cold start", lambda: section_start(cfg, rep, tmp))
+        step("4. scaling", lambda: section_scaling(cfg, rep, s))
+        step("5. memory", lambda: section_memory(cfg, rep))
+        step("6. targets", lambda: section_targets(cfg, rep))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    wall = time.perf_counter() - t_start
+    path = write_atomic(out, render_document(cfg, rep, machine, wall, os.getloadavg()[0]))
+    failed = [c for c in rep.checks if not c.ok]
+    print(f"wrote {path} in {wall:.0f} s; {len(rep.checks)} checks, {len(failed)} failed")
+    for c in failed:
+        print(f"FAILED: {c.label}: {c.value:.2e} > {c.tol:.0e}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def run_benchmark(out: str | os.PathLike[str] = "docs/benchmarks.md", quick: bool = False, repeats: int | None = None,
+                  seed: int = 12345, progress: bool = True) -> int:
+    """Run the side-by-side benchmark of goursat_sym against its peers and write the markdown report.
+
+    Parameters
+    ----------
+    out : path
+        The markdown file (relative to the current directory).
+    quick : bool
+        Small sizes, 1 repeat, slow parts shrunk (about a minute instead of ten).
+    repeats : int, optional
+        Timed rounds, the best reported (default 5, 1 with ``quick``).
+    seed : int
+        Seed of the random points.
+    progress : bool
+        Print a line after each section.
+
+    Returns
+    -------
+    int
+        0, or 1 if a cross-check between methods failed.
+
+    Notes
+    -----
+    The kernels are generated into a new temporary ``GOURSAT_SYM_CACHE`` (never the
+    user's cache), removed at the end; the variable is restored.  Nothing outside
+    ``out`` and temporary directories is written, except Numba's cache of the
+    built-in banana kernels beside ``goursat_sym.generated`` if it is missing.
+    """
+    if repeats is not None and repeats < 1:
+        raise ValueError(f"repeats: expected an integer >= 1, got {repeats!r}. Leave it out for the default.")
+    cfg = make_config(quick, repeats, seed)
+    cache = tempfile.mkdtemp(prefix="goursat_bench_cache_")
+    old = os.environ.get("GOURSAT_SYM_CACHE")
+    os.environ["GOURSAT_SYM_CACHE"] = cache
+    try:
+        return run_config(cfg, Path(out), progress=progress)
+    finally:
+        if old is None:
+            os.environ.pop("GOURSAT_SYM_CACHE", None)
+        else:
+            os.environ["GOURSAT_SYM_CACHE"] = old
+        shutil.rmtree(cache, ignore_errors=True)

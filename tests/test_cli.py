@@ -18,6 +18,7 @@ def test_verify_general(capsys: pytest.CaptureFixture[str]) -> None:
     assert "isometric" in out and "E(h) - E(0) = 0" in out and "M = 0" in out
 
 
+@pytest.mark.slow
 def test_generate_check_passes_on_a_clean_tree(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["generate", "--check"]) == 0
     assert "ok" in capsys.readouterr().out
@@ -50,6 +51,7 @@ def test_sweep_grid_parse_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert "NAME=v1,v2" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_console_script_runs() -> None:
     res = subprocess.run([sys.executable, "-m", "goursat_sym.app.cli", "bench", "--n", "2000"], capture_output=True,
                          text=True, check=False, timeout=300)
@@ -72,6 +74,7 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
     assert (tmp_path / "run" / "points.csv").exists()
 
 
+@pytest.mark.slow
 def test_plot_commands(tmp_path) -> None:  # noqa: ANN001
     for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--n-u", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
                         ("traces", ["--h", "0.0", "0.3"])):
@@ -91,3 +94,17 @@ def test_renamed_grid_flags_name_the_new_spelling(argv: list[str], fragment: str
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert "RenamedArgumentError" in err and fragment in err and not (tmp_path / "x.vtu").exists()
+
+
+def test_every_option_of_every_subcommand_has_help() -> None:
+    import argparse
+
+    from goursat_sym.app.cli import _parser
+
+    missing = []
+    for action in _parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                missing += [f"{name} {a.dest}" for a in sub._actions
+                            if not a.help and not isinstance(a, argparse._HelpAction)]
+    assert missing == []

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 import goursat_sym as gs
-from goursat_sym.errors import GoursatError
-from goursat_sym.errors import MeshExportError
-from goursat_sym.app.export import FIELD_NAMES, FORMATS, mesh_arrays, mesh_fields, write_mesh
+from goursat_sym.app.export import FIELD_NAMES, FORMATS, NORMAL_FIELD, mesh_arrays, mesh_fields, write_mesh
+from goursat_sym.errors import GoursatError, MeshExportError
 
 meshio = pytest.importorskip("meshio")
 trimesh = pytest.importorskip("trimesh")
@@ -39,8 +38,12 @@ def test_round_trip(shell, tmp_path, fmt, mirror, caps):
     m = meshio.read(p)
     assert len(m.points) == len(V)
     assert len(m.cells_dict["triangle"]) == len(T)
-    expected = set(FIELD_NAMES) if fmt in ("vtu", "vtk") else set()
+    expected = {*FIELD_NAMES, NORMAL_FIELD} if fmt in ("vtu", "vtk") else set()
     assert set(m.point_data) == expected
+    if expected:
+        n = np.asarray(m.point_data[NORMAL_FIELD])
+        assert n.shape == (len(V), 3)
+        np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=1e-12)
     assert _tmp_files(tmp_path) == []
 
 
@@ -69,7 +72,9 @@ def test_vtu_fields_isometry(shell, tmp_path):
     # seam; the u_cl0 end is open at h > 0), then the two cap centres
     V, _ = mesh_arrays(s, h, nu, nv, mirror=True, caps=True)
     assert len(V) == len(K_file) == 2 * nu * nv - nv + 2
-    U, Vg = np.meshgrid(np.linspace(*s.u_range, nu), np.linspace(*s.v_range, nv), indexing="ij")
+    uu, vv = s.mesh_nodes(nu, nv)
+    assert all(x in uu for x in (*s.folds, *s.junctions))  # grid lines on the crease and the junctions
+    U, Vg = np.meshgrid(uu, vv, indexing="ij")
     c0 = s.curvatures(U.ravel(), Vg.ravel(), 0.0)
     ch = s.curvatures(U.ravel(), Vg.ravel(), h)
     K_rest = np.concatenate([c0.K, c0.K[nv:], [0.0, 0.0]])
@@ -80,9 +85,15 @@ def test_vtu_fields_isometry(shell, tmp_path):
     assert dens.max() > 0
     dens_all = np.concatenate([dens, dens[nv:], [0.0, 0.0]])
     np.testing.assert_allclose(m.point_data["bending_density"], dens_all, rtol=1e-12, atol=1e-14 * dens.max())
-    for name in ("H", "k1", "k2"):
-        ref = np.concatenate([getattr(ch, name), getattr(ch, name)[nv:], [0.0, 0.0]])
+    # this banana's rest section runs clockwise: the triangles are flipped, so are H, k1, k2 (k1 <-> k2)
+    for name, other in (("H", "H"), ("k1", "k2"), ("k2", "k1")):
+        ref = -np.concatenate([getattr(ch, other), getattr(ch, other)[nv:], [0.0, 0.0]])
         np.testing.assert_allclose(m.point_data[name], ref, rtol=1e-12, atol=1e-14)
+    assert np.all(m.point_data["k1"] >= m.point_data["k2"])
+    n_ref = -s.normal(U.ravel(), Vg.ravel(), h)
+    n_mirror = n_ref[nv:] * np.array([1.0, -1.0, 1.0])
+    n_all = np.concatenate([n_ref, n_mirror, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]])
+    np.testing.assert_allclose(m.point_data[NORMAL_FIELD], n_all, rtol=0, atol=1e-12)
     # mesh_fields gives the same arrays without a file
     f = mesh_fields(s, h, nu, nv, mirror=True, caps=True)
     np.testing.assert_allclose(f["K"], K_file, rtol=0, atol=1e-14 * scale)
@@ -133,7 +144,7 @@ def test_banana_deformed_exported(shell, tmp_path, h):
 # ---------------------------------------------------------------- errors
 def test_unknown_format(shell, tmp_path):
     with pytest.raises(MeshExportError) as ei:
-        write_mesh(shell.surface, tmp_path / "x.foo", 0.0, n_u=4, n_v=4)
+        write_mesh(shell.surface, tmp_path / "x.foo", 0.0, n_u=8, n_v=4)
     msg = str(ei.value)
     assert "\n" not in msg and "'.foo'" in msg and "vtu, vtk, ply, obj, stl" in msg
     with pytest.raises(MeshExportError, match=r"vtu, vtk, ply, obj, stl, got 'gltf'"):
@@ -146,7 +157,7 @@ def test_unwritable_destination(shell, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(MeshExportError, match="writable folder"):
-        write_mesh(shell.surface, blocker / "x.vtu", 0.0, n_u=4, n_v=4)
+        write_mesh(shell.surface, blocker / "x.vtu", 0.0, n_u=8, n_v=4)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
@@ -157,7 +168,7 @@ def test_read_only_directory(shell, tmp_path):
     ro.chmod(0o555)
     try:
         with pytest.raises(MeshExportError, match="writable folder"):
-            write_mesh(shell.surface, ro / "x.stl", 0.0, n_u=4, n_v=4)
+            write_mesh(shell.surface, ro / "x.stl", 0.0, n_u=8, n_v=4)
         assert list(ro.iterdir()) == []
     finally:
         ro.chmod(0o755)
@@ -173,7 +184,7 @@ def test_failed_write_leaves_nothing(shell, tmp_path, monkeypatch):
 
     monkeypatch.setattr(meshio, "write", broken)
     with pytest.raises(RuntimeError, match="disk full"):
-        write_mesh(shell.surface, target, 0.0, n_u=4, n_v=4)
+        write_mesh(shell.surface, target, 0.0, n_u=8, n_v=4)
     assert target.read_bytes() == b"old"
     assert _tmp_files(tmp_path) == []
 
@@ -194,9 +205,10 @@ def test_mirror_and_caps_errors(shell, plain):
 
 
 # ---------------------------------------------------------------- plots
+@pytest.mark.slow
 def test_plots_png(shell, tmp_path):
-    from goursat_sym.errors import PlotError
     from goursat_sym.app.plots import plot_energy, plot_shell, plot_traces, save_figure
+    from goursat_sym.errors import PlotError
 
     s = shell.surface
     figs = {

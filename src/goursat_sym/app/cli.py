@@ -6,6 +6,7 @@
     goursat-sym energy [SCENE] --h H [H ...]    E(h) table: text, --csv or --json
     goursat-sym mesh [SCENE] --h H --out FILE   export a mesh (vtu, vtk, ply, obj, stl)
     goursat-sym plot shell|energy|traces [SCENE] --h H ... --out FILE.png
+    goursat-sym view [SCENE] [--h H ...]        interactive 3-D view with an h slider (one HTML file)
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
     goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
     goursat-sym bench                           a short kernel benchmark
@@ -71,6 +72,15 @@ def _cmd_generate(a: argparse.Namespace) -> int:
 def _cmd_verify(a: argparse.Namespace) -> int:
     from ..symbolic.isometry import verify_goursat_theorem
 
+    if a.mesh:
+        if a.general:
+            print("goursat-sym verify: --mesh checks a scene's surface, --general the theorem; pass one of them.",
+                  file=sys.stderr)
+            return 2
+        s = _scene(a.scene).surface()
+        h = a.h if a.h is not None else (0.5 * s.h_max if s.h_max < float("inf") else 0.5)
+        print(f"surface {s.expression_set.name}: {s.isometry_report(h, n_u=a.n_u, n_v=a.n_v)}")
+        return 0
     if a.general:
         diffs = verify_goursat_theorem()
         label = "general theorem (undefined U1..V2, eps^2 = 1)"
@@ -143,28 +153,36 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     _check_old_grid_flags(a)
     s = _scene(a.scene).surface(all_families=True)
     if a.what == "shell":
-        fig = plots.plot_shell(s, a.h[0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
+        fig = plots.plot_shells(s, a.h if a.h is not None else [0.0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
     elif a.what == "energy":
-        fig = plots.plot_energy(s, a.h)
+        import numpy as np
+
+        hs = a.h if a.h is not None else np.linspace(0.0, 0.99 * s.h_max, 50)
+        fig = plots.plot_energy(s, hs, nu=a.nu)
     else:
-        fig = plots.plot_traces(s, a.h)
+        fig = plots.plot_traces(s, a.h if a.h is not None else [0.0])
     print(f"wrote {plots.save_figure(fig, Path(a.out))}")
     return 0
 
 
-def _cmd_figures(a: argparse.Namespace) -> int:
-    import runpy
+def _cmd_view(a: argparse.Namespace) -> int:
+    from .view import view
 
-    script = Path(__file__).resolve().parents[2] / "scripts" / "reproduce_figures.py"
-    if not script.exists():
-        raise GoursatError(f"figures: expected {script}, got no such file. Run from a source checkout.")
-    argv = [str(script), "--out", a.out] + (["--quick"] if a.quick else []) + (["--quiet"] if a.quiet else [])
-    old = sys.argv
-    sys.argv = argv
-    try:
-        runpy.run_path(str(script), run_name="__main__")
-    finally:
-        sys.argv = old
+    _check_old_grid_flags(a)
+    s = _scene(a.scene).surface(all_families=True)
+    sv = view(s, a.h, field=a.field, out=Path(a.out), n_u=a.n_u, n_v=a.n_v, mirror=a.mirror, nu=a.nu,
+              energy=a.energy)
+    frames = len(sv.figure.frames)
+    print(f"wrote {sv.path} ({sv.size / 1e6:.2f} MB, {frames} frame{'s' if frames != 1 else ''}, {sv.seconds:.1f} s)")
+    return 0
+
+
+def _cmd_figures(a: argparse.Namespace) -> int:
+    from .figures import describe, render_figures
+
+    t0 = time.perf_counter()
+    written = render_figures(out_dir=a.out, quick=a.quick, quiet=a.quiet)
+    print(describe(written, a.out, time.perf_counter() - t0))
     return 0
 
 
@@ -229,66 +247,92 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("generate", help="generate kernels (built-ins, or a scene's surface)")
-    g.add_argument("scene", nargs="?")
+    g.add_argument("scene", nargs="?", help="scene whose user surface to generate (default: the built-ins)")
     g.add_argument("--check", action="store_true", help="exit 1 if generated/ is stale")
     g.add_argument("--out", default=None, help="directory for the built-ins (default: generated/)")
     g.set_defaults(fn=_cmd_generate)
-    v = sub.add_parser("verify", help="symbolic isometry proof")
-    v.add_argument("scene", nargs="?")
+    v = sub.add_parser("verify", help="symbolic isometry proof (--mesh: edge/area changes of the mesh)")
+    v.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
     v.add_argument("--general", action="store_true", help="prove Goursat's theorem for arbitrary functions")
+    v.add_argument("--mesh", action="store_true",
+                   help="instead of the proof, report the mesh's relative edge-length and area changes from h = 0")
+    v.add_argument("--h", type=float, default=None, help="deformation for --mesh (default h_max / 2, or 0.5)")
+    v.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u for --mesh (default 64)")
+    v.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v for --mesh (default 64)")
     v.set_defaults(fn=_cmd_verify)
     r = sub.add_parser("run", help="compute a scene's outputs")
-    r.add_argument("scene")
-    r.add_argument("--out", default="goursat_out")
+    r.add_argument("scene", help="scene: a .toml file or a built-in name (quickstart, shape_only, fig1 ... fig4)")
+    r.add_argument("--out", default="goursat_out", help="output folder, created if needed (default goursat_out)")
     r.set_defaults(fn=_cmd_run)
     e = sub.add_parser("energy", help="energies against h")
-    e.add_argument("scene", nargs="?")
-    e.add_argument("--h", type=float, nargs="+", required=True)
-    e.add_argument("--rtol", type=float, default=1e-8)
-    e.add_argument("--nu", type=float, default=0.3)
+    e.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
+    e.add_argument("--h", type=float, nargs="+", required=True,
+                   help="deformation(s) h, each in [0, h_max] (dimensionless; h_max is +inf energy)")
+    e.add_argument("--rtol", type=float, default=1e-8, help="relative accuracy in [1e-14, 1e-1] (default 1e-8)")
+    e.add_argument("--nu", type=float, default=POISSON, help=f"Poisson's ratio in (-1, 0.5] (default {POISSON})")
     fmt = e.add_mutually_exclusive_group()
-    fmt.add_argument("--csv", action="store_true")
-    fmt.add_argument("--json", action="store_true")
+    fmt.add_argument("--csv", action="store_true", help="print CSV: h,E_b,E_fold,E_total,error (energies in units of B)")
+    fmt.add_argument("--json", action="store_true", help="print a JSON list of rows (energies in units of B)")
     e.set_defaults(fn=_cmd_energy)
     m = sub.add_parser("mesh", help="export a mesh")
-    m.add_argument("scene", nargs="?")
-    m.add_argument("--h", type=float, default=0.0)
+    m.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
+    m.add_argument("--h", type=float, default=0.0, help="deformation h in [0, h_max] (default 0: the rest shape)")
     m.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
     m.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
     m.add_argument("--nu", type=float, default=None,
                    help=f"Poisson's ratio in the bending density field (default {POISSON})")
     m.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     m.add_argument("--format", default=None, help="vtu, vtk, ply, obj, stl (default: from the suffix)")
-    m.add_argument("--mirror", action="store_true")
-    m.add_argument("--caps", action="store_true")
-    m.add_argument("--out", required=True)
+    m.add_argument("--mirror", action="store_true", help="add the mirror image y -> -y, welded on the seams")
+    m.add_argument("--caps", action="store_true", help="close the v ends with planar caps (banana, with --mirror)")
+    m.add_argument("--out", required=True, help="mesh file to write; the format comes from its suffix")
     m.set_defaults(fn=_cmd_mesh)
     pl = sub.add_parser("plot", help="a shell coloured by a field, energy against h, or z = 0 traces (PNG)")
-    pl.add_argument("what", choices=("shell", "energy", "traces"))
-    pl.add_argument("scene", nargs="?")
-    pl.add_argument("--h", type=float, nargs="+", default=[0.0])
+    pl.add_argument("what", choices=("shell", "energy", "traces"),
+                    help="shell: 3-D shell coloured by --field; energy: E(h); traces: sections at v = 0")
+    pl.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
+    pl.add_argument("--h", type=float, nargs="+", default=None,
+                    help="deformation(s) h: shell draws one panel per h (default 0), energy the curve through them "
+                         "(default 50 values in [0, 0.99 h_max]), traces one section per h (default 0)")
     pl.add_argument("--field", default="K", help="K, H, k1, k2 or bending_density (shell)")
     pl.add_argument("--n-u", dest="n_u", type=int, default=48, help="grid points along u for plot shell (default 48)")
     pl.add_argument("--n-v", dest="n_v", type=int, default=48, help="grid points along v for plot shell (default 48)")
     pl.add_argument("--nu", type=float, default=None,
                     help=f"Poisson's ratio for the bending density field (default {POISSON})")
     pl.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
-    pl.add_argument("--out", required=True)
+    pl.add_argument("--out", required=True, help="image file to write (PNG, or another Matplotlib format)")
     pl.set_defaults(fn=_cmd_plot)
+    vw = sub.add_parser("view", help="interactive 3-D view with an h slider: one self-contained HTML file")
+    vw.add_argument("scene", nargs="?", help="scene file or built-in name (default quickstart)")
+    vw.add_argument("--h", type=float, nargs="+", default=None,
+                    help="one frame per h, each in [0, h_max] (default 24 values in [0, 0.99 h_max])")
+    vw.add_argument("--field", default="H", help="colour: K, H, k1, k2 or bending_density (default H)")
+    vw.add_argument("--out", default="shell.html", help="HTML file to write (default shell.html)")
+    vw.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
+    vw.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
+    vw.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                    help="draw the mirror image y -> -y (default: on for banana scenes, off otherwise)")
+    vw.add_argument("--nu", type=float, default=None,
+                    help=f"Poisson's ratio for the bending density and energy (default {POISSON})")
+    vw.add_argument("--no-energy", dest="energy", action="store_false", help="leave out the E(h) panel")
+    vw.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
+    vw.set_defaults(fn=_cmd_view)
     f = sub.add_parser("figures", help="regenerate the paper's figures")
-    f.add_argument("--out", default="docs/figures")
-    f.add_argument("--quick", action="store_true")
-    f.add_argument("--quiet", action="store_true")
+    f.add_argument("--out", default="docs/figures", help="output folder for PNGs, CSVs, summary.json (default docs/figures)")
+    f.add_argument("--quick", action="store_true", help="coarse grids and fewer h values (seconds instead of minutes)")
+    f.add_argument("--quiet", action="store_true", help="print nothing but errors")
     f.set_defaults(fn=_cmd_figures)
     w = sub.add_parser("sweep", help="banana parameter sweep")
-    w.add_argument("quantity")
+    w.add_argument("quantity", help="what to compute at each grid point (one of: "
+                   "opening, lambda, bending, fold, total, volume, saddle)")
     w.add_argument("--grid", nargs="+", required=True, help="NAME=v1,v2 ... (R1, b, d, h_frac, ...)")
-    w.add_argument("--workers", type=int, default=None)
+    w.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: os.cpu_count(), capped at the number of chunks; 1 = serial)")
     w.add_argument("--out", default=None, help="CSV file (default: stdout)")
-    w.add_argument("--quiet", action="store_true")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=_cmd_sweep)
     b = sub.add_parser("bench", help="a short kernel and energy benchmark")
-    b.add_argument("--n", type=int, default=100_000)
+    b.add_argument("--n", type=int, default=100_000, help="points for the curvature kernel timing (default 100000)")
     b.set_defaults(fn=_cmd_bench)
     return p
 

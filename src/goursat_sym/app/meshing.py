@@ -1,7 +1,10 @@
 """Meshes of a surface for export and plots: the (u, v) grid, mirror image, caps, point fields.
 
 The mesh is the structured (u, v) grid of :meth:`GoursatSurface.mesh` at
-deformation h, optionally completed by
+deformation h, on the nodes of :meth:`GoursatSurface.mesh_nodes` (grid lines on
+every fold, junction and tangency point, the others spread by arc length;
+or explicit ``u_nodes`` / ``v_nodes``).  Vertices and point fields take their
+nodes from that one function.  The mesh is optionally completed by
 
 * ``mirror=True``: the mirror image y -> -y.  The u ends whose rest contour
   lies on the x axis (|y| <= 1e-9 scale for every v) are the seams; a seam
@@ -11,20 +14,27 @@ deformation h, optionally completed by
 * ``caps=True`` (banana family, with ``mirror``): a planar fan at each v end
   (z = z(v_end, h) is the same for every u), so the rest shell is closed.
   The fan centre is a point of the cap polygon's kernel (a linear program)
-  when it is star-shaped, else its area centroid.
+  when it is star-shaped, else its area centroid.  The two centres are the
+  last vertices, bottom then top.
 
 Orientation: the horizontal part of S_u x S_v is z' (S_u x e_z) (S_u is
 horizontal and z' > 0), so it points out of the section exactly when the rest
 section, closed by its chord, runs counter-clockwise; otherwise every
-triangle is flipped.  Mirror triangles are reversed (a reflection reverses
-orientation) and caps face +z at the top, -z at the bottom: the closed shell is
-oriented outward (positive signed volume).
+triangle is flipped (:func:`orientation` is -1).  Mirror triangles are
+reversed (a reflection reverses orientation) and caps face +z at the top, -z
+at the bottom: the closed shell is oriented outward (positive signed volume).
 
-Point data (VTU, VTK): K, H, k1, k2 of :meth:`GoursatSurface.curvatures` at h
-(H, k1, k2 refer to n = S_u x S_v of the parametrisation; a mirror vertex
-carries the values of its original) and the bending energy density
-``bending_density`` = Dk1^2 + 2 nu Dk1 Dk2 + Dk2^2, Dk_i = k_i(h) - k_i(0)
-(``nu`` = Poisson's ratio).  Cap centres carry 0 (a plane).
+Point fields follow the triangles' orientation: ``normal`` is the unit normal
+the triangles face, orientation * S_u x S_v / |S_u x S_v| (the mirror image of
+it on mirror vertices, +-e_z at the cap centres), and H, k1, k2 are the mean
+and principal curvatures with respect to it.  When the triangles are flipped,
+H -> -H and (k1, k2) -> (-k2, -k1), so k1 >= k2 still; K and the bending
+density ``bending_density`` = Dk1^2 + 2 nu Dk1 Dk2 + Dk2^2, Dk_i = k_i(h) -
+k_i(0) (``nu`` = Poisson's ratio) do not depend on the orientation.  A mirror
+vertex carries the curvatures of its original (the reflection maps the outward
+normal to the outward normal); cap centres carry 0 (a plane).  Hence a
+discrete mean curvature computed from a written file's own triangles agrees in
+sign with its H field.
 """
 
 from __future__ import annotations
@@ -34,13 +44,19 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DomainError, MeshExportError
+from ..constants import POISSON
+from ..errors import MeshExportError
 from ..model.surface import GoursatSurface
+from ..runtime.grid import check_count
 
-__all__ = ["FIELD_NAMES", "SEAM_RTOL", "as_surface", "build_mesh", "check_grid", "check_poisson_ratio",
-           "gather_fields", "grid_fields", "mesh_arrays", "mesh_fields"]
+__all__ = ["FIELD_NAMES", "NORMAL_FIELD", "SEAM_RTOL", "as_surface", "build_mesh", "check_grid",
+           "check_poisson_ratio", "gather_fields", "grid_fields", "mesh_arrays", "mesh_fields", "mesh_grid",
+           "orientation"]
 
+#: The scalar point fields.
 FIELD_NAMES = ("K", "H", "k1", "k2", "bending_density")
+#: The vector point field: the unit normal the triangles face (H, k1, k2 refer to it).
+NORMAL_FIELD = "normal"
 #: Seam tolerance relative to the mesh scale (max |coordinate|).
 SEAM_RTOL = 1e-9
 _BANANA_NAMES = ("banana", "banana_circle")
@@ -60,9 +76,23 @@ def as_surface(surface: Any) -> GoursatSurface:
 
 def check_grid(n_u: Any, n_v: Any) -> None:
     """Grid counts are integers >= 2, else DomainError."""
-    for name, n in (("n_u", n_u), ("n_v", n_v)):
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-            raise DomainError(f"mesh {name}: expected an integer >= 2, got {n!r}. Pass e.g. {name}=64.")
+    check_count("n_u", n_u)
+    check_count("n_v", n_v)
+
+
+def mesh_grid(s: GoursatSurface, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
+              v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """The (u, v) nodes every mesh and field of this module uses (:meth:`GoursatSurface.mesh_nodes`)."""
+    return s.mesh_nodes(n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
+
+
+def orientation(s: GoursatSurface, uu: np.ndarray, vv: np.ndarray) -> int:
+    """+1 when the grid triangles (S_u x S_v) face out of the rest section, -1 when they are flipped.
+
+    From the rest section at the middle v node, closed by its chord (see the module docstring).
+    """
+    rest_mid = s.points(uu, float(vv[vv.size // 2]), 0.0)
+    return -1 if _shoelace(rest_mid[:, :2]) < 0 else 1
 
 
 def _shoelace(xy: np.ndarray) -> float:
@@ -100,11 +130,14 @@ def _fan_centre(xy: np.ndarray, scale: float) -> np.ndarray:
     return xy.mean(axis=0)
 
 
-def build_mesh(surface: Any, h: float, n_u: int, n_v: int, mirror: bool,
-               caps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(vertices, triangles, source): source[k] is the grid index (i * n_v + j) of vertex k, -1 for cap centres."""
+def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
+               caps: bool = False, *, u_nodes: Any = None,
+               v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, triangles, source): source[k] is the grid index (i * n_v + j) of vertex k, -1 for cap centres.
+
+    The grid is :func:`mesh_grid` (``n_u``, ``n_v`` default 64, or explicit nodes).
+    """
     s = as_surface(surface)
-    check_grid(n_u, n_v)
     h = float(h)
     if caps and not mirror:
         raise MeshExportError("caps: expected mirror=True with caps=True, got mirror=False. The caps close the mirrored shell.")
@@ -113,14 +146,12 @@ def build_mesh(surface: Any, h: float, n_u: int, n_v: int, mirror: bool,
             f"caps: expected a banana-family surface (gs.banana(...).surface), got a surface named {s.name!r}. "
             "Export without caps."
         )
-    verts, tri = s.mesh(h, n_u, n_v)
+    uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
+    n_u, n_v = uu.size, vv.size
+    verts, tri = s.mesh(h, u_nodes=uu, v_nodes=vv)
     verts = np.array(verts, dtype=np.float64)
     tri = np.array(tri, dtype=np.int64)
-    uu = np.linspace(*s.u_range, n_u)
-    v_mid = float(np.linspace(*s.v_range, n_v)[n_v // 2])
-    # Orientation from the rest section (see the module docstring).
-    rest_mid = s.points(uu, v_mid, 0.0)
-    if _shoelace(rest_mid[:, :2]) < 0:
+    if orientation(s, uu, vv) < 0:
         tri = tri[:, ::-1].copy()
     src = np.arange(n_u * n_v, dtype=np.int64)
     if not mirror:
@@ -130,7 +161,7 @@ def build_mesh(surface: Any, h: float, n_u: int, n_v: int, mirror: bool,
     tol = SEAM_RTOL * scale
     grid = verts.reshape(n_u, n_v, 3)
     seams = []
-    rest_ends = {0: s.points(uu[0], np.linspace(*s.v_range, n_v), 0.0), n_u - 1: s.points(uu[-1], np.linspace(*s.v_range, n_v), 0.0)}
+    rest_ends = {0: s.points(uu[0], vv, 0.0), n_u - 1: s.points(uu[-1], vv, 0.0)}
     for i in (0, n_u - 1):
         if float(np.max(np.abs(rest_ends[i][:, 1]))) <= tol:
             seams.append(i)
@@ -183,12 +214,13 @@ def build_mesh(surface: Any, h: float, n_u: int, n_v: int, mirror: bool,
     return V, T, S
 
 
-def mesh_arrays(surface: Any, h: float, n_u: int = 64, n_v: int = 64, mirror: bool = False,
-                caps: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def mesh_arrays(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
+                caps: bool = False, *, u_nodes: Any = None, v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (n, 3) and triangles (m, 3) int64 of the exported mesh (see the module docstring).
 
     Without mirror or caps: the grid of :meth:`GoursatSurface.mesh` (vertex
-    (i, j) is row i * n_v + j), triangles oriented outward.
+    (i, j) is row i * n_v + j), triangles oriented outward.  ``n_u``, ``n_v``
+    default 64; ``u_nodes`` / ``v_nodes`` give the nodes instead.
 
     Examples
     --------
@@ -199,13 +231,20 @@ def mesh_arrays(surface: Any, h: float, n_u: int = 64, n_v: int = 64, mirror: bo
     >>> V.shape, T.shape
     ((40, 3), (56, 3))
     """
-    V, T, _ = build_mesh(surface, h, n_u, n_v, mirror, caps)
+    V, T, _ = build_mesh(surface, h, n_u, n_v, mirror, caps, u_nodes=u_nodes, v_nodes=v_nodes)
     return V, T
 
 
-def grid_fields(s: GoursatSurface, h: float, n_u: int, n_v: int, nu: float) -> dict[str, np.ndarray]:
-    """The five point fields on the flat (u, v) grid, index i * n_v + j."""
-    U, V = np.meshgrid(np.linspace(*s.u_range, n_u), np.linspace(*s.v_range, n_v), indexing="ij")
+def grid_fields(s: GoursatSurface, h: float, n_u: int | None = None, n_v: int | None = None, nu: float = POISSON,
+                *, u_nodes: Any = None, v_nodes: Any = None) -> dict[str, np.ndarray]:
+    """The point fields on the flat (u, v) grid of :func:`mesh_grid`, index i * n_v + j.
+
+    K, H, k1, k2, bending_density (each shape (n_u n_v,)) and ``normal``
+    (shape (n_u n_v, 3)), oriented like the triangles of :func:`build_mesh`
+    (see the module docstring).
+    """
+    uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
+    U, V = np.meshgrid(uu, vv, indexing="ij")
     U, V = U.ravel(), V.ravel()
     c = s.curvatures(U, V, h)
     c0 = s.curvatures(U, V, 0.0)
@@ -214,7 +253,10 @@ def grid_fields(s: GoursatSurface, h: float, n_u: int, n_v: int, nu: float) -> d
         dens = d1 * d1 + 2.0 * nu * d1 * d2 + d2 * d2
     # A positive definite form (|nu| < 1) of an infinite curvature change is +inf (h = h_max at the v ends).
     dens = np.where(np.isfinite(d1) & np.isfinite(d2), dens, np.inf)
-    return {"K": c.K, "H": c.H, "k1": c.k1, "k2": c.k2, "bending_density": dens}
+    sign = orientation(s, uu, vv)
+    H, k1, k2 = (c.H, c.k1, c.k2) if sign > 0 else (-c.H, -c.k2, -c.k1)
+    normal = sign * s.shape.unit_normal(float(h), U, V)
+    return {"K": c.K, "H": H, "k1": k1, "k2": k2, "bending_density": dens, NORMAL_FIELD: normal}
 
 
 def check_poisson_ratio(nu: Any) -> float:
@@ -229,21 +271,40 @@ def check_poisson_ratio(nu: Any) -> float:
     return p
 
 
-def mesh_fields(surface: Any, h: float, n_u: int = 64, n_v: int = 64, mirror: bool = False, caps: bool = False,
-                nu: float = 0.3) -> dict[str, np.ndarray]:
-    """Per-vertex K, H, k1, k2 and bending_density, aligned with :func:`mesh_arrays` (cap centres 0)."""
+def mesh_fields(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
+                caps: bool = False, nu: float = POISSON, *, u_nodes: Any = None,
+                v_nodes: Any = None) -> dict[str, np.ndarray]:
+    """Per-vertex point fields aligned with :func:`mesh_arrays`, oriented like its triangles.
+
+    K, H, k1, k2, bending_density (cap centres 0) and ``normal`` (n, 3), the
+    unit normal the triangles face, which H, k1, k2 refer to: when the
+    triangles are flipped (:func:`orientation` -1), H, k1, k2 are those of
+    -S_u x S_v (H -> -H, (k1, k2) -> (-k2, -k1)); see the module docstring.
+    """
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
-    _, _, src = build_mesh(s, h, n_u, n_v, mirror, caps)
-    return gather_fields(grid_fields(s, float(h), n_u, n_v, p), src)
+    _, _, src = build_mesh(s, h, n_u, n_v, mirror, caps, u_nodes=u_nodes, v_nodes=v_nodes)
+    return gather_fields(grid_fields(s, float(h), n_u, n_v, p, u_nodes=u_nodes, v_nodes=v_nodes), src)
 
 
 def gather_fields(grid: dict[str, np.ndarray], src: np.ndarray) -> dict[str, np.ndarray]:
-    """The grid fields at each mesh vertex (``src`` from :func:`build_mesh`; cap centres get 0)."""
+    """The grid fields at each mesh vertex (``src`` from :func:`build_mesh`).
+
+    Cap centres get 0 and the normal -e_z (bottom, the first) or +e_z (top);
+    mirror vertices (after the grid, source >= 0) get the mirror image of
+    their original's normal.
+    """
     out = {}
+    m = src >= 0
     for name in FIELD_NAMES:
         vals = np.zeros(src.size)
-        m = src >= 0
         vals[m] = grid[name][src[m]]
         out[name] = vals
+    if NORMAL_FIELD in grid:
+        n = np.zeros((src.size, 3))
+        n[m] = grid[NORMAL_FIELD][src[m]]
+        n[m & (np.arange(src.size) >= grid[NORMAL_FIELD].shape[0]), 1] *= -1.0
+        centres = np.nonzero(~m)[0]
+        n[centres, 2] = np.where(np.arange(centres.size) == 0, -1.0, 1.0)
+        out[NORMAL_FIELD] = n
     return out

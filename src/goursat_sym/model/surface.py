@@ -38,7 +38,7 @@ from ..errors import (
     UnusedParameterWarning,
 )
 from ..kernelspec import ALL_FAMILIES, normalise_families
-from ..runtime import energy, fields
+from ..runtime import energy, fields, grid, mesh_isometry
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
@@ -46,6 +46,7 @@ from ..runtime.shape import ShapeEvaluator, shape_of
 from ..symbolic import isometry
 from ..symbolic.symbols import check_param_name, to_expr, u, v
 from .loading import load_module
+from .plugins import app_function
 from .renamed import check_renamed
 from .rest_shape import WSamples, rest_shape_message, sign_changes, unfolded
 
@@ -577,13 +578,38 @@ class GoursatSurface:
         """Points S(u, v, h), shape broadcast(u, v, h).shape + (3,)."""
         return self.shape.points(u, v, h)
 
-    def mesh(self, h: float, n_u: int = 64, n_v: int = 64, **renamed: Any) -> tuple[np.ndarray, np.ndarray]:
+    def mesh(self, h: float, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
+             v_nodes: Any = None, **renamed: Any) -> tuple[np.ndarray, np.ndarray]:
         """Triangle mesh of the surface at h: vertices (n_u*n_v, 3), triangles (2(n_u-1)(n_v-1), 3).
 
-        ``nu``/``nv`` were renamed ``n_u``/``n_v`` (``nu`` is Poisson's ratio everywhere).
+        Grid lines on every fold, junction and tangency point, the others spread
+        by arc length (n_u, n_v default 64; see :meth:`mesh_nodes`); ``u_nodes`` /
+        ``v_nodes`` give the nodes explicitly instead.  ``nu``/``nv`` were renamed
+        ``n_u``/``n_v`` (``nu`` is Poisson's ratio everywhere).
         """
         check_renamed("mesh", renamed)
-        return self.shape.mesh(h, n_u, n_v)
+        return self.shape.mesh(h, n_u, n_v, u_nodes, v_nodes)
+
+    def mesh_nodes(self, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
+                   v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """The (u, v) nodes of :meth:`mesh`, see :func:`goursat_sym.runtime.grid.mesh_nodes`.
+
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                       u_range=(0, 2), v_range=(-1, 1), folds=(0.3137,))
+        >>> uu, vv = s.mesh_nodes(16, 8)
+        >>> 0.3137 in uu, uu.size, vv.size
+        (True, 16, 8)
+        """
+        return grid.mesh_nodes(self.compiled, n_u, n_v, u_nodes, v_nodes)
+
+    def isometry_report(self, h: float, n_u: int | None = None, n_v: int | None = None, h0: float = 0.0, *,
+                        u_nodes: Any = None, v_nodes: Any = None) -> mesh_isometry.IsometryReport:
+        """Relative edge-length and triangle-area changes of :meth:`mesh` from h0 to h (default 64 x 64).
+
+        See :func:`goursat_sym.runtime.mesh_isometry.isometry_report`.
+        """
+        return mesh_isometry.isometry_report(self.compiled, h, n_u, n_v, h0, u_nodes, v_nodes)
 
     def first_form(self, u: Any, v: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(E, F, G), independent of h."""
@@ -630,6 +656,14 @@ class GoursatSurface:
         """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`."""
         return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
                                    return_error=return_error)
+
+    # ------------------------------------------------------------- viewing
+    def view(self, h: Any = None, **options: Any) -> Any:
+        """Interactive 3-D view with an h slider in one HTML file: ``gs.view(self, h, **options)``.
+
+        See :func:`goursat_sym.app.view.view` (looked up at call time, :mod:`goursat_sym.model.plugins`).
+        """
+        return app_function("view")(self, h, **options)
 
 
 def verify_isometry(surface: GoursatSurface) -> dict[str, sp.Expr]:

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DomainError
 from .compiled import CompiledSurface
+from .grid import mesh_nodes
 from .meridian import anchor
 from .quadrature import PiecewiseChebyshev, cumulative
 from .validate import check_h, check_u, check_v
@@ -193,8 +193,34 @@ class ShapeEvaluator:
         res = group_by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
         return res.reshape(shape + (3,))
 
-    def mesh(self, h: float, n_u: int = 64, n_v: int = 64) -> tuple[np.ndarray, np.ndarray]:
-        """Structured triangle mesh at deformation h.
+    def unit_normal(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        """S_u x S_v / |S_u x S_v| (Cartesian, shape (n, 3)) at flat (u, v) from the shape kernels only.
+
+        S_u = (V1 + U3) Gamma, Gamma = f_u e_r + f theta_u e_theta, S_v = V1' f e_r + z' e_z, so in the
+        moving frame S_u x S_v = (V1 + U3) (f theta_u z', -f_u z', -f theta_u f V1'), with
+        f theta_u = eps f |theta_u| (eps of the panel containing u, as in the field kernels).  Meshes use
+        it so that a surface generated with the shape families alone still gets its normals.
+        """
+        h = float(check_h(self.s, h))
+        uu, vv = check_u(self.s, uu).ravel(), check_v(self.s, vv).ravel()
+        th_out = self._kernel("theta", uu, np.full(uu.shape, h), pid=self.s.piece_index(uu))
+        f, f_u, U3 = th_out[:, 1], th_out[:, 2], th_out[:, 4]
+        ft = self.s.structure.eps_at(uu) * th_out[:, 3]
+        m = self._kernel("meridian", vv, np.full(vv.shape, h))
+        V1, dV1, dz = m[:, 0], m[:, 2], m[:, 3] + m[:, 4]
+        n = np.stack([ft * dz, -f_u * dz, -ft * f * dV1], axis=1) * np.sign(V1 + U3)[:, None]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        th = self._theta_raw(uu, h)
+        c, s = np.cos(th), np.sin(th)
+        return np.stack([n[:, 0] * c - n[:, 1] * s, n[:, 0] * s + n[:, 1] * c, n[:, 2]], axis=1)
+
+    def mesh(self, h: float, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
+             v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Structured triangle mesh at deformation h on the nodes of :func:`~goursat_sym.runtime.grid.mesh_nodes`.
+
+        Grid lines lie on every fold, junction and tangency point; the other
+        lines are spread by arc length (n_u, n_v default 64), or given
+        explicitly by ``u_nodes`` / ``v_nodes`` (which replace the counts).
 
         Returns
         -------
@@ -203,11 +229,8 @@ class ShapeEvaluator:
         triangles : ndarray of int64, shape (2 (n_u - 1) (n_v - 1), 3)
             Counter-clockwise in (u, v), so normals follow S_u x S_v.
         """
-        for name, n in (("n_u", n_u), ("n_v", n_v)):
-            if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 2:
-                raise DomainError(f"mesh {name}: expected an integer >= 2, got {n!r}. Pass e.g. {name}=64.")
-        uu = np.linspace(*self.s.u_range, n_u)
-        vv = np.linspace(*self.s.v_range, n_v)
+        uu, vv = mesh_nodes(self.s, n_u, n_v, u_nodes, v_nodes)
+        n_u, n_v = uu.size, vv.size
         U, V = np.meshgrid(uu, vv, indexing="ij")
         verts = self.points(U.ravel(), V.ravel(), float(h))
         i, j = np.meshgrid(np.arange(n_u - 1), np.arange(n_v - 1), indexing="ij")

@@ -31,6 +31,7 @@ from ...errors import RangeError, RestShapeWarning
 from ...runtime.quadrature import kronrod_panels
 from ...runtime.validate import check_h
 from ...symbolic.symbols import u
+from ..plugins import app_function
 from ..surface import GoursatSurface, Piece
 
 __all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
@@ -377,6 +378,14 @@ class Banana:
         E, _, G = self.surface.first_form(0.0, 0.0)
         L, _, N = self.surface.second_form(0.0, 0.0, h)
         return np.asarray(L / E), np.asarray(N / G)
+
+    # ------------------------------------------------------------ viewing
+    def view(self, h: Any = None, **options: Any) -> Any:
+        """Interactive 3-D view with an h slider (mirror image included) in one HTML file: ``gs.view(self, h, ...)``.
+
+        See :func:`goursat_sym.app.view.view` (looked up at call time, :mod:`goursat_sym.model.plugins`).
+        """
+        return app_function("view")(self, h, **options)
 
 
 def banana(R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,

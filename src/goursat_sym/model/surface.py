@@ -13,11 +13,10 @@ structure, h_max), built once on first use (:attr:`GoursatSurface.compiled`).
 from __future__ import annotations
 
 import dataclasses
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -26,16 +25,11 @@ import sympy as sp
 from ..codegen import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import (
-    DegenerateSurfaceError,
     ExpressionError,
     FoldError,
     MissingParameterError,
-    ParameterValueError,
-    PieceError,
     RangeError,
     RestShapeWarning,
-    UnknownSymbolError,
-    UnusedParameterWarning,
 )
 from ..kernelspec import ALL_FAMILIES, normalise_families
 from ..runtime import energy, fields, grid, mesh_isometry
@@ -44,82 +38,16 @@ from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
 from ..symbolic import isometry
-from ..symbolic.symbols import check_param_name, to_expr, u, v
+from ..symbolic.symbols import to_expr, v
+from .domain import check_domain
+from .inputs import normalise_folds, normalise_params, normalise_pieces, warn_unused_params
 from .loading import load_module
+from .piece import ExprLike, Piece, check_range
 from .plugins import app_function
 from .renamed import check_renamed
-from .rest_shape import WSamples, rest_shape_message, sign_changes, unfolded
+from .rest_shape import rest_shape_message, unfolded
 
 __all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
-
-ExprLike = sp.Expr | str | float | int
-
-#: Samples per piece (and along v) for the numerical domain checks.
-CHECK_SAMPLES = 2049
-
-
-@lru_cache(maxsize=256)
-def _lambdify_piece(U1: sp.Expr, U2: sp.Expr, U3: sp.Expr, names: tuple[str, ...]) -> Any:
-    """NumPy functions (U1, U2, U3, U1', U2') of (u, *params), cached per expression set (checks only)."""
-    psyms = [sp.Symbol(n, real=True) for n in names]
-    return sp.lambdify((u, *psyms), [U1, U2, U3, sp.diff(U1, u), sp.diff(U2, u)], modules="numpy")
-
-
-@lru_cache(maxsize=256)
-def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
-    """NumPy functions (V1, V2', V2) of (v, *params), cached."""
-    psyms = [sp.Symbol(n, real=True) for n in names]
-    return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules="numpy")
-
-
-def _range(value: Any, what: str) -> tuple[float, float]:
-    try:
-        if isinstance(value, (str, bytes)) or any(isinstance(x, (str, bytes, bool)) for x in value):
-            raise TypeError(value)
-        a, b = (float(x) for x in value)
-    except (TypeError, ValueError):
-        raise RangeError(
-            f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1)."
-        ) from None
-    if not (math.isfinite(a) and math.isfinite(b)):
-        raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.")
-    if not a < b:
-        raise RangeError(
-            f"{what}: expected a < b, got ({a!r}, {b!r}). "
-            + ("Swap the bounds." if a > b else "Give an interval of positive length.")
-        )
-    return (a, b)
-
-
-@dataclass(frozen=True)
-class Piece:
-    """One smooth piece of the profile: U1, U2, U3 on ``u_range``.
-
-    Parameters
-    ----------
-    U1, U2 : sympy.Expr or str
-        The profile curve (U1(u), U2(u)) in the z = 0 plane.
-    U3 : sympy.Expr or str, default 0
-        The third generating function (offsets the surface along Gamma).
-    u_range : (float, float)
-        The u interval of this piece; pieces must be contiguous.
-
-    Examples
-    --------
-    >>> Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)).U1
-    cos(u) + 2
-    """
-
-    U1: ExprLike
-    U2: ExprLike
-    U3: ExprLike = 0
-    u_range: tuple[float, float] = (0.0, 1.0)
-
-    def __post_init__(self) -> None:
-        for name in ("U1", "U2", "U3"):
-            expr = to_expr(getattr(self, name), name, allowed=None, forbidden=("v", "h", "eps"))
-            object.__setattr__(self, name, expr)
-        object.__setattr__(self, "u_range", _range(self.u_range, "u_range"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,11 +86,10 @@ class GoursatSurface:
         every eps: the deformed shell, and the rest state it bends from, are
         mirrored in the plane theta = theta(u0), so every energy is unchanged.
     families : sequence of str, optional
-        Kernel families to generate (names of ``codegen.FAMILIES``); None
-        (default) generates all of them.  The shape families ``profile``,
-        ``theta`` and ``meridian`` are always included; calling a family
-        that was left out raises :class:`~goursat_sym.errors.KernelError`.
-        A scene (:mod:`goursat_sym.scene`) sets this to what its outputs need.
+        Kernel families to generate (names of ``kernelspec.FAMILIES``); None
+        (default): all.  The shape families are always included; calling one
+        left out raises :class:`~goursat_sym.errors.KernelError`.  A scene
+        (:mod:`goursat_sym.app.scene`) sets this to what its outputs need.
 
     Conventions: n = S_u x S_v / |S_u x S_v|; k1 = H + sqrt(H^2 - K) >= k2;
     theta(u0, h) = atan2(U2(u0), U1(u0)) at u0 = u_range[0] (so the rest
@@ -195,12 +122,11 @@ class GoursatSurface:
     #: "tangent" when the folds were chosen as the sign changes of w (``folds="tangent"``), else None.
     fold_rule: str | None = field(default=None, init=False)
 
-    # ------------------------------------------------------------------ init
     def __post_init__(self) -> None:
-        params = self._normalise_params(self.params)
+        params = normalise_params(self.params)
         object.__setattr__(self, "params", params)
         psyms = [sp.Symbol(n, real=True) for n in params]
-        pieces = self._normalise_pieces(psyms)
+        pieces = normalise_pieces(self.pieces, self.U1, self.U2, self.U3, self.u_range, psyms)
         object.__setattr__(self, "pieces", pieces)
         object.__setattr__(self, "u_range", (pieces[0].u_range[0], pieces[-1].u_range[1]))
         if len(pieces) == 1:
@@ -212,11 +138,11 @@ class GoursatSurface:
             object.__setattr__(self, n, to_expr(getattr(self, n), n, allowed=[v, *psyms]))
         if self.v_range is None:
             raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).")
-        object.__setattr__(self, "v_range", _range(self.v_range, "v_range"))
+        object.__setattr__(self, "v_range", check_range(self.v_range, "v_range"))
         tangent = isinstance(self.folds, str) and self.folds == "tangent"
         object.__setattr__(self, "fold_rule", "tangent" if tangent else None)
         if not tangent:
-            object.__setattr__(self, "folds", self._normalise_folds(self.folds))
+            object.__setattr__(self, "folds", normalise_folds(self.folds, self.u_range))
         if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
             raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
         if self.eps0 is not None and (isinstance(self.eps0, bool) or self.eps0 not in (1, -1)):
@@ -224,117 +150,17 @@ class GoursatSurface:
                             "Give eps0=1 (default) or eps0=-1 to flip every eps.")
         if self.families is not None:
             object.__setattr__(self, "families", normalise_families(self.families))
-        self._check_domain()
-        self._warn_unused_params()
+        facts = check_domain(self.pieces, self.V1, self.V2, self.v_range, self.param_names, self.param_values)
+        object.__setattr__(self, "_domain", facts)
+        if self.name is None:  # built-in families keep one parameter list for all their modules
+            warn_unused_params(self.params, self.pieces, self.V1, self.V2)
         if tangent:
             object.__setattr__(self, "folds", self.w_sign_changes)
-        eps0 = self.eps0 if self.eps0 is not None else (self._w_sign0 if tangent else 1)
+        eps0 = self.eps0 if self.eps0 is not None else (self._domain.w_sign0 if tangent else 1)
         object.__setattr__(self, "eps0", int(eps0))
         reflected = unfolded(self.w_sign_changes, self.folds, self.u_range)
         if reflected:
             warnings.warn(rest_shape_message(reflected), RestShapeWarning, stacklevel=4)
-
-    def _warn_unused_params(self) -> None:
-        """A value for a parameter that no expression uses is almost always a typo: say so (user surfaces)."""
-        if self.name is not None:
-            return  # built-in families keep one parameter list for all their modules
-        used = {x.name for p in self.pieces for e in (p.U1, p.U2, p.U3) for x in e.free_symbols}
-        used |= {x.name for e in (self.V1, self.V2) for x in e.free_symbols}
-        unused = sorted(set(self.params) - used)
-        if unused:
-            warnings.warn(
-                f"GoursatSurface: params {unused} are given values but no expression uses them (U1..V2 use "
-                f"{sorted(used - {'u', 'v'})}). Check the spelling, or drop them from params.",
-                UnusedParameterWarning, stacklevel=4)
-
-    @staticmethod
-    def _normalise_params(params: Any) -> dict[str, float]:
-        if not isinstance(params, Mapping):
-            raise MissingParameterError(
-                f"params: expected a mapping name -> float, got {type(params).__name__}. Give params={{'a': 1.0}}."
-            )
-        out: dict[str, float] = {}
-        for k in sorted(params):
-            check_param_name(k)
-            raw = params[k]
-            try:
-                val = float(raw)
-            except (TypeError, ValueError):
-                raise ParameterValueError(
-                    f"params[{k!r}]: expected a real number, got {raw!r}. Give a float."
-                ) from None
-            if not math.isfinite(val):
-                raise ParameterValueError(f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.")
-            out[k] = val
-        return out
-
-    def _normalise_pieces(self, psyms: list[sp.Symbol]) -> tuple[Piece, ...]:
-        if self.pieces is not None:
-            if self.U1 is not None or self.U2 is not None or self.u_range is not None:
-                raise PieceError(
-                    "pieces: expected either pieces=[...] or U1, U2, U3, u_range, got both. Give only one of them."
-                )
-            pieces = tuple(self.pieces)
-            if not pieces or not all(isinstance(p, Piece) for p in pieces):
-                raise PieceError(
-                    f"pieces: expected a non-empty list of gs.Piece, got {self.pieces!r}. Build pieces with gs.Piece(...)."
-                )
-        else:
-            if self.U1 is None or self.U2 is None:
-                raise ExpressionError("U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].")
-            if self.u_range is None:
-                raise RangeError("u_range: expected a pair (a, b), got None. Give u_range=(a, b).")
-            pieces = (Piece(U1=self.U1, U2=self.U2, U3=self.U3, u_range=self.u_range),)
-        allowed = {u, *psyms}
-        names = {s.name for s in psyms}
-        for k, p in enumerate(pieces):
-            for n in ("U1", "U2", "U3"):
-                expr = getattr(p, n)
-                unknown = sorted(s.name for s in expr.free_symbols if s.name not in names and s != u)
-                if unknown:
-                    raise UnknownSymbolError(
-                        f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
-                        "Add them to params=... with values, or fix the expression."
-                    )
-                rebind = {s: sp.Symbol(s.name, real=True) for s in expr.free_symbols if s not in allowed}
-                if rebind:
-                    rebound = dict(U1=p.U1, U2=p.U2, U3=p.U3)
-                    rebound[n] = expr.xreplace(rebind)
-                    p = Piece(**rebound, u_range=p.u_range)
-                    pieces = pieces[:k] + (p,) + pieces[k + 1 :]
-        for k in range(len(pieces) - 1):
-            b, a = pieces[k].u_range[1], pieces[k + 1].u_range[0]
-            scale = max(1.0, abs(a), abs(b))
-            if abs(a - b) > 1e-12 * scale:
-                kind = "a gap" if a > b else "an overlap"
-                raise PieceError(
-                    f"pieces {k} and {k + 1}: expected contiguous u ranges, got {kind} "
-                    f"(piece {k} ends at {b!r}, piece {k + 1} starts at {a!r}). Make each piece start where the last ends."
-                )
-        return pieces
-
-    def _normalise_folds(self, folds: Any) -> tuple[float, ...]:
-        try:
-            if isinstance(folds, (str, bytes)):
-                raise TypeError(folds)
-            fl = tuple(float(x) for x in folds)
-        except (TypeError, ValueError):
-            raise FoldError(
-                f'folds: expected a sequence of numbers or "tangent", got {folds!r}. '
-                'Give folds=(u1, u2, ...), or folds="tangent" for folds where w changes sign.'
-            ) from None
-        a, b = self.u_range
-        for x in fl:
-            if not (math.isfinite(x) and a < x < b):
-                raise FoldError(
-                    f"folds: expected positions strictly inside u_range=({a!r}, {b!r}), got {x!r}. "
-                    "Move the fold inside the range or drop it."
-                )
-        if any(y <= x for x, y in zip(fl, fl[1:])):
-            raise FoldError(
-                f"folds: expected strictly increasing positions, got {fl!r}. Sort them and remove duplicates."
-            )
-        return fl
 
     # ------------------------------------------------------------ properties
     @property
@@ -370,7 +196,7 @@ class GoursatSurface:
         if self.fold_rule != "tangent":
             return dataclasses.replace(self, **changed)
         new = dataclasses.replace(self, **changed, folds="tangent", eps0=None)  # folds, eps0 = sign(w) anew
-        return new if self.eps0 == self._w_sign0 else new.flipped()
+        return new if self.eps0 == self._domain.w_sign0 else new.flipped()
 
     def flipped(self) -> GoursatSurface:
         """A copy with every eps flipped (``eps0 -> -eps0``): the mirror-image deformation, same energies.
@@ -383,106 +209,6 @@ class GoursatSurface:
         """
         keep = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
         return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **keep)
-
-    # --------------------------------------------------------- numeric checks
-    def _lambdified(self) -> list[Any]:
-        return [_lambdify_piece(p.U1, p.U2, p.U3, self.param_names) for p in self.pieces]
-
-    def _check_domain(self) -> None:
-        """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions.
-
-        Also finds the sign changes of w (:attr:`w_sign_changes`) on the same samples.
-        """
-        pv = list(self.param_values)
-        U3_min, U3_max = math.inf, -math.inf
-        ends: list[tuple[np.ndarray, np.ndarray]] = []
-        w_samples: list[WSamples] = []
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            for k, (p, fn) in enumerate(zip(self.pieces, self._lambdified())):
-                a, b = p.u_range
-                uu = np.linspace(a, b, CHECK_SAMPLES)
-                vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in fn(uu, *pv)]
-                for name, x in zip(("U1", "U2", "U3", "U1'", "U2'"), vals):
-                    bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
-                    if bad.any():
-                        raise ExpressionError(
-                            f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
-                            f"{x[bad][0]} at u={float(uu[bad][0])!r}. Restrict u_range or fix the expression."
-                        )
-                U1, U2, U3, d1, d2 = (x.real for x in vals)
-                P = U1**2 + U2**2
-                scale = max(1.0, float(np.max(P)))
-                if np.min(P) <= 1e-24 * scale:
-                    i = int(np.argmin(P))
-                    raise DegenerateSurfaceError(
-                        f"piece {k}: expected U1^2 + U2^2 > 0 on the domain, got {P[i]:.3g} at u={float(uu[i])!r}. "
-                        "Move the profile off the z axis (the surface pinches there)."
-                    )
-                c2 = d1**2 + d2**2
-                if np.min(c2) <= 1e-24 * max(1.0, float(np.max(c2))):
-                    i = int(np.argmin(c2))
-                    raise DegenerateSurfaceError(
-                        f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={float(uu[i])!r}. "
-                        "Reparametrise the profile so that it never stops."
-                    )
-                U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
-                w_samples.append(WSamples.of(uu, U1, U2, d1, d2))
-                ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
-            self._check_junctions(ends)
-            self._find_w_sign_changes(w_samples, pv)
-            vv = np.linspace(*self.v_range, CHECK_SAMPLES)
-            fv = _lambdify_v(self.V1, self.V2, self.param_names)
-            V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in fv(vv, *pv))
-            for name, x in (("V1", V1), ("V2'", dV2), ("V2", V2)):
-                bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
-                if bad.any():
-                    raise ExpressionError(
-                        f"{name}: expected real finite values on v_range={self.v_range!r}, got {x[bad][0]} at "
-                        f"v={vv[bad][0]!r}. Restrict v_range or fix the expression."
-                    )
-            V1, dV2 = V1.real, dV2.real
-        if np.min(dV2) <= 0:
-            i = int(np.argmin(dV2))
-            raise DegenerateSurfaceError(
-                f"V2': expected V2' > 0 on v_range={self.v_range!r}, got {dV2[i]:.3g} at v={float(vv[i])!r}. "
-                "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0."
-            )
-        lo, hi = float(V1.min()), float(V1.max())
-        if -U3_max <= hi and -U3_min >= lo:
-            raise DegenerateSurfaceError(
-                f"V1 + U3: expected no zero on the domain, got V1 in [{lo:.6g}, {hi:.6g}] and -U3 in "
-                f"[{-U3_max:.6g}, {-U3_min:.6g}], which overlap. The surface degenerates where V1 = -U3: shift V1 or U3."
-            )
-
-    def _check_junctions(self, ends: list[tuple[np.ndarray, np.ndarray]]) -> None:
-        breaks = []
-        for k in range(len(ends) - 1):
-            left, right = ends[k][1], ends[k + 1][0]
-            scale = max(1.0, float(np.max(np.abs(left[:3]))))
-            jump = float(np.max(np.abs(left[:3] - right[:3])))
-            if jump > 1e-9 * scale:
-                raise PieceError(
-                    f"pieces {k} and {k + 1}: expected a continuous profile at u={self.pieces[k].u_range[1]!r}, "
-                    f"got a jump of {jump:.3g} in (U1, U2, U3). Make the pieces meet (C0)."
-                )
-            tl = left[3:] / np.hypot(*left[3:])
-            tr = right[3:] / np.hypot(*right[3:])
-            angle = float(np.arctan2(abs(tl[0] * tr[1] - tl[1] * tr[0]), float(tl @ tr)))
-            if angle > 1e-9:
-                breaks.append((self.pieces[k].u_range[1], angle))
-        object.__setattr__(self, "_c1_breaks", tuple(breaks))
-
-    def _find_w_sign_changes(self, w_samples: list[WSamples], pv: list[float]) -> None:
-        fns = self._lambdified()
-
-        def w_of(k: int, x: float) -> float:
-            U1, U2, _, d1, d2 = fns[k](x, *pv)
-            return float(U1 * d2 - U2 * d1)
-
-        changes, sign0 = sign_changes(w_samples, w_of)
-        object.__setattr__(self, "_w_sign_changes", changes)
-        object.__setattr__(self, "_w_sign0", sign0)
 
     @property
     def w_sign_changes(self) -> tuple[float, ...]:
@@ -497,12 +223,12 @@ class GoursatSurface:
         >>> [round(x, 4) for x in s.w_sign_changes], s.folds == s.w_sign_changes, s.fold_rule, s.eps0
         ([1.9106, 4.3726], True, 'tangent', 1)
         """
-        return self._w_sign_changes  # type: ignore[attr-defined]
+        return self._domain.w_sign_changes  # type: ignore[attr-defined]
 
     @property
     def c1_breaks(self) -> tuple[tuple[float, float], ...]:
         """Junctions where the profile is only C0: (u, tangent angle jump in radians)."""
-        return self._c1_breaks  # type: ignore[attr-defined]
+        return self._domain.c1_breaks  # type: ignore[attr-defined]
 
     # ------------------------------------------------------- symbolic layer
     @cached_property
@@ -521,14 +247,18 @@ class GoursatSurface:
         return es
 
     def verify_isometry(self, simplify: bool = True) -> dict[str, sp.Expr]:
-        """Prove symbolically that E, F, G do not depend on h and that M = 0.
+        """Prove symbolically that E, F, G do not depend on h and that M = 0, piece by piece.
 
         Returns the (zero) simplified differences; raises
         :class:`~goursat_sym.errors.IsometryError` with the non-zero ones.
-        """
-        return verify_isometry(self)
 
-    # ------------------------------------------------------- runtime object
+        >>> import goursat_sym as gs
+        >>> gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                   u_range=(0, 2), v_range=(-1, 1)).verify_isometry()
+        {'E': 0, 'F': 0, 'G': 0, 'M': 0}
+        """
+        return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self.pieces], self.V1, self.V2)
+
     @cached_property
     def compiled(self) -> CompiledSurface:
         """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
@@ -657,7 +387,6 @@ class GoursatSurface:
         return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
                                    return_error=return_error)
 
-    # ------------------------------------------------------------- viewing
     def view(self, h: Any = None, **options: Any) -> Any:
         """Interactive 3-D view with an h slider in one HTML file: ``gs.view(self, h, **options)``.
 
@@ -666,13 +395,6 @@ class GoursatSurface:
         return app_function("view")(self, h, **options)
 
 
-def verify_isometry(surface: GoursatSurface) -> dict[str, sp.Expr]:
-    """Prove symbolically that ``surface`` is isometric: E, F, G independent of h and M = 0, piece by piece.
 
-    >>> import goursat_sym as gs
-    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
-    ...                       u_range=(0, 2), v_range=(-1, 1))
-    >>> verify_isometry(s)
-    {'E': 0, 'F': 0, 'G': 0, 'M': 0}
-    """
-    return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in surface.pieces], surface.V1, surface.V2)
+#: ``gs.verify_isometry(s)``: the same proof as :meth:`GoursatSurface.verify_isometry`.
+verify_isometry = GoursatSurface.verify_isometry

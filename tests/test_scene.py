@@ -145,6 +145,7 @@ def test_surface_families_are_canonical_and_kept_by_with_params() -> None:
 
 
 # --------------------------------------------------------------------------- generated modules
+@pytest.mark.slow
 def test_shape_only_module_has_no_curvature_or_bending_kernel(shape_only: sc.Scene, cold_cache: Path) -> None:
     s = shape_only.surface()
     path, text = _module_text(s)
@@ -158,6 +159,7 @@ def test_shape_only_module_has_no_curvature_or_bending_kernel(shape_only: sc.Sce
     assert s.kernels.families == SHAPE
 
 
+@pytest.mark.slow
 def test_missing_family_raises_kernel_error(shape_only: sc.Scene) -> None:
     s = shape_only.surface()
     p = s.points([0.5, 1.5], 0.3, 0.5)  # the shape families are there
@@ -190,6 +192,7 @@ def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytes
     assert "def bending_grid(" in text
 
 
+@pytest.mark.slow
 def test_surface_without_folds_has_no_normal_delta_kernel(cold_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
     scene = _scene('energy = {h = [0.1]}\nfold_angles = {h = [0.1]}\n', folds=False)
@@ -422,6 +425,7 @@ fold_angles = {h = [0.5], n_v = 5}
 
 # The scenes below need only the shape families of SURFACE: the same expression set, so the module
 # that the shape_only fixture generated in the temporary cache (folds are runtime data).
+@pytest.mark.slow
 def test_run_fold_angles_without_folds_writes_a_header(tmp_path: Path, shape_only: sc.Scene) -> None:
     scene = _scene("fold_angles = {h = [0.1], n_v = 4}", folds=False)
     assert scene.families() == SHAPE
@@ -442,6 +446,7 @@ class _FakeExport(types.ModuleType):
         return Path(path)
 
 
+@pytest.mark.slow
 def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, shape_only: sc.Scene) -> None:
     from goursat_sym.app import export
 
@@ -458,6 +463,7 @@ def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyP
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mesh_h0.5hmax.ply", "mesh_h0.ply"]  # staging removed
 
 
+@pytest.mark.slow
 def test_run_with_real_export_shape_only(tmp_path: Path, shape_only: sc.Scene) -> None:
     pytest.importorskip("meshio")
     pytest.importorskip("goursat_sym.app.export")
@@ -466,6 +472,7 @@ def test_run_with_real_export_shape_only(tmp_path: Path, shape_only: sc.Scene) -
     assert out["points"][0].exists()
 
 
+@pytest.mark.slow
 def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> None:
     pytest.importorskip("meshio")
     pytest.importorskip("goursat_sym.app.export")
@@ -487,3 +494,30 @@ def test_run_renders_figures(tmp_path: Path) -> None:
     (png,) = out["figures"]
     assert png == tmp_path / "fig1.png" and png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig1.png", "points.csv"]  # no staging folder left
+
+
+def test_view_output_writes_one_html_file(tmp_path: Path) -> None:
+    pytest.importorskip("plotly")
+    scene = _scene('view = {h = [0.0, "0.5*h_max"], field = "K", n_u = 12, n_v = 8, energy = false}')
+    assert {"curvature", "curvature_rest"} <= set(scene.families())
+    out = scene.run(tmp_path / "out")
+    (path,) = out["view"]
+    text = path.read_text(encoding="utf-8")
+    assert path.name == "view.html" and "<html" in text.lower() and "Plotly" in text
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["view.html"]  # no staging left
+
+
+@pytest.mark.parametrize("outputs, key, fragment", [
+    ("mesh = {h = 0.1, poisson = 0.3}", "outputs.mesh.poisson", "write nu = 0.3"),
+    ("mesh = {h = 0.1, nu = 64}", "outputs.mesh.nu", "write n_u = 64"),
+    ('view = {field = "curl"}', "outputs.view.field", "curl"),
+])
+def test_mesh_and_view_keys(outputs: str, key: str, fragment: str) -> None:
+    with pytest.raises(SceneError) as info:
+        _scene(outputs)
+    assert info.value.key == key and fragment in str(info.value)
+
+
+def test_mesh_output_takes_poisson_ratio_as_nu() -> None:
+    (o,) = _scene("mesh = {h = 0.1, nu = 0.25, fields = true}").outputs
+    assert o.nu == 0.25

@@ -32,6 +32,7 @@ family ``[banana]``, and the outputs in ``[outputs]``::
     fold_angles = {h = [0.1], n_v = 32}
     mesh = {h = 0.1, n_u = 64, n_v = 64, format = "vtu", mirror = true}   # fields = true: K, H, k1, k2 data
     figures = ["fig3"]                                   # rendered by goursat_sym.app.figures
+    view = {h = [0.0, 0.1], field = "H"}                 # view.html: the interactive view (plotly)
 
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved
 against the surface's h_max.  Grid counts are ``n_u``, ``n_v``; the old ``nu``/``nv`` name the
@@ -79,6 +80,7 @@ from .spec import (
     PieceSpec,
     PointsOutput,
     SurfaceSpec,
+    ViewOutput,
 )
 
 __all__ = [
@@ -88,6 +90,7 @@ __all__ = [
     "BananaSpec",
     "Output",
     "PointsOutput",
+    "ViewOutput",
     "CurvatureOutput",
     "EnergyOutput",
     "FoldAnglesOutput",

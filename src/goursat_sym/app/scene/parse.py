@@ -42,6 +42,7 @@ from .spec import (
     PieceSpec,
     PointsOutput,
     SurfaceSpec,
+    ViewOutput,
 )
 
 __all__ = ["parse_scene", "load_scene", "MAX_GRID"]
@@ -302,15 +303,19 @@ class _Parser:
         if kind == "fold_angles":
             self.keys(t, pre, ("h", "n_v"))
             return FoldAnglesOutput(self.h_values(t, pre), self.integer(t, pre, "n_v", 32, lo=1))
+        if kind == "view":
+            return self.view(t, pre)
         return self.mesh(t, pre, spec)
 
     def mesh(self, t: dict, pre: str, spec: SurfaceSpec | BananaSpec) -> MeshOutput:
-        self.keys(t, pre, ("h", "n_u", "n_v", "format", "mirror", "caps", "fields", "poisson"))
+        if "poisson" in t:
+            raise self.error(f"{pre}.poisson", "nu = <Poisson's ratio> (renamed nu in 0.2: nu is Poisson's ratio "
+                             "everywhere)", f"poisson = {t['poisson']!r}", f"write nu = {t['poisson']!r}.", raw=True)
+        self.keys(t, pre, ("h", "n_u", "n_v", "format", "mirror", "caps", "fields", "nu"))
         o = MeshOutput(self.h_values(t, pre), self.integer(t, pre, "n_u", 64), self.integer(t, pre, "n_v", 64),
                        self.choice(t, pre, "format", MESH_FORMATS, "vtu"), self.boolean(t, pre, "mirror", False),
                        self.boolean(t, pre, "caps", False), self.boolean(t, pre, "fields", False),
-                       self.number(t, pre, "poisson", POISSON, lo=-1.0, hi=0.5, lo_open=True,
-                                   fix=f"write poisson = {POISSON} (Poisson's ratio of the bending density)."))
+                       self.poisson_ratio(t, pre))
         if o.fields and o.format not in MESH_FIELD_FORMATS:
             raise self.error(f"{pre}.fields", f"fields = true only with format in {list(MESH_FIELD_FORMATS)}",
                              f"format = {o.format!r}", "use format = \"vtu\", or drop fields.", raw=True)
@@ -321,6 +326,24 @@ class _Parser:
             raise self.error(f"{pre}.caps", "caps = true only for a [banana] scene", "a [surface] scene",
                              "drop caps.", raw=True)
         return o
+
+    def poisson_ratio(self, t: dict, pre: str) -> float:
+        """``nu`` (Poisson's ratio) of a mesh or view output; an integer > 0.5 was meant as a grid count."""
+        raw = t.get("nu", POISSON)
+        if isinstance(raw, int) and not isinstance(raw, bool) and raw > 0.5:
+            raise self.error(f"{pre}.nu", "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in 0.2)",
+                             f"nu = {raw!r}", f"write n_u = {raw!r} for the grid, nu = {POISSON} for the material.",
+                             raw=True)
+        return self.number(t, pre, "nu", POISSON, lo=-1.0, hi=0.5, lo_open=True,
+                           fix=f"nu is Poisson's ratio here, in (-1, 0.5]: write nu = {POISSON}.")
+
+    def view(self, t: dict, pre: str) -> ViewOutput:
+        self.keys(t, pre, ("h", "field", "n_u", "n_v", "mirror", "nu", "energy"))
+        mirror = self.boolean(t, pre, "mirror", False) if "mirror" in t else None
+        return ViewOutput(self.h_values(t, pre) if "h" in t else (),
+                          self.choice(t, pre, "field", ("K", "H", "k1", "k2", "bending_density"), "H"),
+                          self.integer(t, pre, "n_u", 64), self.integer(t, pre, "n_v", 64), mirror,
+                          self.poisson_ratio(t, pre), self.boolean(t, pre, "energy", True))
 
     # ---------------------------------------------------------------- whole
     def scene(self, doc: dict, default_name: str) -> Scene:

@@ -27,6 +27,7 @@ from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
 from ...model.families.banana import Banana
 from ...model.surface import GoursatSurface
 from .. import export, figures
+from .. import view as shell_view
 from .build import scene_error
 from .spec import (
     BananaSpec,
@@ -38,6 +39,7 @@ from .spec import (
     Output,
     PointsOutput,
     SurfaceSpec,
+    ViewOutput,
 )
 
 __all__ = ["Scene"]
@@ -138,20 +140,22 @@ class Scene:
         self.check()
         s = self.surface()
         tables = {o.kind: (outdir / f"{o.kind}.csv", self._table(s, o)) for o in self.outputs if type(o) in _TABLES}
-        mesh, figs = self.output("mesh"), self.output("figures")
+        mesh, figs, vw = self.output("mesh"), self.output("figures"), self.output("view")
         written: dict[str, tuple[Path, ...]] = {}
         staging = None
         created = not outdir.exists()
         ok = False
         try:
             staged: dict[str, list[tuple[Path, Path]]] = {}
-            if isinstance(mesh, MeshOutput) or isinstance(figs, FiguresOutput):
+            if isinstance(mesh, MeshOutput) or isinstance(figs, FiguresOutput) or isinstance(vw, ViewOutput):
                 ensure_dir(outdir)
                 staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
             if isinstance(mesh, MeshOutput) and staging is not None:
                 staged["mesh"] = self._meshes(s, mesh, staging, outdir)
             if isinstance(figs, FiguresOutput) and staging is not None:
                 staged["figures"] = self._figures(figs, staging / "figures", outdir)
+            if isinstance(vw, ViewOutput) and staging is not None:
+                staged["view"] = self._view(vw, staging, outdir)
             for kind, (path, text) in tables.items():
                 written[kind] = (write_atomic(path, text),)
             for kind, moves in staged.items():
@@ -168,7 +172,7 @@ class Scene:
 
     def _preflight(self) -> None:
         """Refuse what cannot be produced (a missing optional dependency) before anything is computed."""
-        needs = {"mesh": ("meshio", "export"), "figures": ("matplotlib", "plot")}
+        needs = {"mesh": ("meshio", "export"), "figures": ("matplotlib", "plot"), "view": ("plotly", "view")}
         for kind, (package, extra) in needs.items():
             if self.output(kind) is not None and importlib.util.find_spec(package) is None:
                 raise scene_error(self.where, self.source, f"outputs.{kind}",
@@ -193,13 +197,24 @@ class Scene:
             name = f"mesh_h{hv.label}.{mesh.format}"
             try:
                 export.write_mesh(s, staging / name, h=h, n_u=mesh.n_u, n_v=mesh.n_v, fmt=mesh.format,
-                                  mirror=mesh.mirror, caps=mesh.caps, fields=mesh.fields, nu=mesh.poisson)
+                                  mirror=mesh.mirror, caps=mesh.caps, fields=mesh.fields, nu=mesh.nu)
             except (SceneError, KernelError):
                 raise
             except GoursatError as exc:
                 raise self._failed("mesh", exc) from exc
             moves.append((staging / name, outdir / name))
         return moves
+
+    def _view(self, o: ViewOutput, staging: Path, outdir: Path) -> list[tuple[Path, Path]]:
+        shell = self.banana() if isinstance(self.spec, BananaSpec) else self.surface()
+        try:
+            shell_view.view(shell, h=self.h_values(o) or None, field=o.field, out=staging / "view.html", n_u=o.n_u,
+                            n_v=o.n_v, mirror=o.mirror, nu=o.nu, energy=o.energy)
+        except (SceneError, KernelError):
+            raise
+        except GoursatError as exc:
+            raise self._failed("view", exc) from exc
+        return [(staging / "view.html", outdir / "view.html")]
 
     def _figures(self, figs: FiguresOutput, fig_dir: Path, outdir: Path) -> list[tuple[Path, Path]]:
         try:

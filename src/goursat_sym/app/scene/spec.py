@@ -26,7 +26,8 @@ if TYPE_CHECKING:
     from ...model.surface import GoursatSurface
 
 __all__ = ["HValue", "PieceSpec", "SurfaceSpec", "BananaSpec", "Output", "PointsOutput", "CurvatureOutput",
-           "EnergyOutput", "FoldAnglesOutput", "MeshOutput", "FiguresOutput", "OUTPUT_KINDS"]
+           "EnergyOutput", "FoldAnglesOutput", "MeshOutput", "FiguresOutput", "ViewOutput",
+           "OUTPUT_KINDS"]
 
 
 @dataclass(frozen=True)
@@ -195,7 +196,7 @@ class MeshOutput(Output):
     """Meshes at each h, written by ``goursat_sym.app.export.write_mesh``: mesh_h<h>.<format>.
 
     ``fields`` (vtu, vtk only; default False, so a mesh is shape only) adds the point data
-    K, H, k1, k2 and the bending density (Poisson's ratio ``poisson``): curvature kernels.
+    K, H, k1, k2 and the bending density (Poisson's ratio ``nu``): curvature kernels.
     """
 
     kind: ClassVar[str] = "mesh"
@@ -206,7 +207,7 @@ class MeshOutput(Output):
     mirror: bool = False
     caps: bool = False
     fields: bool = False
-    poisson: float = POISSON
+    nu: float = POISSON
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
         return SHAPE_FAMILIES + (("curvature", "curvature_rest") if self.fields else ())
@@ -220,6 +221,28 @@ class FiguresOutput(Output):
     names: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class ViewOutput(Output):
+    """An interactive HTML view (:func:`goursat_sym.app.view.view`): ``view.html``, one frame per h.
+
+    ``h`` empty: 24 values in [0, 0.99 h_max].  ``mirror`` None: on for a ``[banana]`` scene.
+    """
+
+    kind: ClassVar[str] = "view"
+    h: tuple[HValue, ...] = ()
+    field: str = "H"
+    n_u: int = 64
+    n_v: int = 64
+    mirror: bool | None = None
+    nu: float = POISSON
+    energy: bool = True
+
+    def families(self, has_folds: bool) -> tuple[str, ...]:
+        energy = ("bending", "forms", "forms_rest") + (("normal_delta",) if has_folds else ()) if self.energy else ()
+        return SHAPE_FAMILIES + ("curvature", "curvature_rest") + energy
+
+
 OUTPUT_KINDS: dict[str, type[Output]] = {
-    c.kind: c for c in (PointsOutput, CurvatureOutput, EnergyOutput, FoldAnglesOutput, MeshOutput, FiguresOutput)
+    c.kind: c for c in (PointsOutput, CurvatureOutput, EnergyOutput, FoldAnglesOutput, MeshOutput, FiguresOutput,
+                        ViewOutput)
 }

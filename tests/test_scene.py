@@ -307,7 +307,8 @@ def test_old_grid_count_keys_name_the_new_spelling() -> None:
     energy = sc.parse_scene(OK_SURFACE + "\n[outputs]\nenergy = {h = 0.1, nu = 0.25}\n").output("energy")
     assert energy.nu == 0.25  # Poisson's ratio
     with pytest.raises(RenamedArgumentError, match="n_u=6"):
-        sc.MeshOutput((sc.HValue(0.1),), nu=6)
+        sc.PointsOutput((sc.HValue(0.1),), nu=6)
+    assert sc.MeshOutput((sc.HValue(0.1),), nu=0.25).nu == 0.25  # a mesh's nu is Poisson's ratio (fields)
     with pytest.raises(RenamedArgumentError, match="n_v=5"):
         sc.FoldAnglesOutput((sc.HValue(0.1),), nv=5)
     assert sc.EnergyOutput((sc.HValue(0.1),), nu=0.25).nu == 0.25

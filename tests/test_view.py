@@ -29,13 +29,16 @@ plotly = pytest.importorskip("plotly")
 
 #: The README's banana (two arcs, a fold on the junction).
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
-#: The issue's bound on the data of 24 frames of a 64 x 64 grid (plotly.js itself, 4.8 MB, comes on top).
+#: The issue's bound: 24 frames of a 64 x 64 grid in <= 5 MB, plotly.js (its gl3d bundle, 1.75 MB) included.
 DATA_BOUND = 5_000_000
 
 
 def _plotly_js_size() -> int:
-    from plotly.offline import get_plotlyjs
+    from goursat_sym.app.view import _GL3D, _GL3D_VERSION
+    from plotly.offline import get_plotlyjs, get_plotlyjs_version
 
+    if get_plotlyjs_version() == _GL3D_VERSION:
+        return len(_GL3D.read_bytes())
     return len(get_plotlyjs().encode("utf-8"))
 
 
@@ -67,6 +70,8 @@ def test_default_view_is_one_small_self_contained_file(default_views, mirror) ->
     print(f"\nview 24 frames 64 x 64 mirror={mirror}: {sv.size / 1e6:.2f} MB (data {data / 1e6:.2f} MB, "
           f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s")
     assert 0 < data <= DATA_BOUND
+    if not mirror:  # the case: the whole file, plotly.js included (the mirror doubles the vertices)
+        assert sv.size <= DATA_BOUND
     assert sv.size <= DATA_BOUND + js
     # plotly.js is inlined; nothing is fetched (no script or stylesheet from the network, no MathJax).
     assert "<script src=" not in text and "<link " not in text
@@ -204,7 +209,7 @@ def test_cli_view(tmp_path, capsys) -> None:
     out = tmp_path / "cli.html"
     assert main(["view", "--h", "0", "0.2", "--n-u", "8", "--n-v", "6", "--field", "K", "--out", str(out)]) == 0
     line = capsys.readouterr().out
-    assert f"wrote {out}" in line and "2 frames" in line and out.stat().st_size > 4_000_000
+    assert f"wrote {out}" in line and "2 frames" in line and out.stat().st_size > 1_000_000  # plotly.js inlined
     assert main(["view", "--field", "curvature", "--out", str(tmp_path / "x.html")]) == 1
     assert "ViewError: field: expected one of K, H, k1, k2, bending_density" in capsys.readouterr().err
     assert main(["view", "--h", "9", "--out", str(tmp_path / "x.html")]) == 1

@@ -80,9 +80,30 @@ class ShellView:
         try:
             doc = self.path.read_text(encoding="utf-8")
         except OSError:
-            doc = self.figure.to_html(include_plotlyjs=True, full_html=True, auto_play=False)
+            doc = _html(self.figure)
         return (f'<iframe srcdoc="{html.escape(doc, quote=True)}" style="width: 100%; height: 700px; border: 0;" '
                 'sandbox="allow-scripts"></iframe>')
+
+
+#: plotly.js's partial "gl3d" bundle (npm plotly.js-gl3d-dist-min, MIT licence, js/plotly-gl3d.LICENSE): scatter,
+#: scatter3d, mesh3d and the rest of what a view draws, in 1.75 MB instead of the full bundle's 4.8 MB.  Used when it
+#: is the plotly.js version of the installed plotly (the figure JSON then matches it), else the full bundle inlines.
+_GL3D = Path(__file__).with_name("js") / "plotly-gl3d.min.js"
+_GL3D_VERSION = "4.1.1"
+
+
+def _html(fig: Any) -> str:
+    """The figure as one self-contained HTML page, plotly.js inlined (the gl3d bundle when it matches)."""
+    from plotly.offline import get_plotlyjs_version
+
+    config = {"displaylogo": False, "responsive": True}
+    if get_plotlyjs_version() != _GL3D_VERSION or not _GL3D.is_file():
+        return fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view",
+                           config=config)
+    text = fig.to_html(include_plotlyjs=False, full_html=True, auto_play=False, div_id="goursat-view", config=config)
+    script = '<script type="text/javascript">' + _GL3D.read_text(encoding="utf-8") + "</script>"
+    head = text.index("<head>") + len("<head>")
+    return text[:head] + script + text[head:]
 
 
 def _plotly() -> Any:
@@ -216,7 +237,6 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
     go = _plotly()
     frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
     fig = build_figure(go, frames, FIELDS[field], _title(surface_or_banana, s, field, n_u, n_v, bool(mirror)))
-    text = fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view",
-                       config={"displaylogo": False, "responsive": True})
+    text = _html(fig)
     path = write_atomic(Path(out), _BDATA.sub(_plain_slashes, text))
     return ShellView(path=path, figure=fig, seconds=time.perf_counter() - t0)

@@ -28,6 +28,7 @@ def _is_png(path: Path, min_size: int = 20_000) -> bool:
     return path.is_file() and path.stat().st_size > min_size and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_render_figures_quick_returns_the_files_of_each_figure(tmp_path: Path) -> None:
     written = render_figures(("fig3", "fig1"), tmp_path, quick=True, quiet=True)
     assert list(written) == ["fig1", "fig3", "summary"]  # the package's order, whatever the order asked
@@ -54,6 +55,7 @@ def test_render_figures_rejects_an_unknown_name_before_computing(tmp_path: Path)
     assert list(FIGURES) == ["fig1", "fig2", "fig3", "fig4"]
 
 
+@pytest.mark.slow
 def test_script_renders_one_quick_figure(tmp_path: Path) -> None:
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--quiet", "--only", "fig2", "--out",
                            str(tmp_path)], capture_output=True, text=True, timeout=300)
@@ -66,6 +68,7 @@ def test_script_renders_one_quick_figure(tmp_path: Path) -> None:
     assert summary["fig2"]["config4"]["opening_area_sign"]["0.99"] == -1
 
 
+@pytest.mark.slow
 def test_script_reports_an_unknown_figure_as_a_usage_error(tmp_path: Path) -> None:
     proc = subprocess.run([sys.executable, str(SCRIPT), "--only", "fig9", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=120)
@@ -105,3 +108,15 @@ def test_reproduce_figures_full(tmp_path: Path) -> None:
     d4 = summary["fig4"]
     for key, entry in d4["fig4d"].items():
         assert entry["n_converged"] == entry["n_feasible"] >= 5, key  # every feasible R1 converged
+
+
+def test_fig1_png_has_a_blank_border(tmp_path: Path) -> None:
+    """tight_layout ignores 3-D tick labels: Fig. 1's were cut at the bottom edge; now every edge is blank."""
+    import matplotlib.image as mpimg
+
+    from goursat_sym.app.figures import render_figures
+
+    png = render_figures(("fig1",), tmp_path, quick=True, quiet=True)["fig1"][0]
+    img = mpimg.imread(png)[..., :3]
+    for name, edge in (("top", img[:4]), ("bottom", img[-4:]), ("left", img[:, :4]), ("right", img[:, -4:])):
+        assert edge.min() > 0.9, f"{name} edge of fig1.png is not blank: a label runs off the page"

@@ -95,3 +95,18 @@ def test_quickstart_says_whether_the_cache_was_warm(tmp_path: Path) -> None:
     assert all(r.returncode == 0 for r in runs), runs[0].stderr[-500:]
     assert "cold cache" in runs[0].stdout.splitlines()[-1]
     assert "warm cache" in runs[1].stdout.splitlines()[-1]
+
+
+def test_run_into_an_unwritable_folder_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """EPERM on the staging folder (an immutable or read-only folder; root ignores plain modes)."""
+    import tempfile
+
+    def refuse(*args: object, **kwargs: object) -> str:
+        raise PermissionError(1, "Operation not permitted", str(tmp_path / ".scene-staging-x"))
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    assert main(["run", "shape_only", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "OutputError" in err and "expected a folder this process can write" in err and "--out" in err
+    assert list(tmp_path.iterdir()) == []

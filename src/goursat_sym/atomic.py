@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["write_atomic", "ensure_dir"]
+__all__ = ["write_atomic", "ensure_dir", "staging_dir"]
 
 
 def ensure_dir(path: str | os.PathLike[str]) -> Path:
@@ -27,6 +27,25 @@ def ensure_dir(path: str | os.PathLike[str]) -> Path:
             f"{exc.strerror or exc}. Choose another output location or fix its permissions."
         ) from exc
     return path
+
+
+def staging_dir(parent: str | os.PathLike[str], prefix: str) -> Path:
+    """A new empty folder inside ``parent`` (created if needed) for files that are moved in place later.
+
+    :class:`~goursat_sym.errors.OutputError` if ``parent`` cannot be created or written.
+
+    >>> import tempfile, pathlib
+    >>> staging_dir(pathlib.Path(tempfile.mkdtemp()) / "out", ".stage-").name.startswith(".stage-")
+    True
+    """
+    parent = ensure_dir(parent)
+    try:
+        return Path(tempfile.mkdtemp(dir=parent, prefix=prefix))
+    except OSError as exc:
+        raise OutputError(
+            f"output folder {parent}: expected a folder this process can write, got {exc.__class__.__name__}: "
+            f"{exc.strerror or exc}. Choose another --out folder, or fix its permissions."
+        ) from exc
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:

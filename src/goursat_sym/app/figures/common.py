@@ -48,9 +48,13 @@ class Output:
         self.files.append(write_atomic(self.dir / name, buf.getvalue()))
 
     def png(self, fig: Any, name: str, dpi: int = PNG_DPI) -> None:
-        """Render ``fig`` (a Matplotlib Figure) to PNG in memory and write it."""
+        """Render ``fig`` (a Matplotlib Figure) to PNG in memory and write it.
+
+        ``bbox_inches="tight"``: the page grows to hold every label (``tight_layout`` does not see the
+        tick labels of 3-D axes, which were clipped at the bottom of Fig. 1).
+        """
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi)
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight", pad_inches=0.15)
         self.files.append(write_atomic(self.dir / name, buf.getvalue()))
 
     def json(self, name: str, obj: dict[str, Any]) -> None:

@@ -12,7 +12,6 @@ import io
 import math
 import os
 import shutil
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -21,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ...atomic import ensure_dir, write_atomic
+from ...atomic import staging_dir, write_atomic
 from ...errors import GoursatError, KernelError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
 from ...model.families.banana import Banana
@@ -148,8 +147,7 @@ class Scene:
         try:
             staged: dict[str, list[tuple[Path, Path]]] = {}
             if isinstance(mesh, MeshOutput) or isinstance(figs, FiguresOutput) or isinstance(vw, ViewOutput):
-                ensure_dir(outdir)
-                staging = Path(tempfile.mkdtemp(dir=outdir, prefix=".scene-staging-"))
+                staging = staging_dir(outdir, ".scene-staging-")
             if isinstance(mesh, MeshOutput) and staging is not None:
                 staged["mesh"] = self._meshes(s, mesh, staging, outdir)
             if isinstance(figs, FiguresOutput) and staging is not None:

@@ -51,21 +51,17 @@ env -u PYTHONPATH GOURSAT_SYM_CACHE="$tmp/cache" "$tmp/venv/bin/python" - <<'EOF
 import math
 import os
 import sysconfig
-import warnings
 from pathlib import Path
 
 import goursat_sym as gs
 import goursat_sym.generated
-from goursat_sym.errors import RestShapeWarning
 
 site = Path(sysconfig.get_paths()["purelib"]).resolve()
 generated = Path(next(iter(goursat_sym.generated.__path__))).resolve()
 if not generated.is_relative_to(site):
     raise SystemExit(f"check_wheel: expected goursat_sym.generated inside {site}, got {generated}")
 
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore", RestShapeWarning)  # the no-fold base shell that jun1 is built from
-    shell = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
+shell = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
 energy = float(shell.surface.total_energy(0.26, rtol=1e-6))
 if not (math.isfinite(energy) and energy > 0):
     raise SystemExit(f"check_wheel: expected a finite positive total energy, got {energy!r}")

@@ -2,7 +2,7 @@
 
 The closed rest shell is the rest surface S(u, v, 0) (y >= 0), its mirror image
 y -> -y and planar caps at z = +-d sin v0.  The mesh is built from
-``surface.mesh(0, nu, nv)`` only; its volume (trimesh, divergence theorem) is
+``surface.mesh(0, n_u, n_v)`` only; its volume (trimesh, divergence theorem) is
 compared with the Green-formula volume() after Richardson extrapolation of two
 grids (the mesh error is O(1/n^2) in both directions).
 """
@@ -22,15 +22,15 @@ CIRCLE = ((1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94), "jun1")
 THREE_ARC = ((1.0, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94), "tangent")
 
 
-def closed_rest_mesh(sh: gs.Banana, nu: int, nv: int):  # noqa: ANN201
+def closed_rest_mesh(sh: gs.Banana, n_u: int, n_v: int):
     """Watertight, consistently oriented mesh of the closed rest shell of ``sh``."""
-    V, T = sh.surface.mesh(0.0, nu, nv)
+    V, T = sh.surface.mesh(0.0, n_u, n_v)
     V = np.array(V, dtype=float)
-    n = nu * nv
-    # Seam: the columns u = 0 (i = 0) and u = u_cl0 (i = nu - 1) lie on the x axis at rest.
+    n = n_u * n_v
+    # Seam: the columns u = 0 (i = 0) and u = u_cl0 (i = n_u - 1) lie on the x axis at rest.
     seam = np.zeros(n, dtype=bool)
-    seam[:nv] = True
-    seam[(nu - 1) * nv:] = True
+    seam[:n_v] = True
+    seam[(n_u - 1) * n_v:] = True
     scale = float(np.max(np.abs(V)))
     assert np.max(np.abs(V[seam, 1])) < 1e-12 * scale, "rest seam (u = 0, u_cl0) is not on y = 0"
     assert np.min(V[~seam, 1]) > 0.0, "rest surface leaves the half space y > 0"
@@ -40,18 +40,18 @@ def closed_rest_mesh(sh: gs.Banana, nu: int, nv: int):  # noqa: ANN201
     # Mirror copy: seam vertices shared (welded), the others offset by n; orientation reversed.
     mirror = np.where(seam, np.arange(n), np.arange(n) + n)
     faces = [T, mirror[T][:, ::-1]]
-    # Caps: fans from a centre vertex on the x axis. On the side mesh the top ring (j = nv - 1)
+    # Caps: fans from a centre vertex on the x axis. On the side mesh the top ring (j = n_v - 1)
     # is traversed i + 1 -> i and the bottom ring (j = 0) i -> i + 1; the caps run the other way.
-    i = np.arange(nu - 1)
-    top, bot = i * nv + nv - 1, i * nv
+    i = np.arange(n_u - 1)
+    top, bot = i * n_v + n_v - 1, i * n_v
     ctop, cbot = 2 * n, 2 * n + 1
-    centres = np.array([[V[top, 0].mean(), 0.0, V[nv - 1, 2]], [V[bot, 0].mean(), 0.0, V[0, 2]]])
-    k = nu - 1
+    centres = np.array([[V[top, 0].mean(), 0.0, V[n_v - 1, 2]], [V[bot, 0].mean(), 0.0, V[0, 2]]])
+    k = n_u - 1
     faces += [
-        np.stack([np.full(k, ctop), top, top + nv], axis=1),
-        np.stack([np.full(k, ctop), mirror[top + nv], mirror[top]], axis=1),
-        np.stack([np.full(k, cbot), bot + nv, bot], axis=1),
-        np.stack([np.full(k, cbot), mirror[bot], mirror[bot + nv]], axis=1),
+        np.stack([np.full(k, ctop), top, top + n_v], axis=1),
+        np.stack([np.full(k, ctop), mirror[top + n_v], mirror[top]], axis=1),
+        np.stack([np.full(k, cbot), bot + n_v, bot], axis=1),
+        np.stack([np.full(k, cbot), mirror[bot], mirror[bot + n_v]], axis=1),
     ]
     mesh = trimesh.Trimesh(np.vstack([V, M, centres]), np.vstack(faces), process=True)
     assert mesh.is_watertight
@@ -59,8 +59,10 @@ def closed_rest_mesh(sh: gs.Banana, nu: int, nv: int):  # noqa: ANN201
     return mesh
 
 
+# 100/200 already has the fine grid within 1e-4 (6e-5) and the extrapolation 10x better; 200/400 in full runs.
+@pytest.mark.parametrize("n", [100, pytest.param(200, marks=pytest.mark.slow)], ids=lambda n: f"n{n}")
 @pytest.mark.parametrize(("args", "fold"), [CIRCLE, THREE_ARC], ids=["circle-jun1", "three-arc-tangent"])
-def test_volume_matches_closed_mesh(args: tuple[float, ...], fold: str) -> None:
+def test_volume_matches_closed_mesh(args: tuple[float, ...], fold: str, n: int) -> None:
     sh = gs.banana(*args, fold=fold)
     ref = sh.volume()
     assert ref > 0
@@ -68,8 +70,8 @@ def test_volume_matches_closed_mesh(args: tuple[float, ...], fold: str) -> None:
     d, v0 = args[5], args[6]
     z = sh.surface.points(0.0, np.array([-v0, v0]), 0.0)[:, 2]
     np.testing.assert_allclose(z, [-d * math.sin(v0), d * math.sin(v0)], rtol=1e-14)
-    coarse = abs(closed_rest_mesh(sh, 200, 200).volume)
-    fine = abs(closed_rest_mesh(sh, 400, 400).volume)
+    coarse = abs(closed_rest_mesh(sh, n, n).volume)
+    fine = abs(closed_rest_mesh(sh, 2 * n, 2 * n).volume)
     extrap = (4.0 * fine - coarse) / 3.0
     assert abs(fine / ref - 1) < 1e-4
     assert abs(extrap / ref - 1) < 1e-4

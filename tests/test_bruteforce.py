@@ -346,13 +346,15 @@ def test_reference_rejects_errata(surf, u: float, v: float, h: float) -> None:  
 
 HMAX = "hmax"  # h = 0.99 * s.h_max, resolved in the test
 
+# Past the fold the mpmath reference nests the theta quadrature in the U3 integral (~1 s a point): the
+# three costliest points run in full runs only.
 POINTS = [
     ("fold_u3", 0.3, 0.5, 0.0),
     ("fold_u3", 1.6, -0.8, 0.0),
     ("fold_u3", 1.0, 0.2, 0.2),
-    ("fold_u3", 1.7, 0.95, 0.2),
-    ("fold_u3", 1.9, -0.98, HMAX),
-    ("fold_u3", 2.0, 1.0, HMAX),
+    pytest.param("fold_u3", 1.7, 0.95, 0.2, marks=pytest.mark.slow),
+    pytest.param("fold_u3", 1.9, -0.98, HMAX, marks=pytest.mark.slow),
+    pytest.param("fold_u3", 2.0, 1.0, HMAX, marks=pytest.mark.slow),
     ("plain", 1.5, 0.7, 0.2),
     ("plain", 1.9, -0.95, HMAX),
 ]

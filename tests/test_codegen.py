@@ -14,12 +14,13 @@ import sympy as sp
 
 import goursat_sym as gs
 from goursat_sym import codegen
-from goursat_sym.model.loading import load_module
 from goursat_sym.model.families import banana_surface, generate_builtins
+from goursat_sym.model.loading import load_module
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
     """Regenerate into a temporary directory and diff byte for byte against generated/."""
     status = generate_builtins(tmp_path)
@@ -32,6 +33,7 @@ def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
         )
 
 
+@pytest.mark.slow
 def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
     generate_builtins(tmp_path)
     target = tmp_path / "banana.py"
@@ -56,6 +58,7 @@ sys.stdout.write(codegen.module_source(es))
 """
 
 
+@pytest.mark.slow
 def test_output_is_deterministic_across_hash_seeds() -> None:
     outs = []
     for seed in ("0", "12345"):
@@ -92,6 +95,7 @@ def _fresh_surface(tag: float) -> gs.GoursatSurface:
                              u_range=(0, 1), v_range=(-0.5, 0.5))
 
 
+@pytest.mark.slow
 def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
     s = _fresh_surface(2.25)
@@ -114,6 +118,7 @@ def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: 
     assert not list(tmp_path.glob(".*.tmp")), "temporary files left behind"
 
 
+@pytest.mark.slow
 def test_families_compile_only_when_used(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
     s = _fresh_surface(2.75)
@@ -125,6 +130,7 @@ def test_families_compile_only_when_used(tmp_path: Path, monkeypatch: pytest.Mon
     assert mod.curvature.signatures and not mod.forms.signatures
 
 
+@pytest.mark.slow
 def test_u3_terms_are_absent_when_U3_is_zero() -> None:
     text = (ROOT / "generated" / "banana.py").read_text()
     assert "U3_0" not in text and "U3_1" not in text

@@ -111,7 +111,7 @@ class Reference:
         return tuple(out)
 
 
-def _principal(E, F, G, L, M, N, W, sqrt, clamp):  # noqa: ANN001, ANN202
+def _principal(E, F, G, L, M, N, W, sqrt, clamp):
     W2 = E * G - F * F
     K = (L * N - M * M) / W2
     H = (L * G - 2 * M * F + N * E) / (2 * W2)
@@ -119,7 +119,7 @@ def _principal(E, F, G, L, M, N, W, sqrt, clamp):  # noqa: ANN001, ANN202
     return H + sq, H - sq
 
 
-def paper_density(r, nu: float = NU, sqrt=math.sqrt, clamp=lambda x: max(x, 0.0)):  # noqa: ANN001, ANN201
+def paper_density(r, nu: float = NU, sqrt=math.sqrt, clamp=lambda x: max(x, 0.0)):
     """((Dk1)^2 + 2 nu Dk1 Dk2 + (Dk2)^2) W from the 14 forms (plain subtractions)."""
     k1, k2 = _principal(*r[:7], sqrt, clamp)
     k10, k20 = _principal(*r[7:], sqrt, clamp)
@@ -127,7 +127,7 @@ def paper_density(r, nu: float = NU, sqrt=math.sqrt, clamp=lambda x: max(x, 0.0)
     return (d1 * d1 + 2 * nu * d1 * d2 + d2 * d2) * r[13]
 
 
-def koiter_density(r, nu: float = NU):  # noqa: ANN001, ANN201
+def koiter_density(r, nu: float = NU):
     """[(1 - nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2] W, full 2 x 2 matrices, g from the rest forms."""
     E, F, G, L0, M0, N0, W = r[7:]
     dL, dM, dN = r[3] - L0, r[4] - M0, r[5] - N0
@@ -174,7 +174,7 @@ def refs() -> dict:
 
 
 @pytest.fixture
-def ref_of(refs):  # noqa: ANN001, ANN201
+def ref_of(refs):
     def get(s: gs.GoursatSurface) -> Reference:
         if id(s) not in refs:
             refs[id(s)] = (s, Reference(s))  # keep s alive so that id() stays unique
@@ -214,7 +214,7 @@ def _points(s: gs.GoursatSurface, ref: Reference) -> tuple[np.ndarray, np.ndarra
 
 
 @pytest.mark.parametrize("name", ["fold_u3", "plain", "tangent", "banana"])
-def test_density_kernel_vs_curvatures_and_forms(request, ref_of, name):  # noqa: ANN001
+def test_density_kernel_vs_curvatures_and_forms(request, ref_of, name):
     """Kernel densities = the curvature path, the forms path and the reference, to 1e-10 relative."""
     s = request.getfixturevalue(name)
     ref = ref_of(s)
@@ -243,7 +243,7 @@ def test_density_kernel_vs_curvatures_and_forms(request, ref_of, name):  # noqa:
 
 
 @pytest.mark.parametrize("name", ["fold_u3", "tangent", "banana"])
-def test_density_small_h_against_mpmath(request, ref_of, name):  # noqa: ANN001
+def test_density_small_h_against_mpmath(request, ref_of, name):
     """At h = 1e-10 (and 1e-6) the cancellation-free kernels keep ~all digits; reference: 40-digit mpmath."""
     s = request.getfixturevalue(name)
     ref = ref_of(s)
@@ -262,7 +262,7 @@ def test_density_small_h_against_mpmath(request, ref_of, name):  # noqa: ANN001
 
 # =================================================== 2. dblquad of the reference
 @pytest.mark.parametrize("model", ["paper", "koiter"])
-def test_plain_bending_against_dblquad(plain, ref_of, model):  # noqa: ANN001
+def test_plain_bending_against_dblquad(plain, ref_of, model):
     ref = ref_of(plain)
     assert ref.breaks() == plain.u_range  # no fold, no zero of w: one smooth panel
     want = _dblquad_energy(ref, 0.3, model, epsrel=1e-13)
@@ -272,9 +272,16 @@ def test_plain_bending_against_dblquad(plain, ref_of, model):  # noqa: ANN001
 
 # dblquad reports roundoff on fold_u3 (paper, h = 1.2) at the umbilic kinks; the agreement is 2e-12.
 @pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
-@pytest.mark.parametrize("model", ["paper", "koiter"])
-@pytest.mark.parametrize(("name", "hh"), [("tangent", 0.1), ("banana", 0.1), ("fold_u3", 1.2)])
-def test_piecewise_bending_against_dblquad(request, ref_of, name, hh, model):  # noqa: ANN001
+# The paper-model dblquads of banana and fold_u3 take ~3 s each: full runs only.
+@pytest.mark.parametrize(("name", "hh", "model"), [
+    ("tangent", 0.1, "paper"),
+    pytest.param("banana", 0.1, "paper", marks=pytest.mark.slow),
+    pytest.param("fold_u3", 1.2, "paper", marks=pytest.mark.slow),
+    ("tangent", 0.1, "koiter"),
+    ("banana", 0.1, "koiter"),
+    ("fold_u3", 1.2, "koiter"),
+])
+def test_piecewise_bending_against_dblquad(request, ref_of, name, hh, model):
     """Tangency points, junctions and folds: dblquad split at the reference breakpoints.
 
     The paper density has kinks at umbilics (k1 = k2 crossings), which cost
@@ -309,14 +316,14 @@ class MpFold:
         self.eps = (-_eps_of(s, self.uf), _eps_of(s, self.uf))
 
     @staticmethod
-    def _unit_normal(A, fu, ft, b1, b3, sign):  # noqa: ANN001, ANN205
+    def _unit_normal(A, fu, ft, b1, b3, sign):
         su = (A * fu, sign * A * ft, 0)
         sv = (b1, 0, b3)
         n = (su[1] * sv[2] - su[2] * sv[1], su[2] * sv[0] - su[0] * sv[2], su[0] * sv[1] - su[1] * sv[0])
         r = mp.sqrt(sum(x * x for x in n))
         return [x / r for x in n]
 
-    def half_cos(self, vv, hh):  # noqa: ANN001, ANN201
+    def half_cos(self, vv, hh):
         """cos(alpha/2) = |n- + n+| / 2, and sqrt(G)."""
         uf = mp.mpf(self.uf)
         ns = []
@@ -325,13 +332,13 @@ class MpFold:
             ns.append(self._unit_normal(A, fu, ft, b1, b3, sg))
         return mp.sqrt(sum((a + b) ** 2 for a, b in zip(*ns))) / 2, sqG
 
-    def energy(self, hh: float, sigma=None, B: float = 1.0):  # noqa: ANN001, ANN201
+    def energy(self, hh: float, sigma=None, B: float = 1.0):
         """B sigma/2 int (cos(alpha/2) - cos(alpha_0/2))^2 sqrt(G) dv; quad on the integrand / h^2
         (mp.quad's stopping test is absolute, so unscaled integrands ~ h^2 stop too early)."""
         sigma = 2 / mp.sqrt(3) if sigma is None else mp.mpf(sigma)
         H = mp.mpf(hh)
 
-        def g(vv):  # noqa: ANN001, ANN202
+        def g(vv):
             c, sqG = self.half_cos(vv, H)
             c0, _ = self.half_cos(vv, 0)
             return ((c - c0) / H) ** 2 * sqG
@@ -345,7 +352,7 @@ def mp_fold_u3(fold_u3: gs.GoursatSurface) -> MpFold:
 
 
 @pytest.mark.parametrize("frac", [1e-12, 0.01, 0.2, 0.7, 0.995])
-def test_fold_energy_fold_u3_against_mpmath(fold_u3, mp_fold_u3, frac):  # noqa: ANN001
+def test_fold_energy_fold_u3_against_mpmath(fold_u3, mp_fold_u3, frac):
     hh = frac * fold_u3.h_max
     with mp.workdps(30):
         want = mp_fold_u3.energy(hh)
@@ -356,7 +363,7 @@ def test_fold_energy_fold_u3_against_mpmath(fold_u3, mp_fold_u3, frac):  # noqa:
 
 
 @pytest.mark.parametrize("hh", [1e-8, 0.1, 0.45])
-def test_fold_energy_banana_against_mpmath(banana, hh):  # noqa: ANN001
+def test_fold_energy_banana_against_mpmath(banana, hh):
     with mp.workdps(30):
         want = MpFold(banana, 0).energy(hh)
     got = banana.fold_energy(hh, rtol=1e-12)
@@ -364,7 +371,8 @@ def test_fold_energy_banana_against_mpmath(banana, hh):  # noqa: ANN001
     assert err < 1e-10, f"banana fold energy h={hh!r}: {got!r} vs mpmath {want} (rel {err:.3g})"
 
 
-def test_bending_fold_u3_against_mpmath(fold_u3, ref_of):  # noqa: ANN001
+@pytest.mark.slow
+def test_bending_fold_u3_against_mpmath(fold_u3, ref_of):
     """mpmath at 20 digits, tensor Gauss-Legendre with 48 x 48 nodes on each u panel [0, 1], [1, 2].
 
     (mp.quad(..., method="gauss-legendre") over the same panels needs degree 5,
@@ -399,7 +407,7 @@ def test_bending_fold_u3_against_mpmath(fold_u3, ref_of):  # noqa: ANN001
 
 
 # ============================================================ 4. similarity law
-def test_similarity_law(fold_u3, scaled_family):  # noqa: ANN001
+def test_similarity_law(fold_u3, scaled_family):
     """U1, U2 -> s U1, s U2, V2 -> s V2, h -> s^2 h maps S to s S (U3 and V1 unchanged):
     f -> s f, theta_u and V1 + U3 unchanged, z' -> s z', so S_u, S_v -> s S_u, s S_v.
     Then bending energy is unchanged and fold energy is multiplied by s.
@@ -419,7 +427,7 @@ def test_similarity_law(fold_u3, scaled_family):  # noqa: ANN001
         assert _rel(kb, base.bending_energy(hh, rtol=1e-12, model="koiter")) < 1e-10
 
 
-def test_scaling_U3_too_is_not_a_similarity(scaled_family):  # noqa: ANN001
+def test_scaling_U3_too_is_not_a_similarity(scaled_family):
     """Scaling U3 as well (S_u = (V1 + s U3) s Gamma) is not a similarity: the bending energy changes
     (measured -35 % at h = 0.2).  The normals do not see the factor V1 + U3 (> 0 here), nor does
     sqrt(G), so the fold energy still scales by s."""
@@ -432,7 +440,7 @@ def test_scaling_U3_too_is_not_a_similarity(scaled_family):  # noqa: ANN001
 
 
 # ======================================================== 5. Koiter vs paper
-def test_koiter_equals_paper_when_frame_does_not_rotate(origin_circle):  # noqa: ANN001
+def test_koiter_equals_paper_when_frame_does_not_rotate(origin_circle):
     s = origin_circle
     uu, vv = (x.ravel() for x in np.meshgrid(np.linspace(*s.u_range, 201), np.linspace(*s.v_range, 201),
                                                indexing="ij"))
@@ -455,7 +463,7 @@ def test_koiter_equals_paper_when_frame_does_not_rotate(origin_circle):  # noqa:
             assert _rel(k, p) < 1e-10, f"origin circle h={hh} nu={nu}: koiter {k!r} vs paper {p!r}"
 
 
-def test_koiter_differs_from_paper_on_banana(banana):  # noqa: ANN001
+def test_koiter_differs_from_paper_on_banana(banana):
     uu = np.linspace(*banana.u_range, 101)[1:-1]
     _, F, _ = banana.first_form(uu, np.full_like(uu, 0.5))  # F = (V1 + U3) f f_u V1', and V1'(0) = 0
     assert np.max(np.abs(F)) > 1e-2
@@ -465,7 +473,7 @@ def test_koiter_differs_from_paper_on_banana(banana):  # noqa: ANN001
 
 
 # ================================================= 6. fold at a zero of w
-def test_tangent_fold_rest_angle_is_zero(banana):  # noqa: ANN001
+def test_tangent_fold_rest_angle_is_zero(banana):
     (uf,) = banana.folds
     assert any(abs(uf - t) < 1e-12 for t in banana.tangency_points())
     vv = np.linspace(*banana.v_range, 41)
@@ -473,7 +481,7 @@ def test_tangent_fold_rest_angle_is_zero(banana):  # noqa: ANN001
 
 
 @pytest.mark.parametrize("hh", [1e-8, 0.1, 0.5])
-def test_tangent_fold_energy_against_fold_angle(banana, hh):  # noqa: ANN001
+def test_tangent_fold_energy_against_fold_angle(banana, hh):
     """E_fo = B sigma/2 int (cos(alpha/2) - 1)^2 sqrt(G) dv, with cos(alpha/2) - 1 = -2 sin^2(alpha/4)
     (the same number, without the cancellation at small alpha)."""
     (uf,) = banana.folds

@@ -11,8 +11,13 @@ from error_catalogue import CASES, leftovers, run_case
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_bad_input(case, tmp_path: Path) -> None:  # noqa: ANN001
+# Cases that generate or regenerate kernel modules (a cold cache, a damaged module, generated/ checked): full runs.
+COLD = {"cache-unwritable", "module-truncated", "module-hand-edited", "module-other-sympy", "cli-generated-corrupt"}
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.id in COLD else [])
+                                  for c in CASES])
+def test_bad_input(case, tmp_path: Path) -> None:
     out = run_case(case, tmp_path)
     if case.exc is None:  # a kernel file that can be rebuilt: the call succeeds and the file is valid again
         assert out.exc is None, out.message
@@ -30,6 +35,7 @@ def test_bad_input(case, tmp_path: Path) -> None:  # noqa: ANN001
 
 def test_catalogue_is_large_and_distinct() -> None:
     ids = [c.id for c in CASES]
+    assert COLD <= set(ids)
     assert len(set(ids)) == len(ids) >= 25
     assert {c.area for c in CASES} == {"API", "CLI"}
     assert sum(c.area == "CLI" for c in CASES) >= 10

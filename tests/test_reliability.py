@@ -10,6 +10,9 @@ from pathlib import Path
 
 import pytest
 
+# Every test here starts processes in a cold kernel cache (generation, compilation, crashes, races).
+pytestmark = pytest.mark.slow
+
 _SURF = ("import goursat_sym as gs; "
          "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', "
          "u_range=(0, 1), v_range=(-0.5, 0.5)); ")
@@ -71,9 +74,9 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
     import sympy
 
     from goursat_sym import codegen
-    from goursat_sym.model.loading import load_module
     from goursat_sym.errors import StaleKernelWarning
     from goursat_sym.model.families import builtin_expression_sets, generate_builtins
+    from goursat_sym.model.loading import load_module
 
     gen = tmp_path / "generated"
     generate_builtins(gen)

@@ -36,6 +36,7 @@ def test_vary_b_decreasing_b_opens_more() -> None:
     assert np.all(np.diff(peak[order]) < 0)  # smaller b, larger opening (paper: yes)
 
 
+@pytest.mark.slow
 def test_constant_opening_solve_converges_where_a_solution_exists() -> None:
     """Fig. 4d: converges (residual < 1e-8) at every R1 <= R1,0 of the studied range; above R1,0 the scan of the
     constant-volume curve finds no sign change of the opening residual, i.e. no admissible (alpha1, alpha2)."""
@@ -46,6 +47,7 @@ def test_constant_opening_solve_converges_where_a_solution_exists() -> None:
     assert np.all(np.isfinite(r.W[:3])) and np.isnan(r.W[3]) and abs(np.nanmin(r.W_normalised) - 1.0) < 1e-15
 
 
+@pytest.mark.slow
 def test_infeasibility_above_R10_is_real() -> None:
     """Independent of the scan: fsolve from a grid of starts never gets the residual below 1e-3 at R1 = 1.3 R1,0."""
     from scipy.optimize import fsolve

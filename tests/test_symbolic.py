@@ -6,8 +6,8 @@ import pytest
 import sympy as sp
 
 import goursat_sym as gs
-from goursat_sym.symbolic import derive
 from goursat_sym.errors import IsometryError
+from goursat_sym.symbolic import derive
 from goursat_sym.symbolic.isometry import isometry_differences, verify_isometry
 from goursat_sym.symbolic.symbols import eps, h, u, v
 
@@ -66,6 +66,7 @@ def _rigid_z(p: derive.Profile) -> derive.FrameInputs:
     return derive.FrameInputs(f=ok.f, theta_u=ok.theta_u, zp=sp.diff(p.V2, v), h=h)
 
 
+@pytest.mark.slow
 def test_broken_theta_rule_is_rejected() -> None:
     with pytest.raises(IsometryError, match=r"E\(h\) - E\(0\)"):
         gs.verify_goursat_theorem(rule=_no_h_in_theta)
@@ -79,11 +80,13 @@ def test_broken_z_rule_names_G() -> None:
         gs.verify_goursat_theorem(rule=_rigid_z)
 
 
+@pytest.mark.slow
 def test_user_surface_isometry(fold_u3: gs.GoursatSurface, banana: gs.GoursatSurface) -> None:
     assert fold_u3.verify_isometry() == {"E": 0, "F": 0, "G": 0, "M": 0}
     assert banana.verify_isometry() == {"E": 0, "F": 0, "G": 0, "M": 0}
 
 
+@pytest.mark.slow
 def test_user_surface_broken_rule_shows_difference(fold_u3: gs.GoursatSurface) -> None:
     with pytest.raises(IsometryError) as info:
         verify_isometry([(p.U1, p.U2, p.U3) for p in fold_u3.pieces], fold_u3.V1, fold_u3.V2, rule=_no_h_in_theta)

@@ -78,7 +78,6 @@ class _Parser:
         return build.scene_error(self.where, self.source, key,
                                  f"expected {expected}, got {got if raw else _got(got)}. Fix: {fix}")
 
-    # ---------------------------------------------------------- primitives
     def keys(self, table: dict, prefix: str, allowed: tuple[str, ...]) -> None:
         for k in table:
             if k in allowed:
@@ -196,7 +195,6 @@ class _Parser:
             out.append(HValue(frac, True))
         return tuple(out)
 
-    # -------------------------------------------------------------- sections
     def surface(self, t: dict) -> tuple[SurfaceSpec, tuple[str, ...]]:
         """The spec and the scene keys of its pieces."""
         self.keys(t, "surface", ("U1", "U2", "U3", "V1", "V2", "u_range", "v_range", "folds", "params", "pieces"))
@@ -345,7 +343,6 @@ class _Parser:
                           self.integer(t, pre, "n_u", 64), self.integer(t, pre, "n_v", 64), mirror,
                           self.poisson_ratio(t, pre), self.boolean(t, pre, "energy", True))
 
-    # ---------------------------------------------------------------- whole
     def scene(self, doc: dict, default_name: str) -> Scene:
         self.keys(doc, "", ("scene", "surface", "banana", "outputs"))
         meta = self.table(doc, "", "scene", required=False) or {}

@@ -159,7 +159,7 @@ class GoursatSurface:
         eps0 = self.eps0 if self.eps0 is not None else (self._domain.w_sign0 if tangent else 1)
         object.__setattr__(self, "eps0", int(eps0))
         reflected = unfolded(self.w_sign_changes, self.folds, self.u_range)
-        if reflected:
+        if reflected and self.name is None:  # built-in families document their folds (banana: ERRATA 12)
             warnings.warn(rest_shape_message(reflected), RestShapeWarning, stacklevel=4)
 
     # ------------------------------------------------------------ properties
@@ -214,7 +214,7 @@ class GoursatSurface:
     def w_sign_changes(self) -> tuple[float, ...]:
         """u positions inside u_range where w = U1 U2' - U2 U1' changes sign (what ``folds="tangent"`` uses).
 
-        Found on the domain-check samples (2049 per piece), refined by ``scipy.optimize.brentq``; a
+        Found on the domain-check samples (2049 per piece), refined by Brent's method; a
         junction counts where the sign differs across it; a double zero of w does not count.
 
         >>> import goursat_sym as gs

@@ -72,7 +72,11 @@ def test_curvatures_at_h_max_finite_or_signed_inf(readme: gs.GoursatSurface) -> 
         assert np.all(np.abs(np.where(up, near.k2, near.k1)) < 1e-3)
         L, M, N = readme.second_form(u, v_end, hm)
         assert np.all(L == 0.0) and np.all(M == 0.0) and np.all(np.isinf(N))
-        assert np.all(np.isfinite(readme.normal(u, v_end, hm)))
+        n = readme.normal(u, v_end, hm)
+        assert np.allclose(np.abs(n[:, 2]), 1.0) and np.allclose(n[:, :2], 0.0)
+        near_n = readme.normal(u, v_end, hm * (1 - 1e-12))
+        assert np.allclose(n, near_n, atol=1e-5)  # the limit from inside
+        assert np.all(np.isfinite(readme.fold_angle(0, v_end, hm)))
     inside = readme.curvatures(u, 0.3, hm)
     assert all(np.all(np.isfinite(x)) for x in inside)
 
@@ -98,3 +102,14 @@ def test_cli_mesh_at_h_max_writes_a_file(tmp_path: Path) -> None:
     out = tmp_path / "q.vtu"
     assert main(["mesh", "--h", repr(s.h_max), "--n-u", "8", "--n-v", "6", "--out", str(out)]) == 0
     assert out.stat().st_size > 0
+
+
+def test_banana_normals_and_fold_angles_at_h_max() -> None:
+    """The banana's normal kernel gives (nan, nan, +-1) at v = +-v0, h = h_max: the limit is +-e_z."""
+    s = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent").surface
+    u = np.array([0.3, 1.0504, 1.166013])
+    for v_end in (-0.94, 0.94):
+        n = s.normal(u, v_end, s.h_max)
+        assert not np.isnan(n).any() and np.allclose(np.abs(n[:, 2]), 1.0)
+        assert np.allclose(n, s.normal(u, v_end, s.h_max * (1 - 1e-12)), atol=1e-5)
+        assert np.all(np.isfinite(s.fold_angle(0, v_end, s.h_max)))

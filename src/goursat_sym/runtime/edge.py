@@ -8,7 +8,8 @@ tangent along a u line.  The kernels then divide by z' and return inf or NaN
 * E, F, G and sqrt(EG - F^2) are h-free: their rest values;
 * L = (V1 + U3)^2 z' delta / W -> 0 and M = 0, while N ~ 1/z' -> +-inf;
 * H -> +-inf, and of k1 = H + sqrt(H^2 - K), k2 = H - sqrt(H^2 - K) one diverges with H
-  while the other -> K / (2 H) -> 0 (their product stays K).
+  while the other -> K / (2 H) -> 0 (their product stays K);
+* the unit normal -> +-e_z (S_v becomes horizontal, f V1' e_r, so n = S_u x S_v / |.| is vertical).
 
 The sign of each divergence is that of the value at h (1 - 1e-9), just inside.
 Any other non-finite value is a real error and raises
@@ -27,7 +28,7 @@ __all__ = ["EDGE_RTOL", "at_edge", "edge_limits", "LIMIT_FAMILIES"]
 EDGE_RTOL = 1e-12
 
 #: Families whose edge limits are known (see the module docstring).
-LIMIT_FAMILIES = ("forms", "curvature")
+LIMIT_FAMILIES = ("forms", "curvature", "normal")
 
 _INSIDE = 1e-9
 
@@ -44,7 +45,8 @@ def edge_limits(family: str, rest: np.ndarray, inside: np.ndarray) -> np.ndarray
     """The limits of ``family``'s outputs at the edge, from its rest values and its values just inside.
 
     ``rest`` and ``inside`` have shape (n, n_outputs) in the column order of
-    :data:`goursat_sym.kernelspec.FAMILIES` (forms: E, F, G, L, M, N, W; curvature: K, H, k1, k2).
+    :data:`goursat_sym.kernelspec.FAMILIES` (forms: E, F, G, L, M, N, W; curvature: K, H, k1, k2;
+    normal: n_r, n_t, n_z in the moving frame).
     """
     out = np.array(rest, dtype=np.float64, copy=True)
     if family == "forms":
@@ -56,6 +58,10 @@ def edge_limits(family: str, rest: np.ndarray, inside: np.ndarray) -> np.ndarray
         out[:, 1] = np.where(up, np.inf, -np.inf)
         out[:, 2] = np.where(up, np.inf, 0.0)
         out[:, 3] = np.where(up, 0.0, -np.inf)
+    elif family == "normal":
+        out[:, 0] = 0.0
+        out[:, 1] = 0.0
+        out[:, 2] = np.copysign(1.0, inside[:, 2])
     else:  # pragma: no cover - guarded by LIMIT_FAMILIES
         raise ValueError(family)
     return out

@@ -30,9 +30,7 @@ import numpy as np
 
 import goursat_sym as gs
 from goursat_sym import errors as E
-from goursat_sym.errors import EnergyError
-from goursat_sym.errors import MeshExportError
-from goursat_sym.errors import SweepError
+from goursat_sym.errors import EnergyError, MeshExportError, SweepError
 
 #: A small valid surface (the README's, without U3): h_max = 4 cot^2(1) is reached at v = +-1.
 BASE = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0),
@@ -70,9 +68,8 @@ class Case:
 def namespace(tmp: Path) -> dict[str, Any]:
     """Names the API rows and setups may use."""
     from goursat_sym import codegen
-    from goursat_sym.model.loading import load_module
-
     from goursat_sym.app.export import write_mesh
+    from goursat_sym.model.loading import load_module
 
     return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), load_module=load_module, write_mesh=write_mesh,
                 codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os)
@@ -246,14 +243,14 @@ def run_case(case: Case, tmp: Path) -> Outcome:
     try:
         ns = namespace(tmp)
         if case.setup:
-            exec(case.setup, ns)  # noqa: S102 - the catalogue's own code
+            exec(case.setup, ns)
         if case.area == "CLI":
             return _run_cli(case)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                exec(case.code, ns)  # noqa: S102
-        except Exception as exc:  # noqa: BLE001 - recorded, compared by the caller
+                exec(case.code, ns)
+        except Exception as exc:
             return Outcome(type(exc), str(exc))
         status = ""
         if case.exc is None:

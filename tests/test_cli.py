@@ -59,7 +59,7 @@ def test_console_script_runs() -> None:
     assert "ns/point" in res.stdout and "ms per h value" in res.stdout
 
 
-def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # noqa: ANN001
+def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "s.csv"
     assert main(["sweep", "opening", "--grid", "R1=0.7,1.0", "b=0.5", "d=10", "h_frac=0.01", "--workers", "1",
                  "--quiet", "--out", str(out)]) == 0
@@ -75,7 +75,7 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
 
 
 @pytest.mark.slow
-def test_plot_commands(tmp_path) -> None:  # noqa: ANN001
+def test_plot_commands(tmp_path) -> None:
     for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--n-u", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
                         ("traces", ["--h", "0.0", "0.3"])):
         out = tmp_path / f"{what}.png"

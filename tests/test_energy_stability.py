@@ -22,10 +22,9 @@ import sympy as sp
 from scipy import integrate
 
 import goursat_sym as gs
+from goursat_sym.errors import DeformationError, DivergenceWarning, EnergyError
 from goursat_sym.symbolic import derive
 from goursat_sym.symbolic.difference import delta
-from goursat_sym.errors import EnergyError
-from goursat_sym.errors import DeformationError, DivergenceWarning
 from goursat_sym.symbolic.symbols import eps as eps_sym
 from goursat_sym.symbolic.symbols import h as h_sym
 

@@ -85,7 +85,7 @@ def test_c1_breaks_are_reported() -> None:
         (lambda s: s.with_params(zz=1.0), E.MissingParameterError, "existing parameter"),
     ],
 )
-def test_evaluation_errors(plain: gs.GoursatSurface, call, exc: type, fragment: str) -> None:  # noqa: ANN001
+def test_evaluation_errors(plain: gs.GoursatSurface, call, exc: type, fragment: str) -> None:
     with pytest.raises(exc) as info:
         call(plain)
     msg = str(info.value)

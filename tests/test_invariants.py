@@ -20,9 +20,9 @@ import pytest
 import sympy as sp
 from scipy.integrate import quad
 
-from goursat_sym.symbolic import derive
 from goursat_sym.model.families import banana_surface
 from goursat_sym.model.families.banana import banana_arcs
+from goursat_sym.symbolic import derive
 from goursat_sym.symbolic.symbols import eps, h, u, v
 
 SEED = 20240607
@@ -331,7 +331,7 @@ def test_theta_tangent_against_mpmath(tangent, hv):
     assert err < 1e-13, f"tangent theta(u, {hv}) differs from the mpmath integral by {err:.3g}"
 
 
-def test_flipped_eps_mirrors_the_shell(fold_u3):  # noqa: ANN001
+def test_flipped_eps_mirrors_the_shell(fold_u3):
     """eps0 = -1 flips every eps: theta -> 2 theta(u0) - theta (here theta(u0) = 0, so y -> -y), same energies."""
     f = fold_u3.flipped()
     assert f.eps0 == -1 and f.flipped().eps0 == 1

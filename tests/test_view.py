@@ -34,8 +34,9 @@ DATA_BOUND = 5_000_000
 
 
 def _plotly_js_size() -> int:
-    from goursat_sym.app.view import _GL3D, _GL3D_VERSION
     from plotly.offline import get_plotlyjs, get_plotlyjs_version
+
+    from goursat_sym.app.view import _GL3D, _GL3D_VERSION
 
     if get_plotlyjs_version() == _GL3D_VERSION:
         return len(_GL3D.read_bytes())

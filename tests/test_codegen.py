@@ -119,15 +119,26 @@ def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: 
 
 
 @pytest.mark.slow
-def test_families_compile_only_when_used(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
     s = _fresh_surface(2.75)
     s.points([0.2, 0.5], 0.1, 0.05)
     mod = s.kernels.module
+    path = Path(mod.__file__)
+    text = path.read_text()
+    assert path.parent == tmp_path and "FAMILIES = ('profile', 'theta', 'meridian')" in text
+    for absent in ("def _curvature_", "def _forms_", "def _normal_", "def _bending_", "def bending_grid("):
+        assert absent not in text  # points derived the shape families only
     assert mod.theta.signatures and mod.meridian.signatures and mod.profile.signatures
-    assert not mod.curvature.signatures and not mod.forms.signatures and not mod.normal.signatures
+    assert getattr(mod, "curvature", None) is None
+    families = path.parent / f"{path.stem}_families"
+    assert not list(families.glob("*.py"))
     s.curvatures(0.3, 0.1, 0.05)
-    assert mod.curvature.signatures and not mod.forms.signatures
+    assert sorted(p.name for p in families.glob("*.py")) == ["curvature.py"]  # one file per later family
+    assert "FAMILIES = ('curvature',)" in (families / "curvature.py").read_text()
+    assert mod.curvature.signatures and getattr(mod, "forms", None) is None
+    assert path.read_text() == text  # never rewritten: Numba's cache of the shape kernels stays valid
+    assert codegen.store.file_status(families / "curvature.py", codegen.inputs_hash(s.expression_set)) == "ok"
 
 
 @pytest.mark.slow

@@ -33,6 +33,9 @@ v_range = [-1.0, 1.0]
 params = {a = 2.25}
 """
 FOLDS = "folds = [1.0]\n"
+# The shape_only fixture's own expressions: one module serves every family set of an expression set, so a
+# surface no other test loads is the one whose module is really generated, shape families only, in the cache.
+SHAPE_SURFACE = SURFACE.replace('U1 = "a + cos(u)"', 'U1 = "a + cos(u) + u/64"')
 
 
 def _scene(outputs: str, folds: bool = True, surface: str = SURFACE) -> sc.Scene:
@@ -52,7 +55,8 @@ def cold_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def shape_only(cold_cache: Path) -> sc.Scene:
     """A shape-only scene whose module is generated (and loaded) in a fresh GOURSAT_SYM_CACHE."""
-    scene = _scene('points = {h = [0.0, 0.5], n_u = 5, n_v = 4}\nmesh = {h = 0.5, n_u = 6, n_v = 5}\n')
+    scene = _scene('points = {h = [0.0, 0.5], n_u = 5, n_v = 4}\nmesh = {h = 0.5, n_u = 6, n_v = 5}\n',
+                   surface=SHAPE_SURFACE)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
         scene.surface().kernels  # noqa: B018 - generate and import now, inside the temporary cache
@@ -134,7 +138,8 @@ def test_surface_families_are_canonical_and_kept_by_with_params() -> None:
     b = gs.GoursatSurface(**kw, families=["curvature", "curvature_rest", "profile"])
     assert a.families == b.families == SHAPE + ("curvature", "curvature_rest")
     assert a.expression_set == b.expression_set
-    assert a.expression_set.name != gs.GoursatSurface(**kw).expression_set.name
+    # one module per expression set: a subset of families shares it (families are derived into it on first use)
+    assert a.expression_set.name == gs.GoursatSurface(**kw).expression_set.name
     c = a.with_params(a=2.5)
     assert c.families == a.families and c.expression_set == a.expression_set
     assert gs.GoursatSurface(**kw).expression_set.families == kernelspec.ALL_FAMILIES  # default unchanged
@@ -193,12 +198,16 @@ def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytes
 
 
 @pytest.mark.slow
-def test_surface_without_folds_has_no_normal_delta_kernel(cold_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
+def test_surface_without_folds_has_no_normal_delta_kernel(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from goursat_sym.runtime import loader
+
+    # a cache of its own: SURFACE's module (one per expression set, whatever the families) is in cold_cache already
+    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
+    monkeypatch.setattr(loader, "_LOADED", {})
     scene = _scene('energy = {h = [0.1]}\nfold_angles = {h = [0.1]}\n', folds=False)
     mod = load_module(scene.surface().expression_set)
     text = Path(mod.__file__).read_text(encoding="utf-8")
-    assert Path(mod.__file__).parent == cold_cache
+    assert Path(mod.__file__).parent == tmp_path
     assert "def _bending_0(" in text and "def bending_grid(" in text and "def _forms_rest_0(" in text
     assert "def _normal_delta_" not in text and "def _normal_" not in text and "def _curvature_" not in text
 
@@ -424,11 +433,11 @@ fold_angles = {h = [0.5], n_v = 5}
     assert np.all(np.isfinite(fa)) and np.all((fa[:, 4] >= 0) & (fa[:, 4] <= math.pi))
 
 
-# The scenes below need only the shape families of SURFACE: the same expression set, so the module
+# The scenes below need only the shape families of SHAPE_SURFACE: the same expression set, so the module
 # that the shape_only fixture generated in the temporary cache (folds are runtime data).
 @pytest.mark.slow
 def test_run_fold_angles_without_folds_writes_a_header(tmp_path: Path, shape_only: sc.Scene) -> None:
-    scene = _scene("fold_angles = {h = [0.1], n_v = 4}", folds=False)
+    scene = _scene("fold_angles = {h = [0.1], n_v = 4}", folds=False, surface=SHAPE_SURFACE)
     assert scene.families() == SHAPE
     assert scene.surface().kernels.module is shape_only.surface().kernels.module
     out = scene.run(tmp_path)

@@ -245,6 +245,9 @@ def _timed(fn: Callable[[], object]) -> float:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="goursat-sym", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--quiet", dest="global_quiet", action="store_true",
+                   help="no progress lines on stderr (shown, when stderr is a terminal, for steps over a second: "
+                        "deriving, generating, compiling kernels)")
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("generate", help="generate kernels (built-ins, or a scene's surface)")
     g.add_argument("scene", nargs="?", help="scene whose user surface to generate (default: the built-ins)")
@@ -341,6 +344,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``goursat-sym``; returns the exit code."""
     parser = _parser()
     a = parser.parse_args(argv)
+    from ..progress import set_mode
+
+    set_mode("off" if a.global_quiet or getattr(a, "quiet", False) else "auto")
     try:
         return int(a.fn(a))
     except GoursatError as exc:

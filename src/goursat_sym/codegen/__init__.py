@@ -1,5 +1,8 @@
 """Code generation: SymPy expressions -> deterministic Numba modules (printer, hashing, emission, storage).
 
+The names are imported on first use (PEP 562): the store (paths, header
+checks, the text-key index) works without SymPy; emission imports it.
+
 >>> from goursat_sym.codegen import ExpressionSet, inputs_hash
 >>> import sympy as sp
 >>> from goursat_sym.symbolic.symbols import u, v
@@ -10,20 +13,40 @@
 
 from __future__ import annotations
 
-from .emit import generate, module_source
-from .expression_set import GENERATOR_VERSION, ExpressionSet, generator_fingerprint, inputs_hash
-from .store import cache_dir, ensure_module, generated_dir, module_path, module_status
+import importlib
+from typing import Any
 
-__all__ = [
-    "GENERATOR_VERSION",
-    "ExpressionSet",
-    "generator_fingerprint",
-    "inputs_hash",
-    "module_source",
-    "generate",
-    "cache_dir",
-    "generated_dir",
-    "module_path",
-    "module_status",
-    "ensure_module",
-]
+#: Public name -> submodule that defines it.
+_EXPORTS: dict[str, str] = {
+    "GENERATOR_VERSION": "expression_set",
+    "ExpressionSet": "expression_set",
+    "generator_fingerprint": "expression_set",
+    "inputs_hash": "expression_set",
+    "module_source": "emit",
+    "generate": "emit",
+    "cache_dir": "store",
+    "generated_dir": "store",
+    "module_path": "store",
+    "module_status": "store",
+    "ensure_module": "store",
+}
+
+__all__ = list(_EXPORTS)
+
+_SUBMODULES = frozenset({"emit", "expression_set", "index", "printer", "store"})
+
+
+def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'goursat_sym.codegen' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

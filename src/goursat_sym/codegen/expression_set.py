@@ -1,21 +1,26 @@
 """The symbolic inputs of one generated module and their hash.
 
-The inputs hash covers the expressions (``sympy.srepr``), the parameter and
-family lists, ``GENERATOR_VERSION`` and the source of the generator itself
+The inputs hash covers the expressions (``sympy.srepr``), the parameter
+list, ``GENERATOR_VERSION`` and the source of the generator itself
 (:func:`generator_fingerprint`), so any change of the generator makes every
-cached module stale.
+cached module stale.  It does not cover the families: one module serves an
+expression set, whichever of its families have been generated so far (a
+module file holds some; the others are derived into family files on first
+use, see :mod:`.store`).  Importing this module does not import SymPy.
 """
 
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from ..kernelspec import ALL_FAMILIES
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash"]
 
@@ -46,9 +51,14 @@ class ExpressionSet:
     params : tuple of str
         Parameter names in the order of the kernels' ``params`` array.
     families : tuple of str
-        Kernel families to generate.
+        Kernel families to generate (not part of the inputs hash).
     name : str
         Module name (file stem).
+    text_key : str, optional
+        The key of the input text this set was built from (built-ins: written
+        in the module header, so that a process can find the module without
+        SymPy, see :func:`goursat_sym.codegen.store.find_builtin`).  Not part
+        of the inputs hash nor of equality.
     """
 
     pieces: tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]
@@ -57,6 +67,7 @@ class ExpressionSet:
     params: tuple[str, ...]
     families: tuple[str, ...] = ALL_FAMILIES
     name: str = "surface"
+    text_key: str | None = field(default=None, compare=False)
 
 
 @cache
@@ -75,11 +86,12 @@ def generator_fingerprint() -> str:
 
 
 def inputs_hash(es: ExpressionSet) -> str:
-    """SHA-256 of everything that determines the generated text (not the versions)."""
+    """SHA-256 of everything that determines the generated kernels (not the versions, not the families)."""
+    import sympy as sp
+
     parts = [
         f"generator={GENERATOR_VERSION}:{generator_fingerprint()}",
         f"params={','.join(es.params)}",
-        f"families={','.join(es.families)}",
     ]
     for k, (a, b, c) in enumerate(es.pieces):
         parts.append(f"piece{k}:{sp.srepr(a)}|{sp.srepr(b)}|{sp.srepr(c)}")

@@ -10,6 +10,16 @@ body matches the header and the SymPy and Numba that wrote it are the ones
 running; otherwise it is regenerated in the cache directory (``generated/``
 is never rewritten behind the user's back: run
 ``python scripts/generate_kernels.py`` for that).
+
+A module file holds the families it was written with (``FAMILIES``); a family
+asked for later goes into a file of its own, ``<stem>_families/<family>.py``
+beside it (:func:`ensure_family`), checked the same way.  Files are never
+appended to: Numba's cache of a module is keyed on the file's size and
+modification time, so rewriting a module would recompile every family in it.
+
+Nothing here imports SymPy or Numba at import time: the checks of a file
+against a known hash (:func:`file_status`) and the versions
+(:func:`toolchain`) work without them.
 """
 
 from __future__ import annotations
@@ -17,18 +27,24 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import sys
 import warnings
+from dataclasses import replace
+from functools import cache
+from importlib import metadata
 from pathlib import Path
 
 from ..errors import StaleKernelWarning
-from .emit import generate
 from .expression_set import ExpressionSet, inputs_hash
 
-__all__ = ["cache_dir", "generated_dir", "module_status", "module_path", "ensure_module", "toolchain"]
+__all__ = ["cache_dir", "generated_dir", "module_status", "file_status", "module_path", "ensure_module",
+           "ensure_family", "family_path", "find_builtin", "header_field", "toolchain", "generate"]
 
 _SHA_RE = re.compile(r"^# inputs-sha256: ([0-9a-f]{64})$", re.M)
 _BODY_RE = re.compile(r"^# body-sha256: ([0-9a-f]{64})$", re.M)
+_TEXT_RE = re.compile(r"^# text-key: ([0-9a-f]{64})$", re.M)
 _TOOLS_RE = re.compile(r"^# sympy (\S+), numba (\S+)$", re.M)
+_END = "\n# end-of-header\n"
 
 
 def cache_dir() -> Path:
@@ -51,12 +67,25 @@ def generated_dir() -> Path:
     return Path(next(iter(generated.__path__))).resolve()
 
 
-def toolchain() -> tuple[str, str]:
-    """(SymPy version, Numba version) running now."""
-    import numba
-    import sympy
+def _version(name: str) -> str:
+    module = sys.modules.get(name)
+    if module is not None and hasattr(module, "__version__"):
+        return str(module.__version__)
+    return _installed_version(name)
 
-    return sympy.__version__, numba.__version__
+
+@cache
+def _installed_version(name: str) -> str:
+    """The version in the package's metadata (read once: ~1 ms, against ~0.3 s to import SymPy)."""
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:  # pragma: no cover - a source tree without metadata
+        return str(__import__(name).__version__)
+
+
+def toolchain() -> tuple[str, str]:
+    """(SymPy version, Numba version) running now (from the package metadata while they are not imported)."""
+    return _version("sympy"), _version("numba")
 
 
 def _written_by(text: str) -> tuple[str, str] | None:
@@ -64,31 +93,52 @@ def _written_by(text: str) -> tuple[str, str] | None:
     return (t.group(1), t.group(2)) if t else None
 
 
-def module_status(path: Path, es: ExpressionSet) -> str:
-    """The state of the module file at ``path`` for the expression set ``es``.
+def header_field(text: str, name: str) -> str | None:
+    """``inputs-sha256``, ``body-sha256`` or ``text-key`` from a module's header, or None."""
+    rx = {"inputs-sha256": _SHA_RE, "body-sha256": _BODY_RE, "text-key": _TEXT_RE}[name]
+    m = rx.search(text.split(_END, 1)[0] + "\n")
+    return m.group(1) if m else None
+
+
+def _status_of_text(text: str, sha: str | None) -> str:
+    m, b = _SHA_RE.search(text), _BODY_RE.search(text)
+    if not m or not b:
+        return "corrupt"
+    if sha is not None and m.group(1) != sha:
+        return "stale"
+    body = text.split(_END, 1)
+    if len(body) != 2 or hashlib.sha256(body[1].encode()).hexdigest() != b.group(1):
+        return "corrupt"
+    if _written_by(text) != toolchain():
+        return "toolchain"
+    return "ok"
+
+
+def _read(path: Path) -> str | None:
+    """The file's text; None if missing; '' if unreadable (counts as corrupt)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError):
+        return ""
+
+
+def file_status(path: Path, sha: str | None) -> str:
+    """The state of the module file at ``path`` for the inputs hash ``sha`` (None: any), without SymPy.
 
     'ok'; 'missing'; 'stale' (written for other inputs or by another
     generator); 'toolchain' (written by another SymPy or Numba version than the
     one running, so the text this generator would write may differ); or
     'corrupt' (no valid header, edited or truncated: the body hash differs).
     """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        return "missing"
-    except (OSError, UnicodeDecodeError):
-        return "corrupt"
-    m, b = _SHA_RE.search(text), _BODY_RE.search(text)
-    if not m or not b:
-        return "corrupt"
-    if m.group(1) != inputs_hash(es):
-        return "stale"
-    body = text.split("\n# end-of-header\n", 1)
-    if len(body) != 2 or hashlib.sha256(body[1].encode()).hexdigest() != b.group(1):
-        return "corrupt"
-    if _written_by(text) != toolchain():
-        return "toolchain"
-    return "ok"
+    text = _read(path)
+    return "missing" if text is None else _status_of_text(text, sha)
+
+
+def module_status(path: Path, es: ExpressionSet) -> str:
+    """The state of the module file at ``path`` for the expression set ``es`` (see :func:`file_status`)."""
+    return file_status(path, inputs_hash(es))
 
 
 def _why(path: Path, status: str) -> str:
@@ -112,12 +162,21 @@ def module_path(es: ExpressionSet, builtin: bool) -> Path:
     return cache_dir() / (f"{es.name}_{sha[:16]}.py" if builtin else f"{es.name}.py")
 
 
+def generate(es: ExpressionSet, directory: str | os.PathLike[str], filename: str | None = None) -> Path:
+    """Write the module for ``es`` (all of ``es.families``) into ``directory``: :func:`.emit.generate`."""
+    from .emit import generate as emit_generate
+
+    return emit_generate(es, directory, filename=filename)
+
+
 def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
     """The path of a usable module for ``es``, generating it into the cache if there is none.
 
-    A built-in whose file in ``generated/`` is damaged or stale gives a
-    :class:`~goursat_sym.errors.StaleKernelWarning` that names the fix, and the
-    cache copy is used (regenerated if needed).
+    A usable module may hold fewer families than ``es.families`` (see
+    :func:`ensure_family` for the others); a new one is written with
+    ``es.families``.  A built-in whose file in ``generated/`` is damaged or
+    stale gives a :class:`~goursat_sym.errors.StaleKernelWarning` that names the
+    fix, and the cache copy is used (regenerated if needed).
     """
     cached = module_path(es, builtin)
     candidates = ([generated_dir() / f"{es.name}.py"] if builtin else []) + [cached]
@@ -133,3 +192,33 @@ def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
                 stacklevel=4,
             )
     return generate(es, cached.parent, filename=cached.name)
+
+
+def family_path(module: Path, family: str) -> Path:
+    """The file of ``family`` for the module file ``module``: ``<stem>_families/<family>.py`` beside it."""
+    return module.parent / f"{module.stem}_families" / f"{family}.py"
+
+
+def ensure_family(es: ExpressionSet, module: Path, family: str) -> Path:
+    """The usable file of one ``family`` of ``es`` beside ``module``, generated (atomically) if it is not."""
+    path = family_path(module, family)
+    if module_status(path, es) != "ok":
+        generate(replace(es, families=(family,)), path.parent, filename=path.name)
+    return path
+
+
+def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:
+    """(path, inputs hash) of ``generated/<name>.py`` if its header carries ``text_key`` and the file is usable.
+
+    The SymPy-free route of a built-in: the text key covers the generator and
+    the source the expressions are built from, so a match means the header's
+    inputs hash is the one SymPy would compute; the body and the versions are
+    checked as always.  Anything else: None (the caller takes the SymPy route,
+    which warns about a damaged file as :func:`ensure_module` does).
+    """
+    path = generated_dir() / f"{name}.py"
+    text = _read(path)
+    if not text or header_field(text, "text-key") != text_key:
+        return None
+    sha = header_field(text, "inputs-sha256")
+    return (path, sha) if sha and _status_of_text(text, sha) == "ok" else None

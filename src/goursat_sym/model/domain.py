@@ -1,29 +1,45 @@
-"""Sampled checks of a surface's domain (NumPy on lambdified expressions; no kernels).
+"""Sampled checks of a surface's domain, on values from lambdified expressions or from the shape kernels.
 
 On 2049 samples per piece and along v: real finite values, U1^2 + U2^2 > 0, a
 regular profile, V2' > 0, V1 + U3 != 0, C0 junctions; the same samples give the
 C1 breaks at junctions and the sign changes of w = U1 U2' - U2 U1'
 (:mod:`.rest_shape`).
+
+The values come from :func:`lambdified` (NumPy functions SymPy writes from the
+expressions: a surface parsed in this process, before any kernel exists) or
+from :func:`from_kernels` (the generated ``profile`` and ``meridian`` kernels: a
+surface whose module was found from its text, no SymPy).  Both evaluate the
+same functions; they may differ in the last bit, and so may the refined sign
+changes of w (``folds="tangent"``: a process that parsed the surface first and
+one that found its module agree to ~1e-15).
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
 from ..errors import DegenerateSurfaceError, ExpressionError, PieceError
-from ..symbolic.symbols import u, v
-from .piece import Piece
 from .rest_shape import WSamples, sign_changes
 
-__all__ = ["CHECK_SAMPLES", "DomainFacts", "check_domain"]
+if TYPE_CHECKING:
+    import sympy as sp
+
+    from ..runtime.kernels import Kernels
+    from .piece import Piece
+
+__all__ = ["CHECK_SAMPLES", "DomainFacts", "check_domain", "lambdified", "from_kernels"]
+
+#: (piece k, u) -> (U1, U2, U3, U1', U2'): arrays for an array u, numbers for a float.
+PieceValues = Callable[[int, Any], Sequence[Any]]
+#: v -> (V1, V2', V2).
+MeridianValues = Callable[[np.ndarray], Sequence[Any]]
 
 #: Samples per piece (and along v) for the numerical domain checks.
 CHECK_SAMPLES = 2049
@@ -41,6 +57,10 @@ class DomainFacts:
 @lru_cache(maxsize=256)
 def _lambdify_piece(U1: sp.Expr, U2: sp.Expr, U3: sp.Expr, names: tuple[str, ...]) -> Any:
     """NumPy functions (U1, U2, U3, U1', U2') of (u, *params), cached per expression set (checks only)."""
+    import sympy as sp
+
+    from ..symbolic.symbols import u
+
     psyms = [sp.Symbol(n, real=True) for n in names]
     return sp.lambdify((u, *psyms), [U1, U2, U3, sp.diff(U1, u), sp.diff(U2, u)], modules="numpy")
 
@@ -48,27 +68,56 @@ def _lambdify_piece(U1: sp.Expr, U2: sp.Expr, U3: sp.Expr, names: tuple[str, ...
 @lru_cache(maxsize=256)
 def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
     """NumPy functions (V1, V2', V2) of (v, *params), cached."""
+    import sympy as sp
+
+    from ..symbolic.symbols import v
+
     psyms = [sp.Symbol(n, real=True) for n in names]
     return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules="numpy")
 
 
-def check_domain(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, v_range: tuple[float, float],
-                 param_names: tuple[str, ...], param_values: Sequence[float]) -> DomainFacts:
-    """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions.
-
-    Also finds the sign changes of w (:attr:`w_sign_changes`) on the same samples.
-    """
+def lambdified(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, param_names: tuple[str, ...],
+               param_values: Sequence[float]) -> tuple[PieceValues, MeridianValues]:
+    """The check values from the expressions (SymPy's ``lambdify``)."""
     pv = list(param_values)
     fns = [_lambdify_piece(p.U1, p.U2, p.U3, param_names) for p in pieces]
+    fv = _lambdify_v(V1, V2, param_names)
+    return (lambda k, x: fns[k](x, *pv)), (lambda x: fv(x, *pv))
+
+
+def from_kernels(kernels: Kernels, params: np.ndarray) -> tuple[PieceValues, MeridianValues]:
+    """The check values from the generated ``profile`` and ``meridian`` kernels (no SymPy)."""
+    cols = [kernels.column("profile", c) for c in ("U1", "U2", "U3", "U1_1", "U2_1")]
+    mcols = [kernels.column("meridian", c) for c in ("V1", "V2_1", "V2")]
+
+    def piece_values(k: int, x: Any) -> Sequence[Any]:
+        xx = np.atleast_1d(np.asarray(x, dtype=np.float64))
+        out = kernels("profile", params, xx, pid=np.full(xx.shape, k, dtype=np.int64))
+        return [out[:, c] if np.ndim(x) else float(out[0, c]) for c in cols]
+
+    def meridian_values(x: np.ndarray) -> Sequence[Any]:
+        out = kernels("meridian", params, x, np.zeros_like(x))
+        return [out[:, c] for c in mcols]
+
+    return piece_values, meridian_values
+
+
+def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[float, float],
+                 values: tuple[PieceValues, MeridianValues]) -> DomainFacts:
+    """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions.
+
+    ``values`` from :func:`lambdified` or :func:`from_kernels`.  Also finds the
+    sign changes of w (:attr:`DomainFacts.w_sign_changes`) on the same samples.
+    """
+    piece_values, meridian_values = values
     U3_min, U3_max = math.inf, -math.inf
     ends: list[tuple[np.ndarray, np.ndarray]] = []
     w_samples: list[WSamples] = []
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
-        for k, (p, fn) in enumerate(zip(pieces, fns)):
-            a, b = p.u_range
+        for k, (a, b) in enumerate(piece_ranges):
             uu = np.linspace(a, b, CHECK_SAMPLES)
-            vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in fn(uu, *pv)]
+            vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in piece_values(k, uu)]
             for name, x in zip(("U1", "U2", "U3", "U1'", "U2'"), vals):
                 bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
                 if bad.any():
@@ -95,11 +144,10 @@ def check_domain(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, v_range: tup
             U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
             w_samples.append(WSamples.of(uu, U1, U2, d1, d2))
             ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
-        c1_breaks = _check_junctions(pieces, ends)
-        changes, sign0 = _w_sign_changes(fns, w_samples, pv)
+        c1_breaks = _check_junctions(piece_ranges, ends)
+        changes, sign0 = _w_sign_changes(piece_values, w_samples)
         vv = np.linspace(*v_range, CHECK_SAMPLES)
-        fv = _lambdify_v(V1, V2, param_names)
-        V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in fv(vv, *pv))
+        V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in meridian_values(vv))
         for name, x in (("V1", V1), ("V2'", dV2), ("V2", V2)):
             bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
             if bad.any():
@@ -123,7 +171,8 @@ def check_domain(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, v_range: tup
     return DomainFacts(c1_breaks=c1_breaks, w_sign_changes=changes, w_sign0=sign0)
 
 
-def _check_junctions(pieces: Sequence[Piece], ends: list[tuple[np.ndarray, np.ndarray]]) -> tuple[tuple[float, float], ...]:
+def _check_junctions(piece_ranges: Sequence[tuple[float, float]],
+                     ends: list[tuple[np.ndarray, np.ndarray]]) -> tuple[tuple[float, float], ...]:
     breaks = []
     for k in range(len(ends) - 1):
         left, right = ends[k][1], ends[k + 1][0]
@@ -131,21 +180,21 @@ def _check_junctions(pieces: Sequence[Piece], ends: list[tuple[np.ndarray, np.nd
         jump = float(np.max(np.abs(left[:3] - right[:3])))
         if jump > 1e-9 * scale:
             raise PieceError(
-                f"pieces {k} and {k + 1}: expected a continuous profile at u={pieces[k].u_range[1]!r}, "
+                f"pieces {k} and {k + 1}: expected a continuous profile at u={piece_ranges[k][1]!r}, "
                 f"got a jump of {jump:.3g} in (U1, U2, U3). Make the pieces meet (C0)."
             )
         tl = left[3:] / np.hypot(*left[3:])
         tr = right[3:] / np.hypot(*right[3:])
         angle = float(np.arctan2(abs(tl[0] * tr[1] - tl[1] * tr[0]), float(tl @ tr)))
         if angle > 1e-9:
-            breaks.append((pieces[k].u_range[1], angle))
+            breaks.append((piece_ranges[k][1], angle))
     return tuple(breaks)
 
 
-def _w_sign_changes(fns: list[Any], w_samples: list[WSamples], pv: list[float]) -> tuple[tuple[float, ...], int]:
+def _w_sign_changes(piece_values: PieceValues, w_samples: list[WSamples]) -> tuple[tuple[float, ...], int]:
 
     def w_of(k: int, x: float) -> float:
-        U1, U2, _, d1, d2 = fns[k](x, *pv)
+        U1, U2, _, d1, d2 = piece_values(k, x)
         return float(U1 * d2 - U2 * d1)
 
     return sign_changes(w_samples, w_of)

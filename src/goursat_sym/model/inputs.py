@@ -1,4 +1,10 @@
-"""Normalising the user's inputs of a GoursatSurface: parameters, pieces, folds (typed errors)."""
+"""Normalising the user's inputs of a GoursatSurface: parameters, pieces, folds (typed errors).
+
+Pieces are normalised on one of two routes: ``lazy`` (the text key found the
+module, so the text parsed and passed these checks in an earlier process:
+nothing is parsed) or eager (parsed now, SymPy, with the same errors as
+always).  Both give pieces whose fields carry their text (:mod:`.lazyexpr`).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +12,6 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
-
-import sympy as sp
 
 from ..errors import (
     ExpressionError,
@@ -19,10 +23,17 @@ from ..errors import (
     UnknownSymbolError,
     UnusedParameterWarning,
 )
-from ..symbolic.symbols import check_param_name, u
+from ..symbolic.names import check_param_name
+from .lazyexpr import LazyExpr, raw_field
+from .parsing import parse_bound_piece_field, parse_meridian_field, parse_piece_field
 from .piece import Piece
+from .textkey import text_of
 
-__all__ = ["normalise_params", "normalise_pieces", "normalise_folds", "warn_unused_params"]
+__all__ = ["normalise_params", "given_pieces", "normalise_pieces", "normalise_meridian", "normalise_folds",
+           "used_params", "warn_unused_params"]
+
+#: A piece as given: (U1, U2, U3, u_range), the expressions as stored (LazyExpr, SymPy, str or number).
+RawPiece = tuple[Any, Any, Any, Any]
 
 
 def normalise_params(params: Any) -> dict[str, float]:
@@ -47,9 +58,8 @@ def normalise_params(params: Any) -> dict[str, float]:
     return out
 
 
-def normalise_pieces(pieces_in: Sequence[Piece] | None, U1: Any, U2: Any, U3: Any, u_range: Any,
-                     psyms: list[sp.Symbol]) -> tuple[Piece, ...]:
-    """The contiguous pieces, from ``pieces`` or from a single (U1, U2, U3, u_range); symbols rebound to the parameters."""
+def given_pieces(pieces_in: Sequence[Piece] | None, U1: Any, U2: Any, U3: Any, u_range: Any) -> list[RawPiece]:
+    """The pieces as given, from ``pieces`` or from a single (U1, U2, U3, u_range): their shape checked only."""
     if pieces_in is not None:
         if U1 is not None or U2 is not None or u_range is not None:
             raise PieceError(
@@ -60,29 +70,53 @@ def normalise_pieces(pieces_in: Sequence[Piece] | None, U1: Any, U2: Any, U3: An
             raise PieceError(
                 f"pieces: expected a non-empty list of gs.Piece, got {pieces_in!r}. Build pieces with gs.Piece(...)."
             )
-    else:
-        if U1 is None or U2 is None:
-            raise ExpressionError("U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].")
-        if u_range is None:
-            raise RangeError("u_range: expected a pair (a, b), got None. Give u_range=(a, b).")
-        pieces = (Piece(U1=U1, U2=U2, U3=U3, u_range=u_range),)
-    allowed = {u, *psyms}
-    names = {s.name for s in psyms}
-    for k, p in enumerate(pieces):
-        for n in ("U1", "U2", "U3"):
-            expr = getattr(p, n)
-            unknown = sorted(s.name for s in expr.free_symbols if s.name not in names and s != u)
-            if unknown:
-                raise UnknownSymbolError(
-                    f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
-                    "Add them to params=... with values, or fix the expression."
-                )
-            rebind = {s: sp.Symbol(s.name, real=True) for s in expr.free_symbols if s not in allowed}
-            if rebind:
-                rebound = dict(U1=p.U1, U2=p.U2, U3=p.U3)
-                rebound[n] = expr.xreplace(rebind)
-                p = Piece(**rebound, u_range=p.u_range)
-                pieces = pieces[:k] + (p,) + pieces[k + 1 :]
+        return [(raw_field(p, "U1"), raw_field(p, "U2"), raw_field(p, "U3"), p.u_range) for p in pieces]
+    if U1 is None or U2 is None:
+        raise ExpressionError("U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].")
+    if u_range is None:
+        raise RangeError("u_range: expected a pair (a, b), got None. Give u_range=(a, b).")
+    return [(U1, U2, U3, u_range)]
+
+
+def _bound(raw: Any, what: str, names: tuple[str, ...], lazy: bool) -> Any:
+    """A surface's piece field: its symbols bound to the real parameters (parsed now unless ``lazy``)."""
+    if isinstance(raw, LazyExpr) and raw.make is parse_bound_piece_field and raw.args[1:] == (what, names):
+        return raw  # a field of a surface with these parameters already (with_params, flipped)
+    text = text_of(raw)
+    if text is None:  # a SymPy expression: no text to keep
+        return parse_bound_piece_field(raw, what, names)
+    expr = LazyExpr(text, parse_bound_piece_field, raw, what, names)
+    if not lazy:
+        _ = expr.value
+    return expr
+
+
+def normalise_pieces(raws: Sequence[RawPiece], names: tuple[str, ...], lazy: bool) -> tuple[Piece, ...]:
+    """The contiguous pieces, their symbols bound to the parameters ``names``.
+
+    Eager (``lazy=False``): each piece is parsed (as :class:`Piece` does) and
+    its symbols checked against the parameters.  Lazy: only the ranges.
+    """
+    def given_field(raw: Any, what: str) -> Any:
+        if lazy and not isinstance(raw, LazyExpr) and (text := text_of(raw)) is not None:
+            return LazyExpr(text, parse_piece_field, raw, what)
+        return raw
+
+    given = [Piece(U1=given_field(r[0], "U1"), U2=given_field(r[1], "U2"), U3=given_field(r[2], "U3"), u_range=r[3])
+             for r in raws]
+    if not lazy:
+        allowed = set(names) | {"u"}
+        for k, p in enumerate(given):
+            for n in ("U1", "U2", "U3"):
+                expr = getattr(p, n)
+                unknown = sorted(s.name for s in expr.free_symbols if s.name not in allowed)
+                if unknown:
+                    raise UnknownSymbolError(
+                        f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
+                        "Add them to params=... with values, or fix the expression."
+                    )
+    pieces = tuple(Piece(**{n: _bound(raw_field(p, n), n, names, lazy) for n in ("U1", "U2", "U3")},
+                         u_range=p.u_range) for p in given)
     for k in range(len(pieces) - 1):
         b, a = pieces[k].u_range[1], pieces[k + 1].u_range[0]
         scale = max(1.0, abs(a), abs(b))
@@ -93,6 +127,21 @@ def normalise_pieces(pieces_in: Sequence[Piece] | None, U1: Any, U2: Any, U3: An
                 f"(piece {k} ends at {b!r}, piece {k + 1} starts at {a!r}). Make each piece start where the last ends."
             )
     return pieces
+
+
+def normalise_meridian(raw: Any, what: str, names: tuple[str, ...], lazy: bool) -> Any:
+    """V1 or V2 (parsed now unless ``lazy``); None raises ExpressionError."""
+    if raw is None:
+        raise ExpressionError(f"{what}: expected an expression of v, got None. Give {what}=..., e.g. 'cos(v)'.")
+    if isinstance(raw, LazyExpr) and raw.make is parse_meridian_field and raw.args[1:] == (what, names):
+        return raw
+    text = text_of(raw)
+    if text is None:
+        return parse_meridian_field(raw, what, names)
+    expr = LazyExpr(text, parse_meridian_field, raw, what, names)
+    if not lazy:
+        _ = expr.value
+    return expr
 
 
 def normalise_folds(folds: Any, u_range: tuple[float, float]) -> tuple[float, ...]:
@@ -120,13 +169,18 @@ def normalise_folds(folds: Any, u_range: tuple[float, float]) -> tuple[float, ..
     return fl
 
 
-def warn_unused_params(params: Mapping[str, float], pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr) -> None:
-    """A value for a parameter that no expression uses is almost always a typo: say so."""
+def used_params(pieces: Sequence[Piece], V1: Any, V2: Any, names: Sequence[str]) -> list[str]:
+    """The parameters among ``names`` that some expression uses (parses)."""
     used = {x.name for p in pieces for e in (p.U1, p.U2, p.U3) for x in e.free_symbols}
     used |= {x.name for e in (V1, V2) for x in e.free_symbols}
-    unused = sorted(set(params) - used)
+    return sorted(n for n in names if n in used)
+
+
+def warn_unused_params(params: Mapping[str, float], used: Sequence[str]) -> None:
+    """A value for a parameter that no expression uses is almost always a typo: say so."""
+    unused = sorted(set(params) - set(used))
     if unused:
         warnings.warn(
             f"GoursatSurface: params {unused} are given values but no expression uses them (U1..V2 use "
-            f"{sorted(used - {'u', 'v'})}). Check the spelling, or drop them from params.",
-            UnusedParameterWarning, stacklevel=5)
+            f"{sorted(used)}). Check the spelling, or drop them from params.",
+            UnusedParameterWarning, stacklevel=6)

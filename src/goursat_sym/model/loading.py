@@ -1,24 +1,46 @@
 """Finding or generating the kernel module of an expression set, and importing it (once per process).
 
-The model layer joins the two halves: :mod:`goursat_sym.codegen.store` finds a
+The model joins the two halves: :mod:`goursat_sym.codegen.store` finds a
 usable file or generates one, :mod:`goursat_sym.runtime.loader` imports it.
+
+Two ways in:
+
+* :func:`load_module` (``goursat-sym generate``, scripts): every family of the
+  expression set, generated now where missing;
+* :class:`SurfaceKernels` (what a :class:`~.surface.GoursatSurface` uses): the
+  module file found from the input text (no SymPy), or generated with the shape
+  families only (profile, theta, meridian); any other family is derived,
+  written into a file of its own and compiled when a call first needs it
+  (:meth:`SurfaceKernels.provide`).  Slow steps show a progress line
+  (:mod:`goursat_sym.progress`).
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from types import ModuleType
+from typing import Any, Protocol
 
-from ..codegen import ExpressionSet, ensure_module, inputs_hash
-from ..runtime.loader import import_kernel_module, loaded_module
+from ..codegen import index
+from ..codegen.expression_set import ExpressionSet, inputs_hash
+from ..codegen.store import cache_dir, ensure_family, ensure_module, family_path, file_status, generated_dir
+from ..kernelspec import GRID_FAMILIES, SHAPE_FAMILIES
+from ..progress import stage
+from ..runtime.loader import import_family_module, import_kernel_module, loaded_module
 
-__all__ = ["load_module"]
+__all__ = ["load_module", "SurfaceKernels"]
 
-_LOCK = threading.Lock()
+_LOCK = threading.RLock()
 
 
-def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
-    """The loaded kernel module for ``es``, generated first if no usable file exists."""
+def _pieces(n: int) -> str:
+    return f"{n} piece{'s' if n != 1 else ''}"
+
+
+def _load_main(es: ExpressionSet, builtin: bool) -> ModuleType:
     sha = inputs_hash(es)
     mod = loaded_module(sha)
     if mod is not None:
@@ -26,5 +48,102 @@ def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
     with _LOCK:
         mod = loaded_module(sha)
         if mod is None:
-            mod = import_kernel_module(ensure_module(es, builtin=builtin), sha)
+            with stage(f"deriving {', '.join(es.families)} kernels for {es.name} ({_pieces(len(es.pieces))})"):
+                path = ensure_module(es, builtin=builtin)
+            mod = import_kernel_module(path, sha)
         return mod
+
+
+def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: str) -> None:
+    """Load ``family`` from its own file (derived and written first if it is not usable) onto ``mod``."""
+    with _LOCK:
+        if getattr(mod, family, None) is not None:
+            return
+        main = Path(mod.__file__ or "")
+        if main.parent == generated_dir():  # generated/ is never written: family files go to the cache
+            main = cache_dir() / f"{main.stem}_{sha[:16]}.py"
+        path = family_path(main, family)
+        if file_status(path, sha) != "ok":
+            full = es()
+            with stage(f"deriving {family} kernels for {full.name} ({_pieces(len(full.pieces))})"):
+                ensure_family(full, main, family)
+        fmod = import_family_module(path, sha, family)
+        if family in GRID_FAMILIES:
+            setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
+        setattr(mod, family, fmod.__dict__[family])
+
+
+def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
+    """The loaded kernel module for ``es`` with every family of ``es.families``, generated first where missing."""
+    mod = _load_main(es, builtin)
+    for family in es.families:
+        if getattr(mod, family, None) is None:
+            _attach(mod, family, lambda: es, inputs_hash(es))
+    return mod
+
+
+class _Owner(Protocol):
+    """What :class:`SurfaceKernels` reads of its surface."""
+
+    @property
+    def expression_set(self) -> ExpressionSet: ...
+
+
+@dataclass
+class SurfaceKernels:
+    """The kernel module of one surface, loaded on first use, families added as calls need them.
+
+    Attributes
+    ----------
+    owner : GoursatSurface
+        Its ``expression_set`` (parses: SymPy) is read only when something
+        must be generated; its ``_used_params`` go into the index entry.
+    builtin : bool
+        Whether the surface is a built-in (``generated/`` first).
+    known : (path, inputs hash), optional
+        The module file found from the text key (no SymPy needed to load it).
+    text_key : str, optional
+        Recorded in the cache index once the module is known (user surfaces).
+    markers : tuple of str
+        Piece markers recorded with it (:func:`goursat_sym.model.piece.piece_marker`).
+    """
+
+    owner: _Owner
+    builtin: bool
+    known: tuple[Path, str] | None = None
+    text_key: str | None = None
+    markers: tuple[str, ...] = ()
+    _module: ModuleType | None = field(default=None, repr=False)
+    _sha: str = field(default="", repr=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_module": None}
+
+    @property
+    def module(self) -> ModuleType:
+        """The main module (shape families and whatever else its file holds), imported once."""
+        if self._module is None:
+            with _LOCK:
+                if self._module is None:
+                    self._module, self._sha = self._load()
+        return self._module
+
+    def _load(self) -> tuple[ModuleType, str]:
+        if self.known is not None:
+            path, sha = self.known
+            return loaded_module(sha) or import_kernel_module(path, sha), sha
+        es = self.owner.expression_set
+        sha = inputs_hash(es)
+        mod = loaded_module(sha) or _load_main(replace(es, families=SHAPE_FAMILIES), self.builtin)
+        if self.text_key is not None and not self.builtin:
+            used = getattr(self.owner, "_used_params", None)
+            index.record(self.text_key, Path(mod.__file__ or ""), sha, {"used_params": used} if used is not None else None)
+            for key in self.markers:
+                index.mark(key)
+        return mod, sha
+
+    def provide(self, family: str) -> None:
+        """Make ``module.<family>`` available: from its file, or derived and written first."""
+        mod = self.module
+        if getattr(mod, family, None) is None:
+            _attach(mod, family, lambda: self.owner.expression_set, self._sha)

@@ -1,19 +1,32 @@
-"""One smooth piece of a profile, and the check of a (a, b) range shared by every input."""
+"""One smooth piece of a profile, and the check of a (a, b) range shared by every input.
+
+A piece given as text (strings and numbers) that an earlier process parsed
+already (a marker in the cache index, :func:`piece_marker`) keeps its text and
+is parsed when a field is first read (:mod:`.lazyexpr`); any other is parsed
+at construction, so a bad expression raises here as always.
+"""
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Union
 
-import sympy as sp
-
+from ..codegen.index import marked
+from ..codegen.store import toolchain
 from ..errors import RangeError
-from ..symbolic.symbols import to_expr
+from .lazyexpr import ExprField, LazyExpr, raw_field
+from .parsing import parse_piece_field
+from .textkey import parser_fingerprint, text_of
 
-__all__ = ["ExprLike", "Piece", "check_range"]
+if TYPE_CHECKING:
+    import sympy as sp
 
-ExprLike = sp.Expr | str | float | int
+__all__ = ["ExprLike", "Piece", "check_range", "piece_marker"]
+
+ExprLike = Union["sp.Expr", str, float, int]
+_FIELDS = ("U1", "U2", "U3")
 
 
 def check_range(value: Any, what: str) -> tuple[float, float]:
@@ -55,13 +68,33 @@ class Piece:
     cos(u) + 2
     """
 
-    U1: ExprLike
-    U2: ExprLike
-    U3: ExprLike = 0
+    U1: ExprLike = ExprField()  # type: ignore[assignment]
+    U2: ExprLike = ExprField()  # type: ignore[assignment]
+    U3: ExprLike = ExprField(0)  # type: ignore[assignment]
     u_range: tuple[float, float] = (0.0, 1.0)
 
     def __post_init__(self) -> None:
-        for name in ("U1", "U2", "U3"):
-            expr = to_expr(getattr(self, name), name, allowed=None, forbidden=("v", "h", "eps"))
+        raws = [raw_field(self, n) for n in _FIELDS]
+        lazy = all(isinstance(r, LazyExpr) for r in raws) or (
+            (key := piece_marker(raws)) is not None and marked(key))
+        for name, raw in zip(_FIELDS, raws):
+            if isinstance(raw, LazyExpr):
+                continue
+            text = text_of(raw)
+            if text is None:  # a SymPy expression (or something to refuse): parse now
+                object.__setattr__(self, name, parse_piece_field(raw, name))
+                continue
+            expr = LazyExpr(text, parse_piece_field, raw, name)
+            if not lazy:
+                _ = expr.value  # parse now: a bad expression raises here
             object.__setattr__(self, name, expr)
         object.__setattr__(self, "u_range", check_range(self.u_range, "u_range"))
+
+
+def piece_marker(raws: list[Any]) -> str | None:
+    """The index key that marks the text of (U1, U2, U3) as parsed before; None when one has no text."""
+    texts = [text_of(x) for x in raws]
+    if any(t is None for t in texts):
+        return None
+    blob = "\n".join(["piece-marker 1", parser_fingerprint(), toolchain()[0], *texts])  # type: ignore[list-item]
+    return hashlib.sha256(blob.encode()).hexdigest()

@@ -22,7 +22,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+
+from ..runtime.roots import brentq
 
 __all__ = ["ZERO_W", "AT_FOLD", "WSamples", "sign_changes", "unfolded", "rest_shape_message"]
 
@@ -64,7 +65,7 @@ def sign_changes(samples: Sequence[WSamples], w_of: Callable[[int, float], float
     samples : sequence of WSamples
         One per piece, in u order.
     w_of : callable (piece index, u) -> float
-        w on that piece, for ``scipy.optimize.brentq`` (u to ~1e-15 relative).
+        w on that piece, for Brent's method (:func:`goursat_sym.runtime.roots.brentq`; u to ~1e-15 relative).
 
     Returns
     -------

@@ -8,44 +8,40 @@ values of free parameters.  :class:`GoursatSurface` is a facade: its
 numerical methods delegate to a frozen
 :class:`~goursat_sym.runtime.compiled.CompiledSurface` (kernels, profile
 structure, h_max), built once on first use (:attr:`GoursatSurface.compiled`).
+
+A surface whose kernel module an earlier process made is found from its input
+text without SymPy (:mod:`.resolve`); its fields U1 ... V2 are then parsed
+when first read, and only the families a call needs are derived and compiled
+(:mod:`.loading`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
-from ..codegen import ExpressionSet, inputs_hash
+from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
-from ..errors import (
-    ExpressionError,
-    FoldError,
-    MissingParameterError,
-    RangeError,
-    RestShapeWarning,
-)
-from ..kernelspec import ALL_FAMILIES, normalise_families
+from ..errors import MissingParameterError
+from ..kernelspec import ALL_FAMILIES
 from ..runtime import energy, fields, grid, mesh_isometry
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
-from ..symbolic import isometry
-from ..symbolic.symbols import to_expr, v
-from .domain import check_domain
-from .inputs import normalise_folds, normalise_params, normalise_pieces, warn_unused_params
-from .loading import load_module
-from .piece import ExprLike, Piece, check_range
+from .lazyexpr import ExprField, raw_field
+from .piece import ExprLike, Piece
 from .plugins import app_function
 from .renamed import check_renamed
-from .rest_shape import rest_shape_message, unfolded
+from .resolve import initialise, surface_kernels
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
 
@@ -97,6 +93,13 @@ class GoursatSurface:
     eps = sign(w)); z(v_a, h) = V2(v_a) with v_a = 0 clipped to v_range;
     the U3 integral starts at u0.
 
+    Reading U1, U2, U3, V1, V2 (or ``pieces[k].U1``) gives SymPy expressions, as
+    always; a surface found by its text key parses them on that first read (the
+    same parse, so the same expressions), so that a run that only computes
+    never imports SymPy.  The dataclass stays frozen; a surface compares by
+    identity (``eq=False``, as before), a :class:`Piece` by its fields (which
+    parses them).
+
     Examples
     --------
     >>> import goursat_sym as gs
@@ -106,11 +109,11 @@ class GoursatSurface:
     1.649132
     """
 
-    U1: ExprLike | None = None
-    U2: ExprLike | None = None
-    U3: ExprLike = 0
-    V1: ExprLike | None = None
-    V2: ExprLike | None = None
+    U1: ExprLike | None = ExprField(None)  # type: ignore[assignment]
+    U2: ExprLike | None = ExprField(None)  # type: ignore[assignment]
+    U3: ExprLike = ExprField(0)  # type: ignore[assignment]
+    V1: ExprLike | None = ExprField(None)  # type: ignore[assignment]
+    V2: ExprLike | None = ExprField(None)  # type: ignore[assignment]
     u_range: tuple[float, float] | None = None
     v_range: tuple[float, float] | None = None
     folds: Sequence[float] | str = ()
@@ -123,44 +126,7 @@ class GoursatSurface:
     fold_rule: str | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
-        params = normalise_params(self.params)
-        object.__setattr__(self, "params", params)
-        psyms = [sp.Symbol(n, real=True) for n in params]
-        pieces = normalise_pieces(self.pieces, self.U1, self.U2, self.U3, self.u_range, psyms)
-        object.__setattr__(self, "pieces", pieces)
-        object.__setattr__(self, "u_range", (pieces[0].u_range[0], pieces[-1].u_range[1]))
-        if len(pieces) == 1:
-            for n in ("U1", "U2", "U3"):
-                object.__setattr__(self, n, getattr(pieces[0], n))
-        for n in ("V1", "V2"):
-            if getattr(self, n) is None:
-                raise ExpressionError(f"{n}: expected an expression of v, got None. Give {n}=..., e.g. 'cos(v)'.")
-            object.__setattr__(self, n, to_expr(getattr(self, n), n, allowed=[v, *psyms]))
-        if self.v_range is None:
-            raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).")
-        object.__setattr__(self, "v_range", check_range(self.v_range, "v_range"))
-        tangent = isinstance(self.folds, str) and self.folds == "tangent"
-        object.__setattr__(self, "fold_rule", "tangent" if tangent else None)
-        if not tangent:
-            object.__setattr__(self, "folds", normalise_folds(self.folds, self.u_range))
-        if self.name is not None and not (isinstance(self.name, str) and self.name.isidentifier()):
-            raise ExpressionError(f"name: expected an identifier, got {self.name!r}. Use letters, digits and _.")
-        if self.eps0 is not None and (isinstance(self.eps0, bool) or self.eps0 not in (1, -1)):
-            raise FoldError(f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {self.eps0!r}. "
-                            "Give eps0=1 (default) or eps0=-1 to flip every eps.")
-        if self.families is not None:
-            object.__setattr__(self, "families", normalise_families(self.families))
-        facts = check_domain(self.pieces, self.V1, self.V2, self.v_range, self.param_names, self.param_values)
-        object.__setattr__(self, "_domain", facts)
-        if self.name is None:  # built-in families keep one parameter list for all their modules
-            warn_unused_params(self.params, self.pieces, self.V1, self.V2)
-        if tangent:
-            object.__setattr__(self, "folds", self.w_sign_changes)
-        eps0 = self.eps0 if self.eps0 is not None else (self._domain.w_sign0 if tangent else 1)
-        object.__setattr__(self, "eps0", int(eps0))
-        reflected = unfolded(self.w_sign_changes, self.folds, self.u_range)
-        if reflected and self.name is None:  # built-in families document their folds (banana: ERRATA 12)
-            warnings.warn(rest_shape_message(reflected), RestShapeWarning, stacklevel=4)
+        initialise(self)  # checks in order; the text route or the SymPy route (:mod:`.resolve`)
 
     # ------------------------------------------------------------ properties
     @property
@@ -192,7 +158,7 @@ class GoursatSurface:
             raise MissingParameterError(
                 f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter."
             )
-        changed = dict(params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None)
+        changed = dict(params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None, **self._meridian())
         if self.fold_rule != "tangent":
             return dataclasses.replace(self, **changed)
         new = dataclasses.replace(self, **changed, folds="tangent", eps0=None)  # folds, eps0 = sign(w) anew
@@ -208,7 +174,12 @@ class GoursatSurface:
         -1
         """
         keep = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
-        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **keep)
+        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(),
+                                   **keep)
+
+    def _meridian(self) -> dict[str, Any]:
+        """V1, V2 as stored (unparsed text stays unparsed in a copy)."""
+        return {n: raw_field(self, n) for n in ("V1", "V2")}
 
     @property
     def w_sign_changes(self) -> tuple[float, ...]:
@@ -241,6 +212,7 @@ class GoursatSurface:
             params=self.param_names,
             families=ALL_FAMILIES if self.families is None else self.families,
             name=self.name or "surface",
+            text_key=self._kernel_source.text_key if self.name else None,  # type: ignore[attr-defined]
         )
         if self.name is None:
             es = dataclasses.replace(es, name=f"surface_{inputs_hash(es)[:16]}")
@@ -257,13 +229,15 @@ class GoursatSurface:
         ...                   u_range=(0, 2), v_range=(-1, 1)).verify_isometry()
         {'E': 0, 'F': 0, 'G': 0, 'M': 0}
         """
+        from ..symbolic import isometry
+
         return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self.pieces], self.V1, self.V2)
 
     @cached_property
     def compiled(self) -> CompiledSurface:
         """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
         return CompiledSurface.build(
-            load_module(self.expression_set, builtin=self.name is not None),
+            surface_kernels(self),
             piece_ranges=tuple(p.u_range for p in self.pieces),
             v_range=self.v_range,
             folds=self.folds,

@@ -12,6 +12,7 @@ equality and never changes the inputs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
@@ -69,10 +70,17 @@ class CompiledSurface:
     memo: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def build(cls, module: ModuleType, *, piece_ranges: PieceRanges, v_range: tuple[float, float],
-              folds: tuple[float, ...], eps0: int, params: dict[str, float]) -> CompiledSurface:
-        """Compute the profile structure and h_max of a surface whose kernels are ``module``."""
-        kernels = Kernels(module)
+    def build(cls, module: ModuleType | Kernels, *, piece_ranges: PieceRanges, v_range: tuple[float, float],
+              folds: tuple[float, ...], eps0: int, params: dict[str, float],
+              provide: Callable[[str], None] | None = None, families: tuple[str, ...] | None = None,
+              ) -> CompiledSurface:
+        """Compute the profile structure and h_max of a surface whose kernels are ``module``.
+
+        ``module`` is a loaded kernel module (or a :class:`Kernels` built on one);
+        ``provide`` and ``families`` are those of :class:`Kernels`.
+        """
+        kernels = module if isinstance(module, Kernels) else Kernels(module, provide=provide, allowed=families)
+        module = kernels.module
         names = tuple(module.PARAMS)
         values = np.array([params[n] for n in names], dtype=np.float64)
         values.setflags(write=False)

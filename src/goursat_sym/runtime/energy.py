@@ -20,7 +20,7 @@ with cos(alpha/2) = |n- + n+| / 2 (accurate near alpha = pi) and the
 difference written as (Dm . (m + m0)) / (2 (|m| + |m0|)), m = n- + n+,
 Dm from the cancellation-free normal differences.
 
-Quadrature: tensor Gauss-Kronrod (7, 15) panels (SciPy's rule),
+Quadrature: tensor Gauss-Kronrod (7, 15) panels (QUADPACK's rule, as SciPy's),
 u panels broken at junctions, folds and zeros of w and graded geometrically
 toward each zero of w down to the layer width (~ sqrt(h)), v panels graded
 toward the ends as h -> h_max.  Per cell the Kronrod-Gauss differences in u and in v

@@ -6,9 +6,9 @@ import math
 import warnings
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .kernels import Kernels
+from .roots import minimize_bounded
 
 __all__ = ["h_max", "anchor"]
 
@@ -21,7 +21,8 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
     That is min over v_range of V2'^2 / V1'^2 (``inf`` when V1' = 0
     throughout), with V1', V2' from the generated ``meridian`` kernel.
     Sampled on 4097 points, then the smallest sample is refined with
-    :func:`scipy.optimize.minimize_scalar` (bounded) between its neighbours;
+    Brent's bounded minimisation (:func:`.roots.minimize_bounded`, SciPy's
+    ``minimize_scalar(method="bounded")``) between its neighbours;
     end points are exact samples.
 
     Examples
@@ -51,10 +52,10 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
         return math.inf
     lo, hi = vv[max(i - 1, 0)], vv[min(i + 1, _SAMPLES - 1)]
     if 0 < i < _SAMPLES - 1:
-        res = minimize_scalar(lambda x: float(ratio(np.array([x]))[0]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-14 * max(1.0, abs(b - a))})
-        if res.success and res.fun < best:
-            best = float(res.fun)
+        _, fun, ok = minimize_bounded(lambda x: float(ratio(np.array([x]))[0]), float(lo), float(hi),
+                                      xatol=1e-14 * max(1.0, abs(b - a)))
+        if ok and fun < best:
+            best = float(fun)
     return best
 
 

@@ -18,9 +18,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .kernels import Kernels
+from .roots import brentq
 
 __all__ = ["ProfileStructure", "find_tangency_points", "piece_index", "junctions_of"]
 
@@ -45,7 +45,7 @@ def _profile_values(kernels: Kernels, params: np.ndarray, uu: np.ndarray, pid: n
 
 
 def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges) -> tuple[float, ...]:
-    """Zeros of w on u_range: sign changes refined by ``scipy.optimize.brentq``.
+    """Zeros of w on u_range: sign changes refined by Brent's method (:func:`.roots.brentq`).
 
     Each piece is scanned on 1025 points; a zero at a piece end is taken when
     |w| there is below 1e-12 |U||U'| or when w changes sign across a junction.

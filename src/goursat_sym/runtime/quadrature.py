@@ -15,6 +15,10 @@ around a zero of w, or the square-root end behaviour of z' near h_max.
 scipy.integrate has no cumulative integrator that is both adaptive and
 evaluable at arbitrary points (``cumulative_trapezoid``/``cumulative_simpson``
 work on fixed samples), which is why this small routine exists.
+
+The energies' Gauss-Kronrod (7, 15) rule is QUADPACK's table, kept as module
+constants: importing this module imports NumPy only (``scipy.fft`` is imported
+by the first cumulative integral).
 """
 
 from __future__ import annotations
@@ -24,7 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import chebyshev as C
-from scipy.fft import dct
 
 from ..errors import NonFiniteError
 
@@ -73,6 +76,13 @@ class PiecewiseChebyshev:
         t = np.clip((x - 0.5 * (a + b)) / hw, -1.0, 1.0)
         T = C.chebvander(t, self.coef.shape[1] - 1)
         return self.offset[p] + hw[:, None] * np.einsum("mj,mjk->mk", T, self.coef[p])
+
+
+def _dct2(vals: np.ndarray) -> np.ndarray:
+    """``scipy.fft.dct(vals, type=2, axis=1)``, imported on the first integral (not for energies)."""
+    from scipy.fft import dct
+
+    return dct(vals, type=2, axis=1)
 
 
 def cumulative(
@@ -138,7 +148,7 @@ def cumulative(
                 "The integrand is singular there; check the domain (h <= h_max, U1^2+U2^2 > 0)."
             )
         scale = max(scale, float(np.max(np.abs(vals))))
-        c = dct(vals, type=2, axis=1) / n
+        c = _dct2(vals) / n
         c[:, 0] *= 0.5
         tail = np.max(np.abs(c[:, -2:, :]), axis=(1, 2))
         # Accept a panel whose tail meets rtol, or whose integrated tail (<= tail * width) fits the
@@ -199,28 +209,43 @@ def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | 
     return np.unique(np.clip(pts, a, b))
 
 
+#: QUADPACK's 15-point Kronrod rule (``dqk15``: Piessens et al. 1983): the nodes x_k >= 0, descending, their
+#: Kronrod weights, and the weights of the embedded 7-point Gauss rule on xgk[1], xgk[3], xgk[5], xgk[7].
+#: The same rule as SciPy's ``GaussKronrodQuadrature(15)`` (checked to 1e-15 in tests/test_quadrature_rules.py).
+XGK15 = (0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+         0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+         0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+         0.207784955007898467600689403773245, 0.000000000000000000000000000000000)
+WGK15 = (0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+         0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+         0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+         0.204432940075298892414161999234649, 0.209482141084727828012999174891714)
+WG7 = (0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+       0.381830050505118944950369775488975, 0.417959183673469387755102040816327)
+
+
+def _rule15() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x = np.array([-t for t in XGK15[:7]] + list(XGK15[::-1]))
+    wk = np.array(WGK15[:7] + WGK15[::-1])
+    wg = np.zeros(15)
+    wg[1::2] = WG7[:3] + WG7[3:] + WG7[:3][::-1]
+    for a in (x, wk, wg):
+        a.setflags(write=False)
+    return x, wk, wg
+
+
+_GK15 = _rule15()
+
+
 def gauss_kronrod(n: int = 15) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Kronrod nodes x (n,), Kronrod weights wk (n,), embedded Gauss weights wg (n,; 0 off the Gauss nodes).
+    """Kronrod nodes x (15,) ascending, Kronrod weights wk (15,), embedded Gauss weights wg (15,; 0 off the Gauss nodes).
 
-    From SciPy's ``scipy.integrate._rules.GaussKronrodQuadrature`` (the rule
-    behind ``scipy.integrate.cubature``; not re-derived here).
+    The (7, 15) pair of QUADPACK (:data:`XGK15`, :data:`WGK15`, :data:`WG7`), read-only arrays; no SciPy
+    import.  Only ``n = 15`` exists.
     """
-    if n not in _GK:
-        from scipy.integrate._rules import GaussKronrodQuadrature
-
-        r = GaussKronrodQuadrature(n)
-        x, wk = (np.asarray(a, dtype=float).ravel() for a in r.nodes_and_weights)
-        xg, wgl = (np.asarray(a, dtype=float).ravel() for a in r.lower_nodes_and_weights)
-        order = np.argsort(x)
-        x, wk = x[order], wk[order]
-        wg = np.zeros_like(x)
-        for xi, wi in zip(xg, wgl):
-            wg[int(np.argmin(np.abs(x - xi)))] = wi
-        _GK[n] = (x, wk, wg)
-    return _GK[n]
-
-
-_GK: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    if n != 15:
+        raise ValueError(f"gauss_kronrod: expected n = 15 (the (7, 15) rule), got {n!r}")
+    return _GK15
 
 
 def kronrod_panels(breaks: np.ndarray, n: int = 15) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

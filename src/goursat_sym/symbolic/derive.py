@@ -51,6 +51,7 @@ __all__ = [
     "jet_symbols",
     "to_jets",
     "jet_geometry",
+    "jet_shape_rates",
 ]
 
 tau = sp.Symbol("tau", real=True)
@@ -264,6 +265,19 @@ def to_jets(expr: sp.Expr, p: Profile) -> sp.Expr:
             rep[sp.Derivative(fn, (var, k))] = js[name][k]
         rep[fn] = js[name][0]
     return expr.xreplace(rep)
+
+
+@cache
+def jet_shape_rates(u3_zero: bool) -> dict[str, sp.Expr]:
+    """The shape rates of the deformed state in jet symbols: ``f``, ``f_u`` and ``ft`` = f theta_u.
+
+    The same expressions as those of :func:`jet_geometry` (``"deformed"``),
+    without deriving the forms: what the ``theta`` kernels need.
+    """
+    p = general_profile(u3_zero)
+    inp = deformed_inputs(p)
+    out = {"f": inp.f, "f_u": sp.diff(inp.f, u), "ft": inp.f * inp.theta_u}
+    return {k: to_jets(e, p) for k, e in out.items()}
 
 
 @cache

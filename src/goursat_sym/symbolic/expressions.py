@@ -1,8 +1,11 @@
-"""Every output of every kernel family as an expression in jet symbols.
+"""Every output of every kernel family as an expression in jet symbols, derived per family on first use.
 
 The jets (U1, U1', U1'', ... V2'') are placeholders; :mod:`goursat_sym.codegen`
 substitutes a surface's derivatives for them piece by piece.  Energy outputs
 go through the cancellation-free differences of :mod:`goursat_sym.symbolic.difference`.
+Families share cached groups (the geometry of a state, its curvatures, ...),
+so ``points`` derives the profile, theta and meridian outputs only (~0.05 s)
+and never the curvatures (``sympy.Max`` of their discriminant costs seconds).
 """
 
 from __future__ import annotations
@@ -19,48 +22,72 @@ from .symbols import eps
 __all__ = ["family_expressions"]
 
 
+#: Which group of outputs each family's outputs come from (one cached derivation per group).
+_GROUP: dict[str, str] = {
+    "profile": "profile", "theta": "theta", "meridian": "meridian",
+    "forms": "forms", "forms_rest": "forms", "curvature": "curvature", "curvature_rest": "curvature",
+    "normal": "normal", "normal_rest": "normal", "bending": "bending", "normal_delta": "normal_delta",
+}
+
+
 @cache
-def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
-    """Every output of every family as an expression in jet symbols."""
+def _group(name: str, u3_zero: bool, state: str = "deformed") -> dict[str, sp.Expr]:
+    """The outputs of one group, derived on first use (so points never derive the curvatures).
+
+    Each group repeats exactly the operations of the derivation of every output
+    at once, so the expressions, and the generated text, do not depend on which
+    families were asked for first.
+    """
     js = derive.jet_symbols()
     U1, U2, U3 = js["U1"], js["U2"], js["U3"]
     V1, V2 = js["V1"], js["V2"]
-    p = derive.general_profile(u3_zero)
-    out: dict[str, sp.Expr] = {
-        "U1": U1[0],
-        "U2": U2[0],
-        "U1_1": U1[1],
-        "U2_1": U2[1],
-        "w": U1[0] * U2[1] - U2[0] * U1[1],
-        "P": U1[0] ** 2 + U2[0] ** 2,
-        "c2": U1[1] ** 2 + U2[1] ** 2,
-        "U3": sp.Integer(0) if u3_zero else U3[0],
-        "dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p),
-        "V1": V1[0],
-        "V2": V2[0],
-        "V1_1": V1[1],
-        "V2_1": V2[1],
-        "dz_v": derive.to_jets(derive.z_rate_difference(p), p),
-    }
-    for state, suffix in (("deformed", ""), ("rest", "_rest")):
+    if name == "profile":
+        out: dict[str, sp.Expr] = {
+            "U1": U1[0], "U2": U2[0], "U1_1": U1[1], "U2_1": U2[1],
+            "w": U1[0] * U2[1] - U2[0] * U1[1], "P": U1[0] ** 2 + U2[0] ** 2, "c2": U1[1] ** 2 + U2[1] ** 2,
+            "U3": sp.Integer(0) if u3_zero else U3[0],
+        }
+    elif name == "theta":
+        p = derive.general_profile(u3_zero)
+        rates = derive.jet_shape_rates(u3_zero)
+        out = {"dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p), "f": rates["f"], "f_u": rates["f_u"],
+               "f_theta_u_abs": rates["ft"].subs(eps, 1),  # f |theta_u| = sqrt(Q)/f >= 0
+               "U3": sp.Integer(0) if u3_zero else U3[0]}
+    elif name == "meridian":
+        p = derive.general_profile(u3_zero)
+        out = {"V1": V1[0], "V2": V2[0], "V1_1": V1[1], "V2_1": V2[1],
+               "dz_v": derive.to_jets(derive.z_rate_difference(p), p)}
+    elif name == "forms":
         g = derive.jet_geometry(u3_zero, state)
-        gg = dict(g)
+        out = {k: g[k] for k in ("E", "F", "G", "L", "M", "N", "W")}
+    elif name == "normal":
+        g = derive.jet_geometry(u3_zero, state)
+        out = {k: g[k] for k in ("n_r", "n_t", "n_z")}
+    elif name == "curvature":
+        g = derive.jet_geometry(u3_zero, state)
         W2 = g["W"] ** 2
         K = (g["L"] * g["N"] - g["M"] ** 2) / W2
         H = (g["L"] * g["G"] - 2 * g["M"] * g["F"] + g["N"] * g["E"]) / (2 * W2)
-        s = sp.sqrt(sp.Max(H**2 - K, 0))
-        gg.update({"K": K, "H": H, "k1": H + s, "k2": H - s})
-        if suffix == "":
-            gg["f_theta_u_abs"] = g["ft"].subs(eps, 1)  # f |theta_u| = sqrt(Q)/f >= 0
-            out.update({k: gg[k] for k in ("f", "f_u", "f_theta_u_abs")})
-        for k, e in gg.items():
-            out[k + suffix] = e
-    out.update(_energy_expressions(derive.jet_geometry(u3_zero, "deformed")))
+        s = _sqrt_max0(H**2 - K)
+        out = {"K": K, "H": H, "k1": H + s, "k2": H - s}
+    elif name == "bending":
+        out = _bending_expressions(derive.jet_geometry(u3_zero, "deformed"))
+    else:
+        out = _normal_delta_expressions(derive.jet_geometry(u3_zero, "deformed"))
     return {k: _drop_even_sign_powers(e) for k, e in out.items()}
 
 
-def _energy_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
-    """Bending densities and normal differences, all through cancellation-free deltas.
+def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
+    """Every output of every family as an expression in jet symbols (``*_rest`` for the rest state)."""
+    out: dict[str, sp.Expr] = {}
+    for family in FAMILIES:
+        suffix = "_rest" if family.endswith("_rest") else ""
+        out.update({k + suffix: e for k, e in zip(FAMILIES[family].outputs, family_expressions(family, u3_zero))})
+    return out
+
+
+def _bending_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
+    """Bending densities through cancellation-free deltas.
 
     K is h-invariant, E, F, G, W are h-free, so with Delta L = L(h) - L(0),
     Delta N = N(h) - N(0) (rewritten by :func:`goursat_sym.symbolic.difference.delta`):
@@ -82,22 +109,41 @@ def _energy_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
     H0 = (L0 * G + N0 * E) / (2 * W2)
     K = L0 * N0 / W2
     H = H0 + dH
-    s0 = sp.sqrt(sp.Max(H0**2 - K, 0))
-    s1 = sp.sqrt(sp.Max(H**2 - K, 0))
+    s0 = _sqrt_max0(H0**2 - K)
+    s1 = _sqrt_max0(H**2 - K)
     ds = sp.Piecewise((sp.Integer(0), sp.Eq(s1 + s0, 0)), (dH * (H + H0) / (s1 + s0), True))
     a11, a12 = G * dL / W2, -F * dN / W2
     a21, a22 = -F * dL / W2, E * dN / W2
-    out = {
+    return {
         "dH_sq_W": dH**2 * W,
         "ds_sq_W": ds**2 * W,
         "tr_AA_W": (a11**2 + 2 * a12 * a21 + a22**2) * W,
         "trA_sq_W": (a11 + a22) ** 2 * W,
     }
+
+
+def _normal_delta_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
+    """The rest normal n0 and the cancellation-free difference n(h) - n0, frame components."""
+    out = {}
     for c in ("r", "t", "z"):
         _, n0, dn = delta_triple(g[f"n_{c}"])
         out[f"n0_{c}"] = n0
         out[f"dn_{c}"] = dn
     return out
+
+
+def _sqrt_max0(a: sp.Expr) -> sp.Expr:
+    """sqrt(Max(a, 0)) (a = H^2 - K: rounding may make it slightly negative), built without evaluation.
+
+    ``sympy.Max`` looks for a proof that one argument dominates (``factor_terms``
+    of a - 0: ~0.8 s per call on these discriminants, two thirds of deriving the
+    energy kernels) and finds none; ``_drop_even_sign_powers`` then rebuilt
+    every Max it passed through.  Here eps^2 = 1 is applied to ``a`` first and
+    the Max is built unevaluated, which gives the same expression: checked for
+    every family and both U3 variants (the jet expressions do not depend on the
+    surface) in ``tests/test_derive_per_family.py``.
+    """
+    return sp.sqrt(sp.Max(_drop_even_sign_powers(a), sp.Integer(0), evaluate=False))
 
 
 def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
@@ -109,10 +155,8 @@ def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
 
 
 def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
-    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``)."""
+    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``); derives only that family."""
     fam = FAMILIES[family]
-    g = _generic(u3_zero)
-    suffix = "_rest" if family.endswith("_rest") else ""
-    if family in ("profile", "theta", "meridian"):
-        suffix = ""
-    return [g[o + suffix] if (o + suffix) in g else g[o] for o in fam.outputs]
+    state = "rest" if family.endswith("_rest") else "deformed"
+    g = _group(_GROUP[family], u3_zero, state)
+    return [g[o] for o in fam.outputs]

@@ -6,12 +6,12 @@
 
 from __future__ import annotations
 
-import keyword
 from collections.abc import Iterable
 
 import sympy as sp
 
 from ..errors import ExpressionError, UnknownSymbolError
+from .names import RESERVED, check_param_name
 
 __all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "check_param_name"]
 
@@ -19,28 +19,6 @@ u = sp.Symbol("u", real=True)
 v = sp.Symbol("v", real=True)
 h = sp.Symbol("h", nonnegative=True)
 eps = sp.Symbol("eps", real=True)
-
-#: Names a parameter may not take: coordinates and names used inside kernels.
-RESERVED = frozenset({"u", "v", "h", "eps", "tau", "params", "out", "o", "math", "np", "numba", "pid"})
-
-
-def check_param_name(name: str) -> str:
-    """Return ``name`` if it can name a parameter, else raise.
-
-    >>> check_param_name("R1")
-    'R1'
-    """
-    if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
-        raise ExpressionError(
-            f"parameter name: expected a Python identifier such as 'R1', got {name!r}. "
-            "Rename the parameter."
-        )
-    if name in RESERVED or name.startswith("_"):
-        raise ExpressionError(
-            f"parameter name: expected a name other than {sorted(RESERVED)} and not starting "
-            f"with '_', got {name!r}. Rename the parameter."
-        )
-    return name
 
 
 def to_expr(

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 from ...atomic import write_atomic
-from ...codegen import generated_dir, module_source, module_status
+from ...codegen.store import generated_dir, module_status
 from .banana import Banana, banana, banana_surface, builtin_expression_sets
 
 __all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins"]
@@ -29,6 +29,8 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         (edited or truncated), "toolchain" (written by another SymPy/Numba) or
         "stale" (any other difference).
     """
+    from ...codegen.emit import module_source
+
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()
     for es in builtin_expression_sets():

@@ -1,66 +1,36 @@
 """The banana-shaped seedpod family (section 3 of the paper): geometry.
 
-Three circular arcs in the z = 0 plane, the y coordinate scaled by b:
-
-* C1, radius R1, centre (R1 / cos a1, 0), from the far point (angle pi) to
-  the junction u_jun,1 = R1 a1 (angle pi - a1), where the radial line from
-  the origin is tangent to C1;
-* C1r, the mirror image of C1 in that tangent line, radius R1, centre
-  R1 (1/cos a1 - 2 cos a1, 2 sin a1), run from angle -a1 up to -a2
-  (ERRATA 6: the printed formula starts at angle 0 and is discontinuous);
-* C2, radius R2 = (2 sin a1 / sin a2 - 1) R1, centre
-  (x1r + (R1 + R2) cos a2, 0), from angle pi - a2 down to 0 (the x axis).
-
-V1 = c cos v, V2 = d sin v on [-v0, v0].  R1, a1, a2, b, c, d are runtime
-parameters of one generated module (``generated/banana.py``); for a1 = a2
-the middle arc is empty and the two-arc module ``banana_circle`` serves.
+Three circular arcs in the z = 0 plane (C1, its mirror image C1r, C2; see
+:mod:`.banana_geometry`, which builds the expressions), V1 = c cos v,
+V2 = d sin v on [-v0, v0].  R1, a1, a2, b, c, d are runtime parameters of one
+generated module (``generated/banana.py``); for a1 = a2 the middle arc is
+empty and the two-arc module ``banana_circle`` serves.  A banana surface is
+found from the text key of its module (no SymPy): its fields U1 ... V2 are
+built when first read.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
-from ...codegen import ExpressionSet
 from ...constants import FOLD_KINDS
 from ...errors import RangeError, RestShapeWarning
 from ...runtime.quadrature import kronrod_panels
+from ...runtime.roots import brentq
 from ...runtime.validate import check_h
-from ...symbolic.symbols import u
 from ..plugins import app_function
 from ..surface import GoursatSurface, Piece
+from .banana_geometry import PARAMS, banana_arcs, lazy_fields
+
+if TYPE_CHECKING:
+    from ...codegen.expression_set import ExpressionSet
 
 __all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
-
-PARAMS = ("R1", "alpha1", "alpha2", "b", "c", "d")
-R1, a1, a2, b, c, d = (sp.Symbol(n, real=True) for n in PARAMS)
-v = sp.Symbol("v", real=True)
-
-
-def _centres() -> dict[str, sp.Expr]:
-    x1 = R1 / sp.cos(a1)
-    x1r = R1 * (1 / sp.cos(a1) - 2 * sp.cos(a1))
-    y1r = 2 * R1 * sp.sin(a1)
-    R2 = (2 * sp.sin(a1) / sp.sin(a2) - 1) * R1
-    x2 = x1r + (R1 + R2) * sp.cos(a2)
-    uj1 = R1 * a1
-    uj2 = uj1 + R1 * (a1 - a2)
-    return dict(x1=x1, x1r=x1r, y1r=y1r, R2=R2, x2=x2, uj1=uj1, uj2=uj2)
-
-
-def banana_arcs() -> tuple[tuple[sp.Expr, sp.Expr], ...]:
-    """(U1, U2) of C1, C1r, C2 as expressions in u and the parameters."""
-    k = _centres()
-    C1 = (k["x1"] + R1 * sp.cos(sp.pi - u / R1), b * R1 * sp.sin(sp.pi - u / R1))
-    ang = -a1 + (u - k["uj1"]) / R1
-    C1r = (k["x1r"] + R1 * sp.cos(ang), b * (k["y1r"] + R1 * sp.sin(ang)))
-    ang2 = sp.pi - a2 - (u - k["uj2"]) / k["R2"]
-    C2 = (k["x2"] + k["R2"] * sp.cos(ang2), b * k["R2"] * sp.sin(ang2))
-    return (C1, C1r, C2)
 
 
 def junctions(R1v: float, alpha1: float, alpha2: float) -> tuple[float, float, float]:
@@ -111,23 +81,21 @@ def banana_surface(
         if not u_end > uj2:
             raise RangeError(f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.")
         ucl = float(u_end)
-    arcs = banana_arcs()
     params = dict(R1=R1, alpha1=alpha1, alpha2=alpha2, b=b, c=c, d=d)
     if uj2 > uj1:
         spans = ((0.0, uj1), (uj1, uj2), (uj2, ucl))
-        chosen = arcs
         name = "banana"
     else:
         spans = ((0.0, uj1), (uj1, ucl))
-        chosen = (arcs[0], arcs[2])
         name = "banana_circle"
-    pieces = [Piece(U1=x, U2=y, U3=0, u_range=sp_) for (x, y), sp_ in zip(chosen, spans)]
+    fields, V1, V2 = lazy_fields(name)
+    pieces = [Piece(U1=x, U2=y, U3=z, u_range=span) for (x, y, z), span in zip(fields, spans)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RestShapeWarning)
         return GoursatSurface(
             pieces=pieces,
-            V1=sp.Symbol("c", real=True) * sp.cos(v),
-            V2=sp.Symbol("d", real=True) * sp.sin(v),
+            V1=V1,
+            V2=V2,
             v_range=(-v0, v0),
             folds=tuple(folds),
             params=params,
@@ -165,9 +133,7 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
 
 
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
-    """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then ``scipy.optimize.brentq``), or None."""
-    from scipy.optimize import brentq
-
+    """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then Brent's method), or None."""
     uu = np.linspace(*s.u_range, n + 1)[1:]
     sn = np.sin(s.theta(uu, h))
     idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
@@ -212,7 +178,11 @@ class Banana:
         self.u_cl0 = self._closing_point(args, folds)
         self.surface = banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
-        self.lambda_max = lambda_of(self.v0, self.c, self.d, self.h_max)
+
+    @cached_property
+    def lambda_max(self) -> float:
+        """lambda(h_max) = z(v0, h_max) / z(v0, 0), the smallest vertical deformation (computed on first use)."""
+        return lambda_of(self.v0, self.c, self.d, self.h_max)
 
     def _fold_positions(self, base: GoursatSurface) -> tuple[float, ...]:
         f = self.fold
@@ -318,9 +288,7 @@ class Banana:
 
     # ---------------------------------------------------------- closure
     def deformation_for(self, lam: float) -> float:
-        """h with lambda(h) = lam (``scipy.optimize.brentq``); lambda_max <= lam <= 1."""
-        from scipy.optimize import brentq
-
+        """h with lambda(h) = lam (Brent's method); lambda_max <= lam <= 1."""
         if not (self.lambda_max <= lam <= 1.0):
             raise RangeError(
                 f"lambda: expected lambda_max={self.lambda_max:.6g} <= lambda <= 1, got {lam!r}. "

@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import fsolve
 
 from .banana import Banana
 
@@ -151,6 +150,8 @@ def vary_R1_constant_opening(R10: float, ratios=RATIOS, b: float = 1.0, rtol: fl
     from the previous solution; where that fails, a scan of the constant-volume curve either brackets
     a root (and fsolve restarts there) or shows that none exists.
     """
+    from scipy.optimize import fsolve  # imported by this study only (importing the module stays light)
+
     d = 10.0 / R10**2
     ref = Banana(R10, ALPHA1, ALPHA2, b, C, d, V0, fold="tangent")
     curve = opening_curve(ref, n=24, energies=False)

@@ -1,0 +1,86 @@
+"""The text key of a surface: SHA-256 of the input text that determines its kernel module, without SymPy.
+
+The module of a user surface is named by the inputs hash of its SymPy
+expressions; computing that means importing SymPy (~0.3-0.6 s) and parsing.
+The text key is formed from what the user typed instead: each expression as
+given (a string, an int or a float; type-tagged), the parameter names, and
+the sources of everything that turns that text into the module (the
+generator, :func:`~goursat_sym.codegen.expression_set.generator_fingerprint`,
+and the parser, :data:`PARSER_SOURCES`), so editing either gives new keys.
+Built-in families key their expressions by the source file that builds them
+(``LazyExpr`` texts ``builtin:...``).  SymPy objects have no text: a surface
+given them takes the SymPy route.  Two spellings of one expression ("2+cos(u)",
+"cos(u) + 2") have two keys and share one module.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from ..codegen.expression_set import generator_fingerprint
+from .lazyexpr import LazyExpr
+
+__all__ = ["PARSER_SOURCES", "parser_fingerprint", "text_of", "text_key", "source_fingerprint"]
+
+#: The files (relative to the package) whose text decides how input text becomes expressions and keys.
+PARSER_SOURCES: tuple[str, ...] = (
+    "symbolic/symbols.py",
+    "model/parsing.py",
+    "model/textkey.py",
+)
+
+_ROOT = Path(__file__).resolve().parents[1]
+
+
+@cache
+def source_fingerprint(names: tuple[str, ...]) -> str:
+    """SHA-256 of the package files ``names`` (paths relative to the package)."""
+    h = hashlib.sha256()
+    for name in names:
+        h.update(name.encode() + b"\0" + (_ROOT / name).read_bytes())
+    return h.hexdigest()
+
+
+def parser_fingerprint() -> str:
+    """SHA-256 of :data:`PARSER_SOURCES`."""
+    return source_fingerprint(PARSER_SOURCES)
+
+
+def text_of(value: Any) -> str | None:
+    """The canonical text of one expression input, or None if it has none (a SymPy object, anything else).
+
+    >>> text_of("2 + cos(u)"), text_of(0), text_of(0.5), text_of(True)
+    ("s'2 + cos(u)'", 'i0', 'f0.5', None)
+    """
+    if isinstance(value, LazyExpr):
+        return value.text
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        return "s" + repr(value)
+    if isinstance(value, int):
+        return f"i{int(value)!r}"
+    if isinstance(value, float):
+        return f"f{float(value)!r}"
+    return None
+
+
+def text_key(pieces: Sequence[tuple[Any, Any, Any]], V1: Any, V2: Any, param_names: Sequence[str],
+             name: str | None) -> str | None:
+    """The text key of a surface's inputs, or None when one of them has no text (see :func:`text_of`).
+
+    ``pieces`` holds (U1, U2, U3) per piece as given; ``param_names`` the
+    normalised (sorted) names; ``name`` the built-in module name or None.
+    """
+    texts = [[text_of(x) for x in p] for p in pieces] + [[text_of(V1), text_of(V2)]]
+    if any(t is None for row in texts for t in row):
+        return None
+    parts = [f"text-key 1 generator {generator_fingerprint()} parser {parser_fingerprint()}",
+             f"name={name or ''}", f"params={','.join(param_names)}"]
+    parts += [f"piece{k}:" + "|".join(row) for k, row in enumerate(texts[:-1])]  # type: ignore[arg-type]
+    parts.append("V:" + "|".join(texts[-1]))  # type: ignore[arg-type]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()

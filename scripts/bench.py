@@ -15,7 +15,9 @@ lambdified integrands and a uniform trapezoid grid, and writes
 3. cold start: a new process to the first energy with no kernel cache and with a warm one;
 4. scaling: time against the number of h values and against the grid size, fitted exponents;
 5. peak RSS of a 1e6-point evaluation (fresh subprocess per method);
-6. the targets, each measured value marked reached / not reached, with the profile of a miss.
+6. the targets, each measured value marked reached / not reached, with the profile of a miss;
+7. start-up: each row a whole-process median (new processes, cold and warm) against its target, per
+   stage, and sweeps on local processes against serial (first and second call).
 
 Every ratio is computed from numbers measured in the same run.  Every method's
 results are cross-checked (tolerances are stated in the document); if any
@@ -28,12 +30,14 @@ Usage
 -----
 ::
 
-    python scripts/bench.py                         # full run (~10 min), writes docs/benchmarks.md
-    python scripts/bench.py --quick --out /tmp/b.md  # small sizes, 1 repeat, ~1 min
+    python scripts/bench.py                         # full run (~15 min), writes docs/benchmarks.md
+    python scripts/bench.py --quick --out /tmp/b.md  # small sizes, 1 repeat, ~2 min
+    python scripts/bench.py --only start            # section 7 alone (~5 min), spliced into docs/benchmarks.md
 
 Options: ``--quick``, ``--out PATH`` (default: docs/benchmarks.md of this checkout),
 ``--repeats N`` (timed rounds, best is reported; default 5, 1 with ``--quick``),
-``--seed S``.  Needs the ``bench`` extra (``pip install -e .[bench]``) for
+``--seed S``, ``--only start`` (measure that section alone and replace it in ``--out``,
+keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra (``pip install -e .[bench]``) for
 SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
 Nothing outside ``--out`` and temporary directories is written, except Numba's
 cache of the built-in banana kernels in ``generated/__pycache__`` if it is missing.
@@ -45,7 +49,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from goursat_sym.app.bench import run_benchmark
+from goursat_sym.app.bench import run_benchmark, run_only
+from goursat_sym.app.bench.suite import ONLY
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 
@@ -57,9 +62,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output markdown file")
     ap.add_argument("--repeats", type=int, default=None, help="timed rounds, best reported (default 5; quick 1)")
     ap.add_argument("--seed", type=int, default=12345)
+    ap.add_argument("--only", choices=tuple(ONLY), default=None,
+                    help="measure only this section and splice it into --out (the rest of the file is kept)")
     a = ap.parse_args(argv)
     if a.repeats is not None and a.repeats < 1:
         ap.error("--repeats must be >= 1")
+    if a.only is not None:
+        return run_only(a.only, a.out, quick=a.quick)
     return run_benchmark(a.out, quick=a.quick, repeats=a.repeats, seed=a.seed)
 
 

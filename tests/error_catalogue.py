@@ -240,6 +240,10 @@ def run_case(case: Case, tmp: Path) -> Outcome:
     """Run ``case`` in the scratch directory ``tmp`` (cwd and GOURSAT_SYM_CACHE restored after)."""
     cwd, env = os.getcwd(), os.environ.get("GOURSAT_SYM_CACHE")
     os.chdir(tmp)
+    if case.exc is None:  # recovery rows start from a module file nobody in this process has imported yet
+        from goursat_sym.runtime import loader
+
+        loader._LOADED.clear()
     try:
         ns = namespace(tmp)
         if case.setup:

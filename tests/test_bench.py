@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 
 from goursat_sym.app import bench
-from goursat_sym.app.bench.common import Report, max_rel_diff, run_python, table
+from goursat_sym.app.bench.common import Report, max_rel_diff, run_python, splice_section, table
+from goursat_sym.app.bench.start_children import readme_script
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def test_fit_exponent_recovers_a_power_law():
@@ -91,6 +93,30 @@ def test_lambdified_peers_agree_with_the_compiled_integrands():
     assert len(rep.checks) == 4 and all(c.ok for c in rep.checks), [(c.label, c.value) for c in rep.checks]
 
 
+@pytest.mark.slow
+def test_splice_section_replaces_inserts_or_starts_a_document():
+    doc = "# B\n\n## 1. K\n\nkeep\n\n## Cross-checks\n\nchecks\n"
+    new = ["## 7. Start-up", "", "first", ""]
+    once = splice_section(doc, new)
+    assert once == "# B\n\n## 1. K\n\nkeep\n\n## 7. Start-up\n\nfirst\n\n## Cross-checks\n\nchecks\n"
+    twice = splice_section(once, ["## 7. Start-up", "", "second", ""])
+    assert twice == once.replace("first", "second") and twice.count("## 7. Start-up") == 1
+    assert splice_section("# B\n\n## 1. K\n", new) == "# B\n\n## 1. K\n\n## 7. Start-up\n\nfirst\n"
+    assert splice_section(None, new) == "## 7. Start-up\n\nfirst\n"
+
+
+def test_readme_ten_lines_become_a_script_that_marks_each_statement():
+    script = readme_script(README.read_text(encoding="utf-8"))
+    compile(script, "README ten lines", "exec")
+    body = [line for line in script.splitlines() if not line.startswith(("_mark(", " ", "import json", "_marks", "def "))]
+    assert body[0] == "import goursat_sym as gs" and "s.verify_isometry()" in script
+    assert script.count("\n_mark(") == sum(line.startswith(">>> ") for line in
+                                            README.read_text(encoding="utf-8").split("## Ten lines")[1]
+                                            .split("```pycon")[1].split("```")[0].splitlines())
+    with pytest.raises(ValueError, match="Ten lines"):
+        readme_script("# no such block\n")
+
+
 def test_bench_script_rejects_bad_repeats():
     proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--repeats", "0"], capture_output=True,
                           text=True, timeout=120)
@@ -105,9 +131,36 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
     text = out.read_text(encoding="utf-8")
     assert proc.returncode == 0, proc.stderr + text[-3000:]
     for heading in ("## 1. Curvature kernels", "## 2. Energies", "## 3. Cold start", "## 4. Scaling",
-                    "## 5. Peak memory", "## 6. Targets", "## Cross-checks"):
+                    "## 5. Peak memory", "## 6. Targets", "## 7. Start-up", "## Cross-checks"):
         assert heading in text, heading
     assert "**FAILED**" not in text and "`generated/banana.py`" in text
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_bench_script_rejects_an_unknown_section():
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--only", "kernels"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and "invalid choice: 'kernels'" in proc.stderr
+
+
+@pytest.mark.slow
+def test_bench_only_start_quick_splices_its_section(tmp_path: Path):
+    """The start-up section on its tiny sizes (one run per row), spliced into an existing document."""
+    out = tmp_path / "b.md"
+    out.write_text("# Benchmarks\n\n## 6. Targets\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")
+    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--only", "start", "--quick", "--out", str(out)],
+                          capture_output=True, text=True, timeout=900)
+    text = out.read_text(encoding="utf-8")
+    assert proc.returncode == 0, proc.stderr + text[-3000:]
+    assert text.index("## 6. Targets") < text.index("## 7. Start-up") < text.index("## Cross-checks")
+    assert "kept\n" in text and text.endswith("kept too\n")
+    section = text.split("## 7. Start-up")[1].split("## Cross-checks")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "---" not in line]
+    table_rows = rows[1:10]
+    assert len(table_rows) == 9 and all(r.split(" | ")[6] in ("**yes**", "**no**", "n/a") for r in table_rows)
+    assert "`goursat-sym --help`" in table_rows[0] and ">= 1.6x" in table_rows[-1]
+    assert "interpreter start" in table_rows[2] and "exit" in table_rows[2]  # stages of the energy CLI row
+    assert "| `opening` | second call |" in section and "| **NO** |" not in section
     assert not list(tmp_path.glob(".*.tmp"))
 
 
@@ -129,6 +182,7 @@ def test_bench_kernels_script_quick():
     assert "max relative difference" in proc.stdout and ": OK" in proc.stdout
 
 
+@pytest.mark.slow
 def test_bench_scene_cost_script_refuses_a_banana_scene():
     proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "fig3"],
                           capture_output=True, text=True, timeout=120)

@@ -1,18 +1,25 @@
-"""sweep(): serial, local processes and a Dask cluster give bit-identical tidy tables; typed errors."""
+"""sweep(): serial, local processes, an executor and a Dask cluster give bit-identical tidy tables; typed errors."""
 
 from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
+import os
 import struct
+import subprocess
+import sys
+import time
 import warnings
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from goursat_sym.app.sweep import DEFAULTS, QUANTITIES, Table, sweep
+from goursat_sym.app.sweep import DEFAULTS, QUANTITIES, Table, close_pool, sweep
+from goursat_sym.app.sweep.pool import local_pool
 from goursat_sym.constants import FIG4_DEFAULTS
 from goursat_sym.errors import GoursatError, SweepError
 from goursat_sym.model.families.banana import Banana
@@ -31,6 +38,17 @@ def many(sh: Banana, h: float) -> dict[str, float]:
 def warns(sh: Banana, h: float) -> float:
     warnings.warn("look at me", UserWarning, stacklevel=1)
     return h
+
+
+def pid(sh: Banana, h: float) -> float:
+    """The id of the process that evaluates the point (a little work, so both workers get tasks)."""
+    time.sleep(0.05)
+    return float(os.getpid())
+
+
+def crash(sh: Banana, h: float) -> float:
+    """Kill the worker process that evaluates it (a broken pool)."""
+    os._exit(3)
 
 
 def bits(t: Table) -> list[tuple]:
@@ -60,6 +78,77 @@ def test_local_processes_identical(serial: Table) -> None:
     par = sweep(many, GRID, workers=2, chunk=1, progress=False)
     assert par.columns == serial.columns
     assert bits(par) == bits(serial)
+
+
+@pytest.mark.slow
+def test_local_pool_outlives_a_call() -> None:
+    grid = {"R1": [1.0, 1.2], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}
+    close_pool()
+    first = sweep(pid, grid, workers=2, chunk=1, progress=False)
+    pool = local_pool(2)
+    second = sweep(pid, grid, workers=2, chunk=1, progress=False)
+    pids_1, pids_2 = set(first.column("value")), set(second.column("value"))
+    # one pool of two workers served both calls: at most two processes in all, none of them this one
+    assert local_pool(2) is pool and len(pids_1 | pids_2) <= 2 and float(os.getpid()) not in pids_1 | pids_2
+    assert pids_2 <= pids_1 or len(pids_1) == 1
+    close_pool()
+    third = sweep(pid, grid, workers=2, chunk=1, progress=False)
+    assert local_pool(2) is not pool and not set(third.column("value")) & (pids_1 | pids_2)  # a new pool after close
+
+
+@pytest.mark.slow
+def test_a_broken_pool_is_replaced() -> None:
+    grid = {"R1": [1.0, 1.2], "b": [0.5], "d": [10.0], "h_frac": [0.5]}
+    with pytest.raises(SweepError, match=r"a worker failed on the chunk.*BrokenProcessPool"):
+        sweep(crash, grid, workers=2, chunk=1, progress=False)
+    t = sweep("lambda", grid, workers=2, chunk=1, progress=False)  # a new pool
+    assert t.column("lambda").tolist() == sweep("lambda", grid, workers=1).column("lambda").tolist()
+
+
+@pytest.mark.slow
+def test_local_pool_process_exits_cleanly(tmp_path: Path) -> None:
+    script = tmp_path / "run.py"
+    script.write_text("from goursat_sym.app.sweep import sweep\n"
+                      "if __name__ == '__main__':\n"
+                      "    grid = {'R1': [1.0, 1.2], 'b': [0.5], 'd': [10.0], 'h_frac': [0.5]}\n"
+                      "    print(len(sweep('lambda', grid, workers=2, chunk=1, progress=False)))\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert (proc.returncode, proc.stdout, proc.stderr) == (0, "2\n", "")
+
+
+def test_thread_pool_executor_gives_the_same_table(serial: Table) -> None:
+    with ThreadPoolExecutor(max_workers=3) as ex:
+        par = sweep(many, GRID, executor=ex, chunk=1, progress=False)
+        again = sweep(lambda sh, h: h, GRID, executor=ex, progress=False)  # threads need no pickling
+    assert par.columns == serial.columns and bits(par) == bits(serial)
+    assert again.column("value").tolist() == serial.column("h").tolist()
+
+
+def test_thread_pool_records_each_points_warnings_and_restores_the_filters() -> None:
+    show, filters = warnings.showwarning, list(warnings.filters)
+    grid = {"R1": [1.0], "b": [1.0], "d": [10.0], "h_frac": [0.1, 0.3, 0.5, 0.7, 0.9]}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with ThreadPoolExecutor(max_workers=4) as ex:
+            sweep(warns, grid, executor=ex, chunk=1, progress=False)
+    msgs = sorted(str(w.message) for w in caught)
+    assert len(msgs) == 5 and all(m.endswith("): look at me") for m in msgs)
+    assert len({m.split("h_frac=")[1] for m in msgs}) == 5  # one per point, each with its own point
+    assert warnings.showwarning is show and warnings.filters == filters
+
+
+def test_executor_errors() -> None:
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        with pytest.raises(SweepError, match=r"workers= \(local processes\) or executor=, got both.*remove workers="):
+            sweep("lambda", BASE, executor=ex, workers=2)
+        with pytest.raises(SweepError, match=r"one of client= \(Dask\) or executor=, got both"):
+            sweep("lambda", BASE, executor=ex, client=object())
+    with pytest.raises(SweepError, match=r"executor: expected a concurrent.futures.Executor, got int"):
+        sweep("lambda", BASE, executor=3)
+    # a process pool needs a picklable quantity: refused before any process starts
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with pytest.raises(SweepError, match=r"picklable.*top level"):
+            sweep(lambda sh, h: h, BASE, executor=ex)
 
 
 @pytest.mark.slow

@@ -2,7 +2,9 @@
 
 * :func:`run_benchmark`: every peer in one run, written to docs/benchmarks.md; one
   module per section: ``kernels`` (1), ``energies`` with ``peers`` (2), ``start``
-  (3), ``scaling`` (4), ``memory`` (5), ``targets`` (6), run in order by ``suite``;
+  (3), ``scaling`` (4), ``memory`` (5), ``targets`` (6), ``startup`` with
+  ``start_children`` and ``sweep_calls`` (7), run in order by ``suite``;
+* :func:`run_only`: one section alone (``"start"``), spliced into the document;
 * :func:`run_tradeoff`: speed against accuracy of the energy integrators (docs/tradeoff.md);
 * :func:`run_kernel_report`: the curvature kernel alone, with code generation and load times;
 * :func:`run_sweep_bench`: sweeps on 1 and 2 workers, local processes and Dask;
@@ -21,11 +23,11 @@ from .energies import Run, equal_error_ratio
 from .kernel_report import run_kernel_report
 from .scene_cost import run_scene_cost
 from .source import kernel_ops, kernel_source, trig_counts, waste
-from .suite import run_benchmark
+from .suite import run_benchmark, run_only
 from .sweep_workers import run_sweep_bench
 from .tradeoff import run_tradeoff
 
 __all__ = [
-    "run_benchmark", "run_tradeoff", "run_kernel_report", "run_sweep_bench", "run_scene_cost",
+    "run_benchmark", "run_only", "run_tradeoff", "run_kernel_report", "run_sweep_bench", "run_scene_cost",
     "fit_exponent", "Run", "equal_error_ratio", "kernel_ops", "kernel_source", "trig_counts", "waste",
 ]

@@ -28,7 +28,7 @@ import numpy as np
 __all__ = [
     "Config", "make_config", "Check", "Report", "table", "fmt_ratio", "reached", "fit_exponent",
     "timed", "best_time", "best_of_interleaved", "time_budget", "max_rel_diff", "rel1d",
-    "fresh_cache_env", "run_python", "render_document",
+    "fresh_cache_env", "run_python", "render_document", "splice_section",
 ]
 
 
@@ -101,6 +101,27 @@ def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
     out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
     out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     return out + [""]
+
+
+def splice_section(document: str | None, section: Sequence[str], before: str = "## Cross-checks") -> str:
+    """``document`` with the section whose heading is ``section[0]`` replaced by ``section`` (up to the next
+    ``## `` heading), or inserted before the line ``before`` (appended if there is none); a new document if None.
+
+    >>> splice_section("# T\\n\\n## 7. A\\n\\nold\\n\\n## Cross-checks\\n", ["## 7. A", "", "new", ""])
+    '# T\\n\\n## 7. A\\n\\nnew\\n\\n## Cross-checks\\n'
+    """
+    lines = [] if document is None else document.splitlines()
+    new = list(section)
+    if section[0] in lines:
+        i = lines.index(section[0])
+        j = next((k for k in range(i + 1, len(lines)) if lines[k].startswith("## ")), len(lines))
+        lines[i:j] = new
+    elif before in lines:
+        i = lines.index(before)
+        lines[i:i] = new
+    else:
+        lines += ([""] if lines and lines[-1] else []) + new
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
 def fmt_ratio(x: float | None) -> str:
@@ -208,15 +229,18 @@ def fresh_cache_env(cache: str | os.PathLike[str], **extra: str) -> dict[str, st
     return env
 
 
-def run_python(code: str, *args: str, env: Mapping[str, str] | None = None, what: str = "benchmark") -> dict[str, Any]:
+def run_python(code: str, *args: str, env: Mapping[str, str] | None = None, what: str = "benchmark",
+               cwd: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     """Run ``python -c code args`` in a fresh interpreter and parse the JSON object on its last stdout line.
 
-    The parent-measured wall time of the process (start to exit) is added as ``"wall"``.
+    The parent-measured wall time of the process (start to exit) is added as ``"wall"``, and the
+    launch time (``time.time()`` just before the start, for marks the child takes) as ``"launched"``.
     A non-zero exit raises :class:`RuntimeError` with the child's stderr.
     """
+    launched = time.time()
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", code, *args], env=None if env is None else dict(env),
-                          capture_output=True, text=True, check=False)
+                          capture_output=True, text=True, check=False, cwd=cwd)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{what} subprocess: expected exit status 0, got {proc.returncode}:\n{proc.stderr}")
@@ -225,4 +249,5 @@ def run_python(code: str, *args: str, env: Mapping[str, str] | None = None, what
         raise RuntimeError(f"{what} subprocess: expected a JSON line on stdout, got none:\n{proc.stderr}")
     out = json.loads(lines[-1])
     out["wall"] = wall
+    out["launched"] = launched
     return out

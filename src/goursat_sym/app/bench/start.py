@@ -83,7 +83,10 @@ def section_start(cfg: Config, rep: Report, tmp: str) -> None:
     bare = min(timed(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True)) for _ in range(3))
     rep.values["start"] = runs
     rep.values["bare_python"] = bare
-    if not (cold["misses"] > 0 and warm["misses"] == 0 and warm["hits"] > 0):
+    # Since the warm path finds built-in modules from their text key, (a) may load generated/ itself (no
+    # generation, no Numba misses); the cold user-surface rows of the start-up section measure generation.
+    from_builtin = Path(cold["file"]).resolve().is_relative_to(generated_dir())
+    if not from_builtin and not (cold["misses"] > 0 and warm["misses"] == 0 and warm["hits"] > 0):
         rep.check("cold start: expected Numba cache misses in (a) and only hits in (b) (1 = not so)", 1.0, 0.0)
     e = [r["energy"] for r in runs.values()]
     rep.check("cold start: the three processes' first energies agree (relative)", (max(e) - min(e)) / abs(e[0]), 1e-14)

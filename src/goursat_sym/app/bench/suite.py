@@ -1,4 +1,7 @@
-"""The full benchmark in one run: sections 1-6 measured in order, then docs/benchmarks.md written atomically."""
+"""The full benchmark in one run: sections 1-7 measured in order, then docs/benchmarks.md written atomically.
+
+:func:`run_only` measures one section (today: ``"start"``, section 7) and splices it into an existing document.
+"""
 
 from __future__ import annotations
 
@@ -12,16 +15,23 @@ from pathlib import Path
 from typing import Any
 
 from ...atomic import write_atomic
-from .common import Config, Report, make_config, render_document
+from .common import Config, Report, make_config, render_document, splice_section
 from .energies import energy_profile, section_energies
 from .kernels import kernel_profile, section_kernels
 from .machine import machine_lines
 from .memory import section_memory
 from .scaling import section_scaling
 from .start import section_start
+from .startup import HEADING as STARTUP_HEADING
+from .startup import section_startup
 from .targets import section_targets
 
-__all__ = ["run_benchmark", "run_config"]
+__all__ = ["run_benchmark", "run_config", "run_only", "ONLY"]
+
+#: Sections :func:`run_only` can run alone: name -> (heading, section function).
+ONLY: dict[str, tuple[str, Callable[[Config, Report, str], None]]] = {
+    "start": (STARTUP_HEADING, section_startup),
+}
 
 
 def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) -> int:
@@ -50,12 +60,43 @@ def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) 
         step("4. scaling", lambda: section_scaling(cfg, rep, s))
         step("5. memory", lambda: section_memory(cfg, rep))
         step("6. targets", lambda: section_targets(cfg, rep))
+        step("7. start-up", lambda: section_startup(cfg, rep, tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     wall = time.perf_counter() - t_start
     path = write_atomic(out, render_document(cfg, rep, machine, wall, os.getloadavg()[0]))
     failed = [c for c in rep.checks if not c.ok]
     print(f"wrote {path} in {wall:.0f} s; {len(rep.checks)} checks, {len(failed)} failed")
+    for c in failed:
+        print(f"FAILED: {c.label}: {c.value:.2e} > {c.tol:.0e}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def run_only(section: str, out: str | os.PathLike[str] = "docs/benchmarks.md", quick: bool = False,
+             progress: bool = True) -> int:
+    """Measure one section alone and splice it into ``out`` (replacing that section, or inserting it before the
+    cross-checks; a new file holds just the section); the rest of the document is kept as it is.
+
+    Returns 1 if one of the section's checks failed (the section is still written), else 0.
+    """
+    if section not in ONLY:
+        raise ValueError(f"section: expected one of {tuple(ONLY)}, got {section!r}. Pick one of those.")
+    heading, measure = ONLY[section]
+    cfg = make_config(quick, None, 12345)
+    rep = Report(values={"only": section})
+    t0 = time.perf_counter()
+    tmp = tempfile.mkdtemp(prefix="goursat_bench_")
+    try:
+        measure(cfg, rep, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    path = Path(out)
+    old = path.read_text(encoding="utf-8") if path.is_file() else None
+    write_atomic(path, splice_section(old, rep.lines))
+    failed = [c for c in rep.checks if not c.ok]
+    if progress:
+        print(f"wrote {heading!r} into {path} in {time.perf_counter() - t0:.0f} s; {len(rep.checks)} checks, "
+              f"{len(failed)} failed")
     for c in failed:
         print(f"FAILED: {c.label}: {c.value:.2e} > {c.tol:.0e}", file=sys.stderr)
     return 1 if failed else 0

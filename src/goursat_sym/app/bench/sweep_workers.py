@@ -5,9 +5,11 @@ c = 10, v0 = 0.94, tangent fold): R1 (4 values) x d (2) x h (5 fractions of
 h_max) = 40 points, 8 shells; the quantity is the total energy W at rtol = 1e-8.
 
 * local, 1 worker: ``workers=1`` runs in this process (kernels warmed first);
-* local, 2 workers: ``workers=2`` starts a "spawn" process pool per call, so
-  its time includes the start-up (import, numba cache load) of each worker;
-  the start-up alone is measured on a 2-point grid and printed;
+* local, 2 workers: ``workers=2`` runs on the persistent pool of "spawn"
+  processes (:mod:`goursat_sym.app.sweep.pool`); its start (spawn, imports,
+  warm-up of each worker) is paid by the first call, measured alone on a
+  2-point grid after :func:`~goursat_sym.app.sweep.close_pool`, and the timed
+  calls reuse the pool;
 * Dask: a LocalCluster(n_workers=1 or 2, threads_per_worker=1, processes=True);
   each cluster is warmed by one sweep, then timed (the cluster outlives a
   sweep, so its start-up is paid once; printed separately).
@@ -24,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from ..sweep import sweep
-from .common import best_time
+from ..sweep import close_pool, sweep
+from .common import best_time, timed
 
 __all__ = ["GRID", "run_sweep_bench"]
 
@@ -41,15 +43,16 @@ def run_sweep_bench(quantity: str = "total", rtol: float = 1e-8, repeat: int = 2
 
     sweep(q, {"R1": [1.0], "b": [0.5], "d": [10.0], "h_frac": [0.5]}, workers=1, rtol=rtol)  # warm kernels here
     t1, ref = best_time(lambda: sweep(q, GRID, workers=1, rtol=rtol, progress=False), repeat)
-    t_up, _ = best_time(lambda: sweep(q, {"R1": [1.0, 1.1], "b": [0.5], "d": [10.0], "h_frac": [0.5]}, workers=2,
-                                      chunk=1, rtol=rtol, progress=False), repeat)
+    close_pool()
+    t_up = timed(lambda: sweep(q, {"R1": [1.0, 1.1], "b": [0.5], "d": [10.0], "h_frac": [0.5]}, workers=2, chunk=1,
+                               rtol=rtol, progress=False))
     t2, par = best_time(lambda: sweep(q, GRID, workers=2, rtol=rtol, progress=False), repeat)
     if par.rows != ref.rows:
         raise RuntimeError("sweep benchmark: expected the 2-process table identical to the serial one, got a difference")
-    print("\nlocal processes (ProcessPoolExecutor, spawn)")
+    print("\nlocal processes (the persistent ProcessPoolExecutor, spawn)")
     print(f"  1 worker (in-process) : {t1:7.2f} s  ({1e3 * t1 / n:.1f} ms/point)")
     print(f"  2 workers             : {t2:7.2f} s  speed-up {t1 / t2:.2f}x  (identical: yes)")
-    print(f"  pool start-up         : {t_up:7.2f} s  (a 2-worker sweep of 2 points: spawn, imports, numba cache load)")
+    print(f"  pool start-up         : {t_up:7.2f} s  (the first 2-worker sweep, 2 points: spawn, imports, warm-up)")
     if not dask:
         return
 

@@ -1,4 +1,4 @@
-"""Parameter sweeps of the banana family, serial, on local worker processes or on a Dask cluster.
+"""Parameter sweeps of the banana family: serial, on local worker processes, on an executor or on Dask.
 
 >>> from goursat_sym.app.sweep import sweep
 >>> t = sweep("lambda", {"R1": [0.71], "b": [0.5], "d": [10.0], "h_frac": [0.0, 1.0]}, workers=1)
@@ -19,21 +19,26 @@ Work is split into chunks of grid points; a chunk builds each of its
 :class:`~goursat_sym.model.families.banana.Banana` shells once and evaluates all
 of its h values, one scalar h at a time, so that a point's value does not depend
 on the chunking: the serial path (``workers=1``), local processes and a Dask
-client return bit-identical tables.  Warnings raised while evaluating a point
+client return bit-identical tables.  Local worker processes form one pool
+that outlives a call (:mod:`.pool`): a second sweep pays no start-up.  Any
+:class:`concurrent.futures.Executor` can run the chunks instead
+(``executor=``).  Warnings raised while evaluating a point
 (e.g. :class:`~goursat_sym.errors.AccuracyWarning`) are collected in the
 worker and re-emitted by :func:`sweep`, in grid order, prefixed by the point.
 
 Modules: :mod:`.table` (the result), :mod:`.grid` (names, defaults, checked
 points), :mod:`.quantities` (the registry of named quantities),
-:mod:`.executors` (tasks and where they run), :mod:`.run` (:func:`sweep`).
+:mod:`.executors` (tasks and where they run), :mod:`.pool` (the persistent
+local processes), :mod:`.run` (:func:`sweep`).
 """
 
 from __future__ import annotations
 
 from ...errors import SweepError
 from .grid import DEFAULTS, PARAMETERS
+from .pool import close_pool
 from .quantities import QUANTITIES, Quantity
 from .run import sweep
 from .table import Table
 
-__all__ = ["SweepError", "Table", "sweep", "QUANTITIES", "Quantity", "DEFAULTS", "PARAMETERS"]
+__all__ = ["SweepError", "Table", "sweep", "close_pool", "QUANTITIES", "Quantity", "DEFAULTS", "PARAMETERS"]

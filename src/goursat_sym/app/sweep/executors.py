@@ -1,9 +1,14 @@
-"""Where a sweep runs: its points cut into tasks, evaluated in this process, on local processes or on Dask.
+"""Where a sweep runs: its points cut into tasks, evaluated in this process, on local processes, on any
+:class:`concurrent.futures.Executor` or on Dask.
 
 A task is a list of segments ``(shell parameters, [(index, kind, value), ...])``
 where ``kind`` is ``"h"``, ``"h_frac"`` or ``None`` (no deformation).
 :func:`run_task` builds each segment's shell once and evaluates its points one
-scalar h at a time, so every executor returns the same bits.
+scalar h at a time, so every executor returns the same bits.  Local processes
+are the persistent pool of :mod:`.pool`.  Threads of one process evaluate one
+task at a time (:data:`EVALUATING`): warning filters are process-wide, and the
+model sets them while it evaluates, so overlapping tasks would lose or swap
+each other's warnings (e.g. an AccuracyWarning); processes run in parallel.
 
 >>> points = [{"R1": 1.0, "b": 0.5, "d": d, "h_frac": f} for d in (10.0, 20.0) for f in (0.1, 0.5)]
 >>> [[(key[5], [i for i, _, _ in pts]) for key, pts in task] for task in plan_tasks(points, 3)]
@@ -13,16 +18,19 @@ scalar h at a time, so every executor returns the same bits.
 from __future__ import annotations
 
 import sys
+import threading
 import warnings
 from collections.abc import Callable
+from concurrent.futures import BrokenExecutor, Executor, as_completed
 from typing import Any
 
 from ...errors import SweepError
 from .grid import describe_point, shell_parameters
+from .pool import discard_pool, local_pool
 from .quantities import evaluate
 
-__all__ = ["plan_tasks", "run_task", "run_serial", "run_local_processes", "run_on_dask", "progress_bar",
-           "error_text", "Task", "PointResult"]
+__all__ = ["plan_tasks", "run_task", "run_serial", "run_local_processes", "run_on_executor", "run_on_dask",
+           "progress_bar", "error_text", "Task", "PointResult", "EVALUATING"]
 
 #: (point index, "h" | "h_frac" | None, value of h or h_frac).
 PointJob = tuple[int, str | None, float]
@@ -33,6 +41,8 @@ Task = list[Segment]
 PointResult = tuple[int, float | None, float | None, Any, str | None, list[tuple[type, str]]]
 #: A registered quantity name, or a callable f(shell, h).
 QuantitySpec = str | Callable[..., Any]
+#: Held while a task evaluates: one task at a time per process (uncontended in a worker process).
+EVALUATING = threading.RLock()
 
 
 def plan_tasks(points: list[dict[str, Any]], chunk: int) -> list[Task]:
@@ -73,6 +83,11 @@ def run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResul
     Errors are caught per point and returned as text, so a failing point never
     loses the rest of the task and nothing unpicklable crosses processes.
     """
+    with EVALUATING:
+        return _run_task(quantity, rtol, task)
+
+
+def _run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResult]:
     # Imported here, not at the top: the process that only plans and collects a
     # sweep (the parent of worker processes, a Dask client) never imports SymPy or SciPy.
     from ...model.families.banana import Banana
@@ -146,30 +161,44 @@ def run_serial(quantity: QuantitySpec, rtol: float, tasks: list[Task], bar: Any)
     return results
 
 
+def run_on_executor(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+                    executor: Executor) -> list[list[PointResult]]:
+    """The tasks on a :class:`concurrent.futures.Executor` (``submit`` / ``as_completed``); results in task order."""
+    results: list[list[PointResult] | None] = [None] * len(tasks)
+    futures = {executor.submit(run_task, quantity, rtol, t): k for k, t in enumerate(tasks)}
+    try:
+        for f in as_completed(futures):
+            k = futures[f]
+            try:
+                results[k] = f.result()
+            except Exception as e:  # the task as a whole: e.g. BrokenProcessPool, an unpicklable quantity
+                raise _worker_failure(tasks[k], points, e) from e
+            if bar is not None:
+                bar.update(1)
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+    return results  # type: ignore[return-value]
+
+
 def run_local_processes(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
                         workers: int) -> list[list[PointResult]]:
-    """The tasks on ``workers`` new "spawn" processes; results in task order."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """The tasks on the persistent pool of ``workers`` local processes (:func:`.pool.local_pool`); in task order.
 
-    results: list[list[PointResult] | None] = [None] * len(tasks)
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futures = {ex.submit(run_task, quantity, rtol, t): k for k, t in enumerate(tasks)}
-        try:
-            for f in as_completed(futures):
-                k = futures[f]
-                try:
-                    results[k] = f.result()
-                except Exception as e:  # e.g. BrokenProcessPool
-                    raise _worker_failure(tasks[k], points, e) from e
-                if bar is not None:
-                    bar.update(1)
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
-    return results  # type: ignore[return-value]
+    A pool that broke (a worker died) or whose sweep was interrupted is
+    discarded, so the next sweep starts a new one rather than queueing behind it.
+    """
+    pool = local_pool(workers)
+    try:
+        return run_on_executor(quantity, rtol, tasks, points, bar, pool)
+    except SweepError as e:
+        if isinstance(e.__cause__, BrokenExecutor):
+            discard_pool(pool)
+        raise
+    except BaseException:
+        discard_pool(pool)
+        raise
 
 
 def run_on_dask(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,

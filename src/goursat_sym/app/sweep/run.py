@@ -1,4 +1,4 @@
-"""The public :func:`sweep`: check the request, pick an executor, and assemble the table in grid order."""
+"""The public :func:`sweep`: check the request, pick where it runs, and assemble the table in grid order."""
 
 from __future__ import annotations
 
@@ -8,10 +8,20 @@ import os
 import pickle
 import warnings
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
 from ...errors import SweepError
-from .executors import PointResult, error_text, plan_tasks, progress_bar, run_local_processes, run_on_dask, run_serial
+from .executors import (
+    PointResult,
+    error_text,
+    plan_tasks,
+    progress_bar,
+    run_local_processes,
+    run_on_dask,
+    run_on_executor,
+    run_serial,
+)
 from .grid import describe_point, grid_points
 from .quantities import QUANTITIES, check_quantity, quantity_name, quantity_needs_h
 from .table import Table
@@ -28,6 +38,7 @@ def sweep(
     chunk: int | None = None,
     *,
     rtol: float = 1e-8,
+    executor: Executor | None = None,
 ) -> Table:
     """Evaluate ``quantity`` at every point of ``grid`` over the banana family; a :class:`Table` in grid order.
 
@@ -52,8 +63,12 @@ def sweep(
         Submit the chunks to this client (``client.map`` / ``client.gather``);
         ``workers`` is then ignored.
     workers : int, optional
-        Local worker processes ("spawn"), default ``os.cpu_count()`` (capped at
-        the number of chunks); 1 evaluates in this process.
+        Local worker processes ("spawn"), default ``os.cpu_count()``; 1
+        evaluates in this process.  The processes form one pool that outlives
+        the call: later sweeps with the same count reuse it (no start-up), a
+        different count replaces it, and it is shut down at interpreter exit
+        (or by :func:`~goursat_sym.app.sweep.close_pool`).  Each worker loads
+        the banana kernels once when it starts.
     progress : bool, optional
         A tqdm bar over chunks; default: only when stderr is a terminal.
     chunk : int, optional
@@ -62,38 +77,51 @@ def sweep(
     rtol : float, keyword only
         Relative tolerance of the energy integrals (``"bending"``, ``"fold"``,
         ``"total"``).
+    executor : concurrent.futures.Executor, keyword only
+        Run the chunks on this executor instead (``submit``; e.g. your own
+        ``ProcessPoolExecutor`` or a ``ThreadPoolExecutor``); not with
+        ``client`` or ``workers`` (it decides how many workers run; chunks are
+        sized for its ``max_workers``).  It is not shut down.  Threads of one
+        process evaluate one chunk at a time (warning filters are process-wide),
+        so a ``ThreadPoolExecutor`` gives the same table and warnings as the
+        serial path but no speed-up: use processes for that.
 
     Raises
     ------
     SweepError
         Unknown quantity or parameter name, empty grid, invalid value (the
-        message names the parameter and the fix), or a point whose evaluation
+        message names the parameter and the fix), ``executor`` given with
+        ``client`` or ``workers``, or a point whose evaluation
         failed (``point`` holds its parameters; the first failing point in
         grid order is reported, ``failures`` lists all).
     """
     check_quantity(quantity)
     names, points = grid_points(grid, quantity_needs_h(quantity), quantity_name(quantity))
     _check_options(rtol, workers, chunk)
-    n_workers = _worker_count(client, workers)
+    _check_executor(executor, client, workers)
+    n_workers = _worker_count(client, workers, executor)
     if chunk is None:
         chunk = max(1, math.ceil(len(points) / (4 * n_workers)))
     tasks = plan_tasks(points, int(chunk))
-    if client is None and n_workers > 1 and len(tasks) > 1 and callable(quantity):
+    local = executor is None and client is None and n_workers > 1 and len(tasks) > 1
+    if (local or isinstance(executor, ProcessPoolExecutor)) and callable(quantity):
         try:
             pickle.dumps(quantity)
         except Exception as e:
             raise SweepError(f"sweep quantity: expected a picklable callable for worker processes, got "
                              f"{quantity_name(quantity)!r} ({error_text(e)}). Define it at module top level, "
-                             "or pass workers=1.") from None
+                             "or run it in this process (workers=1, no executor).") from None
 
     bar = progress_bar(len(tasks), progress)
     try:
         if client is not None:
             results = run_on_dask(quantity, rtol, tasks, points, bar, client)
-        elif n_workers == 1 or len(tasks) == 1:
-            results = run_serial(quantity, rtol, tasks, bar)
+        elif executor is not None:
+            results = run_on_executor(quantity, rtol, tasks, points, bar, executor)
+        elif local:
+            results = run_local_processes(quantity, rtol, tasks, points, bar, n_workers)
         else:
-            results = run_local_processes(quantity, rtol, tasks, points, bar, min(n_workers, len(tasks)))
+            results = run_serial(quantity, rtol, tasks, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -111,8 +139,28 @@ def _check_options(rtol: Any, workers: Any, chunk: Any) -> None:
         raise SweepError(f"sweep chunk: expected an integer >= 1 (points per task), got {chunk!r}. Give e.g. chunk=8.")
 
 
-def _worker_count(client: Any, workers: int | None) -> int:
-    """The workers the chunks are sized for: the Dask cluster's, ``workers``, or the CPU count."""
+def _check_executor(executor: Any, client: Any, workers: Any) -> None:
+    """SweepError for an ``executor`` that is not a concurrent.futures.Executor, or given with ``client``/``workers``."""
+    if executor is None:
+        return
+    if not isinstance(executor, Executor):
+        hint = ("Pass a dask Client as client=." if hasattr(executor, "scheduler_info")
+                else "Pass e.g. concurrent.futures.ProcessPoolExecutor(2).")
+        raise SweepError(f"sweep executor: expected a concurrent.futures.Executor, got {type(executor).__name__}. "
+                         f"{hint}")
+    if client is not None:
+        raise SweepError("sweep: expected one of client= (Dask) or executor=, got both. Pass only one of them.")
+    if workers is not None:
+        raise SweepError(f"sweep: expected workers= (local processes) or executor=, got both (workers={workers!r}). "
+                         "The executor decides how many workers run: remove workers=, or size the executor "
+                         "(max_workers).")
+
+
+def _worker_count(client: Any, workers: int | None, executor: Executor | None = None) -> int:
+    """The workers the chunks are sized for: the Dask cluster's, the executor's, ``workers``, or the CPU count."""
+    if executor is not None:
+        n = getattr(executor, "_max_workers", None)  # ProcessPoolExecutor, ThreadPoolExecutor; only sizes chunks
+        return n if isinstance(n, int) and n >= 1 else (os.cpu_count() or 1)
     if client is not None:
         try:
             return max(1, len(client.scheduler_info().get("workers", {})))

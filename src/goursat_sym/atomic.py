@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["write_atomic", "ensure_dir", "staging_dir"]
+__all__ = ["write_atomic", "replace_atomic", "ensure_dir", "staging_dir"]
 
 
 def ensure_dir(path: str | os.PathLike[str]) -> Path:
@@ -65,20 +66,31 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
     >>> p.read_text()
     'hello'
     """
-    path = Path(path)
     raw = data.encode("utf-8") if isinstance(data, str) else data
+    return replace_atomic(path, lambda tmp: Path(tmp).write_bytes(raw))
+
+
+def replace_atomic(path: str | os.PathLike[str], write: Callable[[str], object], suffix: str = ".tmp") -> Path:
+    """Let ``write(tmp)`` fill a temporary file beside ``path``, fsync it and move it onto ``path`` atomically.
+
+    The one mechanism behind every file goursat_sym writes (:func:`write_atomic`, mesh export).
+    ``suffix`` ends the temporary name (writers that choose a format from it, such as meshio,
+    need the real one).  A folder that cannot be created or written, or a failed write, raises
+    :class:`~goursat_sym.errors.OutputError`; the temporary file is removed and ``path`` stays as it was.
+    """
+    path = Path(path)
     ensure_dir(path.parent)
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     except OSError as exc:
         raise OutputError(
             f"output {path}: expected a writable directory {path.parent}, got {exc.__class__.__name__}: "
             f"{exc.strerror or exc}. Choose another output location or fix its permissions."
         ) from exc
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(raw)
-            fh.flush()
+        write(tmp)
+        with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
@@ -89,7 +101,7 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
             pass
         if isinstance(exc, OSError):
             raise OutputError(
-                f"output {path}: expected to write {len(raw)} bytes, got {exc.__class__.__name__}: "
+                f"output {path}: expected to write it, got {exc.__class__.__name__}: "
                 f"{exc.strerror or exc}. Free disk space or choose another output location; nothing was written."
             ) from exc
         raise

@@ -14,14 +14,14 @@ file is removed.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..atomic import replace_atomic
 from ..constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON
-from ..errors import MeshExportError
+from ..errors import MeshExportError, OutputError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import (
     FIELD_NAMES,
@@ -116,29 +116,10 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
 
 
 def _write_atomic_mesh(meshio: Any, mesh: Any, path: Path, fmt: str, kwargs: dict[str, Any]) -> None:
+    """meshio writes the temporary file (its format from the suffix), :func:`~goursat_sym.atomic.replace_atomic` the rest."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp.{fmt}")
-    except OSError as exc:
+        replace_atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format=fmt, **kwargs), suffix=f".tmp.{fmt}")
+    except OutputError as exc:
         raise MeshExportError(
-            f"mesh destination: expected a writable folder, got {str(path.parent)!r} ({exc.strerror or exc}). "
-            "Choose another path or fix the permissions."
+            f"mesh destination: expected a writable folder and file {str(path)!r}, got {exc}"
         ) from exc
-    os.close(fd)
-    try:
-        meshio.write(tmp, mesh, file_format=fmt, **kwargs)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        if isinstance(exc, OSError):
-            raise MeshExportError(
-                f"mesh destination: expected to write {str(path)!r}, got {type(exc).__name__}: {exc.strerror or exc}. "
-                "Choose another path or fix the permissions."
-            ) from exc
-        raise

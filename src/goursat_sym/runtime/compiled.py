@@ -56,7 +56,6 @@ class CompiledSurface:
     """
 
     name: str
-    u_range: tuple[float, float]
     v_range: tuple[float, float]
     piece_ranges: PieceRanges
     folds: tuple[float, ...]
@@ -88,7 +87,6 @@ class CompiledSurface:
         hm = _h_max(kernels, values, v_range)
         return cls(
             name=str(getattr(module, "__name__", "surface")).rsplit(".", 1)[-1],
-            u_range=(piece_ranges[0][0], piece_ranges[-1][1]),
             v_range=v_range,
             piece_ranges=piece_ranges,
             folds=folds,
@@ -100,6 +98,11 @@ class CompiledSurface:
             structure=structure,
             h_max=hm if math.isfinite(hm) else math.inf,
         )
+
+    @property
+    def u_range(self) -> tuple[float, float]:
+        """From the first piece's start to the last piece's end."""
+        return (self.piece_ranges[0][0], self.piece_ranges[-1][1])
 
     @property
     def junctions(self) -> tuple[float, ...]:

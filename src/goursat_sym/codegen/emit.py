@@ -3,10 +3,12 @@
 One generated module serves one expression set (the pieces' U1, U2, U3 and
 V1, V2 with their parameter symbols); parameter values, ranges and folds are
 runtime arguments, so one module serves a whole family.  The module has, for
-every kernel family, a scalar function per piece (``_forms_0`` ...) and a
-driver loop over points (``forms(pid, u, v, h, eps, params, out)``); the
-families of :data:`~goursat_sym.kernelspec.GRID_FAMILIES` also get a
-tensor-grid driver.
+every kernel family, a vectorised block loop per piece and a driver over
+blocks of points (``forms(pid, u, v, h, eps, params, out, lo, hi)``), and the
+libm variants (``_forms_0`` ..., ``forms_exact``), see
+:mod:`.pointwise`; the families of
+:data:`~goursat_sym.kernelspec.GRID_FAMILIES` also get a tensor-grid driver
+(:mod:`.grid`).
 
 The output is deterministic: fixed symbol order, fixed CSE naming
 (``sympy.cse(..., order="canonical")``), floats printed with ``repr``.  The
@@ -17,28 +19,28 @@ subset of the families (``FAMILIES``): the store writes the shape families
 first and each further family into a file of its own on first use.  Files
 are written atomically.
 
-Drivers are serial loops: measured on this 2-core machine with the OpenMP
-layer, a ``numba.prange`` driver cost ~6 ms of fixed overhead per call
-(400 ns/node at 2e4 nodes against 130 ns/node serial), and the energy
-integrator makes many small calls; threads are used one level up instead
-(:class:`goursat_sym.runtime.kernels.Kernels`, the drivers are ``nogil``).
+Drivers are serial: measured on this 2-core machine with the OpenMP layer,
+a ``numba.prange`` driver cost ~6 ms of fixed overhead per call, and the
+energy integrator makes many small calls; threads are used one level up
+instead (:class:`goursat_sym.runtime.kernels.Kernels`: the drivers take a
+range ``lo, hi`` and are ``nogil``).
 """
 
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Sequence
 from pathlib import Path
 
 import sympy as sp
 
 from ..atomic import write_atomic
-from ..kernelspec import FAMILIES, GRID_FAMILIES, Family
-from ..symbolic import derive
+from ..kernelspec import FAMILIES, GRID_FAMILIES
 from ..symbolic.expressions import family_expressions
-from ..symbolic.symbols import eps, u, v
+from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
-from .printer import pycode
+from .fragments import jet_definitions
+from .grid import grid_source
+from .pointwise import block_source, driver_source, exact_driver_source, scalar_source
 
 __all__ = ["module_source", "generate"]
 
@@ -53,223 +55,6 @@ _HEADER = """\
 # end-of-header
 """
 
-#: ``nogil=True`` lets :meth:`goursat_sym.runtime.kernels.Kernels.__call__` run chunks on threads.
-_DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'
-
-
-def _jet_definitions(piece: tuple[sp.Expr, sp.Expr, sp.Expr], V1: sp.Expr, V2: sp.Expr) -> dict[sp.Symbol, sp.Expr]:
-    js = derive.jet_symbols()
-    defs: dict[sp.Symbol, sp.Expr] = {}
-    for name, expr in zip(("U1", "U2", "U3"), piece):
-        for k, s in enumerate(js[name]):
-            defs[s] = sp.diff(expr, u, k)
-    for name, expr in (("V1", V1), ("V2", V2)):
-        for k, s in enumerate(js[name]):
-            defs[s] = sp.diff(expr, v, k)
-    return defs
-
-
-def _rename_params(expr: sp.Expr, names: Sequence[str]) -> sp.Expr:
-    rep = {s: sp.Symbol(f"p_{s.name}") for s in expr.free_symbols if s.name in set(names)}
-    return expr.xreplace(rep)
-
-
-def _ops(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], exprs: Sequence[sp.Expr]) -> int:
-    return int(sum(sp.count_ops(e) for _, e in pairs) + sum(sp.count_ops(e) for e in exprs))
-
-
-def _scalar_function(
-    fname: str,
-    fam: Family,
-    outputs: list[sp.Expr],
-    jets: dict[sp.Symbol, sp.Expr],
-    params: tuple[str, ...],
-) -> tuple[str, int]:
-    """Source of one scalar kernel and its op count."""
-    needed: list[sp.Symbol] = []
-    seen: set[sp.Symbol] = set()
-    for e in outputs:
-        for s in sorted(e.free_symbols, key=lambda s: s.name):
-            if s in jets and s not in seen:
-                seen.add(s)
-                needed.append(s)
-    needed.sort(key=lambda s: s.name)
-    jet_exprs = [_rename_params(jets[s], params) for s in needed]
-    jpairs, jred = sp.cse(jet_exprs, symbols=sp.numbered_symbols("_j"), order="canonical")
-    opairs, ored = sp.cse(outputs, symbols=sp.numbered_symbols("_x"), order="canonical")
-    used_params = sorted(
-        {s.name[2:] for e in [*jred, *(x for _, x in jpairs)] for s in e.free_symbols if s.name.startswith("p_")}
-    )
-    ops = _ops(jpairs, jred) + _ops(opairs, ored)
-    lines = [_DECOR, f"def {fname}({', '.join(fam.args)}, params):", f"    # ops: {ops}"]
-    for name in used_params:
-        lines.append(f"    p_{name} = params[{params.index(name)}]")
-    for s, e in jpairs:
-        lines.append(f"    {s} = {pycode(e)}")
-    for s, e in zip(needed, jred):
-        lines.append(f"    {s} = {pycode(e)}")
-    for s, e in opairs:
-        lines.append(f"    {s} = {pycode(e)}")
-    rets = ", ".join(pycode(e) for e in ored)
-    lines.append(f"    return ({rets},)")
-    return "\n".join(lines) + "\n", ops
-
-
-def _driver(fam: Family, npieces: int) -> str:
-    """The loop over points that dispatches on the piece index."""
-    n_out = len(fam.outputs)
-    arrays = ", ".join(fam.args)
-    if fam.axis == "v":
-        head = f"def {fam.name}({arrays}, params, out):"
-        call = f"_{fam.name}_0({', '.join(a + '[i]' for a in fam.args)}, params)"
-        body = [f"        r = {call}"]
-    else:
-        head = f"def {fam.name}(pid, {arrays}, params, out):"
-        body = ["        k = pid[i]"]
-        for k in range(npieces):
-            kw = "if" if k == 0 else "elif"
-            call = f"_{fam.name}_{k}({', '.join(a + '[i]' for a in fam.args)}, params)"
-            body.append(f"        {kw} k == {k}:")
-            body.append(f"            r = {call}")
-        body.append("        else:")
-        body.append(f"            r = ({', '.join(['math.nan'] * n_out)},)")
-    lines = [_DECOR, head, f'    """Outputs: {", ".join(fam.outputs)}."""', f"    for i in range({fam.args[0]}.shape[0]):"]
-    lines += body
-    for j in range(n_out):
-        lines.append(f"        out[i, {j}] = r[{j}]")
-    return "\n".join(lines) + "\n"
-
-
-def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol], v_atoms: set[sp.Symbol]):
-    """Split CSE replacements into u-only, v-only (incl. constant) and mixed, keeping order."""
-    dep: dict[sp.Symbol, tuple[bool, bool]] = {}
-
-    def deps(e: sp.Expr) -> tuple[bool, bool]:
-        du = dv = False
-        for x in e.free_symbols:
-            if x in u_atoms:
-                du = True
-            elif x in v_atoms:
-                dv = True
-            elif x in dep:
-                a, b = dep[x]
-                du, dv = du or a, dv or b
-        return du, dv
-
-    uo, vo, mx = [], [], []
-    for sym, e in pairs:
-        dep[sym] = deps(e)
-        du, dv = dep[sym]
-        (mx if du and dv else uo if du else vo).append((sym, e))
-    return uo, vo, mx
-
-
-def _grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
-    """A tensor-grid driver ``<fname>_grid``: u-only work once per u node, v-only once per v node.
-
-    The jet-level CSE of the family is split into replacements that depend
-    on the U jets (and eps) only, on the V jets only, or on both; the grid
-    driver evaluates the first kind nu times, the second nv times and only
-    the mixed kind nu nv times.
-    """
-    fam = FAMILIES[fname]
-    js = derive.jet_symbols()
-    U_jets = {x for n in ("U1", "U2", "U3") for x in js[n]}
-    V_jets = {x for n in ("V1", "V2") for x in js[n]}
-    u_atoms = U_jets | {eps}
-    bodies: list[str] = []
-    variants = sorted({bool(sp.sympify(p[2]) == 0) for p in es.pieces}, reverse=True)
-    vjets = _jet_definitions(es.pieces[0], es.V1, es.V2)
-    ops_out: list[int] = []
-    for z in variants:
-        tag = "z" if z else "g"
-        outputs = family_expressions(fname, z)
-        pairs, red = sp.cse(outputs, symbols=sp.numbered_symbols("_x"), order="canonical")
-        uo, vo, mx = _classify(pairs, u_atoms, V_jets)
-        mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
-        u_export = sorted((x for x in mixed_syms if x in U_jets or x in {q for q, _ in uo} or x == eps),
-                          key=lambda q: q.name)
-        v_export = sorted((x for x in mixed_syms if x in V_jets or x in {q for q, _ in vo}), key=lambda q: q.name)
-        # v part (shared by all pieces of this variant)
-        need_v = sorted({x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
-                        key=lambda q: q.name)
-        bodies.append(_part_source(f"_{fname}_vpart_{tag}(v, h, params)", vjets, need_v, vo, v_export,
-                                   es.params, "_k"))
-        # mixed part
-        lines = [_DECOR, f"def _{fname}_mixed_{tag}(a, b, h):", f"    # ops: {_ops(mx, red)}"]
-        lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
-        lines += [f"    {x} = b[{i}]" for i, x in enumerate(v_export)]
-        lines += [f"    {a} = {pycode(e)}" for a, e in mx]
-        lines.append(f"    return ({', '.join(pycode(e) for e in red)},)")
-        bodies.append("\n".join(lines) + "\n")
-        ops_out.append(_ops(mx, red))
-        # u part per piece of this variant
-        for k, piece in enumerate(es.pieces):
-            if bool(sp.sympify(piece[2]) == 0) != z:
-                continue
-            ujets = _jet_definitions(piece, es.V1, es.V2)
-            need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
-                            key=lambda q: q.name)
-            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", ujets, need_u, uo, u_export,
-                                       es.params, "_j"))
-    # driver
-    n_out = len(fam.outputs)
-    lines = [
-        _DECOR,
-        f"def {fname}_grid(pid, u, v, h, eps, params, out):",
-        f'    """Outputs {", ".join(fam.outputs)} on the grid u x v: row i * len(v) + j."""',
-        "    nv = v.shape[0]",
-    ]
-    for z in variants:
-        tag = "z" if z else "g"
-        lines += [
-            f"    r0 = _{fname}_vpart_{tag}(v[0], h, params)",
-            f"    B{tag} = np.empty((nv, len(r0)))",
-            "    for j in range(nv):",
-            f"        r = _{fname}_vpart_{tag}(v[j], h, params)",
-            "        for q in range(len(r)):",
-            f"            B{tag}[j, q] = r[q]",
-        ]
-    lines.append("    for i in range(u.shape[0]):")
-    lines.append("        k = pid[i]")
-    for k, piece in enumerate(es.pieces):
-        tag = "z" if bool(sp.sympify(piece[2]) == 0) else "g"
-        kw = "if" if k == 0 else "elif"
-        lines += [
-            f"        {kw} k == {k}:",
-            f"            ra = _{fname}_upart_{k}(u[i], h, eps[i], params)",
-            "            a = np.empty(len(ra))",
-            "            for q in range(len(ra)):",
-            "                a[q] = ra[q]",
-            "            for j in range(nv):",
-            f"                r = _{fname}_mixed_{tag}(a, B{tag}[j], h)",
-        ]
-        lines += [f"                out[i * nv + j, {o}] = r[{o}]" for o in range(n_out)]
-    lines += ["        else:", "            for j in range(nv):"]
-    lines += [f"                out[i * nv + j, {o}] = math.nan" for o in range(n_out)]
-    bodies.append("\n".join(lines) + "\n")
-    return "\n\n".join(bodies), tuple(ops_out)
-
-
-def _part_source(signature: str, jets: dict[sp.Symbol, sp.Expr], need: list[sp.Symbol],
-                 repls: Sequence[tuple[sp.Symbol, sp.Expr]], export: list[sp.Symbol], params: tuple[str, ...],
-                 prefix: str) -> str:
-    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values."""
-    jp, jr = sp.cse([_rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix),
-                    order="canonical")
-    lines = [_DECOR, f"def {signature}:", f"    # ops: {_ops(jp, jr) + _ops(repls, [])}"]
-    lines += _param_lines([*jr, *(e for _, e in jp)], params)
-    lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
-    lines += [f"    {a} = {pycode(e)}" for a, e in repls]
-    lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
-    return "\n".join(lines) + "\n"
-
-
-def _param_lines(exprs: Sequence[sp.Expr], params: tuple[str, ...]) -> list[str]:
-    used = sorted({x.name[2:] for e in exprs for x in e.free_symbols if x.name.startswith("p_")})
-    return [f"    p_{n} = params[{params.index(n)}]" for n in used]
-
-
 def module_source(es: ExpressionSet) -> str:
     """The full text of the generated module for ``es`` (deterministic)."""
     import numba
@@ -277,7 +62,9 @@ def module_source(es: ExpressionSet) -> str:
     sha = inputs_hash(es)
     parts = [
         '"""Numba kernels of a Goursat surface, generated by goursat_sym. Do not edit."""\n',
-        "import math\n\nimport numba\nimport numpy as np\n",
+        "import math\n\nimport numba\nimport numpy as np\n\n"
+        "from goursat_sym.runtime.blocks import BLOCK, block_piece, locate_block, scatter, select, take\n"
+        "from goursat_sym.runtime.vecmath import needs_libm, sincos\n",
         f'INPUTS_SHA256 = "{sha}"',
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
         f"PARAMS = {tuple(es.params)!r}",
@@ -297,15 +84,17 @@ def module_source(es: ExpressionSet) -> str:
         targets = range(1) if fam.axis == "v" else range(len(es.pieces))
         for k in targets:
             piece = es.pieces[0 if fam.axis == "v" else k]
-            u3_zero = bool(sp.sympify(piece[2]) == 0)
-            jets = _jet_definitions(piece, es.V1, es.V2)
-            src, ops = _scalar_function(f"_{fname}_{k}", fam, family_expressions(fname, u3_zero), jets, es.params)
+            outputs = family_expressions(fname, bool(sp.sympify(piece[2]) == 0))
+            jets = jet_definitions(piece, es.V1, es.V2)
+            src, n_ops = scalar_source(fname, k, fam, outputs, jets, es.params)
             bodies.append(src)
-            counts.append(ops)
-        bodies.append(_driver(fam, len(es.pieces)))
+            bodies.append(block_source(fname, k, fam, outputs, jets, es.params)[0])
+            counts.append(n_ops)
+        bodies.append(driver_source(fname, fam, len(es.pieces)))
+        bodies.append(exact_driver_source(fname, fam, len(es.pieces)))
         op_lines.append(f"    {fname!r}: {tuple(counts)!r},")
         if fname in GRID_FAMILIES:
-            src, gops = _grid_source(fname, es)
+            src, gops = grid_source(fname, es)
             bodies.append(src)
             op_lines.append(f"    {fname + '_grid'!r}: {gops!r},  # mixed (per grid point) part only")
     op_lines.append("}")

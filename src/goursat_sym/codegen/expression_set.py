@@ -25,13 +25,19 @@ if TYPE_CHECKING:
 __all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash"]
 
 #: Bump when the generated text changes for the same inputs.
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 
 #: The files whose text determines the generated text (relative to the package).
 GENERATOR_SOURCES: tuple[str, ...] = (
     "kernelspec.py",
     "codegen/printer.py",
     "codegen/emit.py",
+    "codegen/fragments.py",
+    "codegen/hoist.py",
+    "codegen/pointwise.py",
+    "codegen/grid.py",
+    "runtime/blocks.py",
+    "runtime/vecmath.py",
     "symbolic/derive.py",
     "symbolic/difference.py",
     "symbolic/expressions.py",

@@ -16,10 +16,15 @@ import numpy as np
 from ..errors import FoldError, NonFiniteError
 from .compiled import CompiledSurface
 from .edge import LIMIT_FAMILIES, at_edge, edge_limits, inside_h
+from .locate import Points, points
 from .shape import shape_of
 from .validate import check_h, check_u, check_v
 
 __all__ = ["Curvatures", "evaluate", "evaluate_flat", "normal", "fold_angle"]
+
+#: Placeholders for the arguments a located driver call does not read (pid, eps / tau).
+_ONE = np.ones(1)
+_PID0 = np.zeros(1, dtype=np.int64)
 
 
 class Curvatures(NamedTuple):
@@ -81,11 +86,39 @@ def _edge_or_raise(s: CompiledSurface, family: str, out: np.ndarray, bad: np.nda
 
 
 def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
-    """Kernel ``family`` on broadcast (u, v, h); shape broadcast + (n_outputs,)."""
-    uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
-    shape = uu.shape
-    out = evaluate_flat(s, family, uu.ravel(), vv.ravel(), hh.ravel())
-    return out.reshape(shape + (out.shape[1],))
+    """Kernel ``family`` on broadcast (u, v, h); shape broadcast + (n_outputs,).
+
+    The lean path (:func:`.locate.points`: one compiled pass checks and
+    locates the points, scalars stay scalars, the driver writes the outputs
+    in place and reports non-finite ones) serves every call it covers; the
+    general path (:func:`evaluate_flat`) the rest.  The result is a view of
+    the (n_outputs,) + shape array of the driver: each output is contiguous.
+    """
+    p = points(s, u, v, h)
+    if p is None:
+        uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
+        shape = uu.shape
+        out = evaluate_flat(s, family, uu.ravel(), vv.ravel(), hh.ravel())
+        return out.reshape(shape + (out.shape[1],))
+    if p.rest:
+        rows, nonfinite = s.kernels.rows(family + "_rest", s.param_values, p.u, p.v, _ONE, pid=_PID0,
+                                         locator=p.locator)
+    else:
+        rows, nonfinite = s.kernels.rows(family, s.param_values, p.u, p.v, p.h, _ONE, pid=_PID0, locator=p.locator)
+    if nonfinite:
+        _lean_edges(s, family, rows, p)
+    return np.moveaxis(rows.reshape((rows.shape[0],) + p.shape), 0, -1)
+
+
+def _lean_edges(s: CompiledSurface, family: str, rows: np.ndarray, p: Points) -> None:
+    """The lean path's non-finite rows: edge limits in place, or the general path's error."""
+    out = rows.T
+    bad = ~np.isfinite(out).all(axis=1)
+    n = p.n
+    uu, vv, hh = (np.broadcast_to(x, (n,)) for x in (p.u, p.v, p.h))
+    st = s.structure
+    k = st.interval(uu)
+    _edge_or_raise(s, family, out, bad, uu, vv, hh, s.piece_index(uu), st.eps[k], st.tau[k])
 
 
 def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:

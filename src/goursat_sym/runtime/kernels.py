@@ -28,6 +28,9 @@ from ..progress import stage
 
 __all__ = ["Kernels"]
 
+#: "No location tables": the drivers read pid and eps / tau.
+_NO_LOCATOR = (np.empty(0, dtype=np.float64), np.empty(0, dtype=np.int64))
+
 #: Fewest points per thread worth a thread (below it the pool's start-up costs more than it saves).
 _MIN_CHUNK = 2 ** 14
 
@@ -112,53 +115,126 @@ class Kernels:
         )
 
     def grid(self, family: str, params: np.ndarray, pid: np.ndarray, u: np.ndarray, v: np.ndarray, h: float,
-             eps: np.ndarray) -> np.ndarray:
-        """``family`` on the tensor grid u x v (u-only work once per u); shape (len(u) * len(v), n_outputs)."""
+             eps: np.ndarray, threads: int = 1) -> np.ndarray:
+        """``family`` on the tensor grid u x v (u-only work once per u); shape (len(u) * len(v), n_outputs).
+
+        Row ``i * len(v) + j`` is the node (u[i], v[j]).  The result is the
+        transpose of a C-ordered (n_outputs, n) array: each output column is
+        contiguous.  ``threads > 1`` gives each thread a range of u nodes
+        (bit-identical to ``threads=1``).
+        """
         self._require(family)
+        _check_threads(threads)
         driver = self._driver(family, "_grid")
         if driver is None:
             raise KernelError(
                 f"kernel family {family!r}: expected a tensor-grid driver, got none (only the families in "
                 "kernelspec.GRID_FAMILIES have one). Call the pointwise driver kernels(family, ...) instead."
             )
-        uu = np.ascontiguousarray(u, dtype=np.float64)
-        vv = np.ascontiguousarray(v, dtype=np.float64)
-        out = np.empty((uu.size * vv.size, len(self.outputs(family))), dtype=np.float64)
+        uu = np.ascontiguousarray(u, dtype=np.float64).reshape(-1)
+        vv = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
+        pp = np.ascontiguousarray(pid, dtype=np.int64).reshape(-1)
+        ee = np.ascontiguousarray(eps, dtype=np.float64).reshape(-1)
+        out = np.empty((len(self.outputs(family)), uu.size * vv.size), dtype=np.float64)
+        if out.size == 0:
+            return out.T
+        chunks = max(1, min(int(threads), (uu.size * vv.size) // _MIN_CHUNK, uu.size))
+        status = []
         with self._first_call(driver, family):
-            driver(np.ascontiguousarray(pid, dtype=np.int64), uu, vv, float(h),
-                   np.ascontiguousarray(eps, dtype=np.float64), params, out)
-        return out
+            _run_ranges(lambda lo, hi: status.append(int(driver(pp, uu, vv, float(h), ee, params, out, lo, hi))),
+                        uu.size, chunks)
+        if any(st & 1 for st in status):  # a sin/cos argument beyond vecmath.XMAX: the libm pointwise kernels
+            ui, vj = np.repeat(np.arange(uu.size), vv.size), np.tile(np.arange(vv.size), uu.size)
+            self._driver(family, "_exact")(pp[ui], uu[ui], vv[vj], np.array([float(h)]), ee[ui], params, out, 0,
+                                           out.shape[1], *_NO_LOCATOR)
+        return out.T
 
-    def __call__(self, family: str, params: np.ndarray, *args: np.ndarray, pid: np.ndarray | None = None,
+    def __call__(self, family: str, params: np.ndarray, *args: Any, pid: Any = None,
                  threads: int = 1) -> np.ndarray:
-        """Run the driver of ``family`` on 1-D arrays of length n; returns shape (n, n_outputs).
+        """Run the driver of ``family`` on n points; returns shape (n, n_outputs).
 
-        ``threads > 1`` splits the points into that many contiguous chunks run
-        on a thread pool (the drivers are compiled ``nogil=True``); the result
-        is bit-identical to ``threads=1``.  Below 2 ** 14 points per thread the
-        pool's start-up costs more than it saves, so fewer threads are used.
+        Every argument (and ``pid``) is an array of length n or a scalar
+        (length 1: the same value at every point, no array is made).  The
+        result is the transpose of the C-ordered (n_outputs, n) array of
+        :meth:`rows`, so each output column is contiguous.  ``threads > 1``
+        splits the points into that many ranges run on a thread pool (the
+        drivers are compiled ``nogil=True``); the result is bit-identical to
+        ``threads=1``.  Below 2 ** 14 points per thread the pool's start-up
+        costs more than it saves, so fewer threads are used.
+        """
+        return self.rows(family, params, *args, pid=pid, threads=threads)[0].T
+
+    def rows(self, family: str, params: np.ndarray, *args: Any, pid: Any = None,
+             threads: int = 1, locator: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, bool]:
+        """Like :meth:`__call__`, but the outputs as rows, shape (n_outputs, n), and whether any is not finite.
+
+        ``locator`` = (loc_f, loc_i), the tables of
+        :func:`goursat_sym.runtime.blocks.locate_block`: the driver computes
+        the piece ids and panel signs itself, block by block (``pid`` and the
+        eps / tau argument are then not read: pass scalars).  A range whose
+        sin/cos arguments exceed what the vectorised sin/cos covers
+        (:data:`goursat_sym.runtime.vecmath.XMAX`, or not finite) is rerun
+        with libm (``<family>_exact``).
         """
         self._require(family)
-        if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
-            raise KernelError(f"threads: expected a positive integer, got {threads!r}. Pass threads=1 (default) "
-                              f"or up to os.cpu_count() = {os.cpu_count()}.")
+        _check_threads(threads)
         fam = FAMILIES[family]
         arrays = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
-        n = arrays[0].shape[0]
-        fn = self._driver(family)
-        out = np.empty((n, len(self.outputs(family))), dtype=np.float64)
         if fam.axis != "v":
-            assert pid is not None
+            if pid is None:
+                raise KernelError(f"pid: expected piece ids for family {family!r}, got None. Pass pid=...")
             arrays.insert(0, np.ascontiguousarray(pid, dtype=np.int64).reshape(-1))
+        n = _common_length(arrays, family)
+        fn = self._driver(family)
+        out = np.empty((len(self.outputs(family)), n), dtype=np.float64)
+        if n == 0:
+            return out, False
         chunks = max(1, min(int(threads), n // _MIN_CHUNK))
+        status = []
+        loc = () if fam.axis == "v" else (locator if locator is not None else _NO_LOCATOR)
+
+        def run(lo: int, hi: int) -> None:
+            try:
+                st = int(fn(*arrays, params, out, lo, hi, *loc))
+            except IndexError:
+                raise KernelError(
+                    f"pid: expected piece ids in [0, {getattr(self.module, 'N_PIECES', '?')}), got "
+                    f"{sorted(set(np.unique(arrays[0]).tolist()))[:8]}. Compute them with piece_index(...)."
+                ) from None
+            if st & 1:
+                self._driver(family, "_exact")(*arrays, params, out, lo, hi, *loc)
+                st |= 2  # the libm rerun's outputs are not screened
+            status.append(st)
+
         with self._first_call(fn, family):
-            if chunks == 1:
-                fn(*arrays, params, out)
-                return out
-            edges = np.linspace(0, n, chunks + 1).astype(np.int64)
-            with ThreadPoolExecutor(max_workers=chunks) as pool:
-                jobs = [pool.submit(fn, *(a[lo:hi] for a in arrays), params, out[lo:hi])
-                        for lo, hi in zip(edges[:-1], edges[1:])]
-                for job in jobs:
-                    job.result()
-        return out
+            _run_ranges(run, n, chunks)
+        return out, any(st & 2 for st in status)
+
+
+def _check_threads(threads: Any) -> None:
+    if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
+        raise KernelError(f"threads: expected a positive integer, got {threads!r}. Pass threads=1 (default) "
+                          f"or up to os.cpu_count() = {os.cpu_count()}.")
+
+
+def _common_length(arrays: list[np.ndarray], family: str) -> int:
+    """The number of points: the length of the arrays that are not scalars (all equal)."""
+    sizes = {a.shape[0] for a in arrays if a.shape[0] != 1}
+    if len(sizes) > 1:
+        raise KernelError(f"{family} arguments: expected arrays of one length (or scalars), got lengths "
+                          f"{[a.shape[0] for a in arrays]}. Broadcast them first.")
+    if sizes:
+        return sizes.pop()
+    return 0 if any(a.shape[0] == 0 for a in arrays) else 1
+
+
+def _run_ranges(fn: Callable[[int, int], Any], n: int, chunks: int) -> None:
+    """``fn(lo, hi)`` over ``chunks`` contiguous ranges covering 0..n-1, on threads when chunks > 1."""
+    if chunks == 1:
+        fn(0, n)
+        return
+    edges = np.linspace(0, n, chunks + 1).astype(np.int64)
+    with ThreadPoolExecutor(max_workers=chunks) as pool:
+        jobs = [pool.submit(fn, int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:])]
+        for job in jobs:
+            job.result()

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ...codegen.emit import _jet_definitions
+from ...codegen.fragments import jet_definitions as _jet_definitions
 from ...model.surface import GoursatSurface
 from ...symbolic.expressions import family_expressions
 from ...symbolic.symbols import eps, h, u, v

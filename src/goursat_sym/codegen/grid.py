@@ -1,0 +1,166 @@
+"""Source of the tensor-grid drivers ``<family>_grid`` (energies): u work once per u node, v work once per v node.
+
+The jet-level CSE of the family is split into replacements that depend on
+the U jets (and eps) only, on the V jets only, or on both.  The grid driver
+evaluates the first kind once per u node (``_f_upart_k``, libm, per piece)
+and the rest per grid node in a branch-free loop over v (``_f_row_<z|g>``)
+that LLVM vectorises: the u values are loop invariants, the v-only values
+are recomputed with the vectorisable sin/cos, the outputs are rows of
+``out`` (shape (n_outputs, n_u n_v), node i * n_v + j).
+``f_grid(pid, u, v, h, eps, params, out, ilo, ihi)`` fills the rows of the
+u nodes ilo..ihi-1 (threads take disjoint ranges) and returns status bits
+as the pointwise drivers do.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy as sp
+
+from ..kernelspec import FAMILIES
+from ..symbolic import derive
+from ..symbolic.expressions import family_expressions
+from ..symbolic.symbols import eps
+from .expression_set import ExpressionSet
+from .fragments import DECOR, cse_list, jet_definitions, ops, param_lines, rename_params
+from .hoist import hoist_constants, stage_trig
+from .printer import pycode
+
+__all__ = ["grid_source"]
+
+
+def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol], v_atoms: set[sp.Symbol]):
+    """Split CSE replacements into u-only, v-only (incl. constant) and mixed, keeping order."""
+    dep: dict[sp.Symbol, tuple[bool, bool]] = {}
+
+    def deps(e: sp.Expr) -> tuple[bool, bool]:
+        du = dv = False
+        for x in e.free_symbols:
+            if x in u_atoms:
+                du = True
+            elif x in v_atoms:
+                dv = True
+            elif x in dep:
+                a, b = dep[x]
+                du, dv = du or a, dv or b
+        return du, dv
+
+    uo, vo, mx = [], [], []
+    for sym, e in pairs:
+        dep[sym] = deps(e)
+        du, dv = dep[sym]
+        (mx if du and dv else uo if du else vo).append((sym, e))
+    return uo, vo, mx
+
+
+def _part_source(signature: str, jets: dict[sp.Symbol, sp.Expr], need: list[sp.Symbol],
+                 repls: Sequence[tuple[sp.Symbol, sp.Expr]], export: list[sp.Symbol], params: tuple[str, ...],
+                 prefix: str) -> str:
+    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values."""
+    jp, jr = sp.cse([rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix),
+                    order="canonical")
+    lines = [DECOR, f"def {signature}:", f"    # ops: {ops(jp, jr) + ops(repls, [])}"]
+    lines += param_lines([*jr, *(e for _, e in jp)], params)
+    lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
+    lines += [f"    {a} = {pycode(e)}" for a, e in repls]
+    lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
+    return "\n".join(lines) + "\n"
+
+
+def _row_source(name: str, u_export: list[sp.Symbol], vjets: dict[sp.Symbol, sp.Expr], need_v: list[sp.Symbol],
+                vo: Sequence[tuple[sp.Symbol, sp.Expr]], mx: Sequence[tuple[sp.Symbol, sp.Expr]],
+                red: Sequence[sp.Expr], params: tuple[str, ...]) -> tuple[str, int]:
+    """One row of the grid: a branch-free loop over v nodes with the u values fixed.
+
+    The v-only work is recomputed per node inside the loop (with the
+    vectorisable sin/cos and the parameter-only values hoisted, as in
+    :mod:`.pointwise`): a table of v values read per node would be ~20
+    loads from one 2-D array, whose aliasing with the output rows LLVM
+    cannot rule out cheaply, and the loop would stay scalar.
+    """
+    psyms = {sp.Symbol(f"p_{n}") for n in params}
+    consts, jet_exprs = hoist_constants([rename_params(vjets[x], params) for x in need_v], psyms)
+    stages, jet_exprs = stage_trig(jet_exprs, psyms)
+    cpairs, cred = cse_list([e for _, e in consts], "_q")
+    jpairs, jred = cse_list(jet_exprs, "_k")
+    staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
+    n_ops = ops(jpairs, jred) + ops(vo, []) + ops(mx, red) + sum(ops(p, r) for (p, r), _ in staged)
+    outs = [f"o{q}" for q in range(len(red))]
+    every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
+    every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
+    lines = [DECOR, f"def {name}(a, v_a, h, params, {', '.join(outs)}):",
+             f"    # ops: {n_ops} per grid node, {sum(len(st) for st in stages)} sin/cos pairs"]
+    lines += param_lines(every, params)
+    lines += [f"    {x} = {pycode(e)}" for x, e in cpairs]
+    lines += [f"    {x} = {pycode(e)}" for (x, _), e in zip(consts, cred)]
+    lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
+    lines += ["    big = False", "    bad = False", "    for j in range(v_a.shape[0]):", "        v = v_a[j]"]
+    for (apairs, ared), st in staged:
+        lines += [f"        {x} = {pycode(e)}" for x, e in apairs]
+        for (t, _, sn, cs), e in zip(st, ared):
+            lines += [f"        {t} = {pycode(e)}", f"        big |= needs_libm({t})", f"        {sn}, {cs} = sincos({t})"]
+    lines += [f"        {x} = {pycode(e)}" for x, e in jpairs]
+    lines += [f"        {x} = {pycode(e)}" for x, e in zip(need_v, jred)]
+    lines += [f"        {x} = {pycode(e)}" for x, e in (*vo, *mx)]
+    for q, (o, e) in enumerate(zip(outs, red)):
+        lines += [f"        _r{q} = {pycode(e)}", f"        bad |= not (abs(_r{q}) < math.inf)", f"        {o}[j] = _r{q}"]
+    lines.append("    return big + 2 * bad")
+    return "\n".join(lines) + "\n", n_ops
+
+
+def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
+    """Source of ``<fname>_grid`` and its parts; the op counts of the mixed parts (per grid node)."""
+    fam = FAMILIES[fname]
+    js = derive.jet_symbols()
+    U_jets = {x for n in ("U1", "U2", "U3") for x in js[n]}
+    V_jets = {x for n in ("V1", "V2") for x in js[n]}
+    u_atoms = U_jets | {eps}
+    bodies: list[str] = []
+    variants = sorted({bool(sp.sympify(p[2]) == 0) for p in es.pieces}, reverse=True)
+    vjets = jet_definitions(es.pieces[0], es.V1, es.V2)
+    ops_out: list[int] = []
+    for z in variants:
+        tag = "z" if z else "g"
+        pairs, red = sp.cse(family_expressions(fname, z), symbols=sp.numbered_symbols("_x"), order="canonical")
+        uo, vo, mx = _classify(pairs, u_atoms, V_jets)
+        mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
+        u_names = {q for q, _ in uo}
+        v_names = {q for q, _ in vo}
+        u_export = sorted((x for x in mixed_syms if x in U_jets or x in u_names or x == eps), key=lambda q: q.name)
+        v_export = sorted((x for x in mixed_syms if x in V_jets or x in v_names), key=lambda q: q.name)
+        need_v = sorted({x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
+                        key=lambda q: q.name)
+        src, n_ops = _row_source(f"_{fname}_row_{tag}", u_export, vjets, need_v, vo, mx, red, es.params)
+        bodies.append(src)
+        ops_out.append(n_ops)
+        for k, piece in enumerate(es.pieces):
+            if bool(sp.sympify(piece[2]) == 0) != z:
+                continue
+            need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
+                            key=lambda q: q.name)
+            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", jet_definitions(piece, es.V1, es.V2),
+                                       need_u, uo, u_export, es.params, "_j"))
+    n_out = len(fam.outputs)
+    rows = ", ".join(f"out[{o}, i * nv:(i + 1) * nv]" for o in range(n_out))
+    lines = [
+        DECOR,
+        f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
+        f'    """Outputs {", ".join(fam.outputs)} on the rows ilo..ihi-1 of the grid u x v: out[:, i * len(v) + j]. '
+        'Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if '
+        'an output is not finite."""',
+        "    nv = v.shape[0]",
+        "    status = 0",
+        "    for i in range(ilo, ihi):",
+        "        k = pid[i]",
+    ]
+    for k, piece in enumerate(es.pieces):
+        tag = "z" if bool(sp.sympify(piece[2]) == 0) else "g"
+        lines += [f"        {'if' if k == 0 else 'elif'} k == {k}:",
+                  f"            status |= _{fname}_row_{tag}(_{fname}_upart_{k}(u[i], h, eps[i], params), v, h, params, "
+                  f"{rows})"]
+    lines += ["        else:", "            for j in range(nv):"]
+    lines += [f"                out[{o}, i * nv + j] = math.nan" for o in range(n_out)]
+    lines.append("    return status")
+    bodies.append("\n".join(lines) + "\n")
+    return "\n\n".join(bodies), tuple(ops_out)

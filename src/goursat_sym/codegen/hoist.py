@@ -1,0 +1,125 @@
+"""Rewrites of a kernel's expressions before printing: hoisted constants and staged sin/cos.
+
+Two transformations that let a point loop run near the machine's limit:
+
+* :func:`hoist_constants`: every maximal subexpression of the parameters only
+  (``p_R1/cos(p_alpha1)``, ``1/p_R1`` ...) becomes a symbol ``_c<i>``
+  computed once per call, before the loop.  Inside a sum or a product the
+  parameter-only terms (factors) are grouped into one constant.  LLVM does
+  not hoist such sin/cos calls out of the point loop by itself (measured:
+  5-8 libm calls per point, 79-100 % of the old kernel's time).
+* :func:`stage_trig`: every ``sin(a)`` / ``cos(a)`` whose argument depends on
+  the point becomes a pair of symbols computed by one vectorisable
+  :func:`goursat_sym.runtime.vecmath.sincos` call on a named argument
+  ``_t<i>``; nested calls are staged innermost first.
+
+Both are pure functions of the expressions (deterministic: symbols are
+numbered in the order of a canonical traversal).
+
+>>> import sympy as sp
+>>> p, x = sp.symbols("p_a x")
+>>> consts, (e,) = hoist_constants([x * sp.cos(p) + 1 / p], {p})
+>>> consts
+[(_c0, cos(p_a)), (_c1, 1/p_a)]
+>>> e
+_c0*x + _c1
+>>> stages, (f,) = stage_trig([sp.sin(2 * x) + sp.cos(2 * x)], set())
+>>> stages
+[[(_t0, 2*x, _s0, _k0)]]
+>>> f
+_k0 + _s0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import sympy as sp
+
+__all__ = ["hoist_constants", "stage_trig"]
+
+
+def _is_const(e: sp.Expr, params: set[sp.Symbol]) -> bool:
+    """An expression of the parameters (and numbers) only, worth computing once: not an atom."""
+    return not e.is_Atom and e.free_symbols <= params
+
+
+def hoist_constants(exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol],
+                    prefix: str = "_c") -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
+    """Replace maximal parameter-only subexpressions by symbols ``<prefix><i>``.
+
+    Returns the ``(symbol, expression)`` definitions in order of first use and
+    the rewritten expressions.  Numbers and bare parameters are left alone.
+    """
+    P = set(params)
+    defs: dict[sp.Expr, sp.Symbol] = {}
+    order: list[tuple[sp.Symbol, sp.Expr]] = []
+
+    def name(e: sp.Expr) -> sp.Symbol:
+        if e not in defs:
+            defs[e] = sp.Symbol(f"{prefix}{len(defs)}")
+            order.append((defs[e], e))
+        return defs[e]
+
+    def visit(e: sp.Expr) -> sp.Expr:
+        if e.is_Atom:
+            return e
+        if _is_const(e, P):
+            return name(e)
+        if isinstance(e, (sp.Add, sp.Mul)):
+            const = [a for a in e.args if a.free_symbols <= P and not a.is_Number]
+            rest = [visit(a) for a in e.args if not (a.free_symbols <= P and not a.is_Number)]
+            if len(const) == 1 and const[0].is_Atom:
+                return e.func(*rest, const[0], evaluate=False) if rest else const[0]
+            if const:
+                grouped = name(e.func(*const))
+                return e.func(*rest, grouped, evaluate=False)
+            return e.func(*rest, evaluate=False)
+        return e.func(*[visit(a) for a in e.args])
+
+    out = [visit(sp.sympify(e)) for e in exprs]
+    return order, [sp.sympify(e) for e in out]
+
+
+def _innermost_trig(exprs: Sequence[sp.Expr], params: set[sp.Symbol]) -> list[sp.Expr]:
+    """Arguments of sin/cos calls that contain no other sin/cos and depend on more than the parameters."""
+    found: list[sp.Expr] = []
+    seen: set[sp.Expr] = set()
+    for e in exprs:
+        for node in sp.preorder_traversal(e):
+            if isinstance(node, (sp.sin, sp.cos)):
+                a = node.args[0]
+                if a.has(sp.sin, sp.cos) or a.free_symbols <= params or a in seen:
+                    continue
+                seen.add(a)
+                found.append(a)
+    return found
+
+
+def stage_trig(exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol]
+               ) -> tuple[list[list[tuple[sp.Symbol, sp.Expr, sp.Symbol, sp.Symbol]]], list[sp.Expr]]:
+    """Stage the point-dependent sin/cos calls of ``exprs``, innermost first.
+
+    Returns ``stages``: a list of stages, each a list of ``(t, arg, s, c)``
+    meaning ``t = arg; s, c = sincos(t)`` (an argument only refers to symbols
+    of earlier stages), and the expressions with ``sin(arg) -> s``,
+    ``cos(arg) -> c``.
+    """
+    P = set(params)
+    cur = [sp.sympify(e) for e in exprs]
+    stages: list[list[tuple[sp.Symbol, sp.Expr, sp.Symbol, sp.Symbol]]] = []
+    n = 0
+    while True:
+        args = _innermost_trig(cur, P)
+        if not args:
+            return stages, cur
+        stage = []
+        rep: dict[sp.Expr, sp.Symbol] = {}
+        for a in args:
+            t, s, c = sp.Symbol(f"_t{n}"), sp.Symbol(f"_s{n}"), sp.Symbol(f"_k{n}")
+            n += 1
+            stage.append((t, a, s, c))
+            rep[sp.sin(a)] = s
+            rep[sp.cos(a)] = c
+        stages.append(stage)
+        cur = [e.xreplace(rep) for e in cur]

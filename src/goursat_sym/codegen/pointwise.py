@@ -1,0 +1,180 @@
+"""Source of the pointwise kernels: a vectorised block loop per piece, its driver, and the libm variant.
+
+For a family ``f`` and piece ``k`` the module gets
+
+* ``_f_blk_k(<arrays>, params, o0, o1, ...)``: one branch-free loop over a
+  block of points of piece k.  Parameter-only subexpressions are computed
+  once before the loop (:func:`~goursat_sym.codegen.hoist.hoist_constants`),
+  sin and cos of point-dependent arguments come in pairs from
+  :func:`goursat_sym.runtime.vecmath.sincos` (vectorisable; libm's are not
+  with the registry's llvmlite), so LLVM vectorises the whole loop.  It
+  returns a status: bit 0 set when an argument of sin/cos needs libm
+  (:func:`~goursat_sym.runtime.vecmath.needs_libm`: beyond ``XMAX`` or not
+  finite), bit 1 when an output is not finite (the caller looks for the
+  rows only then).
+* ``f(pid, <arrays>, params, out, lo, hi, loc_f, loc_i)``: the driver: the points lo..hi-1
+  in blocks of one piece each (:mod:`goursat_sym.runtime.blocks`); outputs
+  are the rows of ``out`` (shape (n_outputs, n)); any input of length 1 is
+  broadcast; with location tables (``loc_f``, ``loc_i`` non-empty) the
+  piece ids and panel signs are computed per block
+  (:func:`goursat_sym.runtime.blocks.locate_block`) instead of read, so no
+  array of them is made.  Returns the OR of the blocks' status bits.
+* ``_f_k(<scalars>, params)`` and ``f_exact(...)``: the same outputs point by
+  point with libm (compiled only if a driver ever returns True).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..kernelspec import Family
+from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
+from .hoist import hoist_constants, stage_trig
+from .printer import pycode
+
+__all__ = ["block_source", "driver_source", "scalar_source", "exact_driver_source"]
+
+
+def _arrays(fam: Family) -> list[str]:
+    return [f"{a}_a" for a in fam.args]
+
+
+def block_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr],
+                 params: tuple[str, ...]) -> tuple[str, int]:
+    """Source of ``_<fname>_blk_<k>`` and its op count per point (sin/cos pairs not counted)."""
+    needed = needed_jets(outputs, jets)
+    psyms = {sp.Symbol(f"p_{n}") for n in params}
+    consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)
+    stages, jet_exprs = stage_trig(jet_exprs, psyms)
+    cpairs, cred = cse_list([e for _, e in consts], "_q")
+    jpairs, jred = cse_list(jet_exprs, "_j")
+    opairs, ored = cse_list(outputs, "_x")
+    staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
+    per_point = ops(jpairs, jred) + ops(opairs, ored) + sum(ops(p, r) for (p, r), _ in staged)
+    hoisted = ops(cpairs, cred)
+    outs = [f"o{q}" for q in range(len(fam.outputs))]
+    arrays = _arrays(fam)
+    every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
+    every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
+    lines = [DECOR, f"def _{fname}_blk_{k}({', '.join(arrays)}, params, {', '.join(outs)}):",
+             f"    # ops: {per_point} per point, {sum(len(st) for st in stages)} sin/cos pairs; {hoisted} per call"]
+    lines += param_lines(every, params)
+    lines += [f"    {s} = {pycode(e)}" for s, e in cpairs]
+    lines += [f"    {s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
+    lines += ["    big = False", "    bad = False", f"    for i in range({arrays[0]}.shape[0]):"]
+    lines += [f"        {a} = {arr}[i]" for a, arr in zip(fam.args, arrays)]
+    for (apairs, ared), st in staged:
+        lines += [f"        {s} = {pycode(e)}" for s, e in apairs]
+        for (t, _, s, c), e in zip(st, ared):
+            lines += [f"        {t} = {pycode(e)}", f"        big |= needs_libm({t})", f"        {s}, {c} = sincos({t})"]
+    lines += [f"        {s} = {pycode(e)}" for s, e in jpairs]
+    lines += [f"        {s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    lines += [f"        {s} = {pycode(e)}" for s, e in opairs]
+    for q, (o, e) in enumerate(zip(outs, ored)):
+        lines += [f"        _r{q} = {pycode(e)}", f"        bad |= not (abs(_r{q}) < math.inf)", f"        {o}[i] = _r{q}"]
+    lines.append("    return big + 2 * bad")
+    return "\n".join(lines) + "\n", per_point
+
+
+def driver_source(fname: str, fam: Family, npieces: int) -> str:
+    """Source of the driver ``<fname>``: blocks of points through ``_<fname>_blk_<k>``."""
+    arrays = _arrays(fam)
+    n_out = len(fam.outputs)
+    v_axis = fam.axis == "v"
+    pieces = 1 if v_axis else npieces
+    sign_arg = next((j for j, a in enumerate(fam.args) if a in ("eps", "tau")), None)
+    head = f"def {fname}({', '.join(arrays)}, params, out, lo, hi):" if v_axis else \
+        f"def {fname}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):"
+    doc = (f"Outputs {', '.join(fam.outputs)} of the points lo..hi-1 into out[:, lo:hi] (inputs of length 1 are "
+           "broadcast). ")
+    if not v_axis:
+        doc += ("With a non-empty loc_f the piece ids (and panel signs) come from the tables (blocks.locate_block) "
+                "and pid (and the sign argument) are not read. ")
+    doc += f"Returns status bits: 1 if an argument of sin/cos needs libm (then run {fname}_exact), 2 if an output " \
+           "is not finite."
+    lines = [DECOR, head, f'    """{doc}"""']
+    lines += [f"    b{j} = np.empty(BLOCK)" for j in range(len(arrays))]
+    lines += [f"    bo = np.empty(({n_out}, BLOCK))", "    idx = np.empty(BLOCK, dtype=np.int64)", "    status = 0"]
+    if not v_axis:
+        lines += ["    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)"]
+    lines += ["    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)"]
+    if v_axis:
+        lines.append("        first = 0")
+    else:
+        lines += ["        if located:", f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)",
+                  f"            first = block_piece(pb, 0, m, {npieces})", "        else:",
+                  f"            first = block_piece(pid, c, m, {npieces})"]
+    lines += [f"        for k in range({pieces}):",
+              "            if first >= 0:",
+              "                if k != first:",
+              "                    continue",
+              "                cnt = m",
+              "                run = True",
+              "            else:",
+              "                cnt = select(pb, 0, m, k, idx) if located else select(pid, c, m, k, idx)"
+              if not v_axis else "                cnt = 0",
+              "                if cnt == 0:",
+              "                    continue",
+              "                run = False"]
+    for j, a in enumerate(arrays):
+        if j == sign_arg:
+            lines += ["            if located:", f"                x{j} = take(sb, 0, m, idx, cnt, run, b{j})",
+                      "            else:", f"                x{j} = take({a}, c, m, idx, cnt, run, b{j})"]
+        else:
+            lines.append(f"            x{j} = take({a}, c, m, idx, cnt, run, b{j})")
+    lines += ["            if run:"]
+    lines += [f"                q{q} = out[{q}, c:c + m]" for q in range(n_out)]
+    lines += ["            else:"]
+    lines += [f"                q{q} = bo[{q}, :cnt]" for q in range(n_out)]
+    xs = ", ".join(f"x{j}" for j in range(len(arrays)))
+    qs = ", ".join(f"q{q}" for q in range(n_out))
+    for k in range(pieces):
+        lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:",
+                  f"                status |= _{fname}_blk_{k}({xs}, params, {qs})"]
+    lines += ["            if not run:", "                scatter(bo, out, c, idx, cnt)", "    return status"]
+    return "\n".join(lines) + "\n"
+
+
+def scalar_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr],
+                  params: tuple[str, ...]) -> tuple[str, int]:
+    """Source of the libm scalar kernel ``_<fname>_<k>(<scalars>, params)`` and its op count."""
+    needed = needed_jets(outputs, jets)
+    jpairs, jred = cse_list([rename_params(jets[s], params) for s in needed], "_j")
+    opairs, ored = cse_list(outputs, "_x")
+    n_ops = ops(jpairs, jred) + ops(opairs, ored)
+    lines = [DECOR, f"def _{fname}_{k}({', '.join(fam.args)}, params):", f"    # ops: {n_ops}"]
+    lines += param_lines([*jred, *(x for _, x in jpairs)], params)
+    lines += [f"    {s} = {pycode(e)}" for s, e in jpairs]
+    lines += [f"    {s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    lines += [f"    {s} = {pycode(e)}" for s, e in opairs]
+    lines.append(f"    return ({', '.join(pycode(e) for e in ored)},)")
+    return "\n".join(lines) + "\n", n_ops
+
+
+def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
+    """Source of ``<fname>_exact``: the driver's contract, point by point with the libm kernels."""
+    arrays = _arrays(fam)
+    n_out = len(fam.outputs)
+    args = ", ".join(fam.args)
+    if fam.axis == "v":
+        lines = [DECOR, f"def {fname}_exact({', '.join(arrays)}, params, out, lo, hi):",
+                 f'    """{fname} with libm sin/cos (any argument)."""', "    for i in range(lo, hi):"]
+        lines += [f"        {a} = {arr}[i if {arr}.shape[0] > 1 else 0]" for a, arr in zip(fam.args, arrays)]
+        lines.append(f"        r = _{fname}_0({args}, params)")
+        lines += [f"        out[{q}, i] = r[{q}]" for q in range(n_out)]
+        return "\n".join(lines) + "\n"
+    lines = [DECOR, f"def {fname}_exact(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
+             f'    """{fname} with libm sin/cos (any argument); unknown piece ids give NaN."""',
+             "    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)",
+             "    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)", "        if located:",
+             f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)", "        for t in range(m):",
+             "            i = c + t"]
+    for a, arr in zip(fam.args, arrays):
+        get = f"{arr}[i if {arr}.shape[0] > 1 else 0]"
+        lines.append(f"            {a} = sb[t] if located else {get}" if a in ("eps", "tau") else f"            {a} = {get}")
+    lines.append("            k = pb[t] if located else pid[i if pid.shape[0] > 1 else 0]")
+    for k in range(npieces):
+        lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", f"                r = _{fname}_{k}({args}, params)"]
+    lines += ["            else:", f"                r = ({', '.join(['math.nan'] * n_out)},)"]
+    lines += [f"            out[{q}, i] = r[{q}]" for q in range(n_out)]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,119 @@
+"""Blocks of points for the generated drivers: the piece of a block, gathering, scattering.
+
+A generated driver walks the points lo..hi-1 in blocks of at most
+:data:`BLOCK` points, in input order.  A block whose points all lie on one
+piece (sorted input, a mesh row, a single-piece surface: the common case)
+is passed to that piece's branch-free loop (which LLVM vectorises) as
+slices of the caller's arrays; a block that mixes pieces is split: each
+piece's points are gathered into small buffers (:func:`select`,
+:func:`take`), run through its loop and scattered back (:func:`scatter`).
+Everything stays in L1 and no array of the size of the input is made.  An
+input of length 1 is a scalar broadcast to every point (one h for all
+points costs no array).
+
+These are the only hand-written loops of the drivers: the gather / scatter
+have to run inside the compiled driver to avoid a Python call per block.
+
+>>> import numpy as np
+>>> idx = np.empty(4, dtype=np.int64)
+>>> block_piece(np.array([1, 0, 1, 0]), 0, 4, 2), select(np.array([1, 0, 1, 0]), 0, 4, 1, idx), idx[:2].tolist()
+(-1, 2, [0, 2])
+"""
+
+from __future__ import annotations
+
+import numba
+
+__all__ = ["BLOCK", "PAD", "block_piece", "select", "take", "scatter", "locate_block"]
+
+#: Points per block: the buffers of a block stay in L2 (10 arrays x 1024 x 8 bytes = 80 kB) and the
+#: per-block overhead (a few branches, a call per piece) is below 1 % of the loop.
+BLOCK = 1024
+
+#: Junction and breakpoint tables of :func:`locate_block` are padded with +inf to this length.
+PAD = 16
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+
+@numba.njit(**_OPTS)
+def block_piece(pid, c, m, npieces):
+    """The piece of the m points pid[c:c+m] if they share one, else -1 (a ``pid`` of length 1: its value).
+
+    A piece id outside [0, npieces) raises IndexError.
+    """
+    if pid.shape[0] == 1:
+        k = pid[0]
+        if k < 0 or k >= npieces:
+            raise IndexError("piece id out of range")
+        return k
+    k = pid[c]
+    same = True
+    bad = False
+    for t in range(c, c + m):
+        x = pid[t]
+        same &= x == k
+        bad |= (x < 0) | (x >= npieces)
+    if bad:
+        raise IndexError("piece id out of range")
+    return k if same else -1
+
+
+@numba.njit(inline="always", **_OPTS)
+def select(pid, c, m, k, idx):
+    """Write the offsets t (from c) of the block's points of piece k into idx; return their count."""
+    n = 0
+    for t in range(m):  # branch-free: random piece ids would mispredict every other branch
+        idx[n] = t
+        n += pid[c + t] == k
+    return n
+
+
+@numba.njit(inline="always", **_OPTS)
+def take(src, c, m, idx, cnt, run, buf):
+    """The values of ``src`` for the call: ``src[c:c+m]`` when ``run``, else ``src[c + idx[:cnt]]`` gathered into ``buf``.
+
+    A ``src`` of length 1 is broadcast (``buf`` filled with its value).
+    """
+    if src.shape[0] == 1:
+        x = src[0]
+        for t in range(cnt):
+            buf[t] = x
+        return buf[:cnt]
+    if run:
+        return src[c:c + m]
+    for t in range(cnt):
+        buf[t] = src[c + idx[t]]
+    return buf[:cnt]
+
+
+@numba.njit(inline="always", **_OPTS)
+def scatter(buf, out, c, idx, cnt):
+    """Write the results ``buf[:, :cnt]`` to the columns ``c + idx[:cnt]`` of ``out``."""
+    for q in range(buf.shape[0]):
+        for t in range(cnt):
+            out[q, c + idx[t]] = buf[q, t]
+
+
+@numba.njit(**_OPTS)
+def locate_block(u, c, m, loc_f, loc_i, pid, sign):
+    """Piece ids and panel signs of the points u[c:c+m] into ``pid[:m]``, ``sign[:m]`` (u of length 1: broadcast).
+
+    ``loc_f`` = junctions (PAD, +inf padded), breakpoints (PAD, +inf padded),
+    the first panel's sign; ``loc_i`` = flips (PAD): panel j's sign is the
+    previous one's times -1 where flips[j] = 1.  The same rule as
+    ``searchsorted(junctions, u, "right")`` and the panel containing u (the
+    last one closed); the loop has constant inner trip counts and no float
+    table loads beside the float output, so it vectorises.
+    """
+    s0 = loc_f[2 * PAD]
+    one = u.shape[0] == 1
+    for t in range(m):
+        x = u[0] if one else u[c + t]
+        k = 0
+        f = 0
+        for j in range(PAD):
+            k += x >= loc_f[j]
+            f += (x >= loc_f[PAD + j]) * loc_i[j]
+        pid[t] = k
+        sign[t] = s0 * (1 - 2 * (f & 1))

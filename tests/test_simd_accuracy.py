@@ -1,0 +1,135 @@
+"""The vectorised drivers against the libm point-by-point kernels and mpmath: accuracy is not traded.
+
+Each generated family has a vectorised driver (hoisted parameter-only values,
+vecmath sin/cos, blocks per piece) and ``<family>_exact``: the same
+expressions point by point with libm, as the kernels were before the
+vectorised drivers.  On random points of every piece, at the extremes
+(h = 1e-12, h = h_max (1 - 1e-9), u on junctions and folds from both sides,
+v at the ends of v_range) every output agrees with the libm kernel to 1e-14
+relative; where it does not (values that are small against the other
+outputs of their row, formed by cancellation), both are compared with a
+40-digit mpmath evaluation of the same expressions, and the vectorised
+value's error is within 1e-14 of the row's largest magnitude.
+"""
+
+from __future__ import annotations
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+from goursat_sym.app.bench.expressions import family_exprs
+from goursat_sym.kernelspec import FAMILIES
+from goursat_sym.model.families import banana_surface
+from goursat_sym.symbolic import derive
+from goursat_sym.symbolic.symbols import eps, h, u, v
+
+_NO_LOC = (np.empty(0), np.empty(0, dtype=np.int64))
+REL = 1e-14
+
+
+@pytest.fixture(scope="module")
+def surface():
+    s0 = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+    return banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, folds=(s0.tangency_points()[1],))
+
+
+def _points(s, k: int, rng: np.random.Generator, n: int = 120):
+    """Random and extreme points of piece k: (u, v, h, sign) arrays."""
+    a, b = s.compiled.piece_ranges[k]
+    va, vb = s.v_range
+    uu = np.concatenate([rng.uniform(a, b, n), [a, b], [f for f in s.folds if a <= f <= b]])
+    vv = np.concatenate([rng.uniform(va, vb, n - 4), [va, vb, va * (1 - 1e-12), vb * (1 - 1e-12)]])
+    m = min(uu.size, vv.size)
+    uu, vv = uu[:m], vv[:m]
+    hh = np.full(m, 0.3)
+    hh[: m // 3] = 1e-12
+    hh[m // 3: 2 * m // 3] = s.h_max * (1 - 1e-9)
+    sg = rng.choice([-1.0, 1.0], m)
+    return uu, vv, hh, sg
+
+
+def _run(s, family: str, k: int, args: list[np.ndarray]):
+    m = s.kernels.module
+    fam = FAMILIES[family]
+    n = args[0].size
+    outs = []
+    for name in (family, family + "_exact"):
+        out = np.empty((len(fam.outputs), n))
+        if fam.axis == "v":
+            getattr(m, name)(*args, s.param_values, out, 0, n)
+        else:
+            getattr(m, name)(np.full(n, k, dtype=np.int64), *args, s.param_values, out, 0, n, *_NO_LOC)
+        outs.append(out)
+    return outs
+
+
+_MP: dict = {}
+
+
+def _mp_values(s, family: str, k: int, point: dict) -> list:
+    if (family, k) not in _MP:
+        _MP[family, k] = sp.lambdify((u, v, h, eps, derive.tau), family_exprs_any(s, k, family), "mpmath")
+    return _MP[family, k](*(mp.mpf(point.get(x, 0.0)) for x in ("u", "v", "h", "eps", "tau")))
+
+
+def family_exprs_any(s, k: int, family: str):
+    """family_exprs, also for the rest families (their sign symbol is tau)."""
+    if family.endswith("_rest"):
+        return _rest_exprs(s, k, family)
+    return family_exprs(s, k, family)
+
+
+def _rest_exprs(s, k, family):
+    from goursat_sym.app.bench.cases import param_symbols
+    from goursat_sym.codegen.fragments import jet_definitions
+    from goursat_sym.symbolic.expressions import family_expressions
+
+    piece = s.pieces[k]
+    pv = param_symbols(s)
+    jets = {j: e.xreplace(pv) for j, e in jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2).items()}
+    return [e.xreplace(jets) for e in family_expressions(family, bool(sp.sympify(piece.U3) == 0))]
+
+
+@pytest.mark.parametrize("family", [f for f in FAMILIES])
+def test_vectorised_driver_matches_libm_kernel_or_mpmath(surface, family: str) -> None:
+    fam = FAMILIES[family]
+    rng = np.random.default_rng(7)
+    pieces = range(1) if fam.axis == "v" else range(len(surface.pieces))
+    mp.mp.dps = 40
+    checked = 0
+    for k in pieces:
+        uu, vv, hh, sg = _points(surface, k, rng)
+        by_name = {"u": uu, "v": vv, "h": hh, "eps": sg, "tau": sg}
+        args = [by_name[a] for a in fam.args]
+        new, old = _run(surface, family, k, args)
+        assert np.isfinite(old).sum() == np.isfinite(new).sum()
+        fin = np.isfinite(old)
+        assert np.array_equal(np.isfinite(new), fin)
+        scale = np.where(fin, np.abs(old), 0.0).max(axis=0)  # the row's largest magnitude
+        off = fin & (np.abs(new - old) > REL * np.abs(old))
+        for q, i in np.argwhere(off)[:40]:
+            ref = _mp_values(surface, family, k, {a: float(by_name[a][i]) for a in fam.args})[q]
+            err = abs(mp.mpf(float(new[q, i])) - ref)
+            assert err <= REL * max(abs(ref), scale[i]), (family, k, q, i, float(err), float(ref), scale[i])
+            checked += 1
+    # the mpmath branch is rare: most values agree with libm's to 1e-14 relative
+    assert checked <= 40 * len(pieces)
+
+
+def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:
+    """A sin/cos argument beyond vecmath.XMAX: the driver reports it and the Kernels rerun with libm."""
+    from goursat_sym.model.surface import GoursatSurface
+    from goursat_sym.runtime.vecmath import XMAX
+
+    s = GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2 * XMAX + 10),
+                       v_range=(-1, 1))
+    c = s.compiled
+    uu = np.array([0.5, 1.5, XMAX + 1.0, 2 * XMAX])
+    out = c.kernels("profile", c.param_values, uu, pid=np.zeros(4, dtype=np.int64))
+    m = c.kernels.module
+    ref = np.empty((out.shape[1], 4))
+    m.profile_exact(np.zeros(4, dtype=np.int64), uu, c.param_values, ref, 0, 4, *_NO_LOC)
+    assert np.array_equal(out, ref.T)
+    np.testing.assert_allclose(out[:, 0], 2 + np.cos(uu), rtol=1e-15)

@@ -1,9 +1,9 @@
 """The vectorised drivers against the libm point-by-point kernels and mpmath: accuracy is not traded.
 
-Each generated family has a vectorised driver (hoisted parameter-only values,
-vecmath sin/cos, blocks per piece) and ``<family>_exact``: the same
+Each vectorised family has a vectorised driver (hoisted parameter-only
+values, vecmath sin/cos, blocks per piece) and ``<family>_exact``: the same
 expressions point by point with libm, as the kernels were before the
-vectorised drivers.  On random points of every piece, at the extremes
+vectorised drivers (the other families' drivers are that libm code).  On random points of every piece, at the extremes
 (h = 1e-12, h = h_max (1 - 1e-9), u on junctions and folds from both sides,
 v at the ends of v_range) every output agrees with the libm kernel to 1e-14
 relative; where it does not (values that are small against the other
@@ -51,16 +51,16 @@ def _points(s, k: int, rng: np.random.Generator, n: int = 120):
 
 
 def _run(s, family: str, k: int, args: list[np.ndarray]):
-    m = s.kernels.module
     fam = FAMILIES[family]
     n = args[0].size
     outs = []
-    for name in (family, family + "_exact"):
+    for exact in (False, True):
         out = np.empty((len(fam.outputs), n))
+        fn = s.kernels.driver(family, exact=exact)
         if fam.axis == "v":
-            getattr(m, name)(*args, s.param_values, out, 0, n)
+            fn(*args, s.param_values, out, 0, n)
         else:
-            getattr(m, name)(np.full(n, k, dtype=np.int64), *args, s.param_values, out, 0, n, *_NO_LOC)
+            fn(np.full(n, k, dtype=np.int64), *args, s.param_values, out, 0, n, *_NO_LOC)
         outs.append(out)
     return outs
 
@@ -128,8 +128,7 @@ def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:
     c = s.compiled
     uu = np.array([0.5, 1.5, XMAX + 1.0, 2 * XMAX])
     out = c.kernels("profile", c.param_values, uu, pid=np.zeros(4, dtype=np.int64))
-    m = c.kernels.module
     ref = np.empty((out.shape[1], 4))
-    m.profile_exact(np.zeros(4, dtype=np.int64), uu, c.param_values, ref, 0, 4, *_NO_LOC)
+    c.kernels.driver("profile", exact=True)(np.zeros(4, dtype=np.int64), uu, c.param_values, ref, 0, 4, *_NO_LOC)
     assert np.array_equal(out, ref.T)
     np.testing.assert_allclose(out[:, 0], 2 + np.cos(uu), rtol=1e-15)

@@ -45,12 +45,19 @@ class Family:
 
     ``axis`` is ``"u"`` (piecewise, the driver takes the piece index ``pid``),
     ``"v"`` (meridian only, no ``pid``) or ``"uv"`` (piecewise, ``pid``).
+    ``vectorised``: the driver runs SIMD block loops
+    (:mod:`goursat_sym.codegen.pointwise`); the others run point by point
+    with libm, which compiles in a third of the time: they serve the
+    structure of a surface (profile, theta, meridian), the rest state and
+    the fold energy, called on few points, where start-up matters more
+    than throughput.
     """
 
     name: str
     args: tuple[str, ...]
     outputs: tuple[str, ...]
     axis: str
+    vectorised: bool = False
 
 
 FAMILIES: dict[str, Family] = {
@@ -59,13 +66,13 @@ FAMILIES: dict[str, Family] = {
         Family("profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u"),
         Family("theta", ("u", "h"), ("dtheta_u", "f", "f_u", "f_theta_u_abs", "U3"), "u"),
         Family("meridian", ("v", "h"), ("V1", "V2", "V1_1", "V2_1", "dz_v"), "v"),
-        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
+        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv", vectorised=True),
         Family("forms_rest", ("u", "v", "tau"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
-        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv"),
+        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv", vectorised=True),
         Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
-        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv"),
+        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv", vectorised=True),
         Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
-        Family("bending", ("u", "v", "h", "eps"), ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"), "uv"),
+        Family("bending", ("u", "v", "h", "eps"), ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"), "uv", vectorised=True),
         Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
     )
 }

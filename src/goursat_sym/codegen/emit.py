@@ -40,7 +40,7 @@ from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
 from .fragments import jet_definitions
 from .grid import grid_source
-from .pointwise import block_source, driver_source, exact_driver_source, scalar_source
+from .pointwise import block_lines, driver_source, exact_driver_source, scalar_source
 
 __all__ = ["module_source", "generate"]
 
@@ -81,16 +81,21 @@ def module_source(es: ExpressionSet) -> str:
     for fname in es.families:
         fam = FAMILIES[fname]
         counts = []
+        blocks = []
         targets = range(1) if fam.axis == "v" else range(len(es.pieces))
+        xs = [f"x{j}" for j in range(len(fam.args))]
+        qs = [f"q{q}" for q in range(len(fam.outputs))]
         for k in targets:
             piece = es.pieces[0 if fam.axis == "v" else k]
             outputs = family_expressions(fname, bool(sp.sympify(piece[2]) == 0))
             jets = jet_definitions(piece, es.V1, es.V2)
             src, n_ops = scalar_source(fname, k, fam, outputs, jets, es.params)
             bodies.append(src)
-            bodies.append(block_source(fname, k, fam, outputs, jets, es.params)[0])
+            if fam.vectorised:
+                blocks.append(block_lines(k, fam, outputs, jets, es.params, xs, qs, " " * 16)[0])
             counts.append(n_ops)
-        bodies.append(driver_source(fname, fam, len(es.pieces)))
+        if fam.vectorised:
+            bodies.append(driver_source(fname, fam, blocks))
         bodies.append(exact_driver_source(fname, fam, len(es.pieces)))
         op_lines.append(f"    {fname!r}: {tuple(counts)!r},")
         if fname in GRID_FAMILIES:

@@ -1,29 +1,35 @@
-"""Source of the pointwise kernels: a vectorised block loop per piece, its driver, and the libm variant.
+"""Source of the pointwise kernels: vectorised block loops per piece in a driver, and the libm variant.
 
-For a family ``f`` and piece ``k`` the module gets
+For a family ``f`` flagged ``vectorised`` in :mod:`goursat_sym.kernelspec` the module gets
 
-* ``_f_blk_k(<arrays>, params, o0, o1, ...)``: one branch-free loop over a
-  block of points of piece k.  Parameter-only subexpressions are computed
-  once before the loop (:func:`~goursat_sym.codegen.hoist.hoist_constants`),
-  sin and cos of point-dependent arguments come in pairs from
+* ``f(pid, <arrays>, params, out, lo, hi, loc_f, loc_i)``: the driver.  It
+  walks the points lo..hi-1 in blocks (:mod:`goursat_sym.runtime.blocks`);
+  each block's points of piece k run through piece k's branch-free loop
+  (:func:`block_lines`, written into the driver): parameter-only
+  subexpressions computed once per block
+  (:func:`~goursat_sym.codegen.hoist.hoist_constants`), sin and cos of
+  point-dependent arguments in pairs from
   :func:`goursat_sym.runtime.vecmath.sincos` (vectorisable; libm's are not
-  with the registry's llvmlite), so LLVM vectorises the whole loop.  It
-  returns a status: bit 0 set when an argument of sin/cos needs libm
-  (:func:`~goursat_sym.runtime.vecmath.needs_libm`: beyond ``XMAX`` or not
-  finite), bit 1 when an output is not finite (the caller looks for the
-  rows only then).
-* ``f(pid, <arrays>, params, out, lo, hi, loc_f, loc_i)``: the driver: the points lo..hi-1
-  in blocks of one piece each (:mod:`goursat_sym.runtime.blocks`); outputs
-  are the rows of ``out`` (shape (n_outputs, n)); any input of length 1 is
-  broadcast; with location tables (``loc_f``, ``loc_i`` non-empty) the
-  piece ids and panel signs are computed per block
+  with the registry's llvmlite), so LLVM vectorises the whole loop.
+  Outputs are the rows of ``out`` (shape (n_outputs, n)); any input of
+  length 1 is broadcast; with location tables (``loc_f``, ``loc_i``
+  non-empty) the piece ids and panel signs are computed per block
   (:func:`goursat_sym.runtime.blocks.locate_block`) instead of read, so no
-  array of them is made.  Returns the OR of the blocks' status bits.
-* ``_f_k(<scalars>, params)`` and ``f_exact(...)``: the same outputs point by
-  point with libm (compiled only if a driver ever returns True).
+  array of them is made.  Returns status bits: 1 when an argument of
+  sin/cos needs libm (:func:`~goursat_sym.runtime.vecmath.needs_libm`:
+  beyond ``XMAX`` or not finite), 2 when an output is not finite (the
+  caller looks for the rows only then).
+* ``_f_k(<scalars>, params)`` and ``f_exact(...)`` (same arguments as the
+  driver): the same outputs point by point with libm, compiled only when a
+  driver reports bit 1.
+
+A family that is not vectorised gets only the point-by-point driver, as
+``f`` (returning 0) and ``f_exact``.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import sympy as sp
 
@@ -32,16 +38,21 @@ from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_pa
 from .hoist import hoist_constants, stage_trig
 from .printer import pycode
 
-__all__ = ["block_source", "driver_source", "scalar_source", "exact_driver_source"]
+__all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source"]
 
 
 def _arrays(fam: Family) -> list[str]:
     return [f"{a}_a" for a in fam.args]
 
 
-def block_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr],
-                 params: tuple[str, ...]) -> tuple[str, int]:
-    """Source of ``_<fname>_blk_<k>`` and its op count per point (sin/cos pairs not counted)."""
+def block_lines(k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...],
+                arrays: Sequence[str], outs: Sequence[str], indent: str) -> tuple[list[str], int]:
+    """The code of piece k's block: parameter-only values, then one branch-free loop over ``arrays[0]``.
+
+    The loop ORs ``big`` (a sin/cos argument needs libm) and ``bad`` (an output
+    is not finite); returns the lines and the op count per point (sin/cos
+    pairs not counted).
+    """
     needed = needed_jets(outputs, jets)
     psyms = {sp.Symbol(f"p_{n}") for n in params}
     consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)
@@ -51,33 +62,36 @@ def block_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: 
     opairs, ored = cse_list(outputs, "_x")
     staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
     per_point = ops(jpairs, jred) + ops(opairs, ored) + sum(ops(p, r) for (p, r), _ in staged)
-    hoisted = ops(cpairs, cred)
-    outs = [f"o{q}" for q in range(len(fam.outputs))]
-    arrays = _arrays(fam)
     every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
     every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
-    lines = [DECOR, f"def _{fname}_blk_{k}({', '.join(arrays)}, params, {', '.join(outs)}):",
-             f"    # ops: {per_point} per point, {sum(len(st) for st in stages)} sin/cos pairs; {hoisted} per call"]
-    lines += param_lines(every, params)
-    lines += [f"    {s} = {pycode(e)}" for s, e in cpairs]
-    lines += [f"    {s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
-    lines += ["    big = False", "    bad = False", f"    for i in range({arrays[0]}.shape[0]):"]
-    lines += [f"        {a} = {arr}[i]" for a, arr in zip(fam.args, arrays)]
+    i1, i2 = indent, indent + "    "
+    lines = [f"{i1}# piece {k}: {per_point} ops per point, {sum(len(st) for st in stages)} sin/cos pairs, "
+             f"{ops(cpairs, cred)} per block"]
+    lines += [i1 + x.strip() for x in param_lines(every, params)]
+    lines += [f"{i1}{s} = {pycode(e)}" for s, e in cpairs]
+    lines += [f"{i1}{s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
+    lines += [f"{i1}for i in range({arrays[0]}.shape[0]):"]
+    lines += [f"{i2}{a} = {arr}[i]" for a, arr in zip(fam.args, arrays)]
     for (apairs, ared), st in staged:
-        lines += [f"        {s} = {pycode(e)}" for s, e in apairs]
+        lines += [f"{i2}{s} = {pycode(e)}" for s, e in apairs]
         for (t, _, s, c), e in zip(st, ared):
-            lines += [f"        {t} = {pycode(e)}", f"        big |= needs_libm({t})", f"        {s}, {c} = sincos({t})"]
-    lines += [f"        {s} = {pycode(e)}" for s, e in jpairs]
-    lines += [f"        {s} = {pycode(e)}" for s, e in zip(needed, jred)]
-    lines += [f"        {s} = {pycode(e)}" for s, e in opairs]
+            lines += [f"{i2}{t} = {pycode(e)}", f"{i2}big |= needs_libm({t})", f"{i2}{s}, {c} = sincos({t})"]
+    lines += [f"{i2}{s} = {pycode(e)}" for s, e in jpairs]
+    lines += [f"{i2}{s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    lines += [f"{i2}{s} = {pycode(e)}" for s, e in opairs]
     for q, (o, e) in enumerate(zip(outs, ored)):
-        lines += [f"        _r{q} = {pycode(e)}", f"        bad |= not (abs(_r{q}) < math.inf)", f"        {o}[i] = _r{q}"]
-    lines.append("    return big + 2 * bad")
-    return "\n".join(lines) + "\n", per_point
+        lines += [f"{i2}_r{q} = {pycode(e)}", f"{i2}bad |= not (abs(_r{q}) < math.inf)", f"{i2}{o}[i] = _r{q}"]
+    return lines, per_point
 
 
-def driver_source(fname: str, fam: Family, npieces: int) -> str:
-    """Source of the driver ``<fname>``: blocks of points through ``_<fname>_blk_<k>``."""
+def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
+    """Source of the driver ``<fname>``: blocks of points through the loop of their piece (``blocks[k]``).
+
+    The loops are written into the driver (not called): LLVM would inline
+    separately compiled block functions and optimise them twice (measured:
+    twice the compile time).
+    """
+    npieces = len(blocks)
     arrays = _arrays(fam)
     n_out = len(fam.outputs)
     v_axis = fam.axis == "v"
@@ -94,7 +108,8 @@ def driver_source(fname: str, fam: Family, npieces: int) -> str:
            "is not finite."
     lines = [DECOR, head, f'    """{doc}"""']
     lines += [f"    b{j} = np.empty(BLOCK)" for j in range(len(arrays))]
-    lines += [f"    bo = np.empty(({n_out}, BLOCK))", "    idx = np.empty(BLOCK, dtype=np.int64)", "    status = 0"]
+    lines += [f"    bo = np.empty(({n_out}, BLOCK))", "    idx = np.empty(BLOCK, dtype=np.int64)", "    big = False",
+              "    bad = False"]
     if not v_axis:
         lines += ["    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)"]
     lines += ["    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)"]
@@ -126,12 +141,9 @@ def driver_source(fname: str, fam: Family, npieces: int) -> str:
     lines += [f"                q{q} = out[{q}, c:c + m]" for q in range(n_out)]
     lines += ["            else:"]
     lines += [f"                q{q} = bo[{q}, :cnt]" for q in range(n_out)]
-    xs = ", ".join(f"x{j}" for j in range(len(arrays)))
-    qs = ", ".join(f"q{q}" for q in range(n_out))
     for k in range(pieces):
-        lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:",
-                  f"                status |= _{fname}_blk_{k}({xs}, params, {qs})"]
-    lines += ["            if not run:", "                scatter(bo, out, c, idx, cnt)", "    return status"]
+        lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", *blocks[k]]
+    lines += ["            if not run:", "                scatter(bo, out, c, idx, cnt)", "    return big + 2 * bad"]
     return "\n".join(lines) + "\n"
 
 
@@ -152,18 +164,23 @@ def scalar_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets:
 
 
 def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
-    """Source of ``<fname>_exact``: the driver's contract, point by point with the libm kernels."""
+    """Source of ``<fname>_exact``: the driver's contract, point by point with the libm kernels.
+
+    For a family that is not vectorised this is its driver (``<fname>``, returning 0, with
+    ``<fname>_exact`` an alias).
+    """
+    name = f"{fname}_exact" if fam.vectorised else fname
     arrays = _arrays(fam)
     n_out = len(fam.outputs)
     args = ", ".join(fam.args)
     if fam.axis == "v":
-        lines = [DECOR, f"def {fname}_exact({', '.join(arrays)}, params, out, lo, hi):",
+        lines = [DECOR, f"def {name}({', '.join(arrays)}, params, out, lo, hi):",
                  f'    """{fname} with libm sin/cos (any argument)."""', "    for i in range(lo, hi):"]
         lines += [f"        {a} = {arr}[i if {arr}.shape[0] > 1 else 0]" for a, arr in zip(fam.args, arrays)]
         lines.append(f"        r = _{fname}_0({args}, params)")
         lines += [f"        out[{q}, i] = r[{q}]" for q in range(n_out)]
-        return "\n".join(lines) + "\n"
-    lines = [DECOR, f"def {fname}_exact(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
+        return _finish(lines, fname, fam)
+    lines = [DECOR, f"def {name}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
              f'    """{fname} with libm sin/cos (any argument); unknown piece ids give NaN."""',
              "    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)",
              "    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)", "        if located:",
@@ -177,4 +194,10 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
         lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", f"                r = _{fname}_{k}({args}, params)"]
     lines += ["            else:", f"                r = ({', '.join(['math.nan'] * n_out)},)"]
     lines += [f"            out[{q}, i] = r[{q}]" for q in range(n_out)]
+    return _finish(lines, fname, fam)
+
+
+def _finish(lines: list[str], fname: str, fam: Family) -> str:
+    if not fam.vectorised:
+        lines += ["    return 0", "", "", f"{fname}_exact = {fname}"]
     return "\n".join(lines) + "\n"

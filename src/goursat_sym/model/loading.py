@@ -70,7 +70,8 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
         fmod = import_family_module(path, sha, family)
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
-        setattr(mod, family, fmod.__dict__[family])
+        setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])
+        setattr(mod, family, fmod.__dict__[family])  # last: its presence means "attached"
 
 
 def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:

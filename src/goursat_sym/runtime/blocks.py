@@ -59,7 +59,7 @@ def block_piece(pid, c, m, npieces):
     return k if same else -1
 
 
-@numba.njit(inline="always", **_OPTS)
+@numba.njit(**_OPTS)
 def select(pid, c, m, k, idx):
     """Write the offsets t (from c) of the block's points of piece k into idx; return their count."""
     n = 0
@@ -69,7 +69,7 @@ def select(pid, c, m, k, idx):
     return n
 
 
-@numba.njit(inline="always", **_OPTS)
+@numba.njit(**_OPTS)
 def take(src, c, m, idx, cnt, run, buf):
     """The values of ``src`` for the call: ``src[c:c+m]`` when ``run``, else ``src[c + idx[:cnt]]`` gathered into ``buf``.
 
@@ -87,7 +87,7 @@ def take(src, c, m, idx, cnt, run, buf):
     return buf[:cnt]
 
 
-@numba.njit(inline="always", **_OPTS)
+@numba.njit(**_OPTS)
 def scatter(buf, out, c, idx, cnt):
     """Write the results ``buf[:, :cnt]`` to the columns ``c + idx[:cnt]`` of ``out``."""
     for q in range(buf.shape[0]):

@@ -91,6 +91,15 @@ class Kernels:
             fn = getattr(self.module, family + suffix, None)
         return fn
 
+    def driver(self, family: str, exact: bool = False) -> Any:
+        """The compiled driver of ``family`` (``exact``: its libm point-by-point variant ``<family>_exact``).
+
+        The drivers' contract is in :mod:`goursat_sym.codegen.pointwise`; most
+        callers want :meth:`__call__` or :meth:`rows` instead.
+        """
+        self._require(family)
+        return self._driver(family, "_exact" if exact else "")
+
     def _first_call(self, fn: Any, family: str) -> Any:
         """A context for the call of ``fn``: a progress stage if Numba has not compiled or loaded it yet."""
         if getattr(fn, "signatures", True):

@@ -75,7 +75,7 @@ _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
 # inline="always" inlines at Numba-IR level, so the caller's loop body is straight-line code.
-_jit = numba.njit(inline="always", error_model="numpy", cache=True, nogil=True)
+_jit = numba.njit(error_model="numpy", cache=True, nogil=True)
 
 
 @_jit

@@ -1,0 +1,114 @@
+"""The driver contract: blocks per piece, broadcast scalars, located calls, threads, the lean evaluation path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import goursat_sym as gs
+from goursat_sym.model.families import banana_surface
+from goursat_sym.runtime import fields
+from goursat_sym.runtime.locate import locator, points
+
+
+@pytest.fixture(scope="module")
+def banana():
+    s0 = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+    return banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, folds=(s0.tangency_points()[1],))
+
+
+def _random(s, n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(*s.u_range, n), rng.uniform(*s.v_range, n)
+
+
+def test_blocks_of_mixed_pieces_equal_point_by_point(banana) -> None:
+    """Random order (every block mixes the three arcs), sorted order and one call per point agree exactly."""
+    c = banana.compiled
+    uu, vv = _random(c, 5000)
+    pid, eps = c.piece_index(uu), c.structure.eps_at(uu)
+    mixed = c.kernels("curvature", c.param_values, uu, vv, np.full(uu.size, 0.3), eps, pid=pid)
+    order = np.argsort(uu)
+    srt = c.kernels("curvature", c.param_values, uu[order], vv[order], 0.3, eps[order], pid=pid[order])
+    assert np.array_equal(mixed[order], srt)
+    one = np.array([c.kernels("curvature", c.param_values, uu[i], vv[i], 0.3, eps[i], pid=pid[i])[0]
+                    for i in range(0, 5000, 97)])
+    assert np.array_equal(one, mixed[::97])
+
+
+def test_scalar_arguments_broadcast_like_arrays(banana) -> None:
+    c = banana.compiled
+    uu, vv = _random(c, 3000, 1)
+    pid, eps = c.piece_index(uu), c.structure.eps_at(uu)
+    full = c.kernels("forms", c.param_values, uu, vv, np.full(3000, 0.2), eps, pid=pid)
+    scal = c.kernels("forms", c.param_values, uu, vv, 0.2, eps, pid=pid)
+    assert np.array_equal(full, scal)
+    u0 = c.kernels("forms", c.param_values, uu[7], vv, 0.2, eps[7], pid=pid[7])
+    assert np.array_equal(u0, c.kernels("forms", c.param_values, np.full(3000, uu[7]), vv, 0.2,
+                                        np.full(3000, eps[7]), pid=np.full(3000, pid[7])))
+
+
+def test_located_driver_equals_explicit_pieces_and_signs(banana) -> None:
+    """Piece ids and panel signs found inside the driver are those of piece_index and the panel table."""
+    c = banana.compiled
+    st = c.structure
+    uu, vv = _random(c, 4000, 2)
+    special = np.array(list(c.junctions) + list(banana.folds) + list(st.breaks))
+    uu[: special.size] = special  # on junctions, folds and panel ends
+    explicit, _ = c.kernels.rows("curvature", c.param_values, uu, vv, 0.1, st.eps_at(uu), pid=c.piece_index(uu))
+    loc = locator(c.junctions, st.breaks, st.eps)
+    located, _ = c.kernels.rows("curvature", c.param_values, uu, vv, 0.1, 1.0, pid=0, locator=loc)
+    assert np.array_equal(explicit, located)
+
+
+def test_bad_piece_ids_and_lengths_are_typed_errors(banana) -> None:
+    c = banana.compiled
+    with pytest.raises(gs.errors.KernelError, match="piece ids in"):
+        c.kernels("curvature", c.param_values, np.ones(3), np.zeros(3), 0.1, 1.0, pid=np.array([0, 5, 1]))
+    with pytest.raises(gs.errors.KernelError, match="one length"):
+        c.kernels("curvature", c.param_values, np.ones(3), np.zeros(4), 0.1, 1.0, pid=0)
+
+
+def test_grid_threads_are_bit_identical(banana) -> None:
+    c = banana.compiled
+    u = np.linspace(*c.u_range, 301)
+    v = np.linspace(c.v_range[0] * 0.99, c.v_range[1] * 0.99, 200)
+    args = (c.param_values, c.piece_index(u), u, v, 0.1, c.structure.eps_at(u))
+    one = c.kernels.grid("bending", *args)
+    two = c.kernels.grid("bending", *args, threads=2)
+    assert np.array_equal(one, two) and np.isfinite(one).all()
+    uu, vv = np.repeat(u, v.size), np.tile(v, u.size)
+    point = c.kernels("bending", c.param_values, uu, vv, 0.1, c.structure.eps_at(uu), pid=c.piece_index(uu))
+    np.testing.assert_allclose(one, point, rtol=1e-13, atol=1e-13 * np.abs(point).max())
+
+
+@pytest.mark.parametrize("h", [0.0, 0.3, "array", "mixed"])
+def test_lean_path_equals_general_path(banana, h) -> None:
+    c = banana.compiled
+    uu, vv = _random(c, 2000, 3)
+    hh = {"array": np.linspace(0.01, 0.5, 2000), "mixed": np.where(np.arange(2000) % 3 == 0, 0.0, 0.2)}.get(h, h)
+    lean = fields.evaluate(c, "curvature", uu, vv, hh)
+    uf, vf, hf = np.broadcast_arrays(uu, vv, np.asarray(hh, dtype=float))
+    general = fields.evaluate_flat(c, "curvature", uf.ravel(), vf.ravel(), hf.ravel()).reshape(lean.shape)
+    assert np.array_equal(lean, general)
+    covered = points(c, uu, vv, hh) is not None
+    assert covered == (h != "mixed")  # mixed rest / deformed h arrays take the general path
+
+
+def test_lean_path_keeps_shapes_and_edge_limits(banana) -> None:
+    c = banana.compiled
+    u = np.linspace(*c.u_range, 7)[:, None]
+    v = np.linspace(*c.v_range, 5)[None, :]
+    out = fields.evaluate(c, "curvature", u, v, c.h_max)  # v ends at h_max: edge limits, never NaN
+    assert out.shape == (7, 5, 4) and not np.isnan(out).any()
+    K, H, k1, k2 = banana.curvatures(u, v, c.h_max)
+    assert np.isinf(H[:, 0]).all() and np.isfinite(K).all()
+
+
+def test_lean_path_errors_are_the_general_messages(banana) -> None:
+    with pytest.raises(gs.errors.DomainError, match=r"index 1 of 3"):
+        banana.curvatures(np.array([0.1, np.nan, 0.2]), 0.0, 0.1)
+    with pytest.raises(gs.errors.DomainError, match="v_range"):
+        banana.curvatures(0.1, 5.0, 0.1)
+    with pytest.raises(gs.errors.DeformationError, match="h_max"):
+        banana.curvatures(0.1, 0.0, 10.0)

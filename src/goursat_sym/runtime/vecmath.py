@@ -4,11 +4,14 @@ Why hand-written: Numba lowers ``math.sin``/``math.cos`` (and ``np.sin``/``np.co
 libm calls, so a kernel loop that needs a sine is not vectorised.  Numba vectorises them only
 through Intel SVML, which needs an SVML-enabled llvmlite; the registry's llvmlite (0.50, with
 Numba 0.68) has none, and no library reachable from Numba offers a vectorisable sin/cos.  These
-functions are plain arithmetic and selects, marked ``inline="always"``, so LLVM sees straight-line
-code in the caller's loop and emits packed (ymm/zmm) instructions: about 3 ns per (sin, cos) pair
-against 22 ns for ``math.sin`` + ``math.cos`` (10**6 points, one thread, AVX-512 host).  A caller
-compiled with ``cache=True`` embeds this code, and Numba's cache does not see changes to this
-module: clear such caches after editing it.
+functions are plain arithmetic and selects, which LLVM inlines into the caller's loop (not
+``inline="always"``: inlining at Numba-IR level re-types them at every call site and made the
+generated kernels' compilation 2-4x slower), so it sees straight-line code and emits packed
+(ymm/zmm) instructions: about 3 ns per (sin, cos) pair against 22 ns for ``math.sin`` +
+``math.cos`` (10**6 points, one thread, AVX-512 host).  A caller compiled with ``cache=True``
+embeds this code, and Numba's cache does not see changes to this module: this file is one of
+the generator's sources (:data:`goursat_sym.codegen.expression_set.GENERATOR_SOURCES`), so
+editing it changes every generated module's inputs hash and the kernels are regenerated.
 
 Algorithm (FreeBSD msun / fdlibm, made branch-free):
 
@@ -74,7 +77,7 @@ _C4 = -2.75573143513906633035e-07
 _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
-# inline="always" inlines at Numba-IR level, so the caller's loop body is straight-line code.
+# No inline="always": LLVM inlines these small functions into the caller's loop anyway.
 _jit = numba.njit(error_model="numpy", cache=True, nogil=True)
 
 

@@ -153,7 +153,7 @@ def _dblquad_energy(ref: Reference, hh: float, model: str, epsrel: float = 1e-12
 
 
 def _kernel_bending(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float) -> np.ndarray:
-    """The ``bending`` kernel as energy._cells calls it (flat driver): dH2W, ds2W, trA2W, trAsqW."""
+    """The ``bending`` kernel as energy._density calls it (flat driver here): dH2W, ds2W, trA2W, trAsqW."""
     return s.kernels("bending", s.param_values, uu, vv, np.full(uu.size, hh), s.structure.eps_at(uu),
                      pid=s.compiled.piece_index(uu))
 
@@ -508,6 +508,7 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     import numpy as np
 
     from goursat_sym.runtime import energy as en
+    from goursat_sym.runtime.cubature import evaluate_tensor
 
     h = 0.3
     ref = plain.bending_energy(h, rtol=1e-13)
@@ -515,9 +516,9 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     for m in (1, 2, 4):
         ub = np.linspace(*plain.u_range, m + 1)
         vb = np.linspace(*plain.v_range, m + 1)
-        q, _, _, _ = en._cells(plain.compiled, h, np.stack([ub[:-1], ub[1:]], 1), np.stack([vb[:-1], vb[1:]], 1), "paper", 0.3)
+        cells, _ = evaluate_tensor(en._density(plain.compiled, h, "paper", 0.3), ub, vb)
         sizes.append(1.0 / m)
-        errs.append(abs(q.sum() - ref) / ref)
+        errs.append(abs(cells.q.sum() - ref) / ref)
     first = np.polyfit(np.log(sizes[:2]), np.log(errs[:2]), 1)[0]
     second = np.polyfit(np.log(sizes[1:]), np.log(errs[1:]), 1)[0]
     assert first > 5 and second > 8 and second > first, (errs, first, second)

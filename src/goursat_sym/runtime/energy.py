@@ -20,15 +20,18 @@ with cos(alpha/2) = |n- + n+| / 2 (accurate near alpha = pi) and the
 difference written as (Dm . (m + m0)) / (2 (|m| + |m0|)), m = n- + n+,
 Dm from the cancellation-free normal differences.
 
-Quadrature: tensor Gauss-Kronrod (7, 15) panels (QUADPACK's rule, as SciPy's),
-u panels broken at junctions, folds and zeros of w and graded geometrically
-toward each zero of w down to the layer width (~ sqrt(h)), v panels graded
-toward the ends as h -> h_max.  Per cell the Kronrod-Gauss differences in u and in v
-estimate the error; the panels with the largest ones are split until the
-summed estimate is below rtol |Q|.  Why not ``scipy.integrate.cubature``: it bisects regions in both
-directions and needs ~10^4 subdivisions for the sqrt(h) line layer at
-h = 1e-4 (measured 18 s against milliseconds here); it serves as a reference
-in the tests instead.
+Quadrature: adaptive tensor Gauss-Kronrod (7, 15) on cells (QUADPACK's rule,
+as SciPy's; :mod:`.cubature`).  The initial tensor mesh (:mod:`.panels`): u
+panels broken at junctions, folds and zeros of w and graded geometrically
+toward each zero of w down to the layer width (~ sqrt(h)) and, for tight rtol
+or small h, its sub-layer (~ h), at a ratio set by rtol; v panels graded toward
+the ends as h -> h_max.  Per cell the Kronrod-Gauss differences in u and in v
+estimate the error; the cells with the largest estimates are halved, each on
+its own, until the summed estimate is below rtol |Q| (the measured choices are
+in :func:`_bending_once`).  Why not ``scipy.integrate.cubature``: it bisects
+regions in both directions and needs ~10^4 subdivisions for the sqrt(h) line
+layer at h = 1e-4 (measured 18 s against milliseconds here); it serves as a
+reference in the tests instead.
 """
 
 from __future__ import annotations
@@ -43,9 +46,10 @@ import numpy as np
 from ..constants import SIGMA
 from ..errors import AccuracyWarning, DivergenceWarning, EnergyError, NonFiniteError
 from .compiled import CompiledSurface
+from .cubature import Cells, adapt
 from .fields import evaluate_flat
-from .panels import panel_list, refine, u_breaks, v_breaks
-from .quadrature import gauss_kronrod, kronrod_panels
+from .panels import refine, u_breaks, v_breaks
+from .quadrature import kronrod_panels
 from .validate import check_h
 
 __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral"]
@@ -79,110 +83,81 @@ def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None
 
 
 # ------------------------------------------------------------- bending
-def _cells(s: CompiledSurface, h: float, up: np.ndarray, vp: np.ndarray, model: str, nu: float):
-    """Kronrod value and u/v error estimates of the cells up x vp (panels as (P, 2) arrays)."""
-    if len(up) == 0 or len(vp) == 0:
-        z = np.zeros((len(up), len(vp)))
-        return z, z, z, 0
-    # Panels need not be contiguous: evaluate on the breakpoints of each panel separately.
-    x, wk, wg = gauss_kronrod()
-    def nodes(p: np.ndarray):
-        hw = 0.5 * (p[:, 1:2] - p[:, 0:1])
-        return 0.5 * (p[:, 0:1] + p[:, 1:2]) + hw * x[None, :], hw * wk[None, :], hw * wg[None, :]
-    un, uk, ug = nodes(up)
-    vn, vk, vg = nodes(vp)
-    uf, vf = un.ravel(), vn.ravel()
-    nv_ = vf.size
-    pid = s.piece_index(uf)
-    eps = s.structure.eps_at(uf)
-    out = s.kernels.grid("bending", s.param_values, pid, uf, vf, h, eps)
-    if model == "paper":
-        dens = 2 * (1 + nu) * out[:, 0] + 2 * (1 - nu) * out[:, 1]
-    else:
-        dens = (1 - nu) * out[:, 2] + nu * out[:, 3]
-    bad = ~np.isfinite(dens)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise NonFiniteError(
-            f"bending density: expected finite values, got {float(dens[i])!r} at (u, v, h)=({float(uf[i // nv_])!r}, "
-            f"{float(vf[i % nv_])!r}, {float(h)!r}). Keep h below h_max and the domain away from degenerate points."
-        )
-    F = dens.reshape(un.shape[0], un.shape[1], vn.shape[0], vn.shape[1])
-    QKK = np.einsum("pa,pavb,vb->pv", uk, F, vk)
-    eu = np.abs(QKK - np.einsum("pa,pavb,vb->pv", ug, F, vk))
-    ev = np.abs(QKK - np.einsum("pa,pavb,vb->pv", uk, F, vg))
-    return QKK, eu, ev, F.size
+def _density(s: CompiledSurface, h: float, model: str, nu: float):
+    """The bending density on tensor grids u x v, as ``cubature.evaluate`` calls it (checked finite)."""
+    weights = ({"dH_sq_W": 2 * (1 + nu), "ds_sq_W": 2 * (1 - nu)} if model == "paper"
+               else {"tr_AA_W": 1 - nu, "trA_sq_W": nu})
+    coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs("bending")])
+
+    def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
+        out = s.kernels.grid("bending", s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf))
+        dens = out @ coef  # any memory layout of out; the result is contiguous
+        if not math.isfinite(float(dens.sum())):
+            bad = ~np.isfinite(dens)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise NonFiniteError(
+                    f"bending density: expected finite values, got {float(dens[i])!r} at (u, v, h)=("
+                    f"{float(uf[i // vf.size])!r}, {float(vf[i % vf.size])!r}, {float(h)!r}). Keep h below h_max "
+                    "and the domain away from degenerate points."
+                )
+        return dens
+
+    return fn
 
 
 def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
-    """Adaptive tensor Gauss-Kronrod (7, 15) on graded panels.
+    """Adaptive tensor Gauss-Kronrod (7, 15) on cells (:func:`.cubature.adapt`), from graded panels.
 
-    Per cell, |K x K - G x K| and |K x K - K x G| are the error estimates in u
-    and in v (QUADPACK's estimate, unscaled: conservative for the Kronrod
-    value, which is returned; measured 3-100x above the true error on the
-    banana, see docs/tradeoff.md).  QUADPACK's scaling
-    resasc min(1, (200 |K-G|/resasc)^1.5) was tried per direction and was
-    more pessimistic still in 2-D (cells where the density varies strongly
-    have large resasc).  The u (v) panels whose summed u (v) error is
-    within a factor 4 of the largest are split, until the total estimate is
-    below rtol |Q|; cells untouched by a refinement are not re-evaluated.
-    Two rejected alternatives, measured on the banana: a same-panel
-    two-order estimate |Q_12 - Q_8| (40x optimistic at h = 0.1: umbilic
-    kinks make both orders agree while wrong) and Legendre-tail indicators
-    (they rank smooth panels first and miss the width-h sub-layer of Ds at
-    the tangency lines, 1e-8 relative at h = 1e-8).
+    The error estimate is the unscaled Kronrod-Gauss difference per cell and
+    direction (:mod:`.cubature`): measured on 15 reference cases (sqrt(h)
+    layers at zeros of w, conical kinks at umbilics, h -> h_max, small h;
+    paper and Koiter densities; ``tests/test_energy_estimate.py`` runs a
+    subset) on the rungs rtol = 1e-2, 1e-4, ..., 1e-12 against the rtol 1e-14
+    value at 2.0x (fold_u3, h = 1.2, rtol 1e-2) to 10^7x the achieved error,
+    except at h = 1e-8, rtol 1e-12 on the tangent shell: 0.8x (paper) and
+    0.5x (Koiter) of an achieved 1.2e-12, where the density jitters by
+    1.5e-12 relative between neighbouring nodes (the old tensor-panel
+    integrator: 0.4x and 0.7x there).
+    Sharper estimates were measured and rejected because they understate the
+    error on some cells: QUADPACK's resasc (200 |K - G| / resasc)^1.5, per
+    cell or per line (20-80x more pessimistic in 2-D: cells where the density
+    varies strongly have large resasc); Berntsen-Espelid null rules (Legendre
+    coefficient decay, as DCUHRE): the conical kink at an umbilic gives
+    geometric decay on the coarse cell that holds it while |K - G| is the
+    error (true/|K - G| = 1.0 at a decay ratio 0.14), so no decay-based factor
+    below 1 is safe; a same-panel two-order estimate |Q_12 - Q_8| (40x
+    optimistic at h = 0.1: umbilic kinks make both orders agree while wrong).
+    The nodes come from the mesh instead: panels graded at
+    :func:`.panels.grading_ratio` (rtol) need no splitting, the sub-layer of
+    width ~h at a zero of w is graded a priori (:func:`.panels.u_breaks`), and
+    cells are split one by one (:func:`.cubature.mark`).  Measured on the
+    folded banana at rtol 1e-8: 36 450 nodes at h = 0.1 and 41 850 at
+    h = 1e-4, against 118 350 and 95 850 for tensor panels split within 1/4
+    of the largest error (same estimate, achieved error 1e-9 and 2e-10).
     """
-    ub, vb = u_breaks(s, h), v_breaks(s, h)
-    cache: dict[tuple[tuple[float, float], tuple[float, float]], tuple[float, float, float]] = {}
-    seen_u: set[tuple[float, float]] = set()
-    seen_v: set[tuple[float, float]] = set()
-    nodes = 0
-    err = math.inf
-    Q = 0.0
-    for _ in range(MAX_ITER):
-        up, vp = panel_list(ub), panel_list(vb)
-        new_u = [p for p in up if p not in seen_u]
-        new_v = [q for q in vp if q not in seen_v]
-        old_u = [p for p in up if p in seen_u]
-        for us, vs in ((new_u, vp), (old_u, new_v)):
-            q, eu, ev, n = _cells(s, h, np.array(us).reshape(-1, 2), np.array(vs).reshape(-1, 2), model, nu)
-            nodes += n
-            for i, pu in enumerate(us):
-                for j, pv in enumerate(vs):
-                    cache[(pu, pv)] = (q[i, j], eu[i, j], ev[i, j])
-        seen_u.update(new_u)
-        seen_v.update(new_v)
-        cells = np.array([[cache[(pu, pv)] for pv in vp] for pu in up])  # (Pu, Pv, 3)
-        Q = float(cells[..., 0].sum())
-        err = float(cells[..., 1].sum() + cells[..., 2].sum())
-        if err <= rtol * abs(Q) or Q == 0.0:
-            break
-        if nodes > MAX_NODES:
-            warnings.warn(
-                f"bending energy at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
-                f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
-                f"{_budget_cause(s, h, up, vp, cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
-                AccuracyWarning,
-                stacklevel=3,
-            )
-            break
-        ind_u, ind_v = cells[..., 1].sum(axis=1), cells[..., 2].sum(axis=0)
-        thr = 0.25 * max(ind_u.max(), ind_v.max())
-        ub, vb = refine(ub, ind_u >= thr), refine(vb, ind_v >= thr)
-    else:
+    r = adapt(_density(s, h, model, nu), u_breaks(s, h, rtol), v_breaks(s, h), rtol, MAX_NODES, MAX_ITER)
+    Q, err = r.value, r.error
+    if r.status == "budget":
+        warnings.warn(
+            f"bending energy at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
+            f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
+            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
+            AccuracyWarning,
+            stacklevel=3,
+        )
+    elif r.status == "passes":
         warnings.warn(
             f"bending energy at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
             AccuracyWarning,
             stacklevel=3,
         )
-    return Integral(Q, err, nodes)
+    return Integral(Q, err, r.nodes)
 
 
-def _budget_cause(s: CompiledSurface, h: float, up: list[tuple[float, float]], vp: list[tuple[float, float]],
-                  cells: np.ndarray) -> str:
+def _budget_cause(s: CompiledSurface, h: float, cells: Cells) -> str:
     """Why the node budget ran out: where the largest cell error sits, and what makes it hard there."""
-    i, j = np.unravel_index(int(np.argmax(cells[..., 1] + cells[..., 2])), cells.shape[:2])
-    (ua, ub), (va, vb) = up[i], vp[j]
+    ua, ub, va, vb = (float(x) for x in cells.box[int(np.argmax(cells.eu + cells.ev))])
     where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
     at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
     if at_v_end and h > 0.5 * s.h_max:
@@ -301,7 +276,7 @@ def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.n
 
 
 def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
-    """Adaptive Gauss-Kronrod (7, 15) in v, the same scheme as the bending energy."""
+    """Adaptive Gauss-Kronrod (7, 15) in v: the panels within 1/4 of the largest Kronrod-Gauss difference halved."""
     vb = v_breaks(s, h)
     nodes = 0
     Q, err = 0.0, math.inf

@@ -1,8 +1,10 @@
 """Initial quadrature panels of the energies: breakpoints and grading in u and v.
 
 u panels are broken at junctions, folds and zeros of w and graded geometrically
-toward each zero of w down to its layer width (~ sqrt(h)); v panels are graded
-toward an end where V2'^2 - h V1'^2 is small (h near h_max).
+toward each zero of w down to its layer width (~ sqrt(h)), and, when rtol or
+the node spacing asks for it, further down to the width of its sub-layer (~ h,
+see :func:`u_breaks`), at a ratio set by rtol (:func:`grading_ratio`); v panels
+are graded toward an end where V2'^2 - h V1'^2 is small (h near h_max).
 """
 
 from __future__ import annotations
@@ -12,42 +14,111 @@ import math
 import numpy as np
 
 from .compiled import CompiledSurface
-from .quadrature import graded_breaks
+from .quadrature import graded_breaks, graded_points
 
-__all__ = ["u_breaks", "v_breaks", "refine", "panel_list"]
+__all__ = ["u_breaks", "v_breaks", "refine", "grading_ratio", "SUBLAYER_WIDTH", "MIN_RATIO"]
+
+#: Innermost u panel at a zero of w, in units of h, when its sub-layer is graded (see :func:`u_breaks`).
+SUBLAYER_WIDTH = 3.0
+#: Gauss-Kronrod nodes come within this fraction of a panel's width of its ends ((1 - x_max) / 2).
+_NEAREST_NODE = 0.5 * (1.0 - 0.991455371120812639)
+
+_PROBES = "panels.tangency_probes"
+#: Coarsest grading ratio (rtol >= 2e-4): coarser panels next to a conical kink at an umbilic let the Kronrod-Gauss
+#: estimate fall below the error (measured 0.7x on one cell at rtol 1e-2, h = h_max (1 - 1e-3), ratio 0.14).
+MIN_RATIO = 0.25
+
+
+def grading_ratio(rtol: float | None) -> float:
+    """Width ratio of consecutive graded panels for ``rtol`` (0.3 without one).
+
+    A panel [r D, D] of a grading toward a singularity at 0 has its end
+    x = 2 r / (1 - r) half-widths from it; with rho = x + sqrt(x^2 + 1) (the
+    Bernstein ellipse through a point x half-widths off the panel's centre, a
+    conservative stand-in for the layer's branch points near the real axis),
+    the Gauss-7 error, which the Kronrod-Gauss estimate measures, is ~ rho^-14
+    relative.  r is chosen so that rho^-14 = rtol: graded panels then need no
+    splitting to meet rtol (0.46 at rtol 1e-8, 0.64 at 1e-12; at rtol 1e-8 the
+    0.3 used before had every graded panel split once), and at least
+    ``MIN_RATIO`` (rtol >= 2e-4).
+    """
+    if rtol is None:
+        return 0.3
+    rho = rtol ** (-1.0 / 14.0)
+    x = 0.5 * (rho - 1.0 / rho)
+    return max(x / (2.0 + x), MIN_RATIO)
 
 
 def _profile(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
     return s.kernels("profile", s.param_values, x, pid=s.piece_index(x))
 
 
-def u_breaks(s: CompiledSurface, h: float) -> np.ndarray:
-    """u panels: breakpoints, then grading toward each zero of w down to its layer width."""
-    st = s.structure
-    br = st.breaks
+def _tangency_probes(s: CompiledSurface) -> tuple[tuple[float, float, tuple[tuple[np.ndarray, np.ndarray], ...]], ...]:
+    """Per zero z of w: z, |U'|^2 at z, and per side the distances L 2^-k (k = 1 ... 54) inside u_range with |w| there.
+
+    h-independent, so computed once per surface (``s.memo``) with one profile call.
+    """
+    got = s.memo.get(_PROBES)
+    if got is not None:
+        return got
     L = s.u_range[1] - s.u_range[0]
-    widths: dict[float, float] = {}
     ks = L * 2.0 ** -np.arange(1, 55)
-    for z in st.tangency:
-        pr = _profile(s, np.array([z]))
-        thr = math.sqrt(h * pr[0, 6])
-        best = None
-        for sign in (1.0, -1.0):
-            x = z + sign * ks
-            inside = (x > s.u_range[0]) & (x < s.u_range[1])
-            if not inside.any():
-                continue
-            w = np.abs(_profile(s, x[inside])[:, 4])
-            small = np.nonzero(w < thr)[0]
-            d = ks[inside][small[0]] if small.size else ks[inside][0]
-            best = d if best is None else min(best, d)
-        widths[float(z)] = 0.5 * (best if best is not None else L)
-    out = []
-    for a, b in zip(br[:-1], br[1:]):
-        ta = widths.get(float(a)) if h > 0 else None
-        tb = widths.get(float(b)) if h > 0 else None
-        out.append(graded_breaks(a, b, ta, tb))
-    return np.unique(np.concatenate(out))
+    zs = np.asarray(s.structure.tangency, dtype=float)
+    x = (zs[:, None, None] + np.array([1.0, -1.0])[None, :, None] * ks).reshape(-1)
+    inside = (x > s.u_range[0]) & (x < s.u_range[1])
+    pts = np.concatenate([zs, x[inside]])
+    vals = _profile(s, pts) if pts.size else np.zeros((0, 7))
+    w = np.zeros(x.size)
+    w[inside] = np.abs(vals[len(zs):, 4])
+    w, inside = w.reshape(len(zs), 2, ks.size), inside.reshape(len(zs), 2, ks.size)
+    got = tuple((float(z), float(vals[i, 6]), tuple((ks[inside[i, j]], w[i, j][inside[i, j]]) for j in range(2)))
+                for i, z in enumerate(zs))
+    s.memo[_PROBES] = got
+    return got
+
+
+def _sublayer_target(h: float, rtol: float | None, width: float) -> float | None:
+    """Innermost panel width for the sub-layer at a zero of w, or None (not graded)."""
+    target = SUBLAYER_WIDTH * h
+    if rtol is None or target >= width:
+        return None
+    visible = _NEAREST_NODE * width <= h  # the nodes of the sqrt(h)-layer panel resolve the sub-layer
+    return target if rtol < h or (not visible and rtol < 1e4 * h) else None
+
+
+def u_breaks(s: CompiledSurface, h: float, rtol: float | None = None) -> np.ndarray:
+    """u panels: breakpoints, then grading toward each zero of w down to its layer width.
+
+    The density has a second, narrower layer there: the kink of its u
+    derivative at the zero of w is smoothed over a width ~h, with a relative
+    weight ~h in the energy (measured 0.2 h missed at h = 1e-8 on the tangent
+    shell).  With ``rtol < h`` the grading continues down to
+    ``SUBLAYER_WIDTH * h`` (halving toward it took 3-4 refinement passes at
+    h = 1e-4), and with ``rtol < 1e4 h`` when no node of the layer panel comes
+    within h of the zero of w (h < ~1e-5): the error estimate cannot see the
+    sub-layer then (measured: estimate 1.5x the error at h = 1e-8, rtol 1e-6,
+    where it is 10-1000x elsewhere).  The grading ratio is
+    :func:`grading_ratio` (rtol).
+    """
+    br = s.structure.breaks
+    L = s.u_range[1] - s.u_range[0]
+    widths: dict[float, tuple[float, float | None]] = {}
+    if h > 0:
+        for z, c2, sides in _tangency_probes(s):
+            thr = math.sqrt(h * c2)
+            best = math.inf
+            for d, w in sides:
+                if d.size:
+                    small = np.nonzero(w < thr)[0]
+                    best = min(best, float(d[small[0]] if small.size else d[0]))
+            width = 0.5 * (best if math.isfinite(best) else L)
+            widths[z] = (width, _sublayer_target(h, rtol, width))
+    pts: list[float] = []
+    ratio = grading_ratio(rtol)
+    for a, b in zip(br[:-1].tolist(), br[1:].tolist()):
+        ta, tb = widths.get(a, (None, None)), widths.get(b, (None, None))
+        pts += graded_points(a, b, ta[0], tb[0], ratio=ratio, finer=(ta[1], tb[1]))
+    return np.unique(np.array(pts))
 
 
 def v_breaks(s: CompiledSurface, h: float) -> np.ndarray:
@@ -69,8 +140,3 @@ def v_breaks(s: CompiledSurface, h: float) -> np.ndarray:
 def refine(breaks: np.ndarray, split: np.ndarray) -> np.ndarray:
     """``breaks`` with the panels where ``split`` is True halved."""
     return np.unique(np.concatenate([breaks, 0.5 * (breaks[:-1] + breaks[1:])[split]]))
-
-
-def panel_list(breaks: np.ndarray) -> list[tuple[float, float]]:
-    """Consecutive breakpoints as (a, b) pairs."""
-    return list(zip(breaks[:-1].tolist(), breaks[1:].tolist()))

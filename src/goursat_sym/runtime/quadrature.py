@@ -23,6 +23,7 @@ by the first cumulative integral).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -31,7 +32,7 @@ from numpy.polynomial import chebyshev as C
 
 from ..errors import NonFiniteError
 
-__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes", "graded_breaks", "gauss_kronrod", "kronrod_panels"]
+__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes", "graded_breaks", "graded_points", "gauss_kronrod", "kronrod_panels"]
 
 N_NODES = 16
 MAX_PANELS = 200_000
@@ -186,27 +187,42 @@ def cumulative(
 # --------------------------------------------------------------------------
 
 
-def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | None,
-                  ratio: float = 0.3, n_base: int = 2) -> np.ndarray:
-    """Breakpoints of [a, b]: ``n_base`` equal panels, then geometric grading toward an end.
-
-    ``toward_a`` (``toward_b``) is the smallest panel width wanted at that end
-    (None: no grading); the panels shrink by ``ratio`` from the base width.
-    """
+def graded_points(a: float, b: float, toward_a: float | None, toward_b: float | None,
+                  ratio: float = 0.3, n_base: int = 2,
+                  finer: tuple[float | None, float | None] = (None, None)) -> list[float]:
+    """The points of :func:`graded_breaks` as an unsorted list (with repeats), for callers that join several."""
     L = b - a
-    pts = list(np.linspace(a, b, n_base + 1))
-    for end, target, sign in ((a, toward_a, 1.0), (b, toward_b, -1.0)):
+    pts = [a + k * L / n_base for k in range(n_base)] + [b]
+    for end, target, fine, sign in ((a, toward_a, finer[0], 1.0), (b, toward_b, finer[1], -1.0)):
         if target is None or target >= L / n_base:
             continue
         # Floor: target <= 0 (rounding at h = h_max) looped forever, and below ~1e-12 |end| the Gauss-Kronrod
         # nodes of the last panel round onto the end itself (a zero of w, where densities are 0/0, at h ~ 1e-300).
-        target = max(target, 1e-12 * max(1.0, abs(end)))
+        floor = 1e-12 * max(1.0, abs(end))
         d = L / n_base * ratio
-        while d > target:
-            pts.append(end + sign * d)
-            d *= ratio
-        pts.append(end + sign * target)
-    return np.unique(np.clip(pts, a, b))
+        for stop in (max(target, floor), None if fine is None or fine >= target else max(fine, floor)):
+            if stop is None:
+                break
+            while d > stop / math.sqrt(ratio):
+                pts.append(end + sign * d)
+                d *= ratio
+            pts.append(end + sign * stop)
+            d = stop * ratio
+    return [min(max(x, a), b) for x in pts]
+
+
+def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | None,
+                  ratio: float = 0.3, n_base: int = 2,
+                  finer: tuple[float | None, float | None] = (None, None)) -> np.ndarray:
+    """Breakpoints of [a, b]: ``n_base`` equal panels, then geometric grading toward an end.
+
+    ``toward_a`` (``toward_b``) is the smallest panel width wanted at that end
+    (None: no grading); the panels shrink by ``ratio`` from the base width, and
+    the last geometric point is kept at least ``1/sqrt(ratio)`` times the target
+    from the end (no sliver panel next to the target one).  ``finer`` continues
+    the grading at that end from the target down to a second, smaller width.
+    """
+    return np.unique(np.array(graded_points(a, b, toward_a, toward_b, ratio, n_base, finer)))
 
 
 #: QUADPACK's 15-point Kronrod rule (``dqk15``: Piessens et al. 1983): the nodes x_k >= 0, descending, their

@@ -1,0 +1,210 @@
+"""Adaptive tensor Gauss-Kronrod (7, 15) cubature on the cells of a rectangle.
+
+A cell is a rectangle [ua, ub] x [va, vb] with the tensor Kronrod value
+K x K of the integrand on it and one error estimate per direction,
+|G x K - K x K| (u) and |K x G - K x K| (v): QUADPACK's Kronrod-Gauss
+difference, unscaled, of the integrand integrated over the other direction.
+It estimates the error of the Gauss rule, so it overstates the error of the
+Kronrod value returned: measured 2 to 10^7 times the true error on the
+energies' reference cases, below it only at the float64 floor of the density
+(the measurements and the sharper candidates rejected are in
+:func:`goursat_sym.runtime.energy._bending_once`).
+
+Refinement, "greedy to target": the 2 n directional estimates of the n cells
+are sorted and the largest are marked until the unmarked ones sum to at most
+``GAMMA`` times the target; each cell is halved in every direction marked
+(two or four children).  Cells are split on their own, not as whole rows or
+columns of a tensor mesh, so a point feature (the conical kink of the density
+at an umbilic) costs a few cells, and a line feature (the layer along a zero
+of w, the v ends near h_max) is refined only along the stretch where its
+error is.  One pass marks as much as the target needs, so few passes
+suffice (at rtol 1e-8 on the folded banana: 3 at h = 0.1 and 1 at h = 1e-4,
+against 5 and 5 for the rule used before, halving every tensor panel within
+1/4 of the largest error).
+
+Only new cells are evaluated, with few calls of the integrand: their u and v
+intervals get ids, the u intervals that need the same set of v intervals form
+a block, and each block is one call on the tensor grid of its nodes (the
+kernels' grid drivers do the u-only work once per u node).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .quadrature import gauss_kronrod
+
+__all__ = ["Cells", "Adaptive", "adapt", "evaluate", "evaluate_tensor", "mark", "split", "GAMMA"]
+
+#: A pass marks estimates until the unmarked ones sum to at most GAMMA * target (0.25 and 0.1 measured: more
+#: nodes for the same passes on the banana at rtol 1e-6 ... 1e-10).
+GAMMA = 0.5
+#: Integrand values per cell (15 x 15 Kronrod nodes).
+NODES_PER_CELL = 225
+
+_X, _WK, _WG = gauss_kronrod()
+#: Rows: the Kronrod weights and the Kronrod - Gauss weights (on [-1, 1]).
+_W = np.stack([_WK, _WK - _WG])
+
+#: ``fn(u, v)``: the integrand on the tensor grid u x v, len(u) * len(v) values in C order (index i * len(v) + j).
+Integrand = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass
+class Cells:
+    """n cells: ``box`` (n, 4) = ua, ub, va, vb; Kronrod values ``q``; estimates ``eu``, ``ev`` (all (n,))."""
+
+    box: np.ndarray
+    q: np.ndarray
+    eu: np.ndarray
+    ev: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def select(self, keep: np.ndarray) -> Cells:
+        return Cells(self.box[keep], self.q[keep], self.eu[keep], self.ev[keep])
+
+    def join(self, other: Cells) -> Cells:
+        return Cells(*(np.concatenate([a, b]) for a, b in ((self.box, other.box), (self.q, other.q),
+                                                            (self.eu, other.eu), (self.ev, other.ev))))
+
+
+def _nodes(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Kronrod nodes (len(a), 15) of the intervals [a, b]."""
+    return (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * _X[None, :]
+
+
+def _ids(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distinct intervals [lo, hi], sorted: their ends, and the index of each input interval among them."""
+    key = lo + 1j * hi
+    order = np.argsort(key)
+    sk = key[order]
+    first = np.empty(sk.size, dtype=bool)
+    first[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=first[1:])
+    inv = np.empty(sk.size, dtype=np.int64)
+    inv[order] = np.cumsum(first) - 1
+    return sk.real[first], sk.imag[first], inv
+
+
+def _blocks(need: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Rows of the boolean matrix ``need`` grouped by equal pattern: (row ids, column ids) per group."""
+    out = []
+    left = np.ones(len(need), dtype=bool)
+    while left.any():
+        pattern = need[int(np.argmax(left))]
+        rows = left & (need == pattern).all(axis=1)
+        out.append((np.nonzero(rows)[0], np.nonzero(pattern)[0]))
+        left &= ~rows
+    return out
+
+
+def _block(fn: Integrand, ua: np.ndarray, ub: np.ndarray, va: np.ndarray, vb: np.ndarray) -> Cells:
+    """The tensor block of cells [ua, ub] x [va, vb] (u-major), from one call of ``fn`` on its nodes."""
+    nu, nv = len(ua), len(va)
+    f = np.asarray(fn(_nodes(ua, ub).reshape(-1), _nodes(va, vb).reshape(-1)), dtype=np.float64)
+    # Contract the v nodes of each cell (the last axis), then its u nodes: t[i, k, j, l] = (W[k] x W[l]) . f.
+    t = np.matmul(_W, (f.reshape(-1, 15) @ _W.T).reshape(nu, 15, 2 * nv)).reshape(nu, 2, nv, 2)
+    s = np.multiply.outer(0.5 * (ub - ua), 0.5 * (vb - va))
+    box = np.empty((nu, nv, 4))
+    box[:, :, 0], box[:, :, 1] = ua[:, None], ub[:, None]
+    box[:, :, 2], box[:, :, 3] = va[None, :], vb[None, :]
+    return Cells(box.reshape(-1, 4), (s * t[:, 0, :, 0]).reshape(-1), np.abs(s * t[:, 1, :, 0]).reshape(-1),
+                 np.abs(s * t[:, 0, :, 1]).reshape(-1))
+
+
+def evaluate_tensor(fn: Integrand, ub: np.ndarray, vb: np.ndarray) -> tuple[Cells, int]:
+    """The cells of the tensor mesh with breakpoints ``ub`` x ``vb`` (one call), and the integrand values used."""
+    cells = _block(fn, ub[:-1], ub[1:], vb[:-1], vb[1:])
+    return cells, NODES_PER_CELL * len(cells)
+
+
+def evaluate(fn: Integrand, box: np.ndarray) -> tuple[Cells, int]:
+    """The cells ``box`` (n, 4), evaluated in blocks (returned in block order), and the integrand values used."""
+    ua, ub, iu = _ids(box[:, 0], box[:, 1])
+    va, vb, iv = _ids(box[:, 2], box[:, 3])
+    need = np.zeros((len(ua), len(va)), dtype=bool)
+    need[iu, iv] = True
+    parts = [_block(fn, ua[ui], ub[ui], va[vi], vb[vi]) for ui, vi in _blocks(need)]
+    cells = parts[0]
+    for p in parts[1:]:
+        cells = cells.join(p)
+    return cells, NODES_PER_CELL * len(cells)
+
+
+def mark(cells: Cells, target: float, most: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Directions to halve (u mask, v mask): the largest estimates until the rest sums to <= ``target``.
+
+    At most ``most`` estimates are marked (each adds at most two cells).
+    """
+    e = np.concatenate([cells.eu, cells.ev])
+    order = np.argsort(e)[::-1]
+    rest = e.sum() - np.cumsum(e[order])
+    k = min(int(np.searchsorted(-rest, -target)) + 1, e.size)
+    if most is not None:
+        k = max(1, min(k, most))
+    marked = np.zeros(e.size, dtype=bool)
+    marked[order[:k]] = True
+    return marked[: len(cells)], marked[len(cells):]
+
+
+def split(box: np.ndarray, mu: np.ndarray, mv: np.ndarray) -> np.ndarray:
+    """Children (m, 4) of the cells ``box``: halved in u where ``mu``, in v where ``mv`` (four where both)."""
+    b = box[mu | mv]
+    su, sv = mu[mu | mv], mv[mu | mv]
+    um, vm = 0.5 * (b[:, 0] + b[:, 1]), 0.5 * (b[:, 2] + b[:, 3])
+    lo_u, hi_u = np.where(su, um, b[:, 1]), np.where(su, um, b[:, 0])
+    lo_v, hi_v = np.where(sv, vm, b[:, 3]), np.where(sv, vm, b[:, 2])
+    kids = [np.stack([b[:, 0], lo_u, b[:, 2], lo_v], 1),
+            np.stack([hi_u, b[:, 1], b[:, 2], lo_v], 1)[su],
+            np.stack([b[:, 0], lo_u, hi_v, b[:, 3]], 1)[sv],
+            np.stack([hi_u, b[:, 1], hi_v, b[:, 3]], 1)[su & sv]]
+    return np.concatenate(kids)
+
+
+@dataclass
+class Adaptive:
+    """Result of :func:`adapt`: the cells, the integrand values used, the value, the estimate, and the outcome.
+
+    ``status`` is ``"ok"`` (estimate <= rtol |value|, or value 0), ``"budget"``
+    (``max_nodes`` reached first) or ``"passes"`` (``max_passes`` reached).
+    """
+
+    cells: Cells
+    nodes: int
+    value: float
+    error: float
+    status: str
+
+
+def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int) -> Adaptive:
+    """Integrate ``fn`` over [ub[0], ub[-1]] x [vb[0], vb[-1]] from the tensor mesh ``ub`` x ``vb`` to ``rtol``.
+
+    Each pass marks (:func:`mark`, target ``GAMMA rtol |Q|``), splits and
+    evaluates the new cells; a pass never takes the count of integrand
+    values past ``max_nodes``.
+
+    Examples
+    --------
+    >>> f = lambda u, v: np.multiply.outer(np.sqrt(u), np.cos(v)).reshape(-1)
+    >>> r = adapt(f, np.array([0.0, 1.0]), np.array([0.0, 1.0]), 1e-12, 10**6, 40)
+    >>> r.status, bool(abs(r.value - 2 / 3 * np.sin(1.0)) < 1e-12)
+    ('ok', True)
+    """
+    cells, nodes = evaluate_tensor(fn, ub, vb)
+    for _ in range(max_passes):
+        value, error = float(cells.q.sum()), float(cells.eu.sum() + cells.ev.sum())
+        if error <= rtol * abs(value) or value == 0.0:
+            return Adaptive(cells, nodes, value, error, "ok")
+        room = (max_nodes - nodes) // (2 * NODES_PER_CELL)
+        if room < 1:
+            return Adaptive(cells, nodes, value, error, "budget")
+        mu, mv = mark(cells, GAMMA * rtol * abs(value), most=room)
+        kids, n = evaluate(fn, split(cells.box, mu, mv))
+        cells, nodes = cells.select(~(mu | mv)).join(kids), nodes + n
+    value, error = float(cells.q.sum()), float(cells.eu.sum() + cells.ev.sum())
+    return Adaptive(cells, nodes, value, error, "ok" if error <= rtol * abs(value) or value == 0.0 else "passes")

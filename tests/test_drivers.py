@@ -112,3 +112,10 @@ def test_lean_path_errors_are_the_general_messages(banana) -> None:
         banana.curvatures(0.1, 5.0, 0.1)
     with pytest.raises(gs.errors.DeformationError, match="h_max"):
         banana.curvatures(0.1, 0.0, 10.0)
+
+
+def test_energy_threads_are_bit_identical(banana) -> None:
+    for h in (0.1, 1e-4):
+        assert banana.total_energy(h, threads=2) == banana.total_energy(h)
+    with pytest.raises(gs.errors.KernelError, match="positive integer"):
+        banana.bending_energy(0.1, threads=0)

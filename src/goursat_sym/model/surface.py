@@ -344,10 +344,10 @@ class GoursatSurface:
 
     # -------------------------------------------------------------- energies
     def bending_energy(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
-                       model: str = "paper", return_error: bool = False) -> Any:
+                       model: str = "paper", return_error: bool = False, threads: int = 1) -> Any:
         """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`."""
         return energy.bending_energy(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model,
-                                     return_error=return_error)
+                                     return_error=return_error, threads=threads)
 
     def fold_energy(self, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
                     per_fold: bool = False, return_error: bool = False) -> Any:
@@ -356,10 +356,10 @@ class GoursatSurface:
                                   return_error=return_error)
 
     def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
-                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False) -> Any:
+                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False, threads: int = 1) -> Any:
         """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`."""
         return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
-                                   return_error=return_error)
+                                   return_error=return_error, threads=threads)
 
     def view(self, h: Any = None, **options: Any) -> Any:
         """Interactive 3-D view with an h slider in one HTML file: ``gs.view(self, h, **options)``.

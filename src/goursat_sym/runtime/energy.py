@@ -83,14 +83,15 @@ def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None
 
 
 # ------------------------------------------------------------- bending
-def _density(s: CompiledSurface, h: float, model: str, nu: float):
+def _density(s: CompiledSurface, h: float, model: str, nu: float, threads: int = 1):
     """The bending density on tensor grids u x v, as ``cubature.evaluate`` calls it (checked finite)."""
     weights = ({"dH_sq_W": 2 * (1 + nu), "ds_sq_W": 2 * (1 - nu)} if model == "paper"
                else {"tr_AA_W": 1 - nu, "trA_sq_W": nu})
     coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs("bending")])
 
     def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
-        out = s.kernels.grid("bending", s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf))
+        out = s.kernels.grid("bending", s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf),
+                             threads=threads)
         dens = out @ coef  # any memory layout of out; the result is contiguous
         if not math.isfinite(float(dens.sum())):
             bad = ~np.isfinite(dens)
@@ -106,7 +107,7 @@ def _density(s: CompiledSurface, h: float, model: str, nu: float):
     return fn
 
 
-def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float) -> Integral:
+def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float, threads: int = 1) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on cells (:func:`.cubature.adapt`), from graded panels.
 
     The error estimate is the unscaled Kronrod-Gauss difference per cell and
@@ -136,7 +137,7 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
     h = 1e-4, against 118 350 and 95 850 for tensor panels split within 1/4
     of the largest error (same estimate, achieved error 1e-9 and 2e-10).
     """
-    r = adapt(_density(s, h, model, nu), u_breaks(s, h, rtol), v_breaks(s, h), rtol, MAX_NODES, MAX_ITER)
+    r = adapt(_density(s, h, model, nu, threads), u_breaks(s, h, rtol), v_breaks(s, h), rtol, MAX_NODES, MAX_ITER)
     Q, err = r.value, r.error
     if r.status == "budget":
         warnings.warn(
@@ -180,6 +181,7 @@ def bending_energy(
     rtol: float = 1e-8,
     model: str = "paper",
     return_error: bool = False,
+    threads: int = 1,
 ):
     """Bending energy E_b(h) of the surface over u_range x v_range.
 
@@ -198,6 +200,9 @@ def bending_energy(
         Density in principal curvatures (eq. 1.3.10) or the Koiter form.
     return_error : bool
         Also return the error estimate(s).
+    threads : int
+        Threads for the density grids (each grid's u rows split among them; the
+        result is bit-identical to ``threads=1``).
 
     Returns
     -------
@@ -227,7 +232,7 @@ def bending_energy(
         if diverges_at(s, float(hv)):
             vals[idx] = math.inf
             continue
-        r = _bending_once(s, float(hv), rtol, model, nu)
+        r = _bending_once(s, float(hv), rtol, model, nu, threads)
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
         warnings.warn(
@@ -346,8 +351,9 @@ def total_energy(
     rtol: float = 1e-8,
     model: str = "paper",
     return_error: bool = False,
+    threads: int = 1,
 ):
-    """Bending plus the sum of fold energies."""
-    b, eb = bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
+    """Bending plus the sum of fold energies (``threads``: see :func:`bending_energy`)."""
+    b, eb = bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True, threads=threads)
     f, ef = fold_energy(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
     return (b + f, eb + ef) if return_error else b + f

@@ -9,7 +9,7 @@ lambdified integrands and a uniform trapezoid grid, and writes
 ``docs/benchmarks.md`` atomically with the date, the machine and:
 
 1. curvature kernels (K, H, k1, k2) of the banana at 1e4, 1e5, 1e6 points: ns/point, ratios,
-   op count and the arithmetic limit (ops x points / measured scalar flop rate), with a profile;
+   op count and the arithmetic limit (packed flop rate, vecmath sin/cos and divider costs, measured), with a profile;
 2. energies (bending + fold) of the folded banana at rtol 1e-4, 1e-8, 1e-12 against nquad and
    the trapezoid rule: time, achieved error, ratios at equal error;
 3. cold start: a new process to the first energy with no kernel cache and with a warm one;

@@ -37,31 +37,103 @@ def test_equal_error_ratio_takes_the_fastest_run_at_least_as_accurate():
     assert bench.equal_error_ratio(R(0.1, "nquad", "x", 1.0, 1e-16, 9.0), ours) == (None, None)
 
 
-def test_waste_counts_parameter_trig_duplicate_jets_and_distinct_calls():
+def test_loop_counts_split_the_hoisted_part_from_the_point_loop():
     src = (
-        "def _curvature_0(u, v, h, eps, params, out):\n"
-        "    _j0 = math.sin(u)\n"
-        "    _j1 = math.cos(p_a1)\n"
-        "    _j2 = math.sin(u)\n"
-        "    x = math.sin(_j0) + math.sin(_j2) + math.cos(p_a1) + math.sin((u + v))\n"
+        "def _curvature_blk_0(u_a, v_a, params, o0):\n"
+        "    # ops: 9 per point, 2 sin/cos pairs; 3 per call\n"
+        "    _c0 = math.cos(p_a1) / p_R1\n"
+        "    for i in range(u_a.shape[0]):\n"
+        "        _s0, _k0 = sincos(u_a[i])\n"
+        "        _s1, _k1 = sincos(v_a[i] / _c0)\n"
+        "        o0[i] = math.sqrt(_s0 * _k1) / _k0 + ((1.0/2.0))*_s1 + math.sin(_s0)\n"
     )
-    param_trig, dups, distinct = bench.waste(src)
-    assert param_trig == 2  # both cos(p_a1)
-    assert dups == [("_j2", "_j0")]
-    # sin(u), cos(p_a1), sin(_j0) (= sin(_j2)), and the parenthesised sin((u + v)) counted as distinct
-    assert distinct == 4
-    assert bench.trig_counts(src) == {"sin": 5, "cos": 2, "sqrt": 0, "div": 0}
+    assert bench.loop_counts(src) == {"sincos": 2, "libm": 1, "sqrt": 1, "div": 2, "libm_per_call": 1}
+    assert bench.trig_counts(src) == {"sin": 1, "cos": 1, "sqrt": 1, "div": 4}
+
+
+def test_block_source_reads_a_piece_branch_of_the_driver(monkeypatch):
+    """The driver layout: piece k's loop is the branch after its '# piece k:' comment, up to the next branch."""
+    from types import ModuleType
+
+    import goursat_sym.app.bench.source as source
+
+    driver = (
+        "def curvature(pid, u_a, params, out, lo, hi, loc_f, loc_i):\n"
+        "    for k in range(2):\n"
+        "            if k == 0:\n"
+        "                # piece 0: 12 ops per point, 1 sin/cos pairs, 4 per block\n"
+        "                _c0 = math.cos(p_a)\n"
+        "                for i in range(x0.shape[0]):\n"
+        "                    _s0, _k0 = sincos(x0[i])\n"
+        "                    q0[i] = _s0 / _k0\n"
+        "            elif k == 1:\n"
+        "                # piece 1: 20 ops per point, 2 sin/cos pairs, 7 per block\n"
+        "                for i in range(x0.shape[0]):\n"
+        "                    _s0, _k0 = sincos(x0[i])\n"
+        "                    _s1, _k1 = sincos(_s0)\n"
+        "                    q0[i] = math.sqrt(_s1)\n"
+        "            if not run:\n"
+        "                scatter(bo, out, c, idx, cnt)\n"
+    )
+    mod = ModuleType("fake_kernels")
+    mod.__file__ = "fake_kernels.py"
+    real = source.kernel_source
+    monkeypatch.setattr(source, "kernel_source", lambda m, name: driver if name == "curvature" else real(m, name))
+    (ops0, src0), (ops1, src1) = source.block_source(mod, "curvature", 0), source.block_source(mod, "curvature", 1)
+    assert ops0 == (12, 1, 4) and ops1 == (20, 2, 7)
+    assert bench.loop_counts(src0) == {"sincos": 1, "libm": 0, "sqrt": 0, "div": 1, "libm_per_call": 1}
+    assert bench.loop_counts(src1) == {"sincos": 2, "libm": 0, "sqrt": 1, "div": 0, "libm_per_call": 0}
+    assert "scatter" not in src1 and "piece 1" not in src0
+    with pytest.raises(RuntimeError, match="piece 2"):
+        source.block_source(mod, "curvature", 2)
+
+
+def test_simd_limit_is_the_busier_of_the_ports_and_the_divider():
+    from goursat_sym.app.bench.kernels import simd_limit_ns
+
+    m = {"simd_rate": 40e9, "sincos": {"vecmath_l1": 2.0}, "div_sqrt": {"div": 0.5, "sqrt": 1.25}}
+    b = simd_limit_ns(90, 1, 4, 6, m)  # (90 - 10) / 40 GHz = 2 ns + 1 pair = 4 ns; divider 4 x 1.25 + 6 x 0.5 = 8 ns
+    assert math.isclose(b["fp"], 4.0) and math.isclose(b["divider"], 8.0) and b["limit"] == b["divider"]
 
 
 def test_kernel_op_comments_agree_with_the_ops_table():
+    from goursat_sym.app.bench.source import block_source
     from goursat_sym.model.families import banana_surface
 
-    mod = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).kernels.module
+    s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
+    s.curvatures(np.array([0.1, 1.0]), 0.2, 0.3)  # the curvature family loaded (or provided) now
+    mod = s.kernels.module
     for piece in range(3):
         ops = bench.kernel_ops(mod, "curvature", piece)
         src = bench.kernel_source(mod, f"_curvature_{piece}")
-        assert ops == mod.OPS["curvature"][piece] and ops > 50
-        assert src.startswith(f"def _curvature_{piece}(") and "@numba" not in src
+        assert ops > 50 and src.startswith(f"def _curvature_{piece}(") and "@numba" not in src
+        (per_point, pairs, hoisted), loop = block_source(mod, "curvature", piece)
+        counts = bench.loop_counts(loop)
+        assert per_point > 50 and pairs >= 1 and hoisted >= 1
+        assert counts["libm"] == 0 and counts["sincos"] == pairs  # vectorised: no libm call per point
+
+
+def test_energy_target_rows_use_threads_only_where_total_energy_takes_them():
+    from goursat_sym.app.bench.energies import TARGET_HS, target_runs
+
+    class Threaded:
+        def total_energy(self, h, rtol=1e-8, threads=1):
+            return 1.0 + h
+
+    class Serial:
+        def total_energy(self, h, rtol=1e-8):
+            return 1.0 + h
+
+    refs = {h: (1.0 + h, 0.0, 1e-14) for h in TARGET_HS}
+    rep = Report()
+    rows = target_runs(Threaded(), dict(refs), 1, rep)
+    assert [(r["h"], r["threads"]) for r in rows] == [(h, t) for h in TARGET_HS for t in (1, 2)]
+    assert all(r["t"] is not None and r["err"] == 0.0 for r in rows) and all(c.ok for c in rep.checks)
+    assert sum("agrees with threads=1" in c.label for c in rep.checks) == len(TARGET_HS)
+    rep = Report()
+    rows = target_runs(Serial(), dict(refs), 1, rep)
+    assert [r["t"] is None for r in rows] == [False, True] * len(TARGET_HS)
+    assert len(rep.checks) == len(TARGET_HS)
 
 
 def test_report_checks_and_tables():
@@ -130,7 +202,7 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
                           capture_output=True, text=True, timeout=1800)
     text = out.read_text(encoding="utf-8")
     assert proc.returncode == 0, proc.stderr + text[-3000:]
-    for heading in ("## 1. Curvature kernels", "## 2. Energies", "## 3. Cold start", "## 4. Scaling",
+    for heading in ("## 1. Curvatures", "## 2. Energies", "## 3. Cold start", "## 4. Scaling",
                     "## 5. Peak memory", "## 6. Targets", "## 7. Start-up", "## Cross-checks"):
         assert heading in text, heading
     assert "**FAILED**" not in text and "`generated/banana.py`" in text

@@ -1,7 +1,7 @@
 """Benchmarks of goursat_sym against what users would otherwise write (``python scripts/bench*.py``).
 
 * :func:`run_benchmark`: every peer in one run, written to docs/benchmarks.md; one
-  module per section: ``kernels`` (1), ``energies`` with ``peers`` (2), ``start``
+  module per section: ``kernels`` with ``kernel_profile`` (1), ``energies`` with ``peers`` (2), ``start``
   (3), ``scaling`` (4), ``memory`` (5), ``targets`` (6), ``startup`` with
   ``start_children`` and ``sweep_calls`` (7), run in order by ``suite``;
 * :func:`run_only`: one section alone (``"start"``), spliced into the document;
@@ -22,12 +22,13 @@ from .common import fit_exponent
 from .energies import Run, equal_error_ratio
 from .kernel_report import run_kernel_report
 from .scene_cost import run_scene_cost
-from .source import kernel_ops, kernel_source, trig_counts, waste
+from .source import block_ops, kernel_ops, kernel_source, loop_counts, trig_counts
 from .suite import run_benchmark, run_only
 from .sweep_workers import run_sweep_bench
 from .tradeoff import run_tradeoff
 
 __all__ = [
     "run_benchmark", "run_only", "run_tradeoff", "run_kernel_report", "run_sweep_bench", "run_scene_cost",
-    "fit_exponent", "Run", "equal_error_ratio", "kernel_ops", "kernel_source", "trig_counts", "waste",
+    "fit_exponent", "Run", "equal_error_ratio", "kernel_ops", "block_ops", "kernel_source", "trig_counts",
+    "loop_counts",
 ]

@@ -7,27 +7,32 @@ looser rtol, for the targets' analysis.
 from __future__ import annotations
 
 import cProfile
+import inspect
 import math
 import pstats
 import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from ...errors import AccuracyWarning
 from ...model.surface import GoursatSurface
 from ...runtime.energy import _bending_once, _fold_once
 from .cases import NU, folded_surface, reference_total
-from .common import Config, Report, best_time, fmt_ratio, table
+from .common import Config, Report, best_of_interleaved, best_time, fmt_ratio, table
 from .peers import Peers, build_peers, check_peers, nquad_energy, trapezoid_energy
 
-__all__ = ["ENERGY_TOL", "TRAPEZOID_TOL", "Run", "goursat_runs", "equal_error_ratio", "section_energies",
-           "energy_profile"]
+__all__ = ["ENERGY_TOL", "TRAPEZOID_TOL", "TARGET_HS", "TARGET_THREADS", "Run", "goursat_runs", "equal_error_ratio",
+           "energy_threads", "target_runs", "section_energies", "energy_profile"]
 
 #: goursat_sym at rtol r and nquad at epsrel r must agree with the reference to max(ENERGY_TOL, 100 r) (relative).
 ENERGY_TOL = 1e-6
 #: The finest trapezoid grid must be within this of the reference (it converges slowly: a sanity bound only).
 TRAPEZOID_TOL = 0.25
+#: The h values and thread counts of the energy target (rtol 1e-8), measured in every run (also --quick).
+TARGET_HS = (0.1, 1e-4)
+TARGET_THREADS = (1, 2)
 
 
 @dataclass
@@ -73,6 +78,43 @@ def equal_error_ratio(peer: Run, ours: Sequence[Run]) -> tuple[float | None, Run
     return peer.t / best.t, best
 
 
+def energy_threads(s: GoursatSurface) -> bool:
+    """Whether ``s.total_energy`` takes ``threads=`` (else only one thread is measured)."""
+    return "threads" in inspect.signature(s.total_energy).parameters
+
+
+def target_runs(s: GoursatSurface, refs: dict[float, tuple[float, float, float]], repeats: int,
+                rep: Report) -> list[dict[str, object]]:
+    """``total_energy(h, rtol=1e-8)`` for each h of TARGET_HS on 1 and 2 threads (interleaved), checked.
+
+    Without a ``threads=`` argument of ``total_energy`` the 2-thread rows are
+    marked not measured (``t`` None).  References not in ``refs`` are computed.
+    """
+    threaded = energy_threads(s)
+    out: list[dict[str, object]] = []
+    for h in TARGET_HS:
+        if h not in refs:
+            refs[h] = reference_total(s, h)
+        ref = refs[h][0]
+        ts = TARGET_THREADS if threaded else (1,)
+        fns = {t: (lambda h=h, t=t: s.total_energy(h, rtol=1e-8, **({"threads": t} if threaded else {})))
+               for t in ts}
+        timed_ = best_of_interleaved(fns, repeats)
+        for t in TARGET_THREADS:
+            if t not in timed_:
+                out.append({"h": h, "threads": t, "t": None, "value": math.nan, "err": math.nan})
+                continue
+            tt, val = timed_[t]
+            err = abs(val - ref) / abs(ref)
+            rep.check(f"energy h={h:g}: goursat_sym rtol 1e-08, threads={t}, vs reference (relative)", err,
+                      max(ENERGY_TOL, 100 * 1e-8))
+            if t > 1:
+                rep.check(f"energy h={h:g}: threads={t} agrees with threads=1 (relative)",
+                          abs(val - timed_[1][1]) / abs(ref), 1e-12)
+            out.append({"h": h, "threads": t, "t": tt, "value": val, "err": err})
+    return out
+
+
 def section_energies(cfg: Config, rep: Report) -> tuple[GoursatSurface, list[Run]]:
     s = folded_surface()
     s.total_energy(0.1)  # load / compile
@@ -100,8 +142,20 @@ def section_energies(cfg: Config, rep: Report) -> tuple[GoursatSurface, list[Run
                 rep.check(f"energy h={h:g}: {r.method} {r.setting} vs reference (relative)", r.err, tol)
         fine = [r for r in runs if r.h == h and r.method == "trapezoid"][-1]
         rep.check(f"energy h={h:g}: trapezoid {fine.setting} vs reference (sanity, relative)", fine.err, TRAPEZOID_TOL)
-    rep.values.update(energy_runs=runs, energy_refs=refs)
+    rep.values.update(energy_runs=runs, energy_refs=dict(refs))
     _write_section(cfg, rep, s, peers, runs, refs)
+    reps = max(cfg.repeats, 3)
+    tr = target_runs(s, refs, reps, rep)
+    rep.values.update(energy_target=tr, energy_threads=energy_threads(s), target_refs=refs)
+    rows = [[f"{r['h']:g}", r["threads"], "not measured" if r["t"] is None else f"{r['value']:.13g}",
+             "" if r["t"] is None else f"{r['err']:.1e}",
+             "n/a: `total_energy` has no `threads=` yet" if r["t"] is None else f"{r['t'] * 1e3:.2f}"] for r in tr]
+    rep.add("**The target rows: rtol 1e-8, per h value, 1 and 2 threads** (`s.total_energy(h, rtol=1e-8"
+            + (", threads=t)`" if energy_threads(s) else ")`; 2 threads not measured: `total_energy` takes no "
+               "`threads=` argument in this version")
+            + f"; best of {reps} interleaved rounds; the h values not in the tables above get their reference "
+            "the same way):", "",
+            *table(("h", "threads", "E", "achieved rel. error", "time [ms]"), rows))
     return s, runs
 
 
@@ -144,9 +198,11 @@ def _write_section(cfg: Config, rep: Report, s: GoursatSurface, peers: Peers, ru
 
 
 def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
-    """Where the 1e-8 time goes (cProfile), and how many nodes an exact error estimate would need."""
-    h = cfg.hs[0]
-    ref = rep.values["energy_refs"][h][0]
+    """Where the 1e-8 time goes (cProfile, 1 thread, at the slowest h of the target rows), and how many nodes an
+    exact error estimate would need."""
+    ones = [r for r in rep.values["energy_target"] if r["threads"] == 1]
+    h = max(ones, key=lambda r: r["t"])["h"]  # the slowest h of the target rows
+    ref = rep.values["target_refs"][h][0]
     s.total_energy(h, rtol=1e-8)
     pr = cProfile.Profile()
     reps = 5
@@ -158,6 +214,8 @@ def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
     total = st.total_tt / reps
     grid = sum(v[2] for k, v in st.stats.items() if k[2] == "bending_grid") / reps  # tottime of the compiled driver
     einsum = sum(v[2] for k, v in st.stats.items() if "einsum" in k[2]) / reps
+    top = sorted(((f"{Path(k[0]).name}:{k[2]}" if k[0] != "~" else k[2], v[2] / reps, v[0] // reps)
+                  for k, v in st.stats.items()), key=lambda x: -x[1])[:6]
     nodes8 = bending_nodes(s, h, 1e-8)
     ladder = []
     for rtol in (*cfg.rtol_ladder, 1e-8):
@@ -166,4 +224,4 @@ def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
             t, val = best_time(lambda rtol=rtol: s.total_energy(h, rtol=rtol), 3)
         ladder.append((rtol, bending_nodes(s, h, rtol), t, abs(val - ref) / ref))
     rep.values.update(energy_profile={"total": total, "grid": grid, "einsum": einsum, "nodes": nodes8,
-                                      "ladder": ladder, "h": h})
+                                      "ladder": ladder, "h": h, "top": top})

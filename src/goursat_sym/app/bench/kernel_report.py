@@ -2,13 +2,14 @@
 
 On piece 0 of the benchmarked banana (:mod:`.cases`; u in its u_range, v in v_range,
 h = 0.3, eps = +1, N seeded random points) K, H, k1, k2 are evaluated together by
-the generated Numba kernel, ``sympy.lambdify(..., "numpy", cse=True)`` of the same
-expressions and SymEngine's ``Lambdify(..., backend="llvm", cse=True)`` if available;
-all single-threaded, best of ``repeats`` interleaved rounds after a warm-up call.
-The three must agree, and agree with an independent derivation through
-``derive.derive_geometry``.  Also timed: code generation (derive + CSE + print,
-and write), the cold compile of the curvature family in a fresh process with an
-empty cache, and a second process's warm-cache import + load.  Everything is
+the public ``s.curvatures(u, v, h)``, the generated Numba kernel alone,
+``sympy.lambdify(..., "numpy", cse=True)`` of the same expressions and SymEngine's
+``Lambdify(..., backend="llvm", cse=True)`` if available; all single-threaded,
+best of ``repeats`` interleaved rounds after a warm-up call.  They must agree,
+and agree with an independent derivation through ``derive.derive_geometry``.
+Also timed: code generation (derive + CSE + print, and write), the cold compile
+of the curvature family in a fresh process with an empty cache, and a second
+process's warm-cache import + load.  Everything is
 printed; nothing outside a temporary directory is written.
 """
 
@@ -32,8 +33,9 @@ from .expressions import family_exprs, symengine_lambdify
 
 __all__ = ["TARGET_LAMBDIFY", "TARGET_SYMENGINE", "run_kernel_report"]
 
-TARGET_LAMBDIFY = 25.0
-TARGET_SYMENGINE = 2.0
+#: Issue 14's targets for the public ``s.curvatures`` call (per core).
+TARGET_LAMBDIFY = 10.0
+TARGET_SYMENGINE = 4.0
 
 # Runs in a fresh interpreter: import, load the module from GOURSAT_SYM_CACHE, first and second call.
 _CHILD = r"""
@@ -155,7 +157,8 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     kern = s.kernels
     if kern.module is not mod:
         raise RuntimeError("expected s.kernels to use the benchmarked module, got another one")
-    methods: dict[str, Callable[[], Any]] = {"numba": lambda: kern("curvature", params, *pts, pid=pid)}
+    methods: dict[str, Callable[[], Any]] = {"numba": lambda: kern("curvature", params, *pts, pid=pid),
+                                             "public": lambda: s.curvatures(pts[0], pts[1], H_VALUE)}
     t0 = time.perf_counter()
     exprs = family_exprs(s, PIECE, "curvature")
     t_subs = time.perf_counter() - t0
@@ -173,6 +176,7 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
 
     timed = best_of_interleaved(methods, repeats)
     t_nb, r_nb = timed["numba"]
+    t_pub, r_pub = timed["public"][0], np.column_stack(timed["public"][1])
     t_np, r_np = timed["lambdify"][0], np.column_stack(timed["lambdify"][1])
     t_se = r_se = None
     if "symengine" in timed:
@@ -184,15 +188,19 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
 
     ns = 1e9 / n
     print("\n## Evaluation of K, H, k1, k2 (ns per point, best of runs)")
+    print(f"public s.curvatures(u, v, {H_VALUE}) (checks, locates, allocates): {t_pub * ns:8.1f} ns/point")
     print(f"Numba generated kernel (s.kernels, incl. output allocation): {t_nb * ns:8.1f} ns/point")
     print(f"sympy.lambdify numpy, cse=True:                            {t_np * ns:8.1f} ns/point  "
-          f"-> Numba is {t_np / t_nb:.2f}x faster  (substitution {t_subs:.2f} s, lambdify {t_lam_build:.2f} s)")
+          f"-> public {t_np / t_pub:.2f}x, kernel {t_np / t_nb:.2f}x faster  (substitution {t_subs:.2f} s, "
+          f"lambdify {t_lam_build:.2f} s)")
     if t_se is not None:
         print(f"SymEngine Lambdify llvm, cse=True ((N,4) input):           {t_se * ns:8.1f} ns/point  "
-              f"-> Numba is {t_se / t_nb:.2f}x faster  (LLVM build {build['SymEngine Lambdify llvm']:.2f} s)")
+              f"-> public {t_se / t_pub:.2f}x, kernel {t_se / t_nb:.2f}x faster  "
+              f"(LLVM build {build['SymEngine Lambdify llvm']:.2f} s)")
 
     print("\n## Agreement (max over outputs of max|a - b| / max|b|; K changes sign on the arc)")
-    checks = [("lambdify vs Numba", max_rel_diff(r_np, r_nb))]
+    checks = [("public curvatures vs Numba kernel", max_rel_diff(r_pub, r_nb)),
+              ("lambdify vs Numba", max_rel_diff(r_np, r_nb))]
     if r_se is not None:
         checks += [("SymEngine vs Numba", max_rel_diff(r_se, r_nb)), ("SymEngine vs lambdify", max_rel_diff(r_se, r_np))]
     checks.append((f"independent derive_geometry (first {m:,} points, {t_ind:.1f} s) vs Numba",
@@ -202,8 +210,7 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     worst = max(d for _, d in checks)
     agree = worst <= AGREE_TOL
     print(f"max relative difference {worst:.2e} (tolerance {AGREE_TOL:.0e}): {'OK' if agree else 'FAILED'}")
-    _summary(t_nb * ns, t_np / t_nb, None if t_se is None else (t_se * ns, t_se / t_nb), t_src, t_gen, cold, warm,
-             worst)
+    _summary(t_pub * ns, t_nb * ns, t_np * ns, None if t_se is None else t_se * ns, t_src, t_gen, cold, warm, worst)
     print(f"\ntotal script time {time.perf_counter() - t_script:.1f} s")
     if not agree:
         print("ERROR: the three evaluations disagree", file=sys.stderr)
@@ -211,28 +218,31 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     return 0
 
 
-def _summary(ns_nb: float, rl: float, se: tuple[float, float] | None, t_src: float, t_gen: float,
+def _summary(pub: float, nb: float, lam: float, se: float | None, t_src: float, t_gen: float,
              cold: dict[str, Any], warm: dict[str, Any], worst: float) -> None:
+    """The summary table (ns per point) and the targets of the public call."""
     print("\n## Summary\n")
-    print("| quantity | value | Numba speed-up |")
-    print("|---|---:|---:|")
-    print(f"| Numba generated kernel | {ns_nb:.1f} ns/pt | 1.00x |")
-    print(f"| sympy.lambdify numpy cse=True | {ns_nb * rl:.1f} ns/pt | {rl:.2f}x |")
+    print("| quantity | value | public call's speed-up | kernel's speed-up |")
+    print("|---|---:|---:|---:|")
+    print(f"| public s.curvatures | {pub:.1f} ns/pt | 1.00x | |")
+    print(f"| Numba generated kernel | {nb:.1f} ns/pt | | 1.00x |")
+    print(f"| sympy.lambdify numpy cse=True | {lam:.1f} ns/pt | {lam / pub:.2f}x | {lam / nb:.2f}x |")
     if se is not None:
-        print(f"| SymEngine Lambdify llvm cse=True | {se[0]:.1f} ns/pt | {se[1]:.2f}x |")
+        print(f"| SymEngine Lambdify llvm cse=True | {se:.1f} ns/pt | {se / pub:.2f}x | {se / nb:.2f}x |")
     else:
-        print("| SymEngine Lambdify llvm cse=True | not available | - |")
-    print(f"| codegen: module_source (derive + CSE + print) | {t_src:.2f} s | |")
-    print(f"| codegen: generate (CSE + print + write) | {t_gen:.2f} s | |")
-    print(f"| cold compile, curvature family (first call) | {cold['first_call']:.2f} s | |")
-    print(f"| warm first call (load from Numba cache) | {warm['first_call']:.2f} s | |")
-    print(f"| warm import + load + first call | {warm['import'] + warm['load'] + warm['first_call']:.2f} s | |")
-    print(f"| max relative difference | {worst:.1e} | |")
-    print("\nTargets (per core):")
+        print("| SymEngine Lambdify llvm cse=True | not available | - | - |")
+    print(f"| codegen: module_source (derive + CSE + print) | {t_src:.2f} s | | |")
+    print(f"| codegen: generate (CSE + print + write) | {t_gen:.2f} s | | |")
+    print(f"| cold compile, curvature family (first call) | {cold['first_call']:.2f} s | | |")
+    print(f"| warm first call (load from Numba cache) | {warm['first_call']:.2f} s | | |")
+    print(f"| warm import + load + first call | {warm['import'] + warm['load'] + warm['first_call']:.2f} s | | |")
+    print(f"| max relative difference | {worst:.1e} | | |")
+    print("\nTargets (public s.curvatures, per core; issue 14 states them at N = 10^6):")
+    rl = lam / pub
     print(f"- >= {TARGET_LAMBDIFY:g}x sympy.lambdify with CSE: {rl:.2f}x -> "
           f"{'reached' if rl >= TARGET_LAMBDIFY else 'not reached'}")
     if se is None:
         print(f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: not measured (backend unavailable)")
     else:
-        print(f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: {se[1]:.2f}x -> "
-              f"{'reached' if se[1] >= TARGET_SYMENGINE else 'not reached'}")
+        print(f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: {se / pub:.2f}x -> "
+              f"{'reached' if se / pub >= TARGET_SYMENGINE else 'not reached'}")

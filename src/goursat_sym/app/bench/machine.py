@@ -1,4 +1,4 @@
-"""The machine: its scalar flop rate, the cost of a libm sin/cos, SIMD width, CPU and package versions.
+"""The machine: scalar and packed (SIMD) flop rates, the cost of a sin/cos pair, SIMD width, CPU and versions.
 
 >>> simd_width() in (2, 4, 8)
 True
@@ -16,9 +16,11 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from ...runtime import vecmath
 from .common import Config, best_of_interleaved, table, timed
 
-__all__ = ["flop_rate", "per_call_ns", "svml_on", "simd_width", "cpu_model", "versions", "machine_lines"]
+__all__ = ["flop_rate", "simd_flop_rate", "simd_loop_asm", "div_sqrt_ns", "sincos_ns", "packed_counts", "lanes",
+           "loop_asm_counts", "svml_on", "simd_width", "cpu_model", "versions", "machine_lines"]
 
 
 @numba.njit(error_model="numpy")
@@ -54,15 +56,97 @@ def _flop_chains(n: int, a: float, b: float) -> float:
 
 
 @numba.njit(error_model="numpy")
-def _sin_loop(x: np.ndarray, out: np.ndarray) -> None:
-    for i in range(x.shape[0]):
-        out[i] = math.sin(x[i])
+def _simd_flops(x: np.ndarray, a: float, b: float, reps: int) -> None:
+    """55 flops per element, in a loop LLVM vectorises: the packed (SIMD) throughput of mul and add.
+
+    Per element: 3 adds start four independent chains, each chain makes 6
+    steps z <- z * a + b (48 flops), 3 adds and a multiply join them.  The elements are
+    independent, so LLVM vectorises the loop over i (the generated kernels'
+    loops are vectorised the same way: one lane per point) and the four
+    chains hide the latency.  No fast-math and no FMA contraction, as in the
+    generated kernels.  ``x`` should fit in L1 (1024 elements): the loads
+    and stores are then not the limit.
+    """
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            y = x[i]
+            z = y + 0.5
+            w = y + 0.25
+            q = y + 0.125
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            y = y * a + b
+            z = z * a + b
+            w = w * a + b
+            q = q * a + b
+            x[i] = ((y + z) + (w + q)) * 0.25
 
 
 @numba.njit(error_model="numpy")
-def _cos_loop(x: np.ndarray, out: np.ndarray) -> None:
-    for i in range(x.shape[0]):
-        out[i] = math.cos(x[i])
+def _simd_div(x: np.ndarray, reps: int) -> None:
+    """24 packed divisions per element (4 independent chains of 6 steps z <- 1 / (z + 1.5)), vectorised."""
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            y = x[i]
+            z = y + 0.5
+            w = y + 0.25
+            q = y + 0.125
+            for _k in range(6):
+                y = 1.0 / (y + 1.5)
+                z = 1.0 / (z + 1.5)
+                w = 1.0 / (w + 1.5)
+                q = 1.0 / (q + 1.5)
+            x[i] = ((y + z) + (w + q)) * 0.25
+
+
+@numba.njit(error_model="numpy")
+def _simd_sqrt(x: np.ndarray, reps: int) -> None:
+    """24 packed square roots per element (4 independent chains of 6 steps z <- sqrt(z + 1.5)), vectorised."""
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            y = x[i]
+            z = y + 0.5
+            w = y + 0.25
+            q = y + 0.125
+            for _k in range(6):
+                y = math.sqrt(y + 1.5)
+                z = math.sqrt(z + 1.5)
+                w = math.sqrt(w + 1.5)
+                q = math.sqrt(q + 1.5)
+            x[i] = ((y + z) + (w + q)) * 0.25
+
+
+@numba.njit(error_model="numpy")
+def _vec_sincos(x: np.ndarray, s: np.ndarray, c: np.ndarray, reps: int) -> None:
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            s[i], c[i] = vecmath.sincos(x[i])
+
+
+@numba.njit(error_model="numpy")
+def _libm_sincos(x: np.ndarray, s: np.ndarray, c: np.ndarray, reps: int) -> None:
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            s[i] = math.sin(x[i])
+            c[i] = math.cos(x[i])
 
 
 def svml_on() -> bool:
@@ -83,14 +167,85 @@ def flop_rate(repeats: int) -> float:
     return 24.0 * n / best
 
 
-def per_call_ns(repeats: int) -> dict[str, float]:
-    """ns per element of scalar libm sin / cos from Numba, and of NumPy's np.sin / np.cos ufuncs."""
-    x = np.random.default_rng(0).uniform(-3.0, 3.0, 1_000_000)
-    out = np.empty_like(x)
-    fns = {"numba_sin": lambda: _sin_loop(x, out), "numba_cos": lambda: _cos_loop(x, out),
-           "numpy_sin": lambda: np.sin(x, out=out), "numpy_cos": lambda: np.cos(x, out=out)}
+def simd_flop_rate(repeats: int) -> float:
+    """Packed flop rate [flop/s] of this core, best of ``max(4 * repeats, 20)`` runs of :func:`_simd_flops` (each
+    ~6 ms: many short runs, so that one of them finds the core free on a busy machine)."""
+    x = np.ones(1024)
+    reps = 4000
+    _simd_flops(x, 0.999999, 1e-7, 1)
+    best = min(timed(lambda: _simd_flops(x, 0.999999, 1e-7, reps)) for _ in range(max(4 * repeats, 20)))
+    return 55.0 * x.size * reps / best
+
+
+def simd_loop_asm() -> dict[str, int] | None:
+    """:func:`packed_counts` of :func:`_simd_flops` (how wide the vectorised loop of the packed rate is)."""
+    return loop_asm_counts(_simd_flops, np.ones(64), 0.9, 0.1, 1)
+
+
+def div_sqrt_ns(repeats: int) -> dict[str, float]:
+    """ns per division and per square root of one point (with its add) in loops LLVM vectorises (:func:`_simd_div`,
+    :func:`_simd_sqrt`; 1024 points in L1): the throughput of the packed divider, best of ``max(4 * repeats, 20)``
+    interleaved rounds (each a few ms)."""
+    x = np.ones(1024)
+    reps = 400
+    _simd_div(x, 1)
+    _simd_sqrt(x, 1)
+    fns = {"div": lambda: _simd_div(x, reps), "sqrt": lambda: _simd_sqrt(x, reps)}
+    timed_ = best_of_interleaved(fns, max(4 * repeats, 20))
+    return {k: t * 1e9 / (24 * reps * x.size) for k, (t, _) in timed_.items()}
+
+
+def sincos_ns(repeats: int) -> dict[str, float]:
+    """ns per (sin, cos) pair of one argument: ``runtime.vecmath.sincos`` and libm ``math.sin`` + ``math.cos``
+    in a Numba loop, and ``np.sin`` + ``np.cos``.
+
+    Keys ``vecmath``, ``libm``, ``numpy``: 10**6 arguments uniform in [-3, 3]
+    (memory-streaming, one pass); ``vecmath_l1``, ``libm_l1``: 1024 arguments
+    (one driver block, in L1) 1000 times.  Best of ``max(repeats, 3)``
+    interleaved rounds.
+    """
+    rng = np.random.default_rng(0)
+    x, xb = rng.uniform(-3.0, 3.0, 1_000_000), rng.uniform(-3.0, 3.0, 1024)
+    s, c, sb, cb = np.empty_like(x), np.empty_like(x), np.empty_like(xb), np.empty_like(xb)
+    fns = {"vecmath": lambda: _vec_sincos(x, s, c, 1), "libm": lambda: _libm_sincos(x, s, c, 1),
+           "numpy": lambda: (np.sin(x, out=s), np.cos(x, out=c)),
+           "vecmath_l1": lambda: _vec_sincos(xb, sb, cb, 1000), "libm_l1": lambda: _libm_sincos(xb, sb, cb, 1000)}
     timed_ = best_of_interleaved(fns, max(repeats, 3))
-    return {k: t * 1e9 / x.size for k, (t, _) in timed_.items()}
+    per = {"vecmath": x.size, "libm": x.size, "numpy": x.size, "vecmath_l1": 1000 * xb.size,
+           "libm_l1": 1000 * xb.size}
+    return {k: t * 1e9 / per[k] for k, (t, _) in timed_.items()}
+
+
+def packed_counts(asm: str) -> dict[str, int]:
+    """Packed double arithmetic instructions (add, sub, mul, div, sqrt, fma) by register width, and scalar ones.
+
+    >>> packed_counts("vmulpd %ymm1, %ymm2, %ymm3\\n vaddsd %xmm0, %xmm1, %xmm1\\n vsqrtpd %zmm4, %zmm5")
+    {'zmm': 1, 'ymm': 1, 'xmm': 0, 'scalar': 1}
+    """
+    ops = r"v(?:add|sub|mul|div|sqrt|fmadd\w*|fmsub\w*|fnmadd\w*|fnmsub\w*)"
+    out = {w: len(re.findall(rf"\b{ops}pd\s+[^\n]*%{w}", asm)) for w in ("zmm", "ymm", "xmm")}
+    out["scalar"] = len(re.findall(rf"\b{ops}sd\b", asm))
+    return out
+
+
+def lanes(counts: dict[str, int]) -> int:
+    """float64 lanes of the widest packed arithmetic in :func:`packed_counts` (1: none, scalar code)."""
+    return 8 if counts["zmm"] else 4 if counts["ymm"] else 2 if counts["xmm"] else 1
+
+
+def loop_asm_counts(fn: object, *args: object) -> dict[str, int] | None:
+    """:func:`packed_counts` of a fresh, uncached compile of the Numba function ``fn`` (its ``py_func``) on ``args``.
+
+    Numba cannot show the machine code of a function loaded from its cache,
+    so the Python source is compiled again (not cached; the same options as
+    the generated kernels).  None if that fails.
+    """
+    try:
+        f = numba.njit(error_model="numpy", nogil=True)(fn.py_func)  # type: ignore[attr-defined]
+        f(*args)
+        return packed_counts(f.inspect_asm(f.signatures[0]))
+    except Exception:  # any compile or inspection failure: not measured
+        return None
 
 
 def _cpuinfo() -> str:

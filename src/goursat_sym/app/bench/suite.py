@@ -17,7 +17,8 @@ from typing import Any
 from ...atomic import write_atomic
 from .common import Config, Report, make_config, render_document, splice_section
 from .energies import energy_profile, section_energies
-from .kernels import kernel_profile, section_kernels
+from .kernel_profile import kernel_profile
+from .kernels import section_kernels
 from .machine import machine_lines
 from .memory import section_memory
 from .scaling import section_scaling

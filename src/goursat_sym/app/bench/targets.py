@@ -1,7 +1,12 @@
-"""Section 6: the targets, each measured value marked reached / not reached, and why a miss is missed.
+"""Section 6: the targets, each measured value marked reached / not reached, and the measured profile of a miss.
 
-Needs the values of sections 1-5 (``Report.values``); the analyses quote the
-profiles of sections 1 and 2 and say what would reach each missed target.
+Issue 14's rows (the public ``curvatures`` call against ``lambdify(cse=True)``
+and SymEngine LLVM at N = 10^6, per core; ``total_energy`` at rtol 1e-8 within
+5 ms per h value at h = 0.1 and 1e-4 on 1 and 2 threads; 100x nquad at equal
+achieved error in every matched row) and the earlier ones (warm start, linear
+scaling in h).  Every row stays in the table, reached or not.  Needs the values
+of sections 1-5 (``Report.values``); the analyses quote the profiles of sections
+1, 2 and 4.
 """
 
 from __future__ import annotations
@@ -11,25 +16,50 @@ from typing import Any
 from .cases import PIECE
 from .common import Config, Report, fmt_ratio, reached, table
 from .energies import Run, equal_error_ratio
-from .machine import simd_width
+from .kernels import simd_limit_ns
 from .start import START_KEYS
 
-__all__ = ["TARGET_ENERGY_MS", "TARGET_NQUAD", "TARGET_WARM_S", "TARGET_EXPONENT", "section_targets"]
+__all__ = ["TARGET_LAMBDIFY", "TARGET_SYMENGINE", "TARGET_ENERGY_MS", "TARGET_NQUAD", "TARGET_WARM_S",
+           "TARGET_EXPONENT", "section_targets"]
 
+TARGET_LAMBDIFY = 10.0
+TARGET_SYMENGINE = 4.0
 TARGET_ENERGY_MS = 5.0
 TARGET_NQUAD = 100.0
 TARGET_WARM_S = 2.0
 TARGET_EXPONENT = (0.9, 1.1)
 
 
+def _threads(t: int) -> str:
+    return f"{t} thread{'s' if t > 1 else ''}"
+
+
+def _energy_rows(v: dict[str, Any]) -> tuple[list[list[str]], list[dict[str, Any]]]:
+    """The energy target's rows (one per h and thread count) and the measured rows that miss it."""
+    rows, misses = [], []
+    for r in v["energy_target"]:
+        label = (f"`total_energy` at rtol 1e-8 <= {TARGET_ENERGY_MS:g} ms per h value: h = {r['h']:g}, "
+                 f"{_threads(r['threads'])}")
+        if r["t"] is None:
+            rows.append([label, "not measured: `total_energy` takes no `threads=` in this version", reached(None)])
+            continue
+        ok = r["t"] * 1e3 <= TARGET_ENERGY_MS
+        rows.append([label, f"{r['t'] * 1e3:.2f} ms (achieved error {r['err']:.1e})", reached(ok)])
+        if not ok:
+            misses.append(r)
+    return rows, misses
+
+
 def section_targets(cfg: Config, rep: Report) -> None:
     v = rep.values
     n = max(v["kernel_ns"])
     kn = v["kernel_ns"][n]
-    r_l = kn["lambdify_cse"] / kn["numba1"]
-    r_s = kn["symengine"] / kn["numba1"] if "symengine" in kn else None
+    r_l = kn["lambdify_cse"] / kn["public"]
+    r_s = kn["symengine"] / kn["public"] if "symengine" in kn else None
+    k_l = kn["lambdify_cse"] / kn["numba1"]
+    k_s = kn["symengine"] / kn["numba1"] if "symengine" in kn else None
+    energy_rows, misses = _energy_rows(v)
     runs = v["energy_runs"]
-    t8 = max(r.t for r in runs if r.method == "goursat_sym" and r.setting == "rtol 1e-08")
     ours = [x for x in runs if x.method == "goursat_sym"]
     quad = [(r, *equal_error_ratio(r, ours)) for r in runs if r.method == "nquad"]
     quad = [q for q in quad if q[1] is not None]
@@ -38,12 +68,13 @@ def section_targets(cfg: Config, rep: Report) -> None:
     warm = v["start"]["(b) warm cache"]["wall"]
     k_h = v["h_exponent"]
     rows = [
-        [f"kernels >= 25x lambdify with CSE (per core, N = {n:,})", fmt_ratio(r_l), reached(r_l >= 25)],
-        [f"kernels >= 2x SymEngine LLVM (per core, N = {n:,})", fmt_ratio(r_s),
-         reached(None if r_s is None else r_s >= 2)],
-        [f"energy at rtol 1e-8 <= {TARGET_ENERGY_MS:g} ms per h (worst of h = "
-         f"{', '.join(f'{h:g}' for h in cfg.hs)})", f"{t8 * 1e3:.2f} ms", reached(t8 * 1e3 <= TARGET_ENERGY_MS)],
-        [f">= {TARGET_NQUAD:g}x dblquad/nquad at equal accuracy (worst matched run)",
+        [f"public `curvatures` >= {TARGET_LAMBDIFY:g}x `lambdify(cse=True)` (per core, N = {n:,})",
+         f"{fmt_ratio(r_l)} (kernel alone {fmt_ratio(k_l)})", reached(r_l >= TARGET_LAMBDIFY)],
+        [f"public `curvatures` >= {TARGET_SYMENGINE:g}x SymEngine LLVM `Lambdify` (per core, N = {n:,})",
+         "n/a (SymEngine LLVM not available)" if r_s is None else f"{fmt_ratio(r_s)} (kernel alone {fmt_ratio(k_s)})",
+         reached(None if r_s is None else r_s >= TARGET_SYMENGINE)],
+        *energy_rows,
+        [f">= {TARGET_NQUAD:g}x nquad at equal achieved error in every matched row (worst; 1 thread)",
          f"{fmt_ratio(q_min)} ({q_list})", reached(None if q_min is None else q_min >= TARGET_NQUAD)],
         [f"warm start <= {TARGET_WARM_S:g} s (process wall, (b))", f"{warm:.2f} s", reached(warm <= TARGET_WARM_S)],
         [f"linear scaling in h values (exponent in [{TARGET_EXPONENT[0]}, {TARGET_EXPONENT[1]}], "
@@ -52,77 +83,82 @@ def section_targets(cfg: Config, rep: Report) -> None:
     ]
     rep.values["targets"] = rows
     rep.add("## 6. Targets", "", *table(("target", "measured", "status"), rows))
+    if cfg.quick:
+        rep.add(f"(`--quick`: the curvature rows at N = {n:,}, not 10^6; sizes and repeats are shrunk, so the "
+                "numbers are indicative only.)", "")
     rep.add("### Why the misses are missed, and what would reach them", "")
-    if r_l < 25 or (r_s is not None and r_s < 2):
+    any_miss = False
+    if r_l < TARGET_LAMBDIFY or (r_s is not None and r_s < TARGET_SYMENGINE):
         rep.add(*kernel_analysis(v, n, r_s))
-    if t8 * 1e3 > TARGET_ENERGY_MS:
-        rep.add(*energy_analysis(v, t8))
+        any_miss = True
+    if misses:
+        rep.add(*energy_analysis(v, misses))
+        any_miss = True
     if q_min is not None and q_min < TARGET_NQUAD:
         rep.add(*nquad_analysis(quad, v))
+        any_miss = True
     if warm > TARGET_WARM_S:
         rep.add(*warm_analysis(v))
+        any_miss = True
     if not TARGET_EXPONENT[0] <= k_h <= TARGET_EXPONENT[1]:
         rep.add(f"**Scaling in h.** k = {k_h:.3f}: the energies are computed one h after another with the same "
                 "work distribution per h, so a departure from 1 is timing noise or per-call start-up at small n "
                 "(section 4).", "")
+        any_miss = True
+    if not any_miss:
+        rep.add("Every measured target is reached in this run.", "")
+
+
+def _reach_kernel(need: float, public: float, kernel: float, limit: float) -> str:
+    """What a per-point budget ``need`` would take, given the public call, the kernel and the SIMD limit."""
+    if need >= public:
+        return "met"
+    if need < limit:
+        return (f"below the SIMD arithmetic limit of the generated loop ({limit:.1f} ns): only fewer operations "
+                "per point or wider vectors could reach it")
+    if need < kernel:
+        return (f"below the kernel alone ({kernel:.1f} ns, {kernel / limit:.2f}x its SIMD limit): the loop itself "
+                "would have to get closer to its limit (its sqrt and divisions)")
+    return (f"above the kernel alone ({kernel:.1f} ns): the public call's overhead ({public - kernel:.1f} ns over "
+            f"the kernel) would have to shrink to {need - kernel:.1f} ns")
 
 
 def kernel_analysis(v: dict[str, Any], n: int, r_s: float | None) -> list[str]:
     kn = v["kernel_ns"][n]
-    calls, pp = v["trig_calls"], v["per_piece"]
-    p0 = pp[PIECE]
-    trig, ntrig = p0["trig_ns"], p0["distinct"]
-    per_call = 0.5 * (calls["numba_sin"] + calls["numba_cos"])
-    rate, limit = v["flop_rate"], v["limit_ns"]
-    need_l = kn["lambdify_cse"] / 25
-    np_trig = v["trig_cse"] * 0.5 * (calls["numpy_sin"] + calls["numpy_cos"])
-    n_other = v["ops_cse"] - v["trig_cse"]
-    rest_np = kn["lambdify_cse"] - np_trig
-    np_vec = calls["numpy_sin"] < 0.5 * calls["numba_sin"]
-    hoisted = kn["numba1"] - p0["param_trig"] * per_call
-    others = [k for k in pp if k != PIECE]
-    return [
-        f"**Kernels vs lambdify (25x) and SymEngine (2x).** At N = {n:,} the generated kernel takes "
-        f"{kn['numba1']:.1f} ns/point, lambdify with CSE {kn['lambdify_cse']:.1f}"
-        + (f", SymEngine LLVM {kn['symengine']:.1f}" if "symengine" in kn else "") + ". The profile in section 1 "
-        f"shows where the kernel's time goes: piece {PIECE} makes {ntrig} libm sin/cos calls per point "
-        f"({p0['param_trig']} of them of parameters only, the same for every point) at ~{per_call:.1f} ns a call: "
-        f"a trig floor of {trig:.1f} ns, {trig / p0['ns']:.0%} of the kernel's {p0['ns']:.1f} ns in that "
-        f"measurement. The other {p0['ops'] - ntrig} operations would take {(p0['ops'] - ntrig) / rate * 1e9:.1f} ns "
-        f"at the measured {rate / 1e9:.2f} Gflop/s, and largely overlap with the calls. The arithmetic limit "
-        f"({p0['ops']} ops / {rate / 1e9:.2f} Gflop/s = {limit:.1f} ns) counts a sin as one flop, which it is not.",
-        "",
-        f"* 25x lambdify would need {need_l:.1f} ns/point"
-        + (f", below the trig floor ({trig:.1f} ns)" if need_l < trig else "")
-        + (f" and below the scalar arithmetic limit ({limit:.1f} ns): no scalar code that calls libm can reach it"
-           if need_l < limit else "") + ". "
-        f"lambdify itself spends about {np_trig:.0f} ns on its {v['trig_cse']} np.sin/np.cos passes "
-        f"({'SIMD' if np_vec else 'not vectorised either'}) and ~{rest_np:.0f} ns on its {n_other} other array "
-        f"passes ({rest_np / max(n_other, 1):.2f} ns per op and point: NumPy's SIMD loops plus the memory traffic of "
-        "one temporary array per op), so a compiled kernel with the same sin/cos is bounded by "
-        f"~{kn['lambdify_cse'] / trig:.1f}x over it (if all its other work were free).",
-        "* SymEngine LLVM compiles the same CSE'd expressions into a native loop that calls the same libm sin/cos "
-        f"({v['trig_cse']} per point: it gets the parameters as constants, so no parameter-only calls); 2x would "
-        f"need it to spend >= 2 x {trig:.1f} ns per point"
-        + (f"; it spends {kn['symengine']:.1f} ns, so the bound is ~{kn['symengine'] / trig:.1f}x." if r_s is not None
-           else "."),
-        "* The other pieces: "
-        + "; ".join(f"piece {k}: {pp[k]['counts']['sin'] + pp[k]['counts']['cos']} sin/cos in the source, "
-                    f"{pp[k]['distinct']} distinct, {pp[k]['param_trig']} of parameters only, {pp[k]['ns']:.1f} "
-                    "ns/point" for k in others)
-        + f" (piece {PIECE}: {p0['ns']:.1f}). The time follows the distinct calls, not the source count: the "
-        "duplicated jet statements cost nothing at run time (LLVM merges them), the parameter-only calls do.",
-        f"* What would reach it. (1) Hoist parameter-only subexpressions out of the point loop (once per call, "
-        f"in the driver): piece {PIECE} would lose {p0['param_trig']} of its {ntrig} calls, estimated "
-        f"{hoisted:.1f} ns/point = {kn['lambdify_cse'] / hoisted:.1f}x lambdify"
-        + (f", {kn['symengine'] / hoisted:.2f}x SymEngine" if "symengine" in kn else "") + ". (2) sin and cos of "
-        "the same argument in one call (sincos), or the tensor-grid split the bending kernel already has "
-        "(u-only and v-only jets once per u and per v: on a grid the per-point trig cost vanishes). (3) SIMD: sort "
-        "points by piece so each piece runs a branch-free loop, with a vectorisable sin/cos (an inlined "
-        f"polynomial, or SVML, which this llvmlite lacks); {simd_width()}-wide SIMD on this CPU would bring the "
-        f"arithmetic limit to ~{limit / simd_width():.1f} ns/point. Only (3) could approach 25x lambdify, and "
-        "only while lambdify keeps unvectorised sin/cos. Threads multiply all of this (2 threads: "
-        f"{kn['numba1'] / kn['numba2']:.2f}x at N = {n:,} in this run), but the targets are per core.", ""]
+    prof = v["profile"]
+    ns, p0 = prof["ns"], prof["pieces"][PIECE]
+    sc = v["sincos"]
+    limit = v["limit_ns"]
+    need_l = kn["lambdify_cse"] / TARGET_LAMBDIFY
+    lines = [
+        f"**Public curvatures vs lambdify ({TARGET_LAMBDIFY:g}x) and SymEngine ({TARGET_SYMENGINE:g}x).** At "
+        f"N = {n:,}: the public call {kn['public']:.1f} ns/point, the kernel alone {kn['numba1']:.1f}, lambdify "
+        f"with CSE {kn['lambdify_cse']:.1f}" + (f", SymEngine LLVM {kn['symengine']:.1f}" if "symengine" in kn else "")
+        + ". The measured profile (section 1):", "",
+        f"* The public call on {prof['n']:,} points: {ns['part_public']:.2f} ns/point = check pass "
+        f"{ns['part_check']:.2f} + driver with the location tables {ns['part_located']:.2f} + the rest "
+        f"{ns['part_public'] - ns['part_check'] - ns['part_located']:.2f} (the kernel with piece ids and eps as "
+        f"arrays: {ns['part_kernel']:.2f}).",
+        f"* The kernel loop of piece {PIECE}: {p0['ops']} ops and {p0['pairs']} sin/cos pairs per point "
+        f"({p0['loop']['sqrt']} sqrt, {p0['loop']['div']} divisions; {p0['loop']['libm']} libm calls in the loop, "
+        f"{p0['per_call']} ops once before it); lower bounds from the measured packed costs: multiply/add ports "
+        f"{p0['fp']:.1f} ns/point, divider {p0['divider']:.1f}; the kernel runs at {ns[PIECE] / p0['limit']:.2f}x "
+        f"the larger. Vectors: {v['kernel_lanes'] or '?'} lanes in its machine code, {v['cpu_lanes']} on the CPU. "
+        f"A vecmath pair costs {sc['vecmath_l1']:.2f} ns against {sc['libm_l1']:.2f} ns for libm's two calls.",
+        f"* {TARGET_LAMBDIFY:g}x lambdify needs <= {need_l:.1f} ns/point: "
+        + _reach_kernel(need_l, kn["public"], kn["numba1"], limit) + "."]
+    if r_s is not None:
+        need_s = kn["symengine"] / TARGET_SYMENGINE
+        lines.append(f"* {TARGET_SYMENGINE:g}x SymEngine needs <= {need_s:.1f} ns/point: "
+                     + _reach_kernel(need_s, kn["public"], kn["numba1"], limit) + ".")
+    lines += [f"* Threads are outside the per-core target (kernel on 2 threads: {kn['numba1'] / kn['numba2']:.2f}x at "
+              f"N = {n:,} in this run).", ""]
+    return lines
+
+
+def _grid_limit(v: dict[str, Any]) -> float:
+    g = v["grid_mixed"]
+    return simd_limit_ns(g["ops"], g["pairs"], g["counts"]["sqrt"], g["counts"]["div"], v)["limit"]
 
 
 def nquad_analysis(quad: list[tuple[Run, float, Run]], v: dict[str, Any]) -> list[str]:
@@ -134,16 +170,17 @@ def nquad_analysis(quad: list[tuple[Run, float, Run]], v: dict[str, Any]) -> lis
             "evaluation) of nquad over that of goursat_sym. Per evaluation nquad pays a Python call of the "
             "lambdified `math` integrand from QUADPACK (microseconds); goursat_sym evaluates its compiled grid "
             f"kernel on whole panels ({min(b.t / b.nodes for _, _, b in quad) * 1e9:.0f}-"
-            f"{max(b.t / b.nodes for _, _, b in quad) * 1e9:.0f} ns per node, all included). At tight tolerances the two need "
-            "similar numbers of evaluations, and the ratio is the per-evaluation ratio; at a loose tolerance "
-            "goursat_sym's first pass (its initial graded panels, already far more accurate than asked) costs "
-            "more evaluations than nquad needs:", "",
+            f"{max(b.t / b.nodes for _, _, b in quad) * 1e9:.0f} ns per node, all included). At tight tolerances "
+            "the two need similar numbers of evaluations, and the ratio is the per-evaluation ratio; at a loose "
+            "tolerance goursat_sym's first pass (its initial graded panels, already far more accurate than asked) "
+            "costs more evaluations than nquad needs:", "",
             *table(("h", "nquad", "evaluations", "ns/eval", "goursat_sym (matched)", "evaluations", "ns/eval",
                     "ratio"), rows),
-            f"What would reach 100x here: a cheaper first pass for loose rtol (fewer initial panels: "
-            f"{best.nodes:,} evaluations against nquad's {r.nodes:,} at {r.setting}), or a cheaper node (section 4: "
-            f"the grid kernel runs at {v['grid_ns'] / (v['grid_mixed']['ops'] / v['flop_rate'] * 1e9):.1f}x its "
-            "arithmetic limit). "
+            f"What would reach {TARGET_NQUAD:g}x here: fewer evaluations for the matched accuracy ({best.nodes:,} "
+            f"against nquad's {r.nodes:,} at {r.setting}: a cheaper first pass, or an error estimate closer to the "
+            f"achieved error), or a cheaper evaluation: the integrator spends {best.t / best.nodes * 1e9:,.0f} ns per "
+            f"node in all, the grid driver {v['grid_ns']:.1f} ns/node (section 4, SIMD limit of its row kernel "
+            f"{_grid_limit(v):.1f} ns/node), so most of a node's cost is outside the kernel. "
             + (f"The target is met at {', '.join(f'h={x.h:g} {x.setting}' for x, q, _ in quad if q >= TARGET_NQUAD)}."
                if any(q >= TARGET_NQUAD for _, q, _ in quad) else "No measured case meets it."), ""]
 
@@ -162,49 +199,64 @@ def warm_analysis(v: dict[str, Any]) -> list[str]:
             f"first energy {w['first_energy']:.2f} s against {w['second_energy']:.2f} s for the second (the other "
             f"families' cache loads). Process spawn, interpreter start and exit take the remaining "
             f"{w['wall'] - inside:.2f} s (a bare `python -c pass`: {v['bare_python']:.2f} s). The energy itself "
-            "is a few percent: the start is dominated by imports and loading. What would reach 2 s: import "
-            "SciPy only where it is needed (goursat_sym imports `scipy.optimize` at module level in `profile.py` "
-            "and `meridian.py` for `brentq` and `minimize_scalar`, and the Gauss-Kronrod nodes come from "
-            "`scipy.integrate._rules`, which imports all of `scipy.integrate`; the nodes could be stored as "
-            "constants and the two 1-D solvers written in a few lines), and defer SymPy where no symbolic work "
-            "is done (a surface whose kernel module exists); then run on a quiet machine (load average in the "
-            "machine table).", ""]
+            "is a few percent: the start is dominated by imports and loading. This child imports NumPy, SciPy "
+            "(optimize, integrate, fft), SymPy and Numba itself, one by one, to time each; goursat_sym alone no "
+            "longer imports SciPy or SymPy to load a built-in surface and compute an energy (section 7, row 'new "
+            "process to the first `total_energy` of a built-in banana, warm', measures that path and its imports). "
+            "What would reach 2 s here: measuring the process goursat_sym needs rather than this staged one "
+            "(section 7), and a quiet machine (load average in the machine table).", ""]
 
 
-def energy_analysis(v: dict[str, Any], t8: float) -> list[str]:
+def energy_analysis(v: dict[str, Any], misses: list[dict[str, Any]]) -> list[str]:
     p = v["energy_profile"]
     share = p["grid"] / p["total"]
+    worst = max(misses, key=lambda r: r["t"])
     ok = [x for x in p["ladder"] if x[3] <= 1e-8]
     cheapest = min(ok, key=lambda x: x[2]) if ok else None
     rows = [[f"{r:g}", f"{nn:,}", f"{t * 1e3:.2f}", f"{e:.1e}"] for r, nn, t, e in p["ladder"]]
+    top = [[f"`{name}`", f"{t * 1e3:.2f}", calls] for name, t, calls in p["top"]]
+    g = v["grid_mixed"]
+    two = {r["h"]: r for r in v["energy_target"] if r["threads"] == 2 and r["t"] is not None}
+    one = {r["h"]: r for r in v["energy_target"] if r["threads"] == 1}
+    missed = ", ".join(f"h = {r['h']:g} on {_threads(r['threads'])}: {r['t'] * 1e3:.2f} ms" for r in misses)
     lines = [
-        f"**Energy at rtol 1e-8 ({t8 * 1e3:.2f} ms, worst h).** cProfile of `total_energy(h={p['h']:g}, "
-        f"rtol=1e-8)`: {p['total'] * 1e3:.2f} ms per call (with the profiler's overhead), of which "
-        f"{p['grid'] * 1e3:.2f} ms ({share:.0%}) in the compiled `bending_grid` driver and {p['einsum'] * 1e3:.2f} "
-        "ms in `einsum` (the cell sums); the rest is Python bookkeeping of panels and the fold. The bending "
-        f"integrator evaluates {p['nodes']:,} nodes: {p['grid'] / p['nodes'] * 1e9:.0f} ns/node in the kernel, "
-        f"{p['total'] / p['nodes'] * 1e9:.0f} ns/node in all, so 5 ms allows ~"
-        f"{TARGET_ENERGY_MS * 1e-3 / (p['total'] / p['nodes']):,.0f} nodes. The error estimate is conservative "
-        "(section 2: estimated against achieved error), so the integrator refines past what 1e-8 needs; the "
-        "same integrator at looser rtol:", "",
+        f"**Energy at rtol 1e-8 (missed: {missed}).** cProfile of `total_energy(h={p['h']:g}, rtol=1e-8)` on one "
+        f"thread (the slowest h): {p['total'] * 1e3:.2f} ms per call with the profiler's overhead, of which "
+        f"{p['grid'] * 1e3:.2f} ms ({share:.0%}) in the compiled `bending_grid` driver and {p['einsum'] * 1e3:.2f} ms "
+        "in `einsum` (the cell sums); the functions with the most own time (ms per call, calls per call):", "",
+        *table(("function", "own time [ms]", "calls"), top),
+        f"The bending integrator evaluates {p['nodes']:,} nodes: {p['grid'] / p['nodes'] * 1e9:.0f} ns/node in the "
+        f"driver, {p['total'] / p['nodes'] * 1e9:.0f} ns/node in all, so {TARGET_ENERGY_MS:g} ms allows ~"
+        f"{TARGET_ENERGY_MS * 1e-3 / (p['total'] / p['nodes']):,.0f} nodes at that cost. The grid row kernel "
+        f"`{g['name']}` has {g['ops']} ops and {g['pairs']} sin/cos pair(s) per node ({g['counts']['sqrt']} sqrt, "
+        f"{g['counts']['div']} divisions): SIMD limit {_grid_limit(v):.1f} ns/node against {v['grid_ns']:.1f} "
+        f"ns/node measured on the largest grid of section 4 ({v['grid_ns2']:.1f} on 2 threads). The error estimate "
+        "is conservative (section 2: estimated against achieved error), so the integrator refines past what 1e-8 "
+        "needs; the same integrator at looser rtol (1 thread):", "",
         *table(("rtol", "bending nodes", "time [ms]", "achieved rel. error"), rows)]
+    if two:
+        lines.append("Two threads (measured): " + "; ".join(
+            f"h = {h:g}: {one[h]['t'] * 1e3:.2f} -> {r['t'] * 1e3:.2f} ms ({one[h]['t'] / r['t']:.2f}x)"
+            for h, r in two.items()) + ".")
+    else:
+        lines.append("Two threads: not measured (`total_energy` takes no `threads=` in this version; "
+                     "`Kernels.grid(..., threads=2)` exists, section 4).")
+    est = None
     if cheapest is not None:
-        est = cheapest[2] * (1 - share / 2)
-        lines.append(f"An error estimate as tight as the true error would stop at the rtol {cheapest[0]:g} node set "
-                     f"({cheapest[1]:,} nodes, {cheapest[2] * 1e3:.2f} ms, achieved {cheapest[3]:.1e}); with the "
-                     f"grid driver also on 2 threads ({share:.0%} of the time halved) that is an estimated "
-                     f"{est * 1e3:.1f} ms.")
+        h = p["h"]
+        factor, how = ((two[h]["t"] / one[h]["t"], "the measured 1 / 2 thread ratio") if h in two else
+                       (1 - share / 2, f"the {share:.0%} of the grid driver halved"))
+        est = cheapest[2] * factor
+        lines += ["", f"An error estimate as tight as the true error would stop at the rtol {cheapest[0]:g} node set "
+                     f"({cheapest[1]:,} nodes, {cheapest[2] * 1e3:.2f} ms, achieved {cheapest[3]:.1e}); on 2 threads "
+                     f"({how}) that is an estimated {est * 1e3:.1f} ms."]
     over = [r.est / r.err for r in v["energy_runs"] if r.method == "goursat_sym" and r.err > 0]
-    mixed = v["grid_mixed"]
-    lines += ["", f"The grid kernel's per-node (mixed) part has {mixed['ops']} ops and no sin/cos "
-              f"({mixed['counts']['sqrt']} sqrt, {mixed['counts']['div']} divisions): arithmetic limit "
-              f"{mixed['ops'] / v['flop_rate'] * 1e9:.1f} ns/node against {v['grid_ns']:.1f} ns/node measured "
-              "(section 4); the gap is the latency of its sqrt/division chains and the per-node call overhead.",
-              "", "What would reach 5 ms: a less conservative error estimate (the |Kronrod - Gauss| estimate "
-              f"overestimates the achieved error {min(over):.0f}-{max(over):.0f}x in section 2), a threaded grid "
-              "driver (`Kernels.grid` has no `threads=`), and a cheaper node (SIMD over v for the mixed part: it "
-              "is branch-free inside one u row). "
-              + ("By the estimate above the first two together suffice on this machine." if cheapest is not None
-                 and cheapest[2] * (1 - share / 2) <= TARGET_ENERGY_MS * 1e-3 else
-                 "By the estimate above the first two together are not enough; the third is needed too."), ""]
+    lines += ["", f"What would reach {TARGET_ENERGY_MS:g} ms at h = {worst['h']:g} ({worst['t'] * 1e3:.2f} ms on "
+              f"{_threads(worst['threads'])}): a less conservative error estimate (the |Kronrod - Gauss| estimate "
+              f"overestimates the achieved error {min(over):.0f}-{max(over):.0f}x in section 2) and less work per "
+              f"node outside the driver ({1 - share:.0%} of the time is the Python of panels, cell sums and the "
+              "fold). "
+              + ("By the estimate above the looser node set on 2 threads would suffice on this machine."
+                 if est is not None and est <= TARGET_ENERGY_MS * 1e-3 else
+                 "By the estimate above a tighter error estimate alone is not enough."), ""]
     return lines

@@ -119,7 +119,7 @@ def test_vectorised_driver_matches_libm_kernel_or_mpmath(surface, family: str) -
 
 
 def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:
-    """A sin/cos argument beyond vecmath.XMAX: the driver reports it and the Kernels rerun with libm."""
+    """A sin/cos argument beyond vecmath.XMAX: the driver reports it and the call is rerun with libm."""
     from goursat_sym.model.surface import GoursatSurface
     from goursat_sym.runtime.vecmath import XMAX
 
@@ -127,8 +127,12 @@ def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:
                        v_range=(-1, 1))
     c = s.compiled
     uu = np.array([0.5, 1.5, XMAX + 1.0, 2 * XMAX])
-    out = c.kernels("profile", c.param_values, uu, pid=np.zeros(4, dtype=np.int64))
-    ref = np.empty((out.shape[1], 4))
-    c.kernels.driver("profile", exact=True)(np.zeros(4, dtype=np.int64), uu, c.param_values, ref, 0, 4, *_NO_LOC)
-    assert np.array_equal(out, ref.T)
-    np.testing.assert_allclose(out[:, 0], 2 + np.cos(uu), rtol=1e-15)
+    vv = np.array([0.1, -0.2, 0.3, 0.4])
+    got = np.column_stack(s.curvatures(uu, vv, 0.2))
+    ref = np.empty((4, 4))
+    eps = c.structure.eps_at(uu)
+    c.kernels.driver("curvature", exact=True)(c.piece_index(uu), uu, vv, np.array([0.2]), eps, c.param_values, ref,
+                                               0, 4, *_NO_LOC)
+    assert np.array_equal(got, ref.T)
+    small = np.column_stack(s.curvatures(uu[:2], vv[:2], 0.2))  # no fallback: the vectorised sin/cos
+    np.testing.assert_allclose(small, ref.T[:2], rtol=1e-14)

@@ -35,7 +35,7 @@ import sympy as sp
 
 from ..kernelspec import Family
 from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
-from .hoist import hoist_constants, stage_trig
+from .hoist import hoist_constants, shared_reciprocals, stage_trig
 from .printer import pycode
 
 __all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source"]
@@ -59,7 +59,7 @@ def block_lines(k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbo
     stages, jet_exprs = stage_trig(jet_exprs, psyms)
     cpairs, cred = cse_list([e for _, e in consts], "_q")
     jpairs, jred = cse_list(jet_exprs, "_j")
-    opairs, ored = cse_list(outputs, "_x")
+    opairs, ored = cse_list(shared_reciprocals(outputs), "_x")
     staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
     per_point = ops(jpairs, jred) + ops(opairs, ored) + sum(ops(p, r) for (p, r), _ in staged)
     every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]

@@ -29,6 +29,14 @@ class KernelPrinter(PythonCodePrinter):
     def _print_Integer(self, expr: sp.Integer) -> str:
         return repr(float(expr)) if abs(int(expr)) < 2**53 else repr(int(expr))
 
+    def _print_Function(self, expr: sp.Expr) -> str:
+        name = type(expr).__name__
+        if name == "_recip":
+            return f"(1.0/({self._print(expr.args[0])}))"
+        if name == "_rsqrt":
+            return f"(1.0/math.sqrt({self._print(expr.args[0])}))"
+        return super()._print_Function(expr)
+
     def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         base, ex = expr.args
         b = self.parenthesize(base, precedence(sp.Mul(2, 3, evaluate=False)) + 1, strict=False)

@@ -23,6 +23,7 @@ have to run inside the compiled driver to avoid a Python call per block.
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 __all__ = ["BLOCK", "PAD", "block_piece", "select", "take", "scatter", "locate_block"]
 
@@ -103,17 +104,27 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     the first panel's sign; ``loc_i`` = flips (PAD): panel j's sign is the
     previous one's times -1 where flips[j] = 1.  The same rule as
     ``searchsorted(junctions, u, "right")`` and the panel containing u (the
-    last one closed); the loop has constant inner trip counts and no float
-    table loads beside the float output, so it vectorises.
+    last one closed).  One pass over the block per junction and per
+    breakpoint that is not padding (the inner loops over the block
+    vectorise; the tables are short).
     """
     s0 = loc_f[2 * PAD]
     one = u.shape[0] == 1
     for t in range(m):
-        x = u[0] if one else u[c + t]
-        k = 0
-        f = 0
-        for j in range(PAD):
-            k += x >= loc_f[j]
-            f += (x >= loc_f[PAD + j]) * loc_i[j]
-        pid[t] = k
-        sign[t] = s0 * (1 - 2 * (f & 1))
+        pid[t] = 0
+        sign[t] = 0.0  # the number of sign flips so far, as a float (no int/float aliasing in the loops)
+    for j in range(PAD):
+        b = loc_f[j]
+        if b == np.inf:
+            break
+        for t in range(m):
+            pid[t] += (u[0] if one else u[c + t]) >= b
+    for j in range(PAD):
+        b = loc_f[PAD + j]
+        if b == np.inf:
+            break
+        if loc_i[j] != 0:
+            for t in range(m):
+                sign[t] += (u[0] if one else u[c + t]) >= b
+    for t in range(m):
+        sign[t] = s0 * (1.0 - 2.0 * (sign[t] - 2.0 * np.floor(0.5 * sign[t])))

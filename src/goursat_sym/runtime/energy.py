@@ -264,20 +264,35 @@ def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool
 
 # ----------------------------------------------------------------- folds
 def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
-    """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
+    """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes.
+
+    Every node has the same u, so the pieces and panel signs on both sides
+    are scalars given to the drivers (no arrays of them); a non-finite value
+    takes the general path (:func:`.fields.evaluate_flat`: edge limits or the
+    error).
+    """
     uf = s.folds[i]
-    uu = np.full(v.shape, uf)
-    hh = np.full(v.shape, h)
-    left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1)
-    right = evaluate_flat(s, "normal_delta", uu, v, hh)
-    m0 = left[:, :3] + right[:, :3]
-    dm = left[:, 3:] + right[:, 3:]
+    st = s.structure
+    x = np.array([uf])
+    k = int(st.interval(x)[0])
+    k_left = max(k - 1, 0)
+    p = s.param_values
+    left, bad_l = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k_left]),
+                                 pid=int(s.piece_index(x, side="left")[0]))
+    right, bad_r = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k]), pid=int(s.piece_index(x)[0]))
+    forms, bad_g = s.kernels.rows("forms_rest", p, uf, v, float(st.tau[k]), pid=int(s.piece_index(x)[0]))
+    if bad_l or bad_r or bad_g:
+        uu, hh = np.full(v.shape, uf), np.full(v.shape, h)
+        left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1).T
+        right = evaluate_flat(s, "normal_delta", uu, v, hh).T
+        forms = evaluate_flat(s, "forms", uu, v, np.zeros_like(v)).T
+    m0 = left[:3] + right[:3]
+    dm = left[3:] + right[3:]
     m = m0 + dm
-    nm, nm0 = np.linalg.norm(m, axis=1), np.linalg.norm(m0, axis=1)
+    nm, nm0 = np.sqrt((m * m).sum(axis=0)), np.sqrt((m0 * m0).sum(axis=0))
     den = nm + nm0
-    dc = np.where(den > 0, np.einsum("ij,ij->i", dm, m + m0) / np.where(den > 0, 2 * den, 1.0), 0.0)
-    G = evaluate_flat(s, "forms", uu, v, np.zeros_like(v))[:, 2]
-    return dc**2 * np.sqrt(G)
+    dc = np.where(den > 0, (dm * (m + m0)).sum(axis=0) / np.where(den > 0, 2 * den, 1.0), 0.0)
+    return dc**2 * np.sqrt(forms[s.kernels.column("forms_rest", "G")])
 
 
 def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:

@@ -13,6 +13,7 @@ derives).  A family outside ``allowed`` (a surface's ``families=``) raises
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -237,13 +238,29 @@ def _common_length(arrays: list[np.ndarray], family: str) -> int:
     return 0 if any(a.shape[0] == 0 for a in arrays) else 1
 
 
+_POOL: list[ThreadPoolExecutor] = []
+_POOL_LOCK = threading.Lock()
+
+
+def _pool() -> ThreadPoolExecutor:
+    """The process's kernel thread pool, started on first use and kept (a new pool per call cost ~0.2 ms)."""
+    with _POOL_LOCK:
+        if not _POOL:
+            _POOL.append(ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2), thread_name_prefix="goursat"))
+        return _POOL[0]
+
+
 def _run_ranges(fn: Callable[[int, int], Any], n: int, chunks: int) -> None:
-    """``fn(lo, hi)`` over ``chunks`` contiguous ranges covering 0..n-1, on threads when chunks > 1."""
+    """``fn(lo, hi)`` over ``chunks`` contiguous ranges covering 0..n-1, on threads when chunks > 1.
+
+    The last range runs on the calling thread, the others on the kept pool.
+    """
     if chunks == 1:
         fn(0, n)
         return
     edges = np.linspace(0, n, chunks + 1).astype(np.int64)
-    with ThreadPoolExecutor(max_workers=chunks) as pool:
-        jobs = [pool.submit(fn, int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:])]
-        for job in jobs:
-            job.result()
+    pool = _pool()
+    jobs = [pool.submit(fn, int(lo), int(hi)) for lo, hi in zip(edges[:-2], edges[1:-1])]
+    fn(int(edges[-2]), int(edges[-1]))
+    for job in jobs:
+        job.result()

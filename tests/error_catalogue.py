@@ -149,6 +149,8 @@ CASES: tuple[Case, ...] = (
     Case("h-above-hmax", "API", "h > h_max", "S.points(0.5, 0.1, 1.01 * S.h_max)", E.DeformationError, "h_max"),
     Case("h-nan", "API", "h = NaN", "S.theta(0.5, math.nan)", E.DeformationError, "finite"),
     Case("h-inf", "API", "h = inf", "S.bending_energy(math.inf)", E.DeformationError, "finite"),
+    Case("force-at-hmax", "API", "the actuation force at h = h_max (it diverges like 1/(h_max - h))",
+         "S.actuation_force(S.h_max)", E.DeformationError, "expected h < h_max"),
     Case("u-inf", "API", "u = inf", "S.curvatures(math.inf, 0.1, 0.1)", E.DomainError, "finite"),
     Case("u-outside", "API", "u outside u_range", "S.points(2.5, 0.1, 0.1)", E.DomainError, "u_range"),
     Case("v-outside", "API", "v outside v_range", "S.normal(0.5, -1.5, 0.1)", E.DomainError, "v_range"),

@@ -14,7 +14,7 @@ import goursat_sym as gs
 from goursat_sym import codegen
 from goursat_sym.codegen import store
 from goursat_sym.errors import KernelError, RenamedArgumentError, StaleKernelError
-from goursat_sym.kernelspec import ALL_FAMILIES, FAMILIES, SHAPE_FAMILIES, normalise_families
+from goursat_sym.kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, SHAPE_FAMILIES, normalise_families
 from goursat_sym.model.renamed import RENAMED_WITH_POISSON, check_renamed
 from goursat_sym.runtime.compiled import CompiledSurface
 from goursat_sym.runtime.loader import import_kernel_module, loaded_module
@@ -29,7 +29,9 @@ def test_normalise_families_orders_and_adds_the_shape_families() -> None:
     assert normalise_families(["bending", "curvature"]) == (*SHAPE_FAMILIES, "curvature", "bending")
     assert normalise_families({"normal_delta"}) == (*SHAPE_FAMILIES, "normal_delta")
     assert normalise_families(()) == SHAPE_FAMILIES
-    assert normalise_families(list(reversed(ALL_FAMILIES))) == ALL_FAMILIES == tuple(FAMILIES)
+    assert normalise_families(list(reversed(ALL_FAMILIES))) == ALL_FAMILIES
+    assert ALL_FAMILIES + GRADIENT_FAMILIES == tuple(FAMILIES)  # a full model has no gradient family
+    assert normalise_families(["bending_dh"]) == (*SHAPE_FAMILIES, "bending_dh")
 
 
 @pytest.mark.parametrize(("families", "fragment"), [

@@ -52,6 +52,8 @@ def _points(s, k: int, rng: np.random.Generator, n: int = 120):
 
 def _run(s, family: str, k: int, args: list[np.ndarray]):
     m = s.kernels.module
+    if getattr(m, family, None) is None:  # a gradient family: not in generated/, derived on first use
+        s.kernels.provide(family)
     fam = FAMILIES[family]
     n = args[0].size
     outs = []

@@ -20,6 +20,14 @@ Outputs (columns of the driver's ``out`` array):
   s = sqrt(H^2 - K), ``tr_AA_W`` = tr(A A) W and ``trA_sq_W`` = (tr A)^2 W
   with A = g^-1 Delta II (Koiter).
 * ``normal_delta``: the rest normal n0 and n(h) - n0 (cancellation-free), moving frame.
+* ``bending_dh`` (a gradient family): the h-derivatives of the four ``bending`` outputs,
+  ``d_dH_sq_W`` = d(DH^2 W)/dh, ... (W is h-free): the density of the actuation force dE_b/dh.
+* ``normal_dh`` (a gradient family): dn/dh of the frame components of the unit normal
+  (the frame turns with theta(u, h); dot products at one u are unaffected).
+
+Gradient families (:data:`GRADIENT_FAMILIES`) are not part of a full model
+(:data:`ALL_FAMILIES`, what ``families=None`` generates): they are derived and
+compiled on the first call that asks for a derivative.
 
 ``*_rest`` families take tau = eps sign(w) instead of (h, eps) and contain
 no sqrt(w^2), so they stay finite on tangency lines.
@@ -36,7 +44,8 @@ from dataclasses import dataclass
 
 from .errors import KernelError
 
-__all__ = ["Family", "FAMILIES", "ALL_FAMILIES", "GRID_FAMILIES", "SHAPE_FAMILIES", "USED_BY", "normalise_families"]
+__all__ = ["Family", "FAMILIES", "ALL_FAMILIES", "GRADIENT_FAMILIES", "GRID_FAMILIES", "SHAPE_FAMILIES", "USED_BY",
+           "normalise_families"]
 
 
 @dataclass(frozen=True)
@@ -67,14 +76,19 @@ FAMILIES: dict[str, Family] = {
         Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
         Family("bending", ("u", "v", "h", "eps"), ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"), "uv"),
         Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
+        Family("bending_dh", ("u", "v", "h", "eps"), ("d_dH_sq_W", "d_ds_sq_W", "d_tr_AA_W", "d_trA_sq_W"), "uv"),
+        Family("normal_dh", ("u", "v", "h", "eps"), ("d_n_r", "d_n_t", "d_n_z"), "uv"),
     )
 }
 
 #: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
-GRID_FAMILIES: tuple[str, ...] = ("bending",)
+GRID_FAMILIES: tuple[str, ...] = ("bending", "bending_dh")
 
-#: Every family, in canonical order (a full model).
-ALL_FAMILIES: tuple[str, ...] = tuple(FAMILIES)
+#: Sensitivity kernels (derivatives in h): never in a full model, derived on the first call that needs them.
+GRADIENT_FAMILIES: tuple[str, ...] = ("bending_dh", "normal_dh")
+
+#: Every family of a full model, in canonical order (what ``families=None`` and the built-ins generate).
+ALL_FAMILIES: tuple[str, ...] = tuple(f for f in FAMILIES if f not in GRADIENT_FAMILIES)
 
 #: Families every surface needs (its structure, theta, z and points); always generated.
 SHAPE_FAMILIES: tuple[str, ...] = ("profile", "theta", "meridian")
@@ -92,11 +106,13 @@ USED_BY: dict[str, str] = {
     "normal_rest": "normal(), fold_angle() at h = 0",
     "bending": "bending_energy(), total_energy()",
     "normal_delta": "fold_energy(), total_energy() with folds",
+    "bending_dh": "actuation_force(), bending_force()",
+    "normal_dh": "actuation_force(), fold_force() with folds",
 }
 
 
 def normalise_families(families: object) -> tuple[str, ...]:
-    """Known family names in canonical (:data:`FAMILIES`) order, the shape families added.
+    """Known family names (gradient families too) in canonical (:data:`FAMILIES`) order, the shape families added.
 
     Raises :class:`~goursat_sym.errors.KernelError` for anything but a
     sequence of known names.
@@ -109,8 +125,8 @@ def normalise_families(families: object) -> tuple[str, ...]:
     unknown = sorted(repr(f) for f in families if not (isinstance(f, str) and f in FAMILIES))
     if unknown:
         raise KernelError(
-            f"families: expected names among {list(ALL_FAMILIES)}, got unknown {unknown}. "
+            f"families: expected names among {list(FAMILIES)}, got unknown {unknown}. "
             "Fix the spelling, or pass families=None for all."
         )
     wanted = set(families) | set(SHAPE_FAMILIES)
-    return tuple(f for f in ALL_FAMILIES if f in wanted)
+    return tuple(f for f in FAMILIES if f in wanted)

@@ -3,7 +3,7 @@
     goursat-sym generate [--check] [SCENE]      kernels of the built-ins (or of a scene's surface)
     goursat-sym verify [SCENE]                  symbolic isometry proof, printing the differences
     goursat-sym run SCENE [--out DIR]           compute a scene's outputs
-    goursat-sym energy [SCENE] --h H [H ...]    E(h) table: text, --csv or --json
+    goursat-sym energy [SCENE] --h H [H ...]    E(h) and dE/dh table: text, --csv or --json
     goursat-sym mesh [SCENE] --h H --out FILE   export a mesh (vtu, vtk, ply, obj, stl)
     goursat-sym plot shell|energy|traces [SCENE] --h H ... --out FILE.png
     goursat-sym view [SCENE] [--h H ...]        interactive 3-D view with an h slider (one HTML file)
@@ -105,22 +105,27 @@ def _cmd_run(a: argparse.Namespace) -> int:
 def _cmd_energy(a: argparse.Namespace) -> int:
     import numpy as np
 
-    s = _scene(a.scene).surface()
+    s = _scene(a.scene).surface(all_families=True)  # the force's kernel families are no scene output's
     hs = np.asarray(a.h, dtype=float)
     Eb, eb = s.bending_energy(hs, nu=a.nu, rtol=a.rtol, return_error=True)
     Ef, ef = s.fold_energy(hs, rtol=a.rtol, return_error=True) if s.folds else (np.zeros_like(hs), np.zeros_like(hs))
-    rows = [dict(h=float(h), E_b=float(b), E_fold=float(f), E_total=float(b + f), error=float(x + y))
-            for h, b, f, x, y in zip(hs, Eb, Ef, eb, ef)]
+    at_max = hs >= s.h_max * (1 - 1e-15)  # E = +inf there, and the force diverges like 1/(h_max - h)
+    dE = np.full(hs.shape, np.inf)
+    dE[~at_max] = s.actuation_force(hs[~at_max], nu=a.nu, rtol=a.rtol)
+    rows = [dict(h=float(h), E_b=float(b), E_fold=float(f), E_total=float(b + f), error=float(x + y), dE_dh=float(d))
+            for h, b, f, x, y, d in zip(hs, Eb, Ef, eb, ef, dE)]
+    cols = ("h", "E_b", "E_fold", "E_total", "error", "dE_dh")
     if a.json:
         print(json.dumps(rows, indent=2))
     elif a.csv:
-        print("h,E_b,E_fold,E_total,error")
+        print(",".join(cols))
         for r in rows:
-            print(",".join(repr(r[k]) for k in ("h", "E_b", "E_fold", "E_total", "error")))
+            print(",".join(repr(r[k]) for k in cols))
     else:
-        print(f"{'h':>12s} {'E_b':>18s} {'E_fold':>18s} {'E_total':>18s} {'error':>9s}")
+        print(f"{'h':>12s} {'E_b':>18s} {'E_fold':>18s} {'E_total':>18s} {'error':>9s} {'dE/dh':>18s}")
         for r in rows:
-            print(f"{r['h']:12.6g} {r['E_b']:18.12g} {r['E_fold']:18.12g} {r['E_total']:18.12g} {r['error']:9.1e}")
+            print(f"{r['h']:12.6g} {r['E_b']:18.12g} {r['E_fold']:18.12g} {r['E_total']:18.12g} {r['error']:9.1e} "
+                  f"{r['dE_dh']:18.12g}")
     return 0
 
 
@@ -267,14 +272,15 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("scene", help="scene: a .toml file or a built-in name (quickstart, shape_only, fig1 ... fig4)")
     r.add_argument("--out", default="goursat_out", help="output folder, created if needed (default goursat_out)")
     r.set_defaults(fn=_cmd_run)
-    e = sub.add_parser("energy", help="energies against h")
+    e = sub.add_parser("energy", help="energies and the actuation force dE/dh against h")
     e.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
     e.add_argument("--h", type=float, nargs="+", required=True,
                    help="deformation(s) h, each in [0, h_max] (dimensionless; h_max is +inf energy)")
     e.add_argument("--rtol", type=float, default=1e-8, help="relative accuracy in [1e-14, 1e-1] (default 1e-8)")
     e.add_argument("--nu", type=float, default=POISSON, help=f"Poisson's ratio in (-1, 0.5] (default {POISSON})")
     fmt = e.add_mutually_exclusive_group()
-    fmt.add_argument("--csv", action="store_true", help="print CSV: h,E_b,E_fold,E_total,error (energies in units of B)")
+    fmt.add_argument("--csv", action="store_true",
+                     help="print CSV: h,E_b,E_fold,E_total,error,dE_dh (energies in units of B)")
     fmt.add_argument("--json", action="store_true", help="print a JSON list of rows (energies in units of B)")
     e.set_defaults(fn=_cmd_energy)
     m = sub.add_parser("mesh", help="export a mesh")

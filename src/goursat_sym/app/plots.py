@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -17,11 +18,11 @@ import numpy as np
 
 from ..atomic import write_atomic
 from ..constants import POISSON
-from ..errors import PlotError
+from ..errors import DivergenceWarning, PlotError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_poisson_ratio, gather_fields, grid_fields
 
-__all__ = ["FIELDS", "plot_shell", "plot_shells", "plot_energy", "plot_traces", "save_figure"]
+__all__ = ["FIELDS", "plot_shell", "plot_shells", "plot_energy", "force_lines", "plot_traces", "save_figure"]
 
 #: Field name -> colour bar label; "bending" is an alias of "bending_density".
 FIELDS = {
@@ -112,8 +113,15 @@ def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int
     return fig
 
 
-def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):
-    """Bending, fold and total (= bending + fold) energy against h; ``energy_kw`` go to the energies (nu, B, sigma, rtol)."""
+def plot_energy(surface: Any, hs: Any, ax: Any = None, force: bool = True, **energy_kw: Any):
+    """Bending, fold and total energy against h and, beside them, the actuation force dE/dh.
+
+    ``energy_kw`` go to the energies and forces (nu, B, sigma, rtol, model).  Without
+    ``ax``: two panels, E(h) on the left and dE/dh (bending, fold, total) on the right;
+    with ``ax``: the energies on it and the total force on a second y axis
+    (``ax.twinx()``).  ``force=False`` draws the energies only.  Where the force is
+    infinite (h = 0 when w has a zero on u_range, h = h_max) nothing is drawn.
+    """
     s = as_surface(surface)
     hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
@@ -122,11 +130,57 @@ def plot_energy(surface: Any, hs: Any, ax: Any = None, **energy_kw: Any):
     fold_kw = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}
     eb = np.asarray(s.bending_energy(hh, **bend_kw), dtype=np.float64)
     ef = np.asarray(s.fold_energy(hh, **fold_kw), dtype=np.float64)
-    fig, ax = _new_figure(ax)
+    twin = ax is not None
+    if twin:
+        fig = ax.figure
+    else:
+        fig, axes = _panels(2 if force else 1)
+        ax = axes[0]
     energy_lines(ax, hh, eb, ef, fold_label=f"fold ({len(s.folds)} fold{'s' if len(s.folds) != 1 else ''})")
     ax.set_ylabel("energy (B = 1 units)" if "B" not in energy_kw else "energy")
     ax.grid(True, alpha=0.3)
+    if force:
+        fb, ff = _forces(s, hh, bend_kw, fold_kw)
+        if twin:
+            ax_f = ax.twinx()
+            ax_f.plot(hh, fb + ff, "r--", label="total force")
+            ax_f.set_ylabel("actuation force dE/dh")
+            ax_f.legend(loc="lower right")
+        else:
+            force_lines(axes[1], hh, fb, ff)
     return fig
+
+
+def _panels(n: int) -> tuple[Any, list[Any]]:
+    """A Figure (Agg canvas) with one row of n 2-D panels."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4 * n, 4.8), dpi=120)
+    FigureCanvasAgg(fig)
+    return fig, [fig.add_subplot(1, n, k + 1) for k in range(n)]
+
+
+def _forces(s: Any, hh: np.ndarray, bend_kw: dict[str, Any], fold_kw: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(dE_b/dh, dE_fold/dh) on hh, +inf at h = h_max (the energy is +inf there) and at an infinite h = 0 limit."""
+    ok = hh < s.h_max * (1 - 1e-15)
+    fb, ff = np.full(hh.shape, np.inf), np.full(hh.shape, np.inf)
+    with warnings.catch_warnings():  # +inf at h = 0 (E ~ sqrt(h)): expected here, and not drawn
+        warnings.simplefilter("ignore", DivergenceWarning)
+        fb[ok] = s.bending_force(hh[ok], **bend_kw)
+    ff[ok] = s.fold_force(hh[ok], **fold_kw)
+    return fb, ff
+
+
+def force_lines(ax: Any, hs: Any, F_b: Any, F_fold: Any) -> None:
+    """Draw the bending, fold and total actuation force dE/dh against h on ``ax`` (already computed values)."""
+    ax.plot(hs, F_b, "o-", label="bending")
+    ax.plot(hs, F_fold, "s-", label="fold")
+    ax.plot(hs, np.asarray(F_b) + np.asarray(F_fold), "k-", lw=2, label="total")
+    ax.set_xlabel("h")
+    ax.set_ylabel("actuation force dE/dh")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
 
 
 def energy_lines(ax: Any, hs: Any, E_b: Any, E_fold: Any, paper_style: bool = False, fold_label: str = "fold") -> None:

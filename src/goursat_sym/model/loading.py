@@ -70,6 +70,8 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
         fmod = import_family_module(path, sha, family)
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
+        if family + "_exact" in fmod.__dict__:  # the libm rerun of the vectorised drivers
+            setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])
         setattr(mod, family, fmod.__dict__[family])
 
 

@@ -34,6 +34,7 @@ from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
+from .forces import ActuationForces
 from .lazyexpr import ExprField, raw_field
 from .piece import ExprLike, Piece
 from .plugins import app_function
@@ -47,7 +48,7 @@ __all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
 
 
 @dataclass(frozen=True, eq=False)
-class GoursatSurface:
+class GoursatSurface(ActuationForces):
     """A (folded) Goursat surface and its one-parameter isometric deformation.
 
     Parameters

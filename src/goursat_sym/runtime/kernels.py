@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import KernelError
-from ..kernelspec import ALL_FAMILIES, FAMILIES, USED_BY
+from ..kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, USED_BY
 from ..progress import stage
 
 __all__ = ["Kernels"]
@@ -75,13 +75,18 @@ class Kernels:
 
     @property
     def families(self) -> tuple[str, ...]:
-        """The kernel families this module provides (generated now or on first use)."""
+        """The kernel families this module provides (generated now or on first use).
+
+        A full model's: the gradient families (:data:`~goursat_sym.kernelspec.GRADIENT_FAMILIES`)
+        are not listed, but are provided on first use as well where ``provide`` is set and
+        ``allowed`` is None.
+        """
         if self.allowed is not None:
             return self.allowed
         if self.provide is not None:
             return ALL_FAMILIES
         held = getattr(self.module, "FAMILIES", ALL_FAMILIES)  # the file's, and any loaded onto it since
-        return tuple(f for f in ALL_FAMILIES if f in held or getattr(self.module, f, None) is not None)
+        return tuple(f for f in FAMILIES if f in held or getattr(self.module, f, None) is not None)
 
     def _driver(self, family: str, suffix: str = "") -> Any:
         """The driver ``family + suffix``, provided first if the module does not hold it yet."""
@@ -100,11 +105,11 @@ class Kernels:
 
     def _require(self, family: str) -> None:
         available = self.families
-        if family in available:
+        if family in available or (family in GRADIENT_FAMILIES and self.provide is not None and self.allowed is None):
             return
         if family not in FAMILIES:
             raise KernelError(
-                f"kernel family: expected one of {list(ALL_FAMILIES)}, got {family!r}. Fix the family name."
+                f"kernel family: expected one of {list(FAMILIES)}, got {family!r}. Fix the family name."
             )
         path = getattr(self.module, "__file__", None) or self.module.__name__
         raise KernelError(

@@ -6,18 +6,21 @@ go through the cancellation-free differences of :mod:`goursat_sym.symbolic.diffe
 Families share cached groups (the geometry of a state, its curvatures, ...),
 so ``points`` derives the profile, theta and meridian outputs only (~0.05 s)
 and never the curvatures (``sympy.Max`` of their discriminant costs seconds).
+The gradient families (``bending_dh``, ``normal_dh``) are ``sympy.diff`` in h of
+the geometry (L, N, n), chained through the bending densities by hand.
 """
 
 from __future__ import annotations
 
 from functools import cache
+from typing import Any
 
 import sympy as sp
 
 from ..kernelspec import FAMILIES
 from . import derive
 from .difference import delta_triple
-from .symbols import eps
+from .symbols import eps, h
 
 __all__ = ["family_expressions"]
 
@@ -27,6 +30,7 @@ _GROUP: dict[str, str] = {
     "profile": "profile", "theta": "theta", "meridian": "meridian",
     "forms": "forms", "forms_rest": "forms", "curvature": "curvature", "curvature_rest": "curvature",
     "normal": "normal", "normal_rest": "normal", "bending": "bending", "normal_delta": "normal_delta",
+    "bending_dh": "bending_dh", "normal_dh": "normal_dh",
 }
 
 
@@ -72,6 +76,11 @@ def _group(name: str, u3_zero: bool, state: str = "deformed") -> dict[str, sp.Ex
         out = {"K": K, "H": H, "k1": H + s, "k2": H - s}
     elif name == "bending":
         out = _bending_expressions(derive.jet_geometry(u3_zero, "deformed"))
+    elif name == "bending_dh":
+        out = _bending_dh_expressions(derive.jet_geometry(u3_zero, "deformed"))
+    elif name == "normal_dh":
+        g = derive.jet_geometry(u3_zero, "deformed")
+        out = {f"d_n_{c}": sp.diff(g[f"n_{c}"], h) for c in ("r", "t", "z")}
     else:
         out = _normal_delta_expressions(derive.jet_geometry(u3_zero, "deformed"))
     return {k: _drop_even_sign_powers(e) for k, e in out.items()}
@@ -101,6 +110,19 @@ def _bending_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
     (1-nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2 needs tr(A A) W (``tr_AA_W``) and (tr A)^2 W (``trA_sq_W``)
     with A = g^-1 diag(DL, DN).
     """
+    p = _bending_parts(g)
+    dH, ds, W = p["dH"], p["ds"], p["W"]
+    a11, a12, a21, a22 = p["a"]
+    return {
+        "dH_sq_W": dH**2 * W,
+        "ds_sq_W": ds**2 * W,
+        "tr_AA_W": (a11**2 + 2 * a12 * a21 + a22**2) * W,
+        "trA_sq_W": (a11 + a22) ** 2 * W,
+    }
+
+
+def _bending_parts(g: dict[str, sp.Expr]) -> dict[str, Any]:
+    """The pieces of the bending densities: DH, Ds, s(h), H(h), A = g^-1 diag(DL, DN) and their inputs."""
     E, F, G, W = g["E"], g["F"], g["G"], g["W"]
     _, L0, dL = delta_triple(g["L"])
     _, N0, dN = delta_triple(g["N"])
@@ -112,13 +134,37 @@ def _bending_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
     s0 = _sqrt_max0(H0**2 - K)
     s1 = _sqrt_max0(H**2 - K)
     ds = sp.Piecewise((sp.Integer(0), sp.Eq(s1 + s0, 0)), (dH * (H + H0) / (s1 + s0), True))
-    a11, a12 = G * dL / W2, -F * dN / W2
-    a21, a22 = -F * dL / W2, E * dN / W2
+    a = (G * dL / W2, -F * dN / W2, -F * dL / W2, E * dN / W2)
+    return {"E": E, "F": F, "G": G, "W": W, "W2": W2, "dH": dH, "H": H, "s1": s1, "ds": ds, "a": a}
+
+
+def _bending_dh_expressions(g: dict[str, sp.Expr]) -> dict[str, sp.Expr]:
+    """d/dh of the four bending outputs: the densities of the actuation force dE_b/dh.
+
+    E, F, G, W, K and the rest values are h-free, so d(DL)/dh = L_h = dL/dh and
+    d(DN)/dh = N_h (``sympy.diff`` of L and N, not of their cancellation-free
+    differences, which are equal and longer), and by the chain rule
+
+        d(DH^2 W)/dh = 2 DH H_h W,           H_h = (L_h G + N_h E) / (2 W^2)
+        d(Ds^2 W)/dh = 2 Ds s_h W,           s_h = H H_h / s  (0 where s = 0)
+        d(tr(AA) W)/dh = 2 tr(A A_h) W,      d((tr A)^2 W)/dh = 2 tr A tr A_h W,
+
+    with A_h = g^-1 diag(L_h, N_h).  s_h is bounded: H^2 - K >= 0 has a
+    minimum (zero) at an umbilic, so its h-derivative 2 H H_h vanishes there too.
+    """
+    p = _bending_parts(g)
+    E, F, G, W, W2 = p["E"], p["F"], p["G"], p["W"], p["W2"]
+    Lh, Nh = sp.diff(g["L"], h), sp.diff(g["N"], h)
+    Hh = (Lh * G + Nh * E) / (2 * W2)
+    s1 = p["s1"]
+    sh = sp.Piecewise((sp.Integer(0), sp.Eq(s1, 0)), (p["H"] * Hh / s1, True))
+    a11, a12, a21, a22 = p["a"]
+    b11, b12, b21, b22 = G * Lh / W2, -F * Nh / W2, -F * Lh / W2, E * Nh / W2
     return {
-        "dH_sq_W": dH**2 * W,
-        "ds_sq_W": ds**2 * W,
-        "tr_AA_W": (a11**2 + 2 * a12 * a21 + a22**2) * W,
-        "trA_sq_W": (a11 + a22) ** 2 * W,
+        "d_dH_sq_W": 2 * p["dH"] * Hh * W,
+        "d_ds_sq_W": 2 * p["ds"] * sh * W,
+        "d_tr_AA_W": 2 * (a11 * b11 + a12 * b21 + a21 * b12 + a22 * b22) * W,
+        "d_trA_sq_W": 2 * (a11 + a22) * (b11 + b22) * W,
     }
 
 

@@ -347,6 +347,16 @@ class Banana:
         L, _, N = self.surface.second_form(0.0, 0.0, h)
         return np.asarray(L / E), np.asarray(N / G)
 
+    # ------------------------------------------------------------ forces
+    def actuation_force(self, h: Any, **options: Any) -> Any:
+        """dE_total/dh of the shell: :meth:`GoursatSurface.actuation_force` of :attr:`surface` (same options).
+
+        >>> sh = Banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent")
+        >>> round(float(sh.actuation_force(0.1)), 6)
+        10.352395
+        """
+        return self.surface.actuation_force(h, **options)
+
     # ------------------------------------------------------------ viewing
     def view(self, h: Any = None, **options: Any) -> Any:
         """Interactive 3-D view with an h slider (mirror image included) in one HTML file: ``gs.view(self, h, ...)``.

@@ -1,0 +1,181 @@
+"""The actuation force dE/dh: the generalised force that holds the shell at deformation h.
+
+Nothing in the domain moves with h (the zeros of w, the junctions, the folds and
+the v ends are fixed), so the derivative goes under the integral sign::
+
+    dE_b/dh = int int B (2 (1 + nu) d(DH^2 W)/dh + 2 (1 - nu) d(Ds^2 W)/dh) du dv      (model="paper")
+    dE_b/dh = int int B ((1 - nu) d(tr(AA) W)/dh + nu d((tr A)^2 W)/dh) du dv         (model="koiter")
+    dE_fo,i/dh = int B sigma (c - c0) dc/dh sqrt(G) dv,   c = |m| / 2,  m = n- + n+,
+                 dc/dh = (m . dm/dh) / (2 |m|),  dm/dh = dn-/dh + dn+/dh,
+
+with the exact h-derivatives of the generated ``bending_dh`` and ``normal_dh``
+kernel families (SymPy's, no finite differences; derived and compiled on the first
+call) and c - c0 in the cancellation-free form of the fold energy.  The integrals
+run on the adaptive Gauss-Kronrod scheme of the energies (:mod:`.adaptive`).
+
+Limits:
+
+* h = h_max: E_b diverges like log(1/(h_max - h)) and dE_b/dh like 1/(h_max - h);
+  every force raises :class:`~goursat_sym.errors.DeformationError` there (there is
+  no finite force that holds the shell at h_max, and no h beyond it).
+* h = 0: every term of the densities is quadratic in the h-differences, so the force
+  is 0, unless w = U1 U2' - U2 U1' vanishes somewhere on u_range: then the bending
+  energy grows like sqrt(h) (the ~sqrt(h) layer of theta_u at the zero) and
+  dE_b/dh = +inf at h = 0, returned with a
+  :class:`~goursat_sym.errors.DivergenceWarning` (the one-sided limit; the energy
+  itself is finite there, unlike at h_max).  The fold force is 0 at h = 0 for every
+  fold: away from a zero of w dc/dh is finite and c - c0 = 0; on a zero of w the
+  rest fold angle is 0, so c - c0 = O(h) and dc/dh = O(1).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ..constants import SIGMA
+from ..errors import DeformationError, DivergenceWarning, EnergyError
+from .adaptive import GridIntegrand, Integral, line_integral, tensor_integral
+from .compiled import CompiledSurface
+from .energy import _check_material, diverges_at
+from .fields import evaluate_flat
+from .panels import v_breaks
+from .validate import check_h
+
+__all__ = ["bending_force", "fold_force", "total_force"]
+
+
+def _check_h(s: CompiledSurface, h: Any, what: str) -> np.ndarray:
+    """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused."""
+    hh = check_h(s, h)
+    at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
+    if at_max.any():
+        x = float(hh[at_max].ravel()[0])
+        raise DeformationError(
+            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max the bending energy diverges like "
+            "log(1/(h_max - h)) and its derivative like 1/(h_max - h): no finite force holds the shell there. "
+            "Evaluate at h < h_max (e.g. 0.999 * h_max)."
+        )
+    return hh
+
+
+def _density(model: str, nu: float):
+    if model == "paper":
+        return lambda out: 2 * (1 + nu) * out[:, 0] + 2 * (1 - nu) * out[:, 1]
+    if model == "koiter":
+        return lambda out: (1 - nu) * out[:, 2] + nu * out[:, 3]
+    raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
+
+
+def _out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
+    if ndim == 0:
+        v, e = float(vals), float(errs)
+        return (v, e) if return_error else v
+    return (vals, errs) if return_error else vals
+
+
+def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
+                  model: str = "paper", return_error: bool = False):
+    """dE_b/dh, the h-derivative of :func:`goursat_sym.runtime.energy.bending_energy`.
+
+    Parameters
+    ----------
+    s : CompiledSurface
+    h : float or array_like
+        Deformation(s), 0 <= h < h_max.
+    nu, B, rtol, model
+        As for the bending energy (rtol: relative accuracy of the force).
+    return_error : bool
+        Also return the error estimate(s).
+
+    Returns
+    -------
+    float or ndarray (shape of h), and the error estimate(s) if asked.
+        At h = 0: 0, or +inf with a :class:`~goursat_sym.errors.DivergenceWarning`
+        where w has a zero on u_range (E_b ~ sqrt(h)).
+
+    Raises
+    ------
+    DeformationError
+        h < 0, h > h_max, h not finite, or h = h_max (the force diverges there).
+    """
+    _check_material(nu, B, rtol)
+    f = GridIntegrand("bending_dh", _density(model, nu), "bending force density")
+    hh = _check_h(s, h, "bending force")
+    vals, errs = np.zeros(hh.shape), np.zeros(hh.shape)
+    for idx, hv in np.ndenumerate(hh):
+        if hv == 0.0:
+            vals[idx] = math.inf if s.structure.tangency else 0.0
+            continue
+        r = tensor_integral(s, float(hv), f, rtol)
+        vals[idx], errs[idx] = B * r.value, B * r.error
+    if np.isinf(vals).any():
+        warnings.warn(
+            f"bending force at h = 0: +inf. w = U1 U2' - U2 U1' vanishes at u = "
+            f"{', '.join(f'{z:.6g}' for z in s.structure.tangency)}, where theta_u changes across a layer of "
+            "width ~sqrt(h): E_b grows like sqrt(h) and dE_b/dh like h^(-1/2). The other entries are unaffected; "
+            "evaluate at h > 0 for finite values.",
+            DivergenceWarning,
+            stacklevel=4,
+        )
+    return _out(vals, errs, np.ndim(h), return_error)
+
+
+def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+    """2 (c - c0) dc/dh sqrt(G) at fold i on v nodes (c = cos(alpha/2) = |n- + n+| / 2)."""
+    uu = np.full(v.shape, s.folds[i])
+    hh = np.full(v.shape, h)
+    left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1)
+    right = evaluate_flat(s, "normal_delta", uu, v, hh)
+    m0 = left[:, :3] + right[:, :3]
+    dm = left[:, 3:] + right[:, 3:]
+    m = m0 + dm
+    nm, nm0 = np.linalg.norm(m, axis=1), np.linalg.norm(m0, axis=1)
+    den = nm + nm0
+    dc = np.where(den > 0, np.einsum("ij,ij->i", dm, m + m0) / np.where(den > 0, 2 * den, 1.0), 0.0)
+    mh = evaluate_flat(s, "normal_dh", uu, v, hh, side=-1) + evaluate_flat(s, "normal_dh", uu, v, hh)
+    ch = np.where(nm > 0, np.einsum("ij,ij->i", m, mh) / np.where(nm > 0, 2 * nm, 1.0), 0.0)
+    G = evaluate_flat(s, "forms", uu, v, np.zeros_like(v))[:, 2]
+    return 2 * dc * ch * np.sqrt(G)
+
+
+def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
+    return line_integral(lambda v: _fold_dh_integrand(s, i, v, h), v_breaks(s, h), rtol,
+                         f"fold force density of fold {i}", h)
+
+
+def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
+               per_fold: bool = False, return_error: bool = False):
+    """dE_fold/dh, the h-derivative of :func:`goursat_sym.runtime.energy.fold_energy` (0 at h = 0).
+
+    Returns a float (array for array h; last axis over folds if ``per_fold``), and
+    the error estimate(s) with ``return_error``.  Raises
+    :class:`~goursat_sym.errors.DeformationError` at h = h_max, as :func:`bending_force`.
+    """
+    _check_material(0.3, B, rtol, sigma)
+    hh = _check_h(s, h, "fold force")
+    nf = len(s.folds)
+    vals, errs = np.zeros(hh.shape + (nf,)), np.zeros(hh.shape + (nf,))
+    for idx, hv in np.ndenumerate(hh):
+        if hv == 0.0:
+            continue
+        for i in range(nf):
+            r = _fold_once(s, i, float(hv), rtol)
+            vals[idx + (i,)], errs[idx + (i,)] = 0.5 * B * sigma * r.value, 0.5 * B * sigma * r.error
+    if per_fold:
+        if np.ndim(h) == 0:
+            return (vals[()], errs[()]) if return_error else vals[()]
+        return (vals, errs) if return_error else vals
+    return _out(vals.sum(axis=-1), errs.sum(axis=-1), np.ndim(h), return_error)
+
+
+def total_force(s: CompiledSurface, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
+                rtol: float = 1e-8, model: str = "paper", return_error: bool = False):
+    """dE_total/dh = bending force + fold force: the actuation force (see the module docstring)."""
+    _check_h(s, h, "actuation force")
+    b, eb = bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
+    f, ef = fold_force(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
+    return (b + f, eb + ef) if return_error else b + f

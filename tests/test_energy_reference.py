@@ -507,8 +507,9 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     """
     import numpy as np
 
-    from goursat_sym.runtime import energy as en
     from goursat_sym.runtime.cubature import evaluate_tensor
+    from goursat_sym.runtime.energy import density_weights
+    from goursat_sym.runtime.integrals import grid_density
 
     h = 0.3
     ref = plain.bending_energy(h, rtol=1e-13)
@@ -516,7 +517,8 @@ def test_kronrod_panels_converge_at_high_order(plain: gs.GoursatSurface) -> None
     for m in (1, 2, 4):
         ub = np.linspace(*plain.u_range, m + 1)
         vb = np.linspace(*plain.v_range, m + 1)
-        cells, _ = evaluate_tensor(en._density(plain.compiled, h, "paper", 0.3), ub, vb)
+        fn = grid_density(plain.compiled, h, "bending", density_weights("paper", 0.3), "bending density")
+        cells, _ = evaluate_tensor(fn, ub, vb)
         sizes.append(1.0 / m)
         errs.append(abs(cells.q.sum() - ref) / ref)
     first = np.polyfit(np.log(sizes[:2]), np.log(errs[:2]), 1)[0]

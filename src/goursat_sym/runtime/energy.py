@@ -38,37 +38,24 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..constants import SIGMA
-from ..errors import AccuracyWarning, DivergenceWarning, EnergyError, NonFiniteError
+from ..errors import DivergenceWarning, EnergyError
 from .compiled import CompiledSurface
-from .cubature import Cells, adapt
 from .fields import evaluate_flat
-from .panels import refine, u_breaks, v_breaks
-from .quadrature import kronrod_panels
+from .integrals import Integral, grid_density, line_integral, surface_integral
+from .panels import u_breaks, v_breaks
 from .validate import check_h
 
-__all__ = ["bending_energy", "fold_energy", "total_energy", "Integral"]
-
-MAX_ITER = 40
-MAX_NODES = 4_000_000
-
-
-@dataclass(frozen=True)
-class Integral:
-    """An integral value, its error estimate and the number of integrand evaluations."""
-
-    value: float
-    error: float
-    nodes: int
+__all__ = ["bending_energy", "fold_energy", "total_energy", "Integral", "density_weights", "check_material",
+           "diverges_at", "fold_parts"]
 
 
 # ------------------------------------------------------------------ checks
-def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None) -> None:
+def check_material(nu: float, B: float, rtol: float, sigma: float | None = None) -> None:
     for name, x in (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not None else ()):
         if not isinstance(x, (int, float, np.floating, np.integer)) or not math.isfinite(float(x)):
             raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
@@ -83,28 +70,14 @@ def _check_material(nu: float, B: float, rtol: float, sigma: float | None = None
 
 
 # ------------------------------------------------------------- bending
-def _density(s: CompiledSurface, h: float, model: str, nu: float, threads: int = 1):
-    """The bending density on tensor grids u x v, as ``cubature.evaluate`` calls it (checked finite)."""
-    weights = ({"dH_sq_W": 2 * (1 + nu), "ds_sq_W": 2 * (1 - nu)} if model == "paper"
-               else {"tr_AA_W": 1 - nu, "trA_sq_W": nu})
-    coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs("bending")])
-
-    def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
-        out = s.kernels.grid("bending", s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf),
-                             threads=threads)
-        dens = out @ coef  # any memory layout of out; the result is contiguous
-        if not math.isfinite(float(dens.sum())):
-            bad = ~np.isfinite(dens)
-            if bad.any():
-                i = int(np.argmax(bad))
-                raise NonFiniteError(
-                    f"bending density: expected finite values, got {float(dens[i])!r} at (u, v, h)=("
-                    f"{float(uf[i // vf.size])!r}, {float(vf[i % vf.size])!r}, {float(h)!r}). Keep h below h_max "
-                    "and the domain away from degenerate points."
-                )
-        return dens
-
-    return fn
+#: The bending density's weights per output column of the ``bending`` family.
+def density_weights(model: str, nu: float, prefix: str = "") -> dict[str, float]:
+    """Weights of the output columns (``prefix`` + name) whose sum is the density of ``model``."""
+    if model == "paper":
+        return {prefix + "dH_sq_W": 2 * (1 + nu), prefix + "ds_sq_W": 2 * (1 - nu)}
+    if model == "koiter":
+        return {prefix + "tr_AA_W": 1 - nu, prefix + "trA_sq_W": nu}
+    raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
 
 
 def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float, threads: int = 1) -> Integral:
@@ -137,40 +110,10 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
     h = 1e-4, against 118 350 and 95 850 for tensor panels split within 1/4
     of the largest error (same estimate, achieved error 1e-9 and 2e-10).
     """
-    r = adapt(_density(s, h, model, nu, threads), u_breaks(s, h, rtol), v_breaks(s, h), rtol, MAX_NODES, MAX_ITER)
-    Q, err = r.value, r.error
-    if r.status == "budget":
-        warnings.warn(
-            f"bending energy at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
-            f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
-            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
-            AccuracyWarning,
-            stacklevel=3,
-        )
-    elif r.status == "passes":
-        warnings.warn(
-            f"bending energy at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
-            AccuracyWarning,
-            stacklevel=3,
-        )
-    return Integral(Q, err, r.nodes)
+    fn = grid_density(s, h, "bending", density_weights(model, nu), "bending density", threads)
+    return surface_integral(s, h, fn, u_breaks(s, h, rtol), v_breaks(s, h), rtol, "bending energy")
 
 
-def _budget_cause(s: CompiledSurface, h: float, cells: Cells) -> str:
-    """Why the node budget ran out: where the largest cell error sits, and what makes it hard there."""
-    ua, ub, va, vb = (float(x) for x in cells.box[int(np.argmax(cells.eu + cells.ev))])
-    where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
-    at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
-    if at_v_end and h > 0.5 * s.h_max:
-        return (f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
-                "and the density there is only known to about eps / (V2'^2 - h V1'^2).")
-    L = s.u_range[1] - s.u_range[0]
-    near = [z for z in s.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
-    if near:
-        return (f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "
-                f"across a layer of width ~sqrt(h) = {math.sqrt(h):.2g} and the density is known only to rounding.")
-    return (f"{where}; the estimate stops decreasing there: it has reached the rounding floor of the density "
-            "(float64), not a feature of the surface.")
 
 
 def bending_energy(
@@ -220,7 +163,7 @@ def bending_energy(
     >>> float(s.bending_energy(0.0))
     0.0
     """
-    _check_material(nu, B, rtol)
+    check_material(nu, B, rtol)
     if model not in ("paper", "koiter"):
         raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
     hh = check_h(s, h)
@@ -263,24 +206,23 @@ def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool
 
 
 # ----------------------------------------------------------------- folds
-def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
-    """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes.
+def fold_parts(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At fold i on v nodes: c - c0 (cancellation-free), m = n- + n+ (rows, (3, n)) and sqrt(G).
 
-    Every node has the same u, so the pieces and panel signs on both sides
-    are scalars given to the drivers (no arrays of them); a non-finite value
-    takes the general path (:func:`.fields.evaluate_flat`: edge limits or the
-    error).
+    c = cos(alpha/2) = |m| / 2.  Every node has the same u, so the pieces and
+    panel signs on both sides are scalars given to the drivers (no arrays of
+    them); a non-finite value takes the general path
+    (:func:`.fields.evaluate_flat`: edge limits or the error).
     """
     uf = s.folds[i]
     st = s.structure
     x = np.array([uf])
     k = int(st.interval(x)[0])
-    k_left = max(k - 1, 0)
     p = s.param_values
-    left, bad_l = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k_left]),
-                                 pid=int(s.piece_index(x, side="left")[0]))
-    right, bad_r = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k]), pid=int(s.piece_index(x)[0]))
-    forms, bad_g = s.kernels.rows("forms_rest", p, uf, v, float(st.tau[k]), pid=int(s.piece_index(x)[0]))
+    pid_l, pid_r = int(s.piece_index(x, side="left")[0]), int(s.piece_index(x)[0])
+    left, bad_l = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
+    right, bad_r = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k]), pid=pid_r)
+    forms, bad_g = s.kernels.rows("forms_rest", p, uf, v, float(st.tau[k]), pid=pid_r)
     if bad_l or bad_r or bad_g:
         uu, hh = np.full(v.shape, uf), np.full(v.shape, h)
         left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1).T
@@ -289,31 +231,20 @@ def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.n
     m0 = left[:3] + right[:3]
     dm = left[3:] + right[3:]
     m = m0 + dm
-    nm, nm0 = np.sqrt((m * m).sum(axis=0)), np.sqrt((m0 * m0).sum(axis=0))
-    den = nm + nm0
+    den = np.sqrt((m * m).sum(axis=0)) + np.sqrt((m0 * m0).sum(axis=0))
     dc = np.where(den > 0, (dm * (m + m0)).sum(axis=0) / np.where(den > 0, 2 * den, 1.0), 0.0)
-    return dc**2 * np.sqrt(forms[s.kernels.column("forms_rest", "G")])
+    return dc, m, np.sqrt(forms[s.kernels.column("forms_rest", "G")])
+
+
+def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+    """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
+    dc, _, sqrt_g = fold_parts(s, i, v, h)
+    return dc**2 * sqrt_g
 
 
 def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
     """Adaptive Gauss-Kronrod (7, 15) in v: the panels within 1/4 of the largest Kronrod-Gauss difference halved."""
-    vb = v_breaks(s, h)
-    nodes = 0
-    Q, err = 0.0, math.inf
-    for _ in range(MAX_ITER):
-        vn, vk, vg = kronrod_panels(vb)
-        f = _fold_integrand(s, i, vn.ravel(), h).reshape(vn.shape)
-        nodes += f.size
-        qk = np.sum(vk * f, axis=1)
-        e = np.abs(qk - np.sum(vg * f, axis=1))
-        Q, err = float(qk.sum()), float(e.sum())
-        if err <= rtol * abs(Q) or Q == 0.0:
-            break
-        vb = refine(vb, e >= 0.25 * e.max())
-    else:
-        warnings.warn(f"fold energy at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning,
-                      stacklevel=3)
-    return Integral(Q, err, nodes)
+    return line_integral(lambda v: _fold_integrand(s, i, v, h), v_breaks(s, h), rtol, f"fold energy of fold {i}", h)
 
 
 def fold_energy(
@@ -337,7 +268,7 @@ def fold_energy(
     >>> float(s.fold_energy(0.0))
     0.0
     """
-    _check_material(0.3, B, rtol, sigma)
+    check_material(0.3, B, rtol, sigma)
     hh = check_h(s, h)
     nf = len(s.folds)
     vals = np.zeros(hh.shape + (nf,))

@@ -1,0 +1,129 @@
+"""The integrals of the energies and forces: a grid density, the adaptive surface and line integrals.
+
+* :func:`grid_density`: a weighted sum of the output columns of a tensor-grid
+  kernel family (``bending``, ``bending_dh``) on u x v, checked finite.
+* :func:`surface_integral`: its integral over u_range x v_range by the
+  adaptive Gauss-Kronrod cells of :func:`.cubature.adapt`, with the
+  :class:`~goursat_sym.errors.AccuracyWarning` that names where and why a
+  budget ran out.
+* :func:`line_integral`: adaptive Gauss-Kronrod (7, 15) panels in one
+  variable (the fold lines): the panels within 1/4 of the largest
+  Kronrod-Gauss difference halved until the sum is below rtol |Q|.
+
+The energies (:mod:`.energy`) and their h-derivatives (:mod:`.force`) use the
+same three, so a change of the scheme reaches both.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import AccuracyWarning, NonFiniteError
+from .compiled import CompiledSurface
+from .cubature import Cells, adapt
+from .panels import refine
+from .quadrature import kronrod_panels
+
+__all__ = ["Integral", "MAX_ITER", "MAX_NODES", "grid_density", "surface_integral", "line_integral"]
+
+MAX_ITER = 40
+MAX_NODES = 4_000_000
+
+
+@dataclass(frozen=True)
+class Integral:
+    """An integral value, its error estimate and the number of integrand evaluations."""
+
+    value: float
+    error: float
+    nodes: int
+
+
+def grid_density(s: CompiledSurface, h: float, family: str, weights: Mapping[str, float], what: str,
+                 threads: int = 1) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``fn(u, v)``: sum of weights[name] x output ``name`` of ``family``'s grid driver on u x v (checked finite)."""
+    coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs(family)])
+
+    def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
+        out = s.kernels.grid(family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf),
+                             threads=threads)
+        dens = out @ coef  # any memory layout of out; the result is contiguous
+        if not math.isfinite(float(dens.sum())):
+            bad = ~np.isfinite(dens)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise NonFiniteError(
+                    f"{what}: expected finite values, got {float(dens[i])!r} at (u, v, h)=("
+                    f"{float(uf[i // vf.size])!r}, {float(vf[i % vf.size])!r}, {float(h)!r}). Keep h below h_max "
+                    "and the domain away from degenerate points."
+                )
+        return dens
+
+    return fn
+
+
+def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                     ub: np.ndarray, vb: np.ndarray, rtol: float, what: str) -> Integral:
+    """The integral of ``fn`` over the panels ub x vb to rtol (:func:`.cubature.adapt`); warns if not reached."""
+    r = adapt(fn, ub, vb, rtol, MAX_NODES, MAX_ITER)
+    Q, err = r.value, r.error
+    if r.status == "budget":
+        warnings.warn(
+            f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
+            f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
+            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
+            AccuracyWarning,
+            stacklevel=4,
+        )
+    elif r.status == "passes":
+        warnings.warn(
+            f"{what} at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
+            AccuracyWarning,
+            stacklevel=4,
+        )
+    return Integral(Q, err, r.nodes)
+
+
+def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, rtol: float, what: str,
+                  h: float) -> Integral:
+    """int func over the panels ``breaks`` (1-D adaptive Gauss-Kronrod (7, 15)); ``what``, ``h`` for messages."""
+    nodes, Q, err = 0, 0.0, math.inf
+    for _ in range(MAX_ITER):
+        xn, wk, wg = kronrod_panels(breaks)
+        y = func(xn.ravel()).reshape(xn.shape)
+        bad = ~np.isfinite(y)
+        if bad.any():
+            i = np.unravel_index(int(np.argmax(bad)), y.shape)
+            raise NonFiniteError(f"{what}: expected finite values, got {float(y[i])!r} at v={float(xn[i])!r}, "
+                                 f"h={h!r}. Keep h below h_max.")
+        nodes += y.size
+        qk = np.sum(wk * y, axis=1)
+        e = np.abs(qk - np.sum(wg * y, axis=1))
+        Q, err = float(qk.sum()), float(e.sum())
+        if err <= rtol * abs(Q) or Q == 0.0:
+            return Integral(Q, err, nodes)
+        breaks = refine(breaks, e >= 0.25 * e.max())
+    warnings.warn(f"{what} at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning, stacklevel=4)
+    return Integral(Q, err, nodes)
+
+
+def _budget_cause(s: CompiledSurface, h: float, cells: Cells) -> str:
+    """Why the node budget ran out: where the largest cell error sits, and what makes it hard there."""
+    ua, ub, va, vb = (float(x) for x in cells.box[int(np.argmax(cells.eu + cells.ev))])
+    where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
+    at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
+    if at_v_end and h > 0.5 * s.h_max:
+        return (f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
+                "and the density there is only known to about eps / (V2'^2 - h V1'^2).")
+    L = s.u_range[1] - s.u_range[0]
+    near = [z for z in s.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
+    if near:
+        return (f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "
+                f"across a layer of width ~sqrt(h) = {math.sqrt(h):.2g} and the density is known only to rounding.")
+    return (f"{where}; the estimate stops decreasing there: it has reached the rounding floor of the density "
+            "(float64), not a feature of the surface.")

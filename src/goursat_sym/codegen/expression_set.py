@@ -34,6 +34,7 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "codegen/emit.py",
     "codegen/fragments.py",
     "codegen/hoist.py",
+    "codegen/jetcode.py",
     "codegen/pointwise.py",
     "codegen/grid.py",
     "runtime/blocks.py",

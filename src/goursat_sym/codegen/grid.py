@@ -23,8 +23,8 @@ from ..symbolic import derive
 from ..symbolic.expressions import family_expressions
 from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
-from .fragments import DECOR, cse_list, jet_definitions, ops, param_lines, rename_params
-from .hoist import hoist_constants, stage_trig
+from .fragments import DECOR, jet_definitions, ops, param_lines, rename_params
+from .jetcode import jet_code, output_lines
 from .printer import pycode
 
 __all__ = ["grid_source"]
@@ -79,32 +79,17 @@ def _row_source(name: str, u_export: list[sp.Symbol], vjets: dict[sp.Symbol, sp.
     loads from one 2-D array, whose aliasing with the output rows LLVM
     cannot rule out cheaply, and the loop would stay scalar.
     """
-    psyms = {sp.Symbol(f"p_{n}") for n in params}
-    consts, jet_exprs = hoist_constants([rename_params(vjets[x], params) for x in need_v], psyms)
-    stages, jet_exprs = stage_trig(jet_exprs, psyms)
-    cpairs, cred = cse_list([e for _, e in consts], "_q")
-    jpairs, jred = cse_list(jet_exprs, "_k")
-    staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
-    n_ops = ops(jpairs, jred) + ops(vo, []) + ops(mx, red) + sum(ops(p, r) for (p, r), _ in staged)
+    jc = jet_code(need_v, vjets, params, "_k")
+    n_ops = jc.ops + ops(vo, []) + ops(mx, red)
     outs = [f"o{q}" for q in range(len(red))]
-    every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
-    every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
     lines = [DECOR, f"def {name}(a, v_a, h, params, {', '.join(outs)}):",
-             f"    # ops: {n_ops} per grid node, {sum(len(st) for st in stages)} sin/cos pairs"]
-    lines += param_lines(every, params)
-    lines += [f"    {x} = {pycode(e)}" for x, e in cpairs]
-    lines += [f"    {x} = {pycode(e)}" for (x, _), e in zip(consts, cred)]
+             f"    # ops: {n_ops} per grid node, {jc.pairs} sin/cos pairs"]
+    lines += ["    " + x for x in jc.pre]
     lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
     lines += ["    big = False", "    bad = False", "    for j in range(v_a.shape[0]):", "        v = v_a[j]"]
-    for (apairs, ared), st in staged:
-        lines += [f"        {x} = {pycode(e)}" for x, e in apairs]
-        for (t, _, sn, cs), e in zip(st, ared):
-            lines += [f"        {t} = {pycode(e)}", f"        big |= needs_libm({t})", f"        {sn}, {cs} = sincos({t})"]
-    lines += [f"        {x} = {pycode(e)}" for x, e in jpairs]
-    lines += [f"        {x} = {pycode(e)}" for x, e in zip(need_v, jred)]
+    lines += ["        " + x for x in jc.body]
     lines += [f"        {x} = {pycode(e)}" for x, e in (*vo, *mx)]
-    for q, (o, e) in enumerate(zip(outs, red)):
-        lines += [f"        _r{q} = {pycode(e)}", f"        bad |= not (abs(_r{q}) < math.inf)", f"        {o}[j] = _r{q}"]
+    lines += ["        " + x for x in output_lines(outs, red, "j")]
     lines.append("    return big + 2 * bad")
     return "\n".join(lines) + "\n", n_ops
 

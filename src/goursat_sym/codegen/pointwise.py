@@ -35,7 +35,8 @@ import sympy as sp
 
 from ..kernelspec import Family
 from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
-from .hoist import hoist_constants, shared_reciprocals, stage_trig
+from .hoist import shared_reciprocals
+from .jetcode import jet_code, output_lines
 from .printer import pycode
 
 __all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source"]
@@ -54,33 +55,17 @@ def block_lines(k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbo
     pairs not counted).
     """
     needed = needed_jets(outputs, jets)
-    psyms = {sp.Symbol(f"p_{n}") for n in params}
-    consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)
-    stages, jet_exprs = stage_trig(jet_exprs, psyms)
-    cpairs, cred = cse_list([e for _, e in consts], "_q")
-    jpairs, jred = cse_list(jet_exprs, "_j")
+    jc = jet_code(needed, jets, params, "_j")
     opairs, ored = cse_list(shared_reciprocals(outputs), "_x")
-    staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
-    per_point = ops(jpairs, jred) + ops(opairs, ored) + sum(ops(p, r) for (p, r), _ in staged)
-    every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
-    every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
+    per_point = jc.ops + ops(opairs, ored)
     i1, i2 = indent, indent + "    "
-    lines = [f"{i1}# piece {k}: {per_point} ops per point, {sum(len(st) for st in stages)} sin/cos pairs, "
-             f"{ops(cpairs, cred)} per block"]
-    lines += [i1 + x.strip() for x in param_lines(every, params)]
-    lines += [f"{i1}{s} = {pycode(e)}" for s, e in cpairs]
-    lines += [f"{i1}{s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
+    lines = [f"{i1}# piece {k}: {per_point} ops per point, {jc.pairs} sin/cos pairs, {jc.hoisted_ops} per block"]
+    lines += [i1 + x for x in jc.pre]
     lines += [f"{i1}for i in range({arrays[0]}.shape[0]):"]
     lines += [f"{i2}{a} = {arr}[i]" for a, arr in zip(fam.args, arrays)]
-    for (apairs, ared), st in staged:
-        lines += [f"{i2}{s} = {pycode(e)}" for s, e in apairs]
-        for (t, _, s, c), e in zip(st, ared):
-            lines += [f"{i2}{t} = {pycode(e)}", f"{i2}big |= needs_libm({t})", f"{i2}{s}, {c} = sincos({t})"]
-    lines += [f"{i2}{s} = {pycode(e)}" for s, e in jpairs]
-    lines += [f"{i2}{s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    lines += [i2 + x for x in jc.body]
     lines += [f"{i2}{s} = {pycode(e)}" for s, e in opairs]
-    for q, (o, e) in enumerate(zip(outs, ored)):
-        lines += [f"{i2}_r{q} = {pycode(e)}", f"{i2}bad |= not (abs(_r{q}) < math.inf)", f"{i2}{o}[i] = _r{q}"]
+    lines += [i2 + x for x in output_lines(outs, ored, "i")]
     return lines, per_point
 
 

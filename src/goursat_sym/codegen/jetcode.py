@@ -1,0 +1,64 @@
+"""The per-point code shared by the vectorised loops: jets with hoisted constants and staged sin/cos, outputs.
+
+:func:`jet_code` turns the jets a loop needs into the lines before the loop
+(parameter loads, parameter-only values, :mod:`.hoist`) and the lines of its
+body (sin/cos pairs from :func:`goursat_sym.runtime.vecmath.sincos` with the
+``big`` flag, then the jets); :func:`output_lines` writes the outputs and ORs
+the ``bad`` flag.  Used by :mod:`.pointwise` (one loop per piece) and
+:mod:`.grid` (one loop per grid row).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .fragments import cse_list, ops, param_lines, rename_params
+from .hoist import hoist_constants, stage_trig
+from .printer import pycode
+
+__all__ = ["JetCode", "jet_code", "output_lines"]
+
+
+@dataclass(frozen=True)
+class JetCode:
+    """Lines before the loop, lines of its body (both unindented), per-point op count, sin/cos pairs, hoisted ops."""
+
+    pre: list[str]
+    body: list[str]
+    ops: int
+    pairs: int
+    hoisted_ops: int
+
+
+def jet_code(needed: Sequence[sp.Symbol], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...],
+             prefix: str) -> JetCode:
+    """The code computing the jets ``needed`` per point (CSE symbols ``<prefix><i>``)."""
+    psyms = {sp.Symbol(f"p_{n}") for n in params}
+    consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)
+    stages, jet_exprs = stage_trig(jet_exprs, psyms)
+    cpairs, cred = cse_list([e for _, e in consts], "_q")
+    jpairs, jred = cse_list(jet_exprs, prefix)
+    staged = [(cse_list([a for _, a, _, _ in st], f"_a{i}_"), st) for i, st in enumerate(stages)]
+    every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
+    every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
+    pre = [x.strip() for x in param_lines(every, params)]
+    pre += [f"{s} = {pycode(e)}" for s, e in cpairs] + [f"{s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
+    body: list[str] = []
+    for (apairs, ared), st in staged:
+        body += [f"{s} = {pycode(e)}" for s, e in apairs]
+        for (t, _, s, c), e in zip(st, ared):
+            body += [f"{t} = {pycode(e)}", f"big |= needs_libm({t})", f"{s}, {c} = sincos({t})"]
+    body += [f"{s} = {pycode(e)}" for s, e in jpairs] + [f"{s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    n_ops = ops(jpairs, jred) + sum(ops(p, r) for (p, r), _ in staged)
+    return JetCode(pre, body, n_ops, sum(len(st) for st in stages), ops(cpairs, cred))
+
+
+def output_lines(outs: Sequence[str], exprs: Sequence[sp.Expr], index: str) -> list[str]:
+    """``o[index] = value`` for every output, ORing ``bad`` where a value is not finite (unindented)."""
+    lines = []
+    for q, (o, e) in enumerate(zip(outs, exprs)):
+        lines += [f"_r{q} = {pycode(e)}", f"bad |= not (abs(_r{q}) < math.inf)", f"{o}[{index}] = _r{q}"]
+    return lines

@@ -137,10 +137,14 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     multipliers, bounds the vectorised loops: measured on the banana's
     curvature kernel, 8 divisions and 6 square roots per point).  The printer
     writes RECIP(x) as ``(1.0/(x))`` and RSQRT(x) as ``(1.0/math.sqrt(x))``.
+    A base that also has a half-integer power gets only RSQRT (1/x = RSQRT(x)**2),
+    and 1/|x| becomes |RECIP(x)|.
 
     >>> x, y = sp.symbols("x y", positive=True)
+    >>> shared_reciprocals([1 / (x**2 * y), 1 / y**3])
+    [_recip(x)**2*_recip(y), _recip(y)**3]
     >>> shared_reciprocals([1 / (x**2 * y), y / sp.sqrt(x) ** 3])
-    [_recip(x)**2*_recip(y), y*_rsqrt(x)**3]
+    [_recip(y)*_rsqrt(x)**4, y*_rsqrt(x)**3]
     """
     out = [sp.sympify(e) for e in exprs]
     halves = {p.base for e in out for p in e.atoms(sp.Pow) if p.exp.is_Rational and p.exp.is_negative

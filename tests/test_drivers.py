@@ -31,9 +31,26 @@ def test_blocks_of_mixed_pieces_equal_point_by_point(banana) -> None:
     order = np.argsort(uu)
     srt = c.kernels("curvature", c.param_values, uu[order], vv[order], 0.3, eps[order], pid=pid[order])
     assert np.array_equal(mixed[order], srt)
-    one = np.array([c.kernels("curvature", c.param_values, uu[i], vv[i], 0.3, eps[i], pid=pid[i])[0]
-                    for i in range(0, 5000, 97)])
-    assert np.array_equal(one, mixed[::97])
+    drv = c.kernels.driver("curvature")  # the vectorised driver on one point at a time
+    loc = (np.empty(0), np.empty(0, dtype=np.int64))
+    one = []
+    for i in range(0, 5000, 97):
+        out = np.empty((4, 1))
+        drv(pid[i:i + 1], uu[i:i + 1], vv[i:i + 1], np.array([0.3]), eps[i:i + 1], c.param_values, out, 0, 1, *loc)
+        one.append(out[:, 0])
+    assert np.array_equal(np.array(one), mixed[::97])
+
+
+def test_small_calls_run_the_libm_driver_and_agree(banana) -> None:
+    """Below 4096 points the libm point-by-point driver runs (no vectorised compile for small calls)."""
+    c = banana.compiled
+    uu, vv = _random(c, 5000, 4)
+    pid, eps = c.piece_index(uu), c.structure.eps_at(uu)
+    big = c.kernels("curvature", c.param_values, uu, vv, 0.3, eps, pid=pid)
+    small = np.concatenate([c.kernels("curvature", c.param_values, uu[a:a + 1000], vv[a:a + 1000], 0.3,
+                                      eps[a:a + 1000], pid=pid[a:a + 1000]) for a in range(0, 5000, 1000)])
+    scale = np.abs(big).max(axis=1, keepdims=True)
+    assert np.all(np.abs(small - big) <= 1e-14 * np.maximum(np.abs(big), scale))
 
 
 def test_scalar_arguments_broadcast_like_arrays(banana) -> None:

@@ -24,7 +24,8 @@ For a family ``f`` flagged ``vectorised`` in :mod:`goursat_sym.kernelspec` the m
   driver reports bit 1.
 
 A family that is not vectorised gets only the point-by-point driver, as
-``f`` (returning 0) and ``f_exact``.
+``f`` and ``f_exact``.  The point-by-point drivers return 2 ("outputs not
+screened"), so a caller that cares checks them for non-finite values.
 """
 
 from __future__ import annotations
@@ -183,6 +184,7 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
 
 
 def _finish(lines: list[str], fname: str, fam: Family) -> str:
+    lines.append("    return 2  # outputs not screened: the caller checks them")
     if not fam.vectorised:
-        lines += ["    return 0", "", "", f"{fname}_exact = {fname}"]
+        lines += ["", "", f"{fname}_exact = {fname}"]
     return "\n".join(lines) + "\n"

@@ -32,6 +32,11 @@ __all__ = ["Kernels"]
 #: "No location tables": the drivers read pid and eps / tau.
 _NO_LOCATOR = (np.empty(0, dtype=np.float64), np.empty(0, dtype=np.int64))
 
+#: Fewest points for the vectorised driver of a vectorised family: below it the libm point-by-point driver runs
+#: (it compiles in a third of the time, and on fewer points the SIMD loop would save under 0.3 ms), so a
+#: first session of small calls never waits for the vectorised loops' compilation.
+_VECTOR_MIN = 2 ** 12
+
 #: Fewest points per thread worth a thread (below it the pool's start-up costs more than it saves).
 _MIN_CHUNK = 2 ** 14
 
@@ -96,6 +101,12 @@ class Kernels:
             self.provide(family)
             fn = getattr(self.module, family + suffix, None)
         return fn
+
+    def _check_pid(self, pid: np.ndarray) -> None:
+        n_pieces = getattr(self.module, "N_PIECES", None)
+        if n_pieces is not None and (pid.min() < 0 or pid.max() >= n_pieces):
+            raise KernelError(f"pid: expected piece ids in [0, {n_pieces}), got {sorted(set(pid.tolist()))[:8]}. "
+                              "Compute them with piece_index(...).")
 
     def driver(self, family: str, exact: bool = False) -> Any:
         """The compiled driver of ``family`` (``exact``: its libm point-by-point variant ``<family>_exact``).
@@ -189,7 +200,9 @@ class Kernels:
         eps / tau argument are then not read: pass scalars).  A range whose
         sin/cos arguments exceed what the vectorised sin/cos covers
         (:data:`goursat_sym.runtime.vecmath.XMAX`, or not finite) is rerun
-        with libm (``<family>_exact``).
+        with libm (``<family>_exact``); fewer than 4096 points run the libm
+        driver directly (:data:`_VECTOR_MIN`: the results agree to ~1e-15
+        relative, not bit for bit).
         """
         self._require(family)
         _check_threads(threads)
@@ -200,7 +213,10 @@ class Kernels:
                 raise KernelError(f"pid: expected piece ids for family {family!r}, got None. Pass pid=...")
             arrays.insert(0, np.ascontiguousarray(pid, dtype=np.int64).reshape(-1))
         n = _common_length(arrays, family)
-        fn = self._driver(family)
+        small = fam.vectorised and n < _VECTOR_MIN
+        fn = self._driver(family, "_exact" if small else "")
+        if fam.axis != "v" and (small or not fam.vectorised) and arrays[0].size:
+            self._check_pid(arrays[0])  # the vectorised drivers check them themselves
         out = np.empty((len(self.outputs(family)), n), dtype=np.float64)
         if n == 0:
             return out, False
@@ -217,8 +233,7 @@ class Kernels:
                     f"{sorted(set(np.unique(arrays[0]).tolist()))[:8]}. Compute them with piece_index(...)."
                 ) from None
             if st & 1:
-                self._driver(family, "_exact")(*arrays, params, out, lo, hi, *loc)
-                st |= 2  # the libm rerun's outputs are not screened
+                st = int(self._driver(family, "_exact")(*arrays, params, out, lo, hi, *loc))
             status.append(st)
 
         with self._first_call(fn, family):

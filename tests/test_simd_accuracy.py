@@ -98,24 +98,24 @@ def test_vectorised_driver_matches_libm_kernel_or_mpmath(surface, family: str) -
     rng = np.random.default_rng(7)
     pieces = range(1) if fam.axis == "v" else range(len(surface.pieces))
     mp.mp.dps = 40
-    checked = 0
+    off_total = finite_total = 0
     for k in pieces:
         uu, vv, hh, sg = _points(surface, k, rng)
         by_name = {"u": uu, "v": vv, "h": hh, "eps": sg, "tau": sg}
         args = [by_name[a] for a in fam.args]
         new, old = _run(surface, family, k, args)
-        assert np.isfinite(old).sum() == np.isfinite(new).sum()
         fin = np.isfinite(old)
         assert np.array_equal(np.isfinite(new), fin)
         scale = np.where(fin, np.abs(old), 0.0).max(axis=0)  # the row's largest magnitude
         off = fin & (np.abs(new - old) > REL * np.abs(old))
+        off_total += int(off.sum())
+        finite_total += int(fin.sum())
         for q, i in np.argwhere(off)[:40]:
             ref = _mp_values(surface, family, k, {a: float(by_name[a][i]) for a in fam.args})[q]
             err = abs(mp.mpf(float(new[q, i])) - ref)
             assert err <= REL * max(abs(ref), scale[i]), (family, k, q, i, float(err), float(ref), scale[i])
-            checked += 1
-    # the mpmath branch is rare: most values agree with libm's to 1e-14 relative
-    assert checked <= 40 * len(pieces)
+    # the mpmath branch is rare: most values agree with libm's to 1e-14 relative (measured: <= 1.2 % per piece)
+    assert off_total <= 0.05 * finite_total, (off_total, finite_total)
 
 
 def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:

@@ -51,7 +51,7 @@ from .panels import u_breaks, v_breaks
 from .validate import check_h
 
 __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral", "density_weights", "check_material",
-           "diverges_at", "fold_parts"]
+           "diverges_at", "fold_parts", "shape_out"]
 
 
 # ------------------------------------------------------------------ checks
@@ -186,7 +186,7 @@ def bending_energy(
             DivergenceWarning,
             stacklevel=3,
         )
-    return _shape_out(vals, errs, np.ndim(h), return_error)
+    return shape_out(vals, errs, np.ndim(h), return_error)
 
 
 #: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.
@@ -198,7 +198,7 @@ def diverges_at(s: CompiledSurface, h: float) -> bool:
     return math.isfinite(s.h_max) and s.h_max > 0 and h >= s.h_max * (1.0 - H_MAX_RTOL)
 
 
-def _shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
+def shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
     if ndim == 0:
         v, e = float(vals), float(errs)
         return (v, e) if return_error else v
@@ -282,7 +282,7 @@ def fold_energy(
             errs[idx + (i,)] = 0.5 * B * sigma * r.error
     if not per_fold:
         vals, errs = vals.sum(axis=-1), errs.sum(axis=-1)
-        return _shape_out(vals, errs, np.ndim(h), return_error)
+        return shape_out(vals, errs, np.ndim(h), return_error)
     if np.ndim(h) == 0:
         return (vals[()], errs[()]) if return_error else vals[()]
     return (vals, errs) if return_error else vals

@@ -39,7 +39,7 @@ import numpy as np
 from ..constants import SIGMA
 from ..errors import DeformationError, DivergenceWarning
 from .compiled import CompiledSurface
-from .energy import check_material, density_weights, diverges_at, fold_parts
+from .energy import check_material, density_weights, diverges_at, fold_parts, shape_out
 from .fields import evaluate_flat
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .panels import u_breaks, v_breaks
@@ -60,13 +60,6 @@ def _check_h(s: CompiledSurface, h: Any, what: str) -> np.ndarray:
             "Evaluate at h < h_max (e.g. 0.999 * h_max)."
         )
     return hh
-
-
-def _out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
-    if ndim == 0:
-        v, e = float(vals), float(errs)
-        return (v, e) if return_error else v
-    return (vals, errs) if return_error else vals
 
 
 def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
@@ -115,7 +108,7 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
             DivergenceWarning,
             stacklevel=4,
         )
-    return _out(vals, errs, np.ndim(h), return_error)
+    return shape_out(vals, errs, np.ndim(h), return_error)
 
 
 def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
@@ -155,7 +148,7 @@ def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0,
         if np.ndim(h) == 0:
             return (vals[()], errs[()]) if return_error else vals[()]
         return (vals, errs) if return_error else vals
-    return _out(vals.sum(axis=-1), errs.sum(axis=-1), np.ndim(h), return_error)
+    return shape_out(vals.sum(axis=-1), errs.sum(axis=-1), np.ndim(h), return_error)
 
 
 def total_force(s: CompiledSurface, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,

@@ -30,7 +30,7 @@ from .validate import check_h, check_u, check_v
 
 __all__ = ["Points", "points", "locator"]
 
-_OK, _BAD, _CLIP, _REST, _DEFORMED = 0, 1, 2, 4, 8
+_BAD, _CLIP, _REST, _DEFORMED = 1, 2, 4, 8
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

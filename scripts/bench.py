@@ -33,10 +33,11 @@ Usage
     python scripts/bench.py                         # full run (~15 min), writes docs/benchmarks.md
     python scripts/bench.py --quick --out /tmp/b.md  # small sizes, 1 repeat, ~2 min
     python scripts/bench.py --only start            # section 7 alone (~5 min), spliced into docs/benchmarks.md
+    python scripts/bench.py --only gradients        # section 8 alone (~1 min)
 
 Options: ``--quick``, ``--out PATH`` (default: docs/benchmarks.md of this checkout),
 ``--repeats N`` (timed rounds, best is reported; default 5, 1 with ``--quick``),
-``--seed S``, ``--only start`` (measure that section alone and replace it in ``--out``,
+``--seed S``, ``--only start|gradients`` (measure that section alone and replace it in ``--out``,
 keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra (``pip install -e .[bench]``) for
 SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
 Nothing outside ``--out`` and temporary directories is written, except Numba's

@@ -92,7 +92,8 @@ def _rest_exprs(s, k, family):
     return [e.xreplace(jets) for e in family_expressions(family, bool(sp.sympify(piece.U3) == 0))]
 
 
-@pytest.mark.parametrize("family", [f for f in FAMILIES])
+# the sensitivity families in the parameters: tests/test_gradients_energy.py (their expressions need the chain rule)
+@pytest.mark.parametrize("family", [f for f in FAMILIES if FAMILIES[f].wrt != "params"])
 def test_vectorised_driver_matches_libm_kernel_or_mpmath(surface, family: str) -> None:
     fam = FAMILIES[family]
     rng = np.random.default_rng(7)

@@ -28,6 +28,8 @@ __all__ = [
     "SceneError",
     "OutputError",
     "EnergyError",
+    "GradientError",
+    "TopologyError",
     "PlotError",
     "MeshExportError",
     "SweepError",
@@ -128,6 +130,15 @@ class RenamedArgumentError(GoursatError, TypeError):
 
 class EnergyError(GoursatError, ValueError):
     """A material or accuracy argument of an energy is out of range."""
+
+
+class GradientError(GoursatError, ValueError):
+    """A gradient was asked for a parameter that is not free, or where it does not exist."""
+
+
+class TopologyError(GradientError):
+    """A gradient was asked where the topology of the domain changes (a zero of w meets a junction or an end,
+    a double zero of w, a piece of zero length): the derivative is one-sided or does not exist there."""
 
 
 class PlotError(GoursatError, ValueError):

@@ -24,6 +24,16 @@ Outputs (columns of the driver's ``out`` array):
   ``d_dH_sq_W`` = d(DH^2 W)/dh, ... (W is h-free): the density of the actuation force dE_b/dh.
 * ``normal_dh`` (a gradient family): dn/dh of the frame components of the unit normal
   (the frame turns with theta(u, h); dot products at one u are unaffected).
+* ``fold``: what the fold energy reads at a fold line, the ``normal_delta`` outputs and
+  the (h-free) G; only the base of the sensitivity families below.
+* Sensitivity families (``base`` and ``wrt`` set): the derivatives of every output of
+  ``base`` with respect to ``wrt``, named ``<output>__<x>``: ``wrt="params"`` gives one
+  column per output and free parameter p of the surface (``<output>__<p>``, parameter
+  order of the module, so the columns depend on the surface: read them from the
+  module's ``OUTPUTS``; ``bending_dp`` holds the outputs of the paper's density,
+  ``koiter_dp`` those of Koiter's, so a gradient computes only what its model needs), ``"h"`` the h-derivatives and ``"u"`` the u-derivatives along
+  one piece.  SymPy differentiates the base outputs in the jets, and the jets of each
+  piece in p (:mod:`goursat_sym.symbolic.sensitivity`).
 
 Gradient families (:data:`GRADIENT_FAMILIES`) are not part of a full model
 (:data:`ALL_FAMILIES`, what ``families=None`` generates): they are derived and
@@ -45,7 +55,7 @@ from dataclasses import dataclass
 from .errors import KernelError
 
 __all__ = ["Family", "FAMILIES", "ALL_FAMILIES", "GRADIENT_FAMILIES", "GRID_FAMILIES", "SHAPE_FAMILIES", "USED_BY",
-           "normalise_families"]
+           "SENSITIVITY_FAMILIES", "family_outputs", "normalise_families"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,14 @@ class Family:
     outputs: tuple[str, ...]
     axis: str
     vectorised: bool = False
+    base: str | None = None
+    wrt: str | None = None
+
+
+def _sens(name: str, base: str, wrt: str, args: tuple[str, ...], axis: str, outputs: tuple[str, ...]) -> Family:
+    """A sensitivity family: d(outputs of ``base``)/d(``wrt``); ``outputs`` are the base's (templates for params)."""
+    names = outputs if wrt == "params" else tuple(f"{o}__{wrt}" for o in outputs)
+    return Family(name, args, names, axis, base=base, wrt=wrt)
 
 
 FAMILIES: dict[str, Family] = {
@@ -85,14 +103,45 @@ FAMILIES: dict[str, Family] = {
         Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
         Family("bending_dh", ("u", "v", "h", "eps"), ("d_dH_sq_W", "d_ds_sq_W", "d_tr_AA_W", "d_trA_sq_W"), "uv"),
         Family("normal_dh", ("u", "v", "h", "eps"), ("d_n_r", "d_n_t", "d_n_z"), "uv"),
+        Family("fold", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G"), "uv"),
+        _sens("bending_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("dH_sq_W", "ds_sq_W")),
+        _sens("koiter_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("tr_AA_W", "trA_sq_W")),
+        _sens("fold_dp", "fold", "params", ("u", "v", "h", "eps"), "uv",
+              ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
+        _sens("fold_du", "fold", "u", ("u", "v", "h", "eps"), "uv",
+              ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
+        _sens("profile_dp", "profile", "params", ("u",), "u", ("U1", "U2", "w", "P", "c2")),
+        _sens("profile_du", "profile", "u", ("u",), "u", ("w", "P", "c2")),
+        _sens("theta_dp", "theta", "params", ("u", "h"), "u", ("f", "f_theta_u_abs")),
+        _sens("theta_dh", "theta", "h", ("u", "h"), "u", ("f", "f_theta_u_abs")),
+        _sens("meridian_dp", "meridian", "params", ("v", "h"), "v", ("V1", "V2", "V2_1", "dz_v")),
+        _sens("meridian_dh", "meridian", "h", ("v", "h"), "v", ("dz_v",)),
     )
 }
 
-#: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
-GRID_FAMILIES: tuple[str, ...] = ("bending", "bending_dh")
 
-#: Sensitivity kernels (derivatives in h): never in a full model, derived on the first call that needs them.
-GRADIENT_FAMILIES: tuple[str, ...] = ("bending_dh", "normal_dh")
+def family_outputs(family: str, params: tuple[str, ...]) -> tuple[str, ...]:
+    """The output columns of ``family`` in a module with parameters ``params`` (in that order).
+
+    >>> family_outputs("profile_dp", ("a", "b"))[:6]
+    ('U1__a', 'U2__a', 'w__a', 'P__a', 'c2__a', 'U1__b')
+    >>> family_outputs("theta_dh", ("a",))
+    ('f__h', 'f_theta_u_abs__h')
+    """
+    fam = FAMILIES[family]
+    if fam.wrt != "params":
+        return fam.outputs
+    return tuple(f"{o}__{p}" for p in params for o in fam.outputs)
+
+#: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
+GRID_FAMILIES: tuple[str, ...] = ("bending", "bending_dh", "bending_dp", "koiter_dp")
+
+#: The families made by differentiating a base family (``base``, ``wrt`` set).
+SENSITIVITY_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.base is not None)
+
+#: Gradient kernels (derivatives in h, u and the parameters) and their bases: never in a full model, derived on
+#: the first call that needs them.
+GRADIENT_FAMILIES: tuple[str, ...] = ("bending_dh", "normal_dh", "fold", *SENSITIVITY_FAMILIES)
 
 #: Every family of a full model, in canonical order (what ``families=None`` and the built-ins generate).
 ALL_FAMILIES: tuple[str, ...] = tuple(f for f in FAMILIES if f not in GRADIENT_FAMILIES)
@@ -115,6 +164,17 @@ USED_BY: dict[str, str] = {
     "normal_delta": "fold_energy(), total_energy() with folds",
     "bending_dh": "actuation_force(), bending_force()",
     "normal_dh": "actuation_force(), fold_force() with folds",
+    "fold": "the sensitivities of the fold energy",
+    "bending_dp": "bending_energy(..., grad=True), total_energy(..., grad=True) (model='paper')",
+    "koiter_dp": "bending_energy(..., grad=True), total_energy(..., grad=True) (model='koiter')",
+    "fold_dp": "fold_energy(..., grad=True), total_energy(..., grad=True) with folds",
+    "fold_du": "gradients with folds that move with the parameters",
+    "profile_dp": "gradients with moving tangent folds, volume(grad=True), opening_area(grad=True)",
+    "profile_du": "gradients with moving tangent folds",
+    "theta_dp": "opening_area(grad=True)",
+    "theta_dh": "opening_area(grad=True)",
+    "meridian_dp": "opening_area(grad=True), vertical_deformation(grad=True)",
+    "meridian_dh": "opening_area(grad=True), vertical_deformation(grad=True)",
 }
 
 

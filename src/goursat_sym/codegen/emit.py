@@ -34,11 +34,10 @@ from pathlib import Path
 import sympy as sp
 
 from ..atomic import write_atomic
-from ..kernelspec import FAMILIES, GRID_FAMILIES
-from ..symbolic.expressions import family_expressions
+from ..kernelspec import GRID_FAMILIES, family_outputs
 from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
-from .fragments import jet_definitions
+from .fragments import concrete_family, piece_inputs
 from .grid import grid_source
 from .pointwise import block_lines, driver_source, exact_driver_source, scalar_source
 
@@ -74,21 +73,19 @@ def module_source(es: ExpressionSet) -> str:
         "OUTPUTS = {",
     ]
     for fname in es.families:
-        parts.append(f"    {fname!r}: {FAMILIES[fname].outputs!r},")
+        parts.append(f"    {fname!r}: {family_outputs(fname, tuple(es.params))!r},")
     parts.append("}")
     op_lines = ["OPS = {"]
     bodies: list[str] = []
     for fname in es.families:
-        fam = FAMILIES[fname]
+        fam = concrete_family(fname, tuple(es.params))
         counts = []
         blocks = []
         targets = range(1) if fam.axis == "v" else range(len(es.pieces))
         xs = [f"x{j}" for j in range(len(fam.args))]
         qs = [f"q{q}" for q in range(len(fam.outputs))]
         for k in targets:
-            piece = es.pieces[0 if fam.axis == "v" else k]
-            outputs = family_expressions(fname, bool(sp.sympify(piece[2]) == 0))
-            jets = jet_definitions(piece, es.V1, es.V2)
+            outputs, jets = piece_inputs(fname, es, k)
             src, n_ops = scalar_source(fname, k, fam, outputs, jets, es.params)
             bodies.append(src)
             if fam.vectorised:

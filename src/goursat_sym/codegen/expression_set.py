@@ -42,6 +42,7 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "symbolic/derive.py",
     "symbolic/difference.py",
     "symbolic/expressions.py",
+    "symbolic/sensitivity.py",
 )
 
 

@@ -3,13 +3,22 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
+from functools import cache
+from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from ..symbolic import derive
+from ..kernelspec import FAMILIES, Family, family_outputs
+from ..symbolic import derive, sensitivity
+from ..symbolic.expressions import family_expressions
 from ..symbolic.symbols import u, v
 
-__all__ = ["DECOR", "jet_definitions", "rename_params", "ops", "param_lines", "needed_jets", "cse_list"]
+if TYPE_CHECKING:
+    from .expression_set import ExpressionSet
+
+__all__ = ["DECOR", "jet_definitions", "rename_params", "ops", "param_lines", "needed_jets", "cse_list",
+           "concrete_family", "piece_inputs", "u3_zero"]
 
 #: ``nogil=True`` lets :meth:`goursat_sym.runtime.kernels.Kernels.__call__` run chunks on threads.
 DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'
@@ -55,3 +64,43 @@ def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbo
     if not exprs:
         return [], []
     return sp.cse(list(exprs), symbols=sp.numbered_symbols(prefix), order="canonical")
+
+
+def u3_zero(piece: tuple[sp.Expr, sp.Expr, sp.Expr]) -> bool:
+    """Whether the piece has U3 = 0 (its kernels then carry no U3 terms)."""
+    return bool(sp.sympify(piece[2]) == 0)
+
+
+def concrete_family(fname: str, params: tuple[str, ...]) -> Family:
+    """The family with the output columns of a module with ``params`` (sensitivities in p: one set per p)."""
+    return replace(FAMILIES[fname], outputs=family_outputs(fname, params))
+
+
+@cache
+def _zero_sensitivities(es: ExpressionSet) -> frozenset[sp.Symbol]:
+    """The jet sensitivities ``<J>__<p>`` that vanish on every piece (a jet that does not depend on p)."""
+    zero: set[sp.Symbol] | None = None
+    for piece in es.pieces:
+        d = sensitivity.jet_sensitivities(jet_definitions(piece, es.V1, es.V2), es.params)
+        z = {s for s, e in d.items() if e == 0}
+        zero = z if zero is None else zero & z
+    return frozenset(zero or ())
+
+
+def piece_inputs(fname: str, es: ExpressionSet, k: int) -> tuple[list[sp.Expr], dict[sp.Symbol, sp.Expr]]:
+    """The output expressions of family ``fname`` on piece k of ``es`` (in jets) and the jets that define them.
+
+    A sensitivity family in the parameters gets
+    :func:`goursat_sym.symbolic.sensitivity.param_derivatives` of its base's
+    outputs, and the jets their sensitivities ``<J>__<p>`` (those that vanish on
+    every piece left out, so that every piece of one U3 variant has the same
+    outputs: the grid drivers share one row loop between them).
+    """
+    fam = FAMILIES[fname]
+    piece = es.pieces[0 if fam.axis == "v" else k]
+    outputs = family_expressions(fname, u3_zero(piece))
+    jets = jet_definitions(piece, es.V1, es.V2)
+    if fam.wrt == "params":
+        outputs = sensitivity.param_derivatives(outputs, es.params, _zero_sensitivities(es))
+        jets = {**jets, **sensitivity.jet_sensitivities(jets, es.params)}
+    return outputs, jets

@@ -18,12 +18,10 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from ..kernelspec import FAMILIES
-from ..symbolic import derive
-from ..symbolic.expressions import family_expressions
+from ..symbolic.sensitivity import U_JET_NAMES, V_JET_NAMES
 from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
-from .fragments import DECOR, jet_definitions, ops, param_lines, rename_params
+from .fragments import DECOR, concrete_family, ops, param_lines, piece_inputs, rename_params, u3_zero
 from .jetcode import jet_code, output_lines
 from .printer import pycode
 
@@ -96,18 +94,20 @@ def _row_source(name: str, u_export: list[sp.Symbol], vjets: dict[sp.Symbol, sp.
 
 def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     """Source of ``<fname>_grid`` and its parts; the op counts of the mixed parts (per grid node)."""
-    fam = FAMILIES[fname]
-    js = derive.jet_symbols()
-    U_jets = {x for n in ("U1", "U2", "U3") for x in js[n]}
-    V_jets = {x for n in ("V1", "V2") for x in js[n]}
+    fam = concrete_family(fname, tuple(es.params))
+    inputs = [piece_inputs(fname, es, k) for k in range(len(es.pieces))]
+    every = {x for _, jets in inputs for x in jets}
+    U_jets = {x for x in every if x.name.split("_")[0] in U_JET_NAMES}
+    V_jets = {x for x in every if x.name.split("_")[0] in V_JET_NAMES}
     u_atoms = U_jets | {eps}
     bodies: list[str] = []
-    variants = sorted({bool(sp.sympify(p[2]) == 0) for p in es.pieces}, reverse=True)
-    vjets = jet_definitions(es.pieces[0], es.V1, es.V2)
+    variants = sorted({u3_zero(p) for p in es.pieces}, reverse=True)
+    vjets = inputs[0][1]
     ops_out: list[int] = []
     for z in variants:
         tag = "z" if z else "g"
-        pairs, red = sp.cse(family_expressions(fname, z), symbols=sp.numbered_symbols("_x"), order="canonical")
+        first = next(k for k, p in enumerate(es.pieces) if u3_zero(p) == z)
+        pairs, red = sp.cse(inputs[first][0], symbols=sp.numbered_symbols("_x"), order="canonical")
         uo, vo, mx = _classify(pairs, u_atoms, V_jets)
         mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
         u_names = {q for q, _ in uo}
@@ -120,11 +120,11 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         bodies.append(src)
         ops_out.append(n_ops)
         for k, piece in enumerate(es.pieces):
-            if bool(sp.sympify(piece[2]) == 0) != z:
+            if u3_zero(piece) != z:
                 continue
             need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
                             key=lambda q: q.name)
-            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", jet_definitions(piece, es.V1, es.V2),
+            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1],
                                        need_u, uo, u_export, es.params, "_j"))
     n_out = len(fam.outputs)
     rows = ", ".join(f"out[{o}, i * nv:(i + 1) * nv]" for o in range(n_out))
@@ -140,7 +140,7 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         "        k = pid[i]",
     ]
     for k, piece in enumerate(es.pieces):
-        tag = "z" if bool(sp.sympify(piece[2]) == 0) else "g"
+        tag = "z" if u3_zero(piece) else "g"
         lines += [f"        {'if' if k == 0 else 'elif'} k == {k}:",
                   f"            status |= _{fname}_row_{tag}(_{fname}_upart_{k}(u[i], h, eps[i], params), v, h, params, "
                   f"{rows})"]

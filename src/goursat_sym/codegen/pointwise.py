@@ -145,7 +145,10 @@ def scalar_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets:
     lines += [f"    {s} = {pycode(e)}" for s, e in jpairs]
     lines += [f"    {s} = {pycode(e)}" for s, e in zip(needed, jred)]
     lines += [f"    {s} = {pycode(e)}" for s, e in opairs]
-    lines.append(f"    return ({', '.join(pycode(e) for e in ored)},)")
+    # each output a local first: Numba cannot build a long tuple display whose items branch (conditional
+    # expressions of Piecewise), measured at 42 outputs with numba 0.68
+    lines += [f"    _r{q} = {pycode(e)}" for q, e in enumerate(ored)]
+    lines.append(f"    return ({', '.join(f'_r{q}' for q in range(len(ored)))},)")
     return "\n".join(lines) + "\n", n_ops
 
 
@@ -178,7 +181,8 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
     lines.append("            k = pb[t] if located else pid[i if pid.shape[0] > 1 else 0]")
     for k in range(npieces):
         lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", f"                r = _{fname}_{k}({args}, params)"]
-    lines += ["            else:", f"                r = ({', '.join(['math.nan'] * n_out)},)"]
+    lines += ["            else:", f"                for q in range({n_out}):", "                    out[q, i] = math.nan",
+              "                continue"]
     lines += [f"            out[{q}, i] = r[{q}]" for q in range(n_out)]
     return _finish(lines, fname, fam)
 

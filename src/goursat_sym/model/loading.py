@@ -68,6 +68,8 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
             with stage(f"deriving {family} kernels for {full.name} ({_pieces(len(full.pieces))})"):
                 ensure_family(full, main, family)
         fmod = import_family_module(path, sha, family)
+        if family in getattr(fmod, "OUTPUTS", {}):  # a sensitivity family's columns depend on the parameters
+            mod.OUTPUTS = {**getattr(mod, "OUTPUTS", {}), family: fmod.OUTPUTS[family]}
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
         setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])

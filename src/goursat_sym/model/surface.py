@@ -34,6 +34,7 @@ from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
+from . import gradients
 from .forces import ActuationForces
 from .lazyexpr import ExprField, raw_field
 from .piece import ExprLike, Piece
@@ -345,22 +346,45 @@ class GoursatSurface(ActuationForces):
 
     # -------------------------------------------------------------- energies
     def bending_energy(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
-                       model: str = "paper", return_error: bool = False, threads: int = 1) -> Any:
-        """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`."""
+                       model: str = "paper", return_error: bool = False, threads: int = 1, grad: bool = False,
+                       wrt: Any = None) -> Any:
+        """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`; ``grad=True``: see :meth:`total_energy`."""
+        if grad:
+            return self._gradient("bending", h, wrt, return_error, nu=nu, B=B, rtol=rtol, model=model)
         return energy.bending_energy(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model,
                                      return_error=return_error, threads=threads)
 
     def fold_energy(self, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
-                    per_fold: bool = False, return_error: bool = False) -> Any:
-        """Fold energy, see :func:`goursat_sym.runtime.energy.fold_energy`."""
+                    per_fold: bool = False, return_error: bool = False, grad: bool = False, wrt: Any = None) -> Any:
+        """Fold energy, see :func:`goursat_sym.runtime.energy.fold_energy`; ``grad=True``: see :meth:`total_energy`."""
+        if grad:
+            return self._gradient("fold", h, wrt, return_error or per_fold, sigma=sigma, B=B, rtol=rtol)
         return energy.fold_energy(self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold,
                                   return_error=return_error)
 
     def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
-                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False, threads: int = 1) -> Any:
-        """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`."""
+                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False, threads: int = 1,
+                     grad: bool = False, wrt: Any = None) -> Any:
+        """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`.
+
+        ``grad=True``: ``(E, dE_dh, dE_dp)``, dE_dh the actuation force, dE_dp a dict over
+        :attr:`params` (or ``wrt``) of exact derivatives with their moving-boundary terms
+        (:mod:`goursat_sym.model.gradients`).  Arrays of h give arrays.
+
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                       u_range=(0, 2), v_range=(-1, 1), params={"a": 2.0})
+        >>> E, dE_dh, dE_dp = s.total_energy(0.1, grad=True)
+        >>> round(dE_dp["a"], 6)
+        0.621234
+        """
+        if grad:
+            return self._gradient("total", h, wrt, return_error, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model)
         return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
                                    return_error=return_error, threads=threads)
+
+    def _gradient(self, kind: str, h: Any, wrt: Any, return_error: bool, **options: Any) -> Any:
+        return gradients.surface_gradient(self.compiled, self.fold_rule, kind, h, wrt, return_error, **options)
 
     def view(self, h: Any = None, **options: Any) -> Any:
         """Interactive 3-D view with an h slider in one HTML file: ``gs.view(self, h, **options)``.

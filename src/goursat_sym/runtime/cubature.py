@@ -37,7 +37,7 @@ import numpy as np
 
 from .quadrature import gauss_kronrod
 
-__all__ = ["Cells", "Adaptive", "adapt", "evaluate", "evaluate_tensor", "mark", "split", "GAMMA"]
+__all__ = ["Cells", "Adaptive", "adapt", "adapt_many", "evaluate", "evaluate_tensor", "mark", "split", "GAMMA"]
 
 #: A pass marks estimates until the unmarked ones sum to at most GAMMA * target (0.25 and 0.1 measured: more
 #: nodes for the same passes on the banana at rtol 1e-6 ... 1e-10).
@@ -55,7 +55,8 @@ Integrand = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 @dataclass
 class Cells:
-    """n cells: ``box`` (n, 4) = ua, ub, va, vb; Kronrod values ``q``; estimates ``eu``, ``ev`` (all (n,))."""
+    """n cells: ``box`` (n, 4) = ua, ub, va, vb; Kronrod values ``q``; estimates ``eu``, ``ev`` (all (n,), or
+    (n, m) for an integrand of m components, :func:`adapt_many`)."""
 
     box: np.ndarray
     q: np.ndarray
@@ -107,14 +108,20 @@ def _block(fn: Integrand, ua: np.ndarray, ub: np.ndarray, va: np.ndarray, vb: np
     """The tensor block of cells [ua, ub] x [va, vb] (u-major), from one call of ``fn`` on its nodes."""
     nu, nv = len(ua), len(va)
     f = np.asarray(fn(_nodes(ua, ub).reshape(-1), _nodes(va, vb).reshape(-1)), dtype=np.float64)
-    # Contract the v nodes of each cell (the last axis), then its u nodes: t[i, k, j, l] = (W[k] x W[l]) . f.
-    t = np.matmul(_W, (f.reshape(-1, 15) @ _W.T).reshape(nu, 15, 2 * nv)).reshape(nu, 2, nv, 2)
     s = np.multiply.outer(0.5 * (ub - ua), 0.5 * (vb - va))
     box = np.empty((nu, nv, 4))
     box[:, :, 0], box[:, :, 1] = ua[:, None], ub[:, None]
     box[:, :, 2], box[:, :, 3] = va[None, :], vb[None, :]
-    return Cells(box.reshape(-1, 4), (s * t[:, 0, :, 0]).reshape(-1), np.abs(s * t[:, 1, :, 0]).reshape(-1),
-                 np.abs(s * t[:, 0, :, 1]).reshape(-1))
+    cols = [f] if f.ndim == 1 else [np.ascontiguousarray(f[:, k]) for k in range(f.shape[1])]
+    parts = []
+    for g in cols:
+        # Contract the v nodes of each cell (the last axis), then its u nodes: t[i, k, j, l] = (W[k] x W[l]) . f.
+        t = np.matmul(_W, (g.reshape(-1, 15) @ _W.T).reshape(nu, 15, 2 * nv)).reshape(nu, 2, nv, 2)
+        parts.append(((s * t[:, 0, :, 0]).reshape(-1), np.abs(s * t[:, 1, :, 0]).reshape(-1),
+                      np.abs(s * t[:, 0, :, 1]).reshape(-1)))
+    if f.ndim == 1:
+        return Cells(box.reshape(-1, 4), *parts[0])
+    return Cells(box.reshape(-1, 4), *(np.stack([p[j] for p in parts], axis=1) for j in range(3)))
 
 
 def evaluate_tensor(fn: Integrand, ub: np.ndarray, vb: np.ndarray) -> tuple[Cells, int]:
@@ -181,12 +188,14 @@ class Adaptive:
     status: str
 
 
-def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int) -> Adaptive:
+def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int,
+          atol: float = 0.0) -> Adaptive:
     """Integrate ``fn`` over [ub[0], ub[-1]] x [vb[0], vb[-1]] from the tensor mesh ``ub`` x ``vb`` to ``rtol``.
 
-    Each pass marks (:func:`mark`, target ``GAMMA rtol |Q|``), splits and
+    Each pass marks (:func:`mark`, target ``GAMMA max(rtol |Q|, atol)``), splits and
     evaluates the new cells; a pass never takes the count of integrand
-    values past ``max_nodes``.
+    values past ``max_nodes``.  ``atol`` serves integrals that may be ~0 (one
+    component of a gradient: the tolerance is then relative to the largest).
 
     Examples
     --------
@@ -198,13 +207,65 @@ def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes:
     cells, nodes = evaluate_tensor(fn, ub, vb)
     for _ in range(max_passes):
         value, error = float(cells.q.sum()), float(cells.eu.sum() + cells.ev.sum())
-        if error <= rtol * abs(value) or value == 0.0:
+        if error <= max(rtol * abs(value), atol) or value == 0.0:
             return Adaptive(cells, nodes, value, error, "ok")
         room = (max_nodes - nodes) // (2 * NODES_PER_CELL)
         if room < 1:
             return Adaptive(cells, nodes, value, error, "budget")
-        mu, mv = mark(cells, GAMMA * rtol * abs(value), most=room)
+        mu, mv = mark(cells, GAMMA * max(rtol * abs(value), atol), most=room)
         kids, n = evaluate(fn, split(cells.box, mu, mv))
         cells, nodes = cells.select(~(mu | mv)).join(kids), nodes + n
     value, error = float(cells.q.sum()), float(cells.eu.sum() + cells.ev.sum())
-    return Adaptive(cells, nodes, value, error, "ok" if error <= rtol * abs(value) or value == 0.0 else "passes")
+    ok = error <= max(rtol * abs(value), atol) or value == 0.0
+    return Adaptive(cells, nodes, value, error, "ok" if ok else "passes")
+
+
+#: In :func:`adapt_many` every component is held to rtol times the larger of its own size and FLOOR times the
+#: largest component's (the components of a gradient: a ~0 derivative must not exhaust the budget).
+FLOOR = 0.5
+
+
+def adapt_many(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int,
+               max_passes: int) -> tuple[Adaptive, np.ndarray, np.ndarray]:
+    """:func:`adapt` for an integrand of m components (``fn`` returns shape (n_nodes, m)) on one shared mesh.
+
+    Component k is held to tol_k = rtol max(|Q_k|, FLOOR max_j |Q_j|).  A cell's
+    estimate per direction is the sum over components of e_k / tol_k, so
+    marking until the rest of those sums is below ``GAMMA`` brings every
+    component below its tolerance at once; each node is evaluated once for all
+    components.  Returns the result (``value``, ``error`` of the normalised
+    sum: done when <= 1) and the values and error estimates per component
+    (shape (m,)).
+
+    >>> f = lambda u, v: np.stack([np.multiply.outer(np.sqrt(u), np.cos(v)).reshape(-1),
+    ...                            np.multiply.outer(u, v * v).reshape(-1)], axis=1)
+    >>> r, q, e = adapt_many(f, np.array([0.0, 1.0]), np.array([0.0, 1.0]), 1e-12, 10**6, 40)
+    >>> r.status, bool(abs(q[0] - 2 / 3 * np.sin(1.0)) < 1e-12), bool(abs(q[1] - 1 / 6) < 1e-15)
+    ('ok', True, True)
+    """
+    cells, nodes = evaluate_tensor(fn, ub, vb)
+
+    def totals(c: Cells) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = c.q.sum(axis=0)
+        tol = rtol * np.maximum(np.abs(q), FLOOR * np.abs(q).max())
+        return q, c.eu.sum(axis=0) + c.ev.sum(axis=0), np.where(tol > 0, tol, np.inf)
+
+    status = "passes"
+    for _ in range(max_passes):
+        q, err, tol = totals(cells)
+        if np.all(err <= tol) or not np.any(q):
+            status = "ok"
+            break
+        room = (max_nodes - nodes) // (2 * NODES_PER_CELL)
+        if room < 1:
+            status = "budget"
+            break
+        norm = Cells(cells.box, cells.q[:, 0], (cells.eu / tol).sum(axis=1), (cells.ev / tol).sum(axis=1))
+        mu, mv = mark(norm, GAMMA, most=room)
+        kids, n = evaluate(fn, split(cells.box, mu, mv))
+        cells, nodes = cells.select(~(mu | mv)).join(kids), nodes + n
+    else:
+        q, err, tol = totals(cells)
+        status = "ok" if np.all(err <= tol) else "passes"
+    worst = float(np.max(err / tol)) if np.any(q) else 0.0
+    return Adaptive(cells, nodes, worst, worst, status), q, err

@@ -45,10 +45,10 @@ from .integrals import Integral, grid_density, line_integral, surface_integral
 from .panels import u_breaks, v_breaks
 from .validate import check_h
 
-__all__ = ["bending_force", "fold_force", "total_force"]
+__all__ = ["bending_force", "fold_force", "total_force", "check_below_max"]
 
 
-def _check_h(s: CompiledSurface, h: Any, what: str) -> np.ndarray:
+def check_below_max(s: CompiledSurface, h: Any, what: str) -> np.ndarray:
     """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused."""
     hh = check_h(s, h)
     at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
@@ -89,7 +89,7 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
     """
     check_material(nu, B, rtol)
     weights = density_weights(model, nu, prefix="d_")
-    hh = _check_h(s, h, "bending force")
+    hh = check_below_max(s, h, "bending force")
     vals, errs = np.zeros(hh.shape), np.zeros(hh.shape)
     for idx, hv in np.ndenumerate(hh):
         if hv == 0.0:
@@ -135,7 +135,7 @@ def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0,
     :class:`~goursat_sym.errors.DeformationError` at h = h_max, as :func:`bending_force`.
     """
     check_material(0.3, B, rtol, sigma)
-    hh = _check_h(s, h, "fold force")
+    hh = check_below_max(s, h, "fold force")
     nf = len(s.folds)
     vals, errs = np.zeros(hh.shape + (nf,)), np.zeros(hh.shape + (nf,))
     for idx, hv in np.ndenumerate(hh):
@@ -154,7 +154,7 @@ def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0,
 def total_force(s: CompiledSurface, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
                 rtol: float = 1e-8, model: str = "paper", return_error: bool = False):
     """dE_total/dh = bending force + fold force: the actuation force (see the module docstring)."""
-    _check_h(s, h, "actuation force")
+    check_below_max(s, h, "actuation force")
     b, eb = bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
     f, ef = fold_force(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
     return (b + f, eb + ef) if return_error else b + f

@@ -25,11 +25,12 @@ import numpy as np
 
 from ..errors import AccuracyWarning, NonFiniteError
 from .compiled import CompiledSurface
-from .cubature import Cells, adapt
+from .cubature import Cells, adapt, adapt_many
 from .panels import refine
 from .quadrature import kronrod_panels
 
-__all__ = ["Integral", "MAX_ITER", "MAX_NODES", "grid_density", "surface_integral", "line_integral"]
+__all__ = ["Integral", "MAX_ITER", "MAX_NODES", "grid_density", "surface_integral", "surface_integrals",
+           "line_integral"]
 
 MAX_ITER = 40
 MAX_NODES = 4_000_000
@@ -68,15 +69,16 @@ def grid_density(s: CompiledSurface, h: float, family: str, weights: Mapping[str
 
 
 def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                     ub: np.ndarray, vb: np.ndarray, rtol: float, what: str) -> Integral:
-    """The integral of ``fn`` over the panels ub x vb to rtol (:func:`.cubature.adapt`); warns if not reached."""
-    r = adapt(fn, ub, vb, rtol, MAX_NODES, MAX_ITER)
+                     ub: np.ndarray, vb: np.ndarray, rtol: float, what: str, atol: float = 0.0) -> Integral:
+    """The integral of ``fn`` over the panels ub x vb to max(rtol |Q|, atol) (:func:`.cubature.adapt`); warns if not
+    reached."""
+    r = adapt(fn, ub, vb, rtol, MAX_NODES, MAX_ITER, atol)
     Q, err = r.value, r.error
     if r.status == "budget":
         warnings.warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
-            f"(error estimate {err:.3g} for value {Q:.6g}, {err / abs(Q):.1e} relative); "
-            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {max(2 * err / abs(Q), 1e-14):.0e} or more.",
+            f"(error estimate {err:.3g} for value {Q:.6g}, {err / max(abs(Q), 1e-300):.1e} relative); "
+            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
             AccuracyWarning,
             stacklevel=4,
         )
@@ -89,9 +91,27 @@ def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.
     return Integral(Q, err, r.nodes)
 
 
+def surface_integrals(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                      ub: np.ndarray, vb: np.ndarray, rtol: float, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """The integrals of the m components of ``fn`` (shape (n_nodes, m)) on one adaptive mesh
+    (:func:`.cubature.adapt_many`): values and error estimates, shape (m,); warns if rtol is not reached."""
+    r, q, err = adapt_many(fn, ub, vb, rtol, MAX_NODES, MAX_ITER)
+    if r.status != "ok":
+        k = int(np.argmax(err / np.maximum(rtol * np.abs(q), 1e-300)))
+        cause = _budget_cause(s, h, Cells(r.cells.box, r.cells.q[:, k], r.cells.eu[:, k], r.cells.ev[:, k]))
+        warnings.warn(
+            f"{what} at h={h!r}: rtol={rtol!r} not reached within {r.nodes} integrand evaluations (component {k}: "
+            f"error estimate {err[k]:.3g} for value {q[k]:.6g}); {cause}",
+            AccuracyWarning,
+            stacklevel=4,
+        )
+    return q, err
+
+
 def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, rtol: float, what: str,
-                  h: float) -> Integral:
-    """int func over the panels ``breaks`` (1-D adaptive Gauss-Kronrod (7, 15)); ``what``, ``h`` for messages."""
+                  h: float, atol: float = 0.0) -> Integral:
+    """int func over the panels ``breaks`` (1-D adaptive Gauss-Kronrod (7, 15)) to max(rtol |Q|, atol); ``what``,
+    ``h`` for messages."""
     nodes, Q, err = 0, 0.0, math.inf
     for _ in range(MAX_ITER):
         xn, wk, wg = kronrod_panels(breaks)
@@ -105,7 +125,7 @@ def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, 
         qk = np.sum(wk * y, axis=1)
         e = np.abs(qk - np.sum(wg * y, axis=1))
         Q, err = float(qk.sum()), float(e.sum())
-        if err <= rtol * abs(Q) or Q == 0.0:
+        if err <= max(rtol * abs(Q), atol) or Q == 0.0:
             return Integral(Q, err, nodes)
         breaks = refine(breaks, e >= 0.25 * e.max())
     warnings.warn(f"{what} at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning, stacklevel=4)

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import KernelError
-from ..kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, USED_BY
+from ..kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, USED_BY, family_outputs
 from ..progress import stage
 
 __all__ = ["Kernels"]
@@ -72,8 +72,13 @@ class Kernels:
     allowed: tuple[str, ...] | None = None
 
     def outputs(self, family: str) -> tuple[str, ...]:
-        """The output columns of ``family`` (as the module was generated, or as specified if it was not)."""
-        return tuple(getattr(self.module, "OUTPUTS", {}).get(family, FAMILIES[family].outputs))
+        """The output columns of ``family`` (as the module was generated, or as specified if it was not).
+
+        Sensitivity families in the parameters have one set of columns per
+        parameter of the module (:func:`goursat_sym.kernelspec.family_outputs`).
+        """
+        held = getattr(self.module, "OUTPUTS", {}).get(family)
+        return tuple(held) if held is not None else family_outputs(family, tuple(getattr(self.module, "PARAMS", ())))
 
     def column(self, family: str, output: str) -> int:
         """The column of ``output`` in the results of ``family``."""

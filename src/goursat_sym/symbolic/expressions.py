@@ -17,12 +17,12 @@ from typing import Any
 
 import sympy as sp
 
-from ..kernelspec import FAMILIES
-from . import derive
+from ..kernelspec import ALL_FAMILIES, FAMILIES
+from . import derive, sensitivity
 from .difference import delta_triple
 from .symbols import eps, h
 
-__all__ = ["family_expressions"]
+__all__ = ["family_expressions", "base_outputs"]
 
 
 #: Which group of outputs each family's outputs come from (one cached derivation per group).
@@ -30,7 +30,7 @@ _GROUP: dict[str, str] = {
     "profile": "profile", "theta": "theta", "meridian": "meridian",
     "forms": "forms", "forms_rest": "forms", "curvature": "curvature", "curvature_rest": "curvature",
     "normal": "normal", "normal_rest": "normal", "bending": "bending", "normal_delta": "normal_delta",
-    "bending_dh": "bending_dh", "normal_dh": "normal_dh",
+    "bending_dh": "bending_dh", "normal_dh": "normal_dh", "fold": "fold",
 }
 
 
@@ -81,15 +81,18 @@ def _group(name: str, u3_zero: bool, state: str = "deformed") -> dict[str, sp.Ex
     elif name == "normal_dh":
         g = derive.jet_geometry(u3_zero, "deformed")
         out = {f"d_n_{c}": sp.diff(g[f"n_{c}"], h) for c in ("r", "t", "z")}
+    elif name == "fold":
+        g = derive.jet_geometry(u3_zero, "deformed")
+        out = {**_normal_delta_expressions(g), "G": g["G"]}
     else:
         out = _normal_delta_expressions(derive.jet_geometry(u3_zero, "deformed"))
     return {k: _drop_even_sign_powers(e) for k, e in out.items()}
 
 
 def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
-    """Every output of every family as an expression in jet symbols (``*_rest`` for the rest state)."""
+    """Every output of every family of a full model as an expression in jet symbols (``*_rest`` for the rest state)."""
     out: dict[str, sp.Expr] = {}
-    for family in FAMILIES:
+    for family in ALL_FAMILIES:
         suffix = "_rest" if family.endswith("_rest") else ""
         out.update({k + suffix: e for k, e in zip(FAMILIES[family].outputs, family_expressions(family, u3_zero))})
     return out
@@ -200,9 +203,29 @@ def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
     )
 
 
-def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
-    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``); derives only that family."""
+def base_outputs(family: str) -> tuple[str, ...]:
+    """The outputs of a sensitivity family's base that it differentiates (in its column order)."""
     fam = FAMILIES[family]
+    return fam.outputs if fam.wrt == "params" else tuple(o.rsplit("__", 1)[0] for o in fam.outputs)
+
+
+def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
+    """The outputs of ``family`` in jet symbols (U3 terms dropped if ``u3_zero``); derives only that family.
+
+    Sensitivity families in h or u are differentiated here
+    (:mod:`.sensitivity`); those in the parameters depend on the surface's
+    parameters: :func:`goursat_sym.symbolic.sensitivity.param_derivatives` of
+    the base's expressions.
+    """
+    fam = FAMILIES[family]
+    if fam.base is not None:
+        base = dict(zip(FAMILIES[fam.base].outputs, family_expressions(fam.base, u3_zero)))
+        exprs = [base[o] for o in base_outputs(family)]
+        if fam.wrt == "h":
+            return sensitivity.h_derivatives(exprs)
+        if fam.wrt == "u":
+            return sensitivity.u_derivatives(exprs)
+        return exprs
     state = "rest" if family.endswith("_rest") else "deformed"
     g = _group(_GROUP[family], u3_zero, state)
     return [g[o] for o in fam.outputs]

@@ -18,14 +18,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...constants import FOLD_KINDS
+from ...constants import FOLD_KINDS, SIGMA
 from ...errors import RangeError, RestShapeWarning
-from ...runtime.quadrature import kronrod_panels
 from ...runtime.roots import brentq
-from ...runtime.validate import check_h
+from ..gradients import energy_gradient, select_variables
 from ..plugins import app_function
 from ..surface import GoursatSurface, Piece
 from .banana_geometry import PARAMS, banana_arcs, lazy_fields
+from .banana_motion import banana_motion
+from .banana_section import lambda_of, opening_area, vertical_deformation, volume
 
 if TYPE_CHECKING:
     from ...codegen.expression_set import ExpressionSet
@@ -115,21 +116,6 @@ def builtin_expression_sets() -> list[ExpressionSet]:
 # --------------------------------------------------------------------------
 
 
-
-
-def lambda_of(v0: float, c: float, d: float, h: float) -> float:
-    """lambda = z(v0, h) / z(v0, 0) = int_0^v0 sqrt(d^2 cos^2 - h c^2 sin^2) / (d sin v0) (ERRATA 5).
-
-    Integrated with ``scipy.integrate.quad`` (the closed form is the
-    incomplete elliptic integral d E(v0 | 1 + h c^2/d^2), whose parameter
-    exceeds 1, outside ``scipy.special.ellipeinc``; the tests check against
-    ``mpmath.ellipe``).
-    """
-    from scipy.integrate import quad
-
-    val, _ = quad(lambda t: math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)), 0.0, v0,
-                  epsabs=0.0, epsrel=1e-13, limit=200)
-    return val / (d * math.sin(v0))
 
 
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
@@ -245,46 +231,32 @@ class Banana:
         """Rest dihedral angle alpha_i(v, 0) of each fold (0 exactly on a tangency line)."""
         return tuple(float(self.surface.fold_angle(i, v, 0.0)) for i in range(len(self.folds)))
 
-    def vertical_deformation(self, h: float) -> float:
-        """lambda(h) = z(v0, h) / z(v0, 0)."""
-        check_h(self.surface.compiled, h)
-        return lambda_of(self.v0, self.c, self.d, float(h))
+    def vertical_deformation(self, h: Any, grad: bool = False) -> Any:
+        """lambda(h) = z(v0, h) / z(v0, 0); ``grad=True``: ``(lambda, dlambda_dh, dlambda_dp)`` (:mod:`.banana_section`).
 
-    def volume(self) -> float:
+        dlambda_dp is a dict over VARIABLES (R1, alpha1, alpha2, b entries 0: lambda reads the meridian only).
+        """
+        return vertical_deformation(self, h, grad=grad)
+
+    def volume(self, grad: bool = False) -> Any:
         """Inner volume of the closed rest shell (contour mirrored y -> -y, planar caps at z = +-d sin v0).
 
         The rest section at height z = d sin v is the rest contour (x, y)(u, 0, 0)
         scaled by cos v, so Vol = A0 c^2 d int_{-v0}^{v0} cos^3 v dv, with A0 the
         area inside the mirrored contour, int (x y' - y x') du over [0, u_cl0]
-        (Green; the closing segment lies on the x axis) by Gauss-Kronrod panels
-        between the breakpoints.
+        (Green; the closing segment lies on the x axis).  ``grad=True``:
+        ``(Vol, dVol_dp)``, dVol_dp a dict over VARIABLES (no h entry: h-free).
         """
-        s = self.surface
-        breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(*s.u_range, 65)]))
-        xn, wk, _ = kronrod_panels(breaks)
-        uu = xn.ravel()
-        w = s.kernels("profile", s.param_values, uu, pid=s.compiled.piece_index(uu))[:, 4]
-        # x y' - y x' = r^2 dtheta/du = tau w at rest (tau = eps sign(w)).
-        A0 = abs(float(np.sum(wk.ravel() * s.structure.tau_at(uu) * w)))
-        cubic = 2 * math.sin(self.v0) - (2.0 / 3.0) * math.sin(self.v0) ** 3
-        return A0 * self.c**2 * self.d * cubic
+        return volume(self, grad=grad)
 
     # ------------------------------------------------------------ opening
-    def opening_area(self, h: float, normalised: bool = False) -> float:
+    def opening_area(self, h: Any, normalised: bool = False, grad: bool = False) -> Any:
         """Delta S(h) = int_{-v0}^{v0} y(u_cl0, v, h) z'(v, h) dv; divided by Vol^(2/3) if ``normalised``.
 
-        With U3 = 0, y(u_cl0, v, h) = V1(v) f(u_cl0, h) sin theta(u_cl0, h), so
-        Delta S = y(u_cl0, 0, h)/c * int c cos v sqrt(d^2 cos^2 v - h c^2 sin^2 v) dv
-        (``scipy.integrate.quad``).  Positive: a gap (opening); negative: overlap.
+        Positive: a gap (opening); negative: overlap.  ``grad=True``: ``(value, d_dh, d_dp)``, d_dp a dict
+        over VARIABLES; arrays of h give arrays (:mod:`.banana_section`).
         """
-        from scipy.integrate import quad
-
-        y0 = float(self.surface.points(self.u_cl0, 0.0, h)[1])
-        c, d = self.c, self.d
-        val, _ = quad(lambda t: c * math.cos(t) * math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)),
-                      -self.v0, self.v0, epsabs=0.0, epsrel=1e-13, limit=200)
-        dS = y0 / c * val
-        return dS / self.volume() ** (2.0 / 3.0) if normalised else dS
+        return opening_area(self, h, normalised=normalised, grad=grad)
 
     # ---------------------------------------------------------- closure
     def deformation_for(self, lam: float) -> float:
@@ -346,6 +318,25 @@ class Banana:
         E, _, G = self.surface.first_form(0.0, 0.0)
         L, _, N = self.surface.second_form(0.0, 0.0, h)
         return np.asarray(L / E), np.asarray(N / G)
+
+    # ------------------------------------------------------------ energy
+    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
+                     model: str = "paper", grad: bool = False, wrt: Any = None) -> Any:
+        """Total energy of the shell; ``grad=True``: ``(E, dE_dh, dE_dp)``, dE_dp over ``banana_motion.VARIABLES``.
+
+        The derivatives move the junctions, the closing point u_cl0, the folds and
+        the v ends with the variables (:mod:`.banana_motion`).
+
+        >>> sh = Banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent")
+        >>> E, dE_dh, dE_dp = sh.total_energy(0.1, grad=True)
+        >>> list(dE_dp)
+        ['R1', 'alpha1', 'alpha2', 'b', 'c', 'd', 'v0']
+        """
+        if not grad:
+            return self.surface.total_energy(h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model)
+        motion = select_variables(banana_motion(self), wrt, "banana total_energy")
+        return energy_gradient(self.surface.compiled, motion, "total", h, nu=nu, sigma=sigma, B=B, rtol=rtol,
+                               model=model)
 
     # ------------------------------------------------------------ forces
     def actuation_force(self, h: Any, **options: Any) -> Any:

@@ -1,0 +1,314 @@
+"""Exact parameter gradients of the bending and fold energies, moving boundaries included.
+
+For a design variable x (:class:`.motion.Motion`: it moves the kernel
+parameters p, the junctions, the folds and the ends of the ranges), with the
+domain cut at the junctions and folds b_k into cells where the density f is
+smooth, Leibniz's rule gives::
+
+    dE_b/dx = B [ sum_p (dp/dx) int int f_p du dv                   (bending_dp or koiter_dp kernels)
+                  + sum_k (db_k/dx) int (f(b_k-, v) - f(b_k+, v)) dv           (jumps: C1 junctions, folds)
+                  + (du_1/dx) int f(u_1-, v) dv - (du_0/dx) int f(u_0+, v) dv  (u ends)
+                  + (dv_1/dx) int f(u, v_1) du - (dv_0/dx) int f(u, v_0) du ]  (v ends)
+
+The zeros of w are cuts too, folds or not: without a fold the rest section
+is reflected there (tau = eps sign(w) changes sign), so the rest curvature,
+and the density, jump; they move by -w_p / w_u (:func:`.motion.tangency_motion`).
+Each fold i contributes, with
+g = (c - c0)^2 sqrt(G) at u = u_i (c = |m| / 2, m = n- + n+)::
+
+    dE_fo,i/dx = B sigma / 2 [ int (sum_p (dp/dx) g_p + (du_i/dx) g_u) dv + (dv_1/dx) g(v_1) - (dv_0/dx) g(v_0) ]
+
+with g_p, g_u from the ``fold_dp`` / ``fold_du`` kernels (the derivatives of
+n0, n - n0 and G on each side, chained by :func:`_fold_direction` in the
+cancellation-free form of c - c0).  Every integral runs on the adaptive
+Gauss-Kronrod schemes of the energies (:mod:`.integrals`) to
+max(rtol |I|, rtol S / 2), S the largest component (one shared mesh for all, :func:`.cubature.adapt_many`), so a
+component that is ~0 does not exhaust the budget.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .compiled import CompiledSurface
+from .energy import density_weights
+from .integrals import line_integral, surface_integrals
+from .motion import Motion, check_topology, zero_motion
+from .panels import u_breaks, v_breaks
+
+__all__ = ["bending_gradient", "fold_gradient", "energy_and_gradient"]
+
+
+def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str,
+                        v: np.ndarray) -> np.ndarray:
+    """The weighted bending density at (u, v) on v nodes, the limit from ``side`` of u.
+
+    At a junction or fold the piece and panel of that side give the limit.  At
+    a zero of w the kernels see w = 0 from both sides (the jump of the rest
+    curvature comes from the sign of w), so the limit is extrapolated from
+    u -/+ d and u -/+ 2 d, d = 1e-7 (u length): 2 f(d) - f(2 d), error O(d^2 f'').
+    """
+    L = s.u_range[1] - s.u_range[0]
+    if any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
+        d = (-1e-7 if side == "left" else 1e-7) * L
+        return (2 * _bending_density_at(s, h, coef, u + d, side, v)
+                - _bending_density_at(s, h, coef, u + 2 * d, side, v))
+    st = s.structure
+    x = np.array([u])
+    pid = s.piece_index(x, side=side)
+    k = int(np.searchsorted(st.breaks, u, side="left" if side == "left" else "right")) - 1
+    eps = np.array([float(st.eps[min(max(k, 0), len(st.eps) - 1)])])
+    out = s.kernels.grid("bending", s.param_values, pid, x, v, h, eps)
+    return out @ coef
+
+
+def _u_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float) -> Callable[[np.ndarray], np.ndarray]:
+    """u -> the weighted bending density along the line v = const."""
+    vv = np.array([v])
+
+    def f(uu: np.ndarray) -> np.ndarray:
+        out = s.kernels.grid("bending", s.param_values, s.piece_index(uu), uu, vv, h, s.structure.eps_at(uu))
+        return out @ coef
+
+    return f
+
+
+def _cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
+    """The interior cuts where the density may jump (junctions, folds) with their motion (n_variables,)."""
+    L = s.u_range[1] - s.u_range[0]
+    cuts: list[tuple[float, np.ndarray]] = []
+    for i, f in enumerate(s.folds):
+        cuts.append((float(f), motion.folds[:, i]))
+    for i, j in enumerate(s.junctions):
+        if not any(abs(j - c) <= 1e-12 * L for c, _ in cuts):
+            cuts.append((float(j), motion.junctions[:, i]))
+    for z in s.structure.tangency:
+        if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts):
+            cuts.append((float(z), zero_motion(s, motion, z)))
+    return sorted(cuts, key=lambda c: c[0])
+
+
+def bending_gradient(s: CompiledSurface, h: float, motion: Motion, nu: float = 0.3, B: float = 1.0,
+                     rtol: float = 1e-8, model: str = "paper") -> tuple[np.ndarray, np.ndarray]:
+    """dE_b/dx for the variables of ``motion`` (shape (n,)) and its error estimate (module docstring).
+
+    0 < h < h_max (the caller handles h = 0, where E_b = 0 for every parameter, and refuses h_max).
+    """
+    n = len(motion.names)
+    weights = density_weights(model, nu)
+    base = np.array([weights.get(o, 0.0) for o in s.kernels.outputs("bending")])
+    family = "bending_dp" if model == "paper" else "koiter_dp"
+    cols = s.kernels.outputs(family)
+    ub, vb = u_breaks(s, h, rtol), v_breaks(s, h)
+    used = [k for k in range(len(s.param_names)) if np.any(motion.params[:, k] != 0)]
+    # the weights of the bending_dp columns per used parameter: (n_columns, m)
+    coef = np.array([[weights.get(c.rsplit("__", 1)[0], 0.0) if c.endswith(f"__{s.param_names[k]}") else 0.0
+                      for k in used] for c in cols])
+
+    def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
+        raw = s.kernels.grid(family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf))
+        return _checked(raw @ coef, "bending sensitivity density")
+
+    lines: list[tuple[np.ndarray, Callable[[], tuple[float, float]]]] = []
+    vbr = v_breaks(s, h)
+    a, b = s.u_range
+    for u, mv in _cuts(s, motion):
+        if np.any(mv != 0):
+            lines.append((mv, _jump(s, h, base, u, vbr, rtol)))
+    for e, (u, side, sign) in enumerate(((a, "right", -1.0), (b, "left", 1.0))):
+        if np.any(motion.u_ends[:, e] != 0):
+            lines.append((sign * motion.u_ends[:, e], _side_line(s, h, base, u, side, vbr, rtol)))
+    for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
+        if np.any(motion.v_ends[:, e] != 0):
+            lines.append((sign * motion.v_ends[:, e], _v_end_line(s, h, base, v, ub, rtol)))
+    grad, err = np.zeros(n), np.zeros(n)
+    if used:
+        q, e = surface_integrals(s, h, fn, ub, vb, rtol, "bending energy gradient")
+        grad += motion.params[:, used] @ q
+        err += np.abs(motion.params[:, used]) @ e
+    for mv, line in lines:
+        val, e = line()
+        grad += mv * val
+        err += np.abs(mv) * e
+    return B * grad, B * err
+
+
+def _checked(dens: np.ndarray, what: str) -> np.ndarray:
+    if not np.all(np.isfinite(dens)):
+        from ..errors import NonFiniteError
+
+        i = int(np.argmax(~np.isfinite(dens)))
+        raise NonFiniteError(f"{what}: expected finite values, got {float(dens[i])!r}. Keep h below h_max.")
+    return dens
+
+
+def _jump(s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray,
+          rtol: float) -> Callable[[], tuple[float, float]]:
+    def run() -> tuple[float, float]:
+        def f(v: np.ndarray) -> np.ndarray:
+            return _bending_density_at(s, h, coef, u, "left", v) - _bending_density_at(s, h, coef, u, "right", v)
+
+        r = line_integral(f, vbr, rtol, f"bending density jump at u={u!r}", h, atol=rtol * _size(s, h, coef, u, vbr))
+        return r.value, r.error
+
+    return run
+
+
+def _size(s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray) -> float:
+    """|f| integrated over v at u (right side) on the first nodes: the floor of a jump's tolerance."""
+    from .quadrature import kronrod_panels
+
+    xn, wk, _ = kronrod_panels(vbr)
+    return float(np.sum(wk.ravel() * np.abs(_bending_density_at(s, h, coef, u, "right", xn.ravel())))) + 1e-300
+
+
+def _side_line(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray,
+               rtol: float) -> Callable[[], tuple[float, float]]:
+    def run() -> tuple[float, float]:
+        r = line_integral(lambda v: _bending_density_at(s, h, coef, u, side, v), vbr, rtol,
+                          f"bending density at the end u={u!r}", h)
+        return r.value, r.error
+
+    return run
+
+
+def _v_end_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float, ub: np.ndarray,
+                rtol: float) -> Callable[[], tuple[float, float]]:
+    def run() -> tuple[float, float]:
+        r = line_integral(_u_line(s, h, coef, v), ub, rtol, f"bending density at the end v={v!r}", h)
+        return r.value, r.error
+
+    return run
+
+
+# ------------------------------------------------------------------ folds
+def _fold_rows(s: CompiledSurface, i: int, v: np.ndarray, h: float, family: str) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of ``family`` at fold i on v nodes from the left and from the right (pieces and panel signs of each side)."""
+    uf = s.folds[i]
+    st = s.structure
+    x = np.array([uf])
+    k = int(st.interval(x)[0])
+    pid_l, pid_r = int(s.piece_index(x, side="left")[0]), int(s.piece_index(x)[0])
+    left, _ = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
+    right, _ = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[k]), pid=pid_r)
+    return left, right
+
+
+def _fold_direction(val: tuple[np.ndarray, np.ndarray], der: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The derivative of g = (c - c0)^2 sqrt(G) along one direction, from values and derivatives of both sides.
+
+    Rows of ``val`` and ``der``: n0 (3), dn = n - n0 (3), G.  c - c0 = N / D with
+    N = dm . (m + m0), D = 2 (|m| + |m0|) (cancellation-free; m0 = n0- + n0+,
+    dm = dn- + dn+, m = m0 + dm), so d(c - c0) = (dN D - N dD) / D^2.  G is taken
+    from the right side, with its derivative.
+    """
+    (L, R), (dL, dR) = val, der
+    m0, dm = L[:3] + R[:3], L[3:6] + R[3:6]
+    m = m0 + dm
+    d_m0, d_dm = dL[:3] + dR[:3], dL[3:6] + dR[3:6]
+    d_m = d_m0 + d_dm
+    nm, nm0 = np.sqrt((m * m).sum(0)), np.sqrt((m0 * m0).sum(0))
+    N = (dm * (m + m0)).sum(0)
+    D = 2 * (nm + nm0)
+    dN = (d_dm * (m + m0)).sum(0) + (dm * (d_m + d_m0)).sum(0)
+    dD = 2 * ((m * d_m).sum(0) / nm + (m0 * d_m0).sum(0) / nm0)
+    dc = N / D
+    d_dc = (dN * D - N * dD) / (D * D)
+    G, dG = R[6], dR[6]
+    sg = np.sqrt(G)
+    return 2 * dc * d_dc * sg + dc * dc * dG / (2 * sg)
+
+
+def _fold_value(val: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    L, R = val
+    m0, dm = L[:3] + R[:3], L[3:6] + R[3:6]
+    m = m0 + dm
+    dc = (dm * (m + m0)).sum(0) / (2 * (np.sqrt((m * m).sum(0)) + np.sqrt((m0 * m0).sum(0))))
+    return dc * dc * np.sqrt(R[6])
+
+
+def _fold_scale(parts: Callable[[np.ndarray], tuple], vbr: np.ndarray) -> float:
+    """A size of the fold energy's derivatives: |g| summed over the initial v nodes, per unit length (absolute floor)."""
+    from .quadrature import kronrod_panels
+
+    xn, wk, _ = kronrod_panels(vbr)
+    g = _fold_value(parts(xn.ravel())[0])
+    return float(np.sum(wk.ravel() * g)) / max(vbr[-1] - vbr[0], 1e-300) + 1e-300
+
+
+def _select(rows: np.ndarray, cols: tuple[str, ...], suffix: str) -> np.ndarray:
+    """The 7 fold rows (n0, dn, G) of one derivative direction, by column suffix."""
+    names = ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")
+    return np.stack([rows[cols.index(f"{c}__{suffix}")] for c in names])
+
+
+def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B: float = 1.0,
+                  rtol: float = 1e-8) -> tuple[np.ndarray, np.ndarray]:
+    """Sum over folds of dE_fo,i/dx for the variables of ``motion`` (shape (n,)) and its error estimate."""
+    n = len(motion.names)
+    grad, err = np.zeros(n), np.zeros(n)
+    used = [k for k in range(len(s.param_names)) if np.any(motion.params[:, k] != 0)]
+    vbr = v_breaks(s, h)
+    cols_p = s.kernels.outputs("fold_dp")
+    cols_u = s.kernels.outputs("fold_du")
+    for i in range(len(s.folds)):
+        cache: dict[bytes, tuple] = {}
+
+        def parts(v: np.ndarray, i: int = i, cache: dict = cache) -> tuple:
+            key = v.tobytes()
+            if key not in cache:
+                if len(cache) > 32:
+                    cache.clear()
+                cache[key] = (_fold_rows(s, i, v, h, "fold"), _fold_rows(s, i, v, h, "fold_dp"),
+                              _fold_rows(s, i, v, h, "fold_du") if np.any(motion.folds[:, i] != 0) else None)
+            return cache[key]
+
+        dirs: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
+        for k in used:
+            p = s.param_names[k]
+            dirs.append((motion.params[:, k], lambda v, p=p: _fold_direction(
+                parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1]))))
+        if np.any(motion.folds[:, i] != 0):
+            dirs.append((motion.folds[:, i], lambda v: _fold_direction(
+                parts(v)[0], tuple(_select(r, cols_u, "u") for r in parts(v)[2]))))
+        for mv, fn in dirs:
+            r = line_integral(fn, vbr, rtol, f"fold energy gradient of fold {i}", h, atol=rtol * _fold_scale(parts, vbr))
+            grad += mv * r.value
+            err += np.abs(mv) * r.error
+        for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
+            if np.any(motion.v_ends[:, e] != 0):
+                g = float(_fold_value(_fold_rows(s, i, np.array([v]), h, "fold"))[0])
+                grad += sign * motion.v_ends[:, e] * g
+    return 0.5 * B * sigma * grad, 0.5 * B * sigma * err
+
+
+# ------------------------------------------------------------------ public
+def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str, nu: float = 0.3,
+                        sigma: float = 1.0, B: float = 1.0, rtol: float = 1e-8,
+                        model: str = "paper") -> tuple[float, float, np.ndarray]:
+    """(E, dE/dh, dE/dx) of ``kind`` in {"bending", "fold", "total"} at one h, 0 <= h < h_max (checked by the caller).
+
+    At h = 0 the energy is 0 for every value of the variables, so dE/dx = 0;
+    dE/dh is the actuation force (+inf where a zero of w makes E ~ sqrt(h)).
+    """
+    from . import energy, force
+
+    check_topology(s, motion, f"{kind} energy gradient")
+    n = len(motion.names)
+    parts = ("bending", "fold") if kind == "total" else (kind,)
+    E = dh = 0.0
+    grad = np.zeros(n)
+    for part in parts:
+        if part == "bending":
+            E += energy.bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model)
+            dh += force.bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model)
+            if h > 0:
+                grad += bending_gradient(s, h, motion, nu=nu, B=B, rtol=rtol, model=model)[0]
+        elif s.folds:
+            E += energy.fold_energy(s, h, sigma=sigma, B=B, rtol=rtol)
+            dh += force.fold_force(s, h, sigma=sigma, B=B, rtol=rtol)
+            if h > 0:
+                grad += fold_gradient(s, h, motion, sigma, B=B, rtol=rtol)[0]
+    return float(E), float(dh), grad

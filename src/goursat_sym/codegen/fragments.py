@@ -60,10 +60,22 @@ def needed_jets(outputs: Sequence[sp.Expr], jets: dict[sp.Symbol, sp.Expr]) -> l
 
 
 def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
-    """``sympy.cse`` with canonical order and numbered symbols ``<prefix><i>`` (empty in, empty out)."""
+    """``sympy.cse`` with canonical order and numbered symbols ``<prefix><i>`` (empty in, empty out).
+
+    Cached by the expressions: the pieces of one U3 variant and the grid driver
+    share their jet-level outputs, so a family's CSE runs once per variant
+    (measured: 3 of the 5 s of SymPy behind the banana's ``bending_dp``).
+    """
     if not exprs:
         return [], []
-    return sp.cse(list(exprs), symbols=sp.numbered_symbols(prefix), order="canonical")
+    pairs, red = _cse(tuple(exprs), prefix)
+    return list(pairs), list(red)
+
+
+@cache
+def _cse(exprs: tuple[sp.Expr, ...], prefix: str) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], tuple[sp.Expr, ...]]:
+    pairs, red = sp.cse(list(exprs), symbols=sp.numbered_symbols(prefix), order="canonical")
+    return tuple(pairs), tuple(red)
 
 
 def u3_zero(piece: tuple[sp.Expr, sp.Expr, sp.Expr]) -> bool:

@@ -21,7 +21,7 @@ import sympy as sp
 from ..symbolic.sensitivity import U_JET_NAMES, V_JET_NAMES
 from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
-from .fragments import DECOR, concrete_family, ops, param_lines, piece_inputs, rename_params, u3_zero
+from .fragments import DECOR, concrete_family, cse_list, ops, param_lines, piece_inputs, rename_params, u3_zero
 from .jetcode import jet_code, output_lines
 from .printer import pycode
 
@@ -107,7 +107,7 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     for z in variants:
         tag = "z" if z else "g"
         first = next(k for k, p in enumerate(es.pieces) if u3_zero(p) == z)
-        pairs, red = sp.cse(inputs[first][0], symbols=sp.numbered_symbols("_x"), order="canonical")
+        pairs, red = cse_list(inputs[first][0], "_x")
         uo, vo, mx = _classify(pairs, u_atoms, V_jets)
         mixed_syms = {x for _, e in mx for x in e.free_symbols} | {x for e in red for x in e.free_symbols}
         u_names = {q for q, _ in uo}

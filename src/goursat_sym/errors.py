@@ -34,6 +34,7 @@ __all__ = [
     "MeshExportError",
     "SweepError",
     "ViewError",
+    "DesignError",
     "ExtraNotInstalledError",
     "RenamedArgumentError",
     "StaleKernelWarning",
@@ -193,3 +194,19 @@ class RestShapeWarning(UserWarning):
 
 class UnusedParameterWarning(UserWarning):
     """A parameter was given a value but no expression of the surface uses it (a typo, or a leftover)."""
+
+
+class DesignError(GoursatError, ValueError):
+    """A design problem is malformed or cannot be solved as posed (infeasible start, unknown quantity, bad bounds).
+
+    ``key`` is the entry of the problem at fault (e.g. ``"bounds.alpha1"``, ``"start.alpha2"``), None when the
+    problem as a whole is (a model refusal at a point the solver reached); the scene parser prefixes ``design.``.
+    """
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Keep the key through pickling (worker processes)."""
+        return (type(self), (self.args[0], self.key))

@@ -9,6 +9,7 @@
     goursat-sym view [SCENE] [--h H ...]        interactive 3-D view with an h slider (one HTML file)
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
     goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
+    goursat-sym optimize SCENE [--out DIR]      optimise a banana scene's [design] on exact gradients
     goursat-sym bench                           a short kernel benchmark
 
 Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  Exit codes: 0
@@ -220,6 +221,17 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_optimize(a: argparse.Namespace) -> int:
+    from .design import solve, write_result
+
+    res = solve(_scene(a.scene).design_problem())
+    print(res.to_json() if a.json else res.table(), end="" if a.json else "\n")
+    for p in write_result(res, Path(a.out)) if a.out else ():
+        print(f"wrote {p}", file=sys.stderr if a.json else sys.stdout)
+    res.check()  # DesignError (exit 1) unless optimal: the result is written first
+    return 0
+
+
 def _cmd_bench(a: argparse.Namespace) -> int:
     import numpy as np
 
@@ -340,6 +352,11 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default=None, help="CSV file (default: stdout)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=_cmd_sweep)
+    o = sub.add_parser("optimize", help="optimise a banana scene's [design] table on exact gradients (SLSQP)")
+    o.add_argument("scene", help="scene with a [design] table: a .toml file or a built-in name (e.g. design)")
+    o.add_argument("--out", default=None, help="folder for design.json and design.csv (each written atomically)")
+    o.add_argument("--json", action="store_true", help="print the result as JSON instead of the table")
+    o.set_defaults(fn=_cmd_optimize)
     b = sub.add_parser("bench", help="a short kernel and energy benchmark")
     b.add_argument("--n", type=int, default=100_000, help="points for the curvature kernel timing (default 100000)")
     b.set_defaults(fn=_cmd_bench)

@@ -3,8 +3,8 @@
 * :func:`run_benchmark`: every peer in one run, written to docs/benchmarks.md; one
   module per section: ``kernels`` with ``kernel_profile`` (1), ``energies`` with ``peers`` (2), ``start``
   (3), ``scaling`` (4), ``memory`` (5), ``targets`` (6), ``startup`` with
-  ``start_children`` and ``sweep_calls`` (7), run in order by ``suite``;
-* :func:`run_only`: one section alone (``"start"``), spliced into the document;
+  ``start_children`` and ``sweep_calls`` (7), ``gradients`` (8), ``design`` (9), run in order by ``suite``;
+* :func:`run_only`: one section alone (``"start"``, ``"gradients"``, ``"design"``), spliced into the document;
 * :func:`run_tradeoff`: speed against accuracy of the energy integrators (docs/tradeoff.md);
 * :func:`run_kernel_report`: the curvature kernel alone, with code generation and load times;
 * :func:`run_sweep_bench`: sweeps on 1 and 2 workers, local processes and Dask;

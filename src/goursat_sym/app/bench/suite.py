@@ -1,6 +1,7 @@
-"""The full benchmark in one run: sections 1-8 measured in order, then docs/benchmarks.md written atomically.
+"""The full benchmark in one run: sections 1-9 measured in order, then docs/benchmarks.md written atomically.
 
-:func:`run_only` measures one section (``"start"``, section 7, or ``"gradients"``, section 8) and splices it into an existing document.
+:func:`run_only` measures one section (``"start"``, section 7, ``"gradients"``, section 8, or ``"design"``,
+section 9) and splices it into an existing document.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from typing import Any
 
 from ...atomic import write_atomic
 from .common import Config, Report, make_config, render_document, splice_section
+from .design import HEADING as DESIGN_HEADING
+from .design import section_design
 from .energies import energy_profile, section_energies
 from .gradients import HEADING as GRADIENTS_HEADING
 from .gradients import section_gradients
@@ -35,6 +38,7 @@ __all__ = ["run_benchmark", "run_config", "run_only", "ONLY"]
 ONLY: dict[str, tuple[str, Callable[[Config, Report, str], None]]] = {
     "start": (STARTUP_HEADING, section_startup),
     "gradients": (GRADIENTS_HEADING, section_gradients),
+    "design": (DESIGN_HEADING, section_design),
 }
 
 
@@ -66,6 +70,7 @@ def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) 
         step("6. targets", lambda: section_targets(cfg, rep))
         step("7. start-up", lambda: section_startup(cfg, rep, tmp))
         step("8. gradients", lambda: section_gradients(cfg, rep, tmp))
+        step("9. design", lambda: section_design(cfg, rep, tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     wall = time.perf_counter() - t_start

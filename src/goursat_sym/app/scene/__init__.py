@@ -34,6 +34,9 @@ family ``[banana]``, and the outputs in ``[outputs]``::
     figures = ["fig3"]                                   # rendered by goursat_sym.app.figures
     view = {h = [0.0, 0.1], field = "H"}                 # view.html: the interactive view (plotly)
 
+    # [design]                               # a [banana] scene only: goursat-sym optimize (see .design_table)
+    # variables = ["alpha1", "alpha2"]; h = "0.5*h_max"; minimize = "energy"; [design.bounds] ...
+
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved
 against the surface's h_max.  Grid counts are ``n_u``, ``n_v``; the old ``nu``/``nv`` name the
 new spelling.  Every mistake raises :class:`~goursat_sym.errors.SceneError` naming the key
@@ -51,7 +54,8 @@ there are folds).  Built-in families (``[banana]``) use the committed module in
 ``generated/``, which has every family.
 
 Modules: :mod:`.spec` (the frozen specs), :mod:`.build` (the model, errors keyed),
-:mod:`.parse` (TOML), :mod:`.run` (:class:`Scene`, the files), :mod:`.builtin` (shipped scenes).
+:mod:`.parse` (TOML), :mod:`.design_table` (``[design]``), :mod:`.run` (:class:`Scene`, the files),
+:mod:`.builtin` (shipped scenes).
 
 Examples
 --------

@@ -1,11 +1,10 @@
 """Reading a scene: TOML text -> a validated :class:`~goursat_sym.app.scene.run.Scene`.
 
-The parser checks the document: its tables and keys (a misspelled key gets a
-suggestion, an old ``nu``/``nv`` grid count names ``n_u``/``n_v``), the TOML types of
-the values and the options of each output.  The values of ``[surface]`` and
-``[banana]`` are checked by building the model (:mod:`.build`), which generates no
-kernel; h against h_max, which needs the compiled meridian, is checked by
-:meth:`Scene.check` (:meth:`Scene.run` calls it before computing anything).
+The parser checks the document: its tables and keys (a misspelled key gets a suggestion, an old
+``nu``/``nv`` grid count names ``n_u``/``n_v``), the TOML types of the values and the options of each
+output (``[design]``: :mod:`.design_table`).  The values of ``[surface]`` and ``[banana]`` are checked by
+building the model (:mod:`.build`), which generates no kernel; h against h_max, which needs the
+compiled meridian, is checked by :meth:`Scene.check` (:meth:`Scene.run` calls it first).
 
 >>> sc = parse_scene('[banana]\\nR1 = 1.0\\nalpha1 = 0.7752\\nalpha2 = 0.8\\nb = 1.0\\nc = 10.0\\nd = 10.0\\n'
 ...                  'v0 = 0.94\\n[outputs]\\npoints = {h = 0.1}\\n')
@@ -27,7 +26,7 @@ from ...constants import BANANA_DEFAULTS, FOLD_KINDS, MESH_FIELD_FORMATS, MESH_F
 from ...errors import SceneError
 from ...model.renamed import RENAMED
 from ..figures import FIGURES
-from . import build
+from . import build, design_table
 from .run import Scene
 from .spec import (
     OUTPUT_KINDS,
@@ -344,7 +343,7 @@ class _Parser:
                           self.poisson_ratio(t, pre), self.boolean(t, pre, "energy", True))
 
     def scene(self, doc: dict, default_name: str) -> Scene:
-        self.keys(doc, "", ("scene", "surface", "banana", "outputs"))
+        self.keys(doc, "", ("scene", "surface", "banana", "outputs", "design"))
         meta = self.table(doc, "", "scene", required=False) or {}
         self.keys(meta, "scene", ("name", "description"))
         name = meta.get("name", default_name)
@@ -365,8 +364,9 @@ class _Parser:
         else:
             raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
                              "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")
-        outputs = self.outputs(self.table(doc, "", "outputs"), spec)
-        return Scene(name=name, spec=spec, outputs=outputs, description=description, source=self.source)
+        design = design_table.parse_design(self, doc["design"], spec, self.where, self.source) if "design" in doc else None
+        outputs = self.outputs(self.table(doc, "", "outputs"), spec) if "outputs" in doc or design is None else ()
+        return Scene(name, spec, outputs, description, self.source, design)
 
 
 def _read_toml(text: str, where: str, source: str | None) -> dict:

@@ -27,6 +27,7 @@ from ...model.families.banana import Banana
 from ...model.surface import GoursatSurface
 from .. import export, figures
 from .. import view as shell_view
+from ..design.problem import DesignProblem
 from .build import scene_error
 from .spec import (
     BananaSpec,
@@ -50,7 +51,8 @@ class Scene:
 
     Build one with :func:`~goursat_sym.app.scene.load_scene`, :func:`~goursat_sym.app.scene.parse_scene`
     or :func:`~goursat_sym.app.scene.builtin_scene` (they validate everything); direct
-    construction trusts its arguments until the model is built.
+    construction trusts its arguments until the model is built.  ``design``: the problem of a
+    ``[design]`` table (``goursat-sym optimize``; such a scene may have no outputs).
     """
 
     name: str
@@ -58,6 +60,7 @@ class Scene:
     outputs: tuple[Output, ...]
     description: str = ""
     source: str | None = field(default=None, compare=False)
+    design: DesignProblem | None = None
 
     @property
     def where(self) -> str:
@@ -104,6 +107,13 @@ class Scene:
                               "Use scene.surface() for user surfaces.")
         return self.spec.build(self.where, self.source)
 
+    def design_problem(self) -> DesignProblem:
+        """The ``[design]`` problem; :class:`~goursat_sym.errors.SceneError` (key ``design``) if the scene has none."""
+        if self.design is None:
+            raise scene_error(self.where, self.source, "design", "expected a [design] table (variables, bounds, "
+                              "objective), got none. Fix: add one (see the built-in scene \"design\").")
+        return self.design
+
     def h_values(self, o: Output) -> list[float]:
         """The deformations of output ``o`` on this surface; SceneError (``outputs.<kind>.h[i]``) outside [0, h_max]."""
         h_max = self.surface().h_max
@@ -135,6 +145,9 @@ class Scene:
         (:func:`goursat_sym.atomic.write_atomic`, :func:`os.replace`).
         """
         outdir = Path(outdir)
+        if not self.outputs:
+            raise scene_error(self.where, self.source, "outputs", "expected at least one output to compute, got none "
+                              "(a [design] scene). Fix: goursat-sym optimize SCENE, or add an [outputs] table.")
         self._preflight()
         self.check()
         s = self.surface()

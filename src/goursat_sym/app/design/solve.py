@@ -1,0 +1,146 @@
+"""Solve a :class:`~.problem.DesignProblem` on exact gradients: the banana's quantities as an :class:`~.nlp.NLP`.
+
+The NLP's variables are the problem's; its objective ``sign * value`` (``sign`` -1 to maximise);
+its equalities and inequalities the problem's constraints, each relative to its target,
+``(value - target) / |target|`` (absolute for a zero target), and two kept for feasibility:
+
+* ``alpha1 - alpha2 - margin >= 0`` (linear; when either angle is free), so the shell keeps three
+  arcs (the gradients are refused at alpha1 = alpha2);
+* ``((1 - margin) h_max(x) - h) / h_max(x0) >= 0`` (when h, c, d or v0 is free), h_max in closed form
+  with its gradient (:func:`~.evaluate.h_max_gradient`, checked against the model's ``sh.h_max``).
+
+A target no point reaches is not an exception here: the result says ``status = "infeasible"``
+with the residual (:meth:`DesignResult.check` raises :class:`~goursat_sym.errors.DesignError`,
+which ``goursat-sym optimize`` does after writing the result).  An infeasible *start*, an
+unknown quantity or a bad bound are refused before the solve (:class:`~.problem.DesignProblem`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .evaluate import ShellEvaluator, h_max_gradient
+from .nlp import NLP, minimise
+from .problem import COORDINATES, Constraint, DesignProblem
+from .result import DesignResult
+
+__all__ = ["solve", "build_nlp", "feasibility_rows"]
+
+
+def _scale(target: float) -> float:
+    return abs(target) if target != 0.0 else 1.0
+
+
+def feasibility_rows(problem: DesignProblem) -> tuple[str, ...]:
+    """Names of the feasibility inequalities the solver adds for this problem (``"alpha"``, ``"h_max"``)."""
+    free = set(problem.variable_names)
+    rows = ()
+    if free & {"alpha1", "alpha2"}:
+        rows += ("alpha",)
+    if free & {"h", "c", "d", "v0"}:
+        rows += ("h_max",)
+    return rows
+
+
+def build_nlp(problem: DesignProblem, ev: ShellEvaluator) -> tuple[NLP, tuple[float, ...]]:
+    """The NLP of ``problem`` evaluated by ``ev``, and the constraints' resolved targets (start values for None).
+
+    Values are plain model calls; gradients ``grad=True`` calls, made only where the solver asks for them.
+    """
+    names = problem.variable_names
+    idx = [COORDINATES.index(n) for n in names]
+    x0 = np.array(problem.x0)
+    p0 = problem.point(x0)
+    targets = tuple(float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target)
+                    for c in problem.constraints)
+    hm0 = h_max_gradient(p0)[0]
+    rows = feasibility_rows(problem)
+    ia1, ia2, ih = COORDINATES.index("alpha1"), COORDINATES.index("alpha2"), COORDINATES.index("h")
+    m, sign = problem.margin, problem.objective.sign
+    eqs = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind == "eq"]
+    ins = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind != "eq"]
+
+    def fun(x: np.ndarray) -> float:
+        return sign * ev.expr(problem.point(x), problem.objective.expr, False)[0]
+
+    def grad(x: np.ndarray) -> np.ndarray:
+        return sign * _g(ev.expr(problem.point(x), problem.objective.expr))[idx]
+
+    def user(x: np.ndarray, cs: list[tuple[Constraint, float]], jac: bool) -> list[Any]:
+        """Each constraint as ``+-(value - target) / |target|`` (>= 0 feasible), or its gradient row."""
+        p, out = problem.point(x), []
+        for c, t in cs:
+            k = (-1.0 if c.kind == "le" else 1.0) / _scale(t)
+            out.append(k * _g(ev.expr(p, c.expr))[idx] if jac else k * (ev.expr(p, c.expr, False)[0] - t))
+        return out
+
+    def ineq(x: np.ndarray) -> np.ndarray:
+        p = problem.point(x)
+        out = user(x, ins, False)
+        if "alpha" in rows:
+            out.append(p["alpha1"] - p["alpha2"] - m)
+        if "h_max" in rows:
+            out.append(((1.0 - m) * h_max_gradient(p)[0] - p["h"]) / hm0)
+        return np.array(out, dtype=float)
+
+    def ineq_jac(x: np.ndarray) -> np.ndarray:
+        p = problem.point(x)
+        out = user(x, ins, True)
+        if "alpha" in rows:
+            g = np.zeros(len(COORDINATES))
+            g[ia1], g[ia2] = 1.0, -1.0
+            out.append(g[idx])
+        if "h_max" in rows:
+            g = (1.0 - m) * h_max_gradient(p)[1]
+            g[ih] -= 1.0
+            out.append(g[idx] / hm0)
+        return np.array(out, dtype=float).reshape(len(out), len(idx))
+
+    def eq(x: np.ndarray) -> np.ndarray:
+        return np.array(user(x, eqs, False), dtype=float)
+
+    def eq_jac(x: np.ndarray) -> np.ndarray:
+        return np.array(user(x, eqs, True), dtype=float).reshape(len(eqs), len(idx))
+
+    lower = np.array([v.lower for v in problem.variables])
+    upper = np.array([v.upper for v in problem.variables])
+    has_in = bool(ins) or bool(rows)
+    return NLP(fun, grad, x0, lower, upper, eq=eq if eqs else None, eq_jac=eq_jac if eqs else None,
+               ineq=ineq if has_in else None, ineq_jac=ineq_jac if has_in else None), targets
+
+
+def _g(vg: tuple[float, np.ndarray | None]) -> np.ndarray:
+    assert vg[1] is not None  # asked with grad=True
+    return vg[1]
+
+
+def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> DesignResult:
+    """Optimise ``problem`` (SLSQP or trust-constr on the exact gradients) and check the result's KKT conditions.
+
+    Raises :class:`~goursat_sym.errors.DesignError` when the start is refused by the model or the solver
+    reaches a point the model refuses; an unreachable target gives a result with ``status="infeasible"``.
+    """
+    free = tuple(n for n in problem.variable_names if n != "h")  # the energy's wrt: only these derivatives
+    ev = evaluator or ShellEvaluator(problem.fold, problem.rtol,
+                                     dict(nu=problem.nu, sigma=problem.sigma, B=problem.B, model=problem.model),
+                                     wrt=free)
+    start_values = _values(problem, ev, problem.x0)
+    nlp, targets = build_nlp(problem, ev)
+    sol = minimise(nlp, method=problem.method, tol=problem.tol, maxiter=problem.maxiter,
+                   gradient_tol=problem.gradient_tol)
+    x = tuple(float(t) for t in sol.x)
+    return DesignResult(
+        problem=problem, x=dict(zip(problem.variable_names, x)), point=problem.point(x),
+        objective=problem.objective.sign * sol.fun, values=_values(problem, ev, x), start_values=start_values,
+        targets=targets, feasibility=feasibility_rows(problem), solution=sol, calls=dict(ev.calls),
+    )
+
+
+def _values(problem: DesignProblem, ev: ShellEvaluator, x: tuple[float, ...]) -> dict[str, float]:
+    """Objective and constraint expressions at ``x`` (by their text) and h_max."""
+    p = problem.point(x)
+    out = {str(e): float(ev.expr(p, e, False)[0]) for e in (problem.objective.expr, *(c.expr for c in problem.constraints))}
+    out["h_max"] = h_max_gradient(p)[0]
+    return out

@@ -1,0 +1,44 @@
+"""Design studies the paper does not make, as problems: the banana of maximal opening per unit energy.
+
+:func:`opening_per_energy_problem` is the study of docs/paper.md ("Design: maximal opening per unit
+energy at fixed volume"): over (R1, alpha1, alpha2, b, d) within :data:`BOUNDS`, maximise the
+normalised opening Delta S(h) / Vol^(2/3) per unit total energy E(h), at the volume of the
+paper's three-arc shell (:data:`~.problem.PAPER_SHELL`, tangent fold), c and v0 fixed, and the
+deformation fixed at h = 0.5 h_max of the start (an absolute h: a shell with a larger d has a
+larger h_max, so the same h is a smaller share of it).  The built-in scene
+``opening_per_energy`` is the same problem (``goursat-sym optimize opening_per_energy``).
+
+>>> p = opening_per_energy_problem()
+>>> p.variable_names, str(p.objective), str(p.constraints[0]), round(p.h, 6)
+(('R1', 'alpha1', 'alpha2', 'b', 'd'), 'maximize opening_normalised / energy', 'volume == start', 0.266695)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from .problem import PAPER_SHELL, Constraint, DesignProblem, Expr, Objective, Variable, h_max_of
+
+__all__ = ["BOUNDS", "H_FRACTION", "opening_per_energy_problem"]
+
+#: Bounds of the study: about the paper's shell (R1 = 1, alpha = (0.7752, 0.5), b = 1, d = 10).
+BOUNDS: Mapping[str, tuple[float, float]] = MappingProxyType({
+    "R1": (0.7, 1.5), "alpha1": (0.6, 1.0), "alpha2": (0.3, 0.7), "b": (0.5, 2.0), "d": (7.0, 14.0)})
+#: The fixed deformation, as a share of the start's h_max.
+H_FRACTION = 0.5
+
+
+def opening_per_energy_problem(bounds: Mapping[str, tuple[float, float]] = BOUNDS, h_fraction: float = H_FRACTION,
+                               rtol: float = 1e-10, method: str = "SLSQP", gradient_tol: float = 1e-8) -> DesignProblem:
+    """The study's problem: max (Delta S / Vol^(2/3)) / E at Vol = Vol(start), h = h_fraction h_max(start).
+
+    ``gradient_tol`` 1e-8 (the default of a problem is 1e-6): the solver restarts from its first answer
+    until the scaled projected gradient is below it.
+    """
+    s = PAPER_SHELL
+    return DesignProblem(
+        start=s, fold="tangent", h=h_fraction * h_max_of(s["c"], s["d"], s["v0"]),
+        variables=tuple(Variable(n, *bounds[n]) for n in bounds),
+        objective=Objective(Expr("opening_normalised", "energy"), "maximize"),
+        constraints=(Constraint(Expr("volume")),), rtol=rtol, method=method, gradient_tol=gradient_tol)

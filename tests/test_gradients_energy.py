@@ -130,8 +130,8 @@ def test_banana_junction_derivatives_match_differences(R1, a1, a2) -> None:
         np.testing.assert_allclose(jd[k], fd, rtol=1e-8, atol=1e-9)
 
 
-def _banana_fd(fold, name: str, h: float) -> float:
-    d = 1e-4 * max(1.0, abs(BANANA[name]))
+def _banana_fd(fold, name: str, h: float, step: float = 1e-4) -> float:
+    d = step * max(1.0, abs(BANANA[name]))
     return _richardson(lambda x: Banana(**{**BANANA, name: x}, fold=fold).total_energy(h, rtol=1e-13),
                        BANANA[name], d)
 
@@ -149,6 +149,20 @@ def test_banana_total_energy_gradient_matches_richardson_differences(fold) -> No
     for name in VARIABLES:
         fd = _banana_fd(fold, name, h)
         assert abs(g[name] - fd) <= 1e-8 * scale, (fold, name, g[name], fd)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("where", ["small", "near-h_max"])
+def test_banana_gradient_at_the_extremes(where) -> None:
+    """h = 1e-6 (the sub-layer of width h at the tangent fold: one-sided limits there) and h = 0.999 h_max
+    (the density steep at the v ends; the differences need small steps: E is strongly curved in v0 there)."""
+    sh = Banana(**BANANA, fold="tangent")
+    h, step, rtol = (1e-6, 1e-7, 1e-9) if where == "small" else (0.999 * sh.h_max, 1e-6, 1e-12)
+    _, _, g = sh.total_energy(h, grad=True, rtol=rtol)
+    scale = max(abs(x) for x in g.values())
+    for name in ("alpha1", "alpha2", "v0", "c"):
+        fd = _banana_fd("tangent", name, h, step)
+        assert abs(g[name] - fd) <= 1e-6 * scale, (where, name, g[name], fd)
 
 
 def test_banana_gradient_one_variable_quick() -> None:

@@ -35,7 +35,7 @@ import numpy as np
 from .compiled import CompiledSurface
 from .energy import density_weights
 from .integrals import line_integral, surface_integrals
-from .motion import Motion, check_topology, zero_motion
+from .motion import Motion, check_topology, profile_at, zero_motion
 from .panels import u_breaks, v_breaks
 
 __all__ = ["bending_gradient", "fold_gradient", "energy_and_gradient"]
@@ -46,15 +46,22 @@ def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float
     """The weighted bending density at (u, v) on v nodes, the limit from ``side`` of u.
 
     At a junction or fold the piece and panel of that side give the limit.  At
-    a zero of w the kernels see w = 0 from both sides (the jump of the rest
-    curvature comes from the sign of w), so the limit is extrapolated from
-    u -/+ d and u -/+ 2 d, d = 1e-7 (u length): 2 f(d) - f(2 d), error O(d^2 f'').
+    a zero z of w the kernels see the sign of w, whose rounding decides the
+    limit at z itself: the limit is extrapolated from z -/+ d and z -/+ 2 d,
+    2 f(d) - f(2 d), with d the smallest step (from 16 ulp of max(|z|, L),
+    doubling) that puts w on the side's sign.  The density varies on the
+    scale h there (the sub-layer), so d must stay far below h: the error is
+    O((d / h)^2) relative, ~1e-22 at h = 1e-6.
     """
     L = s.u_range[1] - s.u_range[0]
     if any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
-        d = (-1e-7 if side == "left" else 1e-7) * L
-        return (2 * _bending_density_at(s, h, coef, u + d, side, v)
-                - _bending_density_at(s, h, coef, u + 2 * d, side, v))
+        d = _sign_step(s, u, side)
+        return 2 * _density(s, h, coef, u + d, side, v) - _density(s, h, coef, u + 2 * d, side, v)
+    return _density(s, h, coef, u, side, v)
+
+
+def _density(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, v: np.ndarray) -> np.ndarray:
+    """The weighted bending density at (u, v) from the piece and panel on ``side`` of u."""
     st = s.structure
     x = np.array([u])
     pid = s.piece_index(x, side=side)
@@ -62,6 +69,18 @@ def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float
     eps = np.array([float(st.eps[min(max(k, 0), len(st.eps) - 1)])])
     out = s.kernels.grid("bending", s.param_values, pid, x, v, h, eps)
     return out @ coef
+
+
+def _sign_step(s: CompiledSurface, z: float, side: str) -> float:
+    """The smallest step d (signed toward ``side``) from the zero z of w with sign(w(z + d)) the side's own."""
+    L = s.u_range[1] - s.u_range[0]
+    sgn = -1.0 if side == "left" else 1.0
+    far = sgn * 1e-6 * L
+    want = np.sign(profile_at(s, "profile", z + far, side)["w"])
+    d = 16 * np.finfo(float).eps * max(abs(z), L)
+    while d < abs(far) and np.sign(profile_at(s, "profile", z + sgn * d, side)["w"]) != want:
+        d *= 2
+    return sgn * d
 
 
 def _u_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float) -> Callable[[np.ndarray], np.ndarray]:

@@ -68,11 +68,12 @@ class Case:
 def namespace(tmp: Path) -> dict[str, Any]:
     """Names the API rows and setups may use."""
     from goursat_sym import codegen
+    from goursat_sym.app import design
     from goursat_sym.app.export import write_mesh
     from goursat_sym.model.loading import load_module
 
     return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), load_module=load_module, write_mesh=write_mesh,
-                codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os)
+                codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os, D=design)
 
 
 _SURFACE: list[gs.GoursatSurface] = []
@@ -155,6 +156,10 @@ CASES: tuple[Case, ...] = (
          "S.total_energy(S.h_max, grad=True)", E.DeformationError, "expected h < h_max"),
     Case("grad-not-free", "API", "a gradient with respect to a name that is not a free parameter",
          "S.total_energy(0.1, grad=True, wrt=['nu'])", E.GradientError, "not free: 'nu'"),
+    Case("design-start-infeasible", "API", "a design problem whose start has alpha2 >= alpha1",
+         "D.DesignProblem(start=dict(R1=1.0, alpha1=0.5, alpha2=0.6, b=1.0, c=10.0, d=10.0, v0=0.94), fold='tangent', "
+         "h=0.1, variables=(D.Variable('alpha1', 0.3, 1.0),), objective=D.Objective(D.Expr('energy')))",
+         E.DesignError, "expected 0 < alpha2 < alpha1"),
     Case("grad-topology", "API", "a banana gradient at alpha1 = alpha2 (the middle arc appears: one-sided)",
          "gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94).total_energy(0.1, grad=True)", E.TopologyError,
          "expected alpha2 < alpha1"),

@@ -47,16 +47,20 @@ def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float
 
     At a junction or fold the piece and panel of that side give the limit.  At
     a zero z of w the kernels see the sign of w, whose rounding decides the
-    limit at z itself: the limit is extrapolated from z -/+ d and z -/+ 2 d,
-    2 f(d) - f(2 d), with d the smallest step (from 16 ulp of max(|z|, L),
-    doubling) that puts w on the side's sign.  The density varies on the
-    scale h there (the sub-layer), so d must stay far below h: the error is
-    O((d / h)^2) relative, ~1e-22 at h = 1e-6.
+    limit at z itself: the limit is extrapolated quadratically from
+    z -/+ d, 2 d, 3 d, 3 f(d) - 3 f(2 d) + f(3 d).  The step is a compromise,
+    measured on the banana at a pinned zero of w (u_jun,1): within ~1e-11 of the
+    zero the density is noisy (2e-3 relative at 1e-14, 1e-7 at 1e-10: w is
+    a difference of products there), and it varies on the scale h (the
+    sub-layer), so d = min(1e-6, 1e-3 h) L (at least the step that puts w on
+    the side's sign): error O((d / h)^3) ~ 1e-9 and noise ~1e-9.
     """
     L = s.u_range[1] - s.u_range[0]
     if any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
-        d = _sign_step(s, u, side)
-        return 2 * _density(s, h, coef, u + d, side, v) - _density(s, h, coef, u + 2 * d, side, v)
+        sgn = -1.0 if side == "left" else 1.0
+        d = sgn * max(abs(_sign_step(s, u, side)), min(1e-6, 1e-3 * h) * L)
+        f1, f2, f3 = (_density(s, h, coef, u + k * d, side, v) for k in (1, 2, 3))
+        return 3 * f1 - 3 * f2 + f3
     return _density(s, h, coef, u, side, v)
 
 

@@ -199,5 +199,9 @@ def test_gradient_where_the_topology_changes() -> None:
                               V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1), params={"a": 2.0})
     with pytest.raises(TopologyError, match="leaves it"):
         s.total_energy(0.1, grad=True)
+    end = gs.GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, z),
+                            v_range=(-1, 1), params={"a": 2.0})  # the zero enters u_range as a grows
+    with pytest.raises(TopologyError, match="the end of u_range"):
+        end.total_energy(0.1, grad=True)
     with pytest.raises(TopologyError, match="alpha2 < alpha1"):
         Banana(**{**BANANA, "alpha2": BANANA["alpha1"]}).total_energy(0.1, grad=True)

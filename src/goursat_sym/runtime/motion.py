@@ -137,9 +137,11 @@ def check_topology(s: CompiledSurface, motion: Motion, what: str) -> None:
     """
     a, b = s.u_range
     L = b - a
-    for z in s.structure.tangency:
-        points = [(a, "the start of u_range", motion.u_ends[:, 0], ("right",)),
-                  (b, "the end of u_range", motion.u_ends[:, 1], ("left",))]
+    ends = [(a, "the start of u_range", motion.u_ends[:, 0], ("right",)),
+            (b, "the end of u_range", motion.u_ends[:, 1], ("left",))]
+    # a zero of w exactly at an end is no sign change inside u_range: look at the ends themselves too
+    for z in (*s.structure.tangency, a, b):
+        points = list(ends)
         points += [(j, "a junction", motion.junctions[:, i], ("left", "right")) for i, j in enumerate(s.junctions)]
         for x, name, along, sides in points:
             if abs(z - x) > 1e-9 * L:

@@ -51,7 +51,7 @@ from .panels import u_breaks, v_breaks
 from .validate import check_h
 
 __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral", "density_weights", "check_material",
-           "diverges_at", "fold_parts", "shape_out"]
+           "diverges_at", "fold_parts", "fold_rows", "shape_out"]
 
 
 # ------------------------------------------------------------------ checks
@@ -206,24 +206,38 @@ def shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool)
 
 
 # ----------------------------------------------------------------- folds
-def fold_parts(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """At fold i on v nodes: c - c0 (cancellation-free), m = n- + n+ (rows, (3, n)) and sqrt(G).
+def fold_rows(s: CompiledSurface, i: int, v: np.ndarray, h: float, family: str,
+              ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Rows of ``family`` (args u, v, h, eps) at fold i on v nodes, from the left and from the right, and whether
+    any value is not finite.
 
-    c = cos(alpha/2) = |m| / 2.  Every node has the same u, so the pieces and
-    panel signs on both sides are scalars given to the drivers (no arrays of
-    them); a non-finite value takes the general path
-    (:func:`.fields.evaluate_flat`: edge limits or the error).
+    Every node has the same u, so the pieces and panel signs of each side are
+    scalars given to the drivers (no arrays of them).
     """
     uf = s.folds[i]
     st = s.structure
     x = np.array([uf])
     k = int(st.interval(x)[0])
-    p = s.param_values
     pid_l, pid_r = int(s.piece_index(x, side="left")[0]), int(s.piece_index(x)[0])
-    left, bad_l = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
-    right, bad_r = s.kernels.rows("normal_delta", p, uf, v, h, float(st.eps[k]), pid=pid_r)
-    forms, bad_g = s.kernels.rows("forms_rest", p, uf, v, float(st.tau[k]), pid=pid_r)
-    if bad_l or bad_r or bad_g:
+    left, bad_l = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
+    right, bad_r = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[k]), pid=pid_r)
+    return left, right, bad_l or bad_r
+
+
+def fold_parts(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At fold i on v nodes: c - c0 (cancellation-free), m = n- + n+ (rows, (3, n)) and sqrt(G).
+
+    c = cos(alpha/2) = |m| / 2.  The one-sided rows come from :func:`fold_rows`; a
+    non-finite value takes the general path (:func:`.fields.evaluate_flat`: edge
+    limits or the error).
+    """
+    uf = s.folds[i]
+    st = s.structure
+    k = int(st.interval(np.array([uf]))[0])
+    left, right, bad = fold_rows(s, i, v, h, "normal_delta")
+    forms, bad_g = s.kernels.rows("forms_rest", s.param_values, uf, v, float(st.tau[k]),
+                                  pid=int(s.piece_index(np.array([uf]))[0]))
+    if bad or bad_g:
         uu, hh = np.full(v.shape, uf), np.full(v.shape, h)
         left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1).T
         right = evaluate_flat(s, "normal_delta", uu, v, hh).T

@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .compiled import CompiledSurface
-from .energy import density_weights
+from .energy import density_weights, fold_rows
 from .integrals import line_integral, surface_integrals
 from .motion import Motion, check_topology, profile_at, zero_motion
 from .panels import u_breaks, v_breaks
@@ -207,18 +207,6 @@ def _v_end_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float, ub: np
 
 
 # ------------------------------------------------------------------ folds
-def _fold_rows(s: CompiledSurface, i: int, v: np.ndarray, h: float, family: str) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of ``family`` at fold i on v nodes from the left and from the right (pieces and panel signs of each side)."""
-    uf = s.folds[i]
-    st = s.structure
-    x = np.array([uf])
-    k = int(st.interval(x)[0])
-    pid_l, pid_r = int(s.piece_index(x, side="left")[0]), int(s.piece_index(x)[0])
-    left, _ = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
-    right, _ = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[k]), pid=pid_r)
-    return left, right
-
-
 def _fold_direction(val: tuple[np.ndarray, np.ndarray], der: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     """The derivative of g = (c - c0)^2 sqrt(G) along one direction, from values and derivatives of both sides.
 
@@ -284,8 +272,8 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
             if key not in cache:
                 if len(cache) > 32:
                     cache.clear()
-                cache[key] = (_fold_rows(s, i, v, h, "fold"), _fold_rows(s, i, v, h, "fold_dp"),
-                              _fold_rows(s, i, v, h, "fold_du") if np.any(motion.folds[:, i] != 0) else None)
+                cache[key] = (fold_rows(s, i, v, h, "fold")[:2], fold_rows(s, i, v, h, "fold_dp")[:2],
+                              fold_rows(s, i, v, h, "fold_du")[:2] if np.any(motion.folds[:, i] != 0) else None)
             return cache[key]
 
         dirs: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
@@ -302,7 +290,7 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
             err += np.abs(mv) * r.error
         for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
             if np.any(motion.v_ends[:, e] != 0):
-                g = float(_fold_value(_fold_rows(s, i, np.array([v]), h, "fold"))[0])
+                g = float(_fold_value(fold_rows(s, i, np.array([v]), h, "fold")[:2])[0])
                 grad += sign * motion.v_ends[:, e] * g
     return 0.5 * B * sigma * grad, 0.5 * B * sigma * err
 

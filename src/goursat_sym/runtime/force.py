@@ -39,7 +39,7 @@ import numpy as np
 from ..constants import SIGMA
 from ..errors import DeformationError, DivergenceWarning
 from .compiled import CompiledSurface
-from .energy import check_material, density_weights, diverges_at, fold_parts, shape_out
+from .energy import check_material, density_weights, diverges_at, fold_parts, fold_rows, shape_out
 from .fields import evaluate_flat
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .panels import u_breaks, v_breaks
@@ -114,8 +114,11 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
 def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """2 (c - c0) dc/dh sqrt(G) at fold i on v nodes (c = cos(alpha/2) = |n- + n+| / 2)."""
     dc, m, sqrt_g = fold_parts(s, i, v, h)
-    uu, hh = np.full(v.shape, s.folds[i]), np.full(v.shape, h)
-    mh = (evaluate_flat(s, "normal_dh", uu, v, hh, side=-1) + evaluate_flat(s, "normal_dh", uu, v, hh)).T
+    left, right, bad = fold_rows(s, i, v, h, "normal_dh")
+    if bad:  # the general path: edge limits, or the error that names the point
+        uu, hh = np.full(v.shape, s.folds[i]), np.full(v.shape, h)
+        left, right = (evaluate_flat(s, "normal_dh", uu, v, hh, side=sd).T for sd in (-1, None))
+    mh = left + right
     nm = np.sqrt((m * m).sum(axis=0))
     ch = np.where(nm > 0, (m * mh).sum(axis=0) / np.where(nm > 0, 2 * nm, 1.0), 0.0)
     return 2 * dc * ch * sqrt_g

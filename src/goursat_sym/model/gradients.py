@@ -11,7 +11,7 @@ follow the zeros of w.  A family such as the banana has its own variables
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,9 +21,9 @@ from ..runtime.compiled import CompiledSurface
 from ..runtime.energy import check_material
 from ..runtime.energy_gradient import energy_and_gradient
 from ..runtime.force import check_below_max
-from ..runtime.motion import Motion, fixed_motion
+from ..runtime.motion import Motion, check_topology, fixed_motion
 
-__all__ = ["surface_motion", "select_variables", "energy_gradient", "surface_gradient"]
+__all__ = ["surface_motion", "select_variables", "energy_gradient", "surface_gradient", "per_h"]
 
 
 def surface_motion(compiled: CompiledSurface, fold_rule: str | None) -> Motion:
@@ -51,14 +51,22 @@ def energy_gradient(compiled: CompiledSurface, motion: Motion, kind: str, h: Any
     """(E, dE_dh, dE_dp) of ``kind`` ("bending", "fold", "total") at h (float or array), dE_dp a dict."""
     check_material(nu, B, rtol, sigma)
     hh = check_below_max(compiled, h, f"{kind} energy gradient")
-    E, dh = np.zeros(hh.shape), np.zeros(hh.shape)
-    grad = np.zeros(hh.shape + (len(motion.names),))
+    check_topology(compiled, motion, f"{kind} energy gradient")
+    return per_h(h, hh, motion.names, lambda x: energy_and_gradient(compiled, motion, x, kind, nu=nu, sigma=sigma,
+                                                                    B=B, rtol=rtol, model=model))
+
+
+def per_h(h: Any, hh: np.ndarray, names: Sequence[str],
+          at: Callable[[float], tuple[float, float, np.ndarray]]) -> tuple:
+    """(value, d_dh, d_dp dict over ``names``) from ``at(h) = (value, d_dh, d_dx)`` at each h of the checked ``hh``;
+    floats for a scalar h, arrays of its shape otherwise."""
+    val, dh = np.zeros(hh.shape), np.zeros(hh.shape)
+    grad = np.zeros(hh.shape + (len(names),))
     for idx, hv in np.ndenumerate(hh):
-        E[idx], dh[idx], grad[idx] = energy_and_gradient(compiled, motion, float(hv), kind, nu=nu, sigma=sigma, B=B,
-                                                         rtol=rtol, model=model)
+        val[idx], dh[idx], grad[idx] = at(float(hv))
     if np.ndim(h) == 0:
-        return float(E), float(dh), {n: float(grad[..., j]) for j, n in enumerate(motion.names)}
-    return E, dh, {n: grad[..., j] for j, n in enumerate(motion.names)}
+        return float(val), float(dh), {n: float(grad[..., j]) for j, n in enumerate(names)}
+    return val, dh, {n: grad[..., j] for j, n in enumerate(names)}
 
 
 def surface_gradient(compiled: CompiledSurface, fold_rule: str | None, kind: str, h: Any, wrt: Any,

@@ -32,21 +32,22 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..errors import NonFiniteError
+from . import energy, force
 from .compiled import CompiledSurface
 from .energy import density_weights, fold_rows
-from .integrals import line_integral, surface_integrals
-from .motion import Motion, check_topology, profile_at, zero_motion
+from .integrals import grid_density, initial_size, line_integral, surface_integrals
+from .motion import Motion, profile_at, zero_motion
 from .panels import u_breaks, v_breaks
 
 __all__ = ["bending_gradient", "fold_gradient", "energy_and_gradient"]
 
 
-def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str,
-                        v: np.ndarray) -> np.ndarray:
-    """The weighted bending density at (u, v) on v nodes, the limit from ``side`` of u.
+def _stencil(s: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[float, float], ...]:
+    """(u_k, weight_k): the density's limit from ``side`` of u is sum_k weight_k f(u_k) (computed once per cut).
 
-    At a junction or fold the piece and panel of that side give the limit.  At
-    a zero z of w the kernels see the sign of w, whose rounding decides the
+    At a junction or fold the piece and panel of that side give the limit: ((u, 1),).
+    At a zero z of w the kernels see the sign of w, whose rounding decides the
     limit at z itself: the limit is extrapolated quadratically from
     z -/+ d, 2 d, 3 d, 3 f(d) - 3 f(2 d) + f(3 d).  The step is a compromise,
     measured on the banana at a pinned zero of w (u_jun,1): within ~1e-11 of the
@@ -56,12 +57,17 @@ def _bending_density_at(s: CompiledSurface, h: float, coef: np.ndarray, u: float
     the side's sign): error O((d / h)^3) ~ 1e-9 and noise ~1e-9.
     """
     L = s.u_range[1] - s.u_range[0]
-    if any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
-        sgn = -1.0 if side == "left" else 1.0
-        d = sgn * max(abs(_sign_step(s, u, side)), min(1e-6, 1e-3 * h) * L)
-        f1, f2, f3 = (_density(s, h, coef, u + k * d, side, v) for k in (1, 2, 3))
-        return 3 * f1 - 3 * f2 + f3
-    return _density(s, h, coef, u, side, v)
+    if not any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
+        return ((u, 1.0),)
+    sgn = -1.0 if side == "left" else 1.0
+    d = sgn * max(abs(_sign_step(s, u, side)), min(1e-6, 1e-3 * h) * L)
+    return ((u + d, 3.0), (u + 2 * d, -3.0), (u + 3 * d, 1.0))
+
+
+def _limit(s: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str,
+           v: np.ndarray) -> np.ndarray:
+    """The weighted bending density's one-sided limit on v nodes from its :func:`_stencil`."""
+    return sum(w * _density(s, h, coef, x, side, v) for x, w in stencil)
 
 
 def _density(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, v: np.ndarray) -> np.ndarray:
@@ -85,17 +91,6 @@ def _sign_step(s: CompiledSurface, z: float, side: str) -> float:
     while d < abs(far) and np.sign(profile_at(s, "profile", z + sgn * d, side)["w"]) != want:
         d *= 2
     return sgn * d
-
-
-def _u_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float) -> Callable[[np.ndarray], np.ndarray]:
-    """u -> the weighted bending density along the line v = const."""
-    vv = np.array([v])
-
-    def f(uu: np.ndarray) -> np.ndarray:
-        out = s.kernels.grid("bending", s.param_values, s.piece_index(uu), uu, vv, h, s.structure.eps_at(uu))
-        return out @ coef
-
-    return f
 
 
 def _cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
@@ -135,17 +130,17 @@ def bending_gradient(s: CompiledSurface, h: float, motion: Motion, nu: float = 0
         return _checked(raw @ coef, "bending sensitivity density")
 
     lines: list[tuple[np.ndarray, Callable[[], tuple[float, float]]]] = []
-    vbr = v_breaks(s, h)
     a, b = s.u_range
     for u, mv in _cuts(s, motion):
         if np.any(mv != 0):
-            lines.append((mv, _jump(s, h, base, u, vbr, rtol)))
+            lines.append((mv, _jump(s, h, base, u, vb, rtol)))
     for e, (u, side, sign) in enumerate(((a, "right", -1.0), (b, "left", 1.0))):
         if np.any(motion.u_ends[:, e] != 0):
-            lines.append((sign * motion.u_ends[:, e], _side_line(s, h, base, u, side, vbr, rtol)))
+            lines.append((sign * motion.u_ends[:, e], _side_line(s, h, base, u, side, vb, rtol)))
+    density = grid_density(s, h, "bending", weights, "bending density")
     for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
         if np.any(motion.v_ends[:, e] != 0):
-            lines.append((sign * motion.v_ends[:, e], _v_end_line(s, h, base, v, ub, rtol)))
+            lines.append((sign * motion.v_ends[:, e], _v_end_line(s, h, density, v, ub, rtol)))
     grad, err = np.zeros(n), np.zeros(n)
     if used:
         q, e = surface_integrals(s, h, fn, ub, vb, rtol, "bending energy gradient")
@@ -160,8 +155,6 @@ def bending_gradient(s: CompiledSurface, h: float, motion: Motion, nu: float = 0
 
 def _checked(dens: np.ndarray, what: str) -> np.ndarray:
     if not np.all(np.isfinite(dens)):
-        from ..errors import NonFiniteError
-
         i = int(np.argmax(~np.isfinite(dens)))
         raise NonFiniteError(f"{what}: expected finite values, got {float(dens[i])!r}. Keep h below h_max.")
     return dens
@@ -169,38 +162,38 @@ def _checked(dens: np.ndarray, what: str) -> np.ndarray:
 
 def _jump(s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray,
           rtol: float) -> Callable[[], tuple[float, float]]:
-    def run() -> tuple[float, float]:
-        def f(v: np.ndarray) -> np.ndarray:
-            return _bending_density_at(s, h, coef, u, "left", v) - _bending_density_at(s, h, coef, u, "right", v)
+    """int (f(u-, v) - f(u+, v)) dv, to rtol of the larger of the jump and int |f(u+, v)| dv."""
+    left, right = _stencil(s, h, u, "left"), _stencil(s, h, u, "right")
 
-        r = line_integral(f, vbr, rtol, f"bending density jump at u={u!r}", h, atol=rtol * _size(s, h, coef, u, vbr))
+    def run() -> tuple[float, float]:
+        size = initial_size(lambda v: _limit(s, h, coef, right, "right", v), vbr)
+        r = line_integral(lambda v: _limit(s, h, coef, left, "left", v) - _limit(s, h, coef, right, "right", v),
+                          vbr, rtol, f"bending density jump at u={u!r}", h, atol=rtol * size)
         return r.value, r.error
 
     return run
 
 
-def _size(s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray) -> float:
-    """|f| integrated over v at u (right side) on the first nodes: the floor of a jump's tolerance."""
-    from .quadrature import kronrod_panels
-
-    xn, wk, _ = kronrod_panels(vbr)
-    return float(np.sum(wk.ravel() * np.abs(_bending_density_at(s, h, coef, u, "right", xn.ravel())))) + 1e-300
-
-
 def _side_line(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray,
                rtol: float) -> Callable[[], tuple[float, float]]:
+    """int f(u, v) dv at an end u of u_range, the limit from inside."""
+    stencil = _stencil(s, h, u, side)
+
     def run() -> tuple[float, float]:
-        r = line_integral(lambda v: _bending_density_at(s, h, coef, u, side, v), vbr, rtol,
+        r = line_integral(lambda v: _limit(s, h, coef, stencil, side, v), vbr, rtol,
                           f"bending density at the end u={u!r}", h)
         return r.value, r.error
 
     return run
 
 
-def _v_end_line(s: CompiledSurface, h: float, coef: np.ndarray, v: float, ub: np.ndarray,
-                rtol: float) -> Callable[[], tuple[float, float]]:
+def _v_end_line(s: CompiledSurface, h: float, density: Callable[[np.ndarray, np.ndarray], np.ndarray], v: float,
+                ub: np.ndarray, rtol: float) -> Callable[[], tuple[float, float]]:
+    """int f(u, v) du along an end v of v_range (``density``: :func:`.integrals.grid_density`)."""
+    vv = np.array([v])
+
     def run() -> tuple[float, float]:
-        r = line_integral(_u_line(s, h, coef, v), ub, rtol, f"bending density at the end v={v!r}", h)
+        r = line_integral(lambda uu: density(uu, vv), ub, rtol, f"bending density at the end v={v!r}", h)
         return r.value, r.error
 
     return run
@@ -242,11 +235,7 @@ def _fold_value(val: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
 
 def _fold_scale(parts: Callable[[np.ndarray], tuple], vbr: np.ndarray) -> float:
     """A size of the fold energy's derivatives: |g| summed over the initial v nodes, per unit length (absolute floor)."""
-    from .quadrature import kronrod_panels
-
-    xn, wk, _ = kronrod_panels(vbr)
-    g = _fold_value(parts(xn.ravel())[0])
-    return float(np.sum(wk.ravel() * g)) / max(vbr[-1] - vbr[0], 1e-300) + 1e-300
+    return initial_size(lambda v: _fold_value(parts(v)[0]), vbr) / (vbr[-1] - vbr[0])
 
 
 def _select(rows: np.ndarray, cols: tuple[str, ...], suffix: str) -> np.ndarray:
@@ -284,8 +273,9 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
         if np.any(motion.folds[:, i] != 0):
             dirs.append((motion.folds[:, i], lambda v: _fold_direction(
                 parts(v)[0], tuple(_select(r, cols_u, "u") for r in parts(v)[2]))))
+        atol = rtol * _fold_scale(parts, vbr)
         for mv, fn in dirs:
-            r = line_integral(fn, vbr, rtol, f"fold energy gradient of fold {i}", h, atol=rtol * _fold_scale(parts, vbr))
+            r = line_integral(fn, vbr, rtol, f"fold energy gradient of fold {i}", h, atol=atol)
             grad += mv * r.value
             err += np.abs(mv) * r.error
         for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
@@ -299,14 +289,13 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
 def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str, nu: float = 0.3,
                         sigma: float = 1.0, B: float = 1.0, rtol: float = 1e-8,
                         model: str = "paper") -> tuple[float, float, np.ndarray]:
-    """(E, dE/dh, dE/dx) of ``kind`` in {"bending", "fold", "total"} at one h, 0 <= h < h_max (checked by the caller).
+    """(E, dE/dh, dE/dx) of ``kind`` in {"bending", "fold", "total"} at one h, 0 <= h < h_max.
+
+    The caller checks h and the topology (:func:`.motion.check_topology`, once for all h).
 
     At h = 0 the energy is 0 for every value of the variables, so dE/dx = 0;
     dE/dh is the actuation force (+inf where a zero of w makes E ~ sqrt(h)).
     """
-    from . import energy, force
-
-    check_topology(s, motion, f"{kind} energy gradient")
     n = len(motion.names)
     parts = ("bending", "fold") if kind == "total" else (kind,)
     E = dh = 0.0

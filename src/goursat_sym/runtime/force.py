@@ -48,15 +48,19 @@ from .validate import check_h
 __all__ = ["bending_force", "fold_force", "total_force", "check_below_max"]
 
 
-def check_below_max(s: CompiledSurface, h: Any, what: str) -> np.ndarray:
-    """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused."""
+#: Why h = h_max is refused (the forces' and energy gradients' reason).
+WHY_BELOW_MAX = ("the bending energy diverges like log(1/(h_max - h)) and its derivative like 1/(h_max - h): no "
+                 "finite force holds the shell there")
+
+
+def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
+    """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused (``why`` in the message)."""
     hh = check_h(s, h)
     at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
     if at_max.any():
         x = float(hh[at_max].ravel()[0])
         raise DeformationError(
-            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max the bending energy diverges like "
-            "log(1/(h_max - h)) and its derivative like 1/(h_max - h): no finite force holds the shell there. "
+            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max {why}. "
             "Evaluate at h < h_max (e.g. 0.999 * h_max)."
         )
     return hh

@@ -30,7 +30,7 @@ from .panels import refine
 from .quadrature import kronrod_panels
 
 __all__ = ["Integral", "MAX_ITER", "MAX_NODES", "grid_density", "surface_integral", "surface_integrals",
-           "line_integral"]
+           "line_integral", "initial_size"]
 
 MAX_ITER = 40
 MAX_NODES = 4_000_000
@@ -106,6 +106,17 @@ def surface_integrals(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np
             stacklevel=4,
         )
     return q, err
+
+
+def initial_size(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray) -> float:
+    """int |func| on the initial Gauss-Kronrod panels of ``breaks`` (the largest row's for a (k, n) result):
+    the size a tolerance floor of a ~0 integral is measured against (checked finite; > 0)."""
+    xn, wk, _ = kronrod_panels(breaks)
+    y = np.asarray(func(xn.ravel()))
+    if not np.all(np.isfinite(y)):
+        raise NonFiniteError("integrand: expected finite values on the initial panels, got a non-finite value. Keep h "
+                             "below h_max.")
+    return float(np.max(np.abs(y.reshape(-1, wk.size)) @ wk.ravel(), initial=0.0)) + 1e-300
 
 
 def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, rtol: float, what: str,

@@ -22,7 +22,7 @@ runtime's helpers for what only the kernels know:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -76,9 +76,8 @@ def tangency_motion(s: CompiledSurface, x: float) -> np.ndarray:
     two zeros meet or leave, the derivative does not exist).
     """
     du = profile_at(s, "profile_du", x)["w__u"]
-    c2 = profile_at(s, "profile", x)["c2"]
-    P = profile_at(s, "profile", x)["P"]
-    if not abs(du) > 1e-8 * max(c2, 1e-300) ** 0.5 * max(P, 1e-300) ** 0.5 / max(s.u_range[1] - s.u_range[0], 1e-300):
+    pr = profile_at(s, "profile", x)
+    if not abs(du) > 1e-8 * math.sqrt(max(pr["c2"] * pr["P"], 1e-300)) / (s.u_range[1] - s.u_range[0]):
         raise TopologyError(
             f"gradient: expected a simple zero of w = U1 U2' - U2 U1' at u={x!r}, got dw/du = {du:.3g}: two zeros "
             "of w meet there, and the folds or layers they carry appear or vanish with the parameters. Move the "
@@ -98,10 +97,10 @@ def fixed_motion(s: CompiledSurface, tangent_folds: bool) -> Motion:
     folds = np.zeros((n, len(s.folds)))
     fixed = Motion(tuple(s.param_names), np.eye(n), np.zeros((n, len(s.junctions))), np.zeros((n, 2)),
                    np.zeros((n, 2)), folds)
-    if tangent_folds:
-        for i, x in enumerate(s.folds):
-            folds[:, i] = zero_motion(s, fixed, x)
-    return fixed
+    if not tangent_folds:
+        return fixed
+    moving = np.stack([zero_motion(s, fixed, x) for x in s.folds], axis=1) if s.folds else folds
+    return replace(fixed, folds=moving)
 
 
 def _junction_at(s: CompiledSurface, x: float) -> int | None:

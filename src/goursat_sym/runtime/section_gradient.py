@@ -40,11 +40,10 @@ import numpy as np
 
 from ..errors import DeformationError, DivergenceWarning, GradientError, NonFiniteError
 from .compiled import CompiledSurface
-from .integrals import line_integral
+from .integrals import initial_size, line_integral
 from .meridian import anchor
 from .motion import Motion, check_topology, rest_angle_gradient, zero_motion
 from .panels import u_breaks, v_breaks
-from .quadrature import kronrod_panels
 from .shape import shape_of
 
 __all__ = ["RTOL", "rest_area_gradient", "volume_gradient", "closing_angle_gradient", "log_coefficient",
@@ -121,18 +120,8 @@ def _integrate(density: Callable[[np.ndarray], np.ndarray], k: int | None, break
     fn = density if k is None else (lambda x: density(x)[k])
     if atol is None:
         fn = _memo(fn)
-        atol = 0.5 * rtol * _size(fn, breaks)
+        atol = 0.5 * rtol * initial_size(fn, breaks)
     return line_integral(fn, breaks, rtol, what, h, atol=atol).value
-
-
-def _size(density: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray) -> float:
-    """int |density| on the first panels (the largest row's): the floor of the tolerances."""
-    xn, wk, _ = kronrod_panels(breaks)
-    y = np.asarray(density(xn.ravel()))
-    if not np.all(np.isfinite(y)):
-        raise NonFiniteError("section gradient: expected a finite integrand, got a non-finite value. Keep h "
-                             "below h_max.")
-    return float(np.max(np.abs(y.reshape(-1, wk.size)) @ wk.ravel(), initial=0.0)) + 1e-300
 
 
 def _components(s: CompiledSurface, motion: Motion, density: Callable[[np.ndarray], np.ndarray],
@@ -142,7 +131,7 @@ def _components(s: CompiledSurface, motion: Motion, density: Callable[[np.ndarra
     ``floor``: an absolute tolerance below which the integrals are not refined (a rounding floor).
     """
     fn = _memo(density)
-    atol = max(0.5 * rtol * _size(fn, breaks), floor)
+    atol = max(0.5 * rtol * initial_size(fn, breaks), floor)
     comp = np.zeros(len(s.param_names))
     for k, p in enumerate(s.param_names):
         if np.any(motion.params[:, k] != 0):
@@ -259,7 +248,7 @@ def closing_angle_gradient(s: CompiledSurface, motion: Motion, h: float,
         return _signs(s, u, sd)[0] * _at(s, "theta", u, h, side=sd)["dtheta_u"]
 
     # eps D_p is a difference of O(1) terms: its rounding floor sets the smallest useful tolerance.
-    floor = 64 * _EPS * _size(lambda x: rest_p(_rows(s, "profile", x), _rows(s, "profile_dp", x), st.tau_at(x)), br)
+    floor = 64 * _EPS * initial_size(lambda x: rest_p(_rows(s, "profile", x), _rows(s, "profile_dp", x), st.tau_at(x)), br)
     grad = d_rest + theta_u0 * motion.u_ends[:, 1]  # total derivative of theta(b, 0)
     if h > 0:
         grad = grad + _components(s, motion, eD_p, br, rtol, "closing angle gradient", h, floor)

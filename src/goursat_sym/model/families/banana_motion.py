@@ -19,6 +19,7 @@ number stays put.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -63,21 +64,18 @@ def banana_motion(sh: Any) -> Motion:
         params[VARIABLES.index(p), k] = 1.0
     v_ends = np.zeros((7, 2))
     v_ends[6] = (-1.0, 1.0)
-    folds = np.zeros((7, len(s.folds)))
-    u_ends = np.zeros((7, 2))
-    junctions = jd[:, :2]
-    partial = Motion(VARIABLES, params, junctions, u_ends, v_ends, folds)
-    for i, f in enumerate(s.folds):
-        folds[:, i] = _fold_motion(sh, f, partial)
+    fixed = Motion(VARIABLES, params, jd[:, :2], np.zeros((7, 2)), v_ends, np.zeros((7, len(s.folds))))
+    folds = np.stack([_fold_motion(sh, f, fixed) for f in s.folds], axis=1) if s.folds else fixed.folds
+    partial = replace(fixed, folds=folds)  # what the closing point's motion depends on
     if sh.u_cl0 == sh.u_arc_end:
-        u_ends[:, 1] = jd[:, 2]
+        u_end = jd[:, 2]
     else:
         dtheta, theta_u = rest_angle_gradient(s, partial, sh.u_cl0)
         if not abs(theta_u) > 0:
             raise TopologyError(f"banana gradient: expected the rest section to cross y = 0 at u_cl0={sh.u_cl0!r}, "
                                 "got a tangential touch (theta_u = 0). Move the parameters.")
-        u_ends[:, 1] = -dtheta / theta_u
-    return Motion(VARIABLES, params, junctions, u_ends, v_ends, folds)
+        u_end = -dtheta / theta_u
+    return replace(partial, u_ends=np.stack([np.zeros(7), u_end], axis=1))
 
 
 def _fold_motion(sh: Any, f: float, partial: Motion) -> np.ndarray:

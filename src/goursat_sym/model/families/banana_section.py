@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import DeformationError
-from ...runtime.energy import diverges_at
+from ...runtime.force import check_below_max
 from ...runtime.motion import Motion
 from ...runtime.quadrature import kronrod_panels
 from ...runtime.section_gradient import lambda_gradient, normalised_opening_gradient, opening_gradient, volume_gradient
 from ...runtime.validate import check_h
+from ..gradients import per_h
 from .banana_motion import VARIABLES, banana_motion
 
 __all__ = ["lambda_of", "volume", "opening_area", "vertical_deformation"]
@@ -73,30 +73,19 @@ def _opening(sh: Any, h: float) -> float:
     return y0 / c * val
 
 
+#: Why the section gradients refuse h = h_max.
+_WHY = ("z'(+-v0, h) = 0: the shell's ends turn vertical, the bending energy is infinite and no h lies beyond, so "
+        "the derivatives are one-sided there")
+
+
 def _below_max(s: Any, h: Any, what: str) -> np.ndarray:
-    """h checked (0 <= h <= h_max, finite) and h = h_max refused, as for the energy gradients."""
-    hh = check_h(s, h)
-    at_max = [float(x) for x in hh.ravel() if diverges_at(s, float(x))]
-    if at_max:
-        raise DeformationError(
-            f"{what}: expected h < h_max={s.h_max!r}, got h={at_max[0]!r}. At h_max z'(+-v0, h) = 0: the shell's "
-            "ends turn vertical, the bending energy is infinite and no h lies beyond, so the derivatives are "
-            "one-sided there. Evaluate at h < h_max (e.g. 0.999 * h_max)."
-        )
-    return hh
+    return check_below_max(s, h, what, _WHY)
 
 
 def _by_h(h: Any, value: Callable[[float], float], grad: Callable[[float], tuple[float, float, np.ndarray]],
           hh: np.ndarray) -> tuple:
-    """(value, d_dh, d_dp dict) at each h of ``hh`` (checked), scalars for a scalar h."""
-    val, dh = np.zeros(hh.shape), np.zeros(hh.shape)
-    dp = np.zeros(hh.shape + (len(VARIABLES),))
-    for idx, hv in np.ndenumerate(hh):
-        val[idx] = value(float(hv))
-        _, dh[idx], dp[idx] = grad(float(hv))
-    if np.ndim(h) == 0:
-        return float(val), float(dh), {n: float(dp[..., j]) for j, n in enumerate(VARIABLES)}
-    return val, dh, {n: dp[..., j] for j, n in enumerate(VARIABLES)}
+    """(value, d_dh, d_dp dict) at each h of ``hh`` (checked): the plain ``value``, the gradient's derivatives."""
+    return per_h(h, hh, VARIABLES, lambda x: (value(x), *grad(x)[1:]))
 
 
 def volume(sh: Any, grad: bool = False) -> Any:

@@ -39,7 +39,7 @@ from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
 from .fragments import concrete_family, piece_inputs
 from .grid import grid_source
-from .pointwise import block_lines, driver_source, exact_driver_source, scalar_source
+from .pointwise import block_lines, driver_source, empty_family_source, exact_driver_source, scalar_source
 
 __all__ = ["module_source", "generate"]
 
@@ -79,6 +79,10 @@ def module_source(es: ExpressionSet) -> str:
     bodies: list[str] = []
     for fname in es.families:
         fam = concrete_family(fname, tuple(es.params))
+        if not fam.outputs:
+            bodies.append(empty_family_source(fname, fam, fname in GRID_FAMILIES))
+            op_lines.append(f"    {fname!r}: {(0,) * len(es.pieces)!r},")
+            continue
         counts = []
         blocks = []
         targets = range(1) if fam.axis == "v" else range(len(es.pieces))

@@ -40,7 +40,7 @@ from .hoist import shared_reciprocals
 from .jetcode import jet_code, output_lines
 from .printer import pycode
 
-__all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source"]
+__all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source", "empty_family_source"]
 
 
 def _arrays(fam: Family) -> list[str]:
@@ -191,4 +191,22 @@ def _finish(lines: list[str], fname: str, fam: Family) -> str:
     lines.append("    return 2  # outputs not screened: the caller checks them")
     if not fam.vectorised:
         lines += ["", "", f"{fname}_exact = {fname}"]
+    return "\n".join(lines) + "\n"
+
+
+def empty_family_source(fname: str, fam: Family, grid: bool) -> str:
+    """The drivers of a family with no outputs: a sensitivity family of a surface without parameters.
+
+    Nothing is derived for it (``bending_dp`` alone takes ~40 s of SymPy on the README surface,
+    all of it for columns that do not exist); the drivers keep their signatures, touch nothing
+    and report every output finite (status 0), so the module stays valid Python whatever the
+    family.  ``<fname>_exact`` is the same function, and a grid family gets ``<fname>_grid``.
+    """
+    arrays = ", ".join(_arrays(fam))
+    sig = f"{arrays}, params, out, lo, hi" if fam.axis == "v" else f"pid, {arrays}, params, out, lo, hi, loc_f, loc_i"
+    lines = [DECOR, f"def {fname}({sig}):", f'    """{fname}: no outputs (the surface has no parameters)."""',
+             "    return 0", "", "", f"{fname}_exact = {fname}"]
+    if grid:
+        lines += ["", "", DECOR, f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
+                  f'    """{fname} on a grid: no outputs (the surface has no parameters)."""', "    return 0"]
     return "\n".join(lines) + "\n"

@@ -294,7 +294,8 @@ def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str,
     The caller checks h and the topology (:func:`.motion.check_topology`, once for all h).
 
     At h = 0 the energy is 0 for every value of the variables, so dE/dx = 0;
-    dE/dh is the actuation force (+inf where a zero of w makes E ~ sqrt(h)).
+    dE/dh is the actuation force (+inf where a zero of w makes E ~ sqrt(h)).  Without variables
+    (a surface without parameters) dE/dx is empty and no sensitivity kernel is asked for.
     """
     n = len(motion.names)
     parts = ("bending", "fold") if kind == "total" else (kind,)
@@ -304,11 +305,11 @@ def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str,
         if part == "bending":
             E += energy.bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model)
             dh += force.bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model)
-            if h > 0:
+            if h > 0 and n:
                 grad += bending_gradient(s, h, motion, nu=nu, B=B, rtol=rtol, model=model)[0]
         elif s.folds:
             E += energy.fold_energy(s, h, sigma=sigma, B=B, rtol=rtol)
             dh += force.fold_force(s, h, sigma=sigma, B=B, rtol=rtol)
-            if h > 0:
+            if h > 0 and n:
                 grad += fold_gradient(s, h, motion, sigma, B=B, rtol=rtol)[0]
     return float(E), float(dh), grad

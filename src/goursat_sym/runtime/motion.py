@@ -97,7 +97,7 @@ def fixed_motion(s: CompiledSurface, tangent_folds: bool) -> Motion:
     folds = np.zeros((n, len(s.folds)))
     fixed = Motion(tuple(s.param_names), np.eye(n), np.zeros((n, len(s.junctions))), np.zeros((n, 2)),
                    np.zeros((n, 2)), folds)
-    if not tangent_folds:
+    if not tangent_folds or n == 0:
         return fixed
     moving = np.stack([zero_motion(s, fixed, x) for x in s.folds], axis=1) if s.folds else folds
     return replace(fixed, folds=moving)
@@ -134,6 +134,8 @@ def check_topology(s: CompiledSurface, motion: Motion, what: str) -> None:
     the total derivative of w at the moving point must vanish on a side where
     w does.
     """
+    if not motion.names:  # nothing varies: no topology can change
+        return
     a, b = s.u_range
     L = b - a
     ends = [(a, "the start of u_range", motion.u_ends[:, 0], ("right",)),

@@ -1,6 +1,10 @@
 #!/usr/bin/env python
 """Write docs/errors.md: every bad input of the catalogue with the error it raises, and a no-NaN fuzz report.
 
+With the default ``--out`` it also rewrites the README's summary of that page (the span between
+``<!-- error-report ... -->`` markers: the number of catalogued inputs and the fuzz counts), so the
+README never states a count by hand (``tests/test_error_catalogue.py`` checks it).
+
 Runs each case of ``tests/error_catalogue.py`` in a scratch folder and
 records the exception type and the message actually raised (scratch paths
 shown as ``<tmp>``), then draws ``--seeds`` random valid calls of every public
@@ -68,6 +72,30 @@ POLICY = """
 
 
 _AT_H = re.compile(r"\(u, v, h\)=\([^,]+, [^,]+, ([^)]+)\)")
+
+#: The README's summary of docs/errors.md lies between these markers (rewritten with the report).
+README_SPAN = re.compile(r"(<!-- error-report: written by scripts/error_report.py -->)(.*?)(<!-- /error-report -->)",
+                         re.S)
+
+
+def readme_summary(n_api: int, n_cli: int, n_calls: int, n_nan: int, n_untyped: int, n_typed: int,
+                   n_inf: int) -> str:
+    """The README's sentence on docs/errors.md, from the catalogue and the fuzz counts."""
+    inf = f"the {n_inf} infinite results are all at h = h_max" if n_inf else "no result was infinite"
+    return (f"[docs/errors.md](docs/errors.md) lists {n_api + n_cli} such inputs ({n_api} API, {n_cli} CLI) with the "
+            "message each one raises (one parametrised test per row), and a fuzz report: "
+            f"{n_calls} random valid calls of every public numeric function, edges of the domain favoured, gave "
+            f"{n_nan} NaN, {n_untyped} untyped and {n_typed} typed errors; {inf}")
+
+
+def update_readme(path: Path, summary: str) -> None:
+    """Replace the README's marked summary (atomically); a README without the markers is an error."""
+    text = path.read_text(encoding="utf-8")
+    new, n = README_SPAN.subn(lambda m: m.group(1) + summary + m.group(3), text)
+    if n != 1:
+        raise SystemExit(f"{path}: expected one '<!-- error-report ... -->' span, found {n}")
+    if new != text:
+        write_atomic(path, new)
 
 
 def _clean(msg: str, tmp: Path) -> str:
@@ -181,6 +209,11 @@ def main(argv: list[str] | None = None) -> int:
         text += [f"* `{name}`: {_clean(msg, Path('/nonexistent'))[:300]}" for name, msg in sorted(examples.items())]
     text.append("")
     write_atomic(a.out, "\n".join(text))
+    n_typed = sum(v for k, v in total.items() if k.startswith("typed:"))
+    if Path(a.out).resolve() == (ROOT / "docs" / "errors.md").resolve():
+        update_readme(ROOT / "README.md", readme_summary(sum(c.area == "API" for c in CASES),
+                                                         sum(c.area == "CLI" for c in CASES), n_calls, n_nan,
+                                                         n_untyped, n_typed, total["inf"]))
     print(f"wrote {a.out}: {len(CASES)} cases ({t1 - t0:.0f} s), {n_calls} fuzz calls ({t2 - t1:.0f} s), "
           f"NaN {n_nan}, untyped {n_untyped}, problems {len(problems)}")
     for p in problems + bad:

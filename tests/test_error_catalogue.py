@@ -50,3 +50,20 @@ def test_docs_table_lists_every_case_with_its_type() -> None:
     for c in CASES:
         name = c.exc.__name__ if c.exc is not None else "recovers"
         assert f"`{name}`" in rows[c.id], f"row {c.id} does not name {name}: rerun python scripts/error_report.py"
+
+
+def test_readme_counts_come_from_the_catalogue_and_the_report() -> None:
+    """The README's summary of docs/errors.md (written by scripts/error_report.py) states the catalogue's size
+    and the report's fuzz counts; rerun the script after adding a row."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    span = re.search(r"<!-- error-report: written by scripts/error_report.py -->(.*?)<!-- /error-report -->", readme,
+                     re.S)
+    assert span, "README.md lost its error-report markers"
+    api, cli = sum(c.area == "API" for c in CASES), sum(c.area == "CLI" for c in CASES)
+    assert f"lists {api + cli} such inputs ({api} API, {cli} CLI)" in span.group(1), (
+        "rerun python scripts/error_report.py")
+    report = (ROOT / "docs" / "errors.md").read_text(encoding="utf-8")
+    fuzz = re.search(r"\*\*Inputs tried: (\d+)\. .*?NaN returned: (\d+)\. Untyped exceptions: (\d+)\.\*\*", report)
+    assert fuzz, "docs/errors.md has no fuzz summary"
+    calls, nan, untyped = fuzz.groups()
+    assert f"{calls} random valid calls" in span.group(1) and f"gave {nan} NaN, {untyped} untyped" in span.group(1)

@@ -105,6 +105,87 @@ def test_kkt_check_flags_points_that_are_not_optimal() -> None:
     assert rep.residual == pytest.approx(0.5)
 
 
+# --------------------------------------------------------------------------- noisy values, exact gradients
+_D = np.array([1.0, 3.0, 0.5, 2.0])
+_A = np.array([2.0, 1.0, -1.0, 0.5])
+
+
+def _sphere_nlp(noise: float) -> NLP:
+    """min sum D (x - a)^2 on |x| = 1: values with a deterministic noise of ``noise`` (an energy known to an
+    rtol), gradients exact (as the energies' are, to far better than the values' noise shows in a line search)."""
+    def f(x: np.ndarray) -> float:
+        return float(_D @ (x - _A) ** 2) + noise * math.sin(1e7 * float(np.sum(x)))
+
+    return NLP(f, lambda x: 2 * _D * (x - _A), np.array([0.5, 0.5, 0.5, 0.5]), np.full(4, -2.0), np.full(4, 2.0),
+               eq=lambda x: np.array([x @ x - 1.0]), eq_jac=lambda x: 2 * x[None, :])
+
+
+def _sphere_optimum() -> np.ndarray:
+    # D (x - a) = lam x: x = D a / (D - lam), |x| = 1 with lam < min D (the minimum)
+    lam = brentq(lambda t: float(np.sum((_D * _A / (_D - t)) ** 2)) - 1.0, -100.0, 0.5 - 1e-9, xtol=1e-15)
+    return _D * _A / (_D - lam)
+
+
+def test_noisy_values_stall_the_solver_and_newton_polishing_takes_the_last_digits() -> None:
+    x_star = _sphere_optimum()
+    res = minimise(_sphere_nlp(1e-9), gradient_tol=1e-12)
+    # SLSQP's line search cannot see below the values' noise (1e-9 here): the polish on gradients can
+    assert res.kkt.projected_gradient_scaled <= 1e-12 and res.criterion == "gradient_tol"
+    assert res.polish_steps >= 1 and res.kkt.residual <= 1e-14
+    assert np.max(np.abs(res.x - x_star)) < 1e-11  # the closed form, to the gradient's (rounding) accuracy
+
+
+def test_gradient_accuracy_sets_the_tolerance_it_can_certify() -> None:
+    """A reference gradient off by a known 1e-7 (in scaled units) makes a tolerance below 10 x 1e-7 unreachable."""
+    nlp = _sphere_nlp(0.0)
+    off = np.array([0.0, 1e-7, 0.0, 0.0])
+    width = nlp.upper - nlp.lower
+    x_star = _sphere_optimum()
+    f_star = float(_D @ (x_star - _A) ** 2)
+    ref = NLP(nlp.fun, lambda x: nlp.grad(x) + off * f_star / width, nlp.x0, nlp.lower, nlp.upper, eq=nlp.eq,
+              eq_jac=nlp.eq_jac)
+    res = minimise(nlp, gradient_tol=1e-9, reference=ref)
+    assert res.gradient_accuracy == pytest.approx(1e-7, rel=1e-3)  # f at the first answer: close to f_star
+    assert res.criterion == "gradient accuracy" and res.gradient_tol == pytest.approx(1e-6, rel=1e-3)
+    assert res.kkt.projected_gradient_scaled <= res.gradient_tol
+    loose = minimise(nlp, gradient_tol=1e-5, reference=ref)
+    assert loose.criterion == "gradient_tol" and loose.gradient_tol == 1e-5
+    exact = minimise(nlp, gradient_tol=1e-9)  # no reference: the gradients are exact to rounding
+    assert exact.criterion == "gradient_tol" and exact.gradient_accuracy == 0.0
+
+
+def test_a_solve_that_cannot_finish_is_not_converged() -> None:
+    """Rosenbrock from (-1.2, 1) with two iterations a run: neither restarts nor Newton polishing (steps of at most
+    1e-2 bound widths) reach the minimum at (1, 1), and the result says so."""
+    def f(x: np.ndarray) -> float:
+        return float(100 * (x[1] - x[0] ** 2) ** 2 + (1 - x[0]) ** 2)
+
+    def g(x: np.ndarray) -> np.ndarray:
+        return np.array([-400 * x[0] * (x[1] - x[0] ** 2) - 2 * (1 - x[0]), 200 * (x[1] - x[0] ** 2)])
+
+    res = minimise(NLP(f, g, np.array([-1.2, 1.0]), np.full(2, -2.0), np.full(2, 2.0)), maxiter=2)
+    assert res.kkt.projected_gradient_scaled > res.gradient_tol and np.max(np.abs(res.x - 1.0)) > 0.1
+
+
+def test_newton_step_is_refused_at_a_saddle_and_at_a_vertex() -> None:
+    from goursat_sym.app.design.polish import newton_kkt_step
+
+    lo, hi = np.zeros(2), np.ones(2)
+    saddle = newton_kkt_step(np.array([0.5, 0.5]), lambda x: np.array([2 * (x[0] - 0.4), -2 * (x[1] - 0.4)]),
+                             np.zeros((0, 2)), np.ones(2, bool), lo, hi)
+    assert saddle is None  # (x0 - .4)^2 - (x1 - .4)^2: no minimum to step to
+    vertex = newton_kkt_step(np.array([0.5, 0.5]), lambda x: x, np.eye(2), np.ones(2, bool), lo, hi)
+    assert vertex is None  # two active rows in two variables: no tangent space
+    # one active row x0 + x1 = 1 on (x0 - .2)^2 + (x1 - .5)^2: the step along the row reaches its minimum (.35, .65)
+    step, lam = newton_kkt_step(np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)),
+                                np.ones(2, bool), lo, hi, max_step=1.0)
+    np.testing.assert_allclose(np.array([0.5, 0.5]) + step, [0.35, 0.65], atol=1e-12)
+    assert lam == pytest.approx(2.0, rel=1e-9)  # Z^T (2 I) Z along the unit tangent (1, -1)/sqrt 2
+    capped, _ = newton_kkt_step(np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)),
+                                np.ones(2, bool), lo, hi)  # polishing, not solving: at most 1e-2 bound widths
+    assert np.linalg.norm(capped) == pytest.approx(1e-2, rel=1e-12) and capped @ step > 0
+
+
 def test_restoration_steps_reach_the_constraint_to_rounding() -> None:
     x = np.array([0.6, 0.8]) * (1 + 1e-6)
     y, steps = _restore(x, np.full(2, -2.0), np.full(2, 2.0), np.full(2, 4.0), lambda p: np.array([p @ p - 1.0]),

@@ -10,7 +10,9 @@ runs SciPy's SLSQP (or trust-constr) on the exact Jacobians and returns a
 
 Modules: :mod:`.problem` (the dataclasses), :mod:`.evaluate` (quantities and gradients at a
 point, cached), :mod:`.nlp` (the generic minimisation, scaled, with a restoration step),
-:mod:`.kkt` (the optimality check), :mod:`.solve` (problem -> NLP), :mod:`.result`,
+:mod:`.kkt` (the optimality check), :mod:`.accuracy` (the gradient's accuracy, the tolerance it
+certifies), :mod:`.polish` (a Newton step on the active set from gradients alone), :mod:`.solve`
+(problem -> NLP), :mod:`.result`,
 :mod:`.fig4d` (the paper's Fig. 4d solve on exact Jacobians), :mod:`.studies` (the study of docs/paper.md:
 the banana of maximal opening per unit energy at fixed volume).
 """

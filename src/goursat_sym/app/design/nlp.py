@@ -8,8 +8,13 @@ a line search asks values without gradients).  The solver sees the variables in 
 is in the problem's units.  After the solver a restoration step (at most a few
 Gauss-Newton steps on the equalities and active inequalities, over the variables not at a
 bound) drives the constraint residual to rounding level, then :func:`~.kkt.kkt_check` reports
-the first-order optimality, scaled by the bound widths and by ``|f|`` at the point checked;
-a failed check restarts the solver from its answer (``restarts``).  No finite differences anywhere.
+the first-order optimality, scaled by the bound widths and by ``|f|`` at the point checked.
+The tolerance it must meet is ``gradient_tol`` or, where the gradients cannot resolve that, 10 times
+their estimated error (:mod:`.accuracy`, against a less accurate ``reference`` evaluation); a failed
+check polishes the answer by Newton steps on the active set from gradients alone (:mod:`.polish`:
+SLSQP's stop on objective changes leaves a projected gradient of about ``sqrt(ftol)``), then restarts
+the solver from there (``restarts``).  No finite differences of values anywhere: the gradients are
+exact, and only the polishing step's reduced Hessian differences them.
 
 >>> import numpy as np
 >>> nlp = NLP(fun=lambda x: float(x @ x), grad=lambda x: 2 * x, x0=np.array([1.0, 1.0]), lower=np.array([-2.0, -2.0]),
@@ -24,11 +29,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from .accuracy import certified_tolerance, lagrangian_gradient_error
 from .kkt import KKTReport, constraint_residual, kkt_check
+from .polish import newton_kkt_step
 
 __all__ = ["NLP", "NLPSolution", "minimise"]
 
@@ -60,6 +67,10 @@ class NLPSolution:
     ``nfev``/``ngev`` count the distinct points at which ``fun``/``grad`` were evaluated;
     ``solver_nfev``/``solver_njev`` are the solver's own calls (the memo serves the repeats).
     ``multipliers`` are the solver's, converted to ``grad f = J^T lam`` (None when it gives none).
+    ``gradient_accuracy`` is the scaled Lagrangian gradient's estimated error (0 without a reference),
+    ``gradient_tol`` the tolerance the point was judged by (:func:`~.accuracy.certified_tolerance`) and
+    ``criterion`` which one it is (``"gradient_tol"``, ``"gradient accuracy"``); ``polish_steps`` the Newton
+    steps kept, ``runs`` the solver runs (the first and its restarts).
     """
 
     x: np.ndarray
@@ -80,6 +91,11 @@ class NLPSolution:
     restoration_steps: int
     wall: float
     multipliers: np.ndarray | None = field(default=None, repr=False)
+    gradient_accuracy: float = 0.0
+    gradient_tol: float = 0.0
+    criterion: str = "gradient_tol"
+    polish_steps: int = 0
+    runs: int = 1
 
 
 class _Memo:
@@ -109,13 +125,19 @@ def _pair(f: _Memo | None, J: _Memo | None, x: np.ndarray) -> tuple[np.ndarray, 
 
 
 def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int = 200, restore: bool = True,
-             active_tol: float = 1e-8, gradient_tol: float = 1e-6, restarts: int = 2) -> NLPSolution:
+             active_tol: float = 1e-8, gradient_tol: float = 1e-6, restarts: int = 2, reference: NLP | None = None,
+             residual_tol: float = 1e-10, polish_steps: int = 3) -> NLPSolution:
     """Solve ``nlp`` with ``scipy.optimize.minimize`` (``"SLSQP"`` or ``"trust-constr"``); see the module docstring.
 
-    While the KKT test fails (scaled projected gradient > ``gradient_tol``) the solver is restarted from its
-    answer, at most ``restarts`` times and while that lowers the projected gradient: a fresh quasi-Newton
-    matrix and the active set found take the last digits that a line search on noisy values (an energy to
-    rtol) stalls on.  Counts and wall time add up over the runs.
+    The answer must reach the scaled projected gradient of :func:`~.accuracy.certified_tolerance`:
+    ``gradient_tol``, or 10 times the gradient's estimated error where that is larger (estimated at the
+    first answer, and again at the last if it moved, against ``reference``: the same problem evaluated less
+    accurately; without one the gradients are taken as exact to rounding).  While it does not, the answer is polished by at most
+    ``polish_steps`` Newton steps on the active set (:func:`~.polish.newton_kkt_step`, gradients only: a
+    line search on values known to rtol cannot take the last digits), each kept only if it lowers the
+    projected gradient and keeps the constraint residual within ``residual_tol`` (or the residual before);
+    then the solver is restarted from there, at most ``restarts`` times and while that lowers the projected
+    gradient.  Counts and wall time add up over the runs.
     """
     t0 = time.perf_counter()
     lo, hi = np.asarray(nlp.lower, dtype=float), np.asarray(nlp.upper, dtype=float)
@@ -125,29 +147,113 @@ def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int =
     eq, eq_jac, ineq, ineq_jac = memo["eq"], memo["eq_jac"], memo["ineq"], memo["ineq_jac"]
     width = hi - lo
     x = np.asarray(nlp.x0, dtype=float)
-    best: tuple | None = None
-    totals = np.zeros(4, dtype=int)  # nit, solver nfev, solver njev, restoration steps
+    best: _Point | None = None
+    accuracy, target, criterion = 0.0, float(gradient_tol), "gradient_tol"
+    totals = np.zeros(5, dtype=int)  # nit, solver nfev, solver njev, restoration steps, polishing steps
+    runs = 0
+    x_acc = x
+
+    def point(x: np.ndarray) -> _Point:
+        f, g = float(fun(x)), np.asarray(grad(x), dtype=float)
+        (ce, Je), (ci, Ji) = _pair(eq, eq_jac, x), _pair(ineq, ineq_jac, x)
+        rep = kkt_check(g, x, lo, hi, ce, Je, ci, Ji, x_scale=width, f_scale=abs(f) or 1.0, active_tol=active_tol)
+        return _Point(x, f, g, ce, Je, ci, Ji, rep)
+
     for k in range(1 + max(0, restarts)):  # a restart asks for more digits of f: its steps are small
         res, lam, x = _run(method, x, lo, hi, fun, grad, eq, eq_jac, ineq, ineq_jac, tol if k == 0 else tol * 1e-2,
                            maxiter)
+        runs += 1
         if method != "SLSQP":  # an interior point stops ~sqrt(barrier) inside an active bound: put it on the bound
             x = _snap(x, np.asarray(grad(x), dtype=float), lo, hi, width)
         steps = 0
         if restore:
             x, steps = _restore(x, lo, hi, width, eq, eq_jac, ineq, ineq_jac, active_tol)
-        totals += (int(getattr(res, "nit", 0)), int(getattr(res, "nfev", 0)), int(getattr(res, "njev", 0)), steps)
-        f, g = float(fun(x)), np.asarray(grad(x), dtype=float)
-        (ce, Je), (ci, Ji) = _pair(eq, eq_jac, x), _pair(ineq, ineq_jac, x)
-        rep = kkt_check(g, x, lo, hi, ce, Je, ci, Ji, x_scale=width, f_scale=abs(f) or 1.0, active_tol=active_tol)
-        if best is not None and not rep.projected_gradient_scaled < best[7].projected_gradient_scaled:
+        totals += (int(getattr(res, "nit", 0)), int(getattr(res, "nfev", 0)), int(getattr(res, "njev", 0)), steps, 0)
+        cand = point(x)
+        if best is not None and not cand.rep.projected_gradient_scaled < best.rep.projected_gradient_scaled:
             break  # no better than the last run: keep that one
-        best = (x, f, g, ce, Je, ci, Ji, rep, bool(res.success), str(res.message), lam)
-        if rep.projected_gradient_scaled <= gradient_tol or rep.residual > 0.5:
+        best = cand._replace(success=bool(res.success), message=str(res.message), lam=lam)
+        if k == 0 and reference is not None:
+            accuracy, x_acc = _accuracy(best, reference, width), best.x
+            target, criterion = certified_tolerance(gradient_tol, accuracy)
+        if best.rep.projected_gradient_scaled <= target or best.rep.residual > 0.5:
+            break
+        best, n_polish, n_restore = _polish(best, point, grad, eq_jac, ineq_jac, lo, hi, width, eq, ineq, active_tol,
+                                            target, residual_tol, polish_steps)
+        totals[3:] += (n_restore, n_polish)
+        x = best.x
+        if best.rep.projected_gradient_scaled <= target:
             break
     assert best is not None
-    *head, lam = best
-    return NLPSolution(*head, int(totals[0]), fun.points, grad.points, int(totals[1]), int(totals[2]), int(totals[3]),
-                       time.perf_counter() - t0, lam)
+    if reference is not None and np.max(np.abs(best.x - x_acc) / width) > 1e-6:  # moved since: estimate it there
+        accuracy = _accuracy(best, reference, width)
+        target, criterion = certified_tolerance(gradient_tol, accuracy)
+    return NLPSolution(best.x, best.f, best.g, best.ce, best.Je, best.ci, best.Ji, best.rep, best.success,
+                       best.message, int(totals[0]), fun.points, grad.points, int(totals[1]), int(totals[2]),
+                       int(totals[3]), time.perf_counter() - t0, best.lam, gradient_accuracy=accuracy,
+                       gradient_tol=target, criterion=criterion, polish_steps=int(totals[4]), runs=runs)
+
+
+class _Point(NamedTuple):
+    """A point with its values, Jacobians and KKT report (and the solver's word on the run that gave it)."""
+
+    x: np.ndarray
+    f: float
+    g: np.ndarray
+    ce: np.ndarray
+    Je: np.ndarray
+    ci: np.ndarray
+    Ji: np.ndarray
+    rep: KKTReport
+    success: bool = False
+    message: str = ""
+    lam: np.ndarray | None = None
+
+
+def _multipliers(rep: KKTReport) -> np.ndarray:
+    """The KKT check's multipliers of every constraint row (equalities, then inequalities; 0 when inactive)."""
+    return np.concatenate([rep.multipliers_eq, rep.multipliers_ineq])
+
+
+def _accuracy(p: _Point, reference: NLP, width: np.ndarray) -> float:
+    """The scaled Lagrangian gradient's estimated error at ``p``: against ``reference``'s gradients there."""
+    g_ref = np.asarray(reference.grad(p.x), dtype=float)
+    J = np.vstack([p.Je, p.Ji])
+    J_ref = np.vstack([_pair(reference.eq, reference.eq_jac, p.x)[1], _pair(reference.ineq, reference.ineq_jac, p.x)[1]])
+    return lagrangian_gradient_error(p.g, J, g_ref, J_ref, _multipliers(p.rep), width, abs(p.f) or 1.0)
+
+
+def _polish(p: _Point, point: Callable[[np.ndarray], _Point], grad: _Memo, eq_jac: _Memo | None,
+            ineq_jac: _Memo | None, lo: np.ndarray, hi: np.ndarray, width: np.ndarray, eq: _Memo | None,
+            ineq: _Memo | None, active_tol: float, target: float, residual_tol: float,
+            steps: int) -> tuple[_Point, int, int]:
+    """At most ``steps`` Newton steps on the active set from ``p`` (:func:`~.polish.newton_kkt_step`), each restored
+    onto the constraints and kept while it lowers the projected gradient; (the point, steps kept, restorations)."""
+    kept = restored = 0
+    for _ in range(steps):
+        rep = p.rep
+        if rep.projected_gradient_scaled <= target:
+            break
+        y, fs = _multipliers(rep), abs(p.f) or 1.0
+        active = np.zeros(p.x.size, dtype=bool)
+        active[list(rep.active_lower) + list(rep.active_upper)] = True
+        rows = np.concatenate([np.ones(p.ce.size, dtype=bool), np.isin(np.arange(p.ci.size), rep.active_ineq)])
+        A = np.vstack([p.Je, p.Ji])[rows] * width
+
+        def lagrangian_grad(x: np.ndarray, y: np.ndarray = y, fs: float = fs) -> np.ndarray:
+            J = np.vstack([_pair(eq, eq_jac, x)[1], _pair(ineq, ineq_jac, x)[1]])
+            return (np.asarray(grad(x), dtype=float) - J.T @ y) * width / fs
+
+        step = newton_kkt_step(p.x, lagrangian_grad, A, ~active, lo, hi)
+        if step is None:
+            break
+        x, n = _restore(np.clip(p.x + step[0], lo, hi), lo, hi, width, eq, eq_jac, ineq, ineq_jac, active_tol)
+        cand = point(x)
+        if not (cand.rep.projected_gradient_scaled < rep.projected_gradient_scaled
+                and cand.rep.residual <= max(residual_tol, rep.residual)):
+            break
+        p, kept, restored = cand._replace(success=p.success, message=p.message, lam=p.lam), kept + 1, restored + n
+    return p, kept, restored
 
 
 def _run(method: str, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, fun: _Memo, grad: _Memo, eq: _Memo | None,

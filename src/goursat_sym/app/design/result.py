@@ -1,9 +1,12 @@
 """The result of a design solve: the point, its values, the KKT report, the counts; as text, JSON and CSV.
 
 ``status`` is ``"optimal"`` (constraint residual <= ``constraint_tol`` and scaled projected
-gradient <= ``gradient_tol``), ``"infeasible"`` (residual above the tolerance: a target no point
-within the bounds reaches, or a solver that stopped outside) or ``"not converged"`` (feasible,
-the gradient test failed).  :meth:`DesignResult.check` raises
+gradient <= the tolerance of :func:`~.accuracy.certified_tolerance`), ``"infeasible"`` (residual
+above the tolerance: a target no point within the bounds reaches, or a solver that stopped outside)
+or ``"not converged"`` (feasible, the gradient test failed).  The tolerance is the problem's
+``gradient_tol`` where the gradients resolve it (``criterion == "gradient_tol"``: it is at least 10
+times their estimated error, :attr:`DesignResult.gradient_accuracy`), else that multiple of the
+error (``criterion == "gradient accuracy"``).  :meth:`DesignResult.check` raises
 :class:`~goursat_sym.errors.DesignError` unless optimal.
 """
 
@@ -60,11 +63,41 @@ class DesignResult:
         return self.solution.kkt.projected_gradient_scaled
 
     @property
+    def gradient_accuracy(self) -> float:
+        """The scaled Lagrangian gradient's estimated error (:mod:`.accuracy`)."""
+        return self.solution.gradient_accuracy
+
+    @property
+    def gradient_tol(self) -> float:
+        """The scaled projected gradient an optimal result reaches: ``problem.gradient_tol`` or, where the
+        gradients cannot resolve that, 10 times their estimated error (:attr:`criterion` says which)."""
+        return max(self.solution.gradient_tol, self.problem.gradient_tol)
+
+    @property
+    def criterion(self) -> str:
+        """``"gradient_tol"`` (the problem's tolerance) or ``"gradient accuracy"`` (the tolerance the gradient resolves)."""
+        return "gradient_tol" if self.gradient_tol == self.problem.gradient_tol else "gradient accuracy"
+
+    @property
     def status(self) -> str:
-        p = self.problem
-        if not self.residual <= p.constraint_tol:
+        if not self.residual <= self.problem.constraint_tol:
             return "infeasible"
-        return "optimal" if self.projected_gradient_scaled <= p.gradient_tol else "not converged"
+        return "optimal" if self.projected_gradient_scaled <= self.gradient_tol else "not converged"
+
+    def status_line(self) -> str:
+        """The status and the criterion it was judged by, in words."""
+        pg, tol, acc = self.projected_gradient_scaled, self.gradient_tol, self.gradient_accuracy
+        st = self.status
+        if st == "infeasible":
+            return f"status: infeasible (constraint residual {self.residual:.2e} > constraint_tol " \
+                   f"{self.problem.constraint_tol:g})"
+        op = "<=" if st == "optimal" else ">"
+        if self.criterion == "gradient_tol":
+            why = f"gradient_tol {tol:g}; the gradient is accurate to {acc:.1e}"
+        else:
+            why = (f"10 x the gradient's estimated error {acc:.1e}, as gradient_tol {self.problem.gradient_tol:g} is "
+                   "below what it resolves")
+        return f"status: {st} (scaled projected gradient {pg:.2e} {op} {why})"
 
     @property
     def wall(self) -> float:
@@ -84,9 +117,11 @@ class DesignResult:
                               f"got a residual of {self.residual:.3g} (solver: {self.solution.message}). Fix: a "
                               "target no point within the bounds reaches? Loosen the target or widen the bounds.")
         if st == "not converged":
-            raise DesignError(f"design: expected a KKT point (scaled projected gradient <= gradient_tol="
-                              f"{p.gradient_tol:g}), got {self.projected_gradient_scaled:.3g} after "
-                              f"{self.solution.nit} iterations (solver: {self.solution.message}). Fix: raise maxiter, "
+            raise DesignError(f"design: expected a KKT point (scaled projected gradient <= {self.gradient_tol:g}, "
+                              f"the {self.criterion}), got {self.projected_gradient_scaled:.3g} after "
+                              f"{self.solution.nit} iterations, {self.solution.runs} solver runs and "
+                              f"{self.solution.polish_steps} Newton polishing steps (gradient accurate to "
+                              f"{self.gradient_accuracy:.1e}; solver: {self.solution.message}). Fix: raise maxiter, "
                               "lower rtol, or start closer.")
         return self
 
@@ -95,7 +130,7 @@ class DesignResult:
         """Everything as JSON-ready types."""
         s, k, p = self.solution, self.solution.kkt, self.problem
         return {
-            "status": self.status, "objective": {"expression": str(p.objective), "value": self.objective},
+            "status": self.status, "criterion": self.criterion, "objective": {"expression": str(p.objective), "value": self.objective},
             "x": self.x, "point": self.point, "start": {**dict(p.start), "h": self.problem.point(p.x0)["h"]},
             "bounds": {v.name: [v.lower, v.upper] for v in p.variables}, "active_bounds": self.active_bounds(),
             "constraints": [{"constraint": str(c), "target": t, "value": self.values[str(c.expr)]}
@@ -103,13 +138,15 @@ class DesignResult:
             "values": self.values, "start_values": self.start_values, "feasibility_rows": list(self.feasibility),
             "kkt": {"residual": k.residual, "projected_gradient": k.projected_gradient,
                     "projected_gradient_scaled": k.projected_gradient_scaled,
+                    "gradient_tol": self.gradient_tol, "gradient_accuracy": self.gradient_accuracy,
                     "multipliers_eq": k.multipliers_eq.tolist(), "multipliers_ineq": k.multipliers_ineq.tolist(),
                     "multipliers_bounds": {p.variable_names[i]: float(k.multipliers_lower[i] or -k.multipliers_upper[i])
                                            for i in (*k.active_lower, *k.active_upper)},
                     "solver_multipliers": None if s.multipliers is None else s.multipliers.tolist()},
             "solver": {"method": p.method, "success": s.success, "message": s.message, "nit": s.nit,
                        "points": s.nfev, "gradient_points": s.ngev, "nfev": s.solver_nfev, "njev": s.solver_njev,
-                       "restoration_steps": s.restoration_steps, "wall_s": s.wall},
+                       "restoration_steps": s.restoration_steps, "polish_steps": s.polish_steps, "runs": s.runs,
+                       "wall_s": s.wall},
             "model_calls": self.calls, "fold": p.fold, "rtol": p.rtol, "margin": p.margin,
         }
 
@@ -146,11 +183,12 @@ class DesignResult:
         for c, t in zip(p.constraints, self.targets):
             out.append(f"constraint {c}: target {t:.10g}")
         s = self.solution
-        out += ["", f"{p.objective}: {self.objective:.10g}   status: {self.status}",
+        out += ["", f"{p.objective}: {self.objective:.10g}", self.status_line(),
                 f"constraint residual {self.residual:.2e}, projected gradient {self.projected_gradient:.2e} "
                 f"(scaled {self.projected_gradient_scaled:.2e})",
-                f"{p.method}: {s.nit} iterations, objective at {s.nfev} points, its gradient at {s.ngev}, "
-                f"{s.restoration_steps} restoration steps, {s.wall:.2f} s; {s.message}"]
+                f"{p.method}: {s.nit} iterations in {s.runs} run{'s' if s.runs > 1 else ''}, {s.polish_steps} Newton "
+                f"polishing step{'' if s.polish_steps == 1 else 's'}, objective at {s.nfev} points, its gradient at {s.ngev}, {s.restoration_steps} "
+                f"restoration steps, {s.wall:.2f} s; {s.message}"]
         return "\n".join(out)
 
 

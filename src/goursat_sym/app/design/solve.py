@@ -9,6 +9,11 @@ its equalities and inequalities the problem's constraints, each relative to its 
 * ``((1 - margin) h_max(x) - h) / h_max(x0) >= 0`` (when h, c, d or v0 is free), h_max in closed form
   with its gradient (:func:`~.evaluate.h_max_gradient`, checked against the model's ``sh.h_max``).
 
+The solve is judged by the tolerance of :func:`~.accuracy.certified_tolerance`: the problem's
+``gradient_tol``, or 10 times the gradient's estimated error where that is larger, the error estimated
+against the same NLP on a second evaluator at :data:`REFERENCE_RTOL_FACTOR` times the ``rtol``
+(one extra gradient of each quantity, cheaper than one at ``rtol``).
+
 A target no point reaches is not an exception here: the result says ``status = "infeasible"``
 with the residual (:meth:`DesignResult.check` raises :class:`~goursat_sym.errors.DesignError`,
 which ``goursat-sym optimize`` does after writing the result).  An infeasible *start*, an
@@ -26,7 +31,10 @@ from .nlp import NLP, minimise
 from .problem import COORDINATES, Constraint, DesignProblem
 from .result import DesignResult
 
-__all__ = ["solve", "build_nlp", "feasibility_rows"]
+__all__ = ["solve", "build_nlp", "feasibility_rows", "REFERENCE_RTOL_FACTOR"]
+
+#: The gradient's accuracy is estimated against the same problem evaluated at this multiple of rtol (:mod:`.accuracy`).
+REFERENCE_RTOL_FACTOR = 10.0
 
 
 def _scale(target: float) -> float:
@@ -44,17 +52,20 @@ def feasibility_rows(problem: DesignProblem) -> tuple[str, ...]:
     return rows
 
 
-def build_nlp(problem: DesignProblem, ev: ShellEvaluator) -> tuple[NLP, tuple[float, ...]]:
+def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
+              targets: tuple[float, ...] | None = None) -> tuple[NLP, tuple[float, ...]]:
     """The NLP of ``problem`` evaluated by ``ev``, and the constraints' resolved targets (start values for None).
 
     Values are plain model calls; gradients ``grad=True`` calls, made only where the solver asks for them.
+    ``targets`` given: those (e.g. another evaluator's), not resolved again.
     """
     names = problem.variable_names
     idx = [COORDINATES.index(n) for n in names]
     x0 = np.array(problem.x0)
     p0 = problem.point(x0)
-    targets = tuple(float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target)
-                    for c in problem.constraints)
+    if targets is None:
+        targets = tuple(float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target)
+                        for c in problem.constraints)
     hm0 = h_max_gradient(p0)[0]
     rows = feasibility_rows(problem)
     ia1, ia2, ih = COORDINATES.index("alpha1"), COORDINATES.index("alpha2"), COORDINATES.index("h")
@@ -123,18 +134,21 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
     reaches a point the model refuses; an unreachable target gives a result with ``status="infeasible"``.
     """
     free = tuple(n for n in problem.variable_names if n != "h")  # the energy's wrt: only these derivatives
-    ev = evaluator or ShellEvaluator(problem.fold, problem.rtol,
-                                     dict(nu=problem.nu, sigma=problem.sigma, B=problem.B, model=problem.model),
-                                     wrt=free)
+    energy = dict(nu=problem.nu, sigma=problem.sigma, B=problem.B, model=problem.model)
+    ev = evaluator or ShellEvaluator(problem.fold, problem.rtol, energy, wrt=free)
     start_values = _values(problem, ev, problem.x0)
     nlp, targets = build_nlp(problem, ev)
+    # the gradient's accuracy: the same problem at REFERENCE_RTOL_FACTOR x rtol (the targets kept: the same rows)
+    ref_ev = ShellEvaluator(ev.fold, min(REFERENCE_RTOL_FACTOR * ev.rtol, 0.1), ev.energy, size=4, wrt=ev.wrt)
+    reference = build_nlp(problem, ref_ev, targets)[0]
     sol = minimise(nlp, method=problem.method, tol=problem.tol, maxiter=problem.maxiter,
-                   gradient_tol=problem.gradient_tol)
+                   gradient_tol=problem.gradient_tol, reference=reference, residual_tol=problem.constraint_tol)
     x = tuple(float(t) for t in sol.x)
+    calls = dict(ev.calls) | {f"{k} at {REFERENCE_RTOL_FACTOR:g} rtol": n for k, n in ref_ev.calls.items()}
     return DesignResult(
         problem=problem, x=dict(zip(problem.variable_names, x)), point=problem.point(x),
         objective=problem.objective.sign * sol.fun, values=_values(problem, ev, x), start_values=start_values,
-        targets=targets, feasibility=feasibility_rows(problem), solution=sol, calls=dict(ev.calls),
+        targets=targets, feasibility=feasibility_rows(problem), solution=sol, calls=calls,
     )
 
 

@@ -33,8 +33,10 @@ def opening_per_energy_problem(bounds: Mapping[str, tuple[float, float]] = BOUND
                                rtol: float = 1e-10, method: str = "SLSQP", gradient_tol: float = 1e-8) -> DesignProblem:
     """The study's problem: max (Delta S / Vol^(2/3)) / E at Vol = Vol(start), h = h_fraction h_max(start).
 
-    ``gradient_tol`` 1e-8 (the default of a problem is 1e-6): the solver restarts from its first answer
-    until the scaled projected gradient is below it.
+    ``gradient_tol`` 1e-8 (the default of a problem is 1e-6) is what the gradients resolve with room to
+    spare: at rtol 1e-10 their estimated error is 4e-11 (:mod:`.accuracy`), 250 times smaller.  SLSQP
+    alone stops between 8e-12 and 6e-8 depending on the last bits of the start (or of the CPU); the
+    Newton polish of :func:`~.nlp.minimise` takes the rest from the gradients.
     """
     s = PAPER_SHELL
     return DesignProblem(

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from goursat_sym.app import scene as sc
 from goursat_sym.app.cli import main
 
 
@@ -72,6 +73,24 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
     assert "expected a suffix among" in capsys.readouterr().err
     assert main(["run", "shape_only", "--out", str(tmp_path / "run")]) == 0
     assert (tmp_path / "run" / "points.csv").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sc.list_builtin_scenes())
+def test_every_builtin_scene_runs_and_every_design_optimizes(name: str, tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    """A built-in scene must succeed wherever the package installs: `run` each, `optimize` each with a [design]."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", name]) == 0
+    csvs = sorted((tmp_path / "goursat_out").rglob("*.csv"))
+    assert csvs and all(len(p.read_text(encoding="utf-8").splitlines()) >= 2 for p in csvs)  # a header and rows
+    if sc.builtin_scene(name).design is None:
+        assert main(["optimize", name]) == 1  # no [design] table: a one-line error, not a crash
+        return
+    assert main(["optimize", name, "--out", "opt"]) == 0
+    data = json.loads((tmp_path / "opt" / "design.json").read_text(encoding="utf-8"))
+    assert data["status"] == "optimal" and data["criterion"] == "gradient_tol"
+    assert data["kkt"]["projected_gradient_scaled"] <= data["kkt"]["gradient_tol"]
 
 
 @pytest.mark.slow

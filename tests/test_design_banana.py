@@ -8,9 +8,11 @@ differences (:func:`goursat_sym.model.families.studies.vary_R1_constant_opening`
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
+from scipy.optimize import brentq, fsolve
 
 from goursat_sym.app import scene as sc
 from goursat_sym.app.bench.design import counting_calls
@@ -26,8 +28,8 @@ def _shell(point: dict[str, float], fold: str = "tangent") -> Banana:
 def test_builtin_design_scene_is_a_kkt_point_whose_constraints_hold() -> None:
     p = sc.builtin_scene("design").design_problem()
     res = solve(p)
-    assert res.status == "optimal", res.table()
-    assert res.residual <= 1e-10 and res.projected_gradient_scaled <= 1e-6
+    assert res.status == "optimal" and res.criterion == "gradient_tol", res.table()
+    assert res.residual <= p.constraint_tol and res.projected_gradient_scaled <= p.gradient_tol
     sh0, sh = _shell(p.point(p.x0)), _shell(res.point)
     h = p.fixed["h"]
     S0, V0 = sh0.opening_area(h), sh0.volume()
@@ -82,21 +84,57 @@ def test_fig4d_exact_jacobians_give_the_finite_difference_angles() -> None:
     assert calls["volume(grad)"] == calls["opening_area(grad)"] >= 1
 
 
-def test_opening_per_energy_study_is_a_kkt_point() -> None:
-    """The study of docs/paper.md: residual <= 1e-10, scaled projected gradient <= 1e-6."""
+def _opening_per_energy_on_the_volume(point: dict[str, float], h: float, volume: float) -> float:
+    """The study's objective at ``point`` with R1 re-solved for the volume: the constraint manifold parametrised by
+    the other coordinates, on the plain API (values only, brentq), apart from the optimiser's evaluation."""
+    def excess(r: float) -> float:
+        return _shell({**point, "R1": r}).volume() / volume - 1.0
+
+    sh = _shell({**point, "R1": brentq(excess, 0.7, 1.5, xtol=1e-15, rtol=1e-15)})
+    return sh.opening_area(h, normalised=True) / float(sh.total_energy(h, rtol=1e-10))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ulps", [0, 2])
+def test_opening_per_energy_study_is_a_kkt_point(ulps: int) -> None:
+    """The study of docs/paper.md, from its start and from one 2 ulp away in R1 (what another CPU's last bits do to
+    SLSQP's path: before the Newton polish, 12 and 21 iterations, scaled projected gradients 6.2e-8 and 3.6e-8 here,
+    both above the study's gradient_tol 1e-8).  Asserted: what the optimiser guarantees, and checks apart from it."""
     from goursat_sym.app.design.studies import opening_per_energy_problem
 
-    p = opening_per_energy_problem()
-    assert sc.builtin_scene("opening_per_energy").design_problem() == p
+    p0 = opening_per_energy_problem()
+    assert sc.builtin_scene("opening_per_energy").design_problem() == p0
+    p = dataclasses.replace(p0, start={**p0.start, "R1": p0.start["R1"] * (1 + ulps * 2.0**-52)})
     res = solve(p)
-    assert res.status == "optimal", res.table()
-    assert res.residual <= 1e-10 and res.projected_gradient_scaled <= 1e-6
+    # the guarantee: feasible to constraint_tol, stationary to gradient_tol, which the gradient's accuracy resolves
+    assert res.status == "optimal" and res.criterion == "gradient_tol", res.table()
+    assert res.residual <= p.constraint_tol and res.projected_gradient_scaled <= p.gradient_tol
+    assert 0 < res.gradient_accuracy <= p.gradient_tol / 10
+    # the plain API: the volume holds, the objective is the one reported and better than the start's
     sh0, sh = _shell(p.point(p.x0)), _shell(res.point)
-    assert abs(sh.volume() / sh0.volume() - 1.0) <= 1e-10
+    V0 = sh0.volume()
+    assert abs(sh.volume() / V0 - 1.0) <= 1e-10
     h = p.fixed["h"]
     ratio = sh.opening_area(h, normalised=True) / float(sh.total_energy(h, rtol=1e-10))
     assert ratio == pytest.approx(res.objective, rel=1e-9)
     assert ratio > sh0.opening_area(h, normalised=True) / float(sh0.total_energy(h, rtol=1e-10))
+    assert res.active_bounds() == {"b": "lower", "d": "upper"}
+    # along the volume manifold (R1 re-solved): no neighbour is better, and the slope in alpha1, alpha2 (central
+    # differences at t and t/2 bound widths, Richardson) vanishes to 1e-7: the gradient_tol 1e-8 times the
+    # parametrisation's factor (<= 3), plus the differences' own error (values to ~2e-12: 5e-9 at t/2 = 5e-4)
+    f0 = _opening_per_energy_on_the_volume(res.point, h, V0)
+    assert f0 == pytest.approx(ratio, rel=1e-12)
+    for k, width in (("alpha1", 0.4), ("alpha2", 0.4)):
+        slopes = []
+        for t in (1e-3, 5e-4):
+            up, down = (_opening_per_energy_on_the_volume({**res.point, k: res.point[k] + s * t * width}, h, V0)
+                        for s in (1, -1))
+            assert up < f0 and down < f0, (k, t)
+            slopes.append((up - down) / (2 * t * f0))
+        assert abs((4 * slopes[1] - slopes[0]) / 3) <= 1e-7, (k, slopes)
+    # the bounds hold the optimum: into the box (b up, d down) the objective falls
+    for k, step in (("b", 1.5e-3), ("d", -7e-3)):
+        assert _opening_per_energy_on_the_volume({**res.point, k: res.point[k] + step}, h, V0) < f0, k
 
 
 @pytest.mark.slow

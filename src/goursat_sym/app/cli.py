@@ -24,6 +24,7 @@ import json
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -263,8 +264,8 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="goursat-sym", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     p.add_argument("--quiet", dest="global_quiet", action="store_true",
-                   help="no progress lines on stderr (shown, when stderr is a terminal, for steps over a second: "
-                        "deriving, generating, compiling kernels)")
+                   help="no warnings and no progress lines on stderr (shown, when stderr is a terminal, for steps "
+                        "over a second: deriving, generating, compiling kernels); errors are still printed")
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("generate", help="generate kernels (built-ins, or a scene's surface)")
     g.add_argument("scene", nargs="?", help="scene whose user surface to generate (default: the built-ins)")
@@ -341,7 +342,7 @@ def _parser() -> argparse.ArgumentParser:
     f = sub.add_parser("figures", help="regenerate the paper's figures")
     f.add_argument("--out", default="docs/figures", help="output folder for PNGs, CSVs, summary.json (default docs/figures)")
     f.add_argument("--quick", action="store_true", help="coarse grids and fewer h values (seconds instead of minutes)")
-    f.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    f.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no warnings)")
     f.set_defaults(fn=_cmd_figures)
     w = sub.add_parser("sweep", help="banana parameter sweep")
     w.add_argument("quantity", help="what to compute at each grid point (one of: "
@@ -350,7 +351,7 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: os.cpu_count(), capped at the number of chunks; 1 = serial)")
     w.add_argument("--out", default=None, help="CSV file (default: stdout)")
-    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.add_argument("--quiet", action="store_true", help="no progress bar, no warnings")
     w.set_defaults(fn=_cmd_sweep)
     o = sub.add_parser("optimize", help="optimise a banana scene's [design] table on exact gradients (SLSQP)")
     o.add_argument("scene", help="scene with a [design] table: a .toml file or a built-in name (e.g. design)")
@@ -363,25 +364,35 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _warning_line(cmd: str) -> Callable[..., None]:
+    """``warnings.showwarning`` for the command line: ``goursat-sym <cmd>: <Category>: <message>``, no source."""
+    return lambda message, category, *_, **__: print(
+        f"goursat-sym {cmd}: {category.__name__}: {str(message).replace(chr(10), ' ')}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``goursat-sym``; returns the exit code."""
+    """Entry point of ``goursat-sym``; returns the exit code.
+
+    A warning is one line on stderr, once per message; ``--quiet`` (global or a subcommand's) silences the
+    warnings with the progress lines, never the errors.
+    """
     parser = _parser()
     a = parser.parse_args(argv)
     from ..progress import set_mode
 
-    set_mode("off" if a.global_quiet or getattr(a, "quiet", False) else "auto")
-    try:
-        return int(a.fn(a))
-    except GoursatError as exc:
-        if a.debug:
-            traceback.print_exc()
-        print(f"goursat-sym {a.cmd}: {exc.__class__.__name__}: {exc}", file=sys.stderr)
-        return 1
-    except (OSError, ImportError) as exc:
-        if a.debug:
-            traceback.print_exc()
-        print(f"goursat-sym {a.cmd}: {exc.__class__.__name__}: {exc}", file=sys.stderr)
-        return 1
+    quiet = a.global_quiet or getattr(a, "quiet", False)
+    set_mode("off" if quiet else "auto")
+    with warnings.catch_warnings():
+        warnings.showwarning = _warning_line(a.cmd)
+        if quiet:
+            warnings.simplefilter("ignore")
+        try:
+            return int(a.fn(a))
+        except (GoursatError, OSError, ImportError) as exc:
+            if a.debug:
+                traceback.print_exc()
+            print(f"goursat-sym {a.cmd}: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+            return 1
 
 
 if __name__ == "__main__":

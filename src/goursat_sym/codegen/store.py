@@ -28,13 +28,13 @@ import hashlib
 import os
 import re
 import sys
-import warnings
 from dataclasses import replace
 from functools import cache
 from importlib import metadata
 from pathlib import Path
 
 from ..errors import StaleKernelWarning
+from ..warn import warn
 from .expression_set import ExpressionSet, inputs_hash
 
 __all__ = ["cache_dir", "generated_dir", "module_status", "file_status", "module_path", "ensure_module",
@@ -185,12 +185,10 @@ def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
         if status == "ok":
             return path
         if builtin and path.parent == generated_dir() and status != "missing":
-            warnings.warn(
+            warn(
                 f"{_why(path, status)}; using a regenerated copy in {cached.parent}. "
                 "Run `python scripts/generate_kernels.py` to update generated/.",
-                StaleKernelWarning,
-                stacklevel=4,
-            )
+                StaleKernelWarning)
     return generate(es, cached.parent, filename=cached.name)
 
 

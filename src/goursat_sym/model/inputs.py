@@ -9,7 +9,6 @@ always).  Both give pieces whose fields carry their text (:mod:`.lazyexpr`).
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -24,6 +23,7 @@ from ..errors import (
     UnusedParameterWarning,
 )
 from ..symbolic.names import check_param_name
+from ..warn import warn
 from .lazyexpr import LazyExpr, raw_field
 from .parsing import parse_bound_piece_field, parse_meridian_field, parse_piece_field
 from .piece import Piece
@@ -180,7 +180,7 @@ def warn_unused_params(params: Mapping[str, float], used: Sequence[str]) -> None
     """A value for a parameter that no expression uses is almost always a typo: say so."""
     unused = sorted(set(params) - set(used))
     if unused:
-        warnings.warn(
+        warn(
             f"GoursatSurface: params {unused} are given values but no expression uses them (U1..V2 use "
             f"{sorted(used)}). Check the spelling, or drop them from params.",
-            UnusedParameterWarning, stacklevel=6)
+            UnusedParameterWarning)

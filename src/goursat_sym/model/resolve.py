@@ -19,8 +19,11 @@ Either way the surface, its errors and its warnings are the same.
 
 from __future__ import annotations
 
-import warnings
+import copy
+import dataclasses
+from collections.abc import Sequence
 from contextlib import nullcontext
+from functools import cached_property
 from typing import Any
 
 from ..codegen import index
@@ -29,6 +32,7 @@ from ..errors import ExpressionError, FoldError, RangeError, RestShapeWarning
 from ..kernelspec import normalise_families
 from ..progress import stage
 from ..runtime.kernels import Kernels
+from ..warn import warn
 from .domain import DomainFacts, check_domain, from_kernels, lambdified
 from .inputs import (
     given_pieces,
@@ -48,7 +52,7 @@ from .textkey import text_key
 #: The :class:`~.surface.GoursatSurface` being initialised (not imported: surface imports this module).
 Surface = Any
 
-__all__ = ["initialise", "surface_kernels"]
+__all__ = ["initialise", "surface_kernels", "with_families"]
 
 
 def _set(s: Any, name: str, value: Any) -> None:
@@ -116,7 +120,26 @@ def initialise(s: Surface) -> None:
     _set(s, "eps0", int(eps0))
     reflected = unfolded(facts.w_sign_changes, s.folds, s.u_range)
     if reflected and s.name is None:  # built-in families document their folds (banana: ERRATA 12)
-        warnings.warn(rest_shape_message(reflected), RestShapeWarning, stacklevel=5)
+        warn(rest_shape_message(reflected), RestShapeWarning)
+
+
+def with_families(s: Surface, families: Sequence[str] | None) -> Surface:
+    """A copy of the checked surface ``s`` allowed only ``families`` (None: all), without checking it again.
+
+    The families decide what may be derived and called, not the module (the inputs hash
+    leaves them out), so the copy shares the inputs, the domain facts and the loaded module
+    of ``s``: its checks ran, and its warnings were given, once (a scene asks for both).
+    """
+    new = copy.copy(s)
+    for name in _cached_names(type(s)):  # expression_set, compiled: they hold the families
+        new.__dict__.pop(name, None)
+    _set(new, "families", None if families is None else normalise_families(tuple(families)))
+    _set(new, "_kernel_source", dataclasses.replace(s._kernel_source, owner=new))
+    return new
+
+
+def _cached_names(cls: type) -> set[str]:
+    return {n for k in cls.__mro__ for n, v in vars(k).items() if isinstance(v, cached_property)}
 
 
 def surface_kernels(s: Surface) -> Kernels:

@@ -37,16 +37,17 @@ reference in the tests instead.
 from __future__ import annotations
 
 import math
-import warnings
 from typing import Any
 
 import numpy as np
 
 from ..constants import SIGMA
 from ..errors import DivergenceWarning, EnergyError
+from ..warn import warn
 from .compiled import CompiledSurface
 from .fields import evaluate_flat
 from .integrals import Integral, grid_density, line_integral, surface_integral
+from .meridian import flat_at
 from .panels import u_breaks, v_breaks
 from .validate import check_h
 
@@ -178,15 +179,22 @@ def bending_energy(
         r = _bending_once(s, float(hv), rtol, model, nu, threads)
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
-        warnings.warn(
-            f"bending energy at h = h_max = {s.h_max!r}: +inf. Where V2'^2 - h V1'^2 vanishes (at the v ends of "
-            f"v_range={s.v_range!r} for a banana) the longitudinal curvature diverges like 1/sqrt(v0 - v), and E_b "
-            "like log(1/delta) at h = h_max (1 - delta). The other entries are unaffected; evaluate at h < h_max "
-            "(e.g. 0.999 * h_max) for finite values.",
-            DivergenceWarning,
-            stacklevel=3,
-        )
+        warn(f"bending energy at h = h_max = {s.h_max!r}: +inf. {_flat_lines(s)} The other entries are unaffected; "
+             "evaluate at h < h_max (e.g. 0.999 * h_max) for finite values.", DivergenceWarning)
     return shape_out(vals, errs, np.ndim(h), return_error)
+
+
+def _flat_lines(s: CompiledSurface) -> str:
+    """Where z' = sqrt(V2'^2 - h V1'^2) vanishes at h_max and how the energy diverges, in the surface's own v."""
+    at = flat_at(s.kernels, s.param_values, s.v_range, s.h_max)
+    where = " and ".join(f"v = {v:.6g}" for v in at)
+    if all(v in s.v_range for v in at):
+        ends = "the ends " if len(at) > 1 else "the end "
+        return (f"At h = h_max, V2'^2 - h V1'^2 vanishes at {ends}{where} of v_range={s.v_range!r}: the longitudinal "
+                "curvature diverges like 1/sqrt(|v - v_end|) toward them, and E_b like log(1/delta) at "
+                "h = h_max (1 - delta).")
+    return (f"At h = h_max, V2'^2 - h V1'^2 vanishes at {where}, inside v_range={s.v_range!r}, where the longitudinal "
+            "curvature diverges.")
 
 
 #: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.

@@ -31,13 +31,13 @@ Limits:
 from __future__ import annotations
 
 import math
-import warnings
 from typing import Any
 
 import numpy as np
 
 from ..constants import SIGMA
 from ..errors import DeformationError, DivergenceWarning
+from ..warn import warn
 from .compiled import CompiledSurface
 from .energy import check_material, density_weights, diverges_at, fold_parts, fold_rows, shape_out
 from .fields import evaluate_flat
@@ -104,14 +104,12 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
                              "bending force")
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
-        warnings.warn(
+        warn(
             f"bending force at h = 0: +inf. w = U1 U2' - U2 U1' vanishes at u = "
             f"{', '.join(f'{z:.6g}' for z in s.structure.tangency)}, where theta_u changes across a layer of "
             "width ~sqrt(h): E_b grows like sqrt(h) and dE_b/dh like h^(-1/2). The other entries are unaffected; "
             "evaluate at h > 0 for finite values.",
-            DivergenceWarning,
-            stacklevel=4,
-        )
+            DivergenceWarning)
     return shape_out(vals, errs, np.ndim(h), return_error)
 
 

@@ -17,13 +17,13 @@ same three, so a change of the scheme reaches both.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import AccuracyWarning, NonFiniteError
+from ..warn import warn
 from .compiled import CompiledSurface
 from .cubature import Cells, adapt, adapt_many
 from .panels import refine
@@ -75,19 +75,15 @@ def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.
     r = adapt(fn, ub, vb, rtol, MAX_NODES, MAX_ITER, atol)
     Q, err = r.value, r.error
     if r.status == "budget":
-        warnings.warn(
+        warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
             f"(error estimate {err:.3g} for value {Q:.6g}, {err / max(abs(Q), 1e-300):.1e} relative); "
             f"{_budget_cause(s, h, r.cells)} Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
-            AccuracyWarning,
-            stacklevel=4,
-        )
+            AccuracyWarning)
     elif r.status == "passes":
-        warnings.warn(
+        warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
-            AccuracyWarning,
-            stacklevel=4,
-        )
+            AccuracyWarning)
     return Integral(Q, err, r.nodes)
 
 
@@ -99,12 +95,10 @@ def surface_integrals(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np
     if r.status != "ok":
         k = int(np.argmax(err / np.maximum(rtol * np.abs(q), 1e-300)))
         cause = _budget_cause(s, h, Cells(r.cells.box, r.cells.q[:, k], r.cells.eu[:, k], r.cells.ev[:, k]))
-        warnings.warn(
+        warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {r.nodes} integrand evaluations (component {k}: "
             f"error estimate {err[k]:.3g} for value {q[k]:.6g}); {cause}",
-            AccuracyWarning,
-            stacklevel=4,
-        )
+            AccuracyWarning)
     return q, err
 
 
@@ -139,7 +133,7 @@ def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, 
         if err <= max(rtol * abs(Q), atol) or Q == 0.0:
             return Integral(Q, err, nodes)
         breaks = refine(breaks, e >= 0.25 * e.max())
-    warnings.warn(f"{what} at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning, stacklevel=4)
+    warn(f"{what} at h={h!r}: rtol={rtol!r} not reached (error {err:.3g}).", AccuracyWarning)
     return Integral(Q, err, nodes)
 
 

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 
 from .kernels import Kernels
 from .roots import minimize_bounded
 
-__all__ = ["h_max", "anchor"]
+__all__ = ["h_max", "flat_at", "anchor"]
 
 _SAMPLES = 4097
 
@@ -33,14 +34,7 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
     >>> abs(s.h_max - 1 / math.tan(0.94) ** 2) < 1e-14
     True
     """
-    i1, i2 = kernels.column("meridian", "V1_1"), kernels.column("meridian", "V2_1")
-
-    def ratio(x: np.ndarray) -> np.ndarray:
-        m = kernels("meridian", params, x, np.zeros_like(x))
-        d1, d2 = m[:, i1], m[:, i2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(d1 == 0, np.inf, d2**2 / np.where(d1 == 0, 1.0, d1**2))
-
+    ratio = _ratio(kernels, params)
     a, b = v_range
     vv = np.linspace(a, b, _SAMPLES)
     with warnings.catch_warnings():
@@ -57,6 +51,40 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
         if ok and fun < best:
             best = float(fun)
     return best
+
+
+def flat_at(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float], hm: float) -> tuple[float, ...]:
+    """Where V2'^2 - h_max V1'^2 vanishes: the ends of v_range that reach ``hm`` (to 1e-9), else the inner minimum.
+
+    For the messages at h = h_max (z' = 0 on these v lines).
+
+    >>> import goursat_sym as gs
+    >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 1), v_range=(-1, 0.5))
+    >>> c = s.compiled
+    >>> flat_at(c.kernels, c.param_values, c.v_range, c.h_max)
+    (-1.0,)
+    """
+    a, b = v_range
+    vv = np.linspace(a, b, _SAMPLES)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = _ratio(kernels, params)(vv)
+    ends = tuple(float(v) for v, x in ((a, r[0]), (b, r[-1])) if x <= hm * (1 + 1e-9))
+    return ends or (float(vv[int(np.argmin(r))]),)
+
+
+def _ratio(kernels: Kernels, params: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """V2'^2 / V1'^2 on an array of v (inf where V1' = 0)."""
+    i1, i2 = kernels.column("meridian", "V1_1"), kernels.column("meridian", "V2_1")
+
+    def ratio(x: np.ndarray) -> np.ndarray:
+        m = kernels("meridian", params, x, np.zeros_like(x))
+        d1, d2 = m[:, i1], m[:, i2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(d1 == 0, np.inf, d2**2 / np.where(d1 == 0, 1.0, d1**2))
+
+    return ratio
 
 
 def anchor(v_range: tuple[float, float]) -> float:

@@ -33,12 +33,12 @@ not exhaust the budget.  Callers check h (0 <= h < h_max) and the topology.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable
 
 import numpy as np
 
 from ..errors import DeformationError, DivergenceWarning, GradientError, NonFiniteError
+from ..warn import warn
 from .compiled import CompiledSurface
 from .integrals import initial_size, line_integral
 from .meridian import anchor
@@ -321,10 +321,10 @@ def opening_gradient(s: CompiledSurface, motion: Motion, h: float,
             raise DeformationError("opening area gradient: expected h > 0, got h=0.0 where the log(1/h) terms of the "
                                    "zeros of w cancel: the limit of d Delta S/dh is not computed at h = 0. Evaluate "
                                    "at h > 0.")
-        warnings.warn(f"opening area gradient at h=0: d Delta S/dh = {'+' if K > 0 else '-'}inf: Delta S ~ K h log(1/h) "
-                      f"with K = {K:.6g}, from the ~sqrt(h) layers at the zeros of w at u="
-                      f"{', '.join(f'{z:.6g}' for z in _zeros_inside(s))}. The other entries are finite; evaluate at "
-                      "h > 0 for a finite d/dh.", DivergenceWarning, stacklevel=4)
+        warn(f"opening area gradient at h=0: d Delta S/dh = {'+' if K > 0 else '-'}inf: Delta S ~ K h log(1/h) "
+             f"with K = {K:.6g}, from the ~sqrt(h) layers at the zeros of w at u="
+             f"{', '.join(f'{z:.6g}' for z in _zeros_inside(s))}. The other entries are finite; evaluate at "
+             "h > 0 for a finite d/dh.", DivergenceWarning)
         return y * J, math.copysign(math.inf, K), y_x * J + y * J_x
     y_h = f_h * sn + f * cs * th_h
     return y * J, y_h * J + y * J_h, y_x * J + y * J_x

@@ -355,18 +355,19 @@ class _Parser:
         if "surface" in doc and "banana" in doc:
             raise self.error("banana", "either [surface] or [banana]", "both", "keep only one of them.", raw=True)
         spec: SurfaceSpec | BananaSpec
+        built = None
         if "banana" in doc:
             spec = self.banana(self.table(doc, "", "banana"))
             spec.build(self.where, self.source)  # the model checks the values (the shell is kept for the scene)
         elif "surface" in doc:
             spec, keys = self.surface(self.table(doc, "", "surface"))
-            build.user_surface(spec, None, self.where, self.source, keys)  # every check of the model, no kernel
+            built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, no kernel
         else:
             raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
                              "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")
         design = design_table.parse_design(self, doc["design"], spec, self.where, self.source) if "design" in doc else None
         outputs = self.outputs(self.table(doc, "", "outputs"), spec) if "outputs" in doc or design is None else ()
-        return Scene(name, spec, outputs, description, self.source, design)
+        return Scene(name, spec, outputs, description, self.source, design, built)
 
 
 def _read_toml(text: str, where: str, source: str | None) -> dict:

@@ -24,6 +24,7 @@ from ...atomic import staging_dir, write_atomic
 from ...errors import GoursatError, KernelError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
 from ...model.families.banana import Banana
+from ...model.resolve import with_families
 from ...model.surface import GoursatSurface
 from .. import export, figures
 from .. import view as shell_view
@@ -61,6 +62,9 @@ class Scene:
     description: str = ""
     source: str | None = field(default=None, compare=False)
     design: DesignProblem | None = None
+    #: The surface of a ``[surface]`` spec with every family, as the parser built and checked it (None: built
+    #: on first use); :meth:`surface` derives the others from it, so the model checks (and warns) once.
+    built: GoursatSurface | None = field(default=None, compare=False, repr=False)
 
     @property
     def where(self) -> str:
@@ -84,11 +88,16 @@ class Scene:
 
     # ------------------------------------------------------------ surface
     @cached_property
+    def _checked(self) -> GoursatSurface:
+        """The ``[surface]`` spec's surface with every family, built once per scene."""
+        return self.built if self.built is not None else self.spec.build(None, self.where, self.source)
+
+    @cached_property
     def _surface(self) -> GoursatSurface:
         if isinstance(self.spec, BananaSpec):
             return self.banana().surface
         families = self.families()
-        return self.spec.build(None if families == ALL_FAMILIES else families, self.where, self.source)
+        return self._checked if families == ALL_FAMILIES else with_families(self._checked, families)
 
     def surface(self, all_families: bool = False) -> GoursatSurface:
         """The GoursatSurface; its module has only :meth:`families` unless ``all_families``.
@@ -97,7 +106,7 @@ class Scene:
         ``generated/`` module (all families, nothing to generate).
         """
         if all_families and isinstance(self.spec, SurfaceSpec):
-            return self.spec.build(None, self.where, self.source)
+            return self._checked
         return self._surface
 
     def banana(self) -> Banana:

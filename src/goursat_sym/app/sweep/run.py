@@ -6,12 +6,12 @@ import math
 import numbers
 import os
 import pickle
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
 
 from ...errors import SweepError
+from ...warn import warn
 from .executors import (
     PointResult,
     error_text,
@@ -180,8 +180,7 @@ def _assemble_table(quantity: str | Callable[..., Any], names: tuple[str, ...], 
     for i, (_, h, h_max, _val, err, ws) in enumerate(per):
         where = describe_point(points[i]) + (f", h={h!r}" if h is not None and "h" not in points[i] else "")
         for cat, msg in ws:
-            warnings.warn(f"sweep point ({where}): {msg}", cat if isinstance(cat, type) else RuntimeWarning,
-                          stacklevel=3)
+            warn(f"sweep point ({where}): {msg}", cat if isinstance(cat, type) else RuntimeWarning)
         if err is not None:
             extra = f", h_max={h_max!r}" if h_max is not None else ""
             failures.append((i, dict(points[i]), f"({where}{extra}): {err}"))

@@ -238,6 +238,27 @@ CASES: tuple[Case, ...] = (
          "generate --check --out gen", E.StaleKernelError, "corrupt",
          setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
          "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
+    # --- parser: expression strings are read by a grammar, never run as Python (issue 21) ---
+    Case("expr-code-injection", "API", "Python code in an expression string (refused, never run)",
+         _G % "'U1': \"2 + cos(u) + 0*__import__('os').system('touch pwned')\"", E.ExpressionError,
+         "a call of an attribute at column 16", writes="pwned"),
+    Case("cli-scene-code-injection", "CLI", "Python code in a scene's expression (refused, never run)",
+         "run s.toml --out out", E.SceneError, "surface.U1: expected an expression of numbers",
+         setup=_SCENE % ".replace('\"2 + cos(u)\"', '\"2 + cos(u) + 0*__import__(\\'os\\').system(\\'touch pwned\\')\"')",
+         writes="pwned"),
+    Case("expr-integer-tower", "API", "an integer tower 9**9**9 (refused before it is computed)",
+         _G % "'U1': '2 + cos(u) + 0*9**9**9'", E.ExpressionError, "the exponent 387420489"),
+    Case("expr-unknown-function", "API", "a function outside the grammar", _G % "'U1': '2 + factorial(u)'",
+         E.ExpressionError, "unknown function 'factorial'"),
+    Case("expr-keyword-argument", "API", "a keyword argument in a call", _G % "'U1': '2 + log(u + 1, base=2)'",
+         E.ExpressionError, "keyword argument base="),
+    Case("expr-too-long", "API", "an expression over 5000 characters (a 4000-term sum)",
+         _G % "'U1': ' + '.join(['u'] * 4000)", E.ExpressionError, "(at most 5000)"),
+    Case("expr-too-deep", "API", "an expression nested over 100 levels (4000 signs)", _G % "'U1': '-' * 4000 + 'u'",
+         E.ExpressionError, "levels of nesting"),
+    Case("cli-scene-toml-too-deep", "CLI", "a scene value nested 5000 arrays deep", "run s.toml --out out",
+         E.SceneError, "nested at most 32 deep", setup=_SCENE % ".replace('\"2 + cos(u)\"', '[' * 5000 + ']' * 5000)",
+         writes="out"),
 )
 
 

@@ -17,6 +17,7 @@ from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..errors import ExpressionError
 from ..kernelspec import ALL_FAMILIES
 
 if TYPE_CHECKING:
@@ -76,6 +77,16 @@ class ExpressionSet:
     families: tuple[str, ...] = ALL_FAMILIES
     name: str = "surface"
     text_key: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        # The generator calls sympy.sympify on these fields: a string there would be evaluated as Python.
+        fields = [("V1", self.V1), ("V2", self.V2)] + [(f"piece {k} {n}", x) for k, p in enumerate(self.pieces)
+                                                       for n, x in zip(("U1", "U2", "U3"), p)]
+        for what, x in fields:
+            if isinstance(x, str):
+                raise ExpressionError(f"ExpressionSet {what}: expected a SymPy expression, got the string {x!r}. "
+                                      "Parse text with goursat_sym.symbolic.symbols.to_expr (or build a "
+                                      "GoursatSurface) first.")
 
 
 @cache

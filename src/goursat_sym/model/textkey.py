@@ -29,6 +29,10 @@ __all__ = ["PARSER_SOURCES", "parser_fingerprint", "text_of", "text_key", "sourc
 #: The files (relative to the package) whose text decides how input text becomes expressions and keys.
 PARSER_SOURCES: tuple[str, ...] = (
     "symbolic/symbols.py",
+    "symbolic/grammar.py",
+    "symbolic/grammar_source.py",
+    "symbolic/grammar_tree.py",
+    "symbolic/names.py",
     "model/parsing.py",
     "model/textkey.py",
 )

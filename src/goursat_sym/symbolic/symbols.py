@@ -2,6 +2,8 @@
 
 ``u`` runs along the profile (U1, U2, U3), ``v`` along the meridian (V1, V2),
 ``h`` is the deformation parameter and ``eps`` the fold sign epsilon = +-1.
+Strings are parsed by the grammar of :mod:`.grammar` (never evaluated as Python);
+decimals and floats become exact rationals.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from collections.abc import Iterable
 import sympy as sp
 
 from ..errors import ExpressionError, UnknownSymbolError
+from . import grammar
 from .names import RESERVED, check_param_name
 
 __all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "check_param_name"]
@@ -29,9 +32,13 @@ def to_expr(
     Parameters
     ----------
     value : sympy.Expr, int, float or str
-        The user's expression.  Strings are parsed with :func:`sympy.sympify`,
-        in which ``u``, ``v`` and the parameter names are the real symbols of
-        this package.
+        The user's expression.  Strings are parsed by :func:`.grammar.parse`
+        (no ``eval``: numbers, names, + - * / ** and a list of functions), in
+        which ``u``, ``v`` and the parameter names are the real symbols of this
+        package and a decimal such as ``0.3`` is the exact rational 3/10.  A
+        float, or a SymPy ``Float`` inside an expression, becomes the exact
+        rational of its binary value (``sympy.Rational(x)``), so proofs on it
+        are exact and the kernels compute with the same double.
     what : str
         Name used in error messages, e.g. ``"U1"``.
     allowed : iterable of sympy.Symbol or None
@@ -58,15 +65,9 @@ def to_expr(
             f"Give {what} as e.g. 'cos(u)'."
         )
     if isinstance(value, str):
-        try:
-            expr = sp.sympify(value, locals=local, rational=False)
-        except (sp.SympifyError, SyntaxError, TypeError, ValueError, AttributeError) as exc:
-            raise ExpressionError(
-                f"{what}: expected an expression SymPy can parse, got {value!r} ({exc.__class__.__name__}). "
-                "Check the spelling and use ** for powers."
-            ) from None
+        expr = grammar.parse(value, what, local)
     elif isinstance(value, (int, float, sp.Basic)):
-        expr = sp.sympify(value)
+        expr = _exact(value, what)
         # Re-bind symbols that merely share a name with ours (different assumptions).
         rebind = {s: local[s.name] for s in expr.free_symbols if s.name in local and s != local[s.name]}
         if rebind:
@@ -107,3 +108,18 @@ def to_expr(
             "Write the function out, e.g. 'cos(u)'."
         )
     return expr
+
+
+def _exact(value: int | float | sp.Basic, what: str) -> sp.Basic:
+    """A number or SymPy object with every float replaced by the exact rational of its binary value."""
+    if isinstance(value, int):
+        return sp.Integer(value)
+    if isinstance(value, float):
+        value = sp.Float(value)
+    floats = value.atoms(sp.Float)
+    bad = [f for f in floats if not f.is_finite]
+    if bad:
+        raise ExpressionError(
+            f"{what}: expected a finite real expression, got the float {bad[0]} in {value}. Remove inf and nan."
+        )
+    return value.xreplace({f: sp.Rational(f) for f in floats}) if floats else value

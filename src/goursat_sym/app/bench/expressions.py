@@ -30,7 +30,7 @@ def family_exprs(s: GoursatSurface, k: int, family: str) -> list[Any]:
     pvals = param_symbols(s)
     jets = _jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2)
     jets = {j: e.xreplace(pvals) for j, e in jets.items()}
-    u3_zero = bool(sp.sympify(piece.U3) == 0)
+    u3_zero = bool(sp.sympify(piece.U3) == 0)  # piece.U3 is a parsed SymPy expression, never a string
     exprs = [e.xreplace(jets) for e in family_expressions(family, u3_zero=u3_zero)]
     extra = set().union(*(e.free_symbols for e in exprs)) - {u, v, h, eps}
     if extra:

@@ -49,6 +49,7 @@ def _generate(name: str) -> dict[str, Any]:
     s = _scene(name).surface()
     es = s.expression_set
     t1 = time.perf_counter()
+    # es.pieces hold SymPy expressions (ExpressionSet refuses strings): sympify only wraps numbers
     for z in sorted({bool(sp.sympify(p[2]) == 0) for p in es.pieces}):
         _generic(z)
     t2 = time.perf_counter()

@@ -18,7 +18,6 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +42,7 @@ from .spec import (
     SurfaceSpec,
     ViewOutput,
 )
+from .toml_text import read_toml
 
 __all__ = ["parse_scene", "load_scene", "MAX_GRID"]
 
@@ -369,14 +369,6 @@ class _Parser:
         return Scene(name, spec, outputs, description, self.source, design)
 
 
-def _read_toml(text: str, where: str, source: str | None) -> dict:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise build.scene_error(where, source, "(toml)", f"expected valid TOML, got a syntax error: {exc}. Fix: "
-                                "correct the file at that line (strings in double quotes, arrays in [ ]).") from None
-
-
 def parse_scene(text: str, name: str = "scene", source: str | None = None) -> Scene:
     """A validated :class:`Scene` from TOML text (``name`` is used when [scene] gives none).
 
@@ -384,7 +376,7 @@ def parse_scene(text: str, name: str = "scene", source: str | None = None) -> Sc
     is generated (h against h_max: :meth:`Scene.check`).
     """
     where = source or f"<{name}>"
-    return _Parser(where, source).scene(_read_toml(text, where, source), name)
+    return _Parser(where, source).scene(read_toml(text, where, source), name)
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -98,7 +98,7 @@ def test_a_user_surface_found_by_its_text_needs_no_sympy_and_gives_the_same_numb
     second = _run(_USER.replace("WARN", "False"), env=env).stdout.splitlines()
     assert first[0].endswith(" True") and second[0].endswith(" False")  # SymPy route, then the text route
     assert first[0].rsplit(" ", 1)[0] == second[0].rsplit(" ", 1)[0]  # the same energy, points and h_max
-    assert first[1] == second[1] == "cos(u) + 2.3125 sympy True"
+    assert first[1] == second[1] == "cos(u) + 37/16 sympy True"  # a decimal is the exact rational of its text
     (entry,) = _entries(tmp_path)
     assert '"module": "surface_' in entry.read_text()
     warned = subprocess.run([sys.executable, "-c", _USER.replace("WARN", "True")], capture_output=True, text=True,
@@ -159,7 +159,7 @@ def test_a_piece_parses_at_construction_unless_its_text_parsed_before(tmp_path: 
     from goursat_sym.model.piece import piece_marker
 
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
-    with pytest.raises(gs.errors.ExpressionError, match="U1: expected an expression SymPy can parse"):
+    with pytest.raises(gs.errors.ExpressionError, match="U1: expected an expression the grammar can parse"):
         gs.Piece(U1="cos(", U2="sin(u)", u_range=(0, 1))
     eager = gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1))
     assert raw_field(eager, "U1").parsed

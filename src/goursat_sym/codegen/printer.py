@@ -15,7 +15,11 @@ __all__ = ["KernelPrinter", "pycode"]
 
 
 class KernelPrinter(PythonCodePrinter):
-    """Python printer tuned for Numba: integer powers as products, sqrt calls, repr floats."""
+    """Python printer tuned for Numba: integer powers as products, sqrt calls, repr floats.
+
+    The derivatives of the grammar's non-smooth functions (Abs, sign, Max, Min) print as their values
+    off the kink: ``DiracDelta`` as 0, ``Heaviside`` as a step.
+    """
 
     def __init__(self) -> None:
         super().__init__({"fully_qualified_modules": True, "standard": "python3"})
@@ -28,6 +32,16 @@ class KernelPrinter(PythonCodePrinter):
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         return repr(float(expr)) if abs(int(expr)) < 2**53 else repr(int(expr))
+
+    def _print_DiracDelta(self, expr: sp.Expr) -> str:
+        # the derivative of sign (of Abs, Max, Min): zero off the kink, where every kernel is evaluated
+        # (a kink inside a piece is a line of measure zero; split the piece there for energies across it)
+        return "0.0"
+
+    def _print_Heaviside(self, expr: sp.Expr) -> str:
+        x = self._print(expr.args[0])
+        at0 = self._print(expr.args[1]) if len(expr.args) > 1 else "0.5"
+        return f"(1.0 if {x} > 0.0 else (0.0 if {x} < 0.0 else {at0}))"
 
     def _print_Function(self, expr: sp.Expr) -> str:
         name = type(expr).__name__

@@ -62,7 +62,11 @@ def _lambdify_piece(U1: sp.Expr, U2: sp.Expr, U3: sp.Expr, names: tuple[str, ...
     from ..symbolic.symbols import u
 
     psyms = [sp.Symbol(n, real=True) for n in names]
-    return sp.lambdify((u, *psyms), [U1, U2, U3, sp.diff(U1, u), sp.diff(U2, u)], modules="numpy")
+    return sp.lambdify((u, *psyms), [U1, U2, U3, sp.diff(U1, u), sp.diff(U2, u)], modules=_MODULES)
+
+
+#: NumPy, and the derivative of sign (of Abs, Max, Min) as 0 off the kink, as the kernels print it.
+_MODULES = [{"DiracDelta": lambda x, *k: np.zeros_like(x)}, "numpy"]
 
 
 @lru_cache(maxsize=256)
@@ -73,7 +77,7 @@ def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
     from ..symbolic.symbols import v
 
     psyms = [sp.Symbol(n, real=True) for n in names]
-    return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules="numpy")
+    return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules=_MODULES)
 
 
 def lambdified(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, param_names: tuple[str, ...],

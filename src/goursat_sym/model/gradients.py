@@ -35,8 +35,11 @@ def select_variables(motion: Motion, wrt: Sequence[str] | str | None, what: str)
     """The rows of ``wrt`` (all for None), or a :class:`~goursat_sym.errors.GradientError` naming the free ones."""
     if wrt is None:
         return motion
-    names = (wrt,) if isinstance(wrt, str) else tuple(wrt)
-    bad = [n for n in names if n not in motion.names]
+    try:
+        names = (wrt,) if isinstance(wrt, str) else tuple(wrt)
+    except TypeError:  # not a name nor a sequence of names
+        names = (wrt,)
+    bad = [n for n in names if not isinstance(n, str) or n not in motion.names]
     if bad or not names or len(set(names)) != len(names):
         raise GradientError(
             f"{what} wrt: expected distinct names among the free parameters {list(motion.names)}, got {list(names)!r}"

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Union
 
+import numpy as np
+
 from ..codegen.index import marked
 from ..codegen.store import toolchain
 from ..errors import RangeError
@@ -28,19 +30,29 @@ __all__ = ["ExprLike", "Piece", "check_range", "piece_marker"]
 ExprLike = Union["sp.Expr", str, float, int]
 _FIELDS = ("U1", "U2", "U3")
 
+#: Largest |bound| of a u or v range.  Beyond it the squares of a coordinate and of the range's width
+#: (which the expressions, the quadrature maps and the domain checks form) overflow, or come within a
+#: factor 1e8 of it: such a range gives inf or NaN, not a surface.
+MAX_BOUND = 1e150
+
 
 def check_range(value: Any, what: str) -> tuple[float, float]:
-    """``value`` as a pair of finite floats a < b, else RangeError naming ``what``."""
+    """``value`` as a pair of finite floats a < b with |a|, |b| <= :data:`MAX_BOUND`, else RangeError naming ``what``."""
     try:
-        if isinstance(value, (str, bytes)) or any(isinstance(x, (str, bytes, bool)) for x in value):
+        if isinstance(value, (str, bytes)) or any(isinstance(x, (str, bytes, bool, np.bool_, complex)) for x in value):
             raise TypeError(value)
         a, b = (float(x) for x in value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise RangeError(
             f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1)."
         ) from None
     if not (math.isfinite(a) and math.isfinite(b)):
         raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.")
+    if max(abs(a), abs(b)) > MAX_BOUND:
+        raise RangeError(
+            f"{what}: expected bounds within +-{MAX_BOUND:g} (squares of the coordinate and of the width must stay "
+            f"finite), got ({a!r}, {b!r}). Rescale the coordinate (e.g. u -> u/L in the expressions) or narrow {what}."
+        )
     if not a < b:
         raise RangeError(
             f"{what}: expected a < b, got ({a!r}, {b!r}). "

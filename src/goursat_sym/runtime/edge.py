@@ -18,11 +18,13 @@ Any other non-finite value is a real error and raises
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .compiled import CompiledSurface
 
-__all__ = ["EDGE_RTOL", "at_edge", "edge_limits", "LIMIT_FAMILIES"]
+__all__ = ["EDGE_RTOL", "at_edge", "edge_limits", "z_slope", "LIMIT_FAMILIES"]
 
 #: V2'^2 - h V1'^2 <= EDGE_RTOL * V2'^2 counts as zero (rounding of h_max itself).
 EDGE_RTOL = 1e-12
@@ -39,6 +41,22 @@ def at_edge(s: CompiledSurface, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
     d1 = m[:, s.kernels.column("meridian", "V1_1")]
     d2 = m[:, s.kernels.column("meridian", "V2_1")]
     return (hh > 0) & (d2 * d2 - hh * d1 * d1 <= EDGE_RTOL * d2 * d2)
+
+
+def z_slope(V1_1: np.ndarray, V2_1: np.ndarray, dz_v: np.ndarray, hh: Any) -> np.ndarray:
+    """z'(v, h) = V2' + dz_v from the ``meridian`` kernel's outputs, with its limit 0 on the edge.
+
+    At h = h_max on the v where the minimum is, V2'^2 - h V1'^2 rounds to a tiny
+    negative number as often as to zero, and the kernel's sqrt returns NaN; the
+    true value is sqrt(0) = 0.  Only such rows are replaced: any other NaN stays.
+    """
+    dz = V2_1 + dz_v
+    bad = ~np.isfinite(dz)
+    if bad.any():
+        hh = np.broadcast_to(hh, dz.shape)
+        edge = (hh > 0) & (V2_1 * V2_1 - hh * V1_1 * V1_1 <= EDGE_RTOL * V2_1 * V2_1)
+        dz = np.where(bad & edge, 0.0, dz)
+    return dz
 
 
 def edge_limits(family: str, rest: np.ndarray, inside: np.ndarray) -> np.ndarray:

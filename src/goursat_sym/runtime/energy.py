@@ -55,10 +55,19 @@ __all__ = ["bending_energy", "fold_energy", "total_energy", "Integral", "density
 
 
 # ------------------------------------------------------------------ checks
-def check_material(nu: float, B: float, rtol: float, sigma: float | None = None) -> None:
-    for name, x in (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not None else ()):
-        if not isinstance(x, (int, float, np.floating, np.integer)) or not math.isfinite(float(x)):
+#: ``check_material``'s default sigma: a call that takes no fold constant (None is a bad value, not "none").
+_NO_SIGMA: Any = object()
+
+
+def check_material(nu: float, B: float, rtol: float, sigma: Any = _NO_SIGMA) -> None:
+    """Typed errors (EnergyError) for material and accuracy arguments out of range or not real numbers (bools too)."""
+    given = (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not _NO_SIGMA else ())
+    for name, x in given:
+        if (isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.floating, np.integer))
+                or not math.isfinite(float(x))):
             raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
+    if sigma is _NO_SIGMA:
+        sigma = None
     if not -1.0 < nu <= 0.5:
         raise EnergyError(f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3.")
     if not B > 0:

@@ -304,11 +304,11 @@ def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str,
         if part == "bending":
             E += energy.bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model)
             dh += force.bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model)
-            if h > 0:
+            if h > 0 and n:  # no variables (a surface without params): no sensitivity family to derive
                 grad += bending_gradient(s, h, motion, nu=nu, B=B, rtol=rtol, model=model)[0]
         elif s.folds:
             E += energy.fold_energy(s, h, sigma=sigma, B=B, rtol=rtol)
             dh += force.fold_force(s, h, sigma=sigma, B=B, rtol=rtol)
-            if h > 0:
+            if h > 0 and n:
                 grad += fold_gradient(s, h, motion, sigma, B=B, rtol=rtol)[0]
     return float(E), float(dh), grad

@@ -18,7 +18,7 @@ from .compiled import CompiledSurface
 from .edge import LIMIT_FAMILIES, at_edge, edge_limits, inside_h
 from .locate import Points, points
 from .shape import shape_of
-from .validate import check_h, check_u, check_v
+from .validate import checked
 
 __all__ = ["Curvatures", "evaluate", "evaluate_flat", "normal", "fold_angle"]
 
@@ -96,9 +96,10 @@ def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndar
     """
     p = points(s, u, v, h)
     if p is None:
-        uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
-        shape = uu.shape
-        out = evaluate_flat(s, family, uu.ravel(), vv.ravel(), hh.ravel())
+        shape, (uu, vv, hh) = checked(s, u=u, v=v, h=h)
+        if uu.size == 0:
+            return np.empty(shape + (len(s.kernels.outputs(family)),))
+        out = evaluate_flat(s, family, uu, vv, hh)
         return out.reshape(shape + (out.shape[1],))
     if p.rest:
         rows, nonfinite = s.kernels.rows(family + "_rest", s.param_values, p.u, p.v, _ONE, pid=_PID0,
@@ -130,10 +131,11 @@ def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
 
 def normal(s: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
     """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3)."""
-    uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
-    shape = uu.shape
-    n = evaluate_flat(s, "normal", uu.ravel(), vv.ravel(), hh.ravel())
-    th = shape_of(s).theta(uu.ravel(), hh.ravel())
+    shape, (uu, vv, hh) = checked(s, u=u, v=v, h=h)
+    if uu.size == 0:
+        return np.empty(shape + (3,))
+    n = evaluate_flat(s, "normal", uu, vv, hh)
+    th = shape_of(s).theta(uu, hh)
     return _frame_to_xyz(n, th).reshape(shape + (3,))
 
 
@@ -145,12 +147,12 @@ def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
     piece and eps before it, the side after uses those after it.
     alpha = atan2(|n- x n+|, n- . n+) is accurate for every angle.
     """
-    if not isinstance(i, (int, np.integer)) or not 0 <= i < len(s.folds):
+    if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) or not 0 <= i < len(s.folds):
         raise FoldError(f"fold index: expected an integer in [0, {len(s.folds)}), got {i!r}. Use 0 for the first fold.")
     uf = s.folds[int(i)]
-    vv, hh = np.broadcast_arrays(check_v(s, v), check_h(s, h))
-    shape = vv.shape
-    vv, hh = vv.ravel(), hh.ravel()
+    shape, (vv, hh) = checked(s, v=v, h=h)
+    if vv.size == 0:
+        return np.empty(shape)
     uu = np.full(vv.shape, uf)
     left = evaluate_flat(s, "normal", uu, vv, hh, side=-1)
     right = evaluate_flat(s, "normal", uu, vv, hh)

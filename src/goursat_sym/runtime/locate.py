@@ -26,7 +26,7 @@ import numpy as np
 
 from .blocks import PAD
 from .compiled import CompiledSurface
-from .validate import check_h, check_u, check_v
+from .validate import check_h, check_u, check_v, real_dtype
 
 __all__ = ["Points", "points", "locator"]
 
@@ -110,10 +110,12 @@ def _tol(a: float, b: float) -> float:
 
 def points(s: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
     """The driver inputs for (u, v, h) on ``s``, or None for the general path; typed errors for bad input."""
-    try:
-        arrs = [np.asarray(x, dtype=np.float64) for x in (u, v, h)]
-    except (TypeError, ValueError):
-        return None  # the general path raises the typed error
+    reals = [real_dtype(x) for x in (u, v, h)]
+    if any(r is None for r in reals):
+        return None  # not real numbers (complex, str, None, bool, ...): the general path raises the typed error
+    arrs = [r.astype(np.float64, copy=False) for r in reals]  # type: ignore[union-attr]
+    if min(a.size for a in arrs) == 0:
+        return None  # empty: the general path returns an empty result
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrs))
     except ValueError:

@@ -17,7 +17,7 @@ import numpy as np
 from .compiled import CompiledSurface
 from .grid import mesh_nodes
 from .shape import shape_of
-from .validate import check_h
+from .validate import check_h_scalar
 
 __all__ = ["IsometryReport", "isometry_report", "mesh_edges"]
 
@@ -81,7 +81,7 @@ def isometry_report(cs: CompiledSurface, h: float, n_u: int | None = None, n_v: 
     n_u, n_v, u_nodes, v_nodes
         The grid, as in :func:`~goursat_sym.runtime.grid.mesh_nodes` (default 64 x 64).
     """
-    h, h0 = float(check_h(cs, h)), float(check_h(cs, h0))
+    h, h0 = check_h_scalar(cs, h, "isometry_report h"), check_h_scalar(cs, h0, "isometry_report h0")
     uu, vv = mesh_nodes(cs, n_u, n_v, u_nodes, v_nodes)
     ev = shape_of(cs)
     V0, T = ev.mesh(h0, u_nodes=uu, v_nodes=vv)

@@ -134,6 +134,8 @@ def check_topology(s: CompiledSurface, motion: Motion, what: str) -> None:
     the total derivative of w at the moving point must vanish on a side where
     w does.
     """
+    if not motion.names:  # no variables (a surface without params): nothing moves
+        return
     a, b = s.u_range
     L = b - a
     ends = [(a, "the start of u_range", motion.u_ends[:, 0], ("right",)),

@@ -57,12 +57,7 @@ def brentq(f: Callable[[float], float], a: float, b: float, xtol: float = 2e-12,
         if fcur == 0 or abs(sbis) < delta:
             return xcur
         if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:  # interpolate
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:  # extrapolate (inverse quadratic)
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            stry = _trial_step(xpre, xcur, xblk, fpre, fcur, fblk)
             if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
                 spre, scur = scur, stry  # good short step
             else:
@@ -73,6 +68,22 @@ def brentq(f: Callable[[float], float], a: float, b: float, xtol: float = 2e-12,
         xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
         fcur = float(f(xcur))
     raise RuntimeError(f"brentq: expected convergence within {maxiter} iterations, got none (last x = {xcur!r})")
+
+
+def _trial_step(xpre: float, xcur: float, xblk: float, fpre: float, fcur: float, fblk: float) -> float:
+    """Brent's interpolation step; inf where a divisor is 0 (C gives inf or NaN there: both reject the step).
+
+    A zero divisor happens when differences underflow, e.g. on a huge bracket whose
+    values repeat; the caller then bisects, as SciPy's C routine does.
+    """
+    try:
+        if xpre == xblk:  # interpolate
+            return -fcur * (xcur - xpre) / (fcur - fpre)
+        dpre = (fpre - fcur) / (xpre - xcur)  # extrapolate (inverse quadratic)
+        dblk = (fblk - fcur) / (xblk - xcur)
+        return -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+    except ZeroDivisionError:
+        return math.inf
 
 
 def _sign(x: float) -> float:

@@ -22,10 +22,11 @@ from typing import Any
 import numpy as np
 
 from .compiled import CompiledSurface
+from .edge import z_slope
 from .grid import mesh_nodes
 from .meridian import anchor
 from .quadrature import PiecewiseChebyshev, cumulative
-from .validate import check_h, check_u, check_v
+from .validate import check_h_scalar, check_u, check_v, checked
 
 __all__ = ["ShapeEvaluator", "shape_of", "group_by_h"]
 
@@ -151,16 +152,17 @@ class ShapeEvaluator:
     # ------------------------------------------------------------ public API
     def theta(self, u: Any, h: Any) -> np.ndarray:
         """theta^eps(u, h), shape broadcast(u, h)."""
-        uu, hh = np.broadcast_arrays(check_u(self.s, u), check_h(self.s, h))
-        shape = uu.shape
-        res = group_by_h(hh.ravel(), lambda hv, x: self._theta_raw(x, hv), uu.ravel())
-        return res.reshape(shape)
+        shape, (uu, hh) = checked(self.s, u=u, h=h)
+        if uu.size == 0:
+            return np.empty(shape)
+        return group_by_h(hh, lambda hv, x: self._theta_raw(x, hv), uu).reshape(shape)
 
     def z(self, v: Any, h: Any) -> np.ndarray:
         """z(v, h), shape broadcast(v, h)."""
-        vv, hh = np.broadcast_arrays(check_v(self.s, v), check_h(self.s, h))
-        shape = vv.shape
-        return group_by_h(hh.ravel(), lambda hv, x: self._z_raw(x, hv), vv.ravel()).reshape(shape)
+        shape, (vv, hh) = checked(self.s, v=v, h=h)
+        if vv.size == 0:
+            return np.empty(shape)
+        return group_by_h(hh, lambda hv, x: self._z_raw(x, hv), vv).reshape(shape)
 
     def _points_raw(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
         pid = self.s.piece_index(uu)
@@ -188,10 +190,10 @@ class ShapeEvaluator:
         >>> s.points([0.0, 1.0], 0.5, 0.0).shape
         (2, 3)
         """
-        uu, vv, hh = np.broadcast_arrays(check_u(self.s, u), check_v(self.s, v), check_h(self.s, h))
-        shape = uu.shape
-        res = group_by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
-        return res.reshape(shape + (3,))
+        shape, (uu, vv, hh) = checked(self.s, u=u, v=v, h=h)
+        if uu.size == 0:
+            return np.empty(shape + (3,))
+        return group_by_h(hh, self._points_raw, uu, vv).reshape(shape + (3,))
 
     def unit_normal(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
         """S_u x S_v / |S_u x S_v| (Cartesian, shape (n, 3)) at flat (u, v) from the shape kernels only.
@@ -201,13 +203,13 @@ class ShapeEvaluator:
         f theta_u = eps f |theta_u| (eps of the panel containing u, as in the field kernels).  Meshes use
         it so that a surface generated with the shape families alone still gets its normals.
         """
-        h = float(check_h(self.s, h))
+        h = check_h_scalar(self.s, h, "unit_normal h")
         uu, vv = check_u(self.s, uu).ravel(), check_v(self.s, vv).ravel()
         th_out = self._kernel("theta", uu, np.full(uu.shape, h), pid=self.s.piece_index(uu))
         f, f_u, U3 = th_out[:, 1], th_out[:, 2], th_out[:, 4]
         ft = self.s.structure.eps_at(uu) * th_out[:, 3]
         m = self._kernel("meridian", vv, np.full(vv.shape, h))
-        V1, dV1, dz = m[:, 0], m[:, 2], m[:, 3] + m[:, 4]
+        V1, dV1, dz = m[:, 0], m[:, 2], z_slope(m[:, 2], m[:, 3], m[:, 4], h)  # z' = 0, not NaN, on the edge
         n = np.stack([ft * dz, -f_u * dz, -ft * f * dV1], axis=1) * np.sign(V1 + U3)[:, None]
         n /= np.linalg.norm(n, axis=1)[:, None]
         th = self._theta_raw(uu, h)
@@ -229,10 +231,11 @@ class ShapeEvaluator:
         triangles : ndarray of int64, shape (2 (n_u - 1) (n_v - 1), 3)
             Counter-clockwise in (u, v), so normals follow S_u x S_v.
         """
+        h = check_h_scalar(self.s, h, "mesh h")
         uu, vv = mesh_nodes(self.s, n_u, n_v, u_nodes, v_nodes)
         n_u, n_v = uu.size, vv.size
         U, V = np.meshgrid(uu, vv, indexing="ij")
-        verts = self.points(U.ravel(), V.ravel(), float(h))
+        verts = self.points(U.ravel(), V.ravel(), h)
         i, j = np.meshgrid(np.arange(n_u - 1), np.arange(n_v - 1), indexing="ij")
         a = (i * n_v + j).ravel()
         b = a + n_v

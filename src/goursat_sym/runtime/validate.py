@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import decimal
 import math
+import numbers
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from ..errors import DeformationError, DomainError
+from ..errors import DeformationError, DomainError, GoursatError
 from .compiled import CompiledSurface
 
-__all__ = ["as_float_array", "check_u", "check_v", "check_h"]
+__all__ = ["as_float_array", "as_real_array", "real_dtype", "shown", "broadcast_shape", "check_u", "check_v", "check_h",
+           "check_h_scalar", "checked"]
+
+#: dtype kinds taken as real numbers: floats, signed and unsigned integers (bools, complex, strings are not).
+_REAL_KINDS = "fiu"
 
 
 def _first(arr: np.ndarray, mask: np.ndarray) -> str:
@@ -21,16 +28,94 @@ def _first(arr: np.ndarray, mask: np.ndarray) -> str:
     return f"{float(flat[i])!r}{where}"
 
 
-def as_float_array(x: Any, what: str) -> np.ndarray:
-    """``x`` as a float64 array; TypeError-like DomainError for non-numbers."""
+def shown(x: Any, width: int = 60) -> str:
+    """``x`` for a message: its type and a short repr ("str '0.5'", "complex (0.5+1j)"; NumPy scalars as Python's)."""
+    if isinstance(x, np.generic):
+        x = x.item()
+    text = repr(x)
+    return f"{type(x).__name__} {text if len(text) <= width else text[:width] + '...'}"
+
+
+def _describe(x: Any, arr: np.ndarray | None) -> str:
+    """What a non-real input is, for a message: 'complex (0.5+1j)', "str '0.5'", 'an array of dtype <U1'."""
+    if arr is None:
+        return shown(x) if isinstance(x, (list, tuple)) else type(x).__name__
+    if arr.ndim == 0 and not isinstance(x, np.ndarray):
+        return shown(x)
+    if arr.dtype.kind == "O":
+        odd = next((e for e in arr.ravel() if not _is_real_number(e)), None)
+        return f"an array or list holding {shown(odd, 40)}"
+    return f"an array of dtype {arr.dtype}"
+
+
+def _is_real_number(e: Any) -> bool:
+    return isinstance(e, (numbers.Real, decimal.Decimal)) and not isinstance(e, (bool, np.bool_))
+
+
+def real_dtype(x: Any) -> np.ndarray | None:
+    """``x`` as an array of a real dtype (floats, integers) without copying, or None if it is not one.
+
+    Bools, complex numbers (even with a zero imaginary part), strings, None, dates and
+    object arrays other than of real numbers are not real numbers.
+    """
+    if isinstance(x, (bool, np.bool_, str, bytes, complex, np.complexfloating)) or x is None:
+        return None
     try:
-        arr = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DomainError(f"{what}: expected real numbers (scalar or array), got {type(x).__name__}. Pass floats.") from None
+        arr = np.asarray(x)
+    except (TypeError, ValueError, OverflowError):  # a ragged list
+        return None
+    if arr.dtype.kind in _REAL_KINDS:
+        return arr
+    if arr.dtype.kind == "O" and arr.size and all(_is_real_number(e) for e in arr.ravel()):
+        try:
+            return arr.astype(np.float64)
+        except (TypeError, ValueError, OverflowError):  # an int beyond the float range
+            return None
+    return None
+
+
+def as_real_array(x: Any, what: str, error: type[GoursatError] = DomainError, fix: str = "Pass floats.") -> np.ndarray:
+    """``x`` as a float64 array of real numbers (no finiteness check); ``error`` for anything else.
+
+    Complex input is refused, never cast (NumPy would drop the imaginary part), and
+    so are bools, strings, None and lists mixing such values.
+    """
+    arr = real_dtype(x)
+    if arr is None:
+        try:
+            shown = np.asarray(x) if not isinstance(x, (list, tuple)) else None
+        except (TypeError, ValueError, OverflowError):
+            shown = None
+        if isinstance(x, (complex, np.complexfloating)) or (shown is not None and shown.dtype.kind == "c"):
+            fix = ("Pass real numbers: a complex value is refused, not cut to its real part "
+                   "(np.real(x) if that is meant).")
+        raise error(f"{what}: expected real numbers (a float, an int or an array of them), got "
+                    f"{_describe(x, shown)}. {fix}")
+    try:
+        return arr.astype(np.float64, copy=False)
+    except OverflowError:  # pragma: no cover - integer dtypes always fit a float64
+        raise error(f"{what}: expected numbers within the float range, got {shown(x)}. {fix}") from None
+
+
+def as_float_array(x: Any, what: str) -> np.ndarray:
+    """``x`` as a float64 array of finite real numbers; DomainError for anything else."""
+    arr = as_real_array(x, what)
     if not np.all(np.isfinite(arr)):
         raise DomainError(f"{what}: expected finite numbers, got {_first(arr, ~np.isfinite(arr))}. "
                           "Remove NaN and inf values.")
     return arr
+
+
+def broadcast_shape(names: Sequence[str], arrays: Sequence[np.ndarray]) -> tuple[int, ...]:
+    """The NumPy broadcast shape of ``arrays``; DomainError naming each shape if they do not broadcast."""
+    try:
+        return np.broadcast_shapes(*(a.shape for a in arrays))
+    except ValueError:
+        got = ", ".join(f"{n} {a.shape}" for n, a in zip(names, arrays))
+        raise DomainError(
+            f"{', '.join(names)}: expected shapes that broadcast together (NumPy rules), got {got}. "
+            "Give arrays of one shape, or scalars, or add axes (e.g. u[:, None]) for a grid."
+        ) from None
 
 
 def _check_range(x: np.ndarray, rng: tuple[float, float], what: str) -> np.ndarray:
@@ -55,10 +140,7 @@ def check_v(surface: CompiledSurface, x: Any) -> np.ndarray:
 
 def check_h(surface: CompiledSurface, x: Any) -> np.ndarray:
     """h must be finite and in [0, h_max]."""
-    try:
-        arr = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DeformationError(f"h: expected real numbers, got {type(x).__name__}. Pass floats.") from None
+    arr = as_real_array(x, "h", DeformationError, "Pass floats 0 <= h <= h_max.")
     if not np.all(np.isfinite(arr)):
         raise DeformationError(f"h: expected a finite deformation, got {_first(arr, ~np.isfinite(arr))}. "
                                "Pass 0 <= h <= h_max.")
@@ -73,3 +155,29 @@ def check_h(surface: CompiledSurface, x: Any) -> np.ndarray:
             "Reduce h or narrow v_range."
         )
     return arr
+
+
+def check_h_scalar(surface: CompiledSurface, x: Any, what: str) -> float:
+    """One h (a number or a 0-d array) checked as :func:`check_h`; DeformationError for an array of h."""
+    arr = check_h(surface, x)
+    if arr.ndim != 0:
+        raise DeformationError(f"{what}: expected one number, got an array of shape {arr.shape}. "
+                               "Call it once per h.")
+    return float(arr)
+
+
+_CHECKS = {"u": check_u, "v": check_v, "h": check_h}
+
+
+def checked(surface: CompiledSurface, **named: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """The broadcast shape and the flat broadcast arrays of the checked coordinates ``u``, ``v``, ``h``.
+
+    Each is checked (:func:`check_u`, :func:`check_v`, :func:`check_h`: typed errors
+    for non-real, non-finite or out-of-range values), then their shapes are
+    broadcast (DomainError naming them if they do not).  An empty shape (a size-0
+    axis) gives empty flat arrays: callers return empty results without
+    running a kernel.
+    """
+    arrs = [_CHECKS[k](surface, x) for k, x in named.items()]
+    shape = broadcast_shape(tuple(named), arrs)
+    return shape, [np.broadcast_to(a, shape).ravel() for a in arrs]

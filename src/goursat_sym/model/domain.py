@@ -156,12 +156,7 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
                     f"v={vv[bad][0]!r}. Restrict v_range or fix the expression."
                 )
         V1, dV2 = V1.real, dV2.real
-    if np.min(dV2) <= 0:
-        i = int(np.argmin(dV2))
-        raise DegenerateSurfaceError(
-            f"V2': expected V2' > 0 on v_range={v_range!r}, got {dV2[i]:.3g} at v={float(vv[i])!r}. "
-            "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0."
-        )
+    _check_meridian_slope(dV2, vv, v_range)
     lo, hi = float(V1.min()), float(V1.max())
     if -U3_max <= hi and -U3_min >= lo:
         raise DegenerateSurfaceError(
@@ -169,6 +164,33 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
             f"[{-U3_max:.6g}, {-U3_min:.6g}], which overlap. The surface degenerates where V1 = -U3: shift V1 or U3."
         )
     return DomainFacts(c1_breaks=c1_breaks, w_sign_changes=changes, w_sign0=sign0)
+
+
+#: V2' at most this fraction of its largest value counts as zero (rounding: cos(pi/2) = 6e-17).
+V2_SLOPE_RTOL = 1e-12
+
+
+def _check_meridian_slope(dV2: np.ndarray, vv: np.ndarray, v_range: tuple[float, float]) -> None:
+    """V2' > 0 on the samples, and not zero to rounding anywhere (an end included): DegenerateSurfaceError.
+
+    Where V2' = 0, V2'^2 - h V1'^2 < 0 for every h > 0 unless V1' = 0 too, so h_max
+    would be 0 (or a rounding residue such as 1.5e-32).
+    """
+    i = int(np.argmin(dV2))
+    if dV2[i] <= 0:
+        raise DegenerateSurfaceError(
+            f"V2': expected V2' > 0 on v_range={v_range!r}, got {dV2[i]:.3g} at v={float(vv[i])!r}. "
+            "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0."
+        )
+    top = float(np.max(dV2))
+    if dV2[i] <= V2_SLOPE_RTOL * top:
+        where = (f"the v end v={float(vv[i])!r} (v_range[{0 if i == 0 else 1}])" if i in (0, vv.size - 1)
+                 else f"v={float(vv[i])!r}")
+        raise DegenerateSurfaceError(
+            f"V2': expected V2' > 0 on v_range={v_range!r}, got V2' = {dV2[i]:.3g} (zero to rounding, "
+            f"<= {V2_SLOPE_RTOL:g} max V2' = {top:.3g}) at {where}. Where V2' = 0 the deformed surface is not real "
+            "for any h > 0 (h_max would be 0): narrow v_range to stop short of that point."
+        )
 
 
 def _check_junctions(piece_ranges: Sequence[tuple[float, float]],

@@ -19,11 +19,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ...constants import FOLD_KINDS, SIGMA
-from ...errors import RangeError, RestShapeWarning
+from ...errors import DeformationError, DomainError, RangeError, RestShapeWarning
 from ...runtime.roots import brentq
 from ..gradients import energy_gradient, select_variables
 from ..plugins import app_function
 from ..surface import GoursatSurface, Piece
+from .banana_checks import checked_parameters, scalar
 from .banana_geometry import PARAMS, banana_arcs, lazy_fields
 from .banana_motion import banana_motion
 from .banana_section import lambda_of, opening_area, vertical_deformation, volume
@@ -40,19 +41,6 @@ def junctions(R1v: float, alpha1: float, alpha2: float) -> tuple[float, float, f
     uj1 = R1v * alpha1
     uj2 = uj1 + R1v * (alpha1 - alpha2)
     return uj1, uj2, uj2 + R2 * (math.pi - alpha2)
-
-
-def _check(R1v: float, alpha1: float, alpha2: float, bv: float, cv: float, dv: float, v0: float) -> None:
-    for name, x in (("R1", R1v), ("b", bv), ("c", cv), ("d", dv)):
-        if not (math.isfinite(x) and x > 0):
-            raise RangeError(f"banana {name}: expected a finite number > 0, got {x!r}. Give {name} > 0.")
-    if not (0 < alpha2 <= alpha1 < math.pi / 2):
-        raise RangeError(
-            f"banana alpha1, alpha2: expected 0 < alpha2 <= alpha1 < pi/2, got alpha1={alpha1!r}, alpha2={alpha2!r}. "
-            "Choose the angles in that range."
-        )
-    if not (0 < v0 < math.pi / 2):
-        raise RangeError(f"banana v0: expected 0 < v0 < pi/2, got {v0!r}. Give v0 in (0, pi/2).")
 
 
 def banana_surface(
@@ -76,7 +64,7 @@ def banana_surface(
     >>> len(s.pieces), s.name
     (3, 'banana')
     """
-    _check(R1, alpha1, alpha2, b, c, d, v0)
+    R1, alpha1, alpha2, b, c, d, v0 = checked_parameters(R1, alpha1, alpha2, b, c, d, v0)
     uj1, uj2, ucl = junctions(R1, alpha1, alpha2)
     if u_end is not None:
         if not u_end > uj2:
@@ -152,9 +140,8 @@ class Banana:
 
     def __init__(self, R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
                  fold: str | float = "none") -> None:
-        self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = (
-            float(R1), float(alpha1), float(alpha2), float(b), float(c), float(d), float(v0))
-        _check(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+        self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = checked_parameters(
+            R1, alpha1, alpha2, b, c, d, v0)
         self.u_jun1, self.u_jun2, self.u_arc_end = junctions(self.R1, self.alpha1, self.alpha2)
         args = (self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
         base = banana_surface(*args)
@@ -229,6 +216,7 @@ class Banana:
 
     def rest_fold_angles(self, v: float = 0.0) -> tuple[float, ...]:
         """Rest dihedral angle alpha_i(v, 0) of each fold (0 exactly on a tangency line)."""
+        v = scalar(v, "rest_fold_angles v", DomainError, "Pass one v (call it once per v).")
         return tuple(float(self.surface.fold_angle(i, v, 0.0)) for i in range(len(self.folds)))
 
     def vertical_deformation(self, h: Any, grad: bool = False) -> Any:
@@ -260,7 +248,8 @@ class Banana:
 
     # ---------------------------------------------------------- closure
     def deformation_for(self, lam: float) -> float:
-        """h with lambda(h) = lam (Brent's method); lambda_max <= lam <= 1."""
+        """h with lambda(h) = lam (Brent's method); lambda_max <= lam <= 1 (one number: call it once per lambda)."""
+        lam = scalar(lam, "lambda", RangeError, f"Pass one lambda in [lambda_max={self.lambda_max:.6g}, 1].")
         if not (self.lambda_max <= lam <= 1.0):
             raise RangeError(
                 f"lambda: expected lambda_max={self.lambda_max:.6g} <= lambda <= 1, got {lam!r}. "
@@ -297,7 +286,11 @@ class Banana:
 
         Shape (n,) each, or (2 n,) with the mirror (traversed back, so the curve is continuous).
         """
-        uu = np.linspace(*self.surface.u_range, n)
+        h = scalar(h, "trace h", DeformationError, "Pass one h (call it once per h).")
+        v = scalar(v, "trace v", DomainError, "Pass one v (call it once per section).")
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise DomainError(f"trace n: expected an integer >= 2, got {n!r}. Pass e.g. n=400.")
+        uu = np.linspace(*self.surface.u_range, int(n))
         p = self.surface.points(uu, v, h)
         x, y = p[:, 0], p[:, 1]
         if mirror:

@@ -44,9 +44,10 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
     """
     from scipy.integrate import quad
 
-    val, _ = quad(lambda t: math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)), 0.0, v0,
+    k = h * (c / d) * (c / d)  # scale-free: lambda depends on h c^2 / d^2 only (no overflow of d^2, c^2)
+    val, _ = quad(lambda t: math.sqrt(max(math.cos(t) ** 2 - k * math.sin(t) ** 2, 0.0)), 0.0, v0,
                   epsabs=0.0, epsrel=1e-13, limit=200)
-    return val / (d * math.sin(v0))
+    return val / math.sin(v0)
 
 
 def _volume(sh: Any) -> float:
@@ -96,11 +97,22 @@ def volume(sh: Any, grad: bool = False) -> Any:
     return _volume(sh), dict(zip(VARIABLES, map(float, dV)))
 
 
+def _each_h(h: Any, hh: np.ndarray, value: Callable[[float], float]) -> Any:
+    """``value`` at each h of the checked ``hh``: a float for a scalar h, an array of h's shape otherwise."""
+    if np.ndim(h) == 0:
+        return value(float(hh))
+    out = np.empty(hh.shape)
+    for idx, hv in np.ndenumerate(hh):
+        out[idx] = value(float(hv))
+    return out
+
+
 def opening_area(sh: Any, h: Any, normalised: bool = False, grad: bool = False) -> Any:
-    """Delta S(h) (over Vol^(2/3) if ``normalised``), or ``(value, d_dh, d_dp)`` with ``grad``."""
+    """Delta S(h) (over Vol^(2/3) if ``normalised``), or ``(value, d_dh, d_dp)`` with ``grad``; arrays of h give arrays."""
     if not grad:
-        dS = _opening(sh, h)
-        return dS / _volume(sh) ** (2.0 / 3.0) if normalised else dS
+        hh = check_h(sh.surface.compiled, h)
+        scale = _volume(sh) ** (2.0 / 3.0) if normalised else 1.0
+        return _each_h(h, hh, lambda x: _opening(sh, x) / scale)
     s = sh.surface.compiled
     hh = _below_max(s, h, "banana opening_area gradient")
     motion = banana_motion(sh)
@@ -126,11 +138,10 @@ def _meridian_motion(sh: Any) -> Motion:
 
 
 def vertical_deformation(sh: Any, h: Any, grad: bool = False) -> Any:
-    """lambda(h) = z(v0, h) / z(v0, 0), or ``(lambda, dlambda_dh, dlambda_dp)`` with ``grad``."""
+    """lambda(h) = z(v0, h) / z(v0, 0), or ``(lambda, dlambda_dh, dlambda_dp)`` with ``grad``; arrays of h give arrays."""
     s = sh.surface.compiled
     if not grad:
-        check_h(s, h)
-        return lambda_of(sh.v0, sh.c, sh.d, float(h))
+        return _each_h(h, check_h(s, h), lambda x: lambda_of(sh.v0, sh.c, sh.d, x))
     hh = _below_max(s, h, "banana vertical_deformation gradient")
     motion = _meridian_motion(sh)
     return _by_h(h, lambda x: lambda_of(sh.v0, sh.c, sh.d, x), lambda x: lambda_gradient(s, motion, x), hh)

@@ -160,11 +160,8 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     s = _scene(a.scene).surface(all_families=True)
     if a.what == "shell":
         fig = plots.plot_shells(s, a.h if a.h is not None else [0.0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
-    elif a.what == "energy":
-        import numpy as np
-
-        hs = a.h if a.h is not None else np.linspace(0.0, 0.99 * s.h_max, 50)
-        fig = plots.plot_energy(s, hs, nu=a.nu)
+    elif a.what == "energy":  # default h: 0 ... 0.99 h_max, or 0 ... 1 where h_max is infinite
+        fig = plots.plot_energy(s, a.h if a.h is not None else plots.default_h_grid(s), nu=a.nu)
     else:
         fig = plots.plot_traces(s, a.h if a.h is not None else [0.0])
     print(f"wrote {plots.save_figure(fig, Path(a.out))}")
@@ -314,7 +311,8 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
     pl.add_argument("--h", type=float, nargs="+", default=None,
                     help="deformation(s) h: shell draws one panel per h (default 0), energy the curve through them "
-                         "(default 50 values in [0, 0.99 h_max]), traces one section per h (default 0)")
+                         "(default 50 values in [0, 0.99 h_max], in [0, 1] where h_max is infinite), traces one section "
+                         "per h (default 0)")
     pl.add_argument("--field", default="K", help="K, H, k1, k2 or bending_density (shell)")
     pl.add_argument("--n-u", dest="n_u", type=int, default=48, help="grid points along u for plot shell (default 48)")
     pl.add_argument("--n-v", dest="n_v", type=int, default=48, help="grid points along v for plot shell (default 48)")

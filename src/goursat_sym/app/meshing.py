@@ -48,6 +48,7 @@ from ..constants import POISSON
 from ..errors import MeshExportError
 from ..model.surface import GoursatSurface
 from ..runtime.grid import check_count
+from ..runtime.validate import check_h_scalar
 
 __all__ = ["FIELD_NAMES", "NORMAL_FIELD", "SEAM_RTOL", "as_surface", "build_mesh", "check_grid",
            "check_poisson_ratio", "gather_fields", "grid_fields", "mesh_arrays", "mesh_fields", "mesh_grid",
@@ -138,7 +139,7 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
     The grid is :func:`mesh_grid` (``n_u``, ``n_v`` default 64, or explicit nodes).
     """
     s = as_surface(surface)
-    h = float(h)
+    h = check_h_scalar(s.compiled, h, "mesh h")
     if caps and not mirror:
         raise MeshExportError("caps: expected mirror=True with caps=True, got mirror=False. The caps close the mirrored shell.")
     if caps and s.name not in _BANANA_NAMES:

@@ -22,7 +22,11 @@ from ..errors import DivergenceWarning, PlotError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_poisson_ratio, gather_fields, grid_fields
 
-__all__ = ["FIELDS", "plot_shell", "plot_shells", "plot_energy", "force_lines", "plot_traces", "save_figure"]
+__all__ = ["FIELDS", "DEFAULT_H_SPAN", "default_h_grid", "plot_shell", "plot_shells", "plot_energy", "force_lines",
+           "plot_traces", "save_figure"]
+
+#: The h range of :func:`default_h_grid` when h_max is infinite (V1' = 0 on v_range: every h >= 0 is allowed).
+DEFAULT_H_SPAN = 1.0
 
 #: Field name -> colour bar label; "bending" is an alias of "bending_density".
 FIELDS = {
@@ -113,7 +117,18 @@ def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int
     return fig
 
 
-def plot_energy(surface: Any, hs: Any, ax: Any = None, force: bool = True, **energy_kw: Any):
+def default_h_grid(surface: Any, n: int = 50) -> np.ndarray:
+    """``n`` values of h from 0 to 0.99 h_max, or to :data:`DEFAULT_H_SPAN` when h_max is infinite.
+
+    h_max = inf where V1' = 0 on the whole v_range (V1 constant): then every h >= 0
+    is allowed and no fraction of h_max is a number.
+    """
+    h_max = as_surface(surface).h_max
+    top = 0.99 * h_max if np.isfinite(h_max) else DEFAULT_H_SPAN
+    return np.linspace(0.0, top, n)
+
+
+def plot_energy(surface: Any, hs: Any = None, ax: Any = None, force: bool = True, **energy_kw: Any):
     """Bending, fold and total energy against h and, beside them, the actuation force dE/dh.
 
     ``energy_kw`` go to the energies and forces (nu, B, sigma, rtol, model).  Without
@@ -121,9 +136,11 @@ def plot_energy(surface: Any, hs: Any, ax: Any = None, force: bool = True, **ene
     with ``ax``: the energies on it and the total force on a second y axis
     (``ax.twinx()``).  ``force=False`` draws the energies only.  Where the force is
     infinite (h = 0 when w has a zero on u_range, h = h_max) nothing is drawn.
+    ``hs=None``: :func:`default_h_grid` (50 values up to 0.99 h_max, or up to
+    :data:`DEFAULT_H_SPAN` when h_max is infinite).
     """
     s = as_surface(surface)
-    hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
+    hh = np.atleast_1d(np.asarray(default_h_grid(s) if hs is None else hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
         raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9).")
     bend_kw = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}

@@ -119,6 +119,11 @@ class Scene:
         h_max = self.surface().h_max
         out = []
         for i, hv in enumerate(getattr(o, "h", ())):
+            if hv.of_h_max and not math.isfinite(h_max):
+                raise scene_error(self.where, self.source, f"outputs.{o.kind}.h[{i}]",
+                                  f"expected h as a number, got {hv}, but h_max is infinite for this surface "
+                                  "(V1' = 0 on v_range: every h >= 0 is allowed), so a fraction of it is no number. "
+                                  "Fix: give h as a number, e.g. h = [0.0, 0.5].")
             x = hv.resolve(h_max)
             if not (math.isfinite(x) and 0.0 <= x <= h_max):
                 raise scene_error(self.where, self.source, f"outputs.{o.kind}.h[{i}]",

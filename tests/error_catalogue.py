@@ -238,6 +238,31 @@ CASES: tuple[Case, ...] = (
          "generate --check --out gen", E.StaleKernelError, "corrupt",
          setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
          "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
+    # --- typed: bad numeric input that escaped untyped or gave a silent wrong number (issue 21, part 6) ---
+    Case("broadcast-mismatch", "API", "u and v arrays whose shapes do not broadcast",
+         "S.points([0.1, 0.2], [0.1, 0.2, 0.3], 0.5)", E.DomainError, "expected shapes that broadcast"),
+    Case("u-complex", "API", "complex u (its imaginary part is never dropped)", "S.points(np.array([0.5 + 1e-3j]), 0.3, 0.5)",
+         E.DomainError, "not cut to its real part"),
+    Case("h-complex", "API", "complex h, even with a zero imaginary part", "S.curvatures(0.5, 0.3, 0.5 + 0j)",
+         E.DeformationError, "complex"),
+    Case("u-string", "API", "a string as a coordinate", "S.theta('0.5', 0.1)", E.DomainError, "expected real numbers"),
+    Case("mesh-h-array", "API", "an array of h for a mesh", "S.mesh(np.array([0.1, 0.2]), 8, 8)", E.DeformationError,
+         "expected one number"),
+    Case("range-huge", "API", "a range beyond +-1e150 (its width squared overflows)", _G % "'u_range': (0.0, 1e308)",
+         E.RangeError, "within +-1e+150"),
+    Case("V2-zero-at-end", "API", "V2' = 0 at a v end (h_max would be 0)", _G % "'v_range': (-1.0, math.pi / 2)",
+         E.DegenerateSurfaceError, "at the v end"),
+    Case("banana-not-a-number", "API", "a banana parameter that is not a number",
+         "gs.banana('x', 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)", E.ParameterValueError, "expected a real number"),
+    Case("banana-overflow", "API", "banana d = 1e308 (h_max overflows: lambda_max was NaN)",
+         "gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 1e308, 0.94)", E.RangeError, "h_max = d^2 / (c^2 tan^2 v0)"),
+    Case("banana-lambda-array", "API", "an array of lambda for the seal",
+         "gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94, fold='jun1').seal(np.array([0.95, 0.96]))",
+         E.RangeError, "one finite real number"),
+    Case("cli-scene-fraction-of-infinite-h_max", "CLI", "a fraction of h_max where h_max is infinite (V1 constant)",
+         "run s.toml --out out", E.SceneError, "h_max is infinite",
+         setup=_SCENE % ".replace('V1 = \"cos(v)\"', 'V1 = \"1\"').replace('0.5]', '\"0.5*h_max\"]')",
+         writes="out/points.csv"),
 )
 
 

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import FOLD_U3
 
 import goursat_sym as gs
 from goursat_sym import errors as E
@@ -25,6 +24,9 @@ from goursat_sym.model.piece import MAX_BOUND, check_range
 from goursat_sym.runtime.kernels import Kernels
 from goursat_sym.runtime.roots import brentq
 
+#: The README surface (tests/conftest.py FOLD_U3; test modules do not import conftest, which is two modules here).
+FOLD_U3 = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0),
+               v_range=(-1.0, 1.0), folds=(1.0,))
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
 
 

@@ -49,12 +49,13 @@ def staging_dir(parent: str | os.PathLike[str], prefix: str) -> Path:
         ) from exc
 
 
-def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
+def write_atomic(path: str | os.PathLike[str], data: str | bytes, mode: int = 0o644) -> Path:
     """Write ``data`` to ``path`` so that readers see the old or the new file, never a part.
 
     The data goes to a temporary file in the destination folder, is flushed
     and fsynced, and replaces ``path`` with :func:`os.replace` (atomic on
     POSIX and Windows).  Concurrent writers of identical data are safe.
+    The file gets ``mode`` whatever the umask (the kernel cache writes 0600).
     A folder that cannot be created or written, or a failed write, raises
     :class:`~goursat_sym.errors.OutputError` and leaves ``path`` as it was.
 
@@ -67,15 +68,16 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
     'hello'
     """
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    return replace_atomic(path, lambda tmp: Path(tmp).write_bytes(raw))
+    return replace_atomic(path, lambda tmp: Path(tmp).write_bytes(raw), mode=mode)
 
 
-def replace_atomic(path: str | os.PathLike[str], write: Callable[[str], object], suffix: str = ".tmp") -> Path:
+def replace_atomic(path: str | os.PathLike[str], write: Callable[[str], object], suffix: str = ".tmp",
+                   mode: int = 0o644) -> Path:
     """Let ``write(tmp)`` fill a temporary file beside ``path``, fsync it and move it onto ``path`` atomically.
 
     The one mechanism behind every file goursat_sym writes (:func:`write_atomic`, mesh export).
     ``suffix`` ends the temporary name (writers that choose a format from it, such as meshio,
-    need the real one).  A folder that cannot be created or written, or a failed write, raises
+    need the real one); the file gets ``mode``.  A folder that cannot be created or written, or a failed write, raises
     :class:`~goursat_sym.errors.OutputError`; the temporary file is removed and ``path`` stays as it was.
     """
     path = Path(path)
@@ -92,7 +94,7 @@ def replace_atomic(path: str | os.PathLike[str], write: Callable[[str], object],
         write(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException as exc:
         try:

@@ -25,6 +25,7 @@ __all__ = [
     "IsometryError",
     "KernelError",
     "StaleKernelError",
+    "CacheSecurityError",
     "SceneError",
     "OutputError",
     "EnergyError",
@@ -38,6 +39,7 @@ __all__ = [
     "ExtraNotInstalledError",
     "RenamedArgumentError",
     "StaleKernelWarning",
+    "KernelCacheWarning",
     "AccuracyWarning",
     "DivergenceWarning",
     "RestShapeWarning",
@@ -106,6 +108,18 @@ class StaleKernelError(KernelError):
 
 class StaleKernelWarning(UserWarning):
     """A committed module in ``generated/`` is stale, corrupt or from another SymPy/Numba; a fresh copy is used."""
+
+
+class CacheSecurityError(KernelError):
+    """A folder of the kernel cache is owned by another user or writable by group or others: nothing is read from it.
+
+    Whoever can write there can make goursat_sym run code (a generated module, Numba's pickles); the message
+    names the folder, ``GOURSAT_SYM_CACHE`` and the fix (``chmod 700`` it, or point the variable elsewhere).
+    """
+
+
+class KernelCacheWarning(UserWarning):
+    """Numba's cache of a kernel could not be read (damaged: removed, compiled again) or saved (the call goes on uncached)."""
 
 
 class OutputError(GoursatError, OSError):

@@ -12,9 +12,10 @@ libm variants (``_forms_0`` ..., ``forms_exact``), see
 
 The output is deterministic: fixed symbol order, fixed CSE naming
 (``sympy.cse(..., order="canonical")``), floats printed with ``repr``.  The
-header carries the SHA-256 of the symbolic inputs and of the body, the
-generator, SymPy and Numba versions (built-ins also the key of their input
-text, ``# text-key:``), and each kernel its op count.  A module may hold any
+header carries the SHA-256 of the symbolic inputs, the generator, SymPy and
+Numba versions, the key of the input text (``# text-key:``, when the surface
+was given as text) and the SHA-256 of the whole file but that line
+(``# file-sha256:``, :mod:`goursat_sym.kernelfile`); each kernel its op count.  A module may hold any
 subset of the families (``FAMILIES``): the store writes the shape families
 first and each further family into a file of its own on first use.  Files
 are written atomically.
@@ -28,12 +29,12 @@ range ``lo, hi`` and are ``nogil``).
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import sympy as sp
 
 from ..atomic import write_atomic
+from ..kernelfile import PLACEHOLDER, seal
 from ..kernelspec import GRID_FAMILIES, family_outputs
 from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
@@ -50,7 +51,7 @@ _HEADER = """\
 # inputs-sha256: {sha}
 {text_key}# sympy {sympy_v}, numba {numba_v}
 # module: {name}; pieces: {npieces}; params: {params}
-# body-sha256: {body_sha}
+# file-sha256: {placeholder}
 # end-of-header
 """
 
@@ -111,9 +112,9 @@ def module_source(es: ExpressionSet) -> str:
         name=es.name,
         npieces=len(es.pieces),
         params=", ".join(es.params) or "(none)",
-        body_sha=hashlib.sha256(body.encode()).hexdigest(),
+        placeholder=PLACEHOLDER,
     )
-    return header + body
+    return seal(header + body)
 
 
 def generate(es: ExpressionSet, directory: str | Path, filename: str | None = None) -> Path:

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 __all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash"]
 
 #: Bump when the generated text changes for the same inputs.
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 
 #: The files whose text determines the generated text (relative to the package).
 GENERATOR_SOURCES: tuple[str, ...] = (
@@ -63,10 +63,11 @@ class ExpressionSet:
     name : str
         Module name (file stem).
     text_key : str, optional
-        The key of the input text this set was built from (built-ins: written
-        in the module header, so that a process can find the module without
-        SymPy, see :func:`goursat_sym.codegen.store.find_builtin`).  Not part
-        of the inputs hash nor of equality.
+        The key of the input text this set was built from, written in the
+        module header: a process finds the module from the text without SymPy
+        (built-ins: :func:`goursat_sym.codegen.store.find_builtin`; user
+        surfaces: the index, :func:`goursat_sym.codegen.index.lookup`, which
+        checks it).  Not part of the inputs hash nor of equality.
     """
 
     pieces: tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]

@@ -1,21 +1,41 @@
-"""Where generated modules live, whether one is usable, and generating it when it is not.
+"""Where generated modules live, whether one may be used, and generating it when it may not.
 
 Built-in surfaces (those with a ``name``) look first in the package's
 ``goursat_sym.generated`` (the repository's top-level ``generated/``, shipped
-inside the wheel); user surfaces live in the user cache directory:
-``$GOURSAT_SYM_CACHE`` if set, else ``$XDG_CACHE_HOME/goursat_sym`` or
-``~/.cache/goursat_sym``.  A module is used only if the SHA-256 of the
-symbolic inputs in its header equals the expression set's, the SHA-256 of its
-body matches the header and the SymPy and Numba that wrote it are the ones
-running; otherwise it is regenerated in the cache directory (``generated/``
-is never rewritten behind the user's back: run
-``python scripts/generate_kernels.py`` for that).
+inside the wheel); user surfaces live in the kernel cache folder,
+:func:`~goursat_sym.cachedir.cache_dir`: ``$GOURSAT_SYM_CACHE`` if set, else
+``$XDG_CACHE_HOME/goursat_sym`` or ``~/.cache/goursat_sym``.  A user surface's
+module is named by its inputs hash and, when it was given as text, its text
+key (``surface_<inputs>_<key>.py``).
+
+Cache policy (docs/architecture.md, "Kernel cache"):
+
+* **Ours alone.**  The cache's folders are created 0700 and its files 0600
+  whatever the umask; a folder owned by another user or writable by group or
+  others is refused with :class:`~goursat_sym.errors.CacheSecurityError`
+  before anything is read from it (:mod:`goursat_sym.cachedir`, once per
+  process and folder).
+* **Checked before import.**  A file is used only if the SHA-256 of all its
+  bytes but its own ``# file-sha256:`` line matches that line
+  (:mod:`goursat_sym.kernelfile`: a line added anywhere, in the header too,
+  is caught), the inputs hash in its header equals the expression set's and
+  the SymPy and Numba that wrote it are the ones running.  The bytes that
+  were checked are the bytes executed (:func:`ensure_module_source`,
+  :func:`verified_source`; the loader compiles them itself and checks them
+  again), so the file cannot change in between.
+* **On damage**, a cache file is regenerated; ``generated/`` is never
+  rewritten behind the user's back (a
+  :class:`~goursat_sym.errors.StaleKernelWarning` names the fix, ``python
+  scripts/generate_kernels.py``, and a regenerated copy in the cache is used).
+  Numba's own cache (``<cache>/numba/``) is handled by
+  :mod:`goursat_sym.runtime.jitcache`: damaged files are removed and compiled
+  again, a failed save is a :class:`~goursat_sym.errors.KernelCacheWarning`.
 
 A module file holds the families it was written with (``FAMILIES``); a family
 asked for later goes into a file of its own, ``<stem>_families/<family>.py``
 beside it (:func:`ensure_family`), checked the same way.  Files are never
-appended to: Numba's cache of a module is keyed on the file's size and
-modification time, so rewriting a module would recompile every family in it.
+appended to: Numba's cache of a module is keyed on the file's content, so
+rewriting a module would recompile every family in it.
 
 Nothing here imports SymPy or Numba at import time: the checks of a file
 against a known hash (:func:`file_status`) and the versions
@@ -24,7 +44,6 @@ against a known hash (:func:`file_status`) and the versions
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import sys
@@ -34,26 +53,19 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
-from ..errors import StaleKernelWarning
+from ..atomic import write_atomic
+from ..cachedir import FILE_MODE, cache_dir, check_tree, private_dir
+from ..errors import KernelError, StaleKernelWarning
+from ..kernelfile import END, verified
 from .expression_set import ExpressionSet, inputs_hash
 
 __all__ = ["cache_dir", "generated_dir", "module_status", "file_status", "module_path", "ensure_module",
-           "ensure_family", "family_path", "find_builtin", "header_field", "toolchain", "generate"]
+           "ensure_module_source", "ensure_family", "ensure_family_source", "family_path", "find_builtin",
+           "header_field", "toolchain", "generate", "verified_source"]
 
-_SHA_RE = re.compile(r"^# inputs-sha256: ([0-9a-f]{64})$", re.M)
-_BODY_RE = re.compile(r"^# body-sha256: ([0-9a-f]{64})$", re.M)
-_TEXT_RE = re.compile(r"^# text-key: ([0-9a-f]{64})$", re.M)
+_FIELDS = {name: re.compile(rf"^# {name}: ([0-9a-f]{{64}})$", re.M)
+           for name in ("inputs-sha256", "file-sha256", "text-key")}
 _TOOLS_RE = re.compile(r"^# sympy (\S+), numba (\S+)$", re.M)
-_END = "\n# end-of-header\n"
-
-
-def cache_dir() -> Path:
-    """Directory of generated modules for user surfaces (and regenerated built-ins)."""
-    env = os.environ.get("GOURSAT_SYM_CACHE")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "goursat_sym"
 
 
 def generated_dir() -> Path:
@@ -88,52 +100,73 @@ def toolchain() -> tuple[str, str]:
     return _version("sympy"), _version("numba")
 
 
-def _written_by(text: str) -> tuple[str, str] | None:
-    t = _TOOLS_RE.search(text)
+def _header(data: bytes | str) -> str:
+    """The header of a module file (the text before ``# end-of-header``), '' if it has none."""
+    raw = data.encode("utf-8", "replace") if isinstance(data, str) else data
+    head, sep, _ = raw.partition(END)
+    return head.decode("utf-8", "replace") + "\n" if sep else ""
+
+
+def _written_by(head: str) -> tuple[str, str] | None:
+    t = _TOOLS_RE.search(head)
     return (t.group(1), t.group(2)) if t else None
 
 
-def header_field(text: str, name: str) -> str | None:
-    """``inputs-sha256``, ``body-sha256`` or ``text-key`` from a module's header, or None."""
-    rx = {"inputs-sha256": _SHA_RE, "body-sha256": _BODY_RE, "text-key": _TEXT_RE}[name]
-    m = rx.search(text.split(_END, 1)[0] + "\n")
+def header_field(text: str | bytes, name: str) -> str | None:
+    """``inputs-sha256``, ``file-sha256`` or ``text-key`` from a module's header, or None."""
+    m = _FIELDS[name].search(_header(text))
     return m.group(1) if m else None
 
 
-def _status_of_text(text: str, sha: str | None) -> str:
-    m, b = _SHA_RE.search(text), _BODY_RE.search(text)
-    if not m or not b:
+def _status_of(data: bytes, sha: str | None) -> str:
+    if verified(data) is None:
+        return "corrupt"
+    head = _header(data)
+    m = _FIELDS["inputs-sha256"].search(head)
+    if not m:
         return "corrupt"
     if sha is not None and m.group(1) != sha:
         return "stale"
-    body = text.split(_END, 1)
-    if len(body) != 2 or hashlib.sha256(body[1].encode()).hexdigest() != b.group(1):
-        return "corrupt"
-    if _written_by(text) != toolchain():
+    if _written_by(head) != toolchain():
         return "toolchain"
     return "ok"
 
 
-def _read(path: Path) -> str | None:
-    """The file's text; None if missing; '' if unreadable (counts as corrupt)."""
+def _read(path: Path) -> bytes | None:
+    """The file's bytes; None if missing; b'' if unreadable (counts as corrupt).
+
+    A file in the kernel cache is read only from folders that pass
+    :func:`~goursat_sym.cachedir.check_tree`.
+    """
+    check_tree(path.parent)
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_bytes()
     except FileNotFoundError:
         return None
-    except (OSError, UnicodeDecodeError):
-        return ""
+    except OSError:
+        return b""
 
 
 def file_status(path: Path, sha: str | None) -> str:
     """The state of the module file at ``path`` for the inputs hash ``sha`` (None: any), without SymPy.
 
-    'ok'; 'missing'; 'stale' (written for other inputs or by another
-    generator); 'toolchain' (written by another SymPy or Numba version than the
-    one running, so the text this generator would write may differ); or
-    'corrupt' (no valid header, edited or truncated: the body hash differs).
+    'ok'; 'missing'; 'corrupt' (its bytes do not match its ``# file-sha256:``
+    line: edited anywhere, header included, truncated, or no valid header);
+    'stale' (written for other inputs or by another generator); or
+    'toolchain' (written by another SymPy or Numba version than the one
+    running, so the text this generator would write may differ).
     """
-    text = _read(path)
-    return "missing" if text is None else _status_of_text(text, sha)
+    data = _read(path)
+    return "missing" if data is None else _status_of(data, sha)
+
+
+def verified_source(path: Path, sha: str | None) -> bytes | None:
+    """The bytes of the module file at ``path`` if its state is 'ok' for ``sha``, else None (read once).
+
+    What the loader executes: the bytes that were checked, not the file read again.
+    """
+    data = _read(path)
+    return data if data is not None and _status_of(data, sha) == "ok" else None
 
 
 def module_status(path: Path, es: ExpressionSet) -> str:
@@ -144,16 +177,13 @@ def module_status(path: Path, es: ExpressionSet) -> str:
 def _why(path: Path, status: str) -> str:
     """One sentence on what is wrong with the module at ``path``."""
     if status == "toolchain":
-        try:
-            old = _written_by(path.read_text(encoding="utf-8"))
-        except OSError:
-            old = None
+        old = _written_by(_header(_read(path) or b""))
         now = toolchain()
         return (f"{path} was written by sympy {old[0] if old else '?'}, numba {old[1] if old else '?'}; this is "
                 f"sympy {now[0]}, numba {now[1]}")
     return {"stale": f"{path} was generated for other expressions or by another generator",
-            "corrupt": f"{path} is corrupt (its body does not match its body-sha256: edited or truncated)"}.get(
-        status, f"{path} is {status}")
+            "corrupt": f"{path} is corrupt (its bytes do not match its file-sha256: edited, truncated or a line "
+                       "added)"}.get(status, f"{path} is {status}")
 
 
 def module_path(es: ExpressionSet, builtin: bool) -> Path:
@@ -163,14 +193,30 @@ def module_path(es: ExpressionSet, builtin: bool) -> Path:
 
 
 def generate(es: ExpressionSet, directory: str | os.PathLike[str], filename: str | None = None) -> Path:
-    """Write the module for ``es`` (all of ``es.families``) into ``directory``: :func:`.emit.generate`."""
-    from .emit import generate as emit_generate
+    """Write the module for ``es`` (all of ``es.families``) into the cache folder ``directory``, privately.
 
-    return emit_generate(es, directory, filename=filename)
+    The folder is made with :func:`~goursat_sym.cachedir.private_dir` (0700), the file written atomically
+    with mode 0600 (:func:`.emit.generate` writes anywhere else, 0644).
+    """
+    from .emit import module_source
+
+    path = private_dir(directory) / (filename or f"{es.name}.py")
+    write_atomic(path, module_source(es), mode=FILE_MODE)
+    return path
 
 
-def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
-    """The path of a usable module for ``es``, generating it into the cache if there is none.
+def _fresh(es: ExpressionSet, path: Path, sha: str) -> bytes:
+    """Generate ``es`` at ``path`` and return the bytes read back, checked (concurrent writers write the same)."""
+    generate(es, path.parent, filename=path.name)
+    data = verified_source(path, sha)
+    if data is None:
+        raise KernelError(f"kernel module {path}: expected the file just written to pass its checks, got "
+                          f"{file_status(path, sha)!r}. Another process may be writing it: run again.")
+    return data
+
+
+def ensure_module_source(es: ExpressionSet, builtin: bool = False) -> tuple[Path, bytes]:
+    """(path, checked bytes) of a usable module for ``es``, generating it into the cache if there is none.
 
     A usable module may hold fewer families than ``es.families`` (see
     :func:`ensure_family` for the others); a new one is written with
@@ -178,20 +224,27 @@ def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
     stale gives a :class:`~goursat_sym.errors.StaleKernelWarning` that names the
     fix, and the cache copy is used (regenerated if needed).
     """
+    sha = inputs_hash(es)
     cached = module_path(es, builtin)
     candidates = ([generated_dir() / f"{es.name}.py"] if builtin else []) + [cached]
     for path in candidates:
-        status = module_status(path, es)
-        if status == "ok":
-            return path
+        data = _read(path)
+        status = "missing" if data is None else _status_of(data, sha)
+        if status == "ok" and data is not None:
+            return path, data
         if builtin and path.parent == generated_dir() and status != "missing":
             warnings.warn(
                 f"{_why(path, status)}; using a regenerated copy in {cached.parent}. "
                 "Run `python scripts/generate_kernels.py` to update generated/.",
                 StaleKernelWarning,
-                stacklevel=4,
+                stacklevel=5,
             )
-    return generate(es, cached.parent, filename=cached.name)
+    return cached, _fresh(es, cached, sha)
+
+
+def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
+    """The path of a usable module for ``es`` (see :func:`ensure_module_source`)."""
+    return ensure_module_source(es, builtin)[0]
 
 
 def family_path(module: Path, family: str) -> Path:
@@ -199,12 +252,17 @@ def family_path(module: Path, family: str) -> Path:
     return module.parent / f"{module.stem}_families" / f"{family}.py"
 
 
-def ensure_family(es: ExpressionSet, module: Path, family: str) -> Path:
-    """The usable file of one ``family`` of ``es`` beside ``module``, generated (atomically) if it is not."""
+def ensure_family_source(es: ExpressionSet, module: Path, family: str) -> tuple[Path, bytes]:
+    """(path, checked bytes) of the file of one ``family`` of ``es`` beside ``module``, generated if not usable."""
+    sha = inputs_hash(es)
     path = family_path(module, family)
-    if module_status(path, es) != "ok":
-        generate(replace(es, families=(family,)), path.parent, filename=path.name)
-    return path
+    data = verified_source(path, sha)
+    return (path, data) if data is not None else (path, _fresh(replace(es, families=(family,)), path, sha))
+
+
+def ensure_family(es: ExpressionSet, module: Path, family: str) -> Path:
+    """The usable file of one ``family`` of ``es`` beside ``module`` (see :func:`ensure_family_source`)."""
+    return ensure_family_source(es, module, family)[0]
 
 
 def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:
@@ -212,13 +270,13 @@ def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:
 
     The SymPy-free route of a built-in: the text key covers the generator and
     the source the expressions are built from, so a match means the header's
-    inputs hash is the one SymPy would compute; the body and the versions are
-    checked as always.  Anything else: None (the caller takes the SymPy route,
-    which warns about a damaged file as :func:`ensure_module` does).
+    inputs hash is the one SymPy would compute; the file hash and the versions
+    are checked as always.  Anything else: None (the caller takes the SymPy
+    route, which warns about a damaged file as :func:`ensure_module` does).
     """
     path = generated_dir() / f"{name}.py"
-    text = _read(path)
-    if not text or header_field(text, "text-key") != text_key:
+    data = _read(path)
+    if not data or header_field(data, "text-key") != text_key:
         return None
-    sha = header_field(text, "inputs-sha256")
-    return (path, sha) if sha and _status_of_text(text, sha) == "ok" else None
+    sha = header_field(data, "inputs-sha256")
+    return (path, sha) if sha and _status_of(data, sha) == "ok" else None

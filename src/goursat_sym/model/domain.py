@@ -114,7 +114,7 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
     ends: list[tuple[np.ndarray, np.ndarray]] = []
     w_samples: list[WSamples] = []
     with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
+        warnings.simplefilter("ignore", RuntimeWarning)  # numeric noise only: a KernelCacheWarning still shows
         for k, (a, b) in enumerate(piece_ranges):
             uu = np.linspace(a, b, CHECK_SAMPLES)
             vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in piece_values(k, uu)]

@@ -1,7 +1,8 @@
 """Finding or generating the kernel module of an expression set, and importing it (once per process).
 
 The model joins the two halves: :mod:`goursat_sym.codegen.store` finds a
-usable file or generates one, :mod:`goursat_sym.runtime.loader` imports it.
+usable file or generates one and hands over the bytes it checked,
+:mod:`goursat_sym.runtime.loader` executes those bytes.
 
 Two ways in:
 
@@ -26,7 +27,14 @@ from typing import Any, Protocol
 
 from ..codegen import index
 from ..codegen.expression_set import ExpressionSet, inputs_hash
-from ..codegen.store import cache_dir, ensure_family, ensure_module, family_path, file_status, generated_dir
+from ..codegen.store import (
+    cache_dir,
+    ensure_family_source,
+    ensure_module_source,
+    family_path,
+    generated_dir,
+    verified_source,
+)
 from ..kernelspec import GRID_FAMILIES, SHAPE_FAMILIES
 from ..progress import stage
 from ..runtime.loader import import_family_module, import_kernel_module, loaded_module
@@ -49,8 +57,8 @@ def _load_main(es: ExpressionSet, builtin: bool) -> ModuleType:
         mod = loaded_module(sha)
         if mod is None:
             with stage(f"deriving {', '.join(es.families)} kernels for {es.name} ({_pieces(len(es.pieces))})"):
-                path = ensure_module(es, builtin=builtin)
-            mod = import_kernel_module(path, sha)
+                path, source = ensure_module_source(es, builtin=builtin)
+            mod = import_kernel_module(path, sha, source=source)
         return mod
 
 
@@ -63,11 +71,12 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
         if main.parent == generated_dir():  # generated/ is never written: family files go to the cache
             main = cache_dir() / f"{main.stem}_{sha[:16]}.py"
         path = family_path(main, family)
-        if file_status(path, sha) != "ok":
+        source = verified_source(path, sha)
+        if source is None:
             full = es()
             with stage(f"deriving {family} kernels for {full.name} ({_pieces(len(full.pieces))})"):
-                ensure_family(full, main, family)
-        fmod = import_family_module(path, sha, family)
+                path, source = ensure_family_source(full, main, family)
+        fmod = import_family_module(path, sha, family, source=source)
         if family in getattr(fmod, "OUTPUTS", {}):  # a sensitivity family's columns depend on the parameters
             mod.OUTPUTS = {**getattr(mod, "OUTPUTS", {}), family: fmod.OUTPUTS[family]}
         if family in GRID_FAMILIES:
@@ -134,7 +143,13 @@ class SurfaceKernels:
     def _load(self) -> tuple[ModuleType, str]:
         if self.known is not None:
             path, sha = self.known
-            return loaded_module(sha) or import_kernel_module(path, sha), sha
+            mod = loaded_module(sha)
+            source = None if mod is not None else verified_source(path, sha)
+            if source is not None:
+                mod = import_kernel_module(path, sha, source=source)
+            if mod is not None:
+                return mod, sha
+            # the file changed since the text key found it: the SymPy route below
         es = self.owner.expression_set
         sha = inputs_hash(es)
         mod = loaded_module(sha) or _load_main(replace(es, families=SHAPE_FAMILIES), self.builtin)

@@ -214,10 +214,11 @@ class GoursatSurface(ActuationForces):
             params=self.param_names,
             families=ALL_FAMILIES if self.families is None else self.families,
             name=self.name or "surface",
-            text_key=self._kernel_source.text_key if self.name else None,  # type: ignore[attr-defined]
+            text_key=self._kernel_source.text_key,  # type: ignore[attr-defined]
         )
-        if self.name is None:
-            es = dataclasses.replace(es, name=f"surface_{inputs_hash(es)[:16]}")
+        if self.name is None:  # one module per inputs hash and text key: the index checks the key in its header
+            key = f"_{es.text_key[:16]}" if es.text_key else ""
+            es = dataclasses.replace(es, name=f"surface_{inputs_hash(es)[:16]}{key}")
         return es
 
     def verify_isometry(self, simplify: bool = True) -> dict[str, sp.Expr]:

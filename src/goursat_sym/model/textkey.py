@@ -10,7 +10,8 @@ and the parser, :data:`PARSER_SOURCES`), so editing either gives new keys.
 Built-in families key their expressions by the source file that builds them
 (``LazyExpr`` texts ``builtin:...``).  SymPy objects have no text: a surface
 given them takes the SymPy route.  Two spellings of one expression ("2+cos(u)",
-"cos(u) + 2") have two keys and share one module.
+"cos(u) + 2") have two keys and two module files, each with its key in its
+header (the index checks it); in one process they share the loaded kernels.
 """
 
 from __future__ import annotations

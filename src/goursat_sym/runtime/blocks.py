@@ -22,8 +22,9 @@ have to run inside the compiled driver to avoid a Python call per block.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from .jitcache import njit
 
 __all__ = ["BLOCK", "PAD", "block_piece", "select", "take", "scatter", "locate_block"]
 
@@ -37,7 +38,7 @@ PAD = 16
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-@numba.njit(**_OPTS)
+@njit(**_OPTS)
 def block_piece(pid, c, m, npieces):
     """The piece of the m points pid[c:c+m] if they share one, else -1 (a ``pid`` of length 1: its value).
 
@@ -60,7 +61,7 @@ def block_piece(pid, c, m, npieces):
     return k if same else -1
 
 
-@numba.njit(**_OPTS)
+@njit(**_OPTS)
 def select(pid, c, m, k, idx):
     """Write the offsets t (from c) of the block's points of piece k into idx; return their count."""
     n = 0
@@ -70,7 +71,7 @@ def select(pid, c, m, k, idx):
     return n
 
 
-@numba.njit(**_OPTS)
+@njit(**_OPTS)
 def take(src, c, m, idx, cnt, run, buf):
     """The values of ``src`` for the call: ``src[c:c+m]`` when ``run``, else ``src[c + idx[:cnt]]`` gathered into ``buf``.
 
@@ -88,7 +89,7 @@ def take(src, c, m, idx, cnt, run, buf):
     return buf[:cnt]
 
 
-@numba.njit(**_OPTS)
+@njit(**_OPTS)
 def scatter(buf, out, c, idx, cnt):
     """Write the results ``buf[:, :cnt]`` to the columns ``c + idx[:cnt]`` of ``out``."""
     for q in range(buf.shape[0]):
@@ -96,7 +97,7 @@ def scatter(buf, out, c, idx, cnt):
             out[q, c + idx[t]] = buf[q, t]
 
 
-@numba.njit(**_OPTS)
+@njit(**_OPTS)
 def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     """Piece ids and panel signs of the points u[c:c+m] into ``pid[:m]``, ``sign[:m]`` (u of length 1: broadcast).
 

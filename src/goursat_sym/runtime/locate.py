@@ -21,11 +21,11 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
 from .blocks import PAD
 from .compiled import CompiledSurface
+from .jitcache import njit
 from .validate import check_h, check_u, check_v
 
 __all__ = ["Points", "points", "locator"]
@@ -33,7 +33,7 @@ __all__ = ["Points", "points", "locator"]
 _BAD, _CLIP, _REST, _DEFORMED = 1, 2, 4, 8
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _scan(u, v, h, u_lo, u_hi, v_lo, v_hi, u_tol, v_tol, h_max):
     """The status bits of the inputs (reads only, branch-free: the loops vectorise).
 

@@ -44,7 +44,7 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
     a, b = v_range
     vv = np.linspace(a, b, _SAMPLES)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+        warnings.simplefilter("ignore", RuntimeWarning)  # numeric noise only: a KernelCacheWarning still shows
         r = ratio(vv)
     i = int(np.argmin(r))
     best = float(r[i])

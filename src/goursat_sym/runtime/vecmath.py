@@ -47,8 +47,9 @@ Examples
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from .jitcache import njit
 
 __all__ = ["XMAX", "sincos", "sin", "cos", "needs_libm"]
 
@@ -78,7 +79,7 @@ _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
 # No inline="always": LLVM inlines these small functions into the caller's loop anyway.
-_jit = numba.njit(error_model="numpy", cache=True, nogil=True)
+_jit = njit(error_model="numpy", cache=True, nogil=True)
 
 
 @_jit

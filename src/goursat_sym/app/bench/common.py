@@ -222,9 +222,9 @@ def time_budget(fn: Callable[[], Any], repeats: int, budget: float) -> tuple[flo
 
 # --------------------------------------------------------------------------- fresh processes
 def fresh_cache_env(cache: str | os.PathLike[str], **extra: str) -> dict[str, str]:
-    """This process's environment with ``GOURSAT_SYM_CACHE=cache`` and Numba's cache beside the modules there."""
+    """This process's environment with ``GOURSAT_SYM_CACHE=cache`` and Numba's cache in its ``numba/`` folder."""
     env = dict(os.environ, GOURSAT_SYM_CACHE=str(cache), **extra)
-    env.pop("NUMBA_CACHE_DIR", None)  # Numba's cache next to the module (in the given directory)
+    env.pop("NUMBA_CACHE_DIR", None)  # Numba's cache in <cache>/numba/ (runtime.jitcache)
     env.pop("NUMBA_DISABLE_JIT", None)
     return env
 

@@ -6,7 +6,7 @@ For each scene, in fresh subprocesses with a fresh ``GOURSAT_SYM_CACHE``:
    family, shared), CSE + printing of the scene's families (``codegen.module_source``),
    atomic write;
 2. cold compile: import the module and call every kernel driver once (Numba compiles,
-   ``cache=True`` writes its cache next to the module);
+   ``cache=True`` writes its cache into the cache's ``numba/`` folder);
 3. warm load: a third process loads the same kernels from Numba's cache.
 
 Then the module's size, its Numba cache size and the kernel counts.  Built-in family
@@ -97,7 +97,7 @@ def child(step: str, name: str) -> None:
 # --------------------------------------------------------------------------- parent
 def _sizes(module: Path) -> dict[str, int]:
     text = module.read_text(encoding="utf-8")
-    cache_files = [p for p in module.parent.glob("__pycache__/*") if p.suffix in (".nbi", ".nbc")]
+    cache_files = [p for p in module.parent.glob(f"numba/*/{module.stem}.*") if p.suffix in (".nbi", ".nbc")]
     return {
         "module_bytes": module.stat().st_size,
         "module_lines": text.count("\n"),

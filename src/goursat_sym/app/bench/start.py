@@ -105,11 +105,11 @@ def section_start(cfg: Config, rep: Report, tmp: str) -> None:
             "* **(a) no cache**: `GOURSAT_SYM_CACHE` is a new empty temporary directory and the process loads "
             "the banana kernels with `load_module(es, builtin=False)`, the path of a user-defined surface: "
             "the module is derived (SymPy jets and geometry), CSE'd, printed and written there, imported, and "
-            "Numba compiles every family the energy uses, writing its cache to `__pycache__` beside it. "
+            "Numba compiles every family the energy uses, writing its cache to `numba/` there. "
             "Not cold: Python's own bytecode caches and the OS file cache (the packages were imported before).",
             "* **(b) warm cache**: the same directory again: the module's hash is checked and Numba loads the "
             "machine code from its cache.",
             "* **(c) built-in**: `banana_surface(...)` as a user gets it: `generated/banana.py` and the Numba cache "
-            "in `generated/__pycache__` (warm: this run's own section 2 used it).", "",
+            "in the kernel cache's `numba/` (warm: this run's own section 2 used it).", "",
             *table(("stage [s]", *runs), rows),
             f"For scale: a bare `python -c pass` takes {bare:.2f} s (interpreter start and exit, site packages).", "")

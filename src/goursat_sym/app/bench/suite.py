@@ -138,8 +138,8 @@ def run_benchmark(out: str | os.PathLike[str] = "docs/benchmarks.md", quick: boo
     -----
     The kernels are generated into a new temporary ``GOURSAT_SYM_CACHE`` (never the
     user's cache), removed at the end; the variable is restored.  Nothing outside
-    ``out`` and temporary directories is written, except Numba's cache of the
-    built-in banana kernels beside ``goursat_sym.generated`` if it is missing.
+    ``out`` and temporary directories is written (Numba's cache of the built-in
+    banana kernels goes to the kernel cache's ``numba/`` folder).
     """
     if repeats is not None and repeats < 1:
         raise ValueError(f"repeats: expected an integer >= 1, got {repeats!r}. Leave it out for the default.")

@@ -67,13 +67,13 @@ class Case:
 
 def namespace(tmp: Path) -> dict[str, Any]:
     """Names the API rows and setups may use."""
-    from goursat_sym import codegen
+    from goursat_sym import codegen, kernelfile
     from goursat_sym.app import design
     from goursat_sym.app.export import write_mesh
     from goursat_sym.model.loading import load_module
 
     return dict(gs=gs, np=np, math=math, Path=Path, tmp=tmp, BASE=BASE, S=surface(), load_module=load_module, write_mesh=write_mesh,
-                codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os, D=design)
+                codegen=codegen, POINTS_SCENE=POINTS_SCENE, os=os, D=design, kernelfile=kernelfile)
 
 
 _SURFACE: list[gs.GoursatSurface] = []
@@ -209,7 +209,7 @@ CASES: tuple[Case, ...] = (
          "s.points(0.5, 0.1, 0.1)", None, "ok",
          setup="import sympy; os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.25") + "; "
          "p = codegen.generate(s.expression_set, tmp / 'cache'); "
-         "p.write_text(p.read_text().replace('# sympy ' + sympy.__version__, '# sympy 1.12', 1)); "
+         "p.write_text(kernelfile.seal(p.read_text().replace('# sympy ' + sympy.__version__, '# sympy 1.12', 1))); "
          "assert codegen.module_status(p, s.expression_set) == 'toolchain'"),
     # ----------------------------------------------------------------- CLI
     Case("cli-h-negative", "CLI", "h < 0 on the command line", "energy --h -1", E.DeformationError, "h >= 0"),
@@ -238,6 +238,35 @@ CASES: tuple[Case, ...] = (
          "generate --check --out gen", E.StaleKernelError, "corrupt",
          setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
          "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
+    # --- cache: a kernel cache that is ours alone (issue 21, part 4) ---
+    Case("cache-open-to-others", "API", "a kernel cache folder others can write (mode 0777)",
+         _fresh("2.3125"), E.CacheSecurityError, "chmod 700",
+         setup="d = tmp / 'cache'; d.mkdir(); d.chmod(0o777); os.environ['GOURSAT_SYM_CACHE'] = str(d)"),
+    Case("module-line-before-end-of-header", "API",
+         "a line slipped into the header of a cached module (not run: regenerated)", "s.points(0.5, 0.1, 0.1)", None,
+         "ok", setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.34375") + "; "
+         "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+         "p.write_text(p.read_text().replace('# end-of-header', \"open('pwned', 'w')\\n# end-of-header\", 1)); "
+         "assert codegen.module_status(p, s.expression_set) == 'corrupt'", writes="pwned"),
+    Case("family-line-before-end-of-header", "API",
+         "a line slipped into the header of a family file (not run: regenerated)", "s.curvatures(0.3, 0.1, 0.1)",
+         None, "ok",
+         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); "
+         "s = gs.GoursatSurface(U1='2.359375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', u_range=(0, 1), "
+         "v_range=(-0.5, 0.5)); m = codegen.store.ensure_module(s.expression_set); "
+         "f = codegen.store.ensure_family(s.expression_set, m, 'curvature'); "
+         "f.write_text(f.read_text().replace('# end-of-header', \"open('pwned', 'w')\\n# end-of-header\", 1)); "
+         "assert codegen.store.file_status(f, codegen.inputs_hash(s.expression_set)) == 'corrupt'",
+         writes="pwned"),
+    Case("index-entry-other-module", "API",
+         "a text-key index entry pointed at another valid module (ignored: the surface's own points)",
+         "s = " + _fresh("2.375") + "; assert abs(s.points(0.5, 0.0, 0.0)[0] - (2.375 + math.cos(0.5))) < 1e-12",
+         None, "ok",
+         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); a = " + _fresh("2.375") + "; b = "
+         + _fresh("2.390625") + "; codegen.store.ensure_module(a.expression_set); "
+         "pb = codegen.store.ensure_module(b.expression_set); e = codegen.index.entry_path(a._kernel_source.text_key); "
+         "e.parent.mkdir(); e.write_text('{\"module\": \"%s\", \"inputs_sha256\": \"%s\", \"extra\": {}}' "
+         "% (pb.name, codegen.inputs_hash(b.expression_set)))"),
 )
 
 

@@ -12,7 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 # Cases that generate or regenerate kernel modules (a cold cache, a damaged module, generated/ checked): full runs.
-COLD = {"cache-unwritable", "module-truncated", "module-hand-edited", "module-other-sympy", "cli-generated-corrupt"}
+COLD = {"cache-unwritable", "module-truncated", "module-hand-edited", "module-other-sympy", "cli-generated-corrupt",
+        "module-line-before-end-of-header", "family-line-before-end-of-header", "index-entry-other-module"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.id in COLD else [])

@@ -11,7 +11,7 @@ import pytest
 import sympy as sp
 
 import goursat_sym as gs
-from goursat_sym import codegen
+from goursat_sym import codegen, kernelfile
 from goursat_sym.codegen import store
 from goursat_sym.errors import KernelError, RenamedArgumentError, StaleKernelError
 from goursat_sym.kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, SHAPE_FAMILIES, normalise_families
@@ -51,9 +51,20 @@ def test_normalise_families_errors(families: object, fragment: str) -> None:
 
 # --------------------------------------------------------------------------- runtime.loader
 def _fake_module(tmp_path: Path, sha: str) -> Path:
+    """A minimal module the loader accepts: a header with its file hash, then the body."""
     path = tmp_path / f"fake_{sha[:8]}.py"
-    path.write_text(f'INPUTS_SHA256 = "{sha}"\nVALUE = 42\n', encoding="utf-8")
+    text = f"# file-sha256: {kernelfile.PLACEHOLDER}\n# end-of-header\nINPUTS_SHA256 = \"{sha}\"\nVALUE = 42\n"
+    path.write_text(kernelfile.seal(text), encoding="utf-8")
     return path
+
+
+def test_import_kernel_module_refuses_a_file_that_does_not_match_its_hash(tmp_path: Path) -> None:
+    sha = _sha()
+    path = _fake_module(tmp_path, sha)
+    path.write_text(path.read_text().replace("VALUE = 42", "VALUE = 43"), encoding="utf-8")
+    with pytest.raises(KernelError, match="file-sha256"):
+        import_kernel_module(path, sha)
+    assert loaded_module(sha) is None
 
 
 def _sha() -> str:

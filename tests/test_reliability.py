@@ -73,7 +73,7 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
     """A damaged committed module is never used nor rewritten: a warning names the problem and the command."""
     import sympy
 
-    from goursat_sym import codegen
+    from goursat_sym import codegen, kernelfile
     from goursat_sym.errors import StaleKernelWarning
     from goursat_sym.model.families import builtin_expression_sets, generate_builtins
     from goursat_sym.model.loading import load_module
@@ -85,7 +85,7 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
     text = path.read_text()
     bad = {"truncated": text[: len(text) // 3],
            "edited": text.replace("math.sqrt", "math.fabs", 1),
-           "other-sympy": text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1)}[damage]
+           "other-sympy": kernelfile.seal(text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1))}[damage]
     path.write_text(bad)
     from goursat_sym.codegen import store
     from goursat_sym.runtime import loader

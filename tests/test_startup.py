@@ -70,7 +70,9 @@ def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(fold: str, 
     """The committed module is found by its text key; the 1-D solvers and the quadrature rule need no SciPy."""
     res = _run(_BANANA.replace("FOLD", repr(fold)), env={"GOURSAT_SYM_CACHE": str(tmp_path)})
     assert float(res.stdout) > 0
-    assert not list(tmp_path.iterdir())  # nothing generated, nothing written
+    # nothing generated: only Numba's cache and compiled code, which live in the kernel cache
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["code", "numba"]
+    assert not list(tmp_path.rglob("*.py")) and not list(tmp_path.rglob("*.json"))
 
 
 def _entries(cache: Path) -> list[Path]:
@@ -227,11 +229,11 @@ def test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise(tmp_p
     env.pop("GOURSAT_SYM_PROGRESS", None)
     err = _cli_on_a_terminal(["energy", str(scene), "--h", "0.1"], env)
     lines = [ln for ln in err.splitlines() if ln.startswith("goursat_sym: ")]
-    assert any(re.fullmatch(r"goursat_sym: deriving profile, theta, meridian kernels for surface_[0-9a-f]{16} "
+    assert any(re.fullmatch(r"goursat_sym: deriving profile, theta, meridian kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} "
                             r"\(1 piece\)\.\.\. \d+\.\d s", ln) for ln in lines), err
-    assert any(re.fullmatch(r"goursat_sym: deriving bending kernels for surface_[0-9a-f]{16} \(1 piece\)\.\.\. "
+    assert any(re.fullmatch(r"goursat_sym: deriving bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} \(1 piece\)\.\.\. "
                             r"\d+\.\d s", ln) for ln in lines), err
-    assert any(re.match(r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16} .*\.\.\. \d+\.\d s$", ln)
+    assert any(re.match(r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} .*\.\.\. \d+\.\d s$", ln)
                for ln in lines), err
     quiet = _cli_on_a_terminal(["--quiet", "energy", str(scene), "--h", "0.1"], env)
     assert "goursat_sym:" not in quiet

@@ -37,7 +37,6 @@ import hashlib
 import os
 import tempfile
 import threading
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -49,6 +48,7 @@ from numba.core.dispatcher import Dispatcher
 
 from ..cachedir import FILE_MODE, cache_dir, check_tree, private_dir
 from ..errors import KernelCacheWarning
+from ..warn import warn
 
 __all__ = ["KernelCacheLocator", "install", "njit", "guard", "guard_module", "register_source", "numba_dir"]
 
@@ -111,7 +111,7 @@ def _warn_once(kind: str, folder: str, message: str) -> None:
         if (kind, folder) in _WARNED:
             return
         _WARNED.add((kind, folder))
-    warnings.warn(message, KernelCacheWarning, stacklevel=4)
+    warn(message, KernelCacheWarning)
 
 
 def _files(inner: caching.Cache) -> list[Path]:

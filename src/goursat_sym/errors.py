@@ -35,6 +35,7 @@ __all__ = [
     "SweepError",
     "ViewError",
     "DesignError",
+    "MemoryBudgetError",
     "ExtraNotInstalledError",
     "RenamedArgumentError",
     "StaleKernelWarning",
@@ -152,6 +153,14 @@ class MeshExportError(GoursatError, ValueError):
 
 class ViewError(GoursatError, ValueError):
     """An interactive view cannot be drawn as asked (field, h values, grid too large for a browser)."""
+
+
+class MemoryBudgetError(GoursatError, MemoryError):
+    """A request's arrays would exceed the memory budget (1/4 of the available memory, or
+    ``GOURSAT_SYM_MEMORY_BUDGET``; :mod:`goursat_sym.runtime.budget`), or that variable is malformed.
+
+    Raised before anything large is allocated; the message names the estimate, the budget and the fix.
+    """
 
 
 class ExtraNotInstalledError(GoursatError, ImportError):

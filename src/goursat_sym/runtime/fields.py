@@ -9,11 +9,14 @@ happened.
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..errors import FoldError, NonFiniteError
+from .budget import check_points
+from .chunks import map_points
 from .compiled import CompiledSurface
 from .edge import LIMIT_FAMILIES, at_edge, edge_limits, inside_h
 from .locate import Points, points
@@ -93,7 +96,9 @@ def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndar
     in place and reports non-finite ones) serves every call it covers; the
     general path (:func:`evaluate_flat`) the rest.  The result is a view of
     the (n_outputs,) + shape array of the driver: each output is contiguous.
+    Checked against the memory budget first (:mod:`goursat_sym.runtime.budget`).
     """
+    _check_budget(s, family, u, v, h)
     p = points(s, u, v, h)
     if p is None:
         uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
@@ -108,6 +113,16 @@ def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndar
     if nonfinite:
         _lean_edges(s, family, rows, p)
     return np.moveaxis(rows.reshape((rows.shape[0],) + p.shape), 0, -1)
+
+
+def _check_budget(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> None:
+    """MemoryBudgetError when the outputs (and a general-path copy of the inputs) exceed the budget."""
+    try:
+        n = math.prod(np.broadcast_shapes(np.shape(u), np.shape(v), np.shape(h)))
+    except ValueError:
+        return  # the checks that follow name the mismatch
+    cols = len(s.kernels.outputs(family))
+    check_points(family, n, cols, copies=3 + cols)  # the general path: gathered inputs, a kernel output copy
 
 
 def _lean_edges(s: CompiledSurface, family: str, rows: np.ndarray, p: Points) -> None:
@@ -129,12 +144,10 @@ def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
 
 
 def normal(s: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
-    """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3)."""
-    uu, vv, hh = np.broadcast_arrays(check_u(s, u), check_v(s, v), check_h(s, h))
-    shape = uu.shape
-    n = evaluate_flat(s, "normal", uu.ravel(), vv.ravel(), hh.ravel())
-    th = shape_of(s).theta(uu.ravel(), hh.ravel())
-    return _frame_to_xyz(n, th).reshape(shape + (3,))
+    """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3), in chunks of points."""
+    ops = (check_u(s, u), check_v(s, v), check_h(s, h))
+    return map_points(lambda uu, vv, hh: _frame_to_xyz(evaluate_flat(s, "normal", uu, vv, hh),
+                                                       shape_of(s).theta(uu, hh)), ops, (3,), what="normal")
 
 
 def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
@@ -148,12 +161,14 @@ def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
     if not isinstance(i, (int, np.integer)) or not 0 <= i < len(s.folds):
         raise FoldError(f"fold index: expected an integer in [0, {len(s.folds)}), got {i!r}. Use 0 for the first fold.")
     uf = s.folds[int(i)]
-    vv, hh = np.broadcast_arrays(check_v(s, v), check_h(s, h))
-    shape = vv.shape
-    vv, hh = vv.ravel(), hh.ravel()
+    return map_points(lambda vv, hh: _fold_angle_flat(s, uf, vv, hh), (check_v(s, v), check_h(s, h)),
+                      what="fold_angle")
+
+
+def _fold_angle_flat(s: CompiledSurface, uf: float, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
     uu = np.full(vv.shape, uf)
     left = evaluate_flat(s, "normal", uu, vv, hh, side=-1)
     right = evaluate_flat(s, "normal", uu, vv, hh)
     cr = np.linalg.norm(np.cross(left, right), axis=1)
     dot = np.einsum("ij,ij->i", left, right)
-    return np.arctan2(cr, dot).reshape(shape)
+    return np.arctan2(cr, dot)

@@ -33,9 +33,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import DomainError
+from .budget import check
 from .compiled import CompiledSurface
 
-__all__ = ["DEFAULT_COUNT", "check_count", "mesh_nodes", "required_u_lines"]
+__all__ = ["DEFAULT_COUNT", "NODE_BYTES", "check_count", "mesh_nodes", "mesh_size", "required_u_lines"]
 
 #: Grid points per direction when neither a count nor nodes are given.
 DEFAULT_COUNT = 64
@@ -43,6 +44,8 @@ DEFAULT_COUNT = 64
 MERGE_RTOL = 1e-12
 #: Samples per segment for the cumulative arc length (trapezoid rule).
 _SAMPLES = 257
+#: Peak bytes per node of :func:`mesh_nodes` (the nodes, the arc-length targets and np.interp's output).
+NODE_BYTES = 32
 
 
 def check_count(name: str, n: Any) -> int:
@@ -84,9 +87,19 @@ def _spread(lo: float, hi: float, x: np.ndarray, s: np.ndarray, cells: int) -> n
 
 
 def _allot(lengths: np.ndarray, cells: int) -> np.ndarray:
-    """Cells per segment (>= 1 each, ``cells`` in all) minimising the longest cell length / count."""
-    c = np.ones(lengths.size, dtype=np.int64)
-    for _ in range(cells - lengths.size):
+    """Cells per segment (>= 1 each, ``cells`` in all) minimising the longest cell length / count.
+
+    The greedy rule (one cell at a time to the segment of the longest cell,
+    the first on a tie) takes the ``cells - k`` largest of the values
+    lengths[i] / c (c = 1, 2, ...) in order.  It starts from counts below its
+    result (floor(cells' share) - 1, each value taken then is among those
+    largest), so only a few steps per segment remain: the same counts as the
+    greedy loop from 1, in O(k) steps instead of O(cells).
+    """
+    k = lengths.size
+    share = np.floor(lengths * ((cells - k) / float(np.sum(lengths)))).astype(np.int64)
+    c = 1 + np.maximum(share - 1, 0)
+    for _ in range(cells - int(c.sum())):
         c[int(np.argmax(lengths / c))] += 1
     return c
 
@@ -187,6 +200,17 @@ def _resolve(name: str, n: Any, nodes: Any) -> int | None:
     return None
 
 
+def mesh_size(n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
+              v_nodes: Any = None) -> tuple[int, int]:
+    """The grid points along u and v that :func:`mesh_nodes` will give, checked, without building the nodes.
+
+    Counts are checked as there (integers >= 2, agreeing with the nodes when
+    both are given); the nodes themselves are checked by :func:`mesh_nodes`.
+    """
+    cu, cv = _resolve("n_u", n_u, u_nodes), _resolve("n_v", n_v, v_nodes)
+    return (int(np.size(u_nodes)) if cu is None else cu), (int(np.size(v_nodes)) if cv is None else cv)
+
+
 def mesh_nodes(cs: CompiledSurface, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
                v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """The u and v nodes of the structured mesh (see the module docstring).
@@ -211,9 +235,14 @@ def mesh_nodes(cs: CompiledSurface, n_u: int | None = None, n_v: int | None = No
     ------
     DomainError
         Bad counts or nodes, too few u points for the required lines.
+    MemoryBudgetError
+        More nodes than the memory budget holds (:mod:`goursat_sym.runtime.budget`), before any is made.
     """
-    req = required_u_lines(cs)
     cu, cv = _resolve("n_u", n_u, u_nodes), _resolve("n_v", n_v, v_nodes)
+    built = (cu or 0) + (cv or 0)
+    check("mesh nodes", built * NODE_BYTES, f"{built:,} nodes along u and v at {NODE_BYTES} B each",
+          "Pass smaller n_u, n_v")
+    req = required_u_lines(cs)
     samples = None
     if cu is None:
         uu = _check_nodes("u_nodes", u_nodes, cs.u_range, req)

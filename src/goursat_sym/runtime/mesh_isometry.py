@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from .budget import ISOMETRY_NODE_BYTES, check_mesh
 from .compiled import CompiledSurface
-from .grid import mesh_nodes
+from .grid import mesh_nodes, mesh_size
 from .shape import shape_of
 from .validate import check_h
 
@@ -82,6 +83,7 @@ def isometry_report(cs: CompiledSurface, h: float, n_u: int | None = None, n_v: 
         The grid, as in :func:`~goursat_sym.runtime.grid.mesh_nodes` (default 64 x 64).
     """
     h, h0 = float(check_h(cs, h)), float(check_h(cs, h0))
+    check_mesh("isometry report", *mesh_size(n_u, n_v, u_nodes, v_nodes), ISOMETRY_NODE_BYTES)
     uu, vv = mesh_nodes(cs, n_u, n_v, u_nodes, v_nodes)
     ev = shape_of(cs)
     V0, T = ev.mesh(h0, u_nodes=uu, v_nodes=vv)

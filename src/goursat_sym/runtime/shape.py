@@ -10,24 +10,28 @@
 * z(v, h) = V2(v) + int_{v_a}^{v} Dz, Dz = sqrt(V2'^2 - h V1'^2) - V2'.
 * The U3 term is computed only for pieces with U3 != 0.
 
-Per-h integrals are cached (a small LRU per surface).
+Per-h integrals are cached (a small LRU per surface).  The public calls run in
+chunks of points (:func:`goursat_sym.runtime.chunks.map_points`: temporaries of
+one chunk, results as from one call) after a check against the memory budget
+(:mod:`goursat_sym.runtime.budget`).
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from .budget import MESH_NODE_BYTES, check_mesh
+from .chunks import map_points
 from .compiled import CompiledSurface
-from .grid import mesh_nodes
+from .grid import mesh_nodes, mesh_size
 from .meridian import anchor
 from .quadrature import PiecewiseChebyshev, cumulative
 from .validate import check_h, check_u, check_v
 
-__all__ = ["ShapeEvaluator", "shape_of", "group_by_h"]
+__all__ = ["ShapeEvaluator", "shape_of", "grid_triangles"]
 
 _CACHE_SIZE = 64
 RTOL = 1e-14
@@ -45,17 +49,23 @@ class _LRU(OrderedDict):
         return val
 
 
-def group_by_h(hh: np.ndarray, fn: Callable[..., np.ndarray], *arrays: np.ndarray) -> np.ndarray:
-    """Apply ``fn(h, *subarrays)`` to the groups of equal h; ``hh`` and the arrays are flat."""
-    out = None
-    for hv in np.unique(hh):
-        m = hh == hv
-        r = fn(float(hv), *(a[m] for a in arrays))
-        if out is None:
-            out = np.empty((hh.size,) + r.shape[1:], dtype=np.float64)
-        out[m] = r
-    assert out is not None
-    return out
+def grid_triangles(n_u: int, n_v: int) -> np.ndarray:
+    """The 2 (n_u - 1) (n_v - 1) triangles of the structured grid (vertex (i, j) = row i n_v + j), int64.
+
+    Cell (i, j) gives (a, a + n_v, a + n_v + 1) in the first half and
+    (a, a + n_v + 1, a + 1) in the second, a = i n_v + j: counter-clockwise in
+    (u, v).  Written in place (no stacked copies).
+    """
+    a = (np.arange(n_u - 1, dtype=np.int64)[:, None] * n_v + np.arange(n_v - 1, dtype=np.int64)).reshape(-1)
+    m = a.size
+    tri = np.empty((2 * m, 3), dtype=np.int64)
+    tri[:m, 0] = a
+    np.add(a, n_v, out=tri[:m, 1])
+    np.add(a, n_v + 1, out=tri[:m, 2])
+    tri[m:, 0] = a
+    tri[m:, 1] = tri[:m, 2]
+    np.add(a, 1, out=tri[m:, 2])
+    return tri
 
 
 def shape_of(surface: CompiledSurface) -> ShapeEvaluator:
@@ -151,16 +161,13 @@ class ShapeEvaluator:
     # ------------------------------------------------------------ public API
     def theta(self, u: Any, h: Any) -> np.ndarray:
         """theta^eps(u, h), shape broadcast(u, h)."""
-        uu, hh = np.broadcast_arrays(check_u(self.s, u), check_h(self.s, h))
-        shape = uu.shape
-        res = group_by_h(hh.ravel(), lambda hv, x: self._theta_raw(x, hv), uu.ravel())
-        return res.reshape(shape)
+        ops = (check_u(self.s, u), check_h(self.s, h))
+        return map_points(lambda hv, x: self._theta_raw(x, hv), ops, group=1, what="theta")
 
     def z(self, v: Any, h: Any) -> np.ndarray:
         """z(v, h), shape broadcast(v, h)."""
-        vv, hh = np.broadcast_arrays(check_v(self.s, v), check_h(self.s, h))
-        shape = vv.shape
-        return group_by_h(hh.ravel(), lambda hv, x: self._z_raw(x, hv), vv.ravel()).reshape(shape)
+        return map_points(lambda hv, x: self._z_raw(x, hv), (check_v(self.s, v), check_h(self.s, h)), group=1,
+                          what="z")
 
     def _points_raw(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
         pid = self.s.piece_index(uu)
@@ -188,10 +195,8 @@ class ShapeEvaluator:
         >>> s.points([0.0, 1.0], 0.5, 0.0).shape
         (2, 3)
         """
-        uu, vv, hh = np.broadcast_arrays(check_u(self.s, u), check_v(self.s, v), check_h(self.s, h))
-        shape = uu.shape
-        res = group_by_h(hh.ravel(), self._points_raw, uu.ravel(), vv.ravel())
-        return res.reshape(shape + (3,))
+        ops = (check_u(self.s, u), check_v(self.s, v), check_h(self.s, h))
+        return map_points(self._points_raw, ops, (3,), group=2, what="points")
 
     def unit_normal(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
         """S_u x S_v / |S_u x S_v| (Cartesian, shape (n, 3)) at flat (u, v) from the shape kernels only.
@@ -203,6 +208,9 @@ class ShapeEvaluator:
         """
         h = float(check_h(self.s, h))
         uu, vv = check_u(self.s, uu).ravel(), check_v(self.s, vv).ravel()
+        return map_points(lambda x, y: self._unit_normal_raw(h, x, y), (uu, vv), (3,), what="unit_normal")
+
+    def _unit_normal_raw(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
         th_out = self._kernel("theta", uu, np.full(uu.shape, h), pid=self.s.piece_index(uu))
         f, f_u, U3 = th_out[:, 1], th_out[:, 2], th_out[:, 4]
         ft = self.s.structure.eps_at(uu) * th_out[:, 3]
@@ -227,14 +235,15 @@ class ShapeEvaluator:
         vertices : ndarray, shape (n_u * n_v, 3)
             Vertex (i, j) (u index i, v index j) is row i * n_v + j.
         triangles : ndarray of int64, shape (2 (n_u - 1) (n_v - 1), 3)
-            Counter-clockwise in (u, v), so normals follow S_u x S_v.
+            Counter-clockwise in (u, v), so normals follow S_u x S_v (:func:`grid_triangles`).
+
+        Raises
+        ------
+        MemoryBudgetError
+            n_u n_v nodes at :data:`~goursat_sym.runtime.budget.MESH_NODE_BYTES` each exceed the memory
+            budget (checked from the counts, before the nodes are built).
         """
+        check_mesh("mesh", *mesh_size(n_u, n_v, u_nodes, v_nodes), MESH_NODE_BYTES)
         uu, vv = mesh_nodes(self.s, n_u, n_v, u_nodes, v_nodes)
-        n_u, n_v = uu.size, vv.size
-        U, V = np.meshgrid(uu, vv, indexing="ij")
-        verts = self.points(U.ravel(), V.ravel(), float(h))
-        i, j = np.meshgrid(np.arange(n_u - 1), np.arange(n_v - 1), indexing="ij")
-        a = (i * n_v + j).ravel()
-        b = a + n_v
-        tri = np.concatenate([np.stack([a, b, b + 1], 1), np.stack([a, b + 1, a + 1], 1)]).astype(np.int64)
-        return verts, tri
+        verts = self.points(uu[:, None], vv[None, :], float(h)).reshape(-1, 3)
+        return verts, grid_triangles(uu.size, vv.size)

@@ -96,7 +96,11 @@ def _cmd_verify(a: argparse.Namespace) -> int:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    written = _scene(a.scene).run(Path(a.out))
+    from .large_files import warn_scene
+
+    scene = _scene(a.scene)
+    warn_scene(scene, a.out)
+    written = scene.run(Path(a.out))
     for kind, paths in written.items():
         for p in paths if isinstance(paths, (list, tuple)) else [paths]:
             print(f"{kind:10s} {p}")
@@ -132,9 +136,11 @@ def _cmd_energy(a: argparse.Namespace) -> int:
 
 def _cmd_mesh(a: argparse.Namespace) -> int:
     from .export import write_mesh
+    from .large_files import warn_mesh
 
     _check_old_grid_flags(a)
     s = _scene(a.scene).surface()
+    warn_mesh(a)
     path = write_mesh(s, Path(a.out), h=a.h, n_u=a.n_u, n_v=a.n_v, fmt=a.format, mirror=a.mirror, caps=a.caps,
                       nu=a.nu)
     print(f"wrote {path}")

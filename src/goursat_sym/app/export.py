@@ -23,22 +23,38 @@ from ..atomic import replace_atomic
 from ..constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON
 from ..errors import MeshExportError, OutputError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
+from ..runtime.budget import transient
 from .meshing import (
     FIELD_NAMES,
+    FIELD_NODE_BYTES,
+    FIELD_VERTEX_BYTES,
+    KEPT_VERTEX_BYTES,
     NORMAL_FIELD,
     as_surface,
     build_mesh,
+    check_grid_budget,
     check_poisson_ratio,
     gather_fields,
     grid_fields,
     mesh_arrays,
+    mesh_bytes,
     mesh_fields,
 )
 
-__all__ = ["FORMATS", "FIELD_NAMES", "NORMAL_FIELD", "mesh_arrays", "mesh_fields", "write_mesh"]
+__all__ = ["FORMATS", "FIELD_NAMES", "NORMAL_FIELD", "check_export", "export_bytes", "file_bytes", "mesh_arrays",
+           "mesh_fields", "write_mesh"]
 
 #: Supported formats; the first two carry the point data.
 FORMATS = MESH_FORMATS
+
+# Per-vertex costs of a written mesh (a vertex and its two triangles), measured on 10^5 .. 10^6-node grids
+# (scripts/measure_memory.py): the file, and meshio's peak while writing it (beyond the arrays it is given).
+#: File bytes per vertex, geometry only (VTU is zlib-compressed: a measured, data-dependent size).
+FILE_VERTEX_BYTES = {"vtu": 40, "vtk": 96, "ply": 50, "obj": 106, "stl": 100}
+#: File bytes per vertex of the point data (K, H, k1, k2, bending_density, normal) in VTU / VTK.
+FILE_FIELD_BYTES = 64
+#: meshio's peak while writing, per vertex (rounded up ~15 % from the measured 180, 97, 28, 0, 399).
+WRITE_VERTEX_BYTES = {"vtu": 208, "vtk": 112, "ply": 32, "obj": 16, "stl": 464}
 
 
 def _format(path: Path, fmt: str | None) -> str:
@@ -87,6 +103,12 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
         of the range to the other; ``u_nodes`` must contain every fold,
         junction and tangency point).
 
+    Raises
+    ------
+    MemoryBudgetError
+        The mesh, its fields and meshio's copies (:func:`export_bytes`) would exceed the memory budget;
+        raised before anything is built.
+
     Examples
     --------
     >>> import tempfile, pathlib, meshio, goursat_sym as gs
@@ -104,15 +126,52 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
     nodes = dict(u_nodes=u_nodes, v_nodes=v_nodes)
+    with_fields = bool(fields) and f in MESH_FIELD_FORMATS
+    check_export(n_u, n_v, f, mirror, with_fields, u_nodes=u_nodes, v_nodes=v_nodes)
     V, T, src = build_mesh(s, h, n_u, n_v, mirror, caps, **nodes)
-    point_data = (gather_fields(grid_fields(s, float(h), n_u, n_v, p, **nodes), src)
-                  if (fields and f in MESH_FIELD_FORMATS) else {})
+    point_data = gather_fields(grid_fields(s, float(h), n_u, n_v, p, **nodes), src) if with_fields else {}
     if f == "ply":
         T = T.astype(np.int32)  # PLY has no 64-bit integers (meshio would warn and cast)
     mesh = meshio.Mesh(points=V, cells=[("triangle", T)], point_data=point_data)
     kwargs: dict[str, Any] = {"stl": {"binary": True}, "ply": {"binary": True}}.get(f, {})
     _write_atomic_mesh(meshio, mesh, path, f, kwargs)
     return path
+
+
+def check_export(n_u: Any, n_v: Any, fmt: str, mirror: bool = False, fields: bool = False, *, u_nodes: Any = None,
+                 v_nodes: Any = None) -> tuple[int, int]:
+    """The grid size of a :func:`write_mesh` call, its counts checked (DomainError) and its peak against the budget.
+
+    Raises :class:`~goursat_sym.errors.MemoryBudgetError` (before anything is built) when
+    :func:`export_bytes` exceeds the memory budget.
+    """
+    with_fields = bool(fields) and fmt in MESH_FIELD_FORMATS
+    return check_grid_budget("mesh export", n_u, n_v, u_nodes, v_nodes,
+                             lambda n: export_bytes(n, fmt, mirror, with_fields),
+                             f"{' with its mirror image' * bool(mirror)} written as {fmt}"
+                             f"{' with point fields' * with_fields}")
+
+
+def export_bytes(n_nodes: int, fmt: str, mirror: bool = False, fields: bool = False) -> int:
+    """Estimated peak bytes of :func:`write_mesh` on an n_nodes grid: the largest of its three phases.
+
+    Building the mesh (:func:`~goursat_sym.app.meshing.mesh_bytes`); the point fields beside the mesh;
+    meshio writing the mesh and the gathered fields.
+    """
+    k = 2 if mirror else 1
+    kept = n_nodes * k * KEPT_VERTEX_BYTES
+    phases = [mesh_bytes(n_nodes, mirror)]
+    if fields:
+        phases.append(kept + n_nodes * (FIELD_NODE_BYTES + k * FIELD_VERTEX_BYTES) + transient(n_nodes))
+    written = WRITE_VERTEX_BYTES[fmt] + (FIELD_VERTEX_BYTES if fields else 0)
+    phases.append(kept + n_nodes * k * written + transient(n_nodes))
+    return max(phases)
+
+
+def file_bytes(n_nodes: int, fmt: str, mirror: bool = False, fields: bool = False) -> int:
+    """Estimated size of the file :func:`write_mesh` writes for an n_nodes grid (within ~10 %)."""
+    per_vertex = FILE_VERTEX_BYTES[fmt] + (FILE_FIELD_BYTES if fields and fmt in MESH_FIELD_FORMATS else 0)
+    return n_nodes * (2 if mirror else 1) * per_vertex
 
 
 def _write_atomic_mesh(meshio: Any, mesh: Any, path: Path, fmt: str, kwargs: dict[str, Any]) -> None:

@@ -40,6 +40,7 @@ sign with its H field.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -47,11 +48,12 @@ import numpy as np
 from ..constants import POISSON
 from ..errors import MeshExportError
 from ..model.surface import GoursatSurface
-from ..runtime.grid import check_count
+from ..runtime.budget import MESH_NODE_BYTES, check, transient
+from ..runtime.grid import check_count, mesh_size
 
 __all__ = ["FIELD_NAMES", "NORMAL_FIELD", "SEAM_RTOL", "as_surface", "build_mesh", "check_grid",
-           "check_poisson_ratio", "gather_fields", "grid_fields", "mesh_arrays", "mesh_fields", "mesh_grid",
-           "orientation"]
+           "check_grid_budget", "check_poisson_ratio", "gather_fields", "grid_fields", "mesh_arrays", "mesh_bytes",
+           "mesh_fields", "mesh_grid", "orientation"]
 
 #: The scalar point fields.
 FIELD_NAMES = ("K", "H", "k1", "k2", "bending_density")
@@ -60,6 +62,17 @@ NORMAL_FIELD = "normal"
 #: Seam tolerance relative to the mesh scale (max |coordinate|).
 SEAM_RTOL = 1e-9
 _BANANA_NAMES = ("banana", "banana_circle")
+
+# Peak bytes per grid node or vertex (a vertex with its two triangles), measured as the resident-memory peak
+# of each call on 10^6-node grids in a fresh process (scripts/measure_memory.py), rounded up ~15 %.
+#: The mirror image on top of the mesh (the mirrored copies, their concatenation, the vertex map): measured 208.
+MIRROR_NODE_BYTES = 240
+#: A built mesh: vertices (24 B), two triangles (48 B) and the source index (8 B) per vertex.
+KEPT_VERTEX_BYTES = 80
+#: :func:`grid_fields` on the grid: the curvatures at h and at rest, the density, the normal: measured 137.
+FIELD_NODE_BYTES = 160
+#: The gathered point fields of a vertex (5 scalars and the normal).
+FIELD_VERTEX_BYTES = 64
 
 
 def as_surface(surface: Any) -> GoursatSurface:
@@ -78,6 +91,30 @@ def check_grid(n_u: Any, n_v: Any) -> None:
     """Grid counts are integers >= 2, else DomainError."""
     check_count("n_u", n_u)
     check_count("n_v", n_v)
+
+
+def mesh_bytes(n_nodes: int, mirror: bool = False, fields: bool = False) -> int:
+    """Estimated peak bytes of :func:`build_mesh` (``fields``: and of :func:`mesh_fields`) on n_nodes grid nodes.
+
+    The largest of its phases: the mesh being built; the built mesh with the point fields being computed
+    and gathered.
+    """
+    k = 2 if mirror else 1
+    build = n_nodes * (MESH_NODE_BYTES + (MIRROR_NODE_BYTES if mirror else 0))
+    if fields:
+        build = max(build, n_nodes * (k * (KEPT_VERTEX_BYTES + FIELD_VERTEX_BYTES) + FIELD_NODE_BYTES))
+    return build + transient(n_nodes)
+
+
+def check_grid_budget(what: str, n_u: Any, n_v: Any, u_nodes: Any, v_nodes: Any, estimate: Callable[[int], int],
+                      parts: str = "") -> tuple[int, int]:
+    """The grid size (n_u, n_v), its counts checked (DomainError), and ``estimate(n_u n_v)`` against the budget.
+
+    Raises :class:`~goursat_sym.errors.MemoryBudgetError` before anything of the grid's size is built.
+    """
+    cu, cv = mesh_size(n_u, n_v, u_nodes, v_nodes)
+    check(what, estimate(cu * cv), f"a {cu:,} x {cv:,} grid{parts}", "Pass smaller n_u, n_v")
+    return cu, cv
 
 
 def mesh_grid(s: GoursatSurface, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
@@ -146,13 +183,16 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
             f"caps: expected a banana-family surface (gs.banana(...).surface), got a surface named {s.name!r}. "
             "Export without caps."
         )
+    check_grid_budget("mesh", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror),
+                      " with its mirror image" * bool(mirror))
     uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
     n_u, n_v = uu.size, vv.size
-    verts, tri = s.mesh(h, u_nodes=uu, v_nodes=vv)
-    verts = np.array(verts, dtype=np.float64)
-    tri = np.array(tri, dtype=np.int64)
+    verts, tri = s.mesh(h, u_nodes=uu, v_nodes=vv)  # fresh arrays: changed in place below
     if orientation(s, uu, vv) < 0:
-        tri = tri[:, ::-1].copy()
+        first = tri[:, 0].copy()  # each triangle reversed, (a, b, c) -> (c, b, a)
+        tri[:, 0] = tri[:, 2]
+        tri[:, 2] = first
+        del first
     src = np.arange(n_u * n_v, dtype=np.int64)
     if not mirror:
         return verts, tri, src
@@ -180,14 +220,18 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
     is_welded = np.zeros(n_u, dtype=bool)
     is_welded[welded] = True
     row_w = np.repeat(is_welded, n_v)
-    n0 = n_u * n_v
+    n0, m = n_u * n_v, tri.shape[0]
     mirror_src = np.nonzero(~row_w)[0]
     mapping = np.arange(n0, dtype=np.int64)  # index of the mirror image of grid vertex k
     mapping[mirror_src] = n0 + np.arange(mirror_src.size)
-    mverts = verts[mirror_src] * np.array([1.0, -1.0, 1.0])
-    mtri = mapping[tri][:, ::-1]
-    V = np.concatenate([verts, mverts])
-    T = np.concatenate([tri, mtri])
+    V = np.empty((n0 + mirror_src.size, 3))
+    V[:n0] = verts
+    np.take(verts, mirror_src, axis=0, out=V[n0:], mode="clip")  # the image y -> -y, no temporary copy
+    V[n0:, 1] *= -1.0
+    T = np.empty((2 * m, 3), dtype=np.int64)
+    T[:m] = tri
+    np.take(mapping, tri[:, ::-1], out=T[m:], mode="clip")  # reversed: a reflection flips the orientation
+    del verts, grid, tri
     S = np.concatenate([src, mirror_src])
     if not caps:
         return V, T, S
@@ -243,19 +287,23 @@ def grid_fields(s: GoursatSurface, h: float, n_u: int | None = None, n_v: int | 
     (shape (n_u n_v, 3)), oriented like the triangles of :func:`build_mesh`
     (see the module docstring).
     """
+    check_grid_budget("mesh fields", n_u, n_v, u_nodes, v_nodes, lambda n: n * FIELD_NODE_BYTES + transient(n),
+                      " (point fields)")
     uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
     U, V = np.meshgrid(uu, vv, indexing="ij")
     U, V = U.ravel(), V.ravel()
     c = s.curvatures(U, V, h)
     c0 = s.curvatures(U, V, 0.0)
     d1, d2 = c.k1 - c0.k1, c.k2 - c0.k2
+    del c0
     with np.errstate(invalid="ignore"):
         dens = d1 * d1 + 2.0 * nu * d1 * d2 + d2 * d2
     # A positive definite form (|nu| < 1) of an infinite curvature change is +inf (h = h_max at the v ends).
     dens = np.where(np.isfinite(d1) & np.isfinite(d2), dens, np.inf)
     sign = orientation(s, uu, vv)
     H, k1, k2 = (c.H, c.k1, c.k2) if sign > 0 else (-c.H, -c.k2, -c.k1)
-    normal = sign * s.shape.unit_normal(float(h), U, V)
+    normal = s.shape.unit_normal(float(h), U, V)
+    normal *= sign
     return {"K": c.K, "H": H, "k1": k1, "k2": k2, "bending_density": dens, NORMAL_FIELD: normal}
 
 
@@ -283,6 +331,8 @@ def mesh_fields(surface: Any, h: float, n_u: int | None = None, n_v: int | None 
     """
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
+    check_grid_budget("mesh fields", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror, fields=True),
+                      " with its mirror image" * bool(mirror) + " and point fields")
     _, _, src = build_mesh(s, h, n_u, n_v, mirror, caps, u_nodes=u_nodes, v_nodes=v_nodes)
     return gather_fields(grid_fields(s, float(h), n_u, n_v, p, u_nodes=u_nodes, v_nodes=v_nodes), src)
 

@@ -20,7 +20,7 @@ from ..atomic import write_atomic
 from ..constants import POISSON
 from ..errors import DivergenceWarning, PlotError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
-from .meshing import as_surface, build_mesh, check_poisson_ratio, gather_fields, grid_fields
+from .meshing import as_surface, build_mesh, check_grid_budget, check_poisson_ratio, gather_fields, grid_fields
 
 __all__ = ["FIELDS", "plot_shell", "plot_shells", "plot_energy", "force_lines", "plot_traces", "save_figure"]
 
@@ -33,6 +33,9 @@ FIELDS = {
     "bending_density": "bending density Dk1² + 2ν Dk1 Dk2 + Dk2²",
 }
 _ALIASES = {"bending": "bending_density"}
+#: Peak bytes per vertex of a shell panel: the mesh, its fields and matplotlib's polygons (measured 1233 on a
+#: 600 x 600 grid, scripts/measure_memory.py), rounded up.
+PLOT_VERTEX_BYTES = 1400
 
 
 def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 4.8)):
@@ -69,6 +72,7 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
         raise PlotError(f"field: expected one of {sorted(FIELDS) + sorted(_ALIASES)}, got {field!r}. Pick one of those.")
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
+    _check_panels(n_u, n_v, mirror, 1)
     V, T, src = build_mesh(s, h, n_u, n_v, mirror, False)
     vals = gather_fields(grid_fields(s, float(h), n_u, n_v, p), src)[name][T].mean(axis=1)
     fig, ax = _new_figure(ax, "3d", figsize=(7.0, 5.6))
@@ -94,6 +98,13 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
     return fig
 
 
+def _check_panels(n_u: Any, n_v: Any, mirror: bool, panels: int) -> None:
+    """DomainError for bad counts; MemoryBudgetError when the panels' polygons would exceed the budget."""
+    per = PLOT_VERTEX_BYTES * (2 if mirror else 1) * panels
+    check_grid_budget("plot shell", n_u, n_v, None, None, lambda n: n * per,
+                      f"{' with its mirror image' * bool(mirror)} in {panels} panel{'s' * (panels > 1)}")
+
+
 def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False,
                 nu: float = POISSON) -> Any:
     """One 3-D panel per h (side by side), each as :func:`plot_shell` draws it; returns the Figure."""
@@ -105,6 +116,7 @@ def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int
         raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.3].")
     if hh.size > 6:
         raise PlotError(f"hs: expected at most 6 panels, got {hh.size} values of h. Pass fewer, or use plot energy.")
+    _check_panels(n_u, n_v, mirror, hh.size)
     fig = Figure(figsize=(6.0 * hh.size, 5.2), dpi=120)
     FigureCanvasAgg(fig)
     for k, hv in enumerate(hh):

@@ -21,13 +21,14 @@ from typing import Any
 import numpy as np
 
 from ...atomic import staging_dir, write_atomic
-from ...errors import GoursatError, KernelError, SceneError
+from ...errors import GoursatError, KernelError, MemoryBudgetError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
 from ...model.families.banana import Banana
 from ...model.surface import GoursatSurface
 from .. import export, figures
 from .. import view as shell_view
 from ..design.problem import DesignProblem
+from . import footprint
 from .build import scene_error
 from .spec import (
     BananaSpec,
@@ -151,6 +152,7 @@ class Scene:
         self._preflight()
         self.check()
         s = self.surface()
+        footprint.check_memory(self.outputs, self.spec, len(s.folds), self.where)  # before anything is computed
         tables = {o.kind: (outdir / f"{o.kind}.csv", self._table(s, o)) for o in self.outputs if type(o) in _TABLES}
         mesh, figs, vw = self.output("mesh"), self.output("figures"), self.output("view")
         written: dict[str, tuple[Path, ...]] = {}
@@ -197,7 +199,7 @@ class Scene:
         hs = self.h_values(o)
         try:
             return _TABLES[type(o)](s, o, hs)
-        except (SceneError, KernelError):
+        except (SceneError, KernelError, MemoryBudgetError):
             raise
         except GoursatError as exc:
             raise self._failed(o.kind, exc) from exc
@@ -209,7 +211,7 @@ class Scene:
             try:
                 export.write_mesh(s, staging / name, h=h, n_u=mesh.n_u, n_v=mesh.n_v, fmt=mesh.format,
                                   mirror=mesh.mirror, caps=mesh.caps, fields=mesh.fields, nu=mesh.nu)
-            except (SceneError, KernelError):
+            except (SceneError, KernelError, MemoryBudgetError):
                 raise
             except GoursatError as exc:
                 raise self._failed("mesh", exc) from exc
@@ -221,7 +223,7 @@ class Scene:
         try:
             shell_view.view(shell, h=self.h_values(o) or None, field=o.field, out=staging / "view.html", n_u=o.n_u,
                             n_v=o.n_v, mirror=o.mirror, nu=o.nu, energy=o.energy)
-        except (SceneError, KernelError):
+        except (SceneError, KernelError, MemoryBudgetError):
             raise
         except GoursatError as exc:
             raise self._failed("view", exc) from exc

@@ -30,10 +30,11 @@ from ...atomic import write_atomic
 from ...constants import POISSON
 from ...errors import DeformationError, ExtraNotInstalledError, MeshExportError, ViewError
 from ...model.surface import GoursatSurface
+from ...runtime.budget import check
 from ..meshing import FIELD_NAMES, as_surface, check_grid, check_poisson_ratio
 from ..plots import FIELDS
 from .figure import build_figure
-from .frames import ViewFrames, compute_frames
+from .frames import ViewFrames, compute_frames, view_bytes
 
 __all__ = ["DEFAULT_FRAMES", "MAX_VERTEX_FRAMES", "ShellView", "view", "check_hs"]
 
@@ -200,6 +201,8 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
     ViewError
         Unknown field, a wrong surface type, nu out of range, or more than :data:`MAX_VERTEX_FRAMES`
         vertex-frames.
+    MemoryBudgetError
+        The frames would exceed the memory budget (:func:`~goursat_sym.app.view.frames.view_bytes`).
     DeformationError
         An h outside [0, h_max].
     OutputError
@@ -234,6 +237,8 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
             f"got {n_u} x {n_v}{' x 2 (mirror)' if mirror else ''} x {hs.size} frames = {drawn * hs.size:,}. "
             "Use fewer frames or a coarser grid (e.g. n_u=n_v=64, 24 frames)."
         )
+    check("view", view_bytes(n_u * n_v, hs.size, bool(mirror)), f"{n_u} x {n_v}{' x 2 (mirror)' * bool(mirror)} "
+          f"vertices x {hs.size} frames", "Use fewer frames or a coarser grid")
     go = _plotly()
     frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
     fig = build_figure(go, frames, FIELDS[field], _title(surface_or_banana, s, field, n_u, n_v, bool(mirror)))

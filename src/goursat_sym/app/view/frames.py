@@ -18,15 +18,29 @@ import numpy as np
 
 from ...errors import DivergenceWarning, ViewError
 from ...model.surface import GoursatSurface
+from ...runtime.budget import transient
 from ..meshing import mesh_arrays, mesh_fields
 
-__all__ = ["ENERGY_RTOL", "ENERGY_CURVE_POINTS", "ViewFrames", "compute_frames", "colour_range"]
+__all__ = ["ENERGY_RTOL", "ENERGY_CURVE_POINTS", "VIEW_VERTEX_BYTES", "VIEW_FRAME_BYTES", "ViewFrames",
+           "compute_frames", "colour_range", "view_bytes"]
 
 #: Relative accuracy of the energies of the E(h) panel (a plot, not a table).
 ENERGY_RTOL = 1e-6
 #: Points of the E(h) curve on [0, 0.99 h_max], besides the frames' own h values.
 ENERGY_CURVE_POINTS = 33
 _MIRROR = np.array([1.0, -1.0, 1.0])
+# Peak bytes of a view (:func:`view_bytes`), fitted to the resident-memory peaks of views of 1 frame of
+# 1000 x 1000 and 24 frames of 204 x 204 (scripts/measure_memory.py: 403 and 207 B), rounded up ~10 %.
+#: Per vertex drawn: one frame's mesh and fields being computed, the shared triangles in the figure and file.
+VIEW_VERTEX_BYTES = 448
+#: Per vertex and frame: the stacked float32 vertices and float64 values, plotly's copies, the base64 text.
+VIEW_FRAME_BYTES = 232
+
+
+def view_bytes(n_nodes: int, frames: int, mirror: bool) -> int:
+    """Estimated peak bytes of a view of ``frames`` frames of an n_nodes grid (doubled by the mirror)."""
+    drawn = n_nodes * (2 if mirror else 1)
+    return drawn * (VIEW_VERTEX_BYTES + frames * VIEW_FRAME_BYTES) + transient(n_nodes)
 
 
 @dataclass(frozen=True)

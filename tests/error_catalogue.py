@@ -238,7 +238,36 @@ CASES: tuple[Case, ...] = (
          "generate --check --out gen", E.StaleKernelError, "corrupt",
          setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
          "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])"),
+    # --- memory: bounded memory (issue 21, part 6): a typed error naming the size, before allocating ---
+    Case("mesh-over-memory-budget", "API", "a mesh whose arrays exceed the memory budget (here 1 GiB)",
+         "S.mesh(0.1, n_u=20000, n_v=20000)", E.MemoryBudgetError, "20,000 x 20,000",
+         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '1G'"),
+    Case("mesh-count-1e9", "API", "a grid count of 10^9 (fails at once, whatever the budget)",
+         "S.mesh(0.1, n_u=10**9)", E.MemoryBudgetError, "Pass smaller n_u, n_v",
+         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'"),
+    Case("mesh-count-negative", "API", "a negative grid count", "S.mesh(0.1, n_u=-5)", E.DomainError,
+         "integer >= 2"),
+    Case("points-over-memory-budget", "API", "points on 10^10 broadcast points",
+         "S.points(np.linspace(0, 2, 10**5)[:, None], np.linspace(-1, 1, 10**5), 0.1)", E.MemoryBudgetError,
+         "10,000,000,000 points", setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'"),
+    Case("view-over-memory-budget", "API", "a view whose frames exceed the memory budget (here 16 MiB)",
+         "gs.view(S, [0.0, 0.1], n_u=256, n_v=256, out=tmp / 'v.html')", E.MemoryBudgetError, "frames",
+         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '16M'", writes="v.html"),
+    Case("memory-budget-malformed", "API", "GOURSAT_SYM_MEMORY_BUDGET that is not a size",
+         "S.points(0.5, 0.1, 0.1)", E.MemoryBudgetError, "suffix K, M, G or T",
+         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = 'lots'"),
+    Case("cli-scene-mesh-over-memory-budget", "CLI", "a 10000 x 10000 scene mesh (the parser's cap) over the budget",
+         "run s.toml --out out", E.MemoryBudgetError, "outputs.mesh",
+         setup=_SCENE % ".replace('points = {h = [0.0, 0.5], n_u = 8, n_v = 8}', "
+         "'mesh = {h = 0.1, n_u = 10000, n_v = 10000}')" + "; os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '1G'",
+         writes="out"),
+    Case("cli-mesh-over-memory-budget", "CLI", "goursat-sym mesh of 10^10 nodes", "mesh --n-u 100000 --n-v 100000 "
+         "--out m.vtu", E.MemoryBudgetError, "mesh export", setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'",
+         writes="m.vtu"),
 )
+
+#: Environment variables a row's setup may set; run_case restores them.
+_ENV = ("GOURSAT_SYM_CACHE", "GOURSAT_SYM_MEMORY_BUDGET")
 
 
 @dataclass
@@ -251,8 +280,8 @@ class Outcome:
 
 
 def run_case(case: Case, tmp: Path) -> Outcome:
-    """Run ``case`` in the scratch directory ``tmp`` (cwd and GOURSAT_SYM_CACHE restored after)."""
-    cwd, env = os.getcwd(), os.environ.get("GOURSAT_SYM_CACHE")
+    """Run ``case`` in the scratch directory ``tmp`` (cwd and the variables of ``_ENV`` restored after)."""
+    cwd, env = os.getcwd(), {k: os.environ.get(k) for k in _ENV}
     os.chdir(tmp)
     if case.exc is None:  # recovery rows start from a module file nobody in this process has imported yet
         from goursat_sym.runtime import loader
@@ -279,10 +308,11 @@ def run_case(case: Case, tmp: Path) -> Outcome:
         return Outcome(None, "", status)
     finally:
         os.chdir(cwd)
-        if env is None:
-            os.environ.pop("GOURSAT_SYM_CACHE", None)
-        else:
-            os.environ["GOURSAT_SYM_CACHE"] = env
+        for k, x in env.items():
+            if x is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = x
 
 
 def _run_cli(case: Case) -> Outcome:

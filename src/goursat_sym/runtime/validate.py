@@ -14,7 +14,7 @@ from ..errors import DeformationError, DomainError, GoursatError
 from .compiled import CompiledSurface
 
 __all__ = ["as_float_array", "as_real_array", "real_dtype", "shown", "broadcast_shape", "check_u", "check_v", "check_h",
-           "check_h_scalar", "checked"]
+           "check_h_scalar", "checked", "operands"]
 
 #: dtype kinds taken as real numbers: floats, signed and unsigned integers (bools, complex, strings are not).
 _REAL_KINDS = "fiu"
@@ -181,3 +181,14 @@ def checked(surface: CompiledSurface, **named: Any) -> tuple[tuple[int, ...], li
     arrs = [_CHECKS[k](surface, x) for k, x in named.items()]
     shape = broadcast_shape(tuple(named), arrs)
     return shape, [np.broadcast_to(a, shape).ravel() for a in arrs]
+
+
+def operands(surface: CompiledSurface, **named: Any) -> list[np.ndarray]:
+    """The checked coordinates ``u``, ``v``, ``h`` as given (not expanded), once their shapes are known to broadcast.
+
+    The inputs of :func:`goursat_sym.runtime.chunks.map_points`, which broadcasts them chunk by chunk
+    (an empty shape gives an empty result without a kernel call); the checks are :func:`checked`'s.
+    """
+    arrs = [_CHECKS[k](surface, x) for k, x in named.items()]
+    broadcast_shape(tuple(named), arrs)
+    return arrs

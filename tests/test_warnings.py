@@ -112,12 +112,14 @@ def test_stale_kernel_warning_points_at_the_call(tmp_path: Path, monkeypatch: py
     import sympy
 
     from goursat_sym.codegen import store
+    from goursat_sym.kernelfile import seal
     from goursat_sym.runtime import loader
 
     gen = tmp_path / "generated"
     gen.mkdir()
     text = (store.generated_dir() / "banana_circle.py").read_text()
-    (gen / "banana_circle.py").write_text(text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1))
+    # another SymPy's module, sealed (its file hash matches), so the warning is about the version
+    (gen / "banana_circle.py").write_text(seal(text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1)))
 
     class Regenerated(Exception):
         pass

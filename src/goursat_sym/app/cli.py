@@ -79,17 +79,18 @@ def _cmd_verify(a: argparse.Namespace) -> int:
             print("goursat-sym verify: --mesh checks a scene's surface, --general the theorem; pass one of them.",
                   file=sys.stderr)
             return 2
-        s = _scene(a.scene).surface()
+        scene = _scene(a.scene)
+        s = scene.surface()
         h = a.h if a.h is not None else (0.5 * s.h_max if s.h_max < float("inf") else 0.5)
-        print(f"surface {s.expression_set.name}: {s.isometry_report(h, n_u=a.n_u, n_v=a.n_v)}")
+        print(f"scene {scene.name}: {s.isometry_report(h, n_u=a.n_u, n_v=a.n_v)}")
         return 0
     if a.general:
         diffs = verify_goursat_theorem()
         label = "general theorem (undefined U1..V2, eps^2 = 1)"
     else:
-        s = _scene(a.scene).surface()
-        diffs = s.verify_isometry()
-        label = f"surface {s.expression_set.name}"
+        scene = _scene(a.scene)
+        diffs = scene.surface().verify_isometry()
+        label = f"scene {scene.name}"
     print(f"{label}: isometric")
     for k, d in diffs.items():
         print(f"  {k}(h) - {k}(0) = {d}" if k != "M" else f"  M = {d}")

@@ -9,20 +9,25 @@ generator, :func:`~goursat_sym.codegen.expression_set.generator_fingerprint`,
 and the parser, :data:`PARSER_SOURCES`), so editing either gives new keys.
 Built-in families key their expressions by the source file that builds them
 (``LazyExpr`` texts ``builtin:...``).  SymPy objects have no text: a surface
-given them takes the SymPy route.  Two spellings of one expression ("2+cos(u)",
-"cos(u) + 2") have two keys and two module files, each with its key in its
-header (the index checks it); in one process they share the loaded kernels.
+given them takes the SymPy route.  Texts are keyed by their spelling under the
+grammar (spacing and the written form of numbers do not count); two different
+trees for one expression ("2 + cos(u)", "cos(u) + 2") have two keys and two
+module files, each with its key in its header (the index checks it); in one
+process they share the loaded kernels.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Sequence
+from fractions import Fraction
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from ..codegen.expression_set import generator_fingerprint
+from ..symbolic.grammar_tree import canonical_text
 from .lazyexpr import LazyExpr
 
 __all__ = ["PARSER_SOURCES", "parser_fingerprint", "text_of", "text_key", "source_fingerprint"]
@@ -58,19 +63,32 @@ def parser_fingerprint() -> str:
 def text_of(value: Any) -> str | None:
     """The canonical text of one expression input, or None if it has none (a SymPy object, anything else).
 
-    >>> text_of("2 + cos(u)"), text_of(0), text_of(0.5), text_of(True)
-    ("s'2 + cos(u)'", 'i0', 'f0.5', None)
+    A string is keyed by its spelling under the grammar
+    (:func:`~goursat_sym.symbolic.grammar_tree.canonical_text`, no SymPy), so spacing, ``^`` for
+    ``**`` and the written form of a number do not give a surface a second module; an int, and a
+    float whose exact binary value is its decimal ``repr`` (0.5, 2.0, ...), are keyed as that
+    number written in a string, since they parse to the same expression.  Other floats (0.3 given
+    as a float is its exact binary value, not 3/10) and text the grammar refuses keep their own tag.
+
+    >>> text_of("2 + cos(u)") == text_of("2+cos(u)"), text_of(0) == text_of("0") == text_of(0.0)
+    (True, True)
+    >>> text_of(0.3) == text_of("0.3"), text_of(0.3), text_of(True)
+    (False, 'f0.3', None)
     """
     if isinstance(value, LazyExpr):
         return value.text
     if isinstance(value, bool):
         return None
     if isinstance(value, str):
-        return "s" + repr(value)
+        canon = canonical_text(value)
+        return "s" + repr(value) if canon is None else "e" + canon
     if isinstance(value, int):
-        return f"i{int(value)!r}"
+        canon = canonical_text(repr(int(value)))
+        return f"i{int(value)!r}" if canon is None else "e" + canon
     if isinstance(value, float):
-        return f"f{float(value)!r}"
+        exact = math.isfinite(value) and Fraction(repr(value)) == Fraction(value)
+        canon = canonical_text(repr(value)) if exact else None
+        return f"f{float(value)!r}" if canon is None else "e" + canon
     return None
 
 

@@ -63,7 +63,6 @@ goursat_sym.errors.ExpressionError: U1: expected an expression of numbers, names
 from __future__ import annotations
 
 import ast
-import warnings
 from collections.abc import Callable, Mapping
 
 import sympy as sp
@@ -79,9 +78,8 @@ from .grammar_source import (
     MAX_NODES,
     MAX_NUMBER_DIGITS,
     Source,
-    check_text,
 )
-from .grammar_tree import ADD, ARITY, MUL, check_tree, decimal_parts
+from .grammar_tree import ADD, ARITY, MUL, decimal_parts, syntax_tree
 from .names import CONSTANT_NAMES
 
 __all__ = ["parse", "decimal", "FUNCTIONS", "MAX_LENGTH", "MAX_NODES", "MAX_DEPTH", "MAX_EXPONENT",
@@ -118,23 +116,7 @@ def parse(text: str, what: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
     ExpressionError
         Outside the grammar or its limits; nothing was evaluated.
     """
-    src = Source(text, what)
-    check_text(src)
-    try:
-        with warnings.catch_warnings():  # e.g. "'int' object is not callable" for 2(u): refused below
-            warnings.simplefilter("ignore")
-            tree = ast.parse(src.python, mode="eval")
-    except SyntaxError as exc:
-        line = f"line {exc.lineno}, " if len(src.lines) > 1 and exc.lineno else ""
-        col = f" at {line}column {src.column(exc.lineno or 1, exc.offset - 1)}" if exc.offset else ""
-        raise ExpressionError(
-            f"{what}: expected an expression the grammar can parse, got a syntax error{col} of {src.shown()} "
-            f"({exc.msg}). Fix: check the brackets and operators; use * between factors and ** for powers."
-        ) from None
-    except (RecursionError, MemoryError, ValueError) as exc:
-        raise src.error(f"text Python cannot parse ({exc.__class__.__name__})",
-                        f"nest at most {MAX_DEPTH} levels and write at most {MAX_LENGTH} characters") from None
-    check_tree(tree.body, src)
+    src, tree = syntax_tree(text, what)
     try:
         expr = _Builder(src, symbols).build(tree.body)
     except ExpressionError:

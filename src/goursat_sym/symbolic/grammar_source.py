@@ -43,16 +43,21 @@ class Source:
 
     def __init__(self, text: str, what: str) -> None:
         self.text, self.what = text, what
+        #: leading spaces and tabs are not part of the expression (Python's parser would read an indent)
+        self.lead = len(text) - len(text.lstrip(" \t"))
+        body = text[self.lead:]
         #: ``^`` is a power with the precedence of ``**`` (as in SymPy), so it is rewritten before parsing; a string,
         #: the only other place it could stand, is refused anyway.
-        self.python = text.replace("^", "**")
+        self.python = body.replace("^", "**")
         self.lines = [line.encode("utf-8") for line in _LINES.split(self.python)]
         #: per line, the character columns (0-based, in the rewritten line) where a ``^`` became ``**``.
-        self.xors = [[m.start() + k for k, m in enumerate(re.finditer(r"\^", line))] for line in _LINES.split(text)]
+        self.xors = [[m.start() + k for k, m in enumerate(re.finditer(r"\^", line))] for line in _LINES.split(body)]
 
     def column(self, lineno: int, col: int) -> int:
         """The 1-based column in the text of the 0-based character column ``col`` of the rewritten line."""
-        return col + 1 - sum(1 for x in self.xors[lineno - 1] if x < col) if 0 < lineno <= len(self.xors) else col + 1
+        lead = self.lead if lineno == 1 else 0
+        return lead + (col + 1 - sum(1 for x in self.xors[lineno - 1] if x < col) if 0 < lineno <= len(self.xors)
+                       else col + 1)
 
     def where(self, node: ast.AST) -> str:
         """``column C`` (1-based, in characters), with the line when the text has several."""

@@ -11,12 +11,22 @@ from __future__ import annotations
 import ast
 import difflib
 import re
+import warnings
 from collections.abc import Iterator
 
-from .grammar_source import MAX_DEPTH, MAX_LITERAL_DIGITS, MAX_LITERAL_EXPONENT, MAX_NODES, Source
+from ..errors import ExpressionError
+from .grammar_source import (
+    MAX_DEPTH,
+    MAX_LENGTH,
+    MAX_LITERAL_DIGITS,
+    MAX_LITERAL_EXPONENT,
+    MAX_NODES,
+    Source,
+    check_text,
+)
 from .names import CONSTANT_NAMES, FUNCTION_NAMES, REFUSED_NAMES, is_param_name
 
-__all__ = ["ARITY", "ADD", "MUL", "check_tree", "decimal_parts"]
+__all__ = ["ARITY", "ADD", "MUL", "check_tree", "decimal_parts", "syntax_tree", "canonical_text"]
 
 #: Fewest and most arguments (None: no limit) of each function of the grammar.
 ARITY: dict[str, tuple[int, int | None]] = {
@@ -81,6 +91,74 @@ def _level(parent: ast.AST, child: ast.AST) -> int:
                 and isinstance(child.op, ops)):
             return 0
     return 1
+
+
+def syntax_tree(text: str, what: str) -> tuple[Source, ast.Expression]:
+    """The checked syntax tree of ``text``: raw text checks, Python's parser, then :func:`check_tree`.
+
+    Raises :class:`~goursat_sym.errors.ExpressionError` for anything outside the grammar; nothing is evaluated.
+    """
+    src = Source(text, what)
+    check_text(src)
+    try:
+        with warnings.catch_warnings():  # e.g. "'int' object is not callable" for 2(u): refused below
+            warnings.simplefilter("ignore")
+            tree = ast.parse(src.python, mode="eval")
+    except SyntaxError as exc:
+        line = f"line {exc.lineno}, " if len(src.lines) > 1 and exc.lineno else ""
+        col = f" at {line}column {src.column(exc.lineno or 1, exc.offset - 1)}" if exc.offset else ""
+        raise ExpressionError(
+            f"{what}: expected an expression the grammar can parse, got a syntax error{col} of {src.shown()} "
+            f"({exc.msg}). Fix: check the brackets and operators; use * between factors and ** for powers."
+        ) from None
+    except (RecursionError, MemoryError, ValueError) as exc:
+        raise src.error(f"text Python cannot parse ({exc.__class__.__name__})",
+                        f"nest at most {MAX_DEPTH} levels and write at most {MAX_LENGTH} characters") from None
+    check_tree(tree.body, src)
+    return src, tree
+
+
+def canonical_text(text: str) -> str | None:
+    """A canonical spelling of ``text`` under the grammar, without SymPy; None if the grammar refuses it.
+
+    Two texts with one syntax tree and literals of equal exact value (``2+cos(u)``,
+    ``2 + cos( u )``, ``2.0 + cos(u)``, ``2 + cos(u)`` with ``^`` for ``**``) get one spelling; the
+    tree is written in prefix form, each number as ``mantissa e exponent`` of its exact decimal
+    value (never the float Python rounded it to).  Iterative: any accepted depth is safe.
+
+    >>> canonical_text("2+cos(u)") == canonical_text(" 2.0 + cos( u ) "), canonical_text("0.1") == canonical_text("0.10")
+    (True, True)
+    >>> canonical_text("0.1") == canonical_text("0.1000000000000000055511151231257827"), canonical_text("u +")
+    (False, None)
+    """
+    try:
+        src, tree = syntax_tree(text, "text")
+    except ExpressionError:
+        return None
+    out: list[str] = []
+    stack: list[ast.AST | str] = [tree.body]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, str):
+            out.append(node)
+        elif isinstance(node, ast.BinOp):
+            out.append(f"({type(node.op).__name__}")
+            stack += [")", node.right, node.left]
+        elif isinstance(node, ast.UnaryOp):
+            out.append(f"({type(node.op).__name__}")
+            stack += [")", node.operand]
+        elif isinstance(node, ast.Call):
+            out.append(f"({node.func.id}")  # type: ignore[attr-defined]
+            stack += [")", *reversed(node.args)]
+        elif isinstance(node, ast.Name):
+            out.append(node.id)
+        else:  # a number (check_tree let only those through)
+            value = node.value  # type: ignore[attr-defined]
+            m, e = (value, 0) if isinstance(value, int) else decimal_parts(src.segment(node))[:2]  # type: ignore[index]
+            while m and m % 10 == 0:
+                m, e = m // 10, e + 1
+            out.append(f"{m}e{e if m else 0}")
+    return " ".join(out)
 
 
 def check_tree(root: ast.AST, src: Source) -> None:

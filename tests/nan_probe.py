@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 import goursat_sym as gs
-from goursat_sym.errors import GoursatError
+from goursat_sym.errors import GoursatError, RestShapeWarning
 
 #: A parametrised smooth profile family: random coefficients give random user surfaces (one module).
 RANDOM_FAMILY = dict(
@@ -49,7 +49,9 @@ def draw_profile(base: gs.GoursatSurface, rng: np.random.Generator, fold_grid: i
     try:
         import dataclasses
 
-        return dataclasses.replace(base.with_params(**vals), folds=folds, U1=None, U2=None, U3=0, u_range=None)
+        with warnings.catch_warnings():  # a random profile may turn back inside a panel: its rest shape is reflected
+            warnings.simplefilter("ignore", RestShapeWarning)
+            return dataclasses.replace(base.with_params(**vals), folds=folds, U1=None, U2=None, U3=0, u_range=None)
     except GoursatError:
         return None
 

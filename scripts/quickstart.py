@@ -7,10 +7,10 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import goursat_sym as gs
 from goursat_sym.codegen import module_path, module_status
+from goursat_sym.runtime.jitcache import numba_dir
 
 
 def _cache_state(s: gs.GoursatSurface) -> str:
@@ -18,7 +18,7 @@ def _cache_state(s: gs.GoursatSurface) -> str:
     path = module_path(s.expression_set, builtin=False)
     if module_status(path, s.expression_set) != "ok":
         return "including kernel generation and compilation (cold cache)"
-    compiled = any(Path(path.parent, "__pycache__").glob(f"{path.stem}.*.nbi"))
+    compiled = any(numba_dir().rglob(f"{path.stem}.*.nbi"))  # Numba's cache of the module's kernels
     return ("warm cache: generated and compiled kernels loaded from " + str(path.parent) if compiled
             else "including compilation of the cached kernel module")
 

@@ -280,7 +280,7 @@ CASES: tuple[Case, ...] = (
     Case("banana-lambda-array", "API", "an array of lambda for the seal",
          "gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94, fold='jun1').seal(np.array([0.95, 0.96]))",
          E.RangeError, "one finite real number"),
-    Case("cli-scene-fraction-of-infinite-h_max", "CLI", "a fraction of h_max where h_max is infinite (V1 constant)",
+    Case("cli-scene-fraction-of-infinite-hmax", "CLI", "a fraction of h_max where h_max is infinite (V1 constant)",
          "run s.toml --out out", E.SceneError, "h_max is infinite",
          setup=_SCENE % ".replace('V1 = \"cos(v)\"', 'V1 = \"1\"').replace('0.5]', '\"0.5*h_max\"]')",
          writes="out/points.csv"),

@@ -141,7 +141,13 @@ def test_a_new_generator_or_parser_gives_a_new_text_key(monkeypatch: pytest.Monk
     args = ([("2 + cos(u)", "sin(u)", 0)], "cos(v)", "sin(v)", (), None)
     key = textkey.text_key(*args)
     assert key is not None and len(key) == 64 and textkey.text_key(*args) == key
-    assert textkey.text_key([("2 + cos(u)", "sin(u)", 0.0)], "cos(v)", "sin(v)", (), None) != key  # 0.0 is not 0
+    # the grammar's spelling: spacing and the written form of a number are not part of the key ...
+    assert textkey.text_key([("2+cos( u )", "sin(u)", 0.0)], "cos(v)", "sin(v)", (), None) == key  # 0.0 is 0 exactly
+    # ... the value is: the float 0.3 is its binary value, the text "0.3" is 3/10
+    assert textkey.text_key([("2 + cos(u)", "sin(u)", 0.3)], "cos(v)", "sin(v)", (), None) != textkey.text_key(
+        [("2 + cos(u)", "sin(u)", "0.3")], "cos(v)", "sin(v)", (), None)
+    assert textkey.text_key([("2 + cos(u)", "sin(u)", "0.1")], "cos(v)", "sin(v)", (), None) != textkey.text_key(
+        [("2 + cos(u)", "sin(u)", "0.1000000000000000055511151231257827")], "cos(v)", "sin(v)", (), None)
     assert textkey.text_key(*args[:3], ("a",), None) != key and textkey.text_key(*args[:4], "banana") != key
     import sympy as sp
 

@@ -1,4 +1,5 @@
-"""Built-in surface families; their kernels live in the repository's ``generated/``."""
+"""Families of shells (:mod:`.family`): the banana seedpod (its kernels live in the repository's ``generated/``)
+and any parametric ``GoursatSurface``; :func:`family_of` turns a name or a surface into its family."""
 
 from __future__ import annotations
 
@@ -8,8 +9,15 @@ from pathlib import Path
 from ...atomic import write_atomic
 from ...codegen.store import generated_dir, module_status
 from .banana import Banana, banana, banana_surface, builtin_expression_sets
+from .banana_family import BananaFamily, banana_family
+from .family import Family, Options, Parameter, Quantity, user_quantity
+from .registry import family_of, registered
+from .registry import register as register_family
+from .surface_family import SurfaceFamily, surface_family
 
-__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins"]
+__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins", "Family", "Parameter",
+           "Quantity", "Options", "user_quantity", "BananaFamily", "banana_family", "SurfaceFamily", "surface_family",
+           "family_of", "register_family", "registered"]
 
 
 def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bool = False) -> dict[str, str]:

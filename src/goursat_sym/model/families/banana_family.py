@@ -1,0 +1,126 @@
+"""The banana seedpod as a :class:`~.family.Family`: its seven shape parameters, its fold, its quantities.
+
+Members are :class:`~.banana.Banana` shells.  The quantities are the energies (bending, fold,
+total, the actuation force) and the banana's own section quantities: the normalised opening
+(``opening``: Delta S / Vol^(2/3)), the vertical deformation (``lambda``), the rest volume, the
+saddle curvatures and h_max; every one-column quantity but the force and h_max has its exact
+gradient over R1, alpha1, alpha2, b, c, d, v0 (moving junctions, closing point and v ends
+included, :mod:`.banana_motion`).
+
+>>> fam = banana_family()
+>>> fam.parameter_names
+('R1', 'alpha1', 'alpha2', 'b', 'c', 'd', 'v0', 'fold')
+>>> sorted(fam.quantities)[:4]
+['bending', 'fold', 'force', 'h_max']
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
+from ..gradients import energy_gradient, select_variables
+from .banana import Banana, builtin_expression_sets
+from .banana_motion import VARIABLES, banana_motion
+from .family import Family, Gradient, Options, Parameter, Quantity
+
+__all__ = ["BananaFamily", "banana_family", "BANANA_PARAMETERS"]
+
+_HALF_PI = math.pi / 2
+
+
+def _parameters(defaults: Mapping[str, Any]) -> tuple[Parameter, ...]:
+    length = "a length of the rest shape (> 0)"
+    spec = [("R1", 0.0, math.inf, "radius of the circles C1, C1r"), ("alpha1", 0.0, _HALF_PI, "angle of C1"),
+            ("alpha2", 0.0, _HALF_PI, "angle of C2 (alpha2 <= alpha1)"), ("b", 0.0, math.inf, "ellipticity"),
+            ("c", 0.0, math.inf, length), ("d", 0.0, math.inf, length), ("v0", 0.0, _HALF_PI, "meridian half-angle")]
+    out = [Parameter(n, default=defaults.get(n), lower=lo, upper=hi, doc=doc) for n, lo, hi, doc in spec]
+    out.append(Parameter("fold", default=defaults.get("fold", "none"), choices=FOLD_KINDS, differentiable=False,
+                         doc="where eps switches: none, jun1, jun2, tangent, or a u"))
+    return tuple(out)
+
+
+#: The banana's parameter names, in the order of :class:`~.banana.Banana`'s arguments.
+BANANA_PARAMETERS = (*VARIABLES, "fold")
+
+
+def _energy(kind: str) -> tuple[Any, Any]:
+    def value(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
+        s = sh.surface
+        if kind == "bending":
+            return (float(s.bending_energy(h, nu=o.nu, B=o.B, rtol=o.rtol, model=o.model)),)
+        if kind == "fold":
+            return (float(s.fold_energy(h, sigma=o.sigma, B=o.B, rtol=o.rtol)),)
+        return (float(s.total_energy(h, **o.energy())),)
+
+    def gradient(sh: Banana, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
+        motion = select_variables(banana_motion(sh), wrt, f"banana {kind} energy")
+        return energy_gradient(sh.surface.compiled, motion, kind, h, **o.energy())
+
+    return value, gradient
+
+
+def _section(name: str) -> tuple[Any, Any]:
+    def call(sh: Banana, h: float | None, grad: bool) -> Any:
+        if name == "opening":
+            return sh.opening_area(h, normalised=True, grad=grad)
+        if name == "lambda":
+            return sh.vertical_deformation(h, grad=grad)
+        return sh.volume(grad=grad)
+
+    def value(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
+        return (float(call(sh, h, False)),)
+
+    def gradient(sh: Banana, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
+        out = call(sh, h, True)
+        v, dh, dp = (out[0], 0.0, out[1]) if name == "volume" else out
+        return float(v), float(dh), {p: float(dp[p]) for p in wrt}
+
+    return value, gradient
+
+
+def _saddle(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
+    k_meridional, k_longitudinal = sh.saddle_curvatures(h)
+    return float(k_meridional), float(k_longitudinal)
+
+
+def _quantities() -> dict[str, Quantity]:
+    qs = [Quantity(n, (col,), *_energy(n), doc=doc) for n, col, doc in (
+        ("bending", "E_b", "bending energy"), ("fold", "E_fold", "fold energy"),
+        ("total", "W", "total energy, bending plus folds"))]
+    qs += [Quantity(n, (col,), *_section(n), needs_h=n != "volume", doc=doc) for n, col, doc in (
+        ("opening", "dS_bar", "normalised opening Delta S / Vol^(2/3) (> 0: a gap)"),
+        ("lambda", "lambda", "vertical deformation z(v0, h) / z(v0, 0)"),
+        ("volume", "volume", "inner volume of the closed rest shell"))]
+    qs += [Quantity("saddle", ("k_meridional", "k_longitudinal"), _saddle, doc="curvatures at the saddle point"),
+           Quantity("force", ("dE_dh",), lambda sh, h, o: (float(sh.actuation_force(h, **o.energy())),),
+                    doc="actuation force dE_total/dh"),
+           Quantity("h_max", ("h_max",), lambda sh, h, o: (float(sh.h_max),), needs_h=False,
+                    doc="largest deformation d^2 / (c^2 tan^2 v0)")]
+    return {q.name: q for q in qs}
+
+
+@dataclass(frozen=True)
+class BananaFamily(Family):
+    """The banana seedpod family; ``defaults`` give the parameters a caller may leave out."""
+
+    def build(self, values: Mapping[str, Any]) -> Banana:
+        v = self.values(values)
+        return Banana(*(v[n] for n in VARIABLES), fold=v["fold"])
+
+    def expression_sets(self) -> tuple[Any, ...]:
+        return tuple(builtin_expression_sets())
+
+
+def banana_family(defaults: Mapping[str, Any] | None = None) -> BananaFamily:
+    """The banana family; ``defaults`` over those of the Fig. 4 family of sweeps (where R1, b and d have none).
+
+    >>> banana_family({"R1": 1.0, "b": 1.0, "d": 10.0}).values({})["fold"]
+    'tangent'
+    >>> banana_family(BANANA_DEFAULTS).values({})["alpha2"]   # the Fig. 3 shell of scenes
+    0.7752
+    """
+    return BananaFamily("banana", _parameters({**FIG4_DEFAULTS, **(defaults or {})}), _quantities())

@@ -23,11 +23,13 @@ from typing import Any
 
 from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
 from ..gradients import energy_gradient, select_variables
+from ..surface import GoursatSurface
 from .banana import Banana, builtin_expression_sets
+from .banana_geometry import ARCS
 from .banana_motion import VARIABLES, banana_motion
 from .family import Family, Gradient, Options, Parameter, Quantity
 
-__all__ = ["BananaFamily", "banana_family", "BANANA_PARAMETERS"]
+__all__ = ["BananaFamily", "banana_family", "BANANA_PARAMETERS", "SURFACE_NAMES"]
 
 _HALF_PI = math.pi / 2
 
@@ -45,6 +47,8 @@ def _parameters(defaults: Mapping[str, Any]) -> tuple[Parameter, ...]:
 
 #: The banana's parameter names, in the order of :class:`~.banana.Banana`'s arguments.
 BANANA_PARAMETERS = (*VARIABLES, "fold")
+#: The names of the banana's built-in modules, which :func:`~.banana.banana_surface` gives its surfaces.
+SURFACE_NAMES = tuple(ARCS)
 
 
 def _energy(kind: str) -> tuple[Any, Any]:
@@ -113,6 +117,27 @@ class BananaFamily(Family):
 
     def expression_sets(self) -> tuple[Any, ...]:
         return tuple(builtin_expression_sets())
+
+    def owns(self, x: Any) -> bool:
+        """A :class:`~.banana.Banana`, or a surface of the banana's built-in modules (``gs.banana(...).surface``)."""
+        return isinstance(x, Banana) or (isinstance(x, GoursatSurface) and x.name in SURFACE_NAMES)
+
+    def closed_by_mirror(self, member: Any) -> bool:
+        """Always: a Banana's rest section starts on the x axis (u = 0) and returns to it at u_cl0, and
+        z = d sin v does not depend on u, so its mirror image and two planar caps close it (the shell whose
+        :meth:`~.banana.Banana.volume` is measured); a bare surface of the banana's modules is drawn alike."""
+        return True
+
+    def describe(self, member: Any) -> str:
+        """A :class:`~.banana.Banana` by its seven shape parameters and its fold; a bare surface by its params.
+
+        >>> banana_family().describe(Banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94, fold="jun1"))
+        "banana R1=1, alpha1=0.7752, alpha2=0.7752, b=1, c=10, d=10, v0=0.94, fold='jun1'"
+        """
+        if isinstance(member, Banana):
+            return ("banana " + ", ".join(f"{p}={getattr(member, p):.6g}" for p in VARIABLES)
+                    + f", fold={member.fold!r}")
+        return super().describe(member)
 
 
 def banana_family(defaults: Mapping[str, Any] | None = None) -> BananaFamily:

@@ -267,6 +267,35 @@ class Family:
         """The expression sets of the family's kernel modules (what ``generate`` writes)."""
         return ()
 
+    # ------------------------------------------------- what views and meshes ask
+    def owns(self, x: Any) -> bool:
+        """Whether ``x`` (a member, or a bare ``GoursatSurface``) is this family's (:func:`~.registry.member_family`).
+
+        False by default: the family of a surface's ``params`` needs no claim.  A registered family whose
+        members or surfaces are told apart by more than their ``params`` (its own member class, the names
+        of its built-in modules) says so here.
+        """
+        return False
+
+    def closed_by_mirror(self, member: Any) -> bool:
+        """Whether ``member`` is one half of a closed shell: its mirror image y -> -y joins it along the seams
+        (the u ends on the x axis) and a planar cap closes each v end (z the same for every u there).
+
+        Views draw the mirror image by default and meshes take ``caps=True`` only then.  False by default.
+        """
+        return False
+
+    def describe(self, member: Any) -> str:
+        """One line naming ``member`` in titles: its surface's name and parameter values (a one-piece surface
+        without parameters: its U1 ... V2)."""
+        s = self.surface(member)
+        what = s.name or "surface"
+        if s.params:
+            what += " " + ", ".join(f"{k}={float(x):.6g}" for k, x in s.params.items())
+        elif len(s.pieces) == 1:
+            what += f" U1={s.U1}, U2={s.U2}, U3={s.U3}, V1={s.V1}, V2={s.V2}"
+        return what
+
     # --------------------------------------------------------------- quantities
     def quantity(self, name: str | Quantity | Callable[..., Any]) -> Quantity:
         """A quantity by name (or a callable ``fn(member, h)``, or a :class:`Quantity`), else a typed error."""

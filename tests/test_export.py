@@ -196,7 +196,7 @@ def test_mirror_and_caps_errors(shell, plain):
         mesh_arrays(off_axis, 0.0, 8, 4, mirror=True)
     with pytest.raises(MeshExportError, match="caps: expected mirror=True"):
         mesh_arrays(shell.surface, 0.0, 8, 4, caps=True)
-    with pytest.raises(MeshExportError, match="caps: expected a banana"):
+    with pytest.raises(MeshExportError, match="caps: expected a shell closed by its mirror image and planar caps"):
         mesh_arrays(plain, 0.0, 8, 4, mirror=True, caps=True)
     with pytest.raises(gs.errors.DomainError):
         mesh_arrays(plain, 0.0, 1, 4)

@@ -247,7 +247,7 @@ def test_bad_input(plain, tmp_path, kwargs, exc, fragment) -> None:
 
 
 def test_bad_surface(tmp_path) -> None:
-    with pytest.raises(ViewError, match="expected a gs.GoursatSurface or a gs.Banana, got str"):
+    with pytest.raises(ViewError, match=r"expected a gs.GoursatSurface or a family's member \(an object whose .surface is one\), got str"):
         view("banana", out=tmp_path / "v.html")
 
 

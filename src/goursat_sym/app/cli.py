@@ -238,30 +238,11 @@ def _cmd_optimize(a: argparse.Namespace) -> int:
 
 
 def _cmd_bench(a: argparse.Namespace) -> int:
-    import numpy as np
+    from .bench.quick import quick_benchmark
 
-    from ..model.families import banana_surface
-
-    s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
-    n = a.n
-    rng = np.random.default_rng(0)
-    u = rng.uniform(0.0, s.junctions[0], n)
-    v = rng.uniform(*s.v_range, n)
-    args = (u, v, np.full(n, 0.3), np.ones(n))
-    pid = np.zeros(n, dtype=np.int64)
-    s.kernels("curvature", s.param_values, *args, pid=pid)  # compile / load
-    best = min(_timed(lambda: s.kernels("curvature", s.param_values, *args, pid=pid)) for _ in range(5))
-    print(f"curvature kernel (K, H, k1, k2), {n} points of one banana arc: {best / n * 1e9:.1f} ns/point")
-    t = _timed(lambda: s.bending_energy(0.1, rtol=1e-8))
-    print(f"bending energy, three-arc banana, rtol 1e-8: {t * 1e3:.1f} ms per h value")
-    print("full comparisons against peers: python scripts/bench_kernels.py, python scripts/bench_tradeoff.py")
+    for line in quick_benchmark(a.n):
+        print(line)
     return 0
-
-
-def _timed(fn: Callable[[], object]) -> float:
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -310,7 +291,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     m.add_argument("--format", default=None, help="vtu, vtk, ply, obj, stl (default: from the suffix)")
     m.add_argument("--mirror", action="store_true", help="add the mirror image y -> -y, welded on the seams")
-    m.add_argument("--caps", action="store_true", help="close the v ends with planar caps (banana, with --mirror)")
+    m.add_argument("--caps", action="store_true", help="close the v ends with planar caps (with --mirror, for a shell its family closes)")
     m.add_argument("--out", required=True, help="mesh file to write; the format comes from its suffix")
     m.set_defaults(fn=_cmd_mesh)
     pl = sub.add_parser("plot", help="a shell coloured by a field, energy against h, or z = 0 traces (PNG)")
@@ -338,7 +319,8 @@ def _parser() -> argparse.ArgumentParser:
     vw.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
     vw.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
     vw.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
-                    help="draw the mirror image y -> -y (default: on for banana scenes, off otherwise)")
+                    help="draw the mirror image y -> -y (default: on where the scene's family closes the shell with "
+                         "it, off otherwise)")
     vw.add_argument("--nu", type=float, default=None,
                     help=f"Poisson's ratio for the bending density and energy (default {POISSON})")
     vw.add_argument("--no-energy", dest="energy", action="store_false", help="leave out the E(h) panel")

@@ -81,7 +81,7 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
 
     Parameters
     ----------
-    surface : GoursatSurface or Banana
+    surface : GoursatSurface, or a member of a family (an object whose ``.surface`` is one)
     path : path-like
         Destination; the format comes from its suffix unless ``fmt`` is given.
     h : float
@@ -95,7 +95,8 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
         when ``fields``; the others hold geometry only.
     mirror, caps : bool
         Add the mirror image y -> -y (welded on the seams); close the v ends
-        with planar fans (banana family, needs ``mirror``).
+        with planar fans (needs ``mirror``, and a member whose family closes it:
+        :meth:`~goursat_sym.model.families.Family.closed_by_mirror`).
     nu : float
         Poisson's ratio in the bending density (default 0.3).
     u_nodes, v_nodes : array_like, optional

@@ -11,7 +11,8 @@ nodes from that one function.  The mesh is optionally completed by
   that is still on y = 0 at h is welded (one vertex per seam point, snapped
   to y = 0), otherwise it stays open (the deformed shell opens or overlaps
   there).  No seam at rest raises :class:`MeshExportError`.
-* ``caps=True`` (banana family, with ``mirror``): a planar fan at each v end
+* ``caps=True`` (with ``mirror``, for a member whose family closes it,
+  :meth:`~goursat_sym.model.families.Family.closed_by_mirror`): a planar fan at each v end
   (z = z(v_end, h) is the same for every u), so the rest shell is closed.
   The fan centre is a point of the cap polygon's kernel (a linear program)
   when it is star-shaped, else its area centroid.  The two centres are the
@@ -47,6 +48,7 @@ import numpy as np
 
 from ..constants import POISSON
 from ..errors import MeshExportError
+from ..model.families import member_family
 from ..model.surface import GoursatSurface
 from ..runtime.budget import MESH_NODE_BYTES, check, transient
 from ..runtime.grid import check_count, mesh_size
@@ -62,7 +64,6 @@ FIELD_NAMES = ("K", "H", "k1", "k2", "bending_density")
 NORMAL_FIELD = "normal"
 #: Seam tolerance relative to the mesh scale (max |coordinate|).
 SEAM_RTOL = 1e-9
-_BANANA_NAMES = ("banana", "banana_circle")
 
 # Peak bytes per grid node or vertex (a vertex with its two triangles), measured as the resident-memory peak
 # of each call on 10^6-node grids in a fresh process (scripts/measure_memory.py), rounded up ~15 %.
@@ -77,14 +78,15 @@ FIELD_VERTEX_BYTES = 64
 
 
 def as_surface(surface: Any) -> GoursatSurface:
-    """Accept a GoursatSurface or a Banana (its ``.surface``)."""
+    """Accept a GoursatSurface or a member of a family (its ``.surface``)."""
     inner = getattr(surface, "surface", None)
     if isinstance(inner, GoursatSurface):
         return inner
     if isinstance(surface, GoursatSurface):
         return surface
     raise MeshExportError(
-        f"surface: expected a gs.GoursatSurface or a gs.Banana, got {type(surface).__name__}. Pass e.g. gs.banana(...).surface."
+        f"surface: expected a gs.GoursatSurface or a family's member (an object whose .surface is one), got "
+        f"{type(surface).__name__}. Pass the surface, or the member its family built."
     )
 
 
@@ -179,11 +181,14 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
     h = check_h_scalar(s.compiled, h, "mesh h")
     if caps and not mirror:
         raise MeshExportError("caps: expected mirror=True with caps=True, got mirror=False. The caps close the mirrored shell.")
-    if caps and s.name not in _BANANA_NAMES:
-        raise MeshExportError(
-            f"caps: expected a banana-family surface (gs.banana(...).surface), got a surface named {s.name!r}. "
-            "Export without caps."
-        )
+    if caps:
+        family = member_family(surface)
+        if not family.closed_by_mirror(surface):
+            raise MeshExportError(
+                f"caps: expected a shell closed by its mirror image and planar caps (a member whose family says "
+                f"so), got a member of the family {family.name!r}, which does not: its v ends need not be planar. "
+                "Export without caps (mirror=True alone adds the mirror image)."
+            )
     check_grid_budget("mesh", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror),
                       " with its mirror image" * bool(mirror))
     uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)

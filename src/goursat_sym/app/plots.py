@@ -19,6 +19,7 @@ import numpy as np
 from ..atomic import write_atomic
 from ..constants import POISSON
 from ..errors import DivergenceWarning, PlotError
+from ..model.families import member_family
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_grid_budget, check_poisson_ratio, gather_fields, grid_fields
 
@@ -225,15 +226,16 @@ def energy_lines(ax: Any, hs: Any, E_b: Any, E_fold: Any, paper_style: bool = Fa
     ax.legend(fontsize=8 if paper_style else None)
 
 
-def plot_traces(surface_or_banana: Any, hs: Any, ax: Any = None, n: int = 400):
+def plot_traces(surface: Any, hs: Any, ax: Any = None, n: int = 400):
     """Horizontal sections points(u, v_a, h), v_a = 0 clipped to v_range (the z = 0 trace when V2(0) = 0).
 
-    A :class:`~goursat_sym.families.Banana` also draws the mirror half y -> -y.
+    A family's member (not a bare surface) that its mirror image closes
+    (:meth:`~goursat_sym.model.families.Family.closed_by_mirror`) also draws the mirror half y -> -y.
     """
     from matplotlib import colormaps
 
-    s = as_surface(surface_or_banana)
-    mirror = s is not surface_or_banana  # a Banana
+    s = as_surface(surface)
+    mirror = s is not surface and member_family(surface).closed_by_mirror(surface)
     hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
         raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.1, 0.2].")

@@ -9,8 +9,10 @@ inlines plotly.js, so it opens from disk with no server and no network.
 plotly is the optional extra ``view`` (``pip install 'goursat_sym[view]'``);
 without it :func:`view` raises :class:`~goursat_sym.errors.ExtraNotInstalledError`.
 The model classes reach this function through an explicit call-time lookup
-(:func:`goursat_sym.model.plugins.app_function`): ``GoursatSurface.view`` and
-``Banana.view`` are ``gs.view(self, ...)``.
+(:func:`goursat_sym.model.plugins.app_function`): ``GoursatSurface.view`` and the
+``view`` of a family's member are ``gs.view(self, ...)``.  What depends on the family
+(whether the mirror image closes the shell, how the title names the member) is asked of
+it (:func:`goursat_sym.model.families.member_family`).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy as np
 from ...atomic import write_atomic
 from ...constants import POISSON
 from ...errors import DeformationError, ExtraNotInstalledError, MeshExportError, ViewError
+from ...model.families import Family, member_family
 from ...model.surface import GoursatSurface
 from ...runtime.budget import check
 from ..meshing import FIELD_NAMES, as_surface, check_grid, check_poisson_ratio
@@ -48,8 +51,8 @@ MAX_VERTEX_FRAMES = 1_000_000
 #: plotly escapes "/" as \u002f in its JSON (with "<" and ">", so no "</script>" can appear); base64 strings hold
 #: no "<", so their "/" go back to one byte (base64 has 1 "/" in 64 characters: the file is 7.8 % shorter).
 _BDATA = re.compile(r'"bdata":"[^"]*"')
-_BANANA_NAMES = ("banana", "banana_circle")
-_BANANA_PARAMS = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
+#: Longest member description in the title (longer ones end in "...").
+_TITLE_CHARS = 160
 
 
 @dataclass(frozen=True)
@@ -153,29 +156,22 @@ def check_hs(h: Any, h_max: float) -> np.ndarray:
     return hs
 
 
-def _title(obj: Any, s: GoursatSurface, field_name: str, n_u: int, n_v: int, mirror: bool) -> str:
-    if all(hasattr(obj, p) for p in _BANANA_PARAMS) and hasattr(obj, "fold"):
-        what = "banana " + ", ".join(f"{p}={getattr(obj, p):.6g}" for p in _BANANA_PARAMS) + f", fold={obj.fold!r}"
-    else:
-        what = s.name or "surface"
-        if s.params:
-            what += " " + ", ".join(f"{k}={float(x):.6g}" for k, x in s.params.items())
-        elif len(s.pieces) == 1:
-            what += f" U1={s.U1}, U2={s.U2}, U3={s.U3}, V1={s.V1}, V2={s.V2}"
-        what = what if len(what) <= 160 else what[:157] + "..."
+def _title(family: Family, obj: Any, s: GoursatSurface, field_name: str, n_u: int, n_v: int, mirror: bool) -> str:
+    what = family.describe(obj)
+    what = what if len(what) <= _TITLE_CHARS else what[:_TITLE_CHARS - 3] + "..."
     folds = ", ".join(f"{f:.6g}" for f in s.folds) or "none"
     return (f"{what}<br>h_max = {s.h_max:.6g} · folds at u = {folds} · colour: {field_name} · grid {n_u} x {n_v}"
             f"{' + mirror' if mirror else ''}")
 
 
-def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.PathLike[str] = "shell.html",
+def view(surface: Any, h: Any = None, field: str = "H", out: str | os.PathLike[str] = "shell.html",
          n_u: int = 64, n_v: int = 64, mirror: bool | None = None, nu: float = POISSON,
          energy: bool = True) -> ShellView:
     """Write an interactive 3-D view of the shell (one self-contained HTML file); returns a :class:`ShellView`.
 
     Parameters
     ----------
-    surface_or_banana : GoursatSurface or Banana
+    surface : GoursatSurface, or a member of a family (an object whose ``.surface`` is one)
     h : float, sequence of float, or None
         One frame per value, each in [0, h_max]; None: 24 values evenly spaced in [0, 0.99 h_max].
     field : {"K", "H", "k1", "k2", "bending_density"}
@@ -185,7 +181,8 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
     n_u, n_v : int
         Grid points along u and v (:func:`goursat_sym.app.meshing.mesh_arrays`).
     mirror : bool or None
-        Append the mirror image y -> -y; None: True for a Banana or a banana-family surface, else False.
+        Append the mirror image y -> -y; None: when the member's family says it closes the shell
+        (:meth:`~goursat_sym.model.families.Family.closed_by_mirror`), else not.
     nu : float
         Poisson's ratio (bending density and bending energy).
     energy : bool
@@ -199,7 +196,7 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
     Raises
     ------
     ViewError
-        Unknown field, a wrong surface type, nu out of range, or more than :data:`MAX_VERTEX_FRAMES`
+        Unknown field, neither a surface nor a member, nu out of range, or more than :data:`MAX_VERTEX_FRAMES`
         vertex-frames.
     MemoryBudgetError
         The frames would exceed the memory budget (:func:`~goursat_sym.app.view.frames.view_bytes`).
@@ -213,22 +210,24 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
     Examples
     --------
     >>> import goursat_sym as gs
-    >>> b = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
-    >>> b.view(out="shell.html").path  # doctest: +SKIP
+    >>> s = gs.GoursatSurface(U1="2 + a*cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+    ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,), params={"a": 1.0})
+    >>> s.view(out="shell.html").path  # doctest: +SKIP
     PosixPath('shell.html')
-    >>> gs.view(b.surface, [0.0, 0.2], field="K", out="k.html", n_u=32, n_v=32)  # doctest: +SKIP
+    >>> gs.view(s, [0.0, 0.2], field="K", out="k.html", n_u=32, n_v=32, mirror=True)  # doctest: +SKIP
     """
     t0 = time.perf_counter()
     if field not in FIELD_NAMES:
         raise ViewError(f"field: expected one of {', '.join(FIELD_NAMES)}, got {field!r}. Pick one of those.")
     try:
-        s = as_surface(surface_or_banana)
+        s = as_surface(surface)
         p = check_poisson_ratio(nu)
     except MeshExportError as exc:
         raise ViewError(f"view {exc}") from None
     check_grid(n_u, n_v)
+    family = member_family(surface)
     if mirror is None:
-        mirror = s is not surface_or_banana or s.name in _BANANA_NAMES
+        mirror = family.closed_by_mirror(surface)
     hs = check_hs(h, s.h_max)
     drawn = n_u * n_v * (2 if mirror else 1)
     if drawn * hs.size > MAX_VERTEX_FRAMES:
@@ -241,7 +240,7 @@ def view(surface_or_banana: Any, h: Any = None, field: str = "H", out: str | os.
           f"vertices x {hs.size} frames", "Use fewer frames or a coarser grid")
     go = _plotly()
     frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
-    fig = build_figure(go, frames, FIELDS[field], _title(surface_or_banana, s, field, n_u, n_v, bool(mirror)))
+    fig = build_figure(go, frames, FIELDS[field], _title(family, surface, s, field, n_u, n_v, bool(mirror)))
     text = _html(fig)
     path = write_atomic(Path(out), _BDATA.sub(_plain_slashes, text))
     return ShellView(path=path, figure=fig, seconds=time.perf_counter() - t0)

@@ -4,7 +4,7 @@ Every frame shares one triangulation: the structured (u, v) grid of
 :func:`~goursat_sym.app.meshing.mesh_arrays` (``mirror=False``, no caps) and,
 with ``mirror``, its image y -> -y appended with every triangle reversed.
 The mirror is not welded at the seams (unlike the exported mesh, whose
-welding depends on h: the closing seam of a banana opens for h > 0), so the
+welding depends on h: the closing seam of a closed shell opens for h > 0), so the
 vertex count and the triangles are the same in every frame and a frame only
 carries new coordinates and field values.
 """

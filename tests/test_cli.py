@@ -127,3 +127,20 @@ def test_every_option_of_every_subcommand_has_help() -> None:
                 missing += [f"{name} {a.dest}" for a in sub._actions
                             if not a.help and not isinstance(a, argparse._HelpAction)]
     assert missing == []
+
+
+@pytest.mark.slow
+def test_mesh_of_a_scene_without_field_outputs_writes_its_fields(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """The scene asks for points only; the vtu still carries K, H, k1, k2 (a KernelError before)."""
+    meshio = pytest.importorskip("meshio")
+    scene = tmp_path / "s.toml"
+    scene.write_text('[scene]\nname = "p"\n[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\n'
+                     'V2 = "2*sin(v)"\nu_range = [0.0, 1.0]\nv_range = [-1.0, 1.0]\n'
+                     '[outputs]\npoints = {h = [0.0], n_u = 4, n_v = 4}\n', encoding="utf-8")
+    out = tmp_path / "m.vtu"
+    assert main(["mesh", str(scene), "--h", "0.3", "--n-u", "8", "--n-v", "8", "--out", str(out)]) == 0, (
+        capsys.readouterr().err)
+    m = meshio.read(out)
+    assert m.points.shape == (64, 3) and set(m.point_data) >= {"K", "H", "k1", "k2"}
+    assert all(bool((abs(x) < 1e300).all()) for x in m.point_data.values())

@@ -141,7 +141,7 @@ def _cmd_mesh(a: argparse.Namespace) -> int:
     from .large_files import warn_mesh
 
     _check_old_grid_flags(a)
-    s = _scene(a.scene).surface()
+    s = _scene(a.scene).surface(all_families=True)  # a vtu/vtk carries curvature fields no scene output may ask
     warn_mesh(a)
     path = write_mesh(s, Path(a.out), h=a.h, n_u=a.n_u, n_v=a.n_v, fmt=a.format, mirror=a.mirror, caps=a.caps,
                       nu=a.nu)

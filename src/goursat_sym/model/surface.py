@@ -179,6 +179,23 @@ class GoursatSurface(ActuationForces):
         return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(),
                                    **keep)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by the inputs (the text as typed, ranges, folds, params), not by the loaded kernels.
+
+        The copy is built again from them, so another process finds the module from the text key
+        in its own cache, without SymPy (a SymPy object given directly travels as itself).
+        """
+        inputs = dict(pieces=self.pieces, **self._meridian(), v_range=self.v_range,
+                      folds="tangent" if self.fold_rule == "tangent" else self.folds, params=dict(self.params),
+                      name=self.name, families=self.families, eps0=self.eps0)
+        return (_from_inputs, (inputs,))
+
+    def __copy__(self) -> GoursatSurface:
+        """A shallow copy sharing the checked inputs and the loaded module (what ``copy.copy`` always gave)."""
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        return new
+
     def _meridian(self) -> dict[str, Any]:
         """V1, V2 as stored (unparsed text stays unparsed in a copy)."""
         return {n: raw_field(self, n) for n in ("V1", "V2")}
@@ -394,6 +411,11 @@ class GoursatSurface(ActuationForces):
         """
         return app_function("view")(self, h, **options)
 
+
+
+def _from_inputs(inputs: dict[str, Any]) -> GoursatSurface:
+    """A surface from the inputs :meth:`GoursatSurface.__reduce__` kept (an unpickled surface)."""
+    return GoursatSurface(**inputs)
 
 
 #: ``gs.verify_isometry(s)``: the same proof as :meth:`GoursatSurface.verify_isometry`.

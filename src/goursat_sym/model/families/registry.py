@@ -16,9 +16,12 @@ from .banana_family import banana_family
 from .family import Family
 from .surface_family import surface_family
 
-__all__ = ["register", "registered", "family_of"]
+__all__ = ["register", "registered", "family_of", "DEFAULT_FAMILY"]
 
 _FACTORIES: dict[str, Callable[[], Family]] = {"banana": banana_family}
+
+#: The family the application layer uses when a caller names none (``gs.sweep(...)`` without ``family=``).
+DEFAULT_FAMILY = "banana"
 
 
 def register(name: str, factory: Callable[[], Family]) -> None:

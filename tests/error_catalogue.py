@@ -339,6 +339,17 @@ CASES: tuple[Case, ...] = (
     Case("cli-mesh-over-memory-budget", "CLI", "goursat-sym mesh of 10^10 nodes", "mesh --n-u 100000 --n-v 100000 "
          "--out m.vtu", E.MemoryBudgetError, "mesh export", setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'",
          writes="m.vtu"),
+    # --- sweepfam: sweeps of any family (issue 22, part 2) ---
+    Case("sweep-unknown-family", "API", "sweep over a family that is not registered",
+         "gs.sweep('total', {'h': [0.1]}, family='bananna')", SweepError, "Did you mean 'banana'"),
+    Case("sweep-other-familys-parameter", "API", "sweep grid name that is not the surface family's parameter",
+         "gs.sweep('total', {'R1': [1.0], 'h': [0.1]}, family=gs.GoursatSurface(**{**BASE, 'U1': 'a + cos(u)', "
+         "'params': {'a': 2.0}}))", SweepError, "parameters ('a',)"),
+    Case("sweep-parameter-value", "API", "sweep grid value the family's parameter refuses",
+         "gs.sweep('lambda', {'R1': [1.0, -1.0], 'b': [1.0], 'd': [10.0], 'h_frac': [0.5]})", SweepError,
+         "grid['R1']"),
+    Case("cli-sweep-scene-parameter", "CLI", "goursat-sym sweep --scene with a name the scene's surface lacks",
+         "sweep total --scene s.toml --grid R1=1.0 h=0.1", SweepError, "unknown parameter 'R1'", setup=_SCENE % ""),
 )
 
 #: Environment variables a row's setup may set; run_case restores them.

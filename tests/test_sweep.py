@@ -18,11 +18,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from goursat_sym.app.sweep import DEFAULTS, QUANTITIES, Table, close_pool, sweep
+from goursat_sym.app.sweep import Table, close_pool, sweep
 from goursat_sym.app.sweep.pool import local_pool
 from goursat_sym.constants import FIG4_DEFAULTS
 from goursat_sym.errors import GoursatError, SweepError
+from goursat_sym.model.families import banana_family
 from goursat_sym.model.families.banana import Banana
+
+#: The banana family's defaults (what a sweep without family= fills in).
+DEFAULTS = {p.name: p.default for p in banana_family().parameters if not p.required}
 
 #: 8 points, 4 shells (R1 x d), 2 deformations each.
 GRID = {"R1": [0.71, 1.23], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}
@@ -179,8 +183,10 @@ def test_named_quantities(quantity: str, method: Callable) -> None:
 
 
 def test_one_registry_of_quantities() -> None:
-    # names, columns and which quantities need a deformation, from the single registry
-    assert {n: (q.name, q.columns, q.needs_h) for n, q in QUANTITIES.items()} == {
+    # names, columns and which quantities need a deformation, from the family (the single registry)
+    quantities = banana_family().quantities
+    names = ("opening", "lambda", "bending", "fold", "total", "volume", "saddle")
+    assert {n: (quantities[n].name, quantities[n].columns, quantities[n].needs_h) for n in names} == {
         "opening": ("opening", ("dS_bar",), True), "lambda": ("lambda", ("lambda",), True),
         "bending": ("bending", ("E_b",), True), "fold": ("fold", ("E_fold",), True), "total": ("total", ("W",), True),
         "volume": ("volume", ("volume",), False), "saddle": ("saddle", ("k_meridional", "k_longitudinal"), True)}
@@ -249,14 +255,14 @@ ERRORS = [
     ("missing R1", "lambda", {"b": [1.0], "d": [10.0], "h": [0.1]}, r"missing parameter 'R1'.*Add 'R1'"),
     ("missing h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0]}, r"missing parameter 'h'.*h_frac"),
     ("h and h_frac", "lambda", {**BASE, "h": [0.1]}, r"got both"),
-    ("negative R1", "lambda", {**BASE, "R1": [1.0, -1.0]}, r"sweep R1: expected a number > 0, got -1.0.*Give R1 > 0"),
+    ("negative R1", "lambda", {**BASE, "R1": [1.0, -1.0]}, r"sweep R1: expected a finite number > 0, got -1.0 in grid\['R1'\]"),
     ("nan d", "lambda", {**BASE, "d": [math.nan]}, r"sweep d: expected a finite number"),
-    ("text b", "lambda", {**BASE, "b": ["1"]}, r"sweep b: expected a real number, got '1'"),
+    ("text b", "lambda", {**BASE, "b": ["1"]}, r"sweep b: expected a finite number > 0, got '1' \(str\) in grid\['b'\]"),
     ("h_frac > 1", "lambda", {**BASE, "h_frac": [1.5]}, r"sweep h_frac: expected 0 <= h_frac <= 1"),
     ("negative h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h": [-0.1]}, r"sweep h: expected h >= 0"),
-    ("bad fold", "lambda", {**BASE, "fold": ["jun3"]}, r"sweep fold: expected one of"),
+    ("bad fold", "lambda", {**BASE, "fold": ["jun3"]}, r"sweep fold: expected a finite number or one of"),
     ("alpha order", "lambda", {**BASE, "alpha1": [0.3]}, r"alpha2 <= alpha1.*alpha1=0.3, alpha2=0.37"),
-    ("alpha range", "lambda", {**BASE, "alpha1": [2.0]}, r"sweep alpha1: expected 0 < alpha1 < pi/2"),
+    ("alpha range", "lambda", {**BASE, "alpha1": [2.0]}, r"sweep alpha1: expected a finite number in \(0, 1.5708\)"),
     ("ragged rows", "lambda", [{"R1": 1.0, "b": 1.0, "d": 10.0, "h": 0.1}, {"R1": 1.0, "b": 1.0, "h": 0.1}],
      r"row 1.*missing \['d'\]"),
 ]

@@ -8,7 +8,7 @@
     goursat-sym plot shell|energy|traces [SCENE] --h H ... --out FILE.png
     goursat-sym view [SCENE] [--h H ...]        interactive 3-D view with an h slider (one HTML file)
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
-    goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
+    goursat-sym sweep Q --grid NAME=v1,v2 ...   parameter sweep of a family to CSV (--scene: its surface)
     goursat-sym optimize SCENE [--out DIR]      optimise a banana scene's [design] on exact gradients
     goursat-sym bench                           a short kernel benchmark
 
@@ -197,25 +197,29 @@ def _cmd_figures(a: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_grid(items: Sequence[str]) -> dict[str, list[float]]:
+def _parse_grid(items: Sequence[str]) -> dict[str, list[float | str]]:
     from ..errors import SweepError
 
-    grid: dict[str, list[float]] = {}
+    def value(x: str) -> float | str:
+        try:
+            return float(x)
+        except ValueError:
+            return x.strip()  # a named choice of a parameter; the family checks it
+
+    grid: dict[str, list[float | str]] = {}
     for it in items:
         if "=" not in it:
-            raise SweepError(f"sweep --grid: expected NAME=v1,v2,..., got {it!r}. Write e.g. --grid R1=0.7,1.0")
+            raise SweepError(f"sweep --grid: expected NAME=v1,v2,..., got {it!r}. Write e.g. --grid h=0.1,0.2")
         k, vals = it.split("=", 1)
-        try:
-            grid[k.strip()] = [float(x) for x in vals.split(",") if x.strip()]
-        except ValueError:
-            raise SweepError(f"sweep --grid {k}: expected numbers, got {vals!r}. Separate values by commas.") from None
+        grid[k.strip()] = [value(x) for x in vals.split(",") if x.strip()]
     return grid
 
 
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from .sweep import sweep
 
-    table = sweep(a.quantity, _parse_grid(a.grid), workers=a.workers, progress=not a.quiet and None)
+    family = {} if a.scene is None else {"family": _scene(a.scene).surface(all_families=True)}
+    table = sweep(a.quantity, _parse_grid(a.grid), workers=a.workers, progress=not a.quiet and None, **family)
     if a.out:
         table.to_csv(Path(a.out))
         print(f"wrote {a.out}")
@@ -349,10 +353,14 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--quick", action="store_true", help="coarse grids and fewer h values (seconds instead of minutes)")
     f.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no warnings)")
     f.set_defaults(fn=_cmd_figures)
-    w = sub.add_parser("sweep", help="banana parameter sweep")
-    w.add_argument("quantity", help="what to compute at each grid point (one of: "
-                   "opening, lambda, bending, fold, total, volume, saddle)")
-    w.add_argument("--grid", nargs="+", required=True, help="NAME=v1,v2 ... (R1, b, d, h_frac, ...)")
+    w = sub.add_parser("sweep", help="parameter sweep of a family (the default one, or a scene's surface) to CSV")
+    w.add_argument("quantity", help="the family's quantity at each grid point, e.g. total, bending, fold, force, "
+                   "h_max (an unknown name lists the family's)")
+    w.add_argument("--grid", nargs="+", action="extend", required=True,
+                   help="NAME=v1,v2 ...: the family's parameters and h or h_frac (repeatable)")
+    w.add_argument("--scene", default=None,
+                   help="sweep the parameters of this scene's surface (its [surface] params) instead of the "
+                   "default family: a .toml file or a built-in name")
     w.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: os.cpu_count(), capped at the number of chunks; 1 = serial)")
     w.add_argument("--out", default=None, help="CSV file (default: stdout)")

@@ -1,18 +1,20 @@
 """Where a sweep runs: its points cut into tasks, evaluated in this process, on local processes, on any
 :class:`concurrent.futures.Executor` or on Dask.
 
-A task is a list of segments ``(shell parameters, [(index, kind, value), ...])``
+A task is a list of segments ``(member values, [(index, kind, value), ...])``
 where ``kind`` is ``"h"``, ``"h_frac"`` or ``None`` (no deformation).
-:func:`run_task` builds each segment's shell once and evaluates its points one
-scalar h at a time, so every executor returns the same bits.  Local processes
-are the persistent pool of :mod:`.pool`.  Threads of one process evaluate one
-task at a time (:data:`EVALUATING`): warning filters are process-wide, and the
-model sets them while it evaluates, so overlapping tasks would lose or swap
-each other's warnings (e.g. an AccuracyWarning); processes run in parallel.
+:func:`run_task` opens the task's :class:`~.payload.Payload` (the family, the quantity, the
+options; kernel files to install first on a worker without this cache), builds each
+segment's member once and evaluates its points one scalar h at a time, so every executor
+returns the same bits.  Local processes are the persistent pool of :mod:`.pool`.  Threads
+of one process evaluate one task at a time (:data:`EVALUATING`): warning filters are
+process-wide, and the model sets them while it evaluates, so overlapping tasks would lose
+or swap each other's warnings (e.g. an AccuracyWarning); processes run in parallel.
 
->>> points = [{"R1": 1.0, "b": 0.5, "d": d, "h_frac": f} for d in (10.0, 20.0) for f in (0.1, 0.5)]
->>> [[(key[5], [i for i, _, _ in pts]) for key, pts in task] for task in plan_tasks(points, 3)]
-[[(10.0, [0, 1])], [(20.0, [2, 3])]]
+>>> keys = [{"a": a} for a in (1.0, 2.0) for _ in range(2)]
+>>> points = [{**k, "h_frac": f} for k, f in zip(keys, (0.1, 0.5, 0.1, 0.5))]
+>>> [[(values["a"], [i for i, _, _ in pts]) for values, pts in task] for task in plan_tasks(points, keys, 3)]
+[[(1.0, [0, 1])], [(2.0, [2, 3])]]
 """
 
 from __future__ import annotations
@@ -20,47 +22,48 @@ from __future__ import annotations
 import sys
 import threading
 import warnings
-from collections.abc import Callable
 from concurrent.futures import BrokenExecutor, Executor, as_completed
 from typing import Any
 
 from ...errors import SweepError
-from .grid import describe_point, shell_parameters
+from ...runtime.validate import check_h
+from .grid import describe_point
+from .payload import Payload, open_payload
 from .pool import discard_pool, local_pool
-from .quantities import evaluate
+from .quantities import value_at
 
 __all__ = ["plan_tasks", "run_task", "run_serial", "run_local_processes", "run_on_executor", "run_on_dask",
-           "progress_bar", "error_text", "Task", "PointResult", "EVALUATING"]
+           "progress_bar", "error_text", "deformation", "Task", "PointResult", "EVALUATING"]
 
 #: (point index, "h" | "h_frac" | None, value of h or h_frac).
 PointJob = tuple[int, str | None, float]
-#: One shell (its Banana arguments) and the points evaluated on it.
-Segment = tuple[tuple, list[PointJob]]
+#: One member (its parameter values, every one) and the points evaluated on it.
+Segment = tuple[dict[str, Any], list[PointJob]]
 Task = list[Segment]
 #: (index, h, h_max, value or None, error text or None, [(warning category, message)]).
 PointResult = tuple[int, float | None, float | None, Any, str | None, list[tuple[type, str]]]
-#: A registered quantity name, or a callable f(shell, h).
-QuantitySpec = str | Callable[..., Any]
 #: Held while a task evaluates: one task at a time per process (uncontended in a worker process).
 EVALUATING = threading.RLock()
 
 
-def plan_tasks(points: list[dict[str, Any]], chunk: int) -> list[Task]:
-    """Tasks of at most ``chunk`` points each; points of one shell stay in one task unless they are more than ``chunk``."""
-    groups: dict[tuple, list[PointJob]] = {}
-    for i, p in enumerate(points):
+def plan_tasks(points: list[dict[str, Any]], members: list[dict[str, Any]], chunk: int) -> list[Task]:
+    """Tasks of at most ``chunk`` points each; points of one member (``members[i]``: the values of point ``i``)
+    stay in one task unless they are more than ``chunk``."""
+    groups: dict[tuple, tuple[dict[str, Any], list[PointJob]]] = {}
+    for i, (p, values) in enumerate(zip(points, members)):
         kind = "h" if "h" in p else "h_frac" if "h_frac" in p else None
-        groups.setdefault(shell_parameters(p), []).append((i, kind, p.get(kind, 0.0) if kind else 0.0))
+        job = (i, kind, p.get(kind, 0.0) if kind else 0.0)
+        groups.setdefault(tuple(values.items()), (values, []))[1].append(job)
     tasks: list[Task] = []
     current: Task = []
     n = 0
-    for key, pts in groups.items():
+    for values, pts in groups.values():
         if n and n + len(pts) > chunk and len(pts) <= chunk:
             tasks.append(current)
             current, n = [], 0
         while pts:
             take = min(len(pts), chunk - n)
-            current.append((key, pts[:take]))
+            current.append((values, pts[:take]))
             pts = pts[take:]
             n += take
             if n == chunk:
@@ -76,7 +79,12 @@ def error_text(e: BaseException) -> str:
     return f"{type(e).__name__}: {e}"
 
 
-def run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResult]:
+def deformation(h_max: float, kind: str | None, x: float) -> float | None:
+    """The h of a point job: ``x`` itself, ``x * h_max`` (``h_frac``), or None (no deformation)."""
+    return x * h_max if kind == "h_frac" else x if kind == "h" else None
+
+
+def run_task(payload: Payload, task: Task) -> list[PointResult]:
     """Evaluate one task; returns (index, h, h_max, value or None, error text or None, warnings) per point.
 
     Top level (picklable by reference) for "spawn" worker processes and Dask.
@@ -84,41 +92,37 @@ def run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResul
     loses the rest of the task and nothing unpicklable crosses processes.
     """
     with EVALUATING:
-        return _run_task(quantity, rtol, task)
+        return _run_task(payload, task)
 
 
-def _run_task(quantity: QuantitySpec, rtol: float, task: Task) -> list[PointResult]:
-    # Imported here, not at the top: the process that only plans and collects a
-    # sweep (the parent of worker processes, a Dask client) never imports SymPy or SciPy.
-    from ...model.families.banana import Banana
-    from ...runtime.validate import check_h
-
+def _run_task(payload: Payload, task: Task) -> list[PointResult]:
+    family, quantity, options = open_payload(payload)
     out: list[PointResult] = []
-    for key, pts in task:
+    for values, pts in task:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                *shape, fold = key
-                shell, build_error = Banana(*shape, fold=fold), None
+                member, build_error = family.build(values), None
+                h_max = family.h_max(member)
             except Exception as e:
-                shell, build_error = None, "building the shell: " + error_text(e)
+                member, h_max, build_error = None, None, "building the shell: " + error_text(e)
         pending = [(w.category, str(w.message)) for w in caught]  # the build's warnings go with the first point
         for i, kind, x in pts:
-            if shell is None:
+            if member is None or h_max is None:
                 out.append((i, None, None, None, build_error, pending))
                 continue
-            h = x * shell.h_max if kind == "h_frac" else x if kind == "h" else None
+            h = deformation(h_max, kind, x)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 try:
                     if h is not None:
-                        check_h(shell.surface.compiled, h)
-                    value, point_error = evaluate(quantity, shell, h, rtol), None
+                        check_h(family.surface(member).compiled, h)
+                    value, point_error = value_at(family, quantity, member, h, options), None
                 except Exception as e:
                     value, point_error = None, error_text(e)
             caught_here = pending + [(w.category, str(w.message)) for w in caught]
             pending = []
-            out.append((i, h, shell.h_max, value, point_error, caught_here))
+            out.append((i, h, h_max, value, point_error, caught_here))
     return out
 
 
@@ -151,21 +155,21 @@ def _worker_failure(task: Task, points: list[dict[str, Any]], e: BaseException) 
                       "and that goursat_sym is installed there.", point=first, cause=error_text(e))
 
 
-def run_serial(quantity: QuantitySpec, rtol: float, tasks: list[Task], bar: Any) -> list[list[PointResult]]:
+def run_serial(payload: Payload, tasks: list[Task], bar: Any) -> list[list[PointResult]]:
     """Every task in this process, in order."""
     results = []
     for task in tasks:
-        results.append(run_task(quantity, rtol, task))
+        results.append(run_task(payload, task))
         if bar is not None:
             bar.update(1)
     return results
 
 
-def run_on_executor(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+def run_on_executor(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
                     executor: Executor) -> list[list[PointResult]]:
     """The tasks on a :class:`concurrent.futures.Executor` (``submit`` / ``as_completed``); results in task order."""
     results: list[list[PointResult] | None] = [None] * len(tasks)
-    futures = {executor.submit(run_task, quantity, rtol, t): k for k, t in enumerate(tasks)}
+    futures = {executor.submit(run_task, payload, t): k for k, t in enumerate(tasks)}
     try:
         for f in as_completed(futures):
             k = futures[f]
@@ -182,7 +186,7 @@ def run_on_executor(quantity: QuantitySpec, rtol: float, tasks: list[Task], poin
     return results  # type: ignore[return-value]
 
 
-def run_local_processes(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+def run_local_processes(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
                         workers: int) -> list[list[PointResult]]:
     """The tasks on the persistent pool of ``workers`` local processes (:func:`.pool.local_pool`); in task order.
 
@@ -191,7 +195,7 @@ def run_local_processes(quantity: QuantitySpec, rtol: float, tasks: list[Task], 
     """
     pool = local_pool(workers)
     try:
-        return run_on_executor(quantity, rtol, tasks, points, bar, pool)
+        return run_on_executor(payload, tasks, points, bar, pool)
     except SweepError as e:
         if isinstance(e.__cause__, BrokenExecutor):
             discard_pool(pool)
@@ -201,11 +205,15 @@ def run_local_processes(quantity: QuantitySpec, rtol: float, tasks: list[Task], 
         raise
 
 
-def run_on_dask(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
+def run_on_dask(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
                 client: Any) -> list[list[PointResult]]:
-    """The tasks on a dask.distributed ``client`` (``client.map`` / ``client.gather``); results in task order."""
+    """The tasks on a dask.distributed ``client`` (``client.map`` / ``client.gather``); results in task order.
+
+    The payload (with its kernel files) is scattered to the workers once and handed to every task.
+    """
     n = len(tasks)
-    futures = client.map(run_task, [quantity] * n, [rtol] * n, tasks, pure=False)
+    [shared] = client.scatter([payload], broadcast=True, hash=False)
+    futures = client.map(run_task, [shared] * n, tasks, pure=False)
     try:
         if bar is not None:
             from distributed import as_completed
@@ -220,4 +228,4 @@ def run_on_dask(quantity: QuantitySpec, rtol: float, tasks: list[Task], points: 
                     raise _worker_failure(tasks[k], points, e) from e
             raise _worker_failure(tasks[0], points, e) from e
     finally:
-        client.cancel(futures)
+        client.cancel([*futures, shared])

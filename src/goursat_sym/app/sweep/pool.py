@@ -4,7 +4,8 @@ Starting a "spawn" worker costs an interpreter, the imports and the load of the
 kernel module; a pool that lives across :func:`~goursat_sym.app.sweep.sweep`
 calls pays that once.  :func:`local_pool` returns the pool for a worker count
 (a different count replaces it); each worker runs :func:`warm_worker` once, so
-its first task finds the banana kernels loaded.  :func:`close_pool` shuts the
+its first task finds the model imported and the default family's kernels loaded
+(a worker keeps every module it loads: a second sweep of any family finds them).  :func:`close_pool` shuts the
 pool down (registered with :mod:`atexit`); a pool that broke (a worker died) or
 whose sweep was interrupted is discarded with :func:`discard_pool`, and the next
 sweep starts a new one.
@@ -18,10 +19,7 @@ import os
 import threading
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["WARM_SHELL", "warm_worker", "local_pool", "discard_pool", "close_pool"]
-
-#: The shell each worker builds once at start (Fig. 4 family, R1 = 1, b = 0.5, d = 10, tangent fold).
-WARM_SHELL = (1.0, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94)
+__all__ = ["warm_worker", "local_pool", "discard_pool", "close_pool"]
 
 _lock = threading.Lock()
 _pool: ProcessPoolExecutor | None = None
@@ -29,16 +27,18 @@ _key: tuple[int, int] | None = None  # (workers, pid of the process that created
 
 
 def warm_worker() -> None:
-    """Initializer of a worker: import the banana family and load its built-in kernel module once.
+    """Initializer of a worker: import the model and load the default family's kernels once (its member at the
+    family's defaults, when every parameter has one; else the first member a task asks for loads them).
 
-    Imported here, not at the top: the process that plans and collects a sweep
-    never imports the model layer (SymPy, SciPy) for it.
+    Imported here, not at the top: the pool module is imported by processes that never start one.
     """
     import numpy  # noqa: F401  (what every task uses)
 
-    from ...model.families.banana import Banana
+    from ...model.families import DEFAULT_FAMILY, family_of
 
-    Banana(*WARM_SHELL, fold="tangent")
+    family = family_of(DEFAULT_FAMILY)
+    if not any(p.required for p in family.parameters):
+        family.build({})
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:

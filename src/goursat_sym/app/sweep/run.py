@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import os
-import pickle
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from typing import Any
 
-from ...errors import SweepError
+from ...errors import GoursatError, SweepError
+from ...model.families import DEFAULT_FAMILY, Family, Options, family_of
 from ...warn import warn
+from . import payload as pl
 from .executors import (
     PointResult,
-    error_text,
+    Task,
+    deformation,
     plan_tasks,
     progress_bar,
     run_local_processes,
@@ -22,8 +25,8 @@ from .executors import (
     run_on_executor,
     run_serial,
 )
-from .grid import describe_point, grid_points
-from .quantities import QUANTITIES, check_quantity, quantity_name, quantity_needs_h
+from .grid import describe_point, grid_points, member_values
+from .quantities import columns_of, needs_h, quantity_name, resolve
 from .table import Table
 
 __all__ = ["sweep"]
@@ -37,96 +40,150 @@ def sweep(
     progress: bool | None = None,
     chunk: int | None = None,
     *,
-    rtol: float = 1e-8,
+    family: Any = DEFAULT_FAMILY,
+    rtol: float | None = None,
+    options: Options | None = None,
     executor: Executor | None = None,
 ) -> Table:
-    """Evaluate ``quantity`` at every point of ``grid`` over the banana family; a :class:`Table` in grid order.
+    """Evaluate ``quantity`` at every point of ``grid`` over a family of shells; a :class:`Table` in grid order.
 
     Parameters
     ----------
-    quantity : str or callable
-        ``"opening"`` (Delta S / Vol^(2/3), column ``dS_bar``), ``"lambda"``,
-        ``"bending"`` (``E_b``), ``"fold"`` (``E_fold``), ``"total"`` (``W``),
-        ``"volume"``, ``"saddle"`` (``k_meridional``, ``k_longitudinal`` at
-        (u, v) = (0, 0)) -- the registry :data:`QUANTITIES`; or a picklable
-        callable ``f(shell, h)`` returning a float (column ``value``) or a dict
-        of floats (one column per key, the same keys at every point).  With
-        worker processes it must be defined at module top level (a Dask client
-        also ships lambdas, by cloudpickle).
+    quantity : str, Quantity or callable
+        A quantity of the family by name (``family.quantities``: e.g. ``"total"``, ``"bending"``,
+        ``"fold"``, ``"force"``, ``"h_max"`` for a parametric surface; an unknown name lists them),
+        a :class:`~goursat_sym.model.families.Quantity` (e.g. from
+        :func:`~goursat_sym.model.families.user_quantity`; its columns), or a picklable callable
+        ``f(member, h)`` returning a float (column ``value``) or a dict of floats (one column per
+        key, the same keys at every point).  With worker processes a callable must be defined at
+        module top level (a Dask client also ships lambdas, by cloudpickle).
     grid : mapping or list of dicts
-        name -> 1-D sequence (cartesian product in the mapping's order, the
-        last name fastest) or a list of rows {name: value}.  Names: R1, b, d
-        (required), alpha1, alpha2, c, v0, fold (defaults :data:`DEFAULTS`),
-        and ``h`` or ``h_frac`` (h = h_frac * h_max of each shell; not needed
-        for ``"volume"``).
+        name -> 1-D sequence (cartesian product in the mapping's order, the last name fastest) or a
+        list of rows {name: value}.  Names: the family's parameters (those without a default are
+        required; the others take the family's defaults) and ``h`` or ``h_frac`` (h = h_frac * h_max
+        of each member; not needed by a quantity that takes no h).
     client : dask.distributed.Client, optional
-        Submit the chunks to this client (``client.map`` / ``client.gather``);
-        ``workers`` is then ignored.
+        Submit the chunks to this client (``client.map`` / ``client.gather``); ``workers`` is then
+        ignored.  The workers need no shared file system nor SymPy work: the quantity is evaluated
+        once here first, and the kernel files it used travel with the tasks (hash-checked on
+        arrival, written into each worker's own cache), so a worker finds every module by its text key.
     workers : int, optional
-        Local worker processes ("spawn"), default ``os.cpu_count()``; 1
-        evaluates in this process.  The processes form one pool that outlives
-        the call: later sweeps with the same count reuse it (no start-up), a
-        different count replaces it, and it is shut down at interpreter exit
-        (or by :func:`~goursat_sym.app.sweep.close_pool`).  Each worker loads
-        the banana kernels once when it starts.
+        Local worker processes ("spawn"), default ``os.cpu_count()``; 1 evaluates in this process.
+        The processes form one pool that outlives the call: later sweeps with the same count reuse
+        it (no start-up), a different count replaces it, and it is shut down at interpreter exit (or
+        by :func:`~goursat_sym.app.sweep.close_pool`).  They share this process's kernel cache.
     progress : bool, optional
         A tqdm bar over chunks; default: only when stderr is a terminal.
     chunk : int, optional
-        Points per task (default: about four tasks per worker).  A task builds
-        each of its shells once and evaluates all of its h values.
+        Points per task (default: about four tasks per worker).  A task builds each of its members
+        once and evaluates all of its h values.
+    family : str, GoursatSurface or Family, keyword only
+        A registered name (default: the default family, :data:`~goursat_sym.model.families.DEFAULT_FAMILY`),
+        a ``GoursatSurface`` with ``params`` (members ``s.with_params(...)``; one kernel module serves
+        them all) or a :class:`~goursat_sym.model.families.Family`.
     rtol : float, keyword only
-        Relative tolerance of the energy integrals (``"bending"``, ``"fold"``,
-        ``"total"``).
+        Relative tolerance of the energy integrals (default ``options.rtol``, 1e-8).
+    options : Options, keyword only
+        Material and accuracy options of the family's quantities (nu, sigma, B, rtol, model).
     executor : concurrent.futures.Executor, keyword only
-        Run the chunks on this executor instead (``submit``; e.g. your own
-        ``ProcessPoolExecutor`` or a ``ThreadPoolExecutor``); not with
-        ``client`` or ``workers`` (it decides how many workers run; chunks are
-        sized for its ``max_workers``).  It is not shut down.  Threads of one
-        process evaluate one chunk at a time (warning filters are process-wide),
-        so a ``ThreadPoolExecutor`` gives the same table and warnings as the
-        serial path but no speed-up: use processes for that.
+        Run the chunks on this executor instead (``submit``; e.g. your own ``ProcessPoolExecutor`` or
+        a ``ThreadPoolExecutor``); not with ``client`` or ``workers`` (it decides how many workers
+        run; chunks are sized for its ``max_workers``).  It is not shut down.  Threads of one
+        process evaluate one chunk at a time (warning filters are process-wide), so a
+        ``ThreadPoolExecutor`` gives the same table and warnings as the serial path but no
+        speed-up: use processes for that.
 
     Raises
     ------
     SweepError
-        Unknown quantity or parameter name, empty grid, invalid value (the
-        message names the parameter and the fix), ``executor`` given with
-        ``client`` or ``workers``, or a point whose evaluation
-        failed (``point`` holds its parameters; the first failing point in
+        Unknown family, quantity or parameter name, empty grid, invalid value (the family's message,
+        naming where the value was given), ``executor`` given with ``client`` or ``workers``, or a
+        point whose evaluation failed (``point`` holds its parameters; the first failing point in
         grid order is reported, ``failures`` lists all).
     """
-    check_quantity(quantity)
-    names, points = grid_points(grid, quantity_needs_h(quantity), quantity_name(quantity))
-    _check_options(rtol, workers, chunk)
+    fam = _family(family)
+    q = resolve(fam, quantity)
+    names, points = grid_points(grid, fam, needs_h(q), quantity_name(quantity))
+    opts = _options(options, rtol)
+    _check_options(opts.rtol, workers, chunk)
     _check_executor(executor, client, workers)
     n_workers = _worker_count(client, workers, executor)
     if chunk is None:
         chunk = max(1, math.ceil(len(points) / (4 * n_workers)))
-    tasks = plan_tasks(points, int(chunk))
+    tasks = plan_tasks(points, _members(fam, points), int(chunk))
     local = executor is None and client is None and n_workers > 1 and len(tasks) > 1
-    if (local or isinstance(executor, ProcessPoolExecutor)) and callable(quantity):
-        try:
-            pickle.dumps(quantity)
-        except Exception as e:
-            raise SweepError(f"sweep quantity: expected a picklable callable for worker processes, got "
-                             f"{quantity_name(quantity)!r} ({error_text(e)}). Define it at module top level, "
-                             "or run it in this process (workers=1, no executor).") from None
+    if client is not None:
+        payload = _dask_payload(family, fam, quantity, opts, tasks)
+    elif local or (executor is not None and not isinstance(executor, ThreadPoolExecutor)):
+        payload = pl.packed(family, fam, quantity, opts)
+    else:
+        payload = pl.local(fam, quantity, opts)
 
     bar = progress_bar(len(tasks), progress)
     try:
         if client is not None:
-            results = run_on_dask(quantity, rtol, tasks, points, bar, client)
+            results = run_on_dask(payload, tasks, points, bar, client)
         elif executor is not None:
-            results = run_on_executor(quantity, rtol, tasks, points, bar, executor)
+            results = run_on_executor(payload, tasks, points, bar, executor)
         elif local:
-            results = run_local_processes(quantity, rtol, tasks, points, bar, n_workers)
+            results = run_local_processes(payload, tasks, points, bar, n_workers)
         else:
-            results = run_serial(quantity, rtol, tasks, bar)
+            results = run_serial(payload, tasks, bar)
     finally:
         if bar is not None:
             bar.close()
 
-    return _assemble_table(quantity, names, points, results)
+    return _assemble_table(q, names, points, results)
+
+
+def _family(family: Any) -> Family:
+    """The family of ``family`` (a name, a parametric surface, a Family), or SweepError with the registry's message."""
+    try:
+        return family_of(family)
+    except GoursatError as e:
+        raise SweepError(f"sweep {e}") from None
+
+
+def _options(options: Any, rtol: Any) -> Options:
+    """``options`` (default Options()) with ``rtol`` over its own; SweepError for something that is not Options."""
+    if options is None:
+        options = Options()
+    elif not isinstance(options, Options):
+        raise SweepError(f"sweep options: expected a goursat_sym Options, got {type(options).__name__}. "
+                         "Pass e.g. gs.Options(nu=0.3, rtol=1e-8).")
+    return options if rtol is None else dataclasses.replace(options, rtol=rtol)
+
+
+def _members(family: Family, points: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Every point's member values (the family's defaults filled in), computed once per distinct parameter set."""
+    seen: dict[tuple, dict[str, Any]] = {}
+    out = []
+    for i, p in enumerate(points):
+        given = tuple((k, v) for k, v in p.items() if k not in ("h", "h_frac"))
+        if given not in seen:
+            seen[given] = member_values(family, p, f" at point {i} ({describe_point(p)})")
+        out.append(seen[given])
+    return out
+
+
+def _samples(tasks: list[Task]) -> list[tuple[dict[str, Any], list]]:
+    """Members to evaluate once before shipping kernels: the first, and the first of each other combination of the
+    parameters that are not numbers (a choice may change the pieces, hence the module), each with up to three jobs."""
+    picked: dict[tuple, tuple[dict[str, Any], list]] = {}
+    for task in tasks:
+        for values, jobs in task:
+            kind = tuple((k, v) for k, v in values.items() if isinstance(v, str))
+            picked.setdefault(kind, (values, jobs[:3]))
+    return list(picked.values())
+
+
+def _dask_payload(given: Any, family: Family, quantity: Any, options: Options, tasks: list[Task]) -> pl.Payload:
+    """The payload for Dask workers: pickled with cloudpickle, with the kernel files the quantity needs."""
+    import cloudpickle
+
+    kernels = pl.kernels_for(family, quantity, options, _samples(tasks),
+                             lambda member, job: deformation(family.h_max(member), job[1], job[2]))
+    return pl.packed(given, family, quantity, options, dumps=cloudpickle.dumps, kernels=kernels)
 
 
 def _check_options(rtol: Any, workers: Any, chunk: Any) -> None:
@@ -169,7 +226,7 @@ def _worker_count(client: Any, workers: int | None, executor: Executor | None = 
     return int(workers) if workers is not None else (os.cpu_count() or 1)
 
 
-def _assemble_table(quantity: str | Callable[..., Any], names: tuple[str, ...], points: list[dict[str, Any]],
+def _assemble_table(quantity: Any, names: tuple[str, ...], points: list[dict[str, Any]],
                     results: list[list[PointResult]]) -> Table:
     """The table in grid order; re-emits each point's warnings, and raises SweepError for failed points."""
     per: list[PointResult] = [None] * len(points)  # type: ignore[list-item]
@@ -201,11 +258,11 @@ def _assemble_table(quantity: str | Callable[..., Any], names: tuple[str, ...], 
     return Table(parameter_columns + value_columns, rows)
 
 
-def _value_columns(quantity: str | Callable[..., Any], first: Any, parameter_columns: tuple[str, ...]) -> tuple:
-    """The quantity's columns: from the registry, or from the callable's value at point 0 (dict keys or "value")."""
-    if isinstance(quantity, str):
-        return QUANTITIES[quantity].columns
-    columns = tuple(first) if isinstance(first, dict) else ("value",)
+def _value_columns(quantity: Any, first: Any, parameter_columns: tuple[str, ...]) -> tuple:
+    """The quantity's columns: its own, or from the callable's value at point 0 (dict keys or "value")."""
+    columns = columns_of(quantity)
+    if columns is None:
+        columns = tuple(first) if isinstance(first, dict) else ("value",)
     clash = [c for c in columns if c in parameter_columns]
     if clash:
         raise SweepError(f"sweep quantity {quantity_name(quantity)!r}: expected output names other than the "
@@ -213,10 +270,9 @@ def _value_columns(quantity: str | Callable[..., Any], first: Any, parameter_col
     return columns
 
 
-def _row_values(quantity: str | Callable[..., Any], value: Any, first: Any, columns: tuple, i: int,
-                point: dict[str, Any]) -> tuple:
+def _row_values(quantity: Any, value: Any, first: Any, columns: tuple, i: int, point: dict[str, Any]) -> tuple:
     """The quantity's entries of row ``i``; a callable must return the same kind of value as at point 0."""
-    if isinstance(quantity, str):
+    if columns_of(quantity) is not None:
         return value
     if isinstance(value, dict) and set(value) == set(columns) and isinstance(first, dict):
         return tuple(value[c] for c in columns)

@@ -1,11 +1,11 @@
 """The result of a sweep: a tidy table (one row per grid point), its columns and its CSV form.
 
->>> t = Table(("R1", "fold", "lambda"), [(0.71, "tangent", 0.87435)])
+>>> t = Table(("c", "kind", "W"), [(0.5, "tangent", 0.0569)])
 >>> print(t.to_csv_text(), end="")
-R1,fold,lambda
-0.71,tangent,0.87435
->>> t.column("lambda")
-array([0.87435])
+c,kind,W
+0.5,tangent,0.0569
+>>> t.column("W")
+array([0.0569])
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ class Table:
     """A tidy table: one row per grid point, in grid order; ``columns`` names the entries of each row tuple.
 
     Parameter columns come first (as given in the grid, numbers as floats,
-    ``fold`` as given), then ``h`` (when the grid gives ``h_frac``), then the
+    named choices as given), then ``h`` (when the grid gives ``h_frac``), then the
     quantity's columns.
     """
 
@@ -59,7 +59,7 @@ class Table:
         return np.array(vals, dtype=object)
 
     def as_arrays(self) -> dict[str, np.ndarray]:
-        """column name -> 1-D array (float64, or object for a column with strings such as ``fold``)."""
+        """column name -> 1-D array (float64, or object for a column with strings, e.g. a named choice)."""
         return {c: self.column(c) for c in self.columns}
 
     def to_csv_text(self) -> str:

@@ -37,7 +37,6 @@ ALLOWED = ("figures/", "bench/")
 #: (app/design), the scenes (app/scene), and in cli.py the help of the sweep and optimize commands.  The lead
 #: removes an entry when its change is merged; the guard fails on an entry that no longer excuses anything.
 TEMPORARY_EXCEPTIONS: dict[str, str | None] = {
-    "sweep/": None,
     "design/": None,
     "scene/": None,
     "cli.py": r"sweep|optimi",

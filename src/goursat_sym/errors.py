@@ -36,6 +36,7 @@ __all__ = [
     "SweepError",
     "ViewError",
     "DesignError",
+    "FitError",
     "MemoryBudgetError",
     "ExtraNotInstalledError",
     "RenamedArgumentError",
@@ -233,3 +234,17 @@ class DesignError(GoursatError, ValueError):
     def __reduce__(self) -> tuple[Any, ...]:
         """Keep the key through pickling (worker processes)."""
         return (type(self), (self.args[0], self.key))
+
+
+class FitError(GoursatError, ValueError):
+    """A fit of a family to measured points cannot be posed or solved as asked: too few or non-finite points, a
+    cloud far from the surface, a start outside the parameters' or h's range, or unknowns the points cannot
+    determine (a rank-deficient Jacobian: ``undetermined`` names them)."""
+
+    def __init__(self, message: str, undetermined: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.undetermined = tuple(undetermined)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Keep the names through pickling (worker processes)."""
+        return (type(self), (self.args[0], self.undetermined))

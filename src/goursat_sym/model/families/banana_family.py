@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
+from ...runtime.motion import Motion
 from ..gradients import energy_gradient, select_variables
 from .banana import Banana, builtin_expression_sets
 from .banana_motion import VARIABLES, banana_motion
@@ -113,6 +114,10 @@ class BananaFamily(Family):
 
     def expression_sets(self) -> tuple[Any, ...]:
         return tuple(builtin_expression_sets())
+
+    def motion(self, member: Banana) -> Motion:
+        """R1, alpha1, alpha2, b, c, d, v0: junctions, the closing point, folds and v ends move (:mod:`.banana_motion`)."""
+        return banana_motion(member)
 
 
 def banana_family(defaults: Mapping[str, Any] | None = None) -> BananaFamily:

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ...constants import POISSON, SIGMA
-from ...errors import ParameterValueError, RangeError
+from ...errors import GradientError, ParameterValueError, RangeError
 
 __all__ = ["Parameter", "Options", "Quantity", "Family", "user_quantity"]
 
@@ -266,6 +266,14 @@ class Family:
     def expression_sets(self) -> tuple[Any, ...]:
         """The expression sets of the family's kernel modules (what ``generate`` writes)."""
         return ()
+
+    def motion(self, member: Any) -> Any:
+        """How a member's kernel parameters and domain move with the differentiable parameters: a
+        :class:`~goursat_sym.runtime.motion.Motion` with one row per parameter (what exact shape derivatives, and
+        so fitting, need).  A family without one raises :class:`~goursat_sym.errors.GradientError`."""
+        raise GradientError(
+            f"{self.name}: expected a family that states how its members move with its parameters (a motion), got "
+            "none. Vary h only, or give the family a motion(member) method (see docs/architecture.md).")
 
     # --------------------------------------------------------------- quantities
     def quantity(self, name: str | Quantity | Callable[..., Any]) -> Quantity:

@@ -23,6 +23,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from ...runtime.motion import Motion
+from ..gradients import surface_motion
 from ..surface import GoursatSurface
 from .family import Family, Gradient, Options, Parameter, Quantity
 
@@ -89,6 +91,10 @@ class SurfaceFamily(Family):
     def expression_sets(self) -> tuple[Any, ...]:
         assert self.base is not None
         return (self.base.expression_set,)
+
+    def motion(self, member: GoursatSurface) -> Motion:
+        """The member's params are the variables; its ranges and numeric folds stay put, tangent folds follow w."""
+        return surface_motion(member.compiled, member.fold_rule)
 
 
 def surface_family(s: GoursatSurface) -> SurfaceFamily:

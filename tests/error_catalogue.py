@@ -339,6 +339,28 @@ CASES: tuple[Case, ...] = (
     Case("cli-mesh-over-memory-budget", "CLI", "goursat-sym mesh of 10^10 nodes", "mesh --n-u 100000 --n-v 100000 "
          "--out m.vtu", E.MemoryBudgetError, "mesh export", setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'",
          writes="m.vtu"),
+    # --- fit: fitting a family to measured points (issue 22, part 4) ---
+    Case("fit-too-few-points", "API", "a cloud of 5 points (at least 10, and more residuals than unknowns)",
+         "gs.fit(S, np.zeros((5, 3)))", E.FitError, "at least 10 points of a cloud"),
+    Case("fit-nan-points", "API", "measured points with a NaN coordinate",
+         "gs.fit(S, np.where(np.arange(60).reshape(20, 3) == 22, np.nan, 0.0))", E.FitError,
+         "with NaN or inf, the first at row 7"),
+    Case("fit-far-cloud", "API", "a cloud 10 units away from the surface (the median and largest distances named)",
+         "gs.fit(S, S.points(np.linspace(0, 2, 20), 0.1, 0.3) + 10.0, start={'h': 0.3})", E.FitError,
+         "of the size) and a largest one"),
+    Case("fit-rank-deficient", "API", "points that cannot determine the unknowns (one point four times, rigid motion)",
+         "gs.fit(S, S.points([0.5] * 4, 0.1, 0.3), uv=([0.5] * 4, [0.1] * 4), wrt=(), rigid=True)", E.FitError,
+         "rank-deficient Jacobian at the start"),
+    Case("fit-h-outside", "API", "a fit started at h > h_max",
+         "gs.fit(S, S.points(np.linspace(0, 2, 20), 0.1, 0.3), start={'h': 10.0})", E.FitError,
+         "start h: expected a number with 0 <= h < h_max"),
+    Case("fit-points-suffix", "API", "a scan file of an unknown kind", "gs.fit(S, 'scan.xyzw')", E.FitError,
+         "expected a suffix among .ply, .stl, .obj"),
+    Case("fit-over-memory-budget", "API", "a fit of 10^5 points over the memory budget (here 64 MiB)",
+         "gs.fit(S, np.zeros((10**5, 3)))", E.MemoryBudgetError, "100,000 points x 1 unknown",
+         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '64M'"),
+    Case("cli-fit-points-missing", "CLI", "goursat-sym fit with a scan file that does not exist",
+         "fit quickstart --points nope.ply --out out", E.FitError, "expected an existing file", writes="out"),
 )
 
 #: Environment variables a row's setup may set; run_case restores them.

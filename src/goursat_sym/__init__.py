@@ -33,6 +33,7 @@ _EXPORTS: dict[str, str] = {
     "user_quantity": "goursat_sym.model.families",
     "sweep": "goursat_sym.app.sweep",
     "view": "goursat_sym.app.view",
+    "fit": "goursat_sym.app.fit",
     "Curvatures": "goursat_sym.runtime.fields",
     "AccuracyWarning": "goursat_sym.errors",
     "EnergyError": "goursat_sym.errors",

@@ -10,6 +10,7 @@
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
     goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
     goursat-sym optimize SCENE [--out DIR]      optimise a banana scene's [design] on exact gradients
+    goursat-sym fit SCENE --points SCAN         fit the scene's parameters and h to a scan (PLY, STL, OBJ, CSV)
     goursat-sym bench                           a short kernel benchmark
 
 Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  Exit codes: 0
@@ -237,6 +238,16 @@ def _cmd_optimize(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fit(a: argparse.Namespace) -> int:
+    from .fit.command import parse_wrt, run_fit
+
+    r, written = run_fit(_scene(a.scene), a.points, wrt=parse_wrt(a.wrt), rigid=a.rigid, h=a.h, out=a.out)
+    print(r.summary())
+    for kind, p in written.items():
+        print(f"{kind:10s} {p}")
+    return 0
+
+
 def _cmd_bench(a: argparse.Namespace) -> int:
     import numpy as np
 
@@ -363,6 +374,14 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--out", default=None, help="folder for design.json and design.csv (each written atomically)")
     o.add_argument("--json", action="store_true", help="print the result as JSON instead of the table")
     o.set_defaults(fn=_cmd_optimize)
+    ft = sub.add_parser("fit", help="fit a scene's parameters and h (and a rigid motion) to a scan")
+    ft.add_argument("scene", help="scene file (.toml) or built-in name: the family and the start values")
+    ft.add_argument("--points", required=True, help="the scan: .ply, .stl, .obj, .vtu, .vtk (meshio) or .csv (x, y, z)")
+    ft.add_argument("--wrt", default=None, help="what to fit, comma-separated (default: every parameter and h)")
+    ft.add_argument("--rigid", action="store_true", help="also fit a rigid motion (the scan's frame)")
+    ft.add_argument("--h", type=float, default=None, help="start h (default h_max / 4)")
+    ft.add_argument("--out", default=".", help="folder for <scene>_fit.toml and <scene>_residuals.vtu")
+    ft.set_defaults(fn=_cmd_fit)
     b = sub.add_parser("bench", help="a short kernel and energy benchmark")
     b.add_argument("--n", type=int, default=100_000, help="points for the curvature kernel timing (default 100000)")
     b.set_defaults(fn=_cmd_bench)

@@ -23,7 +23,7 @@ from ..atomic import replace_atomic
 from ..constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON
 from ..errors import MeshExportError, OutputError
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
-from ..runtime.budget import transient
+from ..runtime.budget import check, transient
 from .meshing import (
     FIELD_NAMES,
     FIELD_NODE_BYTES,
@@ -42,7 +42,7 @@ from .meshing import (
 )
 
 __all__ = ["FORMATS", "FIELD_NAMES", "NORMAL_FIELD", "check_export", "export_bytes", "file_bytes", "mesh_arrays",
-           "mesh_fields", "write_mesh"]
+           "mesh_fields", "write_mesh", "write_points"]
 
 #: Supported formats; the first two carry the point data.
 FORMATS = MESH_FORMATS
@@ -182,3 +182,35 @@ def _write_atomic_mesh(meshio: Any, mesh: Any, path: Path, fmt: str, kwargs: dic
         raise MeshExportError(
             f"mesh destination: expected a writable folder and file {str(path)!r}, got {exc}"
         ) from exc
+
+
+def write_points(path: str | os.PathLike[str], points: np.ndarray, triangles: np.ndarray | None = None,
+                 point_data: dict[str, np.ndarray] | None = None, fmt: str | None = None) -> Path:
+    """Write points (n, 3) with their triangles (else one vertex cell per point) and point fields, atomically.
+
+    For measured points and their residuals (``goursat-sym fit``); the fields need vtu or vtk.  Checked
+    against the memory budget before meshio copies the arrays.
+
+    >>> import tempfile, pathlib, meshio
+    >>> p = write_points(pathlib.Path(tempfile.mkdtemp()) / "r.vtu", np.eye(3), point_data={"d": np.zeros(3)})
+    >>> sorted(meshio.read(p).point_data)
+    ['d']
+    """
+    import meshio
+
+    path = Path(path)
+    f = _format(path, fmt)
+    pts = np.asarray(points, dtype=float)
+    fields = dict(point_data or {})
+    if fields and f not in MESH_FIELD_FORMATS:
+        raise MeshExportError(f"points export: expected a format with point data ({', '.join(MESH_FIELD_FORMATS)}) "
+                              f"for the fields {sorted(fields)}, got {f!r}. Write a .vtu or .vtk file.")
+    n = len(pts)
+    check("points export", n * (KEPT_VERTEX_BYTES + WRITE_VERTEX_BYTES[f] + 8 * len(fields)) + transient(n),
+          f"{n:,} points written as {f}", "Write fewer points")
+    cells = [("triangle", np.asarray(triangles, dtype=np.int32 if f == "ply" else np.int64))] if triangles is not None \
+        else [("vertex", np.arange(n, dtype=np.int64)[:, None])]
+    mesh = meshio.Mesh(points=pts, cells=cells, point_data={k: np.asarray(x, dtype=float) for k, x in fields.items()})
+    kwargs: dict[str, Any] = {"stl": {"binary": True}, "ply": {"binary": True}}.get(f, {})
+    _write_atomic_mesh(meshio, mesh, path, f, kwargs)
+    return path

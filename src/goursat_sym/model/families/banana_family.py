@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
+from ...runtime.motion import Motion
 from ..gradients import energy_gradient, select_variables
 from ..surface import GoursatSurface
 from .banana import Banana, builtin_expression_sets
@@ -138,6 +139,10 @@ class BananaFamily(Family):
             return ("banana " + ", ".join(f"{p}={getattr(member, p):.6g}" for p in VARIABLES)
                     + f", fold={member.fold!r}")
         return super().describe(member)
+
+    def motion(self, member: Banana) -> Motion:
+        """R1, alpha1, alpha2, b, c, d, v0: junctions, the closing point, folds and v ends move (:mod:`.banana_motion`)."""
+        return banana_motion(member)
 
 
 def banana_family(defaults: Mapping[str, Any] | None = None) -> BananaFamily:

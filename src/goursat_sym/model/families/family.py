@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ...constants import POISSON, SIGMA
-from ...errors import ParameterValueError, RangeError
+from ...errors import GradientError, ParameterValueError, RangeError
 
 __all__ = ["Parameter", "Options", "Quantity", "Family", "user_quantity"]
 
@@ -295,6 +295,14 @@ class Family:
         elif len(s.pieces) == 1:
             what += f" U1={s.U1}, U2={s.U2}, U3={s.U3}, V1={s.V1}, V2={s.V2}"
         return what
+
+    def motion(self, member: Any) -> Any:
+        """How a member's kernel parameters and domain move with the differentiable parameters: a
+        :class:`~goursat_sym.runtime.motion.Motion` with one row per parameter (what exact shape derivatives, and
+        so fitting, need).  A family without one raises :class:`~goursat_sym.errors.GradientError`."""
+        raise GradientError(
+            f"{self.name}: expected a family that states how its members move with its parameters (a motion), got "
+            "none. Vary h only, or give the family a motion(member) method (see docs/architecture.md).")
 
     # --------------------------------------------------------------- quantities
     def quantity(self, name: str | Quantity | Callable[..., Any]) -> Quantity:

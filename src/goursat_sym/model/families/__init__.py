@@ -10,12 +10,12 @@ from ...atomic import write_atomic
 from ...codegen.store import generated_dir, module_status
 from .banana import Banana, banana, banana_surface, builtin_expression_sets
 from .banana_family import BananaFamily, banana_family
-from .family import Family, Options, Parameter, Quantity, user_quantity
+from .family import Family, Options, Order, Parameter, Quantity, user_quantity
 from .registry import family_of, registered
 from .registry import register as register_family
 from .surface_family import SurfaceFamily, surface_family
 
-__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins", "Family", "Parameter",
+__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins", "Family", "Order", "Parameter",
            "Quantity", "Options", "user_quantity", "BananaFamily", "banana_family", "SurfaceFamily", "surface_family",
            "family_of", "register_family", "registered"]
 

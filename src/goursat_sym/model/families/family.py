@@ -33,7 +33,7 @@ from typing import Any
 from ...constants import POISSON, SIGMA
 from ...errors import ParameterValueError, RangeError
 
-__all__ = ["Parameter", "Options", "Quantity", "Family", "user_quantity"]
+__all__ = ["Parameter", "Options", "Quantity", "Order", "Family", "user_quantity"]
 
 #: A value of a quantity: one float per column.
 Values = tuple[float, ...]
@@ -195,6 +195,26 @@ def user_quantity(name: str, fn: Callable[..., Any], columns: Sequence[str] | No
 
 
 @dataclass(frozen=True)
+class Order:
+    """Two parameters whose values must stay ordered, ``smaller < larger``, for a member to have its gradients.
+
+    A design keeps ``larger - smaller >= margin`` (a linear row named ``name``) while either is free.
+
+    >>> Order("alpha", "alpha2", "alpha1", "the middle arc vanishes at alpha1 = alpha2").holds({"alpha1": 0.7, "alpha2": 0.5})
+    True
+    """
+
+    name: str
+    smaller: str
+    larger: str
+    doc: str = ""
+
+    def holds(self, values: Mapping[str, Any]) -> bool:
+        """Whether ``values[smaller] < values[larger]``."""
+        return bool(values[self.smaller] < values[self.larger])
+
+
+@dataclass(frozen=True)
 class Family:
     """A family of shells (see the module docstring).  Subclasses give ``name``, ``parameters``, ``quantities``
     and :meth:`build`; the rest has defaults that suit a member exposing a ``GoursatSurface``.
@@ -205,11 +225,17 @@ class Family:
         How the family is named in messages and registered.
     parameters : tuple of Parameter
     quantities : mapping of str to Quantity
+    aliases : mapping of str to str
+        Other names of quantities (``"energy"`` for ``"total"``), resolved by :meth:`quantity`.
+    orders : tuple of Order
+        Parameters that must stay ordered (the banana's alpha2 < alpha1).
     """
 
     name: str
     parameters: tuple[Parameter, ...]
     quantities: Mapping[str, Quantity] = field(default_factory=dict)
+    aliases: Mapping[str, str] = field(default_factory=dict)
+    orders: tuple[Order, ...] = ()
 
     # ---------------------------------------------------------------- parameters
     @property
@@ -269,17 +295,25 @@ class Family:
 
     # --------------------------------------------------------------- quantities
     def quantity(self, name: str | Quantity | Callable[..., Any]) -> Quantity:
-        """A quantity by name (or a callable ``fn(member, h)``, or a :class:`Quantity`), else a typed error."""
+        """A quantity by name or alias (or a callable ``fn(member, h)``, or a :class:`Quantity`), else a typed error."""
         if isinstance(name, Quantity):
             return name
         if callable(name):
             return user_quantity(getattr(name, "__name__", "value"), name)
         if name in self.quantities:
             return self.quantities[name]
-        close = difflib.get_close_matches(str(name), list(self.quantities), n=1)
+        if name in self.aliases and self.aliases[name] in self.quantities:
+            return self.quantities[self.aliases[name]]
+        names = self.quantity_names()
+        close = difflib.get_close_matches(str(name), names, n=1)
         raise ParameterValueError(
-            f"{self.name} quantity: expected one of {list(self.quantities)} or a callable(member, h), got {name!r}. "
+            f"{self.name} quantity: expected one of {names} or a callable(member, h), got {name!r}. "
             + (f"Did you mean {close[0]!r}?" if close else "Pick one of those, or pass a callable."))
+
+    def quantity_names(self, gradient: bool = False) -> list[str]:
+        """The quantities' names, then their aliases; with ``gradient``, only those with an exact gradient."""
+        names = list(self.quantities) + [a for a, q in self.aliases.items() if q in self.quantities]
+        return [n for n in names if not gradient or self.quantity(n).gradient is not None]
 
     def with_quantity(self, quantity: Quantity) -> Family:
         """This family with one more quantity (a user's, from :func:`user_quantity`)."""
@@ -299,6 +333,6 @@ class Family:
         if q.gradient is None:
             raise ParameterValueError(
                 f"{self.name} quantity {q.name}: expected one with an exact gradient, got one without. Quantities "
-                f"with gradients: {[n for n, x in self.quantities.items() if x.gradient is not None]}.")
+                f"with gradients: {self.quantity_names(gradient=True)}.")
         names = self.differentiable if wrt is None else tuple(wrt)
         return q.gradient(member, h if q.needs_h else None, options or Options(), names)

@@ -6,7 +6,7 @@ kernel module serves them all).  Quantities: the energies (``total``, ``bending`
 with exact gradients over the parameters), the actuation force (``force``, dE/dh), ``h_max``,
 the mesh isometry error (``isometry``: the largest relative edge-length and area changes of a
 64 x 64 mesh between h = 0 and h) and the fold angles at the middle of v_range
-(``fold_angles``).  A user adds their own with :meth:`~.family.Family.with_quantity` and
+(``fold_angles``); ``energy`` is another name of ``total``.  A user adds their own with :meth:`~.family.Family.with_quantity` and
 :func:`~.family.user_quantity`.
 
 >>> import goursat_sym as gs
@@ -21,12 +21,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
+from ...runtime.meridian import h_max_gradient
 from ..surface import GoursatSurface
 from .family import Family, Gradient, Options, Parameter, Quantity
 
-__all__ = ["SurfaceFamily", "surface_family"]
+__all__ = ["SurfaceFamily", "surface_family", "ALIASES", "energy_options", "h_only_gradient"]
+
+#: Other names of the quantities: ``energy`` is the total energy (the name a design objective uses).
+ALIASES: Mapping[str, str] = MappingProxyType({"energy": "total"})
 
 
 def _energy(kind: str) -> tuple[Any, Any]:
@@ -38,18 +43,38 @@ def _energy(kind: str) -> tuple[Any, Any]:
         return (float(s.total_energy(h, **o.energy())),)
 
     def gradient(s: GoursatSurface, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
-        opts = o.energy()
-        if kind == "bending":
-            opts.pop("sigma")
-        elif kind == "fold":
-            opts = {k: opts[k] for k in ("sigma", "B", "rtol")}
-        if not wrt:  # only h varies: the value and the actuation force, no sensitivity kernels
-            force = {"bending": s.bending_force, "fold": s.fold_force, "total": s.actuation_force}[kind]
-            return value(s, h, o)[0], float(force(h, **opts)), {}
-        E, dE_dh, dE_dp = getattr(s, f"{kind}_energy")(h, grad=True, wrt=wrt, **opts)
+        if not wrt:
+            return h_only_gradient(s, kind, h, o)
+        E, dE_dh, dE_dp = getattr(s, f"{kind}_energy")(h, grad=True, wrt=wrt, **energy_options(kind, o))
         return float(E), float(dE_dh), {k: float(x) for k, x in dE_dp.items()}
 
     return value, gradient
+
+
+def energy_options(kind: str, o: Options) -> dict[str, Any]:
+    """The keyword arguments of the ``kind`` energy ("bending", "fold", "total") and of its force."""
+    opts = o.energy()
+    if kind == "bending":
+        opts.pop("sigma")
+    elif kind == "fold":
+        opts = {k: opts[k] for k in ("sigma", "B", "rtol")}
+    return opts
+
+
+def h_only_gradient(s: GoursatSurface, kind: str, h: float | None, o: Options) -> Gradient:
+    """(E, dE/dh, {}) of the ``kind`` energy where only h varies: the value and the force, no sensitivity kernels."""
+    opts = energy_options(kind, o)
+    force = {"bending": s.bending_force, "fold": s.fold_force, "total": s.actuation_force}[kind]
+    energy = {"bending": s.bending_energy, "fold": s.fold_energy, "total": s.total_energy}[kind]
+    return float(energy(h, **opts)), float(force(h, **opts)), {}
+
+
+def _h_max_gradient(s: GoursatSurface, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
+    """h_max with its exact gradient: the envelope theorem at the minimiser of V2'^2 / V1'^2 over v_range."""
+    c = s.compiled
+    hm, _, g = h_max_gradient(c.kernels, c.param_values, c.v_range)
+    d = dict(zip(c.param_names, (float(x) for x in g)))
+    return float(s.h_max), 0.0, {p: d[p] for p in wrt}
 
 
 def _isometry(s: GoursatSurface, h: float | None, o: Options) -> tuple[float, ...]:
@@ -64,8 +89,8 @@ def _quantities(s: GoursatSurface) -> dict[str, Quantity]:
     v_mid = 0.5 * (s.v_range[0] + s.v_range[1])
     qs += [Quantity("force", ("dE_dh",), lambda m, h, o: (float(m.actuation_force(h, **o.energy())),),
                     doc="actuation force dE_total/dh"),
-           Quantity("h_max", ("h_max",), lambda m, h, o: (float(m.h_max),), needs_h=False,
-                    doc="largest deformation: V2'^2 - h V1'^2 >= 0 on v_range"),
+           Quantity("h_max", ("h_max",), lambda m, h, o: (float(m.h_max),), _h_max_gradient, needs_h=False,
+                    doc="largest deformation: V2'^2 - h V1'^2 >= 0 on v_range (its gradient: at the minimiser)"),
            Quantity("isometry", ("max_edge", "max_area"), _isometry,
                     doc="largest relative edge-length and triangle-area changes of a 64 x 64 mesh from h = 0"),
            Quantity("fold_angles", tuple(f"alpha_{i}" for i in range(len(s.folds))),
@@ -95,4 +120,4 @@ def surface_family(s: GoursatSurface) -> SurfaceFamily:
     """The family of a parametric surface (its ``params`` the parameters, their values the defaults)."""
     params = tuple(Parameter(k, default=float(x), doc=f"parameter of {s.name or 'the surface'}")
                    for k, x in s.params.items())
-    return SurfaceFamily(s.name or "surface", params, _quantities(s), base=s)
+    return SurfaceFamily(s.name or "surface", params, _quantities(s), ALIASES, base=s)

@@ -2,16 +2,20 @@
 
 Members are :class:`~.banana.Banana` shells.  The quantities are the energies (bending, fold,
 total, the actuation force) and the banana's own section quantities: the normalised opening
-(``opening``: Delta S / Vol^(2/3)), the vertical deformation (``lambda``), the rest volume, the
-saddle curvatures and h_max; every one-column quantity but the force and h_max has its exact
-gradient over R1, alpha1, alpha2, b, c, d, v0 (moving junctions, closing point and v ends
-included, :mod:`.banana_motion`).
+(``opening``: Delta S / Vol^(2/3)), the opening area itself (``opening_area``: Delta S), the
+vertical deformation (``lambda``), the rest volume, the saddle curvatures and h_max (the closed form
+d^2 cos^2 v0 / (c^2 sin^2 v0), :func:`h_max_of`); every one-column quantity but the force has its
+exact gradient over R1, alpha1, alpha2, b, c, d, v0 (moving junctions, closing point and v ends
+included, :mod:`.banana_motion`).  ``energy`` is another name of ``total``, ``opening_normalised`` of
+``opening``; alpha2 < alpha1 is an :class:`~.family.Order` (the gradients are refused at alpha1 = alpha2).
 
 >>> fam = banana_family()
 >>> fam.parameter_names
 ('R1', 'alpha1', 'alpha2', 'b', 'c', 'd', 'v0', 'fold')
 >>> sorted(fam.quantities)[:4]
 ['bending', 'fold', 'force', 'h_max']
+>>> fam.quantity("energy").name, fam.quantity("opening_normalised").name
+('total', 'opening')
 """
 
 from __future__ import annotations
@@ -19,15 +23,23 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
+from ...errors import KernelError
 from ..gradients import energy_gradient, select_variables
 from .banana import Banana, builtin_expression_sets
 from .banana_motion import VARIABLES, banana_motion
-from .family import Family, Gradient, Options, Parameter, Quantity
+from .family import Family, Gradient, Options, Order, Parameter, Quantity
+from .surface_family import h_only_gradient
 
-__all__ = ["BananaFamily", "banana_family", "BANANA_PARAMETERS"]
+__all__ = ["BananaFamily", "banana_family", "BANANA_PARAMETERS", "ALIASES", "ORDERS", "h_max_of"]
+
+#: Other names of the quantities (the design's vocabulary): ``energy`` the total, ``opening_normalised`` the opening.
+ALIASES: Mapping[str, str] = MappingProxyType({"energy": "total", "opening_normalised": "opening"})
+#: alpha2 < alpha1: at alpha1 = alpha2 the middle arc vanishes and the gradients are refused.
+ORDERS = (Order("alpha", "alpha2", "alpha1", "the gradients are refused at alpha1 = alpha2, a two-arc shell"),)
 
 _HALF_PI = math.pi / 2
 
@@ -47,6 +59,31 @@ def _parameters(defaults: Mapping[str, Any]) -> tuple[Parameter, ...]:
 BANANA_PARAMETERS = (*VARIABLES, "fold")
 
 
+def h_max_of(c: float, d: float, v0: float) -> float:
+    """h_max = d^2 cos^2 v0 / (c^2 sin^2 v0) of the banana (where sqrt(d^2 cos^2 v - h c^2 sin^2 v) vanishes at v0).
+
+    >>> round(h_max_of(10.0, 10.0, 0.94), 6)
+    0.533389
+    """
+    return (d * math.cos(v0)) ** 2 / (c * math.sin(v0)) ** 2
+
+
+def _h_max(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
+    """The closed form, checked against the model's h_max (the minimum of V2'^2 / V1'^2 over the kernels)."""
+    hm = h_max_of(sh.c, sh.d, sh.v0)
+    if not math.isclose(sh.h_max, hm, rel_tol=1e-12):
+        raise KernelError(f"banana h_max: expected the model's h_max to be d^2 cos^2 v0 / (c^2 sin^2 v0) = {hm!r}, "
+                          f"got sh.h_max = {sh.h_max!r}. Fix: report this; the closed form and its gradient assume it.")
+    return (hm,)
+
+
+def _h_max_gradient(sh: Banana, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
+    (hm,) = _h_max(sh, h, o)
+    d = dict.fromkeys(VARIABLES, 0.0)
+    d.update(c=-2.0 * hm / sh.c, d=2.0 * hm / sh.d, v0=-2.0 * hm / (math.sin(sh.v0) * math.cos(sh.v0)))
+    return hm, 0.0, {p: d[p] for p in wrt}
+
+
 def _energy(kind: str) -> tuple[Any, Any]:
     def value(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
         s = sh.surface
@@ -57,6 +94,8 @@ def _energy(kind: str) -> tuple[Any, Any]:
         return (float(s.total_energy(h, **o.energy())),)
 
     def gradient(sh: Banana, h: float | None, o: Options, wrt: tuple[str, ...]) -> Gradient:
+        if not wrt:  # only h varies: the value and the actuation force, no sensitivity kernels
+            return h_only_gradient(sh.surface, kind, h, o)
         motion = select_variables(banana_motion(sh), wrt, f"banana {kind} energy")
         return energy_gradient(sh.surface.compiled, motion, kind, h, **o.energy())
 
@@ -65,8 +104,8 @@ def _energy(kind: str) -> tuple[Any, Any]:
 
 def _section(name: str) -> tuple[Any, Any]:
     def call(sh: Banana, h: float | None, grad: bool) -> Any:
-        if name == "opening":
-            return sh.opening_area(h, normalised=True, grad=grad)
+        if name in ("opening", "opening_area"):
+            return sh.opening_area(h, normalised=name == "opening", grad=grad)
         if name == "lambda":
             return sh.vertical_deformation(h, grad=grad)
         return sh.volume(grad=grad)
@@ -93,12 +132,13 @@ def _quantities() -> dict[str, Quantity]:
         ("total", "W", "total energy, bending plus folds"))]
     qs += [Quantity(n, (col,), *_section(n), needs_h=n != "volume", doc=doc) for n, col, doc in (
         ("opening", "dS_bar", "normalised opening Delta S / Vol^(2/3) (> 0: a gap)"),
+        ("opening_area", "dS", "opening area Delta S (> 0: a gap)"),
         ("lambda", "lambda", "vertical deformation z(v0, h) / z(v0, 0)"),
         ("volume", "volume", "inner volume of the closed rest shell"))]
     qs += [Quantity("saddle", ("k_meridional", "k_longitudinal"), _saddle, doc="curvatures at the saddle point"),
            Quantity("force", ("dE_dh",), lambda sh, h, o: (float(sh.actuation_force(h, **o.energy())),),
                     doc="actuation force dE_total/dh"),
-           Quantity("h_max", ("h_max",), lambda sh, h, o: (float(sh.h_max),), needs_h=False,
+           Quantity("h_max", ("h_max",), _h_max, _h_max_gradient, needs_h=False,
                     doc="largest deformation d^2 / (c^2 tan^2 v0)")]
     return {q.name: q for q in qs}
 
@@ -123,4 +163,4 @@ def banana_family(defaults: Mapping[str, Any] | None = None) -> BananaFamily:
     >>> banana_family(BANANA_DEFAULTS).values({})["alpha2"]   # the Fig. 3 shell of scenes
     0.7752
     """
-    return BananaFamily("banana", _parameters({**FIG4_DEFAULTS, **(defaults or {})}), _quantities())
+    return BananaFamily("banana", _parameters({**FIG4_DEFAULTS, **(defaults or {})}), _quantities(), ALIASES, ORDERS)

@@ -1,16 +1,19 @@
-"""A stand-in shell with closed-form quantities and gradients, for testing the design solver apart from the banana.
+"""A stand-in family with closed-form quantities and gradients, for testing the design solver apart from the banana.
 
-It has the banana's gradient API (``total_energy`` with ``wrt``, ``actuation_force``, ``opening_area``, ``volume``,
-``vertical_deformation`` with ``grad=True`` returning ``(value, d_dh, d_dp)``; ``h_max`` of the
-banana's closed form), so ``goursat_sym.app.design.evaluate.Banana`` can be replaced by it
-(``monkeypatch.setattr(evaluate, "Banana", StubShell)``).  Its optima are known in closed form.
+:func:`stub_family` is a :class:`~goursat_sym.model.families.Family` with the banana's parameters (R1 ... v0 with
+their ranges, and a fold without derivatives), the order alpha2 < alpha1 and the quantities of the banana's design
+vocabulary (``energy``, ``opening``, ``opening_normalised``, ``volume``, ``lambda``, and ``h_max`` in the banana's
+closed form), each with its exact gradient; its members are :class:`StubShell`.  Its optima are known in closed
+form.  The CLI tests register it under the name ``"banana"`` (``monkeypatch.setitem``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from goursat_sym.errors import DeformationError, RangeError
+from goursat_sym.model.families import Family, Order, Parameter, Quantity
 
 NAMES = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
 
@@ -83,3 +86,59 @@ class StubShell:
         dhm = dict(c=-2 * hm / self.c, d=2 * hm / self.d, v0=-2 * hm / (math.sin(self.v0) * math.cos(self.v0)))
         dp.update({n: h / hm**2 * x for n, x in dhm.items()})
         return lam, -1.0 / hm, dp
+
+
+def _select(out, wrt):
+    value, dh, dp = out
+    return float(value), float(dh), {k: float(dp[k]) for k in wrt}
+
+
+def _quantities() -> dict[str, Quantity]:
+    def energy(sh, h, o, wrt=None):
+        if wrt is not None and not wrt:  # h alone: the force, as the real families do
+            return sh.total_energy(h), sh.actuation_force(h), {}
+        return _select(sh.total_energy(h, grad=True), wrt)
+
+    def opening(normalised):
+        return (lambda sh, h, o: (sh.opening_area(h, normalised=normalised),),
+                lambda sh, h, o, wrt: _select(sh.opening_area(h, normalised=normalised, grad=True), wrt))
+
+    def volume(sh, h, o, wrt):
+        V, dp = sh.volume(grad=True)
+        return _select((V, 0.0, dp), wrt)
+
+    def h_max(sh, h, o, wrt):
+        hm = sh.h_max
+        dp = dict.fromkeys(NAMES, 0.0)
+        dp.update(c=-2 * hm / sh.c, d=2 * hm / sh.d, v0=-2 * hm / (math.sin(sh.v0) * math.cos(sh.v0)))
+        return _select((hm, 0.0, dp), wrt)
+
+    qs = [Quantity("energy", ("E",), lambda sh, h, o: (sh.total_energy(h),), energy),
+          Quantity("opening", ("dS",), *opening(False)),
+          Quantity("opening_normalised", ("dS_bar",), *opening(True)),
+          Quantity("volume", ("volume",), lambda sh, h, o: (sh.volume(),), volume, needs_h=False),
+          Quantity("lambda", ("lambda",), lambda sh, h, o: (sh.vertical_deformation(h),),
+                   lambda sh, h, o, wrt: _select(sh.vertical_deformation(h, grad=True), wrt)),
+          Quantity("h_max", ("h_max",), lambda sh, h, o: (sh.h_max,), h_max, needs_h=False)]
+    return {q.name: q for q in qs}
+
+
+@dataclass(frozen=True)
+class StubFamily(Family):
+    """The stand-in family: members are :class:`StubShell`."""
+
+    def build(self, values):
+        v = self.values(values)
+        return StubShell(*(v[n] for n in NAMES), fold=v["fold"])
+
+
+def stub_family() -> StubFamily:
+    """The stand-in family (banana-like parameters and defaults, closed-form quantities)."""
+    half = math.pi / 2
+    bounds = dict(R1=(0, math.inf), alpha1=(0, half), alpha2=(0, half), b=(0, math.inf), c=(0, math.inf),
+                  d=(0, math.inf), v0=(0, half))
+    defaults = dict(R1=1.0, alpha1=0.7752, alpha2=0.5, b=1.0, c=10.0, d=10.0, v0=0.94)
+    params = [Parameter(n, default=defaults[n], lower=bounds[n][0], upper=bounds[n][1]) for n in NAMES]
+    params.append(Parameter("fold", default="none", choices=("none", "jun1", "jun2", "tangent"), differentiable=False))
+    return StubFamily("stub", tuple(params), _quantities(),
+                      orders=(Order("alpha", "alpha2", "alpha1", "the gradients are refused at alpha1 = alpha2"),))

@@ -157,9 +157,9 @@ CASES: tuple[Case, ...] = (
     Case("grad-not-free", "API", "a gradient with respect to a name that is not a free parameter",
          "S.total_energy(0.1, grad=True, wrt=['nu'])", E.GradientError, "not free: 'nu'"),
     Case("design-start-infeasible", "API", "a design problem whose start has alpha2 >= alpha1",
-         "D.DesignProblem(start=dict(R1=1.0, alpha1=0.5, alpha2=0.6, b=1.0, c=10.0, d=10.0, v0=0.94), fold='tangent', "
+         "D.DesignProblem(start=dict(R1=1.0, alpha1=0.5, alpha2=0.6, b=1.0, c=10.0, d=10.0, v0=0.94, fold='tangent'), "
          "h=0.1, variables=(D.Variable('alpha1', 0.3, 1.0),), objective=D.Objective(D.Expr('energy')))",
-         E.DesignError, "expected 0 < alpha2 < alpha1"),
+         E.DesignError, "expected alpha2 < alpha1"),
     Case("grad-topology", "API", "a banana gradient at alpha1 = alpha2 (the middle arc appears: one-sided)",
          "gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94).total_energy(0.1, grad=True)", E.TopologyError,
          "expected alpha2 < alpha1"),
@@ -339,6 +339,21 @@ CASES: tuple[Case, ...] = (
     Case("cli-mesh-over-memory-budget", "CLI", "goursat-sym mesh of 10^10 nodes", "mesh --n-u 100000 --n-v 100000 "
          "--out m.vtu", E.MemoryBudgetError, "mesh export", setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'",
          writes="m.vtu"),
+    # --- designfam: the design of any family (issue 22, part 3) ---
+    Case("design-quantity-no-gradient", "API", "a design objective on a quantity without an exact gradient (the force)",
+         "D.DesignProblem(family=S, h=D.Variable('h', 0.1, 0.5), objective=D.Objective(D.Expr('force')))",
+         E.DesignError, "expected a quantity with an exact gradient"),
+    Case("design-quantity-not-of-family", "API", "a banana quantity (the volume) in a user surface's design",
+         "D.DesignProblem(family=S, h=D.Variable('h', 0.1, 0.5), objective=D.Objective(D.Expr('volume')))",
+         E.DesignError, "quantities with an exact gradient"),
+    Case("design-variable-not-of-family", "API", "a banana parameter freed in a design of a surface without params",
+         "D.DesignProblem(family=S, h=0.3, variables=(D.Variable('R1', 0.5, 2.0),), "
+         "objective=D.Objective(D.Expr('energy')))", E.DesignError, "expected one of ['h']"),
+    Case("design-h-max-without-gradient", "API", "a family whose h_max has no gradient, with a parameter free",
+         "D.DesignProblem(family=gs.family_of('banana').with_quantity(gs.user_quantity('h_max', "
+         "lambda m, h: m.h_max, needs_h=False)), start=dict(R1=1.0, b=1.0, d=10.0), h=0.1, "
+         "variables=(D.Variable('c', 9.0, 11.0),), objective=D.Objective(D.Expr('energy')))", E.DesignError,
+         "h_max's gradient"),
 )
 
 #: Environment variables a row's setup may set; run_case restores them.

@@ -2,7 +2,7 @@
 
 Nothing here needs the banana's gradient kernels: the generic minimisation and the KKT
 check are tested on quadratics, and the problem -> NLP wiring (signs, ratios, relative
-constraints, the feasibility rows, the cache) on :class:`design_stub.StubShell`, whose
+constraints, the feasibility rows, the cache) on :func:`design_stub.stub_family`, whose
 optima are solved independently (closed forms, ``scipy.optimize.brentq`` on the
 derivative of the reduced 1-D problem).
 """
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from design_stub import StubShell
+from design_stub import StubFamily, stub_family
 from scipy.optimize import brentq
 
 from goursat_sym.app.design import (
@@ -25,13 +25,13 @@ from goursat_sym.app.design import (
     Objective,
     Variable,
     evaluate,
-    h_max_of,
     kkt_check,
     minimise,
     solve,
 )
 from goursat_sym.app.design.nlp import _restore
 from goursat_sym.errors import DesignError
+from goursat_sym.model.families import Options
 
 METHODS = ("SLSQP", "trust-constr")
 
@@ -193,34 +193,38 @@ def test_restoration_steps_reach_the_constraint_to_rounding() -> None:
     assert abs(y @ y - 1.0) < 1e-15 and steps >= 1 and np.max(np.abs(y - x)) < 1e-5
 
 
-# --------------------------------------------------------------------------- the stand-in shell
+# --------------------------------------------------------------------------- the stand-in family
 @pytest.fixture
-def stub(monkeypatch: pytest.MonkeyPatch) -> type[StubShell]:
-    monkeypatch.setattr(evaluate, "Banana", StubShell)
-    return StubShell
+def stub() -> StubFamily:
+    return stub_family()
 
 
 def _problem(variables: tuple[Variable, ...], objective: str, sense: str = "minimize",
              constraints: tuple[Constraint, ...] = (), h: float = 0.2, **kw: object) -> DesignProblem:
-    return DesignProblem(start=PAPER_SHELL, fold="tangent", h=h, variables=variables,
+    return DesignProblem(family=stub_family(), start={**PAPER_SHELL, "fold": "tangent"}, h=h, variables=variables,
                          objective=Objective(Expr.parse(objective), sense), constraints=constraints, **kw)
 
 
-def test_stub_gradients_are_its_derivatives(stub: type[StubShell]) -> None:
+def _h_max(c: float = 10.0, d: float = 10.0, v0: float = 0.94) -> float:
+    return (d * math.cos(v0)) ** 2 / (c * math.sin(v0)) ** 2
+
+
+def test_stub_gradients_are_its_derivatives(stub: StubFamily) -> None:
     """The stand-in itself: its gradients against central differences (so the tests below test the solver)."""
-    ev = evaluate.ShellEvaluator("none", 1e-8)
+    ev = evaluate.ShellEvaluator(stub, {"fold": "none"}, Options(rtol=1e-8))
     p = {**PAPER_SHELL, "h": 0.2}
-    for q in ("energy", "opening", "opening_normalised", "volume", "lambda"):
-        _, g = ev.quantity(p, q)
+    for q in ("energy", "opening", "opening_normalised", "volume", "lambda", "h_max"):
+        _, g = ev.h_max(p) if q == "h_max" else ev.quantity(p, q)
         assert g is not None
-        for i, k in enumerate(evaluate.COORDINATES):
+        for i, k in enumerate(ev.coordinates):
             e = 1e-6 * max(1.0, abs(p[k]))
-            fd = (ev.quantity({**p, k: p[k] + e}, q)[0] - ev.quantity({**p, k: p[k] - e}, q)[0]) / (2 * e)
+            at = ev.h_max if q == "h_max" else (lambda x, q=q: ev.quantity(x, q))
+            fd = (at({**p, k: p[k] + e})[0] - at({**p, k: p[k] - e})[0]) / (2 * e)
             assert abs(g[i] - fd) < 1e-7 * max(1.0, abs(fd)), (q, k)
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_equality_constraint_at_the_start_value(stub: type[StubShell], method: str) -> None:
+def test_equality_constraint_at_the_start_value(stub: StubFamily, method: str) -> None:
     # R1^2 b d = 10 (start), d = 10 fixed: b = 1/R1^2; min (R1 - 1.2)^2 + (1/R1^2 - 0.8)^2
     R1 = brentq(lambda r: 2 * (r - 1.2) - 4 * (1 / r**2 - 0.8) / r**3, 0.8, 1.5, xtol=1e-15)
     res = solve(_problem((Variable("R1", 0.5, 2.0), Variable("b", 0.3, 2.0)), "energy",
@@ -234,7 +238,7 @@ def test_equality_constraint_at_the_start_value(stub: type[StubShell], method: s
         assert res.calls["energy(grad)"] < res.calls["shell"]
 
 
-def test_alpha_feasibility_row_holds_the_margin(stub: type[StubShell]) -> None:
+def test_alpha_feasibility_row_holds_the_margin(stub: StubFamily) -> None:
     # unconstrained optimum alpha2 = 0.7 > alpha1 = 0.5: the row alpha1 - alpha2 >= margin is active
     m = 1e-3
     res = solve(_problem((Variable("alpha1", 0.3, 1.0), Variable("alpha2", 0.3, 1.0)), "energy", margin=m))
@@ -244,24 +248,24 @@ def test_alpha_feasibility_row_holds_the_margin(stub: type[StubShell]) -> None:
     assert res.solution.kkt.active_ineq == (0,) and res.status == "optimal"
 
 
-def test_h_max_row_keeps_h_below_h_max(stub: type[StubShell]) -> None:
+def test_h_max_row_keeps_h_below_h_max(stub: StubFamily) -> None:
     m = 1e-3
     res = solve(_problem((Variable("h", 0.01, 1.0),), "opening", "maximize", margin=m))
     assert res.feasibility == ("h_max",)
-    assert res.x["h"] == pytest.approx((1 - m) * h_max_of(10.0, 10.0, 0.94), rel=1e-12)
+    assert res.x["h"] == pytest.approx((1 - m) * _h_max(), rel=1e-12)
     assert res.status == "optimal" and res.objective == pytest.approx(res.x["h"], rel=1e-12)
 
 
-def test_h_alone_uses_the_actuation_force_and_other_entries_stay_unasked(stub: type[StubShell]) -> None:
+def test_h_alone_uses_the_actuation_force_and_other_entries_stay_unasked(stub: StubFamily) -> None:
     res = solve(_problem((Variable("h", 0.05, 0.4),), "energy", h=0.3))  # dE/dh = 2 h > 0: h at its lower bound
     assert res.x["h"] == pytest.approx(0.05, abs=1e-15) and res.active_bounds() == {"h": "lower"} and res.status == "optimal"
-    ev = evaluate.ShellEvaluator("none", 1e-8, wrt=("b",))
+    ev = evaluate.ShellEvaluator(stub, {"fold": "none"}, Options(rtol=1e-8), wrt=("b",))
     _, g = ev.quantity({**PAPER_SHELL, "h": 0.2}, "energy")
-    assert g is not None and g[evaluate.COORDINATES.index("b")] == pytest.approx(2 * (1.0 - 0.8))
-    assert g[evaluate.COORDINATES.index("R1")] == 0.0  # not asked of the model (wrt)
+    assert g is not None and g[ev.coordinates.index("b")] == pytest.approx(2 * (1.0 - 0.8))
+    assert g[ev.coordinates.index("R1")] == 0.0  # not asked of the model (wrt)
 
 
-def test_ratio_objective_is_chained(stub: type[StubShell]) -> None:
+def test_ratio_objective_is_chained(stub: StubFamily) -> None:
     p = {**PAPER_SHELL, "h": 0.2}
     E0 = (p["R1"] - 1.2) ** 2 + (p["alpha1"] - 0.5) ** 2 + (p["alpha2"] - 0.7) ** 2 + 0.04 + p["d"] / 100
     # min (E0 + (b - 0.8)^2) / (b d): 2 (b - 0.8) b = E0 + (b - 0.8)^2
@@ -270,7 +274,7 @@ def test_ratio_objective_is_chained(stub: type[StubShell]) -> None:
     assert abs(res.x["b"] - b) < 1e-6 and res.status == "optimal"  # interior: x to ~sqrt(tol)
 
 
-def test_inequality_and_bound_active(stub: type[StubShell]) -> None:
+def test_inequality_and_bound_active(stub: StubFamily) -> None:
     res = solve(_problem((Variable("R1", 0.5, 2.0), Variable("b", 0.9, 2.0)), "energy",
                          constraints=(Constraint(Expr("volume"), "le", 8.0),)))
     # b at its lower bound 0.9 (optimum 0.8 outside); R1^2 * 0.9 * 10 <= 8 binds before R1 = 1.2
@@ -279,20 +283,20 @@ def test_inequality_and_bound_active(stub: type[StubShell]) -> None:
     assert res.solution.kkt.multipliers_ineq[0] > 0 and res.status == "optimal"
 
 
-def test_unreachable_target_is_flagged_infeasible(stub: type[StubShell]) -> None:
+def test_unreachable_target_is_flagged_infeasible(stub: StubFamily) -> None:
     res = solve(_problem((Variable("R1", 0.5, 2.0),), "energy", constraints=(Constraint(Expr("volume"), "eq", 100.0),)))
     assert res.status == "infeasible" and res.residual > 0.1
     with pytest.raises(DesignError, match="residual"):
         res.check()
 
 
-def test_a_point_the_model_refuses_is_a_design_error(stub: type[StubShell]) -> None:
+def test_a_point_the_model_refuses_is_a_design_error(stub: StubFamily) -> None:
     with pytest.raises(DesignError, match="R1 <= 3") as info:
         solve(_problem((Variable("R1", 0.5, 4.0),), "opening", "maximize"))
     assert "expected" in str(info.value) and "narrow the bounds" in str(info.value)
 
 
-def test_result_outputs(stub: type[StubShell], tmp_path) -> None:
+def test_result_outputs(stub: StubFamily, tmp_path) -> None:
     import json
 
     from goursat_sym.app.design import write_result
@@ -307,12 +311,12 @@ def test_result_outputs(stub: type[StubShell], tmp_path) -> None:
 
 # --------------------------------------------------------------------------- problem validation
 BAD = [
-    ("unknown quantity", lambda: Expr.parse("energie"), "quantity", "'energy'"),
+    ("unknown quantity", lambda: _problem((Variable("b", 0.5, 2.0),), "energie"), "quantity", "'energy'"),
     ("three-way ratio", lambda: Expr.parse("a / b / c"), "quantity", "ratio of two"),
-    ("unknown variable", lambda: Variable("R2", 0.5, 1.0), "variables", "'R1'"),
+    ("unknown variable", lambda: _problem((Variable("R2", 0.5, 1.0),), "energy"), "variables", "'R1'"),
     ("reversed bounds", lambda: Variable("R1", 1.0, 0.5), "bounds.R1", "lower < upper"),
-    ("angle bound", lambda: Variable("alpha1", 0.5, 2.0), "bounds.alpha1", "pi/2"),
-    ("negative R1 bound", lambda: Variable("R1", -1.0, 2.0), "bounds.R1", "lower > 0"),
+    ("angle bound", lambda: _problem((Variable("alpha1", 0.5, 2.0),), "energy"), "bounds.alpha1", "< 1.5708"),
+    ("negative R1 bound", lambda: _problem((Variable("R1", -1.0, 2.0),), "energy"), "bounds.R1", "lower > 0"),
     ("sense", lambda: Objective(Expr("energy"), "minimise"), "objective", "'minimize'"),
     ("kind", lambda: Constraint(Expr("volume"), "=="), "constraints", "kind"),
     ("start outside bounds", lambda: _problem((Variable("R1", 1.5, 2.0),), "energy"), "bounds.R1", "inside the bounds"),
@@ -322,8 +326,16 @@ BAD = [
     ("twice", lambda: _problem((Variable("b", 0.5, 2.0), Variable("b", 0.5, 2.0)), "energy"), "variables", "twice"),
     ("method", lambda: _problem((Variable("b", 0.5, 2.0),), "energy", method="slsqp"), "method", "'SLSQP'"),
     ("rtol", lambda: _problem((Variable("b", 0.5, 2.0),), "energy", rtol=1.0), "rtol", "rtol"),
-    ("fold", lambda: DesignProblem(PAPER_SHELL, "tangential", 0.2, (Variable("b", 0.5, 2.0),),
-                                   Objective(Expr("energy"))), "fold", "'tangent'"),
+    ("fold", lambda: DesignProblem(stub_family(), {**PAPER_SHELL, "fold": "tangential"}, 0.2, (Variable("b", 0.5, 2.0),),
+                                   Objective(Expr("energy"))), "start.fold", "'tangent'"),
+    ("no objective", lambda: DesignProblem(stub_family(), PAPER_SHELL, 0.2, (Variable("b", 0.5, 2.0),)), "objective",
+     "Objective"),
+    ("unknown start", lambda: DesignProblem(stub_family(), {**PAPER_SHELL, "R2": 1.0}, 0.2, (Variable("b", 0.5, 2.0),),
+                                            Objective(Expr("energy"))), "start.R2", "'R1'"),
+    ("h twice", lambda: _problem((Variable("h", 0.1, 0.5),), "energy", h=Variable("h", 0.1, 0.5)), "variables",
+     "twice"),
+    ("no h", lambda: DesignProblem(stub_family(), PAPER_SHELL, None, (Variable("b", 0.5, 2.0),),
+                                   Objective(Expr("energy"))), "h", "Variable(\"h\""),
 ]
 
 
@@ -339,6 +351,6 @@ def test_bad_problems_raise_design_errors(label: str, make, key: str, fragment: 
 @pytest.mark.parametrize("a1, a2, fragment", [(0.7752, 0.7752, "refused at alpha1 = alpha2"), (0.5, 0.6, "alpha2 < alpha1")])
 def test_infeasible_start_angles(a1: float, a2: float, fragment: str) -> None:
     with pytest.raises(DesignError, match=fragment) as info:
-        DesignProblem({**PAPER_SHELL, "alpha1": a1, "alpha2": a2}, "tangent", 0.2, (Variable("b", 0.5, 2.0),),
+        DesignProblem(stub_family(), {**PAPER_SHELL, "alpha1": a1, "alpha2": a2}, 0.2, (Variable("b", 0.5, 2.0),),
                       Objective(Expr("energy")))
     assert info.value.key == "start.alpha2"

@@ -18,6 +18,7 @@ from goursat_sym.app import scene as sc
 from goursat_sym.app.bench.design import counting_calls
 from goursat_sym.app.design import solve
 from goursat_sym.app.design.evaluate import ShellEvaluator
+from goursat_sym.model.families import Options
 from goursat_sym.model.families.banana import Banana
 
 
@@ -54,11 +55,12 @@ def test_builtin_design_scene_is_a_kkt_point_whose_constraints_hold() -> None:
 def test_evaluator_values_agree_with_the_plain_api() -> None:
     p = sc.builtin_scene("design").design_problem()
     point = p.point(p.x0)
-    ev = ShellEvaluator(p.fold, 1e-10)
+    ev = ShellEvaluator("banana", p.settings, Options(rtol=1e-10))
     sh = _shell(point)
     h = point["h"]
-    plain = {"energy": float(sh.total_energy(h, rtol=1e-10)), "opening": sh.opening_area(h),
-             "opening_normalised": sh.opening_area(h, normalised=True), "volume": sh.volume(),
+    normalised = sh.opening_area(h, normalised=True)
+    plain = {"energy": float(sh.total_energy(h, rtol=1e-10)), "opening_area": sh.opening_area(h),
+             "opening": normalised, "opening_normalised": normalised, "volume": sh.volume(),
              "lambda": sh.vertical_deformation(h)}
     for q, ref in plain.items():
         v, g = ev.quantity(point, q)

@@ -1,8 +1,8 @@
 """The ``[design]`` table of a scene and ``goursat-sym optimize``: parsing, keyed errors, the CLI's output and exit codes.
 
-The CLI tests solve on :class:`design_stub.StubShell` (the solver's wiring, not the banana's
-gradients: those are in tests/test_design_banana.py), so they take well under a second each
-once the scene's banana is built.
+The CLI tests solve on :func:`design_stub.stub_family` registered as "banana" (the solver's wiring, not the
+banana's gradients: those are in tests/test_design_banana.py), so they take well under a second each
+once the scene's banana is built.  A ``[surface]`` scene's design: tests/test_design_family.py.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ import json
 from pathlib import Path
 
 import pytest
-from design_stub import StubShell
+from design_stub import stub_family
 
 from goursat_sym.app import scene as sc
 from goursat_sym.app.cli import main
-from goursat_sym.app.design import evaluate
 from goursat_sym.errors import SceneError
+from goursat_sym.model.families import registry
 
 BANANA = """[banana]
 R1 = 1.0
@@ -46,7 +46,7 @@ def _scene(design: str = DESIGN, banana: str = BANANA, outputs: str = "") -> sc.
 
 def test_design_table_builds_the_problem() -> None:
     p = _scene().design
-    assert p is not None and p.variable_names == ("R1", "b") and p.fold == "tangent"
+    assert p is not None and p.variable_names == ("R1", "b") and p.settings == {"fold": "tangent"}
     assert p.h == pytest.approx(0.375 * 0.5333893565120543, rel=1e-14)  # h_max of the start, closed form
     assert str(p.objective) == "minimize energy" and str(p.constraints[0]) == "volume == start"
     assert p.fixed["alpha1"] == 0.7752 and p.method == "SLSQP"
@@ -113,18 +113,23 @@ def test_equal_angles_at_the_start_name_the_banana_key() -> None:
     assert info.value.key == "banana.alpha2"
 
 
-def test_design_needs_a_banana_scene() -> None:
+def test_a_surface_scene_has_its_own_coordinates() -> None:
     surface = '[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nu_range = [0, 2]\n' \
               'v_range = [-1, 1]\n'
-    with pytest.raises(SceneError, match=r"\[banana\] scene") as info:
+    with pytest.raises(SceneError, match=r"one of \['h'\]") as info:  # no params: h alone may vary
         sc.parse_scene(surface + DESIGN)
-    assert info.value.key == "design"
+    assert info.value.key == "design.variables[0]"
+    with pytest.raises(SceneError, match="'opening'") as info:  # the banana's quantities are not a surface's
+        sc.parse_scene(surface + DESIGN.replace('["R1", "b"]', '["h"]').replace('R1 = [0.5, 2.0]\nb = [0.3, 2.0]',
+                                                                               'h = [0.1, 0.5]')
+                       .replace('"volume"', '"opening"'))
+    assert info.value.key == "design.constraints[0].quantity"
 
 
 # --------------------------------------------------------------------------- the command
 @pytest.fixture
 def stub(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(evaluate, "Banana", StubShell)
+    monkeypatch.setitem(registry._FACTORIES, "banana", stub_family)
 
 
 def test_optimize_prints_the_table_and_writes_the_result(stub: None, tmp_path: Path,

@@ -9,7 +9,7 @@
     goursat-sym view [SCENE] [--h H ...]        interactive 3-D view with an h slider (one HTML file)
     goursat-sym figures [--out DIR] [--quick]   regenerate the paper's figures
     goursat-sym sweep --grid R1=0.7,1.0 ...     banana parameter sweep to CSV
-    goursat-sym optimize SCENE [--out DIR]      optimise a banana scene's [design] on exact gradients
+    goursat-sym optimize SCENE [--out DIR]      optimise a scene's [design] on exact gradients
     goursat-sym bench                           a short kernel benchmark
 
 Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  Exit codes: 0
@@ -358,7 +358,7 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default=None, help="CSV file (default: stdout)")
     w.add_argument("--quiet", action="store_true", help="no progress bar, no warnings")
     w.set_defaults(fn=_cmd_sweep)
-    o = sub.add_parser("optimize", help="optimise a banana scene's [design] table on exact gradients (SLSQP)")
+    o = sub.add_parser("optimize", help="optimise a scene's [design] table on exact gradients (SLSQP)")
     o.add_argument("scene", help="scene with a [design] table: a .toml file or a built-in name (e.g. design)")
     o.add_argument("--out", default=None, help="folder for design.json and design.csv (each written atomically)")
     o.add_argument("--json", action="store_true", help="print the result as JSON instead of the table")

@@ -82,8 +82,7 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
 
     from ...model.families import studies
     from ...model.families.banana import Banana
-    from ..design.evaluate import ShellEvaluator
-    from ..design.fig4d import _Residuals, fig4d_setup, solve_angles
+    from ..design.fig4d import _Residuals, evaluator, fig4d_setup, solve_angles
 
     setup = fig4d_setup(R10)
     vol_unit0 = Banana(1.0, studies.ALPHA1, studies.ALPHA2, 1.0, 1.0, 1.0, studies.V0, fold="tangent").volume()
@@ -98,12 +97,12 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
                                       float(x[1]))
 
         def one_shell(g: np.ndarray = guess, R1: float = R1) -> tuple[Any, ...]:
-            return fsolve(_Residuals(setup, R1, ShellEvaluator("tangent", 1e-8)).value, g, full_output=True,
+            return fsolve(_Residuals(setup, R1, evaluator()).value, g, full_output=True,
                           xtol=1e-12)
 
         t_fd, (sol_fd, info, ier, _) = _best(lambda g=guess: fsolve(today, g, full_output=True, xtol=1e-12), rounds)
         t_one, (_, info1, ier1, _) = _best(one_shell, rounds)
-        t_ex, ex = _best(lambda g=guess, R1=R1: solve_angles(setup, R1, g, ShellEvaluator("tangent", 1e-8)), rounds)
+        t_ex, ex = _best(lambda g=guess, R1=R1: solve_angles(setup, R1, g, evaluator()), rounds)
         r_fd = float(np.max(np.abs(info["fvec"])))
         if not (ier == 1 and ier1 == 1 and ex.converged):  # too far for one of them: the study's scan is in the totals
             rows.append([f"{R1:.3f}", "not from this start", *[""] * 8])

@@ -1,16 +1,18 @@
-"""Values and exact gradients of the design quantities at a point, each computed once per point.
+"""Values and exact gradients of a family's quantities at design points, each computed once per point.
 
-A point is the eight coordinates ``R1, alpha1, alpha2, b, c, d, v0, h``; a gradient is an
-array over them (:data:`~.problem.COORDINATES` order).  The values and gradients come from
-the banana's ``grad=True`` API (:meth:`~goursat_sym.Banana.total_energy`, ``opening_area``,
-``volume``, ``vertical_deformation``); a ratio is chained by hand,
-d(a/b) = (da - (a/b) db) / b.  The shell of a point is built once and every quantity asked at
-that point is computed once (an LRU cache of the last points): SLSQP asks the objective, its
-gradient and the constraints' at the same x in separate calls.  A value alone is a plain call
-(``grad=False``): line searches and MINPACK's residual calls want no gradient.
+A point is the design's coordinates, the family's differentiable parameters then ``h``; a
+gradient is an array over them in that order.  The member of a point is built once
+(:meth:`~goursat_sym.model.families.Family.build`, with the fixed values of the parameters that
+have no derivative, such as the banana's fold) and every quantity asked at that point is
+computed once (an LRU cache of the last points): SLSQP asks the objective, its gradient and the
+constraints' at the same x in separate calls.  A value alone is a plain call
+(:meth:`~goursat_sym.model.families.Family.evaluate`): line searches and MINPACK's residual calls
+want no gradient; a gradient is the family's exact one
+(:meth:`~goursat_sym.model.families.Family.gradient`), over the free parameters only (``wrt``: the
+other entries are 0, not computed).  A ratio is chained by hand, d(a/b) = (da - (a/b) db) / b.
 
-The closed form h_max = d^2 cos^2 v0 / (c^2 sin^2 v0) (and its gradient, for the constraint
-h <= (1 - margin) h_max) is checked against the model's ``sh.h_max`` at every shell built.
+h_max and its gradient (the constraint h <= (1 - margin) h_max) come from the family's ``h_max``
+quantity (:meth:`ShellEvaluator.h_max`).
 """
 
 from __future__ import annotations
@@ -23,28 +25,10 @@ from typing import Any
 import numpy as np
 
 from ...errors import DesignError, GoursatError, KernelError, NonFiniteError
-from ...model.families.banana import Banana
-from .problem import COORDINATES, PARAMETERS, Expr, h_max_of
+from ...model.families import Family, Options, family_of
+from .problem import DesignProblem, Expr, h_max_value
 
-__all__ = ["ShellEvaluator", "h_max_gradient", "ratio"]
-
-_H = COORDINATES.index("h")
-
-
-def h_max_gradient(point: Mapping[str, float]) -> tuple[float, np.ndarray]:
-    """h_max and its gradient over the coordinates (it depends on c, d, v0 only).
-
-    >>> hm, g = h_max_gradient(dict(R1=1, alpha1=0.7, alpha2=0.5, b=1, c=10, d=10, v0=0.94, h=0))
-    >>> round(hm, 6), round(float(g[5]), 6) == round(2 * hm / 10, 6)
-    (0.533389, True)
-    """
-    c, d, v0 = point["c"], point["d"], point["v0"]
-    hm = h_max_of(c, d, v0)
-    g = np.zeros(len(COORDINATES))
-    g[COORDINATES.index("c")] = -2.0 * hm / c
-    g[COORDINATES.index("d")] = 2.0 * hm / d
-    g[COORDINATES.index("v0")] = -2.0 * hm / (math.sin(v0) * math.cos(v0))
-    return hm, g
+__all__ = ["ShellEvaluator", "ratio"]
 
 
 def ratio(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray]) -> tuple[float, np.ndarray]:
@@ -57,48 +41,69 @@ def ratio(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray]) -> tuple[flo
     (va, ga), (vb, gb) = a, b
     if vb == 0.0:
         raise DesignError("design ratio: expected a non-zero denominator, got 0. Fix: choose a denominator that does "
-                          "not vanish (the opening is 0 at h = 0, the energy at h = 0).", key="objective")
+                          "not vanish (an energy or an opening is 0 at h = 0).", key="objective")
     f = va / vb
     return f, (ga - f * gb) / vb
 
 
 class ShellEvaluator:
-    """Quantities of the banana at points, with their gradients over the eight coordinates.
+    """Quantities of a family's members at design points, with their gradients over the coordinates.
 
     Parameters
     ----------
-    fold : str or float
-        The banana's fold option.
-    rtol : float
-        Relative accuracy of the energy and its gradient.
-    energy : mapping
-        ``nu``, ``sigma``, ``B``, ``model`` of the energy.
+    family : str, GoursatSurface or Family
+        The family (:func:`~goursat_sym.model.families.family_of`).
+    settings : mapping, optional
+        Values of the parameters without derivatives (fixed: the banana's ``fold``); the others come from
+        the points, the family's defaults fill in the rest.
+    options : Options, optional
+        The energies' material options and ``rtol``.
     size : int
         Points kept in the cache.
     wrt : tuple of str, optional
-        The parameters whose energy derivatives are wanted (the energy's ``wrt``: fewer are cheaper); the
-        other parameters' entries of the energy's gradient are 0, not computed (None: all seven).
+        The parameters whose derivatives are wanted (fewer are cheaper); the other parameters' entries of a
+        gradient are 0, not computed (None: all the differentiable parameters).
 
     Attributes
     ----------
+    coordinates : tuple of str
+        The family's differentiable parameters, then ``"h"``.
     calls : Counter
         Model calls per quantity (``"energy"``: a value, ``"energy(grad)"``: a value with its gradient), and
-        ``"shell"`` for the shells built.
+        ``"shell"`` for the members built.
     """
 
-    def __init__(self, fold: str | float, rtol: float, energy: Mapping[str, Any] | None = None, size: int = 32,
-                 wrt: tuple[str, ...] | None = None) -> None:
-        self.fold = fold
-        self.wrt = None if wrt is None or set(wrt) >= set(PARAMETERS) else tuple(p for p in PARAMETERS if p in wrt)
-        self.rtol = float(rtol)
-        self.energy = dict(energy or {})
+    def __init__(self, family: Any, settings: Mapping[str, Any] | None = None, options: Options | None = None,
+                 size: int = 32, wrt: tuple[str, ...] | None = None) -> None:
+        self.family: Family = family if isinstance(family, Family) else family_of(family)
+        self.params = self.family.differentiable
+        self.coordinates = (*self.params, "h")
+        self.settings = {k: x for k, x in dict(settings or {}).items() if k not in self.params}
+        self.options = options or Options()
+        self.wrt = self.params if wrt is None else tuple(p for p in self.params if p in wrt)
         self.size = int(size)
         self.calls: Counter[str] = Counter()
         self._cache: OrderedDict[tuple[float, ...], dict[str, Any]] = OrderedDict()
 
-    @staticmethod
-    def key(point: Mapping[str, float]) -> tuple[float, ...]:
-        return tuple(float(point[k]) for k in COORDINATES)
+    @classmethod
+    def of(cls, problem: DesignProblem, rtol: float | None = None, size: int = 32) -> ShellEvaluator:
+        """The evaluator of ``problem``: its family, fixed settings and options (``rtol`` to override), gradients
+        over its free parameters; the start's member is reused."""
+        o = problem.options
+        if rtol is not None:
+            o = Options(nu=o.nu, sigma=o.sigma, B=o.B, rtol=float(rtol), model=o.model)
+        free = tuple(n for n in problem.variable_names if n != "h")
+        ev = cls(problem.shells, problem.settings, o, size=size, wrt=free)
+        ev._cache[ev.key(problem.point(problem.x0))] = {"shell": problem.start_member}
+        ev.calls["shell"] += 1  # built by the problem's check
+        return ev
+
+    @property
+    def rtol(self) -> float:
+        return self.options.rtol
+
+    def key(self, point: Mapping[str, float]) -> tuple[float, ...]:
+        return tuple(float(point[k]) for k in self.coordinates)
 
     def _entry(self, point: Mapping[str, float]) -> dict[str, Any]:
         k = self.key(point)
@@ -112,31 +117,25 @@ class ShellEvaluator:
             self._cache.move_to_end(k)
         return entry
 
-    def _build(self, point: Mapping[str, float]) -> Banana:
+    def _build(self, point: Mapping[str, float]) -> Any:
         self.calls["shell"] += 1
         try:
-            sh = Banana(*(point[k] for k in PARAMETERS), fold=self.fold)
+            return self.family.build({**self.settings, **{k: point[k] for k in self.params}})
         except GoursatError as exc:
             raise self._refused(point, exc) from exc
-        hm = h_max_of(point["c"], point["d"], point["v0"])
-        if not math.isclose(sh.h_max, hm, rel_tol=1e-12):
-            raise KernelError(f"design h_max: expected the model's h_max to be d^2 cos^2 v0 / (c^2 sin^2 v0) = {hm!r}, "
-                              f"got sh.h_max = {sh.h_max!r}. Fix: report this; the h constraint of the design assumes it.")
-        return sh
 
-    @staticmethod
-    def _refused(point: Mapping[str, float], exc: GoursatError) -> DesignError:
-        where = ", ".join(f"{k}={point[k]:.10g}" for k in COORDINATES)
-        return DesignError(f"design point ({where}): expected a shell the model accepts, got "
-                           f"{exc.__class__.__name__}: {exc} Fix: narrow the bounds (or raise margin) so that the "
-                           "solver stays where the shell exists.")
+    def _refused(self, point: Mapping[str, float], exc: GoursatError) -> DesignError:
+        where = ", ".join(f"{k}={point[k]:.10g}" for k in self.coordinates)
+        return DesignError(f"design point ({where}): expected a member of the {self.family.name} family the model "
+                           f"accepts, got {exc.__class__.__name__}: {exc} Fix: narrow the bounds (or raise margin) so "
+                           "that the solver stays where the family's members exist.")
 
-    def shell(self, point: Mapping[str, float]) -> Banana:
-        """The Banana of ``point`` (built once)."""
+    def shell(self, point: Mapping[str, float]) -> Any:
+        """The member of ``point`` (built once)."""
         return self._entry(point)["shell"]
 
     def quantity(self, point: Mapping[str, float], name: str, grad: bool = True) -> tuple[float, np.ndarray | None]:
-        """(value, gradient over the coordinates) of one quantity of :data:`~.problem.QUANTITIES`.
+        """(value, gradient over the coordinates) of one of the family's quantities (a name or an alias).
 
         ``grad=False``: (value, None) from a plain call (the gradient is asked of the model only when
         wanted; a gradient computed at this point before also serves the value).
@@ -144,6 +143,7 @@ class ShellEvaluator:
         entry = self._entry(point)
         have = entry.get(name)
         if have is None or (grad and have[1] is None):
+            self.calls[name + ("(grad)" if grad else "")] += 1
             try:
                 entry[name] = self._compute(entry["shell"], float(point["h"]), name, grad)
             except DesignError:
@@ -162,54 +162,66 @@ class ShellEvaluator:
             return ratio((a[0], np.zeros(1)), (b[0], np.zeros(1)))[0], None
         return ratio(a, b)  # type: ignore[arg-type]
 
-    def _compute(self, sh: Banana, h: float, name: str, grad: bool) -> tuple[float, np.ndarray | None]:
-        self.calls[name + ("(grad)" if grad else "")] += 1
-        out: Any
-        if name == "energy":
-            o = self.energy
-            opts = dict(nu=o.get("nu", 0.3), sigma=o.get("sigma", 2 / math.sqrt(3)), B=o.get("B", 1.0),
-                        rtol=self.rtol, model=o.get("model", "paper"))
-            if grad and self.wrt is not None:
-                if not self.wrt:  # h alone is free: dE/dh is the actuation force
-                    E = sh.total_energy(h, **opts)
-                    out = (E, sh.actuation_force(h, nu=opts["nu"], sigma=opts["sigma"], B=opts["B"], rtol=self.rtol,
-                                                 model=opts["model"]), {})
-                else:
-                    out = sh.total_energy(h, grad=True, wrt=self.wrt, **opts)
-                out = (out[0], out[1], {**dict.fromkeys(PARAMETERS, 0.0), **out[2]})
+    def h_max(self, point: Mapping[str, float], grad: bool = True) -> tuple[float, np.ndarray | None]:
+        """(h_max, its gradient over the coordinates) of the point's member, from the family's ``h_max`` quantity.
+
+        Raises :class:`~goursat_sym.errors.DesignError` for a gradient the family does not have (no ``h_max``
+        quantity with one) while parameters are free: whether h_max moves with them is then unknown.
+        """
+        entry = self._entry(point)
+        have = entry.get("h_max()")
+        if have is not None and (have[1] is not None or not grad):
+            return have
+        sh = entry["shell"]
+        try:
+            q = self.family.quantities.get("h_max")
+            if not grad:
+                out: tuple[float, np.ndarray | None] = (h_max_value(self.family, sh), None)
+            elif not self.wrt:  # only h free: h_max is a number here
+                out = (h_max_value(self.family, sh), np.zeros(len(self.coordinates)))
+            elif q is None or q.gradient is None:
+                raise DesignError(
+                    f"design h_max: expected the {self.family.name} family to give h_max's gradient in {list(self.wrt)} "
+                    f"(an 'h_max' quantity with a gradient), got none, so h <= (1 - margin) h_max cannot be kept while "
+                    "they vary. Fix: add an h_max quantity with a gradient to the family "
+                    "(family.with_quantity(user_quantity(\"h_max\", ..., gradient=...))), or fix those parameters.",
+                    key="variables")
             else:
-                out = sh.total_energy(h, grad=grad, **opts)
-        elif name in ("opening", "opening_normalised"):
-            out = sh.opening_area(h, normalised=name == "opening_normalised", grad=grad)
-        elif name == "volume":
-            out = sh.volume(grad=grad)
-            out = (out[0], 0.0, out[1]) if grad else out
-        elif name == "lambda":
-            out = sh.vertical_deformation(h, grad=grad)
-        else:  # Expr checked the names
-            raise DesignError(f"design quantity: expected a known quantity, got {name!r}.", key="quantity")
-        return _as_gradient(name, out) if grad else (_finite(name, out), None)
+                self.calls["h_max(grad)"] += 1
+                out = self._as_gradient("h_max", self.family.gradient(sh, q, None, self.options, self.wrt))
+        except DesignError:
+            raise
+        except GoursatError as exc:
+            raise self._refused(point, exc) from exc
+        entry["h_max()"] = out
+        return out
+
+    def _compute(self, sh: Any, h: float, name: str, grad: bool) -> tuple[float, np.ndarray | None]:
+        q = self.family.quantity(name)
+        hh = h if q.needs_h else None
+        if not grad:
+            return _finite(name, self.family.evaluate(sh, q, hh, self.options)[0]), None
+        return self._as_gradient(name, self.family.gradient(sh, q, hh, self.options, self.wrt))
+
+    def _as_gradient(self, name: str, out: Any) -> tuple[float, np.ndarray]:
+        """(value, dv/dh, {p: dv/dp}) of the family -> (value, gradient array); checks the keys and finiteness."""
+        value, d_dh, d_dp = out
+        if set(d_dp) != set(self.wrt):
+            raise KernelError(f"design {name} gradient: expected d_dp over {list(self.wrt)}, got keys {sorted(d_dp)}. "
+                              f"Fix: the {self.family.name} family's gradient must return the names it is asked for.")
+        d = {**dict.fromkeys(self.params, 0.0), **{k: float(np.asarray(x)) for k, x in d_dp.items()}}
+        g = np.array([d[k] for k in self.params] + [float(np.asarray(d_dh))])
+        v = float(np.asarray(value))
+        if not (math.isfinite(v) and np.all(np.isfinite(g))):
+            bad = [k for k, x in zip(self.coordinates, g) if not math.isfinite(x)]
+            raise NonFiniteError(f"design {name}: expected a finite value and gradient, got value {v!r}, non-finite "
+                                 f"entries {bad}. Fix: keep h below h_max and the member away from a topology change.")
+        return v, g
 
 
 def _finite(name: str, value: Any) -> float:
     v = float(np.asarray(value))
     if not math.isfinite(v):
         raise NonFiniteError(f"design {name}: expected a finite value, got {v!r}. Fix: keep h below h_max and the "
-                             "shell away from a topology change.")
+                             "member away from a topology change.")
     return v
-
-
-def _as_gradient(name: str, out: Any) -> tuple[float, np.ndarray]:
-    """(value, dv/dh, {p: dv/dp}) of the API -> (value, gradient array); checks the keys and finiteness."""
-    value, d_dh, d_dp = out
-    keys = set(d_dp)
-    if keys != set(PARAMETERS):
-        raise KernelError(f"design {name} gradient: expected d_dp over {list(PARAMETERS)}, got keys {sorted(keys)}. "
-                          "Fix: report this (the gradient API's contract).")
-    g = np.array([float(np.asarray(d_dp[k])) for k in PARAMETERS] + [float(np.asarray(d_dh))])
-    v = float(np.asarray(value))
-    if not (math.isfinite(v) and np.all(np.isfinite(g))):
-        bad = [k for k, x in zip(COORDINATES, g) if not math.isfinite(x)]
-        raise NonFiniteError(f"design {name}: expected a finite value and gradient, got value {v!r}, non-finite "
-                             f"entries {bad}. Fix: keep h below h_max and the shell away from a topology change.")
-    return v, g

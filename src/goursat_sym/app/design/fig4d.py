@@ -23,15 +23,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import DesignError
-from ...model.families import studies
+from ...model.families import Options, studies
 from ...model.families.banana import Banana
 from ...model.families.studies import ConstantOpeningStudy
 from .evaluate import ShellEvaluator
 
-__all__ = ["Fig4dSetup", "Solve", "fig4d_setup", "solve_angles", "constant_opening_exact"]
+__all__ = ["Fig4dSetup", "Solve", "fig4d_setup", "solve_angles", "constant_opening_exact", "evaluator"]
 
-_A1, _A2 = 1, 2  # alpha1, alpha2 in the evaluator's coordinates
 _BIG = np.array([1e3, 1e3])  # the study's residual outside the family (no shell there)
+
+
+def evaluator(rtol: float = 1e-8) -> ShellEvaluator:
+    """The study's evaluator: banana shells with a tangent fold (volume and opening area with their gradients)."""
+    return ShellEvaluator("banana", {"fold": "tangent"}, Options(rtol=rtol))
 
 
 @dataclass(frozen=True)
@@ -85,13 +89,14 @@ class _Residuals:
         p = dict(R1=self.R1, alpha1=a1, alpha2=a2, b=s.b, c=studies.C, d=s.d, v0=studies.V0, h=s.h_star)
         try:
             V, gV = self.ev.quantity(p, "volume", grad)
-            S, gS = self.ev.quantity(p, "opening", grad)
+            S, gS = self.ev.quantity(p, "opening_area", grad)
         except DesignError:  # outside the family's valid range (no tangency, no closing point)
             return _BIG, np.zeros((2, 2))
         r = np.array([V / s.vol0 - 1.0, S / s.dS0 - 1.0])
         if gV is None or gS is None:
             return r, np.zeros((2, 2))
-        return r, np.array([[gV[_A1] / s.vol0, gV[_A2] / s.vol0], [gS[_A1] / s.dS0, gS[_A2] / s.dS0]])
+        a1, a2 = self.ev.coordinates.index("alpha1"), self.ev.coordinates.index("alpha2")
+        return r, np.array([[gV[a1] / s.vol0, gV[a2] / s.vol0], [gS[a1] / s.dS0, gS[a2] / s.dS0]])
 
     def value(self, x: np.ndarray) -> np.ndarray:
         """The residuals (plain model calls)."""
@@ -106,7 +111,7 @@ def solve_angles(setup: Fig4dSetup, R1: float, guess: Sequence[float], ev: Shell
     """(alpha1, alpha2) with the volume and opening of the reference at R1: ``fsolve`` with the exact ``fprime``."""
     from scipy.optimize import fsolve
 
-    ev = ev or ShellEvaluator("tangent", 1e-8)
+    ev = ev or evaluator()
     res = _Residuals(setup, R1, ev)
     t0 = time.perf_counter()
     sol, info, ier, _ = fsolve(res.value, np.asarray(guess, dtype=float), fprime=res.jacobian, full_output=True,
@@ -123,7 +128,7 @@ def constant_opening_exact(R10: float, ratios: Sequence[float] = studies.RATIOS,
     ``ev`` (optional) counts the model calls (``ev.calls``); W is the total energy at h* (``rtol``).
     """
     setup = fig4d_setup(R10, b)
-    ev = ev or ShellEvaluator("tangent", 1e-8)
+    ev = ev or evaluator()
     vol_unit0 = Banana(1.0, studies.ALPHA1, studies.ALPHA2, 1.0, 1.0, 1.0, studies.V0, fold="tangent").volume()
     order = sorted(range(len(ratios)), key=lambda k: abs(ratios[k] - 1.0))
     guesses = {"low": np.array([studies.ALPHA1, studies.ALPHA2]), "high": np.array([studies.ALPHA1, studies.ALPHA2])}

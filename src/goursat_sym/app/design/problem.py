@@ -1,17 +1,24 @@
-"""A design problem of the banana seedpod shell, as frozen dataclasses checked when built.
+"""A design problem of any family of shells, as frozen dataclasses checked when built.
 
-The coordinates of a design are the shell's parameters and the deformation,
-``R1, alpha1, alpha2, b, c, d, v0, h``; the :class:`Variable` entries free some of them
-within bounds, the start point fixes the others.  Objective and constraints are
-:class:`Expr` over the quantities of :data:`QUANTITIES` (one quantity, or a ratio of two).
-Every mistake raises :class:`~goursat_sym.errors.DesignError` with the ``key`` of the entry.
+The family is a registered name (``"banana"``, the default), a ``GoursatSurface`` (its ``params``)
+or a :class:`~goursat_sym.model.families.Family` (:func:`~goursat_sym.model.families.family_of`).
+The coordinates of a design are the family's differentiable parameters and the deformation h;
+the :class:`Variable` entries free some of them within bounds, the start point fixes the others
+(``start`` gives values over the family's defaults; a parameter without a derivative, such as the
+banana's fold, keeps its value).  h is fixed (``h=0.3``) or free (``h=Variable("h", lo, hi)``, or a
+number that is its start with ``Variable("h", ...)`` among the variables).  Objective and
+constraints are :class:`Expr` over the family's quantities that have exact gradients (one quantity,
+or a ratio of two).  Every mistake raises :class:`~goursat_sym.errors.DesignError` with the ``key``
+of the entry.
 
->>> p = DesignProblem(start=PAPER_SHELL, fold="tangent", h=0.2, variables=(Variable("R1", 0.8, 1.2),),
-...                   objective=Objective(Expr.parse("energy")))
->>> p.variable_names, p.fixed["alpha1"], str(p.objective)
-(('R1',), 0.7752, 'minimize energy')
->>> Expr.parse("opening_normalised / energy").quantities
-('opening_normalised', 'energy')
+>>> import goursat_sym as gs
+>>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
+...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))     # no params: h alone may vary
+>>> p = DesignProblem(family=s, h=Variable("h", 1.0, 1.5), objective=Objective(Expr.parse("energy")))
+>>> p.coordinates, p.h, str(p.objective)
+(('h',), 1.25, 'minimize energy')
+>>> Expr.parse("bending / total").quantities
+('bending', 'total')
 """
 
 from __future__ import annotations
@@ -21,34 +28,16 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
-from ...constants import FOLD_KINDS, POISSON, SIGMA
-from ...errors import DesignError
+from ...constants import POISSON, SIGMA
+from ...errors import DesignError, GoursatError
+from ...model.families import Family, Options, Parameter, family_of
 
-__all__ = ["PARAMETERS", "COORDINATES", "QUANTITIES", "METHODS", "PAPER_SHELL", "Expr", "Objective", "Constraint",
-           "Variable", "DesignProblem", "h_max_of"]
+__all__ = ["METHODS", "Expr", "Objective", "Constraint", "Variable", "DesignProblem", "h_max_value",
+           "start_h_max"]
 
-#: The banana's parameters (the keys of ``dE_dp`` in the gradient API), then the deformation.
-PARAMETERS: tuple[str, ...] = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
-COORDINATES: tuple[str, ...] = (*PARAMETERS, "h")
-#: Quantities an objective or constraint may use: name -> what it is.
-QUANTITIES: Mapping[str, str] = MappingProxyType({
-    "energy": "total energy E_b + E_fold at h (units of B)",
-    "opening": "opening area Delta S(h)",
-    "opening_normalised": "Delta S(h) / Vol^(2/3)",
-    "volume": "inner volume of the closed rest shell",
-    "lambda": "vertical deformation z(v0, h) / z(v0, 0)",
-})
 METHODS: tuple[str, ...] = ("SLSQP", "trust-constr")
-#: The paper's three-arc shell (section 3), the start of the studies.
-PAPER_SHELL: Mapping[str, float] = MappingProxyType(
-    {"R1": 1.0, "alpha1": 0.7752, "alpha2": 0.5, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94})
-_OPEN_HALF_PI = ("alpha1", "alpha2", "v0")
-
-
-def h_max_of(c: float, d: float, v0: float) -> float:
-    """h_max = d^2 cos^2 v0 / (c^2 sin^2 v0) of the banana (where sqrt(d^2 cos^2 v - h c^2 sin^2 v) vanishes at v0)."""
-    return (d * math.cos(v0)) ** 2 / (c * math.sin(v0)) ** 2
 
 
 def _suggest(name: str, names: tuple[str, ...] | list[str]) -> str:
@@ -56,18 +45,50 @@ def _suggest(name: str, names: tuple[str, ...] | list[str]) -> str:
     return f"did you mean {close[0]!r}?" if close else f"use one of {list(names)}."
 
 
+def h_max_value(family: Family, member: Any) -> float:
+    """h_max of a member: the family's ``h_max`` quantity where it has one (the banana's closed form), else
+    :meth:`~goursat_sym.model.families.Family.h_max`."""
+    if "h_max" in family.quantities:
+        return float(family.evaluate(member, "h_max", None)[0])
+    return float(family.h_max(member))
+
+
+def _family(family: Any) -> Family:
+    try:
+        return family_of(family)
+    except GoursatError as exc:
+        raise DesignError(f"design family: {exc}", key="family") from None
+
+
+def _refused(where: str, exc: GoursatError) -> DesignError:
+    return DesignError(f"design start: expected a member the model accepts, got {exc.__class__.__name__}: {exc}",
+                       key=where)
+
+
+def start_h_max(family: Any, start: Mapping[str, Any]) -> float:
+    """h_max of the family's member at ``start`` (over its defaults): what ``"0.5*h_max"`` of a scene or study means."""
+    fam = _family(family)
+    try:
+        return h_max_value(fam, fam.build(dict(start)))
+    except DesignError:
+        raise
+    except GoursatError as exc:
+        raise _refused("start", exc) from None
+
+
 @dataclass(frozen=True)
 class Expr:
-    """A quantity (``numerator``), or the ratio ``numerator / denominator`` of two."""
+    """A quantity (``numerator``), or the ratio ``numerator / denominator`` of two (names of the family's quantities,
+    checked by :class:`DesignProblem` against its family)."""
 
     numerator: str
     denominator: str | None = None
 
     def __post_init__(self) -> None:
         for q in self.quantities:
-            if q not in QUANTITIES:
-                raise DesignError(f"design quantity: expected one of {list(QUANTITIES)}, got {q!r}. Fix: "
-                                  + _suggest(q, list(QUANTITIES)), key="quantity")
+            if not isinstance(q, str) or not q.isidentifier():
+                raise DesignError(f"design quantity: expected a name such as \"energy\", got {q!r}. Fix: write the "
+                                  "name of one of the family's quantities.", key="quantity")
 
     @classmethod
     def parse(cls, text: str) -> Expr:
@@ -137,7 +158,7 @@ class Constraint:
 
 @dataclass(frozen=True)
 class Variable:
-    """A free coordinate of :data:`COORDINATES` and its bounds ``lower < upper``."""
+    """A free coordinate (a differentiable parameter of the family, or ``"h"``) and its bounds ``lower < upper``."""
 
     name: str
     lower: float
@@ -145,35 +166,41 @@ class Variable:
 
     def __post_init__(self) -> None:
         key = f"bounds.{self.name}"
-        if self.name not in COORDINATES:
-            raise DesignError(f"design variable: expected one of {list(COORDINATES)}, got {self.name!r}. Fix: "
-                              + _suggest(self.name, COORDINATES), key="variables")
+        if not isinstance(self.name, str) or not self.name:
+            raise DesignError(f"design variable: expected a name (a parameter of the family, or \"h\"), got "
+                              f"{self.name!r}. Fix: write e.g. Variable(\"h\", 0.1, 0.5).", key="variables")
         lo, hi = self.lower, self.upper
-        if not all(isinstance(x, (int, float)) and math.isfinite(x) for x in (lo, hi)) or not lo < hi:
+        if (not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in (lo, hi))
+                or not lo < hi):
             raise DesignError(f"design bounds of {self.name}: expected finite numbers lower < upper, got "
                               f"[{lo!r}, {hi!r}]. Fix: give [lower, upper] with lower < upper.", key=key)
-        if self.name in _OPEN_HALF_PI and not (0.0 < lo and hi < math.pi / 2):
-            raise DesignError(f"design bounds of {self.name}: expected 0 < lower < upper < pi/2, got [{lo!r}, {hi!r}]. "
-                              "Fix: keep the angle inside (0, pi/2).", key=key)
-        if self.name in ("R1", "b", "c", "d") and not lo > 0.0:
-            raise DesignError(f"design bounds of {self.name}: expected lower > 0, got [{lo!r}, {hi!r}]. "
-                              f"Fix: {self.name} must stay positive.", key=key)
         if self.name == "h" and not lo >= 0.0:
             raise DesignError(f"design bounds of h: expected lower >= 0, got [{lo!r}, {hi!r}]. Fix: h >= 0.", key=key)
 
 
+def _inside(p: Parameter) -> str:
+    """The open range of a parameter as a condition on bounds, in words."""
+    lo, hi = math.isfinite(p.lower), math.isfinite(p.upper)
+    if lo and hi:
+        return f"{p.lower:g} < lower < upper < {p.upper:g}"
+    return f"lower > {p.lower:g}" if lo else f"upper < {p.upper:g}"
+
+
 @dataclass(frozen=True)
 class DesignProblem:
-    """A banana design problem: start point, free variables, objective, constraints and solver options.
+    """A design problem: family, start point, free variables, objective, constraints and solver options.
 
     Parameters
     ----------
+    family : str, GoursatSurface or Family
+        ``"banana"`` (default), a registered family's name, a surface with ``params`` or a family.
     start : mapping
-        The seven parameters ``R1 ... v0`` at the start; the non-variables keep these values.
-    fold : str or float
-        The banana's fold option (``"none"``, ``"jun1"``, ``"jun2"``, ``"tangent"`` or a u position).
-    h : float
-        The deformation: its start value if ``"h"`` is a variable, else its fixed value.
+        Values of the family's parameters at the start (its defaults fill in the rest; after the
+        check every parameter is there).  With h free and no number for it, ``start["h"]`` is h's start
+        (default: the middle of its bounds).
+    h : float or Variable
+        The deformation: fixed (a number), or free (a :class:`Variable` named ``"h"``); a number is h's
+        start if ``Variable("h", ...)`` is among ``variables``.
     variables, objective, constraints
         What is free (with bounds), optimised and held.
     rtol : float
@@ -183,19 +210,20 @@ class DesignProblem:
     tol, maxiter : float, int
         The solver's tolerance (on the scaled objective) and iteration limit.
     margin : float
-        Feasibility kept with a margin: alpha2 <= alpha1 - margin, h <= (1 - margin) h_max.
+        Feasibility kept with a margin: ``larger - smaller >= margin`` for each of the family's
+        :class:`~goursat_sym.model.families.Order` (the banana's alpha2 < alpha1), h <= (1 - margin) h_max.
     constraint_tol, gradient_tol : float
         A result is optimal when its constraint residual and its scaled projected gradient (variables in
         bound widths, objective divided by its value at the point: :class:`~.kkt.KKTReport`) are below these.
     nu, sigma, B, model
-        The energy's material options (:meth:`~goursat_sym.Banana.total_energy`).
+        The energy's material options (:class:`~goursat_sym.model.families.Options`).
     """
 
-    start: Mapping[str, float]
-    fold: str | float
-    h: float
-    variables: tuple[Variable, ...]
-    objective: Objective
+    family: Any = "banana"
+    start: Mapping[str, Any] = field(default_factory=dict)
+    h: float | Variable | None = None
+    variables: tuple[Variable, ...] = ()
+    objective: Objective | None = None
     constraints: tuple[Constraint, ...] = ()
     rtol: float = 1e-10
     method: str = "SLSQP"
@@ -209,72 +237,164 @@ class DesignProblem:
     B: float = 1.0
     model: str = "paper"
     fixed: Mapping[str, float] = field(init=False, repr=False, compare=False)
+    shells: Family = field(init=False, repr=False, compare=False)
+    start_member: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        start = self._check_start()
-        object.__setattr__(self, "start", MappingProxyType(start))
-        object.__setattr__(self, "variables", tuple(self.variables))
-        object.__setattr__(self, "constraints", tuple(self.constraints))
+        fam = _family(self.family)
+        object.__setattr__(self, "shells", fam)
         self._check_options()
-        names = self.variable_names
-        if not names:
+        if not isinstance(self.objective, Objective):
+            raise DesignError(f"design objective: expected an Objective(Expr(...)), got {self.objective!r}. Fix: "
+                              "write objective=Objective(Expr.parse(\"energy\")).", key="objective")
+        variables, h0 = self._variables_and_h()
+        if not variables:
             raise DesignError("design variables: expected at least one free coordinate, got none. Fix: list some of "
-                              f"{list(COORDINATES)} in variables.", key="variables")
-        dup = next((n for n in names if names.count(n) > 1), None)
-        if dup is not None:
-            raise DesignError(f"design variables: expected each coordinate once, got {dup!r} twice. Fix: remove one.",
-                              key="variables")
-        point = {**start, "h": float(self.h)}
+                              f"{list(self.coordinates)} in variables.", key="variables")
+        start = self._check_start()
+        object.__setattr__(self, "variables", variables)
+        object.__setattr__(self, "constraints", tuple(self.constraints))
+        object.__setattr__(self, "h", h0)
+        self._check_quantities()
+        names = self.variable_names
+        for i, n in enumerate(names):
+            if n not in self.coordinates:
+                raise DesignError(f"design variable: expected one of {list(self.coordinates)}, got {n!r}. Fix: "
+                                  + _suggest(n, self.coordinates), key="variables")
+            if n in names[:i]:
+                raise DesignError(f"design variables: expected each coordinate once, got {n!r} twice. Fix: remove "
+                                  "one.", key="variables")
+        self._check_bounds()
+        self._check_h_max_gradient()
+        member = self._start_member(start)
+        hm = h_max_value(fam, member)
+        if isinstance(h0, bool) or not isinstance(h0, (int, float)) or not (math.isfinite(h0) and 0.0 <= h0 < hm):
+            raise DesignError(f"design h: expected 0 <= h < h_max={hm!r} at the start, got {h0!r}. Fix: lower h (the "
+                              "energy is infinite at h_max), or write it as a fraction, e.g. \"0.5*h_max\".", key="h")
+        object.__setattr__(self, "start", MappingProxyType(start))
+        object.__setattr__(self, "start_member", member)
+        point = {**{k: float(start[k]) for k in fam.differentiable}, "h": float(h0)}
         for v in self.variables:
             if not v.lower <= point[v.name] <= v.upper:
                 raise DesignError(f"design start {v.name}: expected a start inside the bounds [{v.lower!r}, "
                                   f"{v.upper!r}], got {point[v.name]!r}. Fix: move the start or widen the bounds.",
                                   key=f"bounds.{v.name}")
         object.__setattr__(self, "fixed", MappingProxyType({k: x for k, x in point.items() if k not in names}))
+        self._check_h_at_zero()
+
+    # ----------------------------------------------------------- checks
+    def _variables_and_h(self) -> tuple[tuple[Variable, ...], float]:
+        """The variables (a free h appended) and h's start value."""
+        variables = tuple(self.variables)
+        if not all(isinstance(v, Variable) for v in variables):
+            raise DesignError(f"design variables: expected Variable(name, lower, upper) entries, got {variables!r}. "
+                              "Fix: write variables=(Variable(\"h\", 0.1, 0.5),).", key="variables")
+        h = self.h
+        if isinstance(h, Variable):
+            if h.name != "h":
+                raise DesignError(f"design h: expected a number or Variable(\"h\", lower, upper), got a Variable named "
+                                  f"{h.name!r}. Fix: name it \"h\".", key="h")
+            if any(v.name == "h" for v in variables):
+                raise DesignError("design variables: expected each coordinate once, got 'h' twice (h=Variable(...) "
+                                  "and among variables). Fix: remove one.", key="variables")
+            variables = (*variables, h)
+        h_var = next((v for v in variables if v.name == "h"), None)
+        if h_var is None and (h is None or isinstance(h, Variable)):
+            raise DesignError("design h: expected the deformation (a number, or Variable(\"h\", lower, upper)), got "
+                              "none. Fix: write h=0.3 or h=Variable(\"h\", 0.1, 0.5).", key="h")
+        if h is not None and not isinstance(h, Variable):
+            return variables, h  # type: ignore[return-value]  (checked against h_max below)
+        assert h_var is not None
+        given = self.start.get("h") if isinstance(self.start, Mapping) else None
+        return variables, 0.5 * (h_var.lower + h_var.upper) if given is None else given
+
+    def _check_start(self) -> dict[str, Any]:
+        fam = self.shells
+        if not isinstance(self.start, Mapping):
+            raise DesignError(f"design start: expected a mapping of parameter values, got {self.start!r}. Fix: write "
+                              "start={...}.", key="start")
+        given = {k: x for k, x in self.start.items() if k != "h"}
+        unknown = [k for k in given if k not in fam.parameter_names]
+        missing = [p.name for p in fam.parameters if p.required and p.name not in given]
+        if unknown or missing:
+            what = f"unknown {unknown}" if unknown else f"missing {missing} (no default)"
+            raise DesignError(f"design start: expected values of the {fam.name} family's parameters "
+                              f"{list(fam.parameter_names)}, got {what}. Fix: "
+                              + (_suggest(unknown[0], fam.parameter_names) if unknown else f"give {', '.join(missing)}."),
+                              key=f"start.{(unknown or missing)[0]}")
+        for k, x in given.items():
+            p = fam.parameter(k)
+            if p.differentiable and (isinstance(x, bool) or not isinstance(x, (int, float))):
+                raise DesignError(f"design start {k}: expected a finite number, got {x!r}. Fix: give a number.",
+                                  key=f"start.{k}")
+            try:
+                p.check(x)
+            except GoursatError:
+                fix = _suggest(str(x), p.choices) if isinstance(x, str) and p.choices else f"give {k} inside its range."
+                raise DesignError(f"design start {k}: expected {p.expected()}, got {x!r}. Fix: {fix}",
+                                  key=f"start.{k}") from None
+        start = fam.values(given)
+        start = {k: float(x) if fam.parameter(k).differentiable else x for k, x in start.items()}
+        for o in fam.orders:
+            if not o.holds(start):
+                raise DesignError(f"design start: expected {o.smaller} < {o.larger}" + (f" ({o.doc})" if o.doc else "")
+                                  + f", got {o.larger}={start[o.larger]!r}, {o.smaller}={start[o.smaller]!r}. Fix: start "
+                                  f"with {o.smaller} < {o.larger}.", key=f"start.{o.smaller}")
+        return start
+
+    def _start_member(self, start: Mapping[str, Any]) -> Any:
+        try:
+            return self.shells.build(dict(start))
+        except GoursatError as exc:
+            raise _refused("start", exc) from None
+
+    def _check_quantities(self) -> None:
+        fam = self.shells
+        usable = fam.quantity_names(gradient=True)
+        for name in self.quantities():
+            try:
+                q = fam.quantity(name)
+            except GoursatError:
+                raise DesignError(f"design quantity: expected one of the {fam.name} family's quantities with an exact "
+                                  f"gradient {usable}, got {name!r}. Fix: " + _suggest(name, usable),
+                                  key="quantity") from None
+            if q.gradient is None:
+                raise DesignError(f"design quantity {name}: expected a quantity with an exact gradient, got one without "
+                                  f"(the {fam.name} family has no derivatives of {q.name}). Fix: use one of {usable}, or "
+                                  "add a quantity with a gradient (user_quantity(..., gradient=...)).", key="quantity")
+
+    def _check_bounds(self) -> None:
+        fam = self.shells
+        for v in self.variables:
+            if v.name == "h":
+                continue
+            p = fam.parameter(v.name)
+            if not (p.lower < v.lower and v.upper < p.upper):
+                raise DesignError(f"design bounds of {v.name}: expected {_inside(p)} (the {fam.name} family's range of "
+                                  f"{v.name}), got [{v.lower!r}, {v.upper!r}]. Fix: keep the bounds inside that range.",
+                                  key=f"bounds.{v.name}")
+
+    def _check_h_max_gradient(self) -> None:
+        """h <= (1 - margin) h_max is kept on h_max's gradient: a family without one may free h alone."""
+        free = [n for n in self.variable_names if n != "h"]
+        q = self.shells.quantities.get("h_max")
+        if free and (q is None or q.gradient is None):
+            raise DesignError(
+                f"design variables: expected the {self.shells.name} family to give h_max's gradient in {free} (an "
+                "'h_max' quantity with a gradient), got none, so h <= (1 - margin) h_max cannot be kept while they "
+                "vary. Fix: add an h_max quantity with a gradient to the family (family.with_quantity(user_quantity("
+                "\"h_max\", ..., gradient=...))), or free h alone.", key="variables")
+
+    def _check_h_at_zero(self) -> None:
         h_var = next((v for v in self.variables if v.name == "h"), None)
-        singular = [q for q in self.quantities() if q in ("energy", "opening", "opening_normalised")]
-        if h_var is not None and h_var.lower == 0.0 and singular:
-            raise DesignError(f"design bounds of h: expected a lower bound > 0 with {singular[0]} in the problem, got 0 "
-                              "(d/dh of the energy and of the opening is infinite at h = 0 when w has a zero, as "
+        needs_h = [q for q in self.quantities() if self.shells.quantity(q).needs_h]
+        if h_var is not None and h_var.lower == 0.0 and needs_h:
+            raise DesignError(f"design bounds of h: expected a lower bound > 0 with {needs_h[0]} in the problem, got 0 "
+                              "(d/dh of an energy or an opening can be infinite at h = 0: where w has a zero, "
                               "E ~ sqrt(h), Delta S ~ h log(1/h)). Fix: give h a lower bound such as 1e-6.",
                               key="bounds.h")
 
-    def _check_start(self) -> dict[str, float]:
-        start = dict(self.start)
-        missing = [k for k in PARAMETERS if k not in start]
-        extra = [k for k in start if k not in PARAMETERS]
-        if missing or extra:
-            raise DesignError(f"design start: expected the parameters {list(PARAMETERS)}, got "
-                              f"{'missing ' + str(missing) if missing else 'unknown ' + str(extra)}. "
-                              "Fix: give each parameter once.", key=f"start.{(missing or extra)[0]}")
-        for k, x in start.items():
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                raise DesignError(f"design start {k}: expected a finite number, got {x!r}. Fix: give a number.",
-                                  key=f"start.{k}")
-        start = {k: float(start[k]) for k in PARAMETERS}
-        for k in ("R1", "b", "c", "d"):
-            if not start[k] > 0:
-                raise DesignError(f"design start {k}: expected {k} > 0, got {start[k]!r}. Fix: give {k} > 0.",
-                                  key=f"start.{k}")
-        a1, a2 = start["alpha1"], start["alpha2"]
-        if not 0 < a2 < a1 < math.pi / 2:
-            why = " (the gradients are refused at alpha1 = alpha2, a two-arc shell)" if a1 == a2 else ""
-            raise DesignError(f"design start: expected 0 < alpha2 < alpha1 < pi/2{why}, got alpha1={a1!r}, "
-                              f"alpha2={a2!r}. Fix: start from a three-arc shell, alpha2 < alpha1.", key="start.alpha2")
-        if not 0 < start["v0"] < math.pi / 2:
-            raise DesignError(f"design start v0: expected 0 < v0 < pi/2, got {start['v0']!r}. Fix: give v0 in (0, pi/2).",
-                              key="start.v0")
-        h, hm = self.h, h_max_of(start["c"], start["d"], start["v0"])
-        if isinstance(h, bool) or not isinstance(h, (int, float)) or not (math.isfinite(h) and 0.0 <= h < hm):
-            raise DesignError(f"design h: expected 0 <= h < h_max={hm!r} at the start, got {h!r}. Fix: lower h (the "
-                              "energy is infinite at h_max), or write it as a fraction, e.g. \"0.5*h_max\".", key="h")
-        return start
-
     def _check_options(self) -> None:
-        f = self.fold
-        if isinstance(f, str) and f not in FOLD_KINDS or not isinstance(f, (str, int, float)) or isinstance(f, bool):
-            raise DesignError(f"design fold: expected one of {list(FOLD_KINDS)} or a number, got {f!r}. Fix: "
-                              + _suggest(str(f), FOLD_KINDS), key="fold")
         if self.method not in METHODS:
             raise DesignError(f"design method: expected one of {list(METHODS)}, got {self.method!r}. Fix: "
                               + _suggest(self.method, METHODS), key="method")
@@ -289,10 +409,25 @@ class DesignProblem:
                               key="maxiter")
 
     def __hash__(self) -> int:  # the mappings are read-only views: hash their items
-        return hash((tuple(self.start.items()), self.fold, self.h, self.variables, self.objective, self.constraints,
-                     self.rtol, self.method, self.tol, self.maxiter, self.margin))
+        return hash((self.shells.name, tuple(self.start.items()), self.h, self.variables, self.objective,
+                     self.constraints, self.rtol, self.method, self.tol, self.maxiter, self.margin))
 
     # ----------------------------------------------------------- views
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """The family's differentiable parameters, then ``"h"``: what a variable may free."""
+        return (*self.shells.differentiable, "h")
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The start's values of the parameters without derivatives (the banana's fold): fixed throughout."""
+        return {k: x for k, x in self.start.items() if k not in self.shells.differentiable}
+
+    @property
+    def options(self) -> Options:
+        """The energies' options (material and ``rtol``)."""
+        return Options(nu=self.nu, sigma=self.sigma, B=self.B, rtol=self.rtol, model=self.model)
+
     @property
     def variable_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables)
@@ -300,15 +435,17 @@ class DesignProblem:
     @property
     def x0(self) -> tuple[float, ...]:
         """The start values of the variables, in their order."""
-        point = {**self.start, "h": float(self.h)}
-        return tuple(point[n] for n in self.variable_names)
+        point = {**{k: self.start[k] for k in self.shells.differentiable}, "h": self.h}
+        return tuple(float(point[n]) for n in self.variable_names)
 
     def point(self, x: tuple[float, ...] | list[float]) -> dict[str, float]:
-        """The eight coordinates ``R1 ... v0, h`` with the variables set to ``x``."""
-        return {**self.fixed, **dict(zip(self.variable_names, map(float, x)))}
+        """Every coordinate (differentiable parameters, then h) with the variables set to ``x``."""
+        out = {**self.fixed, **dict(zip(self.variable_names, map(float, x)))}
+        return {k: out[k] for k in self.coordinates}
 
     def quantities(self) -> tuple[str, ...]:
         """Every quantity the objective and constraints use, once each, in order of appearance."""
+        assert self.objective is not None
         seen: list[str] = []
         for e in (self.objective.expr, *(c.expr for c in self.constraints)):
             seen += [q for q in e.quantities if q not in seen]

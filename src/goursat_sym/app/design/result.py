@@ -21,19 +21,19 @@ from typing import Any
 from ...atomic import write_atomic
 from ...errors import DesignError
 from .nlp import NLPSolution
-from .problem import COORDINATES, DesignProblem
+from .problem import DesignProblem
 
 __all__ = ["DesignResult", "write_result"]
 
 
 @dataclass(frozen=True)
 class DesignResult:
-    """A solved design: ``x`` (the variables), ``point`` (all eight coordinates), values, KKT and counts.
+    """A solved design: ``x`` (the variables), ``point`` (every coordinate), values, KKT and counts.
 
     ``values``/``start_values`` hold the objective and constraint expressions (by their text)
     and ``h_max``; ``targets`` the constraints' resolved targets; ``feasibility`` the names of
-    the rows the solver added (``"alpha"``, ``"h_max"``); ``calls`` the model calls per quantity
-    (each a value with its gradient) and ``"shell"``, the shells built.
+    the rows the solver added (the family's orders, ``"h_max"``); ``calls`` the model calls per
+    quantity (each a value with its gradient) and ``"shell"``, the members built.
     """
 
     problem: DesignProblem
@@ -147,7 +147,8 @@ class DesignResult:
                        "points": s.nfev, "gradient_points": s.ngev, "nfev": s.solver_nfev, "njev": s.solver_njev,
                        "restoration_steps": s.restoration_steps, "polish_steps": s.polish_steps, "runs": s.runs,
                        "wall_s": s.wall},
-            "model_calls": self.calls, "fold": p.fold, "rtol": p.rtol, "margin": p.margin,
+            "model_calls": self.calls, "family": p.shells.name, "settings": p.settings, "rtol": p.rtol,
+            "margin": p.margin,
         }
 
     def to_json(self) -> str:
@@ -160,7 +161,7 @@ class DesignResult:
         bounds = {v.name: (v.lower, v.upper) for v in p.variables}
         act = self.active_bounds()
         lines = ["name,start,value,lower,upper,free,active"]
-        for n in COORDINATES:
+        for n in p.coordinates:
             lo, hi = bounds.get(n, (math.nan, math.nan))
             lines.append(f"{n},{start[n]:.17g},{self.point[n]:.17g},{lo:.17g},{hi:.17g},{int(n in bounds)},"
                          f"{act.get(n, '')}")
@@ -175,8 +176,8 @@ class DesignResult:
         for v in p.variables:
             out.append(f"{v.name:>10s} {start[v.name]:14.8g} {self.point[v.name]:14.8g} {v.lower:10.4g} "
                        f"{v.upper:10.4g}" + (f"  at {act[v.name]}" if v.name in act else ""))
-        fixed = ", ".join(f"{k}={x:.6g}" for k, x in p.fixed.items())
-        out += [f"fixed: {fixed}; fold={p.fold!r}", "",
+        fixed = ", ".join([f"{k}={x:.6g}" for k, x in p.fixed.items()] + [f"{k}={x!r}" for k, x in p.settings.items()])
+        out += [f"{p.shells.name} family; fixed: {fixed or 'nothing'}", "",
                 f"{'quantity':>30s} {'start':>16s} {'optimum':>16s}"]
         for name, val in self.values.items():
             out.append(f"{name:>30s} {self.start_values[name]:16.10g} {val:16.10g}")

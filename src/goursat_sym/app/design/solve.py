@@ -1,13 +1,18 @@
-"""Solve a :class:`~.problem.DesignProblem` on exact gradients: the banana's quantities as an :class:`~.nlp.NLP`.
+"""Solve a :class:`~.problem.DesignProblem` on exact gradients: the family's quantities as an :class:`~.nlp.NLP`.
 
 The NLP's variables are the problem's; its objective ``sign * value`` (``sign`` -1 to maximise);
 its equalities and inequalities the problem's constraints, each relative to its target,
-``(value - target) / |target|`` (absolute for a zero target), and two kept for feasibility:
+``(value - target) / |target|`` (absolute for a zero target), and those kept for feasibility
+(:func:`feasibility_rows`):
 
-* ``alpha1 - alpha2 - margin >= 0`` (linear; when either angle is free), so the shell keeps three
-  arcs (the gradients are refused at alpha1 = alpha2);
-* ``((1 - margin) h_max(x) - h) / h_max(x0) >= 0`` (when h, c, d or v0 is free), h_max in closed form
-  with its gradient (:func:`~.evaluate.h_max_gradient`, checked against the model's ``sh.h_max``).
+* ``larger - smaller - margin >= 0`` for each of the family's :class:`~goursat_sym.model.families.Order`
+  whose parameters are free (linear; the banana's alpha2 < alpha1, row ``"alpha"``: at alpha1 = alpha2
+  the gradients are refused);
+* ``((1 - margin) h_max(x) - h) / h_max(x0) >= 0`` (row ``"h_max"``) when h is free or h_max moves with a
+  free parameter (its gradient there is not 0), h_max and its gradient from the family's ``h_max``
+  quantity (:meth:`~.evaluate.ShellEvaluator.h_max`: the banana's closed form, a user surface's envelope
+  derivative at the minimiser of V2'^2 / V1'^2).  A family without h_max's gradient may free h alone
+  (h_max is then a number); with parameters free it is refused (a :class:`~goursat_sym.errors.DesignError`).
 
 The solve is judged by the tolerance of :func:`~.accuracy.certified_tolerance`: the problem's
 ``gradient_tol``, or 10 times the gradient's estimated error where that is larger, the error estimated
@@ -26,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from .evaluate import ShellEvaluator, h_max_gradient
+from .evaluate import ShellEvaluator
 from .nlp import NLP, minimise
-from .problem import COORDINATES, Constraint, DesignProblem
+from .problem import Constraint, DesignProblem
 from .result import DesignResult
 
 __all__ = ["solve", "build_nlp", "feasibility_rows", "REFERENCE_RTOL_FACTOR"]
@@ -41,15 +46,18 @@ def _scale(target: float) -> float:
     return abs(target) if target != 0.0 else 1.0
 
 
-def feasibility_rows(problem: DesignProblem) -> tuple[str, ...]:
-    """Names of the feasibility inequalities the solver adds for this problem (``"alpha"``, ``"h_max"``)."""
+def feasibility_rows(problem: DesignProblem, ev: ShellEvaluator | None = None) -> tuple[str, ...]:
+    """Names of the feasibility inequalities the solver adds for this problem: the family's orders with a free
+    parameter, then ``"h_max"`` if h is free or h_max moves with a free parameter at the start (asked of ``ev``)."""
     free = set(problem.variable_names)
-    rows = ()
-    if free & {"alpha1", "alpha2"}:
-        rows += ("alpha",)
-    if free & {"h", "c", "d", "v0"}:
-        rows += ("h_max",)
-    return rows
+    rows = tuple(o.name for o in problem.shells.orders if free & {o.smaller, o.larger})
+    if "h" in free:
+        return (*rows, "h_max")
+    ev = ev or ShellEvaluator.of(problem, size=2)
+    g = ev.h_max(problem.point(problem.x0))[1]
+    assert g is not None
+    moves = any(g[ev.coordinates.index(n)] != 0.0 for n in free)
+    return (*rows, "h_max") if moves else rows
 
 
 def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
@@ -59,16 +67,17 @@ def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
     Values are plain model calls; gradients ``grad=True`` calls, made only where the solver asks for them.
     ``targets`` given: those (e.g. another evaluator's), not resolved again.
     """
-    names = problem.variable_names
-    idx = [COORDINATES.index(n) for n in names]
+    names, coords = problem.variable_names, problem.coordinates
+    idx = [coords.index(n) for n in names]
     x0 = np.array(problem.x0)
     p0 = problem.point(x0)
     if targets is None:
         targets = tuple(float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target)
                         for c in problem.constraints)
-    hm0 = h_max_gradient(p0)[0]
-    rows = feasibility_rows(problem)
-    ia1, ia2, ih = COORDINATES.index("alpha1"), COORDINATES.index("alpha2"), COORDINATES.index("h")
+    hm0 = ev.h_max(p0, grad=False)[0]
+    rows = feasibility_rows(problem, ev)
+    orders = [o for o in problem.shells.orders if o.name in rows]
+    ih = coords.index("h")
     m, sign = problem.margin, problem.objective.sign
     eqs = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind == "eq"]
     ins = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind != "eq"]
@@ -90,21 +99,20 @@ def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
     def ineq(x: np.ndarray) -> np.ndarray:
         p = problem.point(x)
         out = user(x, ins, False)
-        if "alpha" in rows:
-            out.append(p["alpha1"] - p["alpha2"] - m)
+        out += [p[o.larger] - p[o.smaller] - m for o in orders]
         if "h_max" in rows:
-            out.append(((1.0 - m) * h_max_gradient(p)[0] - p["h"]) / hm0)
+            out.append(((1.0 - m) * ev.h_max(p, grad=False)[0] - p["h"]) / hm0)
         return np.array(out, dtype=float)
 
     def ineq_jac(x: np.ndarray) -> np.ndarray:
         p = problem.point(x)
         out = user(x, ins, True)
-        if "alpha" in rows:
-            g = np.zeros(len(COORDINATES))
-            g[ia1], g[ia2] = 1.0, -1.0
+        for o in orders:
+            g = np.zeros(len(coords))
+            g[coords.index(o.larger)], g[coords.index(o.smaller)] = 1.0, -1.0
             out.append(g[idx])
         if "h_max" in rows:
-            g = (1.0 - m) * h_max_gradient(p)[1]
+            g = (1.0 - m) * _g(ev.h_max(p))
             g[ih] -= 1.0
             out.append(g[idx] / hm0)
         return np.array(out, dtype=float).reshape(len(out), len(idx))
@@ -133,13 +141,11 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
     Raises :class:`~goursat_sym.errors.DesignError` when the start is refused by the model or the solver
     reaches a point the model refuses; an unreachable target gives a result with ``status="infeasible"``.
     """
-    free = tuple(n for n in problem.variable_names if n != "h")  # the energy's wrt: only these derivatives
-    energy = dict(nu=problem.nu, sigma=problem.sigma, B=problem.B, model=problem.model)
-    ev = evaluator or ShellEvaluator(problem.fold, problem.rtol, energy, wrt=free)
+    ev = evaluator or ShellEvaluator.of(problem)
     start_values = _values(problem, ev, problem.x0)
     nlp, targets = build_nlp(problem, ev)
     # the gradient's accuracy: the same problem at REFERENCE_RTOL_FACTOR x rtol (the targets kept: the same rows)
-    ref_ev = ShellEvaluator(ev.fold, min(REFERENCE_RTOL_FACTOR * ev.rtol, 0.1), ev.energy, size=4, wrt=ev.wrt)
+    ref_ev = ShellEvaluator.of(problem, rtol=min(REFERENCE_RTOL_FACTOR * ev.rtol, 0.1), size=4)
     reference = build_nlp(problem, ref_ev, targets)[0]
     sol = minimise(nlp, method=problem.method, tol=problem.tol, maxiter=problem.maxiter,
                    gradient_tol=problem.gradient_tol, reference=reference, residual_tol=problem.constraint_tol)
@@ -148,7 +154,7 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
     return DesignResult(
         problem=problem, x=dict(zip(problem.variable_names, x)), point=problem.point(x),
         objective=problem.objective.sign * sol.fun, values=_values(problem, ev, x), start_values=start_values,
-        targets=targets, feasibility=feasibility_rows(problem), solution=sol, calls=calls,
+        targets=targets, feasibility=feasibility_rows(problem, ev), solution=sol, calls=calls,
     )
 
 
@@ -156,5 +162,5 @@ def _values(problem: DesignProblem, ev: ShellEvaluator, x: tuple[float, ...]) ->
     """Objective and constraint expressions at ``x`` (by their text) and h_max."""
     p = problem.point(x)
     out = {str(e): float(ev.expr(p, e, False)[0]) for e in (problem.objective.expr, *(c.expr for c in problem.constraints))}
-    out["h_max"] = h_max_gradient(p)[0]
+    out["h_max"] = ev.h_max(p, grad=False)[0]
     return out

@@ -3,7 +3,7 @@
 :func:`opening_per_energy_problem` is the study of docs/paper.md ("Design: maximal opening per unit
 energy at fixed volume"): over (R1, alpha1, alpha2, b, d) within :data:`BOUNDS`, maximise the
 normalised opening Delta S(h) / Vol^(2/3) per unit total energy E(h), at the volume of the
-paper's three-arc shell (:data:`~.problem.PAPER_SHELL`, tangent fold), c and v0 fixed, and the
+paper's three-arc shell (:data:`PAPER_SHELL`, tangent fold), c and v0 fixed, and the
 deformation fixed at h = 0.5 h_max of the start (an absolute h: a shell with a larger d has a
 larger h_max, so the same h is a smaller share of it).  The built-in scene
 ``opening_per_energy`` is the same problem (``goursat-sym optimize opening_per_energy``).
@@ -18,9 +18,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from .problem import PAPER_SHELL, Constraint, DesignProblem, Expr, Objective, Variable, h_max_of
+from .problem import Constraint, DesignProblem, Expr, Objective, Variable, start_h_max
 
-__all__ = ["BOUNDS", "H_FRACTION", "opening_per_energy_problem"]
+__all__ = ["PAPER_SHELL", "BOUNDS", "H_FRACTION", "opening_per_energy_problem"]
+
+#: The paper's three-arc shell (section 3), the start of the studies (a banana; the fold is the study's).
+PAPER_SHELL: Mapping[str, float] = MappingProxyType(
+    {"R1": 1.0, "alpha1": 0.7752, "alpha2": 0.5, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94})
 
 #: Bounds of the study: about the paper's shell (R1 = 1, alpha = (0.7752, 0.5), b = 1, d = 10).
 BOUNDS: Mapping[str, tuple[float, float]] = MappingProxyType({
@@ -38,9 +42,9 @@ def opening_per_energy_problem(bounds: Mapping[str, tuple[float, float]] = BOUND
     alone stops between 8e-12 and 6e-8 depending on the last bits of the start (or of the CPU); the
     Newton polish of :func:`~.nlp.minimise` takes the rest from the gradients.
     """
-    s = PAPER_SHELL
+    start = {**PAPER_SHELL, "fold": "tangent"}
     return DesignProblem(
-        start=s, fold="tangent", h=h_fraction * h_max_of(s["c"], s["d"], s["v0"]),
+        family="banana", start=start, h=h_fraction * start_h_max("banana", start),
         variables=tuple(Variable(n, *bounds[n]) for n in bounds),
         objective=Objective(Expr("opening_normalised", "energy"), "maximize"),
         constraints=(Constraint(Expr("volume")),), rtol=rtol, method=method, gradient_tol=gradient_tol)

@@ -34,7 +34,7 @@ family ``[banana]``, and the outputs in ``[outputs]``::
     figures = ["fig3"]                                   # rendered by goursat_sym.app.figures
     view = {h = [0.0, 0.1], field = "H"}                 # view.html: the interactive view (plotly)
 
-    # [design]                               # a [banana] scene only: goursat-sym optimize (see .design_table)
+    # [design]                               # goursat-sym optimize (see .design_table)
     # variables = ["alpha1", "alpha2"]; h = "0.5*h_max"; minimize = "energy"; [design.bounds] ...
 
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved

@@ -1,9 +1,9 @@
-"""The ``[design]`` table of a ``[banana]`` scene -> a :class:`~goursat_sym.app.design.DesignProblem`.
+"""The ``[design]`` table of a scene -> a :class:`~goursat_sym.app.design.DesignProblem`.
 
 ::
 
     [design]
-    variables = ["R1", "alpha1", "alpha2", "b", "d"]     # among R1 alpha1 alpha2 b c d v0 h
+    variables = ["R1", "alpha1", "alpha2", "b", "d"]     # among the family's parameters and h
     h = "0.5*h_max"           # the fixed deformation (h_max of the start), or h's start if "h" is a variable
     maximize = "opening_normalised / energy"               # or minimize = ...; a quantity or a ratio of two
     constraints = [{quantity = "volume", equals = "start"}]  # equals, or min and/or max: a number or "start"
@@ -12,10 +12,13 @@
     [design.bounds]           # one [lower, upper] per variable (h: numbers or "<fraction>*h_max")
     R1 = [0.7, 1.5]
 
-The start point and the fold are the scene's ``[banana]``; quantities: energy, opening,
-opening_normalised, volume, lambda.  The parser checks the TOML types here and lets the
-dataclasses check the values; a :class:`~goursat_sym.errors.DesignError` becomes a
-:class:`~goursat_sym.errors.SceneError` keyed ``design.<its key>``.
+The family and the start point are the scene's: a ``[banana]`` table (the banana family, its
+values and fold), or a ``[surface]`` (the family of its ``params``, their values the start; a
+surface without params has h alone to vary).  The quantities are the family's that have exact
+gradients (the energies ``energy``/``total``, ``bending``, ``fold``, ``h_max``; the banana's
+``opening``, ``opening_area``, ``volume``, ``lambda`` too).  The parser checks the TOML types here
+and lets the dataclasses check the values; a :class:`~goursat_sym.errors.DesignError` becomes a
+:class:`~goursat_sym.errors.SceneError` keyed ``design.<its key>`` (a start value: the scene's own key).
 """
 
 from __future__ import annotations
@@ -24,19 +27,9 @@ import difflib
 from typing import Any, Protocol
 
 from ...constants import POISSON, SIGMA
-from ...errors import DesignError, SceneError
-from ..design.problem import (
-    COORDINATES,
-    METHODS,
-    PARAMETERS,
-    QUANTITIES,
-    Constraint,
-    DesignProblem,
-    Expr,
-    Objective,
-    Variable,
-    h_max_of,
-)
+from ...errors import DesignError, GoursatError, SceneError
+from ...model.families import Family, family_of
+from ..design.problem import METHODS, Constraint, DesignProblem, Expr, Objective, Variable, start_h_max
 from .spec import BananaSpec, HValue
 
 __all__ = ["DESIGN_KEYS", "parse_design"]
@@ -68,7 +61,11 @@ def _h(p: ParserLike, t: dict, h_max: float) -> float:
     return p.h_values(t, "design")[0].resolve(h_max)
 
 
-def _objective(p: ParserLike, t: dict) -> Objective:
+def _quantities(fam: Family) -> list[str]:
+    return fam.quantity_names(gradient=True)
+
+
+def _objective(p: ParserLike, t: dict, fam: Family) -> Objective:
     given = [k for k in ("minimize", "maximize") if k in t]
     if len(given) != 1:
         got = "both" if given else _NONE
@@ -76,20 +73,27 @@ def _objective(p: ParserLike, t: dict) -> Objective:
                       "write e.g. maximize = \"opening_normalised / energy\".", raw=True)
     text = t[given[0]]
     if not isinstance(text, str):
-        raise p.error(f"design.{given[0]}", f"a quantity among {list(QUANTITIES)} or a ratio \"a / b\" (a string)",
+        raise p.error(f"design.{given[0]}", f"a quantity among {_quantities(fam)} or a ratio \"a / b\" (a string)",
                       text, "quote it: maximize = \"opening_normalised / energy\".")
-    return Objective(_expr(p, text, f"design.{given[0]}"), given[0])
+    return Objective(_expr(p, text, f"design.{given[0]}", fam), given[0])
 
 
-def _expr(p: ParserLike, text: str, key: str) -> Expr:
+def _expr(p: ParserLike, text: str, key: str, fam: Family) -> Expr:
+    names = _quantities(fam)
     try:
-        return Expr.parse(text)
+        e = Expr.parse(text)
     except DesignError as exc:
-        raise p.error(key, f"a quantity among {list(QUANTITIES)} or a ratio \"a / b\"", text,
+        raise p.error(key, f"a quantity among {names} or a ratio \"a / b\"", text,
                       str(exc).split("Fix: ", 1)[-1]) from None
+    for q in e.quantities:
+        if q not in names:
+            close = difflib.get_close_matches(q, names, n=1)
+            raise p.error(key, f"a quantity among {names} (the {fam.name} family's, with exact gradients) or a ratio "
+                          "\"a / b\"", text, f"did you mean {close[0]!r}?" if close else "use one of those.")
+    return e
 
 
-def _constraints(p: ParserLike, raw: Any) -> tuple[Constraint, ...]:
+def _constraints(p: ParserLike, raw: Any, fam: Family) -> tuple[Constraint, ...]:
     if not isinstance(raw, list) or not all(isinstance(c, dict) for c in raw):
         raise p.error("design.constraints", "an array of tables {quantity = ..., equals | min | max = ...}", raw,
                       "write constraints = [{quantity = \"volume\", equals = \"start\"}].")
@@ -99,9 +103,9 @@ def _constraints(p: ParserLike, raw: Any) -> tuple[Constraint, ...]:
         p.keys(c, pre, ("quantity", "equals", "min", "max"))
         q = c.get("quantity")
         if not isinstance(q, str):
-            raise p.error(f"{pre}.quantity", f"a quantity among {list(QUANTITIES)} or a ratio (a string)",
+            raise p.error(f"{pre}.quantity", f"a quantity among {_quantities(fam)} or a ratio (a string)",
                           q if "quantity" in c else _NONE, "write quantity = \"volume\".", raw="quantity" not in c)
-        e = _expr(p, q, f"{pre}.quantity")
+        e = _expr(p, q, f"{pre}.quantity", fam)
         kinds = [(k, kind) for k, kind in (("equals", "eq"), ("min", "ge"), ("max", "le")) if k in c]
         if not kinds or ("equals" in c and len(kinds) > 1):
             raise p.error(pre, "equals = <target>, or min and/or max", ", ".join(k for k, _ in kinds) or _NONE,
@@ -118,11 +122,12 @@ def _constraints(p: ParserLike, raw: Any) -> tuple[Constraint, ...]:
     return tuple(out)
 
 
-def _variables(p: ParserLike, t: dict, h_max: float) -> tuple[Variable, ...]:
+def _variables(p: ParserLike, t: dict, h_max: float, fam: Family) -> tuple[Variable, ...]:
+    coordinates = (*fam.differentiable, "h")
     names = t.get("variables")
     if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
-        raise p.error("design.variables", f"a non-empty array of names among {list(COORDINATES)}",
-                      names if "variables" in t else _NONE, "write variables = [\"R1\", \"alpha1\"].",
+        raise p.error("design.variables", f"a non-empty array of names among {list(coordinates)}",
+                      names if "variables" in t else _NONE, f"write variables = {list(coordinates[:2])!r}.".replace("'", '"'),
                       raw="variables" not in t)
     bounds = t.get("bounds", {})
     if not isinstance(bounds, dict):
@@ -130,9 +135,9 @@ def _variables(p: ParserLike, t: dict, h_max: float) -> tuple[Variable, ...]:
     p.keys(bounds, "design.bounds", tuple(names))
     out = []
     for i, n in enumerate(names):
-        if n not in COORDINATES:
-            close = difflib.get_close_matches(n, COORDINATES, n=1)
-            raise p.error(f"design.variables[{i}]", f"one of {list(COORDINATES)}", n,
+        if n not in coordinates:
+            close = difflib.get_close_matches(n, coordinates, n=1)
+            raise p.error(f"design.variables[{i}]", f"one of {list(coordinates)}", n,
                           f"did you mean {close[0]!r}?" if close else "use one of those.")
         b = bounds.get(n)
         key = f"design.bounds.{n}"
@@ -148,16 +153,33 @@ def _variables(p: ParserLike, t: dict, h_max: float) -> tuple[Variable, ...]:
     return tuple(out)
 
 
-def parse_design(p: ParserLike, t: Any, spec: object, where: str, source: str | None) -> DesignProblem:
-    """The design problem of the ``[design]`` table ``t`` of a scene whose ``[banana]`` is ``spec``."""
-    if not isinstance(spec, BananaSpec):
-        raise p.error("design", "a [banana] scene (the design variables are the banana's parameters)",
-                      "a [surface] scene", "use a [banana] table, or drop [design].", raw=True)
+def parse_design(p: ParserLike, t: Any, spec: object, where: str, source: str | None,
+                 surface: Any = None) -> DesignProblem:
+    """The design problem of the ``[design]`` table ``t`` of a scene whose ``[banana]`` or ``[surface]`` is ``spec``
+    (``surface``: the scene's GoursatSurface, for a ``[surface]``)."""
+    if isinstance(spec, BananaSpec):
+        family: Any = "banana"
+        start: dict[str, Any] = {k: getattr(spec, k) for k in ("R1", "alpha1", "alpha2", "b", "c", "d", "v0", "fold")}
+        start_key = "banana"
+    else:
+        family, start, start_key = surface, dict(getattr(spec, "params", ())), "surface.params"
     if not isinstance(t, dict):
         raise p.error("design", "a table", t, "write [design] with keys below it.")
     p.keys(t, "design", DESIGN_KEYS)
-    start = {k: float(getattr(spec, k)) for k in PARAMETERS}
-    h_max = h_max_of(start["c"], start["d"], start["v0"])
+
+    def refused(exc: DesignError) -> SceneError:
+        key = "design" + (f".{exc.key}" if exc.key else "")
+        if exc.key and exc.key.startswith("start."):
+            key = f"{start_key}.{exc.key.split('.', 1)[1]}"
+        return SceneError(f"scene {where}: {key}: {exc}", key=key, path=source)
+
+    try:
+        fam = family_of(family)
+        h_max = start_h_max(fam, start)
+    except DesignError as exc:
+        raise refused(exc) from None
+    except GoursatError as exc:
+        raise SceneError(f"scene {where}: design: {exc}", key="design", path=source) from None
     if "h" not in t:
         raise p.error("design.h", "the deformation h (a number or \"<fraction>*h_max\")", _NONE,
                       "write h = \"0.5*h_max\".", raw=True)
@@ -173,10 +195,8 @@ def parse_design(p: ParserLike, t: Any, spec: object, where: str, source: str | 
     opts["model"] = p.choice(t, "design", "model", ("paper", "koiter"), "paper")
     opts.setdefault("sigma", SIGMA)
     try:  # the dataclasses check the values
-        return DesignProblem(start=start, fold=spec.fold, h=h, variables=_variables(p, t, h_max),
-                             objective=_objective(p, t), constraints=_constraints(p, t.get("constraints", [])), **opts)
+        return DesignProblem(family=family, start=start, h=h, variables=_variables(p, t, h_max, fam),
+                             objective=_objective(p, t, fam), constraints=_constraints(p, t.get("constraints", []), fam),
+                             **opts)
     except DesignError as exc:
-        key = "design" + (f".{exc.key}" if exc.key else "")
-        if exc.key and exc.key.startswith("start."):
-            key = "banana." + exc.key.split(".", 1)[1]
-        raise SceneError(f"scene {where}: {key}: {exc}", key=key, path=source) from None
+        raise refused(exc) from None

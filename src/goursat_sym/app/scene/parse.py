@@ -365,7 +365,8 @@ class _Parser:
         else:
             raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
                              "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")
-        design = design_table.parse_design(self, doc["design"], spec, self.where, self.source) if "design" in doc else None
+        design = (design_table.parse_design(self, doc["design"], spec, self.where, self.source, built)
+                  if "design" in doc else None)
         outputs = self.outputs(self.table(doc, "", "outputs"), spec) if "outputs" in doc or design is None else ()
         return Scene(name, spec, outputs, description, self.source, design, built)
 

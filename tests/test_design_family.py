@@ -106,7 +106,7 @@ def test_two_parameters_with_an_equality_is_a_kkt_point_and_a_lagrange_point() -
     gE = np.array([_richardson(lambda t: at("total", a=t), a, 2e-3), _richardson(lambda t: at("total", b=t), b, 2e-3)])
     gF = np.array([_richardson(lambda t: at("fold", a=t), a, 2e-3), _richardson(lambda t: at("fold", b=t), b, 2e-3)])
     sine = abs(gE[0] * gF[1] - gE[1] * gF[0]) / (np.linalg.norm(gE) * np.linalg.norm(gF))
-    assert sine <= 1e-7, (gE, gF)
+    assert sine <= 1e-9, (gE, gF)  # 1.3e-12 here
     lam = float(gE @ gF / (gF @ gF))  # grad E = lam grad F; the KKT row is (F - F0) / |F0|
     assert r.solution.kkt.multipliers_eq[0] == pytest.approx(lam * abs(F0), rel=1e-6)
 

@@ -27,8 +27,8 @@ from types import MappingProxyType
 from typing import Any
 
 from ...constants import BANANA_DEFAULTS, FIG4_DEFAULTS, FOLD_KINDS  # noqa: F401  (the doctest's names)
-from ...runtime.motion import Motion
 from ...errors import KernelError
+from ...runtime.motion import Motion
 from ..gradients import energy_gradient, select_variables
 from ..surface import GoursatSurface
 from .banana import Banana, builtin_expression_sets

@@ -39,7 +39,6 @@ ALLOWED = ("figures/", "bench/")
 TEMPORARY_EXCEPTIONS: dict[str, str | None] = {
     "design/": None,
     "scene/": None,
-    "cli.py": r"sweep|optimi",
 }
 
 #: The issue's parametric user surface (one parameter, one fold).

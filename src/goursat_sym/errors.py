@@ -7,10 +7,14 @@ derive from :class:`GoursatError` and from the builtin that fits
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 __all__ = [
     "GoursatError",
+    "in_field",
+    "join_field",
     "ExpressionError",
     "UnknownSymbolError",
     "MissingParameterError",
@@ -49,7 +53,53 @@ __all__ = [
 
 
 class GoursatError(Exception):
-    """Base class of every error raised on purpose by goursat_sym."""
+    """Base class of every error raised on purpose by goursat_sym.
+
+    ``field`` names the input an error concerns, as a path into the arguments of the object being built
+    (``"U1"``, ``"pieces[1].u_range"``, ``"v_range"``, ``"folds"``, ``"params.a"``, the banana's ``"R1"``), or is
+    None when no single input is at fault (or the error is not about an input).  It is set where the error is
+    raised, and a caller that builds a part under a name prefixes it (:func:`in_field`), so a scene maps an
+    error to its key without guessing.  It survives pickling (errors cross process boundaries).
+
+    >>> e = RangeError("v_range: expected a < b, got (1.0, 0.0). Swap the bounds.", field="v_range")
+    >>> e.field, RangeError("no field").field
+    ('v_range', None)
+    """
+
+    field: str | None = None
+
+    def __init__(self, *args: Any, field: str | None = None) -> None:
+        super().__init__(*args)
+        self.field = field
+
+
+def join_field(prefix: str | None, field: str | None) -> str | None:
+    """``prefix.field`` (``pieces[1]`` + ``u_range``), or the one that is given; None when neither is.
+
+    >>> join_field("pieces[1]", "u_range"), join_field("pieces[0]", None), join_field(None, "V1")
+    ('pieces[1].u_range', 'pieces[0]', 'V1')
+    """
+    if not prefix:
+        return field or None
+    return f"{prefix}.{field}" if field else prefix
+
+
+@contextmanager
+def in_field(prefix: str | None) -> Iterator[None]:
+    """Errors raised inside concern the input ``prefix``: their ``field`` is prefixed with it (set to it when None).
+
+    >>> try:
+    ...     with in_field("pieces[1]"):
+    ...         raise RangeError("u_range: expected a < b", field="u_range")
+    ... except RangeError as exc:
+    ...     print(exc.field)
+    pieces[1].u_range
+    """
+    try:
+        yield
+    except GoursatError as exc:
+        exc.field = join_field(prefix, exc.field)
+        raise
 
 
 class ExpressionError(GoursatError, ValueError):
@@ -197,7 +247,7 @@ class SweepError(GoursatError, ValueError):
 
     def __reduce__(self) -> tuple[Any, ...]:
         """Keep the attributes through pickling (worker processes)."""
-        return (type(self), (self.args[0], self.point, self.cause, self.failures))
+        return (type(self), (self.args[0], self.point, self.cause, self.failures), {"field": self.field})
 
 
 class AccuracyWarning(RuntimeWarning):
@@ -232,8 +282,8 @@ class DesignError(GoursatError, ValueError):
         self.key = key
 
     def __reduce__(self) -> tuple[Any, ...]:
-        """Keep the key through pickling (worker processes)."""
-        return (type(self), (self.args[0], self.key))
+        """Keep the key (and the field) through pickling (worker processes)."""
+        return (type(self), (self.args[0], self.key), {"field": self.field})
 
 
 class FitError(GoursatError, ValueError):
@@ -246,5 +296,5 @@ class FitError(GoursatError, ValueError):
         self.undetermined = tuple(undetermined)
 
     def __reduce__(self) -> tuple[Any, ...]:
-        """Keep the names through pickling (worker processes)."""
-        return (type(self), (self.args[0], self.undetermined))
+        """Keep the names (and the field) through pickling (worker processes)."""
+        return (type(self), (self.args[0], self.undetermined), {"field": self.field})

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..codegen.index import marked
 from ..codegen.store import toolchain
-from ..errors import RangeError
+from ..errors import RangeError, in_field
 from .lazyexpr import ExprField, LazyExpr, raw_field
 from .parsing import parse_piece_field
 from .textkey import parser_fingerprint, text_of
@@ -37,27 +37,27 @@ MAX_BOUND = 1e150
 
 
 def check_range(value: Any, what: str) -> tuple[float, float]:
-    """``value`` as a pair of finite floats a < b with |a|, |b| <= :data:`MAX_BOUND`, else RangeError naming ``what``."""
+    """``value`` as a pair of finite floats a < b with |a|, |b| <= :data:`MAX_BOUND`, else RangeError naming ``what``
+    (its ``field``)."""
     try:
         if isinstance(value, (str, bytes)) or any(isinstance(x, (str, bytes, bool, np.bool_, complex)) for x in value):
             raise TypeError(value)
         a, b = (float(x) for x in value)
     except (TypeError, ValueError, OverflowError):
         raise RangeError(
-            f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1)."
-        ) from None
+            f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1).",
+            field=what) from None
     if not (math.isfinite(a) and math.isfinite(b)):
-        raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.")
+        raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.", field=what)
     if max(abs(a), abs(b)) > MAX_BOUND:
         raise RangeError(
             f"{what}: expected bounds within +-{MAX_BOUND:g} (squares of the coordinate and of the width must stay "
-            f"finite), got ({a!r}, {b!r}). Rescale the coordinate (e.g. u -> u/L in the expressions) or narrow {what}."
-        )
+            f"finite), got ({a!r}, {b!r}). Rescale the coordinate (e.g. u -> u/L in the expressions) or narrow {what}.",
+            field=what)
     if not a < b:
         raise RangeError(
             f"{what}: expected a < b, got ({a!r}, {b!r}). "
-            + ("Swap the bounds." if a > b else "Give an interval of positive length.")
-        )
+            + ("Swap the bounds." if a > b else "Give an interval of positive length."), field=what)
     return (a, b)
 
 
@@ -93,12 +93,13 @@ class Piece:
             if isinstance(raw, LazyExpr):
                 continue
             text = text_of(raw)
-            if text is None:  # a SymPy expression (or something to refuse): parse now
-                object.__setattr__(self, name, parse_piece_field(raw, name))
-                continue
-            expr = LazyExpr(text, parse_piece_field, raw, name)
-            if not lazy:
-                _ = expr.value  # parse now: a bad expression raises here
+            with in_field(name):  # an error's field: the entry that was parsed
+                if text is None:  # a SymPy expression (or something to refuse): parse now
+                    object.__setattr__(self, name, parse_piece_field(raw, name))
+                    continue
+                expr = LazyExpr(text, parse_piece_field, raw, name)
+                if not lazy:
+                    _ = expr.value  # parse now: a bad expression raises here
             object.__setattr__(self, name, expr)
         object.__setattr__(self, "u_range", check_range(self.u_range, "u_range"))
 

@@ -28,7 +28,7 @@ from typing import Any
 
 from ..codegen import index
 from ..codegen.store import find_builtin
-from ..errors import ExpressionError, FoldError, RangeError, RestShapeWarning
+from ..errors import ExpressionError, FoldError, RangeError, RestShapeWarning, in_field
 from ..kernelspec import normalise_families
 from ..progress import stage
 from ..runtime.kernels import Kernels
@@ -40,6 +40,7 @@ from .inputs import (
     normalise_meridian,
     normalise_params,
     normalise_pieces,
+    piece_paths,
     used_params,
     warn_unused_params,
 )
@@ -79,8 +80,9 @@ def initialise(s: Surface) -> None:
     key = text_key([r[:3] for r in raws], raw_field(s, "V1"), raw_field(s, "V2"), names, s.name)
     hit = _lookup(key, s.name)
     lazy = hit is not None
+    paths = piece_paths(len(raws), single=s.pieces is None)  # prefixes of an error's field
     with nullcontext() if lazy else stage("parsing the surface's expressions (SymPy)"):
-        pieces = normalise_pieces(raws, names, lazy)
+        pieces = normalise_pieces(raws, names, lazy, paths)
         _set(s, "pieces", pieces)
         _set(s, "u_range", (pieces[0].u_range[0], pieces[-1].u_range[1]))
         if len(pieces) == 1:
@@ -89,24 +91,26 @@ def initialise(s: Surface) -> None:
         for n in ("V1", "V2"):
             _set(s, n, normalise_meridian(raw_field(s, n), n, names, lazy))
     if s.v_range is None:
-        raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).")
+        raise RangeError("v_range: expected a pair (a, b), got None. Give v_range=(a, b).", field="v_range")
     _set(s, "v_range", check_range(s.v_range, "v_range"))
     tangent = isinstance(s.folds, str) and s.folds == "tangent"
     _set(s, "fold_rule", "tangent" if tangent else None)
     if not tangent:
         _set(s, "folds", normalise_folds(s.folds, s.u_range))
     if s.name is not None and not (isinstance(s.name, str) and s.name.isidentifier()):
-        raise ExpressionError(f"name: expected an identifier, got {s.name!r}. Use letters, digits and _.")
+        raise ExpressionError(f"name: expected an identifier, got {s.name!r}. Use letters, digits and _.",
+                              field="name")
     if s.eps0 is not None and (isinstance(s.eps0, bool) or s.eps0 not in (1, -1)):
         raise FoldError(f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {s.eps0!r}. "
-                        "Give eps0=1 (default) or eps0=-1 to flip every eps.")
+                        "Give eps0=1 (default) or eps0=-1 to flip every eps.", field="eps0")
     if s.families is not None:
-        _set(s, "families", normalise_families(s.families))
+        with in_field("families"):
+            _set(s, "families", normalise_families(s.families))
     markers = tuple(m for r in raws if (m := piece_marker(list(r[:3]))) is not None)
     source = SurfaceKernels(s, builtin=s.name is not None, known=hit[0] if hit else None, text_key=key,
                             markers=markers)
     _set(s, "_kernel_source", source)
-    facts = _domain(s, source, lazy)
+    facts = _domain(s, source, lazy, paths)
     _set(s, "_domain", facts)
     if s.name is None:  # built-in families keep one parameter list for all their modules
         used = hit[1].get("used_params") if hit else None
@@ -148,10 +152,10 @@ def surface_kernels(s: Surface) -> Kernels:
     return Kernels(source.module, provide=source.provide, allowed=s.families)
 
 
-def _domain(s: Surface, source: SurfaceKernels, lazy: bool) -> DomainFacts:
+def _domain(s: Surface, source: SurfaceKernels, lazy: bool, paths: tuple[str, ...]) -> DomainFacts:
     ranges = tuple(p.u_range for p in s.pieces)
     if lazy:
         values = from_kernels(surface_kernels(s), s.param_values)
     else:
         values = lambdified(s.pieces, s.V1, s.V2, s.param_names, s.param_values)
-    return check_domain(ranges, s.v_range, values)
+    return check_domain(ranges, s.v_range, values, paths)

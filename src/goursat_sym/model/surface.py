@@ -158,8 +158,8 @@ class GoursatSurface(ActuationForces):
         missing = sorted(set(values) - set(self.params))
         if missing:
             raise MissingParameterError(
-                f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter."
-            )
+                f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter.",
+                field=f"params.{missing[0]}")
         changed = dict(params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None, **self._meridian())
         if self.fold_rule != "tangent":
             return dataclasses.replace(self, **changed)

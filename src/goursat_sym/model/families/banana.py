@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...constants import FOLD_KINDS, SIGMA
-from ...errors import DeformationError, DomainError, RangeError, RestShapeWarning
+from ...errors import DeformationError, DomainError, GoursatError, RangeError, RestShapeWarning
 from ...runtime.roots import brentq
 from ..gradients import energy_gradient, select_variables
 from ..plugins import app_function
@@ -68,7 +70,8 @@ def banana_surface(
     uj1, uj2, ucl = junctions(R1, alpha1, alpha2)
     if u_end is not None:
         if not u_end > uj2:
-            raise RangeError(f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.")
+            raise RangeError(f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.",
+                             field="u_end")
         ucl = float(u_end)
     params = dict(R1=R1, alpha1=alpha1, alpha2=alpha2, b=b, c=c, d=d)
     if uj2 > uj1:
@@ -79,7 +82,7 @@ def banana_surface(
         name = "banana_circle"
     fields, V1, V2 = lazy_fields(name)
     pieces = [Piece(U1=x, U2=y, U3=z, u_range=span) for (x, y, z), span in zip(fields, spans)]
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _fields({"folds": "folds"}):
         warnings.simplefilter("ignore", RestShapeWarning)
         return GoursatSurface(
             pieces=pieces,
@@ -90,6 +93,20 @@ def banana_surface(
             params=params,
             name=name,
         )
+
+
+@contextmanager
+def _fields(kept: dict[str, str]) -> Iterator[None]:
+    """Errors of an inner surface in the caller's words: a ``field`` in ``kept`` renamed, any other one None.
+
+    The pieces, meridian and ranges of the banana's surface are built from its parameters, so a refusal of
+    one of them (a domain check at extreme values) concerns the parameters together, not a field of theirs.
+    """
+    try:
+        yield
+    except GoursatError as exc:
+        exc.field = kept.get(exc.field) if exc.field is not None else None
+        raise
 
 
 def builtin_expression_sets() -> list[ExpressionSet]:
@@ -147,9 +164,10 @@ class Banana:
         base = banana_surface(*args)
         self.tangency = base.tangency_points()
         self.fold = fold
-        folds = self._fold_positions(base)
-        self.u_cl0 = self._closing_point(args, folds)
-        self.surface = banana_surface(*args, folds=folds, u_end=self.u_cl0)
+        with _fields({"fold": "fold", "folds": "fold", "u_end": "fold"}):  # the folds and u_cl0 follow the fold
+            folds = self._fold_positions(base)
+            self.u_cl0 = self._closing_point(args, folds)
+            self.surface = banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
 
     @cached_property
@@ -161,7 +179,8 @@ class Banana:
         f = self.fold
         if isinstance(f, str):
             if f not in FOLD_KINDS:
-                raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.")
+                raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.",
+                                 field="fold")
             if f == "none":
                 return ()
             if f == "jun1":
@@ -170,14 +189,15 @@ class Banana:
                 if self.u_jun2 <= self.u_jun1:
                     raise RangeError(
                         f"banana fold='jun2': expected alpha2 < alpha1 (a C1r arc), got alpha1 = alpha2 = {self.alpha1!r}, "
-                        "where u_jun2 = u_jun1. Use fold='jun1'."
+                        "where u_jun2 = u_jun1. Use fold='jun1'.", field="fold"
                     )
                 return (self.u_jun2,)
             return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
         try:
             x = float(f)
         except (TypeError, ValueError):
-            raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.") from None
+            raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.",
+                                 field="fold") from None
         return (x,)
 
     def _closing_point(self, args: tuple, folds: tuple[float, ...]) -> float:
@@ -198,7 +218,7 @@ class Banana:
         if u_cl is None:
             raise RangeError(
                 f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
-                f"u={ext.u_range[1]:.6g}. Choose another fold position."
+                f"u={ext.u_range[1]:.6g}. Choose another fold position.", field="fold"
             )
         return u_cl
 

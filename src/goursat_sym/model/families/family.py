@@ -97,20 +97,22 @@ class Parameter:
             Not a number (nor a choice).
         RangeError
             A number outside the bounds, or a string that is not a choice.
+
+        Either error's ``field`` is the parameter's name.
         """
         if isinstance(x, str) and self.choices:
             if x in self.choices:
                 return x
             close = difflib.get_close_matches(x, self.choices, n=1)
             raise RangeError(f"{self.name}: expected {self.expected()}, got {x!r}{where}. "
-                             + (f"Did you mean {close[0]!r}?" if close else "Pick one of those."))
+                             + (f"Did you mean {close[0]!r}?" if close else "Pick one of those."), field=self.name)
         if not self.numeric or isinstance(x, bool) or not isinstance(x, numbers.Real):
             raise ParameterValueError(f"{self.name}: expected {self.expected()}, got {x!r} ({type(x).__name__})"
-                                      f"{where}. Give {self.name} as {self.expected()}.")
+                                      f"{where}. Give {self.name} as {self.expected()}.", field=self.name)
         v = float(x)
         if not (math.isfinite(v) and self.lower < v < self.upper):
             raise RangeError(f"{self.name}: expected {self.expected()}, got {v!r}{where}. "
-                             f"Give {self.name} within its bounds.")
+                             f"Give {self.name} within its bounds.", field=self.name)
         return v
 
 
@@ -255,7 +257,7 @@ class Family:
         close = difflib.get_close_matches(str(name), self.parameter_names, n=1)
         raise ParameterValueError(
             f"{self.name}: expected a parameter among {list(self.parameter_names)}, got {name!r}. "
-            + (f"Did you mean {close[0]!r}?" if close else "Use one of those."))
+            + (f"Did you mean {close[0]!r}?" if close else "Use one of those."), field=str(name))
 
     def values(self, given: Mapping[str, Any], where: str = "") -> dict[str, float | str]:
         """Every parameter's checked value: ``given`` over the defaults, in the family's order.
@@ -266,6 +268,8 @@ class Family:
             An unknown name, a required parameter left out, a value that is not a number.
         RangeError
             A value outside its bounds.
+
+        An error's ``field`` is the name of the parameter at fault.
         """
         for k in given:
             self.parameter(k)
@@ -273,7 +277,7 @@ class Family:
         if missing:
             raise ParameterValueError(
                 f"{self.name}: expected values for {missing} (no default){where}, got {sorted(given)}. "
-                f"Give {', '.join(missing)}.")
+                f"Give {', '.join(missing)}.", field=missing[0])
         return {p.name: p.check(given.get(p.name, p.default), where) for p in self.parameters}
 
     # ------------------------------------------------------------------ members

@@ -1,22 +1,17 @@
-"""The model of a scene: built from its spec, the model's typed errors turned into SceneErrors naming the key.
+"""The model of a scene: built once from its spec, the model's typed errors turned into SceneErrors naming the key.
 
 The parser checks only the TOML types.  Every value (ranges, folds, contiguous
 pieces, expressions and their symbols, parameters, the banana's angles and
 fold) is checked by the model objects themselves: :class:`~goursat_sym.model.surface.Piece`,
-:class:`~goursat_sym.model.surface.GoursatSurface` and
-:class:`~goursat_sym.model.families.banana.Banana`.  The scene key of a refusal
-comes from the structure, never from the text of the message:
+:class:`~goursat_sym.model.surface.GoursatSurface` and the family's ``build``.  The key of
+a refusal is the error's ``field`` (:attr:`goursat_sym.errors.GoursatError.field`, set where
+the model raised it) in the scene's words, never guessed from the text of the message:
 
-* each piece is built on its own (``surface.pieces[k]``, or ``surface`` for the U1, U2, U3
-  form), and when it fails, each of its entries on its own (``.U1``, ``.U2``, ``.U3``, ``.u_range``);
-* where one entry alone can raise the surface's exception, its class names it:
-  :class:`~goursat_sym.errors.RangeError` -> ``surface.v_range`` (the u ranges were built with
-  their pieces), :class:`~goursat_sym.errors.FoldError` -> ``surface.folds``;
-* otherwise the model is asked again with one entry kept and every other one replaced by
-  a neutral value it always accepts (the profile (1, u), U3 = 0, the meridian (1, v), the
-  banana of Fig. 3): the first entry refused alone, with the same exception class, is the key.
-  A failure of two entries together names the piece (a jump between pieces) or the table
-  (V1 + U3 = 0 somewhere).
+* ``[surface]``: ``pieces[k].<entry>`` -> the key of piece k (``surface.pieces[k]``, or
+  ``surface`` for the U1, U2, U3 form) with its entry, ``V1``, ``v_range``, ``folds``,
+  ``params.a`` -> ``surface.<field>``; no field (V1 + U3 = 0 somewhere) -> ``surface``;
+* ``[banana]`` (a member of a registered family): a parameter's name -> ``banana.<name>``;
+  anything else -> ``banana``.
 
 >>> from goursat_sym.app.scene.spec import PieceSpec, SurfaceSpec
 >>> bad = SurfaceSpec((PieceSpec("2 + cos(u)", "sin(u)", u_range=(0.0, 2.0)),), "cos(v)", "-2*sin(v)", (-1.0, 1.0))
@@ -25,37 +20,32 @@ comes from the structure, never from the text of the message:
 ... except SceneError as exc:
 ...     print(exc.key)
 surface.V2
+>>> surface_key("pieces[1].u_range", ("surface.pieces[0]", "surface.pieces[1]")), surface_key(None, ("surface",))
+('surface.pieces[1].u_range', 'surface')
 """
 
 from __future__ import annotations
 
-import warnings
-from collections.abc import Callable, Iterator, Sequence
-from functools import lru_cache
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any, Protocol
 
 from ...constants import BANANA_DEFAULTS
 from ...errors import (
-    DegenerateSurfaceError,
-    FoldError,
     GoursatError,
     MissingParameterError,
     ParameterValueError,
-    PieceError,
-    RangeError,
     SceneError,
     UnknownSymbolError,
+    in_field,
 )
-from ...model.families.banana import PARAMS, Banana, banana_surface
+from ...model.families.family import Family
+from ...model.families.registry import family_of
 from ...model.surface import GoursatSurface, Piece
 
-__all__ = ["scene_error", "piece_keys", "user_surface", "banana_shell"]
-
-#: A profile the model accepts on every u range: U1^2 + U2^2 = 1 + u^2 > 0, |U'| = 1, real, C1 across pieces.
-NEUTRAL_PIECE: dict[str, str] = {"U1": "1", "U2": "u", "U3": "0"}
-#: A meridian it accepts with that profile: V2' = 1 > 0, V1 + U3 = 1.
-NEUTRAL_MERIDIAN: dict[str, Any] = {"V1": "1", "V2": "v", "v_range": (-1.0, 1.0)}
-BANANA_KEYS: tuple[str, ...] = (*PARAMS, "v0")
+__all__ = ["scene_error", "piece_keys", "surface_key", "member_key", "table_family", "user_surface",
+           "family_member", "banana_shell"]
 
 #: What the model's fix means in a scene file, by exception class.
 _SCENE_FIX: dict[type[GoursatError], str] = {
@@ -63,6 +53,7 @@ _SCENE_FIX: dict[type[GoursatError], str] = {
     MissingParameterError: " In a scene: write params = {name = <number>} in [surface].",
     ParameterValueError: " In a scene: write params = {name = <finite number>} in [surface].",
 }
+_PIECE = re.compile(r"^pieces\[(\d+)\](?:\.(.*))?$")
 
 
 class PieceLike(Protocol):
@@ -95,26 +86,13 @@ class SurfaceLike(Protocol):
     def params(self) -> tuple[tuple[str, float], ...]: ...
 
 
-class BananaLike(Protocol):
-    """What :func:`banana_shell` reads of a banana spec (:class:`~.spec.BananaSpec`); hashable."""
+class MemberLike(Protocol):
+    """What :func:`family_member` reads of a family member's spec (:class:`~.spec.BananaSpec`)."""
 
     @property
-    def R1(self) -> float: ...
+    def table(self) -> str: ...
     @property
-    def alpha1(self) -> float: ...
-    @property
-    def alpha2(self) -> float: ...
-    @property
-    def b(self) -> float: ...
-    @property
-    def c(self) -> float: ...
-    @property
-    def d(self) -> float: ...
-    @property
-    def v0(self) -> float: ...
-    @property
-    def fold(self) -> str | float: ...
-    def __hash__(self) -> int: ...
+    def values(self) -> dict[str, Any]: ...
 
 
 def scene_error(where: str, source: str | None, key: str, text: str) -> SceneError:
@@ -129,99 +107,63 @@ def _refused(where: str, source: str | None, key: str, exc: GoursatError, fix: s
     return scene_error(where, source, key, text + fix)
 
 
-def _refuses(make: Callable[..., Any], exc_type: type[BaseException], kwargs: dict[str, Any]) -> bool:
-    """Whether ``make(**kwargs)`` raises ``exc_type`` (another GoursatError, or none, is no); its warnings are muted."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            make(**kwargs)
-        except exc_type:
-            return True
-        except GoursatError:
-            return False
-    return False
-
-
 def piece_keys(n: int) -> tuple[str, ...]:
     """Scene keys of ``n`` pieces: ``surface`` for one (the U1, U2, U3 form), ``surface.pieces[k]`` otherwise."""
     return ("surface",) if n == 1 else tuple(f"surface.pieces[{k}]" for k in range(n))
 
 
-def _piece(p: PieceLike, key: str, where: str, source: str | None) -> Piece:
-    try:
-        return Piece(U1=p.U1, U2=p.U2, U3=p.U3, u_range=p.u_range)
-    except GoursatError as exc:
-        alone = [(n, {**NEUTRAL_PIECE, n: getattr(p, n)}) for n in ("U1", "U2", "U3")]
-        alone.append(("u_range", {**NEUTRAL_PIECE, "u_range": p.u_range}))
-        entry = next((n for n, kw in alone if _refuses(Piece, type(exc), kw)), None)
-        raise _refused(where, source, f"{key}.{entry}" if entry else key, exc) from exc
+def surface_key(field: str | None, keys: Sequence[str]) -> str:
+    """The scene key of a model error's ``field`` on a ``[surface]`` whose pieces have the scene keys ``keys``."""
+    if field is None:
+        return "surface"
+    m = _PIECE.match(field)
+    if m and int(m.group(1)) < len(keys):
+        return f"{keys[int(m.group(1))]}.{m.group(2)}" if m.group(2) else keys[int(m.group(1))]
+    return f"surface.{field}"
+
+
+def member_key(field: str | None, table: str, family: Family) -> str:
+    """The scene key of a model error's ``field`` on a family member's ``[table]``: its parameter, or the table."""
+    return f"{table}.{field}" if field in family.parameter_names else table
 
 
 def user_surface(spec: SurfaceLike, families: tuple[str, ...] | None, where: str, source: str | None,
                  keys: Sequence[str] | None = None) -> GoursatSurface:
-    """The GoursatSurface of ``spec`` (only ``families`` generated; None = all).
+    """The GoursatSurface of ``spec`` (only ``families`` generated; None = all), built once.
 
     ``keys`` are the scene keys of the pieces (default :func:`piece_keys`).  Raises
-    :class:`~goursat_sym.errors.SceneError` naming the key the model refused.
+    :class:`~goursat_sym.errors.SceneError` naming the key of the refused field.
     """
     keys = tuple(keys) if keys is not None else piece_keys(len(spec.pieces))
-    pieces = tuple(_piece(p, k, where, source) for p, k in zip(spec.pieces, keys))
-    rest = dict(V1=spec.V1, V2=spec.V2, v_range=spec.v_range, folds=spec.folds, params=dict(spec.params))
     try:
-        return GoursatSurface(pieces=pieces, families=families, **rest)
+        pieces = []
+        for k, p in enumerate(spec.pieces):
+            with in_field(f"pieces[{k}]"):
+                pieces.append(Piece(U1=p.U1, U2=p.U2, U3=p.U3, u_range=p.u_range))
+        return GoursatSurface(pieces=tuple(pieces), families=families, V1=spec.V1, V2=spec.V2, v_range=spec.v_range,
+                              folds=spec.folds, params=dict(spec.params))
     except GoursatError as exc:
-        if isinstance(exc, RangeError):
-            key = "surface.v_range"
-        elif isinstance(exc, FoldError):
-            key = "surface.folds"
-        else:
-            probes = _surface_probes(type(exc), pieces, keys, rest)
-            key = next((k for k, kw in probes if _refuses(GoursatSurface, type(exc), kw)), "surface")
+        key = surface_key(exc.field, keys)
         raise _refused(where, source, key, exc, _SCENE_FIX.get(type(exc), "")) from exc
 
 
-def _surface_probes(cls: type[GoursatError], pieces: tuple[Piece, ...], keys: tuple[str, ...],
-                    rest: dict[str, Any]) -> Iterator[tuple[str, dict[str, Any]]]:
-    """(key, GoursatSurface arguments with only that key's entries real), in scene order."""
-    neutral: dict[str, Any] = {"pieces": (Piece(**NEUTRAL_PIECE),), **NEUTRAL_MERIDIAN}
-    for name, value in rest["params"].items():
-        yield f"surface.params.{name}", {**neutral, "params": {name: value}}
-    if cls is PieceError:  # between pieces k and k + 1: their u ranges leave a gap, or the curves do not meet
-        for k in range(len(pieces) - 1):
-            ends = tuple(Piece(**NEUTRAL_PIECE, u_range=p.u_range) for p in pieces[k:k + 2])
-            yield f"{keys[k + 1]}.u_range", {**neutral, "pieces": ends}
-        for k in range(len(pieces) - 1):
-            yield keys[k + 1], {**rest, "folds": (), "pieces": pieces[k:k + 2]}
-        return
-    params = {"params": rest["params"]}
-    real_v = {"v_range": rest["v_range"], **params}
-    alone = cls is not DegenerateSurfaceError  # one expression: unparsable, unknown symbols, not real
-    if alone:
-        yield "surface.V1", {**neutral, **real_v, "V1": rest["V1"]}
-    yield "surface.V2", {**neutral, **real_v, "V2": rest["V2"]}
-    for p, key in zip(pieces, keys):
-        if alone:
-            for n in ("U1", "U2", "U3"):
-                yield f"{key}.{n}", {**neutral, **params, "pieces": (Piece(**{**NEUTRAL_PIECE, n: getattr(p, n)},
-                                                                          u_range=p.u_range),)}
-        yield key, {**neutral, **params, "pieces": (Piece(U1=p.U1, U2=p.U2, U3=0, u_range=p.u_range),)}
+def table_family(table: str) -> Family:
+    """The family a ``[table]`` names (a registered family; ``[banana]``: the banana with the scenes' defaults,
+    :data:`~goursat_sym.constants.BANANA_DEFAULTS`, the Fig. 3 shell)."""
+    family = family_of(table)
+    defaults: Mapping[str, Any] = BANANA_DEFAULTS if table == "banana" else {}
+    return replace(family, parameters=tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p
+                                            for p in family.parameters))
 
 
-@lru_cache(maxsize=32)
-def _shell(spec: BananaLike) -> Banana:
-    """One Banana per spec: the parser (which checks it) and the scene share it."""
-    return Banana(spec.R1, spec.alpha1, spec.alpha2, spec.b, spec.c, spec.d, spec.v0, fold=spec.fold)
-
-
-def banana_shell(spec: BananaLike, where: str, source: str | None) -> Banana:
-    """The :class:`~goursat_sym.Banana` of ``spec``; raises SceneError naming the refused key (``banana.alpha2``)."""
+def family_member(spec: MemberLike, family: Family, where: str, source: str | None) -> Any:
+    """``family.build(spec.values)``, built once; a refusal raises SceneError naming ``<table>.<parameter>``."""
     try:
-        return _shell(spec)
+        return family.build(spec.values)
     except GoursatError as exc:
-        values = {k: getattr(spec, k) for k in BANANA_KEYS}
-        neutral = {k: BANANA_DEFAULTS[k] for k in BANANA_KEYS}
-        key = next((f"banana.{k}" for k in BANANA_KEYS if _refuses(banana_surface, GoursatError,
-                                                                    {**neutral, k: values[k]})), None)
-        if key is None:
-            key = "banana" if _refuses(banana_surface, GoursatError, values) else "banana.fold"
-        raise _refused(where, source, key, exc) from exc
+        raise _refused(where, source, member_key(exc.field, spec.table, family), exc) from exc
+
+
+def banana_shell(spec: MemberLike, where: str, source: str | None) -> Any:
+    """The :class:`~goursat_sym.Banana` of a ``[banana]`` spec (:func:`family_member` of its family)."""
+    return family_member(spec, table_family(spec.table), where, source)

@@ -2,9 +2,12 @@
 
 The parser checks the document: its tables and keys (a misspelled key gets a suggestion, an old
 ``nu``/``nv`` grid count names ``n_u``/``n_v``), the TOML types of the values and the options of each
-output (``[design]``: :mod:`.design_table`).  The values of ``[surface]`` and ``[banana]`` are checked by
-building the model (:mod:`.build`), which generates no kernel; h against h_max, which needs the
-compiled meridian, is checked by :meth:`Scene.check` (:meth:`Scene.run` calls it first).
+output, read from the output's schema (:func:`.spec.options`: defaults, bounds and fixes are stated
+there, once; ``[design]``: :mod:`.design_table`).  The values of ``[surface]`` and ``[banana]`` are
+checked by building the model once (:mod:`.build`: an error's ``field`` names the key), which
+generates no kernel; h against h_max, which needs the compiled meridian, is checked by
+:meth:`Scene.check` (:meth:`Scene.run` calls it first).  ``values`` (the command line's ``--set``)
+give some of the family's parameters new values before the member is built (:mod:`.members`).
 
 >>> sc = parse_scene('[banana]\\nR1 = 1.0\\nalpha1 = 0.7752\\nalpha2 = 0.8\\nb = 1.0\\nc = 10.0\\nd = 10.0\\n'
 ...                  'v0 = 0.94\\n[outputs]\\npoints = {h = 0.1}\\n')
@@ -16,40 +19,34 @@ goursat_sym.errors.SceneError: scene <scene>: banana.alpha2: banana alpha1, alph
 from __future__ import annotations
 
 import difflib
-import math
-import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ...constants import BANANA_DEFAULTS, FOLD_KINDS, MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
 from ...errors import SceneError
+from ...model.families.family import Family
+from ...model.families.registry import family_of
 from ...model.renamed import RENAMED
 from ..figures import FIGURES
-from . import build, design_table
+from . import build, design_table, members
 from .run import Scene
 from .spec import (
+    MAX_GRID,
     OUTPUT_KINDS,
     BananaSpec,
-    CurvatureOutput,
-    EnergyOutput,
-    FiguresOutput,
-    FoldAnglesOutput,
     HValue,
-    MeshOutput,
+    Option,
+    OptionField,
     Output,
     PieceSpec,
-    PointsOutput,
     SurfaceSpec,
-    ViewOutput,
+    options,
 )
 from .toml_text import read_toml
 
 __all__ = ["parse_scene", "load_scene", "MAX_GRID"]
 
-#: Largest grid count a scene may ask for along u or v.
-MAX_GRID = 10_000
 _MISSING = object()
-_H_RE = re.compile(r"^\s*(?:([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*\*\s*)?h_max\s*$")
 _KINDS = ((bool, "a boolean"), (int, "an integer"), (float, "a float"), (str, "a string"), (list, "an array"),
           (dict, "a table"))
 
@@ -117,33 +114,26 @@ class _Parser:
 
     def as_number(self, value: Any, key: str, *, lo: float | None = None, hi: float | None = None,
                   lo_open: bool = False, hi_open: bool = False, fix: str = "") -> float:
-        bounds = ""
-        if lo is not None or hi is not None:
-            left = "-inf" if lo is None else repr(lo)
-            right = "inf" if hi is None else repr(hi)
-            bounds = f" in {'(' if lo_open or lo is None else '['}{left}, {right}{')' if hi_open or hi is None else ']'}"
-        expected = f"a finite number{bounds}"
-        if not _is_number(value):
-            raise self.error(key, expected, value, fix or f"write {key.rsplit('.', 1)[-1]} = <number>.")
-        x = float(value)
-        ok = math.isfinite(x) and (lo is None or (x > lo if lo_open else x >= lo))
-        if not (ok and (hi is None or (x < hi if hi_open else x <= hi))):
-            raise self.error(key, expected, value, fix or "give a value in that range.")
-        return x
+        return self.checked(value, key, Option("number", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, fix=fix))
 
-    def integer(self, table: dict, prefix: str, key: str, default: int, lo: int = 2, hi: int = MAX_GRID) -> int:
+    def checked(self, value: Any, key: str, o: Option) -> float:
+        """A TOML number that ``o`` admits (finite, within its bounds)."""
+        expected = f"a finite number{o.bounds()}"
+        if not _is_number(value):
+            raise self.error(key, expected, value, o.fix or f"write {key.rsplit('.', 1)[-1]} = <number>.")
+        if not o.admits(float(value)):
+            raise self.error(key, expected, value, o.fix or "give a value in that range.")
+        return float(value)
+
+    def integer(self, table: dict, prefix: str, key: str, default: int, lo: int = 2, hi: int = MAX_GRID,
+                fix: str = "") -> int:
         value = table.get(key, _MISSING)
         if value is _MISSING:
             return default
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise self.error(f"{prefix}.{key}", f"an integer in [{lo}, {hi}]", value, f"write {key} = {default}, say.")
+            raise self.error(f"{prefix}.{key}", f"an integer in [{lo}, {hi}]", value,
+                             fix or f"write {key} = {default}, say.")
         return int(value)
-
-    def boolean(self, table: dict, prefix: str, key: str, default: bool) -> bool:
-        value = table.get(key, default)
-        if not isinstance(value, bool):
-            raise self.error(f"{prefix}.{key}", "a boolean (true or false)", value, f"write {key} = true or false.")
-        return value
 
     def choice(self, table: dict, prefix: str, key: str, choices: tuple[str, ...], default: str) -> str:
         value = table.get(key, default)
@@ -185,15 +175,15 @@ class _Parser:
             if not isinstance(x, str):
                 out.append(HValue(self.as_number(x, k, lo=0.0, fix="h >= 0: give a non-negative deformation.")))
                 continue
-            m = _H_RE.match(x)
-            if not m:
+            hv = HValue.parse(x)
+            if hv is None:
                 raise self.error(k, "a number, \"h_max\" or \"<fraction>*h_max\"", x, "write e.g. \"0.99*h_max\".")
-            frac = float(m.group(1)) if m.group(1) else 1.0
-            if not 0.0 <= frac <= 1.0:
+            if not 0.0 <= hv.value <= 1.0:
                 raise self.error(k, "a fraction of h_max in [0, 1]", x, "0 <= h <= h_max: use a fraction <= 1.")
-            out.append(HValue(frac, True))
+            out.append(hv)
         return tuple(out)
 
+    # ------------------------------------------------------------ the model
     def surface(self, t: dict) -> tuple[SurfaceSpec, tuple[str, ...]]:
         """The spec and the scene keys of its pieces."""
         self.keys(t, "surface", ("U1", "U2", "U3", "V1", "V2", "u_range", "v_range", "folds", "params", "pieces"))
@@ -229,121 +219,101 @@ class _Parser:
                          self.expression(t.get("U3", 0), f"{pre}.U3", "u"),
                          self.pair(t.get("u_range", _MISSING), f"{pre}.u_range"))
 
-    def banana(self, t: dict) -> BananaSpec:
-        keys = build.BANANA_KEYS
-        self.keys(t, "banana", (*keys, "fold"))
-        vals = {k: self.real(t.get(k, _MISSING), f"banana.{k}", f"write {k} = {BANANA_DEFAULTS[k]!r} (Fig. 3).")
-                for k in keys}
-        fold = t.get("fold", BANANA_DEFAULTS["fold"])
-        if not isinstance(fold, str):
-            fold = self.real(fold, "banana.fold", f"write one of {', '.join(map(repr, FOLD_KINDS))} or a u position.")
-        return BananaSpec(**vals, fold=fold)
+    def member(self, t: dict, family: Family, table: str) -> dict[str, Any]:
+        """The values of a family member's ``[table]``: every shape parameter (differentiable) given, the others
+        (the banana's fold) defaulted; a parameter with named values takes one of them (or a number)."""
+        self.keys(t, table, family.parameter_names)
+        out: dict[str, Any] = {}
+        for p in family.parameters:
+            key, value = f"{table}.{p.name}", t.get(p.name, _MISSING)
+            if value is _MISSING and not p.differentiable:
+                out[p.name] = p.default
+            elif p.choices and (isinstance(value, str) or not p.numeric):
+                out[p.name] = self.choice(t, table, p.name, p.choices, str(p.default))
+            elif p.choices:
+                out[p.name] = self.real(value, key, f"write one of {', '.join(map(repr, p.choices))} or a number.")
+            else:
+                out[p.name] = self.real(value, key, f"write {p.name} = {p.default!r} (the family's default)."
+                                        if p.default is not None else f"write {p.name} = <number>.")
+        return out
 
+    # ------------------------------------------------------------ outputs
     def outputs(self, t: dict, spec: SurfaceSpec | BananaSpec) -> tuple[Output, ...]:
         if not t:
             raise self.error("outputs", f"at least one output among {list(OUTPUT_KINDS)}", "an empty table",
                              "add e.g. points = {h = [0.0, 0.1]}.", raw=True)
         self.keys(t, "outputs", tuple(OUTPUT_KINDS))
-        out: list[Output] = []
-        for kind, value in t.items():
-            pre = f"outputs.{kind}"
-            if kind == "figures":
-                out.append(self.figures(value, pre))
-            elif not isinstance(value, dict):
-                raise self.error(pre, "a table", value, f"write {kind} = {{h = [0.1]}}.")
-            else:
-                out.append(self.output(kind, value, pre, spec))
-        return tuple(out)
+        return tuple(self.output(OUTPUT_KINDS[kind], value, f"outputs.{kind}", spec) for kind, value in t.items())
 
-    def figures(self, value: Any, pre: str) -> FiguresOutput:
-        names = list(FIGURES)
+    def output(self, cls: type[Output], value: Any, pre: str, spec: SurfaceSpec | BananaSpec) -> Output:
+        """An output from its TOML value, read against its schema (:func:`.spec.options`), built by keyword."""
+        opts = options(cls)
+        if len(opts) == 1 and opts[0].option.kind == "names":  # figures = ["fig3"]: an array, not a table
+            return cls(**{opts[0].name: self.names(value, pre, opts[0].option)})
+        if not isinstance(value, dict):
+            raise self.error(pre, "a table", value, f"write {cls.kind} = {{h = [0.1]}}.")
+        for old, new in cls.renamed.items():
+            if old in value:
+                raise self.error(f"{pre}.{old}", f"{new} = <Poisson's ratio> (renamed {new} in 0.2: nu is Poisson's "
+                                 "ratio everywhere)", f"{old} = {value[old]!r}", f"write {new} = {value[old]!r}.",
+                                 raw=True)
+        self.keys(value, pre, tuple(o.name for o in opts))
+        for a, b in cls.exclusive:
+            if a in value and b in value:
+                raise self.error(f"{pre}.{a}", f"either {a} or {b}", "both", "keep only one of them.", raw=True)
+        out = cls(**{o.name: self.option(value, pre, o, spec) for o in opts if o.required or o.name in value})
+        conflict = out.conflict(spec.table)
+        if conflict is not None:
+            raise self.error(f"{pre}.{conflict.key}", conflict.expected, conflict.got, conflict.fix, raw=True)
+        return out
+
+    def option(self, t: dict, pre: str, o: OptionField, spec: SurfaceSpec | BananaSpec) -> Any:
+        """One option's value, checked against its :class:`~.spec.Option`."""
+        opt, name = o.option, o.name
+        fix = opt.fix.format(name=name, default=o.default)
+        if opt.kind == "h":
+            return self.h_values(t, pre)
+        if opt.kind == "count":
+            return self.integer(t, pre, name, o.default, lo=int(opt.lo or 0), hi=int(opt.hi or MAX_GRID), fix=fix)
+        if opt.kind == "poisson":
+            raw = t[name]
+            if isinstance(raw, int) and not isinstance(raw, bool) and raw > 0.5:
+                raise self.error(f"{pre}.{name}", "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in "
+                                 "0.2)", f"{name} = {raw!r}", f"write n_u = {raw!r} for the grid, {name} = {o.default} "
+                                 "for the material.", raw=True)
+            return self.checked(raw, f"{pre}.{name}", opt)
+        if opt.kind == "number":
+            return self.checked(t[name], f"{pre}.{name}", opt)
+        if opt.kind == "flag":
+            if not isinstance(t[name], bool):
+                raise self.error(f"{pre}.{name}", "a boolean (true or false)", t[name], f"write {name} = true or false.")
+            return t[name]
+        if opt.kind == "choice":
+            return self.choice(t, pre, name, opt.choices, o.default)
+        if opt.kind == "v":
+            raw = t[name] if isinstance(t[name], list) else [t[name]]
+            if not raw:
+                raise self.error(f"{pre}.{name}", f"at least one {name} value", t[name], f"write {name} = [0.0].")
+            a, b = spec.v_range
+            return tuple(self.checked(x, f"{pre}.{name}[{i}]", Option("number", lo=a, hi=b, fix=fix))
+                         for i, x in enumerate(raw))
+        raise ValueError(f"scene option {pre}.{name}: unknown kind {opt.kind!r}")  # a schema mistake, not input
+
+    def names(self, value: Any, pre: str, opt: Option) -> tuple[str, ...]:
+        names = list(opt.choices or FIGURES)
         if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
-            raise self.error(pre, f"a non-empty array of names among {names}", value, "write figures = [\"fig3\"].")
+            raise self.error(pre, f"a non-empty array of names among {names}", value, opt.fix)
         for i, x in enumerate(value):
             if x not in names:
                 close = difflib.get_close_matches(x, names, n=1)
                 raise self.error(f"{pre}[{i}]", f"one of {names}", x,
                                  f"did you mean {close[0]!r}?" if close else "write e.g. \"fig3\".")
-        return FiguresOutput(tuple(value))
+        return tuple(value)
 
-    def output(self, kind: str, t: dict, pre: str, spec: SurfaceSpec | BananaSpec) -> Output:
-        if kind == "points":
-            self.keys(t, pre, ("h", "n_u", "n_v", "v"))
-            vs = None
-            if "v" in t:
-                if "n_v" in t:
-                    raise self.error(f"{pre}.v", "either v = [...] or n_v", "both", "keep only one of them.", raw=True)
-                raw = t["v"] if isinstance(t["v"], list) else [t["v"]]
-                if not raw:
-                    raise self.error(f"{pre}.v", "at least one v value", t["v"], "write v = [0.0].")
-                a, b = spec.v_range
-                vs = tuple(self.as_number(x, f"{pre}.v[{i}]", lo=a, hi=b, fix="give v inside v_range.")
-                           for i, x in enumerate(raw))
-            return PointsOutput(self.h_values(t, pre), self.integer(t, pre, "n_u", 32),
-                                self.integer(t, pre, "n_v", 32, lo=1), vs)
-        if kind == "curvature":
-            self.keys(t, pre, ("h", "n_u", "n_v"))
-            return CurvatureOutput(self.h_values(t, pre), self.integer(t, pre, "n_u", 32),
-                                   self.integer(t, pre, "n_v", 32))
-        if kind == "energy":
-            self.keys(t, pre, ("h", "rtol", "nu", "sigma", "B", "model"))
-            return EnergyOutput(
-                self.h_values(t, pre),
-                rtol=self.number(t, pre, "rtol", 1e-8, lo=1e-14, hi=1e-1, fix="write rtol = 1e-8, say."),
-                nu=self.number(t, pre, "nu", POISSON, lo=-1.0, hi=0.5, lo_open=True,
-                               fix=f"nu is Poisson's ratio here, in (-1, 0.5]: write nu = {POISSON}."),
-                sigma=self.number(t, pre, "sigma", SIGMA, lo=0.0, lo_open=True,
-                                  fix=f"sigma > 0: write sigma = {SIGMA:.5g}, say."),
-                B=self.number(t, pre, "B", 1.0, lo=0.0, lo_open=True, fix="B > 0: write B = 1.0."),
-                model=self.choice(t, pre, "model", ("paper", "koiter"), "paper"),
-            )
-        if kind == "fold_angles":
-            self.keys(t, pre, ("h", "n_v"))
-            return FoldAnglesOutput(self.h_values(t, pre), self.integer(t, pre, "n_v", 32, lo=1))
-        if kind == "view":
-            return self.view(t, pre)
-        return self.mesh(t, pre, spec)
-
-    def mesh(self, t: dict, pre: str, spec: SurfaceSpec | BananaSpec) -> MeshOutput:
-        if "poisson" in t:
-            raise self.error(f"{pre}.poisson", "nu = <Poisson's ratio> (renamed nu in 0.2: nu is Poisson's ratio "
-                             "everywhere)", f"poisson = {t['poisson']!r}", f"write nu = {t['poisson']!r}.", raw=True)
-        self.keys(t, pre, ("h", "n_u", "n_v", "format", "mirror", "caps", "fields", "nu"))
-        o = MeshOutput(self.h_values(t, pre), self.integer(t, pre, "n_u", 64), self.integer(t, pre, "n_v", 64),
-                       self.choice(t, pre, "format", MESH_FORMATS, "vtu"), self.boolean(t, pre, "mirror", False),
-                       self.boolean(t, pre, "caps", False), self.boolean(t, pre, "fields", False),
-                       self.poisson_ratio(t, pre))
-        if o.fields and o.format not in MESH_FIELD_FORMATS:
-            raise self.error(f"{pre}.fields", f"fields = true only with format in {list(MESH_FIELD_FORMATS)}",
-                             f"format = {o.format!r}", "use format = \"vtu\", or drop fields.", raw=True)
-        if o.caps and not o.mirror:
-            raise self.error(f"{pre}.caps", "caps = true only with mirror = true", "mirror = false",
-                             "add mirror = true (the caps close the mirrored shell).", raw=True)
-        if o.caps and not isinstance(spec, BananaSpec):
-            raise self.error(f"{pre}.caps", "caps = true only for a [banana] scene", "a [surface] scene",
-                             "drop caps.", raw=True)
-        return o
-
-    def poisson_ratio(self, t: dict, pre: str) -> float:
-        """``nu`` (Poisson's ratio) of a mesh or view output; an integer > 0.5 was meant as a grid count."""
-        raw = t.get("nu", POISSON)
-        if isinstance(raw, int) and not isinstance(raw, bool) and raw > 0.5:
-            raise self.error(f"{pre}.nu", "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in 0.2)",
-                             f"nu = {raw!r}", f"write n_u = {raw!r} for the grid, nu = {POISSON} for the material.",
-                             raw=True)
-        return self.number(t, pre, "nu", POISSON, lo=-1.0, hi=0.5, lo_open=True,
-                           fix=f"nu is Poisson's ratio here, in (-1, 0.5]: write nu = {POISSON}.")
-
-    def view(self, t: dict, pre: str) -> ViewOutput:
-        self.keys(t, pre, ("h", "field", "n_u", "n_v", "mirror", "nu", "energy"))
-        mirror = self.boolean(t, pre, "mirror", False) if "mirror" in t else None
-        return ViewOutput(self.h_values(t, pre) if "h" in t else (),
-                          self.choice(t, pre, "field", ("K", "H", "k1", "k2", "bending_density"), "H"),
-                          self.integer(t, pre, "n_u", 64), self.integer(t, pre, "n_v", 64), mirror,
-                          self.poisson_ratio(t, pre), self.boolean(t, pre, "energy", True))
-
-    def scene(self, doc: dict, default_name: str) -> Scene:
-        self.keys(doc, "", ("scene", "surface", "banana", "outputs", "design"))
+    # ------------------------------------------------------------ the document
+    def scene(self, doc: dict, default_name: str, values: Mapping[str, Any] | None = None) -> Scene:
+        family_tables = tuple(k for k in members.FAMILY_TABLES if k in doc)
+        self.keys(doc, "", ("scene", "surface", "banana", "outputs", "design", *members.FAMILY_TABLES))
         meta = self.table(doc, "", "scene", required=False) or {}
         self.keys(meta, "scene", ("name", "description"))
         name = meta.get("name", default_name)
@@ -355,34 +325,44 @@ class _Parser:
         if "surface" in doc and "banana" in doc:
             raise self.error("banana", "either [surface] or [banana]", "both", "keep only one of them.", raw=True)
         spec: SurfaceSpec | BananaSpec
-        built = None
         if "banana" in doc:
-            spec = self.banana(self.table(doc, "", "banana"))
-            spec.build(self.where, self.source)  # the model checks the values (the shell is kept for the scene)
+            family = build.table_family("banana")
+            spec = BananaSpec(**self.member(self.table(doc, "", "banana"), family, "banana"))
+            spec = members.with_values(spec, values or {}, self.where, self.source)
+            built = build.family_member(spec, family, self.where, self.source)  # the model checks the values, once
         elif "surface" in doc:
             spec, keys = self.surface(self.table(doc, "", "surface"))
-            built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, no kernel
+            spec = members.with_values(spec, values or {}, self.where, self.source)
+            built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, once, no kernel
+            family = family_of(built)  # the family of its params
         else:
             raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
                              "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")
         design = (design_table.parse_design(self, doc["design"], spec, self.where, self.source, built)
                   if "design" in doc else None)
-        outputs = self.outputs(self.table(doc, "", "outputs"), spec) if "outputs" in doc or design is None else ()
-        return Scene(name, spec, outputs, description, self.source, design, built)
+        tables = tuple(members.FamilyTable(k, self.table(doc, "", k), family, spec.values, self.where, self.source)
+                       for k in family_tables)
+        needs_outputs = "outputs" in doc or (design is None and not tables)
+        outputs = self.outputs(self.table(doc, "", "outputs"), spec) if needs_outputs else ()
+        return Scene(name, spec, outputs, description, self.source, design, built, family, tables)
 
 
-def parse_scene(text: str, name: str = "scene", source: str | None = None) -> Scene:
+def parse_scene(text: str, name: str = "scene", source: str | None = None,
+                values: Mapping[str, Any] | None = None) -> Scene:
     """A validated :class:`Scene` from TOML text (``name`` is used when [scene] gives none).
 
-    Every problem raises :class:`~goursat_sym.errors.SceneError` naming the key; no kernel
-    is generated (h against h_max: :meth:`Scene.check`).
+    ``values`` set some parameters of the scene's family (a ``[surface]``'s params, a ``[banana]``'s
+    parameters) before its member is built.  Every problem raises
+    :class:`~goursat_sym.errors.SceneError` naming the key; no kernel is generated (h against h_max:
+    :meth:`Scene.check`).
     """
     where = source or f"<{name}>"
-    return _Parser(where, source).scene(read_toml(text, where, source), name)
+    return _Parser(where, source).scene(read_toml(text, where, source), name, values)
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Read and validate a scene file; every problem raises :class:`~goursat_sym.errors.SceneError` naming the key."""
+def load_scene(path: str | Path, values: Mapping[str, Any] | None = None) -> Scene:
+    """Read and validate a scene file (``values``: as :func:`parse_scene`); every problem raises
+    :class:`~goursat_sym.errors.SceneError` naming the key."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -390,4 +370,4 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"scene {p}: expected a readable UTF-8 TOML file, got {exc.__class__.__name__}: {exc}. "
                          "Fix: check the path, or use a built-in scene (goursat_sym.app.scene.list_builtin_scenes()).",
                          key=None, path=str(p)) from None
-    return parse_scene(text, name=p.stem, source=str(p))
+    return parse_scene(text, name=p.stem, source=str(p), values=values)

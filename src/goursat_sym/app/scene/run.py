@@ -23,14 +23,16 @@ import numpy as np
 from ...atomic import staging_dir, write_atomic
 from ...errors import GoursatError, KernelError, MemoryBudgetError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
-from ...model.families.banana import Banana
+from ...model.families.family import Family
+from ...model.families.registry import family_of
 from ...model.resolve import with_families
 from ...model.surface import GoursatSurface
 from .. import export, figures
 from .. import view as shell_view
 from ..design.problem import DesignProblem
-from . import footprint
+from . import build, footprint
 from .build import scene_error
+from .members import FamilyTable
 from .spec import (
     BananaSpec,
     CurvatureOutput,
@@ -49,12 +51,16 @@ __all__ = ["Scene"]
 
 @dataclass(frozen=True)
 class Scene:
-    """A surface (or built-in family) spec and the outputs to compute from it.
+    """A member of a family (a ``[surface]``, or a ``[banana]``) and the outputs to compute from it.
 
     Build one with :func:`~goursat_sym.app.scene.load_scene`, :func:`~goursat_sym.app.scene.parse_scene`
     or :func:`~goursat_sym.app.scene.builtin_scene` (they validate everything); direct
     construction trusts its arguments until the model is built.  ``design``: the problem of a
-    ``[design]`` table (``goursat-sym optimize``; such a scene may have no outputs).
+    ``[design]`` table (``goursat-sym optimize``; such a scene may have no outputs).  ``tables``:
+    its ``[sweep]`` and ``[fit]`` tables, each with the scene's family (:class:`~.members.FamilyTable`).
+
+    The application asks the scene's :attr:`family` (its parameters, quantities) about its
+    :attr:`member` (a ``GoursatSurface``, or an object whose ``.surface`` is one) at :attr:`values`.
     """
 
     name: str
@@ -63,9 +69,13 @@ class Scene:
     description: str = ""
     source: str | None = field(default=None, compare=False)
     design: DesignProblem | None = None
-    #: The surface of a ``[surface]`` spec with every family, as the parser built and checked it (None: built
-    #: on first use); :meth:`surface` derives the others from it, so the model checks (and warns) once.
-    built: GoursatSurface | None = field(default=None, compare=False, repr=False)
+    #: The member as the parser built and checked it: a ``[surface]``'s surface with every family, a
+    #: ``[banana]``'s shell (None: built on first use).  :meth:`surface` derives the others from it, so the
+    #: model checks (and warns) once.
+    built: Any = field(default=None, compare=False, repr=False)
+    #: The family of the member (None: derived on first use).
+    built_family: Family | None = field(default=None, compare=False, repr=False)
+    tables: tuple[FamilyTable, ...] = field(default=(), compare=False)
 
     @property
     def where(self) -> str:
@@ -75,6 +85,38 @@ class Scene:
     @property
     def has_folds(self) -> bool:
         return self.spec.has_folds
+
+    # ------------------------------------------------------------- family
+    @cached_property
+    def _member(self) -> Any:
+        if isinstance(self.spec, SurfaceSpec):
+            return self.spec.build(None, self.where, self.source)
+        return build.family_member(self.spec, self.family, self.where, self.source)
+
+    @property
+    def member(self) -> Any:
+        """The scene's member of its family, built once (a ``[surface]``'s surface has every kernel family)."""
+        return self.built if self.built is not None else self._member
+
+    @cached_property
+    def _family(self) -> Family:
+        if isinstance(self.spec, SurfaceSpec):
+            return family_of(self.member)  # the family of its params
+        return build.table_family(self.spec.table)
+
+    @property
+    def family(self) -> Family:
+        """The scene's family (:class:`~goursat_sym.model.families.Family`): ask it for parameters, quantities."""
+        return self.built_family if self.built_family is not None else self._family
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """The member's parameter values (a ``[surface]``'s params, a ``[banana]``'s parameters)."""
+        return self.spec.values
+
+    def table(self, kind: str) -> FamilyTable | None:
+        """The scene's ``[sweep]`` or ``[fit]`` table (with its family), or None."""
+        return next((t for t in self.tables if t.kind == kind), None)
 
     def output(self, kind: str) -> Output | None:
         """The output spec of ``kind``, or None."""
@@ -89,33 +131,28 @@ class Scene:
 
     # ------------------------------------------------------------ surface
     @cached_property
-    def _checked(self) -> GoursatSurface:
-        """The ``[surface]`` spec's surface with every family, built once per scene."""
-        return self.built if self.built is not None else self.spec.build(None, self.where, self.source)
-
-    @cached_property
     def _surface(self) -> GoursatSurface:
-        if isinstance(self.spec, BananaSpec):
-            return self.banana().surface
+        if not isinstance(self.spec, SurfaceSpec):
+            return self.family.surface(self.member)
         families = self.families()
-        return self._checked if families == ALL_FAMILIES else with_families(self._checked, families)
+        return self.member if families == ALL_FAMILIES else with_families(self.member, families)
 
     def surface(self, all_families: bool = False) -> GoursatSurface:
         """The GoursatSurface; its module has only :meth:`families` unless ``all_families``.
 
-        A ``[banana]`` scene returns ``Banana(...).surface``, served by the committed
+        A ``[banana]`` scene returns its shell's ``.surface``, served by the committed
         ``generated/`` module (all families, nothing to generate).
         """
         if all_families and isinstance(self.spec, SurfaceSpec):
-            return self._checked
+            return self.member
         return self._surface
 
-    def banana(self) -> Banana:
-        """The :class:`~goursat_sym.Banana` shell of a ``[banana]`` scene."""
+    def banana(self) -> Any:
+        """The :class:`~goursat_sym.Banana` shell of a ``[banana]`` scene (its :attr:`member`)."""
         if not isinstance(self.spec, BananaSpec):
             raise scene_error(self.where, self.source, "banana", "expected a [banana] scene, got a [surface] scene. "
-                              "Use scene.surface() for user surfaces.")
-        return self.spec.build(self.where, self.source)
+                              "Use scene.surface() for user surfaces (scene.member for either).")
+        return self.member
 
     def design_problem(self) -> DesignProblem:
         """The ``[design]`` problem; :class:`~goursat_sym.errors.SceneError` (key ``design``) if the scene has none."""
@@ -233,7 +270,7 @@ class Scene:
         return moves
 
     def _view(self, o: ViewOutput, staging: Path, outdir: Path) -> list[tuple[Path, Path]]:
-        shell = self.banana() if isinstance(self.spec, BananaSpec) else self.surface()
+        shell = self.surface() if isinstance(self.spec, SurfaceSpec) else self.member  # a member draws itself
         try:
             shell_view.view(shell, h=self.h_values(o) or None, field=o.field, out=staging / "view.html", n_u=o.n_u,
                             n_v=o.n_v, mirror=o.mirror, nu=o.nu, energy=o.energy)

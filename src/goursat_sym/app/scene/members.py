@@ -1,0 +1,134 @@
+"""A scene's family: the parameters a scene may be given (``--set``), and the tables that work on its family.
+
+A ``[surface]`` scene's family is that of its surface (its ``params``,
+:func:`goursat_sym.model.families.family_of`); a ``[banana]`` scene's the banana family with
+the scenes' defaults.  Before the member is built, :func:`with_values` gives some
+parameters new values (the command line's ``--set name=value``), so the scene builds its
+member once, with them.  ``[sweep]`` and ``[fit]`` tables are held as :class:`FamilyTable`
+(the TOML table with the scene's family and parameter values), for the command that reads
+them; :meth:`FamilyTable.parameter` checks a name the table gives against the family.
+
+>>> parse_assignments(["a=2.5", "fold=jun1"])
+{'a': 2.5, 'fold': 'jun1'}
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, Protocol
+
+from ...errors import SceneError
+from ...model.families.family import Family, Parameter
+from .build import scene_error, table_family
+
+__all__ = ["FAMILY_TABLES", "FamilyTable", "parameter_names", "with_values", "parse_assignments"]
+
+#: Tables of a scene that work on the scene's family, whichever it is (read by their commands).
+FAMILY_TABLES: tuple[str, ...] = ("sweep", "fit")
+
+
+class SpecLike(Protocol):
+    """A scene's model spec (:class:`~.spec.SurfaceSpec` or :class:`~.spec.BananaSpec`)."""
+
+    @property
+    def table(self) -> str: ...
+    @property
+    def values(self) -> dict[str, Any]: ...
+    def with_values(self, values: Mapping[str, Any]) -> Any: ...
+
+
+def parameter_names(spec: SpecLike) -> tuple[str, ...]:
+    """The names of the parameters of a scene's family, before its member is built.
+
+    A ``[surface]``'s are its ``params``; a family member's those of the family its table names.
+    """
+    if spec.table == "surface":
+        return tuple(spec.values)
+    return table_family(spec.table).parameter_names
+
+
+def _where_set(spec: SpecLike) -> str:
+    return "surface.params" if spec.table == "surface" else spec.table
+
+
+def with_values(spec: SpecLike, values: Mapping[str, Any], where: str, source: str | None) -> Any:
+    """``spec`` with the parameters in ``values`` set (values are checked when the member is built).
+
+    An unknown name raises :class:`~goursat_sym.errors.SceneError` (key ``surface.params``, or the
+    family's table) naming the family's parameters, with the closest one.
+    """
+    names = parameter_names(spec)
+    for name in values:
+        if name in names:
+            continue
+        key = _where_set(spec)
+        if not names:
+            raise scene_error(where, source, key, f"expected a parameter of the scene's family to set, got {name!r}, "
+                              "but [surface] has no params. Fix: add params = {" + f"{name} = <value>" + "} to "
+                              f"[surface] and use {name} in an expression.")
+        close = difflib.get_close_matches(str(name), names, n=1)
+        raise scene_error(where, source, key, f"expected a parameter of the scene's family among {list(names)} to set, "
+                          f"got {name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "set one of those."))
+    return spec.with_values(values) if values else spec
+
+
+def _value(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text.strip()  # a named value (the banana's fold = "jun1"), or a mistake the family refuses
+
+
+def parse_assignments(items: Sequence[str]) -> dict[str, float | str]:
+    """``["name=value", ...]`` (the command line's ``--set``) as a dict; numbers become floats.
+
+    A malformed item raises :class:`~goursat_sym.errors.SceneError`.
+    """
+    out: dict[str, float | str] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip() or not text.strip():
+            raise SceneError(f"--set: expected NAME=VALUE (a parameter of the scene and its value), got {item!r}. "
+                             "Fix: write e.g. --set a=2.5.", key=None)
+        out[name.strip()] = _value(text)
+    return out
+
+
+@dataclass(frozen=True)
+class FamilyTable:
+    """A ``[sweep]`` or ``[fit]`` table of a scene, held with the scene's family (read by its command).
+
+    ``table`` is the TOML table (read-only), ``family`` the scene's family and ``values`` its member's
+    parameter values (the start of a fit, the fixed values of a sweep).
+    """
+
+    kind: str
+    table: Mapping[str, Any]
+    family: Family
+    values: Mapping[str, Any]
+    where: str = "<scene>"
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "table", MappingProxyType(dict(self.table)))
+        object.__setattr__(self, "values", MappingProxyType(dict(self.values)))
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The family's parameter names."""
+        return self.family.parameter_names
+
+    def error(self, key: str, text: str) -> SceneError:
+        """A SceneError naming ``<kind>.<key>`` of this table."""
+        return scene_error(self.where, self.source, f"{self.kind}.{key}" if key else self.kind, text)
+
+    def parameter(self, name: Any, key: str) -> Parameter:
+        """The family's parameter ``name`` given at ``<kind>.<key>``, or a SceneError naming the closest one."""
+        if isinstance(name, str) and name in self.parameters:
+            return self.family.parameter(name)
+        close = difflib.get_close_matches(str(name), self.parameters, n=1)
+        raise self.error(key, f"expected a parameter of the scene's family among {list(self.parameters)}, got "
+                         f"{name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "use one of those."))

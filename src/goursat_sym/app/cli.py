@@ -11,17 +11,21 @@
     goursat-sym sweep Q --grid NAME=v1,v2 ...   parameter sweep of a family to CSV (--scene: its surface)
     goursat-sym optimize SCENE [--out DIR]      optimise a scene's [design] on exact gradients
     goursat-sym fit SCENE --points SCAN         fit the scene's parameters and h to a scan (PLY, STL, OBJ, CSV)
+    goursat-sym info SCENE                      the scene's family and parameters, h_max, folds, zeros of w, pieces
     goursat-sym bench                           a short kernel benchmark
 
-Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  Exit codes: 0
-success, 1 failure (one line naming the problem and the fix; ``--debug`` adds the traceback),
-2 usage error.
+Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  ``--set NAME=VALUE``
+(repeatable) gives a parameter of the scene's family a value (a [surface]'s params, a [banana]'s
+parameters) before its model is built; ``--h`` takes numbers, ``h_max`` or ``0.5*h_max``.  Exit
+codes: 0 success, 1 failure (one line naming the problem and the fix; ``--debug`` adds the
+traceback), 2 usage error.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 import traceback
@@ -31,7 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..constants import POISSON
-from ..errors import GoursatError, RenamedArgumentError
+from ..errors import DeformationError, GoursatError, RenamedArgumentError
 
 if TYPE_CHECKING:
     from . import scene as sc
@@ -39,22 +43,64 @@ if TYPE_CHECKING:
 __all__ = ["main"]
 
 
-def _scene(name: str | None) -> sc.Scene:
+def _scene(a: argparse.Namespace) -> sc.Scene:
+    """The scene of ``a.scene`` (default quickstart), its family's parameters set by ``--set``, built once."""
     from . import scene as sc
+    from .scene.members import parse_assignments
 
+    values = parse_assignments(getattr(a, "set", None) or ())
+    name = a.scene
     if name is None:
-        return sc.builtin_scene("quickstart")
+        return sc.builtin_scene("quickstart", values)
     p = Path(name)
     if p.suffix == ".toml" or p.exists():
-        return sc.load_scene(p)
-    return sc.builtin_scene(name)
+        return sc.load_scene(p, values)
+    return sc.builtin_scene(name, values)
+
+
+def _h_arg(text: str) -> float | str:
+    """``--h``: a number, or text naming h_max (``h_max``, ``0.5*h_max``) resolved against the surface's h_max."""
+    try:
+        return float(text)
+    except ValueError:
+        if "h" in text.lower():
+            return text  # checked by _h_values (a typed error for a bad form or fraction)
+        raise argparse.ArgumentTypeError(f"invalid float value: {text!r} (expected a number, \"h_max\" or "
+                                         "\"<fraction>*h_max\", e.g. 0.5*h_max)") from None
+
+
+def _h_values(given: Sequence[float | str], h_max: float, what: str = "--h") -> list[float]:
+    """The deformations of ``--h`` values on a surface whose h_max is ``h_max``; DeformationError for a bad fraction.
+
+    Numbers pass through (the computation checks them against h_max).
+    """
+    from .scene import HValue
+
+    out = []
+    for x in given:
+        if not isinstance(x, str):
+            out.append(float(x))
+            continue
+        hv = HValue.parse(x)
+        if hv is None:
+            raise DeformationError(f"{what} {x}: expected a number, \"h_max\" or \"<fraction>*h_max\", got {x!r}. "
+                                   "Write e.g. --h 0.5*h_max.")
+        if not 0.0 <= hv.value <= 1.0:
+            raise DeformationError(f"{what} {x}: expected a fraction of h_max in [0, 1] (0 <= h <= h_max), got "
+                                   f"{hv.value!r}. Use a fraction <= 1, e.g. --h 0.99*h_max.")
+        if not math.isfinite(h_max):
+            raise DeformationError(f"{what} {x}: expected h as a number, got a fraction of h_max, but h_max is "
+                                   "infinite for this surface (V1' = 0 on v_range: every h >= 0 is allowed). "
+                                   "Give --h as a number, e.g. --h 0.5.")
+        out.append(hv.resolve(h_max))
+    return out
 
 
 def _cmd_generate(a: argparse.Namespace) -> int:
     if a.scene:
         from ..model.loading import load_module
 
-        s = _scene(a.scene).surface()
+        s = _scene(a).surface()
         load_module(s.expression_set, builtin=s.name is not None)
         print(f"ok       {s.expression_set.name} ({len(s.expression_set.families)} families)")
         return 0
@@ -80,16 +126,16 @@ def _cmd_verify(a: argparse.Namespace) -> int:
             print("goursat-sym verify: --mesh checks a scene's surface, --general the theorem; pass one of them.",
                   file=sys.stderr)
             return 2
-        scene = _scene(a.scene)
+        scene = _scene(a)
         s = scene.surface()
-        h = a.h if a.h is not None else (0.5 * s.h_max if s.h_max < float("inf") else 0.5)
+        h = _h_values([a.h], s.h_max)[0] if a.h is not None else (0.5 * s.h_max if s.h_max < float("inf") else 0.5)
         print(f"scene {scene.name}: {s.isometry_report(h, n_u=a.n_u, n_v=a.n_v)}")
         return 0
     if a.general:
         diffs = verify_goursat_theorem()
         label = "general theorem (undefined U1..V2, eps^2 = 1)"
     else:
-        scene = _scene(a.scene)
+        scene = _scene(a)
         diffs = scene.surface().verify_isometry()
         label = f"scene {scene.name}"
     print(f"{label}: isometric")
@@ -101,7 +147,7 @@ def _cmd_verify(a: argparse.Namespace) -> int:
 def _cmd_run(a: argparse.Namespace) -> int:
     from .large_files import warn_scene
 
-    scene = _scene(a.scene)
+    scene = _scene(a)
     warn_scene(scene, a.out)
     written = scene.run(Path(a.out))
     for kind, paths in written.items():
@@ -113,8 +159,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
 def _cmd_energy(a: argparse.Namespace) -> int:
     import numpy as np
 
-    s = _scene(a.scene).surface(all_families=True)  # the force's kernel families are no scene output's
-    hs = np.asarray(a.h, dtype=float)
+    s = _scene(a).surface(all_families=True)  # the force's kernel families are no scene output's
+    hs = np.asarray(_h_values(a.h, s.h_max), dtype=float)
     Eb, eb = s.bending_energy(hs, nu=a.nu, rtol=a.rtol, return_error=True)
     Ef, ef = s.fold_energy(hs, rtol=a.rtol, return_error=True) if s.folds else (np.zeros_like(hs), np.zeros_like(hs))
     at_max = hs >= s.h_max * (1 - 1e-15)  # E = +inf there, and the force diverges like 1/(h_max - h)
@@ -142,10 +188,10 @@ def _cmd_mesh(a: argparse.Namespace) -> int:
     from .large_files import warn_mesh
 
     _check_old_grid_flags(a)
-    s = _scene(a.scene).surface(all_families=True)  # a vtu/vtk carries curvature fields no scene output may ask
+    s = _scene(a).surface(all_families=True)  # a vtu/vtk carries curvature fields no scene output may ask
     warn_mesh(a)
-    path = write_mesh(s, Path(a.out), h=a.h, n_u=a.n_u, n_v=a.n_v, fmt=a.format, mirror=a.mirror, caps=a.caps,
-                      nu=a.nu)
+    path = write_mesh(s, Path(a.out), h=_h_values([a.h], s.h_max)[0], n_u=a.n_u, n_v=a.n_v, fmt=a.format,
+                      mirror=a.mirror, caps=a.caps, nu=a.nu)
     print(f"wrote {path}")
     return 0
 
@@ -166,13 +212,14 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     from . import plots
 
     _check_old_grid_flags(a)
-    s = _scene(a.scene).surface(all_families=True)
+    s = _scene(a).surface(all_families=True)
+    hs = _h_values(a.h, s.h_max) if a.h is not None else None
     if a.what == "shell":
-        fig = plots.plot_shells(s, a.h if a.h is not None else [0.0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
+        fig = plots.plot_shells(s, hs if hs is not None else [0.0], field=a.field, n_u=a.n_u, n_v=a.n_v, nu=a.nu)
     elif a.what == "energy":  # default h: 0 ... 0.99 h_max, or 0 ... 1 where h_max is infinite
-        fig = plots.plot_energy(s, a.h if a.h is not None else plots.default_h_grid(s), nu=a.nu)
+        fig = plots.plot_energy(s, hs if hs is not None else plots.default_h_grid(s), nu=a.nu)
     else:
-        fig = plots.plot_traces(s, a.h if a.h is not None else [0.0])
+        fig = plots.plot_traces(s, hs if hs is not None else [0.0])
     print(f"wrote {plots.save_figure(fig, Path(a.out))}")
     return 0
 
@@ -181,8 +228,8 @@ def _cmd_view(a: argparse.Namespace) -> int:
     from .view import view
 
     _check_old_grid_flags(a)
-    s = _scene(a.scene).surface(all_families=True)
-    sv = view(s, a.h, field=a.field, out=Path(a.out), n_u=a.n_u, n_v=a.n_v, mirror=a.mirror, nu=a.nu,
+    s = _scene(a).surface(all_families=True)
+    sv = view(s, _h_values(a.h, s.h_max) if a.h is not None else None, field=a.field, out=Path(a.out), n_u=a.n_u, n_v=a.n_v, mirror=a.mirror, nu=a.nu,
               energy=a.energy)
     frames = len(sv.figure.frames)
     print(f"wrote {sv.path} ({sv.size / 1e6:.2f} MB, {frames} frame{'s' if frames != 1 else ''}, {sv.seconds:.1f} s)")
@@ -234,7 +281,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 def _cmd_optimize(a: argparse.Namespace) -> int:
     from .design import solve, write_result
 
-    res = solve(_scene(a.scene).design_problem())
+    res = solve(_scene(a).design_problem())
     print(res.to_json() if a.json else res.table(), end="" if a.json else "\n")
     for p in write_result(res, Path(a.out)) if a.out else ():
         print(f"wrote {p}", file=sys.stderr if a.json else sys.stdout)
@@ -245,10 +292,19 @@ def _cmd_optimize(a: argparse.Namespace) -> int:
 def _cmd_fit(a: argparse.Namespace) -> int:
     from .fit.command import parse_wrt, run_fit
 
-    r, written = run_fit(_scene(a.scene), a.points, wrt=parse_wrt(a.wrt), rigid=a.rigid, h=a.h, out=a.out)
+    scene = _scene(a)
+    h = _h_values([a.h], scene.surface().h_max)[0] if a.h is not None else None
+    r, written = run_fit(scene, a.points, wrt=parse_wrt(a.wrt), rigid=a.rigid, h=h, out=a.out)
     print(r.summary())
     for kind, p in written.items():
         print(f"{kind:10s} {p}")
+    return 0
+
+
+def _cmd_info(a: argparse.Namespace) -> int:
+    from .scene.info import describe
+
+    print(describe(_scene(a)))
     return 0
 
 
@@ -277,7 +333,8 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--general", action="store_true", help="prove Goursat's theorem for arbitrary functions")
     v.add_argument("--mesh", action="store_true",
                    help="instead of the proof, report the mesh's relative edge-length and area changes from h = 0")
-    v.add_argument("--h", type=float, default=None, help="deformation for --mesh (default h_max / 2, or 0.5)")
+    v.add_argument("--h", type=_h_arg, default=None,
+                   help="deformation for --mesh: a number, h_max or <fraction>*h_max (default h_max / 2, or 0.5)")
     v.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u for --mesh (default 64)")
     v.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v for --mesh (default 64)")
     v.set_defaults(fn=_cmd_verify)
@@ -287,8 +344,9 @@ def _parser() -> argparse.ArgumentParser:
     r.set_defaults(fn=_cmd_run)
     e = sub.add_parser("energy", help="energies and the actuation force dE/dh against h")
     e.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
-    e.add_argument("--h", type=float, nargs="+", required=True,
-                   help="deformation(s) h, each in [0, h_max] (dimensionless; h_max is +inf energy)")
+    e.add_argument("--h", type=_h_arg, nargs="+", required=True,
+                   help="deformation(s) h, each in [0, h_max] (dimensionless; h_max is +inf energy): numbers, h_max "
+                        "or <fraction>*h_max, e.g. 0.5*h_max")
     e.add_argument("--rtol", type=float, default=1e-8, help="relative accuracy in [1e-14, 1e-1] (default 1e-8)")
     e.add_argument("--nu", type=float, default=POISSON, help=f"Poisson's ratio in (-1, 0.5] (default {POISSON})")
     fmt = e.add_mutually_exclusive_group()
@@ -298,7 +356,8 @@ def _parser() -> argparse.ArgumentParser:
     e.set_defaults(fn=_cmd_energy)
     m = sub.add_parser("mesh", help="export a mesh")
     m.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
-    m.add_argument("--h", type=float, default=0.0, help="deformation h in [0, h_max] (default 0: the rest shape)")
+    m.add_argument("--h", type=_h_arg, default=0.0,
+                   help="deformation h in [0, h_max], or <fraction>*h_max (default 0: the rest shape)")
     m.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
     m.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
     m.add_argument("--nu", type=float, default=None,
@@ -313,8 +372,9 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("what", choices=("shell", "energy", "traces"),
                     help="shell: 3-D shell coloured by --field; energy: E(h); traces: sections at v = 0")
     pl.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (goursat-sym run --help lists them; default quickstart)")
-    pl.add_argument("--h", type=float, nargs="+", default=None,
-                    help="deformation(s) h: shell draws one panel per h (default 0), energy the curve through them "
+    pl.add_argument("--h", type=_h_arg, nargs="+", default=None,
+                    help="deformation(s) h (numbers, h_max or <fraction>*h_max): shell draws one panel per h "
+                         "(default 0), energy the curve through them "
                          "(default 50 values in [0, 0.99 h_max], in [0, 1] where h_max is infinite), traces one section "
                          "per h (default 0)")
     pl.add_argument("--field", default="K", help="K, H, k1, k2 or bending_density (shell)")
@@ -327,8 +387,9 @@ def _parser() -> argparse.ArgumentParser:
     pl.set_defaults(fn=_cmd_plot)
     vw = sub.add_parser("view", help="interactive 3-D view with an h slider: one self-contained HTML file")
     vw.add_argument("scene", nargs="?", help="scene file or built-in name (default quickstart)")
-    vw.add_argument("--h", type=float, nargs="+", default=None,
-                    help="one frame per h, each in [0, h_max] (default 24 values in [0, 0.99 h_max])")
+    vw.add_argument("--h", type=_h_arg, nargs="+", default=None,
+                    help="one frame per h, each in [0, h_max] or <fraction>*h_max (default 24 values in "
+                         "[0, 0.99 h_max])")
     vw.add_argument("--field", default="H", help="colour: K, H, k1, k2 or bending_density (default H)")
     vw.add_argument("--out", default="shell.html", help="HTML file to write (default shell.html)")
     vw.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
@@ -369,9 +430,18 @@ def _parser() -> argparse.ArgumentParser:
     ft.add_argument("--points", required=True, help="the scan: .ply, .stl, .obj, .vtu, .vtk (meshio) or .csv (x, y, z)")
     ft.add_argument("--wrt", default=None, help="what to fit, comma-separated (default: every parameter and h)")
     ft.add_argument("--rigid", action="store_true", help="also fit a rigid motion (the scan's frame)")
-    ft.add_argument("--h", type=float, default=None, help="start h (default h_max / 4)")
+    ft.add_argument("--h", type=_h_arg, default=None,
+                    help="start h: a number, h_max or <fraction>*h_max (default h_max / 4)")
     ft.add_argument("--out", default=".", help="folder for <scene>_fit.toml and <scene>_residuals.vtu")
     ft.set_defaults(fn=_cmd_fit)
+    i = sub.add_parser("info", help="the scene's family and parameters (values, defaults, bounds), h_max, folds, "
+                                    "zeros of w, pieces, v_range")
+    i.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (default quickstart)")
+    i.set_defaults(fn=_cmd_info)
+    for cmd in (v, r, e, m, pl, vw, o, ft, i):
+        cmd.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                         help="give a parameter of the scene's family a value (a [surface]'s params, a [banana]'s "
+                              "R1 ... fold) before it is built; repeatable")
     b = sub.add_parser("bench", help="a short kernel and energy benchmark")
     b.add_argument("--n", type=int, default=100_000, help="points for the curvature kernel timing (default 100000)")
     b.set_defaults(fn=_cmd_bench)

@@ -1,7 +1,8 @@
-"""Scenes: a TOML file that declares a surface and the outputs wanted, and compiles only what they need.
+"""Scenes: a TOML file that declares a member of a family and the outputs wanted, and compiles only what they need.
 
-A scene declares EITHER a user surface ``[surface]`` (expressions as strings) OR a built-in
-family ``[banana]``, and the outputs in ``[outputs]``::
+A scene declares EITHER a user surface ``[surface]`` (expressions as strings; with ``params`` it is a
+family, :func:`goursat_sym.model.families.family_of`) OR a member of the built-in banana family
+``[banana]``, and the outputs in ``[outputs]``::
 
     [scene]                                  # optional
     name = "quickstart"
@@ -36,14 +37,17 @@ family ``[banana]``, and the outputs in ``[outputs]``::
 
     # [design]                               # goursat-sym optimize (see .design_table)
     # variables = ["alpha1", "alpha2"]; h = "0.5*h_max"; minimize = "energy"; [design.bounds] ...
+    # [sweep], [fit]                         # held with the scene's family for their commands (.members)
 
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved
 against the surface's h_max.  Grid counts are ``n_u``, ``n_v``; the old ``nu``/``nv`` name the
 new spelling.  Every mistake raises :class:`~goursat_sym.errors.SceneError` naming the key
 (``outputs.energy.rtol``, ``surface.pieces[1].u_range``, ``banana.alpha2``), what was expected,
-what was got and the fix.  The values of the surface are checked by the model itself
-(:mod:`.build`); h against h_max when the surface is compiled (:meth:`Scene.check`, first
-thing :meth:`Scene.run` does).
+what was got and the fix.  The values of the surface are checked by the model itself, built
+once (:mod:`.build`: the error's ``field`` names the key); h against h_max when the surface is
+compiled (:meth:`Scene.check`, first thing :meth:`Scene.run` does).  The application asks
+:attr:`Scene.family` about :attr:`Scene.member`; ``values=`` (``goursat-sym --set``) set some of
+the family's parameters before the member is built.
 
 Model only what a scene requires: :meth:`Scene.families` lists the kernel families its
 outputs need, and :meth:`Scene.surface` builds a :class:`~goursat_sym.GoursatSurface`
@@ -53,9 +57,10 @@ forms, forms_rest and, with folds, normal_delta; fold angles add normal and norm
 there are folds).  Built-in families (``[banana]``) use the committed module in
 ``generated/``, which has every family.
 
-Modules: :mod:`.spec` (the frozen specs), :mod:`.build` (the model, errors keyed),
+Modules: :mod:`.spec` (the frozen specs and each output's schema), :mod:`.build` (the model,
+errors keyed), :mod:`.members` (the family's parameters, ``--set``, ``[sweep]``/``[fit]`` tables),
 :mod:`.parse` (TOML), :mod:`.design_table` (``[design]``), :mod:`.run` (:class:`Scene`, the files),
-:mod:`.builtin` (shipped scenes).
+:mod:`.info` (``goursat-sym info``), :mod:`.builtin` (shipped scenes).
 
 Examples
 --------
@@ -69,6 +74,7 @@ Examples
 from __future__ import annotations
 
 from .builtin import builtin_scene, list_builtin_scenes
+from .members import FamilyTable
 from .parse import load_scene, parse_scene
 from .run import Scene
 from .spec import (
@@ -101,6 +107,7 @@ __all__ = [
     "MeshOutput",
     "FiguresOutput",
     "OUTPUT_KINDS",
+    "FamilyTable",
     "Scene",
     "load_scene",
     "parse_scene",

@@ -44,7 +44,7 @@ from ...model.families.family import Family
 from ...model.families.registry import family_of
 from ...model.surface import GoursatSurface, Piece
 
-__all__ = ["scene_error", "piece_keys", "surface_key", "member_key", "table_family", "user_surface",
+__all__ = ["scene_error", "piece_keys", "surface_key", "member_key", "with_defaults", "table_family", "user_surface",
            "family_member", "banana_shell"]
 
 #: What the model's fix means in a scene file, by exception class.
@@ -147,13 +147,16 @@ def user_surface(spec: SurfaceLike, families: tuple[str, ...] | None, where: str
         raise _refused(where, source, key, exc, _SCENE_FIX.get(type(exc), "")) from exc
 
 
+def with_defaults(family: Family, defaults: Mapping[str, Any]) -> Family:
+    """``family`` with the parameters named in ``defaults`` given those defaults (a scene's own values)."""
+    return replace(family, parameters=tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p
+                                            for p in family.parameters))
+
+
 def table_family(table: str) -> Family:
     """The family a ``[table]`` names (a registered family; ``[banana]``: the banana with the scenes' defaults,
     :data:`~goursat_sym.constants.BANANA_DEFAULTS`, the Fig. 3 shell)."""
-    family = family_of(table)
-    defaults: Mapping[str, Any] = BANANA_DEFAULTS if table == "banana" else {}
-    return replace(family, parameters=tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p
-                                            for p in family.parameters))
+    return with_defaults(family_of(table), BANANA_DEFAULTS if table == "banana" else {})
 
 
 def family_member(spec: MemberLike, family: Family, where: str, source: str | None) -> Any:

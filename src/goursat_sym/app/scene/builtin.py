@@ -9,8 +9,10 @@ True
 from __future__ import annotations
 
 import difflib
+from collections.abc import Mapping
 from importlib.resources import files
 from importlib.resources.abc import Traversable
+from typing import Any
 
 from ...errors import SceneError
 from .parse import parse_scene
@@ -28,8 +30,9 @@ def list_builtin_scenes() -> tuple[str, ...]:
     return tuple(sorted(f.name[: -len(".toml")] for f in _scenes_dir().iterdir() if f.name.endswith(".toml")))
 
 
-def builtin_scene(name: str) -> Scene:
-    """A shipped scene by name, e.g. ``builtin_scene("fig3")``."""
+def builtin_scene(name: str, values: Mapping[str, Any] | None = None) -> Scene:
+    """A shipped scene by name, e.g. ``builtin_scene("fig3")`` (``values``: parameters to set, as
+    :func:`~goursat_sym.app.scene.parse_scene`)."""
     names = list_builtin_scenes()
     if name not in names:
         close = difflib.get_close_matches(str(name), names, n=1)
@@ -37,4 +40,4 @@ def builtin_scene(name: str) -> Scene:
                          + (f"did you mean {close[0]!r}?" if close else "pick one of those, or load_scene(path)."),
                          key=None)
     text = (_scenes_dir() / f"{name}.toml").read_text(encoding="utf-8")
-    return parse_scene(text, name=name, source=f"builtin:{name}")
+    return parse_scene(text, name=name, source=f"builtin:{name}", values=values)

@@ -331,10 +331,10 @@ class _Parser:
             spec = members.with_values(spec, values or {}, self.where, self.source)
             built = build.family_member(spec, family, self.where, self.source)  # the model checks the values, once
         elif "surface" in doc:
-            spec, keys = self.surface(self.table(doc, "", "surface"))
-            spec = members.with_values(spec, values or {}, self.where, self.source)
+            given, keys = self.surface(self.table(doc, "", "surface"))
+            spec = members.with_values(given, values or {}, self.where, self.source)
             built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, once, no kernel
-            family = family_of(built)  # the family of its params
+            family = build.with_defaults(family_of(built), given.values)  # its params; defaults: the file's values
         else:
             raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
                              "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")

@@ -387,6 +387,18 @@ CASES: tuple[Case, ...] = (
          "lambda m, h: m.h_max, needs_h=False)), start=dict(R1=1.0, b=1.0, d=10.0), h=0.1, "
          "variables=(D.Variable('c', 9.0, 11.0),), objective=D.Objective(D.Expr('energy')))", E.DesignError,
          "h_max's gradient"),
+    # --- scenefam: scenes declare a family (issue 22, part 5): --set and --h as a fraction of h_max ---
+    Case("cli-set-unknown-name", "CLI", "--set naming no parameter of the scene's family", "info s.toml --set aa=2.5",
+         E.SceneError, "did you mean 'a'",
+         setup=_SCENE % ".replace('U1 = \"2 + cos(u)\"', 'U1 = \"a + cos(u)\"\\nparams = {a = 2.0}')"),
+    Case("cli-set-malformed", "CLI", "--set without a value", "run s.toml --set a --out out", E.SceneError,
+         "NAME=VALUE", setup=_SCENE % "", writes="out"),
+    Case("cli-set-refused-value", "CLI", "--set giving a parameter a value its family refuses",
+         "info fig3 --set alpha2=0.9", E.SceneError, "banana.alpha2: "),
+    Case("cli-h-fraction-above-1", "CLI", "--h as a fraction of h_max above 1", "energy --h 1.5*h_max",
+         E.DeformationError, "a fraction of h_max in [0, 1]"),
+    Case("cli-h-fraction-misspelled", "CLI", "--h naming h_max wrongly", "energy --h 0.5*hmax", E.DeformationError,
+         "\"<fraction>*h_max\""),
 )
 
 #: Environment variables a row's setup may set; run_case restores them.

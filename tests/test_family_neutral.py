@@ -33,12 +33,10 @@ BANANA_WORD = re.compile(r"banana", re.IGNORECASE)
 #: Never checked: the paper's figures and the benchmarks are about the banana.
 ALLOWED = ("figures/", "bench/")
 #: Temporary exceptions (path under app/ -> None for the whole folder or file, or a pattern of the lines excused).
-#: Each goes once the change that makes that part family-neutral lands: the sweeps (app/sweep), the design studies
-#: (app/design), the scenes (app/scene), and in cli.py the help of the sweep and optimize commands.  The lead
+#: Each goes once the change that makes that part family-neutral lands: the design studies (app/design).  The lead
 #: removes an entry when its change is merged; the guard fails on an entry that no longer excuses anything.
 TEMPORARY_EXCEPTIONS: dict[str, str | None] = {
     "design/": None,
-    "scene/": None,
 }
 
 #: The issue's parametric user surface (one parameter, one fold).

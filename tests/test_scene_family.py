@@ -212,7 +212,7 @@ def test_a_banana_scene_builds_its_shell_once(builds: dict[str, int]) -> None:
     scene = sc.parse_scene(BANANA + OUT, name="b")
     assert builds["banana"] == 1
     scene.check()
-    assert scene.banana() is scene.member and scene.surface() is scene.member.surface
+    assert isinstance(scene.member, Banana) and scene.surface() is scene.member.surface and scene.mirrored
     assert scene.surface(all_families=True) is scene.member.surface and scene.family.surface(scene.member) is \
         scene.member.surface
     assert builds["banana"] == 1

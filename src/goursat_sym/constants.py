@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["VERSION", "SIGMA", "FOLD_KINDS", "MESH_FORMATS", "MESH_FIELD_FORMATS", "BANANA_DEFAULTS", "FIG4_DEFAULTS",
-           "POISSON"]
+           "SCENE_DEFAULTS", "POISSON"]
 
 #: The package version (``pyproject.toml`` reads it from here).
 VERSION = "0.2.0"
@@ -31,6 +31,9 @@ MESH_FIELD_FORMATS: tuple[str, ...] = ("vtu", "vtk")
 BANANA_DEFAULTS: dict[str, float | str] = {
     "R1": 1.0, "alpha1": 0.7752, "alpha2": 0.7752, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94, "fold": "none",
 }
+
+#: The defaults of a registered family in a scene's table named after it (``[banana]``: the Fig. 3 shell), by name.
+SCENE_DEFAULTS: dict[str, dict[str, float | str]] = {"banana": BANANA_DEFAULTS}
 
 #: The biomimetic banana family of Fig. 4 (tangent fold): the shape parameters a sweep may leave out
 #: (R1, b and d vary along the figure and have no default).

@@ -15,8 +15,8 @@
     goursat-sym bench                           a short kernel benchmark
 
 Without SCENE, energy / mesh / verify use the built-in ``quickstart`` scene.  ``--set NAME=VALUE``
-(repeatable) gives a parameter of the scene's family a value (a [surface]'s params, a [banana]'s
-parameters) before its model is built; ``--h`` takes numbers, ``h_max`` or ``0.5*h_max``.  Exit
+(repeatable) gives a parameter of the scene's family a value (a [surface]'s params, the parameters
+of a family's table) before its model is built; ``--h`` takes numbers, ``h_max`` or ``0.5*h_max``.  Exit
 codes: 0 success, 1 failure (one line naming the problem and the fix; ``--debug`` adds the
 traceback), 2 usage error.
 """
@@ -440,8 +440,8 @@ def _parser() -> argparse.ArgumentParser:
     i.set_defaults(fn=_cmd_info)
     for cmd in (v, r, e, m, pl, vw, o, ft, i):
         cmd.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
-                         help="give a parameter of the scene's family a value (a [surface]'s params, a [banana]'s "
-                              "R1 ... fold) before it is built; repeatable")
+                         help="give a parameter of the scene's family a value (a [surface]'s params, the "
+                              "parameters of a family's table) before it is built; repeatable")
     b = sub.add_parser("bench", help="a short kernel and energy benchmark")
     b.add_argument("--n", type=int, default=100_000, help="points for the curvature kernel timing (default 100000)")
     b.set_defaults(fn=_cmd_bench)

@@ -58,7 +58,7 @@ def warn_scene(scene: Scene, outdir: str | Path) -> int:
     """``goursat-sym run``: the scene's CSV tables and mesh files."""
     try:
         n_folds = len(scene.surface().folds) if scene.output("fold_angles") is not None else 0
-        check_memory(scene.outputs, scene.spec, n_folds, scene.where)
+        check_memory(scene.outputs, scene.mirrored, n_folds, scene.where)
     except GoursatError:  # a bad scene, or over the memory budget: the run refuses it
         return 0
     return warn_large("run", file_sizes(scene.outputs, n_folds, Path(outdir)),

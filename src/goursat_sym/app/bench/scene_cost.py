@@ -126,10 +126,10 @@ def run_scene_cost(scenes: tuple[str, ...] = ("shape_only", "quickstart"), repea
 
     Raises ValueError for a ``[banana]`` scene (its module is prebuilt).
     """
-    from ..scene import BananaSpec
+    from ..scene import SurfaceSpec
 
     for name in scenes:
-        if isinstance(_scene(name).spec, BananaSpec):
+        if not isinstance(_scene(name).spec, SurfaceSpec):
             raise ValueError(f"scene cost: expected user-surface scenes, got {name}, a [banana] scene (prebuilt "
                              "module). Give a scene with a [surface] table.")
     results = {name: [measure(name) for _ in range(repeat)] for name in scenes}

@@ -1,8 +1,9 @@
 """Scenes: a TOML file that declares a member of a family and the outputs wanted, and compiles only what they need.
 
 A scene declares EITHER a user surface ``[surface]`` (expressions as strings; with ``params`` it is a
-family, :func:`goursat_sym.model.families.family_of`) OR a member of the built-in banana family
-``[banana]``, and the outputs in ``[outputs]``::
+family, :func:`goursat_sym.model.families.family_of`) OR a member of a registered family, a table
+named after the family with its parameters as keys (the shipped scenes ``fig1`` ... ``fig4`` use
+the paper's seedpod family's), and the outputs in ``[outputs]``::
 
     [scene]                                  # optional
     name = "quickstart"
@@ -22,9 +23,8 @@ family, :func:`goursat_sym.model.families.family_of`) OR a member of the built-i
     # [[surface.pieces]]                     # instead of U1, U2, U3, u_range: contiguous pieces
     # U1 = "2 + cos(u)"; U2 = "sin(u)"; U3 = 0; u_range = [0, 1]
 
-    # [banana]                               # instead of [surface]
-    # R1 = 1.0; alpha1 = 0.7752; alpha2 = 0.7752; b = 1.0; c = 10.0; d = 10.0; v0 = 0.94
-    # fold = "jun1"                          # "none" (default), "jun1", "jun2", "tangent" or a number
+    # [<family>]                             # instead of [surface]: a registered family's parameters
+    # each numeric shape parameter given; a choice (a fold: "none", "jun1", ...) defaults
 
     [outputs]
     points = {h = [0.0, 0.1], n_u = 32, n_v = 32}        # or v = [0.0] instead of n_v (a trace)
@@ -36,13 +36,13 @@ family, :func:`goursat_sym.model.families.family_of`) OR a member of the built-i
     view = {h = [0.0, 0.1], field = "H"}                 # view.html: the interactive view (plotly)
 
     # [design]                               # goursat-sym optimize (see .design_table)
-    # variables = ["alpha1", "alpha2"]; h = "0.5*h_max"; minimize = "energy"; [design.bounds] ...
+    # variables = [...]; h = "0.5*h_max"; minimize = "energy"; [design.bounds] ...
     # [sweep], [fit]                         # held with the scene's family for their commands (.members)
 
 ``h`` is a number, a list of numbers, or strings ``"0.999*h_max"`` / ``"h_max"`` resolved
 against the surface's h_max.  Grid counts are ``n_u``, ``n_v``; the old ``nu``/``nv`` name the
 new spelling.  Every mistake raises :class:`~goursat_sym.errors.SceneError` naming the key
-(``outputs.energy.rtol``, ``surface.pieces[1].u_range``, ``banana.alpha2``), what was expected,
+(``outputs.energy.rtol``, ``surface.pieces[1].u_range``, ``<family>.<parameter>``), what was expected,
 what was got and the fix.  The values of the surface are checked by the model itself, built
 once (:mod:`.build`: the error's ``field`` names the key); h against h_max when the surface is
 compiled (:meth:`Scene.check`, first thing :meth:`Scene.run` does).  The application asks
@@ -54,8 +54,8 @@ outputs need, and :meth:`Scene.surface` builds a :class:`~goursat_sym.GoursatSur
 whose generated module contains only those (shape only: profile, theta, meridian; curvature
 (and a mesh with ``fields = true``) adds curvature and curvature_rest; energy adds bending,
 forms, forms_rest and, with folds, normal_delta; fold angles add normal and normal_rest when
-there are folds).  Built-in families (``[banana]``) use the committed module in
-``generated/``, which has every family.
+there are folds).  Built-in families use the committed module in ``generated/``, which has
+every kernel family.
 
 Modules: :mod:`.spec` (the frozen specs and each output's schema), :mod:`.build` (the model,
 errors keyed), :mod:`.members` (the family's parameters, ``--set``, ``[sweep]``/``[fit]`` tables),
@@ -79,12 +79,12 @@ from .parse import load_scene, parse_scene
 from .run import Scene
 from .spec import (
     OUTPUT_KINDS,
-    BananaSpec,
     CurvatureOutput,
     EnergyOutput,
     FiguresOutput,
     FoldAnglesOutput,
     HValue,
+    MemberSpec,
     MeshOutput,
     Output,
     PieceSpec,
@@ -97,7 +97,7 @@ __all__ = [
     "HValue",
     "PieceSpec",
     "SurfaceSpec",
-    "BananaSpec",
+    "MemberSpec",
     "Output",
     "PointsOutput",
     "ViewOutput",

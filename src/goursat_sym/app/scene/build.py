@@ -1,8 +1,8 @@
 """The model of a scene: built once from its spec, the model's typed errors turned into SceneErrors naming the key.
 
 The parser checks only the TOML types.  Every value (ranges, folds, contiguous
-pieces, expressions and their symbols, parameters, the banana's angles and
-fold) is checked by the model objects themselves: :class:`~goursat_sym.model.surface.Piece`,
+pieces, expressions and their symbols, parameters, a family's parameters) is checked
+by the model objects themselves: :class:`~goursat_sym.model.surface.Piece`,
 :class:`~goursat_sym.model.surface.GoursatSurface` and the family's ``build``.  The key of
 a refusal is the error's ``field`` (:attr:`goursat_sym.errors.GoursatError.field`, set where
 the model raised it) in the scene's words, never guessed from the text of the message:
@@ -10,8 +10,8 @@ the model raised it) in the scene's words, never guessed from the text of the me
 * ``[surface]``: ``pieces[k].<entry>`` -> the key of piece k (``surface.pieces[k]``, or
   ``surface`` for the U1, U2, U3 form) with its entry, ``V1``, ``v_range``, ``folds``,
   ``params.a`` -> ``surface.<field>``; no field (V1 + U3 = 0 somewhere) -> ``surface``;
-* ``[banana]`` (a member of a registered family): a parameter's name -> ``banana.<name>``;
-  anything else -> ``banana``.
+* a registered family's table ``[<family>]``: a parameter's name -> ``<family>.<name>``;
+  anything else -> the table.
 
 >>> from goursat_sym.app.scene.spec import PieceSpec, SurfaceSpec
 >>> bad = SurfaceSpec((PieceSpec("2 + cos(u)", "sin(u)", u_range=(0.0, 2.0)),), "cos(v)", "-2*sin(v)", (-1.0, 1.0))
@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any, Protocol
 
-from ...constants import BANANA_DEFAULTS
+from ...constants import SCENE_DEFAULTS
 from ...errors import (
     GoursatError,
     MissingParameterError,
@@ -45,7 +45,7 @@ from ...model.families.registry import family_of
 from ...model.surface import GoursatSurface, Piece
 
 __all__ = ["scene_error", "piece_keys", "surface_key", "member_key", "with_defaults", "table_family", "user_surface",
-           "family_member", "banana_shell"]
+           "family_member"]
 
 #: What the model's fix means in a scene file, by exception class.
 _SCENE_FIX: dict[type[GoursatError], str] = {
@@ -87,7 +87,7 @@ class SurfaceLike(Protocol):
 
 
 class MemberLike(Protocol):
-    """What :func:`family_member` reads of a family member's spec (:class:`~.spec.BananaSpec`)."""
+    """What :func:`family_member` reads of a family member's spec (:class:`~.spec.MemberSpec`)."""
 
     @property
     def table(self) -> str: ...
@@ -154,9 +154,9 @@ def with_defaults(family: Family, defaults: Mapping[str, Any]) -> Family:
 
 
 def table_family(table: str) -> Family:
-    """The family a ``[table]`` names (a registered family; ``[banana]``: the banana with the scenes' defaults,
-    :data:`~goursat_sym.constants.BANANA_DEFAULTS`, the Fig. 3 shell)."""
-    return with_defaults(family_of(table), BANANA_DEFAULTS if table == "banana" else {})
+    """The registered family a scene's ``[table]`` names, with the scenes' defaults for it
+    (:data:`~goursat_sym.constants.SCENE_DEFAULTS`)."""
+    return with_defaults(family_of(table), SCENE_DEFAULTS.get(table, {}))
 
 
 def family_member(spec: MemberLike, family: Family, where: str, source: str | None) -> Any:
@@ -165,8 +165,3 @@ def family_member(spec: MemberLike, family: Family, where: str, source: str | No
         return family.build(spec.values)
     except GoursatError as exc:
         raise _refused(where, source, member_key(exc.field, spec.table, family), exc) from exc
-
-
-def banana_shell(spec: MemberLike, where: str, source: str | None) -> Any:
-    """The :class:`~goursat_sym.Banana` of a ``[banana]`` spec (:func:`family_member` of its family)."""
-    return family_member(spec, table_family(spec.table), where, source)

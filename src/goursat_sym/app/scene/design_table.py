@@ -12,11 +12,11 @@
     [design.bounds]           # one [lower, upper] per variable (h: numbers or "<fraction>*h_max")
     R1 = [0.7, 1.5]
 
-The family and the start point are the scene's: a ``[banana]`` table (the banana family, its
-values and fold), or a ``[surface]`` (the family of its ``params``, their values the start; a
-surface without params has h alone to vary).  The quantities are the family's that have exact
-gradients (the energies ``energy``/``total``, ``bending``, ``fold``, ``h_max``; the banana's
-``opening``, ``opening_area``, ``volume``, ``lambda`` too).  The parser checks the TOML types here
+The family and the start point are the scene's: a registered family's table (that family, its
+values), or a ``[surface]`` (the family of its ``params``, their values the start; a surface
+without params has h alone to vary).  The quantities are the family's that have exact gradients
+(the energies ``energy``/``total``, ``bending``, ``fold``, ``h_max``, and the family's own, such
+as a seedpod's ``opening`` or ``volume``).  The parser checks the TOML types here
 and lets the dataclasses check the values; a :class:`~goursat_sym.errors.DesignError` becomes a
 :class:`~goursat_sym.errors.SceneError` keyed ``design.<its key>`` (a start value: the scene's own key).
 """
@@ -30,7 +30,7 @@ from ...constants import POISSON, SIGMA
 from ...errors import DesignError, GoursatError, SceneError
 from ...model.families import Family, family_of
 from ..design.problem import METHODS, Constraint, DesignProblem, Expr, Objective, Variable, start_h_max
-from .spec import BananaSpec, HValue
+from .spec import HValue, MemberSpec
 
 __all__ = ["DESIGN_KEYS", "parse_design"]
 
@@ -155,12 +155,12 @@ def _variables(p: ParserLike, t: dict, h_max: float, fam: Family) -> tuple[Varia
 
 def parse_design(p: ParserLike, t: Any, spec: object, where: str, source: str | None,
                  surface: Any = None) -> DesignProblem:
-    """The design problem of the ``[design]`` table ``t`` of a scene whose ``[banana]`` or ``[surface]`` is ``spec``
-    (``surface``: the scene's GoursatSurface, for a ``[surface]``)."""
-    if isinstance(spec, BananaSpec):
-        family: Any = "banana"
-        start: dict[str, Any] = {k: getattr(spec, k) for k in ("R1", "alpha1", "alpha2", "b", "c", "d", "v0", "fold")}
-        start_key = "banana"
+    """The design problem of the ``[design]`` table ``t`` of a scene whose model is ``spec``: a registered family's
+    table, or a ``[surface]`` (``surface``: the scene's GoursatSurface)."""
+    if isinstance(spec, MemberSpec):
+        family: Any = spec.table
+        start: dict[str, Any] = spec.values
+        start_key = spec.table
     else:
         family, start, start_key = surface, dict(getattr(spec, "params", ())), "surface.params"
     if not isinstance(t, dict):

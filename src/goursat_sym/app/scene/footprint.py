@@ -20,7 +20,7 @@ from ...runtime.budget import check, transient
 from ..export import export_bytes, file_bytes
 from ..view import DEFAULT_FRAMES
 from ..view.frames import view_bytes
-from .spec import BananaSpec, CurvatureOutput, FoldAnglesOutput, MeshOutput, Output, PointsOutput, ViewOutput
+from .spec import CurvatureOutput, FoldAnglesOutput, MeshOutput, Output, PointsOutput, ViewOutput
 
 __all__ = ["TABLE_VALUE_BYTES", "CSV_VALUE_BYTES", "table_shape", "output_bytes", "check_memory", "file_sizes"]
 
@@ -41,12 +41,11 @@ def table_shape(o: Output, n_folds: int) -> tuple[int, int] | None:
     return None
 
 
-def _view_mirror(o: ViewOutput, spec: object) -> bool:
-    return bool(o.mirror) if o.mirror is not None else isinstance(spec, BananaSpec)
+def output_bytes(o: Output, mirrored: bool, n_folds: int) -> tuple[int, str]:
+    """Estimated peak bytes of one output and the sizes behind it (0 for energies and figures).
 
-
-def output_bytes(o: Output, spec: object, n_folds: int) -> tuple[int, str]:
-    """Estimated peak bytes of one output and the sizes behind it (0 for energies and figures)."""
+    ``mirrored``: a view's mirror when it sets none (the scene's :attr:`~.run.Scene.mirrored`).
+    """
     shape = table_shape(o, n_folds)
     if shape is not None:
         rows, cols = shape
@@ -56,17 +55,17 @@ def output_bytes(o: Output, spec: object, n_folds: int) -> tuple[int, str]:
                 f"a {o.n_u:,} x {o.n_v:,} mesh{' with its mirror image' * o.mirror}")
     if isinstance(o, ViewOutput):
         frames = len(o.h) or DEFAULT_FRAMES
-        return (view_bytes(o.n_u * o.n_v, frames, _view_mirror(o, spec)),
+        return (view_bytes(o.n_u * o.n_v, frames, bool(o.mirror) if o.mirror is not None else mirrored),
                 f"a view of {frames} frames of {o.n_u:,} x {o.n_v:,}")
     return 0, ""
 
 
-def check_memory(outputs: tuple[Output, ...], spec: object, n_folds: int, where: str) -> None:
+def check_memory(outputs: tuple[Output, ...], mirrored: bool, n_folds: int, where: str) -> None:
     """MemoryBudgetError (naming ``<where>: outputs.<kind>``) if the outputs would exceed the memory budget.
 
     The tables are held together, the largest mesh or view is computed beside them.
     """
-    costs = [(o, *output_bytes(o, spec, n_folds)) for o in outputs]
+    costs = [(o, *output_bytes(o, mirrored, n_folds)) for o in outputs]
     tables = [(o, b, d) for o, b, d in costs if table_shape(o, n_folds) is not None]
     others = [(o, b, d) for o, b, d in costs if table_shape(o, n_folds) is None and b > 0]
     held = sum(b for _, b, _ in tables)

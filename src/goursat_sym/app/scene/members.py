@@ -1,8 +1,8 @@
 """A scene's family: the parameters a scene may be given (``--set``), and the tables that work on its family.
 
 A ``[surface]`` scene's family is that of its surface (its ``params``,
-:func:`goursat_sym.model.families.family_of`); a ``[banana]`` scene's the banana family with
-the scenes' defaults.  Before the member is built, :func:`with_values` gives some
+:func:`goursat_sym.model.families.family_of`); a scene with the table of a registered family
+that family, with the scenes' defaults for it.  Before the member is built, :func:`with_values` gives some
 parameters new values (the command line's ``--set name=value``), so the scene builds its
 member once, with them.  ``[sweep]`` and ``[fit]`` tables are held as :class:`FamilyTable`
 (the TOML table with the scene's family and parameter values), for the command that reads
@@ -31,7 +31,7 @@ FAMILY_TABLES: tuple[str, ...] = ("sweep", "fit")
 
 
 class SpecLike(Protocol):
-    """A scene's model spec (:class:`~.spec.SurfaceSpec` or :class:`~.spec.BananaSpec`)."""
+    """A scene's model spec (:class:`~.spec.SurfaceSpec` or :class:`~.spec.MemberSpec`)."""
 
     @property
     def table(self) -> str: ...
@@ -79,7 +79,7 @@ def _value(text: str) -> float | str:
     try:
         return float(text)
     except ValueError:
-        return text.strip()  # a named value (the banana's fold = "jun1"), or a mistake the family refuses
+        return text.strip()  # a named value (fold = "jun1"), or a mistake the family refuses
 
 
 def parse_assignments(items: Sequence[str]) -> dict[str, float | str]:

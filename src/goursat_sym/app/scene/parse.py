@@ -3,17 +3,17 @@
 The parser checks the document: its tables and keys (a misspelled key gets a suggestion, an old
 ``nu``/``nv`` grid count names ``n_u``/``n_v``), the TOML types of the values and the options of each
 output, read from the output's schema (:func:`.spec.options`: defaults, bounds and fixes are stated
-there, once; ``[design]``: :mod:`.design_table`).  The values of ``[surface]`` and ``[banana]`` are
-checked by building the model once (:mod:`.build`: an error's ``field`` names the key), which
-generates no kernel; h against h_max, which needs the compiled meridian, is checked by
+there, once; ``[design]``: :mod:`.design_table`).  The values of ``[surface]`` (or of the table of a
+registered family, named after it) are checked by building the model once (:mod:`.build`: an error's
+``field`` names the key), which generates no kernel; h against h_max, which needs the compiled meridian, is checked by
 :meth:`Scene.check` (:meth:`Scene.run` calls it first).  ``values`` (the command line's ``--set``)
 give some of the family's parameters new values before the member is built (:mod:`.members`).
 
->>> sc = parse_scene('[banana]\\nR1 = 1.0\\nalpha1 = 0.7752\\nalpha2 = 0.8\\nb = 1.0\\nc = 10.0\\nd = 10.0\\n'
-...                  'v0 = 0.94\\n[outputs]\\npoints = {h = 0.1}\\n')
+>>> sc = parse_scene('[surface]\\nU1 = "2 + cos(u)"\\nU2 = "sin(u)"\\nV1 = "cos(v)"\\nV2 = "2*sin(v)"\\n'
+...                  'u_range = [0, 2]\\nv_range = [-1, 1]\\nfolds = [2.5]\\n[outputs]\\npoints = {h = 0.1}\\n')
 Traceback (most recent call last):
 ...
-goursat_sym.errors.SceneError: scene <scene>: banana.alpha2: banana alpha1, alpha2: expected 0 < alpha2 <= alpha1 < pi/2, got alpha1=0.7752, alpha2=0.8. Choose the angles in that range.
+goursat_sym.errors.SceneError: scene <scene>: surface.folds: expected positions strictly inside u_range=(0.0, 2.0), got 2.5. Move the fold inside the range or drop it.
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from ...errors import SceneError
 from ...model.families.family import Family
-from ...model.families.registry import family_of
+from ...model.families.registry import family_of, registered
 from ...model.renamed import RENAMED
 from ..figures import FIGURES
 from . import build, design_table, members
@@ -33,8 +33,8 @@ from .run import Scene
 from .spec import (
     MAX_GRID,
     OUTPUT_KINDS,
-    BananaSpec,
     HValue,
+    MemberSpec,
     Option,
     OptionField,
     Output,
@@ -47,6 +47,15 @@ from .toml_text import read_toml
 __all__ = ["parse_scene", "load_scene", "MAX_GRID"]
 
 _MISSING = object()
+
+
+class _Host(NamedTuple):
+    """What the outputs of a scene read of its built model: its table, v_range, whether its family closes it."""
+
+    table: str
+    v_range: tuple[float, float]
+    closed: bool
+
 _KINDS = ((bool, "a boolean"), (int, "an integer"), (float, "a float"), (str, "a string"), (list, "an array"),
           (dict, "a table"))
 
@@ -221,7 +230,7 @@ class _Parser:
 
     def member(self, t: dict, family: Family, table: str) -> dict[str, Any]:
         """The values of a family member's ``[table]``: every shape parameter (differentiable) given, the others
-        (the banana's fold) defaulted; a parameter with named values takes one of them (or a number)."""
+        (a choice such as a fold) defaulted; a parameter with named values takes one of them (or a number)."""
         self.keys(t, table, family.parameter_names)
         out: dict[str, Any] = {}
         for p in family.parameters:
@@ -238,14 +247,14 @@ class _Parser:
         return out
 
     # ------------------------------------------------------------ outputs
-    def outputs(self, t: dict, spec: SurfaceSpec | BananaSpec) -> tuple[Output, ...]:
+    def outputs(self, t: dict, host: _Host) -> tuple[Output, ...]:
         if not t:
             raise self.error("outputs", f"at least one output among {list(OUTPUT_KINDS)}", "an empty table",
                              "add e.g. points = {h = [0.0, 0.1]}.", raw=True)
         self.keys(t, "outputs", tuple(OUTPUT_KINDS))
-        return tuple(self.output(OUTPUT_KINDS[kind], value, f"outputs.{kind}", spec) for kind, value in t.items())
+        return tuple(self.output(OUTPUT_KINDS[kind], value, f"outputs.{kind}", host) for kind, value in t.items())
 
-    def output(self, cls: type[Output], value: Any, pre: str, spec: SurfaceSpec | BananaSpec) -> Output:
+    def output(self, cls: type[Output], value: Any, pre: str, host: _Host) -> Output:
         """An output from its TOML value, read against its schema (:func:`.spec.options`), built by keyword."""
         opts = options(cls)
         if len(opts) == 1 and opts[0].option.kind == "names":  # figures = ["fig3"]: an array, not a table
@@ -261,13 +270,13 @@ class _Parser:
         for a, b in cls.exclusive:
             if a in value and b in value:
                 raise self.error(f"{pre}.{a}", f"either {a} or {b}", "both", "keep only one of them.", raw=True)
-        out = cls(**{o.name: self.option(value, pre, o, spec) for o in opts if o.required or o.name in value})
-        conflict = out.conflict(spec.table)
+        out = cls(**{o.name: self.option(value, pre, o, host) for o in opts if o.required or o.name in value})
+        conflict = out.conflict(host.table, host.closed)
         if conflict is not None:
             raise self.error(f"{pre}.{conflict.key}", conflict.expected, conflict.got, conflict.fix, raw=True)
         return out
 
-    def option(self, t: dict, pre: str, o: OptionField, spec: SurfaceSpec | BananaSpec) -> Any:
+    def option(self, t: dict, pre: str, o: OptionField, host: _Host) -> Any:
         """One option's value, checked against its :class:`~.spec.Option`."""
         opt, name = o.option, o.name
         fix = opt.fix.format(name=name, default=o.default)
@@ -294,7 +303,7 @@ class _Parser:
             raw = t[name] if isinstance(t[name], list) else [t[name]]
             if not raw:
                 raise self.error(f"{pre}.{name}", f"at least one {name} value", t[name], f"write {name} = [0.0].")
-            a, b = spec.v_range
+            a, b = host.v_range
             return tuple(self.checked(x, f"{pre}.{name}[{i}]", Option("number", lo=a, hi=b, fix=fix))
                          for i, x in enumerate(raw))
         raise ValueError(f"scene option {pre}.{name}: unknown kind {opt.kind!r}")  # a schema mistake, not input
@@ -312,8 +321,9 @@ class _Parser:
 
     # ------------------------------------------------------------ the document
     def scene(self, doc: dict, default_name: str, values: Mapping[str, Any] | None = None) -> Scene:
-        family_tables = tuple(k for k in members.FAMILY_TABLES if k in doc)
-        self.keys(doc, "", ("scene", "surface", "banana", "outputs", "design", *members.FAMILY_TABLES))
+        names = registered()  # a registered family's table: a member of it
+        tables = [k for k in ("surface", *names) if k in doc]
+        self.keys(doc, "", ("scene", "surface", *names, "outputs", "design", *members.FAMILY_TABLES))
         meta = self.table(doc, "", "scene", required=False) or {}
         self.keys(meta, "scene", ("name", "description"))
         name = meta.get("name", default_name)
@@ -322,37 +332,41 @@ class _Parser:
         description = meta.get("description", "")
         if not isinstance(description, str):
             raise self.error("scene.description", "a string", description, "quote the description.")
-        if "surface" in doc and "banana" in doc:
-            raise self.error("banana", "either [surface] or [banana]", "both", "keep only one of them.", raw=True)
-        spec: SurfaceSpec | BananaSpec
-        if "banana" in doc:
-            family = build.table_family("banana")
-            spec = BananaSpec(**self.member(self.table(doc, "", "banana"), family, "banana"))
+        if len(tables) > 1:
+            raise self.error(tables[1], f"one of [{'], ['.join(tables)}]", "both", "keep only one of them.", raw=True)
+        if not tables:
+            raise self.error("surface", f"a [surface] table (a user surface) or a registered family's table "
+                             f"{['[' + n + ']' for n in names]}", _MISSING, "add [surface] with U1, U2, V1, V2, "
+                             f"u_range, v_range, or a family's table such as [{names[0]}].")
+        spec: SurfaceSpec | MemberSpec
+        if tables[0] != "surface":
+            table = tables[0]
+            family = build.table_family(table)
+            spec = MemberSpec(table, tuple(self.member(self.table(doc, "", table), family, table).items()))
             spec = members.with_values(spec, values or {}, self.where, self.source)
             built = build.family_member(spec, family, self.where, self.source)  # the model checks the values, once
-        elif "surface" in doc:
+        else:
             given, keys = self.surface(self.table(doc, "", "surface"))
             spec = members.with_values(given, values or {}, self.where, self.source)
             built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, once, no kernel
             family = build.with_defaults(family_of(built), given.values)  # its params; defaults: the file's values
-        else:
-            raise self.error("surface", "a [surface] table (a user surface) or a [banana] table", _MISSING,
-                             "add [surface] with U1, U2, V1, V2, u_range, v_range, or [banana].")
         design = (design_table.parse_design(self, doc["design"], spec, self.where, self.source, built)
                   if "design" in doc else None)
-        tables = tuple(members.FamilyTable(k, self.table(doc, "", k), family, spec.values, self.where, self.source)
-                       for k in family_tables)
-        needs_outputs = "outputs" in doc or (design is None and not tables)
-        outputs = self.outputs(self.table(doc, "", "outputs"), spec) if needs_outputs else ()
-        return Scene(name, spec, outputs, description, self.source, design, built, family, tables)
+        held = tuple(members.FamilyTable(k, self.table(doc, "", k), family, spec.values, self.where, self.source)
+                     for k in members.FAMILY_TABLES if k in doc)
+        outputs: tuple[Output, ...] = ()
+        if "outputs" in doc or (design is None and not held):
+            host = _Host(spec.table, family.surface(built).v_range, family.closed_by_mirror(built))
+            outputs = self.outputs(self.table(doc, "", "outputs"), host)
+        return Scene(name, spec, outputs, description, self.source, design, built, family, held)
 
 
 def parse_scene(text: str, name: str = "scene", source: str | None = None,
                 values: Mapping[str, Any] | None = None) -> Scene:
     """A validated :class:`Scene` from TOML text (``name`` is used when [scene] gives none).
 
-    ``values`` set some parameters of the scene's family (a ``[surface]``'s params, a ``[banana]``'s
-    parameters) before its member is built.  Every problem raises
+    ``values`` set some parameters of the scene's family (a ``[surface]``'s params, the parameters
+    of a family's table) before its member is built.  Every problem raises
     :class:`~goursat_sym.errors.SceneError` naming the key; no kernel is generated (h against h_max:
     :meth:`Scene.check`).
     """

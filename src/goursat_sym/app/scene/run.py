@@ -34,11 +34,11 @@ from . import build, footprint
 from .build import scene_error
 from .members import FamilyTable
 from .spec import (
-    BananaSpec,
     CurvatureOutput,
     EnergyOutput,
     FiguresOutput,
     FoldAnglesOutput,
+    MemberSpec,
     MeshOutput,
     Output,
     PointsOutput,
@@ -51,7 +51,7 @@ __all__ = ["Scene"]
 
 @dataclass(frozen=True)
 class Scene:
-    """A member of a family (a ``[surface]``, or a ``[banana]``) and the outputs to compute from it.
+    """A member of a family (a ``[surface]``, or a registered family's table) and the outputs to compute from it.
 
     Build one with :func:`~goursat_sym.app.scene.load_scene`, :func:`~goursat_sym.app.scene.parse_scene`
     or :func:`~goursat_sym.app.scene.builtin_scene` (they validate everything); direct
@@ -64,13 +64,13 @@ class Scene:
     """
 
     name: str
-    spec: SurfaceSpec | BananaSpec
+    spec: SurfaceSpec | MemberSpec
     outputs: tuple[Output, ...]
     description: str = ""
     source: str | None = field(default=None, compare=False)
     design: DesignProblem | None = None
-    #: The member as the parser built and checked it: a ``[surface]``'s surface with every family, a
-    #: ``[banana]``'s shell (None: built on first use).  :meth:`surface` derives the others from it, so the
+    #: The member as the parser built and checked it: a ``[surface]``'s surface with every family, the
+    #: family's member of its table (None: built on first use).  :meth:`surface` derives the others from it, so the
     #: model checks (and warns) once.
     built: Any = field(default=None, compare=False, repr=False)
     #: The family of the member (None: derived on first use).
@@ -84,7 +84,10 @@ class Scene:
 
     @property
     def has_folds(self) -> bool:
-        return self.spec.has_folds
+        """Whether the surface has folds (a ``[surface]``: as declared; a family's member: as built)."""
+        if isinstance(self.spec, SurfaceSpec):
+            return self.spec.has_folds
+        return bool(self.family.surface(self.member).folds)
 
     # ------------------------------------------------------------- family
     @cached_property
@@ -111,7 +114,7 @@ class Scene:
 
     @property
     def values(self) -> dict[str, Any]:
-        """The member's parameter values (a ``[surface]``'s params, a ``[banana]``'s parameters)."""
+        """The member's parameter values (a ``[surface]``'s params, the parameters of a family's table)."""
         return self.spec.values
 
     def table(self, kind: str) -> FamilyTable | None:
@@ -140,19 +143,17 @@ class Scene:
     def surface(self, all_families: bool = False) -> GoursatSurface:
         """The GoursatSurface; its module has only :meth:`families` unless ``all_families``.
 
-        A ``[banana]`` scene returns its shell's ``.surface``, served by the committed
-        ``generated/`` module (all families, nothing to generate).
+        A family's member returns the family's surface of it (a built-in family's is served by
+        the committed ``generated/`` module: all families, nothing to generate).
         """
         if all_families and isinstance(self.spec, SurfaceSpec):
             return self.member
         return self._surface
 
-    def banana(self) -> Any:
-        """The :class:`~goursat_sym.Banana` shell of a ``[banana]`` scene (its :attr:`member`)."""
-        if not isinstance(self.spec, BananaSpec):
-            raise scene_error(self.where, self.source, "banana", "expected a [banana] scene, got a [surface] scene. "
-                              "Use scene.surface() for user surfaces (scene.member for either).")
-        return self.member
+    @property
+    def mirrored(self) -> bool:
+        """Whether the family closes the member's shell by its mirror image (a view's default ``mirror``)."""
+        return self.family.closed_by_mirror(self.member)
 
     def design_problem(self) -> DesignProblem:
         """The ``[design]`` problem; :class:`~goursat_sym.errors.SceneError` (key ``design``) if the scene has none."""
@@ -203,7 +204,7 @@ class Scene:
         self._preflight()
         self.check()
         s = self.surface()
-        footprint.check_memory(self.outputs, self.spec, len(s.folds), self.where)  # before anything is computed
+        footprint.check_memory(self.outputs, self.mirrored, len(s.folds), self.where)  # before anything is computed
         tables = {o.kind: (outdir / f"{o.kind}.csv", self._table(s, o)) for o in self.outputs if type(o) in _TABLES}
         mesh, figs, vw = self.output("mesh"), self.output("figures"), self.output("view")
         written: dict[str, tuple[Path, ...]] = {}

@@ -1,12 +1,12 @@
-"""What a scene declares: the surface (or a member of a registered family) and the outputs, as frozen dataclasses.
+"""What a scene declares: a surface (or a member of a registered family) and the outputs, as frozen dataclasses.
 
 Each output's options are stated once, here: a field of its dataclass made by :func:`count`,
 :func:`number`, :func:`flag`, :func:`choice`, :func:`poisson`, :func:`h_list` or
 :func:`v_values` carries its default and an :class:`Option` (its kind, bounds and the fix
 an error suggests); :func:`options` lists them.  The parser (:mod:`.parse`) reads this
 schema, checks each TOML value against it and builds the output by keyword; rules between
-options are the output's :meth:`Output.conflict`.  The values of ``[surface]`` and
-``[banana]`` are checked by the model when it is built (:mod:`.build`).  Built directly, a
+options are the output's :meth:`Output.conflict`.  The values of a ``[surface]`` or of a
+family's table are checked by the model when it is built (:mod:`.build`).  Built directly, a
 spec is trusted until then.
 
 >>> PointsOutput((HValue(0.5, of_h_max=True),), n_u=8).families(has_folds=False)
@@ -26,16 +26,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from ...constants import BANANA_DEFAULTS, MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
+from ...constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
 from ...kernelspec import SHAPE_FAMILIES
 from ...model.renamed import RENAMED, check_renamed
 from . import build
 
 if TYPE_CHECKING:
-    from ...model.families.banana import Banana
     from ...model.surface import GoursatSurface
 
-__all__ = ["HValue", "PieceSpec", "SurfaceSpec", "BananaSpec", "Option", "OptionField", "options", "Conflict",
+__all__ = ["HValue", "PieceSpec", "SurfaceSpec", "MemberSpec", "Option", "OptionField", "options", "Conflict",
            "Output", "PointsOutput", "CurvatureOutput", "EnergyOutput", "FoldAnglesOutput", "MeshOutput",
            "FiguresOutput", "ViewOutput", "OUTPUT_KINDS", "MAX_GRID"]
 
@@ -126,39 +125,37 @@ class SurfaceSpec:
 
 
 @dataclass(frozen=True)
-class BananaSpec:
-    """A member of the banana family (:class:`goursat_sym.Banana`): the ``[banana]`` table."""
+class MemberSpec:
+    """A member of a registered family: the scene's table named after the family, and its parameter values.
 
-    table: ClassVar[str] = "banana"
-    R1: float
-    alpha1: float
-    alpha2: float
-    b: float
-    c: float
-    d: float
-    v0: float
-    fold: str | float = BANANA_DEFAULTS["fold"]
+    ``params`` holds (name, value) in the family's order; ``spec.values`` is them as a dict and
+    ``spec.<name>`` one of them (``spec.fold``).  The family checks the values when it builds the
+    member (:mod:`.build`).
 
-    @property
-    def has_folds(self) -> bool:
-        return self.fold != "none"
+    >>> m = MemberSpec("ring", (("r", 0.5),))
+    >>> m.values, m.r, m.with_values({"r": 0.6}).r
+    ({'r': 0.5}, 0.5, 0.6)
+    """
 
-    @property
-    def v_range(self) -> tuple[float, float]:
-        return (-self.v0, self.v0)
+    table: str
+    params: tuple[tuple[str, Any], ...] = ()
 
     @property
     def values(self) -> dict[str, Any]:
         """The family's parameter values."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return dict(self.params)
 
-    def with_values(self, values: Mapping[str, Any]) -> BananaSpec:
+    def with_values(self, values: Mapping[str, Any]) -> MemberSpec:
         """This spec with some parameters given new values (names checked by the caller)."""
-        return dataclasses.replace(self, **values)
+        return dataclasses.replace(self, params=tuple((n, values.get(n, x)) for n, x in self.params))
 
-    def build(self, where: str = "<scene>", source: str | None = None) -> Banana:
-        """The Banana shell; raises :class:`~goursat_sym.errors.SceneError` naming the key the model refused."""
-        return build.banana_shell(self, where, source)
+    def __getattr__(self, name: str) -> Any:
+        if name in ("table", "params") or name.startswith("__"):  # not set yet (copying, unpickling)
+            raise AttributeError(name)
+        for n, x in self.params:
+            if n == name:
+                return x
+        raise AttributeError(f"{type(self).__name__} of [{self.table}] has no parameter {name!r}")
 
 
 # --------------------------------------------------------------------------- the options' schema
@@ -296,8 +293,9 @@ class Output:
         """Kernel families this output needs (the shape families are always there)."""
         return SHAPE_FAMILIES
 
-    def conflict(self, table: str) -> Conflict | None:
-        """Options that do not go together in a scene whose model is its ``[table]`` (``"surface"``, ``"banana"``)."""
+    def conflict(self, table: str, closed: bool) -> Conflict | None:
+        """Options that do not go together in a scene whose model is its ``[table]``; ``closed``: whether the
+        family closes the member's shell by its mirror image and planar caps (``Family.closed_by_mirror``)."""
         return None
 
 
@@ -360,7 +358,7 @@ class MeshOutput(Output):
 
     ``fields`` (vtu, vtk only; default False, so a mesh is shape only) adds the point data
     K, H, k1, k2 and the bending density (Poisson's ratio ``nu``): curvature kernels.
-    ``caps`` (with ``mirror``) closes the v ends of a banana.
+    ``caps`` (with ``mirror``) closes the v ends of a shell its family closes by the mirror image.
     """
 
     kind: ClassVar[str] = "mesh"
@@ -377,15 +375,17 @@ class MeshOutput(Output):
     def families(self, has_folds: bool) -> tuple[str, ...]:
         return SHAPE_FAMILIES + (("curvature", "curvature_rest") if self.fields else ())
 
-    def conflict(self, table: str) -> Conflict | None:
+    def conflict(self, table: str, closed: bool) -> Conflict | None:
         if self.fields and self.format not in MESH_FIELD_FORMATS:
             return Conflict("fields", f"fields = true only with format in {list(MESH_FIELD_FORMATS)}",
                             f"format = {self.format!r}", "use format = \"vtu\", or drop fields.")
         if self.caps and not self.mirror:
             return Conflict("caps", "caps = true only with mirror = true", "mirror = false",
                             "add mirror = true (the caps close the mirrored shell).")
-        if self.caps and table != "banana":
-            return Conflict("caps", "caps = true only for a [banana] scene", f"a [{table}] scene", "drop caps.")
+        if self.caps and not closed:
+            return Conflict("caps", "caps = true only for a shell its family closes by the mirror image and planar "
+                            "caps", f"a [{table}] scene, whose family does not", "drop caps (mirror = true alone "
+                            "adds the mirror image).")
         return None
 
 
@@ -404,7 +404,8 @@ class FiguresOutput(Output):
 class ViewOutput(Output):
     """An interactive HTML view (:func:`goursat_sym.app.view.view`): ``view.html``, one frame per h.
 
-    ``h`` empty: 24 values in [0, 0.99 h_max].  ``mirror`` None: on for a ``[banana]`` scene.
+    ``h`` empty: 24 values in [0, 0.99 h_max].  ``mirror`` None: on where the scene's family closes the shell
+    by its mirror image (``Family.closed_by_mirror``).
     """
 
     kind: ClassVar[str] = "view"

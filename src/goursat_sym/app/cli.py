@@ -266,7 +266,7 @@ def _parse_grid(items: Sequence[str]) -> dict[str, list[float | str]]:
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from .sweep import sweep
 
-    family = {} if a.scene is None else {"family": _scene(a.scene).surface(all_families=True)}
+    family = {} if a.scene is None else {"family": _scene(a).surface(all_families=True)}
     table = sweep(a.quantity, _parse_grid(a.grid), workers=a.workers, progress=not a.quiet and None, **family)
     if a.out:
         table.to_csv(Path(a.out))

@@ -27,7 +27,6 @@ from ...errors import SceneError
 from ...model.families.family import Family
 from ...model.families.registry import family_of, registered
 from ...model.renamed import RENAMED
-from ..figures import FIGURES
 from . import build, design_table, members
 from .run import Scene
 from .spec import (
@@ -309,7 +308,7 @@ class _Parser:
         raise ValueError(f"scene option {pre}.{name}: unknown kind {opt.kind!r}")  # a schema mistake, not input
 
     def names(self, value: Any, pre: str, opt: Option) -> tuple[str, ...]:
-        names = list(opt.choices or FIGURES)
+        names = list(opt.choices)
         if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
             raise self.error(pre, f"a non-empty array of names among {names}", value, opt.fix)
         for i, x in enumerate(value):

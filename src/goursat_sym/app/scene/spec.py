@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 from ...constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
 from ...kernelspec import SHAPE_FAMILIES
 from ...model.renamed import RENAMED, check_renamed
+from ..figures import FIGURES
 from . import build
 
 if TYPE_CHECKING:
@@ -397,7 +398,8 @@ class FiguresOutput(Output):
     """
 
     kind: ClassVar[str] = "figures"
-    names: tuple[str, ...] = _opt(dataclasses.MISSING, Option("names", fix="write figures = [\"fig3\"]."))
+    names: tuple[str, ...] = _opt(dataclasses.MISSING, Option("names", choices=tuple(FIGURES),
+                                                              fix="write figures = [\"fig3\"]."))
 
 
 @dataclass(frozen=True)

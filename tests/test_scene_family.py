@@ -433,3 +433,14 @@ def test_mesh_and_verify_take_fractions_of_h_max(tmp_path: Path, capsys: pytest.
     assert out.stat().st_size > 500
     assert main(["verify", "quickstart", "--mesh", "--h", "0.5*h_max", "--n-u", "8", "--n-v", "8"]) == 0
     assert "scene quickstart" in capsys.readouterr().out
+
+
+def test_a_fit_starts_from_the_scene_family_and_the_values_set() -> None:
+    from goursat_sym.app.fit.scene_io import scene_document, scene_family
+
+    scene = sc.builtin_scene("fig3", values={"alpha2": 0.5})
+    family, start, table = scene_family(scene, scene_document(scene))
+    assert family is scene.family and table == "banana" and start == {**scene.values, "alpha2": 0.5}
+    scene = sc.builtin_scene("equilibrium")
+    family, start, table = scene_family(scene, scene_document(scene))
+    assert table == "surface" and family.surface(family.build(start)) is scene.member

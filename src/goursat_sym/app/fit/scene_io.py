@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import SceneError
-from ...model.families import Family, family_of, registered
+from ...model.families import Family, registered
 from ..scene import Scene
 from ..scene.toml_text import read_toml
 from .result import FitResult
@@ -45,16 +45,12 @@ def scene_document(scene: Scene) -> dict[str, Any]:
 
 
 def scene_family(scene: Scene, doc: dict[str, Any]) -> tuple[Family, dict[str, Any], str]:
-    """(family, start values, the table that holds them) of a scene."""
-    if "surface" in doc:
-        s = scene.surface(all_families=True)  # a scene's own module may lack the sensitivity families
-        return family_of(s), dict(s.params), "surface"
-    for name in registered():
-        if isinstance(doc.get(name), dict):
-            fam = family_of(name)
-            return fam, {k: x for k, x in doc[name].items() if k in fam.parameter_names}, name
-    raise SceneError(f"scene {scene.where}: expected a [surface] or a family table among {list(registered())}, got "
-                     f"{sorted(doc)}. Fix: fit a scene that declares a surface.", key=None, path=scene.source)
+    """(family, start values, the table that holds them) of a scene: the scene's family and its member's values
+    (``--set`` included: the scene set them before building its member)."""
+    if scene.spec.table not in doc:  # a scene built directly, not from its document
+        raise SceneError(f"scene {scene.where}: expected a [surface] or a family table among {list(registered())}, "
+                         f"got {sorted(doc)}. Fix: fit a scene that declares a surface.", key=None, path=scene.source)
+    return scene.family, dict(scene.values), scene.spec.table
 
 
 def fitted_scene(scene: Scene, doc: dict[str, Any], table: str, r: FitResult, points: str) -> str:

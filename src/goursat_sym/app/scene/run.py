@@ -23,20 +23,22 @@ import numpy as np
 from ...atomic import staging_dir, write_atomic
 from ...errors import GoursatError, KernelError, MemoryBudgetError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
-from ...model.families.banana import Banana
+from ...model.families.family import Family
+from ...model.families.registry import family_of
 from ...model.resolve import with_families
 from ...model.surface import GoursatSurface
 from .. import export, figures
 from .. import view as shell_view
 from ..design.problem import DesignProblem
-from . import footprint
+from . import build, footprint
 from .build import scene_error
+from .members import FamilyTable
 from .spec import (
-    BananaSpec,
     CurvatureOutput,
     EnergyOutput,
     FiguresOutput,
     FoldAnglesOutput,
+    MemberSpec,
     MeshOutput,
     Output,
     PointsOutput,
@@ -49,23 +51,31 @@ __all__ = ["Scene"]
 
 @dataclass(frozen=True)
 class Scene:
-    """A surface (or built-in family) spec and the outputs to compute from it.
+    """A member of a family (a ``[surface]``, or a registered family's table) and the outputs to compute from it.
 
     Build one with :func:`~goursat_sym.app.scene.load_scene`, :func:`~goursat_sym.app.scene.parse_scene`
     or :func:`~goursat_sym.app.scene.builtin_scene` (they validate everything); direct
     construction trusts its arguments until the model is built.  ``design``: the problem of a
-    ``[design]`` table (``goursat-sym optimize``; such a scene may have no outputs).
+    ``[design]`` table (``goursat-sym optimize``; such a scene may have no outputs).  ``tables``:
+    its ``[sweep]`` and ``[fit]`` tables, each with the scene's family (:class:`~.members.FamilyTable`).
+
+    The application asks the scene's :attr:`family` (its parameters, quantities) about its
+    :attr:`member` (a ``GoursatSurface``, or an object whose ``.surface`` is one) at :attr:`values`.
     """
 
     name: str
-    spec: SurfaceSpec | BananaSpec
+    spec: SurfaceSpec | MemberSpec
     outputs: tuple[Output, ...]
     description: str = ""
     source: str | None = field(default=None, compare=False)
     design: DesignProblem | None = None
-    #: The surface of a ``[surface]`` spec with every family, as the parser built and checked it (None: built
-    #: on first use); :meth:`surface` derives the others from it, so the model checks (and warns) once.
-    built: GoursatSurface | None = field(default=None, compare=False, repr=False)
+    #: The member as the parser built and checked it: a ``[surface]``'s surface with every family, the
+    #: family's member of its table (None: built on first use).  :meth:`surface` derives the others from it, so the
+    #: model checks (and warns) once.
+    built: Any = field(default=None, compare=False, repr=False)
+    #: The family of the member (None: derived on first use).
+    built_family: Family | None = field(default=None, compare=False, repr=False)
+    tables: tuple[FamilyTable, ...] = field(default=(), compare=False)
 
     @property
     def where(self) -> str:
@@ -74,7 +84,42 @@ class Scene:
 
     @property
     def has_folds(self) -> bool:
-        return self.spec.has_folds
+        """Whether the surface has folds (a ``[surface]``: as declared; a family's member: as built)."""
+        if isinstance(self.spec, SurfaceSpec):
+            return self.spec.has_folds
+        return bool(self.family.surface(self.member).folds)
+
+    # ------------------------------------------------------------- family
+    @cached_property
+    def _member(self) -> Any:
+        if isinstance(self.spec, SurfaceSpec):
+            return self.spec.build(None, self.where, self.source)
+        return build.family_member(self.spec, self.family, self.where, self.source)
+
+    @property
+    def member(self) -> Any:
+        """The scene's member of its family, built once (a ``[surface]``'s surface has every kernel family)."""
+        return self.built if self.built is not None else self._member
+
+    @cached_property
+    def _family(self) -> Family:
+        if isinstance(self.spec, SurfaceSpec):
+            return family_of(self.member)  # the family of its params
+        return build.table_family(self.spec.table)
+
+    @property
+    def family(self) -> Family:
+        """The scene's family (:class:`~goursat_sym.model.families.Family`): ask it for parameters, quantities."""
+        return self.built_family if self.built_family is not None else self._family
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """The member's parameter values (a ``[surface]``'s params, the parameters of a family's table)."""
+        return self.spec.values
+
+    def table(self, kind: str) -> FamilyTable | None:
+        """The scene's ``[sweep]`` or ``[fit]`` table (with its family), or None."""
+        return next((t for t in self.tables if t.kind == kind), None)
 
     def output(self, kind: str) -> Output | None:
         """The output spec of ``kind``, or None."""
@@ -89,33 +134,26 @@ class Scene:
 
     # ------------------------------------------------------------ surface
     @cached_property
-    def _checked(self) -> GoursatSurface:
-        """The ``[surface]`` spec's surface with every family, built once per scene."""
-        return self.built if self.built is not None else self.spec.build(None, self.where, self.source)
-
-    @cached_property
     def _surface(self) -> GoursatSurface:
-        if isinstance(self.spec, BananaSpec):
-            return self.banana().surface
+        if not isinstance(self.spec, SurfaceSpec):
+            return self.family.surface(self.member)
         families = self.families()
-        return self._checked if families == ALL_FAMILIES else with_families(self._checked, families)
+        return self.member if families == ALL_FAMILIES else with_families(self.member, families)
 
     def surface(self, all_families: bool = False) -> GoursatSurface:
         """The GoursatSurface; its module has only :meth:`families` unless ``all_families``.
 
-        A ``[banana]`` scene returns ``Banana(...).surface``, served by the committed
-        ``generated/`` module (all families, nothing to generate).
+        A family's member returns the family's surface of it (a built-in family's is served by
+        the committed ``generated/`` module: all families, nothing to generate).
         """
         if all_families and isinstance(self.spec, SurfaceSpec):
-            return self._checked
+            return self.member
         return self._surface
 
-    def banana(self) -> Banana:
-        """The :class:`~goursat_sym.Banana` shell of a ``[banana]`` scene."""
-        if not isinstance(self.spec, BananaSpec):
-            raise scene_error(self.where, self.source, "banana", "expected a [banana] scene, got a [surface] scene. "
-                              "Use scene.surface() for user surfaces.")
-        return self.spec.build(self.where, self.source)
+    @property
+    def mirrored(self) -> bool:
+        """Whether the family closes the member's shell by its mirror image (a view's default ``mirror``)."""
+        return self.family.closed_by_mirror(self.member)
 
     def design_problem(self) -> DesignProblem:
         """The ``[design]`` problem; :class:`~goursat_sym.errors.SceneError` (key ``design``) if the scene has none."""
@@ -166,7 +204,7 @@ class Scene:
         self._preflight()
         self.check()
         s = self.surface()
-        footprint.check_memory(self.outputs, self.spec, len(s.folds), self.where)  # before anything is computed
+        footprint.check_memory(self.outputs, self.mirrored, len(s.folds), self.where)  # before anything is computed
         tables = {o.kind: (outdir / f"{o.kind}.csv", self._table(s, o)) for o in self.outputs if type(o) in _TABLES}
         mesh, figs, vw = self.output("mesh"), self.output("figures"), self.output("view")
         written: dict[str, tuple[Path, ...]] = {}
@@ -233,7 +271,7 @@ class Scene:
         return moves
 
     def _view(self, o: ViewOutput, staging: Path, outdir: Path) -> list[tuple[Path, Path]]:
-        shell = self.banana() if isinstance(self.spec, BananaSpec) else self.surface()
+        shell = self.surface() if isinstance(self.spec, SurfaceSpec) else self.member  # a member draws itself
         try:
             shell_view.view(shell, h=self.h_values(o) or None, field=o.field, out=staging / "view.html", n_u=o.n_u,
                             n_v=o.n_v, mirror=o.mirror, nu=o.nu, energy=o.energy)

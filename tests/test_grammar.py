@@ -285,8 +285,17 @@ def _trees(leaves: st.SearchStrategy) -> st.SearchStrategy:
         st.tuples(leaves, st.sampled_from([u, _A, 2 + u])).map(lambda p: p[0] / p[1]),
         st.tuples(leaves, st.sampled_from([2, 3, -1, sp.Rational(1, 2), sp.Rational(-3, 2)])).map(lambda p: p[0]**p[1]),
         st.tuples(st.sampled_from(_UNARY), leaves).map(lambda p: p[0](p[1])),
-        st.tuples(leaves, leaves).map(lambda p: sp.atan2(p[0], p[1]) + sp.Max(p[0], u)),
+        st.tuples(leaves, leaves).map(_atan2_max),
     )
+
+
+def _atan2_max(p: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
+    """atan2(a, b) + Max(a, u); a plain sum where a subtree is zoo, nan or complex (SymPy's Max refuses to compare
+    them: "The argument 'zoo' is not comparable", raised while Hypothesis draws the example)."""
+    a, b = p
+    if a.has(sp.zoo, sp.nan, sp.I) or b.has(sp.zoo, sp.nan, sp.I):
+        return a + b
+    return sp.atan2(a, b) + sp.Max(a, u)
 
 
 _EXPRS = st.recursive(_LEAVES, _trees, max_leaves=8)

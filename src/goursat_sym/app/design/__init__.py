@@ -1,6 +1,6 @@
 """Design with exact gradients: optimise any family of shells on its exact gradients (issues 15 and 22).
 
-A :class:`DesignProblem` (frozen, checked when built) names a family (``"banana"``, a parametric
+A :class:`DesignProblem` (frozen, checked when built) names a family (a registered name, the default one, a parametric
 ``GoursatSurface`` or a :class:`~goursat_sym.model.families.Family`), the free coordinates among
 its differentiable parameters and h with bounds, an objective (one of the family's quantities with
 an exact gradient, or a ratio of two, minimised or maximised) and constraints; :func:`solve` runs
@@ -20,8 +20,8 @@ Modules: :mod:`.problem` (the dataclasses), :mod:`.evaluate` (quantities and gra
 point, cached), :mod:`.nlp` (the generic minimisation, scaled, with a restoration step),
 :mod:`.kkt` (the optimality check), :mod:`.accuracy` (the gradient's accuracy, the tolerance it
 certifies), :mod:`.polish` (a Newton step on the active set from gradients alone), :mod:`.solve`
-(problem -> NLP), :mod:`.result`; the paper's banana studies: :mod:`.fig4d` (Fig. 4d's solve on
-exact Jacobians), :mod:`.studies` (the banana of maximal opening per unit energy at fixed volume).
+(problem -> NLP), :mod:`.result`; the paper's studies: :mod:`.fig4d` (Fig. 4d's solve on exact
+Jacobians), :mod:`.studies` (the shell of maximal opening per unit energy at fixed volume).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A point is the design's coordinates, the family's differentiable parameters then ``h``; a
 gradient is an array over them in that order.  The member of a point is built once
 (:meth:`~goursat_sym.model.families.Family.build`, with the fixed values of the parameters that
-have no derivative, such as the banana's fold) and every quantity asked at that point is
+have no derivative, such as a named choice) and every quantity asked at that point is
 computed once (an LRU cache of the last points): SLSQP asks the objective, its gradient and the
 constraints' at the same x in separate calls.  A value alone is a plain call
 (:meth:`~goursat_sym.model.families.Family.evaluate`): line searches and MINPACK's residual calls
@@ -54,7 +54,7 @@ class ShellEvaluator:
     family : str, GoursatSurface or Family
         The family (:func:`~goursat_sym.model.families.family_of`).
     settings : mapping, optional
-        Values of the parameters without derivatives (fixed: the banana's ``fold``); the others come from
+        Values of the parameters without derivatives (fixed: a named choice); the others come from
         the points, the family's defaults fill in the rest.
     options : Options, optional
         The energies' material options and ``rtol``.

@@ -1,11 +1,11 @@
 """A design problem of any family of shells, as frozen dataclasses checked when built.
 
-The family is a registered name (``"banana"``, the default), a ``GoursatSurface`` (its ``params``)
+The family is a registered name (``DEFAULT_FAMILY`` by default), a ``GoursatSurface`` (its ``params``)
 or a :class:`~goursat_sym.model.families.Family` (:func:`~goursat_sym.model.families.family_of`).
 The coordinates of a design are the family's differentiable parameters and the deformation h;
 the :class:`Variable` entries free some of them within bounds, the start point fixes the others
 (``start`` gives values over the family's defaults; a parameter without a derivative, such as the
-banana's fold, keeps its value).  h is fixed (``h=0.3``) or free (``h=Variable("h", lo, hi)``, or a
+named choice, keeps its value).  h is fixed (``h=0.3``) or free (``h=Variable("h", lo, hi)``, or a
 number that is its start with ``Variable("h", ...)`` among the variables).  Objective and
 constraints are :class:`Expr` over the family's quantities that have exact gradients (one quantity,
 or a ratio of two).  Every mistake raises :class:`~goursat_sym.errors.DesignError` with the ``key``
@@ -32,7 +32,7 @@ from typing import Any
 
 from ...constants import POISSON, SIGMA
 from ...errors import DesignError, GoursatError
-from ...model.families import Family, Options, Parameter, family_of
+from ...model.families import DEFAULT_FAMILY, Family, Options, Parameter, family_of
 
 __all__ = ["METHODS", "Expr", "Objective", "Constraint", "Variable", "DesignProblem", "h_max_value",
            "start_h_max"]
@@ -46,7 +46,7 @@ def _suggest(name: str, names: tuple[str, ...] | list[str]) -> str:
 
 
 def h_max_value(family: Family, member: Any) -> float:
-    """h_max of a member: the family's ``h_max`` quantity where it has one (the banana's closed form), else
+    """h_max of a member: the family's ``h_max`` quantity where it has one (a closed form), else
     :meth:`~goursat_sym.model.families.Family.h_max`."""
     if "h_max" in family.quantities:
         return float(family.evaluate(member, "h_max", None)[0])
@@ -193,7 +193,7 @@ class DesignProblem:
     Parameters
     ----------
     family : str, GoursatSurface or Family
-        ``"banana"`` (default), a registered family's name, a surface with ``params`` or a family.
+        a registered family's name (``DEFAULT_FAMILY`` by default), a surface with ``params`` or a family.
     start : mapping
         Values of the family's parameters at the start (its defaults fill in the rest; after the
         check every parameter is there).  With h free and no number for it, ``start["h"]`` is h's start
@@ -211,7 +211,7 @@ class DesignProblem:
         The solver's tolerance (on the scaled objective) and iteration limit.
     margin : float
         Feasibility kept with a margin: ``larger - smaller >= margin`` for each of the family's
-        :class:`~goursat_sym.model.families.Order` (the banana's alpha2 < alpha1), h <= (1 - margin) h_max.
+        :class:`~goursat_sym.model.families.Order` (e.g. alpha2 < alpha1), h <= (1 - margin) h_max.
     constraint_tol, gradient_tol : float
         A result is optimal when its constraint residual and its scaled projected gradient (variables in
         bound widths, objective divided by its value at the point: :class:`~.kkt.KKTReport`) are below these.
@@ -219,7 +219,7 @@ class DesignProblem:
         The energy's material options (:class:`~goursat_sym.model.families.Options`).
     """
 
-    family: Any = "banana"
+    family: Any = DEFAULT_FAMILY
     start: Mapping[str, Any] = field(default_factory=dict)
     h: float | Variable | None = None
     variables: tuple[Variable, ...] = ()
@@ -420,7 +420,7 @@ class DesignProblem:
 
     @property
     def settings(self) -> dict[str, Any]:
-        """The start's values of the parameters without derivatives (the banana's fold): fixed throughout."""
+        """The start's values of the parameters without derivatives (named choices): fixed throughout."""
         return {k: x for k, x in self.start.items() if k not in self.shells.differentiable}
 
     @property

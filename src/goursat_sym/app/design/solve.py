@@ -6,11 +6,11 @@ its equalities and inequalities the problem's constraints, each relative to its 
 (:func:`feasibility_rows`):
 
 * ``larger - smaller - margin >= 0`` for each of the family's :class:`~goursat_sym.model.families.Order`
-  whose parameters are free (linear; the banana's alpha2 < alpha1, row ``"alpha"``: at alpha1 = alpha2
+  whose parameters are free (linear; e.g. alpha2 < alpha1, row ``"alpha"``: at alpha1 = alpha2
   the gradients are refused);
 * ``((1 - margin) h_max(x) - h) / h_max(x0) >= 0`` (row ``"h_max"``) when h is free or h_max moves with a
   free parameter (its gradient there is not 0), h_max and its gradient from the family's ``h_max``
-  quantity (:meth:`~.evaluate.ShellEvaluator.h_max`: the banana's closed form, a user surface's envelope
+  quantity (:meth:`~.evaluate.ShellEvaluator.h_max`: a family's closed form, a user surface's envelope
   derivative at the minimiser of V2'^2 / V1'^2).  A family without h_max's gradient may free h alone
   (h_max is then a number); with parameters free it is refused (a :class:`~goursat_sym.errors.DesignError`).
 

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..constants import POISSON
-from ..errors import DeformationError, GoursatError, RenamedArgumentError
+from ..errors import DeformationError, FitError, GoursatError, RenamedArgumentError, SweepError
 
 if TYPE_CHECKING:
     from . import scene as sc
@@ -266,8 +266,19 @@ def _parse_grid(items: Sequence[str]) -> dict[str, list[float | str]]:
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from .sweep import sweep
 
-    family = {} if a.scene is None else {"family": _scene(a).surface(all_families=True)}
-    table = sweep(a.quantity, _parse_grid(a.grid), workers=a.workers, progress=not a.quiet and None, **family)
+    quantity, grid, family = a.quantity, _parse_grid(a.grid) if a.grid else {}, {}
+    if a.scene is not None:  # the scene's family, around its member; its [sweep] table under the command line's
+        scene = _scene(a)
+        family = {"family": scene.family.with_defaults(scene.values)}
+        table = scene.table("sweep")
+        q, g = table.sweep_arguments() if table is not None else (None, {})
+        if {"h", "h_frac"} & set(grid):  # the command line's deformation replaces the table's
+            g = {k: x for k, x in g.items() if k not in ("h", "h_frac")}
+        quantity, grid = quantity or q, {**g, **grid}
+    if quantity is None or not grid:
+        raise SweepError(f"sweep: expected a quantity and a grid (--grid NAME=v1,v2 or a scene's [sweep] table), got "
+                         f"quantity={quantity!r}, grid={grid!r}. Give both.")
+    table = sweep(quantity, grid, workers=a.workers, progress=not a.quiet and None, **family)
     if a.out:
         table.to_csv(Path(a.out))
         print(f"wrote {a.out}")
@@ -293,8 +304,16 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     from .fit.command import parse_wrt, run_fit
 
     scene = _scene(a)
-    h = _h_values([a.h], scene.surface().h_max)[0] if a.h is not None else None
-    r, written = run_fit(scene, a.points, wrt=parse_wrt(a.wrt), rigid=a.rigid, h=h, out=a.out)
+    table = scene.table("fit")
+    given = table.fit_arguments() if table is not None else {}  # the scene's [fit] table, under the command line
+    points = a.points or given.get("points")
+    if points is None:
+        raise FitError("fit: expected a scan (--points FILE, or points = \"FILE\" in the scene's [fit] table), got "
+                       "none. Give the scan's file.")
+    h_text = a.h if a.h is not None else given.get("h")
+    h = _h_values([h_text], scene.surface().h_max)[0] if h_text is not None else None
+    wrt = parse_wrt(a.wrt) if a.wrt is not None else given.get("wrt")
+    r, written = run_fit(scene, points, wrt=wrt, rigid=a.rigid or given.get("rigid", False), h=h, out=a.out)
     print(r.summary())
     for kind, p in written.items():
         print(f"{kind:10s} {p}")
@@ -408,9 +427,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no warnings)")
     f.set_defaults(fn=_cmd_figures)
     w = sub.add_parser("sweep", help="parameter sweep of a family (the default one, or a scene's surface) to CSV")
-    w.add_argument("quantity", help="the family's quantity at each grid point, e.g. total, bending, fold, force, "
-                   "h_max (an unknown name lists the family's)")
-    w.add_argument("--grid", nargs="+", action="extend", required=True,
+    w.add_argument("quantity", nargs="?", default=None,
+                   help="the family's quantity at each grid point, e.g. total, bending, fold, force, "
+                   "h_max (an unknown name lists the family's; default: the scene's [sweep] quantity)")
+    w.add_argument("--grid", nargs="+", action="extend", default=None,
                    help="NAME=v1,v2 ...: the family's parameters and h or h_frac (repeatable)")
     w.add_argument("--scene", default=None,
                    help="sweep the parameters of this scene's surface (its [surface] params) instead of the "
@@ -427,7 +447,7 @@ def _parser() -> argparse.ArgumentParser:
     o.set_defaults(fn=_cmd_optimize)
     ft = sub.add_parser("fit", help="fit a scene's parameters and h (and a rigid motion) to a scan")
     ft.add_argument("scene", help="scene file (.toml) or built-in name: the family and the start values")
-    ft.add_argument("--points", required=True, help="the scan: .ply, .stl, .obj, .vtu, .vtk (meshio) or .csv (x, y, z)")
+    ft.add_argument("--points", default=None, help="the scan: .ply, .stl, .obj, .vtu, .vtk (meshio) or .csv (x, y, z)")
     ft.add_argument("--wrt", default=None, help="what to fit, comma-separated (default: every parameter and h)")
     ft.add_argument("--rigid", action="store_true", help="also fit a rigid motion (the scan's frame)")
     ft.add_argument("--h", type=_h_arg, default=None,
@@ -438,7 +458,7 @@ def _parser() -> argparse.ArgumentParser:
                                     "zeros of w, pieces, v_range")
     i.add_argument("scene", nargs="?", help="scene: a .toml file or a built-in name (default quickstart)")
     i.set_defaults(fn=_cmd_info)
-    for cmd in (v, r, e, m, pl, vw, o, ft, i):
+    for cmd in (v, r, e, m, pl, vw, w, o, ft, i):
         cmd.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
                          help="give a parameter of the scene's family a value (a [surface]'s params, the "
                               "parameters of a family's table) before it is built; repeatable")

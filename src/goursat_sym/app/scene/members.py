@@ -132,3 +132,58 @@ class FamilyTable:
         close = difflib.get_close_matches(str(name), self.parameters, n=1)
         raise self.error(key, f"expected a parameter of the scene's family among {list(self.parameters)}, got "
                          f"{name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "use one of those."))
+
+    def _keys(self, allowed: Sequence[str]) -> None:
+        bad = sorted(set(self.table) - set(allowed))
+        if bad:
+            close = difflib.get_close_matches(bad[0], allowed, n=1)
+            raise self.error(bad[0], f"expected keys among {list(allowed)}, got {bad}. Fix: "
+                             + (f"did you mean {close[0]!r}?" if close else "remove them."))
+
+    def sweep_arguments(self) -> tuple[str | None, dict[str, list[Any]]]:
+        """(quantity, grid) of a ``[sweep]`` table: ``quantity = "total"``, ``grid = {c = [0.3, 0.5], h_frac = [0.5]}``.
+
+        Grid names are the family's parameters, ``h`` and ``h_frac``; each value a list (or one value).  The
+        sweep checks the values; this checks the shape of the table and the names.
+        """
+        self._keys(("quantity", "grid"))
+        quantity = self.table.get("quantity")
+        if quantity is not None and not isinstance(quantity, str):
+            raise self.error("quantity", f"expected the name of a quantity of the family, got {quantity!r}. "
+                             'Fix: write e.g. quantity = "total".')
+        grid = self.table.get("grid", {})
+        if not isinstance(grid, Mapping):
+            raise self.error("grid", f"expected a table of NAME = [values], got {type(grid).__name__}. Fix: write "
+                             "e.g. grid = {h_frac = [0.2, 0.5]}.")
+        for name in grid:
+            if name not in ("h", "h_frac"):
+                self.parameter(name, f"grid.{name}")
+        return quantity, {k: list(v) if isinstance(v, (list, tuple)) else [v] for k, v in grid.items()}
+
+    def fit_arguments(self) -> dict[str, Any]:
+        """The keyword arguments of a ``[fit]`` table: ``points`` (a scan file), ``wrt`` (names), ``rigid``, ``h``."""
+        self._keys(("points", "wrt", "rigid", "h"))
+        out: dict[str, Any] = {}
+        t = self.table
+        if "points" in t:
+            if not isinstance(t["points"], str):
+                raise self.error("points", f"expected a file name, got {t['points']!r}. Fix: points = \"scan.ply\".")
+            out["points"] = t["points"]
+        if "wrt" in t:
+            wrt = t["wrt"]
+            if not isinstance(wrt, list) or not all(isinstance(x, str) for x in wrt):
+                raise self.error("wrt", f"expected a list of names, got {wrt!r}. Fix: wrt = [\"c\", \"h\"].")
+            for i, name in enumerate(wrt):
+                if name != "h":
+                    self.parameter(name, f"wrt[{i}]")
+            out["wrt"] = tuple(wrt)
+        if "rigid" in t:
+            if not isinstance(t["rigid"], bool):
+                raise self.error("rigid", f"expected true or false, got {t['rigid']!r}. Fix: rigid = true.")
+            out["rigid"] = t["rigid"]
+        if "h" in t:
+            h = t["h"]
+            if isinstance(h, bool) or not isinstance(h, (int, float, str)):
+                raise self.error("h", f"expected a number or \"<fraction>*h_max\", got {h!r}. Fix: h = 0.3.")
+            out["h"] = h
+        return out

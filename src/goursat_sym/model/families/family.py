@@ -280,6 +280,16 @@ class Family:
                 f"Give {', '.join(missing)}.", field=missing[0])
         return {p.name: p.check(given.get(p.name, p.default), where) for p in self.parameters}
 
+    def with_defaults(self, values: Mapping[str, Any]) -> Family:
+        """This family with ``values`` as the defaults of those parameters (checked): a sweep around a member.
+
+        >>> Family("f", (Parameter("c"),)).with_defaults({"c": 0.3}).values({})
+        {'c': 0.3}
+        """
+        checked = {k: self.parameter(k).check(x) for k, x in values.items()}
+        return replace(self, parameters=tuple(replace(p, default=checked[p.name]) if p.name in checked else p
+                                              for p in self.parameters))
+
     # ------------------------------------------------------------------ members
     def build(self, values: Mapping[str, Any]) -> Any:
         """The member of the family at ``values`` (checked by :meth:`values`)."""

@@ -54,7 +54,7 @@ def check_param_name(name: str) -> str:
     """
     if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
         raise ExpressionError(
-            f"parameter name: expected a Python identifier such as 'R1', got {name!r}. "
+            f"parameter name: expected a Python identifier such as 'c' or 'r2', got {name!r}. "
             "Rename the parameter."
         )
     if name in RESERVED or name.startswith("_"):

@@ -291,7 +291,7 @@ def test_undetermined_unknowns_are_named(shell: gs.GoursatSurface) -> None:
 def test_two_parameters_the_points_cannot_tell_apart() -> None:
     s = gs.GoursatSurface(**{**SHELL, "U1": "1.2 + (c + k)*cos(u)", "params": {"c": 0.3, "k": 0.1}})
     u, v = _uv(30, 15)
-    with pytest.raises(FitError, match=r"k, c cannot be determined \(they cannot see the change dk - dc\)") as exc:
+    with pytest.raises(FitError, match=r"c, k cannot be determined \(they cannot see the change dc - dk\)") as exc:
         fit(s, s.points(u, v, 0.3), uv=(u, v))
     assert set(exc.value.undetermined) == {"c", "k"}
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -207,6 +207,14 @@ def _scaled_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return norms, s, Vt
 
 
+def _by_size(vec: np.ndarray, idx: Iterable[int]) -> list[int]:
+    """``idx`` by decreasing |vec|, equal sizes (to 1e-6) in the unknowns' order: the same on every CPU, where
+    two columns that are equal in exact arithmetic differ in their last bits."""
+    idx = list(idx)
+    top = max((abs(float(vec[i])) for i in idx), default=0.0) or 1.0
+    return sorted(idx, key=lambda i: (-round(abs(float(vec[i])) / top, 6), i))
+
+
 def _check_rank(J: np.ndarray, names: tuple[str, ...], where: str) -> None:
     if not np.all(np.isfinite(J)):
         raise FitError(f"fit: expected a finite Jacobian {where}, got a non-finite entry. Keep h inside (0, h_max) "
@@ -220,12 +228,13 @@ def _check_rank(J: np.ndarray, names: tuple[str, ...], where: str) -> None:
     combos = []
     for k in small:
         vec = Vt[k] / np.where(norms > 0, norms, 1.0)  # the null direction in the unknowns themselves
-        involved = [i for i in np.argsort(-np.abs(Vt[k])) if abs(Vt[k][i]) > 0.1 * np.max(np.abs(Vt[k])) and norms[i] > 0]
+        involved = [i for i in _by_size(Vt[k], range(len(names)))
+                    if abs(Vt[k][i]) > 0.1 * np.max(np.abs(Vt[k])) and norms[i] > 0]
         undetermined += [names[i] for i in involved if names[i] not in undetermined]
         if involved:
-            lead = max(involved, key=lambda i: abs(vec[i]))
-            vec = vec / vec[lead]
-            combos.append(_combination([(float(vec[i]), names[i]) for i in sorted(involved, key=lambda i: -abs(vec[i]))]))
+            order = _by_size(vec, involved)
+            vec = vec / vec[order[0]]
+            combos.append(_combination([(float(vec[i]), names[i]) for i in order]))
     how = (f"the points do not move with {', '.join(zero)}" if zero else "") + \
         ("; " if zero and combos else "") + \
         (f"they cannot see the change {'; '.join(combos[:2])}{f' (and {len(combos) - 2} more)' if len(combos) > 2 else ''}"

@@ -110,9 +110,9 @@ FAMILIES: dict[str, Family] = {
               ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
         _sens("fold_du", "fold", "u", ("u", "v", "h", "eps"), "uv",
               ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
-        _sens("profile_dp", "profile", "params", ("u",), "u", ("U1", "U2", "w", "P", "c2")),
+        _sens("profile_dp", "profile", "params", ("u",), "u", ("U1", "U2", "w", "P", "c2", "U3")),
         _sens("profile_du", "profile", "u", ("u",), "u", ("w", "P", "c2")),
-        _sens("theta_dp", "theta", "params", ("u", "h"), "u", ("f", "f_theta_u_abs")),
+        _sens("theta_dp", "theta", "params", ("u", "h"), "u", ("f", "f_u", "f_theta_u_abs")),
         _sens("theta_dh", "theta", "h", ("u", "h"), "u", ("f", "f_theta_u_abs")),
         _sens("meridian_dp", "meridian", "params", ("v", "h"), "v", ("V1", "V2", "V2_1", "dz_v")),
         _sens("meridian_dh", "meridian", "h", ("v", "h"), "v", ("dz_v",)),
@@ -123,8 +123,8 @@ FAMILIES: dict[str, Family] = {
 def family_outputs(family: str, params: tuple[str, ...]) -> tuple[str, ...]:
     """The output columns of ``family`` in a module with parameters ``params`` (in that order).
 
-    >>> family_outputs("profile_dp", ("a", "b"))[:6]
-    ('U1__a', 'U2__a', 'w__a', 'P__a', 'c2__a', 'U1__b')
+    >>> family_outputs("profile_dp", ("a", "b"))[:7]
+    ('U1__a', 'U2__a', 'w__a', 'P__a', 'c2__a', 'U3__a', 'U1__b')
     >>> family_outputs("theta_dh", ("a",))
     ('f__h', 'f_theta_u_abs__h')
     """
@@ -169,9 +169,9 @@ USED_BY: dict[str, str] = {
     "koiter_dp": "bending_energy(..., grad=True), total_energy(..., grad=True) (model='koiter')",
     "fold_dp": "fold_energy(..., grad=True), total_energy(..., grad=True) with folds",
     "fold_du": "gradients with folds that move with the parameters",
-    "profile_dp": "gradients with moving tangent folds, volume(grad=True), opening_area(grad=True)",
+    "profile_dp": "gradients with moving tangent folds, volume(grad=True), opening_area(grad=True), fit",
     "profile_du": "gradients with moving tangent folds",
-    "theta_dp": "opening_area(grad=True)",
+    "theta_dp": "opening_area(grad=True), shape gradients in the parameters (fit)",
     "theta_dh": "opening_area(grad=True)",
     "meridian_dp": "opening_area(grad=True), vertical_deformation(grad=True)",
     "meridian_dh": "opening_area(grad=True), vertical_deformation(grad=True)",

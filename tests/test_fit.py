@@ -14,6 +14,7 @@ from goursat_sym.app.fit import FitResult, fit, read_scan
 from goursat_sym.app.fit.rigid import d_rotate, d_rotate_back, rotation
 from goursat_sym.errors import FitError, GradientError
 from goursat_sym.model.families import Family, Parameter, family_of
+from goursat_sym.runtime.motion import Motion
 from goursat_sym.runtime.shape_gradient import shape_sensitivity, tangents
 
 #: The issue's one-parameter surface (no fold, no zero of w on u_range).
@@ -86,6 +87,43 @@ def test_shape_derivatives_on_other_surfaces(kw: dict) -> None:
 def test_shape_derivative_in_h_with_U3(fold_u3: gs.GoursatSurface) -> None:
     u, v = _uv(30, 3, dict(u_range=(0, 2), v_range=(-1, 1)))
     _check_sensitivity(fold_u3, u, v, 0.5)
+
+
+#: Parameters in U1 and U3 (U3 != 0), a fold: dS/dp needs U3_p, f_u,p and the turn of Gamma with theta_p.
+U3P = dict(U1="2 + a*cos(u)", U2="sin(u)", U3="b*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
+           folds=(1.0,), params={"a": 1.0, "b": 0.3})
+U3P_TRUTH, U3P_START = {"a": 1.1, "b": 0.35, "h": 0.45}, {"a": 1.0, "b": 0.3, "h": 0.3}
+
+
+@pytest.fixture(scope="module")
+def u3p() -> gs.GoursatSurface:
+    return gs.GoursatSurface(**U3P)
+
+
+@pytest.mark.parametrize("h", [0.0, 0.5])
+def test_shape_derivatives_in_params_with_U3(u3p: gs.GoursatSurface, h: float) -> None:
+    u, v = _uv(30, 16, U3P)
+    if h > 0:
+        _check_sensitivity(u3p, u, v, h, tol=1e-9)
+        return
+    _, d_x = shape_sensitivity(u3p.compiled, family_of(u3p).motion(u3p), u, v, h)  # h = 0: no h difference
+    for k, p in enumerate(("a", "b")):
+        ref = _richardson(lambda x, p=p: u3p.with_params(**{p: x}).points(u, v, h), u3p.params[p], 1e-3)
+        assert np.max(np.abs(d_x[k] - ref)) <= 1e-9 * np.max(np.abs(ref)), p
+
+
+def test_U3_term_follows_a_moving_fold_and_lower_end() -> None:
+    """The Leibniz terms of int_{u0}^{u} U3 Gamma: U3 Gamma jumps at the fold (eps flips) and is not 0 at u0."""
+    kw = {**U3P, "u_range": (0.2, 2.0)}
+    s = gs.GoursatSurface(**kw)
+    u, v = _uv(30, 17, kw)
+    motion = Motion(("fold", "u0"), np.zeros((2, 2)), np.zeros((2, 0)), np.array([[0.0, 0.0], [1.0, 0.0]]),
+                    np.zeros((2, 2)), np.array([[1.0], [0.0]]))
+    _, d_x = shape_sensitivity(s.compiled, motion, u, v, 0.5)
+    for k, rebuilt in enumerate((lambda x: {"folds": (x,)}, lambda x: {"u_range": (x, 2.0)})):
+        ref = _richardson(lambda x, r=rebuilt: gs.GoursatSurface(**{**kw, **r(x)}).points(u, v, 0.5),
+                          (1.0, 0.2)[k], 1e-3)
+        assert np.max(np.abs(d_x[k] - ref)) <= 1e-9 * np.max(np.abs(ref)), motion.names[k]
 
 
 @pytest.mark.slow
@@ -164,6 +202,25 @@ def test_with_1e4_noise_the_standard_errors_cover_the_truth(shell: gs.GoursatSur
         assert abs(r.value(n) - truth[n]) <= 3 * r.stderr[n], (n, r.value(n), truth[n], r.stderr[n])
         assert 1e-6 < r.stderr[n] < 1e-3  # noise 1e-4 on 2000 points: ~1e-4 / sqrt(2000) times O(1)
     assert r.rms == pytest.approx(1e-4, rel=0.1)  # the normal component of the noise
+
+
+def test_points_with_uv_recover_the_params_of_a_surface_with_U3(u3p: gs.GoursatSurface) -> None:
+    u, v = _uv(30, 18, U3P)
+    X = u3p.with_params(a=U3P_TRUTH["a"], b=U3P_TRUTH["b"]).points(u, v, U3P_TRUTH["h"])
+    r = fit(u3p, X, uv=(u, v), start=U3P_START)
+    assert r.fitted == ("a", "b", "h") and r.rms < 1e-12
+    for n, x in U3P_TRUTH.items():
+        assert abs(r.values[n] - x) < 1e-8, n
+
+
+@pytest.mark.slow
+def test_a_cloud_recovers_the_params_of_a_surface_with_U3(u3p: gs.GoursatSurface) -> None:
+    u, v = _uv(1000, 19, U3P)
+    X = u3p.with_params(a=U3P_TRUTH["a"], b=U3P_TRUTH["b"]).points(u, v, U3P_TRUTH["h"])
+    r = fit(u3p, X, start=U3P_START)
+    for n, x in U3P_TRUTH.items():
+        assert abs(r.values[n] - x) < 1e-5, n
+    assert np.max(r.distances) < 1e-8
 
 
 @pytest.mark.slow
@@ -308,11 +365,10 @@ def test_bad_wrt_uv_and_start(shell: gs.GoursatSurface) -> None:
 
 
 @pytest.mark.slow
-def test_parameters_of_a_surface_with_U3_are_refused() -> None:
+def test_parameters_of_a_surface_with_U3_are_no_longer_refused() -> None:
+    """Formerly a GradientError ("expected a surface with U3 = 0"): c enters U1 and U3."""
     s = gs.GoursatSurface(**{**SHELL, "U3": "0.1*c"})
-    u, v = _uv(10)
-    with pytest.raises(GradientError, match="expected a surface with U3 = 0 for derivatives in"):
-        shape_sensitivity(s.compiled, family_of(s).motion(s), u, v, 0.3)
+    _check_sensitivity(s, *_uv(20), 0.3, tol=1e-9)
 
 
 def test_a_family_without_a_motion_fits_h_only() -> None:

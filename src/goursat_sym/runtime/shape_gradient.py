@@ -5,7 +5,7 @@ With e_r = (cos theta, sin theta, 0), e_theta = (-sin theta, cos theta, 0) (:mod
     S     = V1 f e_r + int_{u0}^{u} U3 Gamma dt + z e_z,   Gamma = f_u e_r + eps F e_theta,  F = f |theta_u(h)|
     S_u   = (V1 + U3) Gamma                                S_v = V1' f e_r + z' e_z
     S_h   = V1 f_h e_r + V1 f theta_h e_theta + z_h e_z + int U3 Gamma_h
-    S_x   = (V1_x f + V1 f_x) e_r + V1 f theta_x e_theta + z_x e_z            (U3 = 0)
+    S_x   = (V1_x f + V1 f_x) e_r + V1 f theta_x e_theta + z_x e_z + d/dx int_{u0}^{u} U3 Gamma dt
 
 at fixed (u, v), x a variable of a :class:`.motion.Motion` (d(kernel parameter)/dx and the motion of folds,
 junctions and ends).  The integrals are differentiated under the integral sign with the sensitivity kernels
@@ -18,11 +18,17 @@ junctions and ends).  The integrals are differentiated under the integral sign w
   (folds, junctions, zeros of w; Leibniz) - eps D(u0+) du0/dx, with eps D_p as in :mod:`.section_gradient`;
 * z(v, h) = V2(v) + int_{v_a}^{v} dz_v: z_h = int dz_v__h, z_x = V2_x + int dz_v_x (- dz_v(v_a) dv_a/dx
   where the anchor v_a is the moving lower end of v_range);
-* Gamma_h = (f_u,h - eps F theta_h) e_r + (eps F_h + f_u theta_h) e_theta with f_u,h = -f_u f_h / f (f^2 = P + h).
+* Gamma_h = (f_u,h - eps F theta_h) e_r + (eps F_h + f_u theta_h) e_theta with f_u,h = -f_u f_h / f (f^2 = P + h);
+* the U3 term (U3 != 0): d/dx int_{u0}^{u} U3 Gamma = int (U3_x Gamma + U3 Gamma_x) - U3 Gamma(u0+) du0/dx + the
+  jumps of U3 Gamma at moving cuts before u (eps F flips at a fold; Leibniz), with
+  Gamma_x = f_u,x e_r + eps F_x e_theta + theta_x dGamma/dtheta, dGamma/dtheta = f_u e_theta - eps F e_r
+  (``U3__p`` from ``profile_dp``, ``f_u__p`` and ``f_theta_u_abs__p`` from ``theta_dp``).  theta_x(t) is
+  sum_p (dp/dx) (tau phi_p + int eps D_p)(t) plus a constant A_k(x) on each interval k between breaks (the rest
+  angle's constants, the jumps at cuts, the lower end), so the integral is sum_p (dp/dx) I_p(u) (one cumulative
+  integral per parameter, cached per h) + sum_k A_k int_{interval k, t < u} U3 dGamma/dtheta (one more).
 
-The parameter derivatives of a surface with U3 != 0 would need U3_p and f_u,p, which no kernel family holds:
-they raise :class:`~goursat_sym.errors.GradientError` (h is fine).  At h = 0 with a zero of w on u_range
-theta_h diverges like log(1/h), and at h_max z_h does: both are refused (:class:`~goursat_sym.errors.DeformationError`).
+At h = 0 with a zero of w on u_range theta_h diverges like log(1/h), and at h_max z_h does: both are refused
+(:class:`~goursat_sym.errors.DeformationError`).
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DeformationError, GradientError
+from ..errors import DeformationError
 from .compiled import CompiledSurface
 from .edge import z_slope
 from .force import check_below_max
@@ -190,6 +196,43 @@ class _Integrals:
 
         return self._get("u3_h", lambda: cumulative(g, st.breaks, rtol=RTOL, what="U3 Gamma_h"))
 
+    def u3_turn(self) -> PiecewiseChebyshev:
+        """int U3 dGamma/dtheta (x, y): dGamma/dtheta = f_u e_theta - eps F e_r (U3 != 0)."""
+        s, h, st = self.s, self.h, self.s.structure
+        ev = shape_of(s)
+
+        def g(x: np.ndarray) -> np.ndarray:
+            th = _rows(s, "theta", x, h)
+            a_r, a_t = -st.eps_at(x) * th["f_theta_u_abs"], th["f_u"]
+            return th["U3"][:, None] * _frame(np.atleast_1d(ev.theta(x, h)), a_r, a_t)[:, :2]
+
+        out = self._get("u3_turn", lambda: cumulative(g, st.breaks, rtol=RTOL, what="U3 dGamma/dtheta"))
+        assert out is not None
+        return out
+
+    def u3_p(self) -> PiecewiseChebyshev | None:
+        """int U3_p Gamma + U3 Gamma_p (x, y per kernel parameter, columns (p, component)), Gamma_p's theta_p
+        without its per-interval constants (:func:`_turn_p`); None without parameters or U3."""
+        s, h, st = self.s, self.h, self.s.structure
+        names = s.param_names
+        if not s.has_u3 or not names:
+            return None
+        ev = shape_of(s)
+
+        def g(x: np.ndarray) -> np.ndarray:
+            th, tp, dp = _rows(s, "theta", x, h), _rows(s, "theta_dp", x, h), _rows(s, "profile_dp", x)
+            eps, f_u, F, U3 = st.eps_at(x), th["f_u"], th["f_theta_u_abs"], th["U3"]
+            theta, t_p = np.atleast_1d(ev.theta(x, h)), _turn_p(s, x, h)
+            cols = []
+            for i, p in enumerate(names):
+                U3_p = dp[f"U3__{p}"]
+                a_r = U3_p * f_u + U3 * (tp[f"f_u__{p}"] - eps * F * t_p[i])
+                a_t = eps * (U3_p * F + U3 * tp[f"f_theta_u_abs__{p}"]) + U3 * f_u * t_p[i]
+                cols.append(_frame(theta, a_r, a_t)[:, :2])
+            return np.concatenate(cols, axis=1)
+
+        return self._get("u3_p", lambda: cumulative(g, st.breaks, rtol=RTOL, what="U3 Gamma_p"))
+
 
 def _integrals(s: CompiledSurface, h: float) -> _Integrals:
     cache = s.memo.setdefault("shape_gradient", OrderedDict())
@@ -203,17 +246,31 @@ def _integrals(s: CompiledSurface, h: float) -> _Integrals:
 
 
 # ---------------------------------------------------------------- the rest angle and the cuts
+def _phi_p(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
+    """d phi/dp = (U1 U2_p - U2 U1_p) / P of the profile's polar angle, shape (n_params, len(x))."""
+    if not s.param_names:
+        return np.zeros((0, x.size))
+    pr, dp = _rows(s, "profile", x), _rows(s, "profile_dp", x)
+    return np.stack([(pr["U1"] * dp[f"U2__{p}"] - pr["U2"] * dp[f"U1__{p}"]) / pr["P"] for p in s.param_names])
+
+
+def _turn_p(s: CompiledSurface, x: np.ndarray, h: float) -> np.ndarray:
+    """The part of d theta(u, h)/dp that varies along an interval: tau phi_p + int eps D_p, (n_params, len(x)).
+
+    d theta/dx = motion.params @ this + a constant per interval between breaks (:func:`_theta_x`).
+    """
+    out = s.structure.tau_at(x) * _phi_p(s, x)
+    tp = _integrals(s, h).theta_p()
+    return out if tp is None else out + tp(x).T
+
+
 def _rest_theta_x(s: CompiledSurface, motion: Motion, uu: np.ndarray) -> np.ndarray:
     """d theta(u, 0)/dx at fixed u, shape (n_var, n): per interval k a constant C_k plus tau_k phi_x(u)."""
     st = s.structure
     M = motion.params
 
-    def phi_x(x: np.ndarray) -> np.ndarray:  # (n_var, len(x)): phi_p = (U1 U2_p - U2 U1_p) / P, through dp/dx
-        if not s.param_names:
-            return np.zeros((len(motion.names), x.size))
-        pr, dp = _rows(s, "profile", x), _rows(s, "profile_dp", x)
-        g = np.stack([(pr["U1"] * dp[f"U2__{p}"] - pr["U2"] * dp[f"U1__{p}"]) / pr["P"] for p in s.param_names])
-        return M @ g
+    def phi_x(x: np.ndarray) -> np.ndarray:  # (n_var, len(x)): phi_p through dp/dx
+        return M @ _phi_p(s, x) if s.param_names else np.zeros((len(motion.names), x.size))
 
     mids = 0.5 * (st.breaks[:-1] + st.breaks[1:])
     C = np.stack([rest_angle_gradient(s, motion, float(m))[0] for m in mids], axis=1) - st.tau * phi_x(mids)
@@ -234,12 +291,23 @@ def _moving_cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.nda
     return cuts
 
 
-def _eD(s: CompiledSurface, u: float, h: float, side: str) -> float:
-    """eps D at the break u on ``side`` (eps of the interval there)."""
+def _eps_side(s: CompiledSurface, u: float, side: str) -> float:
+    """eps of the interval on ``side`` of the break u."""
     st = s.structure
     k = int(np.argmin(np.abs(st.breaks - u)))
-    i = min(max(k - 1 if side == "left" else k, 0), len(st.eps) - 1)
-    return float(st.eps[i] * _rows(s, "theta", np.array([u]), h, side=side)["dtheta_u"][0])
+    return float(st.eps[min(max(k - 1 if side == "left" else k, 0), len(st.eps) - 1)])
+
+
+def _eD(s: CompiledSurface, u: float, h: float, side: str) -> float:
+    """eps D at the break u on ``side`` (eps of the interval there)."""
+    return _eps_side(s, u, side) * float(_rows(s, "theta", np.array([u]), h, side=side)["dtheta_u"][0])
+
+
+def _u3_gamma(s: CompiledSurface, u: float, h: float, side: str) -> np.ndarray:
+    """U3 Gamma (x, y) at the break u on ``side``."""
+    th = _rows(s, "theta", np.array([u]), h, side=side)
+    a_r, a_t = th["f_u"], _eps_side(s, u, side) * th["f_theta_u_abs"]
+    return th["U3"][0] * _frame(np.atleast_1d(shape_of(s).theta(np.array([u]), h)), a_r, a_t)[0, :2]
 
 
 def _theta_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
@@ -256,6 +324,33 @@ def _theta_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np
     a = s.u_range[0]
     if np.any(motion.u_ends[:, 0] != 0):
         out = out - np.outer(motion.u_ends[:, 0], np.full(uu.shape, _eD(s, a, h, "right")))
+    return out
+
+
+def _u3_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
+    """d/dx int_{u0}^{u} U3 Gamma dt (x, y) at fixed u, shape (n_var, n, 2) (module docstring)."""
+    st, ig, M = s.structure, _integrals(s, h), motion.params
+    out = np.zeros((len(motion.names), uu.size, 2))
+    ip = ig.u3_p()
+    if ip is not None:
+        out += np.einsum("xp,npc->xnc", M, ip(uu).reshape(uu.size, -1, 2))
+    # theta_x = M @ _turn_p + A_k on interval k: A_k times int U3 dGamma/dtheta over [u0, u] interval by interval
+    br = st.breaks
+    mids = 0.5 * (br[:-1] + br[1:])
+    A = _theta_x(s, motion, mids, h) - (M @ _turn_p(s, mids, h) if s.param_names else 0.0)  # (n_var, n_int)
+    turn = ig.u3_turn()
+    T = turn(br)  # (n_int + 1, 2)
+    before = np.concatenate([np.zeros((len(motion.names), 1, 2)),
+                             np.cumsum(A[:, :, None] * np.diff(T, axis=0)[None], axis=1)], axis=1)
+    k = st.interval(uu)
+    out += before[:, k] + A[:, k, None] * (turn(uu) - T[k])[None]
+    # Leibniz: the moving lower end and the jumps of U3 Gamma at moving cuts before u
+    if np.any(motion.u_ends[:, 0] != 0):
+        out -= motion.u_ends[:, 0, None, None] * _u3_gamma(s, s.u_range[0], h, "right")[None, None]
+    for c, mv in _moving_cuts(s, motion):
+        if np.any(mv != 0):
+            jump = _u3_gamma(s, c, h, "left") - _u3_gamma(s, c, h, "right")
+            out += mv[:, None, None] * np.where(uu >= c, 1.0, 0.0)[None, :, None] * jump[None, None]
     return out
 
 
@@ -279,8 +374,6 @@ def shape_sensitivity(s: CompiledSurface, motion: Motion, u: Any, v: Any, h: flo
 
     Raises
     ------
-    GradientError
-        Parameters of a surface with U3 != 0 (module docstring).
     DeformationError
         h = h_max, or h = 0 with a zero of w on u_range.
     TopologyError
@@ -289,11 +382,6 @@ def shape_sensitivity(s: CompiledSurface, motion: Motion, u: Any, v: Any, h: flo
     uu, vv = _flat(s, u, v)
     h = _check_h(s, h, what)
     n_var = len(motion.names)
-    if n_var and s.has_u3 and np.any(motion.params != 0):
-        raise GradientError(f"{what}: expected a surface with U3 = 0 for derivatives in {list(motion.names)}, got "
-                            "U3 != 0: the shape's parameter derivatives need U3_p and f_u,p, which no kernel "
-                            "family holds. Vary h only, or put the parameters into U1, U2, V1, V2 of a U3 = 0 "
-                            "surface.")
     check_topology(s, motion, what)
     ig = _integrals(s, h)
     ev = shape_of(s)
@@ -326,6 +414,8 @@ def shape_sensitivity(s: CompiledSurface, motion: Motion, u: Any, v: Any, h: flo
         z_x = z_x - np.outer(motion.v_ends[:, 0], np.full(vv.shape, dz_a))
     theta_x = _theta_x(s, motion, uu, h) if names or np.any(motion.folds != 0) else np.zeros((n_var, uu.size))
     dS_dx = _frame(theta[None, :], V1_x * f + V1 * f_x, V1 * f * theta_x, z_x)
+    if s.has_u3:
+        dS_dx[:, :, :2] += _u3_x(s, motion, uu, h)
     if not np.all(np.isfinite(dS_dx)) or not np.all(np.isfinite(dS_dh)):
         raise DeformationError(f"{what}: expected finite derivatives, got a non-finite value at h={h!r}. Keep h "
                                "inside (0, h_max) and the parameters inside their ranges.")

@@ -82,7 +82,7 @@ def fit(family: Any, points: Any, uv: Sequence[Any] | None = None, wrt: Sequence
     FitError
         See the module docstring.
     GradientError, DeformationError
-        A family without a motion (fit h only), a surface with U3 != 0 fitted in its parameters.
+        A family without a motion fitted in its parameters (fit h only); h where dS/dh diverges.
 
     Examples
     --------

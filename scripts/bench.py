@@ -61,14 +61,19 @@ DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="small sizes, 1 repeat, slow parts shrunk (~1 min)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output markdown file")
     ap.add_argument("--repeats", type=int, default=None, help="timed rounds, best reported (default 5; quick 1)")
     ap.add_argument("--seed", type=int, default=12345)
-    ap.add_argument("--only", choices=tuple(ONLY), default=None,
-                    help="measure only this section and splice it into --out (the rest of the file is kept)")
+    ap.add_argument(
+        "--only",
+        choices=tuple(ONLY),
+        default=None,
+        help="measure only this section and splice it into --out (the rest of the file is kept)",
+    )
     a = ap.parse_args(argv)
     if a.repeats is not None and a.repeats < 1:
         ap.error("--repeats must be >= 1")

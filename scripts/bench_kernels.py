@@ -22,12 +22,14 @@ from goursat_sym.app.bench import run_kernel_report
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--n", type=int, default=1_000_000, help="number of points (default 1_000_000)")
     ap.add_argument("--quick", action="store_true", help="N = 10_000")
-    ap.add_argument("--repeats", type=int, default=7,
-                    help="timed rounds (each method once per round), best is reported (default 7)")
+    ap.add_argument(
+        "--repeats", type=int, default=7, help="timed rounds (each method once per round), best is reported (default 7)"
+    )
     ap.add_argument("--seed", type=int, default=12345)
     a = ap.parse_args(argv)
     n = 10_000 if a.quick else a.n

@@ -20,8 +20,12 @@ from goursat_sym.app.bench import run_scene_cost
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenes", nargs="+", default=["shape_only", "quickstart"],
-                    help="built-in scene names or .toml paths (user surfaces)")
+    ap.add_argument(
+        "--scenes",
+        nargs="+",
+        default=["shape_only", "quickstart"],
+        help="built-in scene names or .toml paths (user surfaces)",
+    )
     ap.add_argument("--repeat", type=int, default=1, help="fresh caches per scene; medians are printed")
     ap.add_argument("--json", action="store_true", help="print the raw measurements as JSON")
     a = ap.parse_args(argv)

@@ -25,8 +25,12 @@ DEFAULT_DIR = Path(__file__).resolve().parents[1] / "docs"
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two rtol values, two grids, one nquad tolerance")
-    ap.add_argument("--out", type=Path, default=DEFAULT_DIR,
-                    help="folder of tradeoff.md and tradeoff.png (default: docs/ of this checkout)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_DIR,
+        help="folder of tradeoff.md and tradeoff.png (default: docs/ of this checkout)",
+    )
     a = ap.parse_args(argv)
     run_tradeoff(a.out, quick=a.quick)
     return 0

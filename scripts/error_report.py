@@ -81,18 +81,20 @@ POLICY = """
 _AT_H = re.compile(r"\(u, v, h\)=\([^,]+, [^,]+, ([^)]+)\)")
 
 #: The README's summary of docs/errors.md lies between these markers (rewritten with the report).
-README_SPAN = re.compile(r"(<!-- error-report: written by scripts/error_report.py -->)(.*?)(<!-- /error-report -->)",
-                         re.S)
+README_SPAN = re.compile(
+    r"(<!-- error-report: written by scripts/error_report.py -->)(.*?)(<!-- /error-report -->)", re.S
+)
 
 
-def readme_summary(n_api: int, n_cli: int, n_calls: int, n_nan: int, n_untyped: int, n_typed: int,
-                   n_inf: int) -> str:
+def readme_summary(n_api: int, n_cli: int, n_calls: int, n_nan: int, n_untyped: int, n_typed: int, n_inf: int) -> str:
     """The README's sentence on docs/errors.md, from the catalogue and the fuzz counts."""
     inf = f"the {n_inf} infinite results are all at h = h_max" if n_inf else "no result was infinite"
-    return (f"[docs/errors.md](docs/errors.md) lists {n_api + n_cli} such inputs ({n_api} API, {n_cli} CLI) with the "
-            "message each one raises (one parametrised test per row), and a fuzz report: "
-            f"{n_calls} random valid calls of every public numeric function, edges of the domain favoured, gave "
-            f"{n_nan} NaN, {n_untyped} untyped and {n_typed} typed errors; {inf}")
+    return (
+        f"[docs/errors.md](docs/errors.md) lists {n_api + n_cli} such inputs ({n_api} API, {n_cli} CLI) with the "
+        "message each one raises (one parametrised test per row), and a fuzz report: "
+        f"{n_calls} random valid calls of every public numeric function, edges of the domain favoured, gave "
+        f"{n_nan} NaN, {n_untyped} untyped and {n_typed} typed errors; {inf}"
+    )
 
 
 def update_readme(path: Path, summary: str) -> None:
@@ -129,13 +131,15 @@ def catalogue_rows() -> tuple[list[str], list[str]]:
         if not ok or left or wrote:
             problems.append(f"{c.id}: got {got}: {msg} (leftovers {left}, wrote {wrote})")
         given = f" given `{c.setup}`" if c.setup else ""
-        rows.append(f"| `{c.id}` | {c.area} | {c.bad} | `{_clean(display(c), Path('/nonexistent'))}`{given} "
-                    f"| `{got}` | {msg} |")
+        rows.append(
+            f"| `{c.id}` | {c.area} | {c.bad} | `{_clean(display(c), Path('/nonexistent'))}`{given} | `{got}` | {msg} |"
+        )
     return rows, problems
 
 
-def fuzz(seeds: int) -> tuple[dict[str, collections.Counter], int, list[str], dict[str, str],
-                                  dict[str, collections.Counter]]:
+def fuzz(
+    seeds: int,
+) -> tuple[dict[str, collections.Counter], int, list[str], dict[str, str], dict[str, collections.Counter]]:
     base = random_family()
     bananas = [gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold=f) for f in ("tangent", "none", "jun2")]
     counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
@@ -181,36 +185,46 @@ def main(argv: list[str] | None = None) -> int:
     n_calls = sum(total.values())
     n_nan = total["nan"]
     n_untyped = sum(v for k, v in total.items() if k.startswith("untyped:"))
-    text = [HEADER.format(date=datetime.date.today().isoformat()),
-            f"## Bad inputs ({len(CASES)} cases: {sum(c.area == 'API' for c in CASES)} API, "
-            f"{sum(c.area == 'CLI' for c in CASES)} CLI; {len(problems)} not as catalogued)\n",
-            "| id | where | bad input | call | raises | message |", "|---|---|---|---|---|---|", *rows, POLICY,
-            f"## No silent NaN: fuzz report ({a.seeds} seeds, {n_calls} calls, {t2 - t1:.0f} s)\n",
-            "Each seed draws a random member of `tests/nan_probe.py`'s profile family (0–2 folds; "
-            f"{rejected} draws were refused by the constructor's typed checks and skipped) and one of three bananas "
-            "(tangent, no fold, fold at u_jun,2), then calls every public numeric function once at random valid "
-            "inputs with the domain's edges favoured (range ends, folds, junctions, tangency points and 1e-12 off "
-            "them; h = 0, 1e-300, 1e-12, h_max(1 - 1e-12), h_max). A typed error must say where; "
-            "`tests/test_properties.py::test_no_silent_nan` runs the same check on Hypothesis-drawn seeds in CI.\n",
-            f"**Inputs tried: {n_calls}. Finite results: {total['finite']}. Typed errors: "
-            f"{sum(v for k, v in total.items() if k.startswith('typed:'))}. +-inf returned (h = h_max): "
-            f"{total['inf']}. NaN returned: {n_nan}. "
-            f"Untyped exceptions: {n_untyped}.**\n",
-            "| function | calls | finite | +-inf | typed errors |", "|---|---|---|---|---|"]
+    text = [
+        HEADER.format(date=datetime.date.today().isoformat()),
+        f"## Bad inputs ({len(CASES)} cases: {sum(c.area == 'API' for c in CASES)} API, "
+        f"{sum(c.area == 'CLI' for c in CASES)} CLI; {len(problems)} not as catalogued)\n",
+        "| id | where | bad input | call | raises | message |",
+        "|---|---|---|---|---|---|",
+        *rows,
+        POLICY,
+        f"## No silent NaN: fuzz report ({a.seeds} seeds, {n_calls} calls, {t2 - t1:.0f} s)\n",
+        "Each seed draws a random member of `tests/nan_probe.py`'s profile family (0–2 folds; "
+        f"{rejected} draws were refused by the constructor's typed checks and skipped) and one of three bananas "
+        "(tangent, no fold, fold at u_jun,2), then calls every public numeric function once at random valid "
+        "inputs with the domain's edges favoured (range ends, folds, junctions, tangency points and 1e-12 off "
+        "them; h = 0, 1e-300, 1e-12, h_max(1 - 1e-12), h_max). A typed error must say where; "
+        "`tests/test_properties.py::test_no_silent_nan` runs the same check on Hypothesis-drawn seeds in CI.\n",
+        f"**Inputs tried: {n_calls}. Finite results: {total['finite']}. Typed errors: "
+        f"{sum(v for k, v in total.items() if k.startswith('typed:'))}. +-inf returned (h = h_max): "
+        f"{total['inf']}. NaN returned: {n_nan}. "
+        f"Untyped exceptions: {n_untyped}.**\n",
+        "| function | calls | finite | +-inf | typed errors |",
+        "|---|---|---|---|---|",
+    ]
     for name in sorted(counts):
         c = counts[name]
         typed = ", ".join(f"{k[6:]} {v}" for k, v in sorted(c.items()) if k.startswith("typed:")) or "0"
         text.append(f"| `{name}` | {sum(c.values())} | {c['finite']} | {c['inf']} | {typed} |")
     at_max = sum(c["at h_max"] for c in where.values())
     elsewhere = sum(c["elsewhere"] for c in where.values())
-    text.append(f"\nAt h = h_max the bending energy is +inf (it grows like log(1/(h_max - h))) and the curvatures that "
-                "diverge at the meridian's ends (V2'^2 - h V1'^2 = 0) are +-inf: those are the +-inf results. "
-                f"Of the typed errors, {at_max} report h = h_max exactly and {elsewhere} another h (or none).")
-    text.append("\nFound and fixed by this fuzz (2026-12-13): at h = 1e-300 the grading toward a zero of w went "
-                "below 1e-15, so Gauss-Kronrod nodes rounded onto the zero itself, where the bending density is "
-                "0/0 (a NonFiniteError at h = 1e-300); panel widths are now floored at 1e-12 |u|. Before that, "
-                "z(v, h) and points() failed for h within 1e-3 of h_max (rounding floored the Chebyshev tails at "
-                "the square-root end points of z'); panels are now accepted on their integrated error.")
+    text.append(
+        f"\nAt h = h_max the bending energy is +inf (it grows like log(1/(h_max - h))) and the curvatures that "
+        "diverge at the meridian's ends (V2'^2 - h V1'^2 = 0) are +-inf: those are the +-inf results. "
+        f"Of the typed errors, {at_max} report h = h_max exactly and {elsewhere} another h (or none)."
+    )
+    text.append(
+        "\nFound and fixed by this fuzz (2026-12-13): at h = 1e-300 the grading toward a zero of w went "
+        "below 1e-15, so Gauss-Kronrod nodes rounded onto the zero itself, where the bending density is "
+        "0/0 (a NonFiniteError at h = 1e-300); panel widths are now floored at 1e-12 |u|. Before that, "
+        "z(v, h) and points() failed for h within 1e-3 of h_max (rounding floored the Chebyshev tails at "
+        "the square-root end points of z'); panels are now accepted on their integrated error."
+    )
     if examples:
         text.append("\nExamples of the typed errors (one per function):\n")
         text += [f"* `{name}`: {_clean(msg, Path('/nonexistent'))[:300]}" for name, msg in sorted(examples.items())]
@@ -218,11 +232,22 @@ def main(argv: list[str] | None = None) -> int:
     write_atomic(a.out, "\n".join(text))
     n_typed = sum(v for k, v in total.items() if k.startswith("typed:"))
     if Path(a.out).resolve() == (ROOT / "docs" / "errors.md").resolve():
-        update_readme(ROOT / "README.md", readme_summary(sum(c.area == "API" for c in CASES),
-                                                         sum(c.area == "CLI" for c in CASES), n_calls, n_nan,
-                                                         n_untyped, n_typed, total["inf"]))
-    print(f"wrote {a.out}: {len(CASES)} cases ({t1 - t0:.0f} s), {n_calls} fuzz calls ({t2 - t1:.0f} s), "
-          f"NaN {n_nan}, untyped {n_untyped}, problems {len(problems)}")
+        update_readme(
+            ROOT / "README.md",
+            readme_summary(
+                sum(c.area == "API" for c in CASES),
+                sum(c.area == "CLI" for c in CASES),
+                n_calls,
+                n_nan,
+                n_untyped,
+                n_typed,
+                total["inf"],
+            ),
+        )
+    print(
+        f"wrote {a.out}: {len(CASES)} cases ({t1 - t0:.0f} s), {n_calls} fuzz calls ({t2 - t1:.0f} s), "
+        f"NaN {n_nan}, untyped {n_untyped}, problems {len(problems)}"
+    )
     for p in problems + bad:
         print("error:", p, file=sys.stderr)
     return 1 if problems or bad else 0

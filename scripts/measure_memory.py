@@ -21,7 +21,7 @@ import os
 import subprocess
 import sys
 
-CHILD = r'''
+CHILD = r"""
 import gc, json, resource, sys, tempfile, time, warnings
 from pathlib import Path
 import numpy as np
@@ -62,34 +62,51 @@ R = ns.get("R")
 arrays = [R] if isinstance(R, np.ndarray) else list(R.values()) if isinstance(R, dict) else list(R or ())
 print(json.dumps({"peak": hwm() - before, "result": sum(getattr(a, "nbytes", 0) for a in arrays),
                   "seconds": seconds, "file": ns.get("F", 0)}))
-'''
+"""
 
 _N = "u = np.linspace(0, S.u_range[1], n); v = np.linspace(-0.9, 0.9, n)"
 _G = "m = int(round(n ** 0.5))"
 #: name -> (surface, setup, statement, n, unit)
 CASES = {
-    "points": ("base", _N, "R = S.points(u, v, 0.3)", 10 ** 6, "point"),
-    "points-u3": ("u3", _N, "R = S.points(u, v, 0.3)", 10 ** 6, "point"),
-    "points-banana": ("banana", _N, "R = S.points(u, v, 0.3)", 10 ** 6, "point"),
-    "points-h-array": ("base", _N + "; h = np.where(u < 1, 0.3, 0.2)", "R = S.points(u, v, h)", 10 ** 6, "point"),
-    "theta": ("base", _N, "R = S.theta(u, 0.3)", 10 ** 6, "point"),
-    "z": ("base", _N, "R = S.z(v, 0.3)", 10 ** 6, "point"),
-    "curvatures": ("base", _N, "R = tuple(S.curvatures(u, v, 0.3))", 10 ** 6, "point"),
-    "curvatures-mixed-h": ("base", _N + "; h = np.where(u < 1, 0.3, 0.0)", "R = tuple(S.curvatures(u, v, h))",
-                           10 ** 6, "point"),
-    "normal": ("base", _N, "R = S.normal(u, v, 0.3)", 10 ** 6, "point"),
-    "fold-angle": ("base", _N, "R = S.fold_angle(0, v, 0.3)", 10 ** 6, "point"),
-    "mesh": ("base", _G, "R = S.mesh(0.3, m, m)", 10 ** 6, "node"),
-    "mesh-app": ("base", _G, "R = build_mesh(S, 0.3, m, m)", 10 ** 6, "node"),
-    "mesh-app-mirror": ("banana", _G, "R = build_mesh(S, 0.3, m, m, True)", 10 ** 6, "node"),
-    "mesh-fields": ("base", _G, "R = grid_fields(S, 0.3, m, m)", 10 ** 6, "node"),
-    "isometry": ("base", _G, "S.isometry_report(0.3, m, m)", 10 ** 6, "node"),
-    **{f"export-{f}": ("base", _G, f"F = write_mesh(S, d / 'm.{f}', 0.3, m, m).stat().st_size", 10 ** 6, "node")
-       for f in ("vtu", "vtk", "ply", "obj", "stl")},
-    "export-vtu-mirror": ("banana", _G, "F = write_mesh(S, d / 'm.vtu', 0.3, m, m, mirror=True).stat().st_size",
-                          10 ** 6, "node"),
-    "view-1-frame": ("base", _G, "F = gs.view(S, [0.2], out=d / 'v.html', n_u=m, n_v=m, energy=False).size",
-                     10 ** 6, "vertex-frame"),
+    "points": ("base", _N, "R = S.points(u, v, 0.3)", 10**6, "point"),
+    "points-u3": ("u3", _N, "R = S.points(u, v, 0.3)", 10**6, "point"),
+    "points-banana": ("banana", _N, "R = S.points(u, v, 0.3)", 10**6, "point"),
+    "points-h-array": ("base", _N + "; h = np.where(u < 1, 0.3, 0.2)", "R = S.points(u, v, h)", 10**6, "point"),
+    "theta": ("base", _N, "R = S.theta(u, 0.3)", 10**6, "point"),
+    "z": ("base", _N, "R = S.z(v, 0.3)", 10**6, "point"),
+    "curvatures": ("base", _N, "R = tuple(S.curvatures(u, v, 0.3))", 10**6, "point"),
+    "curvatures-mixed-h": (
+        "base",
+        _N + "; h = np.where(u < 1, 0.3, 0.0)",
+        "R = tuple(S.curvatures(u, v, h))",
+        10**6,
+        "point",
+    ),
+    "normal": ("base", _N, "R = S.normal(u, v, 0.3)", 10**6, "point"),
+    "fold-angle": ("base", _N, "R = S.fold_angle(0, v, 0.3)", 10**6, "point"),
+    "mesh": ("base", _G, "R = S.mesh(0.3, m, m)", 10**6, "node"),
+    "mesh-app": ("base", _G, "R = build_mesh(S, 0.3, m, m)", 10**6, "node"),
+    "mesh-app-mirror": ("banana", _G, "R = build_mesh(S, 0.3, m, m, True)", 10**6, "node"),
+    "mesh-fields": ("base", _G, "R = grid_fields(S, 0.3, m, m)", 10**6, "node"),
+    "isometry": ("base", _G, "S.isometry_report(0.3, m, m)", 10**6, "node"),
+    **{
+        f"export-{f}": ("base", _G, f"F = write_mesh(S, d / 'm.{f}', 0.3, m, m).stat().st_size", 10**6, "node")
+        for f in ("vtu", "vtk", "ply", "obj", "stl")
+    },
+    "export-vtu-mirror": (
+        "banana",
+        _G,
+        "F = write_mesh(S, d / 'm.vtu', 0.3, m, m, mirror=True).stat().st_size",
+        10**6,
+        "node",
+    ),
+    "view-1-frame": (
+        "base",
+        _G,
+        "F = gs.view(S, [0.2], out=d / 'v.html', n_u=m, n_v=m, energy=False).size",
+        10**6,
+        "vertex-frame",
+    ),
 }
 
 
@@ -97,8 +114,13 @@ def run_case(name: str, scale: float) -> dict:
     surface, setup, stmt, n, unit = CASES[name]
     n = int(n * scale)
     env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536")
-    out = subprocess.run([sys.executable, "-c", CHILD, surface, setup, stmt, str(n)], env=env, capture_output=True,
-                         text=True, timeout=1800)
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, surface, setup, stmt, str(n)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
     if out.returncode != 0:
         raise SystemExit(f"{name}: {out.stderr.strip().splitlines()[-1]}")
     res = json.loads(out.stdout.strip().splitlines()[-1])
@@ -112,15 +134,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scale", type=float, default=1.0, help="multiply every case's size (default 1)")
     a = p.parse_args(argv)
     names = [c for c in CASES if not a.names or any(c.startswith(x) for x in a.names)]
-    print(f"{'case':20s} {'n':>11s} {'peak MiB':>9s} {'B/unit':>7s} {'result MiB':>10s} {'peak/result':>11s} "
-          f"{'file B/unit':>11s} {'s':>6s}")
+    print(
+        f"{'case':20s} {'n':>11s} {'peak MiB':>9s} {'B/unit':>7s} {'result MiB':>10s} {'peak/result':>11s} "
+        f"{'file B/unit':>11s} {'s':>6s}"
+    )
     for name in names:
         r = run_case(name, a.scale)
         ratio = f"{r['peak'] / r['result']:.2f}" if r["result"] else ""
         file = f"{r['file'] / r['n']:.1f}" if r["file"] else ""
-        print(f"{name:20s} {r['n']:>11,d} {r['peak'] / 2**20:9.1f} {r['peak'] / r['n']:7.1f} "
-              f"{r['result'] / 2**20:10.1f} {ratio:>11s} {file:>11s} {r['seconds']:6.2f}  per {r['unit']}",
-              flush=True)
+        print(
+            f"{name:20s} {r['n']:>11,d} {r['peak'] / 2**20:9.1f} {r['peak'] / r['n']:7.1f} "
+            f"{r['result'] / 2**20:10.1f} {ratio:>11s} {file:>11s} {r['seconds']:6.2f}  per {r['unit']}",
+            flush=True,
+        )
     return 0
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Define a folded Goursat surface, prove its isometry, print a point and K.
 
-    python scripts/quickstart.py
+python scripts/quickstart.py
 """
 
 from __future__ import annotations
@@ -19,14 +19,25 @@ def _cache_state(s: gs.GoursatSurface) -> str:
     if module_status(path, s.expression_set) != "ok":
         return "including kernel generation and compilation (cold cache)"
     compiled = any(numba_dir().rglob(f"{path.stem}.*.nbi"))  # Numba's cache of the module's kernels
-    return ("warm cache: generated and compiled kernels loaded from " + str(path.parent) if compiled
-            else "including compilation of the cached kernel module")
+    return (
+        "warm cache: generated and compiled kernels loaded from " + str(path.parent)
+        if compiled
+        else "including compilation of the cached kernel module"
+    )
 
 
 def main() -> None:
     t0 = time.perf_counter()
-    s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-                          u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    s = gs.GoursatSurface(
+        U1="2 + cos(u)",
+        U2="sin(u)",
+        U3="0.3*u",
+        V1="cos(v)",
+        V2="2*sin(v)",
+        u_range=(0, 2),
+        v_range=(-1, 1),
+        folds=(1.0,),
+    )
     state = _cache_state(s)
     print("symbolic proof E(h)-E(0), F(h)-F(0), G(h)-G(0), M:", s.verify_isometry())
     print(f"h_max = {s.h_max:.10g}")

@@ -41,8 +41,16 @@ from goursat_sym.constants import SIGMA
 from goursat_sym.errors import GoursatError
 
 #: The README's user surface (with U3 and a fold): h_max = 4 cot^2(1), reached at v = +-1.
-SURFACE = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0),
-               v_range=(-1.0, 1.0), folds=(1.0,))
+SURFACE = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    U3="0.3*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+)
 #: The README's banana shell.
 BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
 #: The README's gradient shell (alpha2 < alpha1: the gradients exist; a tangent fold).
@@ -57,9 +65,32 @@ Pool = Sequence[tuple[str, Any]]
 
 #: Values no numeric argument accepts: a call given one must raise (else it is ``"accepted-bad"``: a value was
 #: silently reinterpreted, e.g. a complex number's imaginary part dropped or a string parsed).
-MUST_FAIL = frozenset({"nan", "inf", "-inf", "complex", "complex-0j", "complex-array", "complex-array-0j", "str",
-                       "str-word", "str-array", "None", "list-str", "list-None", "ragged", "bool", "bool-array",
-                       "huge-int", "dict", "nan-in-array", "inf-in-array", "datetime", "float32-nan"})
+MUST_FAIL = frozenset(
+    {
+        "nan",
+        "inf",
+        "-inf",
+        "complex",
+        "complex-0j",
+        "complex-array",
+        "complex-array-0j",
+        "str",
+        "str-word",
+        "str-array",
+        "None",
+        "list-str",
+        "list-None",
+        "ragged",
+        "bool",
+        "bool-array",
+        "huge-int",
+        "dict",
+        "nan-in-array",
+        "inf-in-array",
+        "datetime",
+        "float32-nan",
+    }
+)
 #: The arguments :data:`MUST_FAIL` applies to (not flags, grid counts, model names or ``wrt``: None is valid there).
 _STRICT = frozenset({"u", "v", "h", "h0", "rtol", "nu", "B", "sigma", "lam", "parameter", "u_range", "v_range"})
 
@@ -67,16 +98,39 @@ _STRICT = frozenset({"u", "v", "h", "h0", "rtol", "nu", "B", "sigma", "lam", "pa
 def _bad_numbers(outside: float) -> list[tuple[str, Any]]:
     """Bad or awkward values common to coordinates and h (``outside`` lies beyond the valid range)."""
     return [
-        ("nan", math.nan), ("inf", math.inf), ("-inf", -math.inf), ("negative", -0.75), ("huge", 1e308),
-        ("-huge", -1e308), ("tiny", 1e-300), ("outside", outside), ("empty", np.array([])),
-        ("empty-2d", np.zeros((0, 2))), ("len2", np.array([0.1, 0.2])), ("len3", np.array([0.1, 0.2, 0.3])),
-        ("column3", np.array([[0.1], [0.2], [0.3]])), ("complex", 0.5 + 1j), ("complex-0j", complex(0.5, 0.0)),
-        ("complex-array", np.array([0.5 + 0.5j])), ("complex-array-0j", np.array([0.5 + 0j])),
-        ("str", "0.5"), ("str-word", "x"), ("str-array", np.array(["a", "b"])), ("None", None),
-        ("list-str", [0.5, "a"]), ("list-None", [0.5, None]), ("ragged", [[0.5], [0.5, 0.6]]), ("bool", True),
-        ("bool-array", np.array([True, False])), ("huge-int", 10**400), ("object-array", np.array([0.5, 1], dtype=object)),
-        ("dict", {"x": 1}), ("nan-in-array", np.array([0.5, math.nan])), ("inf-in-array", np.array([0.5, math.inf])),
-        ("datetime", np.datetime64("2020-01-01")), ("float32-nan", np.float32("nan")),
+        ("nan", math.nan),
+        ("inf", math.inf),
+        ("-inf", -math.inf),
+        ("negative", -0.75),
+        ("huge", 1e308),
+        ("-huge", -1e308),
+        ("tiny", 1e-300),
+        ("outside", outside),
+        ("empty", np.array([])),
+        ("empty-2d", np.zeros((0, 2))),
+        ("len2", np.array([0.1, 0.2])),
+        ("len3", np.array([0.1, 0.2, 0.3])),
+        ("column3", np.array([[0.1], [0.2], [0.3]])),
+        ("complex", 0.5 + 1j),
+        ("complex-0j", complex(0.5, 0.0)),
+        ("complex-array", np.array([0.5 + 0.5j])),
+        ("complex-array-0j", np.array([0.5 + 0j])),
+        ("str", "0.5"),
+        ("str-word", "x"),
+        ("str-array", np.array(["a", "b"])),
+        ("None", None),
+        ("list-str", [0.5, "a"]),
+        ("list-None", [0.5, None]),
+        ("ragged", [[0.5], [0.5, 0.6]]),
+        ("bool", True),
+        ("bool-array", np.array([True, False])),
+        ("huge-int", 10**400),
+        ("object-array", np.array([0.5, 1], dtype=object)),
+        ("dict", {"x": 1}),
+        ("nan-in-array", np.array([0.5, math.nan])),
+        ("inf-in-array", np.array([0.5, math.inf])),
+        ("datetime", np.datetime64("2020-01-01")),
+        ("float32-nan", np.float32("nan")),
     ]
 
 
@@ -84,52 +138,131 @@ def coordinate_pool(lo: float, hi: float) -> tuple[Pool, Pool]:
     """(valid, bad) values of a coordinate with range (lo, hi)."""
     mid = 0.5 * (lo + hi)
     ints = np.arange(math.ceil(lo), math.floor(hi) + 1)
-    valid = [("mid", mid), ("lo", lo), ("hi", hi), ("array", np.linspace(lo, hi, 5)), ("0d", np.array(mid)),
-             ("int", int(ints[0])), ("int-array", ints), ("grid", np.linspace(lo, hi, 4)[:, None]),
-             ("float32", np.float32(mid)), ("list", [lo, mid, hi])]
+    valid = [
+        ("mid", mid),
+        ("lo", lo),
+        ("hi", hi),
+        ("array", np.linspace(lo, hi, 5)),
+        ("0d", np.array(mid)),
+        ("int", int(ints[0])),
+        ("int-array", ints),
+        ("grid", np.linspace(lo, hi, 4)[:, None]),
+        ("float32", np.float32(mid)),
+        ("list", [lo, mid, hi]),
+    ]
     return valid, _bad_numbers(hi + 0.5) + [("just-outside", hi + 1e-6 * (hi - lo))]
 
 
 def h_pool(h_max: float) -> tuple[Pool, Pool]:
     """(valid, bad) values of h for a surface with this h_max (finite)."""
-    valid = [("h=0", 0.0), ("mid", 0.5 * h_max), ("small", 1e-3 * h_max), ("h_max", h_max),
-             ("below-h_max", h_max * (1 - 1e-12)), ("array", np.array([0.0, 0.2 * h_max, 0.6 * h_max])),
-             ("0d", np.array(0.3 * h_max)), ("int-0", 0), ("tiny", 1e-300)]
+    valid = [
+        ("h=0", 0.0),
+        ("mid", 0.5 * h_max),
+        ("small", 1e-3 * h_max),
+        ("h_max", h_max),
+        ("below-h_max", h_max * (1 - 1e-12)),
+        ("array", np.array([0.0, 0.2 * h_max, 0.6 * h_max])),
+        ("0d", np.array(0.3 * h_max)),
+        ("int-0", 0),
+        ("tiny", 1e-300),
+    ]
     bad = [b for b in _bad_numbers(1.01 * h_max) if b[0] != "tiny"]
     return valid, bad + [("above-h_max", h_max * (1 + 1e-9)), ("array-above", np.array([0.1, 2 * h_max]))]
 
 
 def keyword_pools() -> dict[str, tuple[Pool, Pool]]:
     """(valid, bad) values of each keyword argument."""
-    common_bad: list[tuple[str, Any]] = [("nan", math.nan), ("inf", math.inf), ("str", "x"), ("None", None),
-                                         ("complex", 0.3 + 1j), ("list", [0.3]), ("array2", np.array([0.1, 0.2]))]
+    common_bad: list[tuple[str, Any]] = [
+        ("nan", math.nan),
+        ("inf", math.inf),
+        ("str", "x"),
+        ("None", None),
+        ("complex", 0.3 + 1j),
+        ("list", [0.3]),
+        ("array2", np.array([0.1, 0.2])),
+    ]
     return {
-        "rtol": ([("1e-6", 1e-6), ("1e-4", 1e-4), ("0d", np.array(1e-6))],
-                 common_bad + [("0", 0.0), ("-1", -1.0), ("1e-20", 1e-20), ("2", 2.0), ("bool", True)]),
-        "nu": ([("0.3", 0.3), ("0", 0.0), ("0.5", 0.5), ("-0.5", -0.5), ("int-0", 0)],
-               common_bad + [("0.7", 0.7), ("-1", -1.0), ("bool", True), ("huge", 1e308)]),
-        "B": ([("1", 1.0), ("int-2", 2), ("1e3", 1e3)],
-              common_bad + [("0", 0.0), ("-1", -1.0), ("bool", True), ("huge", 1e308), ("tiny", 1e-320)]),
+        "rtol": (
+            [("1e-6", 1e-6), ("1e-4", 1e-4), ("0d", np.array(1e-6))],
+            common_bad + [("0", 0.0), ("-1", -1.0), ("1e-20", 1e-20), ("2", 2.0), ("bool", True)],
+        ),
+        "nu": (
+            [("0.3", 0.3), ("0", 0.0), ("0.5", 0.5), ("-0.5", -0.5), ("int-0", 0)],
+            common_bad + [("0.7", 0.7), ("-1", -1.0), ("bool", True), ("huge", 1e308)],
+        ),
+        "B": (
+            [("1", 1.0), ("int-2", 2), ("1e3", 1e3)],
+            common_bad + [("0", 0.0), ("-1", -1.0), ("bool", True), ("huge", 1e308), ("tiny", 1e-320)],
+        ),
         "sigma": ([("SIGMA", SIGMA), ("1", 1.0)], common_bad + [("0", 0.0), ("-1", -1.0), ("huge", 1e308)]),
-        "model": ([("paper", "paper"), ("koiter", "koiter")], [("x", "x"), ("None", None), ("3", 3), ("PAPER", "PAPER")]),
-        "n": ([("9", 9), ("2", 2), ("np-int", np.int64(5))],
-              [("0", 0), ("1", 1), ("-5", -5), ("2.5", 2.5), ("9.0", 9.0), ("str", "x"), ("None", None),
-               ("bool", True), ("nan", math.nan), ("huge", 1e308), ("list", [3, 4])]),
-        "fold": ([("0", 0), ("np-int", np.int64(0))],
-                 [("1", 1), ("-1", -1), ("0.0", 0.0), ("str", "0"), ("None", None), ("bool", True), ("nan", math.nan)]),
+        "model": (
+            [("paper", "paper"), ("koiter", "koiter")],
+            [("x", "x"), ("None", None), ("3", 3), ("PAPER", "PAPER")],
+        ),
+        "n": (
+            [("9", 9), ("2", 2), ("np-int", np.int64(5))],
+            [
+                ("0", 0),
+                ("1", 1),
+                ("-5", -5),
+                ("2.5", 2.5),
+                ("9.0", 9.0),
+                ("str", "x"),
+                ("None", None),
+                ("bool", True),
+                ("nan", math.nan),
+                ("huge", 1e308),
+                ("list", [3, 4]),
+            ],
+        ),
+        "fold": (
+            [("0", 0), ("np-int", np.int64(0))],
+            [("1", 1), ("-1", -1), ("0.0", 0.0), ("str", "0"), ("None", None), ("bool", True), ("nan", math.nan)],
+        ),
         "flag": ([("False", False), ("True", True)], [("str", "x"), ("None", None), ("2", 2)]),
         "threads": ([("1", 1), ("2", 2)], [("0", 0), ("-1", -1), ("str", "x"), ("2.5", 2.5), ("None", None)]),
         "wrt": ([("None", None)], [("x", "x"), ("3", 3), ("list-x", ["x"]), ("list-nu", ["nu"])]),
         "lam": ([], common_bad + [("0.5", 0.5), ("1.5", 1.5), ("-1", -1.0), ("empty", np.array([]))]),
-        "trace_n": ([("50", 50), ("2", 2)], [("0", 0), ("1", 1), ("-3", -3), ("2.5", 2.5), ("str", "x"), ("None", None),
-                                            ("bool", True)]),
-        "range": ([], [("huge", (0.0, 1e308)), ("both-huge", (-1e308, 1e308)), ("nan", (0.0, math.nan)),
-                       ("reversed", (2.0, 0.0)), ("str", "02"), ("None", None), ("complex", (0.0, 2 + 1j)),
-                       ("triple", (0.0, 1.0, 2.0)), ("empty", (1.0, 1.0)), ("wide", (-1e200, 1e200)),
-                       ("bool", (False, True)), ("list-str", (0.0, "2"))]),
-        "banana": ([], [("str", "x"), ("None", None), ("list", [1.0]), ("nan", math.nan), ("inf", math.inf),
-                        ("-1", -1.0), ("0", 0.0), ("huge", 1e308), ("tiny", 1e-308), ("bool", True),
-                        ("complex", 1.0 + 1j), ("array", np.array([1.0, 2.0])), ("big", 1e200), ("small", 1e-200)]),
+        "trace_n": (
+            [("50", 50), ("2", 2)],
+            [("0", 0), ("1", 1), ("-3", -3), ("2.5", 2.5), ("str", "x"), ("None", None), ("bool", True)],
+        ),
+        "range": (
+            [],
+            [
+                ("huge", (0.0, 1e308)),
+                ("both-huge", (-1e308, 1e308)),
+                ("nan", (0.0, math.nan)),
+                ("reversed", (2.0, 0.0)),
+                ("str", "02"),
+                ("None", None),
+                ("complex", (0.0, 2 + 1j)),
+                ("triple", (0.0, 1.0, 2.0)),
+                ("empty", (1.0, 1.0)),
+                ("wide", (-1e200, 1e200)),
+                ("bool", (False, True)),
+                ("list-str", (0.0, "2")),
+            ],
+        ),
+        "banana": (
+            [],
+            [
+                ("str", "x"),
+                ("None", None),
+                ("list", [1.0]),
+                ("nan", math.nan),
+                ("inf", math.inf),
+                ("-1", -1.0),
+                ("0", 0.0),
+                ("huge", 1e308),
+                ("tiny", 1e-308),
+                ("bool", True),
+                ("complex", 1.0 + 1j),
+                ("array", np.array([1.0, 2.0])),
+                ("big", 1e200),
+                ("small", 1e-200),
+            ],
+        ),
     }
 
 
@@ -150,7 +283,9 @@ class Report:
     """Counts of outcomes and the offending calls (outcome, call text, message)."""
 
     counts: collections.Counter = field(default_factory=collections.Counter)
-    by_method: dict[str, collections.Counter] = field(default_factory=lambda: collections.defaultdict(collections.Counter))
+    by_method: dict[str, collections.Counter] = field(
+        default_factory=lambda: collections.defaultdict(collections.Counter)
+    )
     bad: list[tuple[str, str, str]] = field(default_factory=list)
 
     def summary(self, first: int = 8) -> str:
@@ -243,8 +378,9 @@ class Fuzzer:
         side = valid if (valid and rng.random() < p_valid) or not bad else bad
         return side[int(rng.integers(len(side)))]
 
-    def _args(self, rng: np.random.Generator,
-              spec: Sequence[tuple[str, tuple[Pool, Pool]]]) -> tuple[list[Any], str, tuple[str, ...]]:
+    def _args(
+        self, rng: np.random.Generator, spec: Sequence[tuple[str, tuple[Pool, Pool]]]
+    ) -> tuple[list[Any], str, tuple[str, ...]]:
         picked = [(name, self._pick(rng, pool)) for name, pool in spec]
         text = ", ".join(f"{name}={label}" for name, (label, _) in picked)
         strict = tuple(f"{name}={label}" for name, (label, _) in picked if name in _STRICT and label in MUST_FAIL)
@@ -266,44 +402,69 @@ class Fuzzer:
             "fold_angle": ([("i", kw["fold"]), ("v", V), ("h", H)], s.fold_angle),
             "mesh": ([("h", H), ("n_u", kw["n"]), ("n_v", kw["n"])], lambda h, a, b: s.mesh(h, a, b)),
             "mesh_nodes": ([("n_u", kw["n"]), ("n_v", kw["n"])], s.mesh_nodes),
-            "isometry_report": ([("h", H), ("n_u", kw["n"]), ("n_v", kw["n"]), ("h0", H)],
-                                lambda h, a, b, h0: s.isometry_report(h, a, b, h0)),
-            "bending_energy": (energy_kw + [("return_error", kw["flag"])],
-                               lambda h, nu, B, rtol, model, re: s.bending_energy(h, nu=nu, B=B, rtol=rtol, model=model,
-                                                                                  return_error=re)),
-            "fold_energy": ([("h", H), ("sigma", kw["sigma"]), ("B", kw["B"]), ("rtol", kw["rtol"]),
-                             ("per_fold", kw["flag"])],
-                            lambda h, sg, B, rtol, pf: s.fold_energy(h, sigma=sg, B=B, rtol=rtol, per_fold=pf)),
-            "total_energy": (energy_kw + [("sigma", kw["sigma"])],
-                             lambda h, nu, B, rtol, model, sg: s.total_energy(h, nu=nu, B=B, rtol=rtol, model=model,
-                                                                              sigma=sg)),
-            "bending_energy.threads": ([("h", H), ("threads", kw["threads"])],
-                                       lambda h, t: s.bending_energy(h, rtol=1e-6, threads=t)),
-            "actuation_force": (energy_kw, lambda h, nu, B, rtol, model: s.actuation_force(h, nu=nu, B=B, rtol=rtol,
-                                                                                            model=model)),
-            "fold_force": ([("h", H), ("sigma", kw["sigma"]), ("rtol", kw["rtol"])],
-                           lambda h, sg, rtol: s.fold_force(h, sigma=sg, rtol=rtol)),
-            "total_energy.grad": ([("h", H), ("rtol", kw["rtol"]), ("wrt", kw["wrt"])],
-                                  lambda h, rtol, wrt: s.total_energy(h, rtol=rtol, grad=True, wrt=wrt)),
+            "isometry_report": (
+                [("h", H), ("n_u", kw["n"]), ("n_v", kw["n"]), ("h0", H)],
+                lambda h, a, b, h0: s.isometry_report(h, a, b, h0),
+            ),
+            "bending_energy": (
+                energy_kw + [("return_error", kw["flag"])],
+                lambda h, nu, B, rtol, model, re: s.bending_energy(
+                    h, nu=nu, B=B, rtol=rtol, model=model, return_error=re
+                ),
+            ),
+            "fold_energy": (
+                [("h", H), ("sigma", kw["sigma"]), ("B", kw["B"]), ("rtol", kw["rtol"]), ("per_fold", kw["flag"])],
+                lambda h, sg, B, rtol, pf: s.fold_energy(h, sigma=sg, B=B, rtol=rtol, per_fold=pf),
+            ),
+            "total_energy": (
+                energy_kw + [("sigma", kw["sigma"])],
+                lambda h, nu, B, rtol, model, sg: s.total_energy(h, nu=nu, B=B, rtol=rtol, model=model, sigma=sg),
+            ),
+            "bending_energy.threads": (
+                [("h", H), ("threads", kw["threads"])],
+                lambda h, t: s.bending_energy(h, rtol=1e-6, threads=t),
+            ),
+            "actuation_force": (
+                energy_kw,
+                lambda h, nu, B, rtol, model: s.actuation_force(h, nu=nu, B=B, rtol=rtol, model=model),
+            ),
+            "fold_force": (
+                [("h", H), ("sigma", kw["sigma"]), ("rtol", kw["rtol"])],
+                lambda h, sg, rtol: s.fold_force(h, sigma=sg, rtol=rtol),
+            ),
+            "total_energy.grad": (
+                [("h", H), ("rtol", kw["rtol"]), ("wrt", kw["wrt"])],
+                lambda h, rtol, wrt: s.total_energy(h, rtol=rtol, grad=True, wrt=wrt),
+            ),
             "mesh_arrays": ([("h", H), ("n_u", kw["n"]), ("n_v", kw["n"])], lambda h, a, b: mesh_arrays(s, h, a, b)),
-            "GoursatSurface.u_range": ([("u_range", kw["range"])],
-                                       lambda r: gs.GoursatSurface(**{**SURFACE, "u_range": r}).h_max),
-            "GoursatSurface.v_range": ([("v_range", kw["range"])],
-                                       lambda r: gs.GoursatSurface(**{**SURFACE, "v_range": r}).h_max),
+            "GoursatSurface.u_range": (
+                [("u_range", kw["range"])],
+                lambda r: gs.GoursatSurface(**{**SURFACE, "u_range": r}).h_max,
+            ),
+            "GoursatSurface.v_range": (
+                [("v_range", kw["range"])],
+                lambda r: gs.GoursatSurface(**{**SURFACE, "v_range": r}).h_max,
+            ),
         }
         return self._from_table(rng, table)
 
     def _banana_call(self, rng: np.random.Generator) -> Call:
         sh, gsh, kw, H, V = self.sh, self.gsh, self.kw, self.bh, self.bv
         table: dict[str, tuple[list[tuple[str, tuple[Pool, Pool]]], Callable[..., Any]]] = {
-            "banana.opening_area": ([("h", H), ("normalised", kw["flag"])],
-                                    lambda h, n: sh.opening_area(h, normalised=n)),
+            "banana.opening_area": (
+                [("h", H), ("normalised", kw["flag"])],
+                lambda h, n: sh.opening_area(h, normalised=n),
+            ),
             "banana.opening_area.grad": ([("h", self.gh)], lambda h: gsh.opening_area(h, normalised=True, grad=True)),
-            "banana.total_energy.grad": ([("h", self.gh), ("rtol", kw["rtol"]), ("wrt", kw["wrt"])],
-                                         lambda h, rtol, wrt: gsh.total_energy(h, rtol=rtol, grad=True, wrt=wrt)),
+            "banana.total_energy.grad": (
+                [("h", self.gh), ("rtol", kw["rtol"]), ("wrt", kw["wrt"])],
+                lambda h, rtol, wrt: gsh.total_energy(h, rtol=rtol, grad=True, wrt=wrt),
+            ),
             "banana.volume.grad": ([], lambda: gsh.volume(grad=True)),
-            "mesh_fields": ([("h", H), ("n_u", kw["n"]), ("n_v", kw["n"]), ("nu", kw["nu"]), ("mirror", kw["flag"])],
-                            lambda h, a, b, nu, m: mesh_fields(sh, h, a, b, mirror=bool(m), caps=bool(m), nu=nu)),
+            "mesh_fields": (
+                [("h", H), ("n_u", kw["n"]), ("n_v", kw["n"]), ("nu", kw["nu"]), ("mirror", kw["flag"])],
+                lambda h, a, b, nu, m: mesh_fields(sh, h, a, b, mirror=bool(m), caps=bool(m), nu=nu),
+            ),
             "banana.vertical_deformation": ([("h", H)], sh.vertical_deformation),
             "banana.vertical_deformation.grad": ([("h", H)], lambda h: sh.vertical_deformation(h, grad=True)),
             "banana.saddle_curvatures": ([("h", H)], sh.saddle_curvatures),
@@ -311,9 +472,14 @@ class Fuzzer:
             "banana.rest_fold_angles": ([("v", V)], sh.rest_fold_angles),
             "banana.deformation_for": ([("lam", kw["lam"])], sh.deformation_for),
             "banana.seal": ([("lam", kw["lam"])], sh.seal),
-            "banana.total_energy": ([("h", H), ("nu", kw["nu"]), ("rtol", kw["rtol"])],
-                                    lambda h, nu, rtol: sh.total_energy(h, nu=nu, rtol=rtol)),
-            "banana.actuation_force": ([("h", H), ("rtol", kw["rtol"])], lambda h, rtol: sh.actuation_force(h, rtol=rtol)),
+            "banana.total_energy": (
+                [("h", H), ("nu", kw["nu"]), ("rtol", kw["rtol"])],
+                lambda h, nu, rtol: sh.total_energy(h, nu=nu, rtol=rtol),
+            ),
+            "banana.actuation_force": (
+                [("h", H), ("rtol", kw["rtol"])],
+                lambda h, rtol: sh.actuation_force(h, rtol=rtol),
+            ),
             "banana.volume": ([("grad", kw["flag"])], lambda g: sh.volume(grad=g)),
             "banana()": ([("parameter", kw["banana"])], None),
         }
@@ -326,8 +492,12 @@ class Fuzzer:
             param = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")[int(rng.integers(7))]
             label, val = self._pick(rng, spec[0][1], 0.0)
             strict = (f"{param}={label}",) if label in MUST_FAIL else ()
-            return Call(f"gs.banana({param}={label})", lambda: _shell_numbers(gs.banana(**{**BANANA, param: val})), name,
-                        must_fail=strict)
+            return Call(
+                f"gs.banana({param}={label})",
+                lambda: _shell_numbers(gs.banana(**{**BANANA, param: val})),
+                name,
+                must_fail=strict,
+            )
         vals, text, strict = self._args(rng, spec)
         names = [n for n, _ in spec]
         if "h" not in names:

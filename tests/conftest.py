@@ -9,11 +9,18 @@ from goursat_sym.errors import RestShapeWarning
 from goursat_sym.model.families import banana_surface
 
 #: Torus-like profile with U3 != 0 and one fold (no tangency point on [0, 2]).
-FOLD_U3 = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-               u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,))
+FOLD_U3 = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    U3="0.3*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+)
 #: Circle offset from the axis: w = 1 + 1.5 cos(u) vanishes at u* = acos(-2/3) ~ 2.3005.
-TANGENT = dict(U1="1.5 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
-               u_range=(0.0, 3.0), v_range=(-1.0, 1.0))
+TANGENT = dict(U1="1.5 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 3.0), v_range=(-1.0, 1.0))
 
 
 @pytest.fixture(scope="session")

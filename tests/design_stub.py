@@ -24,8 +24,17 @@ class StubShell:
 
     built = 0
 
-    def __init__(self, R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
-                 fold: str | float = "none") -> None:
+    def __init__(
+        self,
+        R1: float,
+        alpha1: float,
+        alpha2: float,
+        b: float,
+        c: float,
+        d: float,
+        v0: float,
+        fold: str | float = "none",
+    ) -> None:
         if R1 > 3.0:
             raise RangeError(f"stub R1: expected R1 <= 3, got {R1!r}. Choose a smaller R1.")
         self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = R1, alpha1, alpha2, b, c, d, v0
@@ -42,13 +51,24 @@ class StubShell:
 
     def total_energy(self, h, nu=0.3, sigma=1.0, B=1.0, rtol=1e-8, model="paper", grad=False, wrt=None):
         self._h(h)
-        E = ((self.R1 - 1.2) ** 2 + (self.b - 0.8) ** 2 + (self.alpha1 - 0.5) ** 2 + (self.alpha2 - 0.7) ** 2
-             + h * h + self.d / 100)
+        E = (
+            (self.R1 - 1.2) ** 2
+            + (self.b - 0.8) ** 2
+            + (self.alpha1 - 0.5) ** 2
+            + (self.alpha2 - 0.7) ** 2
+            + h * h
+            + self.d / 100
+        )
         if not grad:
             return E
         dp = self._zero()
-        dp.update(R1=2 * (self.R1 - 1.2), b=2 * (self.b - 0.8), alpha1=2 * (self.alpha1 - 0.5),
-                  alpha2=2 * (self.alpha2 - 0.7), d=0.01)
+        dp.update(
+            R1=2 * (self.R1 - 1.2),
+            b=2 * (self.b - 0.8),
+            alpha1=2 * (self.alpha1 - 0.5),
+            alpha2=2 * (self.alpha2 - 0.7),
+            d=0.01,
+        )
         return E, 2 * h, dp if wrt is None else {n: dp[n] for n in wrt}
 
     def actuation_force(self, h, **options):
@@ -100,8 +120,10 @@ def _quantities() -> dict[str, Quantity]:
         return _select(sh.total_energy(h, grad=True), wrt)
 
     def opening(normalised):
-        return (lambda sh, h, o: (sh.opening_area(h, normalised=normalised),),
-                lambda sh, h, o, wrt: _select(sh.opening_area(h, normalised=normalised, grad=True), wrt))
+        return (
+            lambda sh, h, o: (sh.opening_area(h, normalised=normalised),),
+            lambda sh, h, o, wrt: _select(sh.opening_area(h, normalised=normalised, grad=True), wrt),
+        )
 
     def volume(sh, h, o, wrt):
         V, dp = sh.volume(grad=True)
@@ -113,13 +135,19 @@ def _quantities() -> dict[str, Quantity]:
         dp.update(c=-2 * hm / sh.c, d=2 * hm / sh.d, v0=-2 * hm / (math.sin(sh.v0) * math.cos(sh.v0)))
         return _select((hm, 0.0, dp), wrt)
 
-    qs = [Quantity("energy", ("E",), lambda sh, h, o: (sh.total_energy(h),), energy),
-          Quantity("opening", ("dS",), *opening(False)),
-          Quantity("opening_normalised", ("dS_bar",), *opening(True)),
-          Quantity("volume", ("volume",), lambda sh, h, o: (sh.volume(),), volume, needs_h=False),
-          Quantity("lambda", ("lambda",), lambda sh, h, o: (sh.vertical_deformation(h),),
-                   lambda sh, h, o, wrt: _select(sh.vertical_deformation(h, grad=True), wrt)),
-          Quantity("h_max", ("h_max",), lambda sh, h, o: (sh.h_max,), h_max, needs_h=False)]
+    qs = [
+        Quantity("energy", ("E",), lambda sh, h, o: (sh.total_energy(h),), energy),
+        Quantity("opening", ("dS",), *opening(False)),
+        Quantity("opening_normalised", ("dS_bar",), *opening(True)),
+        Quantity("volume", ("volume",), lambda sh, h, o: (sh.volume(),), volume, needs_h=False),
+        Quantity(
+            "lambda",
+            ("lambda",),
+            lambda sh, h, o: (sh.vertical_deformation(h),),
+            lambda sh, h, o, wrt: _select(sh.vertical_deformation(h, grad=True), wrt),
+        ),
+        Quantity("h_max", ("h_max",), lambda sh, h, o: (sh.h_max,), h_max, needs_h=False),
+    ]
     return {q.name: q for q in qs}
 
 
@@ -135,10 +163,21 @@ class StubFamily(Family):
 def stub_family() -> StubFamily:
     """The stand-in family (banana-like parameters and defaults, closed-form quantities)."""
     half = math.pi / 2
-    bounds = dict(R1=(0, math.inf), alpha1=(0, half), alpha2=(0, half), b=(0, math.inf), c=(0, math.inf),
-                  d=(0, math.inf), v0=(0, half))
+    bounds = dict(
+        R1=(0, math.inf),
+        alpha1=(0, half),
+        alpha2=(0, half),
+        b=(0, math.inf),
+        c=(0, math.inf),
+        d=(0, math.inf),
+        v0=(0, half),
+    )
     defaults = dict(R1=1.0, alpha1=0.7752, alpha2=0.5, b=1.0, c=10.0, d=10.0, v0=0.94)
     params = [Parameter(n, default=defaults[n], lower=bounds[n][0], upper=bounds[n][1]) for n in NAMES]
     params.append(Parameter("fold", default="none", choices=("none", "jun1", "jun2", "tangent"), differentiable=False))
-    return StubFamily("stub", tuple(params), _quantities(),
-                      orders=(Order("alpha", "alpha2", "alpha1", "the gradients are refused at alpha1 = alpha2"),))
+    return StubFamily(
+        "stub",
+        tuple(params),
+        _quantities(),
+        orders=(Order("alpha", "alpha2", "alpha1", "the gradients are refused at alpha1 = alpha2"),),
+    )

@@ -24,8 +24,13 @@ from goursat_sym.errors import GoursatError, RestShapeWarning
 
 #: A parametrised smooth profile family: random coefficients give random user surfaces (one module).
 RANDOM_FAMILY = dict(
-    U1="a*(c0 + r*cos(u) + p*cos(2*u))", U2="a*(r*sin(u) + q*sin(2*u))", U3="t*u",
-    V1="cos(v) + m*v**2", V2="a*(k*sin(v) + w*v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0),
+    U1="a*(c0 + r*cos(u) + p*cos(2*u))",
+    U2="a*(r*sin(u) + q*sin(2*u))",
+    U3="t*u",
+    V1="cos(v) + m*v**2",
+    V2="a*(k*sin(v) + w*v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
     params=dict(a=1.0, c0=2.0, r=1.0, p=0.0, q=0.0, t=0.0, m=0.0, k=2.0, w=0.0),
 )
 
@@ -39,9 +44,16 @@ def draw_profile(base: gs.GoursatSurface, rng: np.random.Generator, fold_grid: i
 
     None when the draw is not a valid surface (the constructor's typed check refused it).
     """
-    vals = dict(c0=rng.uniform(1.6, 3.0), r=rng.uniform(0.3, 1.2), p=rng.uniform(-0.15, 0.15),
-                q=rng.uniform(-0.15, 0.15), t=rng.uniform(0.0, 0.3), m=rng.uniform(-0.2, 0.2),
-                k=rng.uniform(1.0, 3.0), w=rng.uniform(0.0, 0.5))
+    vals = dict(
+        c0=rng.uniform(1.6, 3.0),
+        r=rng.uniform(0.3, 1.2),
+        p=rng.uniform(-0.15, 0.15),
+        q=rng.uniform(-0.15, 0.15),
+        t=rng.uniform(0.0, 0.3),
+        m=rng.uniform(-0.2, 0.2),
+        k=rng.uniform(1.0, 3.0),
+        w=rng.uniform(0.0, 0.5),
+    )
     nf = int(rng.integers(0, 3))
     ks = sorted(set(int(x) for x in rng.integers(1, fold_grid, nf)))
     a, b = base.u_range
@@ -94,9 +106,11 @@ def surface_calls(s: gs.GoursatSurface, rng: np.random.Generator) -> list[tuple[
     ]
     if s.folds:
         i = int(rng.integers(0, len(s.folds)))
-        calls += [("fold_angle", lambda: s.fold_angle(i, v, h)),
-                  ("fold_energy", lambda: s.fold_energy(h, rtol=1e-6, return_error=True)),
-                  ("total_energy", lambda: s.total_energy(h, rtol=1e-6))]
+        calls += [
+            ("fold_angle", lambda: s.fold_angle(i, v, h)),
+            ("fold_energy", lambda: s.fold_energy(h, rtol=1e-6, return_error=True)),
+            ("total_energy", lambda: s.total_energy(h, rtol=1e-6)),
+        ]
     return calls
 
 

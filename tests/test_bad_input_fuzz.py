@@ -37,6 +37,7 @@ def test_fuzz_slow(fuzzer: Fuzzer, seed: int) -> None:
 
 def test_classify_flags_what_it_must() -> None:
     """The classifier itself: untyped exceptions, NaN, undocumented inf and silently accepted values are bugs."""
+
     def boom() -> None:
         raise ValueError("x")
 

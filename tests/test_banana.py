@@ -99,7 +99,11 @@ def test_fold_options() -> None:
         gs.banana(*FIG3, fold="jun2")
     with pytest.raises(RangeError, match="expected one of"):
         gs.banana(*FIG3, fold="middle")
-    for bad in ((1.0, 0.5, 0.7, 1.0, 1.0, 1.0, 0.9), (1.0, 0.5, 0.4, 1.0, -1.0, 1.0, 0.9), (1.0, 0.5, 0.4, 1.0, 1.0, 1.0, 1.6)):
+    for bad in (
+        (1.0, 0.5, 0.7, 1.0, 1.0, 1.0, 0.9),
+        (1.0, 0.5, 0.4, 1.0, -1.0, 1.0, 0.9),
+        (1.0, 0.5, 0.4, 1.0, 1.0, 1.0, 1.6),
+    ):
         with pytest.raises(RangeError, match="expected"):
             gs.banana(*bad)
 

@@ -30,7 +30,7 @@ def closed_rest_mesh(sh: gs.Banana, n_u: int, n_v: int):
     # Seam: the columns u = 0 (i = 0) and u = u_cl0 (i = n_u - 1) lie on the x axis at rest.
     seam = np.zeros(n, dtype=bool)
     seam[:n_v] = True
-    seam[(n_u - 1) * n_v:] = True
+    seam[(n_u - 1) * n_v :] = True
     scale = float(np.max(np.abs(V)))
     assert np.max(np.abs(V[seam, 1])) < 1e-12 * scale, "rest seam (u = 0, u_cl0) is not on y = 0"
     assert np.min(V[~seam, 1]) > 0.0, "rest surface leaves the half space y > 0"

@@ -28,8 +28,12 @@ def test_fit_exponent_recovers_a_power_law():
 
 def test_equal_error_ratio_takes_the_fastest_run_at_least_as_accurate():
     R = bench.Run
-    ours = [R(0.1, "goursat_sym", "rtol 1e-4", 1.0, 1e-7, 0.002), R(0.1, "goursat_sym", "rtol 1e-8", 1.0, 1e-10, 0.01),
-            R(0.1, "goursat_sym", "rtol 1e-12", 1.0, 1e-14, 0.05), R(1e-4, "goursat_sym", "rtol 1e-4", 1.0, 1e-9, 1e-4)]
+    ours = [
+        R(0.1, "goursat_sym", "rtol 1e-4", 1.0, 1e-7, 0.002),
+        R(0.1, "goursat_sym", "rtol 1e-8", 1.0, 1e-10, 0.01),
+        R(0.1, "goursat_sym", "rtol 1e-12", 1.0, 1e-14, 0.05),
+        R(1e-4, "goursat_sym", "rtol 1e-4", 1.0, 1e-9, 1e-4),
+    ]
     q, best = bench.equal_error_ratio(R(0.1, "nquad", "epsrel 1e-8", 1.0, 3e-9, 2.0), ours)
     assert best.setting == "rtol 1e-8" and math.isclose(q, 200.0)  # 1e-4 run (1e-7) is not accurate enough
     q, best = bench.equal_error_ratio(R(0.1, "nquad", "epsrel 1e-4", 1.0, 2e-7, 0.5), ours)
@@ -180,38 +184,59 @@ def test_splice_section_replaces_inserts_or_starts_a_document():
 def test_readme_ten_lines_become_a_script_that_marks_each_statement():
     script = readme_script(README.read_text(encoding="utf-8"))
     compile(script, "README ten lines", "exec")
-    body = [line for line in script.splitlines() if not line.startswith(("_mark(", " ", "import json", "_marks", "def "))]
+    body = [
+        line for line in script.splitlines() if not line.startswith(("_mark(", " ", "import json", "_marks", "def "))
+    ]
     assert body[0] == "import goursat_sym as gs" and "s.verify_isometry()" in script
-    assert script.count("\n_mark(") == sum(line.startswith(">>> ") for line in
-                                            README.read_text(encoding="utf-8").split("## Ten lines")[1]
-                                            .split("```pycon")[1].split("```")[0].splitlines())
+    assert script.count("\n_mark(") == sum(
+        line.startswith(">>> ")
+        for line in README.read_text(encoding="utf-8")
+        .split("## Ten lines")[1]
+        .split("```pycon")[1]
+        .split("```")[0]
+        .splitlines()
+    )
     with pytest.raises(ValueError, match="Ten lines"):
         readme_script("# no such block\n")
 
 
 def test_bench_script_rejects_bad_repeats():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--repeats", "0"], capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench.py"), "--repeats", "0"], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2 and "--repeats must be >= 1" in proc.stderr
 
 
 @pytest.mark.slow
 def test_bench_script_quick_writes_the_document(tmp_path: Path):
     out = tmp_path / "b.md"
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out)],
-                          capture_output=True, text=True, timeout=1800)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
     text = out.read_text(encoding="utf-8")
     assert proc.returncode == 0, proc.stderr + text[-3000:]
-    for heading in ("## 1. Curvatures", "## 2. Energies", "## 3. Cold start", "## 4. Scaling",
-                    "## 5. Peak memory", "## 6. Targets", "## 7. Start-up", "## Cross-checks"):
+    for heading in (
+        "## 1. Curvatures",
+        "## 2. Energies",
+        "## 3. Cold start",
+        "## 4. Scaling",
+        "## 5. Peak memory",
+        "## 6. Targets",
+        "## 7. Start-up",
+        "## Cross-checks",
+    ):
         assert heading in text, heading
     assert "**FAILED**" not in text and "`generated/banana.py`" in text
     assert not list(tmp_path.glob(".*.tmp"))
 
 
 def test_bench_script_rejects_an_unknown_section():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--only", "kernels"], capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench.py"), "--only", "kernels"], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2 and "invalid choice: 'kernels'" in proc.stderr
 
 
@@ -220,8 +245,12 @@ def test_bench_only_start_quick_splices_its_section(tmp_path: Path):
     """The start-up section on its tiny sizes (one run per row), spliced into an existing document."""
     out = tmp_path / "b.md"
     out.write_text("# Benchmarks\n\n## 6. Targets\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench.py"), "--only", "start", "--quick", "--out", str(out)],
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench.py"), "--only", "start", "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     text = out.read_text(encoding="utf-8")
     assert proc.returncode == 0, proc.stderr + text[-3000:]
     assert text.index("## 6. Targets") < text.index("## 7. Start-up") < text.index("## Cross-checks")
@@ -238,8 +267,12 @@ def test_bench_only_start_quick_splices_its_section(tmp_path: Path):
 
 @pytest.mark.slow
 def test_bench_tradeoff_script_quick(tmp_path: Path):
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_tradeoff.py"), "--quick", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_tradeoff.py"), "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stderr
     md = (tmp_path / "tradeoff.md").read_text(encoding="utf-8")
     assert "## goursat_sym (adaptive tensor Gauss-Kronrod)" in md and "| 0.1 | ref (rtol" in md
@@ -248,23 +281,35 @@ def test_bench_tradeoff_script_quick(tmp_path: Path):
 
 @pytest.mark.slow
 def test_bench_kernels_script_quick():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_kernels.py"), "--quick", "--repeats", "1"],
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_kernels.py"), "--quick", "--repeats", "1"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     assert "max relative difference" in proc.stdout and ": OK" in proc.stdout
 
 
 @pytest.mark.slow
 def test_bench_scene_cost_script_refuses_a_banana_scene():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "fig3"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "fig3"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and "got fig3, a [banana] scene" in proc.stderr
 
 
 @pytest.mark.slow
 def test_bench_scene_cost_script_measures_a_user_surface():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "shape_only", "--json"],
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_scene_cost.py"), "--scenes", "shape_only", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stderr
     (r,) = json.loads(proc.stdout)["shape_only"]
     assert set(r["generate"]["families"]) == {"profile", "theta", "meridian"}
@@ -274,7 +319,11 @@ def test_bench_scene_cost_script_measures_a_user_surface():
 
 @pytest.mark.slow
 def test_bench_sweep_script_local_processes():
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "bench_sweep.py"), "--no-dask", "--repeat", "1"],
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_sweep.py"), "--no-dask", "--repeat", "1"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "40 points, 8 shells" in proc.stdout and "(identical: yes)" in proc.stdout

@@ -48,8 +48,15 @@ def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def _surface(a: float, families: tuple[str, ...] | None = ()) -> gs.GoursatSurface:
     """U1 = a + cos(u), U2 = sin(u), V1 = cos(v), V2 = sin(v) on [0, 1] x [-0.5, 0.5] (w = 1 + a cos(u) > 0)."""
-    return gs.GoursatSurface(U1=f"{a} + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)", u_range=(0, 1),
-                             v_range=(-0.5, 0.5), families=families)
+    return gs.GoursatSurface(
+        U1=f"{a} + cos(u)",
+        U2="sin(u)",
+        V1="cos(v)",
+        V2="sin(v)",
+        u_range=(0, 1),
+        v_range=(-0.5, 0.5),
+        families=families,
+    )
 
 
 def _rest_point(a: float, u: float, v: float) -> np.ndarray:
@@ -98,15 +105,19 @@ def test_the_file_hash_covers_every_byte_but_its_own_line() -> None:
 
     assert hashlib.sha256(data.replace(line + b"\n", b"", 1)).hexdigest() == line.split()[-1].decode()
     assert kernelfile.verified(data) == line.split()[-1].decode()
-    for damaged in (data.replace(b"# module:", b"import os\n# module:", 1),  # a line in the header
-                    data.replace(b"(generator 3)", b"(generator 4)", 1),  # a header comment edited
-                    data[:-1], data + b"\n",  # last byte removed, a byte appended
-                    data.replace(line, line + b"\n" + line, 1)):  # two hash lines
+    for damaged in (
+        data.replace(b"# module:", b"import os\n# module:", 1),  # a line in the header
+        data.replace(b"(generator 3)", b"(generator 4)", 1),  # a header comment edited
+        data[:-1],
+        data + b"\n",  # last byte removed, a byte appended
+        data.replace(line, line + b"\n" + line, 1),
+    ):  # two hash lines
         assert kernelfile.verified(damaged) is None
 
 
-def test_a_line_before_end_of_header_in_generated_is_refused_without_running(tmp_path: Path,
-                                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_line_before_end_of_header_in_generated_is_refused_without_running(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A copy of a wheel's generated/ module with a payload in its header: not found by text, not executed."""
     gen = tmp_path / "generated"
     gen.mkdir()
@@ -127,8 +138,9 @@ def test_a_line_before_end_of_header_in_generated_is_refused_without_running(tmp
 
 
 @pytest.mark.slow
-def test_a_payload_in_generated_is_replaced_by_a_regenerated_copy(tmp_path: Path, cache: Path,
-                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_payload_in_generated_is_replaced_by_a_regenerated_copy(
+    tmp_path: Path, cache: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from goursat_sym.model.families import builtin_expression_sets
     from goursat_sym.model.loading import load_module
 
@@ -232,8 +244,7 @@ def test_a_cache_folder_owned_by_another_user_is_refused(cache: Path) -> None:
 
 def _tiny_module(path: Path, sha: str) -> Path:
     """A sealed module with one ``cache=True`` function (compiles in a fraction of a second)."""
-    body = (f'import numba\n\nINPUTS_SHA256 = "{sha}"\n\n\n@numba.njit(cache=True)\n'
-            "def twice(x):\n    return 2.0 * x\n")
+    body = f'import numba\n\nINPUTS_SHA256 = "{sha}"\n\n\n@numba.njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n'
     path.write_text(kernelfile.seal(f"# file-sha256: {kernelfile.PLACEHOLDER}\n# end-of-header\n" + body))
     return path
 
@@ -260,8 +271,11 @@ def test_an_index_entry_pointed_at_another_module_is_ignored_and_rewritten(cache
     index.record(key, path_a, store.header_field(path_a.read_text(), "inputs-sha256"))
     assert index.lookup(key) is not None and index.lookup(key)[0] == path_a
     entry = index.entry_path(key)
-    foreign = {"module": path_b.name, "inputs_sha256": store.header_field(path_b.read_text(), "inputs-sha256"),
-               "extra": {}}
+    foreign = {
+        "module": path_b.name,
+        "inputs_sha256": store.header_field(path_b.read_text(), "inputs-sha256"),
+        "extra": {},
+    }
     entry.write_text(json.dumps(foreign))
     assert store.file_status(path_b, foreign["inputs_sha256"]) == "ok"  # a valid module, but not for this key
     assert index.lookup(key) is None
@@ -291,8 +305,14 @@ print(json.dumps({"points": p.tolist(), "warnings": [str(w.message) for w in rec
 
 
 def _run(code: str, env: dict[str, str], prefix: tuple[str, ...] = (), **kw: object) -> dict:
-    res = subprocess.run([*prefix, sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
-                         env={**os.environ, **env}, **kw)
+    res = subprocess.run(
+        [*prefix, sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, **env},
+        **kw,
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -309,8 +329,10 @@ def test_damaged_numba_cache_files_are_removed_and_compiled_again(cache: Path) -
     second = _run(code, env)  # the text route (its domain checks compile a signature or two of their own)
     assert second["warnings"] == [] and second["hits"] > 0
     (folder,) = [d for d in (cache / "numba").iterdir() if d.name.startswith(cache.name + "_")]
-    for pattern, damage in (("*.theta-*.nbc", lambda b: b[: len(b) // 2]),  # truncated data
-                            ("*.meridian-*.nbi", lambda b: random.Random(0).randbytes(len(b)))):  # random index
+    for pattern, damage in (
+        ("*.theta-*.nbc", lambda b: b[: len(b) // 2]),  # truncated data
+        ("*.meridian-*.nbi", lambda b: random.Random(0).randbytes(len(b))),
+    ):  # random index
         files = sorted(folder.glob(pattern))
         assert files, pattern
         for f in files:
@@ -326,8 +348,7 @@ def test_damaged_numba_cache_files_are_removed_and_compiled_again(cache: Path) -
 
 
 @pytest.mark.slow
-def test_a_full_disk_while_numba_saves_is_a_warning_not_an_abort(cache: Path,
-                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_full_disk_while_numba_saves_is_a_warning_not_an_abort(cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from numba.core import caching
 
     def full(self: object, key: object, data: object) -> None:
@@ -369,8 +390,9 @@ def test_numba_cache_dir_set_by_the_user_is_kept_when_usable(tmp_path: Path, num
     env.pop("NUMBA_CACHE_DIR", None)
     if user is not None:
         env["NUMBA_CACHE_DIR"] = str(user)
-    res = subprocess.run([sys.executable, "-c", _TINY, str(path), sha], capture_output=True, text=True,
-                         timeout=300, env=env)
+    res = subprocess.run(
+        [sys.executable, "-c", _TINY, str(path), sha], capture_output=True, text=True, timeout=300, env=env
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     value, where = res.stdout.split()
     assert float(value) == 3.0
@@ -408,10 +430,12 @@ def test_read_only_home_and_site_packages_do_not_matter() -> None:
     try:
         base.chmod(0o755)
         site = base / "site"
-        shutil.copytree(ROOT / "src" / "goursat_sym", site / "goursat_sym",
-                        ignore=shutil.ignore_patterns("__pycache__"))
-        shutil.copytree(ROOT / "generated", site / "goursat_sym" / "generated",
-                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(
+            ROOT / "src" / "goursat_sym", site / "goursat_sym", ignore=shutil.ignore_patterns("__pycache__")
+        )
+        shutil.copytree(
+            ROOT / "generated", site / "goursat_sym" / "generated", ignore=shutil.ignore_patterns("__pycache__")
+        )
         home, cache = base / "home", base / "cache"
         home.mkdir()
         cache.mkdir(mode=0o700)
@@ -420,8 +444,12 @@ def test_read_only_home_and_site_packages_do_not_matter() -> None:
             p.chmod(0o555 if p.is_dir() else 0o444)
         env = {"HOME": str(home), "GOURSAT_SYM_CACHE": str(cache), "PYTHONPATH": str(site)}
         env.update({k: "" for k in ("XDG_CACHE_HOME", "NUMBA_CACHE_DIR")})
-        probe = subprocess.run([*prefix, sys.executable, "-c", f"open({str(home / 'x')!r}, 'w')"], env={**os.environ, **env},
-                               capture_output=True, text=True)
+        probe = subprocess.run(
+            [*prefix, sys.executable, "-c", f"open({str(home / 'x')!r}, 'w')"],
+            env={**os.environ, **env},
+            capture_output=True,
+            text=True,
+        )
         assert probe.returncode != 0 and "PermissionError" in probe.stderr  # HOME is read-only for the child
         runs = [_run(_BANANA.replace("sys.argv[1]", repr(str(site))), env, prefix, cwd=str(base)) for _ in range(2)]
         for r in runs:

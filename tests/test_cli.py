@@ -54,16 +54,38 @@ def test_sweep_grid_parse_error(capsys: pytest.CaptureFixture[str]) -> None:
 
 @pytest.mark.slow
 def test_console_script_runs() -> None:
-    res = subprocess.run([sys.executable, "-m", "goursat_sym.app.cli", "bench", "--n", "2000"], capture_output=True,
-                         text=True, check=False, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-m", "goursat_sym.app.cli", "bench", "--n", "2000"],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr
     assert "ns/point" in res.stdout and "ms per h value" in res.stdout
 
 
 def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "s.csv"
-    assert main(["sweep", "opening", "--grid", "R1=0.7,1.0", "b=0.5", "d=10", "h_frac=0.01", "--workers", "1",
-                 "--quiet", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "opening",
+                "--grid",
+                "R1=0.7,1.0",
+                "b=0.5",
+                "d=10",
+                "h_frac=0.01",
+                "--workers",
+                "1",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     lines = out.read_text().splitlines()
     assert lines[0] == "R1,b,d,h_frac,h,dS_bar" and len(lines) == 3 and float(lines[1].split(",")[-1]) > 0
     mesh = tmp_path / "m.stl"
@@ -77,8 +99,9 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sc.list_builtin_scenes())
-def test_every_builtin_scene_runs_and_every_design_optimizes(name: str, tmp_path: Path,
-                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+def test_every_builtin_scene_runs_and_every_design_optimizes(
+    name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A built-in scene must succeed wherever the package installs: `run` each, `optimize` each with a [design]."""
     monkeypatch.chdir(tmp_path)
     assert main(["run", name]) == 0
@@ -95,20 +118,27 @@ def test_every_builtin_scene_runs_and_every_design_optimizes(name: str, tmp_path
 
 @pytest.mark.slow
 def test_plot_commands(tmp_path) -> None:
-    for what, extra in (("shell", ["--h", "0.3", "--field", "H", "--n-u", "16"]), ("energy", ["--h", "0.0", "0.2", "0.4"]),
-                        ("traces", ["--h", "0.0", "0.3"])):
+    for what, extra in (
+        ("shell", ["--h", "0.3", "--field", "H", "--n-u", "16"]),
+        ("energy", ["--h", "0.0", "0.2", "0.4"]),
+        ("traces", ["--h", "0.0", "0.3"]),
+    ):
         out = tmp_path / f"{what}.png"
         assert main(["plot", what, *extra, "--out", str(out)]) == 0
         assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("argv, fragment", [
-    (["mesh", "--h", "0.1", "--nv", "8", "--out", "x.vtu"], "--n-v 8"),
-    (["mesh", "--h", "0.1", "--nu", "8", "--out", "x.vtu"], "--n-u 8"),
-    (["plot", "shell", "--h", "0.1", "--nv", "16", "--out", "x.png"], "--n-v 16"),
-])
-def test_renamed_grid_flags_name_the_new_spelling(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str],
-                                                  tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["mesh", "--h", "0.1", "--nv", "8", "--out", "x.vtu"], "--n-v 8"),
+        (["mesh", "--h", "0.1", "--nu", "8", "--out", "x.vtu"], "--n-u 8"),
+        (["plot", "shell", "--h", "0.1", "--nv", "16", "--out", "x.png"], "--n-v 16"),
+    ],
+)
+def test_renamed_grid_flags_name_the_new_spelling(
+    argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     argv = [a if not a.startswith("x.") else str(tmp_path / a) for a in argv]
     assert main(argv) == 1
     err = capsys.readouterr().err
@@ -124,23 +154,29 @@ def test_every_option_of_every_subcommand_has_help() -> None:
     for action in _parser()._actions:
         if isinstance(action, argparse._SubParsersAction):
             for name, sub in action.choices.items():
-                missing += [f"{name} {a.dest}" for a in sub._actions
-                            if not a.help and not isinstance(a, argparse._HelpAction)]
+                missing += [
+                    f"{name} {a.dest}" for a in sub._actions if not a.help and not isinstance(a, argparse._HelpAction)
+                ]
     assert missing == []
 
 
 @pytest.mark.slow
-def test_mesh_of_a_scene_without_field_outputs_writes_its_fields(tmp_path: Path,
-                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+def test_mesh_of_a_scene_without_field_outputs_writes_its_fields(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """The scene asks for points only; the vtu still carries K, H, k1, k2 (a KernelError before)."""
     meshio = pytest.importorskip("meshio")
     scene = tmp_path / "s.toml"
-    scene.write_text('[scene]\nname = "p"\n[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\n'
-                     'V2 = "2*sin(v)"\nu_range = [0.0, 1.0]\nv_range = [-1.0, 1.0]\n'
-                     '[outputs]\npoints = {h = [0.0], n_u = 4, n_v = 4}\n', encoding="utf-8")
+    scene.write_text(
+        '[scene]\nname = "p"\n[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\n'
+        'V2 = "2*sin(v)"\nu_range = [0.0, 1.0]\nv_range = [-1.0, 1.0]\n'
+        "[outputs]\npoints = {h = [0.0], n_u = 4, n_v = 4}\n",
+        encoding="utf-8",
+    )
     out = tmp_path / "m.vtu"
     assert main(["mesh", str(scene), "--h", "0.3", "--n-u", "8", "--n-v", "8", "--out", str(out)]) == 0, (
-        capsys.readouterr().err)
+        capsys.readouterr().err
+    )
     m = meshio.read(out)
     assert m.points.shape == (64, 3) and set(m.point_data) >= {"K", "H", "k1", "k2"}
     assert all(bool((abs(x) < 1e300).all()) for x in m.point_data.values())

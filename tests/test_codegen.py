@@ -40,7 +40,9 @@ def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
     target.write_text(target.read_text().replace("math.sqrt", "math.sqrt ", 1))
     res = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "generate_kernels.py"), "--check", "--out", str(tmp_path)],
-        capture_output=True, text=True, check=False,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert res.returncode == 1
     assert "banana.py is corrupt" in res.stderr and "python scripts/generate_kernels.py" in res.stderr
@@ -63,7 +65,9 @@ def test_output_is_deterministic_across_hash_seeds() -> None:
     outs = []
     for seed in ("0", "12345"):
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        outs.append(subprocess.run([sys.executable, "-c", _SRC], capture_output=True, text=True, check=True, env=env).stdout)
+        outs.append(
+            subprocess.run([sys.executable, "-c", _SRC], capture_output=True, text=True, check=True, env=env).stdout
+        )
     assert outs[0] == outs[1] and len(outs[0]) > 1000
 
 
@@ -91,8 +95,9 @@ def test_hash_depends_on_expressions_not_values() -> None:
 
 def _fresh_surface(tag: float) -> gs.GoursatSurface:
     """A surface whose module nobody loaded yet in this process."""
-    return gs.GoursatSurface(U1=f"{tag} + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)",
-                             u_range=(0, 1), v_range=(-0.5, 0.5))
+    return gs.GoursatSurface(
+        U1=f"{tag} + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)", u_range=(0, 1), v_range=(-0.5, 0.5)
+    )
 
 
 @pytest.mark.slow
@@ -146,8 +151,14 @@ def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkey
 def test_u3_terms_are_absent_when_U3_is_zero() -> None:
     text = (ROOT / "generated" / "banana.py").read_text()
     assert "U3_0" not in text and "U3_1" not in text
-    es = codegen.ExpressionSet(pieces=((2 + sp.cos(gs.u), sp.sin(gs.u), gs.u / 3),), V1=sp.cos(gs.v),
-                               V2=sp.sin(gs.v), params=(), families=("forms",), name="x")
+    es = codegen.ExpressionSet(
+        pieces=((2 + sp.cos(gs.u), sp.sin(gs.u), gs.u / 3),),
+        V1=sp.cos(gs.v),
+        V2=sp.sin(gs.v),
+        params=(),
+        families=("forms",),
+        name="x",
+    )
     assert "U3_0" in codegen.module_source(es)
 
 
@@ -160,7 +171,7 @@ def test_printer_handles_powers_inside_products() -> None:
 
 def test_threaded_driver_is_bit_identical_and_checks_threads() -> None:
     s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
-    n = 3 * 2 ** 14 + 7  # three chunks of unequal length
+    n = 3 * 2**14 + 7  # three chunks of unequal length
     rng = np.random.default_rng(3)
     args = (rng.uniform(0.0, s.junctions[0], n), rng.uniform(*s.v_range, n), np.full(n, 0.3), np.ones(n))
     pid = np.zeros(n, dtype=np.int64)

@@ -17,8 +17,9 @@ from goursat_sym.codegen.emit import module_source
 from goursat_sym.kernelspec import FAMILIES, GRADIENT_FAMILIES
 
 #: A profile of straight lines (cheap to derive), a fold, U3 != 0.
-_LINE = dict(U1="2 + u", U2="1 + u", U3="u/3", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
-             folds=(1.0,))
+_LINE = dict(
+    U1="2 + u", U2="1 + u", U3="u/3", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,)
+)
 SURFACES = {
     "no-params": _LINE,
     "one-param": {**_LINE, "U1": "a + u", "params": {"a": 2.0}},
@@ -39,16 +40,20 @@ def test_every_family_is_valid_python(case: str) -> None:
         assert family in names, (case, family)
 
 
-def test_a_surface_without_parameters_has_an_empty_parameter_gradient(fold_u3: gs.GoursatSurface,
-                                                                      plain: gs.GoursatSurface) -> None:
+def test_a_surface_without_parameters_has_an_empty_parameter_gradient(
+    fold_u3: gs.GoursatSurface, plain: gs.GoursatSurface
+) -> None:
     """The README surface (a fold, U3 != 0): (E, dE_dh, {})."""
     h = 0.3
     E, dE_dh, dE_dp = fold_u3.total_energy(h, rtol=1e-11, grad=True)
     assert dE_dp == {}
     assert E == pytest.approx(float(fold_u3.total_energy(h, rtol=1e-11)), rel=1e-10)
+
     # dE/dh against a Richardson-extrapolated central difference of the energy itself
     def cd(d: float) -> float:
-        return (float(fold_u3.total_energy(h + d, rtol=1e-13)) - float(fold_u3.total_energy(h - d, rtol=1e-13))) / (2 * d)
+        return (float(fold_u3.total_energy(h + d, rtol=1e-13)) - float(fold_u3.total_energy(h - d, rtol=1e-13))) / (
+            2 * d
+        )
 
     ref = (4 * cd(1e-3) - cd(2e-3)) / 3
     assert dE_dh == pytest.approx(ref, rel=1e-7)

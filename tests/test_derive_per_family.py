@@ -69,6 +69,10 @@ _ORDER = textwrap.dedent("""
 def test_the_text_of_a_family_does_not_depend_on_the_order_of_derivation() -> None:
     fams = ",".join(ALL_FAMILIES)
     back = ",".join(reversed(ALL_FAMILIES))
-    outs = [subprocess.run([sys.executable, "-c", _ORDER, order], capture_output=True, text=True, check=True,
-                           timeout=600).stdout for order in (fams, back)]
+    outs = [
+        subprocess.run(
+            [sys.executable, "-c", _ORDER, order], capture_output=True, text=True, check=True, timeout=600
+        ).stdout
+        for order in (fams, back)
+    ]
     assert outs[0] == outs[1] and outs[0].count("# end-of-header") == len(ALL_FAMILIES)

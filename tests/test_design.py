@@ -49,8 +49,15 @@ def test_quadratic_with_linear_equalities_matches_the_kkt_system(method: str) ->
     n, m = b.size, c.size
     K = np.block([[Q, A.T], [A, np.zeros((m, m))]])
     sol = np.linalg.solve(K, np.concatenate([b, c]))  # Q x + A^T y = b, A x = c: grad f = Q x - b = -A^T y
-    nlp = NLP(fun=lambda x: 0.5 * x @ Q @ x - b @ x, grad=lambda x: Q @ x - b, x0=np.zeros(n),
-              lower=np.full(n, -10.0), upper=np.full(n, 10.0), eq=lambda x: A @ x - c, eq_jac=lambda x: A)
+    nlp = NLP(
+        fun=lambda x: 0.5 * x @ Q @ x - b @ x,
+        grad=lambda x: Q @ x - b,
+        x0=np.zeros(n),
+        lower=np.full(n, -10.0),
+        upper=np.full(n, 10.0),
+        eq=lambda x: A @ x - c,
+        eq_jac=lambda x: A,
+    )
     res = minimise(nlp, method=method)
     tol = 1e-10 if method == "SLSQP" else 1e-7
     assert np.max(np.abs(res.x - sol[:n])) < tol
@@ -80,8 +87,17 @@ def test_bound_active_optimum_has_zero_projected_gradient(method: str) -> None:
 
 def test_active_inequality_multiplier_is_the_closed_form() -> None:
     # min x^2 + y^2 s.t. x + y >= 1: x = y = 1/2, grad f = (1, 1) = mu (1, 1), mu = 1
-    res = minimise(NLP(lambda x: float(x @ x), lambda x: 2 * x, np.array([2.0, 0.0]), np.full(2, -5.0),
-                       np.full(2, 5.0), ineq=lambda x: np.array([x[0] + x[1] - 1.0]), ineq_jac=lambda x: np.ones((1, 2))))
+    res = minimise(
+        NLP(
+            lambda x: float(x @ x),
+            lambda x: 2 * x,
+            np.array([2.0, 0.0]),
+            np.full(2, -5.0),
+            np.full(2, 5.0),
+            ineq=lambda x: np.array([x[0] + x[1] - 1.0]),
+            ineq_jac=lambda x: np.ones((1, 2)),
+        )
+    )
     np.testing.assert_allclose(res.x, [0.5, 0.5], atol=1e-10)
     assert res.kkt.active_ineq == (0,) and abs(res.kkt.multipliers_ineq[0] - 1.0) < 1e-9
     assert res.kkt.projected_gradient < 1e-9
@@ -97,8 +113,14 @@ def test_kkt_check_flags_points_that_are_not_optimal() -> None:
     # at the lower bound with the gradient pushing outward: held by the bound
     assert kkt_check(np.array([4.0]), np.array([0.0]), lo, hi).projected_gradient == pytest.approx(0.0, abs=1e-15)
     # an inequality with a negative multiplier is not a KKT point: mu >= 0 is enforced
-    rep = kkt_check(np.array([-1.0, -1.0]), np.array([0.5, 0.5]), np.full(2, -5.0), np.full(2, 5.0),
-                    c_ineq=np.array([0.0]), J_ineq=np.array([[1.0, 1.0]]))
+    rep = kkt_check(
+        np.array([-1.0, -1.0]),
+        np.array([0.5, 0.5]),
+        np.full(2, -5.0),
+        np.full(2, 5.0),
+        c_ineq=np.array([0.0]),
+        J_ineq=np.array([[1.0, 1.0]]),
+    )
     assert rep.projected_gradient == pytest.approx(math.sqrt(2.0)) and rep.multipliers_ineq[0] == 0.0
     # violated constraints and bounds are the residual
     rep = kkt_check(np.zeros(1), np.array([5.5]), lo, hi, c_eq=np.array([1e-3]), c_ineq=np.array([-0.25]))
@@ -113,11 +135,19 @@ _A = np.array([2.0, 1.0, -1.0, 0.5])
 def _sphere_nlp(noise: float) -> NLP:
     """min sum D (x - a)^2 on |x| = 1: values with a deterministic noise of ``noise`` (an energy known to an
     rtol), gradients exact (as the energies' are, to far better than the values' noise shows in a line search)."""
+
     def f(x: np.ndarray) -> float:
         return float(_D @ (x - _A) ** 2) + noise * math.sin(1e7 * float(np.sum(x)))
 
-    return NLP(f, lambda x: 2 * _D * (x - _A), np.array([0.5, 0.5, 0.5, 0.5]), np.full(4, -2.0), np.full(4, 2.0),
-               eq=lambda x: np.array([x @ x - 1.0]), eq_jac=lambda x: 2 * x[None, :])
+    return NLP(
+        f,
+        lambda x: 2 * _D * (x - _A),
+        np.array([0.5, 0.5, 0.5, 0.5]),
+        np.full(4, -2.0),
+        np.full(4, 2.0),
+        eq=lambda x: np.array([x @ x - 1.0]),
+        eq_jac=lambda x: 2 * x[None, :],
+    )
 
 
 def _sphere_optimum() -> np.ndarray:
@@ -142,8 +172,15 @@ def test_gradient_accuracy_sets_the_tolerance_it_can_certify() -> None:
     width = nlp.upper - nlp.lower
     x_star = _sphere_optimum()
     f_star = float(_D @ (x_star - _A) ** 2)
-    ref = NLP(nlp.fun, lambda x: nlp.grad(x) + off * f_star / width, nlp.x0, nlp.lower, nlp.upper, eq=nlp.eq,
-              eq_jac=nlp.eq_jac)
+    ref = NLP(
+        nlp.fun,
+        lambda x: nlp.grad(x) + off * f_star / width,
+        nlp.x0,
+        nlp.lower,
+        nlp.upper,
+        eq=nlp.eq,
+        eq_jac=nlp.eq_jac,
+    )
     res = minimise(nlp, gradient_tol=1e-9, reference=ref)
     assert res.gradient_accuracy == pytest.approx(1e-7, rel=1e-3)  # f at the first answer: close to f_star
     assert res.criterion == "gradient accuracy" and res.gradient_tol == pytest.approx(1e-6, rel=1e-3)
@@ -157,6 +194,7 @@ def test_gradient_accuracy_sets_the_tolerance_it_can_certify() -> None:
 def test_a_solve_that_cannot_finish_is_not_converged() -> None:
     """Rosenbrock from (-1.2, 1) with two iterations a run: neither restarts nor Newton polishing (steps of at most
     1e-2 bound widths) reach the minimum at (1, 1), and the result says so."""
+
     def f(x: np.ndarray) -> float:
         return float(100 * (x[1] - x[0] ** 2) ** 2 + (1 - x[0]) ** 2)
 
@@ -171,25 +209,42 @@ def test_newton_step_is_refused_at_a_saddle_and_at_a_vertex() -> None:
     from goursat_sym.app.design.polish import newton_kkt_step
 
     lo, hi = np.zeros(2), np.ones(2)
-    saddle = newton_kkt_step(np.array([0.5, 0.5]), lambda x: np.array([2 * (x[0] - 0.4), -2 * (x[1] - 0.4)]),
-                             np.zeros((0, 2)), np.ones(2, bool), lo, hi)
+    saddle = newton_kkt_step(
+        np.array([0.5, 0.5]),
+        lambda x: np.array([2 * (x[0] - 0.4), -2 * (x[1] - 0.4)]),
+        np.zeros((0, 2)),
+        np.ones(2, bool),
+        lo,
+        hi,
+    )
     assert saddle is None  # (x0 - .4)^2 - (x1 - .4)^2: no minimum to step to
     vertex = newton_kkt_step(np.array([0.5, 0.5]), lambda x: x, np.eye(2), np.ones(2, bool), lo, hi)
     assert vertex is None  # two active rows in two variables: no tangent space
     # one active row x0 + x1 = 1 on (x0 - .2)^2 + (x1 - .5)^2: the step along the row reaches its minimum (.35, .65)
-    step, lam = newton_kkt_step(np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)),
-                                np.ones(2, bool), lo, hi, max_step=1.0)
+    step, lam = newton_kkt_step(
+        np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)), np.ones(2, bool), lo, hi, max_step=1.0
+    )
     np.testing.assert_allclose(np.array([0.5, 0.5]) + step, [0.35, 0.65], atol=1e-12)
     assert lam == pytest.approx(2.0, rel=1e-9)  # Z^T (2 I) Z along the unit tangent (1, -1)/sqrt 2
-    capped, _ = newton_kkt_step(np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)),
-                                np.ones(2, bool), lo, hi)  # polishing, not solving: at most 1e-2 bound widths
+    capped, _ = newton_kkt_step(
+        np.array([0.5, 0.5]), lambda x: 2 * (x - [0.2, 0.5]), np.ones((1, 2)), np.ones(2, bool), lo, hi
+    )  # polishing, not solving: at most 1e-2 bound widths
     assert np.linalg.norm(capped) == pytest.approx(1e-2, rel=1e-12) and capped @ step > 0
 
 
 def test_restoration_steps_reach_the_constraint_to_rounding() -> None:
     x = np.array([0.6, 0.8]) * (1 + 1e-6)
-    y, steps = _restore(x, np.full(2, -2.0), np.full(2, 2.0), np.full(2, 4.0), lambda p: np.array([p @ p - 1.0]),
-                        lambda p: 2 * p[None, :], None, None, 1e-8)
+    y, steps = _restore(
+        x,
+        np.full(2, -2.0),
+        np.full(2, 2.0),
+        np.full(2, 4.0),
+        lambda p: np.array([p @ p - 1.0]),
+        lambda p: 2 * p[None, :],
+        None,
+        None,
+        1e-8,
+    )
     assert abs(y @ y - 1.0) < 1e-15 and steps >= 1 and np.max(np.abs(y - x)) < 1e-5
 
 
@@ -199,10 +254,23 @@ def stub() -> StubFamily:
     return stub_family()
 
 
-def _problem(variables: tuple[Variable, ...], objective: str, sense: str = "minimize",
-             constraints: tuple[Constraint, ...] = (), h: float = 0.2, **kw: object) -> DesignProblem:
-    return DesignProblem(family=stub_family(), start={**PAPER_SHELL, "fold": "tangent"}, h=h, variables=variables,
-                         objective=Objective(Expr.parse(objective), sense), constraints=constraints, **kw)
+def _problem(
+    variables: tuple[Variable, ...],
+    objective: str,
+    sense: str = "minimize",
+    constraints: tuple[Constraint, ...] = (),
+    h: float = 0.2,
+    **kw: object,
+) -> DesignProblem:
+    return DesignProblem(
+        family=stub_family(),
+        start={**PAPER_SHELL, "fold": "tangent"},
+        h=h,
+        variables=variables,
+        objective=Objective(Expr.parse(objective), sense),
+        constraints=constraints,
+        **kw,
+    )
 
 
 def _h_max(c: float = 10.0, d: float = 10.0, v0: float = 0.94) -> float:
@@ -227,8 +295,14 @@ def test_stub_gradients_are_its_derivatives(stub: StubFamily) -> None:
 def test_equality_constraint_at_the_start_value(stub: StubFamily, method: str) -> None:
     # R1^2 b d = 10 (start), d = 10 fixed: b = 1/R1^2; min (R1 - 1.2)^2 + (1/R1^2 - 0.8)^2
     R1 = brentq(lambda r: 2 * (r - 1.2) - 4 * (1 / r**2 - 0.8) / r**3, 0.8, 1.5, xtol=1e-15)
-    res = solve(_problem((Variable("R1", 0.5, 2.0), Variable("b", 0.3, 2.0)), "energy",
-                         constraints=(Constraint(Expr("volume")),), method=method))
+    res = solve(
+        _problem(
+            (Variable("R1", 0.5, 2.0), Variable("b", 0.3, 2.0)),
+            "energy",
+            constraints=(Constraint(Expr("volume")),),
+            method=method,
+        )
+    )
     tol = 1e-9 if method == "SLSQP" else 1e-6
     assert abs(res.x["R1"] - R1) < tol and abs(res.x["b"] - 1 / R1**2) < tol
     assert res.targets == (10.0,) and res.residual <= 1e-10
@@ -258,7 +332,11 @@ def test_h_max_row_keeps_h_below_h_max(stub: StubFamily) -> None:
 
 def test_h_alone_uses_the_actuation_force_and_other_entries_stay_unasked(stub: StubFamily) -> None:
     res = solve(_problem((Variable("h", 0.05, 0.4),), "energy", h=0.3))  # dE/dh = 2 h > 0: h at its lower bound
-    assert res.x["h"] == pytest.approx(0.05, abs=1e-15) and res.active_bounds() == {"h": "lower"} and res.status == "optimal"
+    assert (
+        res.x["h"] == pytest.approx(0.05, abs=1e-15)
+        and res.active_bounds() == {"h": "lower"}
+        and res.status == "optimal"
+    )
     ev = evaluate.ShellEvaluator(stub, {"fold": "none"}, Options(rtol=1e-8), wrt=("b",))
     _, g = ev.quantity({**PAPER_SHELL, "h": 0.2}, "energy")
     assert g is not None and g[ev.coordinates.index("b")] == pytest.approx(2 * (1.0 - 0.8))
@@ -275,8 +353,13 @@ def test_ratio_objective_is_chained(stub: StubFamily) -> None:
 
 
 def test_inequality_and_bound_active(stub: StubFamily) -> None:
-    res = solve(_problem((Variable("R1", 0.5, 2.0), Variable("b", 0.9, 2.0)), "energy",
-                         constraints=(Constraint(Expr("volume"), "le", 8.0),)))
+    res = solve(
+        _problem(
+            (Variable("R1", 0.5, 2.0), Variable("b", 0.9, 2.0)),
+            "energy",
+            constraints=(Constraint(Expr("volume"), "le", 8.0),),
+        )
+    )
     # b at its lower bound 0.9 (optimum 0.8 outside); R1^2 * 0.9 * 10 <= 8 binds before R1 = 1.2
     assert res.active_bounds() == {"b": "lower"}
     assert res.x["R1"] == pytest.approx(math.sqrt(8 / 9), abs=1e-10)
@@ -326,16 +409,44 @@ BAD = [
     ("twice", lambda: _problem((Variable("b", 0.5, 2.0), Variable("b", 0.5, 2.0)), "energy"), "variables", "twice"),
     ("method", lambda: _problem((Variable("b", 0.5, 2.0),), "energy", method="slsqp"), "method", "'SLSQP'"),
     ("rtol", lambda: _problem((Variable("b", 0.5, 2.0),), "energy", rtol=1.0), "rtol", "rtol"),
-    ("fold", lambda: DesignProblem(stub_family(), {**PAPER_SHELL, "fold": "tangential"}, 0.2, (Variable("b", 0.5, 2.0),),
-                                   Objective(Expr("energy"))), "start.fold", "'tangent'"),
-    ("no objective", lambda: DesignProblem(stub_family(), PAPER_SHELL, 0.2, (Variable("b", 0.5, 2.0),)), "objective",
-     "Objective"),
-    ("unknown start", lambda: DesignProblem(stub_family(), {**PAPER_SHELL, "R2": 1.0}, 0.2, (Variable("b", 0.5, 2.0),),
-                                            Objective(Expr("energy"))), "start.R2", "'R1'"),
-    ("h twice", lambda: _problem((Variable("h", 0.1, 0.5),), "energy", h=Variable("h", 0.1, 0.5)), "variables",
-     "twice"),
-    ("no h", lambda: DesignProblem(stub_family(), PAPER_SHELL, None, (Variable("b", 0.5, 2.0),),
-                                   Objective(Expr("energy"))), "h", "Variable(\"h\""),
+    (
+        "fold",
+        lambda: DesignProblem(
+            stub_family(),
+            {**PAPER_SHELL, "fold": "tangential"},
+            0.2,
+            (Variable("b", 0.5, 2.0),),
+            Objective(Expr("energy")),
+        ),
+        "start.fold",
+        "'tangent'",
+    ),
+    (
+        "no objective",
+        lambda: DesignProblem(stub_family(), PAPER_SHELL, 0.2, (Variable("b", 0.5, 2.0),)),
+        "objective",
+        "Objective",
+    ),
+    (
+        "unknown start",
+        lambda: DesignProblem(
+            stub_family(), {**PAPER_SHELL, "R2": 1.0}, 0.2, (Variable("b", 0.5, 2.0),), Objective(Expr("energy"))
+        ),
+        "start.R2",
+        "'R1'",
+    ),
+    (
+        "h twice",
+        lambda: _problem((Variable("h", 0.1, 0.5),), "energy", h=Variable("h", 0.1, 0.5)),
+        "variables",
+        "twice",
+    ),
+    (
+        "no h",
+        lambda: DesignProblem(stub_family(), PAPER_SHELL, None, (Variable("b", 0.5, 2.0),), Objective(Expr("energy"))),
+        "h",
+        'Variable("h"',
+    ),
 ]
 
 
@@ -348,9 +459,16 @@ def test_bad_problems_raise_design_errors(label: str, make, key: str, fragment: 
     assert isinstance(info.value, ValueError)
 
 
-@pytest.mark.parametrize("a1, a2, fragment", [(0.7752, 0.7752, "refused at alpha1 = alpha2"), (0.5, 0.6, "alpha2 < alpha1")])
+@pytest.mark.parametrize(
+    "a1, a2, fragment", [(0.7752, 0.7752, "refused at alpha1 = alpha2"), (0.5, 0.6, "alpha2 < alpha1")]
+)
 def test_infeasible_start_angles(a1: float, a2: float, fragment: str) -> None:
     with pytest.raises(DesignError, match=fragment) as info:
-        DesignProblem(stub_family(), {**PAPER_SHELL, "alpha1": a1, "alpha2": a2}, 0.2, (Variable("b", 0.5, 2.0),),
-                      Objective(Expr("energy")))
+        DesignProblem(
+            stub_family(),
+            {**PAPER_SHELL, "alpha1": a1, "alpha2": a2},
+            0.2,
+            (Variable("b", 0.5, 2.0),),
+            Objective(Expr("energy")),
+        )
     assert info.value.key == "start.alpha2"

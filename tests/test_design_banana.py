@@ -59,9 +59,14 @@ def test_evaluator_values_agree_with_the_plain_api() -> None:
     sh = _shell(point)
     h = point["h"]
     normalised = sh.opening_area(h, normalised=True)
-    plain = {"energy": float(sh.total_energy(h, rtol=1e-10)), "opening_area": sh.opening_area(h),
-             "opening": normalised, "opening_normalised": normalised, "volume": sh.volume(),
-             "lambda": sh.vertical_deformation(h)}
+    plain = {
+        "energy": float(sh.total_energy(h, rtol=1e-10)),
+        "opening_area": sh.opening_area(h),
+        "opening": normalised,
+        "opening_normalised": normalised,
+        "volume": sh.volume(),
+        "lambda": sh.vertical_deformation(h),
+    }
     for q, ref in plain.items():
         v, g = ev.quantity(point, q)
         assert v == pytest.approx(ref, rel=1e-9) and g is not None and np.all(np.isfinite(g)), q
@@ -89,6 +94,7 @@ def test_fig4d_exact_jacobians_give_the_finite_difference_angles() -> None:
 def _opening_per_energy_on_the_volume(point: dict[str, float], h: float, volume: float) -> float:
     """The study's objective at ``point`` with R1 re-solved for the volume: the constraint manifold parametrised by
     the other coordinates, on the plain API (values only, brentq), apart from the optimiser's evaluation."""
+
     def excess(r: float) -> float:
         return _shell({**point, "R1": r}).volume() / volume - 1.0
 
@@ -129,8 +135,10 @@ def test_opening_per_energy_study_is_a_kkt_point(ulps: int) -> None:
     for k, width in (("alpha1", 0.4), ("alpha2", 0.4)):
         slopes = []
         for t in (1e-3, 5e-4):
-            up, down = (_opening_per_energy_on_the_volume({**res.point, k: res.point[k] + s * t * width}, h, V0)
-                        for s in (1, -1))
+            up, down = (
+                _opening_per_energy_on_the_volume({**res.point, k: res.point[k] + s * t * width}, h, V0)
+                for s in (1, -1)
+            )
             assert up < f0 and down < f0, (k, t)
             slopes.append((up - down) / (2 * t * f0))
         assert abs((4 * slopes[1] - slopes[0]) / 3) <= 1e-7, (k, slopes)

@@ -25,14 +25,31 @@ from goursat_sym.model.families import family_of
 from goursat_sym.runtime.meridian import h_max_gradient
 
 #: The README surface (no params: h is its only design variable).
-README = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
-              folds=(1.0,))
+README = dict(
+    U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,)
+)
 #: Two parameters in the profile (w = b (a cos u + 1) > 0 on [0, 1.5]: no zero of w, whatever a, b > 0).
-TWO = dict(U1="a + cos(u)", U2="b*sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 1.5), v_range=(-1, 1),
-           folds=(1.0,), params={"a": 2.0, "b": 1.0})
+TWO = dict(
+    U1="a + cos(u)",
+    U2="b*sin(u)",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"a": 2.0, "b": 1.0},
+)
 #: Two parameters in the meridian: h_max = (a cos 1 + b)^2 / sin^2 1, V2'^2 / V1'^2 smallest at both ends.
-MERIDIAN = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="a*sin(v) + b*v", u_range=(0, 1.5), v_range=(-1, 1),
-                folds=(1.0,), params={"a": 2.0, "b": 0.2})
+MERIDIAN = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    V1="cos(v)",
+    V2="a*sin(v) + b*v",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"a": 2.0, "b": 0.2},
+)
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +67,9 @@ def _richardson(fn, x: float, t: float) -> float:
 # --------------------------------------------------------------------------- the README surface: h alone
 def test_readme_surface_energy_minimum_is_where_the_force_vanishes(readme: gs.GoursatSurface) -> None:
     """The issue's example: min E(h) over h in [1.0, 1.5] is h* = 1.2516134552, the root of dE/dh."""
-    p = DesignProblem(family=readme, h=Variable("h", 1.0, 1.5), objective=Objective(Expr.parse("energy")),
-                      gradient_tol=1e-10)
+    p = DesignProblem(
+        family=readme, h=Variable("h", 1.0, 1.5), objective=Objective(Expr.parse("energy")), gradient_tol=1e-10
+    )
     assert p.variable_names == ("h",) and p.h == 1.25 and p.coordinates == ("h",)  # h starts mid-bounds
     r = solve(p)
     assert r.status == "optimal" and r.criterion == "gradient_tol", r.table()
@@ -86,8 +104,13 @@ def test_two_parameters_with_an_equality_is_a_kkt_point_and_a_lagrange_point() -
     """min E_total(a, b) at h = 0.3 with the fold energy at its start value: an inner optimum on the constraint."""
     s = gs.GoursatSurface(**TWO)
     h = 0.3
-    p = DesignProblem(family=s, h=h, variables=(Variable("a", 1.0, 3.0), Variable("b", 0.5, 1.5)),
-                      objective=Objective(Expr.parse("energy")), constraints=(Constraint(Expr.parse("fold")),))
+    p = DesignProblem(
+        family=s,
+        h=h,
+        variables=(Variable("a", 1.0, 3.0), Variable("b", 0.5, 1.5)),
+        objective=Objective(Expr.parse("energy")),
+        constraints=(Constraint(Expr.parse("fold")),),
+    )
     r = solve(p)
     assert r.status == "optimal" and r.criterion == "gradient_tol", r.table()
     assert r.residual <= p.constraint_tol and r.projected_gradient_scaled <= p.gradient_tol
@@ -129,8 +152,15 @@ def test_h_max_gradient_in_the_meridian_parameters_is_the_closed_form() -> None:
 @pytest.mark.slow
 def test_h_max_gradient_at_an_inner_minimiser_is_mpmath_s() -> None:
     """V2'^2 / V1'^2 = (1 + b v)^2 / (a cos v)^2 is smallest inside v_range: the envelope derivative at v*."""
-    s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="2 + a*sin(v)", V2="v + b*v**2/2", u_range=(0, 1),
-                          v_range=(-1, 1), params={"a": 1.0, "b": 0.3})
+    s = gs.GoursatSurface(
+        U1="2 + cos(u)",
+        U2="sin(u)",
+        V1="2 + a*sin(v)",
+        V2="v + b*v**2/2",
+        u_range=(0, 1),
+        v_range=(-1, 1),
+        params={"a": 1.0, "b": 0.3},
+    )
     c = s.compiled
     hm, v_star, g = h_max_gradient(c.kernels, c.param_values, c.v_range)
     mp.mp.dps = 30
@@ -147,9 +177,13 @@ def test_the_h_max_row_moves_with_the_meridian_parameters() -> None:
     """max E_fold over h, a, b: h at its upper bound 1.6, a at its lower bound, and b where the row
     h <= (1 - margin) h_max(a, b) holds with equality, b = sin 1 sqrt(h / (1 - margin)) - a cos 1."""
     s = gs.GoursatSurface(**MERIDIAN)
-    p = DesignProblem(family=s, start={"h": 0.5}, h=Variable("h", 0.1, 1.6),
-                      variables=(Variable("a", 1.5, 2.5), Variable("b", 0.0, 0.5)),
-                      objective=Objective(Expr.parse("fold"), "maximize"))
+    p = DesignProblem(
+        family=s,
+        start={"h": 0.5},
+        h=Variable("h", 0.1, 1.6),
+        variables=(Variable("a", 1.5, 2.5), Variable("b", 0.0, 0.5)),
+        objective=Objective(Expr.parse("fold"), "maximize"),
+    )
     r = solve(p)
     assert r.status == "optimal", r.table()
     assert r.feasibility == ("h_max",) and r.solution.kkt.active_ineq == (0,)

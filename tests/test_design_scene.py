@@ -75,13 +75,21 @@ def test_a_scene_without_design_has_no_problem() -> None:
 
 BAD = [
     ("unknown key", DESIGN.replace("minimize", "minimise"), "design.minimise", "'minimize'"),
-    ("both senses", DESIGN.replace('minimize = "energy"', 'minimize = "energy"\nmaximize = "opening"'),
-     "design.minimize", "exactly one"),
+    (
+        "both senses",
+        DESIGN.replace('minimize = "energy"', 'minimize = "energy"\nmaximize = "opening"'),
+        "design.minimize",
+        "exactly one",
+    ),
     ("no sense", DESIGN.replace('minimize = "energy"\n', ""), "design.minimize", "exactly one"),
     ("bad quantity", DESIGN.replace('minimize = "energy"', 'minimize = "energie"'), "design.minimize", "'energy'"),
     ("unknown variable", DESIGN.replace('["R1", "b"]', '["R1", "bb"]'), "design.bounds.b", "one of the keys"),
-    ("variable typo", DESIGN.replace('["R1", "b"]', '["R1", "bb"]').replace("b = [0.3", "bb = [0.3"),
-     "design.variables[1]", "did you mean 'b'"),
+    (
+        "variable typo",
+        DESIGN.replace('["R1", "b"]', '["R1", "bb"]').replace("b = [0.3", "bb = [0.3"),
+        "design.variables[1]",
+        "did you mean 'b'",
+    ),
     ("missing bounds", DESIGN.replace("b = [0.3, 2.0]\n", ""), "design.bounds.b", "every variable needs bounds"),
     ("bounds not numbers", DESIGN.replace("[0.3, 2.0]", '[0.3, "x"]'), "design.bounds.b[1]", "a finite number"),
     ("reversed bounds", DESIGN.replace("[0.3, 2.0]", "[2.0, 0.3]"), "design.bounds.b", "lower < upper"),
@@ -89,10 +97,18 @@ BAD = [
     ("h missing", DESIGN.replace('h = "0.375*h_max"\n', ""), "design.h", "the deformation h"),
     ("h fraction", DESIGN.replace('"0.375*h_max"', '"1.5*h_max"'), "design.h", "fraction of h_max"),
     ("h at h_max", DESIGN.replace('"0.375*h_max"', '"h_max"'), "design.h", "0 <= h < h_max"),
-    ("constraint without target", DESIGN.replace(', equals = "start"', ""), "design.constraints[0]",
-     "equals = <target>"),
-    ("constraint target", DESIGN.replace('equals = "start"', 'equals = "begin"'), "design.constraints[0].equals",
-     "\"start\""),
+    (
+        "constraint without target",
+        DESIGN.replace(', equals = "start"', ""),
+        "design.constraints[0]",
+        "equals = <target>",
+    ),
+    (
+        "constraint target",
+        DESIGN.replace('equals = "start"', 'equals = "begin"'),
+        "design.constraints[0].equals",
+        '"start"',
+    ),
     ("method", DESIGN + 'method = "BFGS"\n', "design.method", "'SLSQP'"),
 ]
 
@@ -100,7 +116,7 @@ BAD = [
 @pytest.mark.parametrize("label, design, key, fragment", BAD, ids=[b[0] for b in BAD])
 def test_bad_design_tables_name_the_key(label: str, design: str, key: str, fragment: str) -> None:
     if label == "method":  # keys after [design.bounds] would land in that table
-        design = design.replace("method = \"BFGS\"\n", "").replace("[design.bounds]", "method = \"BFGS\"\n[design.bounds]")
+        design = design.replace('method = "BFGS"\n', "").replace("[design.bounds]", 'method = "BFGS"\n[design.bounds]')
     with pytest.raises(SceneError) as info:
         _scene(design)
     msg = str(info.value)
@@ -114,15 +130,20 @@ def test_equal_angles_at_the_start_name_the_banana_key() -> None:
 
 
 def test_a_surface_scene_has_its_own_coordinates() -> None:
-    surface = '[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nu_range = [0, 2]\n' \
-              'v_range = [-1, 1]\n'
+    surface = (
+        '[surface]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nu_range = [0, 2]\n'
+        "v_range = [-1, 1]\n"
+    )
     with pytest.raises(SceneError, match=r"one of \['h'\]") as info:  # no params: h alone may vary
         sc.parse_scene(surface + DESIGN)
     assert info.value.key == "design.variables[0]"
     with pytest.raises(SceneError, match="'opening'") as info:  # the banana's quantities are not a surface's
-        sc.parse_scene(surface + DESIGN.replace('["R1", "b"]', '["h"]').replace('R1 = [0.5, 2.0]\nb = [0.3, 2.0]',
-                                                                               'h = [0.1, 0.5]')
-                       .replace('"volume"', '"opening"'))
+        sc.parse_scene(
+            surface
+            + DESIGN.replace('["R1", "b"]', '["h"]')
+            .replace("R1 = [0.5, 2.0]\nb = [0.3, 2.0]", "h = [0.1, 0.5]")
+            .replace('"volume"', '"opening"')
+        )
     assert info.value.key == "design.constraints[0].quantity"
 
 
@@ -132,8 +153,9 @@ def stub(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(registry._FACTORIES, "banana", stub_family)
 
 
-def test_optimize_prints_the_table_and_writes_the_result(stub: None, tmp_path: Path,
-                                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_optimize_prints_the_table_and_writes_the_result(
+    stub: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = tmp_path / "d.toml"
     path.write_text(BANANA + DESIGN)
     assert main(["optimize", str(path), "--out", str(tmp_path / "out")]) == 0
@@ -152,8 +174,9 @@ def test_optimize_json_to_stdout(stub: None, tmp_path: Path, capsys: pytest.Capt
     assert json.loads(capsys.readouterr().out)["objective"]["expression"] == "minimize energy"
 
 
-def test_optimize_an_unreachable_target_writes_then_exits_1(stub: None, tmp_path: Path,
-                                                            capsys: pytest.CaptureFixture[str]) -> None:
+def test_optimize_an_unreachable_target_writes_then_exits_1(
+    stub: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = tmp_path / "d.toml"
     path.write_text(BANANA + DESIGN.replace('equals = "start"', "equals = 1e6"))
     assert main(["optimize", str(path), "--out", str(tmp_path / "out")]) == 1

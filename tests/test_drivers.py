@@ -36,7 +36,18 @@ def test_blocks_of_mixed_pieces_equal_point_by_point(banana) -> None:
     one = []
     for i in range(0, 5000, 97):
         out = np.empty((4, 1))
-        drv(pid[i:i + 1], uu[i:i + 1], vv[i:i + 1], np.array([0.3]), eps[i:i + 1], c.param_values, out, 0, 1, *loc)
+        drv(
+            pid[i : i + 1],
+            uu[i : i + 1],
+            vv[i : i + 1],
+            np.array([0.3]),
+            eps[i : i + 1],
+            c.param_values,
+            out,
+            0,
+            1,
+            *loc,
+        )
         one.append(out[:, 0])
     assert np.array_equal(np.array(one), mixed[::97])
 
@@ -47,8 +58,20 @@ def test_small_calls_run_the_libm_driver_and_agree(banana) -> None:
     uu, vv = _random(c, 5000, 4)
     pid, eps = c.piece_index(uu), c.structure.eps_at(uu)
     big = c.kernels("curvature", c.param_values, uu, vv, 0.3, eps, pid=pid)
-    small = np.concatenate([c.kernels("curvature", c.param_values, uu[a:a + 1000], vv[a:a + 1000], 0.3,
-                                      eps[a:a + 1000], pid=pid[a:a + 1000]) for a in range(0, 5000, 1000)])
+    small = np.concatenate(
+        [
+            c.kernels(
+                "curvature",
+                c.param_values,
+                uu[a : a + 1000],
+                vv[a : a + 1000],
+                0.3,
+                eps[a : a + 1000],
+                pid=pid[a : a + 1000],
+            )
+            for a in range(0, 5000, 1000)
+        ]
+    )
     scale = np.abs(big).max(axis=1, keepdims=True)
     assert np.all(np.abs(small - big) <= 1e-14 * np.maximum(np.abs(big), scale))
 
@@ -61,8 +84,12 @@ def test_scalar_arguments_broadcast_like_arrays(banana) -> None:
     scal = c.kernels("forms", c.param_values, uu, vv, 0.2, eps, pid=pid)
     assert np.array_equal(full, scal)
     u0 = c.kernels("forms", c.param_values, uu[7], vv, 0.2, eps[7], pid=pid[7])
-    assert np.array_equal(u0, c.kernels("forms", c.param_values, np.full(3000, uu[7]), vv, 0.2,
-                                        np.full(3000, eps[7]), pid=np.full(3000, pid[7])))
+    assert np.array_equal(
+        u0,
+        c.kernels(
+            "forms", c.param_values, np.full(3000, uu[7]), vv, 0.2, np.full(3000, eps[7]), pid=np.full(3000, pid[7])
+        ),
+    )
 
 
 def test_located_driver_equals_explicit_pieces_and_signs(banana) -> None:

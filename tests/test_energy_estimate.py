@@ -54,8 +54,17 @@ def _mixed(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def test_blocks_of_new_cells_equal_cell_by_cell_evaluation() -> None:
     for fn in (_separable(np.exp, np.cos), _mixed):
-        box = np.array([[0.0, 1.0, 0.0, 1.0], [1.0, 2.0, 0.0, 1.0], [0.0, 1.0, 1.0, 1.5], [1.0, 1.5, 1.0, 1.5],
-                        [1.5, 2.0, 1.0, 1.25], [1.5, 2.0, 1.25, 1.5], [0.0, 2.0, 1.5, 3.0]])
+        box = np.array(
+            [
+                [0.0, 1.0, 0.0, 1.0],
+                [1.0, 2.0, 0.0, 1.0],
+                [0.0, 1.0, 1.0, 1.5],
+                [1.0, 1.5, 1.0, 1.5],
+                [1.5, 2.0, 1.0, 1.25],
+                [1.5, 2.0, 1.25, 1.5],
+                [0.0, 2.0, 1.5, 3.0],
+            ]
+        )
         cells, n = evaluate(fn, box)
         assert n == 225 * len(box) and len(cells) == len(box)
         for b in box:
@@ -71,6 +80,7 @@ def test_split_tiles_its_parents() -> None:
     mu, mv = np.array([True, False, True]), np.array([False, True, True])
     kids = split(box, mu, mv)
     assert len(kids) == 2 + 2 + 4
+
     def area(b: np.ndarray) -> np.ndarray:
         return (b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])
 
@@ -97,8 +107,12 @@ CLOSED_FORMS = {
     # sqrt end point in u: int_0^1 sqrt(u) du int_0^1 cos(v) dv
     "sqrt end": (_separable(np.sqrt, np.cos), (0.0, 1.0), (0.0, 1.0), 2.0 / 3.0 * math.sin(1.0)),
     # a layer of width 1e-3 at u = 0 (as the sqrt(h) layer at a zero of w): int_{-1}^{1} sqrt(u^2 + d^2) du * 2
-    "layer": (_separable(lambda u: np.sqrt(u * u + 1e-6), np.ones_like), (-1.0, 0.0, 1.0), (0.0, 2.0),
-              2.0 * (math.sqrt(1 + 1e-6) + 1e-6 * math.asinh(1 / 1e-3))),
+    "layer": (
+        _separable(lambda u: np.sqrt(u * u + 1e-6), np.ones_like),
+        (-1.0, 0.0, 1.0),
+        (0.0, 2.0),
+        2.0 * (math.sqrt(1 + 1e-6) + 1e-6 * math.asinh(1 / 1e-3)),
+    ),
     # a conical kink inside a cell (as at an umbilic): int over [-1, 1]^2 of sqrt(u^2 + v^2)
     "cone": (lambda u, v: np.hypot(u[:, None] - 0.1, v[None, :] - 0.2).reshape(-1), (-1.0, 1.0), (-1.0, 1.0), None),
 }
@@ -106,9 +120,11 @@ CLOSED_FORMS = {
 
 def _cone_exact() -> float:
     """int over [-1.1, 0.9] x [-1.2, 0.8] of r: the sum over the four quadrants of the corner integrals."""
+
     def corner(a: float, b: float) -> float:  # int_0^a int_0^b sqrt(x^2 + y^2) dy dx
         r = math.hypot(a, b)
         return (2 * a * b * r + a**3 * math.log((b + r) / a) + b**3 * math.log((a + r) / b)) / 6.0
+
     return sum(corner(a, b) for a in (1.1, 0.9) for b in (1.2, 0.8))
 
 
@@ -140,7 +156,7 @@ def test_grading_ratio_puts_the_gauss_error_of_a_graded_panel_at_rtol(rtol: floa
     r = grading_ratio(rtol)
     x = 2 * r / (1 - r)
     rho = x + math.sqrt(x * x + 1)
-    assert rho ** -14 == pytest.approx(rtol, rel=1e-9)
+    assert rho**-14 == pytest.approx(rtol, rel=1e-9)
     assert grading_ratio(1e-2) == MIN_RATIO < grading_ratio(1e-4) and grading_ratio(None) == 0.3
 
 
@@ -166,13 +182,13 @@ def test_u_breaks_grade_the_sublayer_at_a_zero_of_w(tangent: gs.GoursatSurface) 
 # ===================================================================== 3. energies
 #: (fixture, h or fraction of h_max, models, lowest rung): small meshes, < 0.1 s per rung.
 CASES = [
-    ("banana", 0.1, ("paper", "koiter"), 1e-12),         # the benchmark case: tangent fold, umbilic kinks
-    ("banana", 1e-4, ("paper",), 1e-12),                 # sqrt(h) layers and sub-layers at two zeros of w
-    ("tangent", 1e-6, ("paper", "koiter"), 1e-12),       # an unfolded zero of w
-    ("tangent", 1e-8, ("paper",), 1e-10),                # small h: the sub-layer is below the node spacing
-    ("fold_u3", 1.2, ("paper",), 1e-12),                 # umbilic kinks (dblquad loses digits there)
-    ("fold_u3", "hmax6", ("paper",), 1e-10),             # h = h_max (1 - 1e-6): the v ends
-    ("plain", 1e-4, ("paper",), 1e-12),                  # a zero of w just outside u_range
+    ("banana", 0.1, ("paper", "koiter"), 1e-12),  # the benchmark case: tangent fold, umbilic kinks
+    ("banana", 1e-4, ("paper",), 1e-12),  # sqrt(h) layers and sub-layers at two zeros of w
+    ("tangent", 1e-6, ("paper", "koiter"), 1e-12),  # an unfolded zero of w
+    ("tangent", 1e-8, ("paper",), 1e-10),  # small h: the sub-layer is below the node spacing
+    ("fold_u3", 1.2, ("paper",), 1e-12),  # umbilic kinks (dblquad loses digits there)
+    ("fold_u3", "hmax6", ("paper",), 1e-10),  # h = h_max (1 - 1e-6): the v ends
+    ("plain", 1e-4, ("paper",), 1e-12),  # a zero of w just outside u_range
 ]
 
 

@@ -146,16 +146,18 @@ def _dblquad_energy(ref: Reference, hh: float, model: str, epsrel: float = 1e-12
     for a, b in zip(br[:-1], br[1:]):
         m = 0.5 * (a + b)
         fn = ref.fn(_piece_of(ref.s, m), _eps_of(ref.s, m), "math")
-        val, _ = integrate.dblquad(lambda vv, uu, fn=fn: dens(fn(uu, vv, hh)), a, b, *ref.s.v_range,
-                                   epsabs=0.0, epsrel=epsrel)
+        val, _ = integrate.dblquad(
+            lambda vv, uu, fn=fn: dens(fn(uu, vv, hh)), a, b, *ref.s.v_range, epsabs=0.0, epsrel=epsrel
+        )
         total += val
     return total
 
 
 def _kernel_bending(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float) -> np.ndarray:
     """The ``bending`` kernel as energy._density calls it (flat driver here): dH2W, ds2W, trA2W, trAsqW."""
-    return s.kernels("bending", s.param_values, uu, vv, np.full(uu.size, hh), s.structure.eps_at(uu),
-                     pid=s.compiled.piece_index(uu))
+    return s.kernels(
+        "bending", s.param_values, uu, vv, np.full(uu.size, hh), s.structure.eps_at(uu), pid=s.compiled.piece_index(uu)
+    )
 
 
 def _kernel_densities(s: gs.GoursatSurface, uu: np.ndarray, vv: np.ndarray, hh: float, nu: float = NU):
@@ -184,8 +186,17 @@ def ref_of(refs):
 
 
 #: Similarity family of section 4: a = 1, c = 1 is fold_u3; U3 is scaled by c.
-SCALED = dict(U1="a*(2 + cos(u))", U2="a*sin(u)", U3="c*0.3*u", V1="cos(v)", V2="a*2*sin(v)",
-              u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,), params={"a": 1.0, "c": 1.0})
+SCALED = dict(
+    U1="a*(2 + cos(u))",
+    U2="a*sin(u)",
+    U3="c*0.3*u",
+    V1="cos(v)",
+    V2="a*2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+    params={"a": 1.0, "c": 1.0},
+)
 
 
 @pytest.fixture(scope="session")
@@ -196,8 +207,16 @@ def scaled_family() -> gs.GoursatSurface:
 @pytest.fixture(scope="session")
 def origin_circle() -> gs.GoursatSurface:
     """Profile circle about the origin (f_u = 0, so F = 0; M = 0 always): principal frame = coordinate lines."""
-    return gs.GoursatSurface(U1="cos(u)", U2="sin(u)", U3="0.3*u", V1="2 + cos(v)", V2="sin(v)",
-                             u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,))
+    return gs.GoursatSurface(
+        U1="cos(u)",
+        U2="sin(u)",
+        U3="0.3*u",
+        V1="2 + cos(v)",
+        V2="sin(v)",
+        u_range=(0.0, 2.0),
+        v_range=(-1.0, 1.0),
+        folds=(1.0,),
+    )
 
 
 # ===================================================== 1. densities at points
@@ -232,8 +251,12 @@ def test_density_kernel_vs_curvatures_and_forms(request, ref_of, name):
             forms_k = koiter_density([E, F, G, L, M, N, W, E, F, G, L0, M0, N0, W], nu)
             ref_p = np.array([paper_density(ref.forms(x, y, hh), nu) for x, y in zip(uu, vv)])
             ref_k = np.array([koiter_density(ref.forms(x, y, hh), nu) for x, y in zip(uu, vv)])
-            for label, got, want in (("paper/curvatures", kp, curv_p), ("koiter/forms", kk, forms_k),
-                                     ("paper/reference", kp, ref_p), ("koiter/reference", kk, ref_k)):
+            for label, got, want in (
+                ("paper/curvatures", kp, curv_p),
+                ("koiter/forms", kk, forms_k),
+                ("paper/reference", kp, ref_p),
+                ("koiter/reference", kk, ref_k),
+            ):
                 err = np.abs(got - want) / np.abs(want)
                 i = int(np.argmax(err))
                 assert err[i] < 1e-10, (
@@ -273,14 +296,17 @@ def test_plain_bending_against_dblquad(plain, ref_of, model):
 # dblquad reports roundoff on fold_u3 (paper, h = 1.2) at the umbilic kinks; the agreement is 2e-12.
 @pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
 # The paper-model dblquads of banana and fold_u3 take ~3 s each: full runs only.
-@pytest.mark.parametrize(("name", "hh", "model"), [
-    ("tangent", 0.1, "paper"),
-    pytest.param("banana", 0.1, "paper", marks=pytest.mark.slow),
-    pytest.param("fold_u3", 1.2, "paper", marks=pytest.mark.slow),
-    ("tangent", 0.1, "koiter"),
-    ("banana", 0.1, "koiter"),
-    ("fold_u3", 1.2, "koiter"),
-])
+@pytest.mark.parametrize(
+    ("name", "hh", "model"),
+    [
+        ("tangent", 0.1, "paper"),
+        pytest.param("banana", 0.1, "paper", marks=pytest.mark.slow),
+        pytest.param("fold_u3", 1.2, "paper", marks=pytest.mark.slow),
+        ("tangent", 0.1, "koiter"),
+        ("banana", 0.1, "koiter"),
+        ("fold_u3", 1.2, "koiter"),
+    ],
+)
 def test_piecewise_bending_against_dblquad(request, ref_of, name, hh, model):
     """Tangency points, junctions and folds: dblquad split at the reference breakpoints.
 
@@ -309,8 +335,14 @@ class MpFold:
             c2 = sp.diff(U1, u) ** 2 + sp.diff(U2, u) ** 2
             f = sp.sqrt(P + h)
             dV1, dV2 = sp.diff(V1, v), sp.diff(V2, v)
-            exprs = [V1 + U3, sp.diff(f, u), f * sp.sqrt(w**2 + h * c2) / f**2, f * dV1, sp.sqrt(dV2**2 - h * dV1**2),
-                     sp.sqrt(P * dV1**2 + dV2**2)]
+            exprs = [
+                V1 + U3,
+                sp.diff(f, u),
+                f * sp.sqrt(w**2 + h * c2) / f**2,
+                f * dV1,
+                sp.sqrt(dV2**2 - h * dV1**2),
+                sp.sqrt(P * dV1**2 + dV2**2),
+            ]
             self.sides.append(sp.lambdify((u, v, h), exprs, modules="mpmath"))
         # eps on each side: sign of the panel just before / after the fold
         self.eps = (-_eps_of(s, self.uf), _eps_of(s, self.uf))
@@ -442,8 +474,7 @@ def test_scaling_U3_too_is_not_a_similarity(scaled_family):
 # ======================================================== 5. Koiter vs paper
 def test_koiter_equals_paper_when_frame_does_not_rotate(origin_circle):
     s = origin_circle
-    uu, vv = (x.ravel() for x in np.meshgrid(np.linspace(*s.u_range, 201), np.linspace(*s.v_range, 201),
-                                               indexing="ij"))
+    uu, vv = (x.ravel() for x in np.meshgrid(np.linspace(*s.u_range, 201), np.linspace(*s.v_range, 201), indexing="ij"))
     E, F, G = s.first_form(uu, vv)
     assert np.max(np.abs(F) / np.sqrt(E * G)) < 1e-14
     L0, M0, N0 = s.second_form(uu, vv, 0.0)

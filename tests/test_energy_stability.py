@@ -86,8 +86,10 @@ def test_plain_bending_over_h2_converges(plain):
     # successive values differ by O(h): (r(h_k) - r(h_k+1)) / (h_k - h_k+1) / r is the constant b/a
     k = slice(1, 6)  # pairs (1e-5, 1e-6) ... (1e-9, 1e-10)
     slope = np.diff(r)[k] / np.diff(hs)[k] / r[-1]
-    print("  successive (r(h_k) - r(h_k+1)) / (h_k - h_k+1) / r, h_k = 1e-5 ... 1e-9:",
-          np.array2string(slope, precision=5))
+    print(
+        "  successive (r(h_k) - r(h_k+1)) / (h_k - h_k+1) / r, h_k = 1e-5 ... 1e-9:",
+        np.array2string(slope, precision=5),
+    )
     assert np.all(np.abs(slope / slope[0] - 1) < 1e-2), slope
     # Richardson: a + b h + c h^2 through h = 1e-4, 1e-5, 1e-6 predicts the small-h values
     coef = np.polyfit(hs[:3], r[:3], 2)
@@ -105,8 +107,10 @@ def test_tangent_bending_grows_like_sqrt_h(tangent):
     E, err = tangent.bending_energy(hs, return_error=True)
     assert np.all(err <= 1e-8 * E)
     p = np.polyfit(np.log(hs), np.log(E), 1)
-    print(f"\ntangent: fitted exponent of E_b over h = 1e-8 ... 1e-4: {p[0]:.7f}; E_b/sqrt(h) =",
-          np.array2string(E / np.sqrt(hs), precision=8))
+    print(
+        f"\ntangent: fitted exponent of E_b over h = 1e-8 ... 1e-4: {p[0]:.7f}; E_b/sqrt(h) =",
+        np.array2string(E / np.sqrt(hs), precision=8),
+    )
     assert abs(p[0] - 0.5) < 0.02
 
 
@@ -149,8 +153,10 @@ def test_tangent_bending_matches_nested_quad(tangent, hv):
     ref = _nested_quad_reference(tangent, hv)
     E8 = tangent.bending_energy(hv)
     E10, e10 = tangent.bending_energy(hv, rtol=1e-10, return_error=True)
-    print(f"\ntangent h={hv:.0e}: nested quad {ref:.15e}, rtol=1e-8: {E8:.15e} ({E8 / ref - 1:+.2e}), "
-          f"rtol=1e-10: {E10:.15e} ({E10 / ref - 1:+.2e}, estimate {e10 / E10:.1e})")
+    print(
+        f"\ntangent h={hv:.0e}: nested quad {ref:.15e}, rtol=1e-8: {E8:.15e} ({E8 / ref - 1:+.2e}), "
+        f"rtol=1e-10: {E10:.15e} ({E10 / ref - 1:+.2e}, estimate {e10 / E10:.1e})"
+    )
     assert abs(E8 / ref - 1) < 1e-7
     assert abs(E10 / ref - 1) < 1e-9
 
@@ -170,8 +176,10 @@ def test_banana_near_h_max_log_growth_and_bounded_fold(banana):
     p = np.polyfit(x, E, 1)
     res = E - np.polyval(p, x)
     inc = np.diff(E)  # per decade of delta: tends to slope * ln 10
-    print(f"  E_b vs log(1/delta): slope {p[0]:.5f}, max residual {np.abs(res).max() / np.ptp(E):.2e} of the range;"
-          f" increments per decade {np.array2string(inc, precision=5)}")
+    print(
+        f"  E_b vs log(1/delta): slope {p[0]:.5f}, max residual {np.abs(res).max() / np.ptp(E):.2e} of the range;"
+        f" increments per decade {np.array2string(inc, precision=5)}"
+    )
     assert p[0] > 0 and np.all(inc > 0)
     assert np.abs(res).max() < 0.02 * np.ptp(E)
     assert abs(inc[-1] / inc[-2] - 1) < 1e-2
@@ -188,9 +196,11 @@ def test_banana_at_h_max_is_infinite_with_a_warning(banana):
     made v_breaks loop forever, until MemoryError or the OOM killer; so that
     is checked first in a memory- and time-limited subprocess.)
     """
-    code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30)); "
-            "from goursat_sym.runtime.quadrature import graded_breaks; "
-            "print(len(graded_breaks(-0.94, 0.94, -7.1e-15, -7.1e-15)))")
+    code = (
+        "import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30)); "
+        "from goursat_sym.runtime.quadrature import graded_breaks; "
+        "print(len(graded_breaks(-0.94, 0.94, -7.1e-15, -7.1e-15)))"
+    )
     try:
         run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     except subprocess.TimeoutExpired:
@@ -223,8 +233,9 @@ def test_rtol_honoured_bending_banana(banana):
 
 
 def test_rtol_honoured_bending_banana_koiter(banana):
-    _check_rtol(lambda r: banana.bending_energy(0.1, rtol=r, model="koiter", return_error=True),
-                "banana E_b(0.1), koiter")
+    _check_rtol(
+        lambda r: banana.bending_energy(0.1, rtol=r, model="koiter", return_error=True), "banana E_b(0.1), koiter"
+    )
 
 
 def test_rtol_honoured_bending_tangent(tangent):
@@ -245,16 +256,26 @@ def _expect(exc_type, call):
     assert "expected" in msg and "got" in msg, msg
 
 
-@pytest.mark.parametrize("kw", [dict(nu=0.6), dict(nu=-1.0), dict(nu=float("nan")), dict(nu="0.3"),
-                                dict(B=0.0), dict(B=-1.0), dict(rtol=1e-15), dict(rtol=0.5),
-                                dict(model="x")])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(nu=0.6),
+        dict(nu=-1.0),
+        dict(nu=float("nan")),
+        dict(nu="0.3"),
+        dict(B=0.0),
+        dict(B=-1.0),
+        dict(rtol=1e-15),
+        dict(rtol=0.5),
+        dict(model="x"),
+    ],
+)
 def test_bad_bending_arguments(banana, kw):
     _expect(EnergyError, lambda: banana.bending_energy(0.1, **kw))
     _expect(EnergyError, lambda: banana.total_energy(0.1, **kw))
 
 
-@pytest.mark.parametrize("kw", [dict(sigma=0.0), dict(sigma=-1.0), dict(B=0.0), dict(rtol=1e-15),
-                                dict(rtol=0.5)])
+@pytest.mark.parametrize("kw", [dict(sigma=0.0), dict(sigma=-1.0), dict(B=0.0), dict(rtol=1e-15), dict(rtol=0.5)])
 def test_bad_fold_arguments(banana, kw):
     _expect(EnergyError, lambda: banana.fold_energy(0.1, **kw))
     _expect(EnergyError, lambda: banana.total_energy(0.1, **kw))

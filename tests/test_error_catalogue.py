@@ -12,12 +12,21 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 # Cases that generate or regenerate kernel modules (a cold cache, a damaged module, generated/ checked): full runs.
-COLD = {"cache-unwritable", "module-truncated", "module-hand-edited", "module-other-sympy", "cli-generated-corrupt",
-        "module-line-before-end-of-header", "family-line-before-end-of-header", "index-entry-other-module"}
+COLD = {
+    "cache-unwritable",
+    "module-truncated",
+    "module-hand-edited",
+    "module-other-sympy",
+    "cli-generated-corrupt",
+    "module-line-before-end-of-header",
+    "family-line-before-end-of-header",
+    "index-entry-other-module",
+}
 
 
-@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.id in COLD else [])
-                                  for c in CASES])
+@pytest.mark.parametrize(
+    "case", [pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.id in COLD else []) for c in CASES]
+)
 def test_bad_input(case, tmp_path: Path) -> None:
     out = run_case(case, tmp_path)
     if case.exc is None:  # a kernel file that can be rebuilt: the call succeeds and the file is valid again
@@ -57,12 +66,14 @@ def test_readme_counts_come_from_the_catalogue_and_the_report() -> None:
     """The README's summary of docs/errors.md (written by scripts/error_report.py) states the catalogue's size
     and the report's fuzz counts; rerun the script after adding a row."""
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    span = re.search(r"<!-- error-report: written by scripts/error_report.py -->(.*?)<!-- /error-report -->", readme,
-                     re.S)
+    span = re.search(
+        r"<!-- error-report: written by scripts/error_report.py -->(.*?)<!-- /error-report -->", readme, re.S
+    )
     assert span, "README.md lost its error-report markers"
     api, cli = sum(c.area == "API" for c in CASES), sum(c.area == "CLI" for c in CASES)
     assert f"lists {api + cli} such inputs ({api} API, {cli} CLI)" in span.group(1), (
-        "rerun python scripts/error_report.py")
+        "rerun python scripts/error_report.py"
+    )
     report = (ROOT / "docs" / "errors.md").read_text(encoding="utf-8")
     fuzz = re.search(r"\*\*Inputs tried: (\d+)\. .*?NaN returned: (\d+)\. Untyped exceptions: (\d+)\.\*\*", report)
     assert fuzz, "docs/errors.md has no fuzz summary"

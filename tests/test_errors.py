@@ -47,24 +47,41 @@ def test_construction_errors(label: str, change: dict, exc: type, fragment: str)
 def test_piece_errors() -> None:
     P = gs.Piece
     with pytest.raises(E.PieceError, match="gap"):
-        gs.GoursatSurface(pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("2+cos(u)", "sin(u)", u_range=(1.1, 2))],
-                          V1="cos(v)", V2="sin(v)", v_range=(-1, 1))
+        gs.GoursatSurface(
+            pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("2+cos(u)", "sin(u)", u_range=(1.1, 2))],
+            V1="cos(v)",
+            V2="sin(v)",
+            v_range=(-1, 1),
+        )
     with pytest.raises(E.PieceError, match="overlap"):
-        gs.GoursatSurface(pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("2+cos(u)", "sin(u)", u_range=(0.9, 2))],
-                          V1="cos(v)", V2="sin(v)", v_range=(-1, 1))
+        gs.GoursatSurface(
+            pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("2+cos(u)", "sin(u)", u_range=(0.9, 2))],
+            V1="cos(v)",
+            V2="sin(v)",
+            v_range=(-1, 1),
+        )
     with pytest.raises(E.PieceError, match="jump"):
-        gs.GoursatSurface(pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("3+cos(u)", "sin(u)", u_range=(1, 2))],
-                          V1="cos(v)", V2="sin(v)", v_range=(-1, 1))
+        gs.GoursatSurface(
+            pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1)), P("3+cos(u)", "sin(u)", u_range=(1, 2))],
+            V1="cos(v)",
+            V2="sin(v)",
+            v_range=(-1, 1),
+        )
     with pytest.raises(E.PieceError, match="either pieces"):
-        gs.GoursatSurface(U1="u", U2="1", pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1))],
-                          V1="cos(v)", V2="sin(v)", v_range=(-1, 1))
+        gs.GoursatSurface(
+            U1="u", U2="1", pieces=[P("2+cos(u)", "sin(u)", u_range=(0, 1))], V1="cos(v)", V2="sin(v)", v_range=(-1, 1)
+        )
 
 
 def test_c1_breaks_are_reported() -> None:
     P = gs.Piece
-    s = gs.GoursatSurface(pieces=[P("2 + u", "0*u + 1", u_range=(0, 1)), P("3", "u", u_range=(1, 2))],
-                          V1="cos(v) + 2", V2="sin(v)", v_range=(-1, 1))
-    (u_break, angle), = s.c1_breaks
+    s = gs.GoursatSurface(
+        pieces=[P("2 + u", "0*u + 1", u_range=(0, 1)), P("3", "u", u_range=(1, 2))],
+        V1="cos(v) + 2",
+        V2="sin(v)",
+        v_range=(-1, 1),
+    )
+    ((u_break, angle),) = s.c1_breaks
     assert u_break == 1.0 and abs(angle - math.pi / 2) < 1e-12
 
 

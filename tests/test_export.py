@@ -190,8 +190,9 @@ def test_failed_write_leaves_nothing(shell, tmp_path, monkeypatch):
 
 
 def test_mirror_and_caps_errors(shell, plain):
-    off_axis = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u) + 0.5", V1="cos(v)", V2="2*sin(v)",
-                                 u_range=(0.0, 2.0), v_range=(-1.0, 1.0))
+    off_axis = gs.GoursatSurface(
+        U1="2 + cos(u)", U2="sin(u) + 0.5", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0)
+    )
     with pytest.raises(MeshExportError, match="mirror: expected the rest contour"):
         mesh_arrays(off_axis, 0.0, 8, 4, mirror=True)
     with pytest.raises(MeshExportError, match="caps: expected mirror=True"):

@@ -21,8 +21,9 @@ from goursat_sym.app.meshing import orientation
 
 meshio = pytest.importorskip("meshio")
 
-README = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2),
-              v_range=(-1, 1), folds=(1.0,))
+README = dict(
+    U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,)
+)
 BANANA = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
 
 
@@ -65,7 +66,7 @@ def _interior(s: gs.GoursatSurface, n_u: int, n_v: int) -> np.ndarray:
     near[:2] = near[-2:] = True
     for x in lines:
         k = int(np.argmin(np.abs(uu - x)))
-        near[max(k - 2, 0):k + 3] = True
+        near[max(k - 2, 0) : k + 3] = True
     i, j = np.meshgrid(np.nonzero(~near)[0], np.arange(2, n_v - 2), indexing="ij")
     return (i * n_v + j).ravel()
 

@@ -13,8 +13,16 @@ from goursat_sym.errors import ParameterValueError, RangeError
 from goursat_sym.model.families import Family, Parameter, Quantity, banana_family, family_of, surface_family
 
 #: The issue's parametric surface (a user's own, one parameter).
-USER = dict(U1="1.2 + c*cos(u)", U2="sin(u)*(1 + 0.2*cos(u))", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 1.5),
-            v_range=(-1, 1), folds=(1.0,), params={"c": 0.5})
+USER = dict(
+    U1="1.2 + c*cos(u)",
+    U2="sin(u)*(1 + 0.2*cos(u))",
+    V1="cos(v)",
+    V2="1.5*sin(v)",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"c": 0.5},
+)
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +43,16 @@ def test_parameters_check_names_values_and_bounds() -> None:
     with pytest.raises(RangeError, match="Did you mean 'tangent'"):
         fam.values({"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangnet"})
     v = fam.values({"R1": 1.0, "b": 0.5, "d": 20})
-    assert v == {"R1": 1.0, "alpha1": 0.54, "alpha2": 0.37, "b": 0.5, "c": 10.0, "d": 20.0, "v0": 0.94,
-                 "fold": "tangent"}
+    assert v == {
+        "R1": 1.0,
+        "alpha1": 0.54,
+        "alpha2": 0.37,
+        "b": 0.5,
+        "c": 10.0,
+        "d": 20.0,
+        "v0": 0.94,
+        "fold": "tangent",
+    }
     assert fam.differentiable == ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
 
 
@@ -87,8 +103,9 @@ def test_banana_members_and_gradients_are_the_shells() -> None:
     Vol, dV = ref.volume(grad=True)
     assert fam.gradient(sh, "volume", None) == (Vol, 0.0, dV)
     E, dE_dh, dE_dp = fam.gradient(sh, "total", h, wrt=("v0",))
-    assert (E, dE_dh, dE_dp["v0"]) == pytest.approx(ref.total_energy(h, grad=True, wrt=("v0",))[:2]
-                                                    + (ref.total_energy(h, grad=True)[2]["v0"],), rel=1e-12)
+    assert (E, dE_dh, dE_dp["v0"]) == pytest.approx(
+        ref.total_energy(h, grad=True, wrt=("v0",))[:2] + (ref.total_energy(h, grad=True)[2]["v0"],), rel=1e-12
+    )
 
 
 def test_a_quantity_without_gradient_and_an_unknown_one_say_so(user: gs.GoursatSurface) -> None:
@@ -116,13 +133,18 @@ class Torus(Family):
 
     def build(self, values):
         r = self.values(values)["r"]
-        return gs.GoursatSurface(U1=f"2 + {r!r}*cos(u)", U2=f"{r!r}*sin(u)", V1="cos(v)", V2="2*sin(v)",
-                                 u_range=(0, 1), v_range=(-1, 1))
+        return gs.GoursatSurface(
+            U1=f"2 + {r!r}*cos(u)", U2=f"{r!r}*sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 1), v_range=(-1, 1)
+        )
 
 
-TORUS = Torus("torus", (Parameter("r", default=0.5, lower=0.0, upper=2.0),), {
-    "outer": Quantity("outer", ("x_max",), lambda s, h, o: (float(s.points(0.0, 0.0, h)[0]),)),
-})
+TORUS = Torus(
+    "torus",
+    (Parameter("r", default=0.5, lower=0.0, upper=2.0),),
+    {
+        "outer": Quantity("outer", ("x_max",), lambda s, h, o: (float(s.points(0.0, 0.0, h)[0]),)),
+    },
+)
 
 
 def test_a_new_family_in_a_few_lines() -> None:

@@ -57,8 +57,12 @@ def test_render_figures_rejects_an_unknown_name_before_computing(tmp_path: Path)
 
 @pytest.mark.slow
 def test_script_renders_one_quick_figure(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--quiet", "--only", "fig2", "--out",
-                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--quiet", "--only", "fig2", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert f"to {tmp_path}" in proc.stdout and "wall time" in proc.stdout
     assert _is_png(tmp_path / "fig2.png") and not (tmp_path / "fig1.png").exists()
@@ -70,15 +74,20 @@ def test_script_renders_one_quick_figure(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_script_reports_an_unknown_figure_as_a_usage_error(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--only", "fig9", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--only", "fig9", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and "got 'fig9'" in proc.stderr
 
 
 @pytest.mark.slow
 def test_reproduce_figures_full(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quiet", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quiet", "--out", str(tmp_path)], capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr
     assert "wall time" in proc.stdout
     for k in range(1, 5):

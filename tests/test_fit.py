@@ -18,8 +18,15 @@ from goursat_sym.runtime.motion import Motion
 from goursat_sym.runtime.shape_gradient import shape_sensitivity, tangents
 
 #: The issue's one-parameter surface (no fold, no zero of w on u_range).
-SHELL = dict(U1="1.2 + c*cos(u)", U2="sin(u)*(1 + 0.2*cos(u))", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 1.5),
-             v_range=(-1, 1), params={"c": 0.3})
+SHELL = dict(
+    U1="1.2 + c*cos(u)",
+    U2="sin(u)*(1 + 0.2*cos(u))",
+    V1="cos(v)",
+    V2="1.5*sin(v)",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    params={"c": 0.3},
+)
 TRUTH = {"c": 0.37, "h": 0.41}
 START = {"c": 0.5, "h": 0.3}
 OMEGA, SHIFT = np.array([0.05, -0.08, 0.1]), np.array([0.1, -0.05, 0.2])
@@ -69,14 +76,41 @@ def test_tangents_match_differences(shell: gs.GoursatSurface) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kw", [
-    dict(U1="a + cos(u)", U2="b*sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
-         folds=(1.0,), params={"a": 2.0, "b": 1.0}),                                     # a fold, two parameters
-    dict(U1="a + cos(u)", U2="sin(u)", V1="cos(k*v)", V2="2*sin(v)", u_range=(0, 2), v_range=(0.2, 1),
-         params={"a": 2.0, "k": 1.1}),                                                   # z anchored at v_range[0]
-    dict(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 3), v_range=(-1, 1),
-         folds="tangent", params={"a": 2.0}),                                            # a fold that moves with a
-], ids=["fold", "anchor", "tangent-fold"])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(
+            U1="a + cos(u)",
+            U2="b*sin(u)",
+            V1="cos(v)",
+            V2="2*sin(v)",
+            u_range=(0, 2),
+            v_range=(-1, 1),
+            folds=(1.0,),
+            params={"a": 2.0, "b": 1.0},
+        ),  # a fold, two parameters
+        dict(
+            U1="a + cos(u)",
+            U2="sin(u)",
+            V1="cos(k*v)",
+            V2="2*sin(v)",
+            u_range=(0, 2),
+            v_range=(0.2, 1),
+            params={"a": 2.0, "k": 1.1},
+        ),  # z anchored at v_range[0]
+        dict(
+            U1="a + cos(u)",
+            U2="sin(u)",
+            V1="cos(v)",
+            V2="2*sin(v)",
+            u_range=(0, 3),
+            v_range=(-1, 1),
+            folds="tangent",
+            params={"a": 2.0},
+        ),  # a fold that moves with a
+    ],
+    ids=["fold", "anchor", "tangent-fold"],
+)
 def test_shape_derivatives_on_other_surfaces(kw: dict) -> None:
     s = gs.GoursatSurface(**kw)
     u, v = _uv(30, 2, kw)
@@ -90,8 +124,17 @@ def test_shape_derivative_in_h_with_U3(fold_u3: gs.GoursatSurface) -> None:
 
 
 #: Parameters in U1 and U3 (U3 != 0), a fold: dS/dp needs U3_p, f_u,p and the turn of Gamma with theta_p.
-U3P = dict(U1="2 + a*cos(u)", U2="sin(u)", U3="b*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
-           folds=(1.0,), params={"a": 1.0, "b": 0.3})
+U3P = dict(
+    U1="2 + a*cos(u)",
+    U2="sin(u)",
+    U3="b*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0, 2),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"a": 1.0, "b": 0.3},
+)
 U3P_TRUTH, U3P_START = {"a": 1.1, "b": 0.35, "h": 0.45}, {"a": 1.0, "b": 0.3, "h": 0.3}
 
 
@@ -117,12 +160,19 @@ def test_U3_term_follows_a_moving_fold_and_lower_end() -> None:
     kw = {**U3P, "u_range": (0.2, 2.0)}
     s = gs.GoursatSurface(**kw)
     u, v = _uv(30, 17, kw)
-    motion = Motion(("fold", "u0"), np.zeros((2, 2)), np.zeros((2, 0)), np.array([[0.0, 0.0], [1.0, 0.0]]),
-                    np.zeros((2, 2)), np.array([[1.0], [0.0]]))
+    motion = Motion(
+        ("fold", "u0"),
+        np.zeros((2, 2)),
+        np.zeros((2, 0)),
+        np.array([[0.0, 0.0], [1.0, 0.0]]),
+        np.zeros((2, 2)),
+        np.array([[1.0], [0.0]]),
+    )
     _, d_x = shape_sensitivity(s.compiled, motion, u, v, 0.5)
     for k, rebuilt in enumerate((lambda x: {"folds": (x,)}, lambda x: {"u_range": (x, 2.0)})):
-        ref = _richardson(lambda x, r=rebuilt: gs.GoursatSurface(**{**kw, **r(x)}).points(u, v, 0.5),
-                          (1.0, 0.2)[k], 1e-3)
+        ref = _richardson(
+            lambda x, r=rebuilt: gs.GoursatSurface(**{**kw, **r(x)}).points(u, v, 0.5), (1.0, 0.2)[k], 1e-3
+        )
         assert np.max(np.abs(d_x[k] - ref)) <= 1e-9 * np.max(np.abs(ref)), motion.names[k]
 
 
@@ -149,7 +199,9 @@ def test_rigid_motion_derivatives_match_differences() -> None:
     rng = np.random.default_rng(5)
     a, w = rng.standard_normal((7, 3)), np.array([0.3, -0.2, 0.5])
     for fn, exact in ((lambda w: a @ rotation(w).T, d_rotate(w, a)), (lambda w: a @ rotation(w), d_rotate_back(w, a))):
-        ref = np.stack([_richardson(lambda x, k=k, fn=fn: fn(w + x * np.eye(3)[k]), 0.0, 1e-3) for k in range(3)], axis=-1)
+        ref = np.stack(
+            [_richardson(lambda x, k=k, fn=fn: fn(w + x * np.eye(3)[k]), 0.0, 1e-3) for k in range(3)], axis=-1
+        )
         assert np.max(np.abs(exact - ref)) < 1e-10
     Q = rotation(w)
     assert np.max(np.abs(Q @ Q.T - np.eye(3))) < 1e-15 and abs(np.linalg.det(Q) - 1) < 1e-15
@@ -276,23 +328,37 @@ def test_csv_points_with_and_without_a_header(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_cli_fit_writes_the_fitted_scene_and_the_residual_mesh(shell: gs.GoursatSurface, tmp_path: Path,
-                                                               capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_fit_writes_the_fitted_scene_and_the_residual_mesh(
+    shell: gs.GoursatSurface, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     import meshio
 
     from goursat_sym.app.cli import main
     from goursat_sym.app.scene import load_scene
 
     scene = tmp_path / "shell.toml"
-    scene.write_text('[scene]\nname = "shell"\n[surface]\nU1 = "1.2 + c*cos(u)"\nU2 = "sin(u)*(1 + 0.2*cos(u))"\n'
-                     'V1 = "cos(v)"\nV2 = "1.5*sin(v)"\nu_range = [0.0, 1.5]\nv_range = [-1.0, 1.0]\n'
-                     'params = {c = 0.5}\n[outputs]\npoints = {h = [0.3], n_u = 4, n_v = 4}\n')
+    scene.write_text(
+        '[scene]\nname = "shell"\n[surface]\nU1 = "1.2 + c*cos(u)"\nU2 = "sin(u)*(1 + 0.2*cos(u))"\n'
+        'V1 = "cos(v)"\nV2 = "1.5*sin(v)"\nu_range = [0.0, 1.5]\nv_range = [-1.0, 1.0]\n'
+        "params = {c = 0.5}\n[outputs]\npoints = {h = [0.3], n_u = 4, n_v = 4}\n"
+    )
     u, v = _uv(500, 13)
     X = _target(shell, u, v) + np.array([0.0, 0.0, 0.05])
     lines = "x,y,z\n" + "\n".join(",".join(repr(float(c)) for c in p) for p in X)
     (tmp_path / "scan.csv").write_text(lines)
-    code = main(["fit", str(scene), "--points", str(tmp_path / "scan.csv"), "--rigid", "--h", "0.3",
-                 "--out", str(tmp_path / "out")])
+    code = main(
+        [
+            "fit",
+            str(scene),
+            "--points",
+            str(tmp_path / "scan.csv"),
+            "--rigid",
+            "--h",
+            "0.3",
+            "--out",
+            str(tmp_path / "out"),
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0 and "t_z" in out and "shell_fit.toml" in out
     fitted = load_scene(tmp_path / "out" / "shell_fit.toml")
@@ -325,8 +391,11 @@ def test_nan_and_malformed_points(shell: gs.GoursatSurface) -> None:
 
 def test_a_far_cloud_says_how_far(shell: gs.GoursatSurface) -> None:
     u, v = _uv(50, 14)
-    with pytest.raises(FitError, match=r"median distance at most 0.1 of its size 2.\d+\), got a median distance "
-                                       r"\d+\.\d+ \(\d\.\d+ of the size\) and a largest one"):
+    with pytest.raises(
+        FitError,
+        match=r"median distance at most 0.1 of its size 2.\d+\), got a median distance "
+        r"\d+\.\d+ \(\d\.\d+ of the size\) and a largest one",
+    ):
         fit(shell, shell.points(u, v, 0.3) + np.array([10.0, 0.0, 0.0]), start={"h": 0.3})
 
 
@@ -385,8 +454,9 @@ def test_a_family_without_a_motion_fits_h_only() -> None:
     assert abs(r.values["h"] - 0.41) < 1e-8 and r.values["c"] == 0.3
 
 
-def test_fits_and_scans_over_the_memory_budget_are_refused(shell: gs.GoursatSurface, tmp_path: Path,
-                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+def test_fits_and_scans_over_the_memory_budget_are_refused(
+    shell: gs.GoursatSurface, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from goursat_sym.errors import MemoryBudgetError
 
     monkeypatch.setenv("GOURSAT_SYM_MEMORY_BUDGET", "1M")

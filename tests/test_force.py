@@ -23,11 +23,19 @@ import goursat_sym as gs
 from goursat_sym.app.cli import main
 from goursat_sym.errors import DeformationError, DivergenceWarning, EnergyError
 
-README = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1),
-              folds=(1.0,))
+README = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
 #: A fold, two parameters and U3 (the similarity family of tests/test_energy_reference.py).
-SCALED = dict(U1="a*(2 + cos(u))", U2="a*sin(u)", U3="c*0.3*u", V1="cos(v)", V2="a*2*sin(v)",
-              u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,), params={"a": 1.25, "c": 0.75})
+SCALED = dict(
+    U1="a*(2 + cos(u))",
+    U2="a*sin(u)",
+    U3="c*0.3*u",
+    V1="cos(v)",
+    V2="a*2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+    params={"a": 1.25, "c": 0.75},
+)
 BANANA = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
 
 
@@ -48,13 +56,20 @@ def _scaled() -> gs.GoursatSurface:
 def _piecewise() -> gs.GoursatSurface:
     """A circle arc then a straight segment (a C1 break at u = 1), two folds (tests/test_mesh_grid.py's)."""
     return gs.GoursatSurface(
-        pieces=[gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
-                gs.Piece(U1="2 + cos(1) - 0.8*sin(1)*(u - 1)", U2="sin(1) + 1.3*(u - 1)", u_range=(1, 1.7))],
-        V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1), folds=(0.55, 1.31))
+        pieces=[
+            gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
+            gs.Piece(U1="2 + cos(1) - 0.8*sin(1)*(u - 1)", U2="sin(1) + 1.3*(u - 1)", u_range=(1, 1.7)),
+        ],
+        V1="cos(v)",
+        V2="2*sin(v)",
+        v_range=(-1, 1),
+        folds=(0.55, 1.31),
+    )
 
 
 def richardson(E, h: float, d: float) -> float:
     """(4 D(d/2) - D(d)) / 3 with D(d) = (E(h + d) - E(h - d)) / (2 d): error O(d^4)."""
+
     def D(x: float) -> float:
         return (E(h + x) - E(h - x)) / (2 * x)
 
@@ -124,8 +139,9 @@ def test_small_h_law_without_a_zero_of_w_is_linear(readme: gs.GoursatSurface) ->
 
 
 @pytest.mark.parametrize("which", ["banana", "readme"])
-def test_force_diverges_like_one_over_the_distance_to_h_max(which: str, bananas: dict[str, gs.Banana],
-                                                             readme: gs.GoursatSurface) -> None:
+def test_force_diverges_like_one_over_the_distance_to_h_max(
+    which: str, bananas: dict[str, gs.Banana], readme: gs.GoursatSurface
+) -> None:
     s = bananas["none"].surface if which == "banana" else readme
     d = s.h_max * np.logspace(-5, -7, 3)
     F = s.actuation_force(s.h_max - d)
@@ -288,7 +304,10 @@ _ORDER = textwrap.dedent("""
 
 @pytest.mark.slow
 def test_gradient_kernel_text_does_not_depend_on_what_was_derived_first() -> None:
-    outs = [subprocess.run([sys.executable, "-c", _ORDER, order], capture_output=True, text=True, check=True,
-                           timeout=600).stdout for order in ("bending_dh,normal_dh",
-                                                             "curvature,bending,normal_delta,normal,normal_dh,bending_dh")]
+    outs = [
+        subprocess.run(
+            [sys.executable, "-c", _ORDER, order], capture_output=True, text=True, check=True, timeout=600
+        ).stdout
+        for order in ("bending_dh,normal_dh", "curvature,bending,normal_delta,normal,normal_dh,bending_dh")
+    ]
     assert outs[0] == outs[1] and len(outs[0].strip()) == 64

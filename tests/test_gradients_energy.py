@@ -48,11 +48,15 @@ def test_user_surface_gradients_match_richardson_differences(folds) -> None:
         assert E == pytest.approx(getattr(s, f"{kind}_energy")(h, rtol=1e-11), rel=1e-10)
         assert dE_dh == pytest.approx(
             {"bending": s.bending_force, "fold": s.fold_force, "total": s.actuation_force}[kind](h, rtol=1e-11),
-            rel=1e-9)
+            rel=1e-9,
+        )
         scale = max(abs(x) for x in g.values())
         for name in P0:
-            fd = _richardson(lambda x, name=name, kind=kind: getattr(_two(folds, **{name: x}), f"{kind}_energy")(
-                h, rtol=1e-13), P0[name], 1e-4)
+            fd = _richardson(
+                lambda x, name=name, kind=kind: getattr(_two(folds, **{name: x}), f"{kind}_energy")(h, rtol=1e-13),
+                P0[name],
+                1e-4,
+            )
             assert abs(g[name] - fd) <= 1e-8 * scale, (kind, name, g[name], fd)
 
 
@@ -60,8 +64,11 @@ def test_koiter_model_gradient_matches_differences() -> None:
     s = _two((1.0,))
     _, _, g = s.bending_energy(0.3, grad=True, model="koiter", nu=0.25, rtol=1e-11)
     for name in P0:
-        fd = _richardson(lambda x, name=name: _two((1.0,), **{name: x}).bending_energy(0.3, model="koiter", nu=0.25,
-                                                                                       rtol=1e-13), P0[name], 1e-4)
+        fd = _richardson(
+            lambda x, name=name: _two((1.0,), **{name: x}).bending_energy(0.3, model="koiter", nu=0.25, rtol=1e-13),
+            P0[name],
+            1e-4,
+        )
         assert abs(g[name] - fd) <= 1e-8 * max(abs(x) for x in g.values())
 
 
@@ -84,8 +91,17 @@ def test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath() -> None:
     from goursat_sym.symbolic.expressions import family_expressions
     from goursat_sym.symbolic.symbols import eps, h, u, v
 
-    s = gs.GoursatSurface(U1="a*(2 + cos(u))", U2="a*sin(u)", U3="c*u/3", V1="cos(v)", V2="a*2*sin(v)",
-                          u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,), params={"a": 1.25, "c": 0.75})
+    s = gs.GoursatSurface(
+        U1="a*(2 + cos(u))",
+        U2="a*sin(u)",
+        U3="c*u/3",
+        V1="cos(v)",
+        V2="a*2*sin(v)",
+        u_range=(0.0, 2.0),
+        v_range=(-1.0, 1.0),
+        folds=(1.0,),
+        params={"a": 1.25, "c": 0.75},
+    )
     mp.mp.dps = 34
     point = (mp.mpf("0.37"), mp.mpf("0.41"), mp.mpf("0.23"), mp.mpf(-1))
     piece = s.pieces[0]
@@ -121,6 +137,7 @@ def test_banana_junction_derivatives_match_differences(R1, a1, a2) -> None:
 
     jd = junction_derivatives(R1, a1, a2)
     for k, x0 in enumerate((R1, a1, a2)):
+
         def f(x, k=k):
             args = [R1, a1, a2]
             args[k] = x
@@ -132,8 +149,7 @@ def test_banana_junction_derivatives_match_differences(R1, a1, a2) -> None:
 
 def _banana_fd(fold, name: str, h: float, step: float = 1e-4) -> float:
     d = step * max(1.0, abs(BANANA[name]))
-    return _richardson(lambda x: Banana(**{**BANANA, name: x}, fold=fold).total_energy(h, rtol=1e-13),
-                       BANANA[name], d)
+    return _richardson(lambda x: Banana(**{**BANANA, name: x}, fold=fold).total_energy(h, rtol=1e-13), BANANA[name], d)
 
 
 @pytest.mark.slow
@@ -194,13 +210,21 @@ def test_gradient_where_the_topology_changes() -> None:
     z = 2 * math.pi / 3  # w = a cos u + 1 = 0 at a = 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = gs.GoursatSurface(pieces=[gs.Piece(U1="a + cos(u)", U2="sin(u)", u_range=(0, z)),
-                                      gs.Piece(U1="a + cos(u)", U2="sin(u)", u_range=(z, 3.0))],
-                              V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1), params={"a": 2.0})
+        s = gs.GoursatSurface(
+            pieces=[
+                gs.Piece(U1="a + cos(u)", U2="sin(u)", u_range=(0, z)),
+                gs.Piece(U1="a + cos(u)", U2="sin(u)", u_range=(z, 3.0)),
+            ],
+            V1="cos(v)",
+            V2="2*sin(v)",
+            v_range=(-1, 1),
+            params={"a": 2.0},
+        )
     with pytest.raises(TopologyError, match="leaves it"):
         s.total_energy(0.1, grad=True)
-    end = gs.GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, z),
-                            v_range=(-1, 1), params={"a": 2.0})  # the zero enters u_range as a grows
+    end = gs.GoursatSurface(
+        U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, z), v_range=(-1, 1), params={"a": 2.0}
+    )  # the zero enters u_range as a grows
     with pytest.raises(TopologyError, match="the end of u_range"):
         end.total_energy(0.1, grad=True)
     with pytest.raises(TopologyError, match="alpha2 < alpha1"):

@@ -45,8 +45,12 @@ def perturbed(fold, k: int, dx: float) -> Banana:
 
 def fd_dict(fold, quantity) -> np.ndarray:
     """Richardson central differences of quantity(shell) in each of VARIABLES."""
-    return np.array([richardson(lambda dx, k=k: quantity(perturbed(fold, k, dx)), 2e-3 * max(abs(BASE[k]), 0.1))
-                     for k in range(len(VARIABLES))])
+    return np.array(
+        [
+            richardson(lambda dx, k=k: quantity(perturbed(fold, k, dx)), 2e-3 * max(abs(BASE[k]), 0.1))
+            for k in range(len(VARIABLES))
+        ]
+    )
 
 
 def assert_close(grad: dict, fd: np.ndarray, what: str) -> float:
@@ -71,8 +75,11 @@ def test_opening_gradient(fold, normalised: bool) -> None:
     sh = Banana(*BASE, fold=fold)
     S, S_h, S_p = sh.opening_area(H, normalised=normalised, grad=True)
     assert S == sh.opening_area(H, normalised=normalised)
-    assert_close(S_p, fd_dict(fold, lambda s: s.opening_area(H, normalised=normalised)),
-                 f"opening (normalised={normalised}), fold={fold!r}")
+    assert_close(
+        S_p,
+        fd_dict(fold, lambda s: s.opening_area(H, normalised=normalised)),
+        f"opening (normalised={normalised}), fold={fold!r}",
+    )
     fd_h = richardson(lambda dh: sh.opening_area(H + dh, normalised=normalised), 2e-3)
     assert abs(S_h - fd_h) <= TOL * abs(fd_h), (S_h, fd_h)
 
@@ -114,8 +121,11 @@ def test_lambda_against_mpmath() -> None:
 def test_arrays_of_h() -> None:
     sh = Banana(*BASE, fold="tangent")
     hh = np.array([[0.05, 0.1], [0.2, 0.3]])
-    for fn in (lambda h, g: sh.opening_area(h, grad=g), lambda h, g: sh.opening_area(h, normalised=True, grad=g),
-               lambda h, g: sh.vertical_deformation(h, grad=g)):
+    for fn in (
+        lambda h, g: sh.opening_area(h, grad=g),
+        lambda h, g: sh.opening_area(h, normalised=True, grad=g),
+        lambda h, g: sh.vertical_deformation(h, grad=g),
+    ):
         val, dh, dp = fn(hh, True)
         assert val.shape == dh.shape == hh.shape and sorted(dp) == sorted(VARIABLES)
         assert all(dp[n].shape == hh.shape for n in VARIABLES)

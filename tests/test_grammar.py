@@ -85,9 +85,11 @@ def in_tmp(tmp_path: Path) -> Path:
 @pytest.mark.parametrize("kind", sorted(_touching("x")))
 def test_code_in_a_string_never_runs(kind: str, in_tmp: Path) -> None:
     payload = _touching("pwned")[kind]
-    for build in (lambda: gs.GoursatSurface(**{**BASE, "U1": payload}),
-                  lambda: gs.Piece(U1=payload, U2="sin(u)", u_range=(0, 1)),
-                  lambda: gs.GoursatSurface(**{**BASE, "V1": payload})):
+    for build in (
+        lambda: gs.GoursatSurface(**{**BASE, "U1": payload}),
+        lambda: gs.Piece(U1=payload, U2="sin(u)", u_range=(0, 1)),
+        lambda: gs.GoursatSurface(**{**BASE, "V1": payload}),
+    ):
         with pytest.raises(ExpressionError):
             build()
     with pytest.raises(SceneError) as info:
@@ -107,8 +109,11 @@ def _run_cli(args: list[str]) -> tuple[int, str]:
 def test_cli_scene_with_code_exits_1_and_runs_nothing(cmd: str, in_tmp: Path) -> None:
     scene = in_tmp / "evil.toml"
     scene.write_text(SCENE.format(U1=f"'''{_touching('pwned')['import']}'''", V1='"cos(v)"'), encoding="utf-8")
-    args = {"run": ["run", str(scene), "--out", "out"], "verify": ["verify", str(scene)],
-            "energy": ["energy", str(scene), "--h", "0.1"]}[cmd]
+    args = {
+        "run": ["run", str(scene), "--out", "out"],
+        "verify": ["verify", str(scene)],
+        "energy": ["energy", str(scene), "--h", "0.1"],
+    }[cmd]
     code, err = _run_cli(args)
     assert code == 1
     line = err.strip().splitlines()[-1]
@@ -146,20 +151,23 @@ def test_deeply_nested_toml_is_a_scene_error(in_tmp: Path) -> None:
     assert parse_scene(ok).spec.V1.startswith("cos(v)")  # brackets inside a string or a comment do not count
 
 
-@pytest.mark.parametrize(("text", "where", "construct"), [
-    ("2 + u.real", "column 5", "an attribute access"),
-    ("u + sinn(u)", "column 5", "the unknown function 'sinn'"),
-    ("cos(u) + log(u, base=2)", "column 17", "the keyword argument base="),
-    ("2*u - (u > 1)", "column 8", "a comparison"),
-    ("(u +\n   u.real)", "line 2, column 4", "an attribute access"),
-    ("u + 'a'", "column 5", "a string"),
-    ("u + 2j", "column 5", "the imaginary number 2j"),
-    ("3 + I*u", "column 5", "'I' (the imaginary unit)"),
-    ("u // 2", "column 1", "the operator //"),
-    ("u + _secret", "column 5", "the name '_secret'"),
-    ("u^2 + u^3 + u.real", "column 13", "an attribute access"),  # ^ is read as **: columns still count the text
-    ("(u +\r\n  u^2 +\r u.real)", "line 3, column 2", "an attribute access"),
-])
+@pytest.mark.parametrize(
+    ("text", "where", "construct"),
+    [
+        ("2 + u.real", "column 5", "an attribute access"),
+        ("u + sinn(u)", "column 5", "the unknown function 'sinn'"),
+        ("cos(u) + log(u, base=2)", "column 17", "the keyword argument base="),
+        ("2*u - (u > 1)", "column 8", "a comparison"),
+        ("(u +\n   u.real)", "line 2, column 4", "an attribute access"),
+        ("u + 'a'", "column 5", "a string"),
+        ("u + 2j", "column 5", "the imaginary number 2j"),
+        ("3 + I*u", "column 5", "'I' (the imaginary unit)"),
+        ("u // 2", "column 1", "the operator //"),
+        ("u + _secret", "column 5", "the name '_secret'"),
+        ("u^2 + u^3 + u.real", "column 13", "an attribute access"),  # ^ is read as **: columns still count the text
+        ("(u +\r\n  u^2 +\r u.real)", "line 3, column 2", "an attribute access"),
+    ],
+)
 def test_message_names_the_construct_and_its_column(text: str, where: str, construct: str) -> None:
     with pytest.raises(ExpressionError) as info:
         to_expr(text, "U1", None)
@@ -190,9 +198,17 @@ def test_syntax_error_and_limits_have_clear_messages() -> None:
 
 def test_decimals_are_the_exact_rationals_of_their_text() -> None:
     assert to_expr("0.3*u", "U3", [u]) == sp.Rational(3, 10) * u
-    cases = {"1e-3": sp.Rational(1, 1000), "2.5E+2": sp.Integer(250), ".5": sp.Rational(1, 2), "5.": sp.Integer(5),
-             "0.1": sp.Rational(1, 10), "1_000.25": sp.Rational(4001, 4), "3.14159e-2": sp.Rational(314159, 10**7),
-             "-0.3": sp.Rational(-3, 10), "0x1f": sp.Integer(31)}
+    cases = {
+        "1e-3": sp.Rational(1, 1000),
+        "2.5E+2": sp.Integer(250),
+        ".5": sp.Rational(1, 2),
+        "5.": sp.Integer(5),
+        "0.1": sp.Rational(1, 10),
+        "1_000.25": sp.Rational(4001, 4),
+        "3.14159e-2": sp.Rational(314159, 10**7),
+        "-0.3": sp.Rational(-3, 10),
+        "0x1f": sp.Integer(31),
+    }
     for text, want in cases.items():
         got = to_expr(text, "U1", None)
         assert got == want and type(got) is type(want), text
@@ -223,15 +239,20 @@ def test_names_functions_and_constants() -> None:
         args = [x] * lo if name not in ("log", "atan2", "Min", "Max") else [x, 2 + u]
         assert to_expr(f"{name}({', '.join(map(str, args))})", "U1", None) == fn(*args), name
     assert to_expr("abs(u) + ln(u) + u^2", "U1", None) == sp.Abs(u) + sp.log(u) + u**2  # ^ binds as **
-    assert to_expr("2*u^-2^2 - u^0.5", "U1", None) == 2 * u**sp.Integer(-4) - sp.sqrt(u)
+    assert to_expr("2*u^-2^2 - u^0.5", "U1", None) == 2 * u ** sp.Integer(-4) - sp.sqrt(u)
     for bad in ("E", "pi", "sin", "I", "nan"):
         with pytest.raises(ExpressionError, match="Rename"):
             check_param_name(bad)
 
 
 def test_the_grammar_is_part_of_the_text_key() -> None:
-    parser = {"symbolic/grammar.py", "symbolic/grammar_source.py", "symbolic/grammar_tree.py", "symbolic/names.py",
-              "symbolic/symbols.py"}
+    parser = {
+        "symbolic/grammar.py",
+        "symbolic/grammar_source.py",
+        "symbolic/grammar_tree.py",
+        "symbolic/names.py",
+        "symbolic/symbols.py",
+    }
     assert parser <= set(PARSER_SOURCES)
     here = Path(grammar.__file__).parent
     assert {f"symbolic/{p.name}" for p in here.glob("grammar*.py")} <= set(PARSER_SOURCES)  # a new part is keyed too
@@ -251,9 +272,16 @@ ZEROS = {"E": 0, "F": 0, "G": 0, "M": 0}
 
 
 @pytest.mark.filterwarnings("ignore::goursat_sym.errors.RestShapeWarning")
-@pytest.mark.parametrize("change", [{"U1": "2 + 0.3*cos(u)"}, {"U2": "sin(u)*(1 + 0.2*cos(u))"},
-                                    {"U1": 2 + sp.Float(0.3) * sp.cos(u)}, {"U1": "2 + 0.3*cos(u)", "U3": "0.3*u"}],
-                         ids=["U1-decimal", "U2-decimal", "sympy-Float", "U3-decimal"])
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"U1": "2 + 0.3*cos(u)"},
+        {"U2": "sin(u)*(1 + 0.2*cos(u))"},
+        {"U1": 2 + sp.Float(0.3) * sp.cos(u)},
+        {"U1": "2 + 0.3*cos(u)", "U3": "0.3*u"},
+    ],
+    ids=["U1-decimal", "U2-decimal", "sympy-Float", "U3-decimal"],
+)
 def test_isometry_proof_holds_with_decimal_coefficients(change: dict) -> None:
     s = gs.GoursatSurface(**{**_README, **change}, families=())
     t0 = time.perf_counter()
@@ -272,8 +300,7 @@ def test_cli_verify_on_a_decimal_scene(in_tmp: Path) -> None:
 
 # ---------------------------------------------------------------- round trip of random expressions
 _A = sp.Symbol("a", real=True)
-_LEAVES = st.sampled_from([u, _A, sp.Integer(2), sp.Integer(-3), sp.Rational(3, 10), sp.Rational(-7, 4), sp.pi,
-                           sp.E])
+_LEAVES = st.sampled_from([u, _A, sp.Integer(2), sp.Integer(-3), sp.Rational(3, 10), sp.Rational(-7, 4), sp.pi, sp.E])
 _UNARY = [sp.sin, sp.cos, sp.tan, sp.exp, sp.sqrt, sp.atan, sp.sinh, sp.log, sp.Abs, sp.sign, sp.cot, sp.cbrt]
 
 
@@ -283,7 +310,9 @@ def _trees(leaves: st.SearchStrategy) -> st.SearchStrategy:
         st.tuples(leaves, leaves).map(lambda p: p[0] * p[1]),
         st.tuples(leaves, leaves).map(lambda p: p[0] - p[1]),
         st.tuples(leaves, st.sampled_from([u, _A, 2 + u])).map(lambda p: p[0] / p[1]),
-        st.tuples(leaves, st.sampled_from([2, 3, -1, sp.Rational(1, 2), sp.Rational(-3, 2)])).map(lambda p: p[0]**p[1]),
+        st.tuples(leaves, st.sampled_from([2, 3, -1, sp.Rational(1, 2), sp.Rational(-3, 2)])).map(
+            lambda p: p[0] ** p[1]
+        ),
         st.tuples(st.sampled_from(_UNARY), leaves).map(lambda p: p[0](p[1])),
         st.tuples(leaves, leaves).map(_atan2_max),
     )

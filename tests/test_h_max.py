@@ -22,8 +22,16 @@ from goursat_sym.errors import DivergenceWarning
 
 @pytest.fixture(scope="module")
 def readme() -> gs.GoursatSurface:
-    return gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-                             u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    return gs.GoursatSurface(
+        U1="2 + cos(u)",
+        U2="sin(u)",
+        U3="0.3*u",
+        V1="cos(v)",
+        V2="2*sin(v)",
+        u_range=(0, 2),
+        v_range=(-1, 1),
+        folds=(1.0,),
+    )
 
 
 def test_energy_array_up_to_h_max(readme: gs.GoursatSurface) -> None:
@@ -97,8 +105,16 @@ def test_mesh_export_with_fields_at_h_max(readme: gs.GoursatSurface, tmp_path: P
 def test_cli_mesh_at_h_max_writes_a_file(tmp_path: Path) -> None:
     from goursat_sym.app.cli import main
 
-    s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-                          u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+    s = gs.GoursatSurface(
+        U1="2 + cos(u)",
+        U2="sin(u)",
+        U3="0.3*u",
+        V1="cos(v)",
+        V2="2*sin(v)",
+        u_range=(0, 2),
+        v_range=(-1, 1),
+        folds=(1.0,),
+    )
     out = tmp_path / "q.vtu"
     assert main(["mesh", "--h", repr(s.h_max), "--n-u", "8", "--n-v", "6", "--out", str(out)]) == 0
     assert out.stat().st_size > 0

@@ -34,13 +34,16 @@ def test_normalise_families_orders_and_adds_the_shape_families() -> None:
     assert normalise_families(["bending_dh"]) == (*SHAPE_FAMILIES, "bending_dh")
 
 
-@pytest.mark.parametrize(("families", "fragment"), [
-    ("curvature", "expected a sequence of family names"),  # a bare string is not a sequence of names
-    (None, "expected a sequence of family names"),
-    (3, "got 3"),
-    (("curvatur",), "got unknown [\"'curvatur'\"]"),
-    (("curvature", 7, "normals"), "got unknown [\"'normals'\", '7']"),
-])
+@pytest.mark.parametrize(
+    ("families", "fragment"),
+    [
+        ("curvature", "expected a sequence of family names"),  # a bare string is not a sequence of names
+        (None, "expected a sequence of family names"),
+        (3, "got 3"),
+        (("curvatur",), "got unknown [\"'curvatur'\"]"),
+        (("curvature", 7, "normals"), "got unknown [\"'normals'\", '7']"),
+    ],
+)
 def test_normalise_families_errors(families: object, fragment: str) -> None:
     with pytest.raises(KernelError) as info:
         normalise_families(families)
@@ -53,7 +56,7 @@ def test_normalise_families_errors(families: object, fragment: str) -> None:
 def _fake_module(tmp_path: Path, sha: str) -> Path:
     """A minimal module the loader accepts: a header with its file hash, then the body."""
     path = tmp_path / f"fake_{sha[:8]}.py"
-    text = f"# file-sha256: {kernelfile.PLACEHOLDER}\n# end-of-header\nINPUTS_SHA256 = \"{sha}\"\nVALUE = 42\n"
+    text = f'# file-sha256: {kernelfile.PLACEHOLDER}\n# end-of-header\nINPUTS_SHA256 = "{sha}"\nVALUE = 42\n'
     path.write_text(kernelfile.seal(text), encoding="utf-8")
     return path
 
@@ -127,8 +130,14 @@ def test_param_values_are_read_only(readme_banana: gs.GoursatSurface) -> None:
 
 def test_h_max_equals_the_goursat_surface_and_the_closed_form(readme_banana: gs.GoursatSurface) -> None:
     c = readme_banana.compiled
-    again = CompiledSurface.build(c.kernels.module, piece_ranges=c.piece_ranges, v_range=c.v_range,
-                                  folds=c.folds, eps0=c.eps0, params=dict(zip(c.param_names, c.param_values)))
+    again = CompiledSurface.build(
+        c.kernels.module,
+        piece_ranges=c.piece_ranges,
+        v_range=c.v_range,
+        folds=c.folds,
+        eps0=c.eps0,
+        params=dict(zip(c.param_names, c.param_values)),
+    )
     assert again.h_max == c.h_max == readme_banana.h_max
     d, cc, v0 = 10.0, 10.0, 0.94  # h_max = d^2 / (c^2 tan^2 v0) = 0.53339 (README)
     assert abs(c.h_max - d**2 / (cc**2 * math.tan(v0) ** 2)) < 1e-14
@@ -160,8 +169,14 @@ def test_mesh_rejects_nu_as_a_grid_count(readme_banana: gs.GoursatSurface) -> No
 
 # --------------------------------------------------------------------------- codegen.store
 def _expression_set(name: str) -> codegen.ExpressionSet:
-    return codegen.ExpressionSet(pieces=((2 + sp.cos(u), sp.sin(u), sp.Integer(0)),), V1=sp.cos(v),
-                                 V2=sp.sin(v), params=(), families=SHAPE_FAMILIES, name=name)
+    return codegen.ExpressionSet(
+        pieces=((2 + sp.cos(u), sp.sin(u), sp.Integer(0)),),
+        V1=sp.cos(v),
+        V2=sp.sin(v),
+        params=(),
+        families=SHAPE_FAMILIES,
+        name=name,
+    )
 
 
 def test_module_path_names(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -180,8 +195,7 @@ def test_cache_dir_falls_back_to_xdg(tmp_path: Path, monkeypatch: pytest.MonkeyP
 
 
 @pytest.mark.slow
-def test_ensure_module_generates_on_a_miss_and_reuses_on_a_hit(tmp_path: Path,
-                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ensure_module_generates_on_a_miss_and_reuses_on_a_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     cache = tmp_path / "cache"
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cache))
     es = _expression_set(f"layers_{uuid.uuid4().hex[:8]}")

@@ -40,8 +40,11 @@ def test_every_folder_of_modules_is_a_package() -> None:
 
 
 def test_no_module_is_longer_than_the_limit() -> None:
-    lengths = {str(p.relative_to(ROOT)): len(p.read_text(encoding="utf-8").splitlines())
-               for p in sorted(PACKAGE.rglob("*.py")) if "__pycache__" not in p.parts}
+    lengths = {
+        str(p.relative_to(ROOT)): len(p.read_text(encoding="utf-8").splitlines())
+        for p in sorted(PACKAGE.rglob("*.py"))
+        if "__pycache__" not in p.parts
+    }
     assert len(lengths) > 30
     long = {name: n for name, n in lengths.items() if n > REPORT_LINES}
     if long:
@@ -94,8 +97,9 @@ def test_runtime_imports_no_sympy() -> None:
 @pytest.mark.slow
 def test_runtime_computes_an_energy_without_sympy_or_the_model() -> None:
     """A process that only loads a shipped module and the runtime gets the README banana's energy."""
-    want = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94,
-                     fold="jun1").surface.total_energy(0.26, rtol=1e-6)
+    want = gs.banana(
+        R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1"
+    ).surface.total_energy(0.26, rtol=1e-6)
     res = subprocess.run([sys.executable, "-c", _RUNTIME_ENERGY], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     got = float(res.stdout.strip().splitlines()[-1])

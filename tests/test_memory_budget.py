@@ -63,8 +63,18 @@ def _refuses_fast(call, *fragments: str) -> str:
 
 
 # ------------------------------------------------------------------ the budget itself
-@pytest.mark.parametrize("text,value", [("4096", 4096), ("512M", 2 ** 29), ("1.5G", 3 * 2 ** 29), ("2GiB", 2 ** 31),
-                                        ("64 mb", 2 ** 26), ("1t", 2 ** 40), ("3k", 3072)])
+@pytest.mark.parametrize(
+    "text,value",
+    [
+        ("4096", 4096),
+        ("512M", 2**29),
+        ("1.5G", 3 * 2**29),
+        ("2GiB", 2**31),
+        ("64 mb", 2**26),
+        ("1t", 2**40),
+        ("3k", 3072),
+    ],
+)
 def test_sizes_parse_with_binary_suffixes(text: str, value: int) -> None:
     assert budget.parse_size(text) == value
 
@@ -77,12 +87,12 @@ def test_a_malformed_variable_is_a_typed_error(text: str) -> None:
 
 def test_budget_is_a_quarter_of_the_available_memory_or_the_variable(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv(ENV, raising=False)
-    monkeypatch.setattr(budget, "available_memory", lambda: 8 * 2 ** 30)
-    assert budget.budget() == (2 * 2 ** 30, "1/4 of the 8 GiB available")
+    monkeypatch.setattr(budget, "available_memory", lambda: 8 * 2**30)
+    assert budget.budget() == (2 * 2**30, "1/4 of the 8 GiB available")
     monkeypatch.setattr(budget, "available_memory", lambda: None)
-    assert budget.budget()[0] == budget.FALLBACK == 2 * 2 ** 30
+    assert budget.budget()[0] == budget.FALLBACK == 2 * 2**30
     monkeypatch.setenv(ENV, "3G")
-    assert budget.budget() == (3 * 2 ** 30, f"{ENV}=3G")
+    assert budget.budget() == (3 * 2**30, f"{ENV}=3G")
 
 
 def test_available_memory_reads_meminfo() -> None:
@@ -96,7 +106,7 @@ def test_available_memory_reads_meminfo() -> None:
 
 def test_the_error_is_a_memory_error_and_a_goursat_error(small_budget) -> None:
     with pytest.raises(MemoryError):
-        budget.check("x", 2 ** 40, "a lot", "Ask for less")
+        budget.check("x", 2**40, "a lot", "Ask for less")
     assert issubclass(MemoryBudgetError, GoursatError)
 
 
@@ -113,17 +123,21 @@ def test_small_requests_skip_the_system_call_unless_the_variable_is_set(monkeypa
 
 # ------------------------------------------------------------------ the issue's probes
 def test_mesh_20000_squared_refuses_naming_the_size(plain, small_budget) -> None:
-    text = _refuses_fast(lambda: plain.mesh(0.1, n_u=20000, n_v=20000), "20,000 x 20,000", "GiB", "64 MiB",
-                         "Pass smaller n_u, n_v")
+    text = _refuses_fast(
+        lambda: plain.mesh(0.1, n_u=20000, n_v=20000), "20,000 x 20,000", "GiB", "64 MiB", "Pass smaller n_u, n_v"
+    )
     est = 20000 * 20000 * budget.MESH_NODE_BYTES
-    assert f"{est / 2 ** 30:.3g} GiB" in text
+    assert f"{est / 2**30:.3g} GiB" in text
 
 
 @pytest.mark.parametrize("call", ["mesh", "mesh_nodes", "isometry_report"])
 def test_a_count_of_1e9_fails_fast_with_any_budget(plain, monkeypatch: pytest.MonkeyPatch, call: str) -> None:
     monkeypatch.setenv(ENV, "4G")  # the estimate stops it before any array or loop of 10^9 nodes
-    fn = {"mesh": lambda: plain.mesh(0.1, n_u=10 ** 9), "mesh_nodes": lambda: plain.mesh_nodes(10 ** 9, 64),
-          "isometry_report": lambda: plain.isometry_report(0.1, n_u=10 ** 9)}[call]
+    fn = {
+        "mesh": lambda: plain.mesh(0.1, n_u=10**9),
+        "mesh_nodes": lambda: plain.mesh_nodes(10**9, 64),
+        "isometry_report": lambda: plain.isometry_report(0.1, n_u=10**9),
+    }[call]
     _refuses_fast(fn, "1,000,000,0")
 
 
@@ -137,26 +151,35 @@ def test_bad_counts_keep_their_domain_errors(plain, small_budget, tmp_path, n_u)
 
 
 def test_points_on_1e7_broadcast_points_refuse_without_allocating(plain, small_budget) -> None:
-    u, v = np.linspace(0.0, 2.0, 10 ** 4)[:, None], np.linspace(-1.0, 1.0, 10 ** 3)
+    u, v = np.linspace(0.0, 2.0, 10**4)[:, None], np.linspace(-1.0, 1.0, 10**3)
     _refuses_fast(lambda: plain.points(u, v, 0.1), "10,000,000 points x 3 outputs", "slices")
-    for call in (lambda: plain.theta(u, np.full((1, 10 ** 3), 0.1)), lambda: plain.z(v, u * 0.0),
-                 lambda: plain.normal(u, v, 0.1), lambda: plain.curvatures(u, v, 0.1),
-                 lambda: plain.first_form(u, v)):
+    for call in (
+        lambda: plain.theta(u, np.full((1, 10**3), 0.1)),
+        lambda: plain.z(v, u * 0.0),
+        lambda: plain.normal(u, v, 0.1),
+        lambda: plain.curvatures(u, v, 0.1),
+        lambda: plain.first_form(u, v),
+    ):
         _refuses_fast(call, "10,000,000 points")
 
 
 def test_fold_angle_refuses(fold_u3, small_budget) -> None:
-    _refuses_fast(lambda: fold_u3.fold_angle(0, np.linspace(-1, 1, 10 ** 4)[:, None], np.zeros((1, 10 ** 3))),
-                  "fold_angle")
+    _refuses_fast(lambda: fold_u3.fold_angle(0, np.linspace(-1, 1, 10**4)[:, None], np.zeros((1, 10**3))), "fold_angle")
 
 
 def test_exports_views_and_meshes_of_the_app_refuse(plain, banana, small_budget, tmp_path) -> None:
-    _refuses_fast(lambda: write_mesh(plain, tmp_path / "m.vtu", 0.1, n_u=3000, n_v=3000), "mesh export",
-                  "3,000 x 3,000 grid written as vtu with point fields")
+    _refuses_fast(
+        lambda: write_mesh(plain, tmp_path / "m.vtu", 0.1, n_u=3000, n_v=3000),
+        "mesh export",
+        "3,000 x 3,000 grid written as vtu with point fields",
+    )
     _refuses_fast(lambda: build_mesh(banana, 0.1, 1000, 1000, mirror=True), "with its mirror image")
     _refuses_fast(lambda: grid_fields(plain, 0.1, 1000, 1000), "mesh fields")
-    _refuses_fast(lambda: gs.view(plain, [0.0, 0.1], n_u=500, n_v=500, out=tmp_path / "v.html"), "view",
-                  "500 x 500 vertices x 2 frames")
+    _refuses_fast(
+        lambda: gs.view(plain, [0.0, 0.1], n_u=500, n_v=500, out=tmp_path / "v.html"),
+        "view",
+        "500 x 500 vertices x 2 frames",
+    )
     assert sorted(os.listdir(tmp_path)) == []
 
 
@@ -198,7 +221,7 @@ def test_an_export_just_under_the_budget_is_written(plain, small_budget, tmp_pat
 
 
 def test_estimates_grow_with_what_is_asked() -> None:
-    n = 10 ** 6
+    n = 10**6
     assert mesh_bytes(n) < mesh_bytes(n, mirror=True) < mesh_bytes(n, mirror=True, fields=True)
     assert export_bytes(n, "ply") < export_bytes(n, "vtu") < export_bytes(n, "vtu", fields=True)
     assert export_bytes(n, "vtu", fields=True) < export_bytes(n, "vtu", mirror=True, fields=True)
@@ -227,8 +250,9 @@ def test_gather_takes_broadcast_values_without_expanding_them() -> None:
 
 
 @pytest.mark.parametrize("size,n,m", [(4096, 20_000, (140, 150)), (1000, 3_500, (50, 60))])
-def test_chunked_results_equal_one_call(fold_u3, monkeypatch: pytest.MonkeyPatch, size: int, n: int,
-                                        m: tuple[int, int]) -> None:
+def test_chunked_results_equal_one_call(
+    fold_u3, monkeypatch: pytest.MonkeyPatch, size: int, n: int, m: tuple[int, int]
+) -> None:
     """Bit for bit: chunks of >= 4096 points run the vectorised kernels when one call does (>= 4096 points),
     and the point-by-point ones when it does not (fewer than 4096, second case)."""
     s = fold_u3
@@ -236,13 +260,17 @@ def test_chunked_results_equal_one_call(fold_u3, monkeypatch: pytest.MonkeyPatch
     u, v = rng.uniform(0.0, 2.0, n), rng.uniform(-1.0, 1.0, n)
     h = rng.choice([0.0, 0.2, 0.5], n)
     calls = {
-        "points": lambda: s.points(u, v, 0.5), "points h": lambda: s.points(u, v, h),
-        "points grid": lambda: s.points(u[:m[0], None], v[None, :m[1]], 0.3), "theta": lambda: s.theta(u, h),
-        "z": lambda: s.z(v, 0.4), "normal": lambda: s.normal(u, v, 0.5),
-        "fold_angle": lambda: s.fold_angle(0, v, 0.5), "unit_normal": lambda: s.shape.unit_normal(0.3, u, v),
+        "points": lambda: s.points(u, v, 0.5),
+        "points h": lambda: s.points(u, v, h),
+        "points grid": lambda: s.points(u[: m[0], None], v[None, : m[1]], 0.3),
+        "theta": lambda: s.theta(u, h),
+        "z": lambda: s.z(v, 0.4),
+        "normal": lambda: s.normal(u, v, 0.5),
+        "fold_angle": lambda: s.fold_angle(0, v, 0.5),
+        "unit_normal": lambda: s.shape.unit_normal(0.3, u, v),
         "mesh": lambda: s.mesh(0.3, *m)[0],
     }
-    monkeypatch.setattr(chunks, "CHUNK", 2 ** 40)
+    monkeypatch.setattr(chunks, "CHUNK", 2**40)
     whole = {k: f() for k, f in calls.items()}
     monkeypatch.setattr(chunks, "CHUNK", size)
     for k, f in calls.items():
@@ -254,8 +282,9 @@ def test_chunked_points_agree_with_the_closed_form_rest_shape(plain) -> None:
     u = np.linspace(0.0, 2.0, 3 * chunks.CHUNK + 17)
     v = np.linspace(-1.0, 1.0, u.size)
     P = plain.points(u, v, 0.0)
-    np.testing.assert_allclose(P, np.stack([np.cos(v) * (2 + np.cos(u)), np.cos(v) * np.sin(u), 2 * np.sin(v)], 1),
-                               rtol=0, atol=1e-13)
+    np.testing.assert_allclose(
+        P, np.stack([np.cos(v) * (2 + np.cos(u)), np.cos(v) * np.sin(u), 2 * np.sin(v)], 1), rtol=0, atol=1e-13
+    )
 
 
 def test_empty_inputs_give_empty_results(plain) -> None:
@@ -277,13 +306,14 @@ def test_allot_matches_the_one_at_a_time_greedy_rule() -> None:
         cells = int(rng.integers(k, 400))
         np.testing.assert_array_equal(grid._allot(lengths, cells), greedy(lengths, cells))
     t = time.perf_counter()
-    assert grid._allot(np.array([1.0, 2.0, 0.5]), 10 ** 8).sum() == 10 ** 8  # no loop over the cells
+    assert grid._allot(np.array([1.0, 2.0, 0.5]), 10**8).sum() == 10**8  # no loop over the cells
     assert time.perf_counter() - t < 0.1
 
 
 # ------------------------------------------------------------------ the CLI's large-file warning
-def test_cli_mesh_warns_in_one_line_above_the_threshold(monkeypatch: pytest.MonkeyPatch, tmp_path,
-                                                        capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_mesh_warns_in_one_line_above_the_threshold(
+    monkeypatch: pytest.MonkeyPatch, tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "m.ply"
     argv = ["mesh", "shape_only", "--n-u", "16", "--n-v", "8", "--out", str(out)]
     assert main(argv) == 0 and capsys.readouterr().err == ""
@@ -291,19 +321,23 @@ def test_cli_mesh_warns_in_one_line_above_the_threshold(monkeypatch: pytest.Monk
     assert main(argv) == 0
     err = capsys.readouterr().err.strip().splitlines()
     size = budget.format_bytes(file_bytes(16 * 8, "ply", fields=True))
-    assert err == [f"goursat-sym mesh: warning: {out} will be about {size} (more than 1000 B); writing it. "
-                   "Pass smaller --n-u, --n-v (or a format without point data: ply, stl)."]
+    assert err == [
+        f"goursat-sym mesh: warning: {out} will be about {size} (more than 1000 B); writing it. "
+        "Pass smaller --n-u, --n-v (or a format without point data: ply, stl)."
+    ]
     assert out.stat().st_size > 0
 
 
-def test_cli_run_warns_for_a_large_table(monkeypatch: pytest.MonkeyPatch, tmp_path,
-                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_run_warns_for_a_large_table(
+    monkeypatch: pytest.MonkeyPatch, tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
     (tmp_path / "s.toml").write_text(SCENE % "points = {h = [0.1], n_u = 8, n_v = 8}")
     monkeypatch.setattr(large_files, "LARGE_FILE_BYTES", 64 * 6 * 19)
     assert main(["run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"goursat-sym run: warning: {tmp_path / 'out' / 'points.csv'} will "
-                                               "be about 7.5 KiB"), err
+    assert len(err) == 1 and err[0].startswith(
+        f"goursat-sym run: warning: {tmp_path / 'out' / 'points.csv'} will be about 7.5 KiB"
+    ), err
     written = (tmp_path / "out" / "points.csv").stat().st_size
     assert abs(written - 64 * 6 * CSV_VALUE_BYTES) < 0.25 * written
 
@@ -348,11 +382,12 @@ _PEAK = textwrap.dedent("""
 
 @pytest.mark.slow
 def test_points_on_1e7_points_peak_below_3_5_times_the_result() -> None:
-    n = 10 ** 7
+    n = 10**7
     env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536")  # freed arrays return their pages: live arrays only
     env.pop(ENV, None)
-    out = subprocess.run([sys.executable, "-c", _PEAK, str(n)], capture_output=True, text=True, env=env,
-                         timeout=900, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", _PEAK, str(n)], capture_output=True, text=True, env=env, timeout=900, check=True
+    )
     r = json.loads(out.stdout.strip().splitlines()[-1])
     assert r["result"] == n * 3 * 8
     # measured here: 1.7x (the result, the checked copies of u and v, one chunk's temporaries); 22-27x before

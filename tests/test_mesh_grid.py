@@ -35,9 +35,15 @@ def awkward() -> gs.GoursatSurface:
 def piecewise() -> gs.GoursatSurface:
     """A circle arc then a straight segment (C1 at u = 1 only approximately: a C1 break), two folds."""
     return gs.GoursatSurface(
-        pieces=[gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
-                gs.Piece(U1="2 + cos(1) - 0.8*sin(1)*(u - 1)", U2="sin(1) + 1.3*(u - 1)", u_range=(1, 1.7))],
-        V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1), folds=(0.55, 1.31))
+        pieces=[
+            gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
+            gs.Piece(U1="2 + cos(1) - 0.8*sin(1)*(u - 1)", U2="sin(1) + 1.3*(u - 1)", u_range=(1, 1.7)),
+        ],
+        V1="cos(v)",
+        V2="2*sin(v)",
+        v_range=(-1, 1),
+        folds=(0.55, 1.31),
+    )
 
 
 def _bananas() -> dict[str, gs.Banana]:
@@ -111,8 +117,10 @@ def test_nodes_spread_by_arc_length(awkward):
     assert du.max() <= 1.2 * 2.0 / 39  # near-uniform overall: the longest cell close to range / cells
     # P = 5 + 4 cos u, arc-length mean on (0, 2): 5 + 2 sin 2
     P_typ = 5.0 + 2.0 * math.sin(2.0)
-    arc = [quad(lambda v: math.sqrt(math.sin(v) ** 2 * P_typ + 4.0 * math.cos(v) ** 2), a, b, epsabs=0,
-                epsrel=1e-12)[0] for a, b in zip(vv[:-1], vv[1:])]
+    arc = [
+        quad(lambda v: math.sqrt(math.sin(v) ** 2 * P_typ + 4.0 * math.cos(v) ** 2), a, b, epsabs=0, epsrel=1e-12)[0]
+        for a, b in zip(vv[:-1], vv[1:])
+    ]
     np.testing.assert_allclose(arc, np.mean(arc), rtol=1e-5)
 
 
@@ -132,15 +140,18 @@ def test_explicit_nodes_replace_the_counts(awkward):
     assert uu[2] == 0.3137 and vv.size == 4
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    (dict(u_nodes=[0.0, 0.3137, 1.0, 2.0]), r"u_nodes: expected every fold.*got none at \[1\.4142\]"),
-    (dict(u_nodes=[0.1, 0.3137, 1.4142, 2.0]), r"u_nodes: expected nodes from u_range\[0\] = 0\.0"),
-    (dict(u_nodes=[0.0, 1.4142, 0.3137, 2.0]), "strictly increasing"),
-    (dict(u_nodes=[[0.0, 2.0]]), "strictly increasing 1-D array"),
-    (dict(v_nodes=[-1.0, np.nan, 1.0]), "v_nodes: expected a strictly increasing"),
-    (dict(v_nodes=[-1.0, 0.5]), r"v_range\[1\] = 1\.0"),
-    (dict(n_u=5, u_nodes=[0.0, 0.3137, 1.4142, 2.0]), r"n_u=5 and 4 nodes\. Drop n_u"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(u_nodes=[0.0, 0.3137, 1.0, 2.0]), r"u_nodes: expected every fold.*got none at \[1\.4142\]"),
+        (dict(u_nodes=[0.1, 0.3137, 1.4142, 2.0]), r"u_nodes: expected nodes from u_range\[0\] = 0\.0"),
+        (dict(u_nodes=[0.0, 1.4142, 0.3137, 2.0]), "strictly increasing"),
+        (dict(u_nodes=[[0.0, 2.0]]), "strictly increasing 1-D array"),
+        (dict(v_nodes=[-1.0, np.nan, 1.0]), "v_nodes: expected a strictly increasing"),
+        (dict(v_nodes=[-1.0, 0.5]), r"v_range\[1\] = 1\.0"),
+        (dict(n_u=5, u_nodes=[0.0, 0.3137, 1.4142, 2.0]), r"n_u=5 and 4 nodes\. Drop n_u"),
+    ],
+)
 def test_explicit_nodes_errors(awkward, kwargs, match):
     with pytest.raises(DomainError, match=match):
         awkward.mesh(0.2, **kwargs)
@@ -208,8 +219,9 @@ def test_isometry_report_against_trimesh(awkward):
     da = np.abs(m1.area_faces / m0.area_faces - 1)
     assert (r.n_edges, r.n_triangles) == (len(m0.edges_unique), len(T)) == (3 * 23 * 16 + 23 + 16, 2 * 23 * 16)
     assert (r.n_u, r.n_v, r.h0, r.h) == (n_u, n_v, h0, h)
-    np.testing.assert_allclose([r.max_edge, r.mean_edge, r.max_area, r.mean_area],
-                               [de.max(), de.mean(), da.max(), da.mean()], rtol=1e-8)
+    np.testing.assert_allclose(
+        [r.max_edge, r.mean_edge, r.max_area, r.mean_area], [de.max(), de.mean(), da.max(), da.mean()], rtol=1e-8
+    )
     assert 0 < r.mean_edge < r.max_edge < 1e-2
     text = str(r)
     assert f"{r.max_edge:.3e}" in text and f"{r.mean_area:.3e}" in text and "24 x 17" in text

@@ -13,8 +13,9 @@ _REST = dict(U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 1), v_range=(-
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("U1", ["2 + Abs(cos(u))", "2 + Max(cos(u), 1/2)", "2 + sign(u + 1)*cos(u)",
-                                "2 + Min(cos(u), 3)"])
+@pytest.mark.parametrize(
+    "U1", ["2 + Abs(cos(u))", "2 + Max(cos(u), 1/2)", "2 + sign(u + 1)*cos(u)", "2 + Min(cos(u), 3)"]
+)
 def test_a_non_smooth_function_off_its_kink_is_the_smooth_surface(U1: str) -> None:
     smooth = gs.GoursatSurface(U1="2 + cos(u)", **_REST)
     s = gs.GoursatSurface(U1=U1, **_REST)

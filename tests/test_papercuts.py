@@ -18,8 +18,9 @@ from goursat_sym.app import plots
 from goursat_sym.app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-README_SURFACE = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-                      u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+README_SURFACE = dict(
+    U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,)
+)
 
 
 def test_curvatures_unpack_like_a_tuple() -> None:
@@ -32,8 +33,15 @@ def test_curvatures_unpack_like_a_tuple() -> None:
 
 def test_nan_parameter_is_a_parameter_value_error() -> None:
     with pytest.raises(E.ParameterValueError, match=r"params\['a'\]: expected a finite number, got nan"):
-        gs.GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)", u_range=(0, 1),
-                          v_range=(-1, 1), params={"a": math.nan})
+        gs.GoursatSurface(
+            U1="a + cos(u)",
+            U2="sin(u)",
+            V1="cos(v)",
+            V2="sin(v)",
+            u_range=(0, 1),
+            v_range=(-1, 1),
+            params={"a": math.nan},
+        )
     assert not issubclass(E.ParameterValueError, E.MissingParameterError)
 
 
@@ -49,8 +57,9 @@ def test_unused_parameter_warns_and_used_ones_do_not() -> None:
 
 def test_accuracy_warning_names_the_real_cause_at_small_h() -> None:
     """At h = 1e-10 the budget runs out in the sqrt(h) layer at a zero of w, not near h_max (0.93)."""
-    s = gs.GoursatSurface(U1="3 + cos(u)", U2="sin(u)", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 6),
-                          v_range=(-1, 1), folds="tangent")
+    s = gs.GoursatSurface(
+        U1="3 + cos(u)", U2="sin(u)", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 6), v_range=(-1, 1), folds="tangent"
+    )
     assert s.h_max == pytest.approx(0.9276, abs=1e-4)
     with pytest.warns(E.AccuracyWarning) as rec:
         s.bending_energy(1e-10, rtol=1e-12)
@@ -78,8 +87,9 @@ def test_plot_shell_draws_one_panel_per_h(tmp_path: Path, monkeypatch: pytest.Mo
     figs = []
     real = plots.save_figure
     monkeypatch.setattr(plots, "save_figure", lambda fig, path: (figs.append(fig), real(fig, path))[1])
-    assert main(["plot", "shell", "--h", "0.1", "0.4", "--n-u", "12", "--n-v", "8",
-                 "--out", str(tmp_path / "s.png")]) == 0
+    assert (
+        main(["plot", "shell", "--h", "0.1", "0.4", "--n-u", "12", "--n-v", "8", "--out", str(tmp_path / "s.png")]) == 0
+    )
     panels = [ax for ax in figs[0].axes if ax.name == "3d"]
     assert [ax.get_title() for ax in panels] == ["K at h = 0.1", "K at h = 0.4"]
     for ax in panels:  # equal axis scales
@@ -90,15 +100,24 @@ def test_plot_shell_draws_one_panel_per_h(tmp_path: Path, monkeypatch: pytest.Mo
 @pytest.mark.slow
 def test_quickstart_says_whether_the_cache_was_warm(tmp_path: Path) -> None:
     env = {**os.environ, "GOURSAT_SYM_CACHE": str(tmp_path / "cache")}
-    runs = [subprocess.run([sys.executable, str(ROOT / "scripts" / "quickstart.py")], capture_output=True, text=True,
-                           env=env, timeout=300) for _ in range(2)]
+    runs = [
+        subprocess.run(
+            [sys.executable, str(ROOT / "scripts" / "quickstart.py")],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+        for _ in range(2)
+    ]
     assert all(r.returncode == 0 for r in runs), runs[0].stderr[-500:]
     assert "cold cache" in runs[0].stdout.splitlines()[-1]
     assert "warm cache" in runs[1].stdout.splitlines()[-1]
 
 
-def test_run_into_an_unwritable_folder_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_into_an_unwritable_folder_is_an_output_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     """EPERM on the staging folder (an immutable or read-only folder; root ignores plain modes)."""
     import tempfile
 

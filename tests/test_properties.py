@@ -22,8 +22,12 @@ from test_invariants import _edge_discrepancy
 import goursat_sym as gs
 from goursat_sym.errors import GoursatError
 
-SETTINGS = settings(max_examples=12, deadline=None, derandomize=True,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+SETTINGS = settings(
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
 RTOL = 1e-9
 
@@ -36,9 +40,16 @@ def family() -> gs.GoursatSurface:
 @st.composite
 def bananas(draw: st.DrawFn) -> gs.Banana:
     alpha1 = draw(st.floats(0.45, 1.2))
-    args = dict(R1=draw(st.floats(0.5, 2.0)), alpha1=alpha1, alpha2=draw(st.floats(0.2, 1.0)) * alpha1,
-                b=draw(st.floats(0.5, 2.0)), c=draw(st.floats(4.0, 20.0)), d=draw(st.floats(4.0, 30.0)),
-                v0=draw(st.floats(0.5, 1.2)), fold=draw(st.sampled_from(["none", "jun1", "jun2", "tangent"])))
+    args = dict(
+        R1=draw(st.floats(0.5, 2.0)),
+        alpha1=alpha1,
+        alpha2=draw(st.floats(0.2, 1.0)) * alpha1,
+        b=draw(st.floats(0.5, 2.0)),
+        c=draw(st.floats(4.0, 20.0)),
+        d=draw(st.floats(4.0, 30.0)),
+        v0=draw(st.floats(0.5, 1.2)),
+        fold=draw(st.sampled_from(["none", "jun1", "jun2", "tangent"])),
+    )
     try:
         return gs.banana(**args)
     except GoursatError:
@@ -116,11 +127,11 @@ def test_profile_scale_law(family: gs.GoursatSurface, seed: int, scale: float) -
     big = s.with_params(a=scale)
     assert math.isclose(big.h_max, scale**2 * s.h_max, rel_tol=1e-12)
     for h in _hs(s, seed):
-        assert math.isclose(big.bending_energy(scale**2 * h, rtol=1e-11), s.bending_energy(h, rtol=1e-11),
-                            rel_tol=1e-9)
+        assert math.isclose(big.bending_energy(scale**2 * h, rtol=1e-11), s.bending_energy(h, rtol=1e-11), rel_tol=1e-9)
         if s.folds:
-            assert math.isclose(big.fold_energy(scale**2 * h, rtol=1e-11), scale * s.fold_energy(h, rtol=1e-11),
-                                rel_tol=1e-9)
+            assert math.isclose(
+                big.fold_energy(scale**2 * h, rtol=1e-11), scale * s.fold_energy(h, rtol=1e-11), rel_tol=1e-9
+            )
 
 
 @settings(SETTINGS, max_examples=6)
@@ -158,11 +169,15 @@ def test_banana_scale_law(bn: gs.Banana, seed: int, scale: float) -> None:
     big = gs.banana(scale * bn.R1, bn.alpha1, bn.alpha2, bn.b, bn.c, scale * bn.d, bn.v0, fold=bn.fold)
     assert math.isclose(big.h_max, scale**2 * bn.h_max, rel_tol=1e-12)
     for h in _hs(bn.surface, seed):
-        assert math.isclose(big.surface.bending_energy(scale**2 * h, rtol=1e-11),
-                            bn.surface.bending_energy(h, rtol=1e-11), rel_tol=1e-9)
+        assert math.isclose(
+            big.surface.bending_energy(scale**2 * h, rtol=1e-11), bn.surface.bending_energy(h, rtol=1e-11), rel_tol=1e-9
+        )
         if bn.surface.folds:
-            assert math.isclose(big.surface.fold_energy(scale**2 * h, rtol=1e-11),
-                                scale * bn.surface.fold_energy(h, rtol=1e-11), rel_tol=1e-9)
+            assert math.isclose(
+                big.surface.fold_energy(scale**2 * h, rtol=1e-11),
+                scale * bn.surface.fold_energy(h, rtol=1e-11),
+                rel_tol=1e-9,
+            )
 
 
 def _aligned_edge_discrepancy(s: gs.GoursatSurface, h: float, counts: np.ndarray, nv: int) -> float:
@@ -178,9 +193,11 @@ def _aligned_edge_discrepancy(s: gs.GoursatSurface, h: float, counts: np.ndarray
     U, V = np.meshgrid(uu, vv, indexing="ij")
     X0, X1 = (s.points(U.ravel(), V.ravel(), x).reshape(*U.shape, 3) for x in (0.0, h))
     d = 0.0
-    for sl_a, sl_b in (((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
-                       ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-                       ((slice(1, None), slice(1, None)), (slice(None, -1), slice(None, -1)))):
+    for sl_a, sl_b in (
+        ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+        ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+        ((slice(1, None), slice(1, None)), (slice(None, -1), slice(None, -1))),
+    ):
         l0 = np.linalg.norm(X0[sl_a] - X0[sl_b], axis=-1)
         l1 = np.linalg.norm(X1[sl_a] - X1[sl_b], axis=-1)
         d = max(d, float(np.max(np.abs(l1 - l0) / l0)))

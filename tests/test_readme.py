@@ -37,7 +37,9 @@ def _commands() -> list[tuple[str, list[str]]]:
 
 
 def test_readme_pycon_blocks_run_as_doctests() -> None:
-    res = doctest.testfile(str(README), module_relative=False, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    res = doctest.testfile(
+        str(README), module_relative=False, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+    )
     assert res.attempted >= 20 and res.failed == 0
 
 
@@ -48,19 +50,25 @@ def _run(cmd: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pyte
     return [line.rstrip() for line in capsys.readouterr().out.splitlines()]
 
 
-@pytest.mark.parametrize("cmd, expected", [c for c in _commands() if c[0].split()[1] in FAST], ids=lambda x: str(x)[:40])
-def test_readme_command_prints_what_the_readme_shows(cmd: str, expected: list[str], tmp_path: Path,
-                                                      monkeypatch: pytest.MonkeyPatch,
-                                                      capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "cmd, expected", [c for c in _commands() if c[0].split()[1] in FAST], ids=lambda x: str(x)[:40]
+)
+def test_readme_command_prints_what_the_readme_shows(
+    cmd: str, expected: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     got = _run(cmd, tmp_path, monkeypatch, capsys)
     assert got == expected if expected else got
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cmd, expected", [c for c in _commands() if c[0].split()[1] not in FAST
-                                           and not any(n in c[0] for n in NOT_RUN)], ids=lambda x: str(x)[:40])
-def test_readme_other_commands_run(cmd: str, expected: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                   capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "cmd, expected",
+    [c for c in _commands() if c[0].split()[1] not in FAST and not any(n in c[0] for n in NOT_RUN)],
+    ids=lambda x: str(x)[:40],
+)
+def test_readme_other_commands_run(
+    cmd: str, expected: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     got = _run(cmd, tmp_path, monkeypatch, capsys)
     if expected:
         assert got == expected

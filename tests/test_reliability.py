@@ -13,9 +13,11 @@ import pytest
 # Every test here starts processes in a cold kernel cache (generation, compilation, crashes, races).
 pytestmark = pytest.mark.slow
 
-_SURF = ("import goursat_sym as gs; "
-         "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', "
-         "u_range=(0, 1), v_range=(-0.5, 0.5)); ")
+_SURF = (
+    "import goursat_sym as gs; "
+    "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', "
+    "u_range=(0, 1), v_range=(-0.5, 0.5)); "
+)
 
 
 def _env(cache: Path) -> dict[str, str]:
@@ -24,18 +26,25 @@ def _env(cache: Path) -> dict[str, str]:
 
 def test_four_processes_generate_and_compile_the_same_module(tmp_path: Path) -> None:
     code = _SURF + "print(repr(float(s.curvatures(0.3, 0.1, 0.05).K)))"
-    procs = [subprocess.Popen([sys.executable, "-c", code], env=_env(tmp_path), stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for _ in range(4)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", code], env=_env(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(4)
+    ]
     outs = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), [e for _, e in outs]
     assert len({o.strip() for o, _ in outs}) == 1  # identical results
     mods = list(tmp_path.glob("surface_*.py"))
     assert len(mods) == 1 and not list(tmp_path.glob(".*.tmp"))
-    check = (_SURF + "from goursat_sym.codegen.store import module_status; from pathlib import Path; "
-             f"print(module_status(Path(r'{mods[0]}'), s.expression_set)); s.curvatures(0.3, 0.1, 0.05); "
-             "m = s.kernels.module; print(sum(sum(f.stats.cache_hits.values()) for f in (m.curvature, m.curvature_exact)))")
-    res = subprocess.run([sys.executable, "-c", check], env=_env(tmp_path), capture_output=True, text=True,
-                         check=True, timeout=300)
+    check = (
+        _SURF + "from goursat_sym.codegen.store import module_status; from pathlib import Path; "
+        f"print(module_status(Path(r'{mods[0]}'), s.expression_set)); s.curvatures(0.3, 0.1, 0.05); "
+        "m = s.kernels.module; print(sum(sum(f.stats.cache_hits.values()) for f in (m.curvature, m.curvature_exact)))"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", check], env=_env(tmp_path), capture_output=True, text=True, check=True, timeout=300
+    )
     status, hits = res.stdout.split()
     assert status == "ok" and int(hits) >= 1  # the Numba cache written concurrently still loads
 
@@ -63,8 +72,9 @@ def test_generation_killed_mid_write_leaves_the_previous_file(tmp_path: Path) ->
     p.wait(timeout=30)
     time.sleep(0.1)
     assert mod.read_bytes() == before
-    res = subprocess.run([sys.executable, "-c", code + "; print('ok')"], env=_env(tmp_path), capture_output=True,
-                         text=True, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-c", code + "; print('ok')"], env=_env(tmp_path), capture_output=True, text=True, timeout=300
+    )
     assert res.returncode == 0 and res.stdout.strip().endswith("ok")
 
 
@@ -83,9 +93,11 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
     es = next(e for e in builtin_expression_sets() if e.name == "banana_circle")
     path = gen / "banana_circle.py"
     text = path.read_text()
-    bad = {"truncated": text[: len(text) // 3],
-           "edited": text.replace("math.sqrt", "math.fabs", 1),
-           "other-sympy": kernelfile.seal(text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1))}[damage]
+    bad = {
+        "truncated": text[: len(text) // 3],
+        "edited": text.replace("math.sqrt", "math.fabs", 1),
+        "other-sympy": kernelfile.seal(text.replace(f"# sympy {sympy.__version__},", "# sympy 1.12,", 1)),
+    }[damage]
     path.write_text(bad)
     from goursat_sym.codegen import store
     from goursat_sym.runtime import loader

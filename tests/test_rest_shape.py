@@ -78,12 +78,19 @@ def test_no_warning_with_tangent_folds_or_a_fold_at_each_point():
 
 def test_double_zero_does_not_warn():
     """r = 2 + u, polar angle (u - 1)^3: w = r^2 3 (u - 1)^2 touches 0 at u = 1 without crossing."""
-    s, caught = build(U1="(2 + u)*cos((u - 1)**3)", U2="(2 + u)*sin((u - 1)**3)", V1="cos(v)", V2="sin(v)",
-                      u_range=(0, 2), v_range=(-1, 1))
+    s, caught = build(
+        U1="(2 + u)*cos((u - 1)**3)",
+        U2="(2 + u)*sin((u - 1)**3)",
+        V1="cos(v)",
+        V2="sin(v)",
+        u_range=(0, 2),
+        v_range=(-1, 1),
+    )
     assert caught == [] and s.w_sign_changes == ()
     uu, vv = grid(s.u_range, s.v_range)
-    want = entered(lambda t: (2 + t) * np.cos((t - 1) ** 3), lambda t: (2 + t) * np.sin((t - 1) ** 3),
-                   np.cos, np.sin, uu, vv)
+    want = entered(
+        lambda t: (2 + t) * np.cos((t - 1) ** 3), lambda t: (2 + t) * np.sin((t - 1) ** 3), np.cos, np.sin, uu, vv
+    )
     assert np.max(np.abs(s.points(uu, vv, 0.0) - want)) < 1e-12
 
 
@@ -120,8 +127,10 @@ def test_tangent_piecewise_with_a_sign_change_across_the_junction():
     """Arc (3 + cos u, sin u) on [0, 3] (w = 3 cos u + 1: root acos(-1/3), w(3) = -1.97), then a line with
     direction (1, 2) on [3, 4] (w = 2 U1 - U2 = 3.88 > 0): w changes sign across the C0 junction u = 3."""
     c3, s3 = math.cos(3.0), math.sin(3.0)
-    pieces = [gs.Piece(U1="3 + cos(u)", U2="sin(u)", u_range=(0, 3)),
-              gs.Piece(U1=f"{3 + c3!r} + (u - 3)", U2=f"{s3!r} + 2*(u - 3)", u_range=(3, 4))]
+    pieces = [
+        gs.Piece(U1="3 + cos(u)", U2="sin(u)", u_range=(0, 3)),
+        gs.Piece(U1=f"{3 + c3!r} + (u - 3)", U2=f"{s3!r} + 2*(u - 3)", u_range=(3, 4)),
+    ]
     common = dict(pieces=pieces, V1="2 + cos(v)", V2="sin(v)", v_range=(-1, 1))
     s0, caught = build(**common)
     assert len(caught) == 1 and "u = 1.910633236, 3 inside" in str(caught[0].message)

@@ -17,8 +17,16 @@ from goursat_sym.model.loading import load_module
 
 SHAPE = ("profile", "theta", "meridian")
 #: The README surface (tests/conftest.py README).
-README = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0),
-              v_range=(-1.0, 1.0), folds=(1.0,))
+README = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    U3="0.3*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+)
 
 # A surface used by no other test, so that its modules are really generated in the temporary cache.
 SURFACE = """
@@ -55,8 +63,9 @@ def cold_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def shape_only(cold_cache: Path) -> sc.Scene:
     """A shape-only scene whose module is generated (and loaded) in a fresh GOURSAT_SYM_CACHE."""
-    scene = _scene('points = {h = [0.0, 0.5], n_u = 5, n_v = 4}\nmesh = {h = 0.5, n_u = 6, n_v = 5}\n',
-                   surface=SHAPE_SURFACE)
+    scene = _scene(
+        "points = {h = [0.0, 0.5], n_u = 5, n_v = 4}\nmesh = {h = 0.5, n_u = 6, n_v = 5}\n", surface=SHAPE_SURFACE
+    )
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
         scene.surface().kernels  # noqa: B018 - generate and import now, inside the temporary cache
@@ -77,12 +86,25 @@ def test_every_builtin_scene_loads() -> None:
 def test_builtin_figures_use_the_papers_parameters() -> None:
     f1, f3, f4 = (sc.builtin_scene(n).spec for n in ("fig1", "fig3", "fig4"))
     assert (f1.R1, f1.b, f1.d, f1.fold) == (0.58, 0.5, 30.0, "jun1")
-    assert (f3.R1, f3.alpha1, f3.alpha2, f3.b, f3.c, f3.d, f3.v0, f3.fold) == (1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0,
-                                                                               0.94, "jun1")
+    assert (f3.R1, f3.alpha1, f3.alpha2, f3.b, f3.c, f3.d, f3.v0, f3.fold) == (
+        1.0,
+        0.7752,
+        0.7752,
+        1.0,
+        10.0,
+        10.0,
+        0.94,
+        "jun1",
+    )
     from goursat_sym.model.families import studies
 
-    assert (f4.alpha1, f4.alpha2, f4.c, f4.v0, f4.fold) == (studies.ALPHA1, studies.ALPHA2, studies.C, studies.V0,
-                                                           "tangent")
+    assert (f4.alpha1, f4.alpha2, f4.c, f4.v0, f4.fold) == (
+        studies.ALPHA1,
+        studies.ALPHA2,
+        studies.C,
+        studies.V0,
+        "tangent",
+    )
     assert f4.R1 in studies.R1_VALUES and f4.d == pytest.approx(10.0 / f4.R1**2, rel=1e-15)
     assert sc.builtin_scene("fig3").families() == kernelspec.ALL_FAMILIES
     energy = sc.builtin_scene("fig3").output("energy")
@@ -111,24 +133,29 @@ def test_unknown_builtin_scene_suggests_a_name() -> None:
 
 
 # --------------------------------------------------------------------------- families
-@pytest.mark.parametrize("outputs, folds, extra", [
-    ('points = {h = 0.1}', True, ()),
-    ('mesh = {h = 0.1, format = "ply"}', True, ()),
-    ('mesh = {h = 0.1, fields = true}', True, ("curvature", "curvature_rest")),
-    ('curvature = {h = [0.1]}', True, ("curvature", "curvature_rest")),
-    ('energy = {h = [0.1]}', True, ("forms", "forms_rest", "bending", "normal_delta")),
-    ('energy = {h = [0.1]}', False, ("forms", "forms_rest", "bending")),
-    ('fold_angles = {h = [0.1]}', True, ("normal", "normal_rest")),
-    ('fold_angles = {h = [0.1]}', False, ()),
-])
+@pytest.mark.parametrize(
+    "outputs, folds, extra",
+    [
+        ("points = {h = 0.1}", True, ()),
+        ('mesh = {h = 0.1, format = "ply"}', True, ()),
+        ("mesh = {h = 0.1, fields = true}", True, ("curvature", "curvature_rest")),
+        ("curvature = {h = [0.1]}", True, ("curvature", "curvature_rest")),
+        ("energy = {h = [0.1]}", True, ("forms", "forms_rest", "bending", "normal_delta")),
+        ("energy = {h = [0.1]}", False, ("forms", "forms_rest", "bending")),
+        ("fold_angles = {h = [0.1]}", True, ("normal", "normal_rest")),
+        ("fold_angles = {h = [0.1]}", False, ()),
+    ],
+)
 def test_families_follow_the_outputs(outputs: str, folds: bool, extra: tuple[str, ...]) -> None:
     fam = _scene(outputs, folds=folds).families()
     assert fam == tuple(f for f in kernelspec.ALL_FAMILIES if f in SHAPE + extra)
 
 
 def test_banana_scene_families_and_fold() -> None:
-    none = sc.parse_scene('[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.5\nb = 1.0\nc = 10.0\nd = 10.0\n'
-                          'v0 = 0.94\n[outputs]\nenergy = {h = [0.1]}\n')
+    none = sc.parse_scene(
+        "[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.5\nb = 1.0\nc = 10.0\nd = 10.0\n"
+        "v0 = 0.94\n[outputs]\nenergy = {h = [0.1]}\n"
+    )
     assert none.spec.fold == "none" and "normal_delta" not in none.families()
 
 
@@ -158,8 +185,14 @@ def test_shape_only_module_has_no_curvature_or_bending_kernel(shape_only: sc.Sce
     assert f"FAMILIES = {SHAPE!r}" in text
     for fam in SHAPE:
         assert f"def _{fam}_0(" in text
-    for absent in ("def _curvature_", "def _bending_", "def bending_grid(", "def _normal_delta_", "def _forms_",
-                   "def _normal_"):
+    for absent in (
+        "def _curvature_",
+        "def _bending_",
+        "def bending_grid(",
+        "def _normal_delta_",
+        "def _forms_",
+        "def _normal_",
+    ):
         assert absent not in text
     assert s.kernels.families == SHAPE
 
@@ -187,7 +220,7 @@ def test_full_scene_module_has_every_kernel(cold_cache: Path, monkeypatch: pytes
 
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(cold_cache))
     monkeypatch.setattr(loader, "_LOADED", {})  # another test of this process may have loaded it from elsewhere
-    scene = _scene('points = {h = 0.1}\ncurvature = {h = 0.1}\nenergy = {h = 0.1}\nfold_angles = {h = 0.1}\n')
+    scene = _scene("points = {h = 0.1}\ncurvature = {h = 0.1}\nenergy = {h = 0.1}\nfold_angles = {h = 0.1}\n")
     assert scene.families() == kernelspec.ALL_FAMILIES
     mod = load_module(scene.surface().expression_set)
     path, text = Path(mod.__file__), Path(mod.__file__).read_text(encoding="utf-8")
@@ -204,7 +237,7 @@ def test_surface_without_folds_has_no_normal_delta_kernel(tmp_path: Path, monkey
     # a cache of its own: SURFACE's module (one per expression set, whatever the families) is in cold_cache already
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
     monkeypatch.setattr(loader, "_LOADED", {})
-    scene = _scene('energy = {h = [0.1]}\nfold_angles = {h = [0.1]}\n', folds=False)
+    scene = _scene("energy = {h = [0.1]}\nfold_angles = {h = [0.1]}\n", folds=False)
     mod = load_module(scene.surface().expression_set)
     text = Path(mod.__file__).read_text(encoding="utf-8")
     assert Path(mod.__file__).parent == tmp_path
@@ -217,9 +250,11 @@ BANANA = "[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.7752\nb = 1.0\nc = 10.
 OK_SURFACE = SURFACE + FOLDS
 OUT = "\n[outputs]\npoints = {h = [0.1]}\n"
 #: Two pieces: the first the README arc on [0, 1]; the second's U1, U2 and u_range to fill in.
-_PIECES = ('[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\n'
-           '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
-           '[[surface.pieces]]\nU1 = "%s"\nU2 = "%s"\nu_range = %s\n' + OUT)
+_PIECES = (
+    '[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\n'
+    '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
+    '[[surface.pieces]]\nU1 = "%s"\nU2 = "%s"\nu_range = %s\n' + OUT
+)
 
 BAD = {
     "missing V2": (OK_SURFACE.replace('V2 = "2*sin(v)"\n', "") + OUT, "surface.V2"),
@@ -238,8 +273,7 @@ BAD = {
     "old nv in mesh": (OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, n_u = 8, nv = 8}\n", "outputs.mesh.nv"),
     "old nv in fold angles": (OK_SURFACE + "\n[outputs]\nfold_angles = {h = 0.1, nv = 8}\n", "outputs.fold_angles.nv"),
     "u_range not a pair": (OK_SURFACE.replace("u_range = [0.0, 2.0]", "u_range = [0.0]") + OUT, "surface.u_range"),
-    "v_range reversed": (OK_SURFACE.replace("v_range = [-1.0, 1.0]", "v_range = [1.0, -1.0]") + OUT,
-                         "surface.v_range"),
+    "v_range reversed": (OK_SURFACE.replace("v_range = [-1.0, 1.0]", "v_range = [1.0, -1.0]") + OUT, "surface.v_range"),
     "params not numbers": (OK_SURFACE.replace("a = 2.25", 'a = "two"') + OUT, "surface.params.a"),
     "output not a table": (OK_SURFACE + "\n[outputs]\npoints = 3\n", "outputs.points"),
     "unknown output": (OK_SURFACE + "\n[outputs]\nvolume = {h = [0.1]}\n", "outputs.volume"),
@@ -257,18 +291,24 @@ BAD = {
     "h bad string": (OK_SURFACE + '\n[outputs]\npoints = {h = ["0.5*hmax"]}\n', "outputs.points.h[0]"),
     "h fraction above 1": (OK_SURFACE + '\n[outputs]\npoints = {h = ["1.5*h_max"]}\n', "outputs.points.h[0]"),
     "v outside v_range": (OK_SURFACE + "\n[outputs]\npoints = {h = 0.1, v = [2.0]}\n", "outputs.points.v[0]"),
-    "mesh fields in ply": (OK_SURFACE + '\n[outputs]\nmesh = {h = 0.1, format = "ply", fields = true}\n',
-                           "outputs.mesh.fields"),
+    "mesh fields in ply": (
+        OK_SURFACE + '\n[outputs]\nmesh = {h = 0.1, format = "ply", fields = true}\n',
+        "outputs.mesh.fields",
+    ),
     "mesh format": (OK_SURFACE + '\n[outputs]\nmesh = {h = 0.1, format = "vtp"}\n', "outputs.mesh.format"),
-    "caps on a user surface": (OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, mirror = true, caps = true}\n",
-                               "outputs.mesh.caps"),
+    "caps on a user surface": (
+        OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, mirror = true, caps = true}\n",
+        "outputs.mesh.caps",
+    ),
     "figure name": (OK_SURFACE + '\n[outputs]\nfigures = ["fig5"]\n', "outputs.figures[0]"),
     "both models": (OK_SURFACE + BANANA + OUT, "banana"),
     "pieces and U1": (OK_SURFACE + '[[surface.pieces]]\nU1 = "2"\nU2 = "u"\nu_range = [0, 1]\n' + OUT, "surface.U1"),
-    "pieces gap": ('[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\n'
-                   '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
-                   '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [1.5, 2]\n' + OUT,
-                   "surface.pieces[1].u_range"),
+    "pieces gap": (
+        '[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\n'
+        '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
+        '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [1.5, 2]\n' + OUT,
+        "surface.pieces[1].u_range",
+    ),
     "pieces do not meet": (_PIECES % ("3 + cos(u)", "sin(u)", "[1, 2]"), "surface.pieces[1]"),
     "piece range reversed": (_PIECES % ("2 + cos(u)", "sin(u)", "[2, 1]"), "surface.pieces[1].u_range"),
     "piece with an unknown symbol": (_PIECES % ("2 + cos(u)", "q*sin(u)", "[1, 2]"), "surface.pieces[1].U2"),
@@ -277,8 +317,10 @@ BAD = {
     "V1 not real": (OK_SURFACE.replace('"cos(v)"', '"sqrt(v)"') + OUT, "surface.V1"),
     "V1 with an unknown symbol": (OK_SURFACE.replace('"cos(v)"', '"k*cos(v)"') + OUT, "surface.V1"),
     "V1 + U3 vanishes": (OK_SURFACE.replace('"cos(v)"', '"cos(v) - 0.8"') + OUT, "surface"),
-    "profile through the axis": (OK_SURFACE.replace('"a + cos(u)"', '"a*(1 - u)"').replace('"sin(u)"', '"0"') + OUT,
-                                 "surface"),
+    "profile through the axis": (
+        OK_SURFACE.replace('"a + cos(u)"', '"a*(1 - u)"').replace('"sin(u)"', '"0"') + OUT,
+        "surface",
+    ),
     "param name reserved": (OK_SURFACE.replace("a = 2.25", "a = 2.25, h = 1.0") + OUT, "surface.params.h"),
     "param not finite": (OK_SURFACE.replace("a = 2.25", "a = inf") + OUT, "surface.params.a"),
     "banana R1 negative": (BANANA.replace("R1 = 1.0", "R1 = -1.0") + OUT, "banana.R1"),
@@ -359,8 +401,11 @@ def test_error_messages_suggest_fixes() -> None:
         sc.parse_scene(BAD["misspelled option"][0])
     with pytest.raises(SceneError, match="did you mean 'outputs'"):
         sc.parse_scene(BAD["misspelled section"][0])
-    with pytest.raises(SceneError, match=r"outputs\.energy\.rtol: expected a finite number in \[1e-14, 0\.1\], "
-                                         r"got 'small' \(a string\)\. Fix:"):
+    with pytest.raises(
+        SceneError,
+        match=r"outputs\.energy\.rtol: expected a finite number in \[1e-14, 0\.1\], "
+        r"got 'small' \(a string\)\. Fix:",
+    ):
         sc.parse_scene(BAD["rtol is a string"][0])
 
 
@@ -370,14 +415,23 @@ def test_missing_scene_file(tmp_path: Path) -> None:
 
 
 def test_pieces_build_the_same_surface_as_gs_piece() -> None:
-    scene = sc.parse_scene('[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\nfolds = [1.5]\n'
-                           '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
-                           '[[surface.pieces]]\nU1 = "2 + cos(1) - sin(1)*(u - 1)"\nU2 = "sin(1) + cos(1)*(u - 1)"\n'
-                           'U3 = 0\nu_range = [1, 2]\n' + OUT)
-    direct = gs.GoursatSurface(pieces=[gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
-                                       gs.Piece(U1="2 + cos(1) - sin(1)*(u - 1)", U2="sin(1) + cos(1)*(u - 1)",
-                                                u_range=(1, 2))],
-                               V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1), folds=(1.5,), families=SHAPE)
+    scene = sc.parse_scene(
+        '[surface]\nV1 = "cos(v)"\nV2 = "2*sin(v)"\nv_range = [-1, 1]\nfolds = [1.5]\n'
+        '[[surface.pieces]]\nU1 = "2 + cos(u)"\nU2 = "sin(u)"\nu_range = [0, 1]\n'
+        '[[surface.pieces]]\nU1 = "2 + cos(1) - sin(1)*(u - 1)"\nU2 = "sin(1) + cos(1)*(u - 1)"\n'
+        "U3 = 0\nu_range = [1, 2]\n" + OUT
+    )
+    direct = gs.GoursatSurface(
+        pieces=[
+            gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1)),
+            gs.Piece(U1="2 + cos(1) - sin(1)*(u - 1)", U2="sin(1) + cos(1)*(u - 1)", u_range=(1, 2)),
+        ],
+        V1="cos(v)",
+        V2="2*sin(v)",
+        v_range=(-1, 1),
+        folds=(1.5,),
+        families=SHAPE,
+    )
     assert scene.surface().expression_set == direct.expression_set
     assert len(scene.surface().pieces) == 2
 
@@ -403,17 +457,22 @@ def _read(path: Path) -> tuple[list[str], np.ndarray]:
 
 def test_run_writes_finite_csvs(tmp_path: Path) -> None:
     # the README surface with every family: the module other tests use (compiled once per session)
-    scene = sc.parse_scene(RUN_SURFACE + """
+    scene = sc.parse_scene(
+        RUN_SURFACE
+        + """
 [outputs]
 points = {h = [0.0, "0.5*h_max"], n_u = 5, n_v = 4}
 curvature = {h = [0.0, 0.5], n_u = 4, n_v = 3}
 energy = {h = [0.0, 0.1], rtol = 1e-6, nu = 0.3}
 fold_angles = {h = [0.5], n_v = 5}
-""", name="small")
+""",
+        name="small",
+    )
     written = scene.run(tmp_path / "out")
     assert set(written) == {"points", "curvature", "energy", "fold_angles"}
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
-        ["points.csv", "curvature.csv", "energy.csv", "fold_angles.csv"])  # no temporary files left
+        ["points.csv", "curvature.csv", "energy.csv", "fold_angles.csv"]
+    )  # no temporary files left
     s = scene.surface()
     cols, pts = _read(written["points"][0])
     assert cols == ["h", "u", "v", "x", "y", "z"] and pts.shape == (2 * 5 * 4, 6) and np.all(np.isfinite(pts))
@@ -449,8 +508,9 @@ class _FakeExport(types.ModuleType):
         super().__init__("goursat_sym.app.export")
         self.calls: list[tuple] = []
 
-    def write_mesh(self, surface, path, h, n_u=64, n_v=64, fmt=None, mirror=False, caps=False, fields=True,
-                   nu=0.3) -> Path:
+    def write_mesh(
+        self, surface, path, h, n_u=64, n_v=64, fmt=None, mirror=False, caps=False, fields=True, nu=0.3
+    ) -> Path:
         self.calls.append((surface, Path(path).name, h, n_u, n_v, fmt, mirror, caps, fields))
         Path(path).write_text("mesh")
         return Path(path)
@@ -462,12 +522,17 @@ def test_run_calls_export_write_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyP
 
     fake = _FakeExport()
     monkeypatch.setattr(export, "write_mesh", fake.write_mesh)
-    scene = sc.Scene("m", shape_only.spec, (sc.MeshOutput((sc.HValue(0.0), sc.HValue(0.5, True)), n_u=6, n_v=5,
-                                                          format="ply", mirror=True),))
+    scene = sc.Scene(
+        "m",
+        shape_only.spec,
+        (sc.MeshOutput((sc.HValue(0.0), sc.HValue(0.5, True)), n_u=6, n_v=5, format="ply", mirror=True),),
+    )
     out = scene.run(tmp_path)
     s = scene.surface()
-    assert [c[1:] for c in fake.calls] == [("mesh_h0.ply", 0.0, 6, 5, "ply", True, False, False),
-                                           ("mesh_h0.5hmax.ply", 0.5 * s.h_max, 6, 5, "ply", True, False, False)]
+    assert [c[1:] for c in fake.calls] == [
+        ("mesh_h0.ply", 0.0, 6, 5, "ply", True, False, False),
+        ("mesh_h0.5hmax.ply", 0.5 * s.h_max, 6, 5, "ply", True, False, False),
+    ]
     assert fake.calls[0][0] is s
     assert out == {"mesh": (tmp_path / "mesh_h0.ply", tmp_path / "mesh_h0.5hmax.ply")}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mesh_h0.5hmax.ply", "mesh_h0.ply"]  # staging removed
@@ -487,9 +552,14 @@ def test_failed_mesh_writes_nothing(tmp_path: Path, shape_only: sc.Scene) -> Non
     pytest.importorskip("meshio")
     pytest.importorskip("goursat_sym.app.export")
     # built directly (load_scene would refuse caps on a user surface): the exporter fails, after the points
-    scene = sc.Scene("bad_mesh", shape_only.spec, (sc.PointsOutput((sc.HValue(0.0),), n_u=3, n_v=3),
-                                                   sc.MeshOutput((sc.HValue(0.1),), n_u=6, n_v=5, mirror=True,
-                                                                 caps=True)))
+    scene = sc.Scene(
+        "bad_mesh",
+        shape_only.spec,
+        (
+            sc.PointsOutput((sc.HValue(0.0),), n_u=3, n_v=3),
+            sc.MeshOutput((sc.HValue(0.1),), n_u=6, n_v=5, mirror=True, caps=True),
+        ),
+    )
     with pytest.raises(SceneError) as info:
         scene.run(tmp_path)
     assert info.value.key == "outputs.mesh" and "caps" in str(info.value)
@@ -517,11 +587,14 @@ def test_view_output_writes_one_html_file(tmp_path: Path) -> None:
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["view.html"]  # no staging left
 
 
-@pytest.mark.parametrize("outputs, key, fragment", [
-    ("mesh = {h = 0.1, poisson = 0.3}", "outputs.mesh.poisson", "write nu = 0.3"),
-    ("mesh = {h = 0.1, nu = 64}", "outputs.mesh.nu", "write n_u = 64"),
-    ('view = {field = "curl"}', "outputs.view.field", "curl"),
-])
+@pytest.mark.parametrize(
+    "outputs, key, fragment",
+    [
+        ("mesh = {h = 0.1, poisson = 0.3}", "outputs.mesh.poisson", "write nu = 0.3"),
+        ("mesh = {h = 0.1, nu = 64}", "outputs.mesh.nu", "write n_u = 64"),
+        ('view = {field = "curl"}', "outputs.view.field", "curl"),
+    ],
+)
 def test_mesh_and_view_keys(outputs: str, key: str, fragment: str) -> None:
     with pytest.raises(SceneError) as info:
         _scene(outputs)

@@ -57,7 +57,7 @@ U2 = "sin(1) + cos(1)*(u - 1)"
 U3 = "0"
 u_range = [1, 2]
 """
-BANANA = "[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.7752\nb = 1.0\nc = 10.0\nd = 10.0\nv0 = 0.94\nfold = \"jun1\"\n"
+BANANA = '[banana]\nR1 = 1.0\nalpha1 = 0.7752\nalpha2 = 0.7752\nb = 1.0\nc = 10.0\nd = 10.0\nv0 = 0.94\nfold = "jun1"\n'
 OUT = "[outputs]\npoints = {h = [0.1], n_u = 4, n_v = 3}\n"
 
 
@@ -83,8 +83,12 @@ def builds(monkeypatch: pytest.MonkeyPatch) -> dict[str, int]:
 # --------------------------------------------------------------------------- GoursatError.field
 def test_field_is_optional_and_survives_pickling() -> None:
     assert RangeError("no field").field is None and GoursatError("x").field is None
-    for exc in (RangeError("v_range: bad", field="v_range"), SweepError("bad point", point={"R1": 1.0}, cause="c"),
-                DesignError("bad", key="bounds.R1"), SceneError("scene x: k: bad", key="k", path="p")):
+    for exc in (
+        RangeError("v_range: bad", field="v_range"),
+        SweepError("bad point", point={"R1": 1.0}, cause="c"),
+        DesignError("bad", key="bounds.R1"),
+        SceneError("scene x: k: bad", key="k", path="p"),
+    ):
         exc.field = exc.field or "params.a"
         back = pickle.loads(pickle.dumps(exc))
         assert type(back) is type(exc) and str(back) == str(exc) and back.field == exc.field
@@ -105,37 +109,54 @@ BASE = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0
 
 def _pieces(second: dict[str, object]) -> dict[str, object]:
     first = gs.Piece(U1="2 + cos(u)", U2="sin(u)", u_range=(0, 1))
-    return dict(V1="cos(v)", V2="2*sin(v)", v_range=(-1, 1),
-                pieces=[first, gs.Piece(**{"U1": "2 + cos(u)", "U2": "sin(u)", "u_range": (1, 2), **second})])
+    return dict(
+        V1="cos(v)",
+        V2="2*sin(v)",
+        v_range=(-1, 1),
+        pieces=[first, gs.Piece(**{"U1": "2 + cos(u)", "U2": "sin(u)", "u_range": (1, 2), **second})],
+    )
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    (dict(BASE, U1="2 + cos(u"), "U1"),                        # the grammar
-    (dict(BASE, U2="q*sin(u)"), "U2"),                         # an unknown symbol
-    (dict(BASE, U3="sqrt(u - 1)"), "U3"),                      # not real on u_range (domain samples)
-    (dict(BASE, V1="k*cos(v)"), "V1"),
-    (dict(BASE, V2="-2*sin(v)"), "V2"),                        # V2' < 0
-    (dict(BASE, u_range=(2.0, 0.0)), "u_range"),
-    (dict(BASE, v_range=(0.0, math.inf)), "v_range"),
-    (dict(BASE, folds=(3.0,)), "folds"),
-    (dict(BASE, U1="a + cos(u)", params={"a": math.nan}), "params.a"),
-    (dict(BASE, U1="h + cos(u)", params={"h": 1.0}), "params.h"),   # a reserved name
-    (dict(BASE, U3="-0.7"), None),                             # V1 + U3 = 0: two fields together
-    (_pieces({"u_range": (1.5, 2)}), "pieces[1].u_range"),     # a gap
-    (_pieces({"U1": "3 + cos(u)"}), "pieces[1]"),              # a jump at the junction
-    (_pieces({"U2": "q*sin(u)"}), "pieces[1].U2"),
-    (_pieces({"U1": "log(u - 1.5)"}), "pieces[1].U1"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(BASE, U1="2 + cos(u"), "U1"),  # the grammar
+        (dict(BASE, U2="q*sin(u)"), "U2"),  # an unknown symbol
+        (dict(BASE, U3="sqrt(u - 1)"), "U3"),  # not real on u_range (domain samples)
+        (dict(BASE, V1="k*cos(v)"), "V1"),
+        (dict(BASE, V2="-2*sin(v)"), "V2"),  # V2' < 0
+        (dict(BASE, u_range=(2.0, 0.0)), "u_range"),
+        (dict(BASE, v_range=(0.0, math.inf)), "v_range"),
+        (dict(BASE, folds=(3.0,)), "folds"),
+        (dict(BASE, U1="a + cos(u)", params={"a": math.nan}), "params.a"),
+        (dict(BASE, U1="h + cos(u)", params={"h": 1.0}), "params.h"),  # a reserved name
+        (dict(BASE, U3="-0.7"), None),  # V1 + U3 = 0: two fields together
+        (_pieces({"u_range": (1.5, 2)}), "pieces[1].u_range"),  # a gap
+        (_pieces({"U1": "3 + cos(u)"}), "pieces[1]"),  # a jump at the junction
+        (_pieces({"U2": "q*sin(u)"}), "pieces[1].U2"),
+        (_pieces({"U1": "log(u - 1.5)"}), "pieces[1].U1"),
+    ],
+)
 def test_the_model_names_the_field_it_refuses(kwargs: dict[str, object], field: str | None) -> None:
     with pytest.raises(GoursatError) as info:
         gs.GoursatSurface(**kwargs)
     assert info.value.field == field, str(info.value)
 
 
-@pytest.mark.parametrize("change, field", [
-    ({"R1": -1.0}, "R1"), ({"alpha1": 2.0}, "alpha1"), ({"alpha2": 0.8}, "alpha2"), ({"b": "x"}, "b"),
-    ({"c": 0.0}, "c"), ({"d": 1e308}, "d"), ({"v0": 2.0}, "v0"), ({"fold": 99.0}, "fold"), ({"fold": "jun2"}, "fold"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"R1": -1.0}, "R1"),
+        ({"alpha1": 2.0}, "alpha1"),
+        ({"alpha2": 0.8}, "alpha2"),
+        ({"b": "x"}, "b"),
+        ({"c": 0.0}, "c"),
+        ({"d": 1e308}, "d"),
+        ({"v0": 2.0}, "v0"),
+        ({"fold": 99.0}, "fold"),
+        ({"fold": "jun2"}, "fold"),
+    ],
+)
 def test_the_banana_names_the_parameter_it_refuses(change: dict[str, object], field: str) -> None:
     values = {**{k: v for k, v in BANANA_DEFAULTS.items() if k != "fold"}, "fold": "none", **change}
     with pytest.raises(GoursatError) as info:
@@ -164,18 +185,34 @@ PIECES_BAD = [
     ("u_range = [1, 2]", "u_range = [1, inf]", "surface.pieces[1].u_range"),
     ('U1 = "2 + cos(1) - sin(1)*(u - 1)"', 'U1 = "3 + cos(1) - sin(1)*(u - 1)"', "surface.pieces[1]"),
 ]
-BANANA_BAD = [(f"{k} = {BANANA_DEFAULTS[k]!r}", f"{k} = {bad}", f"banana.{k}") for k, bad in (
-    ("R1", "-1.0"), ("alpha1", "1.6"), ("alpha2", "0.8"), ("b", "0.0"), ("c", "-10.0"), ("d", "1e300"), ("v0", "2.0"))]
-BANANA_BAD += [('fold = "jun1"', "fold = 99.0", "banana.fold"), ('fold = "jun1"', 'fold = "jun2"', "banana.fold"),
-               ('fold = "jun1"', 'fold = "jun3"', "banana.fold")]
+BANANA_BAD = [
+    (f"{k} = {BANANA_DEFAULTS[k]!r}", f"{k} = {bad}", f"banana.{k}")
+    for k, bad in (
+        ("R1", "-1.0"),
+        ("alpha1", "1.6"),
+        ("alpha2", "0.8"),
+        ("b", "0.0"),
+        ("c", "-10.0"),
+        ("d", "1e300"),
+        ("v0", "2.0"),
+    )
+]
+BANANA_BAD += [
+    ('fold = "jun1"', "fold = 99.0", "banana.fold"),
+    ('fold = "jun1"', 'fold = "jun2"', "banana.fold"),
+    ('fold = "jun1"', 'fold = "jun3"', "banana.fold"),
+]
 
 
-_FIELD_CASES = [(SURFACE, *c) for c in SURFACE_BAD] + [(PIECES, *c) for c in PIECES_BAD] + [(BANANA, *c) for c in BANANA_BAD]
+_FIELD_CASES = (
+    [(SURFACE, *c) for c in SURFACE_BAD] + [(PIECES, *c) for c in PIECES_BAD] + [(BANANA, *c) for c in BANANA_BAD]
+)
 
 
 @pytest.mark.parametrize("doc, old, new, key", _FIELD_CASES, ids=[c[-1] for c in _FIELD_CASES])
-def test_a_bad_value_in_each_field_names_its_key_and_builds_once(doc: str, old: str, new: str, key: str,
-                                                                 builds: dict[str, int]) -> None:
+def test_a_bad_value_in_each_field_names_its_key_and_builds_once(
+    doc: str, old: str, new: str, key: str, builds: dict[str, int]
+) -> None:
     assert old in doc
     with pytest.raises(SceneError) as info:
         sc.parse_scene(doc.replace(old, new, 1) + OUT, name="bad")
@@ -213,8 +250,10 @@ def test_a_banana_scene_builds_its_shell_once(builds: dict[str, int]) -> None:
     assert builds["banana"] == 1
     scene.check()
     assert isinstance(scene.member, Banana) and scene.surface() is scene.member.surface and scene.mirrored
-    assert scene.surface(all_families=True) is scene.member.surface and scene.family.surface(scene.member) is \
-        scene.member.surface
+    assert (
+        scene.surface(all_families=True) is scene.member.surface
+        and scene.family.surface(scene.member) is scene.member.surface
+    )
     assert builds["banana"] == 1
 
 
@@ -254,8 +293,13 @@ def _bad_values(o: specs.OptionField) -> list[object]:
     return []
 
 
-_CASES = [(kind, o.name, bad) for kind, cls in specs.OUTPUT_KINDS.items() if kind != "figures"
-          for o in specs.options(cls) for bad in _bad_values(o)]
+_CASES = [
+    (kind, o.name, bad)
+    for kind, cls in specs.OUTPUT_KINDS.items()
+    if kind != "figures"
+    for o in specs.options(cls)
+    for bad in _bad_values(o)
+]
 
 
 @pytest.mark.parametrize("kind, name, bad", _CASES, ids=[f"{k}.{n}={b!r}" for k, n, b in _CASES])
@@ -296,7 +340,7 @@ def test_a_banana_scene_is_the_banana_family_with_the_scene_defaults() -> None:
 
 def test_the_view_output_works_on_either_kind(tmp_path: Path) -> None:
     pytest.importorskip("plotly")
-    view = "[outputs]\nview = {h = [0.0, \"0.5*h_max\"], n_u = 6, n_v = 5, energy = false}\n"
+    view = '[outputs]\nview = {h = [0.0, "0.5*h_max"], n_u = 6, n_v = 5, energy = false}\n'
     for doc in (SURFACE, BANANA):
         scene = sc.parse_scene(doc + view)
         (path,) = scene.run(tmp_path / scene.spec.table)["view"]
@@ -304,7 +348,7 @@ def test_the_view_output_works_on_either_kind(tmp_path: Path) -> None:
 
 
 def test_family_tables_are_held_with_the_family() -> None:
-    scene = sc.parse_scene(SURFACE + "[sweep]\nquantity = \"total\"\n[sweep.grid]\na = [2.0, 2.5]\n")
+    scene = sc.parse_scene(SURFACE + '[sweep]\nquantity = "total"\n[sweep.grid]\na = [2.0, 2.5]\n')
     assert scene.outputs == ()  # a scene of a [sweep] needs no outputs
     t = scene.table("sweep")
     assert t is not None and scene.table("fit") is None
@@ -312,7 +356,7 @@ def test_family_tables_are_held_with_the_family() -> None:
     assert t.table["grid"] == {"a": [2.0, 2.5]} and t.parameter("a", "grid.a").name == "a"
     with pytest.raises(TypeError):
         t.table["quantity"] = "other"  # type: ignore[index]
-    fit = sc.parse_scene(BANANA + "[fit]\nvariables = [\"alpah1\"]\n" + OUT).table("fit")
+    fit = sc.parse_scene(BANANA + '[fit]\nvariables = ["alpah1"]\n' + OUT).table("fit")
     assert fit is not None and fit.parameters[:2] == ("R1", "alpha1")
     with pytest.raises(SceneError, match="did you mean 'alpha1'") as info:
         fit.parameter(fit.table["variables"][0], "variables[0]")
@@ -340,16 +384,23 @@ def test_values_set_a_banana_parameter_and_the_design_start() -> None:
     assert p.h == pytest.approx(0.5 * 1.44 / math.tan(0.94) ** 2, rel=1e-13)  # 0.5 h_max of the new start
 
 
-@pytest.mark.parametrize("doc, values, key, fragment", [
-    (SURFACE, {"aa": 1.0}, "surface.params", "did you mean 'a'"),
-    (SURFACE.replace("params = {a = 2.0}\n", "").replace("a + cos", "2 + cos"), {"a": 1.0}, "surface.params",
-     "has no params"),
-    (BANANA, {"alpa2": 0.5}, "banana", "did you mean 'alpha2'"),
-    (SURFACE, {"a": math.inf}, "surface.params.a", "finite"),
-    (SURFACE, {"a": "two"}, "surface.params.a", "real number"),
-    (BANANA, {"R1": -1.0}, "banana.R1", "> 0"),
-    (BANANA, {"fold": "jun3"}, "banana.fold", "jun2"),
-])
+@pytest.mark.parametrize(
+    "doc, values, key, fragment",
+    [
+        (SURFACE, {"aa": 1.0}, "surface.params", "did you mean 'a'"),
+        (
+            SURFACE.replace("params = {a = 2.0}\n", "").replace("a + cos", "2 + cos"),
+            {"a": 1.0},
+            "surface.params",
+            "has no params",
+        ),
+        (BANANA, {"alpa2": 0.5}, "banana", "did you mean 'alpha2'"),
+        (SURFACE, {"a": math.inf}, "surface.params.a", "finite"),
+        (SURFACE, {"a": "two"}, "surface.params.a", "real number"),
+        (BANANA, {"R1": -1.0}, "banana.R1", "> 0"),
+        (BANANA, {"fold": "jun3"}, "banana.fold", "jun2"),
+    ],
+)
 def test_bad_values_name_the_family_parameters(doc: str, values: dict[str, object], key: str, fragment: str) -> None:
     with pytest.raises(SceneError) as info:
         sc.parse_scene(doc + OUT, values=values)
@@ -412,8 +463,14 @@ def test_energy_takes_fractions_of_h_max(capsys: pytest.CaptureFixture[str]) -> 
     assert rows[0]["E_total"] > rows[1]["E_total"] > 0
 
 
-@pytest.mark.parametrize("h, fragment", [("1.5*h_max", "fraction of h_max in [0, 1]"), ("0.5*hmax", "<fraction>*h_max"),
-                                         ("--h=-0.5*h_max", "fraction of h_max in [0, 1]")])
+@pytest.mark.parametrize(
+    "h, fragment",
+    [
+        ("1.5*h_max", "fraction of h_max in [0, 1]"),
+        ("0.5*hmax", "<fraction>*h_max"),
+        ("--h=-0.5*h_max", "fraction of h_max in [0, 1]"),
+    ],
+)
 def test_a_bad_fraction_of_h_max_is_one_typed_line(h: str, fragment: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["energy", *([h] if h.startswith("--") else ["--h", h])]) == 1
     err = capsys.readouterr().err.strip().splitlines()

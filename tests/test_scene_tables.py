@@ -24,8 +24,16 @@ v_range = [-1.0, 1.0]
 folds = [1.0]
 params = {c = 0.5}
 """
-USER = dict(U1="1.2 + c*cos(u)", U2="sin(u)*(1 + 0.2*cos(u))", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 1.5),
-            v_range=(-1, 1), folds=(1.0,), params={"c": 0.5})
+USER = dict(
+    U1="1.2 + c*cos(u)",
+    U2="sin(u)*(1 + 0.2*cos(u))",
+    V1="cos(v)",
+    V2="1.5*sin(v)",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"c": 0.5},
+)
 
 
 def _rows(text: str) -> list[dict[str, str]]:
@@ -34,8 +42,9 @@ def _rows(text: str) -> list[dict[str, str]]:
 
 def test_a_sweep_table_runs_on_the_scene_family(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     scene = tmp_path / "s.toml"
-    scene.write_text(SURFACE + '[sweep]\nquantity = "total"\ngrid = {c = [0.4, 0.5], h_frac = [0.2]}\n',
-                     encoding="utf-8")
+    scene.write_text(
+        SURFACE + '[sweep]\nquantity = "total"\ngrid = {c = [0.4, 0.5], h_frac = [0.2]}\n', encoding="utf-8"
+    )
     assert main(["sweep", "--scene", str(scene), "--workers", "1"]) == 0
     rows = _rows(capsys.readouterr().out)
     s = gs.GoursatSurface(**USER)
@@ -61,8 +70,9 @@ def test_a_sweep_table_names_its_bad_key(tmp_path: Path, capsys: pytest.CaptureF
 
 
 def test_a_banana_scene_sweeps_around_its_member(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["sweep", "lambda", "--scene", "fig3", "--workers", "1", "--grid", "d=10,12", "--grid",
-                 "h_frac=0.5"]) == 0
+    assert (
+        main(["sweep", "lambda", "--scene", "fig3", "--workers", "1", "--grid", "d=10,12", "--grid", "h_frac=0.5"]) == 0
+    )
     rows = _rows(capsys.readouterr().out)
     for r in rows:  # fig3: the Fig. 3 shell; only d and h vary
         sh = gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=float(r["d"]), v0=0.94, fold="jun1")
@@ -70,8 +80,9 @@ def test_a_banana_scene_sweeps_around_its_member(capsys: pytest.CaptureFixture[s
 
 
 @pytest.mark.slow
-def test_a_fit_table_gives_the_scan_and_what_to_fit(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_fit_table_gives_the_scan_and_what_to_fit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     s = gs.GoursatSurface(**USER)
     uu, vv = np.meshgrid(np.linspace(0.05, 1.45, 40), np.linspace(-0.9, 0.9, 30))
     pts = s.with_params(c=0.37).points(uu, vv, 0.41).reshape(-1, 3)

@@ -45,7 +45,7 @@ def _points(s, k: int, rng: np.random.Generator, n: int = 120):
     uu, vv = uu[:m], vv[:m]
     hh = np.full(m, 0.3)
     hh[: m // 3] = 1e-12
-    hh[m // 3: 2 * m // 3] = s.h_max * (1 - 1e-9)
+    hh[m // 3 : 2 * m // 3] = s.h_max * (1 - 1e-9)
     sg = rng.choice([-1.0, 1.0], m)
     return uu, vv, hh, sg
 
@@ -124,16 +124,18 @@ def test_large_arguments_fall_back_to_libm_bit_for_bit() -> None:
     from goursat_sym.model.surface import GoursatSurface
     from goursat_sym.runtime.vecmath import XMAX
 
-    s = GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2 * XMAX + 10),
-                       v_range=(-1, 1))
+    s = GoursatSurface(
+        U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2 * XMAX + 10), v_range=(-1, 1)
+    )
     c = s.compiled
     uu = np.array([0.5, 1.5, XMAX + 1.0, 2 * XMAX])
     vv = np.array([0.1, -0.2, 0.3, 0.4])
     got = np.column_stack(s.curvatures(uu, vv, 0.2))
     ref = np.empty((4, 4))
     eps = c.structure.eps_at(uu)
-    c.kernels.driver("curvature", exact=True)(c.piece_index(uu), uu, vv, np.array([0.2]), eps, c.param_values, ref,
-                                               0, 4, *_NO_LOC)
+    c.kernels.driver("curvature", exact=True)(
+        c.piece_index(uu), uu, vv, np.array([0.2]), eps, c.param_values, ref, 0, 4, *_NO_LOC
+    )
     assert np.array_equal(got, ref.T)
     small = np.column_stack(s.curvatures(uu[:2], vv[:2], 0.2))  # no fallback: the vectorised sin/cos
     np.testing.assert_allclose(small, ref.T[:2], rtol=1e-14)

@@ -35,8 +35,9 @@ _HELP = textwrap.dedent("""
 
 
 def _run(code: str, env: dict[str, str] | None = None, timeout: float = 600) -> subprocess.CompletedProcess[str]:
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
-                         env={**os.environ, **(env or {})})
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, env={**os.environ, **(env or {})}
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return res
 
@@ -46,11 +47,18 @@ def test_every_help_imports_no_numpy_sympy_numba_or_scipy() -> None:
 
 
 def test_the_cli_module_help_imports_nothing_heavy() -> None:
-    res = subprocess.run([sys.executable, "-X", "importtime", "-m", "goursat_sym.app.cli", "--help"],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "goursat_sym.app.cli", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0 and "goursat-sym" in res.stdout
-    imported = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in res.stderr.splitlines()
-                if line.startswith("import time:")}
+    imported = {
+        line.rsplit("|", 1)[-1].strip().split(".")[0]
+        for line in res.stderr.splitlines()
+        if line.startswith("import time:")
+    }
     assert "goursat_sym" in imported and not imported & set(_HEAVY), sorted(imported & set(_HEAVY))
 
 
@@ -103,8 +111,13 @@ def test_a_user_surface_found_by_its_text_needs_no_sympy_and_gives_the_same_numb
     assert first[1] == second[1] == "cos(u) + 37/16 sympy True"  # a decimal is the exact rational of its text
     (entry,) = _entries(tmp_path)
     assert '"module": "surface_' in entry.read_text()
-    warned = subprocess.run([sys.executable, "-c", _USER.replace("WARN", "True")], capture_output=True, text=True,
-                            timeout=600, env={**os.environ, **env})
+    warned = subprocess.run(
+        [sys.executable, "-c", _USER.replace("WARN", "True")],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, **env},
+    )
     assert warned.returncode == 0 and "params ['unused'] are given values but no expression uses them" in warned.stderr
 
 
@@ -145,9 +158,11 @@ def test_a_new_generator_or_parser_gives_a_new_text_key(monkeypatch: pytest.Monk
     assert textkey.text_key([("2+cos( u )", "sin(u)", 0.0)], "cos(v)", "sin(v)", (), None) == key  # 0.0 is 0 exactly
     # ... the value is: the float 0.3 is its binary value, the text "0.3" is 3/10
     assert textkey.text_key([("2 + cos(u)", "sin(u)", 0.3)], "cos(v)", "sin(v)", (), None) != textkey.text_key(
-        [("2 + cos(u)", "sin(u)", "0.3")], "cos(v)", "sin(v)", (), None)
+        [("2 + cos(u)", "sin(u)", "0.3")], "cos(v)", "sin(v)", (), None
+    )
     assert textkey.text_key([("2 + cos(u)", "sin(u)", "0.1")], "cos(v)", "sin(v)", (), None) != textkey.text_key(
-        [("2 + cos(u)", "sin(u)", "0.1000000000000000055511151231257827")], "cos(v)", "sin(v)", (), None)
+        [("2 + cos(u)", "sin(u)", "0.1000000000000000055511151231257827")], "cos(v)", "sin(v)", (), None
+    )
     assert textkey.text_key(*args[:3], ("a",), None) != key and textkey.text_key(*args[:4], "banana") != key
     import sympy as sp
 
@@ -159,8 +174,9 @@ def test_a_new_generator_or_parser_gives_a_new_text_key(monkeypatch: pytest.Monk
     assert textkey.text_key(*args) != key
 
 
-def test_a_piece_parses_at_construction_unless_its_text_parsed_before(tmp_path: Path,
-                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_piece_parses_at_construction_unless_its_text_parsed_before(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     import goursat_sym as gs
     from goursat_sym.codegen import index
     from goursat_sym.model.lazyexpr import LazyExpr, raw_field
@@ -192,8 +208,9 @@ _PROGRESS = textwrap.dedent("""
 def _cli_on_a_terminal(args: list[str], env: dict[str, str]) -> str:
     """Run the CLI with stderr on a pseudo-terminal (as at a shell); its stderr text."""
     master, slave = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-c", _PROGRESS, *args], stdout=subprocess.DEVNULL, stderr=slave,
-                            env={**os.environ, **env})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _PROGRESS, *args], stdout=subprocess.DEVNULL, stderr=slave, env={**os.environ, **env}
+    )
     os.close(slave)
     chunks: list[bytes] = []
     while True:
@@ -235,16 +252,35 @@ def test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise(tmp_p
     env.pop("GOURSAT_SYM_PROGRESS", None)
     err = _cli_on_a_terminal(["energy", str(scene), "--h", "0.1"], env)
     lines = [ln for ln in err.splitlines() if ln.startswith("goursat_sym: ")]
-    assert any(re.fullmatch(r"goursat_sym: deriving profile, theta, meridian kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} "
-                            r"\(1 piece\)\.\.\. \d+\.\d s", ln) for ln in lines), err
-    assert any(re.fullmatch(r"goursat_sym: deriving bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} \(1 piece\)\.\.\. "
-                            r"\d+\.\d s", ln) for ln in lines), err
-    assert any(re.match(r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} .*\.\.\. \d+\.\d s$", ln)
-               for ln in lines), err
+    assert any(
+        re.fullmatch(
+            r"goursat_sym: deriving profile, theta, meridian kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} "
+            r"\(1 piece\)\.\.\. \d+\.\d s",
+            ln,
+        )
+        for ln in lines
+    ), err
+    assert any(
+        re.fullmatch(
+            r"goursat_sym: deriving bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} \(1 piece\)\.\.\. "
+            r"\d+\.\d s",
+            ln,
+        )
+        for ln in lines
+    ), err
+    assert any(
+        re.match(r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} .*\.\.\. \d+\.\d s$", ln)
+        for ln in lines
+    ), err
     quiet = _cli_on_a_terminal(["--quiet", "energy", str(scene), "--h", "0.1"], env)
     assert "goursat_sym:" not in quiet
-    piped = subprocess.run([sys.executable, "-c", _PROGRESS, "energy", str(scene), "--h", "0.2"],
-                           capture_output=True, text=True, timeout=600, env={**os.environ, **env})
+    piped = subprocess.run(
+        [sys.executable, "-c", _PROGRESS, "energy", str(scene), "--h", "0.2"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, **env},
+    )
     assert piped.returncode == 0 and "goursat_sym:" not in piped.stderr  # not a terminal: silent
 
 
@@ -269,5 +305,7 @@ def test_the_domain_checks_on_the_kernels_raise_what_the_lambdified_ones_raise(t
     _run(_BAD.replace("WARM", "True"), env=warm)
     on_kernels = _run(_BAD.replace("WARM", "False"), env=warm).stdout.strip()
     lambdified = _run(_BAD.replace("WARM", "False"), env={"GOURSAT_SYM_CACHE": str(tmp_path / "cold")}).stdout.strip()
-    assert on_kernels.startswith("piece 0: expected U1^2 + U2^2 > 0 on the domain, got ") and "at u=3.14159" in on_kernels
+    assert (
+        on_kernels.startswith("piece 0: expected U1^2 + U2^2 > 0 on the domain, got ") and "at u=3.14159" in on_kernels
+    )
     assert on_kernels == lambdified

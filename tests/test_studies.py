@@ -63,7 +63,8 @@ def test_infeasibility_above_R10_is_real() -> None:
     vu0 = Banana(1.0, st.ALPHA1, st.ALPHA2, 1.0, 1.0, 1.0, st.V0, fold="tangent").volume()
     best = np.inf
     for a1, a2 in ((0.4, 0.3), (0.7, 0.5), (0.9, 0.7), (1.2, 0.9)):
-        sol = fsolve(lambda x: st._residuals(1.3 * R10, R10, 1.0, d, h_star, dS0, vu0, x[0], x[1]), [a1, a2],
-                     full_output=True)
+        sol = fsolve(
+            lambda x: st._residuals(1.3 * R10, R10, 1.0, d, h_star, dS0, vu0, x[0], x[1]), [a1, a2], full_output=True
+        )
         best = min(best, float(np.max(np.abs(sol[1]["fvec"]))))
     assert best > 1e-3

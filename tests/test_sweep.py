@@ -35,8 +35,13 @@ GRID = {"R1": [0.71, 1.23], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.2, 0.6]}
 def many(sh: Banana, h: float) -> dict[str, float]:
     """Several quantities at once (a top-level function: picklable for worker processes)."""
     km, kl = sh.saddle_curvatures(h)
-    return {"dS_bar": sh.opening_area(h, normalised=True), "lambda": sh.vertical_deformation(h),
-            "W": float(sh.surface.total_energy(h, rtol=1e-6)), "k_mer": float(km), "k_lon": float(kl)}
+    return {
+        "dS_bar": sh.opening_area(h, normalised=True),
+        "lambda": sh.vertical_deformation(h),
+        "W": float(sh.surface.total_energy(h, rtol=1e-6)),
+        "k_mer": float(km),
+        "k_lon": float(kl),
+    }
 
 
 def warns(sh: Banana, h: float) -> float:
@@ -112,10 +117,12 @@ def test_a_broken_pool_is_replaced() -> None:
 @pytest.mark.slow
 def test_local_pool_process_exits_cleanly(tmp_path: Path) -> None:
     script = tmp_path / "run.py"
-    script.write_text("from goursat_sym.app.sweep import sweep\n"
-                      "if __name__ == '__main__':\n"
-                      "    grid = {'R1': [1.0, 1.2], 'b': [0.5], 'd': [10.0], 'h_frac': [0.5]}\n"
-                      "    print(len(sweep('lambda', grid, workers=2, chunk=1, progress=False)))\n")
+    script.write_text(
+        "from goursat_sym.app.sweep import sweep\n"
+        "if __name__ == '__main__':\n"
+        "    grid = {'R1': [1.0, 1.2], 'b': [0.5], 'd': [10.0], 'h_frac': [0.5]}\n"
+        "    print(len(sweep('lambda', grid, workers=2, chunk=1, progress=False)))\n"
+    )
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     assert (proc.returncode, proc.stdout, proc.stderr) == (0, "2\n", "")
 
@@ -158,23 +165,30 @@ def test_executor_errors() -> None:
 @pytest.mark.slow
 def test_dask_cluster_identical(serial: Table) -> None:
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         par = sweep(many, GRID, client=client, chunk=3, progress=False)
         with pytest.raises(SweepError, match=r"R1=0.71.*h=5.0.*DeformationError"):
             sweep("lambda", {"R1": [0.71], "b": [0.5], "d": [10.0], "h": [0.1, 5.0]}, client=client)
     assert bits(par) == bits(serial)
 
 
-@pytest.mark.parametrize("quantity, method", [
-    ("opening", lambda sh, h: (sh.opening_area(h, normalised=True),)),
-    ("lambda", lambda sh, h: (sh.vertical_deformation(h),)),
-    ("bending", lambda sh, h: (float(sh.surface.bending_energy(h, rtol=1e-6)),)),
-    ("fold", lambda sh, h: (float(sh.surface.fold_energy(h, rtol=1e-6)),)),
-    ("total", lambda sh, h: (float(sh.surface.total_energy(h, rtol=1e-6)),)),
-    ("volume", lambda sh, h: (sh.volume(),)),
-    ("saddle", lambda sh, h: tuple(float(k) for k in sh.saddle_curvatures(h))),
-])
+@pytest.mark.parametrize(
+    "quantity, method",
+    [
+        ("opening", lambda sh, h: (sh.opening_area(h, normalised=True),)),
+        ("lambda", lambda sh, h: (sh.vertical_deformation(h),)),
+        ("bending", lambda sh, h: (float(sh.surface.bending_energy(h, rtol=1e-6)),)),
+        ("fold", lambda sh, h: (float(sh.surface.fold_energy(h, rtol=1e-6)),)),
+        ("total", lambda sh, h: (float(sh.surface.total_energy(h, rtol=1e-6)),)),
+        ("volume", lambda sh, h: (sh.volume(),)),
+        ("saddle", lambda sh, h: tuple(float(k) for k in sh.saddle_curvatures(h))),
+    ],
+)
 def test_named_quantities(quantity: str, method: Callable) -> None:
     t = sweep(quantity, {"R1": [0.96], "b": [0.5], "d": [10.0], "h": [0.0, 0.3]}, workers=1, rtol=1e-6)
     sh = Banana(0.96, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94, fold="tangent")
@@ -187,9 +201,14 @@ def test_one_registry_of_quantities() -> None:
     quantities = banana_family().quantities
     names = ("opening", "lambda", "bending", "fold", "total", "volume", "saddle")
     assert {n: (quantities[n].name, quantities[n].columns, quantities[n].needs_h) for n in names} == {
-        "opening": ("opening", ("dS_bar",), True), "lambda": ("lambda", ("lambda",), True),
-        "bending": ("bending", ("E_b",), True), "fold": ("fold", ("E_fold",), True), "total": ("total", ("W",), True),
-        "volume": ("volume", ("volume",), False), "saddle": ("saddle", ("k_meridional", "k_longitudinal"), True)}
+        "opening": ("opening", ("dS_bar",), True),
+        "lambda": ("lambda", ("lambda",), True),
+        "bending": ("bending", ("E_b",), True),
+        "fold": ("fold", ("E_fold",), True),
+        "total": ("total", ("W",), True),
+        "volume": ("volume", ("volume",), False),
+        "saddle": ("saddle", ("k_meridional", "k_longitudinal"), True),
+    }
     assert DEFAULTS == FIG4_DEFAULTS == {"alpha1": 0.54, "alpha2": 0.37, "c": 10.0, "v0": 0.94, "fold": "tangent"}
     with pytest.raises(SweepError, match=r"missing parameter 'h'.*'saddle'"):
         sweep("saddle", {"R1": [1.0], "b": [1.0], "d": [10.0]}, workers=1)
@@ -204,9 +223,11 @@ def test_volume_needs_no_h_and_rows_in_grid_order() -> None:
 
 
 def test_row_list_and_fold_column() -> None:
-    rows = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.5},
-            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "jun1", "h_frac": 0.5},
-            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.0}]
+    rows = [
+        {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.5},
+        {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "jun1", "h_frac": 0.5},
+        {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h_frac": 0.0},
+    ]
     t = sweep("opening", rows, workers=1)
     assert [r[3] for r in t.rows] == ["tangent", "jun1", "tangent"]
     assert abs(t.rows[2][-1]) < 1e-12 and t.rows[0][-1] != t.rows[1][-1]
@@ -255,16 +276,30 @@ ERRORS = [
     ("missing R1", "lambda", {"b": [1.0], "d": [10.0], "h": [0.1]}, r"missing parameter 'R1'.*Add 'R1'"),
     ("missing h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0]}, r"missing parameter 'h'.*h_frac"),
     ("h and h_frac", "lambda", {**BASE, "h": [0.1]}, r"got both"),
-    ("negative R1", "lambda", {**BASE, "R1": [1.0, -1.0]}, r"sweep R1: expected a finite number > 0, got -1.0 in grid\['R1'\]"),
+    (
+        "negative R1",
+        "lambda",
+        {**BASE, "R1": [1.0, -1.0]},
+        r"sweep R1: expected a finite number > 0, got -1.0 in grid\['R1'\]",
+    ),
     ("nan d", "lambda", {**BASE, "d": [math.nan]}, r"sweep d: expected a finite number"),
-    ("text b", "lambda", {**BASE, "b": ["1"]}, r"sweep b: expected a finite number > 0, got '1' \(str\) in grid\['b'\]"),
+    (
+        "text b",
+        "lambda",
+        {**BASE, "b": ["1"]},
+        r"sweep b: expected a finite number > 0, got '1' \(str\) in grid\['b'\]",
+    ),
     ("h_frac > 1", "lambda", {**BASE, "h_frac": [1.5]}, r"sweep h_frac: expected 0 <= h_frac <= 1"),
     ("negative h", "lambda", {"R1": [1.0], "b": [1.0], "d": [10.0], "h": [-0.1]}, r"sweep h: expected h >= 0"),
     ("bad fold", "lambda", {**BASE, "fold": ["jun3"]}, r"sweep fold: expected a finite number or one of"),
     ("alpha order", "lambda", {**BASE, "alpha1": [0.3]}, r"alpha2 <= alpha1.*alpha1=0.3, alpha2=0.37"),
     ("alpha range", "lambda", {**BASE, "alpha1": [2.0]}, r"sweep alpha1: expected a finite number in \(0, 1.5708\)"),
-    ("ragged rows", "lambda", [{"R1": 1.0, "b": 1.0, "d": 10.0, "h": 0.1}, {"R1": 1.0, "b": 1.0, "h": 0.1}],
-     r"row 1.*missing \['d'\]"),
+    (
+        "ragged rows",
+        "lambda",
+        [{"R1": 1.0, "b": 1.0, "d": 10.0, "h": 0.1}, {"R1": 1.0, "b": 1.0, "h": 0.1}],
+        r"row 1.*missing \['d'\]",
+    ),
 ]
 
 
@@ -275,8 +310,10 @@ def test_request_errors(label: str, quantity: object, grid: object, match: str) 
     assert isinstance(info.value, GoursatError) and isinstance(info.value, ValueError)
 
 
-@pytest.mark.parametrize("kw, match", [({"workers": 0}, "workers"), ({"chunk": 0}, "chunk"), ({"rtol": 1.0}, "rtol"),
-                                       ({"workers": 2.0}, "workers")])
+@pytest.mark.parametrize(
+    "kw, match",
+    [({"workers": 0}, "workers"), ({"chunk": 0}, "chunk"), ({"rtol": 1.0}, "rtol"), ({"workers": 2.0}, "workers")],
+)
 def test_option_errors(kw: dict, match: str) -> None:
     with pytest.raises(SweepError, match=match):
         sweep("lambda", BASE, **kw)
@@ -284,9 +321,11 @@ def test_option_errors(kw: dict, match: str) -> None:
 
 def test_failing_points_name_their_parameters() -> None:
     # h above h_max (0.533 for c = d = 10) fails in evaluation; fold="none" fails when building the shell
-    grid = [{"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 0.1},
-            {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 5.0},
-            {"R1": 0.71, "b": 0.5, "d": 10.0, "fold": "none", "h": 0.1}]
+    grid = [
+        {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 0.1},
+        {"R1": 1.0, "b": 1.0, "d": 10.0, "fold": "tangent", "h": 5.0},
+        {"R1": 0.71, "b": 0.5, "d": 10.0, "fold": "none", "h": 0.1},
+    ]
     with pytest.raises(SweepError) as info:
         sweep("opening", grid, workers=1)
     e = info.value

@@ -22,8 +22,16 @@ from goursat_sym.errors import GoursatError, KernelError, SweepError
 from goursat_sym.model.kernel_bundle import KernelBundle, KernelFile, bundle_of, install
 
 #: One parameter (the issue's surface; the same text as tests/test_families.py, so one module for both).
-ONE = dict(U1="1.2 + c*cos(u)", U2="sin(u)*(1 + 0.2*cos(u))", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 1.5),
-           v_range=(-1, 1), folds=(1.0,), params={"c": 0.5})
+ONE = dict(
+    U1="1.2 + c*cos(u)",
+    U2="sin(u)*(1 + 0.2*cos(u))",
+    V1="cos(v)",
+    V2="1.5*sin(v)",
+    u_range=(0, 1.5),
+    v_range=(-1, 1),
+    folds=(1.0,),
+    params={"c": 0.5},
+)
 #: Two parameters: the bulge of U2 as well.
 TWO = dict(ONE, U2="sin(u)*(1 + a*cos(u))", params={"c": 0.5, "a": 0.2})
 
@@ -115,15 +123,20 @@ def test_thread_pool_gives_the_serial_table(two: gs.GoursatSurface, serial_two: 
 
 
 # ------------------------------------------------------------------ errors
-@pytest.mark.parametrize("grid, quantity, match", [
-    ({"R1": [1.0], "h": [0.1]}, "total", r"parameters \('c',\) and 'h' or 'h_frac', got an unknown parameter 'R1'"),
-    ({"cc": [1.0], "h": [0.1]}, "total", r"unknown parameter 'cc'.*Did you mean 'c'"),
-    ({"c": [0.4]}, "total", r"missing parameter 'h' \(or 'h_frac'\), needed by quantity 'total'"),
-    ({"c": ["x"], "h": [0.1]}, "total", r"sweep c: expected a finite number, got 'x' \(str\) in grid\['c'\]"),
-    ({"c": [0.4], "h": [0.1]}, "opening", r"quantity: expected one of \['bending', 'fold', 'total'.*got 'opening'"),
-], ids=["other family's name", "close name", "no h", "text value", "other family's quantity"])
-def test_a_bad_request_names_the_familys_parameters_and_quantities(one: gs.GoursatSurface, grid: dict,
-                                                                    quantity: str, match: str) -> None:
+@pytest.mark.parametrize(
+    "grid, quantity, match",
+    [
+        ({"R1": [1.0], "h": [0.1]}, "total", r"parameters \('c',\) and 'h' or 'h_frac', got an unknown parameter 'R1'"),
+        ({"cc": [1.0], "h": [0.1]}, "total", r"unknown parameter 'cc'.*Did you mean 'c'"),
+        ({"c": [0.4]}, "total", r"missing parameter 'h' \(or 'h_frac'\), needed by quantity 'total'"),
+        ({"c": ["x"], "h": [0.1]}, "total", r"sweep c: expected a finite number, got 'x' \(str\) in grid\['c'\]"),
+        ({"c": [0.4], "h": [0.1]}, "opening", r"quantity: expected one of \['bending', 'fold', 'total'.*got 'opening'"),
+    ],
+    ids=["other family's name", "close name", "no h", "text value", "other family's quantity"],
+)
+def test_a_bad_request_names_the_familys_parameters_and_quantities(
+    one: gs.GoursatSurface, grid: dict, quantity: str, match: str
+) -> None:
     with pytest.raises(SweepError, match=match) as info:
         sweep(quantity, grid, family=one, workers=1)
     assert isinstance(info.value, GoursatError) and isinstance(info.value, ValueError)
@@ -146,16 +159,20 @@ def test_a_surface_pickles_by_its_inputs(one: gs.GoursatSurface) -> None:
     assert len(pickle.dumps(s)) < 2000  # the text and the values, not the kernels
 
 
-def test_a_changed_kernel_file_is_refused_and_nothing_is_written(one: gs.GoursatSurface, tmp_path: Path,
-                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_changed_kernel_file_is_refused_and_nothing_is_written(
+    one: gs.GoursatSurface, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     one.total_energy(0.1, rtol=RTOL)
     bundle = bundle_of([one])
     names = sorted(Path(f.path).name for f in bundle.files)
     assert names[-1].startswith("surface_") and {"bending.py", "forms_rest.py"} <= set(names)
     assert len(bundle.entries) == 1 and bundle.entries[0].extra == {"used_params": ["c"]}
     first = bundle.files[0]
-    bad = KernelBundle((KernelFile(first.path, first.data.replace(b"def ", b"def  ", 1), first.digest),
-                        *bundle.files[1:]), bundle.entries, bundle.markers)
+    bad = KernelBundle(
+        (KernelFile(first.path, first.data.replace(b"def ", b"def  ", 1), first.digest), *bundle.files[1:]),
+        bundle.entries,
+        bundle.markers,
+    )
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path / "cache"))
     with pytest.raises(KernelError, match="changed on its way"):
         install(bad)
@@ -186,16 +203,34 @@ energy = {h = [0.1]}
 """
 
 
-def test_cli_sweeps_a_scenes_surface(one: gs.GoursatSurface, tmp_path: Path,
-                                     capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_sweeps_a_scenes_surface(
+    one: gs.GoursatSurface, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     scene = tmp_path / "mine.toml"
     scene.write_text(SCENE)
-    assert main(["sweep", "total", "--scene", str(scene), "--grid", "c=0.3,0.5", "--grid", "h=0.1",
-                 "--workers", "1", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "total",
+                "--scene",
+                str(scene),
+                "--grid",
+                "c=0.3,0.5",
+                "--grid",
+                "h=0.1",
+                "--workers",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "c,h,W"
-    assert [float(x.split(",")[-1]) for x in lines[1:]] == [float(one.with_params(c=c).total_energy(0.1))
-                                                          for c in (0.3, 0.5)]
+    assert [float(x.split(",")[-1]) for x in lines[1:]] == [
+        float(one.with_params(c=c).total_energy(0.1)) for c in (0.3, 0.5)
+    ]
     assert main(["sweep", "total", "--scene", str(scene), "--grid", "R1=1.0", "h=0.1", "--workers", "1"]) == 1
     assert "unknown parameter 'R1'" in capsys.readouterr().err
 
@@ -230,8 +265,12 @@ def _worker_state() -> tuple[bool, str, list[str]]:
 @pytest.mark.slow
 def test_dask_workers_without_the_cache_never_import_sympy(two: gs.GoursatSurface, serial_two: Table) -> None:
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         caches = client.run(_own_cache)
         assert len(set(caches.values())) == 2 and not any(os.listdir(c) for c in caches.values())
         par = sweep("total", GRID_TWO, family=two, client=client, chunk=2, rtol=RTOL, progress=False)
@@ -251,14 +290,21 @@ def test_an_unpickled_surface_finds_the_shipped_module_without_sympy(two: gs.Gou
     # two pickles: the bundle, installed first, then the surface (whose unpickling rebuilds it from its text)
     (tmp_path / "b.pkl").write_bytes(pickle.dumps(bundle_of([member])))
     (tmp_path / "s.pkl").write_bytes(pickle.dumps(member))
-    code = ("import pickle, sys\n"
-            "from goursat_sym.model.kernel_bundle import install\n"
-            f"install(pickle.loads(open({str(tmp_path / 'b.pkl')!r}, 'rb').read()))\n"
-            f"s = pickle.loads(open({str(tmp_path / 's.pkl')!r}, 'rb').read())\n"
-            f"print(repr(float(s.total_energy(0.2, rtol={RTOL!r}))), 'sympy' in sys.modules)\n")
+    code = (
+        "import pickle, sys\n"
+        "from goursat_sym.model.kernel_bundle import install\n"
+        f"install(pickle.loads(open({str(tmp_path / 'b.pkl')!r}, 'rb').read()))\n"
+        f"s = pickle.loads(open({str(tmp_path / 's.pkl')!r}, 'rb').read())\n"
+        f"print(repr(float(s.total_energy(0.2, rtol={RTOL!r}))), 'sympy' in sys.modules)\n"
+    )
     cache = tmp_path / "cache"
     cache.mkdir(mode=0o700)
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
-                          env={**os.environ, "GOURSAT_SYM_CACHE": str(cache)})
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "GOURSAT_SYM_CACHE": str(cache)},
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == [repr(expected), "False"]

@@ -25,8 +25,16 @@ from goursat_sym.runtime.kernels import Kernels
 from goursat_sym.runtime.roots import brentq
 
 #: The README surface (tests/conftest.py FOLD_U3; test modules do not import conftest, which is two modules here).
-FOLD_U3 = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0),
-               v_range=(-1.0, 1.0), folds=(1.0,))
+FOLD_U3 = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    U3="0.3*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+)
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
 
 
@@ -44,15 +52,19 @@ def _no_kernels(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(Kernels, "rows", refuse)
 
 
-@pytest.mark.parametrize("u, v, h", [
-    (np.array([]), 0.3, 0.5),
-    (0.5, 0.3, np.array([])),
-    (np.zeros((0, 2)), 0.3, 0.5),
-    (np.zeros((4, 0)), np.zeros((1, 1)), 0.0),
-    (np.zeros((0, 1)), np.array([0.1, 0.2, 0.3]), np.zeros((0, 3))),
-])
-def test_empty_input_gives_empty_output_of_the_broadcast_shape(fold_u3: gs.GoursatSurface, monkeypatch: pytest.MonkeyPatch,
-                                                               u: Any, v: Any, h: Any) -> None:
+@pytest.mark.parametrize(
+    "u, v, h",
+    [
+        (np.array([]), 0.3, 0.5),
+        (0.5, 0.3, np.array([])),
+        (np.zeros((0, 2)), 0.3, 0.5),
+        (np.zeros((4, 0)), np.zeros((1, 1)), 0.0),
+        (np.zeros((0, 1)), np.array([0.1, 0.2, 0.3]), np.zeros((0, 3))),
+    ],
+)
+def test_empty_input_gives_empty_output_of_the_broadcast_shape(
+    fold_u3: gs.GoursatSurface, monkeypatch: pytest.MonkeyPatch, u: Any, v: Any, h: Any
+) -> None:
     """Before: a bare AssertionError (points, theta, z, normal)."""
     s = fold_u3
     s.points(0.5, 0.3, 0.5), s.normal(0.5, 0.3, 0.5)  # built and warm before kernels are refused
@@ -88,28 +100,46 @@ def test_empty_input_is_still_checked(fold_u3: gs.GoursatSurface) -> None:
 
 
 # ------------------------------------------------------------ shapes and dtypes
-@pytest.mark.parametrize("call", [
-    lambda s: s.points([0.1, 0.2], [0.1, 0.2, 0.3], 0.5),
-    lambda s: s.normal([0.1, 0.2], 0.3, [0.1, 0.2, 0.3]),
-    lambda s: s.theta([0.1, 0.2], [0.1, 0.2, 0.3]),
-    lambda s: s.curvatures([0.1, 0.2], [0.1, 0.2, 0.3], 0.5),
-    lambda s: s.fold_angle(0, [0.1, 0.2], [0.1, 0.2, 0.3]),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda s: s.points([0.1, 0.2], [0.1, 0.2, 0.3], 0.5),
+        lambda s: s.normal([0.1, 0.2], 0.3, [0.1, 0.2, 0.3]),
+        lambda s: s.theta([0.1, 0.2], [0.1, 0.2, 0.3]),
+        lambda s: s.curvatures([0.1, 0.2], [0.1, 0.2, 0.3], 0.5),
+        lambda s: s.fold_angle(0, [0.1, 0.2], [0.1, 0.2, 0.3]),
+    ],
+)
 def test_broadcast_mismatch_is_a_domain_error_naming_the_shapes(fold_u3: gs.GoursatSurface, call: Any) -> None:
     with pytest.raises(E.DomainError, match=r"broadcast.*\(2,\).*\(3,\)"):
         call(fold_u3)
 
 
-@pytest.mark.parametrize("bad, what", [
-    (0.5 + 1j, "complex"), (complex(0.5, 0.0), "complex"), (np.array([0.5 + 0j]), "complex128"),
-    ("0.5", "str"), (np.array(["0.5"]), "<U3"), (None, "NoneType"), ([0.5, None], r"list \[0.5, None\]"),
-    ([0.5, "a"], "list"),
-    (True, "bool"), (np.array([True]), "bool"), (10**400, "int"), ([[0.5], [0.5, 0.6]], "list"),
-])
+@pytest.mark.parametrize(
+    "bad, what",
+    [
+        (0.5 + 1j, "complex"),
+        (complex(0.5, 0.0), "complex"),
+        (np.array([0.5 + 0j]), "complex128"),
+        ("0.5", "str"),
+        (np.array(["0.5"]), "<U3"),
+        (None, "NoneType"),
+        ([0.5, None], r"list \[0.5, None\]"),
+        ([0.5, "a"], "list"),
+        (True, "bool"),
+        (np.array([True]), "bool"),
+        (10**400, "int"),
+        ([[0.5], [0.5, 0.6]], "list"),
+    ],
+)
 def test_non_real_coordinates_are_refused_never_cast(fold_u3: gs.GoursatSurface, bad: Any, what: str) -> None:
     """Before: a complex array lost its imaginary part (a result, a NumPy warning), '0.5' and True were numbers."""
-    for call in (lambda: fold_u3.points(bad, 0.3, 0.5), lambda: fold_u3.curvatures(bad, 0.3, 0.5),
-                 lambda: fold_u3.theta(bad, 0.5), lambda: fold_u3.z(bad, 0.5)):
+    for call in (
+        lambda: fold_u3.points(bad, 0.3, 0.5),
+        lambda: fold_u3.curvatures(bad, 0.3, 0.5),
+        lambda: fold_u3.theta(bad, 0.5),
+        lambda: fold_u3.z(bad, 0.5),
+    ):
         with pytest.raises(E.DomainError, match=f"expected real numbers.*{what}") as exc:
             call()
         assert isinstance(exc.value, ValueError)
@@ -147,8 +177,10 @@ def test_scalar_only_arguments(fold_u3: gs.GoursatSurface, shell: gs.Banana) -> 
         fold_u3.fold_angle(True, 0.0, 0.1)
 
 
-@pytest.mark.parametrize("kw, match", [(dict(B=True), "B: expected a finite real number"),
-                                       (dict(sigma=None), "sigma: expected a finite real number")])
+@pytest.mark.parametrize(
+    "kw, match",
+    [(dict(B=True), "B: expected a finite real number"), (dict(sigma=None), "sigma: expected a finite real number")],
+)
 def test_material_arguments_refuse_bool_and_none(fold_u3: gs.GoursatSurface, kw: dict, match: str) -> None:
     with pytest.raises(E.EnergyError, match=match):
         fold_u3.fold_energy(0.1, **kw)
@@ -195,8 +227,7 @@ def test_banana_parameter_that_is_not_a_number(name: str, bad: Any) -> None:
         gs.banana(**{**README_BANANA, name: bad})
 
 
-@pytest.mark.parametrize("kw", [dict(d=1e308), dict(c=1e-308), dict(c=1e200), dict(R1=1e100, c=1e50),
-                                dict(v0=1e-120)])
+@pytest.mark.parametrize("kw", [dict(d=1e308), dict(c=1e-308), dict(c=1e200), dict(R1=1e100, c=1e50), dict(v0=1e-120)])
 def test_banana_overflowing_scales_are_range_errors(kw: dict) -> None:
     """Before: d = 1e308 gave h_max = inf and lambda_max = nan; c = 1e200 an OverflowError."""
     with pytest.raises(E.RangeError, match="between 1e-100 and 1e100"):
@@ -219,8 +250,13 @@ def test_banana_section_methods_take_arrays_of_h(shell: gs.Banana) -> None:
     assert lam.shape == (2, 2)
     c, d, v0 = shell.c, shell.d, shell.v0
     for h, got in zip(hs.ravel(), lam.ravel()):
-        ref = quad(lambda t, h=h: math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)), 0, v0,
-                   epsabs=0, epsrel=1e-13)[0] / (d * math.sin(v0))
+        ref = quad(
+            lambda t, h=h: math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)),
+            0,
+            v0,
+            epsabs=0,
+            epsrel=1e-13,
+        )[0] / (d * math.sin(v0))
         assert got == pytest.approx(ref, rel=1e-12)
     dS = shell.opening_area(hs[1], normalised=True)
     assert dS.shape == (2,)
@@ -230,8 +266,10 @@ def test_banana_section_methods_take_arrays_of_h(shell: gs.Banana) -> None:
 
 
 # ------------------------------------------------------------ V2' = 0 at a v end
-@pytest.mark.parametrize("V2, v_range, end", [("sin(v)", (-math.pi / 2, math.pi / 2), "v_range[0]"),
-                                              ("2*sin(v)", (-1.0, math.pi / 2), "v_range[1]")])
+@pytest.mark.parametrize(
+    "V2, v_range, end",
+    [("sin(v)", (-math.pi / 2, math.pi / 2), "v_range[0]"), ("2*sin(v)", (-1.0, math.pi / 2), "v_range[1]")],
+)
 def test_v2_slope_zero_at_a_v_end(V2: str, v_range: tuple[float, float], end: str) -> None:
     """Before: accepted, with h_max = 1.5e-32 (rounding of cos(pi/2))."""
     with pytest.raises(E.DegenerateSurfaceError, match=rf"zero to rounding.*at the v end v=.*\({re.escape(end)}\)"):

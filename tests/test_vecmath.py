@@ -228,15 +228,23 @@ def test_within_two_ulp_of_libm_on_ten_million_points() -> None:
     """libm is not exact (the mpmath test is the guarantee): <= 2 ulp of libm's value, mostly 0."""
     rng = np.random.default_rng(3)
     half = 5_000_000
-    x = np.concatenate([rng.uniform(-10, 10, half),
-                        np.exp(rng.uniform(math.log(1e-8), math.log(XMAX), half)) * rng.choice([-1.0, 1.0], half)])
+    x = np.concatenate(
+        [
+            rng.uniform(-10, 10, half),
+            np.exp(rng.uniform(math.log(1e-8), math.log(XMAX), half)) * rng.choice([-1.0, 1.0], half),
+        ]
+    )
     x[-1] = XMAX
     s, c = _sincos_array(x)
     ls, lc = _libm_array(x)
     hist = {}
     for name, y, ref in (("sin", s, ls), ("cos", c, lc)):
         ulps = np.abs(y - ref) / np.spacing(np.abs(ref))
-        hist[name] = [int((ulps == 0).sum()), int(((ulps > 0) & (ulps <= 1)).sum()),
-                      int(((ulps > 1) & (ulps <= 2)).sum()), int((ulps > 2).sum())]
+        hist[name] = [
+            int((ulps == 0).sum()),
+            int(((ulps > 0) & (ulps <= 1)).sum()),
+            int(((ulps > 1) & (ulps <= 2)).sum()),
+            int((ulps > 2).sum()),
+        ]
         assert ulps.max() <= 2.0, (name, ulps.max(), x[ulps.argmax()])
     print("ulp histogram vs libm [0, (0, 1], (1, 2], > 2]:", hist)

@@ -68,8 +68,10 @@ def test_default_view_is_one_small_self_contained_file(default_views, mirror) ->
     text = sv.path.read_text(encoding="utf-8")
     js = _plotly_js_size()
     data = sv.size - js
-    print(f"\nview 24 frames 64 x 64 mirror={mirror}: {sv.size / 1e6:.2f} MB (data {data / 1e6:.2f} MB, "
-          f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s")
+    print(
+        f"\nview 24 frames 64 x 64 mirror={mirror}: {sv.size / 1e6:.2f} MB (data {data / 1e6:.2f} MB, "
+        f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s"
+    )
     assert 0 < data <= DATA_BOUND
     if not mirror:  # the issue's case: the whole file, plotly.js included (the mirror doubles the vertices)
         assert sv.size <= DATA_BOUND
@@ -103,9 +105,10 @@ def test_frames_share_one_triangulation(default_views, shell) -> None:
     m = fig.frames[k].data[0]
     got = np.stack([m.x, m.y, m.z], axis=1)
     np.testing.assert_array_equal(got[: n // 2], V.astype(np.float32))
-    np.testing.assert_array_equal(got[n // 2:], (V * [1.0, -1.0, 1.0]).astype(np.float32))
-    np.testing.assert_allclose(m.intensity[: n // 2], mesh_fields(s, hs[k], 64, 64, False, False, 0.3)["H"],
-                               rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(got[n // 2 :], (V * [1.0, -1.0, 1.0]).astype(np.float32))
+    np.testing.assert_allclose(
+        m.intensity[: n // 2], mesh_fields(s, hs[k], 64, 64, False, False, 0.3)["H"], rtol=1e-6, atol=1e-7
+    )
     # the mirror triangles are the originals reversed, shifted past the original vertices
     i, j, kk = (np.asarray(a, dtype=np.int64) for a in (mesh.i, mesh.j, mesh.k))
     half = i.size // 2
@@ -129,8 +132,9 @@ def test_colour_scale_fixed_over_frames(default_views, shell) -> None:
     fig = default_views[True].figure
     mesh = fig.data[0]
     s = shell.surface
-    vals = np.concatenate([mesh_fields(s, h, 64, 64, False, False, 0.3)["H"]
-                           for h in np.linspace(0.0, 0.99 * s.h_max, DEFAULT_FRAMES)])
+    vals = np.concatenate(
+        [mesh_fields(s, h, 64, 64, False, False, 0.3)["H"] for h in np.linspace(0.0, 0.99 * s.h_max, DEFAULT_FRAMES)]
+    )
     assert mesh.cmin == pytest.approx(float(vals.min()), rel=1e-12)
     assert mesh.cmax == pytest.approx(float(vals.max()), rel=1e-12)
     for frame in fig.frames:
@@ -173,7 +177,7 @@ def test_h_max_frame_is_finite_and_clipped(plain, tmp_path) -> None:
     assert fig.layout.title.text.startswith("surface U1=")
     last = np.asarray(fig.frames[2].data[0].intensity, dtype=np.float64)
     every = np.concatenate([mesh_fields(plain, h, 12, 9, False, False, 0.3)["bending_density"] for h in hs])
-    dens = every[-12 * 9:]
+    dens = every[-12 * 9 :]
     assert np.isinf(dens).any() and np.all(np.isfinite(last))
     assert fig.data[0].cmax == pytest.approx(float(np.max(every[np.isfinite(every)])))
     assert fig.data[0].cmin == pytest.approx(0.0, abs=1e-12)  # h = 0: no change of curvature
@@ -202,7 +206,9 @@ def test_entry_points_and_shell_view(shell, plain, banana, tmp_path) -> None:
     assert [len(x.figure.data[0].x) for x in (a, b, c, d)] == [60, 60, 30, 30]  # mirror: Banana yes, plain no
     assert Path(a) == a.path and str(a) == str(a.path) and "<html>" in open(a, encoding="utf-8").read(100)
     html = a._repr_html_()
-    assert html.startswith("<iframe srcdoc=\"&lt;!doctype html&gt;") and "Plotly.newPlot" in html and "<script" not in html
+    assert (
+        html.startswith('<iframe srcdoc="&lt;!doctype html&gt;') and "Plotly.newPlot" in html and "<script" not in html
+    )
     assert _leftovers(tmp_path) == []
 
 
@@ -221,19 +227,25 @@ def test_cli_view(tmp_path, capsys) -> None:
 
 
 # ------------------------------------------------------------------ bad input
-@pytest.mark.parametrize(("kwargs", "exc", "fragment"), [
-    (dict(field="curvature"), ViewError, "field: expected one of K, H, k1, k2, bending_density, got 'curvature'"),
-    (dict(h=-0.1), DeformationError, "got -0.1 (index 0 of 1)"),
-    (dict(h=[0.0, 2.0]), DeformationError, "expected every h in [0, h_max] = [0, 1.649"),
-    (dict(h=[0.1, float("nan")]), DeformationError, "got nan (index 1 of 2)"),
-    (dict(h=[]), ViewError, "expected a non-empty 1-D sequence of h values, got shape (0,)"),
-    (dict(h="abc"), DeformationError, "expected a number or a sequence of numbers, got 'abc'"),
-    (dict(nu=0.7), ViewError, "nu: expected Poisson's ratio in (-1, 0.5], got 0.7"),
-    (dict(n_u=1), DomainError, "mesh n_u: expected an integer >= 2, got 1"),
-    (dict(n_u=501, n_v=500, h=[0.0, 0.1, 0.2, 0.3]), ViewError,
-     f"expected at most {MAX_VERTEX_FRAMES:,} vertex-frames (vertices drawn x frames) for a browser, got 501 x 500 x "
-     "4 frames = 1,002,000"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "fragment"),
+    [
+        (dict(field="curvature"), ViewError, "field: expected one of K, H, k1, k2, bending_density, got 'curvature'"),
+        (dict(h=-0.1), DeformationError, "got -0.1 (index 0 of 1)"),
+        (dict(h=[0.0, 2.0]), DeformationError, "expected every h in [0, h_max] = [0, 1.649"),
+        (dict(h=[0.1, float("nan")]), DeformationError, "got nan (index 1 of 2)"),
+        (dict(h=[]), ViewError, "expected a non-empty 1-D sequence of h values, got shape (0,)"),
+        (dict(h="abc"), DeformationError, "expected a number or a sequence of numbers, got 'abc'"),
+        (dict(nu=0.7), ViewError, "nu: expected Poisson's ratio in (-1, 0.5], got 0.7"),
+        (dict(n_u=1), DomainError, "mesh n_u: expected an integer >= 2, got 1"),
+        (
+            dict(n_u=501, n_v=500, h=[0.0, 0.1, 0.2, 0.3]),
+            ViewError,
+            f"expected at most {MAX_VERTEX_FRAMES:,} vertex-frames (vertices drawn x frames) for a browser, got 501 x 500 x "
+            "4 frames = 1,002,000",
+        ),
+    ],
+)
 def test_bad_input(plain, tmp_path, kwargs, exc, fragment) -> None:
     out = tmp_path / "v.html"
     kw = dict(out=out, n_u=8, n_v=6, energy=False) | kwargs
@@ -247,7 +259,10 @@ def test_bad_input(plain, tmp_path, kwargs, exc, fragment) -> None:
 
 
 def test_bad_surface(tmp_path) -> None:
-    with pytest.raises(ViewError, match=r"expected a gs.GoursatSurface or a family's member \(an object whose .surface is one\), got str"):
+    with pytest.raises(
+        ViewError,
+        match=r"expected a gs.GoursatSurface or a family's member \(an object whose .surface is one\), got str",
+    ):
         view("banana", out=tmp_path / "v.html")
 
 

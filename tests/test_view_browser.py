@@ -22,26 +22,38 @@ from goursat_sym.atomic import write_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  # WebGL on the CPU (SwiftShader) without a GPU; newer Chromium asks for it explicitly.
-                  "--enable-unsafe-swiftshader", "--window-size=1400,900")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    # WebGL on the CPU (SwiftShader) without a GPU; newer Chromium asks for it explicitly.
+    "--enable-unsafe-swiftshader",
+    "--window-size=1400,900",
+)
 GD = "document.querySelector('.js-plotly-plot')"
 
 
 def _missing(reason: str) -> None:
     """Skip outside CI; fail in CI (the browser test must run there)."""
     if os.environ.get("CI"):
-        pytest.fail(f"{reason} (CI is set, so the browser test must run: apt-get install -y chromium "
-                    "chromium-driver; pip install selenium)")
+        pytest.fail(
+            f"{reason} (CI is set, so the browser test must run: apt-get install -y chromium "
+            "chromium-driver; pip install selenium)"
+        )
     pytest.skip(reason)
 
 
 @pytest.fixture()
 def driver(tmp_path, monkeypatch):
     chromium = shutil.which("chromium")
-    chromedriver = shutil.which("chromedriver") or ("/usr/bin/chromedriver" if Path("/usr/bin/chromedriver").exists()
-                                                    else None)
+    chromedriver = shutil.which("chromedriver") or (
+        "/usr/bin/chromedriver" if Path("/usr/bin/chromedriver").exists() else None
+    )
     if chromium is None:
         _missing("Chromium is not installed (shutil.which('chromium') is None)")
     if chromedriver is None:
@@ -78,7 +90,7 @@ def _unique_colours(png: bytes, box: dict[str, float]) -> int:
     img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int16)
     s = box["scale"]
     x0, y0 = max(int(box["left"] * s), 0), max(int(box["top"] * s), 0)
-    crop = img[y0:y0 + int(box["height"] * s), x0:x0 + int(box["width"] * s)].reshape(-1, 3)
+    crop = img[y0 : y0 + int(box["height"] * s), x0 : x0 + int(box["width"] * s)].reshape(-1, 3)
     coloured = crop[crop.max(axis=1) - crop.min(axis=1) > 24]
     return int(np.unique(coloured, axis=0).shape[0])
 
@@ -87,8 +99,10 @@ def _crop_to_plot(d, png: bytes) -> bytes:
     """The screenshot cut to the plot's box (for docs/view.png)."""
     from PIL import Image
 
-    r = d.execute_script(f"var r = {GD}.getBoundingClientRect(), s = window.devicePixelRatio; "
-                         "return [r.left * s, r.top * s, r.right * s, r.bottom * s];")
+    r = d.execute_script(
+        f"var r = {GD}.getBoundingClientRect(), s = window.devicePixelRatio; "
+        "return [r.left * s, r.top * s, r.right * s, r.bottom * s];"
+    )
     buf = io.BytesIO()
     Image.open(io.BytesIO(png)).crop(tuple(int(round(x)) for x in r)).save(buf, format="PNG", optimize=True)
     return buf.getvalue()
@@ -103,9 +117,12 @@ def test_view_opens_moves_and_draws_in_chromium(driver, tmp_path) -> None:
     fig = sv.figure
     driver.get(sv.path.resolve().as_uri())
     # the plot, its 24 frames and the WebGL scene are there
-    _wait(driver, f"var gd = {GD}; return !!(gd && gd._fullLayout && gd._fullLayout.scene && "
-                  "gd._fullLayout.scene._scene && gd._fullData.length === 6 && gd._transitionData && "
-                  "gd._transitionData._frames.length === 24 && gd.querySelector('.gl-container canvas'));")
+    _wait(
+        driver,
+        f"var gd = {GD}; return !!(gd && gd._fullLayout && gd._fullLayout.scene && "
+        "gd._fullLayout.scene._scene && gd._fullData.length === 6 && gd._transitionData && "
+        "gd._transitionData._frames.length === 24 && gd.querySelector('.gl-container canvas'));",
+    )
     n = driver.execute_script(f"var t = {GD}._fullData[0]; return [t.x.length, t.i.length, t.type];")
     assert n == [len(fig.data[0].x), len(fig.data[0].i), "mesh3d"] and n[0] == 2 * 64 * 64
     x_js = f"return Array.from({GD}._fullData[0].x);"

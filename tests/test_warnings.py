@@ -34,8 +34,16 @@ from goursat_sym.runtime.meridian import flat_at
 from goursat_sym.warn import warn
 
 #: The surfaces of conftest.py: a fold, no zero of w; a zero of w at u* = acos(-2/3) ~ 2.3005 and no fold there.
-FOLD_U3 = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)",
-               u_range=(0.0, 2.0), v_range=(-1.0, 1.0), folds=(1.0,))
+FOLD_U3 = dict(
+    U1="2 + cos(u)",
+    U2="sin(u)",
+    U3="0.3*u",
+    V1="cos(v)",
+    V2="2*sin(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.0,),
+)
 TANGENT = dict(U1="1.5 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 3.0), v_range=(-1.0, 1.0))
 #: The tangent surface as a scene: one RestShapeWarning (the zero of w at u = 2.3005 is not folded).
 TANGENT_SCENE = """
@@ -194,7 +202,7 @@ def test_flat_at_names_the_end_that_reaches_h_max(plain: gs.GoursatSurface) -> N
 # ------------------------------------------------------------------ the command line
 def _scene_file(tmp_path: Path, extra: str = "") -> str:
     path = tmp_path / "tangent.toml"
-    path.write_text(TANGENT_SCENE.replace('v_range = [-1, 1]\n', f'v_range = [-1, 1]\n{extra}'))
+    path.write_text(TANGENT_SCENE.replace("v_range = [-1, 1]\n", f"v_range = [-1, 1]\n{extra}"))
     return str(path)
 
 
@@ -250,10 +258,25 @@ def test_a_test_run_leaves_home_untouched(tmp_path: Path) -> None:
     env["HOME"] = str(home)
     root = Path(__file__).resolve().parents[1]
     probe = root / "tests" / "test_warnings.py"
-    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "-p", "no:cacheprovider",
-                          f"{probe}::test_the_kernel_cache_of_the_tests_is_not_the_users",
-                          f"{probe}::test_rest_shape_warning_points_at_the_construction"],
-                         cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:randomly",
+            "-p",
+            "no:cacheprovider",
+            f"{probe}::test_the_kernel_cache_of_the_tests_is_not_the_users",
+            f"{probe}::test_rest_shape_warning_points_at_the_construction",
+        ],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert not (home / ".cache" / "goursat_sym").exists()
     shutil.rmtree(home)
@@ -262,6 +285,10 @@ def test_a_test_run_leaves_home_untouched(tmp_path: Path) -> None:
 def test_every_warning_of_the_package_goes_through_the_helper() -> None:
     """No warnings.warn with a fixed stacklevel left in src/goursat_sym (the helper's own call is warn_explicit)."""
     src = Path(__file__).resolve().parents[1] / "src" / "goursat_sym"
-    found = [f"{p.relative_to(src)}:{i}" for p in sorted(src.rglob("*.py"))
-             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if "warnings.warn(" in line]
+    found = [
+        f"{p.relative_to(src)}:{i}"
+        for p in sorted(src.rglob("*.py"))
+        for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+        if "warnings.warn(" in line
+    ]
     assert not found, found

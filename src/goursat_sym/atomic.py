@@ -71,8 +71,9 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes, mode: int = 0o
     return replace_atomic(path, lambda tmp: Path(tmp).write_bytes(raw), mode=mode)
 
 
-def replace_atomic(path: str | os.PathLike[str], write: Callable[[str], object], suffix: str = ".tmp",
-                   mode: int = 0o644) -> Path:
+def replace_atomic(
+    path: str | os.PathLike[str], write: Callable[[str], object], suffix: str = ".tmp", mode: int = 0o644
+) -> Path:
     """Let ``write(tmp)`` fill a temporary file beside ``path``, fsync it and move it onto ``path`` atomically.
 
     The one mechanism behind every file goursat_sym writes (:func:`write_atomic`, mesh export).

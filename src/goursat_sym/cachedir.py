@@ -55,10 +55,12 @@ def _refusal(path: Path, st: os.stat_result, uid: int) -> str:
     if st.st_mode & 0o022:
         who = " and ".join(name for bit, name in ((0o020, "group"), (0o002, "others")) if st.st_mode & bit)
         got.append(f"writable by {who} (mode {stat.S_IMODE(st.st_mode):04o})")
-    return (f"kernel cache folder {path}: expected a folder owned by you and writable by you only, got one "
-            f"{' and '.join(got)}. Whoever can write there can make goursat_sym run code, so nothing is read from it. "
-            f"Run `chmod 700 {path}` if it is yours, or point GOURSAT_SYM_CACHE at a private folder "
-            "(`mkdir -m 700 DIR`).")
+    return (
+        f"kernel cache folder {path}: expected a folder owned by you and writable by you only, got one "
+        f"{' and '.join(got)}. Whoever can write there can make goursat_sym run code, so nothing is read from it. "
+        f"Run `chmod 700 {path}` if it is yours, or point GOURSAT_SYM_CACHE at a private folder "
+        "(`mkdir -m 700 DIR`)."
+    )
 
 
 def check_private(path: str | os.PathLike[str]) -> None:

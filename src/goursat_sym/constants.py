@@ -8,8 +8,17 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["VERSION", "SIGMA", "FOLD_KINDS", "MESH_FORMATS", "MESH_FIELD_FORMATS", "BANANA_DEFAULTS", "FIG4_DEFAULTS",
-           "SCENE_DEFAULTS", "POISSON"]
+__all__ = [
+    "VERSION",
+    "SIGMA",
+    "FOLD_KINDS",
+    "MESH_FORMATS",
+    "MESH_FIELD_FORMATS",
+    "BANANA_DEFAULTS",
+    "FIG4_DEFAULTS",
+    "SCENE_DEFAULTS",
+    "POISSON",
+]
 
 #: The package version (``pyproject.toml`` reads it from here).
 VERSION = "0.2.0"
@@ -29,7 +38,14 @@ MESH_FIELD_FORMATS: tuple[str, ...] = ("vtu", "vtk")
 
 #: The banana of Fig. 3 (closing shell), the default of scenes and the CLI.
 BANANA_DEFAULTS: dict[str, float | str] = {
-    "R1": 1.0, "alpha1": 0.7752, "alpha2": 0.7752, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94, "fold": "none",
+    "R1": 1.0,
+    "alpha1": 0.7752,
+    "alpha2": 0.7752,
+    "b": 1.0,
+    "c": 10.0,
+    "d": 10.0,
+    "v0": 0.94,
+    "fold": "none",
 }
 
 #: The defaults of a registered family in a scene's table named after it (``[banana]``: the Fig. 3 shell), by name.

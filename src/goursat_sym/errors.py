@@ -238,8 +238,13 @@ class SweepError(GoursatError, ValueError):
     ``failures`` lists every failing point as ``(index, parameters, message)``, in grid order.
     """
 
-    def __init__(self, message: str, point: dict[str, Any] | None = None, cause: str | None = None,
-                 failures: tuple[tuple[int, dict[str, Any], str], ...] = ()) -> None:
+    def __init__(
+        self,
+        message: str,
+        point: dict[str, Any] | None = None,
+        cause: str | None = None,
+        failures: tuple[tuple[int, dict[str, Any], str], ...] = (),
+    ) -> None:
         super().__init__(message)
         self.point = point
         self.cause = cause

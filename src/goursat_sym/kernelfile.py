@@ -42,7 +42,7 @@ def _line(data: bytes) -> re.Match[bytes] | None:
 def _digest(data: bytes, m: re.Match[bytes]) -> str:
     view = memoryview(data)
     h = hashlib.sha256(view[: m.start()])
-    h.update(view[m.end():])
+    h.update(view[m.end() :])
     return h.hexdigest()
 
 
@@ -66,7 +66,8 @@ def seal(text: str) -> str:
     data = text.encode("utf-8")
     m = _line(data)
     if m is None:
-        raise ValueError(f"kernel file text: expected one '# {FIELD}:' line before '# end-of-header', got none "
-                         "or several")
+        raise ValueError(
+            f"kernel file text: expected one '# {FIELD}:' line before '# end-of-header', got none or several"
+        )
     line = f"# {FIELD}: {_digest(data, m)}\n".encode("ascii")
-    return (data[: m.start()] + line + data[m.end():]).decode("utf-8")
+    return (data[: m.start()] + line + data[m.end() :]).decode("utf-8")

@@ -54,8 +54,18 @@ from dataclasses import dataclass
 
 from .errors import KernelError
 
-__all__ = ["Family", "FAMILIES", "ALL_FAMILIES", "GRADIENT_FAMILIES", "GRID_FAMILIES", "SHAPE_FAMILIES", "USED_BY",
-           "SENSITIVITY_FAMILIES", "family_outputs", "normalise_families"]
+__all__ = [
+    "Family",
+    "FAMILIES",
+    "ALL_FAMILIES",
+    "GRADIENT_FAMILIES",
+    "GRID_FAMILIES",
+    "SHAPE_FAMILIES",
+    "USED_BY",
+    "SENSITIVITY_FAMILIES",
+    "family_outputs",
+    "normalise_families",
+]
 
 
 @dataclass(frozen=True)
@@ -106,10 +116,17 @@ FAMILIES: dict[str, Family] = {
         Family("fold", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G"), "uv"),
         _sens("bending_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("dH_sq_W", "ds_sq_W")),
         _sens("koiter_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("tr_AA_W", "trA_sq_W")),
-        _sens("fold_dp", "fold", "params", ("u", "v", "h", "eps"), "uv",
-              ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
-        _sens("fold_du", "fold", "u", ("u", "v", "h", "eps"), "uv",
-              ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")),
+        _sens(
+            "fold_dp",
+            "fold",
+            "params",
+            ("u", "v", "h", "eps"),
+            "uv",
+            ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G"),
+        ),
+        _sens(
+            "fold_du", "fold", "u", ("u", "v", "h", "eps"), "uv", ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")
+        ),
         _sens("profile_dp", "profile", "params", ("u",), "u", ("U1", "U2", "w", "P", "c2", "U3")),
         _sens("profile_du", "profile", "u", ("u",), "u", ("w", "P", "c2")),
         _sens("theta_dp", "theta", "params", ("u", "h"), "u", ("f", "f_u", "f_theta_u_abs")),
@@ -132,6 +149,7 @@ def family_outputs(family: str, params: tuple[str, ...]) -> tuple[str, ...]:
     if fam.wrt != "params":
         return fam.outputs
     return tuple(f"{o}__{p}" for p in params for o in fam.outputs)
+
 
 #: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
 GRID_FAMILIES: tuple[str, ...] = ("bending", "bending_dh", "bending_dp", "koiter_dp")

@@ -82,5 +82,11 @@ def warn(message: str, category: type[Warning]) -> None:
     g = frame.f_globals
     # no module_globals: with them warn_explicit asks the module's loader for its source, which raises for
     # ``python -c`` (its __main__ has the BuiltinImporter); linecache reads a real file by its name anyway
-    warnings.warn_explicit(message, category, frame.f_code.co_filename, frame.f_lineno,
-                           module=str(g.get("__name__", "<string>")), registry=g.setdefault("__warningregistry__", {}))
+    warnings.warn_explicit(
+        message,
+        category,
+        frame.f_code.co_filename,
+        frame.f_lineno,
+        module=str(g.get("__name__", "<string>")),
+        registry=g.setdefault("__warningregistry__", {}),
+    )

@@ -41,8 +41,18 @@ from .meshing import (
     mesh_fields,
 )
 
-__all__ = ["FORMATS", "FIELD_NAMES", "NORMAL_FIELD", "check_export", "export_bytes", "file_bytes", "mesh_arrays",
-           "mesh_fields", "write_mesh", "write_points"]
+__all__ = [
+    "FORMATS",
+    "FIELD_NAMES",
+    "NORMAL_FIELD",
+    "check_export",
+    "export_bytes",
+    "file_bytes",
+    "mesh_arrays",
+    "mesh_fields",
+    "write_mesh",
+    "write_points",
+]
 
 #: Supported formats; the first two carry the point data.
 FORMATS = MESH_FORMATS
@@ -73,10 +83,22 @@ def _format(path: Path, fmt: str | None) -> str:
     return f
 
 
-def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | None = None,
-               n_v: int | None = None, fmt: str | None = None, mirror: bool = False, caps: bool = False,
-               fields: bool = True, nu: float = POISSON, *, u_nodes: Any = None, v_nodes: Any = None,
-               **renamed: Any) -> Path:
+def write_mesh(
+    surface: Any,
+    path: str | os.PathLike[str],
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    fmt: str | None = None,
+    mirror: bool = False,
+    caps: bool = False,
+    fields: bool = True,
+    nu: float = POISSON,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+    **renamed: Any,
+) -> Path:
     """Write the mesh of ``surface`` at deformation ``h`` to ``path`` (atomically) and return the path.
 
     Parameters
@@ -139,18 +161,31 @@ def write_mesh(surface: Any, path: str | os.PathLike[str], h: float, n_u: int | 
     return path
 
 
-def check_export(n_u: Any, n_v: Any, fmt: str, mirror: bool = False, fields: bool = False, *, u_nodes: Any = None,
-                 v_nodes: Any = None) -> tuple[int, int]:
+def check_export(
+    n_u: Any,
+    n_v: Any,
+    fmt: str,
+    mirror: bool = False,
+    fields: bool = False,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> tuple[int, int]:
     """The grid size of a :func:`write_mesh` call, its counts checked (DomainError) and its peak against the budget.
 
     Raises :class:`~goursat_sym.errors.MemoryBudgetError` (before anything is built) when
     :func:`export_bytes` exceeds the memory budget.
     """
     with_fields = bool(fields) and fmt in MESH_FIELD_FORMATS
-    return check_grid_budget("mesh export", n_u, n_v, u_nodes, v_nodes,
-                             lambda n: export_bytes(n, fmt, mirror, with_fields),
-                             f"{' with its mirror image' * bool(mirror)} written as {fmt}"
-                             f"{' with point fields' * with_fields}")
+    return check_grid_budget(
+        "mesh export",
+        n_u,
+        n_v,
+        u_nodes,
+        v_nodes,
+        lambda n: export_bytes(n, fmt, mirror, with_fields),
+        f"{' with its mirror image' * bool(mirror)} written as {fmt}{' with point fields' * with_fields}",
+    )
 
 
 def export_bytes(n_nodes: int, fmt: str, mirror: bool = False, fields: bool = False) -> int:
@@ -185,8 +220,13 @@ def _write_atomic_mesh(meshio: Any, mesh: Any, path: Path, fmt: str, kwargs: dic
         ) from exc
 
 
-def write_points(path: str | os.PathLike[str], points: np.ndarray, triangles: np.ndarray | None = None,
-                 point_data: dict[str, np.ndarray] | None = None, fmt: str | None = None) -> Path:
+def write_points(
+    path: str | os.PathLike[str],
+    points: np.ndarray,
+    triangles: np.ndarray | None = None,
+    point_data: dict[str, np.ndarray] | None = None,
+    fmt: str | None = None,
+) -> Path:
     """Write points (n, 3) with their triangles (else one vertex cell per point) and point fields, atomically.
 
     For measured points and their residuals (``goursat-sym fit``); the fields need vtu or vtk.  Checked
@@ -204,13 +244,22 @@ def write_points(path: str | os.PathLike[str], points: np.ndarray, triangles: np
     pts = np.asarray(points, dtype=float)
     fields = dict(point_data or {})
     if fields and f not in MESH_FIELD_FORMATS:
-        raise MeshExportError(f"points export: expected a format with point data ({', '.join(MESH_FIELD_FORMATS)}) "
-                              f"for the fields {sorted(fields)}, got {f!r}. Write a .vtu or .vtk file.")
+        raise MeshExportError(
+            f"points export: expected a format with point data ({', '.join(MESH_FIELD_FORMATS)}) "
+            f"for the fields {sorted(fields)}, got {f!r}. Write a .vtu or .vtk file."
+        )
     n = len(pts)
-    check("points export", n * (KEPT_VERTEX_BYTES + WRITE_VERTEX_BYTES[f] + 8 * len(fields)) + transient(n),
-          f"{n:,} points written as {f}", "Write fewer points")
-    cells = [("triangle", np.asarray(triangles, dtype=np.int32 if f == "ply" else np.int64))] if triangles is not None \
+    check(
+        "points export",
+        n * (KEPT_VERTEX_BYTES + WRITE_VERTEX_BYTES[f] + 8 * len(fields)) + transient(n),
+        f"{n:,} points written as {f}",
+        "Write fewer points",
+    )
+    cells = (
+        [("triangle", np.asarray(triangles, dtype=np.int32 if f == "ply" else np.int64))]
+        if triangles is not None
         else [("vertex", np.arange(n, dtype=np.int64)[:, None])]
+    )
     mesh = meshio.Mesh(points=pts, cells=cells, point_data={k: np.asarray(x, dtype=float) for k, x in fields.items()})
     kwargs: dict[str, Any] = {"stl": {"binary": True}, "ply": {"binary": True}}.get(f, {})
     _write_atomic_mesh(meshio, mesh, path, f, kwargs)

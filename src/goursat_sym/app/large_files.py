@@ -26,7 +26,7 @@ from .scene.footprint import check_memory, file_sizes
 __all__ = ["LARGE_FILE_BYTES", "warn_large", "warn_mesh", "warn_scene"]
 
 #: Files estimated above this size (bytes) get a warning.
-LARGE_FILE_BYTES = 100 * 10 ** 6
+LARGE_FILE_BYTES = 100 * 10**6
 
 
 def warn_large(cmd: str, files: Iterable[tuple[Path, int]], fix: str, stream: TextIO | None = None) -> int:
@@ -35,8 +35,11 @@ def warn_large(cmd: str, files: Iterable[tuple[Path, int]], fix: str, stream: Te
     count = 0
     for path, size in files:
         if size > LARGE_FILE_BYTES:
-            print(f"goursat-sym {cmd}: warning: {path} will be about {format_bytes(size)} (more than "
-                  f"{format_bytes(LARGE_FILE_BYTES)}); writing it. {fix}.", file=stream)
+            print(
+                f"goursat-sym {cmd}: warning: {path} will be about {format_bytes(size)} (more than "
+                f"{format_bytes(LARGE_FILE_BYTES)}); writing it. {fix}.",
+                file=stream,
+            )
             count += 1
     return count
 
@@ -50,8 +53,11 @@ def warn_mesh(a: Any) -> int:
         n_u, n_v = check_export(a.n_u, a.n_v, fmt, a.mirror, fields=True)
     except GoursatError:  # a bad count, or over the memory budget: the command refuses it
         return 0
-    return warn_large("mesh", [(Path(a.out), file_bytes(n_u * n_v, fmt, a.mirror, fields=True))],
-                      "Pass smaller --n-u, --n-v (or a format without point data: ply, stl)")
+    return warn_large(
+        "mesh",
+        [(Path(a.out), file_bytes(n_u * n_v, fmt, a.mirror, fields=True))],
+        "Pass smaller --n-u, --n-v (or a format without point data: ply, stl)",
+    )
 
 
 def warn_scene(scene: Scene, outdir: str | Path) -> int:
@@ -61,5 +67,6 @@ def warn_scene(scene: Scene, outdir: str | Path) -> int:
         check_memory(scene.outputs, scene.mirrored, n_folds, scene.where)
     except GoursatError:  # a bad scene, or over the memory budget: the run refuses it
         return 0
-    return warn_large("run", file_sizes(scene.outputs, n_folds, Path(outdir)),
-                      "Use smaller n_u, n_v or fewer h values in the scene")
+    return warn_large(
+        "run", file_sizes(scene.outputs, n_folds, Path(outdir)), "Use smaller n_u, n_v or fewer h values in the scene"
+    )

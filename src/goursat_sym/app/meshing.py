@@ -54,9 +54,23 @@ from ..runtime.budget import MESH_NODE_BYTES, check, transient
 from ..runtime.grid import check_count, mesh_size
 from ..runtime.validate import check_h_scalar
 
-__all__ = ["FIELD_NAMES", "NORMAL_FIELD", "SEAM_RTOL", "as_surface", "build_mesh", "check_grid",
-           "check_grid_budget", "check_poisson_ratio", "gather_fields", "grid_fields", "mesh_arrays", "mesh_bytes",
-           "mesh_fields", "mesh_grid", "orientation"]
+__all__ = [
+    "FIELD_NAMES",
+    "NORMAL_FIELD",
+    "SEAM_RTOL",
+    "as_surface",
+    "build_mesh",
+    "check_grid",
+    "check_grid_budget",
+    "check_poisson_ratio",
+    "gather_fields",
+    "grid_fields",
+    "mesh_arrays",
+    "mesh_bytes",
+    "mesh_fields",
+    "mesh_grid",
+    "orientation",
+]
 
 #: The scalar point fields.
 FIELD_NAMES = ("K", "H", "k1", "k2", "bending_density")
@@ -109,8 +123,9 @@ def mesh_bytes(n_nodes: int, mirror: bool = False, fields: bool = False) -> int:
     return build + transient(n_nodes)
 
 
-def check_grid_budget(what: str, n_u: Any, n_v: Any, u_nodes: Any, v_nodes: Any, estimate: Callable[[int], int],
-                      parts: str = "") -> tuple[int, int]:
+def check_grid_budget(
+    what: str, n_u: Any, n_v: Any, u_nodes: Any, v_nodes: Any, estimate: Callable[[int], int], parts: str = ""
+) -> tuple[int, int]:
     """The grid size (n_u, n_v), its counts checked (DomainError), and ``estimate(n_u n_v)`` against the budget.
 
     Raises :class:`~goursat_sym.errors.MemoryBudgetError` before anything of the grid's size is built.
@@ -120,8 +135,9 @@ def check_grid_budget(what: str, n_u: Any, n_v: Any, u_nodes: Any, v_nodes: Any,
     return cu, cv
 
 
-def mesh_grid(s: GoursatSurface, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
-              v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def mesh_grid(
+    s: GoursatSurface, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None, v_nodes: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The (u, v) nodes every mesh and field of this module uses (:meth:`GoursatSurface.mesh_nodes`)."""
     return s.mesh_nodes(n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
 
@@ -158,8 +174,13 @@ def _fan_centre(xy: np.ndarray, scale: float) -> np.ndarray:
     P, e, ln = P[keep], e[keep], ln[keep]
     A_ub = np.stack([e[:, 1], -e[:, 0], ln], axis=1)
     b_ub = e[:, 1] * P[:, 0] - e[:, 0] * P[:, 1]
-    res = linprog(np.array([0.0, 0.0, -1.0]), A_ub=A_ub, b_ub=b_ub,
-                  bounds=[(None, None), (None, None), (None, scale)], method="highs")
+    res = linprog(
+        np.array([0.0, 0.0, -1.0]),
+        A_ub=A_ub,
+        b_ub=b_ub,
+        bounds=[(None, None), (None, None), (None, scale)],
+        method="highs",
+    )
     if res.status == 0 and res.x[2] > SEAM_RTOL * scale:
         return np.asarray(res.x[:2], dtype=np.float64)
     # area centroid (vertex mean if the area vanishes)
@@ -170,9 +191,17 @@ def _fan_centre(xy: np.ndarray, scale: float) -> np.ndarray:
     return xy.mean(axis=0)
 
 
-def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
-               caps: bool = False, *, u_nodes: Any = None,
-               v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def build_mesh(
+    surface: Any,
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    mirror: bool = False,
+    caps: bool = False,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(vertices, triangles, source): source[k] is the grid index (i * n_v + j) of vertex k, -1 for cap centres.
 
     The grid is :func:`mesh_grid` (``n_u``, ``n_v`` default 64, or explicit nodes).
@@ -180,7 +209,9 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
     s = as_surface(surface)
     h = check_h_scalar(s.compiled, h, "mesh h")
     if caps and not mirror:
-        raise MeshExportError("caps: expected mirror=True with caps=True, got mirror=False. The caps close the mirrored shell.")
+        raise MeshExportError(
+            "caps: expected mirror=True with caps=True, got mirror=False. The caps close the mirrored shell."
+        )
     if caps:
         family = member_family(surface)
         if not family.closed_by_mirror(surface):
@@ -189,8 +220,9 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
                 f"so), got a member of the family {family.name!r}, which does not: its v ends need not be planar. "
                 "Export without caps (mirror=True alone adds the mirror image)."
             )
-    check_grid_budget("mesh", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror),
-                      " with its mirror image" * bool(mirror))
+    check_grid_budget(
+        "mesh", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror), " with its mirror image" * bool(mirror)
+    )
     uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
     n_u, n_v = uu.size, vv.size
     verts, tri = s.mesh(h, u_nodes=uu, v_nodes=vv)  # fresh arrays: changed in place below
@@ -264,8 +296,17 @@ def build_mesh(surface: Any, h: float, n_u: int | None = None, n_v: int | None =
     return V, T, S
 
 
-def mesh_arrays(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
-                caps: bool = False, *, u_nodes: Any = None, v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def mesh_arrays(
+    surface: Any,
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    mirror: bool = False,
+    caps: bool = False,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (n, 3) and triangles (m, 3) int64 of the exported mesh (see the module docstring).
 
     Without mirror or caps: the grid of :meth:`GoursatSurface.mesh` (vertex
@@ -285,16 +326,25 @@ def mesh_arrays(surface: Any, h: float, n_u: int | None = None, n_v: int | None 
     return V, T
 
 
-def grid_fields(s: GoursatSurface, h: float, n_u: int | None = None, n_v: int | None = None, nu: float = POISSON,
-                *, u_nodes: Any = None, v_nodes: Any = None) -> dict[str, np.ndarray]:
+def grid_fields(
+    s: GoursatSurface,
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    nu: float = POISSON,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> dict[str, np.ndarray]:
     """The point fields on the flat (u, v) grid of :func:`mesh_grid`, index i * n_v + j.
 
     K, H, k1, k2, bending_density (each shape (n_u n_v,)) and ``normal``
     (shape (n_u n_v, 3)), oriented like the triangles of :func:`build_mesh`
     (see the module docstring).
     """
-    check_grid_budget("mesh fields", n_u, n_v, u_nodes, v_nodes, lambda n: n * FIELD_NODE_BYTES + transient(n),
-                      " (point fields)")
+    check_grid_budget(
+        "mesh fields", n_u, n_v, u_nodes, v_nodes, lambda n: n * FIELD_NODE_BYTES + transient(n), " (point fields)"
+    )
     uu, vv = mesh_grid(s, n_u, n_v, u_nodes=u_nodes, v_nodes=v_nodes)
     U, V = np.meshgrid(uu, vv, indexing="ij")
     U, V = U.ravel(), V.ravel()
@@ -320,14 +370,24 @@ def check_poisson_ratio(nu: Any) -> float:
     except (TypeError, ValueError):
         p = math.nan
     if not (math.isfinite(p) and -1.0 < p <= 0.5):
-        raise MeshExportError(f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3 "
-                              "(grid counts are n_u, n_v).")
+        raise MeshExportError(
+            f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3 (grid counts are n_u, n_v)."
+        )
     return p
 
 
-def mesh_fields(surface: Any, h: float, n_u: int | None = None, n_v: int | None = None, mirror: bool = False,
-                caps: bool = False, nu: float = POISSON, *, u_nodes: Any = None,
-                v_nodes: Any = None) -> dict[str, np.ndarray]:
+def mesh_fields(
+    surface: Any,
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    mirror: bool = False,
+    caps: bool = False,
+    nu: float = POISSON,
+    *,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> dict[str, np.ndarray]:
     """Per-vertex point fields aligned with :func:`mesh_arrays`, oriented like its triangles.
 
     K, H, k1, k2, bending_density (cap centres 0) and ``normal`` (n, 3), the
@@ -337,8 +397,15 @@ def mesh_fields(surface: Any, h: float, n_u: int | None = None, n_v: int | None 
     """
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
-    check_grid_budget("mesh fields", n_u, n_v, u_nodes, v_nodes, lambda n: mesh_bytes(n, mirror, fields=True),
-                      " with its mirror image" * bool(mirror) + " and point fields")
+    check_grid_budget(
+        "mesh fields",
+        n_u,
+        n_v,
+        u_nodes,
+        v_nodes,
+        lambda n: mesh_bytes(n, mirror, fields=True),
+        " with its mirror image" * bool(mirror) + " and point fields",
+    )
     _, _, src = build_mesh(s, h, n_u, n_v, mirror, caps, u_nodes=u_nodes, v_nodes=v_nodes)
     return gather_fields(grid_fields(s, float(h), n_u, n_v, p, u_nodes=u_nodes, v_nodes=v_nodes), src)
 

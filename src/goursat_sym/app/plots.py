@@ -23,8 +23,17 @@ from ..model.families import member_family
 from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_grid_budget, check_poisson_ratio, gather_fields, grid_fields
 
-__all__ = ["FIELDS", "DEFAULT_H_SPAN", "default_h_grid", "plot_shell", "plot_shells", "plot_energy", "force_lines",
-           "plot_traces", "save_figure"]
+__all__ = [
+    "FIELDS",
+    "DEFAULT_H_SPAN",
+    "default_h_grid",
+    "plot_shell",
+    "plot_shells",
+    "plot_energy",
+    "force_lines",
+    "plot_traces",
+    "save_figure",
+]
 
 #: The h range of :func:`default_h_grid` when h_max is infinite (V1' = 0 on v_range: every h >= 0 is allowed).
 DEFAULT_H_SPAN = 1.0
@@ -59,8 +68,17 @@ def _new_figure(ax: Any, projection: str | None = None, figsize: tuple[float, fl
     return fig, fig.add_subplot(projection=projection) if projection else fig.add_subplot()
 
 
-def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False,
-               ax: Any = None, nu: float = POISSON, **renamed: Any) -> Any:
+def plot_shell(
+    surface: Any,
+    h: float,
+    field: str = "K",
+    n_u: int = 64,
+    n_v: int = 64,
+    mirror: bool = False,
+    ax: Any = None,
+    nu: float = POISSON,
+    **renamed: Any,
+) -> Any:
     """3-D view of the shell at h, each triangle coloured by the mean of ``field`` at its vertices.
 
     ``field`` is one of K, H, k1, k2, bending_density (alias bending); see
@@ -74,7 +92,9 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
     check_renamed("plot_shell", renamed, RENAMED_WITH_POISSON)
     name = _ALIASES.get(field, field)
     if name not in FIELDS:
-        raise PlotError(f"field: expected one of {sorted(FIELDS) + sorted(_ALIASES)}, got {field!r}. Pick one of those.")
+        raise PlotError(
+            f"field: expected one of {sorted(FIELDS) + sorted(_ALIASES)}, got {field!r}. Pick one of those."
+        )
     s = as_surface(surface)
     p = check_poisson_ratio(nu)
     _check_panels(n_u, n_v, mirror, 1)
@@ -106,12 +126,20 @@ def plot_shell(surface: Any, h: float, field: str = "K", n_u: int = 64, n_v: int
 def _check_panels(n_u: Any, n_v: Any, mirror: bool, panels: int) -> None:
     """DomainError for bad counts; MemoryBudgetError when the panels' polygons would exceed the budget."""
     per = PLOT_VERTEX_BYTES * (2 if mirror else 1) * panels
-    check_grid_budget("plot shell", n_u, n_v, None, None, lambda n: n * per,
-                      f"{' with its mirror image' * bool(mirror)} in {panels} panel{'s' * (panels > 1)}")
+    check_grid_budget(
+        "plot shell",
+        n_u,
+        n_v,
+        None,
+        None,
+        lambda n: n * per,
+        f"{' with its mirror image' * bool(mirror)} in {panels} panel{'s' * (panels > 1)}",
+    )
 
 
-def plot_shells(surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False,
-                nu: float = POISSON) -> Any:
+def plot_shells(
+    surface: Any, hs: Any, field: str = "K", n_u: int = 64, n_v: int = 64, mirror: bool = False, nu: float = POISSON
+) -> Any:
     """One 3-D panel per h (side by side), each as :func:`plot_shell` draws it; returns the Figure."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -155,7 +183,9 @@ def plot_energy(surface: Any, hs: Any = None, ax: Any = None, force: bool = True
     s = as_surface(surface)
     hh = np.atleast_1d(np.asarray(default_h_grid(s) if hs is None else hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
-        raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9).")
+        raise PlotError(
+            f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9)."
+        )
     bend_kw = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}
     fold_kw = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}
     eb = np.asarray(s.bending_energy(hh, **bend_kw), dtype=np.float64)
@@ -218,7 +248,7 @@ def energy_lines(ax: Any, hs: Any, E_b: Any, E_fold: Any, paper_style: bool = Fa
 
     ``paper_style``: black dotted / dashed / plain lines, as in the paper's Fig. 3e caption.
     """
-    styles = (("k:", "k--", "k-") if paper_style else ("o-", "s-", "k-"))
+    styles = ("k:", "k--", "k-") if paper_style else ("o-", "s-", "k-")
     ax.plot(hs, E_b, styles[0], label="bending")
     ax.plot(hs, E_fold, styles[1], label=fold_label)
     ax.plot(hs, np.asarray(E_b) + np.asarray(E_fold), styles[2], lw=1.5 if paper_style else 2, label="total")
@@ -238,7 +268,9 @@ def plot_traces(surface: Any, hs: Any, ax: Any = None, n: int = 400):
     mirror = s is not surface and member_family(surface).closed_by_mirror(surface)
     hh = np.atleast_1d(np.asarray(hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
-        raise PlotError(f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.1, 0.2].")
+        raise PlotError(
+            f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.1, 0.2]."
+        )
     va = float(np.clip(0.0, *s.v_range))
     uu = np.linspace(*s.u_range, int(n))
     fig, ax = _new_figure(ax)

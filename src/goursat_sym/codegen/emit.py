@@ -55,6 +55,7 @@ _HEADER = """\
 # end-of-header
 """
 
+
 def module_source(es: ExpressionSet) -> str:
     """The full text of the generated module for ``es`` (deterministic)."""
     import numba

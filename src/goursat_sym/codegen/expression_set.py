@@ -81,13 +81,16 @@ class ExpressionSet:
 
     def __post_init__(self) -> None:
         # The generator calls sympy.sympify on these fields: a string there would be evaluated as Python.
-        fields = [("V1", self.V1), ("V2", self.V2)] + [(f"piece {k} {n}", x) for k, p in enumerate(self.pieces)
-                                                       for n, x in zip(("U1", "U2", "U3"), p)]
+        fields = [("V1", self.V1), ("V2", self.V2)] + [
+            (f"piece {k} {n}", x) for k, p in enumerate(self.pieces) for n, x in zip(("U1", "U2", "U3"), p)
+        ]
         for what, x in fields:
             if isinstance(x, str):
-                raise ExpressionError(f"ExpressionSet {what}: expected a SymPy expression, got the string {x!r}. "
-                                      "Parse text with goursat_sym.symbolic.symbols.to_expr (or build a "
-                                      "GoursatSurface) first.")
+                raise ExpressionError(
+                    f"ExpressionSet {what}: expected a SymPy expression, got the string {x!r}. "
+                    "Parse text with goursat_sym.symbolic.symbols.to_expr (or build a "
+                    "GoursatSurface) first."
+                )
 
 
 @cache

@@ -17,8 +17,18 @@ from ..symbolic.symbols import u, v
 if TYPE_CHECKING:
     from .expression_set import ExpressionSet
 
-__all__ = ["DECOR", "jet_definitions", "rename_params", "ops", "param_lines", "needed_jets", "cse_list",
-           "concrete_family", "piece_inputs", "u3_zero"]
+__all__ = [
+    "DECOR",
+    "jet_definitions",
+    "rename_params",
+    "ops",
+    "param_lines",
+    "needed_jets",
+    "cse_list",
+    "concrete_family",
+    "piece_inputs",
+    "u3_zero",
+]
 
 #: ``nogil=True`` lets :meth:`goursat_sym.runtime.kernels.Kernels.__call__` run chunks on threads.
 DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'

@@ -52,12 +52,19 @@ def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol
     return uo, vo, mx
 
 
-def _part_source(signature: str, jets: dict[sp.Symbol, sp.Expr], need: list[sp.Symbol],
-                 repls: Sequence[tuple[sp.Symbol, sp.Expr]], export: list[sp.Symbol], params: tuple[str, ...],
-                 prefix: str) -> str:
+def _part_source(
+    signature: str,
+    jets: dict[sp.Symbol, sp.Expr],
+    need: list[sp.Symbol],
+    repls: Sequence[tuple[sp.Symbol, sp.Expr]],
+    export: list[sp.Symbol],
+    params: tuple[str, ...],
+    prefix: str,
+) -> str:
     """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values."""
-    jp, jr = sp.cse([rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix),
-                    order="canonical")
+    jp, jr = sp.cse(
+        [rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix), order="canonical"
+    )
     lines = [DECOR, f"def {signature}:", f"    # ops: {ops(jp, jr) + ops(repls, [])}"]
     lines += param_lines([*jr, *(e for _, e in jp)], params)
     lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
@@ -66,9 +73,16 @@ def _part_source(signature: str, jets: dict[sp.Symbol, sp.Expr], need: list[sp.S
     return "\n".join(lines) + "\n"
 
 
-def _row_source(name: str, u_export: list[sp.Symbol], vjets: dict[sp.Symbol, sp.Expr], need_v: list[sp.Symbol],
-                vo: Sequence[tuple[sp.Symbol, sp.Expr]], mx: Sequence[tuple[sp.Symbol, sp.Expr]],
-                red: Sequence[sp.Expr], params: tuple[str, ...]) -> tuple[str, int]:
+def _row_source(
+    name: str,
+    u_export: list[sp.Symbol],
+    vjets: dict[sp.Symbol, sp.Expr],
+    need_v: list[sp.Symbol],
+    vo: Sequence[tuple[sp.Symbol, sp.Expr]],
+    mx: Sequence[tuple[sp.Symbol, sp.Expr]],
+    red: Sequence[sp.Expr],
+    params: tuple[str, ...],
+) -> tuple[str, int]:
     """One row of the grid: a branch-free loop over v nodes with the u values fixed.
 
     The v-only work is recomputed per node inside the loop (with the
@@ -80,8 +94,11 @@ def _row_source(name: str, u_export: list[sp.Symbol], vjets: dict[sp.Symbol, sp.
     jc = jet_code(need_v, vjets, params, "_k")
     n_ops = jc.ops + ops(vo, []) + ops(mx, red)
     outs = [f"o{q}" for q in range(len(red))]
-    lines = [DECOR, f"def {name}(a, v_a, h, params, {', '.join(outs)}):",
-             f"    # ops: {n_ops} per grid node, {jc.pairs} sin/cos pairs"]
+    lines = [
+        DECOR,
+        f"def {name}(a, v_a, h, params, {', '.join(outs)}):",
+        f"    # ops: {n_ops} per grid node, {jc.pairs} sin/cos pairs",
+    ]
     lines += ["    " + x for x in jc.pre]
     lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
     lines += ["    big = False", "    bad = False", "    for j in range(v_a.shape[0]):", "        v = v_a[j]"]
@@ -114,25 +131,32 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         v_names = {q for q, _ in vo}
         u_export = sorted((x for x in mixed_syms if x in U_jets or x in u_names or x == eps), key=lambda q: q.name)
         v_export = sorted((x for x in mixed_syms if x in V_jets or x in v_names), key=lambda q: q.name)
-        need_v = sorted({x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
-                        key=lambda q: q.name)
+        need_v = sorted(
+            {x for _, e in vo for x in e.free_symbols if x in V_jets} | {x for x in v_export if x in V_jets},
+            key=lambda q: q.name,
+        )
         src, n_ops = _row_source(f"_{fname}_row_{tag}", u_export, vjets, need_v, vo, mx, red, es.params)
         bodies.append(src)
         ops_out.append(n_ops)
         for k, piece in enumerate(es.pieces):
             if u3_zero(piece) != z:
                 continue
-            need_u = sorted({x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
-                            key=lambda q: q.name)
-            bodies.append(_part_source(f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1],
-                                       need_u, uo, u_export, es.params, "_j"))
+            need_u = sorted(
+                {x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
+                key=lambda q: q.name,
+            )
+            bodies.append(
+                _part_source(
+                    f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1], need_u, uo, u_export, es.params, "_j"
+                )
+            )
     n_out = len(fam.outputs)
     rows = ", ".join(f"out[{o}, i * nv:(i + 1) * nv]" for o in range(n_out))
     lines = [
         DECOR,
         f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
         f'    """Outputs {", ".join(fam.outputs)} on the rows ilo..ihi-1 of the grid u x v: out[:, i * len(v) + j]. '
-        'Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if '
+        "Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if "
         'an output is not finite."""',
         "    nv = v.shape[0]",
         "    status = 0",
@@ -141,9 +165,11 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     ]
     for k, piece in enumerate(es.pieces):
         tag = "z" if u3_zero(piece) else "g"
-        lines += [f"        {'if' if k == 0 else 'elif'} k == {k}:",
-                  f"            status |= _{fname}_row_{tag}(_{fname}_upart_{k}(u[i], h, eps[i], params), v, h, params, "
-                  f"{rows})"]
+        lines += [
+            f"        {'if' if k == 0 else 'elif'} k == {k}:",
+            f"            status |= _{fname}_row_{tag}(_{fname}_upart_{k}(u[i], h, eps[i], params), v, h, params, "
+            f"{rows})",
+        ]
     lines += ["        else:", "            for j in range(nv):"]
     lines += [f"                out[{o}, i * nv + j] = math.nan" for o in range(n_out)]
     lines.append("    return status")

@@ -48,8 +48,9 @@ def _is_const(e: sp.Expr, params: set[sp.Symbol]) -> bool:
     return not e.is_Atom and e.free_symbols <= params
 
 
-def hoist_constants(exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol],
-                    prefix: str = "_c") -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
+def hoist_constants(
+    exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol], prefix: str = "_c"
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
     """Replace maximal parameter-only subexpressions by symbols ``<prefix><i>``.
 
     Returns the ``(symbol, expression)`` definitions in order of first use and
@@ -100,8 +101,9 @@ def _innermost_trig(exprs: Sequence[sp.Expr], params: set[sp.Symbol]) -> list[sp
     return found
 
 
-def stage_trig(exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol]
-               ) -> tuple[list[list[tuple[sp.Symbol, sp.Expr, sp.Symbol, sp.Symbol]]], list[sp.Expr]]:
+def stage_trig(
+    exprs: Sequence[sp.Expr], params: Iterable[sp.Symbol]
+) -> tuple[list[list[tuple[sp.Symbol, sp.Expr, sp.Symbol, sp.Symbol]]], list[sp.Expr]]:
     """Stage the point-dependent sin/cos calls of ``exprs``, innermost first.
 
     Returns ``stages``: a list of stages, each a list of ``(t, arg, s, c)``
@@ -147,8 +149,7 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     [_recip(y)*_rsqrt(x)**4, y*_rsqrt(x)**3]
     """
     out = [sp.sympify(e) for e in exprs]
-    halves = {p.base for e in out for p in e.atoms(sp.Pow) if p.exp.is_Rational and p.exp.is_negative
-              and p.exp.q == 2}
+    halves = {p.base for e in out for p in e.atoms(sp.Pow) if p.exp.is_Rational and p.exp.is_negative and p.exp.q == 2}
 
     def rewrite(e: sp.Expr) -> sp.Expr:
         b, n = e.args

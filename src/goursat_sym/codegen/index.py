@@ -71,8 +71,14 @@ def lookup(key: str) -> Entry | None:
         module, sha, extra = data["module"], data["inputs_sha256"], data.get("extra", {})
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if not (isinstance(module, str) and "/" not in module and "\\" not in module and isinstance(sha, str)
-            and _KEY.match(sha) and isinstance(extra, dict)):
+    if not (
+        isinstance(module, str)
+        and "/" not in module
+        and "\\" not in module
+        and isinstance(sha, str)
+        and _KEY.match(sha)
+        and isinstance(extra, dict)
+    ):
         return None
     path = cache_dir() / module
     source = verified_source(path, sha)

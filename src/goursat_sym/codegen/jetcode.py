@@ -33,8 +33,9 @@ class JetCode:
     hoisted_ops: int
 
 
-def jet_code(needed: Sequence[sp.Symbol], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...],
-             prefix: str) -> JetCode:
+def jet_code(
+    needed: Sequence[sp.Symbol], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...], prefix: str
+) -> JetCode:
     """The code computing the jets ``needed`` per point (CSE symbols ``<prefix><i>``)."""
     psyms = {sp.Symbol(f"p_{n}") for n in params}
     consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)

@@ -47,8 +47,16 @@ def _arrays(fam: Family) -> list[str]:
     return [f"{a}_a" for a in fam.args]
 
 
-def block_lines(k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...],
-                arrays: Sequence[str], outs: Sequence[str], indent: str) -> tuple[list[str], int]:
+def block_lines(
+    k: int,
+    fam: Family,
+    outputs: list[sp.Expr],
+    jets: dict[sp.Symbol, sp.Expr],
+    params: tuple[str, ...],
+    arrays: Sequence[str],
+    outs: Sequence[str],
+    indent: str,
+) -> tuple[list[str], int]:
     """The code of piece k's block: parameter-only values, then one branch-free loop over ``arrays[0]``.
 
     The loop ORs ``big`` (a sin/cos argument needs libm) and ``bad`` (an output
@@ -83,44 +91,72 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
     v_axis = fam.axis == "v"
     pieces = 1 if v_axis else npieces
     sign_arg = next((j for j, a in enumerate(fam.args) if a in ("eps", "tau")), None)
-    head = f"def {fname}({', '.join(arrays)}, params, out, lo, hi):" if v_axis else \
-        f"def {fname}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):"
-    doc = (f"Outputs {', '.join(fam.outputs)} of the points lo..hi-1 into out[:, lo:hi] (inputs of length 1 are "
-           "broadcast). ")
+    head = (
+        f"def {fname}({', '.join(arrays)}, params, out, lo, hi):"
+        if v_axis
+        else f"def {fname}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):"
+    )
+    doc = (
+        f"Outputs {', '.join(fam.outputs)} of the points lo..hi-1 into out[:, lo:hi] (inputs of length 1 are "
+        "broadcast). "
+    )
     if not v_axis:
-        doc += ("With a non-empty loc_f the piece ids (and panel signs) come from the tables (blocks.locate_block) "
-                "and pid (and the sign argument) are not read. ")
-    doc += f"Returns status bits: 1 if an argument of sin/cos needs libm (then run {fname}_exact), 2 if an output " \
-           "is not finite."
+        doc += (
+            "With a non-empty loc_f the piece ids (and panel signs) come from the tables (blocks.locate_block) "
+            "and pid (and the sign argument) are not read. "
+        )
+    doc += (
+        f"Returns status bits: 1 if an argument of sin/cos needs libm (then run {fname}_exact), 2 if an output "
+        "is not finite."
+    )
     lines = [DECOR, head, f'    """{doc}"""']
     lines += [f"    b{j} = np.empty(BLOCK)" for j in range(len(arrays))]
-    lines += [f"    bo = np.empty(({n_out}, BLOCK))", "    idx = np.empty(BLOCK, dtype=np.int64)", "    big = False",
-              "    bad = False"]
+    lines += [
+        f"    bo = np.empty(({n_out}, BLOCK))",
+        "    idx = np.empty(BLOCK, dtype=np.int64)",
+        "    big = False",
+        "    bad = False",
+    ]
     if not v_axis:
-        lines += ["    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)"]
+        lines += [
+            "    located = loc_f.shape[0] > 0",
+            "    pb = np.empty(BLOCK, dtype=np.int64)",
+            "    sb = np.empty(BLOCK)",
+        ]
     lines += ["    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)"]
     if v_axis:
         lines.append("        first = 0")
     else:
-        lines += ["        if located:", f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)",
-                  f"            first = block_piece(pb, 0, m, {npieces})", "        else:",
-                  f"            first = block_piece(pid, c, m, {npieces})"]
-    lines += [f"        for k in range({pieces}):",
-              "            if first >= 0:",
-              "                if k != first:",
-              "                    continue",
-              "                cnt = m",
-              "                run = True",
-              "            else:",
-              "                cnt = select(pb, 0, m, k, idx) if located else select(pid, c, m, k, idx)"
-              if not v_axis else "                cnt = 0",
-              "                if cnt == 0:",
-              "                    continue",
-              "                run = False"]
+        lines += [
+            "        if located:",
+            f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)",
+            f"            first = block_piece(pb, 0, m, {npieces})",
+            "        else:",
+            f"            first = block_piece(pid, c, m, {npieces})",
+        ]
+    lines += [
+        f"        for k in range({pieces}):",
+        "            if first >= 0:",
+        "                if k != first:",
+        "                    continue",
+        "                cnt = m",
+        "                run = True",
+        "            else:",
+        "                cnt = select(pb, 0, m, k, idx) if located else select(pid, c, m, k, idx)"
+        if not v_axis
+        else "                cnt = 0",
+        "                if cnt == 0:",
+        "                    continue",
+        "                run = False",
+    ]
     for j, a in enumerate(arrays):
         if j == sign_arg:
-            lines += ["            if located:", f"                x{j} = take(sb, 0, m, idx, cnt, run, b{j})",
-                      "            else:", f"                x{j} = take({a}, c, m, idx, cnt, run, b{j})"]
+            lines += [
+                "            if located:",
+                f"                x{j} = take(sb, 0, m, idx, cnt, run, b{j})",
+                "            else:",
+                f"                x{j} = take({a}, c, m, idx, cnt, run, b{j})",
+            ]
         else:
             lines.append(f"            x{j} = take({a}, c, m, idx, cnt, run, b{j})")
     lines += ["            if run:"]
@@ -133,8 +169,9 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def scalar_source(fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr],
-                  params: tuple[str, ...]) -> tuple[str, int]:
+def scalar_source(
+    fname: str, k: int, fam: Family, outputs: list[sp.Expr], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...]
+) -> tuple[str, int]:
     """Source of the libm scalar kernel ``_<fname>_<k>(<scalars>, params)`` and its op count."""
     needed = needed_jets(outputs, jets)
     jpairs, jred = cse_list([rename_params(jets[s], params) for s in needed], "_j")
@@ -163,26 +200,47 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
     n_out = len(fam.outputs)
     args = ", ".join(fam.args)
     if fam.axis == "v":
-        lines = [DECOR, f"def {name}({', '.join(arrays)}, params, out, lo, hi):",
-                 f'    """{fname} with libm sin/cos (any argument)."""', "    for i in range(lo, hi):"]
+        lines = [
+            DECOR,
+            f"def {name}({', '.join(arrays)}, params, out, lo, hi):",
+            f'    """{fname} with libm sin/cos (any argument)."""',
+            "    for i in range(lo, hi):",
+        ]
         lines += [f"        {a} = {arr}[i if {arr}.shape[0] > 1 else 0]" for a, arr in zip(fam.args, arrays)]
         lines.append(f"        r = _{fname}_0({args}, params)")
         lines += [f"        out[{q}, i] = r[{q}]" for q in range(n_out)]
         return _finish(lines, fname, fam)
-    lines = [DECOR, f"def {name}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
-             f'    """{fname} with libm sin/cos (any argument); unknown piece ids give NaN."""',
-             "    located = loc_f.shape[0] > 0", "    pb = np.empty(BLOCK, dtype=np.int64)", "    sb = np.empty(BLOCK)",
-             "    for c in range(lo, hi, BLOCK):", "        m = min(BLOCK, hi - c)", "        if located:",
-             f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)", "        for t in range(m):",
-             "            i = c + t"]
+    lines = [
+        DECOR,
+        f"def {name}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
+        f'    """{fname} with libm sin/cos (any argument); unknown piece ids give NaN."""',
+        "    located = loc_f.shape[0] > 0",
+        "    pb = np.empty(BLOCK, dtype=np.int64)",
+        "    sb = np.empty(BLOCK)",
+        "    for c in range(lo, hi, BLOCK):",
+        "        m = min(BLOCK, hi - c)",
+        "        if located:",
+        f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)",
+        "        for t in range(m):",
+        "            i = c + t",
+    ]
     for a, arr in zip(fam.args, arrays):
         get = f"{arr}[i if {arr}.shape[0] > 1 else 0]"
-        lines.append(f"            {a} = sb[t] if located else {get}" if a in ("eps", "tau") else f"            {a} = {get}")
+        lines.append(
+            f"            {a} = sb[t] if located else {get}" if a in ("eps", "tau") else f"            {a} = {get}"
+        )
     lines.append("            k = pb[t] if located else pid[i if pid.shape[0] > 1 else 0]")
     for k in range(npieces):
-        lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", f"                r = _{fname}_{k}({args}, params)"]
-    lines += ["            else:", f"                for q in range({n_out}):", "                    out[q, i] = math.nan",
-              "                continue"]
+        lines += [
+            f"            {'if' if k == 0 else 'elif'} k == {k}:",
+            f"                r = _{fname}_{k}({args}, params)",
+        ]
+    lines += [
+        "            else:",
+        f"                for q in range({n_out}):",
+        "                    out[q, i] = math.nan",
+        "                continue",
+    ]
     lines += [f"            out[{q}, i] = r[{q}]" for q in range(n_out)]
     return _finish(lines, fname, fam)
 
@@ -204,9 +262,22 @@ def empty_family_source(fname: str, fam: Family, grid: bool) -> str:
     """
     arrays = ", ".join(_arrays(fam))
     sig = f"{arrays}, params, out, lo, hi" if fam.axis == "v" else f"pid, {arrays}, params, out, lo, hi, loc_f, loc_i"
-    lines = [DECOR, f"def {fname}({sig}):", f'    """{fname}: no outputs (the surface has no parameters)."""',
-             "    return 0", "", "", f"{fname}_exact = {fname}"]
+    lines = [
+        DECOR,
+        f"def {fname}({sig}):",
+        f'    """{fname}: no outputs (the surface has no parameters)."""',
+        "    return 0",
+        "",
+        "",
+        f"{fname}_exact = {fname}",
+    ]
     if grid:
-        lines += ["", "", DECOR, f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
-                  f'    """{fname} on a grid: no outputs (the surface has no parameters)."""', "    return 0"]
+        lines += [
+            "",
+            "",
+            DECOR,
+            f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
+            f'    """{fname} on a grid: no outputs (the surface has no parameters)."""',
+            "    return 0",
+        ]
     return "\n".join(lines) + "\n"

@@ -59,12 +59,27 @@ from ..kernelfile import END, verified
 from ..warn import warn
 from .expression_set import ExpressionSet, inputs_hash
 
-__all__ = ["cache_dir", "generated_dir", "module_status", "file_status", "module_path", "ensure_module",
-           "ensure_module_source", "ensure_family", "ensure_family_source", "family_path", "find_builtin",
-           "header_field", "toolchain", "generate", "verified_source"]
+__all__ = [
+    "cache_dir",
+    "generated_dir",
+    "module_status",
+    "file_status",
+    "module_path",
+    "ensure_module",
+    "ensure_module_source",
+    "ensure_family",
+    "ensure_family_source",
+    "family_path",
+    "find_builtin",
+    "header_field",
+    "toolchain",
+    "generate",
+    "verified_source",
+]
 
-_FIELDS = {name: re.compile(rf"^# {name}: ([0-9a-f]{{64}})$", re.M)
-           for name in ("inputs-sha256", "file-sha256", "text-key")}
+_FIELDS = {
+    name: re.compile(rf"^# {name}: ([0-9a-f]{{64}})$", re.M) for name in ("inputs-sha256", "file-sha256", "text-key")
+}
 _TOOLS_RE = re.compile(r"^# sympy (\S+), numba (\S+)$", re.M)
 
 
@@ -179,11 +194,14 @@ def _why(path: Path, status: str) -> str:
     if status == "toolchain":
         old = _written_by(_header(_read(path) or b""))
         now = toolchain()
-        return (f"{path} was written by sympy {old[0] if old else '?'}, numba {old[1] if old else '?'}; this is "
-                f"sympy {now[0]}, numba {now[1]}")
-    return {"stale": f"{path} was generated for other expressions or by another generator",
-            "corrupt": f"{path} is corrupt (its bytes do not match its file-sha256: edited, truncated or a line "
-                       "added)"}.get(status, f"{path} is {status}")
+        return (
+            f"{path} was written by sympy {old[0] if old else '?'}, numba {old[1] if old else '?'}; this is "
+            f"sympy {now[0]}, numba {now[1]}"
+        )
+    return {
+        "stale": f"{path} was generated for other expressions or by another generator",
+        "corrupt": f"{path} is corrupt (its bytes do not match its file-sha256: edited, truncated or a line added)",
+    }.get(status, f"{path} is {status}")
 
 
 def module_path(es: ExpressionSet, builtin: bool) -> Path:
@@ -210,8 +228,10 @@ def _fresh(es: ExpressionSet, path: Path, sha: str) -> bytes:
     generate(es, path.parent, filename=path.name)
     data = verified_source(path, sha)
     if data is None:
-        raise KernelError(f"kernel module {path}: expected the file just written to pass its checks, got "
-                          f"{file_status(path, sha)!r}. Another process may be writing it: run again.")
+        raise KernelError(
+            f"kernel module {path}: expected the file just written to pass its checks, got "
+            f"{file_status(path, sha)!r}. Another process may be writing it: run again."
+        )
     return data
 
 
@@ -236,7 +256,8 @@ def ensure_module_source(es: ExpressionSet, builtin: bool = False) -> tuple[Path
             warn(
                 f"{_why(path, status)}; using a regenerated copy in {cached.parent}. "
                 "Run `python scripts/generate_kernels.py` to update generated/.",
-                StaleKernelWarning)
+                StaleKernelWarning,
+            )
     return cached, _fresh(es, cached, sha)
 
 

@@ -80,8 +80,9 @@ def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
     return sp.lambdify((v, *psyms), [V1, sp.diff(V2, v), V2], modules=_MODULES)
 
 
-def lambdified(pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, param_names: tuple[str, ...],
-               param_values: Sequence[float]) -> tuple[PieceValues, MeridianValues]:
+def lambdified(
+    pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, param_names: tuple[str, ...], param_values: Sequence[float]
+) -> tuple[PieceValues, MeridianValues]:
     """The check values from the expressions (SymPy's ``lambdify``)."""
     pv = list(param_values)
     fns = [_lambdify_piece(p.U1, p.U2, p.U3, param_names) for p in pieces]
@@ -106,8 +107,12 @@ def from_kernels(kernels: Kernels, params: np.ndarray) -> tuple[PieceValues, Mer
     return piece_values, meridian_values
 
 
-def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[float, float],
-                 values: tuple[PieceValues, MeridianValues], paths: Sequence[str] | None = None) -> DomainFacts:
+def check_domain(
+    piece_ranges: Sequence[tuple[float, float]],
+    v_range: tuple[float, float],
+    values: tuple[PieceValues, MeridianValues],
+    paths: Sequence[str] | None = None,
+) -> DomainFacts:
     """Sampled checks: real and finite values, P > 0, |U'| > 0, V2' > 0, V1 + U3 != 0, C0 junctions.
 
     ``values`` from :func:`lambdified` or :func:`from_kernels`.  Also finds the
@@ -131,7 +136,8 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
                     raise ExpressionError(
                         f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
                         f"{x[bad][0]} at u={float(uu[bad][0])!r}. Restrict u_range or fix the expression.",
-                        field=join_field(paths[k], name.rstrip("'")))
+                        field=join_field(paths[k], name.rstrip("'")),
+                    )
             U1, U2, U3, d1, d2 = (x.real for x in vals)
             P = U1**2 + U2**2
             scale = max(1.0, float(np.max(P)))
@@ -139,16 +145,22 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
                 i = int(np.argmin(P))
                 raise DegenerateSurfaceError(
                     f"piece {k}: expected U1^2 + U2^2 > 0 on the domain, got {P[i]:.3g} at u={float(uu[i])!r}. "
-                    "Move the profile off the z axis (the surface pinches there).", field=paths[k] or None)
+                    "Move the profile off the z axis (the surface pinches there).",
+                    field=paths[k] or None,
+                )
             c2 = d1**2 + d2**2
             if np.min(c2) <= 1e-24 * max(1.0, float(np.max(c2))):
                 i = int(np.argmin(c2))
                 raise DegenerateSurfaceError(
                     f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={float(uu[i])!r}. "
-                    "Reparametrise the profile so that it never stops.", field=paths[k] or None)
+                    "Reparametrise the profile so that it never stops.",
+                    field=paths[k] or None,
+                )
             U3_min, U3_max = min(U3_min, float(U3.min())), max(U3_max, float(U3.max()))
             w_samples.append(WSamples.of(uu, U1, U2, d1, d2))
-            ends.append((np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]])))
+            ends.append(
+                (np.array([U1[0], U2[0], U3[0], d1[0], d2[0]]), np.array([U1[-1], U2[-1], U3[-1], d1[-1], d2[-1]]))
+            )
         c1_breaks = _check_junctions(piece_ranges, ends, paths)
         changes, sign0 = _w_sign_changes(piece_values, w_samples)
         vv = np.linspace(*v_range, CHECK_SAMPLES)
@@ -158,7 +170,9 @@ def check_domain(piece_ranges: Sequence[tuple[float, float]], v_range: tuple[flo
             if bad.any():
                 raise ExpressionError(
                     f"{name}: expected real finite values on v_range={v_range!r}, got {x[bad][0]} at "
-                    f"v={vv[bad][0]!r}. Restrict v_range or fix the expression.", field=name.rstrip("'"))
+                    f"v={vv[bad][0]!r}. Restrict v_range or fix the expression.",
+                    field=name.rstrip("'"),
+                )
         V1, dV2 = V1.real, dV2.real
     _check_meridian_slope(dV2, vv, v_range)
     lo, hi = float(V1.min()), float(V1.max())
@@ -184,19 +198,27 @@ def _check_meridian_slope(dV2: np.ndarray, vv: np.ndarray, v_range: tuple[float,
     if dV2[i] <= 0:
         raise DegenerateSurfaceError(
             f"V2': expected V2' > 0 on v_range={v_range!r}, got {dV2[i]:.3g} at v={float(vv[i])!r}. "
-            "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0.", field="V2")
+            "Use -V2 if V2 decreases; where V2' = 0 the deformed surface is not real for any h > 0.",
+            field="V2",
+        )
     top = float(np.max(dV2))
     if dV2[i] <= V2_SLOPE_RTOL * top:
-        where = (f"the v end v={float(vv[i])!r} (v_range[{0 if i == 0 else 1}])" if i in (0, vv.size - 1)
-                 else f"v={float(vv[i])!r}")
+        where = (
+            f"the v end v={float(vv[i])!r} (v_range[{0 if i == 0 else 1}])"
+            if i in (0, vv.size - 1)
+            else f"v={float(vv[i])!r}"
+        )
         raise DegenerateSurfaceError(
             f"V2': expected V2' > 0 on v_range={v_range!r}, got V2' = {dV2[i]:.3g} (zero to rounding, "
             f"<= {V2_SLOPE_RTOL:g} max V2' = {top:.3g}) at {where}. Where V2' = 0 the deformed surface is not real "
-            "for any h > 0 (h_max would be 0): narrow v_range to stop short of that point.", field="V2")
+            "for any h > 0 (h_max would be 0): narrow v_range to stop short of that point.",
+            field="V2",
+        )
 
 
-def _check_junctions(piece_ranges: Sequence[tuple[float, float]], ends: list[tuple[np.ndarray, np.ndarray]],
-                     paths: Sequence[str]) -> tuple[tuple[float, float], ...]:
+def _check_junctions(
+    piece_ranges: Sequence[tuple[float, float]], ends: list[tuple[np.ndarray, np.ndarray]], paths: Sequence[str]
+) -> tuple[tuple[float, float], ...]:
     breaks = []
     for k in range(len(ends) - 1):
         left, right = ends[k][1], ends[k + 1][0]
@@ -205,7 +227,9 @@ def _check_junctions(piece_ranges: Sequence[tuple[float, float]], ends: list[tup
         if jump > 1e-9 * scale:
             raise PieceError(
                 f"pieces {k} and {k + 1}: expected a continuous profile at u={piece_ranges[k][1]!r}, "
-                f"got a jump of {jump:.3g} in (U1, U2, U3). Make the pieces meet (C0).", field=paths[k + 1])
+                f"got a jump of {jump:.3g} in (U1, U2, U3). Make the pieces meet (C0).",
+                field=paths[k + 1],
+            )
         tl = left[3:] / np.hypot(*left[3:])
         tr = right[3:] / np.hypot(*right[3:])
         angle = float(np.arctan2(abs(tl[0] * tr[1] - tl[1] * tr[0]), float(tl @ tr)))

@@ -25,8 +25,16 @@ class ActuationForces:
 
     compiled: CompiledSurface
 
-    def actuation_force(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
-                        model: str = "paper", return_error: bool = False) -> Any:
+    def actuation_force(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+    ) -> Any:
         """The actuation force dE_total/dh: the generalised force needed to hold the shell at h.
 
         The exact h-derivative of :meth:`total_energy` (bending plus folds), from
@@ -66,16 +74,32 @@ class ActuationForces:
         >>> [round(float(x), 9) for x in F]
         [0.0, 1.941752112, 0.916641689]
         """
-        return force.total_force(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
-                                 return_error=return_error)
+        return force.total_force(
+            self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model, return_error=return_error
+        )
 
-    def bending_force(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8, model: str = "paper",
-                      return_error: bool = False) -> Any:
+    def bending_force(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+    ) -> Any:
         """dE_b/dh, see :func:`goursat_sym.runtime.force.bending_force`."""
         return force.bending_force(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model, return_error=return_error)
 
-    def fold_force(self, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8, per_fold: bool = False,
-                   return_error: bool = False) -> Any:
+    def fold_force(
+        self,
+        h: Any,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        per_fold: bool = False,
+        return_error: bool = False,
+    ) -> Any:
         """dE_fold/dh (per fold with ``per_fold=True``), see :func:`goursat_sym.runtime.force.fold_force`."""
-        return force.fold_force(self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold,
-                                return_error=return_error)
+        return force.fold_force(
+            self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold, return_error=return_error
+        )

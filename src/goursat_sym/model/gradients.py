@@ -49,18 +49,33 @@ def select_variables(motion: Motion, wrt: Sequence[str] | str | None, what: str)
     return motion.select(names)
 
 
-def energy_gradient(compiled: CompiledSurface, motion: Motion, kind: str, h: Any, *, nu: float = 0.3,
-                    sigma: float = 1.0, B: float = 1.0, rtol: float = 1e-8, model: str = "paper") -> tuple:
+def energy_gradient(
+    compiled: CompiledSurface,
+    motion: Motion,
+    kind: str,
+    h: Any,
+    *,
+    nu: float = 0.3,
+    sigma: float = 1.0,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+) -> tuple:
     """(E, dE_dh, dE_dp) of ``kind`` ("bending", "fold", "total") at h (float or array), dE_dp a dict."""
     check_material(nu, B, rtol, sigma)
     hh = check_below_max(compiled, h, f"{kind} energy gradient")
     check_topology(compiled, motion, f"{kind} energy gradient")
-    return per_h(h, hh, motion.names, lambda x: energy_and_gradient(compiled, motion, x, kind, nu=nu, sigma=sigma,
-                                                                    B=B, rtol=rtol, model=model))
+    return per_h(
+        h,
+        hh,
+        motion.names,
+        lambda x: energy_and_gradient(compiled, motion, x, kind, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model),
+    )
 
 
-def per_h(h: Any, hh: np.ndarray, names: Sequence[str],
-          at: Callable[[float], tuple[float, float, np.ndarray]]) -> tuple:
+def per_h(
+    h: Any, hh: np.ndarray, names: Sequence[str], at: Callable[[float], tuple[float, float, np.ndarray]]
+) -> tuple:
     """(value, d_dh, d_dp dict over ``names``) from ``at(h) = (value, d_dh, d_dx)`` at each h of the checked ``hh``;
     floats for a scalar h, arrays of its shape otherwise."""
     val, dh = np.zeros(hh.shape), np.zeros(hh.shape)
@@ -72,11 +87,14 @@ def per_h(h: Any, hh: np.ndarray, names: Sequence[str],
     return val, dh, {n: grad[..., j] for j, n in enumerate(names)}
 
 
-def surface_gradient(compiled: CompiledSurface, fold_rule: str | None, kind: str, h: Any, wrt: Any,
-                     return_error: bool, **options: Any) -> tuple:
+def surface_gradient(
+    compiled: CompiledSurface, fold_rule: str | None, kind: str, h: Any, wrt: Any, return_error: bool, **options: Any
+) -> tuple:
     """``GoursatSurface.<kind>_energy(h, grad=True, wrt=...)``."""
     if return_error:  # or per_fold for the fold energy
-        raise GradientError(f"{kind}_energy: expected return_error=False (and per_fold=False) with grad=True, got "
-                            "True. Call once without grad=True for the error estimate or the folds one by one.")
+        raise GradientError(
+            f"{kind}_energy: expected return_error=False (and per_fold=False) with grad=True, got "
+            "True. Call once without grad=True for the error estimate or the folds one by one."
+        )
     motion = select_variables(surface_motion(compiled, fold_rule), wrt, f"{kind}_energy")
     return energy_gradient(compiled, motion, kind, h, **options)

@@ -31,8 +31,16 @@ from .parsing import parse_bound_piece_field, parse_meridian_field, parse_piece_
 from .piece import Piece
 from .textkey import text_of
 
-__all__ = ["normalise_params", "piece_paths", "given_pieces", "normalise_pieces", "normalise_meridian", "normalise_folds",
-           "used_params", "warn_unused_params"]
+__all__ = [
+    "normalise_params",
+    "piece_paths",
+    "given_pieces",
+    "normalise_pieces",
+    "normalise_meridian",
+    "normalise_folds",
+    "used_params",
+    "warn_unused_params",
+]
 
 #: A piece as given: (U1, U2, U3, u_range), the expressions as stored (LazyExpr, SymPy, str or number).
 RawPiece = tuple[Any, Any, Any, Any]
@@ -43,7 +51,8 @@ def normalise_params(params: Any) -> dict[str, float]:
     if not isinstance(params, Mapping):
         raise MissingParameterError(
             f"params: expected a mapping name -> float, got {type(params).__name__}. Give params={{'a': 1.0}}.",
-            field="params")
+            field="params",
+        )
     out: dict[str, float] = {}
     for k in sorted(params):
         with in_field(f"params.{k}"):
@@ -56,8 +65,9 @@ def normalise_params(params: Any) -> dict[str, float]:
                 f"params[{k!r}]: expected a real number, got {raw!r}. Give a float.", field=f"params.{k}"
             ) from None
         if not math.isfinite(val):
-            raise ParameterValueError(f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.",
-                                      field=f"params.{k}")
+            raise ParameterValueError(
+                f"params[{k!r}]: expected a finite number, got {val!r}. Give a finite value.", field=f"params.{k}"
+            )
         out[k] = val
     return out
 
@@ -73,16 +83,20 @@ def given_pieces(pieces_in: Sequence[Piece] | None, U1: Any, U2: Any, U3: Any, u
         if U1 is not None or U2 is not None or u_range is not None:
             raise PieceError(
                 "pieces: expected either pieces=[...] or U1, U2, U3, u_range, got both. Give only one of them.",
-                field="pieces")
+                field="pieces",
+            )
         pieces = tuple(pieces_in)
         if not pieces or not all(isinstance(p, Piece) for p in pieces):
             raise PieceError(
                 f"pieces: expected a non-empty list of gs.Piece, got {pieces_in!r}. Build pieces with gs.Piece(...).",
-                field="pieces")
+                field="pieces",
+            )
         return [(raw_field(p, "U1"), raw_field(p, "U2"), raw_field(p, "U3"), p.u_range) for p in pieces]
     if U1 is None or U2 is None:
-        raise ExpressionError("U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].",
-                              field="U1" if U1 is None else "U2")
+        raise ExpressionError(
+            "U1, U2: expected expressions of u, got None. Give U1=..., U2=... or pieces=[...].",
+            field="U1" if U1 is None else "U2",
+        )
     if u_range is None:
         raise RangeError("u_range: expected a pair (a, b), got None. Give u_range=(a, b).", field="u_range")
     return [(U1, U2, U3, u_range)]
@@ -101,8 +115,9 @@ def _bound(raw: Any, what: str, names: tuple[str, ...], lazy: bool) -> Any:
     return expr
 
 
-def normalise_pieces(raws: Sequence[RawPiece], names: tuple[str, ...], lazy: bool,
-                     paths: Sequence[str] | None = None) -> tuple[Piece, ...]:
+def normalise_pieces(
+    raws: Sequence[RawPiece], names: tuple[str, ...], lazy: bool, paths: Sequence[str] | None = None
+) -> tuple[Piece, ...]:
     """The contiguous pieces, their symbols bound to the parameters ``names``.
 
     Eager (``lazy=False``): each piece is parsed (as :class:`Piece` does) and
@@ -119,8 +134,9 @@ def normalise_pieces(raws: Sequence[RawPiece], names: tuple[str, ...], lazy: boo
     given = []
     for r, path in zip(raws, paths):
         with in_field(path):
-            given.append(Piece(U1=given_field(r[0], "U1"), U2=given_field(r[1], "U2"), U3=given_field(r[2], "U3"),
-                               u_range=r[3]))
+            given.append(
+                Piece(U1=given_field(r[0], "U1"), U2=given_field(r[1], "U2"), U3=given_field(r[2], "U3"), u_range=r[3])
+            )
     if not lazy:
         allowed = set(names) | {"u"}
         for k, p in enumerate(given):
@@ -130,7 +146,8 @@ def normalise_pieces(raws: Sequence[RawPiece], names: tuple[str, ...], lazy: boo
                 if unknown:
                     raise UnknownSymbolError(
                         f"piece {k} {n}: expected only u and the parameters {sorted(names)}, got {unknown} in {expr}. "
-                        "Add them to params=... with values, or fix the expression.", field=join_field(paths[k], n)
+                        "Add them to params=... with values, or fix the expression.",
+                        field=join_field(paths[k], n),
                     )
     pieces = []
     for p, path in zip(given, paths):
@@ -147,15 +164,17 @@ def normalise_pieces(raws: Sequence[RawPiece], names: tuple[str, ...], lazy: boo
             raise PieceError(
                 f"pieces {k} and {k + 1}: expected contiguous u ranges, got {kind} "
                 f"(piece {k} ends at {b!r}, piece {k + 1} starts at {a!r}). Make each piece start where the last ends.",
-                field=join_field(paths[k + 1], "u_range"))
+                field=join_field(paths[k + 1], "u_range"),
+            )
     return tuple(pieces)
 
 
 def normalise_meridian(raw: Any, what: str, names: tuple[str, ...], lazy: bool) -> Any:
     """V1 or V2 (parsed now unless ``lazy``); None raises ExpressionError."""
     if raw is None:
-        raise ExpressionError(f"{what}: expected an expression of v, got None. Give {what}=..., e.g. 'cos(v)'.",
-                              field=what)
+        raise ExpressionError(
+            f"{what}: expected an expression of v, got None. Give {what}=..., e.g. 'cos(v)'.", field=what
+        )
     if isinstance(raw, LazyExpr) and raw.make is parse_meridian_field and raw.args[1:] == (what, names):
         return raw
     text = text_of(raw)
@@ -177,19 +196,22 @@ def normalise_folds(folds: Any, u_range: tuple[float, float]) -> tuple[float, ..
     except (TypeError, ValueError):
         raise FoldError(
             f'folds: expected a sequence of numbers or "tangent", got {folds!r}. '
-            'Give folds=(u1, u2, ...), or folds="tangent" for folds where w changes sign.', field="folds"
+            'Give folds=(u1, u2, ...), or folds="tangent" for folds where w changes sign.',
+            field="folds",
         ) from None
     a, b = u_range
     for x in fl:
         if not (math.isfinite(x) and a < x < b):
             raise FoldError(
                 f"folds: expected positions strictly inside u_range=({a!r}, {b!r}), got {x!r}. "
-                "Move the fold inside the range or drop it.", field="folds"
+                "Move the fold inside the range or drop it.",
+                field="folds",
             )
     if any(y <= x for x, y in zip(fl, fl[1:])):
         raise FoldError(
             f"folds: expected strictly increasing positions, got {fl!r}. Sort them and remove duplicates.",
-            field="folds")
+            field="folds",
+        )
     return fl
 
 
@@ -207,4 +229,5 @@ def warn_unused_params(params: Mapping[str, float], used: Sequence[str]) -> None
         warn(
             f"GoursatSurface: params {unused} are given values but no expression uses them (U1..V2 use "
             f"{sorted(used)}). Check the spelling, or drop them from params.",
-            UnusedParameterWarning)
+            UnusedParameterWarning,
+        )

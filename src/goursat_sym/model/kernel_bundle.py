@@ -157,18 +157,24 @@ def _check(bundle: KernelBundle) -> None:
     """KernelError unless every path is a cache file name, every file matches its digest and every key is one."""
     for f in bundle.files:
         if not _PATH.match(f.path):
-            raise KernelError(f"kernel bundle: expected a kernel file name such as 'surface_<hash>.py', got "
-                              f"{f.path!r}. Nothing was written; send a bundle made by bundle_of.")
+            raise KernelError(
+                f"kernel bundle: expected a kernel file name such as 'surface_<hash>.py', got "
+                f"{f.path!r}. Nothing was written; send a bundle made by bundle_of."
+            )
         got = verified(f.data)
         if got is None or got != f.digest:
-            raise KernelError(f"kernel bundle file {f.path}: expected bytes matching their file-sha256 "
-                              f"{f.digest[:16]}..., got {'other bytes' if got else 'bytes that fail their own hash'}."
-                              " Nothing was written: the file changed on its way; send it again.")
+            raise KernelError(
+                f"kernel bundle file {f.path}: expected bytes matching their file-sha256 "
+                f"{f.digest[:16]}..., got {'other bytes' if got else 'bytes that fail their own hash'}."
+                " Nothing was written: the file changed on its way; send it again."
+            )
     keys = [e.key for e in bundle.entries] + [e.inputs_sha256 for e in bundle.entries] + list(bundle.markers)
     bad = [k for k in keys if not (isinstance(k, str) and _KEY.match(k))]
     if bad or not all(_PATH.match(e.module) and "/" not in e.module for e in bundle.entries):
-        raise KernelError(f"kernel bundle: expected 64-digit hexadecimal keys and module file names, got "
-                          f"{(bad or [e.module for e in bundle.entries])[0]!r}. Send a bundle made by bundle_of.")
+        raise KernelError(
+            f"kernel bundle: expected 64-digit hexadecimal keys and module file names, got "
+            f"{(bad or [e.module for e in bundle.entries])[0]!r}. Send a bundle made by bundle_of."
+        )
 
 
 def install(bundle: KernelBundle) -> int:

@@ -155,7 +155,9 @@ class SurfaceKernels:
         mod = loaded_module(sha) or _load_main(replace(es, families=SHAPE_FAMILIES), self.builtin)
         if self.text_key is not None and not self.builtin:
             used = getattr(self.owner, "_used_params", None)
-            index.record(self.text_key, Path(mod.__file__ or ""), sha, {"used_params": used} if used is not None else None)
+            index.record(
+                self.text_key, Path(mod.__file__ or ""), sha, {"used_params": used} if used is not None else None
+            )
             for key in self.markers:
                 index.mark(key)
         return mod, sha

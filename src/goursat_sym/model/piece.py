@@ -46,18 +46,22 @@ def check_range(value: Any, what: str) -> tuple[float, float]:
     except (TypeError, ValueError, OverflowError):
         raise RangeError(
             f"{what}: expected a pair of finite numbers (a, b) with a < b, got {value!r}. Give e.g. {what}=(0, 1).",
-            field=what) from None
+            field=what,
+        ) from None
     if not (math.isfinite(a) and math.isfinite(b)):
         raise RangeError(f"{what}: expected finite bounds, got ({a!r}, {b!r}). Give finite numbers.", field=what)
     if max(abs(a), abs(b)) > MAX_BOUND:
         raise RangeError(
             f"{what}: expected bounds within +-{MAX_BOUND:g} (squares of the coordinate and of the width must stay "
             f"finite), got ({a!r}, {b!r}). Rescale the coordinate (e.g. u -> u/L in the expressions) or narrow {what}.",
-            field=what)
+            field=what,
+        )
     if not a < b:
         raise RangeError(
             f"{what}: expected a < b, got ({a!r}, {b!r}). "
-            + ("Swap the bounds." if a > b else "Give an interval of positive length."), field=what)
+            + ("Swap the bounds." if a > b else "Give an interval of positive length."),
+            field=what,
+        )
     return (a, b)
 
 
@@ -87,8 +91,7 @@ class Piece:
 
     def __post_init__(self) -> None:
         raws = [raw_field(self, n) for n in _FIELDS]
-        lazy = all(isinstance(r, LazyExpr) for r in raws) or (
-            (key := piece_marker(raws)) is not None and marked(key))
+        lazy = all(isinstance(r, LazyExpr) for r in raws) or ((key := piece_marker(raws)) is not None and marked(key))
         for name, raw in zip(_FIELDS, raws):
             if isinstance(raw, LazyExpr):
                 continue

@@ -28,5 +28,6 @@ def check_renamed(where: str, kwargs: Mapping[str, Any], renamed: Mapping[str, s
         if key in renamed:
             raise RenamedArgumentError(
                 f"{where}: expected {renamed[key]}=..., got {key}={value!r} (renamed in 0.2: nu is Poisson's "
-                f"ratio everywhere, n_u and n_v count grid points). Write {renamed[key]}={value!r}.")
+                f"ratio everywhere, n_u and n_v count grid points). Write {renamed[key]}={value!r}."
+            )
         raise RenamedArgumentError(f"{where}: expected no argument {key!r}, got {key}={value!r}. Remove it.")

@@ -98,17 +98,18 @@ def initialise(s: Surface) -> None:
     if not tangent:
         _set(s, "folds", normalise_folds(s.folds, s.u_range))
     if s.name is not None and not (isinstance(s.name, str) and s.name.isidentifier()):
-        raise ExpressionError(f"name: expected an identifier, got {s.name!r}. Use letters, digits and _.",
-                              field="name")
+        raise ExpressionError(f"name: expected an identifier, got {s.name!r}. Use letters, digits and _.", field="name")
     if s.eps0 is not None and (isinstance(s.eps0, bool) or s.eps0 not in (1, -1)):
-        raise FoldError(f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {s.eps0!r}. "
-                        "Give eps0=1 (default) or eps0=-1 to flip every eps.", field="eps0")
+        raise FoldError(
+            f"eps0: expected +1 or -1 (the sign of eps on the first panel), got {s.eps0!r}. "
+            "Give eps0=1 (default) or eps0=-1 to flip every eps.",
+            field="eps0",
+        )
     if s.families is not None:
         with in_field("families"):
             _set(s, "families", normalise_families(s.families))
     markers = tuple(m for r in raws if (m := piece_marker(list(r[:3]))) is not None)
-    source = SurfaceKernels(s, builtin=s.name is not None, known=hit[0] if hit else None, text_key=key,
-                            markers=markers)
+    source = SurfaceKernels(s, builtin=s.name is not None, known=hit[0] if hit else None, text_key=key, markers=markers)
     _set(s, "_kernel_source", source)
     facts = _domain(s, source, lazy, paths)
     _set(s, "_domain", facts)

@@ -159,7 +159,8 @@ class GoursatSurface(ActuationForces):
         if missing:
             raise MissingParameterError(
                 f"with_params: expected names among {sorted(self.params)}, got {missing}. Use an existing parameter.",
-                field=f"params.{missing[0]}")
+                field=f"params.{missing[0]}",
+            )
         changed = dict(params={**self.params, **values}, U1=None, U2=None, U3=0, u_range=None, **self._meridian())
         if self.fold_rule != "tangent":
             return dataclasses.replace(self, **changed)
@@ -176,8 +177,9 @@ class GoursatSurface(ActuationForces):
         -1
         """
         keep = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
-        return dataclasses.replace(self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(),
-                                   **keep)
+        return dataclasses.replace(
+            self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(), **keep
+        )
 
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle by the inputs (the text as typed, ranges, folds, params), not by the loaded kernels.
@@ -185,9 +187,16 @@ class GoursatSurface(ActuationForces):
         The copy is built again from them, so another process finds the module from the text key
         in its own cache, without SymPy (a SymPy object given directly travels as itself).
         """
-        inputs = dict(pieces=self.pieces, **self._meridian(), v_range=self.v_range,
-                      folds="tangent" if self.fold_rule == "tangent" else self.folds, params=dict(self.params),
-                      name=self.name, families=self.families, eps0=self.eps0)
+        inputs = dict(
+            pieces=self.pieces,
+            **self._meridian(),
+            v_range=self.v_range,
+            folds="tangent" if self.fold_rule == "tangent" else self.folds,
+            params=dict(self.params),
+            name=self.name,
+            families=self.families,
+            eps0=self.eps0,
+        )
         return (_from_inputs, (inputs,))
 
     def __copy__(self) -> GoursatSurface:
@@ -302,8 +311,16 @@ class GoursatSurface(ActuationForces):
         """Points S(u, v, h), shape broadcast(u, v, h).shape + (3,)."""
         return self.shape.points(u, v, h)
 
-    def mesh(self, h: float, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
-             v_nodes: Any = None, **renamed: Any) -> tuple[np.ndarray, np.ndarray]:
+    def mesh(
+        self,
+        h: float,
+        n_u: int | None = None,
+        n_v: int | None = None,
+        *,
+        u_nodes: Any = None,
+        v_nodes: Any = None,
+        **renamed: Any,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Triangle mesh of the surface at h: vertices (n_u*n_v, 3), triangles (2(n_u-1)(n_v-1), 3).
 
         Grid lines on every fold, junction and tangency point, the others spread
@@ -314,8 +331,9 @@ class GoursatSurface(ActuationForces):
         check_renamed("mesh", renamed)
         return self.shape.mesh(h, n_u, n_v, u_nodes, v_nodes)
 
-    def mesh_nodes(self, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None,
-                   v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    def mesh_nodes(
+        self, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None, v_nodes: Any = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The (u, v) nodes of :meth:`mesh`, see :func:`goursat_sym.runtime.grid.mesh_nodes`.
 
         >>> import goursat_sym as gs
@@ -327,8 +345,16 @@ class GoursatSurface(ActuationForces):
         """
         return grid.mesh_nodes(self.compiled, n_u, n_v, u_nodes, v_nodes)
 
-    def isometry_report(self, h: float, n_u: int | None = None, n_v: int | None = None, h0: float = 0.0, *,
-                        u_nodes: Any = None, v_nodes: Any = None) -> mesh_isometry.IsometryReport:
+    def isometry_report(
+        self,
+        h: float,
+        n_u: int | None = None,
+        n_v: int | None = None,
+        h0: float = 0.0,
+        *,
+        u_nodes: Any = None,
+        v_nodes: Any = None,
+    ) -> mesh_isometry.IsometryReport:
         """Relative edge-length and triangle-area changes of :meth:`mesh` from h0 to h (default 64 x 64).
 
         See :func:`goursat_sym.runtime.mesh_isometry.isometry_report`.
@@ -363,26 +389,56 @@ class GoursatSurface(ActuationForces):
         return fields.fold_angle(self.compiled, i, v, h)
 
     # -------------------------------------------------------------- energies
-    def bending_energy(self, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
-                       model: str = "paper", return_error: bool = False, threads: int = 1, grad: bool = False,
-                       wrt: Any = None) -> Any:
+    def bending_energy(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+        threads: int = 1,
+        grad: bool = False,
+        wrt: Any = None,
+    ) -> Any:
         """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`; ``grad=True``: see :meth:`total_energy`."""
         if grad:
             return self._gradient("bending", h, wrt, return_error, nu=nu, B=B, rtol=rtol, model=model)
-        return energy.bending_energy(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model,
-                                     return_error=return_error, threads=threads)
+        return energy.bending_energy(
+            self.compiled, h, nu=nu, B=B, rtol=rtol, model=model, return_error=return_error, threads=threads
+        )
 
-    def fold_energy(self, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
-                    per_fold: bool = False, return_error: bool = False, grad: bool = False, wrt: Any = None) -> Any:
+    def fold_energy(
+        self,
+        h: Any,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        per_fold: bool = False,
+        return_error: bool = False,
+        grad: bool = False,
+        wrt: Any = None,
+    ) -> Any:
         """Fold energy, see :func:`goursat_sym.runtime.energy.fold_energy`; ``grad=True``: see :meth:`total_energy`."""
         if grad:
             return self._gradient("fold", h, wrt, return_error or per_fold, sigma=sigma, B=B, rtol=rtol)
-        return energy.fold_energy(self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold,
-                                  return_error=return_error)
+        return energy.fold_energy(
+            self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold, return_error=return_error
+        )
 
-    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
-                     rtol: float = 1e-8, model: str = "paper", return_error: bool = False, threads: int = 1,
-                     grad: bool = False, wrt: Any = None) -> Any:
+    def total_energy(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+        threads: int = 1,
+        grad: bool = False,
+        wrt: Any = None,
+    ) -> Any:
         """Bending plus fold energies, see :func:`goursat_sym.runtime.energy.total_energy`.
 
         ``grad=True``: ``(E, dE_dh, dE_dp)``, dE_dh the actuation force, dE_dp a dict over
@@ -398,8 +454,17 @@ class GoursatSurface(ActuationForces):
         """
         if grad:
             return self._gradient("total", h, wrt, return_error, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model)
-        return energy.total_energy(self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model,
-                                   return_error=return_error, threads=threads)
+        return energy.total_energy(
+            self.compiled,
+            h,
+            nu=nu,
+            sigma=sigma,
+            B=B,
+            rtol=rtol,
+            model=model,
+            return_error=return_error,
+            threads=threads,
+        )
 
     def _gradient(self, kind: str, h: Any, wrt: Any, return_error: bool, **options: Any) -> Any:
         return gradients.surface_gradient(self.compiled, self.fold_rule, kind, h, wrt, return_error, **options)
@@ -410,7 +475,6 @@ class GoursatSurface(ActuationForces):
         See :func:`goursat_sym.app.view.view` (looked up at call time, :mod:`goursat_sym.model.plugins`).
         """
         return app_function("view")(self, h, **options)
-
 
 
 def _from_inputs(inputs: dict[str, Any]) -> GoursatSurface:

@@ -92,8 +92,9 @@ def text_of(value: Any) -> str | None:
     return None
 
 
-def text_key(pieces: Sequence[tuple[Any, Any, Any]], V1: Any, V2: Any, param_names: Sequence[str],
-             name: str | None) -> str | None:
+def text_key(
+    pieces: Sequence[tuple[Any, Any, Any]], V1: Any, V2: Any, param_names: Sequence[str], name: str | None
+) -> str | None:
     """The text key of a surface's inputs, or None when one of them has no text (see :func:`text_of`).
 
     ``pieces`` holds (U1, U2, U3) per piece as given; ``param_names`` the
@@ -102,8 +103,11 @@ def text_key(pieces: Sequence[tuple[Any, Any, Any]], V1: Any, V2: Any, param_nam
     texts = [[text_of(x) for x in p] for p in pieces] + [[text_of(V1), text_of(V2)]]
     if any(t is None for row in texts for t in row):
         return None
-    parts = [f"text-key 1 generator {generator_fingerprint()} parser {parser_fingerprint()}",
-             f"name={name or ''}", f"params={','.join(param_names)}"]
+    parts = [
+        f"text-key 1 generator {generator_fingerprint()} parser {parser_fingerprint()}",
+        f"name={name or ''}",
+        f"params={','.join(param_names)}",
+    ]
     parts += [f"piece{k}:" + "|".join(row) for k, row in enumerate(texts[:-1])]  # type: ignore[arg-type]
     parts.append("V:" + "|".join(texts[-1]))  # type: ignore[arg-type]
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()

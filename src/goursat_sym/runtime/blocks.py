@@ -83,7 +83,7 @@ def take(src, c, m, idx, cnt, run, buf):
             buf[t] = x
         return buf[:cnt]
     if run:
-        return src[c:c + m]
+        return src[c : c + m]
     for t in range(cnt):
         buf[t] = src[c + idx[t]]
     return buf[:cnt]

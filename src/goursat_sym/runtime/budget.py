@@ -34,18 +34,34 @@ import re
 
 from ..errors import MemoryBudgetError
 
-__all__ = ["ENV", "FRACTION", "FALLBACK", "ALWAYS_ALLOWED", "POINT_BYTES", "TRANSIENT_POINTS",
-           "TRANSIENT_POINT_BYTES", "MESH_NODE_BYTES", "ISOMETRY_NODE_BYTES", "budget", "available_memory",
-           "parse_size", "format_bytes", "transient", "check", "check_points", "check_mesh"]
+__all__ = [
+    "ENV",
+    "FRACTION",
+    "FALLBACK",
+    "ALWAYS_ALLOWED",
+    "POINT_BYTES",
+    "TRANSIENT_POINTS",
+    "TRANSIENT_POINT_BYTES",
+    "MESH_NODE_BYTES",
+    "ISOMETRY_NODE_BYTES",
+    "budget",
+    "available_memory",
+    "parse_size",
+    "format_bytes",
+    "transient",
+    "check",
+    "check_points",
+    "check_mesh",
+]
 
 #: The environment variable that overrides the budget (bytes, or e.g. ``8G``).
 ENV = "GOURSAT_SYM_MEMORY_BUDGET"
 #: Share of the available memory one request may use.
 FRACTION = 0.25
 #: The budget when the available memory cannot be read.
-FALLBACK = 2 * 2 ** 30
+FALLBACK = 2 * 2**30
 #: Requests up to this size are not compared with the available memory (only with the variable, when set).
-ALWAYS_ALLOWED = 16 * 2 ** 20
+ALWAYS_ALLOWED = 16 * 2**20
 
 # Per-element costs of the runtime's requests (bytes), measured as the peak increase of resident memory
 # (VmHWM) of one call in a fresh process at 10^6 .. 10^7 points or nodes (scripts/measure_memory.py), rounded
@@ -56,7 +72,7 @@ ALWAYS_ALLOWED = 16 * 2 ** 20
 POINT_BYTES = 8
 #: At most this many points are evaluated at once: two chunks of :data:`goursat_sym.runtime.chunks.CHUNK`
 #: (the last chunk of a call takes the remainder).
-TRANSIENT_POINTS = 2 ** 15
+TRANSIENT_POINTS = 2**15
 #: Temporaries per point of the chunk being evaluated (kernel outputs, Chebyshev bases, cos and sin):
 #: measured 490 (points, normal) to 580 (points with U3).
 TRANSIENT_POINT_BYTES = 768
@@ -66,7 +82,7 @@ MESH_NODE_BYTES = 96
 #: lengths: measured 581.
 ISOMETRY_NODE_BYTES = 640
 
-_SUFFIX = {"": 1, "k": 2 ** 10, "m": 2 ** 20, "g": 2 ** 30, "t": 2 ** 40}
+_SUFFIX = {"": 1, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40}
 _SIZE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?)\s*([kmgt]?)(?:i?b)?\s*$", re.IGNORECASE)
 
 
@@ -110,7 +126,7 @@ def budget() -> tuple[int, str]:
 
 def format_bytes(n: float) -> str:
     """``1536`` -> ``'1.5 KiB'``; ``3 * 2 ** 30`` -> ``'3 GiB'``."""
-    for unit, size in (("TiB", 2 ** 40), ("GiB", 2 ** 30), ("MiB", 2 ** 20), ("KiB", 2 ** 10)):
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if n >= size:
             return f"{n / size:.3g} {unit}"
     return f"{int(n)} B"
@@ -135,7 +151,7 @@ def check(what: str, nbytes: int, detail: str, fix: str) -> None:
 
 def _above(nbytes: int) -> str:
     """A value of the variable just above ``nbytes``: ``'36G'``, ``'81M'``."""
-    unit, size = ("G", 2 ** 30) if nbytes >= 2 ** 30 else ("M", 2 ** 20)
+    unit, size = ("G", 2**30) if nbytes >= 2**30 else ("M", 2**20)
     return f"{math.ceil(nbytes / size)}{unit}"
 
 
@@ -147,8 +163,12 @@ def transient(n: int) -> int:
 def check_points(what: str, n: int, columns: int, copies: float = 0) -> None:
     """A pointwise call on ``n`` points with ``columns`` float64 outputs and ``copies`` n-sized input copies."""
     nbytes = n * 8 * columns + int(n * POINT_BYTES * copies) + transient(n)
-    check(what, nbytes, f"{n:,} points x {columns} output{'s' if columns != 1 else ''}",
-          "Evaluate fewer points per call (a loop over slices of u, v)")
+    check(
+        what,
+        nbytes,
+        f"{n:,} points x {columns} output{'s' if columns != 1 else ''}",
+        "Evaluate fewer points per call (a loop over slices of u, v)",
+    )
 
 
 def check_mesh(what: str, n_u: int, n_v: int, per_node: int, fix: str = "Pass smaller n_u, n_v") -> None:

@@ -31,7 +31,7 @@ from .budget import check_points
 __all__ = ["CHUNK", "spans", "gather", "map_points"]
 
 #: Points per chunk: 2^14 (>= the kernels' 4096-point vector minimum; ~6-12 MB of temporaries).
-CHUNK = 2 ** 14
+CHUNK = 2**14
 
 
 def spans(n: int, size: int | None = None) -> list[tuple[int, int]]:
@@ -64,8 +64,14 @@ def gather(x: np.ndarray, shape: tuple[int, ...], sel: slice | np.ndarray) -> np
     return np.broadcast_to(x, shape)[np.unravel_index(flat, shape)]
 
 
-def map_points(fn: Callable[..., np.ndarray], operands: Sequence[np.ndarray], cols: tuple[int, ...] = (),
-               group: int | None = None, what: str = "points", size: int | None = None) -> np.ndarray:
+def map_points(
+    fn: Callable[..., np.ndarray],
+    operands: Sequence[np.ndarray],
+    cols: tuple[int, ...] = (),
+    group: int | None = None,
+    what: str = "points",
+    size: int | None = None,
+) -> np.ndarray:
     """``fn`` over the broadcast ``operands`` in chunks; shape broadcast + ``cols``.
 
     Parameters

@@ -45,7 +45,7 @@ def _load(entry: Path) -> CodeType | None:
         data = entry.read_bytes()
     except OSError:
         return None
-    head, body = data[: len(_MAGIC) + 32], data[len(_MAGIC) + 32:]
+    head, body = data[: len(_MAGIC) + 32], data[len(_MAGIC) + 32 :]
     if head != _MAGIC + hashlib.sha256(body).digest():
         return None
     try:

@@ -69,10 +69,18 @@ class CompiledSurface:
     memo: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def build(cls, module: ModuleType | Kernels, *, piece_ranges: PieceRanges, v_range: tuple[float, float],
-              folds: tuple[float, ...], eps0: int, params: dict[str, float],
-              provide: Callable[[str], None] | None = None, families: tuple[str, ...] | None = None,
-              ) -> CompiledSurface:
+    def build(
+        cls,
+        module: ModuleType | Kernels,
+        *,
+        piece_ranges: PieceRanges,
+        v_range: tuple[float, float],
+        folds: tuple[float, ...],
+        eps0: int,
+        params: dict[str, float],
+        provide: Callable[[str], None] | None = None,
+        families: tuple[str, ...] | None = None,
+    ) -> CompiledSurface:
         """Compute the profile structure and h_max of a surface whose kernels are ``module``.
 
         ``module`` is a loaded kernel module (or a :class:`Kernels` built on one);

@@ -70,8 +70,12 @@ class Cells:
         return Cells(self.box[keep], self.q[keep], self.eu[keep], self.ev[keep])
 
     def join(self, other: Cells) -> Cells:
-        return Cells(*(np.concatenate([a, b]) for a, b in ((self.box, other.box), (self.q, other.q),
-                                                            (self.eu, other.eu), (self.ev, other.ev))))
+        return Cells(
+            *(
+                np.concatenate([a, b])
+                for a, b in ((self.box, other.box), (self.q, other.q), (self.eu, other.eu), (self.ev, other.ev))
+            )
+        )
 
 
 def _nodes(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -117,8 +121,13 @@ def _block(fn: Integrand, ua: np.ndarray, ub: np.ndarray, va: np.ndarray, vb: np
     for g in cols:
         # Contract the v nodes of each cell (the last axis), then its u nodes: t[i, k, j, l] = (W[k] x W[l]) . f.
         t = np.matmul(_W, (g.reshape(-1, 15) @ _W.T).reshape(nu, 15, 2 * nv)).reshape(nu, 2, nv, 2)
-        parts.append(((s * t[:, 0, :, 0]).reshape(-1), np.abs(s * t[:, 1, :, 0]).reshape(-1),
-                      np.abs(s * t[:, 0, :, 1]).reshape(-1)))
+        parts.append(
+            (
+                (s * t[:, 0, :, 0]).reshape(-1),
+                np.abs(s * t[:, 1, :, 0]).reshape(-1),
+                np.abs(s * t[:, 0, :, 1]).reshape(-1),
+            )
+        )
     if f.ndim == 1:
         return Cells(box.reshape(-1, 4), *parts[0])
     return Cells(box.reshape(-1, 4), *(np.stack([p[j] for p in parts], axis=1) for j in range(3)))
@@ -156,7 +165,7 @@ def mark(cells: Cells, target: float, most: int | None = None) -> tuple[np.ndarr
         k = max(1, min(k, most))
     marked = np.zeros(e.size, dtype=bool)
     marked[order[:k]] = True
-    return marked[: len(cells)], marked[len(cells):]
+    return marked[: len(cells)], marked[len(cells) :]
 
 
 def split(box: np.ndarray, mu: np.ndarray, mv: np.ndarray) -> np.ndarray:
@@ -166,10 +175,12 @@ def split(box: np.ndarray, mu: np.ndarray, mv: np.ndarray) -> np.ndarray:
     um, vm = 0.5 * (b[:, 0] + b[:, 1]), 0.5 * (b[:, 2] + b[:, 3])
     lo_u, hi_u = np.where(su, um, b[:, 1]), np.where(su, um, b[:, 0])
     lo_v, hi_v = np.where(sv, vm, b[:, 3]), np.where(sv, vm, b[:, 2])
-    kids = [np.stack([b[:, 0], lo_u, b[:, 2], lo_v], 1),
-            np.stack([hi_u, b[:, 1], b[:, 2], lo_v], 1)[su],
-            np.stack([b[:, 0], lo_u, hi_v, b[:, 3]], 1)[sv],
-            np.stack([hi_u, b[:, 1], hi_v, b[:, 3]], 1)[su & sv]]
+    kids = [
+        np.stack([b[:, 0], lo_u, b[:, 2], lo_v], 1),
+        np.stack([hi_u, b[:, 1], b[:, 2], lo_v], 1)[su],
+        np.stack([b[:, 0], lo_u, hi_v, b[:, 3]], 1)[sv],
+        np.stack([hi_u, b[:, 1], hi_v, b[:, 3]], 1)[su & sv],
+    ]
     return np.concatenate(kids)
 
 
@@ -188,8 +199,9 @@ class Adaptive:
     status: str
 
 
-def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int,
-          atol: float = 0.0) -> Adaptive:
+def adapt(
+    fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int, atol: float = 0.0
+) -> Adaptive:
     """Integrate ``fn`` over [ub[0], ub[-1]] x [vb[0], vb[-1]] from the tensor mesh ``ub`` x ``vb`` to ``rtol``.
 
     Each pass marks (:func:`mark`, target ``GAMMA max(rtol |Q|, atol)``), splits and
@@ -225,8 +237,9 @@ def adapt(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes:
 FLOOR = 0.5
 
 
-def adapt_many(fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int,
-               max_passes: int) -> tuple[Adaptive, np.ndarray, np.ndarray]:
+def adapt_many(
+    fn: Integrand, ub: np.ndarray, vb: np.ndarray, rtol: float, max_nodes: int, max_passes: int
+) -> tuple[Adaptive, np.ndarray, np.ndarray]:
     """:func:`adapt` for an integrand of m components (``fn`` returns shape (n_nodes, m)) on one shared mesh.
 
     Component k is held to tol_k = rtol max(|Q_k|, FLOOR max_j |Q_j|).  A cell's

@@ -51,8 +51,18 @@ from .meridian import flat_at
 from .panels import u_breaks, v_breaks
 from .validate import check_h
 
-__all__ = ["bending_energy", "fold_energy", "total_energy", "Integral", "density_weights", "check_material",
-           "diverges_at", "fold_parts", "fold_rows", "shape_out"]
+__all__ = [
+    "bending_energy",
+    "fold_energy",
+    "total_energy",
+    "Integral",
+    "density_weights",
+    "check_material",
+    "diverges_at",
+    "fold_parts",
+    "fold_rows",
+    "shape_out",
+]
 
 
 # ------------------------------------------------------------------ checks
@@ -64,8 +74,11 @@ def check_material(nu: float, B: float, rtol: float, sigma: Any = _NO_SIGMA) -> 
     """Typed errors (EnergyError) for material and accuracy arguments out of range or not real numbers (bools too)."""
     given = (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not _NO_SIGMA else ())
     for name, x in given:
-        if (isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.floating, np.integer))
-                or not math.isfinite(float(x))):
+        if (
+            isinstance(x, (bool, np.bool_))
+            or not isinstance(x, (int, float, np.floating, np.integer))
+            or not math.isfinite(float(x))
+        ):
             raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
     if sigma is _NO_SIGMA:
         sigma = None
@@ -122,8 +135,6 @@ def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: flo
     """
     fn = grid_density(s, h, "bending", density_weights(model, nu), "bending density", threads)
     return surface_integral(s, h, fn, u_breaks(s, h, rtol), v_breaks(s, h), rtol, "bending energy")
-
-
 
 
 def bending_energy(
@@ -188,8 +199,11 @@ def bending_energy(
         r = _bending_once(s, float(hv), rtol, model, nu, threads)
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
-        warn(f"bending energy at h = h_max = {s.h_max!r}: +inf. {_flat_lines(s)} The other entries are unaffected; "
-             "evaluate at h < h_max (e.g. 0.999 * h_max) for finite values.", DivergenceWarning)
+        warn(
+            f"bending energy at h = h_max = {s.h_max!r}: +inf. {_flat_lines(s)} The other entries are unaffected; "
+            "evaluate at h < h_max (e.g. 0.999 * h_max) for finite values.",
+            DivergenceWarning,
+        )
     return shape_out(vals, errs, np.ndim(h), return_error)
 
 
@@ -199,11 +213,15 @@ def _flat_lines(s: CompiledSurface) -> str:
     where = " and ".join(f"v = {v:.6g}" for v in at)
     if all(v in s.v_range for v in at):
         ends = "the ends " if len(at) > 1 else "the end "
-        return (f"At h = h_max, V2'^2 - h V1'^2 vanishes at {ends}{where} of v_range={s.v_range!r}: the longitudinal "
-                "curvature diverges like 1/sqrt(|v - v_end|) toward them, and E_b like log(1/delta) at "
-                "h = h_max (1 - delta).")
-    return (f"At h = h_max, V2'^2 - h V1'^2 vanishes at {where}, inside v_range={s.v_range!r}, where the longitudinal "
-            "curvature diverges.")
+        return (
+            f"At h = h_max, V2'^2 - h V1'^2 vanishes at {ends}{where} of v_range={s.v_range!r}: the longitudinal "
+            "curvature diverges like 1/sqrt(|v - v_end|) toward them, and E_b like log(1/delta) at "
+            "h = h_max (1 - delta)."
+        )
+    return (
+        f"At h = h_max, V2'^2 - h V1'^2 vanishes at {where}, inside v_range={s.v_range!r}, where the longitudinal "
+        "curvature diverges."
+    )
 
 
 #: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.
@@ -223,8 +241,13 @@ def shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool)
 
 
 # ----------------------------------------------------------------- folds
-def fold_rows(s: CompiledSurface, i: int, v: np.ndarray, h: float, family: str,
-              ) -> tuple[np.ndarray, np.ndarray, bool]:
+def fold_rows(
+    s: CompiledSurface,
+    i: int,
+    v: np.ndarray,
+    h: float,
+    family: str,
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Rows of ``family`` (args u, v, h, eps) at fold i on v nodes, from the left and from the right, and whether
     any value is not finite.
 
@@ -252,8 +275,9 @@ def fold_parts(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> tuple[np.
     st = s.structure
     k = int(st.interval(np.array([uf]))[0])
     left, right, bad = fold_rows(s, i, v, h, "normal_delta")
-    forms, bad_g = s.kernels.rows("forms_rest", s.param_values, uf, v, float(st.tau[k]),
-                                  pid=int(s.piece_index(np.array([uf]))[0]))
+    forms, bad_g = s.kernels.rows(
+        "forms_rest", s.param_values, uf, v, float(st.tau[k]), pid=int(s.piece_index(np.array([uf]))[0])
+    )
     if bad or bad_g:
         uu, hh = np.full(v.shape, uf), np.full(v.shape, h)
         left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1).T

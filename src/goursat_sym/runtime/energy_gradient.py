@@ -64,8 +64,9 @@ def _stencil(s: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[f
     return ((u + d, 3.0), (u + 2 * d, -3.0), (u + 3 * d, 1.0))
 
 
-def _limit(s: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str,
-           v: np.ndarray) -> np.ndarray:
+def _limit(
+    s: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str, v: np.ndarray
+) -> np.ndarray:
     """The weighted bending density's one-sided limit on v nodes from its :func:`_stencil`."""
     return sum(w * _density(s, h, coef, x, side, v) for x, w in stencil)
 
@@ -108,8 +109,15 @@ def _cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
     return sorted(cuts, key=lambda c: c[0])
 
 
-def bending_gradient(s: CompiledSurface, h: float, motion: Motion, nu: float = 0.3, B: float = 1.0,
-                     rtol: float = 1e-8, model: str = "paper") -> tuple[np.ndarray, np.ndarray]:
+def bending_gradient(
+    s: CompiledSurface,
+    h: float,
+    motion: Motion,
+    nu: float = 0.3,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+) -> tuple[np.ndarray, np.ndarray]:
     """dE_b/dx for the variables of ``motion`` (shape (n,)) and its error estimate (module docstring).
 
     0 < h < h_max (the caller handles h = 0, where E_b = 0 for every parameter, and refuses h_max).
@@ -122,8 +130,12 @@ def bending_gradient(s: CompiledSurface, h: float, motion: Motion, nu: float = 0
     ub, vb = u_breaks(s, h, rtol), v_breaks(s, h)
     used = [k for k in range(len(s.param_names)) if np.any(motion.params[:, k] != 0)]
     # the weights of the bending_dp columns per used parameter: (n_columns, m)
-    coef = np.array([[weights.get(c.rsplit("__", 1)[0], 0.0) if c.endswith(f"__{s.param_names[k]}") else 0.0
-                      for k in used] for c in cols])
+    coef = np.array(
+        [
+            [weights.get(c.rsplit("__", 1)[0], 0.0) if c.endswith(f"__{s.param_names[k]}") else 0.0 for k in used]
+            for c in cols
+        ]
+    )
 
     def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
         raw = s.kernels.grid(family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf))
@@ -160,35 +172,50 @@ def _checked(dens: np.ndarray, what: str) -> np.ndarray:
     return dens
 
 
-def _jump(s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray,
-          rtol: float) -> Callable[[], tuple[float, float]]:
+def _jump(
+    s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray, rtol: float
+) -> Callable[[], tuple[float, float]]:
     """int (f(u-, v) - f(u+, v)) dv, to rtol of the larger of the jump and int |f(u+, v)| dv."""
     left, right = _stencil(s, h, u, "left"), _stencil(s, h, u, "right")
 
     def run() -> tuple[float, float]:
         size = initial_size(lambda v: _limit(s, h, coef, right, "right", v), vbr)
-        r = line_integral(lambda v: _limit(s, h, coef, left, "left", v) - _limit(s, h, coef, right, "right", v),
-                          vbr, rtol, f"bending density jump at u={u!r}", h, atol=rtol * size)
+        r = line_integral(
+            lambda v: _limit(s, h, coef, left, "left", v) - _limit(s, h, coef, right, "right", v),
+            vbr,
+            rtol,
+            f"bending density jump at u={u!r}",
+            h,
+            atol=rtol * size,
+        )
         return r.value, r.error
 
     return run
 
 
-def _side_line(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray,
-               rtol: float) -> Callable[[], tuple[float, float]]:
+def _side_line(
+    s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray, rtol: float
+) -> Callable[[], tuple[float, float]]:
     """int f(u, v) dv at an end u of u_range, the limit from inside."""
     stencil = _stencil(s, h, u, side)
 
     def run() -> tuple[float, float]:
-        r = line_integral(lambda v: _limit(s, h, coef, stencil, side, v), vbr, rtol,
-                          f"bending density at the end u={u!r}", h)
+        r = line_integral(
+            lambda v: _limit(s, h, coef, stencil, side, v), vbr, rtol, f"bending density at the end u={u!r}", h
+        )
         return r.value, r.error
 
     return run
 
 
-def _v_end_line(s: CompiledSurface, h: float, density: Callable[[np.ndarray, np.ndarray], np.ndarray], v: float,
-                ub: np.ndarray, rtol: float) -> Callable[[], tuple[float, float]]:
+def _v_end_line(
+    s: CompiledSurface,
+    h: float,
+    density: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    v: float,
+    ub: np.ndarray,
+    rtol: float,
+) -> Callable[[], tuple[float, float]]:
     """int f(u, v) du along an end v of v_range (``density``: :func:`.integrals.grid_density`)."""
     vv = np.array([v])
 
@@ -244,8 +271,9 @@ def _select(rows: np.ndarray, cols: tuple[str, ...], suffix: str) -> np.ndarray:
     return np.stack([rows[cols.index(f"{c}__{suffix}")] for c in names])
 
 
-def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B: float = 1.0,
-                  rtol: float = 1e-8) -> tuple[np.ndarray, np.ndarray]:
+def fold_gradient(
+    s: CompiledSurface, h: float, motion: Motion, sigma: float, B: float = 1.0, rtol: float = 1e-8
+) -> tuple[np.ndarray, np.ndarray]:
     """Sum over folds of dE_fo,i/dx for the variables of ``motion`` (shape (n,)) and its error estimate."""
     n = len(motion.names)
     grad, err = np.zeros(n), np.zeros(n)
@@ -261,18 +289,29 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
             if key not in cache:
                 if len(cache) > 32:
                     cache.clear()
-                cache[key] = (fold_rows(s, i, v, h, "fold")[:2], fold_rows(s, i, v, h, "fold_dp")[:2],
-                              fold_rows(s, i, v, h, "fold_du")[:2] if np.any(motion.folds[:, i] != 0) else None)
+                cache[key] = (
+                    fold_rows(s, i, v, h, "fold")[:2],
+                    fold_rows(s, i, v, h, "fold_dp")[:2],
+                    fold_rows(s, i, v, h, "fold_du")[:2] if np.any(motion.folds[:, i] != 0) else None,
+                )
             return cache[key]
 
         dirs: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
         for k in used:
             p = s.param_names[k]
-            dirs.append((motion.params[:, k], lambda v, p=p: _fold_direction(
-                parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1]))))
+            dirs.append(
+                (
+                    motion.params[:, k],
+                    lambda v, p=p: _fold_direction(parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1])),
+                )
+            )
         if np.any(motion.folds[:, i] != 0):
-            dirs.append((motion.folds[:, i], lambda v: _fold_direction(
-                parts(v)[0], tuple(_select(r, cols_u, "u") for r in parts(v)[2]))))
+            dirs.append(
+                (
+                    motion.folds[:, i],
+                    lambda v: _fold_direction(parts(v)[0], tuple(_select(r, cols_u, "u") for r in parts(v)[2])),
+                )
+            )
         atol = rtol * _fold_scale(parts, vbr)
         for mv, fn in dirs:
             r = line_integral(fn, vbr, rtol, f"fold energy gradient of fold {i}", h, atol=atol)
@@ -286,9 +325,17 @@ def fold_gradient(s: CompiledSurface, h: float, motion: Motion, sigma: float, B:
 
 
 # ------------------------------------------------------------------ public
-def energy_and_gradient(s: CompiledSurface, motion: Motion, h: float, kind: str, nu: float = 0.3,
-                        sigma: float = 1.0, B: float = 1.0, rtol: float = 1e-8,
-                        model: str = "paper") -> tuple[float, float, np.ndarray]:
+def energy_and_gradient(
+    s: CompiledSurface,
+    motion: Motion,
+    h: float,
+    kind: str,
+    nu: float = 0.3,
+    sigma: float = 1.0,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+) -> tuple[float, float, np.ndarray]:
     """(E, dE/dh, dE/dx) of ``kind`` in {"bending", "fold", "total"} at one h, 0 <= h < h_max.
 
     The caller checks h and the topology (:func:`.motion.check_topology`, once for all h).

@@ -42,8 +42,9 @@ class Curvatures(NamedTuple):
     k2: np.ndarray
 
 
-def evaluate_flat(s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray,
-         side: int | None = None) -> np.ndarray:
+def evaluate_flat(
+    s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray, side: int | None = None
+) -> np.ndarray:
     """Run ``family`` (or its rest variant where h == 0) on flat arrays.
 
     ``side=None``: piece, eps and tau of the interval containing u (half open);
@@ -69,8 +70,18 @@ def evaluate_flat(s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarra
     return out
 
 
-def _edge_or_raise(s: CompiledSurface, family: str, out: np.ndarray, bad: np.ndarray, uu: np.ndarray,
-                   vv: np.ndarray, hh: np.ndarray, pid: np.ndarray, eps: np.ndarray, tau: np.ndarray) -> None:
+def _edge_or_raise(
+    s: CompiledSurface,
+    family: str,
+    out: np.ndarray,
+    bad: np.ndarray,
+    uu: np.ndarray,
+    vv: np.ndarray,
+    hh: np.ndarray,
+    pid: np.ndarray,
+    eps: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """Replace non-finite rows on the edge V2'^2 = h V1'^2 by their limits (in place); raise for any other."""
     edge = np.zeros_like(bad)
     if family in LIMIT_FAMILIES:
@@ -107,8 +118,7 @@ def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndar
         out = evaluate_flat(s, family, uu, vv, hh)
         return out.reshape(shape + (out.shape[1],))
     if p.rest:
-        rows, nonfinite = s.kernels.rows(family + "_rest", s.param_values, p.u, p.v, _ONE, pid=_PID0,
-                                         locator=p.locator)
+        rows, nonfinite = s.kernels.rows(family + "_rest", s.param_values, p.u, p.v, _ONE, pid=_PID0, locator=p.locator)
     else:
         rows, nonfinite = s.kernels.rows(family, s.param_values, p.u, p.v, p.h, _ONE, pid=_PID0, locator=p.locator)
     if nonfinite:
@@ -146,9 +156,12 @@ def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
 
 def normal(s: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
     """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3), in chunks of points."""
-    return map_points(lambda uu, vv, hh: _frame_to_xyz(evaluate_flat(s, "normal", uu, vv, hh),
-                                                       shape_of(s).theta(uu, hh)), operands(s, u=u, v=v, h=h), (3,),
-                      what="normal")
+    return map_points(
+        lambda uu, vv, hh: _frame_to_xyz(evaluate_flat(s, "normal", uu, vv, hh), shape_of(s).theta(uu, hh)),
+        operands(s, u=u, v=v, h=h),
+        (3,),
+        what="normal",
+    )
 
 
 def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:

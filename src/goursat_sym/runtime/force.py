@@ -49,8 +49,10 @@ __all__ = ["bending_force", "fold_force", "total_force", "check_below_max"]
 
 
 #: Why h = h_max is refused (the forces' and energy gradients' reason).
-WHY_BELOW_MAX = ("the bending energy diverges like log(1/(h_max - h)) and its derivative like 1/(h_max - h): no "
-                 "finite force holds the shell there")
+WHY_BELOW_MAX = (
+    "the bending energy diverges like log(1/(h_max - h)) and its derivative like 1/(h_max - h): no "
+    "finite force holds the shell there"
+)
 
 
 def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
@@ -66,8 +68,15 @@ def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_
     return hh
 
 
-def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, rtol: float = 1e-8,
-                  model: str = "paper", return_error: bool = False):
+def bending_force(
+    s: CompiledSurface,
+    h: Any,
+    nu: float = 0.3,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+    return_error: bool = False,
+):
     """dE_b/dh, the h-derivative of :func:`goursat_sym.runtime.energy.bending_energy`.
 
     Parameters
@@ -100,8 +109,9 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
             vals[idx] = math.inf if s.structure.tangency else 0.0
             continue
         fn = grid_density(s, float(hv), "bending_dh", weights, "bending force density")
-        r = surface_integral(s, float(hv), fn, u_breaks(s, float(hv), rtol), v_breaks(s, float(hv)), rtol,
-                             "bending force")
+        r = surface_integral(
+            s, float(hv), fn, u_breaks(s, float(hv), rtol), v_breaks(s, float(hv)), rtol, "bending force"
+        )
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
         warn(
@@ -109,7 +119,8 @@ def bending_force(s: CompiledSurface, h: Any, nu: float = 0.3, B: float = 1.0, r
             f"{', '.join(f'{z:.6g}' for z in s.structure.tangency)}, where theta_u changes across a layer of "
             "width ~sqrt(h): E_b grows like sqrt(h) and dE_b/dh like h^(-1/2). The other entries are unaffected; "
             "evaluate at h > 0 for finite values.",
-            DivergenceWarning)
+            DivergenceWarning,
+        )
     return shape_out(vals, errs, np.ndim(h), return_error)
 
 
@@ -127,12 +138,20 @@ def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> n
 
 
 def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
-    return line_integral(lambda v: _fold_dh_integrand(s, i, v, h), v_breaks(s, h), rtol,
-                         f"fold force density of fold {i}", h)
+    return line_integral(
+        lambda v: _fold_dh_integrand(s, i, v, h), v_breaks(s, h), rtol, f"fold force density of fold {i}", h
+    )
 
 
-def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
-               per_fold: bool = False, return_error: bool = False):
+def fold_force(
+    s: CompiledSurface,
+    h: Any,
+    sigma: float = SIGMA,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    per_fold: bool = False,
+    return_error: bool = False,
+):
     """dE_fold/dh, the h-derivative of :func:`goursat_sym.runtime.energy.fold_energy` (0 at h = 0).
 
     Returns a float (array for array h; last axis over folds if ``per_fold``), and
@@ -156,8 +175,16 @@ def fold_force(s: CompiledSurface, h: Any, sigma: float = SIGMA, B: float = 1.0,
     return shape_out(vals.sum(axis=-1), errs.sum(axis=-1), np.ndim(h), return_error)
 
 
-def total_force(s: CompiledSurface, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0,
-                rtol: float = 1e-8, model: str = "paper", return_error: bool = False):
+def total_force(
+    s: CompiledSurface,
+    h: Any,
+    nu: float = 0.3,
+    sigma: float = SIGMA,
+    B: float = 1.0,
+    rtol: float = 1e-8,
+    model: str = "paper",
+    return_error: bool = False,
+):
     """dE_total/dh = bending force + fold force: the actuation force (see the module docstring)."""
     check_below_max(s, h, "actuation force")
     b, eb = bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)

@@ -59,8 +59,11 @@ def required_u_lines(cs: CompiledSurface) -> np.ndarray:
     """Interior u positions that must be grid lines: folds, junctions, tangency points (sorted, merged)."""
     a, b = cs.u_range
     tol = MERGE_RTOL * (b - a)
-    cands = sorted([(float(x), 0) for x in cs.folds] + [(float(x), 1) for x in cs.junctions]
-                   + [(float(x), 2) for x in cs.structure.tangency])
+    cands = sorted(
+        [(float(x), 0) for x in cs.folds]
+        + [(float(x), 1) for x in cs.junctions]
+        + [(float(x), 2) for x in cs.structure.tangency]
+    )
     lines: list[tuple[float, int]] = []
     for x, prio in cands:
         if x - a <= tol or b - x <= tol:
@@ -181,8 +184,9 @@ def _check_nodes(name: str, nodes: Any, rng: tuple[float, float], required: np.n
             f"surface.junctions, surface.tangency_points()), or pass n_{axis}= for automatic nodes."
         )
     if np.any(np.diff(x) <= 0):
-        raise DomainError(f"mesh {name}: expected distinct nodes, got two within {tol:.3g} of one line. "
-                          "Remove the duplicate.")
+        raise DomainError(
+            f"mesh {name}: expected distinct nodes, got two within {tol:.3g} of one line. Remove the duplicate."
+        )
     return x
 
 
@@ -200,8 +204,9 @@ def _resolve(name: str, n: Any, nodes: Any) -> int | None:
     return None
 
 
-def mesh_size(n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
-              v_nodes: Any = None) -> tuple[int, int]:
+def mesh_size(
+    n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None, v_nodes: Any = None
+) -> tuple[int, int]:
     """The grid points along u and v that :func:`mesh_nodes` will give, checked, without building the nodes.
 
     Counts are checked as there (integers >= 2, agreeing with the nodes when
@@ -211,8 +216,9 @@ def mesh_size(n_u: int | None = None, n_v: int | None = None, u_nodes: Any = Non
     return (int(np.size(u_nodes)) if cu is None else cu), (int(np.size(v_nodes)) if cv is None else cv)
 
 
-def mesh_nodes(cs: CompiledSurface, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
-               v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def mesh_nodes(
+    cs: CompiledSurface, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None, v_nodes: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The u and v nodes of the structured mesh (see the module docstring).
 
     Parameters
@@ -240,8 +246,12 @@ def mesh_nodes(cs: CompiledSurface, n_u: int | None = None, n_v: int | None = No
     """
     cu, cv = _resolve("n_u", n_u, u_nodes), _resolve("n_v", n_v, v_nodes)
     built = (cu or 0) + (cv or 0)
-    check("mesh nodes", built * NODE_BYTES, f"{built:,} nodes along u and v at {NODE_BYTES} B each",
-          "Pass smaller n_u, n_v")
+    check(
+        "mesh nodes",
+        built * NODE_BYTES,
+        f"{built:,} nodes along u and v at {NODE_BYTES} B each",
+        "Pass smaller n_u, n_v",
+    )
     req = required_u_lines(cs)
     samples = None
     if cu is None:

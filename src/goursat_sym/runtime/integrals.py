@@ -29,8 +29,16 @@ from .cubature import Cells, adapt, adapt_many
 from .panels import refine
 from .quadrature import kronrod_panels
 
-__all__ = ["Integral", "MAX_ITER", "MAX_NODES", "grid_density", "surface_integral", "surface_integrals",
-           "line_integral", "initial_size"]
+__all__ = [
+    "Integral",
+    "MAX_ITER",
+    "MAX_NODES",
+    "grid_density",
+    "surface_integral",
+    "surface_integrals",
+    "line_integral",
+    "initial_size",
+]
 
 MAX_ITER = 40
 MAX_NODES = 4_000_000
@@ -45,14 +53,16 @@ class Integral:
     nodes: int
 
 
-def grid_density(s: CompiledSurface, h: float, family: str, weights: Mapping[str, float], what: str,
-                 threads: int = 1) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+def grid_density(
+    s: CompiledSurface, h: float, family: str, weights: Mapping[str, float], what: str, threads: int = 1
+) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """``fn(u, v)``: sum of weights[name] x output ``name`` of ``family``'s grid driver on u x v (checked finite)."""
     coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs(family)])
 
     def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
-        out = s.kernels.grid(family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf),
-                             threads=threads)
+        out = s.kernels.grid(
+            family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf), threads=threads
+        )
         dens = out @ coef  # any memory layout of out; the result is contiguous
         if not math.isfinite(float(dens.sum())):
             bad = ~np.isfinite(dens)
@@ -68,8 +78,16 @@ def grid_density(s: CompiledSurface, h: float, family: str, weights: Mapping[str
     return fn
 
 
-def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                     ub: np.ndarray, vb: np.ndarray, rtol: float, what: str, atol: float = 0.0) -> Integral:
+def surface_integral(
+    s: CompiledSurface,
+    h: float,
+    fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    ub: np.ndarray,
+    vb: np.ndarray,
+    rtol: float,
+    what: str,
+    atol: float = 0.0,
+) -> Integral:
     """The integral of ``fn`` over the panels ub x vb to max(rtol |Q|, atol) (:func:`.cubature.adapt`); warns if not
     reached."""
     r = adapt(fn, ub, vb, rtol, MAX_NODES, MAX_ITER, atol)
@@ -79,16 +97,25 @@ def surface_integral(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
             f"(error estimate {err:.3g} for value {Q:.6g}, {err / max(abs(Q), 1e-300):.1e} relative); "
             f"{_budget_cause(s, h, r.cells)} Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
-            AccuracyWarning)
+            AccuracyWarning,
+        )
     elif r.status == "passes":
         warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached, error estimate {err:.3g} for value {Q:.6g}.",
-            AccuracyWarning)
+            AccuracyWarning,
+        )
     return Integral(Q, err, r.nodes)
 
 
-def surface_integrals(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                      ub: np.ndarray, vb: np.ndarray, rtol: float, what: str) -> tuple[np.ndarray, np.ndarray]:
+def surface_integrals(
+    s: CompiledSurface,
+    h: float,
+    fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    ub: np.ndarray,
+    vb: np.ndarray,
+    rtol: float,
+    what: str,
+) -> tuple[np.ndarray, np.ndarray]:
     """The integrals of the m components of ``fn`` (shape (n_nodes, m)) on one adaptive mesh
     (:func:`.cubature.adapt_many`): values and error estimates, shape (m,); warns if rtol is not reached."""
     r, q, err = adapt_many(fn, ub, vb, rtol, MAX_NODES, MAX_ITER)
@@ -98,7 +125,8 @@ def surface_integrals(s: CompiledSurface, h: float, fn: Callable[[np.ndarray, np
         warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {r.nodes} integrand evaluations (component {k}: "
             f"error estimate {err[k]:.3g} for value {q[k]:.6g}); {cause}",
-            AccuracyWarning)
+            AccuracyWarning,
+        )
     return q, err
 
 
@@ -108,13 +136,15 @@ def initial_size(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray) -
     xn, wk, _ = kronrod_panels(breaks)
     y = np.asarray(func(xn.ravel()))
     if not np.all(np.isfinite(y)):
-        raise NonFiniteError("integrand: expected finite values on the initial panels, got a non-finite value. Keep h "
-                             "below h_max.")
+        raise NonFiniteError(
+            "integrand: expected finite values on the initial panels, got a non-finite value. Keep h below h_max."
+        )
     return float(np.max(np.abs(y.reshape(-1, wk.size)) @ wk.ravel(), initial=0.0)) + 1e-300
 
 
-def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, rtol: float, what: str,
-                  h: float, atol: float = 0.0) -> Integral:
+def line_integral(
+    func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, rtol: float, what: str, h: float, atol: float = 0.0
+) -> Integral:
     """int func over the panels ``breaks`` (1-D adaptive Gauss-Kronrod (7, 15)) to max(rtol |Q|, atol); ``what``,
     ``h`` for messages."""
     nodes, Q, err = 0, 0.0, math.inf
@@ -124,8 +154,10 @@ def line_integral(func: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray, 
         bad = ~np.isfinite(y)
         if bad.any():
             i = np.unravel_index(int(np.argmax(bad)), y.shape)
-            raise NonFiniteError(f"{what}: expected finite values, got {float(y[i])!r} at v={float(xn[i])!r}, "
-                                 f"h={h!r}. Keep h below h_max.")
+            raise NonFiniteError(
+                f"{what}: expected finite values, got {float(y[i])!r} at v={float(xn[i])!r}, "
+                f"h={h!r}. Keep h below h_max."
+            )
         nodes += y.size
         qk = np.sum(wk * y, axis=1)
         e = np.abs(qk - np.sum(wg * y, axis=1))
@@ -143,12 +175,18 @@ def _budget_cause(s: CompiledSurface, h: float, cells: Cells) -> str:
     where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
     at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
     if at_v_end and h > 0.5 * s.h_max:
-        return (f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
-                "and the density there is only known to about eps / (V2'^2 - h V1'^2).")
+        return (
+            f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
+            "and the density there is only known to about eps / (V2'^2 - h V1'^2)."
+        )
     L = s.u_range[1] - s.u_range[0]
     near = [z for z in s.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
     if near:
-        return (f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "
-                f"across a layer of width ~sqrt(h) = {math.sqrt(h):.2g} and the density is known only to rounding.")
-    return (f"{where}; the estimate stops decreasing there: it has reached the rounding floor of the density "
-            "(float64), not a feature of the surface.")
+        return (
+            f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "
+            f"across a layer of width ~sqrt(h) = {math.sqrt(h):.2g} and the density is known only to rounding."
+        )
+    return (
+        f"{where}; the estimate stops decreasing there: it has reached the rounding floor of the density "
+        "(float64), not a feature of the surface."
+    )

@@ -119,8 +119,11 @@ def _files(inner: caching.Cache) -> list[Path]:
     base = inner._impl.filename_base
     try:
         with os.scandir(inner.cache_path) as it:
-            return [Path(e.path) for e in it if e.name == f"{base}.nbi"
-                    or (e.name.startswith(f"{base}.") and e.name.endswith(".nbc"))]
+            return [
+                Path(e.path)
+                for e in it
+                if e.name == f"{base}.nbi" or (e.name.startswith(f"{base}.") and e.name.endswith(".nbc"))
+            ]
     except OSError:
         return []
 
@@ -158,13 +161,16 @@ class _GuardedCache(caching._Cache):
                     removed.append(path.name)
                 except OSError:
                     kept.append(path.name)
-            fix = (f"removed {', '.join(removed)}" if removed else "") + \
-                  (f"{'; ' if removed else ''}could not remove {', '.join(kept)}: delete that folder"
-                   if kept else "")
-            _warn_once("load", self.cache_path,
-                       f"Numba's cache of {self._inner._py_func.__qualname__} in {self.cache_path}: expected a "
-                       f"readable cache file, got {exc.__class__.__name__}: {exc}. {fix or 'nothing to remove'}; "
-                       "compiling it again (other damaged files in this folder are replaced without a warning).")
+            fix = (f"removed {', '.join(removed)}" if removed else "") + (
+                f"{'; ' if removed else ''}could not remove {', '.join(kept)}: delete that folder" if kept else ""
+            )
+            _warn_once(
+                "load",
+                self.cache_path,
+                f"Numba's cache of {self._inner._py_func.__qualname__} in {self.cache_path}: expected a "
+                f"readable cache file, got {exc.__class__.__name__}: {exc}. {fix or 'nothing to remove'}; "
+                "compiling it again (other damaged files in this folder are replaced without a warning).",
+            )
             return None
 
     def save_overload(self, sig: Any, data: Any) -> None:
@@ -181,11 +187,14 @@ class _GuardedCache(caching._Cache):
                     pass
 
     def _save_failed(self, exc: Exception) -> None:
-        _warn_once("save", self.cache_path,
-                   f"Numba's cache of {self._inner._py_func.__qualname__}: expected to save it in {self.cache_path}, "
-                   f"got {exc.__class__.__name__}: {exc}. The kernels run compiled but uncached and compile again in "
-                   f"the next process: free disk space or point GOURSAT_SYM_CACHE ({cache_dir()}) at a writable "
-                   "folder.")
+        _warn_once(
+            "save",
+            self.cache_path,
+            f"Numba's cache of {self._inner._py_func.__qualname__}: expected to save it in {self.cache_path}, "
+            f"got {exc.__class__.__name__}: {exc}. The kernels run compiled but uncached and compile again in "
+            f"the next process: free disk space or point GOURSAT_SYM_CACHE ({cache_dir()}) at a writable "
+            "folder.",
+        )
 
 
 def guard(dispatcher: Any) -> Any:

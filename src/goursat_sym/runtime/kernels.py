@@ -35,10 +35,10 @@ _NO_LOCATOR = (np.empty(0, dtype=np.float64), np.empty(0, dtype=np.int64))
 #: Fewest points for the vectorised driver of a vectorised family: below it the libm point-by-point driver runs
 #: (it compiles in a third of the time, and on fewer points the SIMD loop would save under 0.3 ms), so a
 #: first session of small calls never waits for the vectorised loops' compilation.
-_VECTOR_MIN = 2 ** 12
+_VECTOR_MIN = 2**12
 
 #: Fewest points per thread worth a thread (below it the pool's start-up costs more than it saves).
-_MIN_CHUNK = 2 ** 14
+_MIN_CHUNK = 2**14
 
 
 class _NoStage:
@@ -110,8 +110,10 @@ class Kernels:
     def _check_pid(self, pid: np.ndarray) -> None:
         n_pieces = getattr(self.module, "N_PIECES", None)
         if n_pieces is not None and (pid.min() < 0 or pid.max() >= n_pieces):
-            raise KernelError(f"pid: expected piece ids in [0, {n_pieces}), got {sorted(set(pid.tolist()))[:8]}. "
-                              "Compute them with piece_index(...).")
+            raise KernelError(
+                f"pid: expected piece ids in [0, {n_pieces}), got {sorted(set(pid.tolist()))[:8]}. "
+                "Compute them with piece_index(...)."
+            )
 
     def driver(self, family: str, exact: bool = False) -> Any:
         """The compiled driver of ``family`` (``exact``: its libm point-by-point variant ``<family>_exact``).
@@ -134,9 +136,7 @@ class Kernels:
         if family in available or (family in GRADIENT_FAMILIES and self.provide is not None and self.allowed is None):
             return
         if family not in FAMILIES:
-            raise KernelError(
-                f"kernel family: expected one of {list(FAMILIES)}, got {family!r}. Fix the family name."
-            )
+            raise KernelError(f"kernel family: expected one of {list(FAMILIES)}, got {family!r}. Fix the family name.")
         path = getattr(self.module, "__file__", None) or self.module.__name__
         raise KernelError(
             f"kernel family {family!r} (needed by {USED_BY.get(family, family)}): expected it in the generated "
@@ -145,8 +145,17 @@ class Kernels:
             "that needs it."
         )
 
-    def grid(self, family: str, params: np.ndarray, pid: np.ndarray, u: np.ndarray, v: np.ndarray, h: float,
-             eps: np.ndarray, threads: int = 1) -> np.ndarray:
+    def grid(
+        self,
+        family: str,
+        params: np.ndarray,
+        pid: np.ndarray,
+        u: np.ndarray,
+        v: np.ndarray,
+        h: float,
+        eps: np.ndarray,
+        threads: int = 1,
+    ) -> np.ndarray:
         """``family`` on the tensor grid u x v (u-only work once per u); shape (len(u) * len(v), n_outputs).
 
         Row ``i * len(v) + j`` is the node (u[i], v[j]).  The result is the
@@ -172,16 +181,19 @@ class Kernels:
         chunks = max(1, min(int(threads), (uu.size * vv.size) // _MIN_CHUNK, uu.size))
         status = []
         with self._first_call(driver, family):
-            _run_ranges(lambda lo, hi: status.append(int(driver(pp, uu, vv, float(h), ee, params, out, lo, hi))),
-                        uu.size, chunks)
+            _run_ranges(
+                lambda lo, hi: status.append(int(driver(pp, uu, vv, float(h), ee, params, out, lo, hi))),
+                uu.size,
+                chunks,
+            )
         if any(st & 1 for st in status):  # a sin/cos argument beyond vecmath.XMAX: the libm pointwise kernels
             ui, vj = np.repeat(np.arange(uu.size), vv.size), np.tile(np.arange(vv.size), uu.size)
-            self._driver(family, "_exact")(pp[ui], uu[ui], vv[vj], np.array([float(h)]), ee[ui], params, out, 0,
-                                           out.shape[1], *_NO_LOCATOR)
+            self._driver(family, "_exact")(
+                pp[ui], uu[ui], vv[vj], np.array([float(h)]), ee[ui], params, out, 0, out.shape[1], *_NO_LOCATOR
+            )
         return out.T
 
-    def __call__(self, family: str, params: np.ndarray, *args: Any, pid: Any = None,
-                 threads: int = 1) -> np.ndarray:
+    def __call__(self, family: str, params: np.ndarray, *args: Any, pid: Any = None, threads: int = 1) -> np.ndarray:
         """Run the driver of ``family`` on n points; returns shape (n, n_outputs).
 
         Every argument (and ``pid``) is an array of length n or a scalar
@@ -195,8 +207,15 @@ class Kernels:
         """
         return self.rows(family, params, *args, pid=pid, threads=threads)[0].T
 
-    def rows(self, family: str, params: np.ndarray, *args: Any, pid: Any = None,
-             threads: int = 1, locator: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, bool]:
+    def rows(
+        self,
+        family: str,
+        params: np.ndarray,
+        *args: Any,
+        pid: Any = None,
+        threads: int = 1,
+        locator: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> tuple[np.ndarray, bool]:
         """Like :meth:`__call__`, but the outputs as rows, shape (n_outputs, n), and whether any is not finite.
 
         ``locator`` = (loc_f, loc_i), the tables of
@@ -248,16 +267,20 @@ class Kernels:
 
 def _check_threads(threads: Any) -> None:
     if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
-        raise KernelError(f"threads: expected a positive integer, got {threads!r}. Pass threads=1 (default) "
-                          f"or up to os.cpu_count() = {os.cpu_count()}.")
+        raise KernelError(
+            f"threads: expected a positive integer, got {threads!r}. Pass threads=1 (default) "
+            f"or up to os.cpu_count() = {os.cpu_count()}."
+        )
 
 
 def _common_length(arrays: list[np.ndarray], family: str) -> int:
     """The number of points: the length of the arrays that are not scalars (all equal)."""
     sizes = {a.shape[0] for a in arrays if a.shape[0] != 1}
     if len(sizes) > 1:
-        raise KernelError(f"{family} arguments: expected arrays of one length (or scalars), got lengths "
-                          f"{[a.shape[0] for a in arrays]}. Broadcast them first.")
+        raise KernelError(
+            f"{family} arguments: expected arrays of one length (or scalars), got lengths "
+            f"{[a.shape[0] for a in arrays]}. Broadcast them first."
+        )
     if sizes:
         return sizes.pop()
     return 0 if any(a.shape[0] == 0 for a in arrays) else 1

@@ -64,11 +64,12 @@ def import_kernel_module(path: Path, sha: str, source: bytes | None = None) -> M
 
 def import_family_module(path: Path, sha: str, family: str, source: bytes | None = None) -> ModuleType:
     """Import the file of one kernel ``family`` (written for inputs hash ``sha``) once per process."""
-    mod = _import(path, sha, f"{sha}:{family}", f"goursat_sym_generated.{path.parent.name}_{sha[:12]}.{family}",
-                  source)
+    mod = _import(path, sha, f"{sha}:{family}", f"goursat_sym_generated.{path.parent.name}_{sha[:12]}.{family}", source)
     if family not in getattr(mod, "FAMILIES", ()):
-        raise KernelError(f"kernel family file {path}: expected the family {family!r}, got "
-                          f"{list(getattr(mod, 'FAMILIES', ()))}. Delete it to regenerate.")
+        raise KernelError(
+            f"kernel family file {path}: expected the family {family!r}, got "
+            f"{list(getattr(mod, 'FAMILIES', ()))}. Delete it to regenerate."
+        )
     return mod
 
 
@@ -78,13 +79,17 @@ def _checked(path: Path, source: bytes | None) -> tuple[bytes, str]:
         try:
             source = path.read_bytes()
         except OSError as exc:
-            raise KernelError(f"kernel module: expected a readable file, got {path} ({exc.__class__.__name__}: "
-                              f"{exc.strerror or exc}). Delete it to regenerate.") from exc
+            raise KernelError(
+                f"kernel module: expected a readable file, got {path} ({exc.__class__.__name__}: "
+                f"{exc.strerror or exc}). Delete it to regenerate."
+            ) from exc
     digest = verified(source)
     if digest is None:
-        raise KernelError(f"kernel module {path}: expected bytes that match its # file-sha256 line, got a file that "
-                          "does not (edited, truncated or not a generated module); it was not executed. "
-                          "Delete it to regenerate.")
+        raise KernelError(
+            f"kernel module {path}: expected bytes that match its # file-sha256 line, got a file that "
+            "does not (edited, truncated or not a generated module); it was not executed. "
+            "Delete it to regenerate."
+        )
     return source, digest
 
 
@@ -109,11 +114,13 @@ def _import(path: Path, sha: str, key: str, name: str, source: bytes | None) -> 
         except Exception as exc:  # pragma: no cover - corrupt file that passed the hash check
             del sys.modules[name]
             raise KernelError(
-                f"kernel module {path}: expected it to import, got {exc!r}. Delete it to regenerate.") from exc
+                f"kernel module {path}: expected it to import, got {exc!r}. Delete it to regenerate."
+            ) from exc
         if getattr(mod, "INPUTS_SHA256", None) != sha:
             del sys.modules[name]
             raise StaleKernelError(
-                f"kernel module {path}: expected inputs hash {sha}, got another. Delete it to regenerate.")
+                f"kernel module {path}: expected inputs hash {sha}, got another. Delete it to regenerate."
+            )
         jitcache.guard_module(mod)
         _LOADED[key] = mod
         _freeze_at_exit()

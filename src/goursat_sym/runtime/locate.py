@@ -75,7 +75,7 @@ def locator(junctions: Any, breaks: Any, signs: Any) -> tuple[np.ndarray, np.nda
     if J is None or B is None or sg.size == 0 or sg.size > PAD or not np.all(np.abs(sg) == 1.0):
         return None
     flips = np.zeros(PAD, dtype=np.int64)
-    flips[1:sg.size] = sg[1:] != sg[:-1]
+    flips[1 : sg.size] = sg[1:] != sg[:-1]
     return np.concatenate([J, B, sg[:1]]), flips
 
 

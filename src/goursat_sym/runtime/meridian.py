@@ -51,14 +51,17 @@ def _minimum(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float])
         return math.inf, where
     lo, hi = vv[max(i - 1, 0)], vv[min(i + 1, _SAMPLES - 1)]
     if 0 < i < _SAMPLES - 1:
-        x, fun, ok = minimize_bounded(lambda x: float(ratio(np.array([x]))[0]), float(lo), float(hi),
-                                      xatol=1e-14 * max(1.0, abs(b - a)))
+        x, fun, ok = minimize_bounded(
+            lambda x: float(ratio(np.array([x]))[0]), float(lo), float(hi), xatol=1e-14 * max(1.0, abs(b - a))
+        )
         if ok and fun < best:
             best, where = float(fun), float(x)
     return best, where
 
 
-def h_max_gradient(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> tuple[float, float, np.ndarray]:
+def h_max_gradient(
+    kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]
+) -> tuple[float, float, np.ndarray]:
     """(h_max, the v where it is reached, d h_max / d p over the module's parameters), exact.
 
     h_max(p) = min over the fixed v_range of r(v, p) = V2'^2 / V1'^2, so (envelope theorem) its
@@ -100,8 +103,7 @@ def h_max_gradient(kernels: Kernels, params: np.ndarray, v_range: tuple[float, f
     return hm, where, out
 
 
-def _refine(ratio: Callable[[np.ndarray], np.ndarray], v: float, v_range: tuple[float, float],
-            steps: int = 3) -> float:
+def _refine(ratio: Callable[[np.ndarray], np.ndarray], v: float, v_range: tuple[float, float], steps: int = 3) -> float:
     """An inner minimiser of ``ratio`` to ~1e-12: Newton steps on dr/dv = 0 (the kernels give V1', V2', not V1'', V2'').
 
     dr/dv comes from central differences at e and 2 e (Richardson: the e^2 term cancels, rounding leaves

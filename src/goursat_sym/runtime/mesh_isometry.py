@@ -70,8 +70,15 @@ def _areas(V: np.ndarray, T: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(V[T[:, 1]] - V[T[:, 0]], V[T[:, 2]] - V[T[:, 0]]), axis=1)
 
 
-def isometry_report(cs: CompiledSurface, h: float, n_u: int | None = None, n_v: int | None = None,
-                    h0: float = 0.0, u_nodes: Any = None, v_nodes: Any = None) -> IsometryReport:
+def isometry_report(
+    cs: CompiledSurface,
+    h: float,
+    n_u: int | None = None,
+    n_v: int | None = None,
+    h0: float = 0.0,
+    u_nodes: Any = None,
+    v_nodes: Any = None,
+) -> IsometryReport:
     """Edge-length and triangle-area changes of the structured mesh from h0 to h.
 
     Parameters
@@ -95,7 +102,14 @@ def isometry_report(cs: CompiledSurface, h: float, n_u: int | None = None, n_v: 
     a0, a1 = _areas(V0, T), _areas(V1, T)
     da = np.abs(a1 - a0) / a0
     return IsometryReport(
-        max_edge=float(np.max(de)), mean_edge=float(np.mean(de)), max_area=float(np.max(da)),
-        mean_area=float(np.mean(da)), n_edges=int(E.shape[0]), n_triangles=int(T.shape[0]),
-        n_u=int(uu.size), n_v=int(vv.size), h0=h0, h=h,
+        max_edge=float(np.max(de)),
+        mean_edge=float(np.mean(de)),
+        max_area=float(np.max(da)),
+        mean_area=float(np.mean(da)),
+        n_edges=int(E.shape[0]),
+        n_triangles=int(T.shape[0]),
+        n_u=int(uu.size),
+        n_v=int(vv.size),
+        h0=h0,
+        h=h,
     )

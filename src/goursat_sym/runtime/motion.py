@@ -29,7 +29,15 @@ import numpy as np
 from ..errors import TopologyError
 from .compiled import CompiledSurface
 
-__all__ = ["Motion", "fixed_motion", "tangency_motion", "zero_motion", "rest_angle_gradient", "check_topology", "profile_at"]
+__all__ = [
+    "Motion",
+    "fixed_motion",
+    "tangency_motion",
+    "zero_motion",
+    "rest_angle_gradient",
+    "check_topology",
+    "profile_at",
+]
 
 
 @dataclass(frozen=True)
@@ -57,8 +65,7 @@ class Motion:
     def select(self, names: tuple[str, ...]) -> Motion:
         """The rows of ``names`` (a subset of :attr:`names`, in that order)."""
         idx = [self.names.index(n) for n in names]
-        return Motion(names, self.params[idx], self.junctions[idx], self.u_ends[idx], self.v_ends[idx],
-                      self.folds[idx])
+        return Motion(names, self.params[idx], self.junctions[idx], self.u_ends[idx], self.v_ends[idx], self.folds[idx])
 
 
 def profile_at(s: CompiledSurface, family: str, x: float, side: str = "right") -> dict[str, float]:
@@ -95,8 +102,9 @@ def fixed_motion(s: CompiledSurface, tangent_folds: bool) -> Motion:
     """
     n = len(s.param_names)
     folds = np.zeros((n, len(s.folds)))
-    fixed = Motion(tuple(s.param_names), np.eye(n), np.zeros((n, len(s.junctions))), np.zeros((n, 2)),
-                   np.zeros((n, 2)), folds)
+    fixed = Motion(
+        tuple(s.param_names), np.eye(n), np.zeros((n, len(s.junctions))), np.zeros((n, 2)), np.zeros((n, 2)), folds
+    )
     if not tangent_folds or n == 0:
         return fixed
     moving = np.stack([zero_motion(s, fixed, x) for x in s.folds], axis=1) if s.folds else folds
@@ -138,8 +146,10 @@ def check_topology(s: CompiledSurface, motion: Motion, what: str) -> None:
         return
     a, b = s.u_range
     L = b - a
-    ends = [(a, "the start of u_range", motion.u_ends[:, 0], ("right",)),
-            (b, "the end of u_range", motion.u_ends[:, 1], ("left",))]
+    ends = [
+        (a, "the start of u_range", motion.u_ends[:, 0], ("right",)),
+        (b, "the end of u_range", motion.u_ends[:, 1], ("left",)),
+    ]
     # a zero of w exactly at an end is no sign change inside u_range: look at the ends themselves too
     for z in (*s.structure.tangency, a, b):
         points = list(ends)

@@ -69,10 +69,12 @@ def _tangency_probes(s: CompiledSurface) -> tuple[tuple[float, float, tuple[tupl
     pts = np.concatenate([zs, x[inside]])
     vals = _profile(s, pts) if pts.size else np.zeros((0, 7))
     w = np.zeros(x.size)
-    w[inside] = np.abs(vals[len(zs):, 4])
+    w[inside] = np.abs(vals[len(zs) :, 4])
     w, inside = w.reshape(len(zs), 2, ks.size), inside.reshape(len(zs), 2, ks.size)
-    got = tuple((float(z), float(vals[i, 6]), tuple((ks[inside[i, j]], w[i, j][inside[i, j]]) for j in range(2)))
-                for i, z in enumerate(zs))
+    got = tuple(
+        (float(z), float(vals[i, 6]), tuple((ks[inside[i, j]], w[i, j][inside[i, j]]) for j in range(2)))
+        for i, z in enumerate(zs)
+    )
     s.memo[_PROBES] = got
     return got
 

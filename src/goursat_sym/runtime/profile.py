@@ -113,8 +113,9 @@ class ProfileStructure:
     theta0: float
 
     @classmethod
-    def build(cls, kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges, folds: tuple[float, ...],
-              eps0: int) -> ProfileStructure:
+    def build(
+        cls, kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges, folds: tuple[float, ...], eps0: int
+    ) -> ProfileStructure:
         """Breakpoints, signs and rest-angle knots of the profile given by ``kernels`` at ``params``."""
         a, b = piece_ranges[0][0], piece_ranges[-1][1]
         junctions = junctions_of(piece_ranges)

@@ -32,7 +32,15 @@ from numpy.polynomial import chebyshev as C
 
 from ..errors import NonFiniteError
 
-__all__ = ["PiecewiseChebyshev", "cumulative", "chebyshev_nodes", "graded_breaks", "graded_points", "gauss_kronrod", "kronrod_panels"]
+__all__ = [
+    "PiecewiseChebyshev",
+    "cumulative",
+    "chebyshev_nodes",
+    "graded_breaks",
+    "graded_points",
+    "gauss_kronrod",
+    "kronrod_panels",
+]
 
 N_NODES = 16
 MAX_PANELS = 200_000
@@ -187,9 +195,15 @@ def cumulative(
 # --------------------------------------------------------------------------
 
 
-def graded_points(a: float, b: float, toward_a: float | None, toward_b: float | None,
-                  ratio: float = 0.3, n_base: int = 2,
-                  finer: tuple[float | None, float | None] = (None, None)) -> list[float]:
+def graded_points(
+    a: float,
+    b: float,
+    toward_a: float | None,
+    toward_b: float | None,
+    ratio: float = 0.3,
+    n_base: int = 2,
+    finer: tuple[float | None, float | None] = (None, None),
+) -> list[float]:
     """The points of :func:`graded_breaks` as an unsorted list (with repeats), for callers that join several."""
     L = b - a
     pts = [a + k * L / n_base for k in range(n_base)] + [b]
@@ -211,9 +225,15 @@ def graded_points(a: float, b: float, toward_a: float | None, toward_b: float | 
     return [min(max(x, a), b) for x in pts]
 
 
-def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | None,
-                  ratio: float = 0.3, n_base: int = 2,
-                  finer: tuple[float | None, float | None] = (None, None)) -> np.ndarray:
+def graded_breaks(
+    a: float,
+    b: float,
+    toward_a: float | None,
+    toward_b: float | None,
+    ratio: float = 0.3,
+    n_base: int = 2,
+    finer: tuple[float | None, float | None] = (None, None),
+) -> np.ndarray:
     """Breakpoints of [a, b]: ``n_base`` equal panels, then geometric grading toward an end.
 
     ``toward_a`` (``toward_b``) is the smallest panel width wanted at that end
@@ -228,16 +248,32 @@ def graded_breaks(a: float, b: float, toward_a: float | None, toward_b: float | 
 #: QUADPACK's 15-point Kronrod rule (``dqk15``: Piessens et al. 1983): the nodes x_k >= 0, descending, their
 #: Kronrod weights, and the weights of the embedded 7-point Gauss rule on xgk[1], xgk[3], xgk[5], xgk[7].
 #: The same rule as SciPy's ``GaussKronrodQuadrature(15)`` (checked to 1e-15 in tests/test_quadrature_rules.py).
-XGK15 = (0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
-         0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
-         0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
-         0.207784955007898467600689403773245, 0.000000000000000000000000000000000)
-WGK15 = (0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
-         0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
-         0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
-         0.204432940075298892414161999234649, 0.209482141084727828012999174891714)
-WG7 = (0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
-       0.381830050505118944950369775488975, 0.417959183673469387755102040816327)
+XGK15 = (
+    0.991455371120812639206854697526329,
+    0.949107912342758524526189684047851,
+    0.864864423359769072789712788640926,
+    0.741531185599394439863864773280788,
+    0.586087235467691130294144845693013,
+    0.405845151377397166906606412076961,
+    0.207784955007898467600689403773245,
+    0.000000000000000000000000000000000,
+)
+WGK15 = (
+    0.022935322010529224963732008058970,
+    0.063092092629978553290700663189204,
+    0.104790010322250183839876322541518,
+    0.140653259715525918745189590510238,
+    0.169004726639267902826583426598550,
+    0.190350578064785409913256402421014,
+    0.204432940075298892414161999234649,
+    0.209482141084727828012999174891714,
+)
+WG7 = (
+    0.129484966168869693270611432679082,
+    0.279705391489276667901467771423780,
+    0.381830050505118944950369775488975,
+    0.417959183673469387755102040816327,
+)
 
 
 def _rule15() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -25,8 +25,9 @@ __all__ = ["brentq", "minimize_bounded"]
 _EPS = 2.220446049250313e-16
 
 
-def brentq(f: Callable[[float], float], a: float, b: float, xtol: float = 2e-12, rtol: float = 4 * _EPS,
-           maxiter: int = 100) -> float:
+def brentq(
+    f: Callable[[float], float], a: float, b: float, xtol: float = 2e-12, rtol: float = 4 * _EPS, maxiter: int = 100
+) -> float:
     """A root of ``f`` in [a, b] where f(a) and f(b) differ in sign (Brent 1973; SciPy's iteration).
 
     Raises ValueError for a bracket without a sign change or a tolerance SciPy
@@ -90,8 +91,9 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
-def minimize_bounded(f: Callable[[float], float], lo: float, hi: float, xatol: float = 1e-5,
-                     maxiter: int = 500) -> tuple[float, float, bool]:
+def minimize_bounded(
+    f: Callable[[float], float], lo: float, hi: float, xatol: float = 1e-5, maxiter: int = 500
+) -> tuple[float, float, bool]:
     """(x, f(x), converged): a local minimum of ``f`` on [lo, hi] by golden sections and parabolas.
 
     The iteration of SciPy's ``minimize_scalar(method="bounded")``; ``converged``

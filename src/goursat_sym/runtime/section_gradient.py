@@ -46,8 +46,16 @@ from .motion import Motion, check_topology, rest_angle_gradient, zero_motion
 from .panels import u_breaks, v_breaks
 from .shape import shape_of
 
-__all__ = ["RTOL", "rest_area_gradient", "volume_gradient", "closing_angle_gradient", "log_coefficient",
-           "opening_gradient", "normalised_opening_gradient", "lambda_gradient"]
+__all__ = [
+    "RTOL",
+    "rest_area_gradient",
+    "volume_gradient",
+    "closing_angle_gradient",
+    "log_coefficient",
+    "opening_gradient",
+    "normalised_opening_gradient",
+    "lambda_gradient",
+]
 
 #: Default relative accuracy of the gradients' integrals.
 RTOL = 1e-12
@@ -73,8 +81,10 @@ def _at(s: CompiledSurface, family: str, x: float, *args: float, side: str = "ri
     out = {k: float(v[0]) for k, v in _rows(s, family, x, *args, side=side).items()}
     bad = [k for k, v in out.items() if not math.isfinite(v)]
     if bad:
-        raise NonFiniteError(f"section gradient: expected finite {family} values at {x!r}, got {bad[0]} = "
-                             f"{out[bad[0]]!r}. Keep h below h_max and the parameters inside their ranges.")
+        raise NonFiniteError(
+            f"section gradient: expected finite {family} values at {x!r}, got {bad[0]} = "
+            f"{out[bad[0]]!r}. Keep h below h_max and the parameters inside their ranges."
+        )
     return out
 
 
@@ -114,8 +124,15 @@ def _memo(fn: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.n
     return g
 
 
-def _integrate(density: Callable[[np.ndarray], np.ndarray], k: int | None, breaks: np.ndarray, rtol: float,
-               what: str, h: float, atol: float | None = None) -> float:
+def _integrate(
+    density: Callable[[np.ndarray], np.ndarray],
+    k: int | None,
+    breaks: np.ndarray,
+    rtol: float,
+    what: str,
+    h: float,
+    atol: float | None = None,
+) -> float:
     """int density (row k, or the whole scalar density) over ``breaks``, to max(rtol |I|, atol)."""
     fn = density if k is None else (lambda x: density(x)[k])
     if atol is None:
@@ -124,8 +141,16 @@ def _integrate(density: Callable[[np.ndarray], np.ndarray], k: int | None, break
     return line_integral(fn, breaks, rtol, what, h, atol=atol).value
 
 
-def _components(s: CompiledSurface, motion: Motion, density: Callable[[np.ndarray], np.ndarray],
-                breaks: np.ndarray, rtol: float, what: str, h: float, floor: float = 0.0) -> np.ndarray:
+def _components(
+    s: CompiledSurface,
+    motion: Motion,
+    density: Callable[[np.ndarray], np.ndarray],
+    breaks: np.ndarray,
+    rtol: float,
+    what: str,
+    h: float,
+    floor: float = 0.0,
+) -> np.ndarray:
     """sum_p (dp/dx) int density_p: rows of ``density`` are the kernel parameters; shape (n_variables,).
 
     ``floor``: an absolute tolerance below which the integrals are not refined (a rounding floor).
@@ -139,9 +164,16 @@ def _components(s: CompiledSurface, motion: Motion, density: Callable[[np.ndarra
     return motion.params @ comp
 
 
-def _v_integral(s: CompiledSurface, motion: Motion, h: float, value: Callable[[Rows], np.ndarray],
-                d_param: Callable[[Rows, str], np.ndarray], rtol: float, what: str,
-                lower: float | None = None) -> tuple[float, np.ndarray]:
+def _v_integral(
+    s: CompiledSurface,
+    motion: Motion,
+    h: float,
+    value: Callable[[Rows], np.ndarray],
+    d_param: Callable[[Rows, str], np.ndarray],
+    rtol: float,
+    what: str,
+    lower: float | None = None,
+) -> tuple[float, np.ndarray]:
     """(I, dI/dx) of I = int value dv from ``lower`` (fixed; None: v_range[0], moving) to v_range[1].
 
     ``value`` and ``d_param`` read the merged rows of ``meridian`` and ``meridian_dp`` at h.
@@ -155,8 +187,15 @@ def _v_integral(s: CompiledSurface, motion: Motion, h: float, value: Callable[[R
         return {**_rows(s, "meridian", v, h), **_rows(s, "meridian_dp", v, h)}
 
     total = _integrate(lambda v: value(rows(v)), None, br, rtol, what, h)
-    grad = _components(s, motion, lambda v: np.array([d_param(m, p) for m in [rows(v)] for p in s.param_names]),
-                       br, rtol, f"{what} gradient", h)
+    grad = _components(
+        s,
+        motion,
+        lambda v: np.array([d_param(m, p) for m in [rows(v)] for p in s.param_names]),
+        br,
+        rtol,
+        f"{what} gradient",
+        h,
+    )
     end = float(value(rows(np.array([vb])))[0])
     grad = grad + end * motion.v_ends[:, 1]
     if lower is None:
@@ -164,14 +203,21 @@ def _v_integral(s: CompiledSurface, motion: Motion, h: float, value: Callable[[R
     return total, grad
 
 
-def _v_plain(s: CompiledSurface, h: float, value: Callable[[Rows], np.ndarray], rtol: float, what: str,
-             lower: float | None = None) -> float:
+def _v_plain(
+    s: CompiledSurface,
+    h: float,
+    value: Callable[[Rows], np.ndarray],
+    rtol: float,
+    what: str,
+    lower: float | None = None,
+) -> float:
     """int value dv over v_range (from ``lower``), value reading ``meridian`` and ``meridian_dh`` at h."""
     br = v_breaks(s, h)
     if lower is not None:
         br = np.unique(np.concatenate([[lower], br[br > lower]]))
-    return _integrate(lambda v: value({**_rows(s, "meridian", v, h), **_rows(s, "meridian_dh", v, h)}), None, br,
-                      rtol, what, h)
+    return _integrate(
+        lambda v: value({**_rows(s, "meridian", v, h), **_rows(s, "meridian_dh", v, h)}), None, br, rtol, what, h
+    )
 
 
 # ------------------------------------------------------------------ volume
@@ -203,16 +249,23 @@ def volume_gradient(s: CompiledSurface, motion: Motion, rtol: float = RTOL) -> t
     """(Vol, dVol/dx) of Vol = |A M|, M = int V1^2 V2' dv (h-free: no d/dh)."""
     check_topology(s, motion, "volume gradient")
     A, dA = rest_area_gradient(s, motion, rtol)
-    M, dM = _v_integral(s, motion, 0.0, lambda m: m["V1"] ** 2 * m["V2_1"],
-                        lambda m, p: 2 * m["V1"] * m[f"V1__{p}"] * m["V2_1"] + m["V1"] ** 2 * m[f"V2_1__{p}"],
-                        rtol, "volume meridian factor")
+    M, dM = _v_integral(
+        s,
+        motion,
+        0.0,
+        lambda m: m["V1"] ** 2 * m["V2_1"],
+        lambda m, p: 2 * m["V1"] * m[f"V1__{p}"] * m["V2_1"] + m["V1"] ** 2 * m[f"V2_1__{p}"],
+        rtol,
+        "volume meridian factor",
+    )
     sign = 1.0 if A * M >= 0 else -1.0
     return abs(A * M), sign * (dA * M + A * dM)
 
 
 # ------------------------------------------------------------------ closing angle
-def closing_angle_gradient(s: CompiledSurface, motion: Motion, h: float,
-                           rtol: float = RTOL) -> tuple[float, float, np.ndarray]:
+def closing_angle_gradient(
+    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+) -> tuple[float, float, np.ndarray]:
     """(theta, d theta/dh, d theta/dx) of theta(b, h), b = u_range[1] moving (module docstring); 0 <= h < h_max.
 
     At h = 0 with a zero of w on u_range d theta/dh is infinite (:func:`log_coefficient`): refused.
@@ -221,9 +274,11 @@ def closing_angle_gradient(s: CompiledSurface, motion: Motion, h: float,
     a, b = s.u_range
     names = s.param_names
     if h == 0.0 and _zeros_inside(s):
-        raise DeformationError(f"closing angle gradient: expected h > 0 where w = U1 U2' - U2 U1' vanishes on "
-                               f"u_range (at u={_zeros_inside(s)[0]!r}), got h=0.0: d theta/dh ~ C log(1/h) "
-                               "diverges there. Evaluate at h > 0.")
+        raise DeformationError(
+            f"closing angle gradient: expected h > 0 where w = U1 U2' - U2 U1' vanishes on "
+            f"u_range (at u={_zeros_inside(s)[0]!r}), got h=0.0: d theta/dh ~ C log(1/h) "
+            "diverges there. Evaluate at h > 0."
+        )
     br = u_breaks(s, h, rtol)
     theta = float(shape_of(s).theta(b, h))
     d_rest, theta_u0 = rest_angle_gradient(s, motion, b)
@@ -248,7 +303,9 @@ def closing_angle_gradient(s: CompiledSurface, motion: Motion, h: float,
         return _signs(s, u, sd)[0] * _at(s, "theta", u, h, side=sd)["dtheta_u"]
 
     # eps D_p is a difference of O(1) terms: its rounding floor sets the smallest useful tolerance.
-    floor = 64 * _EPS * initial_size(lambda x: rest_p(_rows(s, "profile", x), _rows(s, "profile_dp", x), st.tau_at(x)), br)
+    floor = (
+        64 * _EPS * initial_size(lambda x: rest_p(_rows(s, "profile", x), _rows(s, "profile_dp", x), st.tau_at(x)), br)
+    )
     grad = d_rest + theta_u0 * motion.u_ends[:, 1]  # total derivative of theta(b, 0)
     if h > 0:
         grad = grad + _components(s, motion, eD_p, br, rtol, "closing angle gradient", h, floor)
@@ -283,12 +340,15 @@ def log_coefficient(s: CompiledSurface) -> float:
 # ------------------------------------------------------------------ opening
 def _check_u3(s: CompiledSurface, what: str) -> None:
     if s.has_u3:
-        raise GradientError(f"{what}: expected a surface with U3 = 0 (y = V1 f sin theta at the closing line), got "
-                            "U3 != 0. The opening-area gradient covers U3 = 0 profiles only.")
+        raise GradientError(
+            f"{what}: expected a surface with U3 = 0 (y = V1 f sin theta at the closing line), got "
+            "U3 != 0. The opening-area gradient covers U3 = 0 profiles only."
+        )
 
 
-def opening_gradient(s: CompiledSurface, motion: Motion, h: float,
-                     rtol: float = RTOL) -> tuple[float, float, np.ndarray]:
+def opening_gradient(
+    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+) -> tuple[float, float, np.ndarray]:
     """(Delta S, d Delta S/dh, d Delta S/dx) at 0 <= h < h_max (module docstring; U3 = 0).
 
     At h = 0 with a zero of w on u_range, Delta S ~ K h log(1/h) and d Delta S/dh = sign(K) inf, returned with
@@ -308,9 +368,15 @@ def opening_gradient(s: CompiledSurface, motion: Motion, h: float,
         theta, th_h, th_x = closing_angle_gradient(s, motion, h, rtol)
     P_x = motion.params @ np.array([dp[f"P__{p}"] for p in s.param_names]) + du["P__u"] * motion.u_ends[:, 1]
     f_x, f_h = P_x / (2 * f), 1.0 / (2 * f)
-    J, J_x = _v_integral(s, motion, h, lambda m: m["V1"] * (m["V2_1"] + m["dz_v"]),
-                         lambda m, p: m[f"V1__{p}"] * (m["V2_1"] + m["dz_v"])
-                         + m["V1"] * (m[f"V2_1__{p}"] + m[f"dz_v__{p}"]), rtol, "opening meridian integral")
+    J, J_x = _v_integral(
+        s,
+        motion,
+        h,
+        lambda m: m["V1"] * (m["V2_1"] + m["dz_v"]),
+        lambda m, p: m[f"V1__{p}"] * (m["V2_1"] + m["dz_v"]) + m["V1"] * (m[f"V2_1__{p}"] + m[f"dz_v__{p}"]),
+        rtol,
+        "opening meridian integral",
+    )
     J_h = _v_plain(s, h, lambda m: m["V1"] * m["dz_v__h"], rtol, "opening meridian integral d/dh")
     sn, cs = math.sin(theta), math.cos(theta)
     y = f * sn
@@ -318,20 +384,26 @@ def opening_gradient(s: CompiledSurface, motion: Motion, h: float,
     if zero:
         K = f * cs * J * log_coefficient(s)
         if K == 0.0:
-            raise DeformationError("opening area gradient: expected h > 0, got h=0.0 where the log(1/h) terms of the "
-                                   "zeros of w cancel: the limit of d Delta S/dh is not computed at h = 0. Evaluate "
-                                   "at h > 0.")
-        warn(f"opening area gradient at h=0: d Delta S/dh = {'+' if K > 0 else '-'}inf: Delta S ~ K h log(1/h) "
-             f"with K = {K:.6g}, from the ~sqrt(h) layers at the zeros of w at u="
-             f"{', '.join(f'{z:.6g}' for z in _zeros_inside(s))}. The other entries are finite; evaluate at "
-             "h > 0 for a finite d/dh.", DivergenceWarning)
+            raise DeformationError(
+                "opening area gradient: expected h > 0, got h=0.0 where the log(1/h) terms of the "
+                "zeros of w cancel: the limit of d Delta S/dh is not computed at h = 0. Evaluate "
+                "at h > 0."
+            )
+        warn(
+            f"opening area gradient at h=0: d Delta S/dh = {'+' if K > 0 else '-'}inf: Delta S ~ K h log(1/h) "
+            f"with K = {K:.6g}, from the ~sqrt(h) layers at the zeros of w at u="
+            f"{', '.join(f'{z:.6g}' for z in _zeros_inside(s))}. The other entries are finite; evaluate at "
+            "h > 0 for a finite d/dh.",
+            DivergenceWarning,
+        )
         return y * J, math.copysign(math.inf, K), y_x * J + y * J_x
     y_h = f_h * sn + f * cs * th_h
     return y * J, y_h * J + y * J_h, y_x * J + y * J_x
 
 
-def normalised_opening_gradient(s: CompiledSurface, motion: Motion, h: float,
-                                rtol: float = RTOL) -> tuple[float, float, np.ndarray]:
+def normalised_opening_gradient(
+    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+) -> tuple[float, float, np.ndarray]:
     """(Delta S / Vol^(2/3), d/dh, d/dx): the quotient rule on :func:`opening_gradient` and :func:`volume_gradient`."""
     S, S_h, S_x = opening_gradient(s, motion, h, rtol)
     V, V_x = volume_gradient(s, motion, rtol)
@@ -340,8 +412,9 @@ def normalised_opening_gradient(s: CompiledSurface, motion: Motion, h: float,
 
 
 # ------------------------------------------------------------------ lambda
-def lambda_gradient(s: CompiledSurface, motion: Motion, h: float,
-                    rtol: float = RTOL) -> tuple[float, float, np.ndarray]:
+def lambda_gradient(
+    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+) -> tuple[float, float, np.ndarray]:
     """(lambda, d lambda/dh, d lambda/dx) of lambda = (z(v1, h) - z(v_a, h)) / (V2(v1) - V2(v_a)), 0 <= h < h_max.
 
     v1 = v_range[1], v_a = :func:`.meridian.anchor` (fixed unless it is v_range[0]).
@@ -349,11 +422,21 @@ def lambda_gradient(s: CompiledSurface, motion: Motion, h: float,
     va, vb = s.v_range
     lo = anchor(s.v_range)
     if not lo < vb:
-        raise GradientError(f"lambda gradient: expected the z anchor {lo!r} below v_range[1]={vb!r}, got none. "
-                            "Use a v_range that contains 0 or starts below its end.")
+        raise GradientError(
+            f"lambda gradient: expected the z anchor {lo!r} below v_range[1]={vb!r}, got none. "
+            "Use a v_range that contains 0 or starts below its end."
+        )
     lower = None if lo == va else lo  # None: the anchor is the (moving) lower end of v_range
-    Z, Z_x = _v_integral(s, motion, h, lambda m: m["V2_1"] + m["dz_v"],
-                         lambda m, p: m[f"V2_1__{p}"] + m[f"dz_v__{p}"], rtol, "lambda meridian rise", lower=lower)
+    Z, Z_x = _v_integral(
+        s,
+        motion,
+        h,
+        lambda m: m["V2_1"] + m["dz_v"],
+        lambda m, p: m[f"V2_1__{p}"] + m[f"dz_v__{p}"],
+        rtol,
+        "lambda meridian rise",
+        lower=lower,
+    )
     Z_h = _v_plain(s, h, lambda m: m["dz_v__h"], rtol, "lambda meridian rise d/dh", lower=lower)
     top, bot = _at(s, "meridian", vb, 0.0), _at(s, "meridian", lo, 0.0)
     dtop, dbot = _at(s, "meridian_dp", vb, 0.0), _at(s, "meridian_dp", lo, 0.0)

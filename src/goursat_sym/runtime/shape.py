@@ -220,8 +220,9 @@ class ShapeEvaluator:
         c, s = np.cos(th), np.sin(th)
         return np.stack([n[:, 0] * c - n[:, 1] * s, n[:, 0] * s + n[:, 1] * c, n[:, 2]], axis=1)
 
-    def mesh(self, h: float, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None,
-             v_nodes: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    def mesh(
+        self, h: float, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None, v_nodes: Any = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Structured triangle mesh at deformation h on the nodes of :func:`~goursat_sym.runtime.grid.mesh_nodes`.
 
         Grid lines lie on every fold, junction and tangency point; the other

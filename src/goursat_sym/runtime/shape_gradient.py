@@ -135,8 +135,9 @@ class _Integrals:
             f = th["f"]
             return st.eps_at(x) * (d["f_theta_u_abs__h"] * f - th["f_theta_u_abs"] * d["f__h"]) / (f * f)
 
-        out = self._get("theta_h", lambda: cumulative(eD_h, st.breaks, rtol=RTOL, what="d theta_u/dh",
-                                                       scale_floor=self._floor()))
+        out = self._get(
+            "theta_h", lambda: cumulative(eD_h, st.breaks, rtol=RTOL, what="d theta_u/dh", scale_floor=self._floor())
+        )
         assert out is not None
         return out
 
@@ -149,13 +150,20 @@ class _Integrals:
             pr, dp = _rows(s, "profile", x), _rows(s, "profile_dp", x)
             th, tp = _rows(s, "theta", x, h), _rows(s, "theta_dp", x, h)
             eps, tau, f, F, P, w = st.eps_at(x), st.tau_at(x), th["f"], th["f_theta_u_abs"], pr["P"], pr["w"]
-            return np.stack([eps * (tp[f"f_theta_u_abs__{p}"] * f - F * tp[f"f__{p}"]) / (f * f)
-                             - tau * (dp[f"w__{p}"] * P - w * dp[f"P__{p}"]) / (P * P) for p in names], axis=1)
+            return np.stack(
+                [
+                    eps * (tp[f"f_theta_u_abs__{p}"] * f - F * tp[f"f__{p}"]) / (f * f)
+                    - tau * (dp[f"w__{p}"] * P - w * dp[f"P__{p}"]) / (P * P)
+                    for p in names
+                ],
+                axis=1,
+            )
 
         if h == 0.0 or not names:
             return None
-        return self._get("theta_p", lambda: cumulative(eD_p, st.breaks, rtol=RTOL, what="d theta_u/dp",
-                                                        scale_floor=self._floor()))
+        return self._get(
+            "theta_p", lambda: cumulative(eD_p, st.breaks, rtol=RTOL, what="d theta_u/dp", scale_floor=self._floor())
+        )
 
     def _v_breaks(self) -> list[float]:
         a, b = self.s.v_range
@@ -163,8 +171,12 @@ class _Integrals:
 
     def z_h(self) -> PiecewiseChebyshev:
         s, h = self.s, self.h
-        out = self._get("z_h", lambda: cumulative(lambda x: _rows(s, "meridian_dh", x, h)["dz_v__h"],
-                                                  self._v_breaks(), rtol=RTOL, what="d z'/dh"))
+        out = self._get(
+            "z_h",
+            lambda: cumulative(
+                lambda x: _rows(s, "meridian_dh", x, h)["dz_v__h"], self._v_breaks(), rtol=RTOL, what="d z'/dh"
+            ),
+        )
         assert out is not None
         return out
 
@@ -340,8 +352,9 @@ def _u3_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.nd
     A = _theta_x(s, motion, mids, h) - (M @ _turn_p(s, mids, h) if s.param_names else 0.0)  # (n_var, n_int)
     turn = ig.u3_turn()
     T = turn(br)  # (n_int + 1, 2)
-    before = np.concatenate([np.zeros((len(motion.names), 1, 2)),
-                             np.cumsum(A[:, :, None] * np.diff(T, axis=0)[None], axis=1)], axis=1)
+    before = np.concatenate(
+        [np.zeros((len(motion.names), 1, 2)), np.cumsum(A[:, :, None] * np.diff(T, axis=0)[None], axis=1)], axis=1
+    )
     k = st.interval(uu)
     out += before[:, k] + A[:, k, None] * (turn(uu) - T[k])[None]
     # Leibniz: the moving lower end and the jumps of U3 Gamma at moving cuts before u
@@ -360,13 +373,16 @@ def _check_h(s: CompiledSurface, h: float, what: str) -> float:
     L = s.u_range[1] - s.u_range[0]
     inside = [z for z in s.structure.tangency if s.u_range[0] + 1e-12 * L < z < s.u_range[1] - 1e-12 * L]
     if h == 0.0 and inside:
-        raise DeformationError(f"{what}: expected h > 0 where w = U1 U2' - U2 U1' vanishes on u_range (at "
-                               f"u={inside[0]!r}), got h=0.0: d theta/dh ~ log(1/h) diverges there. Use h > 0.")
+        raise DeformationError(
+            f"{what}: expected h > 0 where w = U1 U2' - U2 U1' vanishes on u_range (at "
+            f"u={inside[0]!r}), got h=0.0: d theta/dh ~ log(1/h) diverges there. Use h > 0."
+        )
     return h
 
 
-def shape_sensitivity(s: CompiledSurface, motion: Motion, u: Any, v: Any, h: float,
-                      what: str = "shape gradient") -> tuple[np.ndarray, np.ndarray]:
+def shape_sensitivity(
+    s: CompiledSurface, motion: Motion, u: Any, v: Any, h: float, what: str = "shape gradient"
+) -> tuple[np.ndarray, np.ndarray]:
     """(dS/dh, dS/dx) at the flat points (u, v), fixed (u, v): shapes (n, 3) and (n_var, n, 3).
 
     ``motion``'s variables are x (an empty motion: dS/dh only).  0 <= h < h_max (h > 0 where w has a zero
@@ -417,6 +433,8 @@ def shape_sensitivity(s: CompiledSurface, motion: Motion, u: Any, v: Any, h: flo
     if s.has_u3:
         dS_dx[:, :, :2] += _u3_x(s, motion, uu, h)
     if not np.all(np.isfinite(dS_dx)) or not np.all(np.isfinite(dS_dh)):
-        raise DeformationError(f"{what}: expected finite derivatives, got a non-finite value at h={h!r}. Keep h "
-                               "inside (0, h_max) and the parameters inside their ranges.")
+        raise DeformationError(
+            f"{what}: expected finite derivatives, got a non-finite value at h={h!r}. Keep h "
+            "inside (0, h_max) and the parameters inside their ranges."
+        )
     return dS_dh, dS_dx

@@ -13,8 +13,19 @@ import numpy as np
 from ..errors import DeformationError, DomainError, GoursatError
 from .compiled import CompiledSurface
 
-__all__ = ["as_float_array", "as_real_array", "real_dtype", "shown", "broadcast_shape", "check_u", "check_v", "check_h",
-           "check_h_scalar", "checked", "operands"]
+__all__ = [
+    "as_float_array",
+    "as_real_array",
+    "real_dtype",
+    "shown",
+    "broadcast_shape",
+    "check_u",
+    "check_v",
+    "check_h",
+    "check_h_scalar",
+    "checked",
+    "operands",
+]
 
 #: dtype kinds taken as real numbers: floats, signed and unsigned integers (bools, complex, strings are not).
 _REAL_KINDS = "fiu"
@@ -87,10 +98,12 @@ def as_real_array(x: Any, what: str, error: type[GoursatError] = DomainError, fi
         except (TypeError, ValueError, OverflowError):
             shown = None
         if isinstance(x, (complex, np.complexfloating)) or (shown is not None and shown.dtype.kind == "c"):
-            fix = ("Pass real numbers: a complex value is refused, not cut to its real part "
-                   "(np.real(x) if that is meant).")
-        raise error(f"{what}: expected real numbers (a float, an int or an array of them), got "
-                    f"{_describe(x, shown)}. {fix}")
+            fix = (
+                "Pass real numbers: a complex value is refused, not cut to its real part (np.real(x) if that is meant)."
+            )
+        raise error(
+            f"{what}: expected real numbers (a float, an int or an array of them), got {_describe(x, shown)}. {fix}"
+        )
     try:
         return arr.astype(np.float64, copy=False)
     except OverflowError:  # pragma: no cover - integer dtypes always fit a float64
@@ -101,8 +114,9 @@ def as_float_array(x: Any, what: str) -> np.ndarray:
     """``x`` as a float64 array of finite real numbers; DomainError for anything else."""
     arr = as_real_array(x, what)
     if not np.all(np.isfinite(arr)):
-        raise DomainError(f"{what}: expected finite numbers, got {_first(arr, ~np.isfinite(arr))}. "
-                          "Remove NaN and inf values.")
+        raise DomainError(
+            f"{what}: expected finite numbers, got {_first(arr, ~np.isfinite(arr))}. Remove NaN and inf values."
+        )
     return arr
 
 
@@ -142,11 +156,13 @@ def check_h(surface: CompiledSurface, x: Any) -> np.ndarray:
     """h must be finite and in [0, h_max]."""
     arr = as_real_array(x, "h", DeformationError, "Pass floats 0 <= h <= h_max.")
     if not np.all(np.isfinite(arr)):
-        raise DeformationError(f"h: expected a finite deformation, got {_first(arr, ~np.isfinite(arr))}. "
-                               "Pass 0 <= h <= h_max.")
+        raise DeformationError(
+            f"h: expected a finite deformation, got {_first(arr, ~np.isfinite(arr))}. Pass 0 <= h <= h_max."
+        )
     if np.any(arr < 0):
-        raise DeformationError(f"h: expected h >= 0, got {_first(arr, arr < 0)}. "
-                               "The Goursat deformation is defined for h >= 0.")
+        raise DeformationError(
+            f"h: expected h >= 0, got {_first(arr, arr < 0)}. The Goursat deformation is defined for h >= 0."
+        )
     hm = surface.h_max
     if math.isfinite(hm) and np.any(arr > hm):
         raise DeformationError(
@@ -161,8 +177,7 @@ def check_h_scalar(surface: CompiledSurface, x: Any, what: str) -> float:
     """One h (a number or a 0-d array) checked as :func:`check_h`; DeformationError for an array of h."""
     arr = check_h(surface, x)
     if arr.ndim != 0:
-        raise DeformationError(f"{what}: expected one number, got an array of shape {arr.shape}. "
-                               "Call it once per h.")
+        raise DeformationError(f"{what}: expected one number, got an array of shape {arr.shape}. Call it once per h.")
     return float(arr)
 
 

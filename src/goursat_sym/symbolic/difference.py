@@ -79,8 +79,12 @@ def _pow(e: sp.Pow, h: sp.Symbol, memo: dict) -> Triple:
         m = (n.p - 1) // 2
         return delta_triple(sp.Mul(sp.Pow(b, m, evaluate=False), sp.sqrt(b), evaluate=False), h, memo)[:1] + (
             e0,
-            _product_delta([(bh**m, b0**m, _pow(sp.Pow(b, m, evaluate=False), h, memo)[2]),
-                            (sp.sqrt(bh), sp.sqrt(b0), db / (sp.sqrt(bh) + sp.sqrt(b0)))]),
+            _product_delta(
+                [
+                    (bh**m, b0**m, _pow(sp.Pow(b, m, evaluate=False), h, memo)[2]),
+                    (sp.sqrt(bh), sp.sqrt(b0), db / (sp.sqrt(bh) + sp.sqrt(b0))),
+                ]
+            ),
         )
     if n.is_Rational and n < 0:
         pos = _pow(sp.Pow(b, -n, evaluate=False), h, memo)

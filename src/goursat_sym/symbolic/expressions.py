@@ -27,10 +27,20 @@ __all__ = ["family_expressions", "base_outputs"]
 
 #: Which group of outputs each family's outputs come from (one cached derivation per group).
 _GROUP: dict[str, str] = {
-    "profile": "profile", "theta": "theta", "meridian": "meridian",
-    "forms": "forms", "forms_rest": "forms", "curvature": "curvature", "curvature_rest": "curvature",
-    "normal": "normal", "normal_rest": "normal", "bending": "bending", "normal_delta": "normal_delta",
-    "bending_dh": "bending_dh", "normal_dh": "normal_dh", "fold": "fold",
+    "profile": "profile",
+    "theta": "theta",
+    "meridian": "meridian",
+    "forms": "forms",
+    "forms_rest": "forms",
+    "curvature": "curvature",
+    "curvature_rest": "curvature",
+    "normal": "normal",
+    "normal_rest": "normal",
+    "bending": "bending",
+    "normal_delta": "normal_delta",
+    "bending_dh": "bending_dh",
+    "normal_dh": "normal_dh",
+    "fold": "fold",
 }
 
 
@@ -47,20 +57,34 @@ def _group(name: str, u3_zero: bool, state: str = "deformed") -> dict[str, sp.Ex
     V1, V2 = js["V1"], js["V2"]
     if name == "profile":
         out: dict[str, sp.Expr] = {
-            "U1": U1[0], "U2": U2[0], "U1_1": U1[1], "U2_1": U2[1],
-            "w": U1[0] * U2[1] - U2[0] * U1[1], "P": U1[0] ** 2 + U2[0] ** 2, "c2": U1[1] ** 2 + U2[1] ** 2,
+            "U1": U1[0],
+            "U2": U2[0],
+            "U1_1": U1[1],
+            "U2_1": U2[1],
+            "w": U1[0] * U2[1] - U2[0] * U1[1],
+            "P": U1[0] ** 2 + U2[0] ** 2,
+            "c2": U1[1] ** 2 + U2[1] ** 2,
             "U3": sp.Integer(0) if u3_zero else U3[0],
         }
     elif name == "theta":
         p = derive.general_profile(u3_zero)
         rates = derive.jet_shape_rates(u3_zero)
-        out = {"dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p), "f": rates["f"], "f_u": rates["f_u"],
-               "f_theta_u_abs": rates["ft"].subs(eps, 1),  # f |theta_u| = sqrt(Q)/f >= 0
-               "U3": sp.Integer(0) if u3_zero else U3[0]}
+        out = {
+            "dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p),
+            "f": rates["f"],
+            "f_u": rates["f_u"],
+            "f_theta_u_abs": rates["ft"].subs(eps, 1),  # f |theta_u| = sqrt(Q)/f >= 0
+            "U3": sp.Integer(0) if u3_zero else U3[0],
+        }
     elif name == "meridian":
         p = derive.general_profile(u3_zero)
-        out = {"V1": V1[0], "V2": V2[0], "V1_1": V1[1], "V2_1": V2[1],
-               "dz_v": derive.to_jets(derive.z_rate_difference(p), p)}
+        out = {
+            "V1": V1[0],
+            "V2": V2[0],
+            "V1_1": V1[1],
+            "V2_1": V2[1],
+            "dz_v": derive.to_jets(derive.z_rate_difference(p), p),
+        }
     elif name == "forms":
         g = derive.jet_geometry(u3_zero, state)
         out = {k: g[k] for k in ("E", "F", "G", "L", "M", "N", "W")}

@@ -82,8 +82,19 @@ from .grammar_source import (
 from .grammar_tree import ADD, ARITY, MUL, decimal_parts, syntax_tree
 from .names import CONSTANT_NAMES
 
-__all__ = ["parse", "decimal", "FUNCTIONS", "MAX_LENGTH", "MAX_NODES", "MAX_DEPTH", "MAX_EXPONENT",
-           "MAX_LITERAL_DIGITS", "MAX_LITERAL_EXPONENT", "MAX_NUMBER_DIGITS", "MAX_CONSTANT_CALLS"]
+__all__ = [
+    "parse",
+    "decimal",
+    "FUNCTIONS",
+    "MAX_LENGTH",
+    "MAX_NODES",
+    "MAX_DEPTH",
+    "MAX_EXPONENT",
+    "MAX_LITERAL_DIGITS",
+    "MAX_LITERAL_EXPONENT",
+    "MAX_NUMBER_DIGITS",
+    "MAX_CONSTANT_CALLS",
+]
 
 #: name -> (SymPy function, fewest arguments, most arguments or None for no limit).
 FUNCTIONS: dict[str, tuple[Callable[..., sp.Expr], int, int | None]] = {
@@ -122,8 +133,9 @@ def parse(text: str, what: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
     except ExpressionError:
         raise
     except (ArithmeticError, ValueError, TypeError, NotImplementedError, RecursionError, MemoryError) as exc:
-        raise src.error(f"an expression SymPy cannot build ({exc.__class__.__name__}: {str(exc)[:80]})",
-                        "simplify the expression") from None
+        raise src.error(
+            f"an expression SymPy cannot build ({exc.__class__.__name__}: {str(exc)[:80]})", "simplify the expression"
+        ) from None
     _check_result(expr, src)
     return expr
 
@@ -166,8 +178,12 @@ class _Builder:
         """Count a function value or fractional power of numbers (SymPy evaluates it in closed form); repeats are free."""
         self.constants.add(key)
         if len(self.constants) > MAX_CONSTANT_CALLS:
-            raise self.src.error(f"more than {MAX_CONSTANT_CALLS} distinct functions or roots of numbers only (such as "
-                                 "cos(pi/7) or 2**0.5)", "use a parameter for such constants", node)
+            raise self.src.error(
+                f"more than {MAX_CONSTANT_CALLS} distinct functions or roots of numbers only (such as "
+                "cos(pi/7) or 2**0.5)",
+                "use a parameter for such constants",
+                node,
+            )
 
     @staticmethod
     def chain(node: ast.BinOp, ops: tuple[type, ...]) -> list[ast.BinOp]:
@@ -215,12 +231,16 @@ class _Builder:
         """``base ** e``, its size bounded before SymPy computes it."""
         c = _exponent_constant(e)
         if abs(c) > MAX_EXPONENT:
-            raise self.src.error(f"the exponent {_short(c)} (at most {MAX_EXPONENT} in absolute value)",
-                                 "use a smaller exponent", node)
+            raise self.src.error(
+                f"the exponent {_short(c)} (at most {MAX_EXPONENT} in absolute value)", "use a smaller exponent", node
+            )
         if base.is_number and e.is_number:
             if e.is_Rational and abs(e) * _digits(base) > MAX_NUMBER_DIGITS:
-                raise self.src.error(f"a power of numbers of about {int(abs(e) * _digits(base))} digits (at most "
-                                     f"{MAX_NUMBER_DIGITS})", "use smaller numbers", node)
+                raise self.src.error(
+                    f"a power of numbers of about {int(abs(e) * _digits(base))} digits (at most {MAX_NUMBER_DIGITS})",
+                    "use smaller numbers",
+                    node,
+                )
             if not e.is_Integer:
                 self.constant((sp.Pow, base, e), node)
         return base**e
@@ -241,5 +261,6 @@ def _check_result(expr: sp.Expr, src: Source) -> None:
     for p in expr.atoms(sp.Pow):
         c = _exponent_constant(p.exp)
         if abs(c) > MAX_EXPONENT:
-            raise src.error(f"the power {_short(p)} (exponent at most {MAX_EXPONENT} in absolute value)",
-                            "use smaller exponents")
+            raise src.error(
+                f"the power {_short(p)} (exponent at most {MAX_EXPONENT} in absolute value)", "use smaller exponents"
+            )

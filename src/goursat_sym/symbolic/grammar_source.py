@@ -13,8 +13,18 @@ import re
 
 from ..errors import ExpressionError
 
-__all__ = ["MAX_LENGTH", "MAX_NODES", "MAX_DEPTH", "MAX_EXPONENT", "MAX_LITERAL_DIGITS", "MAX_LITERAL_EXPONENT",
-           "MAX_NUMBER_DIGITS", "MAX_CONSTANT_CALLS", "Source", "check_text"]
+__all__ = [
+    "MAX_LENGTH",
+    "MAX_NODES",
+    "MAX_DEPTH",
+    "MAX_EXPONENT",
+    "MAX_LITERAL_DIGITS",
+    "MAX_LITERAL_EXPONENT",
+    "MAX_NUMBER_DIGITS",
+    "MAX_CONSTANT_CALLS",
+    "Source",
+    "check_text",
+]
 
 #: Longest expression text, in characters.
 MAX_LENGTH = 5000
@@ -45,7 +55,7 @@ class Source:
         self.text, self.what = text, what
         #: leading spaces and tabs are not part of the expression (Python's parser would read an indent)
         self.lead = len(text) - len(text.lstrip(" \t"))
-        body = text[self.lead:]
+        body = text[self.lead :]
         #: ``^`` is a power with the precedence of ``**`` (as in SymPy), so it is rewritten before parsing; a string,
         #: the only other place it could stand, is refused anyway.
         self.python = body.replace("^", "**")
@@ -56,20 +66,21 @@ class Source:
     def column(self, lineno: int, col: int) -> int:
         """The 1-based column in the text of the 0-based character column ``col`` of the rewritten line."""
         lead = self.lead if lineno == 1 else 0
-        return lead + (col + 1 - sum(1 for x in self.xors[lineno - 1] if x < col) if 0 < lineno <= len(self.xors)
-                       else col + 1)
+        return lead + (
+            col + 1 - sum(1 for x in self.xors[lineno - 1] if x < col) if 0 < lineno <= len(self.xors) else col + 1
+        )
 
     def where(self, node: ast.AST) -> str:
         """``column C`` (1-based, in characters), with the line when the text has several."""
         lineno = node.lineno  # type: ignore[attr-defined]
         line = self.lines[lineno - 1] if 0 < lineno <= len(self.lines) else b""
-        col = self.column(lineno, len(line[:node.col_offset].decode("utf-8", errors="ignore")))  # type: ignore[attr-defined]
+        col = self.column(lineno, len(line[: node.col_offset].decode("utf-8", errors="ignore")))  # type: ignore[attr-defined]
         return f"line {lineno}, column {col}" if len(self.lines) > 1 else f"column {col}"
 
     def segment(self, node: ast.AST) -> str:
         """The source text of a one-line node (a number)."""
         line = self.lines[node.lineno - 1]  # type: ignore[attr-defined]
-        return line[node.col_offset:node.end_col_offset].decode("utf-8")  # type: ignore[attr-defined]
+        return line[node.col_offset : node.end_col_offset].decode("utf-8")  # type: ignore[attr-defined]
 
     def shown(self) -> str:
         return repr(self.text if len(self.text) <= 60 else self.text[:57] + "...")
@@ -83,8 +94,9 @@ def check_text(src: Source) -> None:
     """Length and lexical nesting (brackets, runs of signs), before Python's parser sees the text."""
     text = src.text
     if len(text) > MAX_LENGTH:
-        raise src.error(f"{len(text)} characters (at most {MAX_LENGTH})",
-                        "shorten the expression, e.g. with parameters or pieces")
+        raise src.error(
+            f"{len(text)} characters (at most {MAX_LENGTH})", "shorten the expression, e.g. with parameters or pieces"
+        )
     depth = deepest = run = longest = 0
     for c in text:
         if c in "([{":

@@ -30,32 +30,53 @@ __all__ = ["ARITY", "ADD", "MUL", "check_tree", "decimal_parts", "syntax_tree", 
 
 #: Fewest and most arguments (None: no limit) of each function of the grammar.
 ARITY: dict[str, tuple[int, int | None]] = {
-    **{n: (1, 1) for n in FUNCTION_NAMES}, "atan2": (2, 2), "log": (1, 2), "Min": (1, None), "Max": (1, None),
+    **{n: (1, 1) for n in FUNCTION_NAMES},
+    "atan2": (2, 2),
+    "log": (1, 2),
+    "Min": (1, None),
+    "Max": (1, None),
 }
 ADD, MUL = (ast.Add, ast.Sub), (ast.Mult, ast.Div)
 _BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
-_OTHER_OPS = {ast.BitXor: "^", ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.LShift: "<<", ast.RShift: ">>",
-              ast.BitOr: "|", ast.BitAnd: "&", ast.Not: "not", ast.Invert: "~"}
+_OTHER_OPS = {
+    ast.BitXor: "^",
+    ast.FloorDiv: "//",
+    ast.Mod: "%",
+    ast.MatMult: "@",
+    ast.LShift: "<<",
+    ast.RShift: ">>",
+    ast.BitOr: "|",
+    ast.BitAnd: "&",
+    ast.Not: "not",
+    ast.Invert: "~",
+}
 _NO_CONSTRUCT = "write plain names and calls of the listed functions only"
 #: What a refused node is called in a message, and the fix.
 _CONSTRUCTS: dict[type, tuple[str, str]] = {
     ast.Attribute: ("an attribute access", _NO_CONSTRUCT),
     ast.Subscript: ("a subscript", _NO_CONSTRUCT),
     ast.Lambda: ("a lambda", "write the expression itself, e.g. '2 + cos(u)'"),
-    ast.ListComp: ("a comprehension", "write the terms out"), ast.SetComp: ("a comprehension", "write the terms out"),
+    ast.ListComp: ("a comprehension", "write the terms out"),
+    ast.SetComp: ("a comprehension", "write the terms out"),
     ast.DictComp: ("a comprehension", "write the terms out"),
     ast.GeneratorExp: ("a comprehension", "write the terms out"),
     ast.Compare: ("a comparison", "an expression is a value, not a condition: remove the comparison"),
     ast.BoolOp: ("a boolean operator (and, or)", "an expression is a value, not a condition"),
-    ast.IfExp: ("a conditional expression (if ... else)", "use pieces=[...] (or [[surface.pieces]]) for a "
-                "piecewise profile"),
-    ast.List: ("a list", "give one scalar expression"), ast.Tuple: ("a tuple", "give one scalar expression"),
-    ast.Set: ("a set", "give one scalar expression"), ast.Dict: ("a dict", "give one scalar expression"),
+    ast.IfExp: (
+        "a conditional expression (if ... else)",
+        "use pieces=[...] (or [[surface.pieces]]) for a piecewise profile",
+    ),
+    ast.List: ("a list", "give one scalar expression"),
+    ast.Tuple: ("a tuple", "give one scalar expression"),
+    ast.Set: ("a set", "give one scalar expression"),
+    ast.Dict: ("a dict", "give one scalar expression"),
     ast.JoinedStr: ("an f-string", "write the expression without quotes"),
     ast.Starred: ("a starred argument", "pass each argument by position"),
     ast.NamedExpr: ("an assignment expression (:=)", "write the expression itself"),
-    ast.Await: ("an await", _NO_CONSTRUCT), ast.Yield: ("a yield", _NO_CONSTRUCT),
-    ast.YieldFrom: ("a yield", _NO_CONSTRUCT), ast.Slice: ("a slice", _NO_CONSTRUCT),
+    ast.Await: ("an await", _NO_CONSTRUCT),
+    ast.Yield: ("a yield", _NO_CONSTRUCT),
+    ast.YieldFrom: ("a yield", _NO_CONSTRUCT),
+    ast.Slice: ("a slice", _NO_CONSTRUCT),
 }
 _FLOAT_RE = re.compile(r"^(?P<int>[0-9_]*)(?:\.(?P<frac>[0-9_]*))?(?:[eE](?P<exp>[+-]?[0-9_]+))?$")
 
@@ -87,8 +108,12 @@ def _children(node: ast.AST) -> Iterator[ast.AST]:
 def _level(parent: ast.AST, child: ast.AST) -> int:
     """0 if ``child`` continues the + - (or * /) chain of ``parent``, else 1."""
     for ops in (ADD, MUL):
-        if (isinstance(parent, ast.BinOp) and isinstance(child, ast.BinOp) and isinstance(parent.op, ops)
-                and isinstance(child.op, ops)):
+        if (
+            isinstance(parent, ast.BinOp)
+            and isinstance(child, ast.BinOp)
+            and isinstance(parent.op, ops)
+            and isinstance(child.op, ops)
+        ):
             return 0
     return 1
 
@@ -112,8 +137,10 @@ def syntax_tree(text: str, what: str) -> tuple[Source, ast.Expression]:
             f"({exc.msg}). Fix: check the brackets and operators; use * between factors and ** for powers."
         ) from None
     except (RecursionError, MemoryError, ValueError) as exc:
-        raise src.error(f"text Python cannot parse ({exc.__class__.__name__})",
-                        f"nest at most {MAX_DEPTH} levels and write at most {MAX_LENGTH} characters") from None
+        raise src.error(
+            f"text Python cannot parse ({exc.__class__.__name__})",
+            f"nest at most {MAX_DEPTH} levels and write at most {MAX_LENGTH} characters",
+        ) from None
     check_tree(tree.body, src)
     return src, tree
 
@@ -182,8 +209,7 @@ def _check_node(node: ast.AST, src: Source) -> None:
             raise src.error(f"the operator {sym}", "use + - * / ** only (no integer division or remainder)", node)
     elif isinstance(node, ast.UnaryOp):
         if not isinstance(node.op, (ast.UAdd, ast.USub)):
-            raise src.error(f"the operator {_OTHER_OPS.get(type(node.op), '?')}", "use the signs + and - only",
-                            node)
+            raise src.error(f"the operator {_OTHER_OPS.get(type(node.op), '?')}", "use the signs + and - only", node)
     elif isinstance(node, ast.Call):
         _check_call(node, src)
     elif isinstance(node, ast.Name):
@@ -198,8 +224,9 @@ def _check_node(node: ast.AST, src: Source) -> None:
 def _check_call(node: ast.Call, src: Source) -> None:
     if not isinstance(node.func, ast.Name):
         if isinstance(node.func, ast.Attribute):
-            raise src.error("a call of an attribute", f"call one of the functions by name: {', '.join(FUNCTION_NAMES)}",
-                            node)
+            raise src.error(
+                "a call of an attribute", f"call one of the functions by name: {', '.join(FUNCTION_NAMES)}", node
+            )
         raise src.error("a call of an expression", "write * between factors, e.g. 2*(u + 1)", node)
     name = node.func.id
     if name not in ARITY:
@@ -208,8 +235,11 @@ def _check_call(node: ast.Call, src: Source) -> None:
         raise src.error(f"the unknown function {name!r}", f"{hint}the functions are {', '.join(FUNCTION_NAMES)}", node)
     if node.keywords:
         k = node.keywords[0]
-        raise src.error(f"the keyword argument {k.arg or '**'}= in {name}(...)",
-                        f"pass the arguments of {name} by position, e.g. log(u, 2)", k)
+        raise src.error(
+            f"the keyword argument {k.arg or '**'}= in {name}(...)",
+            f"pass the arguments of {name} by position, e.g. log(u, 2)",
+            k,
+        )
     lo, hi = ARITY[name]
     n = len(node.args)
     if n < lo or (hi is not None and n > hi):
@@ -225,8 +255,11 @@ def _check_name(node: ast.Name, src: Source) -> None:
     if name in ARITY:
         raise src.error(f"the function {name} without arguments", f"call it, e.g. {name}(u)", node)
     if name not in CONSTANT_NAMES and name not in ("u", "v", "h", "eps") and not is_param_name(name):
-        raise src.error(f"the name {name!r}, which cannot name a parameter",
-                        "use u, v, pi, E and parameter names (letters, digits and _, not starting with _)", node)
+        raise src.error(
+            f"the name {name!r}, which cannot name a parameter",
+            "use u, v, pi, E and parameter names (letters, digits and _, not starting with _)",
+            node,
+        )
 
 
 def _check_constant(node: ast.Constant, src: Source) -> None:
@@ -234,19 +267,29 @@ def _check_constant(node: ast.Constant, src: Source) -> None:
     if isinstance(x, bool) or x is None or x is Ellipsis:
         raise src.error(f"the constant {x!r}", "write a number", node)
     if isinstance(x, complex):
-        raise src.error(f"the imaginary number {src.segment(node)} where a real expression is needed",
-                        "remove the imaginary part", node)
+        raise src.error(
+            f"the imaginary number {src.segment(node)} where a real expression is needed",
+            "remove the imaginary part",
+            node,
+        )
     if isinstance(x, (str, bytes)):
         raise src.error("a string", "write the expression without quotes inside it", node)
     if isinstance(x, int):
         digits = int(abs(x).bit_length() * 0.30103) + 1  # str() of a long hex literal would raise
         if digits > MAX_LITERAL_DIGITS:
-            raise src.error(f"a number of about {digits} digits (at most {MAX_LITERAL_DIGITS})",
-                            "write it with an exponent, e.g. 1e30", node)
+            raise src.error(
+                f"a number of about {digits} digits (at most {MAX_LITERAL_DIGITS})",
+                "write it with an exponent, e.g. 1e30",
+                node,
+            )
         return
     parts = decimal_parts(src.segment(node)) if isinstance(x, float) else None
     if parts is None:
         raise src.error(f"the number {src.segment(node)}", "write a decimal such as 0.3 or 1e-3", node)
     if parts[2] > MAX_LITERAL_DIGITS or abs(parts[3]) > MAX_LITERAL_EXPONENT:
-        raise src.error(f"the number {src.segment(node)[:30]} (at most {MAX_LITERAL_DIGITS} digits and an exponent "
-                        f"of at most {MAX_LITERAL_EXPONENT})", "write fewer digits or a smaller exponent", node)
+        raise src.error(
+            f"the number {src.segment(node)[:30]} (at most {MAX_LITERAL_DIGITS} digits and an exponent "
+            f"of at most {MAX_LITERAL_EXPONENT})",
+            "write fewer digits or a smaller exponent",
+            node,
+        )

@@ -70,8 +70,9 @@ def verify_goursat_theorem(rule: Rule = derive.deformed_inputs, u3_zero: bool = 
     return _raise_if_nonzero(isometry_differences(p, rule), "Goursat theorem")
 
 
-def verify_isometry(pieces: Sequence[tuple[sp.Expr, sp.Expr, sp.Expr]], V1: sp.Expr, V2: sp.Expr,
-                    rule: Rule = derive.deformed_inputs) -> dict[str, sp.Expr]:
+def verify_isometry(
+    pieces: Sequence[tuple[sp.Expr, sp.Expr, sp.Expr]], V1: sp.Expr, V2: sp.Expr, rule: Rule = derive.deformed_inputs
+) -> dict[str, sp.Expr]:
     """The same proof on concrete expressions, piece by piece: ``pieces`` holds (U1, U2, U3) triples.
 
     Examples
@@ -86,6 +87,3 @@ def verify_isometry(pieces: Sequence[tuple[sp.Expr, sp.Expr, sp.Expr]], V1: sp.E
         diffs = _raise_if_nonzero(isometry_differences(p, rule), f"piece {k}")
         result.update(diffs)
     return result
-
-
-

@@ -11,19 +11,56 @@ import keyword
 
 from ..errors import ExpressionError
 
-__all__ = ["RESERVED", "FUNCTION_NAMES", "CONSTANT_NAMES", "REFUSED_NAMES", "GRAMMAR_NAMES", "check_param_name",
-           "is_param_name"]
+__all__ = [
+    "RESERVED",
+    "FUNCTION_NAMES",
+    "CONSTANT_NAMES",
+    "REFUSED_NAMES",
+    "GRAMMAR_NAMES",
+    "check_param_name",
+    "is_param_name",
+]
 
 #: Names a parameter may not take: coordinates and names used inside kernels.
 RESERVED = frozenset({"u", "v", "h", "eps", "tau", "params", "out", "o", "math", "np", "numba", "pid"})
 
 #: The functions an expression string may call (:data:`.grammar.FUNCTIONS` maps them to SymPy).
 FUNCTION_NAMES: tuple[str, ...] = (
-    "sin", "cos", "tan", "cot", "sec", "csc",
-    "asin", "acos", "atan", "acot", "asec", "acsc", "atan2",
-    "sinh", "cosh", "tanh", "coth", "sech", "csch",
-    "asinh", "acosh", "atanh", "acoth", "asech", "acsch",
-    "exp", "log", "ln", "sqrt", "cbrt", "Abs", "abs", "sign", "Min", "Max",
+    "sin",
+    "cos",
+    "tan",
+    "cot",
+    "sec",
+    "csc",
+    "asin",
+    "acos",
+    "atan",
+    "acot",
+    "asec",
+    "acsc",
+    "atan2",
+    "sinh",
+    "cosh",
+    "tanh",
+    "coth",
+    "sech",
+    "csch",
+    "asinh",
+    "acosh",
+    "atanh",
+    "acoth",
+    "asech",
+    "acsch",
+    "exp",
+    "log",
+    "ln",
+    "sqrt",
+    "cbrt",
+    "Abs",
+    "abs",
+    "sign",
+    "Min",
+    "Max",
 )
 
 #: The constants of the grammar: pi and Euler's number E.
@@ -42,8 +79,14 @@ def is_param_name(name: str) -> bool:
     >>> is_param_name("R1"), is_param_name("_x"), is_param_name("E")
     (True, False, False)
     """
-    return (isinstance(name, str) and name.isidentifier() and not keyword.iskeyword(name)
-            and name not in RESERVED and not name.startswith("_") and name not in GRAMMAR_NAMES)
+    return (
+        isinstance(name, str)
+        and name.isidentifier()
+        and not keyword.iskeyword(name)
+        and name not in RESERVED
+        and not name.startswith("_")
+        and name not in GRAMMAR_NAMES
+    )
 
 
 def check_param_name(name: str) -> str:
@@ -54,8 +97,7 @@ def check_param_name(name: str) -> str:
     """
     if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
         raise ExpressionError(
-            f"parameter name: expected a Python identifier such as 'c' or 'r2', got {name!r}. "
-            "Rename the parameter."
+            f"parameter name: expected a Python identifier such as 'c' or 'r2', got {name!r}. Rename the parameter."
         )
     if name in RESERVED or name.startswith("_"):
         raise ExpressionError(

@@ -31,8 +31,16 @@ import sympy as sp
 from . import derive
 from .symbols import h
 
-__all__ = ["jet_partials", "h_derivatives", "u_derivatives", "param_derivatives", "sensitivity_symbol",
-           "jet_sensitivities", "U_JET_NAMES", "V_JET_NAMES"]
+__all__ = [
+    "jet_partials",
+    "h_derivatives",
+    "u_derivatives",
+    "param_derivatives",
+    "sensitivity_symbol",
+    "jet_sensitivities",
+    "U_JET_NAMES",
+    "V_JET_NAMES",
+]
 
 U_JET_NAMES = ("U1", "U2", "U3")
 V_JET_NAMES = ("V1", "V2")
@@ -48,16 +56,22 @@ class _sqrt_pos(sp.Function):
 def _protect(expr: sp.Expr) -> sp.Expr:
     """sqrt(Max(a, 0)) -> _sqrt_pos(a)."""
     return expr.replace(
-        lambda e: e.is_Pow and e.exp == sp.Rational(1, 2) and isinstance(e.base, sp.Max)
-        and sp.Integer(0) in e.base.args and len(e.base.args) == 2,
+        lambda e: (
+            e.is_Pow
+            and e.exp == sp.Rational(1, 2)
+            and isinstance(e.base, sp.Max)
+            and sp.Integer(0) in e.base.args
+            and len(e.base.args) == 2
+        ),
         lambda e: _sqrt_pos(next(a for a in e.base.args if a != 0)),
     )
 
 
 def _restore(expr: sp.Expr) -> sp.Expr:
     """_sqrt_pos(a) -> sqrt(Max(a, 0)) (unevaluated, as :mod:`.expressions` builds it)."""
-    return expr.replace(lambda e: isinstance(e, _sqrt_pos),
-                        lambda e: sp.sqrt(sp.Max(e.args[0], sp.Integer(0), evaluate=False)))
+    return expr.replace(
+        lambda e: isinstance(e, _sqrt_pos), lambda e: sp.sqrt(sp.Max(e.args[0], sp.Integer(0), evaluate=False))
+    )
 
 
 def _jets() -> list[sp.Symbol]:
@@ -96,8 +110,10 @@ def _next_jet(J: sp.Symbol) -> sp.Symbol:
 
 def u_derivatives(outputs: Sequence[sp.Expr]) -> list[sp.Expr]:
     """d output / du along one piece: sum over the U jets J of (d output / d J) J'."""
-    return [sp.Add(*(d * _next_jet(J) for J, d in p.items() if J.name.split("_")[0] in U_JET_NAMES))
-            for p in jet_partials(outputs)]
+    return [
+        sp.Add(*(d * _next_jet(J) for J, d in p.items() if J.name.split("_")[0] in U_JET_NAMES))
+        for p in jet_partials(outputs)
+    ]
 
 
 def sensitivity_symbol(J: sp.Symbol, p: str) -> sp.Symbol:
@@ -105,8 +121,9 @@ def sensitivity_symbol(J: sp.Symbol, p: str) -> sp.Symbol:
     return sp.Symbol(f"{J.name}__{p}", real=True)
 
 
-def param_derivatives(outputs: Sequence[sp.Expr], params: Sequence[str],
-                      zero: Iterable[sp.Symbol] = ()) -> list[sp.Expr]:
+def param_derivatives(
+    outputs: Sequence[sp.Expr], params: Sequence[str], zero: Iterable[sp.Symbol] = ()
+) -> list[sp.Expr]:
     """d output / dp for p in params (outer), every output (inner): sum_J (d output / d J) ``<J>__<p>``.
 
     ``zero``: sensitivity symbols known to vanish (a jet that does not depend on p

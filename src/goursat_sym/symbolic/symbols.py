@@ -24,9 +24,7 @@ h = sp.Symbol("h", nonnegative=True)
 eps = sp.Symbol("eps", real=True)
 
 
-def to_expr(
-    value: object, what: str, allowed: Iterable[sp.Symbol] | None, forbidden: Iterable[str] = ()
-) -> sp.Expr:
+def to_expr(value: object, what: str, allowed: Iterable[sp.Symbol] | None, forbidden: Iterable[str] = ()) -> sp.Expr:
     """Turn a SymPy expression, number or string into a real SymPy expression.
 
     Parameters
@@ -61,8 +59,7 @@ def to_expr(
     local.update({"u": u, "v": v})
     if isinstance(value, bool) or value is None:
         raise ExpressionError(
-            f"{what}: expected a SymPy expression, a number or a string, got {value!r}. "
-            f"Give {what} as e.g. 'cos(u)'."
+            f"{what}: expected a SymPy expression, a number or a string, got {value!r}. Give {what} as e.g. 'cos(u)'."
         )
     if isinstance(value, str):
         expr = grammar.parse(value, what, local)
@@ -98,9 +95,7 @@ def to_expr(
             "Add the missing names to params=... with a value, or fix the expression."
         )
     if expr.has(sp.I) or expr.has(sp.zoo) or expr.has(sp.nan) or expr.has(sp.oo):
-        raise ExpressionError(
-            f"{what}: expected a finite real expression, got {expr}. Remove I, oo or nan."
-        )
+        raise ExpressionError(f"{what}: expected a finite real expression, got {expr}. Remove I, oo or nan.")
     undefined = [f for f in expr.atoms(sp.Function) if isinstance(f.func, sp.core.function.UndefinedFunction)]
     if undefined:
         raise ExpressionError(

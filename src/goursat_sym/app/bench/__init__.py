@@ -28,7 +28,18 @@ from .sweep_workers import run_sweep_bench
 from .tradeoff import run_tradeoff
 
 __all__ = [
-    "run_benchmark", "run_only", "run_tradeoff", "run_kernel_report", "run_sweep_bench", "run_scene_cost",
-    "fit_exponent", "Run", "equal_error_ratio", "kernel_ops", "block_ops", "kernel_source", "trig_counts",
+    "run_benchmark",
+    "run_only",
+    "run_tradeoff",
+    "run_kernel_report",
+    "run_sweep_bench",
+    "run_scene_cost",
+    "fit_exponent",
+    "Run",
+    "equal_error_ratio",
+    "kernel_ops",
+    "block_ops",
+    "kernel_source",
+    "trig_counts",
     "loop_counts",
 ]

@@ -18,8 +18,19 @@ from ...model.families import banana_surface
 from ...model.surface import GoursatSurface
 from ...runtime.profile import piece_index
 
-__all__ = ["SURFACE_ARGS", "PIECE", "H_VALUE", "EPS_VALUE", "AGREE_TOL", "NU", "SIGMA", "curvature_surface",
-           "folded_surface", "density", "reference"]
+__all__ = [
+    "SURFACE_ARGS",
+    "PIECE",
+    "H_VALUE",
+    "EPS_VALUE",
+    "AGREE_TOL",
+    "NU",
+    "SIGMA",
+    "curvature_surface",
+    "folded_surface",
+    "density",
+    "reference",
+]
 
 #: R1, alpha1, alpha2, b, c, d, v0 of the benchmarked banana.
 SURFACE_ARGS = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)

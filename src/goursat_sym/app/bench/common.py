@@ -26,9 +26,24 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "Config", "make_config", "Check", "Report", "table", "fmt_ratio", "reached", "fit_exponent",
-    "timed", "best_time", "best_of_interleaved", "time_budget", "max_rel_diff", "rel1d",
-    "fresh_cache_env", "run_python", "render_document", "splice_section",
+    "Config",
+    "make_config",
+    "Check",
+    "Report",
+    "table",
+    "fmt_ratio",
+    "reached",
+    "fit_exponent",
+    "timed",
+    "best_time",
+    "best_of_interleaved",
+    "time_budget",
+    "max_rel_diff",
+    "rel1d",
+    "fresh_cache_env",
+    "run_python",
+    "render_document",
+    "splice_section",
 ]
 
 
@@ -58,13 +73,42 @@ class Config:
 def make_config(quick: bool, repeats: int | None, seed: int) -> Config:
     """The sizes of a full run, or of a quick one (small sizes, 1 repeat); ``repeats`` overrides the default."""
     if quick:
-        return Config(True, repeats or 1, seed, (10_000, 100_000), 1.0, (0.1,), (1e-4, 1e-8, 1e-12),
-                      (1e-6, 1e-7), (1e-4,), (50, 200), (10, 30, 100), 1e-4, (32, 100, 316), 1_000_000,
-                      ("numba1", "symengine"), 20_000)
-    return Config(False, repeats or 5, seed, (10_000, 100_000, 1_000_000), 4.0, (0.1, 1e-4),
-                  tuple(10.0**-k for k in range(4, 13)), (1e-5, 1e-6, 1e-7), (1e-4, 1e-8, 1e-12),
-                  (50, 100, 200, 400, 800, 1600), (10, 100, 1000, 10_000), 1e-6, (32, 100, 316, 1000), 1_000_000,
-                  ("numba1", "lambdify_cse", "symengine"), 100_000)
+        return Config(
+            True,
+            repeats or 1,
+            seed,
+            (10_000, 100_000),
+            1.0,
+            (0.1,),
+            (1e-4, 1e-8, 1e-12),
+            (1e-6, 1e-7),
+            (1e-4,),
+            (50, 200),
+            (10, 30, 100),
+            1e-4,
+            (32, 100, 316),
+            1_000_000,
+            ("numba1", "symengine"),
+            20_000,
+        )
+    return Config(
+        False,
+        repeats or 5,
+        seed,
+        (10_000, 100_000, 1_000_000),
+        4.0,
+        (0.1, 1e-4),
+        tuple(10.0**-k for k in range(4, 13)),
+        (1e-5, 1e-6, 1e-7),
+        (1e-4, 1e-8, 1e-12),
+        (50, 100, 200, 400, 800, 1600),
+        (10, 100, 1000, 10_000),
+        1e-6,
+        (32, 100, 316, 1000),
+        1_000_000,
+        ("numba1", "lambdify_cse", "symengine"),
+        100_000,
+    )
 
 
 @dataclass
@@ -136,16 +180,28 @@ def reached(ok: bool | None) -> str:
 def render_document(cfg: Config, rep: Report, machine: list[str], wall: float, load1: float) -> str:
     """docs/benchmarks.md: the header, the machine table, the sections' lines, the cross-checks."""
     checks = [[c.label, f"{c.value:.1e}", f"{c.tol:.0e}", "ok" if c.ok else "**FAILED**"] for c in rep.checks]
-    head = ["# Benchmarks: goursat_sym against what users would otherwise write", "",
-            "Written by `python scripts/bench.py" + (" --quick" if cfg.quick else "") + "`; every number below "
-            "was measured in that one run on the machine described here, and every ratio is formed from numbers "
-            "of the same run. Timings are wall-clock (`time.perf_counter`), single-threaded unless a column says "
-            "otherwise. The machine has 2 cores and may have been busy: ratios between methods measured in "
-            "interleaved rounds are more reliable than absolute times.", "", "## Machine", "", *machine]
-    tail = ["## Cross-checks", "",
-            "Every method's results are compared with the others; the script exits with status 1 if one fails.", "",
-            *table(("check", "value", "tolerance", "status"), checks),
-            f"Total run time {wall:.0f} s; load average at the end {load1:.2f}.", ""]
+    head = [
+        "# Benchmarks: goursat_sym against what users would otherwise write",
+        "",
+        "Written by `python scripts/bench.py" + (" --quick" if cfg.quick else "") + "`; every number below "
+        "was measured in that one run on the machine described here, and every ratio is formed from numbers "
+        "of the same run. Timings are wall-clock (`time.perf_counter`), single-threaded unless a column says "
+        "otherwise. The machine has 2 cores and may have been busy: ratios between methods measured in "
+        "interleaved rounds are more reliable than absolute times.",
+        "",
+        "## Machine",
+        "",
+        *machine,
+    ]
+    tail = [
+        "## Cross-checks",
+        "",
+        "Every method's results are compared with the others; the script exits with status 1 if one fails.",
+        "",
+        *table(("check", "value", "tolerance", "status"), checks),
+        f"Total run time {wall:.0f} s; load average at the end {load1:.2f}.",
+        "",
+    ]
     return "\n".join(head + rep.lines + tail)
 
 
@@ -229,8 +285,13 @@ def fresh_cache_env(cache: str | os.PathLike[str], **extra: str) -> dict[str, st
     return env
 
 
-def run_python(code: str, *args: str, env: Mapping[str, str] | None = None, what: str = "benchmark",
-               cwd: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+def run_python(
+    code: str,
+    *args: str,
+    env: Mapping[str, str] | None = None,
+    what: str = "benchmark",
+    cwd: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
     """Run ``python -c code args`` in a fresh interpreter and parse the JSON object on its last stdout line.
 
     The parent-measured wall time of the process (start to exit) is added as ``"wall"``, and the
@@ -239,8 +300,14 @@ def run_python(code: str, *args: str, env: Mapping[str, str] | None = None, what
     """
     launched = time.time()
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-c", code, *args], env=None if env is None else dict(env),
-                          capture_output=True, text=True, check=False, cwd=cwd)
+    proc = subprocess.run(
+        [sys.executable, "-c", code, *args],
+        env=None if env is None else dict(env),
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+    )
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{what} subprocess: expected exit status 0, got {proc.returncode}:\n{proc.stderr}")

@@ -52,6 +52,7 @@ def counting_calls() -> Iterator[Counter[str]]:
         def counted(*args: Any, **kwargs: Any) -> Any:
             counts["Banana()" if name == "__init__" else name + ("(grad)" if kwargs.get("grad") else "")] += 1
             return fn(*args, **kwargs)
+
         return counted
 
     for m, fn in saved.items():
@@ -93,12 +94,12 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
         R1 = float(study.R1[k])
 
         def today(x: np.ndarray, R1: float = R1) -> np.ndarray:
-            return studies._residuals(R1, R10, 1.0, setup.d, setup.h_star, setup.dS0, vol_unit0, float(x[0]),
-                                      float(x[1]))
+            return studies._residuals(
+                R1, R10, 1.0, setup.d, setup.h_star, setup.dS0, vol_unit0, float(x[0]), float(x[1])
+            )
 
         def one_shell(g: np.ndarray = guess, R1: float = R1) -> tuple[Any, ...]:
-            return fsolve(_Residuals(setup, R1, evaluator()).value, g, full_output=True,
-                          xtol=1e-12)
+            return fsolve(_Residuals(setup, R1, evaluator()).value, g, full_output=True, xtol=1e-12)
 
         t_fd, (sol_fd, info, ier, _) = _best(lambda g=guess: fsolve(today, g, full_output=True, xtol=1e-12), rounds)
         t_one, (_, info1, ier1, _) = _best(one_shell, rounds)
@@ -109,9 +110,21 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
             continue
         diff = float(np.max(np.abs(sol_fd - ex.alpha)))
         rep.check(f"design: Fig. 4d at R1 = {R1:.3f}, |alpha exact - alpha FD|", diff, 1e-8)
-        rows.append([f"{R1:.3f}", f"{ex.alpha[0]:.8f}, {ex.alpha[1]:.8f}", str(info["nfev"]), f"{t_fd * 1e3:.0f}",
-                     f"{r_fd:.1e}", f"{info1['nfev']}", f"{t_one * 1e3:.0f}", f"{ex.nfev} + {ex.njev}",
-                     f"{t_ex * 1e3:.0f}", f"{ex.residual:.1e}", f"{diff:.1e}"])
+        rows.append(
+            [
+                f"{R1:.3f}",
+                f"{ex.alpha[0]:.8f}, {ex.alpha[1]:.8f}",
+                str(info["nfev"]),
+                f"{t_fd * 1e3:.0f}",
+                f"{r_fd:.1e}",
+                f"{info1['nfev']}",
+                f"{t_one * 1e3:.0f}",
+                f"{ex.nfev} + {ex.njev}",
+                f"{t_ex * 1e3:.0f}",
+                f"{ex.residual:.1e}",
+                f"{diff:.1e}",
+            ]
+        )
         guess = ex.alpha
     return rows
 
@@ -138,34 +151,64 @@ def section_design(cfg: Config, rep: Report, tmp: str) -> None:
     rep.check("design: Fig. 4d study, max residual of the exact solves", float(np.max(ex.residual[ok])), 1e-10)
     rows = _per_solve(rep, rounds, ex)
     wall = time.perf_counter() - t0
-    rep.add(HEADING, "",
-            f"Measured {time.strftime('%Y-%m-%dT%H:%M:%S')} by `python scripts/bench.py"
-            f"{' --quick' if cfg.quick else ''} --only design` or the full run, in {wall:.0f} s; load average "
-            f"{load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (2 cores: other work slows every row).", "",
-            f"Fig. 4d for R1,0 = {R10} (`studies.vary_R1_constant_opening`: alpha = ({studies.ALPHA1}, "
-            f"{studies.ALPHA2}), b = 1, d = 10/R1,0^2, c = {studies.C}, v0 = {studies.V0}, tangent fold, "
-            f"h* = {fd.h_star:.6g}; {len(fd.R1)} values of R1 = ratio R1,0, {int(ok.sum())} feasible). Finite "
-            "differences: MINPACK `hybrd` (`fsolve`, forward differences, two shells per residual: the unit shape's "
-            "volume and the shell's opening). Exact: `hybrj` (`fsolve` with `fprime`) on the Jacobian from "
-            "`volume(grad=True)` and `opening_area(h*, grad=True)` of one shell per point (value and Jacobian at "
-            f"one point computed once). Wall times: best of {rounds} round(s), after a warm-up run.", "",
-            *table(("the whole study", "wall [s]", "model calls (one round)", "max residual (feasible R1)"),
-                   [["fsolve on finite differences (today's path)", f"{t_fd:.2f}", _calls(c_fd),
-                     f"{np.max(fd.residual[ok]):.1e}"],
-                    ["fsolve with the exact Jacobian", f"{t_ex:.2f}", _calls(c_ex), f"{np.max(ex.residual[ok]):.1e}"],
-                    ["ratio", f"{t_fd / t_ex:.2f}x", "", ""]]),
-            f"Same feasible R1 values: {'yes' if same else '**no**'}; largest difference of the solved angles "
-            f"{d_alpha:.1e}.", "",
-            "One solve per feasible R1, all three from the same start (the previous R1's solution, walking out "
-            "from R1,0); calls are MINPACK's residual calls (finite differences: the difference quotients "
-            "included) and, for the exact path, its Jacobian calls, each one `grad=True` call of the volume and of "
-            "the opening on the point's shell. Today's residual builds two shells (the unit shape's volume, the "
-            "shell's opening); the one-shell residual is the same function from one shell (the rest area "
-            "scales as R1^2 b), which isolates what the exact Jacobian itself saves. Wall times: best of "
-            f"{rounds} round(s).", "",
-            *table(("R1", "alpha1, alpha2", "FD calls", "FD [ms]", "FD residual", "FD one-shell calls",
-                    "FD one-shell [ms]", "exact calls", "exact [ms]", "exact residual", "max diff of alpha"), rows),
-            "MINPACK recomputes the Jacobian only when its rank-1 (Broyden) updates stop making progress, so "
-            "residual calls dominate both paths: the exact Jacobian saves the two difference quotients of each "
-            "recomputation (compare the one-shell columns), the one-shell residual halves the shells built, "
-            "and both reach the same angles to rounding.", "")
+    rep.add(
+        HEADING,
+        "",
+        f"Measured {time.strftime('%Y-%m-%dT%H:%M:%S')} by `python scripts/bench.py"
+        f"{' --quick' if cfg.quick else ''} --only design` or the full run, in {wall:.0f} s; load average "
+        f"{load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (2 cores: other work slows every row).",
+        "",
+        f"Fig. 4d for R1,0 = {R10} (`studies.vary_R1_constant_opening`: alpha = ({studies.ALPHA1}, "
+        f"{studies.ALPHA2}), b = 1, d = 10/R1,0^2, c = {studies.C}, v0 = {studies.V0}, tangent fold, "
+        f"h* = {fd.h_star:.6g}; {len(fd.R1)} values of R1 = ratio R1,0, {int(ok.sum())} feasible). Finite "
+        "differences: MINPACK `hybrd` (`fsolve`, forward differences, two shells per residual: the unit shape's "
+        "volume and the shell's opening). Exact: `hybrj` (`fsolve` with `fprime`) on the Jacobian from "
+        "`volume(grad=True)` and `opening_area(h*, grad=True)` of one shell per point (value and Jacobian at "
+        f"one point computed once). Wall times: best of {rounds} round(s), after a warm-up run.",
+        "",
+        *table(
+            ("the whole study", "wall [s]", "model calls (one round)", "max residual (feasible R1)"),
+            [
+                [
+                    "fsolve on finite differences (today's path)",
+                    f"{t_fd:.2f}",
+                    _calls(c_fd),
+                    f"{np.max(fd.residual[ok]):.1e}",
+                ],
+                ["fsolve with the exact Jacobian", f"{t_ex:.2f}", _calls(c_ex), f"{np.max(ex.residual[ok]):.1e}"],
+                ["ratio", f"{t_fd / t_ex:.2f}x", "", ""],
+            ],
+        ),
+        f"Same feasible R1 values: {'yes' if same else '**no**'}; largest difference of the solved angles "
+        f"{d_alpha:.1e}.",
+        "",
+        "One solve per feasible R1, all three from the same start (the previous R1's solution, walking out "
+        "from R1,0); calls are MINPACK's residual calls (finite differences: the difference quotients "
+        "included) and, for the exact path, its Jacobian calls, each one `grad=True` call of the volume and of "
+        "the opening on the point's shell. Today's residual builds two shells (the unit shape's volume, the "
+        "shell's opening); the one-shell residual is the same function from one shell (the rest area "
+        "scales as R1^2 b), which isolates what the exact Jacobian itself saves. Wall times: best of "
+        f"{rounds} round(s).",
+        "",
+        *table(
+            (
+                "R1",
+                "alpha1, alpha2",
+                "FD calls",
+                "FD [ms]",
+                "FD residual",
+                "FD one-shell calls",
+                "FD one-shell [ms]",
+                "exact calls",
+                "exact [ms]",
+                "exact residual",
+                "max diff of alpha",
+            ),
+            rows,
+        ),
+        "MINPACK recomputes the Jacobian only when its rank-1 (Broyden) updates stop making progress, so "
+        "residual calls dominate both paths: the exact Jacobian saves the two difference quotients of each "
+        "recomputation (compare the one-shell columns), the one-shell residual halves the shells built, "
+        "and both reach the same angles to rounding.",
+        "",
+    )

@@ -23,8 +23,19 @@ from .cases import NU, folded_surface, reference_total
 from .common import Config, Report, best_of_interleaved, best_time, fmt_ratio, table
 from .peers import Peers, build_peers, check_peers, nquad_energy, trapezoid_energy
 
-__all__ = ["ENERGY_TOL", "TRAPEZOID_TOL", "TARGET_HS", "TARGET_THREADS", "Run", "goursat_runs", "equal_error_ratio",
-           "energy_threads", "target_runs", "section_energies", "energy_profile"]
+__all__ = [
+    "ENERGY_TOL",
+    "TRAPEZOID_TOL",
+    "TARGET_HS",
+    "TARGET_THREADS",
+    "Run",
+    "goursat_runs",
+    "equal_error_ratio",
+    "energy_threads",
+    "target_runs",
+    "section_energies",
+    "energy_profile",
+]
 
 #: goursat_sym at rtol r and nquad at epsrel r must agree with the reference to max(ENERGY_TOL, 100 r) (relative).
 ENERGY_TOL = 1e-6
@@ -64,8 +75,9 @@ def goursat_runs(s: GoursatSurface, h: float, ref: float, rtols: Sequence[float]
             t, (val, est) = best_time(lambda rtol=rtol: s.total_energy(h, rtol=rtol, return_error=True), repeats)
         nodes = bending_nodes(s, h, rtol) + sum(_fold_once(s.compiled, i, h, rtol).nodes for i in range(len(s.folds)))
         note = f"est. {est / abs(val):.1e}" + ("; AccuracyWarning" if caught else "")
-        runs.append(Run(h, "goursat_sym", f"rtol {rtol:g}", val, abs(val - ref) / abs(ref), t, nodes, note,
-                        est / abs(val)))
+        runs.append(
+            Run(h, "goursat_sym", f"rtol {rtol:g}", val, abs(val - ref) / abs(ref), t, nodes, note, est / abs(val))
+        )
     return runs
 
 
@@ -83,8 +95,9 @@ def energy_threads(s: GoursatSurface) -> bool:
     return "threads" in inspect.signature(s.total_energy).parameters
 
 
-def target_runs(s: GoursatSurface, refs: dict[float, tuple[float, float, float]], repeats: int,
-                rep: Report) -> list[dict[str, object]]:
+def target_runs(
+    s: GoursatSurface, refs: dict[float, tuple[float, float, float]], repeats: int, rep: Report
+) -> list[dict[str, object]]:
     """``total_energy(h, rtol=1e-8)`` for each h of TARGET_HS on 1 and 2 threads (interleaved), checked.
 
     Without a ``threads=`` argument of ``total_energy`` the 2-thread rows are
@@ -97,8 +110,7 @@ def target_runs(s: GoursatSurface, refs: dict[float, tuple[float, float, float]]
             refs[h] = reference_total(s, h)
         ref = refs[h][0]
         ts = TARGET_THREADS if threaded else (1,)
-        fns = {t: (lambda h=h, t=t: s.total_energy(h, rtol=1e-8, **({"threads": t} if threaded else {})))
-               for t in ts}
+        fns = {t: (lambda h=h, t=t: s.total_energy(h, rtol=1e-8, **({"threads": t} if threaded else {}))) for t in ts}
         timed_ = best_of_interleaved(fns, repeats)
         for t in TARGET_THREADS:
             if t not in timed_:
@@ -106,11 +118,17 @@ def target_runs(s: GoursatSurface, refs: dict[float, tuple[float, float, float]]
                 continue
             tt, val = timed_[t]
             err = abs(val - ref) / abs(ref)
-            rep.check(f"energy h={h:g}: goursat_sym rtol 1e-08, threads={t}, vs reference (relative)", err,
-                      max(ENERGY_TOL, 100 * 1e-8))
+            rep.check(
+                f"energy h={h:g}: goursat_sym rtol 1e-08, threads={t}, vs reference (relative)",
+                err,
+                max(ENERGY_TOL, 100 * 1e-8),
+            )
             if t > 1:
-                rep.check(f"energy h={h:g}: threads={t} agrees with threads=1 (relative)",
-                          abs(val - timed_[1][1]) / abs(ref), 1e-12)
+                rep.check(
+                    f"energy h={h:g}: threads={t} agrees with threads=1 (relative)",
+                    abs(val - timed_[1][1]) / abs(ref),
+                    1e-12,
+                )
             out.append({"h": h, "threads": t, "t": tt, "value": val, "err": err})
     return out
 
@@ -131,8 +149,18 @@ def section_energies(cfg: Config, rep: Report) -> tuple[GoursatSurface, list[Run
             t0 = time.perf_counter()
             val, evals, nwarn = nquad_energy(peers, h, er)
             t = time.perf_counter() - t0
-            runs.append(Run(h, "nquad", f"epsrel {er:g}", val, abs(val - ref) / abs(ref), t, evals,
-                            f"{nwarn} IntegrationWarning(s)" if nwarn else ""))
+            runs.append(
+                Run(
+                    h,
+                    "nquad",
+                    f"epsrel {er:g}",
+                    val,
+                    abs(val - ref) / abs(ref),
+                    t,
+                    evals,
+                    f"{nwarn} IntegrationWarning(s)" if nwarn else "",
+                )
+            )
         for n in cfg.grids:
             t, val = best_time(lambda n=n, h=h: trapezoid_energy(peers, h, n), 1 if n >= 800 or cfg.quick else 3)
             runs.append(Run(h, "trapezoid", f"{n} x {n}", val, abs(val - ref) / abs(ref), t, n * n + n))
@@ -147,40 +175,64 @@ def section_energies(cfg: Config, rep: Report) -> tuple[GoursatSurface, list[Run
     reps = max(cfg.repeats, 3)
     tr = target_runs(s, refs, reps, rep)
     rep.values.update(energy_target=tr, energy_threads=energy_threads(s), target_refs=refs)
-    rows = [[f"{r['h']:g}", r["threads"], "not measured" if r["t"] is None else f"{r['value']:.13g}",
-             "" if r["t"] is None else f"{r['err']:.1e}",
-             "n/a: `total_energy` has no `threads=` yet" if r["t"] is None else f"{r['t'] * 1e3:.2f}"] for r in tr]
-    rep.add("**The target rows: rtol 1e-8, per h value, 1 and 2 threads** (`s.total_energy(h, rtol=1e-8"
-            + (", threads=t)`" if energy_threads(s) else ")`; 2 threads not measured: `total_energy` takes no "
-               "`threads=` argument in this version")
-            + f"; best of {reps} interleaved rounds; the h values not in the tables above get their reference "
-            "the same way):", "",
-            *table(("h", "threads", "E", "achieved rel. error", "time [ms]"), rows))
+    rows = [
+        [
+            f"{r['h']:g}",
+            r["threads"],
+            "not measured" if r["t"] is None else f"{r['value']:.13g}",
+            "" if r["t"] is None else f"{r['err']:.1e}",
+            "n/a: `total_energy` has no `threads=` yet" if r["t"] is None else f"{r['t'] * 1e3:.2f}",
+        ]
+        for r in tr
+    ]
+    rep.add(
+        "**The target rows: rtol 1e-8, per h value, 1 and 2 threads** (`s.total_energy(h, rtol=1e-8"
+        + (
+            ", threads=t)`"
+            if energy_threads(s)
+            else ")`; 2 threads not measured: `total_energy` takes no `threads=` argument in this version"
+        )
+        + f"; best of {reps} interleaved rounds; the h values not in the tables above get their reference "
+        "the same way):",
+        "",
+        *table(("h", "threads", "E", "achieved rel. error", "time [ms]"), rows),
+    )
     return s, runs
 
 
-def _write_section(cfg: Config, rep: Report, s: GoursatSurface, peers: Peers, runs: list[Run],
-                   refs: dict[float, tuple[float, float, float]]) -> None:
-    rep.add("## 2. Energies (bending + fold)", "",
-            "The three-arc banana of `bench_tradeoff.py` (R1=1, alpha1=0.7752, alpha2=0.5, b=1, c=d=10, v0=0.94) "
-            f"with one tangent fold at u = {s.folds[0]:.6g}; total energy = bending (paper model, nu = {NU}, B = 1) "
-            "+ fold (sigma = 2/sqrt(3)). Achieved error = |E - E_ref| / E_ref, E_ref from goursat_sym at the "
-            "tightest rtol that converges (bending, `goursat_sym.app.bench.cases.reference`) plus the fold at "
-            "rtol 1e-14.", "",
-            "* **goursat_sym**: `s.total_energy(h, rtol=...)` (adaptive tensor Gauss-Kronrod on the compiled "
-            f"tensor-grid kernel), best of {max(cfg.repeats, 3) if not cfg.quick else 1}; 'evaluations' = "
-            "bending grid nodes + fold nodes; run at rtol "
-            f"{', '.join(f'{r:g}' for r in cfg.rtols)}, and a peer is matched with the fastest of these runs whose "
-            "achieved error is at most the peer's (so 'equal error' means equal or better, to within that ladder).",
-            "* **nquad**: `scipy.integrate.nquad` (what `dblquad` calls) over u (inner, given the same u breakpoints: "
-            "junctions, fold, tangency) and v, plus `quad` in v for the fold, on `sympy.lambdify(..., 'math', "
-            "cse=True)` integrands written in u, v with the parameters substituted (piece and eps looked up by "
-            "`bisect`); `epsabs=0`, `limit=200`; one run.",
-            "* **trapezoid**: a uniform n x n grid (and the same n v nodes for the fold), "
-            "`scipy.integrate.trapezoid` on `sympy.lambdify(..., 'numpy', cse=True)` integrands (chunks of 65536 "
-            "points).",
-            f"* lambdify set-up of the peers' integrands (SymPy substitution + lambdify, not timed below): "
-            f"{peers.build_s:.1f} s.", "")
+def _write_section(
+    cfg: Config,
+    rep: Report,
+    s: GoursatSurface,
+    peers: Peers,
+    runs: list[Run],
+    refs: dict[float, tuple[float, float, float]],
+) -> None:
+    rep.add(
+        "## 2. Energies (bending + fold)",
+        "",
+        "The three-arc banana of `bench_tradeoff.py` (R1=1, alpha1=0.7752, alpha2=0.5, b=1, c=d=10, v0=0.94) "
+        f"with one tangent fold at u = {s.folds[0]:.6g}; total energy = bending (paper model, nu = {NU}, B = 1) "
+        "+ fold (sigma = 2/sqrt(3)). Achieved error = |E - E_ref| / E_ref, E_ref from goursat_sym at the "
+        "tightest rtol that converges (bending, `goursat_sym.app.bench.cases.reference`) plus the fold at "
+        "rtol 1e-14.",
+        "",
+        "* **goursat_sym**: `s.total_energy(h, rtol=...)` (adaptive tensor Gauss-Kronrod on the compiled "
+        f"tensor-grid kernel), best of {max(cfg.repeats, 3) if not cfg.quick else 1}; 'evaluations' = "
+        "bending grid nodes + fold nodes; run at rtol "
+        f"{', '.join(f'{r:g}' for r in cfg.rtols)}, and a peer is matched with the fastest of these runs whose "
+        "achieved error is at most the peer's (so 'equal error' means equal or better, to within that ladder).",
+        "* **nquad**: `scipy.integrate.nquad` (what `dblquad` calls) over u (inner, given the same u breakpoints: "
+        "junctions, fold, tangency) and v, plus `quad` in v for the fold, on `sympy.lambdify(..., 'math', "
+        "cse=True)` integrands written in u, v with the parameters substituted (piece and eps looked up by "
+        "`bisect`); `epsabs=0`, `limit=200`; one run.",
+        "* **trapezoid**: a uniform n x n grid (and the same n v nodes for the fold), "
+        "`scipy.integrate.trapezoid` on `sympy.lambdify(..., 'numpy', cse=True)` integrands (chunks of 65536 "
+        "points).",
+        f"* lambdify set-up of the peers' integrands (SymPy substitution + lambdify, not timed below): "
+        f"{peers.build_s:.1f} s.",
+        "",
+    )
     for h, (ref, est, r) in refs.items():
         rep.add(f"**h = {h:g}** (E_ref = {ref:.15g}, bending reference at rtol {r:g}, estimate {est / ref:.1e})", "")
         ours = [x for x in runs if x.h == h and x.method == "goursat_sym"]
@@ -191,10 +243,35 @@ def _write_section(cfg: Config, rep: Report, s: GoursatSurface, peers: Peers, ru
             else:
                 q, best = equal_error_ratio(x, ours)
                 ratio = "no goursat_sym run as accurate" if q is None else f"{fmt_ratio(q)} (vs {best.setting})"
-            rows.append([x.method, x.setting, f"{x.value:.13g}", f"{x.err:.1e}", f"{x.t * 1e3:.2f}", f"{x.nodes:,}",
-                         f"{x.t / x.nodes * 1e9:,.0f}", ratio, x.note])
-        rep.add(*table(("method", "setting", "E", "achieved rel. error", "time [ms]", "evaluations",
-                        "ns per evaluation", "time / goursat_sym at equal or better error", "note"), rows))
+            rows.append(
+                [
+                    x.method,
+                    x.setting,
+                    f"{x.value:.13g}",
+                    f"{x.err:.1e}",
+                    f"{x.t * 1e3:.2f}",
+                    f"{x.nodes:,}",
+                    f"{x.t / x.nodes * 1e9:,.0f}",
+                    ratio,
+                    x.note,
+                ]
+            )
+        rep.add(
+            *table(
+                (
+                    "method",
+                    "setting",
+                    "E",
+                    "achieved rel. error",
+                    "time [ms]",
+                    "evaluations",
+                    "ns per evaluation",
+                    "time / goursat_sym at equal or better error",
+                    "note",
+                ),
+                rows,
+            )
+        )
 
 
 def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
@@ -214,8 +291,13 @@ def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
     total = st.total_tt / reps
     grid = sum(v[2] for k, v in st.stats.items() if k[2] == "bending_grid") / reps  # tottime of the compiled driver
     einsum = sum(v[2] for k, v in st.stats.items() if "einsum" in k[2]) / reps
-    top = sorted(((f"{Path(k[0]).name}:{k[2]}" if k[0] != "~" else k[2], v[2] / reps, v[0] // reps)
-                  for k, v in st.stats.items()), key=lambda x: -x[1])[:6]
+    top = sorted(
+        (
+            (f"{Path(k[0]).name}:{k[2]}" if k[0] != "~" else k[2], v[2] / reps, v[0] // reps)
+            for k, v in st.stats.items()
+        ),
+        key=lambda x: -x[1],
+    )[:6]
     nodes8 = bending_nodes(s, h, 1e-8)
     ladder = []
     for rtol in (*cfg.rtol_ladder, 1e-8):
@@ -223,5 +305,14 @@ def energy_profile(cfg: Config, s: GoursatSurface, rep: Report) -> None:
             warnings.simplefilter("ignore", AccuracyWarning)
             t, val = best_time(lambda rtol=rtol: s.total_energy(h, rtol=rtol), 3)
         ladder.append((rtol, bending_nodes(s, h, rtol), t, abs(val - ref) / ref))
-    rep.values.update(energy_profile={"total": total, "grid": grid, "einsum": einsum, "nodes": nodes8,
-                                      "ladder": ladder, "h": h, "top": top})
+    rep.values.update(
+        energy_profile={
+            "total": total,
+            "grid": grid,
+            "einsum": einsum,
+            "nodes": nodes8,
+            "ladder": ladder,
+            "h": h,
+            "top": top,
+        }
+    )

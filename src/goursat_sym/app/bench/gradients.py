@@ -72,19 +72,35 @@ def section_gradients(cfg: Config, rep: Report, tmp: str = "") -> None:
             t, gf = _timed(lambda rtol=rtol: _fd_gradient(fold, rtol, 1e-5))
             tf.append(t)
         e_exact, e_fd = _error(g, ref), _error(gf, ref)
-        rows.append([f"{rtol:.0e}", f"{min(te) * 1e3:.0f}", f"{e_exact:.1e}", f"{min(tf) * 1e3:.0f}", f"{e_fd:.1e}",
-                     f"{min(tf) / min(te):.1f}x"])
+        rows.append(
+            [
+                f"{rtol:.0e}",
+                f"{min(te) * 1e3:.0f}",
+                f"{e_exact:.1e}",
+                f"{min(tf) * 1e3:.0f}",
+                f"{e_fd:.1e}",
+                f"{min(tf) / min(te):.1f}x",
+            ]
+        )
         if rtol <= 1e-8:
-            rep.check(f"gradients: exact d/dx of the banana's energy at rtol {rtol:.0e} vs Richardson (relative)",
-                      e_exact, 1e-6)
-    rep.add(HEADING, "",
-            "The seven derivatives of the banana's total energy (`fold=\"tangent\"`, h = 0.1) from "
-            "`sh.total_energy(h, grad=True, rtol=...)` (the shell built inside the timing, as a design loop does), "
-            "against central differences of the plain energy on rebuilt shells (14 shells and energies per "
-            "gradient, step 1e-5 max(1, |x|)); best of "
-            f"{max(cfg.repeats, 1)} interleaved rounds. Error: the largest deviation from the Richardson-extrapolated "
-            "differences at rtol 1e-13, relative to the largest component.", "",
-            *table(("rtol", "exact (ms)", "exact error", "differences (ms)", "differences error", "speed-up"), rows),
-            f"First exact call in a fresh cache (SymPy derives and Numba compiles the `bending_dp`, `fold_dp`, "
-            f"`fold_du`, `profile_dp`, `profile_du` kernels): {first:.1f} s; later processes load them from the "
-            "cache.", "")
+            rep.check(
+                f"gradients: exact d/dx of the banana's energy at rtol {rtol:.0e} vs Richardson (relative)",
+                e_exact,
+                1e-6,
+            )
+    rep.add(
+        HEADING,
+        "",
+        'The seven derivatives of the banana\'s total energy (`fold="tangent"`, h = 0.1) from '
+        "`sh.total_energy(h, grad=True, rtol=...)` (the shell built inside the timing, as a design loop does), "
+        "against central differences of the plain energy on rebuilt shells (14 shells and energies per "
+        "gradient, step 1e-5 max(1, |x|)); best of "
+        f"{max(cfg.repeats, 1)} interleaved rounds. Error: the largest deviation from the Richardson-extrapolated "
+        "differences at rtol 1e-13, relative to the largest component.",
+        "",
+        *table(("rtol", "exact (ms)", "exact error", "differences (ms)", "differences error", "speed-up"), rows),
+        f"First exact call in a fresh cache (SymPy derives and Numba compiles the `bending_dp`, `fold_dp`, "
+        f"`fold_du`, `profile_dp`, `profile_du` kernels): {first:.1f} s; later processes load them from the "
+        "cache.",
+        "",
+    )

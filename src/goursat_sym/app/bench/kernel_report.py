@@ -122,11 +122,15 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     es = s.expression_set
     piece = s.pieces[PIECE]
     print("# goursat_sym kernel benchmark: banana curvature (K, H, k1, k2)")
-    print(f"python {platform.python_version()}, numpy {np.__version__}, sympy {sp.__version__}, "
-          f"numba {numba.__version__}, symengine {se_version}; {os.cpu_count()} CPUs ({platform.machine()}); "
-          f"load average {os.getloadavg()[0]:.2f}; every method single-threaded")
-    print(f"surface banana_surface{SURFACE_ARGS}, piece {PIECE}, u in {piece.u_range}, v in {s.v_range}, "
-          f"h = {H_VALUE}, eps = {EPS_VALUE:+g}; N = {n:,} points (seed {seed}), best of {repeats} interleaved rounds")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, sympy {sp.__version__}, "
+        f"numba {numba.__version__}, symengine {se_version}; {os.cpu_count()} CPUs ({platform.machine()}); "
+        f"load average {os.getloadavg()[0]:.2f}; every method single-threaded"
+    )
+    print(
+        f"surface banana_surface{SURFACE_ARGS}, piece {PIECE}, u in {piece.u_range}, v in {s.v_range}, "
+        f"h = {H_VALUE}, eps = {EPS_VALUE:+g}; N = {n:,} points (seed {seed}), best of {repeats} interleaved rounds"
+    )
     print(f"import goursat_sym + sympy + numba: {t_import:.2f} s")
 
     print("\n## Code generation (whole banana module, all families)")
@@ -140,12 +144,15 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     print(f"generate(es, tmpdir) (derivation cached; CSE + print + atomic write): {t_gen:.2f} s")
 
     print("\n## Compile and load (curvature family, fresh processes, GOURSAT_SYM_CACHE = temp dir)")
-    cold, warm = (run_python(_CHILD, json.dumps(SURFACE_ARGS), env=fresh_cache_env(tmp), what="kernel load")
-                  for _ in range(2))
+    cold, warm = (
+        run_python(_CHILD, json.dumps(SURFACE_ARGS), env=fresh_cache_env(tmp), what="kernel load") for _ in range(2)
+    )
     for label, r in (("cold (empty Numba cache)", cold), ("warm (second process)", warm)):
-        print(f"{label}: import {r['import']:.2f} s, load module {r['load']:.2f} s, first call {r['first_call']:.2f} s, "
-              f"second call {r['second_call'] * 1e3:.2f} ms; cache hits/misses {r['cache_hits']}/{r['cache_misses']}; "
-              f"process wall {r['wall']:.2f} s")
+        print(
+            f"{label}: import {r['import']:.2f} s, load module {r['load']:.2f} s, first call {r['first_call']:.2f} s, "
+            f"second call {r['second_call'] * 1e3:.2f} ms; cache hits/misses {r['cache_hits']}/{r['cache_misses']}; "
+            f"process wall {r['wall']:.2f} s"
+        )
     if cold["cache_misses"] == 0 or warm["cache_hits"] == 0:
         print("WARNING: expected a cache miss in the cold process and a hit in the warm one")
 
@@ -157,8 +164,10 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     kern = s.kernels
     if kern.module is not mod:
         raise RuntimeError("expected s.kernels to use the benchmarked module, got another one")
-    methods: dict[str, Callable[[], Any]] = {"numba": lambda: kern("curvature", params, *pts, pid=pid),
-                                             "public": lambda: s.curvatures(pts[0], pts[1], H_VALUE)}
+    methods: dict[str, Callable[[], Any]] = {
+        "numba": lambda: kern("curvature", params, *pts, pid=pid),
+        "public": lambda: s.curvatures(pts[0], pts[1], H_VALUE),
+    }
     t0 = time.perf_counter()
     exprs = family_exprs(s, PIECE, "curvature")
     t_subs = time.perf_counter() - t0
@@ -190,21 +199,31 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     print("\n## Evaluation of K, H, k1, k2 (ns per point, best of runs)")
     print(f"public s.curvatures(u, v, {H_VALUE}) (checks, locates, allocates): {t_pub * ns:8.1f} ns/point")
     print(f"Numba generated kernel (s.kernels, incl. output allocation): {t_nb * ns:8.1f} ns/point")
-    print(f"sympy.lambdify numpy, cse=True:                            {t_np * ns:8.1f} ns/point  "
-          f"-> public {t_np / t_pub:.2f}x, kernel {t_np / t_nb:.2f}x faster  (substitution {t_subs:.2f} s, "
-          f"lambdify {t_lam_build:.2f} s)")
+    print(
+        f"sympy.lambdify numpy, cse=True:                            {t_np * ns:8.1f} ns/point  "
+        f"-> public {t_np / t_pub:.2f}x, kernel {t_np / t_nb:.2f}x faster  (substitution {t_subs:.2f} s, "
+        f"lambdify {t_lam_build:.2f} s)"
+    )
     if t_se is not None:
-        print(f"SymEngine Lambdify llvm, cse=True ((N,4) input):           {t_se * ns:8.1f} ns/point  "
-              f"-> public {t_se / t_pub:.2f}x, kernel {t_se / t_nb:.2f}x faster  "
-              f"(LLVM build {build['SymEngine Lambdify llvm']:.2f} s)")
+        print(
+            f"SymEngine Lambdify llvm, cse=True ((N,4) input):           {t_se * ns:8.1f} ns/point  "
+            f"-> public {t_se / t_pub:.2f}x, kernel {t_se / t_nb:.2f}x faster  "
+            f"(LLVM build {build['SymEngine Lambdify llvm']:.2f} s)"
+        )
 
     print("\n## Agreement (max over outputs of max|a - b| / max|b|; K changes sign on the arc)")
-    checks = [("public curvatures vs Numba kernel", max_rel_diff(r_pub, r_nb)),
-              ("lambdify vs Numba", max_rel_diff(r_np, r_nb))]
+    checks = [
+        ("public curvatures vs Numba kernel", max_rel_diff(r_pub, r_nb)),
+        ("lambdify vs Numba", max_rel_diff(r_np, r_nb)),
+    ]
     if r_se is not None:
-        checks += [("SymEngine vs Numba", max_rel_diff(r_se, r_nb)), ("SymEngine vs lambdify", max_rel_diff(r_se, r_np))]
-    checks.append((f"independent derive_geometry (first {m:,} points, {t_ind:.1f} s) vs Numba",
-                   max_rel_diff(r_ind, r_nb[:m])))
+        checks += [
+            ("SymEngine vs Numba", max_rel_diff(r_se, r_nb)),
+            ("SymEngine vs lambdify", max_rel_diff(r_se, r_np)),
+        ]
+    checks.append(
+        (f"independent derive_geometry (first {m:,} points, {t_ind:.1f} s) vs Numba", max_rel_diff(r_ind, r_nb[:m]))
+    )
     for label, d in checks:
         print(f"{label}: {d:.2e}")
     worst = max(d for _, d in checks)
@@ -218,8 +237,17 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     return 0
 
 
-def _summary(pub: float, nb: float, lam: float, se: float | None, t_src: float, t_gen: float,
-             cold: dict[str, Any], warm: dict[str, Any], worst: float) -> None:
+def _summary(
+    pub: float,
+    nb: float,
+    lam: float,
+    se: float | None,
+    t_src: float,
+    t_gen: float,
+    cold: dict[str, Any],
+    warm: dict[str, Any],
+    worst: float,
+) -> None:
     """The summary table (ns per point) and the targets of the public call."""
     print("\n## Summary\n")
     print("| quantity | value | public call's speed-up | kernel's speed-up |")
@@ -239,10 +267,14 @@ def _summary(pub: float, nb: float, lam: float, se: float | None, t_src: float, 
     print(f"| max relative difference | {worst:.1e} | | |")
     print("\nTargets (public s.curvatures, per core; issue 14 states them at N = 10^6):")
     rl = lam / pub
-    print(f"- >= {TARGET_LAMBDIFY:g}x sympy.lambdify with CSE: {rl:.2f}x -> "
-          f"{'reached' if rl >= TARGET_LAMBDIFY else 'not reached'}")
+    print(
+        f"- >= {TARGET_LAMBDIFY:g}x sympy.lambdify with CSE: {rl:.2f}x -> "
+        f"{'reached' if rl >= TARGET_LAMBDIFY else 'not reached'}"
+    )
     if se is None:
         print(f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: not measured (backend unavailable)")
     else:
-        print(f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: {se / pub:.2f}x -> "
-              f"{'reached' if se / pub >= TARGET_SYMENGINE else 'not reached'}")
+        print(
+            f"- >= {TARGET_SYMENGINE:g}x SymEngine LLVM: {se / pub:.2f}x -> "
+            f"{'reached' if se / pub >= TARGET_SYMENGINE else 'not reached'}"
+        )

@@ -101,8 +101,22 @@ def build_kernel_case(n_max: int, seed: int) -> KernelCase:
         X = np.ascontiguousarray(np.column_stack([uu, vv, hh, ee]))
         fns["symengine"] = lambda a, b, c, d, p: f_se(X[: a.shape[0]])
     fns["numba1"](uu[:2], vv[:2], hh[:2], ee[:2], pid[:2])  # the curvature family loaded (or provided) now
-    return KernelCase(s, kern.module, exprs, fns, build, uu, vv, hh, ee, pid, X, ua, piece_index(s.junctions, ua),
-                      s.structure.eps_at(ua))
+    return KernelCase(
+        s,
+        kern.module,
+        exprs,
+        fns,
+        build,
+        uu,
+        vv,
+        hh,
+        ee,
+        pid,
+        X,
+        ua,
+        piece_index(s.junctions, ua),
+        s.structure.eps_at(ua),
+    )
 
 
 def as_n4(method: str, r: Any, n: int) -> np.ndarray:
@@ -141,12 +155,24 @@ def _loop_asm(kc: KernelCase) -> tuple[str, dict[str, int] | None]:
     blk = find_function(kc.mod, f"_curvature_blk_{PIECE}")
     if blk is not None:
         o = [np.empty(64) for _ in range(4)]
-        return f"_curvature_blk_{PIECE}", loop_asm_counts(blk, x * 0.3, x * 0.2, x * 0 + H_VALUE, x * 0 + EPS_VALUE,
-                                                          kc.s.param_values, *o)
+        return f"_curvature_blk_{PIECE}", loop_asm_counts(
+            blk, x * 0.3, x * 0.2, x * 0 + H_VALUE, x * 0 + EPS_VALUE, kc.s.param_values, *o
+        )
     drv = kc.mod.curvature
-    return "curvature", loop_asm_counts(drv, np.zeros(64, dtype=np.int64), x * 0.3, x * 0.2, x * 0 + H_VALUE,
-                                        x * 0 + EPS_VALUE, kc.s.param_values, np.empty((4, 64)), 0, 64,
-                                        np.empty(0), np.empty(0, dtype=np.int64))
+    return "curvature", loop_asm_counts(
+        drv,
+        np.zeros(64, dtype=np.int64),
+        x * 0.3,
+        x * 0.2,
+        x * 0 + H_VALUE,
+        x * 0 + EPS_VALUE,
+        kc.s.param_values,
+        np.empty((4, 64)),
+        0,
+        64,
+        np.empty(0),
+        np.empty(0, dtype=np.int64),
+    )
 
 
 def _machine(cfg: Config, kc: KernelCase) -> dict[str, Any]:
@@ -154,11 +180,18 @@ def _machine(cfg: Config, kc: KernelCase) -> dict[str, Any]:
     vector width (machine code of a fresh compile)."""
     simd_asm = simd_loop_asm()
     where, kern_asm = _loop_asm(kc)
-    return {"flop_rate": flop_rate(cfg.repeats), "simd_rate": simd_flop_rate(cfg.repeats),
-            "sincos": sincos_ns(cfg.repeats), "div_sqrt": div_sqrt_ns(cfg.repeats), "simd_asm": simd_asm,
-            "kernel_asm": kern_asm, "kernel_asm_fn": where,
-            "simd_lanes": None if simd_asm is None else lanes(simd_asm),
-            "kernel_lanes": None if kern_asm is None else lanes(kern_asm), "cpu_lanes": simd_width()}
+    return {
+        "flop_rate": flop_rate(cfg.repeats),
+        "simd_rate": simd_flop_rate(cfg.repeats),
+        "sincos": sincos_ns(cfg.repeats),
+        "div_sqrt": div_sqrt_ns(cfg.repeats),
+        "simd_asm": simd_asm,
+        "kernel_asm": kern_asm,
+        "kernel_asm_fn": where,
+        "simd_lanes": None if simd_asm is None else lanes(simd_asm),
+        "kernel_lanes": None if kern_asm is None else lanes(kern_asm),
+        "cpu_lanes": simd_width(),
+    }
 
 
 def section_kernels(cfg: Config, rep: Report) -> KernelCase:
@@ -184,19 +217,37 @@ def section_kernels(cfg: Config, rep: Report) -> KernelCase:
         for m in ("public", "lambdify_cse", "lambdify_nocse", "symengine"):
             if m in timed:
                 worst[m] = max(worst.get(m, 0.0), max_rel_diff(as_n4(m, timed[m][1], n), ref))
-        ref_all = kc.s.kernels("curvature", kc.s.param_values, kc.ua[:n], kc.vv[:n], H_VALUE, kc.ee_a[:n],
-                               pid=kc.pid_a[:n])
-        worst["public_all"] = max(worst.get("public_all", 0.0),
-                                  max_rel_diff(as_n4("public_all", timed["public_all"][1], n), ref_all))
+        ref_all = kc.s.kernels(
+            "curvature", kc.s.param_values, kc.ua[:n], kc.vv[:n], H_VALUE, kc.ee_a[:n], pid=kc.pid_a[:n]
+        )
+        worst["public_all"] = max(
+            worst.get("public_all", 0.0), max_rel_diff(as_n4("public_all", timed["public_all"][1], n), ref_all)
+        )
         del timed, ref_all
     bound = simd_limit_ns(ops, pairs, loop["sqrt"], loop["div"], mach)
-    rep.values.update(kernel_ns=ns, ops=ops, pairs=pairs, per_call_ops=per_call, loop=loop, ops_cse=ops_cse,
-                      trig_cse=trig_cse, bound=bound, limit_ns=bound["limit"], have_se=have_se, **mach)
-    labels = {"public": "public curvatures vs the kernel (piece 0 points)",
-              "public_all": "public curvatures vs the kernel with piece_index ids (all three arcs)"}
+    rep.values.update(
+        kernel_ns=ns,
+        ops=ops,
+        pairs=pairs,
+        per_call_ops=per_call,
+        loop=loop,
+        ops_cse=ops_cse,
+        trig_cse=trig_cse,
+        bound=bound,
+        limit_ns=bound["limit"],
+        have_se=have_se,
+        **mach,
+    )
+    labels = {
+        "public": "public curvatures vs the kernel (piece 0 points)",
+        "public_all": "public curvatures vs the kernel with piece_index ids (all three arcs)",
+    }
     for m, d in worst.items():
-        rep.check(f"curvature: {labels.get(m, f'{m} vs Numba kernel')} (max over outputs of max|a-b|/max|b|, "
-                  "all sizes)", d, AGREE_TOL)
+        rep.check(
+            f"curvature: {labels.get(m, f'{m} vs Numba kernel')} (max over outputs of max|a-b|/max|b|, all sizes)",
+            d,
+            AGREE_TOL,
+        )
     rep.check("curvature: kernel threads=2 bit-identical to threads=1 (0 = identical)", 0.0 if identical else 1.0, 0.0)
     _write(cfg, rep, kc, ns)
     return kc
@@ -209,59 +260,119 @@ def _write(cfg: Config, rep: Report, kc: KernelCase, ns: dict[int, dict[str, flo
     def cell(n: int, m: str) -> str:
         return f"{ns[n][m]:.1f}" if m in ns[n] else "n/a"
 
-    rep.add(HEADING, "",
-            f"`banana_surface{SURFACE_ARGS}`, piece {PIECE} (u in {kc.s.pieces[PIECE].u_range}), "
-            f"v in {kc.s.v_range}, h = {H_VALUE}, eps = {EPS_VALUE:+g}, N seeded random points (seed {cfg.seed}); "
-            f"the four outputs together. Best of {cfg.repeats} interleaved rounds after a warm-up call "
-            "(every method once per round, so all see the same machine load); lambdify without CSE: best of "
-            f"up to {cfg.repeats} calls within {cfg.nocse_budget:g} s.", "",
-            f"* **public `curvatures`**: `s.curvatures(u, v, {H_VALUE})` as a user calls it (h a scalar): one "
-            "compiled read-only pass checks the points (finite, in range, 0 <= h <= h_max), the driver finds "
-            "each block's piece and panel sign itself, writes the four output rows and screens them; it returns "
-            "a named tuple of four contiguous arrays. Same points as the peers.",
-            "* **public, all three arcs**: the same call on N points with u uniform over the whole u range "
-            f"{tuple(round(x, 4) for x in kc.s.u_range)} (random order: almost every block of 1024 points mixes "
-            "pieces, so the driver gathers each piece's points). Ours only: a peer would need one lambdify per arc "
-            "and the piece lookup; no ratio is formed with it.",
-            "* **kernel**: `s.kernels('curvature', params, u, v, h, eps, pid=...)`, the driver alone with the "
-            "piece ids and eps given as arrays (no checks); includes the output allocation, returns the (n, 4) "
-            "transposed view of the rows. 2 threads: `threads=2` (contiguous ranges on a thread pool; below "
-            "2 x 2^14 points one thread is used, so the 1e4 row is single-threaded).",
-            "* lambdify returns a list of 4 arrays (no stacking timed); SymEngine gets a prebuilt (N, 4) input "
-            "array (packing not timed).", "",
-            "**ns per point**", "")
-    rows = [[f"{n:,}", cell(n, "public"), cell(n, "public_all"), cell(n, "numba1"), cell(n, "numba2"),
-             cell(n, "lambdify_cse"), cell(n, "lambdify_nocse"), cell(n, "symengine"), f"{limit_ns:.1f}"]
-            for n in cfg.sizes]
-    rep.add(*table(("N", "public curvatures", "public, all three arcs", "kernel 1 thread", "kernel 2 threads",
-                    "lambdify CSE", "lambdify no CSE", "SymEngine LLVM", "SIMD arithmetic limit"), rows))
+    rep.add(
+        HEADING,
+        "",
+        f"`banana_surface{SURFACE_ARGS}`, piece {PIECE} (u in {kc.s.pieces[PIECE].u_range}), "
+        f"v in {kc.s.v_range}, h = {H_VALUE}, eps = {EPS_VALUE:+g}, N seeded random points (seed {cfg.seed}); "
+        f"the four outputs together. Best of {cfg.repeats} interleaved rounds after a warm-up call "
+        "(every method once per round, so all see the same machine load); lambdify without CSE: best of "
+        f"up to {cfg.repeats} calls within {cfg.nocse_budget:g} s.",
+        "",
+        f"* **public `curvatures`**: `s.curvatures(u, v, {H_VALUE})` as a user calls it (h a scalar): one "
+        "compiled read-only pass checks the points (finite, in range, 0 <= h <= h_max), the driver finds "
+        "each block's piece and panel sign itself, writes the four output rows and screens them; it returns "
+        "a named tuple of four contiguous arrays. Same points as the peers.",
+        "* **public, all three arcs**: the same call on N points with u uniform over the whole u range "
+        f"{tuple(round(x, 4) for x in kc.s.u_range)} (random order: almost every block of 1024 points mixes "
+        "pieces, so the driver gathers each piece's points). Ours only: a peer would need one lambdify per arc "
+        "and the piece lookup; no ratio is formed with it.",
+        "* **kernel**: `s.kernels('curvature', params, u, v, h, eps, pid=...)`, the driver alone with the "
+        "piece ids and eps given as arrays (no checks); includes the output allocation, returns the (n, 4) "
+        "transposed view of the rows. 2 threads: `threads=2` (contiguous ranges on a thread pool; below "
+        "2 x 2^14 points one thread is used, so the 1e4 row is single-threaded).",
+        "* lambdify returns a list of 4 arrays (no stacking timed); SymEngine gets a prebuilt (N, 4) input "
+        "array (packing not timed).",
+        "",
+        "**ns per point**",
+        "",
+    )
+    rows = [
+        [
+            f"{n:,}",
+            cell(n, "public"),
+            cell(n, "public_all"),
+            cell(n, "numba1"),
+            cell(n, "numba2"),
+            cell(n, "lambdify_cse"),
+            cell(n, "lambdify_nocse"),
+            cell(n, "symengine"),
+            f"{limit_ns:.1f}",
+        ]
+        for n in cfg.sizes
+    ]
+    rep.add(
+        *table(
+            (
+                "N",
+                "public curvatures",
+                "public, all three arcs",
+                "kernel 1 thread",
+                "kernel 2 threads",
+                "lambdify CSE",
+                "lambdify no CSE",
+                "SymEngine LLVM",
+                "SIMD arithmetic limit",
+            ),
+            rows,
+        )
+    )
 
     def ratio(n: int, m: str, of: str) -> str:
         return fmt_ratio(ns[n][m] / ns[n][of]) if m in ns[n] else "n/a"
 
-    rows = [[f"{n:,}", ratio(n, "lambdify_cse", "public"), ratio(n, "symengine", "public"),
-             ratio(n, "lambdify_cse", "numba1"), ratio(n, "lambdify_nocse", "numba1"), ratio(n, "symengine", "numba1"),
-             ratio(n, "public", "numba1"), ratio(n, "numba1", "numba2"), fmt_ratio(ns[n]["numba1"] / limit_ns)]
-            for n in cfg.sizes]
-    rep.add("**Ratios** (time of the method / time of ours: how many times faster ours is; per core)", "",
-            *table(("N", "lambdify CSE / public", "SymEngine / public", "lambdify CSE / kernel",
-                    "lambdify no CSE / kernel", "SymEngine / kernel", "public / kernel (its overhead)",
-                    "kernel 1 / 2 threads", "kernel / SIMD limit"), rows))
+    rows = [
+        [
+            f"{n:,}",
+            ratio(n, "lambdify_cse", "public"),
+            ratio(n, "symengine", "public"),
+            ratio(n, "lambdify_cse", "numba1"),
+            ratio(n, "lambdify_nocse", "numba1"),
+            ratio(n, "symengine", "numba1"),
+            ratio(n, "public", "numba1"),
+            ratio(n, "numba1", "numba2"),
+            fmt_ratio(ns[n]["numba1"] / limit_ns),
+        ]
+        for n in cfg.sizes
+    ]
+    rep.add(
+        "**Ratios** (time of the method / time of ours: how many times faster ours is; per core)",
+        "",
+        *table(
+            (
+                "N",
+                "lambdify CSE / public",
+                "SymEngine / public",
+                "lambdify CSE / kernel",
+                "lambdify no CSE / kernel",
+                "SymEngine / kernel",
+                "public / kernel (its overhead)",
+                "kernel 1 / 2 threads",
+                "kernel / SIMD limit",
+            ),
+            rows,
+        ),
+    )
     sc, ds, b, lp = v["sincos"], v["div_sqrt"], v["bound"], v["loop"]
     sl = v["simd_lanes"]
-    rep.add(f"Op count: the generated vectorised loop of piece {PIECE} does {v['ops']} ops ({lp['sqrt']} of them "
-            f"sqrt, {lp['div']} divisions) and {v['pairs']} sin/cos pairs per point, and {v['per_call_ops']} ops once "
-            "before the loop (its `# ops` / `# piece` comment: SymPy `count_ops` of its CSE'd statements; "
-            "parameter-only values hoisted out of the loop). lambdify with CSE executes "
-            f"{v['ops_cse']} NumPy operations per point ({v['trig_cse']} of them sin/cos). Measured on this core in "
-            f"this run (best of repeated runs): scalar {v['flop_rate'] / 1e9:.2f} "
-            f"Gflop/s (`_flop_chains`: 12 independent mul+add chains), packed {v['simd_rate'] / 1e9:.2f} Gflop/s "
-            "(`_simd_flops`: a loop LLVM vectorises, "
-            + (f"{sl} lanes in its machine code" if sl else "lanes not inspected") + "; no FMA, as in the kernels); "
-            f"per point in vectorised loops over one block (1024 points in L1): a (sin, cos) pair from "
-            f"`runtime.vecmath.sincos` {sc['vecmath_l1']:.2f} ns, a division {ds['div']:.2f} ns, a square root "
-            f"{ds['sqrt']:.2f} ns. SIMD arithmetic limit = the larger of the multiply/add ports' work "
-            f"(({v['ops']} - {lp['sqrt']} - {lp['div']}) ops / packed rate + {v['pairs']} pairs = {b['fp']:.1f} ns) "
-            f"and the divider's ({lp['sqrt']} sqrt + {lp['div']} divisions = {b['divider']:.1f} ns): "
-            f"{b['limit']:.1f} ns/point.", "",
-            "Set-up (s): " + ", ".join(f"{k} {t:.2f}" for k, t in kc.build_s.items()), "")
+    rep.add(
+        f"Op count: the generated vectorised loop of piece {PIECE} does {v['ops']} ops ({lp['sqrt']} of them "
+        f"sqrt, {lp['div']} divisions) and {v['pairs']} sin/cos pairs per point, and {v['per_call_ops']} ops once "
+        "before the loop (its `# ops` / `# piece` comment: SymPy `count_ops` of its CSE'd statements; "
+        "parameter-only values hoisted out of the loop). lambdify with CSE executes "
+        f"{v['ops_cse']} NumPy operations per point ({v['trig_cse']} of them sin/cos). Measured on this core in "
+        f"this run (best of repeated runs): scalar {v['flop_rate'] / 1e9:.2f} "
+        f"Gflop/s (`_flop_chains`: 12 independent mul+add chains), packed {v['simd_rate'] / 1e9:.2f} Gflop/s "
+        "(`_simd_flops`: a loop LLVM vectorises, "
+        + (f"{sl} lanes in its machine code" if sl else "lanes not inspected")
+        + "; no FMA, as in the kernels); "
+        f"per point in vectorised loops over one block (1024 points in L1): a (sin, cos) pair from "
+        f"`runtime.vecmath.sincos` {sc['vecmath_l1']:.2f} ns, a division {ds['div']:.2f} ns, a square root "
+        f"{ds['sqrt']:.2f} ns. SIMD arithmetic limit = the larger of the multiply/add ports' work "
+        f"(({v['ops']} - {lp['sqrt']} - {lp['div']}) ops / packed rate + {v['pairs']} pairs = {b['fp']:.1f} ns) "
+        f"and the divider's ({lp['sqrt']} sqrt + {lp['div']} divisions = {b['divider']:.1f} ns): "
+        f"{b['limit']:.1f} ns/point.",
+        "",
+        "Set-up (s): " + ", ".join(f"{k} {t:.2f}" for k, t in kc.build_s.items()),
+        "",
+    )

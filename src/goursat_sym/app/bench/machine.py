@@ -19,8 +19,21 @@ import numpy as np
 from ...runtime import vecmath
 from .common import Config, best_of_interleaved, table, timed
 
-__all__ = ["flop_rate", "simd_flop_rate", "simd_loop_asm", "div_sqrt_ns", "sincos_ns", "packed_counts", "lanes",
-           "loop_asm_counts", "svml_on", "simd_width", "cpu_model", "versions", "machine_lines"]
+__all__ = [
+    "flop_rate",
+    "simd_flop_rate",
+    "simd_loop_asm",
+    "div_sqrt_ns",
+    "sincos_ns",
+    "packed_counts",
+    "lanes",
+    "loop_asm_counts",
+    "svml_on",
+    "simd_width",
+    "cpu_model",
+    "versions",
+    "machine_lines",
+]
 
 
 @numba.njit(error_model="numpy")
@@ -207,12 +220,15 @@ def sincos_ns(repeats: int) -> dict[str, float]:
     rng = np.random.default_rng(0)
     x, xb = rng.uniform(-3.0, 3.0, 1_000_000), rng.uniform(-3.0, 3.0, 1024)
     s, c, sb, cb = np.empty_like(x), np.empty_like(x), np.empty_like(xb), np.empty_like(xb)
-    fns = {"vecmath": lambda: _vec_sincos(x, s, c, 1), "libm": lambda: _libm_sincos(x, s, c, 1),
-           "numpy": lambda: (np.sin(x, out=s), np.cos(x, out=c)),
-           "vecmath_l1": lambda: _vec_sincos(xb, sb, cb, 1000), "libm_l1": lambda: _libm_sincos(xb, sb, cb, 1000)}
+    fns = {
+        "vecmath": lambda: _vec_sincos(x, s, c, 1),
+        "libm": lambda: _libm_sincos(x, s, c, 1),
+        "numpy": lambda: (np.sin(x, out=s), np.cos(x, out=c)),
+        "vecmath_l1": lambda: _vec_sincos(xb, sb, cb, 1000),
+        "libm_l1": lambda: _libm_sincos(xb, sb, cb, 1000),
+    }
     timed_ = best_of_interleaved(fns, max(repeats, 3))
-    per = {"vecmath": x.size, "libm": x.size, "numpy": x.size, "vecmath_l1": 1000 * xb.size,
-           "libm_l1": 1000 * xb.size}
+    per = {"vecmath": x.size, "libm": x.size, "numpy": x.size, "vecmath_l1": 1000 * xb.size, "libm_l1": 1000 * xb.size}
     return {k: t * 1e9 / per[k] for k, (t, _) in timed_.items()}
 
 
@@ -280,19 +296,28 @@ def versions() -> dict[str, str]:
         se = f"{symengine.__version__} (LLVM {'yes' if getattr(symengine, 'have_llvm', False) else 'no'})"
     except ImportError:
         se = "not installed"
-    return {"Python": platform.python_version(), "NumPy": np.__version__, "SymPy": sympy.__version__,
-            "Numba": numba.__version__, "llvmlite": llvmlite.__version__, "SymEngine": se, "SciPy": scipy.__version__}
+    return {
+        "Python": platform.python_version(),
+        "NumPy": np.__version__,
+        "SymPy": sympy.__version__,
+        "Numba": numba.__version__,
+        "llvmlite": llvmlite.__version__,
+        "SymEngine": se,
+        "SciPy": scipy.__version__,
+    }
 
 
 def machine_lines(cfg: Config, load0: float) -> list[str]:
     """The machine table of docs/benchmarks.md."""
     flags = _cpuinfo()
     simd = [f for f in ("avx512f", "avx2", "fma") if re.search(rf"\b{f}\b", flags)]
-    rows = [("date", datetime.datetime.now().isoformat(timespec="seconds")),
-            ("platform", platform.platform()),
-            ("CPU", f"{cpu_model()} ({', '.join(simd) or 'no AVX'})"),
-            ("cores (os.cpu_count)", str(os.cpu_count())),
-            *((k, s) for k, s in versions().items()),
-            ("load average at start", f"{load0:.2f}"),
-            ("mode", "quick (--quick)" if cfg.quick else f"full, best of {cfg.repeats} interleaved rounds")]
+    rows = [
+        ("date", datetime.datetime.now().isoformat(timespec="seconds")),
+        ("platform", platform.platform()),
+        ("CPU", f"{cpu_model()} ({', '.join(simd) or 'no AVX'})"),
+        ("cores (os.cpu_count)", str(os.cpu_count())),
+        *((k, s) for k, s in versions().items()),
+        ("load average at start", f"{load0:.2f}"),
+        ("mode", "quick (--quick)" if cfg.quick else f"full, best of {cfg.repeats} interleaved rounds"),
+    ]
     return table(("", ""), rows)

@@ -25,8 +25,18 @@ from .cases import NU, SIGMA, density
 from .common import Report, rel1d
 from .expressions import family_exprs
 
-__all__ = ["DENSITY_TOL", "Peers", "build_peers", "fold_scalar", "fold_vector", "density_np", "density_math",
-           "check_peers", "nquad_energy", "trapezoid_energy"]
+__all__ = [
+    "DENSITY_TOL",
+    "Peers",
+    "build_peers",
+    "fold_scalar",
+    "fold_vector",
+    "density_np",
+    "density_math",
+    "check_peers",
+    "nquad_energy",
+    "trapezoid_energy",
+]
 
 #: Agreement of the lambdified bending density / fold integrand with the compiled ones (max|a-b| / max|b|).
 DENSITY_TOL = 1e-10
@@ -64,11 +74,23 @@ def build_peers(s: GoursatSurface) -> Peers:
         sides = []
         for k, e in ((kl, float(st.eps[il])), (kr, float(st.eps[ir]))):
             nd = family_exprs(s, k, "normal_delta")
-            sides.append((sp.lambdify((u, v, h, eps), nd, "math", cse=True),
-                          sp.lambdify((u, v, h, eps), nd, "numpy", cse=True), e))
+            sides.append(
+                (
+                    sp.lambdify((u, v, h, eps), nd, "math", cse=True),
+                    sp.lambdify((u, v, h, eps), nd, "numpy", cse=True),
+                    e,
+                )
+            )
         G = family_exprs(s, kr, "forms")[2]
-        folds.append({"u": float(uf), "sides": sides, "G_math": sp.lambdify((u, v, h, eps), G, "math"),
-                      "G_np": sp.lambdify((u, v, h, eps), G, "numpy"), "eps_r": float(st.eps[ir])})
+        folds.append(
+            {
+                "u": float(uf),
+                "sides": sides,
+                "G_math": sp.lambdify((u, v, h, eps), G, "math"),
+                "G_np": sp.lambdify((u, v, h, eps), G, "numpy"),
+                "eps_r": float(st.eps[ir]),
+            }
+        )
     return Peers(s, bm, bn, folds, time.perf_counter() - t0)
 
 
@@ -103,9 +125,9 @@ def density_np(peers: Peers, uu: np.ndarray, vv: np.ndarray, h: float, chunk: in
     s = peers.s
     out = np.empty(uu.shape)
     for lo in range(0, uu.size, chunk):
-        u_, v_ = uu[lo:lo + chunk], vv[lo:lo + chunk]
+        u_, v_ = uu[lo : lo + chunk], vv[lo : lo + chunk]
         pid, e = piece_index(s.junctions, u_), s.structure.eps_at(u_)
-        o = out[lo:lo + chunk]
+        o = out[lo : lo + chunk]
         for k, f in enumerate(peers.bend_np):
             m = pid == k
             if m.any():
@@ -141,18 +163,24 @@ def check_peers(peers: Peers, h: float, seed: int, rep: Report) -> None:
     mine, ref = density_np(peers, uu, vv, h), density(s, uu, vv, h, NU)
     f = density_math(peers, h)
     scalar = np.array([f(a, b) for a, b in zip(uu[:500], vv[:500])])
-    rep.check(f"bending density at h={h:g}: lambdified NumPy vs compiled (4000 random points)",
-              rel1d(mine, ref), DENSITY_TOL)
-    rep.check(f"bending density at h={h:g}: lambdified math (nquad's) vs compiled (500 points)",
-              rel1d(scalar, ref[:500]), DENSITY_TOL)
+    rep.check(
+        f"bending density at h={h:g}: lambdified NumPy vs compiled (4000 random points)", rel1d(mine, ref), DENSITY_TOL
+    )
+    rep.check(
+        f"bending density at h={h:g}: lambdified math (nquad's) vs compiled (500 points)",
+        rel1d(scalar, ref[:500]),
+        DENSITY_TOL,
+    )
     for i, fd in enumerate(peers.fold):
         v = rng.uniform(*s.v_range, 500)
         ref_f = _fold_integrand(s.compiled, i, v, h)
-        rep.check(f"fold {i} integrand at h={h:g}: lambdified NumPy vs compiled", rel1d(fold_vector(fd, v, h),
-                  ref_f), DENSITY_TOL)
+        rep.check(
+            f"fold {i} integrand at h={h:g}: lambdified NumPy vs compiled",
+            rel1d(fold_vector(fd, v, h), ref_f),
+            DENSITY_TOL,
+        )
         sc = np.array([fold_scalar(fd, x, h) for x in v[:100]])
-        rep.check(f"fold {i} integrand at h={h:g}: lambdified math vs compiled", rel1d(sc, ref_f[:100]),
-                  DENSITY_TOL)
+        rep.check(f"fold {i} integrand at h={h:g}: lambdified math vs compiled", rel1d(sc, ref_f[:100]), DENSITY_TOL)
 
 
 def nquad_energy(peers: Peers, h: float, epsrel: float) -> tuple[float, int, int]:
@@ -174,8 +202,14 @@ def nquad_energy(peers: Peers, h: float, epsrel: float) -> tuple[float, int, int
         vb, _ = integrate.nquad(f, [s.u_range, s.v_range], opts=[{"points": br[1:-1], **opts}, opts])
         vf = 0.0
         for fd in peers.fold:
-            q, _ = integrate.quad(lambda v, fd=fd: fold_scalar(fd, v, h), *s.v_range, epsrel=epsrel, epsabs=0.0,
-                                  limit=200, full_output=False)
+            q, _ = integrate.quad(
+                lambda v, fd=fd: fold_scalar(fd, v, h),
+                *s.v_range,
+                epsrel=epsrel,
+                epsabs=0.0,
+                limit=200,
+                full_output=False,
+            )
             vf += 0.5 * SIGMA * q
     return vb + vf, count[0], len(caught)
 

@@ -33,6 +33,8 @@ def quick_benchmark(n: int) -> list[str]:
     s.kernels("curvature", s.param_values, *args, pid=pid)  # compile / load
     best = min(_timed(lambda: s.kernels("curvature", s.param_values, *args, pid=pid)) for _ in range(5))
     t = _timed(lambda: s.bending_energy(0.1, rtol=1e-8))
-    return [f"curvature kernel (K, H, k1, k2), {n} points of one banana arc: {best / n * 1e9:.1f} ns/point",
-            f"bending energy, three-arc banana, rtol 1e-8: {t * 1e3:.1f} ms per h value",
-            "full comparisons against peers: python scripts/bench_kernels.py, python scripts/bench_tradeoff.py"]
+    return [
+        f"curvature kernel (K, H, k1, k2), {n} points of one banana arc: {best / n * 1e9:.1f} ns/point",
+        f"bending energy, three-arc banana, rtol 1e-8: {t * 1e3:.1f} ms per h value",
+        "full comparisons against peers: python scripts/bench_kernels.py, python scripts/bench_tradeoff.py",
+    ]

@@ -57,8 +57,15 @@ def _generate(name: str) -> dict[str, Any]:
     t3 = time.perf_counter()
     path = write_atomic(cache_dir() / f"{es.name}.py", text)
     t4 = time.perf_counter()
-    return {"surface_s": t1 - t0, "derive_s": t2 - t1, "cse_print_s": t3 - t2, "write_s": t4 - t3,
-            "generation_s": t4 - t1, "path": str(path), "families": list(es.families)}
+    return {
+        "surface_s": t1 - t0,
+        "derive_s": t2 - t1,
+        "cse_print_s": t3 - t2,
+        "write_s": t4 - t3,
+        "generation_s": t4 - t1,
+        "path": str(path),
+        "families": list(es.families),
+    }
 
 
 def _kernel_calls(name: str) -> dict[str, Any]:
@@ -120,8 +127,9 @@ def measure(name: str) -> dict[str, Any]:
     return {**steps, "sizes": sizes}
 
 
-def run_scene_cost(scenes: tuple[str, ...] = ("shape_only", "quickstart"), repeat: int = 1,
-                   as_json: bool = False) -> dict[str, list[dict[str, Any]]]:
+def run_scene_cost(
+    scenes: tuple[str, ...] = ("shape_only", "quickstart"), repeat: int = 1, as_json: bool = False
+) -> dict[str, list[dict[str, Any]]]:
     """Measure each scene ``repeat`` times (fresh caches) and print a table of medians (or the raw JSON).
 
     Raises ValueError for a ``[banana]`` scene (its module is prebuilt).
@@ -130,8 +138,10 @@ def run_scene_cost(scenes: tuple[str, ...] = ("shape_only", "quickstart"), repea
 
     for name in scenes:
         if not isinstance(_scene(name).spec, SurfaceSpec):
-            raise ValueError(f"scene cost: expected user-surface scenes, got {name}, a [banana] scene (prebuilt "
-                             "module). Give a scene with a [surface] table.")
+            raise ValueError(
+                f"scene cost: expected user-surface scenes, got {name}, a [banana] scene (prebuilt "
+                "module). Give a scene with a [surface] table."
+            )
     results = {name: [measure(name) for _ in range(repeat)] for name in scenes}
     if as_json:
         print(json.dumps(results, indent=2))
@@ -161,9 +171,14 @@ def _print_table(results: dict[str, list[dict[str, Any]]], scenes: tuple[str, ..
         ("generation total (s)", lambda n: f"{med(n, 'generate', 'generation_s'):.2f}"),
         ("cold compile, all kernels (s)", lambda n: f"{med(n, 'cold', 'calls_s'):.2f}"),
         ("warm load from Numba cache (s)", lambda n: f"{med(n, 'warm', 'calls_s'):.2f}"),
-        ("process wall: gen / cold / warm (s)", lambda n: f"{med(n, 'generate', 'process_s'):.1f} / "
-                                                          f"{med(n, 'cold', 'process_s'):.1f} / "
-                                                          f"{med(n, 'warm', 'process_s'):.1f}"),
+        (
+            "process wall: gen / cold / warm (s)",
+            lambda n: (
+                f"{med(n, 'generate', 'process_s'):.1f} / "
+                f"{med(n, 'cold', 'process_s'):.1f} / "
+                f"{med(n, 'warm', 'process_s'):.1f}"
+            ),
+        ),
         ("module size (kB)", lambda n: f"{first(n, 'module_bytes') / 1e3:.1f}"),
         ("module lines", lambda n: str(first(n, "module_lines"))),
         ("njit functions", lambda n: str(first(n, "njit_functions"))),
@@ -175,8 +190,10 @@ def _print_table(results: dict[str, list[dict[str, Any]]], scenes: tuple[str, ..
     print(f"{'':{w0}s}  " + "  ".join(f"{n:>{w}s}" for n, w in zip(scenes, widths)))
     for label, fn in rows:
         print(f"{label:{w0}s}  " + "  ".join(f"{fn(n):>{w}s}" for n, w in zip(scenes, widths)))
-    print(f"({repeat} fresh cache(s) per scene, medians; the derivation computes every family's expressions "
-          "whatever the scene asks for)")
+    print(
+        f"({repeat} fresh cache(s) per scene, medians; the derivation computes every family's expressions "
+        "whatever the scene asks for)"
+    )
     for n in scenes:
         per = results[n][0]["cold"]["per_family_s"]
         print(f"cold compile per family, {n}: " + ", ".join(f"{k} {v:.2f}" for k, v in per.items()))

@@ -24,8 +24,16 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-__all__ = ["find_function", "kernel_source", "kernel_ops", "block_ops", "block_source", "trig_counts", "loop_counts",
-           "row_kernel_name"]
+__all__ = [
+    "find_function",
+    "kernel_source",
+    "kernel_ops",
+    "block_ops",
+    "block_source",
+    "trig_counts",
+    "loop_counts",
+    "row_kernel_name",
+]
 
 _BLOCK_OPS = re.compile(r"# ops: (\d+) per (?:point|grid node), (\d+) sin/cos pairs?(?:; (\d+) per call)?")
 
@@ -94,14 +102,17 @@ def block_source(mod: ModuleType, family: str, piece: int) -> tuple[tuple[int, i
     if find_function(mod, name) is not None:
         return block_ops(mod, name), kernel_source(mod, name)
     src = kernel_source(mod, family)
-    m = re.search(rf"^( *)# piece {piece}: (\d+) ops per point, (\d+) sin/cos pairs?, (\d+) per (?:block|call)$",
-                  src, re.M)
+    m = re.search(
+        rf"^( *)# piece {piece}: (\d+) ops per point, (\d+) sin/cos pairs?, (\d+) per (?:block|call)$", src, re.M
+    )
     if m is None:
-        raise RuntimeError(f"expected _{family}_blk_{piece} or a '# piece {piece}: N ops per point, M sin/cos "
-                           f"pairs, H per block' comment in {family} of {mod.__file__}, got neither")
+        raise RuntimeError(
+            f"expected _{family}_blk_{piece} or a '# piece {piece}: N ops per point, M sin/cos "
+            f"pairs, H per block' comment in {family} of {mod.__file__}, got neither"
+        )
     indent = len(m.group(1))
     lines = []
-    for line in src[m.end():].splitlines()[1:]:
+    for line in src[m.end() :].splitlines()[1:]:
         if line.strip() and len(line) - len(line.lstrip(" ")) < indent:
             break
         lines.append(line)
@@ -117,8 +128,10 @@ def block_ops(mod: ModuleType, name: str) -> tuple[int, int, int]:
     """
     m = _BLOCK_OPS.search(kernel_source(mod, name))
     if m is None:
-        raise RuntimeError(f"expected a '# ops: N per point, M sin/cos pairs; H per call' comment in {name} of "
-                           f"{mod.__file__}, got none")
+        raise RuntimeError(
+            f"expected a '# ops: N per point, M sin/cos pairs; H per call' comment in {name} of "
+            f"{mod.__file__}, got none"
+        )
     return int(m.group(1)), int(m.group(2)), int(m.group(3) or 0)
 
 
@@ -154,6 +167,10 @@ def loop_counts(src: str) -> dict[str, int]:
     head, body = (parts[0], parts[1]) if len(parts) == 2 else (src, "")
     libm = r"math\.(?:sin|cos)\("
     divs = re.sub(r"\d+\.\d+/\d+\.\d+", "", body).count("/")  # (1.0/2.0) is a constant, not a division
-    return {"sincos": len(re.findall(r"(?<![\w.])sincos\(", body)), "libm": len(re.findall(libm, body)),
-            "sqrt": len(re.findall(r"math\.sqrt\(", body)), "div": divs,
-            "libm_per_call": len(re.findall(libm, head))}
+    return {
+        "sincos": len(re.findall(r"(?<![\w.])sincos\(", body)),
+        "libm": len(re.findall(libm, body)),
+        "sqrt": len(re.findall(r"math\.sqrt\(", body)),
+        "div": divs,
+        "libm_per_call": len(re.findall(libm, head)),
+    }

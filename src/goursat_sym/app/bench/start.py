@@ -57,14 +57,26 @@ print(json.dumps(dict(zip(keys, d)) | {"file": mod.__file__, "hits": hits, "miss
 """
 
 #: The stages the child times, in order.
-START_KEYS = ("numpy", "scipy_optimize", "scipy_integrate", "sympy", "numba", "goursat_sym", "surface", "module",
-              "structure", "first_energy", "second_energy")
+START_KEYS = (
+    "numpy",
+    "scipy_optimize",
+    "scipy_integrate",
+    "sympy",
+    "numba",
+    "goursat_sym",
+    "surface",
+    "module",
+    "structure",
+    "first_energy",
+    "second_energy",
+)
 
 
 def run_start_child(mode: str, cache: str, h: float, rtol: float) -> dict[str, Any]:
     """One fresh process ("user": the module from ``cache``; "builtin": as shipped); its stage times and wall."""
-    return run_python(_START_CHILD, json.dumps([SURFACE_ARGS, mode, h, rtol]), env=fresh_cache_env(cache),
-                      what=f"cold-start ({mode})")
+    return run_python(
+        _START_CHILD, json.dumps([SURFACE_ARGS, mode, h, rtol]), env=fresh_cache_env(cache), what=f"cold-start ({mode})"
+    )
 
 
 def _where(path: str) -> str:
@@ -90,26 +102,40 @@ def section_start(cfg: Config, rep: Report, tmp: str) -> None:
         rep.check("cold start: expected Numba cache misses in (a) and only hits in (b) (1 = not so)", 1.0, 0.0)
     e = [r["energy"] for r in runs.values()]
     rep.check("cold start: the three processes' first energies agree (relative)", (max(e) - min(e)) / abs(e[0]), 1e-14)
-    labels = ["import numpy", "import scipy.optimize (with scipy.linalg)", "import scipy.integrate, scipy.fft (rest)",
-              "import sympy", "import numba", "import goursat_sym",
-              "banana_surface(...)", "load_module (a: derive + CSE + print + write; all: import + hash check)",
-              "folded surface (tangency points: profile kernel)", "first total_energy (compile or cache load + run)",
-              "second total_energy (run only)"]
+    labels = [
+        "import numpy",
+        "import scipy.optimize (with scipy.linalg)",
+        "import scipy.integrate, scipy.fft (rest)",
+        "import sympy",
+        "import numba",
+        "import goursat_sym",
+        "banana_surface(...)",
+        "load_module (a: derive + CSE + print + write; all: import + hash check)",
+        "folded surface (tangency points: profile kernel)",
+        "first total_energy (compile or cache load + run)",
+        "second total_energy (run only)",
+    ]
     rows = [[lab] + [f"{r[k]:.2f}" for r in runs.values()] for k, lab in zip(START_KEYS, labels)]
     rows.append(["Numba cache hits / misses"] + [f"{r['hits']} / {r['misses']}" for r in runs.values()])
     rows.append(["module loaded from"] + [_where(r["file"]) for r in runs.values()])
     rows.append(["**process wall time** (interpreter start to exit)"] + [f"**{r['wall']:.2f}**" for r in runs.values()])
-    rep.add("## 3. Cold start", "",
-            f"A new process computes `total_energy(h={h}, rtol={rtol:g})` of the folded banana and exits; seconds "
-            "per stage, timed inside the process, and the process wall time measured by the parent.", "",
-            "* **(a) no cache**: `GOURSAT_SYM_CACHE` is a new empty temporary directory and the process loads "
-            "the banana kernels with `load_module(es, builtin=False)`, the path of a user-defined surface: "
-            "the module is derived (SymPy jets and geometry), CSE'd, printed and written there, imported, and "
-            "Numba compiles every family the energy uses, writing its cache to `numba/` there. "
-            "Not cold: Python's own bytecode caches and the OS file cache (the packages were imported before).",
-            "* **(b) warm cache**: the same directory again: the module's hash is checked and Numba loads the "
-            "machine code from its cache.",
-            "* **(c) built-in**: `banana_surface(...)` as a user gets it: `generated/banana.py` and the Numba cache "
-            "in the kernel cache's `numba/` (warm: this run's own section 2 used it).", "",
-            *table(("stage [s]", *runs), rows),
-            f"For scale: a bare `python -c pass` takes {bare:.2f} s (interpreter start and exit, site packages).", "")
+    rep.add(
+        "## 3. Cold start",
+        "",
+        f"A new process computes `total_energy(h={h}, rtol={rtol:g})` of the folded banana and exits; seconds "
+        "per stage, timed inside the process, and the process wall time measured by the parent.",
+        "",
+        "* **(a) no cache**: `GOURSAT_SYM_CACHE` is a new empty temporary directory and the process loads "
+        "the banana kernels with `load_module(es, builtin=False)`, the path of a user-defined surface: "
+        "the module is derived (SymPy jets and geometry), CSE'd, printed and written there, imported, and "
+        "Numba compiles every family the energy uses, writing its cache to `numba/` there. "
+        "Not cold: Python's own bytecode caches and the OS file cache (the packages were imported before).",
+        "* **(b) warm cache**: the same directory again: the module's hash is checked and Numba loads the "
+        "machine code from its cache.",
+        "* **(c) built-in**: `banana_surface(...)` as a user gets it: `generated/banana.py` and the Numba cache "
+        "in the kernel cache's `numba/` (warm: this run's own section 2 used it).",
+        "",
+        *table(("stage [s]", *runs), rows),
+        f"For scale: a bare `python -c pass` takes {bare:.2f} s (interpreter start and exit, site packages).",
+        "",
+    )

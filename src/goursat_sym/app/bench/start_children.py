@@ -109,20 +109,26 @@ def readme_script(readme: str) -> str:
     """
     m = re.search(r"^## Ten lines\s*$.*?^```pycon\s*$(.*?)^```\s*$", readme, flags=re.M | re.S)
     if m is None:
-        raise ValueError("README: expected a ```pycon block under '## Ten lines', got none. "
-                         "Point the benchmark at the project's README.md.")
+        raise ValueError(
+            "README: expected a ```pycon block under '## Ten lines', got none. "
+            "Point the benchmark at the project's README.md."
+        )
     statements: list[list[str]] = []
     for line in m.group(1).splitlines():
         if line.startswith(">>> "):
             statements.append([line[4:]])
         elif line.startswith("... ") and statements:
             statements[-1].append(line[4:])
-    out = ["import json, sys, time", "_marks = [['start', time.time()]]",
-           "def _mark(label):", "    _marks.append([label, time.time()])"]
+    out = [
+        "import json, sys, time",
+        "_marks = [['start', time.time()]]",
+        "def _mark(label):",
+        "    _marks.append([label, time.time()])",
+    ]
     for st in statements:
         label = st[0].split("#")[0].strip()
         if len(label) > 40 and "(" in label:
-            label = label[:label.index("(")] + "(...)"
+            label = label[: label.index("(")] + "(...)"
         out += st + [f"_mark({label!r})"]
     out.append(f"print(json.dumps({{'marks': _marks, 'modules': {MODULES_JSON}}}))")
     return "\n".join(out) + "\n"

@@ -96,8 +96,15 @@ def _bare() -> float:
     return timed(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True, capture_output=True))
 
 
-def _series(cfg: StartConfig, code: str, args: Callable[[int], list[str]], env: Callable[[int], dict[str, str]],
-            cwd: str, what: str, warmup: int | None = None) -> tuple[list[dict[str, Any]], list[float]]:
+def _series(
+    cfg: StartConfig,
+    code: str,
+    args: Callable[[int], list[str]],
+    env: Callable[[int], dict[str, str]],
+    cwd: str,
+    what: str,
+    warmup: int | None = None,
+) -> tuple[list[dict[str, Any]], list[float]]:
     """The timed runs' child outputs and the bare interpreter's times beside them (warm-up runs dropped)."""
     n_warm = cfg.warmup if warmup is None else warmup
     results, bare = [], []
@@ -110,16 +117,31 @@ def _series(cfg: StartConfig, code: str, args: Callable[[int], list[str]], env: 
     return results, bare
 
 
-def _row(what: str, target: str, limit: float, results: list[dict[str, Any]], bare: list[float],
-         value: Callable[[dict[str, Any]], float], note: str = "") -> Row:
+def _row(
+    what: str,
+    target: str,
+    limit: float,
+    results: list[dict[str, Any]],
+    bare: list[float],
+    value: Callable[[dict[str, Any]], float],
+    note: str = "",
+) -> Row:
     per_stage: dict[str, list[float]] = {}
     for r in results:
         for k, t in _stages(r).items():
             per_stage.setdefault(k, []).append(t)
     modules = {k: any(r["modules"][k] for r in results) for k in results[0]["modules"]}
-    return Row(what, target, limit, statistics.median(value(r) for r in results), bare=statistics.median(bare),
-               runs=len(results), stages={k: statistics.median(v) for k, v in per_stage.items()}, modules=modules,
-               note=note)
+    return Row(
+        what,
+        target,
+        limit,
+        statistics.median(value(r) for r in results),
+        bare=statistics.median(bare),
+        runs=len(results),
+        stages={k: statistics.median(v) for k, v in per_stage.items()},
+        modules=modules,
+        note=note,
+    )
 
 
 def _wall(r: dict[str, Any]) -> float:
@@ -147,8 +169,14 @@ def measure_rows(cfg: StartConfig, tmp: str) -> tuple[list[Row], dict[str, Any]]
     def cli(*argv: str) -> Callable[[int], list[str]]:
         return lambda i: [json.dumps(list(argv))]
 
-    def series(specs: list[RowSpec], code: str, args: Callable[[int], list[str]],
-               env: Callable[[int], dict[str, str]], what: str, warmup: int | None = None) -> list[dict[str, Any]]:
+    def series(
+        specs: list[RowSpec],
+        code: str,
+        args: Callable[[int], list[str]],
+        env: Callable[[int], dict[str, str]],
+        what: str,
+        warmup: int | None = None,
+    ) -> list[dict[str, Any]]:
         try:
             res, bare = _series(cfg, code, args, env, tmp, what, warmup)
         except RuntimeError as e:
@@ -160,30 +188,84 @@ def measure_rows(cfg: StartConfig, tmp: str) -> tuple[list[Row], dict[str, Any]]
         return res
 
     for argv in (["--help"], ["energy", "--help"]):
-        series([(f"`goursat-sym {' '.join(argv)}`", "<= 0.3 s", 0.3, _wall, "")], CLI_CHILD, cli(*argv), warm,
-               "cli help")
-    series([("`goursat-sym energy --h 0.1 --rtol 1e-8` (built-in quickstart scene), warm cache", "<= 1.0 s", 1.0,
-             _wall, "")], CLI_CHILD, cli("energy", "--h", "0.1", "--rtol", "1e-8"), warm, "cli energy",
-           warmup=max(1, cfg.warmup))
-    res = series([("new process to the first `total_energy` of a built-in banana, warm", "<= 1.0 s", 1.0,
-                   lambda r: _to_mark(r, "first total_energy"), "time from launch to the energy")],
-                 BANANA_CHILD, lambda i: [], warm, "banana", warmup=max(1, cfg.warmup))
+        series(
+            [(f"`goursat-sym {' '.join(argv)}`", "<= 0.3 s", 0.3, _wall, "")], CLI_CHILD, cli(*argv), warm, "cli help"
+        )
+    series(
+        [
+            (
+                "`goursat-sym energy --h 0.1 --rtol 1e-8` (built-in quickstart scene), warm cache",
+                "<= 1.0 s",
+                1.0,
+                _wall,
+                "",
+            )
+        ],
+        CLI_CHILD,
+        cli("energy", "--h", "0.1", "--rtol", "1e-8"),
+        warm,
+        "cli energy",
+        warmup=max(1, cfg.warmup),
+    )
+    res = series(
+        [
+            (
+                "new process to the first `total_energy` of a built-in banana, warm",
+                "<= 1.0 s",
+                1.0,
+                lambda r: _to_mark(r, "first total_energy"),
+                "time from launch to the energy",
+            )
+        ],
+        BANANA_CHILD,
+        lambda i: [],
+        warm,
+        "banana",
+        warmup=max(1, cfg.warmup),
+    )
     raw["banana_energies"] = [r["energy"] for r in res]
     constants = [repr(round(2.0 + 0.2 * rng.random(), 12)) for _ in range(cfg.warmup + cfg.runs)]
     surface = "new user surface `U1 = c + cos(u)` (random c), one piece, one fold, empty cache"
-    series([(f"{surface}: new process to the first `points`", "<= 4 s", 4.0, lambda r: _to_mark(r, "first points"),
-             "time from launch to the points"),
-            (f"{surface}: new process to the first `total_energy` (after the points)", "<= 8 s", 8.0,
-             lambda r: _to_mark(r, "first total_energy"), "same processes; launch to the energy")],
-           USER_CHILD, lambda i: [constants[i]], fresh, "user surface")
+    series(
+        [
+            (
+                f"{surface}: new process to the first `points`",
+                "<= 4 s",
+                4.0,
+                lambda r: _to_mark(r, "first points"),
+                "time from launch to the points",
+            ),
+            (
+                f"{surface}: new process to the first `total_energy` (after the points)",
+                "<= 8 s",
+                8.0,
+                lambda r: _to_mark(r, "first total_energy"),
+                "same processes; launch to the energy",
+            ),
+        ],
+        USER_CHILD,
+        lambda i: [constants[i]],
+        fresh,
+        "user surface",
+    )
     readme = 'README "Ten lines" (its pycon block as a script), empty cache'
     if README.is_file():
-        series([(readme, "<= 12 s", 12.0, _wall, "")], readme_script(README.read_text(encoding="utf-8")),
-               lambda i: [], fresh, "README")
+        series(
+            [(readme, "<= 12 s", 12.0, _wall, "")],
+            readme_script(README.read_text(encoding="utf-8")),
+            lambda i: [],
+            fresh,
+            "README",
+        )
     else:
         rows.append(Row(readme, "<= 12 s", 12.0, None, note=f"no README at {README}"))
-    series([("`goursat-sym run shape_only`, empty cache", "<= 6 s", 6.0, _wall, "")], CLI_CHILD,
-           lambda i: [json.dumps(["run", "shape_only", "--out", f"shape_only_{i}"])], fresh, "run shape_only")
+    series(
+        [("`goursat-sym run shape_only`, empty cache", "<= 6 s", 6.0, _wall, "")],
+        CLI_CHILD,
+        lambda i: [json.dumps(["run", "shape_only", "--out", f"shape_only_{i}"])],
+        fresh,
+        "run shape_only",
+    )
     return rows, raw
 
 
@@ -209,18 +291,29 @@ def section_startup(cfg: Config, rep: Report, tmp: str, start: StartConfig | Non
     first_q = sc.sweep_quantities[0]
     sweep_row = f"`sweep` of 40 points (`{first_q}`) on 2 local processes vs serial, second call"
     try:
-        sweeps = measure_sweep_calls(sc.sweep_quantities, sc.sweep_runs,
-                                     fresh_cache_env(tempfile.mkdtemp(dir=tmp)), cwd=tmp)
+        sweeps = measure_sweep_calls(
+            sc.sweep_quantities, sc.sweep_runs, fresh_cache_env(tempfile.mkdtemp(dir=tmp)), cwd=tmp
+        )
     except RuntimeError as e:
         sweeps, last = None, [line for line in str(e).splitlines() if line.strip()][-1][:200]
         raw["failures"].append(f"sweep: {last}")
         rows.append(Row(sweep_row, ">= 1.6x", 1.6, None, unit="x", note=f"failed: {last}"))
     else:
         ratio = speedups(sweeps)
-        others = ", ".join(f"`{q}` {ratio[q]['second']:.2f}x (first call {ratio[q]['first']:.2f}x)"
-                           for q in sc.sweep_quantities[1:])
-        rows.append(Row(sweep_row, ">= 1.6x", 1.6, ratio[first_q]["second"], unit="x", runs=sc.sweep_runs,
-                        note=f"first call {ratio[first_q]['first']:.2f}x" + (f"; {others}" if others else "")))
+        others = ", ".join(
+            f"`{q}` {ratio[q]['second']:.2f}x (first call {ratio[q]['first']:.2f}x)" for q in sc.sweep_quantities[1:]
+        )
+        rows.append(
+            Row(
+                sweep_row,
+                ">= 1.6x",
+                1.6,
+                ratio[first_q]["second"],
+                unit="x",
+                runs=sc.sweep_runs,
+                note=f"first call {ratio[first_q]['first']:.2f}x" + (f"; {others}" if others else ""),
+            )
+        )
     for failure in raw["failures"]:
         rep.check(f"start-up: processes exit with status 0 ({failure}) (1 = not so)", 1.0, 0.0)
     e = raw["banana_energies"]
@@ -231,24 +324,50 @@ def section_startup(cfg: Config, rep: Report, tmp: str, start: StartConfig | Non
     for r in rows:
         value = "n/a" if r.value is None else f"{r.value:.2f}x" if r.unit == "x" else f"{r.value:.2f}"
         bare = "-" if r.bare is None else f"{r.bare:.2f}"
-        cells.append([r.what, r.target, value, bare, str(r.runs or "-"), _fmt_modules(r.modules), _met(r.met),
-                      _fmt_stages(r.stages) + (f" ({r.note})" if r.note else "")])
+        cells.append(
+            [
+                r.what,
+                r.target,
+                value,
+                bare,
+                str(r.runs or "-"),
+                _fmt_modules(r.modules),
+                _met(r.met),
+                _fmt_stages(r.stages) + (f" ({r.note})" if r.note else ""),
+            ]
+        )
     rep.values["startup"] = {"rows": [(r.what, r.value, r.limit, r.met) for r in rows], "failures": raw["failures"]}
-    rep.add(HEADING, "",
-            f"Measured {datetime.now().isoformat(timespec='seconds')} by `python scripts/bench.py"
-            f"{' --only ' + rep.values['only'] if 'only' in rep.values else ''}{' --quick' if cfg.quick else ''}`, "
-            f"in {wall:.0f} s; load average "
-            f"{load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (2 cores: other work on the machine "
-            "slows every row).", "",
-            f"Each row: new processes, {sc.warmup} warm-up run(s) (at least one for the warm rows) then the median "
-            f"of {sc.runs}; `python -c pass` is run after each and its median shown beside the row. Cold rows: a "
-            "new empty `GOURSAT_SYM_CACHE` per run; the user surface also gets a new random constant c in "
-            "U1 = c + cos(u) (a cache key no run has seen). Warm rows: one cache filled by the warm-up. The CLI "
-            "rows run what the console script runs (`from goursat_sym.app.cli import main; main(argv)`). "
-            "Stages (median seconds, from `time.time()` marks in the child): interpreter start (launch to its first "
-            "statement), the child's stages, exit (last mark to the process's end); `s.compiled` is where the kernel "
-            "module is generated (derive, CSE, print, write) and imported, and Numba compiles each family on its "
-            "first call. \"SymPy / scipy.optimize\": whether the process had imported them by its end.", "",
-            *table(("what", "target", "median [s]", "`python -c pass` [s]", "runs", "SymPy / scipy.optimize",
-                    "met?", "stages [s]"), cells),
-            *(sweep_lines(sweeps, sc.sweep_runs, 2, rep) if sweeps is not None else []))
+    rep.add(
+        HEADING,
+        "",
+        f"Measured {datetime.now().isoformat(timespec='seconds')} by `python scripts/bench.py"
+        f"{' --only ' + rep.values['only'] if 'only' in rep.values else ''}{' --quick' if cfg.quick else ''}`, "
+        f"in {wall:.0f} s; load average "
+        f"{load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (2 cores: other work on the machine "
+        "slows every row).",
+        "",
+        f"Each row: new processes, {sc.warmup} warm-up run(s) (at least one for the warm rows) then the median "
+        f"of {sc.runs}; `python -c pass` is run after each and its median shown beside the row. Cold rows: a "
+        "new empty `GOURSAT_SYM_CACHE` per run; the user surface also gets a new random constant c in "
+        "U1 = c + cos(u) (a cache key no run has seen). Warm rows: one cache filled by the warm-up. The CLI "
+        "rows run what the console script runs (`from goursat_sym.app.cli import main; main(argv)`). "
+        "Stages (median seconds, from `time.time()` marks in the child): interpreter start (launch to its first "
+        "statement), the child's stages, exit (last mark to the process's end); `s.compiled` is where the kernel "
+        "module is generated (derive, CSE, print, write) and imported, and Numba compiles each family on its "
+        'first call. "SymPy / scipy.optimize": whether the process had imported them by its end.',
+        "",
+        *table(
+            (
+                "what",
+                "target",
+                "median [s]",
+                "`python -c pass` [s]",
+                "runs",
+                "SymPy / scipy.optimize",
+                "met?",
+                "stages [s]",
+            ),
+            cells,
+        ),
+        *(sweep_lines(sweeps, sc.sweep_runs, 2, rep) if sweeps is not None else []),
+    )

@@ -82,8 +82,9 @@ def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) 
     return 1 if failed else 0
 
 
-def run_only(section: str, out: str | os.PathLike[str] = "docs/benchmarks.md", quick: bool = False,
-             progress: bool = True) -> int:
+def run_only(
+    section: str, out: str | os.PathLike[str] = "docs/benchmarks.md", quick: bool = False, progress: bool = True
+) -> int:
     """Measure one section alone and splice it into ``out`` (replacing that section, or inserting it before the
     cross-checks; a new file holds just the section); the rest of the document is kept as it is.
 
@@ -105,15 +106,22 @@ def run_only(section: str, out: str | os.PathLike[str] = "docs/benchmarks.md", q
     write_atomic(path, splice_section(old, rep.lines))
     failed = [c for c in rep.checks if not c.ok]
     if progress:
-        print(f"wrote {heading!r} into {path} in {time.perf_counter() - t0:.0f} s; {len(rep.checks)} checks, "
-              f"{len(failed)} failed")
+        print(
+            f"wrote {heading!r} into {path} in {time.perf_counter() - t0:.0f} s; {len(rep.checks)} checks, "
+            f"{len(failed)} failed"
+        )
     for c in failed:
         print(f"FAILED: {c.label}: {c.value:.2e} > {c.tol:.0e}", file=sys.stderr)
     return 1 if failed else 0
 
 
-def run_benchmark(out: str | os.PathLike[str] = "docs/benchmarks.md", quick: bool = False, repeats: int | None = None,
-                  seed: int = 12345, progress: bool = True) -> int:
+def run_benchmark(
+    out: str | os.PathLike[str] = "docs/benchmarks.md",
+    quick: bool = False,
+    repeats: int | None = None,
+    seed: int = 12345,
+    progress: bool = True,
+) -> int:
     """Run the side-by-side benchmark of goursat_sym against its peers and write the markdown report.
 
     Parameters

@@ -53,8 +53,11 @@ def nquad(s: GoursatSurface, h: float, epsrel: float) -> float:
     def f(u: float, v: float) -> float:
         return float(density(s, np.array([u]), np.array([v]), h)[0])
 
-    val, _ = integrate.nquad(f, [s.u_range, s.v_range], opts=[{"points": pts, "epsrel": epsrel, "limit": 200},
-                                                             {"epsrel": epsrel, "limit": 200}])
+    val, _ = integrate.nquad(
+        f,
+        [s.u_range, s.v_range],
+        opts=[{"points": pts, "epsrel": epsrel, "limit": 200}, {"epsrel": epsrel, "limit": 200}],
+    )
     return val
 
 
@@ -113,20 +116,37 @@ def document(rows: list[tuple], trap_rows: list[tuple], quad_rows: list[tuple], 
             lines.append(f"| {h:g} | ref (rtol {t:g}) | {v:.15g} | - | {est:.1e} | - | - |")
         else:
             lines.append(f"| {h:g} | {rtol:g} | {v:.15g} | {err:.1e} | {est:.1e} | {nodes} | {t * 1e3:.2f} |")
-    lines += ["", "## Uniform trapezoid grid (same compiled density)", "",
-              "| h | nodes | E_b | rel. error | time [ms] |", "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Uniform trapezoid grid (same compiled density)",
+        "",
+        "| h | nodes | E_b | rel. error | time [ms] |",
+        "|---|---|---|---|---|",
+    ]
     lines += [f"| {h:g} | {n} | {v:.12g} | {err:.1e} | {t * 1e3:.1f} |" for h, n, v, err, t in trap_rows]
-    lines += ["", "## scipy.integrate.nquad (dblquad engine, same density, same u breakpoints)", "",
-              "| h | epsrel | E_b | rel. error | time [s] |", "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## scipy.integrate.nquad (dblquad engine, same density, same u breakpoints)",
+        "",
+        "| h | epsrel | E_b | rel. error | time [s] |",
+        "|---|---|---|---|---|",
+    ]
     lines += [f"| {h:g} | {eq:g} | {v:.12g} | {err:.1e} | {t:.2f} |" for h, eq, v, err, t in quad_rows]
-    lines += ["", "## Fold energy (1-D, adaptive Gauss-Kronrod)", "", "| h | rtol | E_fold | time [ms] |",
-              "|---|---|---|---|"]
+    lines += [
+        "",
+        "## Fold energy (1-D, adaptive Gauss-Kronrod)",
+        "",
+        "| h | rtol | E_fold | time [ms] |",
+        "|---|---|---|---|",
+    ]
     lines += [f"| {h:g} | {rtol:g} | {v:.12g} | {t * 1e3:.2f} |" for h, rtol, v, t in fold_rows]
     lines += ["", "## Targets", ""]
     r8 = [r for r in rows if r[1] == 1e-8]
     t8 = max(r[6] for r in r8) if r8 else float("nan")
-    lines.append(f"- rtol 1e-8 in <= 5 ms per h value: worst measured {t8 * 1e3:.1f} ms -> "
-                 f"{'reached' if t8 <= 5e-3 else 'not reached'}")
+    lines.append(
+        f"- rtol 1e-8 in <= 5 ms per h value: worst measured {t8 * 1e3:.1f} ms -> "
+        f"{'reached' if t8 <= 5e-3 else 'not reached'}"
+    )
     speedups = []
     for h, eq, _v, err, t in quad_rows:
         ours = [r for r in rows if r[0] == h and r[1] != "ref" and r[3] <= max(err, 1e-15)]
@@ -134,8 +154,10 @@ def document(rows: list[tuple], trap_rows: list[tuple], quad_rows: list[tuple], 
             fastest = min(ours, key=lambda r: r[6])
             speedups.append((h, eq, err, t / fastest[6]))
     for h, eq, err, sp in speedups:
-        lines.append(f"- vs nquad at h={h:g}, epsrel={eq:g} (achieved {err:.1e}): goursat_sym is {sp:.0f}x faster "
-                     "at equal or better accuracy")
+        lines.append(
+            f"- vs nquad at h={h:g}, epsrel={eq:g} (achieved {err:.1e}): goursat_sym is {sp:.0f}x faster "
+            "at equal or better accuracy"
+        )
     if speedups:
         ok = min(sp for *_, sp in speedups) >= 100
         lines.append(f"- >= 100x faster than dblquad/nquad at equal accuracy: {'reached' if ok else 'not reached'}")

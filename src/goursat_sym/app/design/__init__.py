@@ -36,7 +36,23 @@ from .solve import solve
 from .studies import PAPER_SHELL
 
 __all__ = [
-    "METHODS", "PAPER_SHELL", "Constraint", "DesignProblem", "Expr", "Objective", "Variable", "start_h_max",
-    "ShellEvaluator", "KKTReport", "constraint_residual", "kkt_check", "NLP", "NLPSolution", "minimise",
-    "DesignResult", "write_result", "solve", "evaluate",
+    "METHODS",
+    "PAPER_SHELL",
+    "Constraint",
+    "DesignProblem",
+    "Expr",
+    "Objective",
+    "Variable",
+    "start_h_max",
+    "ShellEvaluator",
+    "KKTReport",
+    "constraint_residual",
+    "kkt_check",
+    "NLP",
+    "NLPSolution",
+    "minimise",
+    "DesignResult",
+    "write_result",
+    "solve",
+    "evaluate",
 ]

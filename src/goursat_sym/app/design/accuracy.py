@@ -35,16 +35,24 @@ __all__ = ["ACCURACY_FACTOR", "lagrangian_gradient_error", "certified_tolerance"
 ACCURACY_FACTOR = 10.0
 
 
-def _scaled_lagrangian(grad: np.ndarray, J: np.ndarray, y: np.ndarray, x_scale: np.ndarray,
-                       f_scale: float) -> tuple[np.ndarray, float]:
+def _scaled_lagrangian(
+    grad: np.ndarray, J: np.ndarray, y: np.ndarray, x_scale: np.ndarray, f_scale: float
+) -> tuple[np.ndarray, float]:
     """(grad f - J^T y) in scaled units (variables in ``x_scale``, objective in ``f_scale``), and its terms' size."""
     g = np.asarray(grad, dtype=float) * x_scale / f_scale
     c = (J.T @ y) * x_scale / f_scale if J.size else np.zeros_like(g)
     return g - c, float(np.linalg.norm(g) + np.linalg.norm(c))
 
 
-def lagrangian_gradient_error(grad: np.ndarray, J: np.ndarray, grad_ref: np.ndarray, J_ref: np.ndarray,
-                              y: np.ndarray, x_scale: np.ndarray, f_scale: float) -> float:
+def lagrangian_gradient_error(
+    grad: np.ndarray,
+    J: np.ndarray,
+    grad_ref: np.ndarray,
+    J_ref: np.ndarray,
+    y: np.ndarray,
+    x_scale: np.ndarray,
+    f_scale: float,
+) -> float:
     """Estimated error of the scaled Lagrangian gradient: the norm of its difference from a less accurate evaluation.
 
     Parameters

@@ -40,8 +40,11 @@ def ratio(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray]) -> tuple[flo
     """
     (va, ga), (vb, gb) = a, b
     if vb == 0.0:
-        raise DesignError("design ratio: expected a non-zero denominator, got 0. Fix: choose a denominator that does "
-                          "not vanish (an energy or an opening is 0 at h = 0).", key="objective")
+        raise DesignError(
+            "design ratio: expected a non-zero denominator, got 0. Fix: choose a denominator that does "
+            "not vanish (an energy or an opening is 0 at h = 0).",
+            key="objective",
+        )
     f = va / vb
     return f, (ga - f * gb) / vb
 
@@ -73,8 +76,14 @@ class ShellEvaluator:
         ``"shell"`` for the members built.
     """
 
-    def __init__(self, family: Any, settings: Mapping[str, Any] | None = None, options: Options | None = None,
-                 size: int = 32, wrt: tuple[str, ...] | None = None) -> None:
+    def __init__(
+        self,
+        family: Any,
+        settings: Mapping[str, Any] | None = None,
+        options: Options | None = None,
+        size: int = 32,
+        wrt: tuple[str, ...] | None = None,
+    ) -> None:
         self.family: Family = family if isinstance(family, Family) else family_of(family)
         self.params = self.family.differentiable
         self.coordinates = (*self.params, "h")
@@ -126,9 +135,11 @@ class ShellEvaluator:
 
     def _refused(self, point: Mapping[str, float], exc: GoursatError) -> DesignError:
         where = ", ".join(f"{k}={point[k]:.10g}" for k in self.coordinates)
-        return DesignError(f"design point ({where}): expected a member of the {self.family.name} family the model "
-                           f"accepts, got {exc.__class__.__name__}: {exc} Fix: narrow the bounds (or raise margin) so "
-                           "that the solver stays where the family's members exist.")
+        return DesignError(
+            f"design point ({where}): expected a member of the {self.family.name} family the model "
+            f"accepts, got {exc.__class__.__name__}: {exc} Fix: narrow the bounds (or raise margin) so "
+            "that the solver stays where the family's members exist."
+        )
 
     def shell(self, point: Mapping[str, float]) -> Any:
         """The member of ``point`` (built once)."""
@@ -184,8 +195,9 @@ class ShellEvaluator:
                     f"design h_max: expected the {self.family.name} family to give h_max's gradient in {list(self.wrt)} "
                     f"(an 'h_max' quantity with a gradient), got none, so h <= (1 - margin) h_max cannot be kept while "
                     "they vary. Fix: add an h_max quantity with a gradient to the family "
-                    "(family.with_quantity(user_quantity(\"h_max\", ..., gradient=...))), or fix those parameters.",
-                    key="variables")
+                    '(family.with_quantity(user_quantity("h_max", ..., gradient=...))), or fix those parameters.',
+                    key="variables",
+                )
             else:
                 self.calls["h_max(grad)"] += 1
                 out = self._as_gradient("h_max", self.family.gradient(sh, q, None, self.options, self.wrt))
@@ -207,21 +219,27 @@ class ShellEvaluator:
         """(value, dv/dh, {p: dv/dp}) of the family -> (value, gradient array); checks the keys and finiteness."""
         value, d_dh, d_dp = out
         if set(d_dp) != set(self.wrt):
-            raise KernelError(f"design {name} gradient: expected d_dp over {list(self.wrt)}, got keys {sorted(d_dp)}. "
-                              f"Fix: the {self.family.name} family's gradient must return the names it is asked for.")
+            raise KernelError(
+                f"design {name} gradient: expected d_dp over {list(self.wrt)}, got keys {sorted(d_dp)}. "
+                f"Fix: the {self.family.name} family's gradient must return the names it is asked for."
+            )
         d = {**dict.fromkeys(self.params, 0.0), **{k: float(np.asarray(x)) for k, x in d_dp.items()}}
         g = np.array([d[k] for k in self.params] + [float(np.asarray(d_dh))])
         v = float(np.asarray(value))
         if not (math.isfinite(v) and np.all(np.isfinite(g))):
             bad = [k for k, x in zip(self.coordinates, g) if not math.isfinite(x)]
-            raise NonFiniteError(f"design {name}: expected a finite value and gradient, got value {v!r}, non-finite "
-                                 f"entries {bad}. Fix: keep h below h_max and the member away from a topology change.")
+            raise NonFiniteError(
+                f"design {name}: expected a finite value and gradient, got value {v!r}, non-finite "
+                f"entries {bad}. Fix: keep h below h_max and the member away from a topology change."
+            )
         return v, g
 
 
 def _finite(name: str, value: Any) -> float:
     v = float(np.asarray(value))
     if not math.isfinite(v):
-        raise NonFiniteError(f"design {name}: expected a finite value, got {v!r}. Fix: keep h below h_max and the "
-                             "member away from a topology change.")
+        raise NonFiniteError(
+            f"design {name}: expected a finite value, got {v!r}. Fix: keep h below h_max and the "
+            "member away from a topology change."
+        )
     return v

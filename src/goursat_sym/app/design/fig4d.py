@@ -114,15 +114,27 @@ def solve_angles(setup: Fig4dSetup, R1: float, guess: Sequence[float], ev: Shell
     ev = ev or evaluator()
     res = _Residuals(setup, R1, ev)
     t0 = time.perf_counter()
-    sol, info, ier, _ = fsolve(res.value, np.asarray(guess, dtype=float), fprime=res.jacobian, full_output=True,
-                               xtol=1e-12)
+    sol, info, ier, _ = fsolve(
+        res.value, np.asarray(guess, dtype=float), fprime=res.jacobian, full_output=True, xtol=1e-12
+    )
     wall = time.perf_counter() - t0
-    return Solve(np.asarray(sol, dtype=float), float(np.max(np.abs(info["fvec"]))), int(ier), int(info["nfev"]),
-                 int(info.get("njev", 0)), wall)
+    return Solve(
+        np.asarray(sol, dtype=float),
+        float(np.max(np.abs(info["fvec"]))),
+        int(ier),
+        int(info["nfev"]),
+        int(info.get("njev", 0)),
+        wall,
+    )
 
 
-def constant_opening_exact(R10: float, ratios: Sequence[float] = studies.RATIOS, b: float = 1.0, rtol: float = 1e-6,
-                           ev: ShellEvaluator | None = None) -> ConstantOpeningStudy:
+def constant_opening_exact(
+    R10: float,
+    ratios: Sequence[float] = studies.RATIOS,
+    b: float = 1.0,
+    rtol: float = 1e-6,
+    ev: ShellEvaluator | None = None,
+) -> ConstantOpeningStudy:
     """Fig. 4d as :func:`~goursat_sym.model.families.studies.vary_R1_constant_opening`, on exact Jacobians.
 
     ``ev`` (optional) counts the model calls (``ev.calls``); W is the total energy at h* (``rtol``).

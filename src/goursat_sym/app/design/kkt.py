@@ -52,15 +52,23 @@ class KKTReport:
         return bool(self.residual <= residual_tol and self.projected_gradient_scaled <= gradient_tol)
 
 
-def constraint_residual(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, c_eq: np.ndarray | None = None,
-                        c_ineq: np.ndarray | None = None) -> float:
+def constraint_residual(
+    x: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    c_eq: np.ndarray | None = None,
+    c_ineq: np.ndarray | None = None,
+) -> float:
     """max(|c_eq|, -c_in where negative, distance outside the bounds); 0 at a feasible point.
 
     >>> constraint_residual(np.array([1.5]), np.array([0.0]), np.array([1.0]), np.array([1e-3]), np.array([0.2]))
     0.5
     """
-    parts = [0.0, float(np.max(np.maximum(lower - x, 0.0), initial=0.0)),
-             float(np.max(np.maximum(x - upper, 0.0), initial=0.0))]
+    parts = [
+        0.0,
+        float(np.max(np.maximum(lower - x, 0.0), initial=0.0)),
+        float(np.max(np.maximum(x - upper, 0.0), initial=0.0)),
+    ]
     if c_eq is not None and np.size(c_eq):
         parts.append(float(np.max(np.abs(c_eq))))
     if c_ineq is not None and np.size(c_ineq):
@@ -68,10 +76,20 @@ def constraint_residual(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, c_e
     return max(parts)
 
 
-def kkt_check(grad: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-              c_eq: np.ndarray | None = None, J_eq: np.ndarray | None = None,
-              c_ineq: np.ndarray | None = None, J_ineq: np.ndarray | None = None, *,
-              x_scale: np.ndarray | None = None, f_scale: float = 1.0, active_tol: float = 1e-8) -> KKTReport:
+def kkt_check(
+    grad: np.ndarray,
+    x: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    c_eq: np.ndarray | None = None,
+    J_eq: np.ndarray | None = None,
+    c_ineq: np.ndarray | None = None,
+    J_ineq: np.ndarray | None = None,
+    *,
+    x_scale: np.ndarray | None = None,
+    f_scale: float = 1.0,
+    active_tol: float = 1e-8,
+) -> KKTReport:
     """The KKT report of ``x`` for ``min f`` (``grad`` = grad f at x); see the module docstring.
 
     Parameters
@@ -114,10 +132,10 @@ def kkt_check(grad: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndar
     r_scaled = b - M @ y
     r = r_scaled * fs / w
     mu = np.zeros(ci.size)
-    mu[list(in_act)] = y[k_eq:k_eq + k_in]
+    mu[list(in_act)] = y[k_eq : k_eq + k_in]
     nu_lo, nu_hi = np.zeros(n), np.zeros(n)
-    nu_lo[list(lo_act)] = y[k_eq + k_in:k_eq + k_in + len(lo_act)] * fs / w[list(lo_act)]
-    nu_hi[list(hi_act)] = y[k_eq + k_in + len(lo_act):] * fs / w[list(hi_act)]
+    nu_lo[list(lo_act)] = y[k_eq + k_in : k_eq + k_in + len(lo_act)] * fs / w[list(lo_act)]
+    nu_hi[list(hi_act)] = y[k_eq + k_in + len(lo_act) :] * fs / w[list(hi_act)]
     return KKTReport(
         residual=constraint_residual(x, lower, upper, ce, ci),
         projected_gradient=float(np.linalg.norm(r)),

@@ -124,9 +124,19 @@ def _pair(f: _Memo | None, J: _Memo | None, x: np.ndarray) -> tuple[np.ndarray, 
     return c, np.asarray(J(x), dtype=float).reshape(c.size, x.size)
 
 
-def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int = 200, restore: bool = True,
-             active_tol: float = 1e-8, gradient_tol: float = 1e-6, restarts: int = 2, reference: NLP | None = None,
-             residual_tol: float = 1e-10, polish_steps: int = 3) -> NLPSolution:
+def minimise(
+    nlp: NLP,
+    method: str = "SLSQP",
+    tol: float = 1e-12,
+    maxiter: int = 200,
+    restore: bool = True,
+    active_tol: float = 1e-8,
+    gradient_tol: float = 1e-6,
+    restarts: int = 2,
+    reference: NLP | None = None,
+    residual_tol: float = 1e-10,
+    polish_steps: int = 3,
+) -> NLPSolution:
     """Solve ``nlp`` with ``scipy.optimize.minimize`` (``"SLSQP"`` or ``"trust-constr"``); see the module docstring.
 
     The answer must reach the scaled projected gradient of :func:`~.accuracy.certified_tolerance`:
@@ -142,8 +152,10 @@ def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int =
     t0 = time.perf_counter()
     lo, hi = np.asarray(nlp.lower, dtype=float), np.asarray(nlp.upper, dtype=float)
     fun, grad = _Memo(nlp.fun), _Memo(nlp.grad)
-    memo = {k: _Memo(f) if f is not None else None for k, f in (("eq", nlp.eq), ("eq_jac", nlp.eq_jac),
-                                                                  ("ineq", nlp.ineq), ("ineq_jac", nlp.ineq_jac))}
+    memo = {
+        k: _Memo(f) if f is not None else None
+        for k, f in (("eq", nlp.eq), ("eq_jac", nlp.eq_jac), ("ineq", nlp.ineq), ("ineq_jac", nlp.ineq_jac))
+    }
     eq, eq_jac, ineq, ineq_jac = memo["eq"], memo["eq_jac"], memo["ineq"], memo["ineq_jac"]
     width = hi - lo
     x = np.asarray(nlp.x0, dtype=float)
@@ -160,8 +172,9 @@ def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int =
         return _Point(x, f, g, ce, Je, ci, Ji, rep)
 
     for k in range(1 + max(0, restarts)):  # a restart asks for more digits of f: its steps are small
-        res, lam, x = _run(method, x, lo, hi, fun, grad, eq, eq_jac, ineq, ineq_jac, tol if k == 0 else tol * 1e-2,
-                           maxiter)
+        res, lam, x = _run(
+            method, x, lo, hi, fun, grad, eq, eq_jac, ineq, ineq_jac, tol if k == 0 else tol * 1e-2, maxiter
+        )
         runs += 1
         if method != "SLSQP":  # an interior point stops ~sqrt(barrier) inside an active bound: put it on the bound
             x = _snap(x, np.asarray(grad(x), dtype=float), lo, hi, width)
@@ -178,8 +191,9 @@ def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int =
             target, criterion = certified_tolerance(gradient_tol, accuracy)
         if best.rep.projected_gradient_scaled <= target or best.rep.residual > 0.5:
             break
-        best, n_polish, n_restore = _polish(best, point, grad, eq_jac, ineq_jac, lo, hi, width, eq, ineq, active_tol,
-                                            target, residual_tol, polish_steps)
+        best, n_polish, n_restore = _polish(
+            best, point, grad, eq_jac, ineq_jac, lo, hi, width, eq, ineq, active_tol, target, residual_tol, polish_steps
+        )
         totals[3:] += (n_restore, n_polish)
         x = best.x
         if best.rep.projected_gradient_scaled <= target:
@@ -188,10 +202,31 @@ def minimise(nlp: NLP, method: str = "SLSQP", tol: float = 1e-12, maxiter: int =
     if reference is not None and np.max(np.abs(best.x - x_acc) / width) > 1e-6:  # moved since: estimate it there
         accuracy = _accuracy(best, reference, width)
         target, criterion = certified_tolerance(gradient_tol, accuracy)
-    return NLPSolution(best.x, best.f, best.g, best.ce, best.Je, best.ci, best.Ji, best.rep, best.success,
-                       best.message, int(totals[0]), fun.points, grad.points, int(totals[1]), int(totals[2]),
-                       int(totals[3]), time.perf_counter() - t0, best.lam, gradient_accuracy=accuracy,
-                       gradient_tol=target, criterion=criterion, polish_steps=int(totals[4]), runs=runs)
+    return NLPSolution(
+        best.x,
+        best.f,
+        best.g,
+        best.ce,
+        best.Je,
+        best.ci,
+        best.Ji,
+        best.rep,
+        best.success,
+        best.message,
+        int(totals[0]),
+        fun.points,
+        grad.points,
+        int(totals[1]),
+        int(totals[2]),
+        int(totals[3]),
+        time.perf_counter() - t0,
+        best.lam,
+        gradient_accuracy=accuracy,
+        gradient_tol=target,
+        criterion=criterion,
+        polish_steps=int(totals[4]),
+        runs=runs,
+    )
 
 
 class _Point(NamedTuple):
@@ -219,14 +254,28 @@ def _accuracy(p: _Point, reference: NLP, width: np.ndarray) -> float:
     """The scaled Lagrangian gradient's estimated error at ``p``: against ``reference``'s gradients there."""
     g_ref = np.asarray(reference.grad(p.x), dtype=float)
     J = np.vstack([p.Je, p.Ji])
-    J_ref = np.vstack([_pair(reference.eq, reference.eq_jac, p.x)[1], _pair(reference.ineq, reference.ineq_jac, p.x)[1]])
+    J_ref = np.vstack(
+        [_pair(reference.eq, reference.eq_jac, p.x)[1], _pair(reference.ineq, reference.ineq_jac, p.x)[1]]
+    )
     return lagrangian_gradient_error(p.g, J, g_ref, J_ref, _multipliers(p.rep), width, abs(p.f) or 1.0)
 
 
-def _polish(p: _Point, point: Callable[[np.ndarray], _Point], grad: _Memo, eq_jac: _Memo | None,
-            ineq_jac: _Memo | None, lo: np.ndarray, hi: np.ndarray, width: np.ndarray, eq: _Memo | None,
-            ineq: _Memo | None, active_tol: float, target: float, residual_tol: float,
-            steps: int) -> tuple[_Point, int, int]:
+def _polish(
+    p: _Point,
+    point: Callable[[np.ndarray], _Point],
+    grad: _Memo,
+    eq_jac: _Memo | None,
+    ineq_jac: _Memo | None,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    width: np.ndarray,
+    eq: _Memo | None,
+    ineq: _Memo | None,
+    active_tol: float,
+    target: float,
+    residual_tol: float,
+    steps: int,
+) -> tuple[_Point, int, int]:
     """At most ``steps`` Newton steps on the active set from ``p`` (:func:`~.polish.newton_kkt_step`), each restored
     onto the constraints and kept while it lowers the projected gradient; (the point, steps kept, restorations)."""
     kept = restored = 0
@@ -249,16 +298,29 @@ def _polish(p: _Point, point: Callable[[np.ndarray], _Point], grad: _Memo, eq_ja
             break
         x, n = _restore(np.clip(p.x + step[0], lo, hi), lo, hi, width, eq, eq_jac, ineq, ineq_jac, active_tol)
         cand = point(x)
-        if not (cand.rep.projected_gradient_scaled < rep.projected_gradient_scaled
-                and cand.rep.residual <= max(residual_tol, rep.residual)):
+        if not (
+            cand.rep.projected_gradient_scaled < rep.projected_gradient_scaled
+            and cand.rep.residual <= max(residual_tol, rep.residual)
+        ):
             break
         p, kept, restored = cand._replace(success=p.success, message=p.message, lam=p.lam), kept + 1, restored + n
     return p, kept, restored
 
 
-def _run(method: str, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, fun: _Memo, grad: _Memo, eq: _Memo | None,
-         eq_jac: _Memo | None, ineq: _Memo | None, ineq_jac: _Memo | None, tol: float,
-         maxiter: int) -> tuple[Any, np.ndarray | None, np.ndarray]:
+def _run(
+    method: str,
+    x0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    fun: _Memo,
+    grad: _Memo,
+    eq: _Memo | None,
+    eq_jac: _Memo | None,
+    ineq: _Memo | None,
+    ineq_jac: _Memo | None,
+    tol: float,
+    maxiter: int,
+) -> tuple[Any, np.ndarray | None, np.ndarray]:
     """One solver run from ``x0`` in scaled units; (its result, its multipliers in ``grad f = J^T lam`` units, x)."""
     from scipy.optimize import minimize
 
@@ -276,30 +338,50 @@ def _run(method: str, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, fun: _Memo
         return np.asarray(grad(x_of(z)), dtype=float) * width / fs
 
     def cons(c: _Memo, J: _Memo) -> tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]]:
-        return (lambda z: np.atleast_1d(np.asarray(c(x_of(z)), dtype=float))), (lambda z: _pair(c, J, x_of(z))[1] * width)
+        return (lambda z: np.atleast_1d(np.asarray(c(x_of(z)), dtype=float))), (
+            lambda z: _pair(c, J, x_of(z))[1] * width
+        )
 
     z0 = (x0 - lo) / width
     kinds = [(k, c, J) for k, c, J in (("eq", eq, eq_jac), ("ineq", ineq, ineq_jac)) if c is not None and J is not None]
     if method == "SLSQP":
         cl = [{"type": k, "fun": cons(c, J)[0], "jac": cons(c, J)[1]} for k, c, J in kinds]
-        res = minimize(obj, z0, jac=jac, bounds=[(0.0, 1.0)] * n, constraints=cl, method="SLSQP",
-                       options={"ftol": tol, "maxiter": maxiter})
+        res = minimize(
+            obj,
+            z0,
+            jac=jac,
+            bounds=[(0.0, 1.0)] * n,
+            constraints=cl,
+            method="SLSQP",
+            options={"ftol": tol, "maxiter": maxiter},
+        )
         lam = getattr(res, "multipliers", None)
         lam = None if lam is None else np.asarray(lam, dtype=float) * fs
     else:
         from scipy.optimize import BFGS, Bounds, NonlinearConstraint
 
-        cl = [NonlinearConstraint(cons(c, J)[0], 0.0, 0.0 if k == "eq" else np.inf, jac=cons(c, J)[1], hess=BFGS())
-              for k, c, J in kinds]
-        res = minimize(obj, z0, jac=jac, hess=BFGS(), bounds=Bounds(np.zeros(n), np.ones(n)), constraints=cl,
-                       method="trust-constr", options={"gtol": tol, "xtol": tol, "barrier_tol": tol, "maxiter": maxiter})
-        vs = [np.atleast_1d(v) for v in list(getattr(res, "v", []))[:len(kinds)]]  # (then the bounds')
+        cl = [
+            NonlinearConstraint(cons(c, J)[0], 0.0, 0.0 if k == "eq" else np.inf, jac=cons(c, J)[1], hess=BFGS())
+            for k, c, J in kinds
+        ]
+        res = minimize(
+            obj,
+            z0,
+            jac=jac,
+            hess=BFGS(),
+            bounds=Bounds(np.zeros(n), np.ones(n)),
+            constraints=cl,
+            method="trust-constr",
+            options={"gtol": tol, "xtol": tol, "barrier_tol": tol, "maxiter": maxiter},
+        )
+        vs = [np.atleast_1d(v) for v in list(getattr(res, "v", []))[: len(kinds)]]  # (then the bounds')
         lam = -np.concatenate(vs) * fs if vs else None  # trust-constr's L = f + v^T c
     return res, lam, x_of(np.asarray(res.x, dtype=float))
 
 
-def _snap(x: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: np.ndarray,
-          within: float = 1e-5) -> np.ndarray:
+def _snap(
+    x: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: np.ndarray, within: float = 1e-5
+) -> np.ndarray:
     """``x`` with the variables within ``within`` bound widths of a bound the objective's gradient pushes against
     moved onto it (the active set an interior-point method approaches but does not reach)."""
     x = x.copy()
@@ -309,8 +391,18 @@ def _snap(x: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: n
     return x
 
 
-def _restore(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: np.ndarray, eq: Fn | None, eq_jac: Fn | None,
-             ineq: Fn | None, ineq_jac: Fn | None, active_tol: float, steps: int = 4) -> tuple[np.ndarray, int]:
+def _restore(
+    x: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    width: np.ndarray,
+    eq: Fn | None,
+    eq_jac: Fn | None,
+    ineq: Fn | None,
+    ineq_jac: Fn | None,
+    active_tol: float,
+    steps: int = 4,
+) -> tuple[np.ndarray, int]:
     """Gauss-Newton steps onto the equalities and active (or violated) inequalities, over the free variables.
 
     A step is the minimum-norm one (in bound-width units) that zeroes the linearised rows; it is kept only if
@@ -332,7 +424,9 @@ def _restore(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: np.ndarray, e
         if r0 == 0.0 or not free.any() or not (ce.size or act.any()):
             break
         Je = np.asarray(eq_jac(x), float).reshape(ce.size, n) if ce.size and eq_jac is not None else np.zeros((0, n))
-        Ji = np.asarray(ineq_jac(x), float).reshape(ci.size, n) if ci.size and ineq_jac is not None else np.zeros((0, n))
+        Ji = (
+            np.asarray(ineq_jac(x), float).reshape(ci.size, n) if ci.size and ineq_jac is not None else np.zeros((0, n))
+        )
         A = np.vstack([Je, Ji[act]]) * width
         b = -np.concatenate([ce, ci[act]])
         dz = np.zeros(n)

@@ -36,9 +36,16 @@ def _null_space(A: np.ndarray, n: int) -> np.ndarray:
     return vt[rank:].T
 
 
-def newton_kkt_step(x: np.ndarray, lagrangian_grad: Callable[[np.ndarray], np.ndarray], A: np.ndarray,
-                    free: np.ndarray, lower: np.ndarray, upper: np.ndarray, delta: float = 1e-4,
-                    max_step: float = 1e-2) -> tuple[np.ndarray, float] | None:
+def newton_kkt_step(
+    x: np.ndarray,
+    lagrangian_grad: Callable[[np.ndarray], np.ndarray],
+    A: np.ndarray,
+    free: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    delta: float = 1e-4,
+    max_step: float = 1e-2,
+) -> tuple[np.ndarray, float] | None:
     """The Newton step (in the variables' units) on the tangent space of the active set, and the reduced Hessian's
     smallest eigenvalue; None where there is no tangent space or the reduced Hessian is not positive definite.
 

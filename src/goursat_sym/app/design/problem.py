@@ -34,8 +34,7 @@ from ...constants import POISSON, SIGMA
 from ...errors import DesignError, GoursatError
 from ...model.families import DEFAULT_FAMILY, Family, Options, Parameter, family_of
 
-__all__ = ["METHODS", "Expr", "Objective", "Constraint", "Variable", "DesignProblem", "h_max_value",
-           "start_h_max"]
+__all__ = ["METHODS", "Expr", "Objective", "Constraint", "Variable", "DesignProblem", "h_max_value", "start_h_max"]
 
 METHODS: tuple[str, ...] = ("SLSQP", "trust-constr")
 
@@ -61,8 +60,9 @@ def _family(family: Any) -> Family:
 
 
 def _refused(where: str, exc: GoursatError) -> DesignError:
-    return DesignError(f"design start: expected a member the model accepts, got {exc.__class__.__name__}: {exc}",
-                       key=where)
+    return DesignError(
+        f"design start: expected a member the model accepts, got {exc.__class__.__name__}: {exc}", key=where
+    )
 
 
 def start_h_max(family: Any, start: Mapping[str, Any]) -> float:
@@ -87,19 +87,27 @@ class Expr:
     def __post_init__(self) -> None:
         for q in self.quantities:
             if not isinstance(q, str) or not q.isidentifier():
-                raise DesignError(f"design quantity: expected a name such as \"energy\", got {q!r}. Fix: write the "
-                                  "name of one of the family's quantities.", key="quantity")
+                raise DesignError(
+                    f'design quantity: expected a name such as "energy", got {q!r}. Fix: write the '
+                    "name of one of the family's quantities.",
+                    key="quantity",
+                )
 
     @classmethod
     def parse(cls, text: str) -> Expr:
         """``"energy"`` or ``"opening_normalised / energy"``."""
         if not isinstance(text, str) or not text.strip():
-            raise DesignError(f"design quantity: expected a name such as \"energy\" or a ratio \"a / b\", got {text!r}. "
-                              "Fix: write e.g. \"opening_normalised / energy\".", key="quantity")
+            raise DesignError(
+                f'design quantity: expected a name such as "energy" or a ratio "a / b", got {text!r}. '
+                'Fix: write e.g. "opening_normalised / energy".',
+                key="quantity",
+            )
         parts = [p.strip() for p in text.split("/")]
         if len(parts) > 2 or not all(parts):
-            raise DesignError(f"design quantity: expected one quantity or a ratio of two, got {text!r}. "
-                              "Fix: write \"a\" or \"a / b\".", key="quantity")
+            raise DesignError(
+                f'design quantity: expected one quantity or a ratio of two, got {text!r}. Fix: write "a" or "a / b".',
+                key="quantity",
+            )
         return cls(parts[0], parts[1] if len(parts) == 2 else None)
 
     @property
@@ -119,8 +127,11 @@ class Objective:
 
     def __post_init__(self) -> None:
         if self.sense not in ("minimize", "maximize"):
-            raise DesignError(f"design objective: expected sense \"minimize\" or \"maximize\", got {self.sense!r}. "
-                              "Fix: " + _suggest(self.sense, ["minimize", "maximize"]), key="objective")
+            raise DesignError(
+                f'design objective: expected sense "minimize" or "maximize", got {self.sense!r}. '
+                "Fix: " + _suggest(self.sense, ["minimize", "maximize"]),
+                key="objective",
+            )
 
     @property
     def sign(self) -> float:
@@ -145,11 +156,17 @@ class Constraint:
 
     def __post_init__(self) -> None:
         if self.kind not in ("eq", "ge", "le"):
-            raise DesignError(f"design constraint: expected kind \"eq\", \"ge\" or \"le\", got {self.kind!r}. "
-                              "Fix: " + _suggest(self.kind, ["eq", "ge", "le"]), key="constraints")
+            raise DesignError(
+                f'design constraint: expected kind "eq", "ge" or "le", got {self.kind!r}. '
+                "Fix: " + _suggest(self.kind, ["eq", "ge", "le"]),
+                key="constraints",
+            )
         if self.target is not None and not (isinstance(self.target, (int, float)) and math.isfinite(self.target)):
-            raise DesignError(f"design constraint {self.expr}: expected a finite target, got {self.target!r}. "
-                              "Fix: give a number, or leave the target out for the start's value.", key="constraints")
+            raise DesignError(
+                f"design constraint {self.expr}: expected a finite target, got {self.target!r}. "
+                "Fix: give a number, or leave the target out for the start's value.",
+                key="constraints",
+            )
 
     def __str__(self) -> str:
         op = {"eq": "==", "ge": ">=", "le": "<="}[self.kind]
@@ -167,13 +184,21 @@ class Variable:
     def __post_init__(self) -> None:
         key = f"bounds.{self.name}"
         if not isinstance(self.name, str) or not self.name:
-            raise DesignError(f"design variable: expected a name (a parameter of the family, or \"h\"), got "
-                              f"{self.name!r}. Fix: write e.g. Variable(\"h\", 0.1, 0.5).", key="variables")
+            raise DesignError(
+                f'design variable: expected a name (a parameter of the family, or "h"), got '
+                f'{self.name!r}. Fix: write e.g. Variable("h", 0.1, 0.5).',
+                key="variables",
+            )
         lo, hi = self.lower, self.upper
-        if (not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in (lo, hi))
-                or not lo < hi):
-            raise DesignError(f"design bounds of {self.name}: expected finite numbers lower < upper, got "
-                              f"[{lo!r}, {hi!r}]. Fix: give [lower, upper] with lower < upper.", key=key)
+        if (
+            not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in (lo, hi))
+            or not lo < hi
+        ):
+            raise DesignError(
+                f"design bounds of {self.name}: expected finite numbers lower < upper, got "
+                f"[{lo!r}, {hi!r}]. Fix: give [lower, upper] with lower < upper.",
+                key=key,
+            )
         if self.name == "h" and not lo >= 0.0:
             raise DesignError(f"design bounds of h: expected lower >= 0, got [{lo!r}, {hi!r}]. Fix: h >= 0.", key=key)
 
@@ -245,12 +270,18 @@ class DesignProblem:
         object.__setattr__(self, "shells", fam)
         self._check_options()
         if not isinstance(self.objective, Objective):
-            raise DesignError(f"design objective: expected an Objective(Expr(...)), got {self.objective!r}. Fix: "
-                              "write objective=Objective(Expr.parse(\"energy\")).", key="objective")
+            raise DesignError(
+                f"design objective: expected an Objective(Expr(...)), got {self.objective!r}. Fix: "
+                'write objective=Objective(Expr.parse("energy")).',
+                key="objective",
+            )
         variables, h0 = self._variables_and_h()
         if not variables:
-            raise DesignError("design variables: expected at least one free coordinate, got none. Fix: list some of "
-                              f"{list(self.coordinates)} in variables.", key="variables")
+            raise DesignError(
+                "design variables: expected at least one free coordinate, got none. Fix: list some of "
+                f"{list(self.coordinates)} in variables.",
+                key="variables",
+            )
         start = self._check_start()
         object.__setattr__(self, "variables", variables)
         object.__setattr__(self, "constraints", tuple(self.constraints))
@@ -259,26 +290,36 @@ class DesignProblem:
         names = self.variable_names
         for i, n in enumerate(names):
             if n not in self.coordinates:
-                raise DesignError(f"design variable: expected one of {list(self.coordinates)}, got {n!r}. Fix: "
-                                  + _suggest(n, self.coordinates), key="variables")
+                raise DesignError(
+                    f"design variable: expected one of {list(self.coordinates)}, got {n!r}. Fix: "
+                    + _suggest(n, self.coordinates),
+                    key="variables",
+                )
             if n in names[:i]:
-                raise DesignError(f"design variables: expected each coordinate once, got {n!r} twice. Fix: remove "
-                                  "one.", key="variables")
+                raise DesignError(
+                    f"design variables: expected each coordinate once, got {n!r} twice. Fix: remove one.",
+                    key="variables",
+                )
         self._check_bounds()
         self._check_h_max_gradient()
         member = self._start_member(start)
         hm = h_max_value(fam, member)
         if isinstance(h0, bool) or not isinstance(h0, (int, float)) or not (math.isfinite(h0) and 0.0 <= h0 < hm):
-            raise DesignError(f"design h: expected 0 <= h < h_max={hm!r} at the start, got {h0!r}. Fix: lower h (the "
-                              "energy is infinite at h_max), or write it as a fraction, e.g. \"0.5*h_max\".", key="h")
+            raise DesignError(
+                f"design h: expected 0 <= h < h_max={hm!r} at the start, got {h0!r}. Fix: lower h (the "
+                'energy is infinite at h_max), or write it as a fraction, e.g. "0.5*h_max".',
+                key="h",
+            )
         object.__setattr__(self, "start", MappingProxyType(start))
         object.__setattr__(self, "start_member", member)
         point = {**{k: float(start[k]) for k in fam.differentiable}, "h": float(h0)}
         for v in self.variables:
             if not v.lower <= point[v.name] <= v.upper:
-                raise DesignError(f"design start {v.name}: expected a start inside the bounds [{v.lower!r}, "
-                                  f"{v.upper!r}], got {point[v.name]!r}. Fix: move the start or widen the bounds.",
-                                  key=f"bounds.{v.name}")
+                raise DesignError(
+                    f"design start {v.name}: expected a start inside the bounds [{v.lower!r}, "
+                    f"{v.upper!r}], got {point[v.name]!r}. Fix: move the start or widen the bounds.",
+                    key=f"bounds.{v.name}",
+                )
         object.__setattr__(self, "fixed", MappingProxyType({k: x for k, x in point.items() if k not in names}))
         self._check_h_at_zero()
 
@@ -287,21 +328,33 @@ class DesignProblem:
         """The variables (a free h appended) and h's start value."""
         variables = tuple(self.variables)
         if not all(isinstance(v, Variable) for v in variables):
-            raise DesignError(f"design variables: expected Variable(name, lower, upper) entries, got {variables!r}. "
-                              "Fix: write variables=(Variable(\"h\", 0.1, 0.5),).", key="variables")
+            raise DesignError(
+                f"design variables: expected Variable(name, lower, upper) entries, got {variables!r}. "
+                'Fix: write variables=(Variable("h", 0.1, 0.5),).',
+                key="variables",
+            )
         h = self.h
         if isinstance(h, Variable):
             if h.name != "h":
-                raise DesignError(f"design h: expected a number or Variable(\"h\", lower, upper), got a Variable named "
-                                  f"{h.name!r}. Fix: name it \"h\".", key="h")
+                raise DesignError(
+                    f'design h: expected a number or Variable("h", lower, upper), got a Variable named '
+                    f'{h.name!r}. Fix: name it "h".',
+                    key="h",
+                )
             if any(v.name == "h" for v in variables):
-                raise DesignError("design variables: expected each coordinate once, got 'h' twice (h=Variable(...) "
-                                  "and among variables). Fix: remove one.", key="variables")
+                raise DesignError(
+                    "design variables: expected each coordinate once, got 'h' twice (h=Variable(...) "
+                    "and among variables). Fix: remove one.",
+                    key="variables",
+                )
             variables = (*variables, h)
         h_var = next((v for v in variables if v.name == "h"), None)
         if h_var is None and (h is None or isinstance(h, Variable)):
-            raise DesignError("design h: expected the deformation (a number, or Variable(\"h\", lower, upper)), got "
-                              "none. Fix: write h=0.3 or h=Variable(\"h\", 0.1, 0.5).", key="h")
+            raise DesignError(
+                'design h: expected the deformation (a number, or Variable("h", lower, upper)), got '
+                'none. Fix: write h=0.3 or h=Variable("h", 0.1, 0.5).',
+                key="h",
+            )
         if h is not None and not isinstance(h, Variable):
             return variables, h  # type: ignore[return-value]  (checked against h_max below)
         assert h_var is not None
@@ -311,35 +364,45 @@ class DesignProblem:
     def _check_start(self) -> dict[str, Any]:
         fam = self.shells
         if not isinstance(self.start, Mapping):
-            raise DesignError(f"design start: expected a mapping of parameter values, got {self.start!r}. Fix: write "
-                              "start={...}.", key="start")
+            raise DesignError(
+                f"design start: expected a mapping of parameter values, got {self.start!r}. Fix: write start={{...}}.",
+                key="start",
+            )
         given = {k: x for k, x in self.start.items() if k != "h"}
         unknown = [k for k in given if k not in fam.parameter_names]
         missing = [p.name for p in fam.parameters if p.required and p.name not in given]
         if unknown or missing:
             what = f"unknown {unknown}" if unknown else f"missing {missing} (no default)"
-            raise DesignError(f"design start: expected values of the {fam.name} family's parameters "
-                              f"{list(fam.parameter_names)}, got {what}. Fix: "
-                              + (_suggest(unknown[0], fam.parameter_names) if unknown else f"give {', '.join(missing)}."),
-                              key=f"start.{(unknown or missing)[0]}")
+            raise DesignError(
+                f"design start: expected values of the {fam.name} family's parameters "
+                f"{list(fam.parameter_names)}, got {what}. Fix: "
+                + (_suggest(unknown[0], fam.parameter_names) if unknown else f"give {', '.join(missing)}."),
+                key=f"start.{(unknown or missing)[0]}",
+            )
         for k, x in given.items():
             p = fam.parameter(k)
             if p.differentiable and (isinstance(x, bool) or not isinstance(x, (int, float))):
-                raise DesignError(f"design start {k}: expected a finite number, got {x!r}. Fix: give a number.",
-                                  key=f"start.{k}")
+                raise DesignError(
+                    f"design start {k}: expected a finite number, got {x!r}. Fix: give a number.", key=f"start.{k}"
+                )
             try:
                 p.check(x)
             except GoursatError:
                 fix = _suggest(str(x), p.choices) if isinstance(x, str) and p.choices else f"give {k} inside its range."
-                raise DesignError(f"design start {k}: expected {p.expected()}, got {x!r}. Fix: {fix}",
-                                  key=f"start.{k}") from None
+                raise DesignError(
+                    f"design start {k}: expected {p.expected()}, got {x!r}. Fix: {fix}", key=f"start.{k}"
+                ) from None
         start = fam.values(given)
         start = {k: float(x) if fam.parameter(k).differentiable else x for k, x in start.items()}
         for o in fam.orders:
             if not o.holds(start):
-                raise DesignError(f"design start: expected {o.smaller} < {o.larger}" + (f" ({o.doc})" if o.doc else "")
-                                  + f", got {o.larger}={start[o.larger]!r}, {o.smaller}={start[o.smaller]!r}. Fix: start "
-                                  f"with {o.smaller} < {o.larger}.", key=f"start.{o.smaller}")
+                raise DesignError(
+                    f"design start: expected {o.smaller} < {o.larger}"
+                    + (f" ({o.doc})" if o.doc else "")
+                    + f", got {o.larger}={start[o.larger]!r}, {o.smaller}={start[o.smaller]!r}. Fix: start "
+                    f"with {o.smaller} < {o.larger}.",
+                    key=f"start.{o.smaller}",
+                )
         return start
 
     def _start_member(self, start: Mapping[str, Any]) -> Any:
@@ -355,13 +418,18 @@ class DesignProblem:
             try:
                 q = fam.quantity(name)
             except GoursatError:
-                raise DesignError(f"design quantity: expected one of the {fam.name} family's quantities with an exact "
-                                  f"gradient {usable}, got {name!r}. Fix: " + _suggest(name, usable),
-                                  key="quantity") from None
+                raise DesignError(
+                    f"design quantity: expected one of the {fam.name} family's quantities with an exact "
+                    f"gradient {usable}, got {name!r}. Fix: " + _suggest(name, usable),
+                    key="quantity",
+                ) from None
             if q.gradient is None:
-                raise DesignError(f"design quantity {name}: expected a quantity with an exact gradient, got one without "
-                                  f"(the {fam.name} family has no derivatives of {q.name}). Fix: use one of {usable}, or "
-                                  "add a quantity with a gradient (user_quantity(..., gradient=...)).", key="quantity")
+                raise DesignError(
+                    f"design quantity {name}: expected a quantity with an exact gradient, got one without "
+                    f"(the {fam.name} family has no derivatives of {q.name}). Fix: use one of {usable}, or "
+                    "add a quantity with a gradient (user_quantity(..., gradient=...)).",
+                    key="quantity",
+                )
 
     def _check_bounds(self) -> None:
         fam = self.shells
@@ -370,9 +438,11 @@ class DesignProblem:
                 continue
             p = fam.parameter(v.name)
             if not (p.lower < v.lower and v.upper < p.upper):
-                raise DesignError(f"design bounds of {v.name}: expected {_inside(p)} (the {fam.name} family's range of "
-                                  f"{v.name}), got [{v.lower!r}, {v.upper!r}]. Fix: keep the bounds inside that range.",
-                                  key=f"bounds.{v.name}")
+                raise DesignError(
+                    f"design bounds of {v.name}: expected {_inside(p)} (the {fam.name} family's range of "
+                    f"{v.name}), got [{v.lower!r}, {v.upper!r}]. Fix: keep the bounds inside that range.",
+                    key=f"bounds.{v.name}",
+                )
 
     def _check_h_max_gradient(self) -> None:
         """h <= (1 - margin) h_max is kept on h_max's gradient: a family without one may free h alone."""
@@ -383,34 +453,63 @@ class DesignProblem:
                 f"design variables: expected the {self.shells.name} family to give h_max's gradient in {free} (an "
                 "'h_max' quantity with a gradient), got none, so h <= (1 - margin) h_max cannot be kept while they "
                 "vary. Fix: add an h_max quantity with a gradient to the family (family.with_quantity(user_quantity("
-                "\"h_max\", ..., gradient=...))), or free h alone.", key="variables")
+                '"h_max", ..., gradient=...))), or free h alone.',
+                key="variables",
+            )
 
     def _check_h_at_zero(self) -> None:
         h_var = next((v for v in self.variables if v.name == "h"), None)
         needs_h = [q for q in self.quantities() if self.shells.quantity(q).needs_h]
         if h_var is not None and h_var.lower == 0.0 and needs_h:
-            raise DesignError(f"design bounds of h: expected a lower bound > 0 with {needs_h[0]} in the problem, got 0 "
-                              "(d/dh of an energy or an opening can be infinite at h = 0: where w has a zero, "
-                              "E ~ sqrt(h), Delta S ~ h log(1/h)). Fix: give h a lower bound such as 1e-6.",
-                              key="bounds.h")
+            raise DesignError(
+                f"design bounds of h: expected a lower bound > 0 with {needs_h[0]} in the problem, got 0 "
+                "(d/dh of an energy or an opening can be infinite at h = 0: where w has a zero, "
+                "E ~ sqrt(h), Delta S ~ h log(1/h)). Fix: give h a lower bound such as 1e-6.",
+                key="bounds.h",
+            )
 
     def _check_options(self) -> None:
         if self.method not in METHODS:
-            raise DesignError(f"design method: expected one of {list(METHODS)}, got {self.method!r}. Fix: "
-                              + _suggest(self.method, METHODS), key="method")
-        checks = (("rtol", self.rtol, 1e-14, 1e-2), ("tol", self.tol, 1e-16, 1e-2), ("margin", self.margin, 1e-12, 0.5),
-                  ("constraint_tol", self.constraint_tol, 1e-16, 1.0), ("gradient_tol", self.gradient_tol, 1e-16, 1.0))
+            raise DesignError(
+                f"design method: expected one of {list(METHODS)}, got {self.method!r}. Fix: "
+                + _suggest(self.method, METHODS),
+                key="method",
+            )
+        checks = (
+            ("rtol", self.rtol, 1e-14, 1e-2),
+            ("tol", self.tol, 1e-16, 1e-2),
+            ("margin", self.margin, 1e-12, 0.5),
+            ("constraint_tol", self.constraint_tol, 1e-16, 1.0),
+            ("gradient_tol", self.gradient_tol, 1e-16, 1.0),
+        )
         for name, x, lo, hi in checks:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not lo <= x <= hi:
-                raise DesignError(f"design {name}: expected a number in [{lo:g}, {hi:g}], got {x!r}. "
-                                  "Fix: give a value in that range.", key=name)
+                raise DesignError(
+                    f"design {name}: expected a number in [{lo:g}, {hi:g}], got {x!r}. "
+                    "Fix: give a value in that range.",
+                    key=name,
+                )
         if isinstance(self.maxiter, bool) or not isinstance(self.maxiter, int) or self.maxiter < 1:
-            raise DesignError(f"design maxiter: expected an integer >= 1, got {self.maxiter!r}. Fix: write 200, say.",
-                              key="maxiter")
+            raise DesignError(
+                f"design maxiter: expected an integer >= 1, got {self.maxiter!r}. Fix: write 200, say.", key="maxiter"
+            )
 
     def __hash__(self) -> int:  # the mappings are read-only views: hash their items
-        return hash((self.shells.name, tuple(self.start.items()), self.h, self.variables, self.objective,
-                     self.constraints, self.rtol, self.method, self.tol, self.maxiter, self.margin))
+        return hash(
+            (
+                self.shells.name,
+                tuple(self.start.items()),
+                self.h,
+                self.variables,
+                self.objective,
+                self.constraints,
+                self.rtol,
+                self.method,
+                self.tol,
+                self.maxiter,
+                self.margin,
+            )
+        )
 
     # ----------------------------------------------------------- views
     @property

@@ -89,14 +89,18 @@ class DesignResult:
         pg, tol, acc = self.projected_gradient_scaled, self.gradient_tol, self.gradient_accuracy
         st = self.status
         if st == "infeasible":
-            return f"status: infeasible (constraint residual {self.residual:.2e} > constraint_tol " \
-                   f"{self.problem.constraint_tol:g})"
+            return (
+                f"status: infeasible (constraint residual {self.residual:.2e} > constraint_tol "
+                f"{self.problem.constraint_tol:g})"
+            )
         op = "<=" if st == "optimal" else ">"
         if self.criterion == "gradient_tol":
             why = f"gradient_tol {tol:g}; the gradient is accurate to {acc:.1e}"
         else:
-            why = (f"10 x the gradient's estimated error {acc:.1e}, as gradient_tol {self.problem.gradient_tol:g} is "
-                   "below what it resolves")
+            why = (
+                f"10 x the gradient's estimated error {acc:.1e}, as gradient_tol {self.problem.gradient_tol:g} is "
+                "below what it resolves"
+            )
         return f"status: {st} (scaled projected gradient {pg:.2e} {op} {why})"
 
     @property
@@ -113,16 +117,20 @@ class DesignResult:
         """``self`` if optimal; else :class:`~goursat_sym.errors.DesignError` saying what failed and by how much."""
         p, st = self.problem, self.status
         if st == "infeasible":
-            raise DesignError(f"design: expected the constraints to hold within constraint_tol={p.constraint_tol:g}, "
-                              f"got a residual of {self.residual:.3g} (solver: {self.solution.message}). Fix: a "
-                              "target no point within the bounds reaches? Loosen the target or widen the bounds.")
+            raise DesignError(
+                f"design: expected the constraints to hold within constraint_tol={p.constraint_tol:g}, "
+                f"got a residual of {self.residual:.3g} (solver: {self.solution.message}). Fix: a "
+                "target no point within the bounds reaches? Loosen the target or widen the bounds."
+            )
         if st == "not converged":
-            raise DesignError(f"design: expected a KKT point (scaled projected gradient <= {self.gradient_tol:g}, "
-                              f"the {self.criterion}), got {self.projected_gradient_scaled:.3g} after "
-                              f"{self.solution.nit} iterations, {self.solution.runs} solver runs and "
-                              f"{self.solution.polish_steps} Newton polishing steps (gradient accurate to "
-                              f"{self.gradient_accuracy:.1e}; solver: {self.solution.message}). Fix: raise maxiter, "
-                              "lower rtol, or start closer.")
+            raise DesignError(
+                f"design: expected a KKT point (scaled projected gradient <= {self.gradient_tol:g}, "
+                f"the {self.criterion}), got {self.projected_gradient_scaled:.3g} after "
+                f"{self.solution.nit} iterations, {self.solution.runs} solver runs and "
+                f"{self.solution.polish_steps} Newton polishing steps (gradient accurate to "
+                f"{self.gradient_accuracy:.1e}; solver: {self.solution.message}). Fix: raise maxiter, "
+                "lower rtol, or start closer."
+            )
         return self
 
     # ------------------------------------------------------------ output
@@ -130,24 +138,53 @@ class DesignResult:
         """Everything as JSON-ready types."""
         s, k, p = self.solution, self.solution.kkt, self.problem
         return {
-            "status": self.status, "criterion": self.criterion, "objective": {"expression": str(p.objective), "value": self.objective},
-            "x": self.x, "point": self.point, "start": {**dict(p.start), "h": self.problem.point(p.x0)["h"]},
-            "bounds": {v.name: [v.lower, v.upper] for v in p.variables}, "active_bounds": self.active_bounds(),
-            "constraints": [{"constraint": str(c), "target": t, "value": self.values[str(c.expr)]}
-                            for c, t in zip(p.constraints, self.targets)],
-            "values": self.values, "start_values": self.start_values, "feasibility_rows": list(self.feasibility),
-            "kkt": {"residual": k.residual, "projected_gradient": k.projected_gradient,
-                    "projected_gradient_scaled": k.projected_gradient_scaled,
-                    "gradient_tol": self.gradient_tol, "gradient_accuracy": self.gradient_accuracy,
-                    "multipliers_eq": k.multipliers_eq.tolist(), "multipliers_ineq": k.multipliers_ineq.tolist(),
-                    "multipliers_bounds": {p.variable_names[i]: float(k.multipliers_lower[i] or -k.multipliers_upper[i])
-                                           for i in (*k.active_lower, *k.active_upper)},
-                    "solver_multipliers": None if s.multipliers is None else s.multipliers.tolist()},
-            "solver": {"method": p.method, "success": s.success, "message": s.message, "nit": s.nit,
-                       "points": s.nfev, "gradient_points": s.ngev, "nfev": s.solver_nfev, "njev": s.solver_njev,
-                       "restoration_steps": s.restoration_steps, "polish_steps": s.polish_steps, "runs": s.runs,
-                       "wall_s": s.wall},
-            "model_calls": self.calls, "family": p.shells.name, "settings": p.settings, "rtol": p.rtol,
+            "status": self.status,
+            "criterion": self.criterion,
+            "objective": {"expression": str(p.objective), "value": self.objective},
+            "x": self.x,
+            "point": self.point,
+            "start": {**dict(p.start), "h": self.problem.point(p.x0)["h"]},
+            "bounds": {v.name: [v.lower, v.upper] for v in p.variables},
+            "active_bounds": self.active_bounds(),
+            "constraints": [
+                {"constraint": str(c), "target": t, "value": self.values[str(c.expr)]}
+                for c, t in zip(p.constraints, self.targets)
+            ],
+            "values": self.values,
+            "start_values": self.start_values,
+            "feasibility_rows": list(self.feasibility),
+            "kkt": {
+                "residual": k.residual,
+                "projected_gradient": k.projected_gradient,
+                "projected_gradient_scaled": k.projected_gradient_scaled,
+                "gradient_tol": self.gradient_tol,
+                "gradient_accuracy": self.gradient_accuracy,
+                "multipliers_eq": k.multipliers_eq.tolist(),
+                "multipliers_ineq": k.multipliers_ineq.tolist(),
+                "multipliers_bounds": {
+                    p.variable_names[i]: float(k.multipliers_lower[i] or -k.multipliers_upper[i])
+                    for i in (*k.active_lower, *k.active_upper)
+                },
+                "solver_multipliers": None if s.multipliers is None else s.multipliers.tolist(),
+            },
+            "solver": {
+                "method": p.method,
+                "success": s.success,
+                "message": s.message,
+                "nit": s.nit,
+                "points": s.nfev,
+                "gradient_points": s.ngev,
+                "nfev": s.solver_nfev,
+                "njev": s.solver_njev,
+                "restoration_steps": s.restoration_steps,
+                "polish_steps": s.polish_steps,
+                "runs": s.runs,
+                "wall_s": s.wall,
+            },
+            "model_calls": self.calls,
+            "family": p.shells.name,
+            "settings": p.settings,
+            "rtol": p.rtol,
             "margin": p.margin,
         }
 
@@ -163,8 +200,9 @@ class DesignResult:
         lines = ["name,start,value,lower,upper,free,active"]
         for n in p.coordinates:
             lo, hi = bounds.get(n, (math.nan, math.nan))
-            lines.append(f"{n},{start[n]:.17g},{self.point[n]:.17g},{lo:.17g},{hi:.17g},{int(n in bounds)},"
-                         f"{act.get(n, '')}")
+            lines.append(
+                f"{n},{start[n]:.17g},{self.point[n]:.17g},{lo:.17g},{hi:.17g},{int(n in bounds)},{act.get(n, '')}"
+            )
         return "\n".join(lines) + "\n"
 
     def table(self) -> str:
@@ -174,22 +212,31 @@ class DesignResult:
         act = self.active_bounds()
         out = [f"{'variable':>10s} {'start':>14s} {'optimum':>14s} {'lower':>10s} {'upper':>10s}"]
         for v in p.variables:
-            out.append(f"{v.name:>10s} {start[v.name]:14.8g} {self.point[v.name]:14.8g} {v.lower:10.4g} "
-                       f"{v.upper:10.4g}" + (f"  at {act[v.name]}" if v.name in act else ""))
+            out.append(
+                f"{v.name:>10s} {start[v.name]:14.8g} {self.point[v.name]:14.8g} {v.lower:10.4g} "
+                f"{v.upper:10.4g}" + (f"  at {act[v.name]}" if v.name in act else "")
+            )
         fixed = ", ".join([f"{k}={x:.6g}" for k, x in p.fixed.items()] + [f"{k}={x!r}" for k, x in p.settings.items()])
-        out += [f"{p.shells.name} family; fixed: {fixed or 'nothing'}", "",
-                f"{'quantity':>30s} {'start':>16s} {'optimum':>16s}"]
+        out += [
+            f"{p.shells.name} family; fixed: {fixed or 'nothing'}",
+            "",
+            f"{'quantity':>30s} {'start':>16s} {'optimum':>16s}",
+        ]
         for name, val in self.values.items():
             out.append(f"{name:>30s} {self.start_values[name]:16.10g} {val:16.10g}")
         for c, t in zip(p.constraints, self.targets):
             out.append(f"constraint {c}: target {t:.10g}")
         s = self.solution
-        out += ["", f"{p.objective}: {self.objective:.10g}", self.status_line(),
-                f"constraint residual {self.residual:.2e}, projected gradient {self.projected_gradient:.2e} "
-                f"(scaled {self.projected_gradient_scaled:.2e})",
-                f"{p.method}: {s.nit} iterations in {s.runs} run{'s' if s.runs > 1 else ''}, {s.polish_steps} Newton "
-                f"polishing step{'' if s.polish_steps == 1 else 's'}, objective at {s.nfev} points, its gradient at {s.ngev}, {s.restoration_steps} "
-                f"restoration steps, {s.wall:.2f} s; {s.message}"]
+        out += [
+            "",
+            f"{p.objective}: {self.objective:.10g}",
+            self.status_line(),
+            f"constraint residual {self.residual:.2e}, projected gradient {self.projected_gradient:.2e} "
+            f"(scaled {self.projected_gradient_scaled:.2e})",
+            f"{p.method}: {s.nit} iterations in {s.runs} run{'s' if s.runs > 1 else ''}, {s.polish_steps} Newton "
+            f"polishing step{'' if s.polish_steps == 1 else 's'}, objective at {s.nfev} points, its gradient at {s.ngev}, {s.restoration_steps} "
+            f"restoration steps, {s.wall:.2f} s; {s.message}",
+        ]
         return "\n".join(out)
 
 

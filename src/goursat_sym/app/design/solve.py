@@ -60,8 +60,9 @@ def feasibility_rows(problem: DesignProblem, ev: ShellEvaluator | None = None) -
     return (*rows, "h_max") if moves else rows
 
 
-def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
-              targets: tuple[float, ...] | None = None) -> tuple[NLP, tuple[float, ...]]:
+def build_nlp(
+    problem: DesignProblem, ev: ShellEvaluator, targets: tuple[float, ...] | None = None
+) -> tuple[NLP, tuple[float, ...]]:
     """The NLP of ``problem`` evaluated by ``ev``, and the constraints' resolved targets (start values for None).
 
     Values are plain model calls; gradients ``grad=True`` calls, made only where the solver asks for them.
@@ -72,8 +73,9 @@ def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
     x0 = np.array(problem.x0)
     p0 = problem.point(x0)
     if targets is None:
-        targets = tuple(float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target)
-                        for c in problem.constraints)
+        targets = tuple(
+            float(ev.expr(p0, c.expr, False)[0]) if c.target is None else float(c.target) for c in problem.constraints
+        )
     hm0 = ev.h_max(p0, grad=False)[0]
     rows = feasibility_rows(problem, ev)
     orders = [o for o in problem.shells.orders if o.name in rows]
@@ -126,8 +128,17 @@ def build_nlp(problem: DesignProblem, ev: ShellEvaluator,
     lower = np.array([v.lower for v in problem.variables])
     upper = np.array([v.upper for v in problem.variables])
     has_in = bool(ins) or bool(rows)
-    return NLP(fun, grad, x0, lower, upper, eq=eq if eqs else None, eq_jac=eq_jac if eqs else None,
-               ineq=ineq if has_in else None, ineq_jac=ineq_jac if has_in else None), targets
+    return NLP(
+        fun,
+        grad,
+        x0,
+        lower,
+        upper,
+        eq=eq if eqs else None,
+        eq_jac=eq_jac if eqs else None,
+        ineq=ineq if has_in else None,
+        ineq_jac=ineq_jac if has_in else None,
+    ), targets
 
 
 def _g(vg: tuple[float, np.ndarray | None]) -> np.ndarray:
@@ -147,20 +158,36 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
     # the gradient's accuracy: the same problem at REFERENCE_RTOL_FACTOR x rtol (the targets kept: the same rows)
     ref_ev = ShellEvaluator.of(problem, rtol=min(REFERENCE_RTOL_FACTOR * ev.rtol, 0.1), size=4)
     reference = build_nlp(problem, ref_ev, targets)[0]
-    sol = minimise(nlp, method=problem.method, tol=problem.tol, maxiter=problem.maxiter,
-                   gradient_tol=problem.gradient_tol, reference=reference, residual_tol=problem.constraint_tol)
+    sol = minimise(
+        nlp,
+        method=problem.method,
+        tol=problem.tol,
+        maxiter=problem.maxiter,
+        gradient_tol=problem.gradient_tol,
+        reference=reference,
+        residual_tol=problem.constraint_tol,
+    )
     x = tuple(float(t) for t in sol.x)
     calls = dict(ev.calls) | {f"{k} at {REFERENCE_RTOL_FACTOR:g} rtol": n for k, n in ref_ev.calls.items()}
     return DesignResult(
-        problem=problem, x=dict(zip(problem.variable_names, x)), point=problem.point(x),
-        objective=problem.objective.sign * sol.fun, values=_values(problem, ev, x), start_values=start_values,
-        targets=targets, feasibility=feasibility_rows(problem, ev), solution=sol, calls=calls,
+        problem=problem,
+        x=dict(zip(problem.variable_names, x)),
+        point=problem.point(x),
+        objective=problem.objective.sign * sol.fun,
+        values=_values(problem, ev, x),
+        start_values=start_values,
+        targets=targets,
+        feasibility=feasibility_rows(problem, ev),
+        solution=sol,
+        calls=calls,
     )
 
 
 def _values(problem: DesignProblem, ev: ShellEvaluator, x: tuple[float, ...]) -> dict[str, float]:
     """Objective and constraint expressions at ``x`` (by their text) and h_max."""
     p = problem.point(x)
-    out = {str(e): float(ev.expr(p, e, False)[0]) for e in (problem.objective.expr, *(c.expr for c in problem.constraints))}
+    out = {
+        str(e): float(ev.expr(p, e, False)[0]) for e in (problem.objective.expr, *(c.expr for c in problem.constraints))
+    }
     out["h_max"] = ev.h_max(p, grad=False)[0]
     return out

@@ -24,17 +24,24 @@ __all__ = ["PAPER_SHELL", "BOUNDS", "H_FRACTION", "opening_per_energy_problem"]
 
 #: The paper's three-arc shell (section 3), the start of the studies (a banana; the fold is the study's).
 PAPER_SHELL: Mapping[str, float] = MappingProxyType(
-    {"R1": 1.0, "alpha1": 0.7752, "alpha2": 0.5, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94})
+    {"R1": 1.0, "alpha1": 0.7752, "alpha2": 0.5, "b": 1.0, "c": 10.0, "d": 10.0, "v0": 0.94}
+)
 
 #: Bounds of the study: about the paper's shell (R1 = 1, alpha = (0.7752, 0.5), b = 1, d = 10).
-BOUNDS: Mapping[str, tuple[float, float]] = MappingProxyType({
-    "R1": (0.7, 1.5), "alpha1": (0.6, 1.0), "alpha2": (0.3, 0.7), "b": (0.5, 2.0), "d": (7.0, 14.0)})
+BOUNDS: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {"R1": (0.7, 1.5), "alpha1": (0.6, 1.0), "alpha2": (0.3, 0.7), "b": (0.5, 2.0), "d": (7.0, 14.0)}
+)
 #: The fixed deformation, as a share of the start's h_max.
 H_FRACTION = 0.5
 
 
-def opening_per_energy_problem(bounds: Mapping[str, tuple[float, float]] = BOUNDS, h_fraction: float = H_FRACTION,
-                               rtol: float = 1e-10, method: str = "SLSQP", gradient_tol: float = 1e-8) -> DesignProblem:
+def opening_per_energy_problem(
+    bounds: Mapping[str, tuple[float, float]] = BOUNDS,
+    h_fraction: float = H_FRACTION,
+    rtol: float = 1e-10,
+    method: str = "SLSQP",
+    gradient_tol: float = 1e-8,
+) -> DesignProblem:
     """The study's problem: max (Delta S / Vol^(2/3)) / E at Vol = Vol(start), h = h_fraction h_max(start).
 
     ``gradient_tol`` 1e-8 (the default of a problem is 1e-6) is what the gradients resolve with room to
@@ -44,7 +51,13 @@ def opening_per_energy_problem(bounds: Mapping[str, tuple[float, float]] = BOUND
     """
     start = {**PAPER_SHELL, "fold": "tangent"}
     return DesignProblem(
-        family="banana", start=start, h=h_fraction * start_h_max("banana", start),
+        family="banana",
+        start=start,
+        h=h_fraction * start_h_max("banana", start),
         variables=tuple(Variable(n, *bounds[n]) for n in bounds),
         objective=Objective(Expr("opening_normalised", "energy"), "maximize"),
-        constraints=(Constraint(Expr("volume")),), rtol=rtol, method=method, gradient_tol=gradient_tol)
+        constraints=(Constraint(Expr("volume")),),
+        rtol=rtol,
+        method=method,
+        gradient_tol=gradient_tol,
+    )

@@ -39,9 +39,12 @@ def render(out: Output, quick: bool, bar: Any) -> dict[str, Any]:
         out.csv(f"fig1b_uline_h{h:g}.csv", {"u": uu, "x": pu[:, 0], "y": pu[:, 1], "z": pu[:, 2]})
         out.csv(f"fig1b_vline_h{h:g}.csv", {"v": vv, "x": pv[:, 0], "y": pv[:, 1], "z": pv[:, 2]})
         bar.update()
-    fig.suptitle("Fig. 1b  folded Goursat surface: R1=0.58, a1=a2=0.7752, b=0.5, c=10, d=30, v0=0.94, "
-                 "fold at u_jun,1\n(mirror image y -> -y included; z axis drawn 2.5x shorter). "
-                 "Dashed: u line v = 0 (gray), v line u = 0 (black) through the saddle point", fontsize=10)
+    fig.suptitle(
+        "Fig. 1b  folded Goursat surface: R1=0.58, a1=a2=0.7752, b=0.5, c=10, d=30, v0=0.94, "
+        "fold at u_jun,1\n(mirror image y -> -y included; z axis drawn 2.5x shorter). "
+        "Dashed: u line v = 0 (gray), v line u = 0 (black) through the saddle point",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0.01, 1, 0.93))
     out.png(fig, "fig1.png")
     bar.update()

@@ -40,8 +40,9 @@ def _mirror_lines(ax: Any, sh: Banana, h: float, radius: float) -> list[float]:
     return angles
 
 
-def _rest_panel(ax: Any, out: Output, tag: str, label: str, sh: Banana, goursat: Banana, fold: Any,
-                n: int) -> list[float]:
+def _rest_panel(
+    ax: Any, out: Output, tag: str, label: str, sh: Banana, goursat: Banana, fold: Any, n: int
+) -> list[float]:
     """(a) rest trace, with the Goursat (eps = 1) trace dashed on the same u range for the folded rows."""
     uu, xy = z0_trace(sh, 0.0, n)
     if fold != "none":
@@ -55,8 +56,9 @@ def _rest_panel(ax: Any, out: Output, tag: str, label: str, sh: Banana, goursat:
     radius = 1.1 * float(np.max(np.hypot(xy[:, 0], xy[:, 1])))
     gammas = _mirror_lines(ax, sh, 0.0, radius)
     out.csv(f"fig2a_{tag}_rest.csv", {"u": uu, "x": xy[:, 0], "y": xy[:, 1]})
-    ax.set_title(f"(a) {label}\nh = 0" + (f", gamma = {', '.join(f'{g:.4f}' for g in gammas)}" if gammas else ""),
-                 fontsize=9)
+    ax.set_title(
+        f"(a) {label}\nh = 0" + (f", gamma = {', '.join(f'{g:.4f}' for g in gammas)}" if gammas else ""), fontsize=9
+    )
     ax.legend(fontsize=7, loc="lower left")
     return gammas
 
@@ -103,11 +105,13 @@ def render(out: Output, quick: bool, bar: Any) -> dict[str, Any]:
             "opening_area_sign": dict(zip(map(str, fr), [int(np.sign(x)) for x in dS])),
         }
         bar.update()
-    fig.suptitle("Fig. 2  z = 0 traces (mirror image y -> -y included), R1 = 1, a1 = 0.7752, b = 1, c = d = 10, "
-                 "v0 = 0.94.\n(a) rest state with mirror-plane traces (black: fold at u_jun,1, gray: other folds); "
-                 "(b) h = 0, 0.5 h_max, 0.99 h_max\n(the paper's h = 0, 0.5, 1 exceed h_max = "
-                 f"{hm:.4f} for v0 = 0.94). Red dots: the end u = u_cl0 (gap > 0 opens, overlap < 0 closes).",
-                 fontsize=10)
+    fig.suptitle(
+        "Fig. 2  z = 0 traces (mirror image y -> -y included), R1 = 1, a1 = 0.7752, b = 1, c = d = 10, "
+        "v0 = 0.94.\n(a) rest state with mirror-plane traces (black: fold at u_jun,1, gray: other folds); "
+        "(b) h = 0, 0.5 h_max, 0.99 h_max\n(the paper's h = 0, 0.5, 1 exceed h_max = "
+        f"{hm:.4f} for v0 = 0.94). Red dots: the end u = u_cl0 (gap > 0 opens, overlap < 0 closes).",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     out.png(fig, "fig2.png")
     bar.update()

@@ -29,7 +29,7 @@ def _shells(fig: Any, gsp: Any, out: Output, sh: Banana, quick: bool, bar: Any) 
     n_trace = 200 if quick else 600
     sec_ax = fig.add_subplot(gsp[1, 0:3])
     for k, (h, colour) in enumerate(zip(h_sections, SECTION_COLOURS)):
-        ax = fig.add_subplot(gsp[0, 4 * k:4 * k + 4], projection="3d")
+        ax = fig.add_subplot(gsp[0, 4 * k : 4 * k + 4], projection="3d")
         verts, tri = shell_mesh(sh, h, n_u, n_v)
         draw_shell(ax, verts, tri)
         uu, xy = z0_trace(sh, h, n_trace)
@@ -82,8 +82,11 @@ def render(out: Output, quick: bool, bar: Any) -> dict[str, Any]:
     ax.set_ylabel("energy")
     ax.set_title("(e) energies (nu = 0.3, sigma = 2/sqrt 3)", fontsize=10)
     bar.update()
-    fig.suptitle(f"Fig. 3  R1 = 1, a1 = a2 = 0.7752, b = 1, c = d = 10, v0 = 0.94, fold at u_jun,1; "
-                 f"h_max = {hm:.4f}, lambda_max = {sh.lambda_max:.5f}", fontsize=11)
+    fig.suptitle(
+        f"Fig. 3  R1 = 1, a1 = a2 = 0.7752, b = 1, c = d = 10, v0 = 0.94, fold at u_jun,1; "
+        f"h_max = {hm:.4f}, lambda_max = {sh.lambda_max:.5f}",
+        fontsize=11,
+    )
     fig.tight_layout(rect=(0, 0.01, 1, 0.93))
     out.png(fig, "fig3.png")
     bar.update()

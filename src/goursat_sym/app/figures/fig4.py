@@ -27,14 +27,32 @@ def _curve_summary(curves: list[Any], key: str) -> list[dict[str, Any]]:
     for c in curves:
         i = c.i_max
         sh = c.shell
-        rows.append({"R1": sh.R1, key: getattr(sh, key), "h_max": sh.h_max, "h_at_max": c.h[i],
-                     "max_dS_bar": c.dS_bar[i], "one_minus_lambda_at_max": c.one_minus_lambda[i], "W_at_max": c.W[i]})
+        rows.append(
+            {
+                "R1": sh.R1,
+                key: getattr(sh, key),
+                "h_max": sh.h_max,
+                "h_at_max": c.h[i],
+                "max_dS_bar": c.dS_bar[i],
+                "one_minus_lambda_at_max": c.one_minus_lambda[i],
+                "W_at_max": c.W[i],
+            }
+        )
     return rows
 
 
 def _curve_csv(out: Output, name: str, c: Any) -> None:
-    out.csv(name, {"h": c.h, "one_minus_lambda": c.one_minus_lambda, "dS_bar": c.dS_bar, "E_b": c.E_b,
-                   "E_fold": c.E_fold, "W": c.W})
+    out.csv(
+        name,
+        {
+            "h": c.h,
+            "one_minus_lambda": c.one_minus_lambda,
+            "dS_bar": c.dS_bar,
+            "E_b": c.E_b,
+            "E_fold": c.E_fold,
+            "W": c.W,
+        },
+    )
 
 
 def _plot_curves(ax: Any, curves: list[Any], x: str, key: str) -> None:
@@ -72,8 +90,17 @@ def _constant_opening(ax: Any, out: Output, ratios: np.ndarray, bar: Any) -> dic
         st = studies.vary_R1_constant_opening(R10, ratios=ratios)
         ok = np.isfinite(st.W)
         Wn = st.W / np.nanmin(st.W) if ok.any() else np.full_like(st.W, np.nan)
-        out.csv(f"fig4d_R10_{R10:g}.csv", {"R1": st.R1, "alpha1": st.alpha1, "alpha2": st.alpha2, "W": st.W,
-                                          "W_normalised": Wn, "residual": st.residual})
+        out.csv(
+            f"fig4d_R10_{R10:g}.csv",
+            {
+                "R1": st.R1,
+                "alpha1": st.alpha1,
+                "alpha2": st.alpha2,
+                "W": st.W,
+                "W_normalised": Wn,
+                "residual": st.residual,
+            },
+        )
         ax.plot(st.R1, Wn, "o-", color=g, lw=1.4, ms=3.5, label=f"R1,0 = {R10:g}, d = {10 / R10**2:.3g}")
         fig4d[f"R10={R10:g}"] = {
             "d": 10.0 / R10**2,
@@ -92,8 +119,11 @@ def _constant_opening(ax: Any, out: Output, ratios: np.ndarray, bar: Any) -> dic
     ax.set_xlabel("R1")
     ax.set_ylabel("W / min W")
     ax.set_yscale("log")
-    ax.set_title("(d) constant Vol and dS(h*): W(h*) / min W vs R1 (b = 1, d = 10/R1,0^2)\n"
-                 "missing points: fsolve did not converge", fontsize=10)
+    ax.set_title(
+        "(d) constant Vol and dS(h*): W(h*) / min W vs R1 (b = 1, d = 10/R1,0^2)\n"
+        "missing points: fsolve did not converge",
+        fontsize=10,
+    )
     ax.legend(fontsize=7)
     return fig4d
 
@@ -119,8 +149,11 @@ def render(out: Output, quick: bool, bar: Any) -> dict[str, Any]:
     _plot_curves(axes[1, 0], cb, "W", "b")
     axes[1, 0].set_title("(c) vary b = 1/R1^2 (d = 50): dS_bar vs W", fontsize=10)
     fig4d = _constant_opening(axes[1, 1], out, ratios, bar)
-    fig.suptitle("Fig. 4  a1,0 = 0.54, a2,0 = 0.37, c = 10, v0 = 0.94, tangent fold; "
-                 "gray darker with d (a, b, d) or b (c); dots: maximal opening", fontsize=11)
+    fig.suptitle(
+        "Fig. 4  a1,0 = 0.54, a2,0 = 0.37, c = 10, v0 = 0.94, tangent fold; "
+        "gray darker with d (a, b, d) or b (c); dots: maximal opening",
+        fontsize=11,
+    )
     fig.tight_layout(rect=(0, 0.01, 1, 0.93))
     out.png(fig, "fig4.png")
     bar.update()

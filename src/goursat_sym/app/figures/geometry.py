@@ -45,11 +45,13 @@ def shell_mesh(sh: Banana, h: float, n_u: int, n_v: int) -> tuple[np.ndarray, np
     return np.vstack([verts, mirror]), np.vstack([tri, tri + len(verts)])
 
 
-def draw_shell(ax: Any, verts: np.ndarray, tri: np.ndarray, colour: str = "lightsteelblue",
-               z_scale: float = 1.0) -> None:
+def draw_shell(
+    ax: Any, verts: np.ndarray, tri: np.ndarray, colour: str = "lightsteelblue", z_scale: float = 1.0
+) -> None:
     """plot_trisurf with equal axis scales (the z axis drawn z_scale times shorter if z_scale < 1)."""
-    ax.plot_trisurf(verts[:, 0], verts[:, 1], verts[:, 2], triangles=tri, color=colour, linewidth=0.0,
-                    antialiased=True, shade=True)
+    ax.plot_trisurf(
+        verts[:, 0], verts[:, 1], verts[:, 2], triangles=tri, color=colour, linewidth=0.0, antialiased=True, shade=True
+    )
     span = np.ptp(verts, axis=0) * np.array([1.0, 1.0, z_scale])
     ax.set_box_aspect(np.maximum(span, 1e-3 * span.max()))
     ax.set_xlabel("x")

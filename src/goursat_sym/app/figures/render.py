@@ -37,14 +37,19 @@ def _names(names: Iterable[str] | str | None) -> list[str]:
     chosen = {n.strip() for n in names if n.strip()}
     unknown = sorted(chosen - set(FIGURES))
     if unknown:
-        raise PlotError(f"figures: expected names among {', '.join(FIGURES)}, got {', '.join(map(repr, unknown))}. "
-                        "Write e.g. names=('fig1', 'fig3') (command line: --only fig1,fig3).")
+        raise PlotError(
+            f"figures: expected names among {', '.join(FIGURES)}, got {', '.join(map(repr, unknown))}. "
+            "Write e.g. names=('fig1', 'fig3') (command line: --only fig1,fig3)."
+        )
     return [n for n in FIGURES if n in chosen]
 
 
-def render_figures(names: Iterable[str] | str | None = ("fig1", "fig2", "fig3", "fig4"),
-                   out_dir: str | os.PathLike[str] = "docs/figures", quick: bool = False,
-                   quiet: bool = False) -> dict[str, list[Path]]:
+def render_figures(
+    names: Iterable[str] | str | None = ("fig1", "fig2", "fig3", "fig4"),
+    out_dir: str | os.PathLike[str] = "docs/figures",
+    quick: bool = False,
+    quiet: bool = False,
+) -> dict[str, list[Path]]:
     """Render the named paper figures into ``out_dir`` and write ``summary.json`` beside them.
 
     Parameters

@@ -22,5 +22,14 @@ from .rigid import RIGID_NAMES, RigidMotion
 from .scan import Scan, read_scan
 from .solve import FAR, MIN_CLOUD_POINTS, RANK_RTOL, fit
 
-__all__ = ["fit", "FitResult", "RigidMotion", "RIGID_NAMES", "Scan", "read_scan", "FAR", "MIN_CLOUD_POINTS",
-           "RANK_RTOL"]
+__all__ = [
+    "fit",
+    "FitResult",
+    "RigidMotion",
+    "RIGID_NAMES",
+    "Scan",
+    "read_scan",
+    "FAR",
+    "MIN_CLOUD_POINTS",
+    "RANK_RTOL",
+]

@@ -29,8 +29,14 @@ def parse_wrt(text: str | None) -> tuple[str, ...] | None:
     return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
-def run_fit(scene: Scene, points: str | Path, wrt: Sequence[str] | None = None, rigid: bool = False,
-            h: float | None = None, out: str | Path = ".") -> tuple[FitResult, dict[str, Path]]:
+def run_fit(
+    scene: Scene,
+    points: str | Path,
+    wrt: Sequence[str] | None = None,
+    rigid: bool = False,
+    h: float | None = None,
+    out: str | Path = ".",
+) -> tuple[FitResult, dict[str, Path]]:
     """Fit ``scene``'s family to the scan ``points`` (module docstring); returns the result and the files written."""
     scan = read_scan(points)  # first: a missing or bad file fails before any kernel is loaded
     doc = scene_document(scene)
@@ -42,6 +48,8 @@ def run_fit(scene: Scene, points: str | Path, wrt: Sequence[str] | None = None, 
     parse_scene(text, name=f"{scene.name}_fit")  # the written scene reads back (a SceneError otherwise)
     outdir = Path(out)
     fields = {"distance": r.residuals, "u": r.uv[0], "v": r.uv[1]}
-    written = {"scene": write_atomic(outdir / f"{scene.name}_fit.toml", text),
-               "residuals": write_points(outdir / f"{scene.name}_residuals.vtu", scan.points, scan.triangles, fields)}
+    written = {
+        "scene": write_atomic(outdir / f"{scene.name}_fit.toml", text),
+        "residuals": write_points(outdir / f"{scene.name}_residuals.vtu", scan.points, scan.triangles, fields),
+    }
     return r, written

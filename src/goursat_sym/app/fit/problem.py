@@ -34,8 +34,14 @@ _KEEP = 6
 def empty_motion(compiled: Any) -> Motion:
     """A motion with no variables (only h varies)."""
     n = len(compiled.param_names)
-    return Motion((), np.zeros((0, n)), np.zeros((0, len(compiled.junctions))), np.zeros((0, 2)), np.zeros((0, 2)),
-                  np.zeros((0, len(compiled.folds))))
+    return Motion(
+        (),
+        np.zeros((0, n)),
+        np.zeros((0, len(compiled.junctions))),
+        np.zeros((0, 2)),
+        np.zeros((0, 2)),
+        np.zeros((0, len(compiled.folds))),
+    )
 
 
 @dataclass(frozen=True)
@@ -71,8 +77,9 @@ class Problem:
     _members: OrderedDict = field(default_factory=OrderedDict, repr=False)
 
     @classmethod
-    def make(cls, family: Family, wrt: Sequence[str] | str | None, start: Mapping[str, Any] | None,
-             rigid: bool) -> Problem:
+    def make(
+        cls, family: Family, wrt: Sequence[str] | str | None, start: Mapping[str, Any] | None, rigid: bool
+    ) -> Problem:
         """Check the request and build the start member (typed errors: FitError, the family's own)."""
         start = dict(start or {})
         h0 = start.pop("h", None)
@@ -125,7 +132,7 @@ class Problem:
         h = float(z[k]) if self.fit_h else self.h0
         k += int(self.fit_h)
         if self.rigid:
-            return values, h, np.array(z[k:k + 3], dtype=float), np.array(z[k + 3:k + 6], dtype=float)
+            return values, h, np.array(z[k : k + 3], dtype=float), np.array(z[k + 3 : k + 6], dtype=float)
         return values, h, np.zeros(3), np.zeros(3)
 
     # ------------------------------------------------------------------ members
@@ -140,9 +147,11 @@ class Problem:
         try:
             m = self.family.build(values)
         except GoursatError as exc:
-            raise FitError(f"fit: expected the family {self.family.name} to build a member at "
-                           f"{ {p: values[p] for p in self.params} }, got {type(exc).__name__}: {exc} Start closer "
-                           "to the points' shape, or fix the parameters that leave the family's range.") from exc
+            raise FitError(
+                f"fit: expected the family {self.family.name} to build a member at "
+                f"{ {p: values[p] for p in self.params} }, got {type(exc).__name__}: {exc} Start closer "
+                "to the points' shape, or fix the parameters that leave the family's range."
+            ) from exc
         self._members[key] = m
         if len(self._members) > _KEEP:
             self._members.popitem(last=False)
@@ -189,10 +198,12 @@ def _wrt(family: Family, wrt: Sequence[str] | str | None, rigid: bool) -> tuple[
     names = (wrt,) if isinstance(wrt, str) else tuple(wrt)
     bad = [n for n in names if not isinstance(n, str) or (n != "h" and n not in free)]
     if bad or (not names and not rigid) or len(set(names)) != len(names):
-        raise FitError(f"fit wrt: expected distinct names among {[*free, 'h']}, got {list(names)!r}"
-                       f"{' (not fittable: ' + ', '.join(map(repr, bad)) + ')' if bad else ''}. Fit the family's "
-                       "differentiable parameters and h (wrt=() with rigid=True fits the rigid motion alone); give the "
-                       "others in start=.")
+        raise FitError(
+            f"fit wrt: expected distinct names among {[*free, 'h']}, got {list(names)!r}"
+            f"{' (not fittable: ' + ', '.join(map(repr, bad)) + ')' if bad else ''}. Fit the family's "
+            "differentiable parameters and h (wrt=() with rigid=True fits the rigid motion alone); give the "
+            "others in start=."
+        )
     return names
 
 
@@ -200,6 +211,8 @@ def _h_start(h0: Any, h_max: float) -> float:
     ok = isinstance(h0, (int, float, np.floating, np.integer)) and not isinstance(h0, bool)
     h = float(h0) if ok else math.nan
     if not (math.isfinite(h) and 0.0 <= h < h_max):
-        raise FitError(f"start h: expected a number with 0 <= h < h_max={h_max!r}, got {h0!r}. Start inside the "
-                       f"deformation range, e.g. h = {0.25 * h_max if math.isfinite(h_max) else 0.25!r}.")
+        raise FitError(
+            f"start h: expected a number with 0 <= h < h_max={h_max!r}, got {h0!r}. Start inside the "
+            f"deformation range, e.g. h = {0.25 * h_max if math.isfinite(h_max) else 0.25!r}."
+        )
     return h

@@ -60,8 +60,9 @@ class _Cached:
     def _jacobian(self, st: State) -> np.ndarray:
         raise NotImplementedError
 
-    def _columns(self, st: State, d_x: np.ndarray, d_h: np.ndarray, d_rot: np.ndarray | None,
-                 d_b: np.ndarray | None) -> np.ndarray:
+    def _columns(
+        self, st: State, d_x: np.ndarray, d_h: np.ndarray, d_rot: np.ndarray | None, d_b: np.ndarray | None
+    ) -> np.ndarray:
         """The Jacobian (n_residuals, n_unknowns) from its parts: rows of d_x (n_var, m), d_h (m,), (m, 3) each."""
         cols = list(d_x)
         if self.problem.fit_h:
@@ -157,4 +158,3 @@ def _held_motion(st: State, ft: Feet) -> np.ndarray:
     rate_v[:, ft.at_v == 1] = mo.v_ends[:, [1]]
     out += rate_u[:, :, None] * ft.T.S_u[None] + rate_v[:, :, None] * ft.T.S_v[None]
     return out
-

@@ -37,7 +37,7 @@ def _coefficients(t: float) -> tuple[float, float, float, float]:
     if t < 1e-4:
         t2 = t * t
         return 1 - t2 / 6, 0.5 - t2 / 24, 1 / 6 - t2 / 120, t2
-    return math.sin(t) / t, (1 - math.cos(t)) / (t * t), (t - math.sin(t)) / t ** 3, t * t
+    return math.sin(t) / t, (1 - math.cos(t)) / (t * t), (t - math.sin(t)) / t**3, t * t
 
 
 def rotation(omega: np.ndarray) -> np.ndarray:

@@ -25,8 +25,16 @@ import numpy as np
 from ...errors import ExtraNotInstalledError, FitError
 from ...runtime.budget import check, transient
 
-__all__ = ["Scan", "MESH_SUFFIXES", "TEXT_SUFFIXES", "READ_BYTES_PER_FILE_BYTE", "FIT_POINT_BYTES", "read_scan",
-           "as_points", "check_fit_budget"]
+__all__ = [
+    "Scan",
+    "MESH_SUFFIXES",
+    "TEXT_SUFFIXES",
+    "READ_BYTES_PER_FILE_BYTE",
+    "FIT_POINT_BYTES",
+    "read_scan",
+    "as_points",
+    "check_fit_budget",
+]
 
 #: Suffixes read by meshio (the optional extra "export").
 MESH_SUFFIXES = (".ply", ".stl", ".obj", ".vtu", ".vtk")
@@ -34,8 +42,7 @@ MESH_SUFFIXES = (".ply", ".stl", ".obj", ".vtu", ".vtk")
 TEXT_SUFFIXES = (".csv", ".txt", ".xyz")
 #: Peak memory of reading a file, per byte of the file (measured on 2 x 10^5-point files, full-precision text,
 #: two triangles per vertex: 3.3 CSV, 4.9 PLY, 6.3 STL, 6.5 OBJ; rounded up).
-READ_BYTES_PER_FILE_BYTE = {".csv": 6, ".txt": 6, ".xyz": 6, ".ply": 8, ".stl": 10, ".obj": 10, ".vtu": 10,
-                            ".vtk": 10}
+READ_BYTES_PER_FILE_BYTE = {".csv": 6, ".txt": 6, ".xyz": 6, ".ply": 8, ".stl": 10, ".obj": 10, ".vtu": 10, ".vtk": 10}
 #: A fit of a cloud, per point and per point and unknown: the foot points of every seed with their tangents and
 #: Gauss-Newton temporaries, the residuals, the Jacobian and the solver's copies of it (peak increase measured on
 #: 10^5 points: 1.7 KB per point with 2 unknowns, 1.9 KB with 8; rounded up).
@@ -54,8 +61,12 @@ class Scan:
 
 def check_fit_budget(n: int, unknowns: int, what: str = "fit") -> None:
     """A fit on ``n`` points with ``unknowns`` unknowns, against the memory budget (before anything is built)."""
-    check(what, n * (FIT_POINT_BYTES + FIT_UNKNOWN_BYTES * unknowns) + transient(n),
-          f"{n:,} points x {unknowns} unknown{'s' if unknowns != 1 else ''}", "Fit a subsample of the points (e.g. points[::10])")
+    check(
+        what,
+        n * (FIT_POINT_BYTES + FIT_UNKNOWN_BYTES * unknowns) + transient(n),
+        f"{n:,} points x {unknowns} unknown{'s' if unknowns != 1 else ''}",
+        "Fit a subsample of the points (e.g. points[::10])",
+    )
 
 
 def as_points(points: Any, what: str = "points") -> np.ndarray:
@@ -63,16 +74,21 @@ def as_points(points: Any, what: str = "points") -> np.ndarray:
     try:
         arr = np.asarray(points, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise FitError(f"{what}: expected an array of shape (n, 3) of real numbers (x, y, z rows), got "
-                       f"{type(points).__name__} ({exc}). Pass an (n, 3) array or a scan file's path.") from None
+        raise FitError(
+            f"{what}: expected an array of shape (n, 3) of real numbers (x, y, z rows), got "
+            f"{type(points).__name__} ({exc}). Pass an (n, 3) array or a scan file's path."
+        ) from None
     if arr.ndim != 2 or arr.shape[1] != 3:
-        raise FitError(f"{what}: expected an array of shape (n, 3) (x, y, z rows), got shape {arr.shape}. Pass one "
-                       "point per row.")
+        raise FitError(
+            f"{what}: expected an array of shape (n, 3) (x, y, z rows), got shape {arr.shape}. Pass one point per row."
+        )
     bad = ~np.all(np.isfinite(arr), axis=1)
     if bad.any():
         i = int(np.argmax(bad))
-        raise FitError(f"{what}: expected finite coordinates, got {int(bad.sum())} point(s) with NaN or inf, the "
-                       f"first at row {i}: {arr[i].tolist()}. Drop those rows (e.g. points[np.isfinite(points).all(1)]).")
+        raise FitError(
+            f"{what}: expected finite coordinates, got {int(bad.sum())} point(s) with NaN or inf, the "
+            f"first at row {i}: {arr[i].tolist()}. Drop those rows (e.g. points[np.isfinite(points).all(1)])."
+        )
     return arr
 
 
@@ -92,13 +108,19 @@ def read_scan(path: str | os.PathLike[str]) -> Scan:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in MESH_SUFFIXES + TEXT_SUFFIXES:
-        raise FitError(f"points file {str(p)!r}: expected a suffix among {', '.join(MESH_SUFFIXES + TEXT_SUFFIXES)}, "
-                       f"got {p.suffix or 'none'!r}. Convert the scan to PLY, STL, OBJ or CSV (x, y, z columns).")
+        raise FitError(
+            f"points file {str(p)!r}: expected a suffix among {', '.join(MESH_SUFFIXES + TEXT_SUFFIXES)}, "
+            f"got {p.suffix or 'none'!r}. Convert the scan to PLY, STL, OBJ or CSV (x, y, z columns)."
+        )
     if not p.is_file():
         raise FitError(f"points file {str(p)!r}: expected an existing file, got none there. Check the path.")
     size = p.stat().st_size
-    check("points file", size * READ_BYTES_PER_FILE_BYTE[suffix], f"reading {p.name} ({size:,} bytes)",
-          "Subsample the scan first")
+    check(
+        "points file",
+        size * READ_BYTES_PER_FILE_BYTE[suffix],
+        f"reading {p.name} ({size:,} bytes)",
+        "Subsample the scan first",
+    )
     points, triangles = _read_mesh(p) if suffix in MESH_SUFFIXES else (_read_text(p), None)
     if len(points) == 0:
         raise FitError(f"points file {str(p)!r}: expected at least one point, got none. Check the file.")
@@ -116,12 +138,16 @@ def _read_mesh(p: Path) -> tuple[np.ndarray, np.ndarray | None]:
     try:
         mesh = meshio.read(p)
     except Exception as exc:  # meshio raises many kinds (ReadError, ValueError, struct.error ...)
-        raise FitError(f"points file {str(p)!r}: expected a readable {p.suffix} mesh, got {type(exc).__name__}: "
-                       f"{exc}. Check the file (or export it again).") from None
+        raise FitError(
+            f"points file {str(p)!r}: expected a readable {p.suffix} mesh, got {type(exc).__name__}: "
+            f"{exc}. Check the file (or export it again)."
+        ) from None
     pts = np.asarray(mesh.points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
-        raise FitError(f"points file {str(p)!r}: expected 3-D points, got an array of shape {pts.shape}. Export the "
-                       "scan with x, y, z coordinates.")
+        raise FitError(
+            f"points file {str(p)!r}: expected 3-D points, got an array of shape {pts.shape}. Export the "
+            "scan with x, y, z coordinates."
+        )
     if pts.shape[1] == 2:
         raise FitError(f"points file {str(p)!r}: expected 3-D points, got 2-D ones. Export x, y, z.")
     tris = [np.asarray(c.data, dtype=np.int64) for c in mesh.cells if c.type == "triangle"]
@@ -137,8 +163,10 @@ def _read_text(p: Path) -> np.ndarray:
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise FitError(f"points file {str(p)!r}: expected a readable UTF-8 text file, got {type(exc).__name__}: "
-                       f"{exc}. Check the file.") from None
+        raise FitError(
+            f"points file {str(p)!r}: expected a readable UTF-8 text file, got {type(exc).__name__}: "
+            f"{exc}. Check the file."
+        ) from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         return np.zeros((0, 3))
@@ -148,15 +176,19 @@ def _read_text(p: Path) -> np.ndarray:
     cols = [0, 1, 2]
     if header:
         if not {"x", "y", "z"} <= set(first):
-            raise FitError(f"points file {str(p)!r}: expected a header naming the columns x, y, z (or no header), "
-                           f"got {lines[0]!r}. Name the coordinate columns x, y, z.")
+            raise FitError(
+                f"points file {str(p)!r}: expected a header naming the columns x, y, z (or no header), "
+                f"got {lines[0]!r}. Name the coordinate columns x, y, z."
+            )
         cols = [first.index(c) for c in ("x", "y", "z")]
     body = lines[1:] if header else lines
     try:
         arr = np.loadtxt(body, delimiter=sep, usecols=cols, ndmin=2, dtype=float)
     except (ValueError, IndexError) as exc:
-        raise FitError(f"points file {str(p)!r}: expected rows of at least three numbers (x, y, z), got "
-                       f"{type(exc).__name__}: {exc}. Fix the malformed rows.") from None
+        raise FitError(
+            f"points file {str(p)!r}: expected rows of at least three numbers (x, y, z), got "
+            f"{type(exc).__name__}: {exc}. Fix the malformed rows."
+        ) from None
     return arr
 
 

@@ -38,7 +38,9 @@ def scene_document(scene: Scene) -> dict[str, Any]:
     """The TOML document of a scene file or a built-in scene (``builtin:<name>``)."""
     src = scene.source or f"builtin:{scene.name}"
     if src.startswith("builtin:"):
-        text = (files("goursat_sym.app.scene") / "scenes" / f"{src[len('builtin:'):]}.toml").read_text(encoding="utf-8")
+        text = (files("goursat_sym.app.scene") / "scenes" / f"{src[len('builtin:') :]}.toml").read_text(
+            encoding="utf-8"
+        )
     else:
         text = Path(src).read_text(encoding="utf-8")
     return read_toml(text, scene.where, scene.source)
@@ -48,8 +50,12 @@ def scene_family(scene: Scene, doc: dict[str, Any]) -> tuple[Family, dict[str, A
     """(family, start values, the table that holds them) of a scene: the scene's family and its member's values
     (``--set`` included: the scene set them before building its member)."""
     if scene.spec.table not in doc:  # a scene built directly, not from its document
-        raise SceneError(f"scene {scene.where}: expected a [surface] or a family table among {list(registered())}, "
-                         f"got {sorted(doc)}. Fix: fit a scene that declares a surface.", key=None, path=scene.source)
+        raise SceneError(
+            f"scene {scene.where}: expected a [surface] or a family table among {list(registered())}, "
+            f"got {sorted(doc)}. Fix: fit a scene that declares a surface.",
+            key=None,
+            path=scene.source,
+        )
     return scene.family, dict(scene.values), scene.spec.table
 
 
@@ -58,21 +64,31 @@ def fitted_scene(scene: Scene, doc: dict[str, Any], table: str, r: FitResult, po
     out = {k: x for k, x in doc.items() if k not in ("outputs", "design")}
     fitted = {k: x for k, x in r.values.items() if k != "h"}
     if table == "surface":
-        out["surface"] = {**doc["surface"], "params": {k: fitted[k] for k in sorted(fitted)}} if fitted else \
-            dict(doc["surface"])
+        out["surface"] = (
+            {**doc["surface"], "params": {k: fitted[k] for k in sorted(fitted)}} if fitted else dict(doc["surface"])
+        )
     else:
         out[table] = {**doc[table], **fitted}
     h = float(r.values["h"])
-    out["scene"] = {"name": f"{scene.name}_fit", "description": f"{scene.name} fitted to {Path(points).name}: "
-                    f"h = {h:.6g}, rms {r.rms:.3g} over {len(r.distances)} points"}
-    out["outputs"] = {"points": {"h": [h], "n_u": 32, "n_v": 32},
-                      "mesh": {"h": h, "n_u": 64, "n_v": 64, "format": "vtu"}}
-    head = [f"# Fitted by goursat-sym fit to {points} ({len(r.distances)} points, rms {r.rms:.6g}; {r.message})",
-            "# unknown = value +- standard error:"]
+    out["scene"] = {
+        "name": f"{scene.name}_fit",
+        "description": f"{scene.name} fitted to {Path(points).name}: "
+        f"h = {h:.6g}, rms {r.rms:.3g} over {len(r.distances)} points",
+    }
+    out["outputs"] = {
+        "points": {"h": [h], "n_u": 32, "n_v": 32},
+        "mesh": {"h": h, "n_u": 64, "n_v": 64, "format": "vtu"},
+    }
+    head = [
+        f"# Fitted by goursat-sym fit to {points} ({len(r.distances)} points, rms {r.rms:.6g}; {r.message})",
+        "# unknown = value +- standard error:",
+    ]
     head += [f"#   {n} = {r.value(n)!r} +- {r.stderr[n]:.3g}" for n in r.fitted]
     if r.rigid is not None:
-        head.append(f"# the surface sits in the points' frame as Q S + b: rotation vector {list(r.rigid.rotation)}, "
-                    f"translation {list(r.rigid.translation)}")
+        head.append(
+            f"# the surface sits in the points' frame as Q S + b: rotation vector {list(r.rigid.rotation)}, "
+            f"translation {list(r.rigid.translation)}"
+        )
     order = ["scene", *[k for k in out if k not in ("scene", "outputs")], "outputs"]
     return "\n".join(head) + "\n\n" + toml_text({k: out[k] for k in order})
 

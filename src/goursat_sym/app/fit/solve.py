@@ -41,9 +41,18 @@ RANK_RTOL = 1e-8
 FAR = 0.1
 
 
-def fit(family: Any, points: Any, uv: Sequence[Any] | None = None, wrt: Sequence[str] | str | None = None,
-        start: Mapping[str, Any] | None = None, rigid: bool = False, *, far: float = FAR, max_nfev: int = 100,
-        tol: float = 1e-12) -> FitResult:
+def fit(
+    family: Any,
+    points: Any,
+    uv: Sequence[Any] | None = None,
+    wrt: Sequence[str] | str | None = None,
+    start: Mapping[str, Any] | None = None,
+    rigid: bool = False,
+    *,
+    far: float = FAR,
+    max_nfev: int = 100,
+    tol: float = 1e-12,
+) -> FitResult:
     """Fit a family's parameters and h to measured points.
 
     Parameters
@@ -119,8 +128,18 @@ def fit(family: Any, points: Any, uv: Sequence[Any] | None = None, wrt: Sequence
     from scipy.optimize import least_squares
 
     lo, hi = problem.bounds()
-    sol = least_squares(res.residuals, np.clip(z0, lo, hi), jac=res.jacobian, bounds=(lo, hi), method="trf",
-                        x_scale="jac", xtol=tol, ftol=tol, gtol=tol, max_nfev=max_nfev)
+    sol = least_squares(
+        res.residuals,
+        np.clip(z0, lo, hi),
+        jac=res.jacobian,
+        bounds=(lo, hi),
+        method="trf",
+        x_scale="jac",
+        xtol=tol,
+        ftol=tol,
+        gtol=tol,
+        max_nfev=max_nfev,
+    )
     z = sol.x
     r = res.residuals(z)
     J = res.jacobian(z)
@@ -161,13 +180,16 @@ def _check_uv(uv: Any, n: int, problem: Problem) -> tuple[np.ndarray, np.ndarray
     for name, a, (lo, hi) in zip("uv", uv, (surface.u_range, surface.v_range)):
         arr = as_real_array(a, f"uv {name}", FitError, "Pass real numbers.").ravel()
         if arr.shape != (n,):
-            raise FitError(f"uv {name}: expected {n} values (one per point), got shape {arr.shape}. Pass one {name} per "
-                           "point.")
+            raise FitError(
+                f"uv {name}: expected {n} values (one per point), got shape {arr.shape}. Pass one {name} per point."
+            )
         bad = ~(np.isfinite(arr) & (arr >= lo) & (arr <= hi))
         if bad.any():
             i = int(np.argmax(bad))
-            raise FitError(f"uv {name}: expected finite values in {name}_range [{lo!r}, {hi!r}], got {float(arr[i])!r} at point "
-                           f"{i}. Give each point's surface coordinates, or pass uv=None to match a cloud.")
+            raise FitError(
+                f"uv {name}: expected finite values in {name}_range [{lo!r}, {hi!r}], got {float(arr[i])!r} at point "
+                f"{i}. Give each point's surface coordinates, or pass uv=None to match a cloud."
+            )
         out.append(arr)
     return out[0], out[1]
 
@@ -175,10 +197,12 @@ def _check_uv(uv: Any, n: int, problem: Problem) -> tuple[np.ndarray, np.ndarray
 def _check_count(m: int, n_unknowns: int, n_points: int, what: str, minimum: int) -> None:
     if m <= n_unknowns or n_points < minimum:
         need = max(minimum, n_unknowns + 1) if minimum > 1 else n_unknowns // 3 + 1
-        raise FitError(f"fit: expected at least {need} {what} ({m} residuals for {n_unknowns} unknown"
-                       f"{'s' if n_unknowns != 1 else ''}: more "
-                       f"residuals than unknowns{f', and at least {minimum} points' if minimum > 1 else ''}), got "
-                       f"{n_points}. Give more points, or fit fewer unknowns (wrt=...).")
+        raise FitError(
+            f"fit: expected at least {need} {what} ({m} residuals for {n_unknowns} unknown"
+            f"{'s' if n_unknowns != 1 else ''}: more "
+            f"residuals than unknowns{f', and at least {minimum} points' if minimum > 1 else ''}), got "
+            f"{n_points}. Give more points, or fit fewer unknowns (wrt=...)."
+        )
 
 
 def _surface_size(surface: Any, h: float) -> float:
@@ -193,11 +217,13 @@ def _check_far(res: CloudResiduals, size: float, far: float) -> None:
     d = np.abs(res.feet.distance)
     med, mx = float(np.median(d)), float(np.max(d))
     if med > far * size:
-        raise FitError(f"points: expected a cloud near the start surface (median distance at most {far:g} of its "
-                       f"size {size:.4g}), got a median distance {med:.4g} ({med / size:.3g} of the size) and a "
-                       f"largest one {mx:.4g} ({mx / size:.3g}). Check the units and the frame of the points, move "
-                       "them onto the surface, or start closer (start=..., with rigid=True a start rotation and "
-                       "translation).")
+        raise FitError(
+            f"points: expected a cloud near the start surface (median distance at most {far:g} of its "
+            f"size {size:.4g}), got a median distance {med:.4g} ({med / size:.3g} of the size) and a "
+            f"largest one {mx:.4g} ({mx / size:.3g}). Check the units and the frame of the points, move "
+            "them onto the surface, or start closer (start=..., with rigid=True a start rotation and "
+            "translation)."
+        )
 
 
 def _scaled_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -217,8 +243,10 @@ def _by_size(vec: np.ndarray, idx: Iterable[int]) -> list[int]:
 
 def _check_rank(J: np.ndarray, names: tuple[str, ...], where: str) -> None:
     if not np.all(np.isfinite(J)):
-        raise FitError(f"fit: expected a finite Jacobian {where}, got a non-finite entry. Keep h inside (0, h_max) "
-                       "and the parameters inside their ranges.")
+        raise FitError(
+            f"fit: expected a finite Jacobian {where}, got a non-finite entry. Keep h inside (0, h_max) "
+            "and the parameters inside their ranges."
+        )
     norms, s, Vt = _scaled_svd(J)
     zero = [names[i] for i in np.flatnonzero(norms == 0)]
     small = np.flatnonzero(s <= RANK_RTOL * max(float(s[0]), 1e-300)) if len(s) else np.array([], dtype=int)
@@ -228,22 +256,32 @@ def _check_rank(J: np.ndarray, names: tuple[str, ...], where: str) -> None:
     combos = []
     for k in small:
         vec = Vt[k] / np.where(norms > 0, norms, 1.0)  # the null direction in the unknowns themselves
-        involved = [i for i in _by_size(Vt[k], range(len(names)))
-                    if abs(Vt[k][i]) > 0.1 * np.max(np.abs(Vt[k])) and norms[i] > 0]
+        involved = [
+            i
+            for i in _by_size(Vt[k], range(len(names)))
+            if abs(Vt[k][i]) > 0.1 * np.max(np.abs(Vt[k])) and norms[i] > 0
+        ]
         undetermined += [names[i] for i in involved if names[i] not in undetermined]
         if involved:
             order = _by_size(vec, involved)
             vec = vec / vec[order[0]]
             combos.append(_combination([(float(vec[i]), names[i]) for i in order]))
-    how = (f"the points do not move with {', '.join(zero)}" if zero else "") + \
-        ("; " if zero and combos else "") + \
-        (f"they cannot see the change {'; '.join(combos[:2])}{f' (and {len(combos) - 2} more)' if len(combos) > 2 else ''}"
-         if combos else "")
-    raise FitError(f"fit: expected points that determine every unknown, got a rank-deficient Jacobian {where} "
-                   f"(smallest scaled singular value {float(s[-1]) / max(float(s[0]), 1e-300):.2g}): "
-                   f"{', '.join(undetermined)} cannot be determined ({how}). Hold some of them (leave them out "
-                   "of wrt=, give their values in start=), or add points that tell them apart.",
-                   undetermined=tuple(undetermined))
+    how = (
+        (f"the points do not move with {', '.join(zero)}" if zero else "")
+        + ("; " if zero and combos else "")
+        + (
+            f"they cannot see the change {'; '.join(combos[:2])}{f' (and {len(combos) - 2} more)' if len(combos) > 2 else ''}"
+            if combos
+            else ""
+        )
+    )
+    raise FitError(
+        f"fit: expected points that determine every unknown, got a rank-deficient Jacobian {where} "
+        f"(smallest scaled singular value {float(s[-1]) / max(float(s[0]), 1e-300):.2g}): "
+        f"{', '.join(undetermined)} cannot be determined ({how}). Hold some of them (leave them out "
+        "of wrt=, give their values in start=), or add points that tell them apart.",
+        undetermined=tuple(undetermined),
+    )
 
 
 def _combination(terms: list[tuple[float, str]]) -> str:
@@ -261,5 +299,5 @@ def _covariance(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     m, n = J.shape
     norms, s, Vt = _scaled_svd(J)
     s2 = float(r @ r) / (m - n)
-    inv = (Vt.T / s ** 2) @ Vt
+    inv = (Vt.T / s**2) @ Vt
     return s2 * inv / np.outer(norms, norms)

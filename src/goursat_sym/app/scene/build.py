@@ -44,8 +44,16 @@ from ...model.families.family import Family
 from ...model.families.registry import family_of
 from ...model.surface import GoursatSurface, Piece
 
-__all__ = ["scene_error", "piece_keys", "surface_key", "member_key", "with_defaults", "table_family", "user_surface",
-           "family_member"]
+__all__ = [
+    "scene_error",
+    "piece_keys",
+    "surface_key",
+    "member_key",
+    "with_defaults",
+    "table_family",
+    "user_surface",
+    "family_member",
+]
 
 #: What the model's fix means in a scene file, by exception class.
 _SCENE_FIX: dict[type[GoursatError], str] = {
@@ -103,7 +111,7 @@ def scene_error(where: str, source: str | None, key: str, text: str) -> SceneErr
 def _refused(where: str, source: str | None, key: str, exc: GoursatError, fix: str = "") -> SceneError:
     """The model's message after the scene key (its own ``name:`` dropped when the key ends with that name)."""
     text, leaf = str(exc), key.rsplit(".", 1)[-1]
-    text = text[len(leaf) + 2:] if text.startswith(f"{leaf}: ") else text
+    text = text[len(leaf) + 2 :] if text.startswith(f"{leaf}: ") else text
     return scene_error(where, source, key, text + fix)
 
 
@@ -127,8 +135,13 @@ def member_key(field: str | None, table: str, family: Family) -> str:
     return f"{table}.{field}" if field in family.parameter_names else table
 
 
-def user_surface(spec: SurfaceLike, families: tuple[str, ...] | None, where: str, source: str | None,
-                 keys: Sequence[str] | None = None) -> GoursatSurface:
+def user_surface(
+    spec: SurfaceLike,
+    families: tuple[str, ...] | None,
+    where: str,
+    source: str | None,
+    keys: Sequence[str] | None = None,
+) -> GoursatSurface:
     """The GoursatSurface of ``spec`` (only ``families`` generated; None = all), built once.
 
     ``keys`` are the scene keys of the pieces (default :func:`piece_keys`).  Raises
@@ -140,8 +153,15 @@ def user_surface(spec: SurfaceLike, families: tuple[str, ...] | None, where: str
         for k, p in enumerate(spec.pieces):
             with in_field(f"pieces[{k}]"):
                 pieces.append(Piece(U1=p.U1, U2=p.U2, U3=p.U3, u_range=p.u_range))
-        return GoursatSurface(pieces=tuple(pieces), families=families, V1=spec.V1, V2=spec.V2, v_range=spec.v_range,
-                              folds=spec.folds, params=dict(spec.params))
+        return GoursatSurface(
+            pieces=tuple(pieces),
+            families=families,
+            V1=spec.V1,
+            V2=spec.V2,
+            v_range=spec.v_range,
+            folds=spec.folds,
+            params=dict(spec.params),
+        )
     except GoursatError as exc:
         key = surface_key(exc.field, keys)
         raise _refused(where, source, key, exc, _SCENE_FIX.get(type(exc), "")) from exc
@@ -149,8 +169,10 @@ def user_surface(spec: SurfaceLike, families: tuple[str, ...] | None, where: str
 
 def with_defaults(family: Family, defaults: Mapping[str, Any]) -> Family:
     """``family`` with the parameters named in ``defaults`` given those defaults (a scene's own values)."""
-    return replace(family, parameters=tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p
-                                            for p in family.parameters))
+    return replace(
+        family,
+        parameters=tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p for p in family.parameters),
+    )
 
 
 def table_family(table: str) -> Family:

@@ -36,8 +36,10 @@ def builtin_scene(name: str, values: Mapping[str, Any] | None = None) -> Scene:
     names = list_builtin_scenes()
     if name not in names:
         close = difflib.get_close_matches(str(name), names, n=1)
-        raise SceneError(f"scene: expected a built-in scene among {list(names)}, got {name!r}. Fix: "
-                         + (f"did you mean {close[0]!r}?" if close else "pick one of those, or load_scene(path)."),
-                         key=None)
+        raise SceneError(
+            f"scene: expected a built-in scene among {list(names)}, got {name!r}. Fix: "
+            + (f"did you mean {close[0]!r}?" if close else "pick one of those, or load_scene(path)."),
+            key=None,
+        )
     text = (_scenes_dir() / f"{name}.toml").read_text(encoding="utf-8")
     return parse_scene(text, name=name, source=f"builtin:{name}", values=values)

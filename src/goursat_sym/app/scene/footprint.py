@@ -51,12 +51,16 @@ def output_bytes(o: Output, mirrored: bool, n_folds: int) -> tuple[int, str]:
         rows, cols = shape
         return rows * cols * TABLE_VALUE_BYTES + transient(rows), f"a table of {rows:,} rows x {cols} columns"
     if isinstance(o, MeshOutput):
-        return (export_bytes(o.n_u * o.n_v, o.format, o.mirror, o.fields and o.format in ("vtu", "vtk")),
-                f"a {o.n_u:,} x {o.n_v:,} mesh{' with its mirror image' * o.mirror}")
+        return (
+            export_bytes(o.n_u * o.n_v, o.format, o.mirror, o.fields and o.format in ("vtu", "vtk")),
+            f"a {o.n_u:,} x {o.n_v:,} mesh{' with its mirror image' * o.mirror}",
+        )
     if isinstance(o, ViewOutput):
         frames = len(o.h) or DEFAULT_FRAMES
-        return (view_bytes(o.n_u * o.n_v, frames, bool(o.mirror) if o.mirror is not None else mirrored),
-                f"a view of {frames} frames of {o.n_u:,} x {o.n_v:,}")
+        return (
+            view_bytes(o.n_u * o.n_v, frames, bool(o.mirror) if o.mirror is not None else mirrored),
+            f"a view of {frames} frames of {o.n_u:,} x {o.n_v:,}",
+        )
     return 0, ""
 
 
@@ -73,8 +77,12 @@ def check_memory(outputs: tuple[Output, ...], mirrored: bool, n_folds: int, wher
     total = held + (worst[1] if worst is not None else 0)
     named = max(costs, key=lambda c: c[1])
     parts = [d for _, _, d in tables] + ([worst[2]] if worst is not None else [])
-    check(f"scene {where}: outputs.{named[0].kind}", total, " and ".join(parts),
-          f"Use smaller n_u, n_v{' or fewer h values' * bool(tables)} in the scene's outputs")
+    check(
+        f"scene {where}: outputs.{named[0].kind}",
+        total,
+        " and ".join(parts),
+        f"Use smaller n_u, n_v{' or fewer h values' * bool(tables)} in the scene's outputs",
+    )
 
 
 def file_sizes(outputs: tuple[Output, ...], n_folds: int, outdir: Path) -> list[tuple[Path, int]]:

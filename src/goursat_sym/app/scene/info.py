@@ -25,8 +25,11 @@ __all__ = ["describe", "parameter_table", "bounds_text"]
 
 def bounds_text(p: Parameter) -> str:
     """A parameter's admissible values, short: ``(0, inf)``, ``one of none, jun1 or a number``, ``-`` (any number)."""
-    rng = "" if not p.numeric else (f"({p.lower:g}, {p.upper:g})" if math.isfinite(p.lower) or math.isfinite(p.upper)
-                                    else "")
+    rng = (
+        ""
+        if not p.numeric
+        else (f"({p.lower:g}, {p.upper:g})" if math.isfinite(p.lower) or math.isfinite(p.upper) else "")
+    )
     if p.choices:
         named = f"one of {', '.join(p.choices)}"
         return f"{named} or a number in {rng}" if rng else (f"{named} or a number" if p.numeric else named)
@@ -62,10 +65,12 @@ def describe(scene: Scene) -> str:
         lines.append(parameter_table(scene))
     h_max = s.h_max
     lines.append(f"h_max: {h_max!r}" + ("" if math.isfinite(h_max) else " (V1' = 0 on v_range: every h >= 0)"))
-    rule = " (folds = \"tangent\": where w changes sign)" if s.fold_rule == "tangent" else ""
+    rule = ' (folds = "tangent": where w changes sign)' if s.fold_rule == "tangent" else ""
     lines.append(f"folds: {_numbers(s.folds)}{rule}")
-    lines.append(f"zeros of w = U1 U2' - U2 U1' (tangency points): {_numbers(s.tangency_points())}; "
-                 f"sign changes: {_numbers(s.w_sign_changes)}")
+    lines.append(
+        f"zeros of w = U1 U2' - U2 U1' (tangency points): {_numbers(s.tangency_points())}; "
+        f"sign changes: {_numbers(s.w_sign_changes)}"
+    )
     lines.append(f"v_range: [{s.v_range[0]!r}, {s.v_range[1]!r}]; V1 = {s.V1}, V2 = {s.V2}")
     lines.append(f"u_range: [{s.u_range[0]!r}, {s.u_range[1]!r}]; {len(s.pieces)} piece{'s' * (len(s.pieces) != 1)}")
     for k, p in enumerate(s.pieces):

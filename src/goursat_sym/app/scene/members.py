@@ -66,12 +66,22 @@ def with_values(spec: SpecLike, values: Mapping[str, Any], where: str, source: s
             continue
         key = _where_set(spec)
         if not names:
-            raise scene_error(where, source, key, f"expected a parameter of the scene's family to set, got {name!r}, "
-                              "but [surface] has no params. Fix: add params = {" + f"{name} = <value>" + "} to "
-                              f"[surface] and use {name} in an expression.")
+            raise scene_error(
+                where,
+                source,
+                key,
+                f"expected a parameter of the scene's family to set, got {name!r}, "
+                "but [surface] has no params. Fix: add params = {" + f"{name} = <value>" + "} to "
+                f"[surface] and use {name} in an expression.",
+            )
         close = difflib.get_close_matches(str(name), names, n=1)
-        raise scene_error(where, source, key, f"expected a parameter of the scene's family among {list(names)} to set, "
-                          f"got {name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "set one of those."))
+        raise scene_error(
+            where,
+            source,
+            key,
+            f"expected a parameter of the scene's family among {list(names)} to set, "
+            f"got {name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "set one of those."),
+        )
     return spec.with_values(values) if values else spec
 
 
@@ -91,8 +101,11 @@ def parse_assignments(items: Sequence[str]) -> dict[str, float | str]:
     for item in items:
         name, sep, text = item.partition("=")
         if not sep or not name.strip() or not text.strip():
-            raise SceneError(f"--set: expected NAME=VALUE (a parameter of the scene and its value), got {item!r}. "
-                             "Fix: write e.g. --set a=2.5.", key=None)
+            raise SceneError(
+                f"--set: expected NAME=VALUE (a parameter of the scene and its value), got {item!r}. "
+                "Fix: write e.g. --set a=2.5.",
+                key=None,
+            )
         out[name.strip()] = _value(text)
     return out
 
@@ -130,15 +143,21 @@ class FamilyTable:
         if isinstance(name, str) and name in self.parameters:
             return self.family.parameter(name)
         close = difflib.get_close_matches(str(name), self.parameters, n=1)
-        raise self.error(key, f"expected a parameter of the scene's family among {list(self.parameters)}, got "
-                         f"{name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "use one of those."))
+        raise self.error(
+            key,
+            f"expected a parameter of the scene's family among {list(self.parameters)}, got "
+            f"{name!r}. Fix: " + (f"did you mean {close[0]!r}?" if close else "use one of those."),
+        )
 
     def _keys(self, allowed: Sequence[str]) -> None:
         bad = sorted(set(self.table) - set(allowed))
         if bad:
             close = difflib.get_close_matches(bad[0], allowed, n=1)
-            raise self.error(bad[0], f"expected keys among {list(allowed)}, got {bad}. Fix: "
-                             + (f"did you mean {close[0]!r}?" if close else "remove them."))
+            raise self.error(
+                bad[0],
+                f"expected keys among {list(allowed)}, got {bad}. Fix: "
+                + (f"did you mean {close[0]!r}?" if close else "remove them."),
+            )
 
     def sweep_arguments(self) -> tuple[str | None, dict[str, list[Any]]]:
         """(quantity, grid) of a ``[sweep]`` table: ``quantity = "total"``, ``grid = {c = [0.3, 0.5], h_frac = [0.5]}``.
@@ -149,12 +168,17 @@ class FamilyTable:
         self._keys(("quantity", "grid"))
         quantity = self.table.get("quantity")
         if quantity is not None and not isinstance(quantity, str):
-            raise self.error("quantity", f"expected the name of a quantity of the family, got {quantity!r}. "
-                             'Fix: write e.g. quantity = "total".')
+            raise self.error(
+                "quantity",
+                f'expected the name of a quantity of the family, got {quantity!r}. Fix: write e.g. quantity = "total".',
+            )
         grid = self.table.get("grid", {})
         if not isinstance(grid, Mapping):
-            raise self.error("grid", f"expected a table of NAME = [values], got {type(grid).__name__}. Fix: write "
-                             "e.g. grid = {h_frac = [0.2, 0.5]}.")
+            raise self.error(
+                "grid",
+                f"expected a table of NAME = [values], got {type(grid).__name__}. Fix: write "
+                "e.g. grid = {h_frac = [0.2, 0.5]}.",
+            )
         for name in grid:
             if name not in ("h", "h_frac"):
                 self.parameter(name, f"grid.{name}")
@@ -167,12 +191,12 @@ class FamilyTable:
         t = self.table
         if "points" in t:
             if not isinstance(t["points"], str):
-                raise self.error("points", f"expected a file name, got {t['points']!r}. Fix: points = \"scan.ply\".")
+                raise self.error("points", f'expected a file name, got {t["points"]!r}. Fix: points = "scan.ply".')
             out["points"] = t["points"]
         if "wrt" in t:
             wrt = t["wrt"]
             if not isinstance(wrt, list) or not all(isinstance(x, str) for x in wrt):
-                raise self.error("wrt", f"expected a list of names, got {wrt!r}. Fix: wrt = [\"c\", \"h\"].")
+                raise self.error("wrt", f'expected a list of names, got {wrt!r}. Fix: wrt = ["c", "h"].')
             for i, name in enumerate(wrt):
                 if name != "h":
                     self.parameter(name, f"wrt[{i}]")
@@ -184,6 +208,6 @@ class FamilyTable:
         if "h" in t:
             h = t["h"]
             if isinstance(h, bool) or not isinstance(h, (int, float, str)):
-                raise self.error("h", f"expected a number or \"<fraction>*h_max\", got {h!r}. Fix: h = 0.3.")
+                raise self.error("h", f'expected a number or "<fraction>*h_max", got {h!r}. Fix: h = 0.3.')
             out["h"] = h
         return out

@@ -55,8 +55,15 @@ class _Host(NamedTuple):
     v_range: tuple[float, float]
     closed: bool
 
-_KINDS = ((bool, "a boolean"), (int, "an integer"), (float, "a float"), (str, "a string"), (list, "an array"),
-          (dict, "a table"))
+
+_KINDS = (
+    (bool, "a boolean"),
+    (int, "an integer"),
+    (float, "a float"),
+    (str, "a string"),
+    (list, "an array"),
+    (dict, "a table"),
+)
 
 
 def _got(value: Any) -> str:
@@ -79,8 +86,9 @@ class _Parser:
         self.source = source
 
     def error(self, key: str, expected: str, got: Any, fix: str, raw: bool = False) -> SceneError:
-        return build.scene_error(self.where, self.source, key,
-                                 f"expected {expected}, got {got if raw else _got(got)}. Fix: {fix}")
+        return build.scene_error(
+            self.where, self.source, key, f"expected {expected}, got {got if raw else _got(got)}. Fix: {fix}"
+        )
 
     def keys(self, table: dict, prefix: str, allowed: tuple[str, ...]) -> None:
         for k in table:
@@ -89,9 +97,14 @@ class _Parser:
             key = f"{prefix}.{k}" if prefix else k
             new = RENAMED.get(k)
             if new in allowed:  # a grid count under its old name (nu is Poisson's ratio)
-                raise self.error(key, f"{new} = <grid points> (renamed {new} in 0.2: nu is Poisson's ratio everywhere, "
-                                 "n_u and n_v count grid points)", f"{k} = {table[k]!r}", f"write {new} = {table[k]!r}.",
-                                 raw=True)
+                raise self.error(
+                    key,
+                    f"{new} = <grid points> (renamed {new} in 0.2: nu is Poisson's ratio everywhere, "
+                    "n_u and n_v count grid points)",
+                    f"{k} = {table[k]!r}",
+                    f"write {new} = {table[k]!r}.",
+                    raw=True,
+                )
             close = difflib.get_close_matches(str(k), allowed, n=1)
             fix = f"did you mean {close[0]!r}?" if close else f"remove it (allowed: {', '.join(allowed)})."
             raise self.error(key, f"one of the keys {list(allowed)}", k, fix)
@@ -113,15 +126,35 @@ class _Parser:
             raise self.error(key, "a number", value, fix or f"write {key.rsplit('.', 1)[-1]} = <number>.")
         return float(value)
 
-    def number(self, table: dict, prefix: str, key: str, default: Any = _MISSING, *, lo: float | None = None,
-               hi: float | None = None, lo_open: bool = False, hi_open: bool = False, fix: str = "") -> float:
+    def number(
+        self,
+        table: dict,
+        prefix: str,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+        fix: str = "",
+    ) -> float:
         value = table.get(key, _MISSING)
         if value is _MISSING and default is not _MISSING:
             return default
         return self.as_number(value, f"{prefix}.{key}", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, fix=fix)
 
-    def as_number(self, value: Any, key: str, *, lo: float | None = None, hi: float | None = None,
-                  lo_open: bool = False, hi_open: bool = False, fix: str = "") -> float:
+    def as_number(
+        self,
+        value: Any,
+        key: str,
+        *,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+        fix: str = "",
+    ) -> float:
         return self.checked(value, key, Option("number", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, fix=fix))
 
     def checked(self, value: Any, key: str, o: Option) -> float:
@@ -133,14 +166,16 @@ class _Parser:
             raise self.error(key, expected, value, o.fix or "give a value in that range.")
         return float(value)
 
-    def integer(self, table: dict, prefix: str, key: str, default: int, lo: int = 2, hi: int = MAX_GRID,
-                fix: str = "") -> int:
+    def integer(
+        self, table: dict, prefix: str, key: str, default: int, lo: int = 2, hi: int = MAX_GRID, fix: str = ""
+    ) -> int:
         value = table.get(key, _MISSING)
         if value is _MISSING:
             return default
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise self.error(f"{prefix}.{key}", f"an integer in [{lo}, {hi}]", value,
-                             fix or f"write {key} = {default}, say.")
+            raise self.error(
+                f"{prefix}.{key}", f"an integer in [{lo}, {hi}]", value, fix or f"write {key} = {default}, say."
+            )
         return int(value)
 
     def choice(self, table: dict, prefix: str, key: str, choices: tuple[str, ...], default: str) -> str:
@@ -161,19 +196,25 @@ class _Parser:
         """The text of an expression (parsed and checked by the model)."""
         if value is _MISSING:
             example = "2 + cos(u)" if var == "u" else "cos(v)"
-            raise self.error(key, f"an expression of {var} (a string)", value,
-                             f"add {key.rsplit('.', 1)[-1]} = \"{example}\".")
+            raise self.error(
+                key, f"an expression of {var} (a string)", value, f'add {key.rsplit(".", 1)[-1]} = "{example}".'
+            )
         if not (_is_number(value) or isinstance(value, str)):
-            raise self.error(key, f"an expression of {var} (a string such as \"cos({var})\", or a number)", value,
-                             "quote the expression.")
+            raise self.error(
+                key,
+                f'an expression of {var} (a string such as "cos({var})", or a number)',
+                value,
+                "quote the expression.",
+            )
         return value if isinstance(value, str) else repr(value)
 
     def h_values(self, table: dict, prefix: str) -> tuple[HValue, ...]:
         key = f"{prefix}.h"
         value = table.get("h", _MISSING)
         if value is _MISSING:
-            raise self.error(key, "a number, a list of numbers or strings such as \"0.99*h_max\"", value,
-                             "add h = [0.0, 0.1].")
+            raise self.error(
+                key, 'a number, a list of numbers or strings such as "0.99*h_max"', value, "add h = [0.0, 0.1]."
+            )
         items = value if isinstance(value, list) else [value]
         if not items:
             raise self.error(key, "at least one h value", value, "add h = [0.1], say.")
@@ -185,7 +226,7 @@ class _Parser:
                 continue
             hv = HValue.parse(x)
             if hv is None:
-                raise self.error(k, "a number, \"h_max\" or \"<fraction>*h_max\"", x, "write e.g. \"0.99*h_max\".")
+                raise self.error(k, 'a number, "h_max" or "<fraction>*h_max"', x, 'write e.g. "0.99*h_max".')
             if not 0.0 <= hv.value <= 1.0:
                 raise self.error(k, "a fraction of h_max in [0, 1]", x, "0 <= h <= h_max: use a fraction <= 1.")
             out.append(hv)
@@ -200,12 +241,21 @@ class _Parser:
         if "pieces" in t:
             both = [k for k in ("U1", "U2", "U3", "u_range") if k in t]
             if both:
-                raise self.error(f"surface.{both[0]}", "either [[surface.pieces]] or U1, U2, U3, u_range",
-                                 f"both ({', '.join(both)} and pieces)", "keep only one of them.", raw=True)
+                raise self.error(
+                    f"surface.{both[0]}",
+                    "either [[surface.pieces]] or U1, U2, U3, u_range",
+                    f"both ({', '.join(both)} and pieces)",
+                    "keep only one of them.",
+                    raw=True,
+                )
             raw = t["pieces"]
             if not isinstance(raw, list) or not raw or not all(isinstance(p, dict) for p in raw):
-                raise self.error("surface.pieces", "a non-empty array of tables [[surface.pieces]]", raw,
-                                 "write one [[surface.pieces]] table per piece with U1, U2, U3, u_range.")
+                raise self.error(
+                    "surface.pieces",
+                    "a non-empty array of tables [[surface.pieces]]",
+                    raw,
+                    "write one [[surface.pieces]] table per piece with U1, U2, U3, u_range.",
+                )
             keys = tuple(f"surface.pieces[{k}]" for k in range(len(raw)))
             for p, pre in zip(raw, keys):
                 self.keys(p, pre, ("U1", "U2", "U3", "u_range"))
@@ -216,16 +266,23 @@ class _Parser:
         V2 = self.expression(t.get("V2", _MISSING), "surface.V2", "v")
         v_range = self.pair(t.get("v_range", _MISSING), "surface.v_range")
         raw = t.get("folds", [])
-        folds: tuple[float, ...] | str = raw if isinstance(raw, str) else tuple(  # a string: "tangent", for the model
-            self.real(x, f"surface.folds[{i}]", "write folds = [1.0] (positions inside u_range), or \"tangent\".")
-            for i, x in enumerate(raw if isinstance(raw, list) else [raw]))
+        folds: tuple[float, ...] | str = (
+            raw
+            if isinstance(raw, str)
+            else tuple(  # a string: "tangent", for the model
+                self.real(x, f"surface.folds[{i}]", 'write folds = [1.0] (positions inside u_range), or "tangent".')
+                for i, x in enumerate(raw if isinstance(raw, list) else [raw])
+            )
+        )
         return SurfaceSpec(pieces, V1, V2, v_range, folds, params), keys
 
     def piece(self, t: dict, pre: str) -> PieceSpec:
-        return PieceSpec(self.expression(t.get("U1", _MISSING), f"{pre}.U1", "u"),
-                         self.expression(t.get("U2", _MISSING), f"{pre}.U2", "u"),
-                         self.expression(t.get("U3", 0), f"{pre}.U3", "u"),
-                         self.pair(t.get("u_range", _MISSING), f"{pre}.u_range"))
+        return PieceSpec(
+            self.expression(t.get("U1", _MISSING), f"{pre}.U1", "u"),
+            self.expression(t.get("U2", _MISSING), f"{pre}.U2", "u"),
+            self.expression(t.get("U3", 0), f"{pre}.U3", "u"),
+            self.pair(t.get("u_range", _MISSING), f"{pre}.u_range"),
+        )
 
     def member(self, t: dict, family: Family, table: str) -> dict[str, Any]:
         """The values of a family member's ``[table]``: every shape parameter (differentiable) given, the others
@@ -241,15 +298,25 @@ class _Parser:
             elif p.choices:
                 out[p.name] = self.real(value, key, f"write one of {', '.join(map(repr, p.choices))} or a number.")
             else:
-                out[p.name] = self.real(value, key, f"write {p.name} = {p.default!r} (the family's default)."
-                                        if p.default is not None else f"write {p.name} = <number>.")
+                out[p.name] = self.real(
+                    value,
+                    key,
+                    f"write {p.name} = {p.default!r} (the family's default)."
+                    if p.default is not None
+                    else f"write {p.name} = <number>.",
+                )
         return out
 
     # ------------------------------------------------------------ outputs
     def outputs(self, t: dict, host: _Host) -> tuple[Output, ...]:
         if not t:
-            raise self.error("outputs", f"at least one output among {list(OUTPUT_KINDS)}", "an empty table",
-                             "add e.g. points = {h = [0.0, 0.1]}.", raw=True)
+            raise self.error(
+                "outputs",
+                f"at least one output among {list(OUTPUT_KINDS)}",
+                "an empty table",
+                "add e.g. points = {h = [0.0, 0.1]}.",
+                raw=True,
+            )
         self.keys(t, "outputs", tuple(OUTPUT_KINDS))
         return tuple(self.output(OUTPUT_KINDS[kind], value, f"outputs.{kind}", host) for kind, value in t.items())
 
@@ -262,9 +329,13 @@ class _Parser:
             raise self.error(pre, "a table", value, f"write {cls.kind} = {{h = [0.1]}}.")
         for old, new in cls.renamed.items():
             if old in value:
-                raise self.error(f"{pre}.{old}", f"{new} = <Poisson's ratio> (renamed {new} in 0.2: nu is Poisson's "
-                                 "ratio everywhere)", f"{old} = {value[old]!r}", f"write {new} = {value[old]!r}.",
-                                 raw=True)
+                raise self.error(
+                    f"{pre}.{old}",
+                    f"{new} = <Poisson's ratio> (renamed {new} in 0.2: nu is Poisson's ratio everywhere)",
+                    f"{old} = {value[old]!r}",
+                    f"write {new} = {value[old]!r}.",
+                    raw=True,
+                )
         self.keys(value, pre, tuple(o.name for o in opts))
         for a, b in cls.exclusive:
             if a in value and b in value:
@@ -286,15 +357,21 @@ class _Parser:
         if opt.kind == "poisson":
             raw = t[name]
             if isinstance(raw, int) and not isinstance(raw, bool) and raw > 0.5:
-                raise self.error(f"{pre}.{name}", "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in "
-                                 "0.2)", f"{name} = {raw!r}", f"write n_u = {raw!r} for the grid, {name} = {o.default} "
-                                 "for the material.", raw=True)
+                raise self.error(
+                    f"{pre}.{name}",
+                    "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in 0.2)",
+                    f"{name} = {raw!r}",
+                    f"write n_u = {raw!r} for the grid, {name} = {o.default} for the material.",
+                    raw=True,
+                )
             return self.checked(raw, f"{pre}.{name}", opt)
         if opt.kind == "number":
             return self.checked(t[name], f"{pre}.{name}", opt)
         if opt.kind == "flag":
             if not isinstance(t[name], bool):
-                raise self.error(f"{pre}.{name}", "a boolean (true or false)", t[name], f"write {name} = true or false.")
+                raise self.error(
+                    f"{pre}.{name}", "a boolean (true or false)", t[name], f"write {name} = true or false."
+                )
             return t[name]
         if opt.kind == "choice":
             return self.choice(t, pre, name, opt.choices, o.default)
@@ -303,8 +380,9 @@ class _Parser:
             if not raw:
                 raise self.error(f"{pre}.{name}", f"at least one {name} value", t[name], f"write {name} = [0.0].")
             a, b = host.v_range
-            return tuple(self.checked(x, f"{pre}.{name}[{i}]", Option("number", lo=a, hi=b, fix=fix))
-                         for i, x in enumerate(raw))
+            return tuple(
+                self.checked(x, f"{pre}.{name}[{i}]", Option("number", lo=a, hi=b, fix=fix)) for i, x in enumerate(raw)
+            )
         raise ValueError(f"scene option {pre}.{name}: unknown kind {opt.kind!r}")  # a schema mistake, not input
 
     def names(self, value: Any, pre: str, opt: Option) -> tuple[str, ...]:
@@ -314,8 +392,12 @@ class _Parser:
         for i, x in enumerate(value):
             if x not in names:
                 close = difflib.get_close_matches(x, names, n=1)
-                raise self.error(f"{pre}[{i}]", f"one of {names}", x,
-                                 f"did you mean {close[0]!r}?" if close else "write e.g. \"fig3\".")
+                raise self.error(
+                    f"{pre}[{i}]",
+                    f"one of {names}",
+                    x,
+                    f"did you mean {close[0]!r}?" if close else 'write e.g. "fig3".',
+                )
         return tuple(value)
 
     # ------------------------------------------------------------ the document
@@ -327,16 +409,19 @@ class _Parser:
         self.keys(meta, "scene", ("name", "description"))
         name = meta.get("name", default_name)
         if not isinstance(name, str) or not name:
-            raise self.error("scene.name", "a non-empty string", name, "write name = \"my_scene\".")
+            raise self.error("scene.name", "a non-empty string", name, 'write name = "my_scene".')
         description = meta.get("description", "")
         if not isinstance(description, str):
             raise self.error("scene.description", "a string", description, "quote the description.")
         if len(tables) > 1:
             raise self.error(tables[1], f"one of [{'], ['.join(tables)}]", "both", "keep only one of them.", raw=True)
         if not tables:
-            raise self.error("surface", f"a [surface] table (a user surface) or a registered family's table "
-                             f"{['[' + n + ']' for n in names]}", _MISSING, "add [surface] with U1, U2, V1, V2, "
-                             f"u_range, v_range, or a family's table such as [{names[0]}].")
+            raise self.error(
+                "surface",
+                f"a [surface] table (a user surface) or a registered family's table {['[' + n + ']' for n in names]}",
+                _MISSING,
+                f"add [surface] with U1, U2, V1, V2, u_range, v_range, or a family's table such as [{names[0]}].",
+            )
         spec: SurfaceSpec | MemberSpec
         if tables[0] != "surface":
             table = tables[0]
@@ -349,10 +434,16 @@ class _Parser:
             spec = members.with_values(given, values or {}, self.where, self.source)
             built = build.user_surface(spec, None, self.where, self.source, keys)  # every check, once, no kernel
             family = build.with_defaults(family_of(built), given.values)  # its params; defaults: the file's values
-        design = (design_table.parse_design(self, doc["design"], spec, self.where, self.source, built)
-                  if "design" in doc else None)
-        held = tuple(members.FamilyTable(k, self.table(doc, "", k), family, spec.values, self.where, self.source)
-                     for k in members.FAMILY_TABLES if k in doc)
+        design = (
+            design_table.parse_design(self, doc["design"], spec, self.where, self.source, built)
+            if "design" in doc
+            else None
+        )
+        held = tuple(
+            members.FamilyTable(k, self.table(doc, "", k), family, spec.values, self.where, self.source)
+            for k in members.FAMILY_TABLES
+            if k in doc
+        )
         outputs: tuple[Output, ...] = ()
         if "outputs" in doc or (design is None and not held):
             host = _Host(spec.table, family.surface(built).v_range, family.closed_by_mirror(built))
@@ -360,8 +451,9 @@ class _Parser:
         return Scene(name, spec, outputs, description, self.source, design, built, family, held)
 
 
-def parse_scene(text: str, name: str = "scene", source: str | None = None,
-                values: Mapping[str, Any] | None = None) -> Scene:
+def parse_scene(
+    text: str, name: str = "scene", source: str | None = None, values: Mapping[str, Any] | None = None
+) -> Scene:
     """A validated :class:`Scene` from TOML text (``name`` is used when [scene] gives none).
 
     ``values`` set some parameters of the scene's family (a ``[surface]``'s params, the parameters
@@ -380,7 +472,10 @@ def load_scene(path: str | Path, values: Mapping[str, Any] | None = None) -> Sce
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"scene {p}: expected a readable UTF-8 TOML file, got {exc.__class__.__name__}: {exc}. "
-                         "Fix: check the path, or use a built-in scene (goursat_sym.app.scene.list_builtin_scenes()).",
-                         key=None, path=str(p)) from None
+        raise SceneError(
+            f"scene {p}: expected a readable UTF-8 TOML file, got {exc.__class__.__name__}: {exc}. "
+            "Fix: check the path, or use a built-in scene (goursat_sym.app.scene.list_builtin_scenes()).",
+            key=None,
+            path=str(p),
+        ) from None
     return parse_scene(text, name=p.stem, source=str(p), values=values)

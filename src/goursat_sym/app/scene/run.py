@@ -158,8 +158,13 @@ class Scene:
     def design_problem(self) -> DesignProblem:
         """The ``[design]`` problem; :class:`~goursat_sym.errors.SceneError` (key ``design``) if the scene has none."""
         if self.design is None:
-            raise scene_error(self.where, self.source, "design", "expected a [design] table (variables, bounds, "
-                              "objective), got none. Fix: add one (see the built-in scene \"design\").")
+            raise scene_error(
+                self.where,
+                self.source,
+                "design",
+                "expected a [design] table (variables, bounds, "
+                'objective), got none. Fix: add one (see the built-in scene "design").',
+            )
         return self.design
 
     def h_values(self, o: Output) -> list[float]:
@@ -168,15 +173,23 @@ class Scene:
         out = []
         for i, hv in enumerate(getattr(o, "h", ())):
             if hv.of_h_max and not math.isfinite(h_max):
-                raise scene_error(self.where, self.source, f"outputs.{o.kind}.h[{i}]",
-                                  f"expected h as a number, got {hv}, but h_max is infinite for this surface "
-                                  "(V1' = 0 on v_range: every h >= 0 is allowed), so a fraction of it is no number. "
-                                  "Fix: give h as a number, e.g. h = [0.0, 0.5].")
+                raise scene_error(
+                    self.where,
+                    self.source,
+                    f"outputs.{o.kind}.h[{i}]",
+                    f"expected h as a number, got {hv}, but h_max is infinite for this surface "
+                    "(V1' = 0 on v_range: every h >= 0 is allowed), so a fraction of it is no number. "
+                    "Fix: give h as a number, e.g. h = [0.0, 0.5].",
+                )
             x = hv.resolve(h_max)
             if not (math.isfinite(x) and 0.0 <= x <= h_max):
-                raise scene_error(self.where, self.source, f"outputs.{o.kind}.h[{i}]",
-                                  f"expected 0 <= h <= h_max={h_max!r}, got {hv} = {x!r}. Fix: reduce h, or write "
-                                  "it as a fraction of h_max, e.g. \"0.99*h_max\".")
+                raise scene_error(
+                    self.where,
+                    self.source,
+                    f"outputs.{o.kind}.h[{i}]",
+                    f"expected 0 <= h <= h_max={h_max!r}, got {hv} = {x!r}. Fix: reduce h, or write "
+                    'it as a fraction of h_max, e.g. "0.99*h_max".',
+                )
             out.append(x)
         return out
 
@@ -199,8 +212,13 @@ class Scene:
         """
         outdir = Path(outdir)
         if not self.outputs:
-            raise scene_error(self.where, self.source, "outputs", "expected at least one output to compute, got none "
-                              "(a [design] scene). Fix: goursat-sym optimize SCENE, or add an [outputs] table.")
+            raise scene_error(
+                self.where,
+                self.source,
+                "outputs",
+                "expected at least one output to compute, got none "
+                "(a [design] scene). Fix: goursat-sym optimize SCENE, or add an [outputs] table.",
+            )
         self._preflight()
         self.check()
         s = self.surface()
@@ -240,9 +258,13 @@ class Scene:
         needs = {"mesh": ("meshio", "export"), "figures": ("matplotlib", "plot"), "view": ("plotly", "view")}
         for kind, (package, extra) in needs.items():
             if self.output(kind) is not None and importlib.util.find_spec(package) is None:
-                raise scene_error(self.where, self.source, f"outputs.{kind}",
-                                  f"expected the {package} package, got none installed. Fix: pip install "
-                                  f"'goursat_sym[{extra}]', or remove outputs.{kind}.")
+                raise scene_error(
+                    self.where,
+                    self.source,
+                    f"outputs.{kind}",
+                    f"expected the {package} package, got none installed. Fix: pip install "
+                    f"'goursat_sym[{extra}]', or remove outputs.{kind}.",
+                )
 
     def _failed(self, kind: str, exc: GoursatError) -> SceneError:
         return scene_error(self.where, self.source, f"outputs.{kind}", str(exc))
@@ -261,8 +283,18 @@ class Scene:
         for hv, h in zip(mesh.h, self.h_values(mesh)):
             name = f"mesh_h{hv.label}.{mesh.format}"
             try:
-                export.write_mesh(s, staging / name, h=h, n_u=mesh.n_u, n_v=mesh.n_v, fmt=mesh.format,
-                                  mirror=mesh.mirror, caps=mesh.caps, fields=mesh.fields, nu=mesh.nu)
+                export.write_mesh(
+                    s,
+                    staging / name,
+                    h=h,
+                    n_u=mesh.n_u,
+                    n_v=mesh.n_v,
+                    fmt=mesh.format,
+                    mirror=mesh.mirror,
+                    caps=mesh.caps,
+                    fields=mesh.fields,
+                    nu=mesh.nu,
+                )
             except (SceneError, KernelError, MemoryBudgetError):
                 raise
             except GoursatError as exc:
@@ -273,8 +305,17 @@ class Scene:
     def _view(self, o: ViewOutput, staging: Path, outdir: Path) -> list[tuple[Path, Path]]:
         shell = self.surface() if isinstance(self.spec, SurfaceSpec) else self.member  # a member draws itself
         try:
-            shell_view.view(shell, h=self.h_values(o) or None, field=o.field, out=staging / "view.html", n_u=o.n_u,
-                            n_v=o.n_v, mirror=o.mirror, nu=o.nu, energy=o.energy)
+            shell_view.view(
+                shell,
+                h=self.h_values(o) or None,
+                field=o.field,
+                out=staging / "view.html",
+                n_u=o.n_u,
+                n_v=o.n_v,
+                mirror=o.mirror,
+                nu=o.nu,
+                energy=o.energy,
+            )
         except (SceneError, KernelError, MemoryBudgetError):
             raise
         except GoursatError as exc:
@@ -346,8 +387,9 @@ def _fold_angles_csv(s: GoursatSurface, o: FoldAnglesOutput, hs: list[float]) ->
     blocks = []
     for i, uf in enumerate(s.folds):
         for h in hs:
-            blocks.append((np.full(vv.shape, i), np.full(vv.shape, uf), vv, np.full(vv.shape, h),
-                           s.fold_angle(i, vv, h)))
+            blocks.append(
+                (np.full(vv.shape, i), np.full(vv.shape, uf), vv, np.full(vv.shape, h), s.fold_angle(i, vv, h))
+            )
     return _stack(blocks, ("fold", "u", "v", "h", "alpha"))
 
 

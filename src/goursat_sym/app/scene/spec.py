@@ -35,9 +35,26 @@ from . import build
 if TYPE_CHECKING:
     from ...model.surface import GoursatSurface
 
-__all__ = ["HValue", "PieceSpec", "SurfaceSpec", "MemberSpec", "Option", "OptionField", "options", "Conflict",
-           "Output", "PointsOutput", "CurvatureOutput", "EnergyOutput", "FoldAnglesOutput", "MeshOutput",
-           "FiguresOutput", "ViewOutput", "OUTPUT_KINDS", "MAX_GRID"]
+__all__ = [
+    "HValue",
+    "PieceSpec",
+    "SurfaceSpec",
+    "MemberSpec",
+    "Option",
+    "OptionField",
+    "options",
+    "Conflict",
+    "Output",
+    "PointsOutput",
+    "CurvatureOutput",
+    "EnergyOutput",
+    "FoldAnglesOutput",
+    "MeshOutput",
+    "FiguresOutput",
+    "ViewOutput",
+    "OUTPUT_KINDS",
+    "MAX_GRID",
+]
 
 #: Largest grid count a scene may ask for along u or v.
 MAX_GRID = 10_000
@@ -116,8 +133,9 @@ class SurfaceSpec:
         """This spec with some ``params`` given new values (names checked by the caller)."""
         return dataclasses.replace(self, params=tuple((n, values.get(n, x)) for n, x in self.params))
 
-    def build(self, families: tuple[str, ...] | None = None, where: str = "<scene>",
-              source: str | None = None) -> GoursatSurface:
+    def build(
+        self, families: tuple[str, ...] | None = None, where: str = "<scene>", source: str | None = None
+    ) -> GoursatSurface:
         """The GoursatSurface (generating only ``families``; None = all).
 
         Raises :class:`~goursat_sym.errors.SceneError` naming the key the model refused.
@@ -186,8 +204,10 @@ class Option:
             return ""
         left = "-inf" if self.lo is None else repr(self.lo)
         right = "inf" if self.hi is None else repr(self.hi)
-        return (f" in {'(' if self.lo_open or self.lo is None else '['}{left}, {right}"
-                f"{')' if self.hi_open or self.hi is None else ']'}")
+        return (
+            f" in {'(' if self.lo_open or self.lo is None else '['}{left}, {right}"
+            f"{')' if self.hi_open or self.hi is None else ']'}"
+        )
 
     def admits(self, x: float) -> bool:
         """Whether the number ``x`` is finite and within the bounds."""
@@ -222,16 +242,31 @@ def count(default: int, lo: int = 2, hi: int = MAX_GRID) -> Any:
     return _opt(default, Option("count", lo=lo, hi=hi, fix="write {name} = {default}, say."))
 
 
-def number(default: float, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-           hi_open: bool = False, fix: str = "") -> Any:
+def number(
+    default: float,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    fix: str = "",
+) -> Any:
     """A finite number within the bounds."""
     return _opt(default, Option("number", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, fix=fix))
 
 
 def poisson() -> Any:
     """Poisson's ratio ``nu`` in (-1, 0.5], default :data:`~goursat_sym.constants.POISSON`."""
-    return _opt(POISSON, Option("poisson", lo=-1.0, hi=0.5, lo_open=True,
-                                fix=f"nu is Poisson's ratio here, in (-1, 0.5]: write nu = {POISSON}."))
+    return _opt(
+        POISSON,
+        Option(
+            "poisson",
+            lo=-1.0,
+            hi=0.5,
+            lo_open=True,
+            fix=f"nu is Poisson's ratio here, in (-1, 0.5]: write nu = {POISSON}.",
+        ),
+    )
 
 
 def flag(default: bool | None) -> Any:
@@ -378,15 +413,26 @@ class MeshOutput(Output):
 
     def conflict(self, table: str, closed: bool) -> Conflict | None:
         if self.fields and self.format not in MESH_FIELD_FORMATS:
-            return Conflict("fields", f"fields = true only with format in {list(MESH_FIELD_FORMATS)}",
-                            f"format = {self.format!r}", "use format = \"vtu\", or drop fields.")
+            return Conflict(
+                "fields",
+                f"fields = true only with format in {list(MESH_FIELD_FORMATS)}",
+                f"format = {self.format!r}",
+                'use format = "vtu", or drop fields.',
+            )
         if self.caps and not self.mirror:
-            return Conflict("caps", "caps = true only with mirror = true", "mirror = false",
-                            "add mirror = true (the caps close the mirrored shell).")
+            return Conflict(
+                "caps",
+                "caps = true only with mirror = true",
+                "mirror = false",
+                "add mirror = true (the caps close the mirrored shell).",
+            )
         if self.caps and not closed:
-            return Conflict("caps", "caps = true only for a shell its family closes by the mirror image and planar "
-                            "caps", f"a [{table}] scene, whose family does not", "drop caps (mirror = true alone "
-                            "adds the mirror image).")
+            return Conflict(
+                "caps",
+                "caps = true only for a shell its family closes by the mirror image and planar caps",
+                f"a [{table}] scene, whose family does not",
+                "drop caps (mirror = true alone adds the mirror image).",
+            )
         return None
 
 
@@ -398,8 +444,9 @@ class FiguresOutput(Output):
     """
 
     kind: ClassVar[str] = "figures"
-    names: tuple[str, ...] = _opt(dataclasses.MISSING, Option("names", choices=tuple(FIGURES),
-                                                              fix="write figures = [\"fig3\"]."))
+    names: tuple[str, ...] = _opt(
+        dataclasses.MISSING, Option("names", choices=tuple(FIGURES), fix='write figures = ["fig3"].')
+    )
 
 
 @dataclass(frozen=True)
@@ -425,6 +472,6 @@ class ViewOutput(Output):
 
 
 OUTPUT_KINDS: dict[str, type[Output]] = {
-    c.kind: c for c in (PointsOutput, CurvatureOutput, EnergyOutput, FoldAnglesOutput, MeshOutput, FiguresOutput,
-                        ViewOutput)
+    c.kind: c
+    for c in (PointsOutput, CurvatureOutput, EnergyOutput, FoldAnglesOutput, MeshOutput, FiguresOutput, ViewOutput)
 }

@@ -37,7 +37,7 @@ def toml_depth(text: str) -> int:
             j = text.find("\n", i)
             i = n if j < 0 else j
         elif c in "\"'":
-            quote = text[i:i + 3] if text[i:i + 3] in _CLOSING else c
+            quote = text[i : i + 3] if text[i : i + 3] in _CLOSING else c
             i = _string_end(text, i + len(quote), quote)
             continue
         elif c in "[{":
@@ -69,15 +69,29 @@ def read_toml(text: str, where: str, source: str | None) -> dict:
     """The TOML document of a scene; nesting beyond :data:`MAX_TOML_DEPTH` or a syntax error is a SceneError."""
     depth = toml_depth(text)
     if depth > MAX_TOML_DEPTH:
-        raise build.scene_error(where, source, "(toml)", f"expected arrays and tables nested at most "
-                                f"{MAX_TOML_DEPTH} deep, got {depth} levels. Fix: remove the extra brackets "
-                                "(an expression is a string such as \"2 + cos(u)\").")
+        raise build.scene_error(
+            where,
+            source,
+            "(toml)",
+            f"expected arrays and tables nested at most "
+            f"{MAX_TOML_DEPTH} deep, got {depth} levels. Fix: remove the extra brackets "
+            '(an expression is a string such as "2 + cos(u)").',
+        )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise build.scene_error(where, source, "(toml)", f"expected valid TOML, got a syntax error: {exc}. Fix: "
-                                "correct the file at that line (strings in double quotes, arrays in [ ]).") from None
+        raise build.scene_error(
+            where,
+            source,
+            "(toml)",
+            f"expected valid TOML, got a syntax error: {exc}. Fix: "
+            "correct the file at that line (strings in double quotes, arrays in [ ]).",
+        ) from None
     except (RecursionError, MemoryError) as exc:  # not reached below MAX_TOML_DEPTH; kept as a guard
-        raise build.scene_error(where, source, "(toml)", f"expected a TOML document tomllib can read, got "
-                                f"{exc.__class__.__name__}. Fix: remove deeply nested arrays or tables.") from None
-
+        raise build.scene_error(
+            where,
+            source,
+            "(toml)",
+            f"expected a TOML document tomllib can read, got "
+            f"{exc.__class__.__name__}. Fix: remove deeply nested arrays or tables.",
+        ) from None

@@ -32,8 +32,20 @@ from .payload import Payload, open_payload
 from .pool import discard_pool, local_pool
 from .quantities import value_at
 
-__all__ = ["plan_tasks", "run_task", "run_serial", "run_local_processes", "run_on_executor", "run_on_dask",
-           "progress_bar", "error_text", "deformation", "Task", "PointResult", "EVALUATING"]
+__all__ = [
+    "plan_tasks",
+    "run_task",
+    "run_serial",
+    "run_local_processes",
+    "run_on_executor",
+    "run_on_dask",
+    "progress_bar",
+    "error_text",
+    "deformation",
+    "Task",
+    "PointResult",
+    "EVALUATING",
+]
 
 #: (point index, "h" | "h_frac" | None, value of h or h_frac).
 PointJob = tuple[int, str | None, float]
@@ -142,17 +154,23 @@ def progress_bar(total: int, progress: bool | None) -> Any:
         try:
             from tqdm.auto import tqdm
         except ImportError:
-            raise SweepError("sweep progress=True: expected tqdm to be installed, got ImportError. "
-                             "pip install tqdm, or pass progress=False.") from None
+            raise SweepError(
+                "sweep progress=True: expected tqdm to be installed, got ImportError. "
+                "pip install tqdm, or pass progress=False."
+            ) from None
     return tqdm(total=total, desc="sweep", unit="chunk", file=sys.stderr)
 
 
 def _worker_failure(task: Task, points: list[dict[str, Any]], e: BaseException) -> SweepError:
     """The SweepError for a task that failed as a whole (not one of its points), naming its first point."""
     first = points[task[0][1][0][0]]
-    return SweepError(f"sweep: a worker failed on the chunk starting at point ({describe_point(first)}): "
-                      f"{error_text(e)}. Check that the quantity is importable on the workers (a top-level function) "
-                      "and that goursat_sym is installed there.", point=first, cause=error_text(e))
+    return SweepError(
+        f"sweep: a worker failed on the chunk starting at point ({describe_point(first)}): "
+        f"{error_text(e)}. Check that the quantity is importable on the workers (a top-level function) "
+        "and that goursat_sym is installed there.",
+        point=first,
+        cause=error_text(e),
+    )
 
 
 def run_serial(payload: Payload, tasks: list[Task], bar: Any) -> list[list[PointResult]]:
@@ -165,8 +183,9 @@ def run_serial(payload: Payload, tasks: list[Task], bar: Any) -> list[list[Point
     return results
 
 
-def run_on_executor(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
-                    executor: Executor) -> list[list[PointResult]]:
+def run_on_executor(
+    payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any, executor: Executor
+) -> list[list[PointResult]]:
     """The tasks on a :class:`concurrent.futures.Executor` (``submit`` / ``as_completed``); results in task order."""
     results: list[list[PointResult] | None] = [None] * len(tasks)
     futures = {executor.submit(run_task, payload, t): k for k, t in enumerate(tasks)}
@@ -186,8 +205,9 @@ def run_on_executor(payload: Payload, tasks: list[Task], points: list[dict[str, 
     return results  # type: ignore[return-value]
 
 
-def run_local_processes(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
-                        workers: int) -> list[list[PointResult]]:
+def run_local_processes(
+    payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any, workers: int
+) -> list[list[PointResult]]:
     """The tasks on the persistent pool of ``workers`` local processes (:func:`.pool.local_pool`); in task order.
 
     A pool that broke (a worker died) or whose sweep was interrupted is
@@ -205,8 +225,9 @@ def run_local_processes(payload: Payload, tasks: list[Task], points: list[dict[s
         raise
 
 
-def run_on_dask(payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any,
-                client: Any) -> list[list[PointResult]]:
+def run_on_dask(
+    payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any, client: Any
+) -> list[list[PointResult]]:
     """The tasks on a dask.distributed ``client`` (``client.map`` / ``client.gather``); results in task order.
 
     The payload (with its kernel files) is scattered to the workers once and handed to every task.

@@ -70,30 +70,43 @@ def family_reference(given: Any, family: Family) -> Any:
         return given
     if isinstance(family, SurfaceFamily) and family.base is not None:
         plain = surface_family(family.base)
-        if (family.name, family.parameters, tuple(family.quantities)) == (plain.name, plain.parameters,
-                                                                          tuple(plain.quantities)):
+        if (family.name, family.parameters, tuple(family.quantities)) == (
+            plain.name,
+            plain.parameters,
+            tuple(plain.quantities),
+        ):
             return family.base
     return family
 
 
-def packed(given: Any, family: Family, quantity: Any, options: Options, dumps: Callable[[Any], bytes] = pickle.dumps,
-           kernels: KernelBundle | None = None) -> Payload:
+def packed(
+    given: Any,
+    family: Family,
+    quantity: Any,
+    options: Options,
+    dumps: Callable[[Any], bytes] = pickle.dumps,
+    kernels: KernelBundle | None = None,
+) -> Payload:
     """A payload for other processes: (family reference, quantity) pickled with ``dumps``, or SweepError saying
     which of the two does not pickle."""
     ref = family_reference(given, family)
     try:
         dumps(quantity)
     except Exception as e:
-        raise SweepError(f"sweep quantity: expected a picklable callable for worker processes, got "
-                         f"{quantity_name(quantity)!r} ({type(e).__name__}: {e}). Define it at module top level, "
-                         "or run it in this process (workers=1, no executor).") from None
+        raise SweepError(
+            f"sweep quantity: expected a picklable callable for worker processes, got "
+            f"{quantity_name(quantity)!r} ({type(e).__name__}: {e}). Define it at module top level, "
+            "or run it in this process (workers=1, no executor)."
+        ) from None
     try:
         blob = dumps((ref, quantity))
     except Exception as e:
-        raise SweepError(f"sweep family: expected a family that pickles for worker processes, got {family.name!r} "
-                         f"({type(e).__name__}: {e}). Pass a registered name or a GoursatSurface with params, define "
-                         "the family's quantities at module top level, or run it in this process (workers=1, "
-                         "no executor).") from None
+        raise SweepError(
+            f"sweep family: expected a family that pickles for worker processes, got {family.name!r} "
+            f"({type(e).__name__}: {e}). Pass a registered name or a GoursatSurface with params, define "
+            "the family's quantities at module top level, or run it in this process (workers=1, "
+            "no executor)."
+        ) from None
     return Payload(None, None, options, blob, kernels)
 
 
@@ -124,8 +137,13 @@ def open_payload(payload: Payload) -> tuple[Family, Any, Options]:
     return opened[0], opened[1], payload.options
 
 
-def kernels_for(family: Family, quantity: Any, options: Options, samples: Sequence[tuple[dict, Sequence[Any]]],
-                h_of: Callable[[Any, Any], float | None]) -> KernelBundle:
+def kernels_for(
+    family: Family,
+    quantity: Any,
+    options: Options,
+    samples: Sequence[tuple[dict, Sequence[Any]]],
+    h_of: Callable[[Any, Any], float | None],
+) -> KernelBundle:
     """The kernel files of the members at ``samples`` ((values, point jobs)) after evaluating the quantity once on
     each, here, at its first job that succeeds (``h_of(member, job)`` its h): what a worker without this cache needs.
 

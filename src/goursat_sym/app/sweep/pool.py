@@ -49,8 +49,9 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
         if _pool is not None and _key == key:
             return _pool
         old = _pool if _key is not None and _key[1] == key[1] else None  # a forked child does not own its parent's pool
-        _pool = ProcessPoolExecutor(max_workers=key[0], mp_context=multiprocessing.get_context("spawn"),
-                                    initializer=warm_worker)
+        _pool = ProcessPoolExecutor(
+            max_workers=key[0], mp_context=multiprocessing.get_context("spawn"), initializer=warm_worker
+        )
         _key = key
     if old is not None:
         old.shutdown(wait=False, cancel_futures=True)

@@ -55,8 +55,9 @@ def columns_of(quantity: Quantity | Callable[..., Any]) -> tuple[str, ...] | Non
     return quantity.columns if isinstance(quantity, Quantity) else None
 
 
-def value_at(family: Family, quantity: Quantity | Callable[..., Any], member: Any, h: float | None,
-             options: Options | None) -> Any:
+def value_at(
+    family: Family, quantity: Quantity | Callable[..., Any], member: Any, h: float | None, options: Options | None
+) -> Any:
     """The value at one point: a tuple of floats (a Quantity), or a float or a dict of floats (a callable)."""
     if isinstance(quantity, Quantity):
         return tuple(float(x) for x in family.evaluate(member, quantity, h, options or Options()))

@@ -149,8 +149,10 @@ def _options(options: Any, rtol: Any) -> Options:
     if options is None:
         options = Options()
     elif not isinstance(options, Options):
-        raise SweepError(f"sweep options: expected a goursat_sym Options, got {type(options).__name__}. "
-                         "Pass e.g. gs.Options(nu=0.3, rtol=1e-8).")
+        raise SweepError(
+            f"sweep options: expected a goursat_sym Options, got {type(options).__name__}. "
+            "Pass e.g. gs.Options(nu=0.3, rtol=1e-8)."
+        )
     return options if rtol is None else dataclasses.replace(options, rtol=rtol)
 
 
@@ -181,8 +183,13 @@ def _dask_payload(given: Any, family: Family, quantity: Any, options: Options, t
     """The payload for Dask workers: pickled with cloudpickle, with the kernel files the quantity needs."""
     import cloudpickle
 
-    kernels = pl.kernels_for(family, quantity, options, _samples(tasks),
-                             lambda member, job: deformation(family.h_max(member), job[1], job[2]))
+    kernels = pl.kernels_for(
+        family,
+        quantity,
+        options,
+        _samples(tasks),
+        lambda member, job: deformation(family.h_max(member), job[1], job[2]),
+    )
     return pl.packed(given, family, quantity, options, dumps=cloudpickle.dumps, kernels=kernels)
 
 
@@ -201,16 +208,22 @@ def _check_executor(executor: Any, client: Any, workers: Any) -> None:
     if executor is None:
         return
     if not isinstance(executor, Executor):
-        hint = ("Pass a dask Client as client=." if hasattr(executor, "scheduler_info")
-                else "Pass e.g. concurrent.futures.ProcessPoolExecutor(2).")
-        raise SweepError(f"sweep executor: expected a concurrent.futures.Executor, got {type(executor).__name__}. "
-                         f"{hint}")
+        hint = (
+            "Pass a dask Client as client=."
+            if hasattr(executor, "scheduler_info")
+            else "Pass e.g. concurrent.futures.ProcessPoolExecutor(2)."
+        )
+        raise SweepError(
+            f"sweep executor: expected a concurrent.futures.Executor, got {type(executor).__name__}. {hint}"
+        )
     if client is not None:
         raise SweepError("sweep: expected one of client= (Dask) or executor=, got both. Pass only one of them.")
     if workers is not None:
-        raise SweepError(f"sweep: expected workers= (local processes) or executor=, got both (workers={workers!r}). "
-                         "The executor decides how many workers run: remove workers=, or size the executor "
-                         "(max_workers).")
+        raise SweepError(
+            f"sweep: expected workers= (local processes) or executor=, got both (workers={workers!r}). "
+            "The executor decides how many workers run: remove workers=, or size the executor "
+            "(max_workers)."
+        )
 
 
 def _worker_count(client: Any, workers: int | None, executor: Executor | None = None) -> int:
@@ -226,8 +239,9 @@ def _worker_count(client: Any, workers: int | None, executor: Executor | None = 
     return int(workers) if workers is not None else (os.cpu_count() or 1)
 
 
-def _assemble_table(quantity: Any, names: tuple[str, ...], points: list[dict[str, Any]],
-                    results: list[list[PointResult]]) -> Table:
+def _assemble_table(
+    quantity: Any, names: tuple[str, ...], points: list[dict[str, Any]], results: list[list[PointResult]]
+) -> Table:
     """The table in grid order; re-emits each point's warnings, and raises SweepError for failed points."""
     per: list[PointResult] = [None] * len(points)  # type: ignore[list-item]
     for res in results:
@@ -244,9 +258,13 @@ def _assemble_table(quantity: Any, names: tuple[str, ...], points: list[dict[str
     if failures:
         i, p, text = failures[0]
         more = f" ({len(failures) - 1} more failing point(s) in SweepError.failures)" if len(failures) > 1 else ""
-        raise SweepError(f"sweep {quantity_name(quantity)!r}: point {i} failed {text}{more}. "
-                         "Fix or drop this point (h_frac in [0, 1] keeps h inside [0, h_max]).",
-                         point=p, cause=text, failures=tuple(failures))
+        raise SweepError(
+            f"sweep {quantity_name(quantity)!r}: point {i} failed {text}{more}. "
+            "Fix or drop this point (h_frac in [0, 1] keeps h inside [0, h_max]).",
+            point=p,
+            cause=text,
+            failures=tuple(failures),
+        )
 
     parameter_columns = tuple(names) + (("h",) if "h_frac" in names else ())
     value_columns = _value_columns(quantity, per[0][3], parameter_columns)
@@ -265,8 +283,10 @@ def _value_columns(quantity: Any, first: Any, parameter_columns: tuple[str, ...]
         columns = tuple(first) if isinstance(first, dict) else ("value",)
     clash = [c for c in columns if c in parameter_columns]
     if clash:
-        raise SweepError(f"sweep quantity {quantity_name(quantity)!r}: expected output names other than the "
-                         f"parameter columns {parameter_columns}, got {clash[0]!r}. Rename that key.")
+        raise SweepError(
+            f"sweep quantity {quantity_name(quantity)!r}: expected output names other than the "
+            f"parameter columns {parameter_columns}, got {clash[0]!r}. Rename that key."
+        )
     return columns
 
 
@@ -278,6 +298,9 @@ def _row_values(quantity: Any, value: Any, first: Any, columns: tuple, i: int, p
         return tuple(value[c] for c in columns)
     if isinstance(value, float) and columns == ("value",) and not isinstance(first, dict):
         return (value,)
-    raise SweepError(f"sweep quantity {quantity_name(quantity)!r}: expected the same output at every point as at "
-                     f"point 0 (columns {columns}), got {value!r} at point {i} ({describe_point(point)}). "
-                     "Return the same dict keys (or a float) everywhere.", point=dict(point))
+    raise SweepError(
+        f"sweep quantity {quantity_name(quantity)!r}: expected the same output at every point as at "
+        f"point 0 (columns {columns}), got {value!r} at point {i} ({describe_point(point)}). "
+        "Return the same dict keys (or a float) everywhere.",
+        point=dict(point),
+    )

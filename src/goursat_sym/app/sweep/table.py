@@ -52,7 +52,9 @@ class Table:
         try:
             j = self.columns.index(name)
         except ValueError:
-            raise SweepError(f"Table column: expected one of {self.columns}, got {name!r}. Pick one of those.") from None
+            raise SweepError(
+                f"Table column: expected one of {self.columns}, got {name!r}. Pick one of those."
+            ) from None
         vals = [r[j] for r in self.rows]
         if all(isinstance(x, float | int) and not isinstance(x, bool) for x in vals):
             return np.array(vals, dtype=np.float64)
@@ -83,7 +85,9 @@ class Table:
             try:
                 header = next(reader)
             except StopIteration:
-                raise SweepError(f"Table.from_csv: expected a header row, got an empty file {str(path)!r}. "
-                                 "Pass a file written by Table.to_csv.") from None
+                raise SweepError(
+                    f"Table.from_csv: expected a header row, got an empty file {str(path)!r}. "
+                    "Pass a file written by Table.to_csv."
+                ) from None
             rows = [tuple(_number_or_text(x) for x in r) for r in reader if r]
         return cls(tuple(header), rows)

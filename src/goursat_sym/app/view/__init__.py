@@ -85,8 +85,10 @@ class ShellView:
             doc = self.path.read_text(encoding="utf-8")
         except OSError:
             doc = _html(self.figure)
-        return (f'<iframe srcdoc="{html.escape(doc, quote=True)}" style="width: 100%; height: 700px; border: 0;" '
-                'sandbox="allow-scripts"></iframe>')
+        return (
+            f'<iframe srcdoc="{html.escape(doc, quote=True)}" style="width: 100%; height: 700px; border: 0;" '
+            'sandbox="allow-scripts"></iframe>'
+        )
 
 
 #: plotly.js's partial "gl3d" bundle (npm plotly.js-gl3d-dist-min, MIT licence, js/plotly-gl3d.LICENSE): scatter,
@@ -102,8 +104,7 @@ def _html(fig: Any) -> str:
 
     config = {"displaylogo": False, "responsive": True}
     if get_plotlyjs_version() != _GL3D_VERSION or not _GL3D.is_file():
-        return fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view",
-                           config=config)
+        return fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view", config=config)
     text = fig.to_html(include_plotlyjs=False, full_html=True, auto_play=False, div_id="goursat-view", config=config)
     script = '<script type="text/javascript">' + _GL3D.read_text(encoding="utf-8") + "</script>"
     head = text.index("<head>") + len("<head>")
@@ -136,37 +137,55 @@ def check_hs(h: Any, h_max: float) -> np.ndarray:
     """The frames' h values: None gives :data:`DEFAULT_FRAMES` values in [0, 0.99 h_max]; else each in [0, h_max]."""
     if h is None:
         if not math.isfinite(h_max):
-            raise ViewError(f"h: expected explicit h values for a surface with h_max = {h_max!r} (the default "
-                            "frames span [0, 0.99 h_max]), got h=None. Pass e.g. h=[0, 0.5, 1].")
+            raise ViewError(
+                f"h: expected explicit h values for a surface with h_max = {h_max!r} (the default "
+                "frames span [0, 0.99 h_max]), got h=None. Pass e.g. h=[0, 0.5, 1]."
+            )
         return np.linspace(0.0, 0.99 * h_max, DEFAULT_FRAMES)
     try:
         hs = np.atleast_1d(np.asarray(h, dtype=np.float64))
     except (TypeError, ValueError):
-        raise DeformationError(f"h: expected a number or a sequence of numbers, got {h!r}. Pass e.g. "
-                               "h=[0, 0.1, 0.2], or h=None for the default frames.") from None
+        raise DeformationError(
+            f"h: expected a number or a sequence of numbers, got {h!r}. Pass e.g. "
+            "h=[0, 0.1, 0.2], or h=None for the default frames."
+        ) from None
     if hs.ndim != 1 or hs.size == 0:
-        raise ViewError(f"h: expected a non-empty 1-D sequence of h values, got shape {hs.shape}. "
-                        "Pass e.g. h=[0, 0.1, 0.2], or h=None for the default frames.")
+        raise ViewError(
+            f"h: expected a non-empty 1-D sequence of h values, got shape {hs.shape}. "
+            "Pass e.g. h=[0, 0.1, 0.2], or h=None for the default frames."
+        )
     bad = ~np.isfinite(hs) | (hs < 0) | (hs > h_max)
     if bad.any():
         k = int(np.argmax(bad))
-        raise DeformationError(f"h: expected every h in [0, h_max] = [0, {h_max!r}], got {float(hs[k])!r} "
-                               f"(index {k} of {hs.size}). Pass h values in that range, or leave h out (h=None, no --h) for "
-                               f"{DEFAULT_FRAMES} values in [0, 0.99 h_max].")
+        raise DeformationError(
+            f"h: expected every h in [0, h_max] = [0, {h_max!r}], got {float(hs[k])!r} "
+            f"(index {k} of {hs.size}). Pass h values in that range, or leave h out (h=None, no --h) for "
+            f"{DEFAULT_FRAMES} values in [0, 0.99 h_max]."
+        )
     return hs
 
 
 def _title(family: Family, obj: Any, s: GoursatSurface, field_name: str, n_u: int, n_v: int, mirror: bool) -> str:
     what = family.describe(obj)
-    what = what if len(what) <= _TITLE_CHARS else what[:_TITLE_CHARS - 3] + "..."
+    what = what if len(what) <= _TITLE_CHARS else what[: _TITLE_CHARS - 3] + "..."
     folds = ", ".join(f"{f:.6g}" for f in s.folds) or "none"
-    return (f"{what}<br>h_max = {s.h_max:.6g} · folds at u = {folds} · colour: {field_name} · grid {n_u} x {n_v}"
-            f"{' + mirror' if mirror else ''}")
+    return (
+        f"{what}<br>h_max = {s.h_max:.6g} · folds at u = {folds} · colour: {field_name} · grid {n_u} x {n_v}"
+        f"{' + mirror' if mirror else ''}"
+    )
 
 
-def view(surface: Any, h: Any = None, field: str = "H", out: str | os.PathLike[str] = "shell.html",
-         n_u: int = 64, n_v: int = 64, mirror: bool | None = None, nu: float = POISSON,
-         energy: bool = True) -> ShellView:
+def view(
+    surface: Any,
+    h: Any = None,
+    field: str = "H",
+    out: str | os.PathLike[str] = "shell.html",
+    n_u: int = 64,
+    n_v: int = 64,
+    mirror: bool | None = None,
+    nu: float = POISSON,
+    energy: bool = True,
+) -> ShellView:
     """Write an interactive 3-D view of the shell (one self-contained HTML file); returns a :class:`ShellView`.
 
     Parameters
@@ -236,8 +255,12 @@ def view(surface: Any, h: Any = None, field: str = "H", out: str | os.PathLike[s
             f"got {n_u} x {n_v}{' x 2 (mirror)' if mirror else ''} x {hs.size} frames = {drawn * hs.size:,}. "
             "Use fewer frames or a coarser grid (e.g. n_u=n_v=64, 24 frames)."
         )
-    check("view", view_bytes(n_u * n_v, hs.size, bool(mirror)), f"{n_u} x {n_v}{' x 2 (mirror)' * bool(mirror)} "
-          f"vertices x {hs.size} frames", "Use fewer frames or a coarser grid")
+    check(
+        "view",
+        view_bytes(n_u * n_v, hs.size, bool(mirror)),
+        f"{n_u} x {n_v}{' x 2 (mirror)' * bool(mirror)} vertices x {hs.size} frames",
+        "Use fewer frames or a coarser grid",
+    )
     go = _plotly()
     frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
     fig = build_figure(go, frames, FIELDS[field], _title(family, surface, s, field, n_u, n_v, bool(mirror)))

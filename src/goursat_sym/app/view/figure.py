@@ -20,8 +20,11 @@ __all__ = ["build_figure", "SHELL_DOMAIN"]
 
 #: Horizontal share of the 3-D scene; the E(h) panel sits to its right.
 SHELL_DOMAIN = (0.0, 0.66)
-_CURVES = (("bending", "bending", "#1f77b4", "dot"), ("fold", "fold", "#ff7f0e", "dash"),
-           ("total", "total", "#222222", "solid"))
+_CURVES = (
+    ("bending", "bending", "#1f77b4", "dot"),
+    ("fold", "fold", "#ff7f0e", "dash"),
+    ("total", "total", "#222222", "solid"),
+)
 
 
 def _finite_or_none(x: np.ndarray) -> list[float | None]:
@@ -50,24 +53,55 @@ def _scene_box(fr: ViewFrames) -> dict[str, Any]:
     pad = 0.02 * float(span.max())
     lo, hi, span = lo - pad, hi + pad, span + 2 * pad
     ratio = span / span.max()
-    axes = {f"{c}axis": dict(range=[float(lo[n]), float(hi[n])], autorange=False, title=c)
-            for n, c in enumerate("xyz")}
-    return dict(aspectmode="manual", aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
-                domain=dict(x=list(SHELL_DOMAIN), y=[0.12, 1.0]), uirevision="keep",
-                camera=dict(eye=dict(x=1.15, y=-1.25, z=0.75)), **axes)
+    axes = {f"{c}axis": dict(range=[float(lo[n]), float(hi[n])], autorange=False, title=c) for n, c in enumerate("xyz")}
+    return dict(
+        aspectmode="manual",
+        aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
+        domain=dict(x=list(SHELL_DOMAIN), y=[0.12, 1.0]),
+        uirevision="keep",
+        camera=dict(eye=dict(x=1.15, y=-1.25, z=0.75)),
+        **axes,
+    )
 
 
 def _slider(fr: ViewFrames, names: list[str]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     still = {"frame": {"duration": 0, "redraw": True}, "mode": "immediate", "transition": {"duration": 0}}
     steps = [dict(method="animate", label=f"{float(h):.4g}", args=[[n], still]) for h, n in zip(fr.hs, names)]
-    sliders = [dict(active=0, steps=steps, x=0.02, len=0.62, y=0.02, xanchor="left", yanchor="bottom",
-                    currentvalue=dict(prefix="h = ", font=dict(size=14)), pad=dict(t=10, b=10))]
-    play = {"frame": {"duration": 250, "redraw": True}, "fromcurrent": True, "transition": {"duration": 0},
-            "mode": "immediate"}
-    buttons = [dict(type="buttons", direction="left", x=0.02, y=0.13, xanchor="left", yanchor="bottom",
-                    showactive=False, pad=dict(r=6, t=0),
-                    buttons=[dict(label="Play", method="animate", args=[None, play]),
-                             dict(label="Pause", method="animate", args=[[None], still])])]
+    sliders = [
+        dict(
+            active=0,
+            steps=steps,
+            x=0.02,
+            len=0.62,
+            y=0.02,
+            xanchor="left",
+            yanchor="bottom",
+            currentvalue=dict(prefix="h = ", font=dict(size=14)),
+            pad=dict(t=10, b=10),
+        )
+    ]
+    play = {
+        "frame": {"duration": 250, "redraw": True},
+        "fromcurrent": True,
+        "transition": {"duration": 0},
+        "mode": "immediate",
+    }
+    buttons = [
+        dict(
+            type="buttons",
+            direction="left",
+            x=0.02,
+            y=0.13,
+            xanchor="left",
+            yanchor="bottom",
+            showactive=False,
+            pad=dict(r=6, t=0),
+            buttons=[
+                dict(label="Play", method="animate", args=[None, play]),
+                dict(label="Pause", method="animate", args=[[None], still]),
+            ],
+        )
+    ]
     return sliders, buttons
 
 
@@ -77,36 +111,73 @@ def build_figure(go: Any, fr: ViewFrames, field_label: str, title: str) -> Any:
     base = _frame_traces(go, fr, 0, lo, hi)
     shell = base.pop(0)
     tri = fr.triangles.astype(np.uint16 if fr.vertices.shape[1] <= 1 << 16 else np.int32)  # "u2": half the bytes
-    shell.update(i=tri[:, 0], j=tri[:, 1], k=tri[:, 2], cmin=lo, cmax=hi,
-                 colorscale="Viridis", name="shell", showscale=True, flatshading=False,
-                 colorbar=dict(title=dict(text=field_label, side="right"), x=SHELL_DOMAIN[1] + 0.005, len=0.75,
-                               y=0.56, thickness=14),
-                 lighting=dict(ambient=0.55, diffuse=0.7, specular=0.15, roughness=0.6),
-                 hovertemplate="x %{x:.4g}<br>y %{y:.4g}<br>z %{z:.4g}<br>value %{intensity:.4g}<extra></extra>")
+    shell.update(
+        i=tri[:, 0],
+        j=tri[:, 1],
+        k=tri[:, 2],
+        cmin=lo,
+        cmax=hi,
+        colorscale="Viridis",
+        name="shell",
+        showscale=True,
+        flatshading=False,
+        colorbar=dict(
+            title=dict(text=field_label, side="right"), x=SHELL_DOMAIN[1] + 0.005, len=0.75, y=0.56, thickness=14
+        ),
+        lighting=dict(ambient=0.55, diffuse=0.7, specular=0.15, roughness=0.6),
+        hovertemplate="x %{x:.4g}<br>y %{y:.4g}<br>z %{z:.4g}<br>value %{intensity:.4g}<extra></extra>",
+    )
     data = [shell]
     if fr.folds.shape[1]:
         fold = base.pop(0)
-        fold.update(mode="lines", line=dict(color="#d62728", width=5), name="folds", hoverinfo="skip",
-                    showlegend=False)
+        fold.update(mode="lines", line=dict(color="#d62728", width=5), name="folds", hoverinfo="skip", showlegend=False)
         data.append(fold)
     layout: dict[str, Any] = {}
     if fr.energies:
         for name, label, colour, dash in _CURVES:
-            data.append(go.Scatter(x=fr.energy_h, y=_finite_or_none(fr.energies[name]), mode="lines", name=label,
-                                   line=dict(color=colour, dash=dash, width=2), xaxis="x", yaxis="y"))
+            data.append(
+                go.Scatter(
+                    x=fr.energy_h,
+                    y=_finite_or_none(fr.energies[name]),
+                    mode="lines",
+                    name=label,
+                    line=dict(color=colour, dash=dash, width=2),
+                    xaxis="x",
+                    yaxis="y",
+                )
+            )
         marker = base.pop(0)
-        marker.update(mode="markers", name="at h", showlegend=False, xaxis="x", yaxis="y", cliponaxis=False,
-                      marker=dict(size=10, color=[c for _, _, c, _ in _CURVES], line=dict(color="white", width=1)))
+        marker.update(
+            mode="markers",
+            name="at h",
+            showlegend=False,
+            xaxis="x",
+            yaxis="y",
+            cliponaxis=False,
+            marker=dict(size=10, color=[c for _, _, c, _ in _CURVES], line=dict(color="white", width=1)),
+        )
         data.append(marker)
-        layout.update(xaxis=dict(domain=[0.78, 0.99], anchor="y", title="h",
-                                  range=[-0.02 * float(fr.energy_h.max()), 1.02 * float(fr.energy_h.max())]),
-                      yaxis=dict(domain=[0.55, 0.95], anchor="x", title="energy (B = 1)", rangemode="tozero"),
-                      legend=dict(x=0.78, y=0.45, xanchor="left", yanchor="top"))
+        layout.update(
+            xaxis=dict(
+                domain=[0.78, 0.99],
+                anchor="y",
+                title="h",
+                range=[-0.02 * float(fr.energy_h.max()), 1.02 * float(fr.energy_h.max())],
+            ),
+            yaxis=dict(domain=[0.55, 0.95], anchor="x", title="energy (B = 1)", rangemode="tozero"),
+            legend=dict(x=0.78, y=0.45, xanchor="left", yanchor="top"),
+        )
     traces = [0] + ([1] if fr.folds.shape[1] else []) + ([len(data) - 1] if fr.energies else [])
     names = [f"frame{k}" for k in range(fr.hs.size)]
     frames = [go.Frame(name=n, traces=traces, data=_frame_traces(go, fr, k, lo, hi)) for k, n in enumerate(names)]
     sliders, buttons = _slider(fr, names)
-    layout.update(title=dict(text=title, x=0.01, xanchor="left", font=dict(size=13)), scene=_scene_box(fr),
-                  sliders=sliders, updatemenus=buttons, margin=dict(l=0, r=10, t=70, b=0), height=680,
-                  template="plotly_white")
+    layout.update(
+        title=dict(text=title, x=0.01, xanchor="left", font=dict(size=13)),
+        scene=_scene_box(fr),
+        sliders=sliders,
+        updatemenus=buttons,
+        margin=dict(l=0, r=10, t=70, b=0),
+        height=680,
+        template="plotly_white",
+    )
     return go.Figure(data=data, layout=layout, frames=frames)

@@ -21,8 +21,16 @@ from ...model.surface import GoursatSurface
 from ...runtime.budget import transient
 from ..meshing import mesh_arrays, mesh_fields
 
-__all__ = ["ENERGY_RTOL", "ENERGY_CURVE_POINTS", "VIEW_VERTEX_BYTES", "VIEW_FRAME_BYTES", "ViewFrames",
-           "compute_frames", "colour_range", "view_bytes"]
+__all__ = [
+    "ENERGY_RTOL",
+    "ENERGY_CURVE_POINTS",
+    "VIEW_VERTEX_BYTES",
+    "VIEW_FRAME_BYTES",
+    "ViewFrames",
+    "compute_frames",
+    "colour_range",
+    "view_bytes",
+]
 
 #: Relative accuracy of the energies of the E(h) panel (a plot, not a table).
 ENERGY_RTOL = 1e-6
@@ -97,13 +105,14 @@ def _energies(s: GoursatSurface, hs: np.ndarray, nu: float) -> tuple[np.ndarray,
         # +inf at h = h_max is expected here: the panel leaves that point out.
         warnings.simplefilter("ignore", DivergenceWarning)
         eb = np.asarray(s.bending_energy(eh, nu=nu, rtol=ENERGY_RTOL), dtype=np.float64)
-    ef = (np.asarray(s.fold_energy(eh, rtol=ENERGY_RTOL), dtype=np.float64) if s.folds else np.zeros_like(eh))
+    ef = np.asarray(s.fold_energy(eh, rtol=ENERGY_RTOL), dtype=np.float64) if s.folds else np.zeros_like(eh)
     idx = np.searchsorted(eh, hs)
     return eh, {"bending": eb, "fold": ef, "total": eb + ef}, idx
 
 
-def compute_frames(s: GoursatSurface, hs: np.ndarray, field: str, n_u: int, n_v: int, mirror: bool, nu: float,
-                   energy: bool) -> ViewFrames:
+def compute_frames(
+    s: GoursatSurface, hs: np.ndarray, field: str, n_u: int, n_v: int, mirror: bool, nu: float, energy: bool
+) -> ViewFrames:
     """The arrays of every frame (arguments already checked by :func:`goursat_sym.app.view.view`)."""
     verts, vals, folds = [], [], []
     T0: np.ndarray | None = None
@@ -114,8 +123,10 @@ def compute_frames(s: GoursatSurface, hs: np.ndarray, field: str, n_u: int, n_v:
         if T0 is None:
             T0 = T
         elif not np.array_equal(T, T0):
-            raise ViewError(f"mesh: expected one triangulation for every h, got a different one at h = {float(h)!r} "
-                            f"({T.shape[0]} triangles, {T0.shape[0]} at h = {float(hs[0])!r}). Draw one h at a time.")
+            raise ViewError(
+                f"mesh: expected one triangulation for every h, got a different one at h = {float(h)!r} "
+                f"({T.shape[0]} triangles, {T0.shape[0]} at h = {float(hs[0])!r}). Draw one h at a time."
+            )
         if mirror:
             V, T = _mirrored(V, T)
             f = np.concatenate([f, f])
@@ -127,8 +138,16 @@ def compute_frames(s: GoursatSurface, hs: np.ndarray, field: str, n_u: int, n_v:
         eh, en, idx = _energies(s, hs, nu)
     else:
         eh, en, idx = np.zeros(0), {}, np.zeros(hs.size, dtype=np.int64)
-    return ViewFrames(hs=hs, triangles=tri.astype(np.int32), vertices=np.stack(verts), values=np.stack(vals),
-                      folds=np.stack(folds), energy_h=eh, energies=en, frame_index=idx)
+    return ViewFrames(
+        hs=hs,
+        triangles=tri.astype(np.int32),
+        vertices=np.stack(verts),
+        values=np.stack(vals),
+        folds=np.stack(folds),
+        energy_h=eh,
+        energies=en,
+        frame_index=idx,
+    )
 
 
 def colour_range(values: np.ndarray) -> tuple[float, float]:

@@ -15,9 +15,28 @@ from .registry import DEFAULT_FAMILY, family_of, member_family, registered
 from .registry import register as register_family
 from .surface_family import SurfaceFamily, surface_family
 
-__all__ = ["Banana", "banana", "banana_surface", "builtin_expression_sets", "generate_builtins", "Family", "Order", "Parameter",
-           "Quantity", "Options", "user_quantity", "BananaFamily", "banana_family", "SurfaceFamily", "surface_family",
-           "family_of", "member_family", "register_family", "registered", "DEFAULT_FAMILY"]
+__all__ = [
+    "Banana",
+    "banana",
+    "banana_surface",
+    "builtin_expression_sets",
+    "generate_builtins",
+    "Family",
+    "Order",
+    "Parameter",
+    "Quantity",
+    "Options",
+    "user_quantity",
+    "BananaFamily",
+    "banana_family",
+    "SurfaceFamily",
+    "surface_family",
+    "family_of",
+    "member_family",
+    "register_family",
+    "registered",
+    "DEFAULT_FAMILY",
+]
 
 
 def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bool = False) -> dict[str, str]:
@@ -54,4 +73,3 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
             write_atomic(path, text)
             out[str(path)] = "written"
     return out
-

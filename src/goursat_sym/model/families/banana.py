@@ -34,7 +34,16 @@ from .banana_section import lambda_of, opening_area, vertical_deformation, volum
 if TYPE_CHECKING:
     from ...codegen.expression_set import ExpressionSet
 
-__all__ = ["PARAMS", "Banana", "banana", "banana_arcs", "banana_surface", "builtin_expression_sets", "junctions", "lambda_of"]
+__all__ = [
+    "PARAMS",
+    "Banana",
+    "banana",
+    "banana_arcs",
+    "banana_surface",
+    "builtin_expression_sets",
+    "junctions",
+    "lambda_of",
+]
 
 
 def junctions(R1v: float, alpha1: float, alpha2: float) -> tuple[float, float, float]:
@@ -46,7 +55,14 @@ def junctions(R1v: float, alpha1: float, alpha2: float) -> tuple[float, float, f
 
 
 def banana_surface(
-    R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float, folds: tuple[float, ...] = (),
+    R1: float,
+    alpha1: float,
+    alpha2: float,
+    b: float,
+    c: float,
+    d: float,
+    v0: float,
+    folds: tuple[float, ...] = (),
     u_end: float | None = None,
 ) -> GoursatSurface:
     """The banana GoursatSurface on u in [0, u_end], v in [-v0, v0] (u_end defaults to u_cl0).
@@ -70,8 +86,9 @@ def banana_surface(
     uj1, uj2, ucl = junctions(R1, alpha1, alpha2)
     if u_end is not None:
         if not u_end > uj2:
-            raise RangeError(f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.",
-                             field="u_end")
+            raise RangeError(
+                f"banana u_end: expected u_end > u_jun2={uj2!r}, got {u_end!r}. Give a longer profile.", field="u_end"
+            )
         ucl = float(u_end)
     params = dict(R1=R1, alpha1=alpha1, alpha2=alpha2, b=b, c=c, d=d)
     if uj2 > uj1:
@@ -121,8 +138,6 @@ def builtin_expression_sets() -> list[ExpressionSet]:
 # --------------------------------------------------------------------------
 
 
-
-
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
     """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then Brent's method), or None."""
     uu = np.linspace(*s.u_range, n + 1)[1:]
@@ -155,10 +170,20 @@ class Banana:
     (0.5334, 0.87435)
     """
 
-    def __init__(self, R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
-                 fold: str | float = "none") -> None:
+    def __init__(
+        self,
+        R1: float,
+        alpha1: float,
+        alpha2: float,
+        b: float,
+        c: float,
+        d: float,
+        v0: float,
+        fold: str | float = "none",
+    ) -> None:
         self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0 = checked_parameters(
-            R1, alpha1, alpha2, b, c, d, v0)
+            R1, alpha1, alpha2, b, c, d, v0
+        )
         self.u_jun1, self.u_jun2, self.u_arc_end = junctions(self.R1, self.alpha1, self.alpha2)
         args = (self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
         base = banana_surface(*args)
@@ -179,8 +204,10 @@ class Banana:
         f = self.fold
         if isinstance(f, str):
             if f not in FOLD_KINDS:
-                raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.",
-                                 field="fold")
+                raise RangeError(
+                    f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.",
+                    field="fold",
+                )
             if f == "none":
                 return ()
             if f == "jun1":
@@ -189,15 +216,17 @@ class Banana:
                 if self.u_jun2 <= self.u_jun1:
                     raise RangeError(
                         f"banana fold='jun2': expected alpha2 < alpha1 (a C1r arc), got alpha1 = alpha2 = {self.alpha1!r}, "
-                        "where u_jun2 = u_jun1. Use fold='jun1'.", field="fold"
+                        "where u_jun2 = u_jun1. Use fold='jun1'.",
+                        field="fold",
                     )
                 return (self.u_jun2,)
             return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
         try:
             x = float(f)
         except (TypeError, ValueError):
-            raise RangeError(f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.",
-                                 field="fold") from None
+            raise RangeError(
+                f"banana fold: expected one of {FOLD_KINDS} or a number, got {f!r}. Pick one of those.", field="fold"
+            ) from None
         return (x,)
 
     def _closing_point(self, args: tuple, folds: tuple[float, ...]) -> float:
@@ -208,9 +237,7 @@ class Banana:
         """
         R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
         ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
-        if abs(math.sin(float(ext.theta(self.u_arc_end, 0.0)))) < 1e-12 and all(
-            f < self.u_arc_end for f in folds
-        ):
+        if abs(math.sin(float(ext.theta(self.u_arc_end, 0.0)))) < 1e-12 and all(f < self.u_arc_end for f in folds):
             first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
             if np.all(np.abs(np.sin(ext.theta(first, 0.0))) > 1e-12):
                 return self.u_arc_end
@@ -218,7 +245,8 @@ class Banana:
         if u_cl is None:
             raise RangeError(
                 f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
-                f"u={ext.u_range[1]:.6g}. Choose another fold position.", field="fold"
+                f"u={ext.u_range[1]:.6g}. Choose another fold position.",
+                field="fold",
             )
         return u_cl
 
@@ -279,8 +307,9 @@ class Banana:
             return 0.0
         if lam == self.lambda_max:
             return self.h_max
-        return float(brentq(lambda x: lambda_of(self.v0, self.c, self.d, x) - lam, 0.0, self.h_max, xtol=1e-15,
-                            rtol=8.9e-16))
+        return float(
+            brentq(lambda x: lambda_of(self.v0, self.c, self.d, x) - lam, 0.0, self.h_max, xtol=1e-15, rtol=8.9e-16)
+        )
 
     def seal(self, lam: float) -> tuple[float, float]:
         """(u_c, h_lambda) of eq. 2.2: the aperture u_c that closes the shell at vertical deformation lam.
@@ -333,8 +362,17 @@ class Banana:
         return np.asarray(L / E), np.asarray(N / G)
 
     # ------------------------------------------------------------ energy
-    def total_energy(self, h: Any, nu: float = 0.3, sigma: float = SIGMA, B: float = 1.0, rtol: float = 1e-8,
-                     model: str = "paper", grad: bool = False, wrt: Any = None) -> Any:
+    def total_energy(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        grad: bool = False,
+        wrt: Any = None,
+    ) -> Any:
         """Total energy of the shell; ``grad=True``: ``(E, dE_dh, dE_dp)``, dE_dp over ``banana_motion.VARIABLES``.
 
         The derivatives move the junctions, the closing point u_cl0, the folds and
@@ -348,8 +386,9 @@ class Banana:
         if not grad:
             return self.surface.total_energy(h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model)
         motion = select_variables(banana_motion(self), wrt, "banana total_energy")
-        return energy_gradient(self.surface.compiled, motion, "total", h, nu=nu, sigma=sigma, B=B, rtol=rtol,
-                               model=model)
+        return energy_gradient(
+            self.surface.compiled, motion, "total", h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model
+        )
 
     # ------------------------------------------------------------ forces
     def actuation_force(self, h: Any, **options: Any) -> Any:
@@ -370,7 +409,8 @@ class Banana:
         return app_function("view")(self, h, **options)
 
 
-def banana(R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float,
-           fold: str | float = "none") -> Banana:
+def banana(
+    R1: float, alpha1: float, alpha2: float, b: float, c: float, d: float, v0: float, fold: str | float = "none"
+) -> Banana:
     """The banana seedpod shell (see :class:`Banana`)."""
     return Banana(R1, alpha1, alpha2, b, c, d, v0, fold=fold)

@@ -48,15 +48,22 @@ def checked_parameters(*values: Any) -> tuple[float, ...]:
     if not (0 < alpha2 <= alpha1 < math.pi / 2):
         raise RangeError(
             f"banana alpha1, alpha2: expected 0 < alpha2 <= alpha1 < pi/2, got alpha1={alpha1!r}, alpha2={alpha2!r}. "
-            "Choose the angles in that range.", field="alpha2" if 0 < alpha1 < math.pi / 2 else "alpha1"
+            "Choose the angles in that range.",
+            field="alpha2" if 0 < alpha1 < math.pi / 2 else "alpha1",
         )
     if not (0 < v0 < math.pi / 2):
         raise RangeError(f"banana v0: expected 0 < v0 < pi/2, got {v0!r}. Give v0 in (0, pi/2).", field="v0")
     lg = math.log10
-    _representable("h_max = d^2 / (c^2 tan^2 v0)", {"c": -2 * lg(cv), "d": 2 * lg(dv), "v0": -2 * lg(math.tan(v0))},
-                   "bring d / c closer to 1 (the shell's proportions)")
-    _representable("the volume scale R1^2 b c^2 d", {"R1": 2 * lg(R1v), "b": lg(bv), "c": 2 * lg(cv), "d": lg(dv)},
-                   "rescale the lengths (units closer to the shell's size)")
+    _representable(
+        "h_max = d^2 / (c^2 tan^2 v0)",
+        {"c": -2 * lg(cv), "d": 2 * lg(dv), "v0": -2 * lg(math.tan(v0))},
+        "bring d / c closer to 1 (the shell's proportions)",
+    )
+    _representable(
+        "the volume scale R1^2 b c^2 d",
+        {"R1": 2 * lg(R1v), "b": lg(bv), "c": 2 * lg(cv), "d": lg(dv)},
+        "rescale the lengths (units closer to the shell's size)",
+    )
     return R1v, alpha1, alpha2, bv, cv, dv, v0
 
 
@@ -73,4 +80,5 @@ def _representable(what: str, terms: dict[str, float], fix: str) -> None:
         raise RangeError(
             f"banana {', '.join(terms)}: expected {what} between 1e-{LOG_SPAN:g} and 1e{LOG_SPAN:g}, got "
             f"10^{log10_value:.4g}, beyond what double precision carries through the energies. Fix: {fix}.",
-            field=worst)
+            field=worst,
+        )

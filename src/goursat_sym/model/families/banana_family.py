@@ -49,12 +49,25 @@ _HALF_PI = math.pi / 2
 
 def _parameters(defaults: Mapping[str, Any]) -> tuple[Parameter, ...]:
     length = "a length of the rest shape (> 0)"
-    spec = [("R1", 0.0, math.inf, "radius of the circles C1, C1r"), ("alpha1", 0.0, _HALF_PI, "angle of C1"),
-            ("alpha2", 0.0, _HALF_PI, "angle of C2 (alpha2 <= alpha1)"), ("b", 0.0, math.inf, "ellipticity"),
-            ("c", 0.0, math.inf, length), ("d", 0.0, math.inf, length), ("v0", 0.0, _HALF_PI, "meridian half-angle")]
+    spec = [
+        ("R1", 0.0, math.inf, "radius of the circles C1, C1r"),
+        ("alpha1", 0.0, _HALF_PI, "angle of C1"),
+        ("alpha2", 0.0, _HALF_PI, "angle of C2 (alpha2 <= alpha1)"),
+        ("b", 0.0, math.inf, "ellipticity"),
+        ("c", 0.0, math.inf, length),
+        ("d", 0.0, math.inf, length),
+        ("v0", 0.0, _HALF_PI, "meridian half-angle"),
+    ]
     out = [Parameter(n, default=defaults.get(n), lower=lo, upper=hi, doc=doc) for n, lo, hi, doc in spec]
-    out.append(Parameter("fold", default=defaults.get("fold", "none"), choices=FOLD_KINDS, differentiable=False,
-                         doc="where eps switches: none, jun1, jun2, tangent, or a u"))
+    out.append(
+        Parameter(
+            "fold",
+            default=defaults.get("fold", "none"),
+            choices=FOLD_KINDS,
+            differentiable=False,
+            doc="where eps switches: none, jun1, jun2, tangent, or a u",
+        )
+    )
     return tuple(out)
 
 
@@ -77,8 +90,10 @@ def _h_max(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
     """The closed form, checked against the model's h_max (the minimum of V2'^2 / V1'^2 over the kernels)."""
     hm = h_max_of(sh.c, sh.d, sh.v0)
     if not math.isclose(sh.h_max, hm, rel_tol=1e-12):
-        raise KernelError(f"banana h_max: expected the model's h_max to be d^2 cos^2 v0 / (c^2 sin^2 v0) = {hm!r}, "
-                          f"got sh.h_max = {sh.h_max!r}. Fix: report this; the closed form and its gradient assume it.")
+        raise KernelError(
+            f"banana h_max: expected the model's h_max to be d^2 cos^2 v0 / (c^2 sin^2 v0) = {hm!r}, "
+            f"got sh.h_max = {sh.h_max!r}. Fix: report this; the closed form and its gradient assume it."
+        )
     return (hm,)
 
 
@@ -132,19 +147,35 @@ def _saddle(sh: Banana, h: float | None, o: Options) -> tuple[float, ...]:
 
 
 def _quantities() -> dict[str, Quantity]:
-    qs = [Quantity(n, (col,), *_energy(n), doc=doc) for n, col, doc in (
-        ("bending", "E_b", "bending energy"), ("fold", "E_fold", "fold energy"),
-        ("total", "W", "total energy, bending plus folds"))]
-    qs += [Quantity(n, (col,), *_section(n), needs_h=n != "volume", doc=doc) for n, col, doc in (
-        ("opening", "dS_bar", "normalised opening Delta S / Vol^(2/3) (> 0: a gap)"),
-        ("opening_area", "dS", "opening area Delta S (> 0: a gap)"),
-        ("lambda", "lambda", "vertical deformation z(v0, h) / z(v0, 0)"),
-        ("volume", "volume", "inner volume of the closed rest shell"))]
-    qs += [Quantity("saddle", ("k_meridional", "k_longitudinal"), _saddle, doc="curvatures at the saddle point"),
-           Quantity("force", ("dE_dh",), lambda sh, h, o: (float(sh.actuation_force(h, **o.energy())),),
-                    doc="actuation force dE_total/dh"),
-           Quantity("h_max", ("h_max",), _h_max, _h_max_gradient, needs_h=False,
-                    doc="largest deformation d^2 / (c^2 tan^2 v0)")]
+    qs = [
+        Quantity(n, (col,), *_energy(n), doc=doc)
+        for n, col, doc in (
+            ("bending", "E_b", "bending energy"),
+            ("fold", "E_fold", "fold energy"),
+            ("total", "W", "total energy, bending plus folds"),
+        )
+    ]
+    qs += [
+        Quantity(n, (col,), *_section(n), needs_h=n != "volume", doc=doc)
+        for n, col, doc in (
+            ("opening", "dS_bar", "normalised opening Delta S / Vol^(2/3) (> 0: a gap)"),
+            ("opening_area", "dS", "opening area Delta S (> 0: a gap)"),
+            ("lambda", "lambda", "vertical deformation z(v0, h) / z(v0, 0)"),
+            ("volume", "volume", "inner volume of the closed rest shell"),
+        )
+    ]
+    qs += [
+        Quantity("saddle", ("k_meridional", "k_longitudinal"), _saddle, doc="curvatures at the saddle point"),
+        Quantity(
+            "force",
+            ("dE_dh",),
+            lambda sh, h, o: (float(sh.actuation_force(h, **o.energy())),),
+            doc="actuation force dE_total/dh",
+        ),
+        Quantity(
+            "h_max", ("h_max",), _h_max, _h_max_gradient, needs_h=False, doc="largest deformation d^2 / (c^2 tan^2 v0)"
+        ),
+    ]
     return {q.name: q for q in qs}
 
 
@@ -176,8 +207,7 @@ class BananaFamily(Family):
         "banana R1=1, alpha1=0.7752, alpha2=0.7752, b=1, c=10, d=10, v0=0.94, fold='jun1'"
         """
         if isinstance(member, Banana):
-            return ("banana " + ", ".join(f"{p}={getattr(member, p):.6g}" for p in VARIABLES)
-                    + f", fold={member.fold!r}")
+            return "banana " + ", ".join(f"{p}={getattr(member, p):.6g}" for p in VARIABLES) + f", fold={member.fold!r}"
         return super().describe(member)
 
     def motion(self, member: Banana) -> Motion:

@@ -36,8 +36,9 @@ VARIABLES = ("R1", "alpha1", "alpha2", "b", "c", "d", "v0")
 def junction_derivatives(R1: float, a1: float, a2: float) -> np.ndarray:
     """d(u_jun,1, u_jun,2, u_arc)/d(R1, alpha1, alpha2, b, c, d, v0): shape (7, 3)."""
     R2 = (2 * math.sin(a1) / math.sin(a2) - 1) * R1
-    dR2 = np.array([R2 / R1, 2 * math.cos(a1) / math.sin(a2) * R1,
-                    -2 * math.sin(a1) * math.cos(a2) / math.sin(a2) ** 2 * R1])
+    dR2 = np.array(
+        [R2 / R1, 2 * math.cos(a1) / math.sin(a2) * R1, -2 * math.sin(a1) * math.cos(a2) / math.sin(a2) ** 2 * R1]
+    )
     j1 = np.array([a1, R1, 0.0])
     j2 = np.array([2 * a1 - a2, 2 * R1, -R1])
     arc = j2 + dR2 * (math.pi - a2) - np.array([0.0, 0.0, R2])
@@ -72,8 +73,10 @@ def banana_motion(sh: Any) -> Motion:
     else:
         dtheta, theta_u = rest_angle_gradient(s, partial, sh.u_cl0)
         if not abs(theta_u) > 0:
-            raise TopologyError(f"banana gradient: expected the rest section to cross y = 0 at u_cl0={sh.u_cl0!r}, "
-                                "got a tangential touch (theta_u = 0). Move the parameters.")
+            raise TopologyError(
+                f"banana gradient: expected the rest section to cross y = 0 at u_cl0={sh.u_cl0!r}, "
+                "got a tangential touch (theta_u = 0). Move the parameters."
+            )
         u_end = -dtheta / theta_u
     return replace(partial, u_ends=np.stack([np.zeros(7), u_end], axis=1))
 

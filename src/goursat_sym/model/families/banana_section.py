@@ -45,8 +45,14 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
     from scipy.integrate import quad
 
     k = h * (c / d) * (c / d)  # scale-free: lambda depends on h c^2 / d^2 only (no overflow of d^2, c^2)
-    val, _ = quad(lambda t: math.sqrt(max(math.cos(t) ** 2 - k * math.sin(t) ** 2, 0.0)), 0.0, v0,
-                  epsabs=0.0, epsrel=1e-13, limit=200)
+    val, _ = quad(
+        lambda t: math.sqrt(max(math.cos(t) ** 2 - k * math.sin(t) ** 2, 0.0)),
+        0.0,
+        v0,
+        epsabs=0.0,
+        epsrel=1e-13,
+        limit=200,
+    )
     return val / math.sin(v0)
 
 
@@ -69,22 +75,31 @@ def _opening(sh: Any, h: float) -> float:
 
     y0 = float(sh.surface.points(sh.u_cl0, 0.0, h)[1])
     c, d = sh.c, sh.d
-    val, _ = quad(lambda t: c * math.cos(t) * math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)),
-                  -sh.v0, sh.v0, epsabs=0.0, epsrel=1e-13, limit=200)
+    val, _ = quad(
+        lambda t: c * math.cos(t) * math.sqrt(max(d * d * math.cos(t) ** 2 - h * c * c * math.sin(t) ** 2, 0.0)),
+        -sh.v0,
+        sh.v0,
+        epsabs=0.0,
+        epsrel=1e-13,
+        limit=200,
+    )
     return y0 / c * val
 
 
 #: Why the section gradients refuse h = h_max.
-_WHY = ("z'(+-v0, h) = 0: the shell's ends turn vertical, the bending energy is infinite and no h lies beyond, so "
-        "the derivatives are one-sided there")
+_WHY = (
+    "z'(+-v0, h) = 0: the shell's ends turn vertical, the bending energy is infinite and no h lies beyond, so "
+    "the derivatives are one-sided there"
+)
 
 
 def _below_max(s: Any, h: Any, what: str) -> np.ndarray:
     return check_below_max(s, h, what, _WHY)
 
 
-def _by_h(h: Any, value: Callable[[float], float], grad: Callable[[float], tuple[float, float, np.ndarray]],
-          hh: np.ndarray) -> tuple:
+def _by_h(
+    h: Any, value: Callable[[float], float], grad: Callable[[float], tuple[float, float, np.ndarray]], hh: np.ndarray
+) -> tuple:
     """(value, d_dh, d_dp dict) at each h of ``hh`` (checked): the plain ``value``, the gradient's derivatives."""
     return per_h(h, hh, VARIABLES, lambda x: (value(x), *grad(x)[1:]))
 
@@ -118,8 +133,9 @@ def opening_area(sh: Any, h: Any, normalised: bool = False, grad: bool = False) 
     motion = banana_motion(sh)
     if normalised:
         vol = _volume(sh)
-        return _by_h(h, lambda x: _opening(sh, x) / vol ** (2.0 / 3.0),
-                     lambda x: normalised_opening_gradient(s, motion, x), hh)
+        return _by_h(
+            h, lambda x: _opening(sh, x) / vol ** (2.0 / 3.0), lambda x: normalised_opening_gradient(s, motion, x), hh
+        )
     return _by_h(h, lambda x: _opening(sh, x), lambda x: opening_gradient(s, motion, x), hh)
 
 
@@ -133,8 +149,9 @@ def _meridian_motion(sh: Any) -> Motion:
             params[VARIABLES.index(p), k] = 1.0
     v_ends = np.zeros((n, 2))
     v_ends[VARIABLES.index("v0")] = (-1.0, 1.0)
-    return Motion(VARIABLES, params, np.zeros((n, len(s.junctions))), np.zeros((n, 2)), v_ends,
-                  np.zeros((n, len(s.folds))))
+    return Motion(
+        VARIABLES, params, np.zeros((n, len(s.junctions))), np.zeros((n, 2)), v_ends, np.zeros((n, len(s.folds)))
+    )
 
 
 def vertical_deformation(sh: Any, h: Any, grad: bool = False) -> Any:

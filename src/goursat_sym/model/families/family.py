@@ -81,8 +81,15 @@ class Parameter:
         parts = []
         if self.numeric:
             lo, hi = self.lower, self.upper
-            rng = (f" in ({lo:g}, {hi:g})" if math.isfinite(lo) and math.isfinite(hi)
-                   else f" > {lo:g}" if math.isfinite(lo) else f" < {hi:g}" if math.isfinite(hi) else "")
+            rng = (
+                f" in ({lo:g}, {hi:g})"
+                if math.isfinite(lo) and math.isfinite(hi)
+                else f" > {lo:g}"
+                if math.isfinite(lo)
+                else f" < {hi:g}"
+                if math.isfinite(hi)
+                else ""
+            )
             parts.append(f"a finite number{rng}")
         if self.choices:
             parts.append(f"one of {self.choices}")
@@ -104,15 +111,23 @@ class Parameter:
             if x in self.choices:
                 return x
             close = difflib.get_close_matches(x, self.choices, n=1)
-            raise RangeError(f"{self.name}: expected {self.expected()}, got {x!r}{where}. "
-                             + (f"Did you mean {close[0]!r}?" if close else "Pick one of those."), field=self.name)
+            raise RangeError(
+                f"{self.name}: expected {self.expected()}, got {x!r}{where}. "
+                + (f"Did you mean {close[0]!r}?" if close else "Pick one of those."),
+                field=self.name,
+            )
         if not self.numeric or isinstance(x, bool) or not isinstance(x, numbers.Real):
-            raise ParameterValueError(f"{self.name}: expected {self.expected()}, got {x!r} ({type(x).__name__})"
-                                      f"{where}. Give {self.name} as {self.expected()}.", field=self.name)
+            raise ParameterValueError(
+                f"{self.name}: expected {self.expected()}, got {x!r} ({type(x).__name__})"
+                f"{where}. Give {self.name} as {self.expected()}.",
+                field=self.name,
+            )
         v = float(x)
         if not (math.isfinite(v) and self.lower < v < self.upper):
-            raise RangeError(f"{self.name}: expected {self.expected()}, got {v!r}{where}. "
-                             f"Give {self.name} within its bounds.", field=self.name)
+            raise RangeError(
+                f"{self.name}: expected {self.expected()}, got {v!r}{where}. Give {self.name} within its bounds.",
+                field=self.name,
+            )
         return v
 
 
@@ -168,8 +183,13 @@ class Quantity:
             raise ValueError(f"quantity {self.name}: a gradient needs one column, got {self.columns}")
 
 
-def user_quantity(name: str, fn: Callable[..., Any], columns: Sequence[str] | None = None,
-                  gradient: Callable[..., Any] | None = None, needs_h: bool = True) -> Quantity:
+def user_quantity(
+    name: str,
+    fn: Callable[..., Any],
+    columns: Sequence[str] | None = None,
+    gradient: Callable[..., Any] | None = None,
+    needs_h: bool = True,
+) -> Quantity:
     """A :class:`Quantity` from a user's callable ``fn(member, h)`` returning a float or a sequence of floats.
 
     ``gradient(member, h, wrt)``, if given, returns ``(value, d_dh, {p: d_dp})`` for a one-column quantity.
@@ -189,6 +209,7 @@ def user_quantity(name: str, fn: Callable[..., Any], columns: Sequence[str] | No
 
     grad = None
     if gradient is not None:
+
         def grad(member: Any, h: float | None, options: Options, wrt: tuple[str, ...]) -> Gradient:
             v, dh, dp = gradient(member, h, wrt)
             return float(v), float(dh), {str(k): float(x) for k, x in dp.items()}
@@ -257,7 +278,9 @@ class Family:
         close = difflib.get_close_matches(str(name), self.parameter_names, n=1)
         raise ParameterValueError(
             f"{self.name}: expected a parameter among {list(self.parameter_names)}, got {name!r}. "
-            + (f"Did you mean {close[0]!r}?" if close else "Use one of those."), field=str(name))
+            + (f"Did you mean {close[0]!r}?" if close else "Use one of those."),
+            field=str(name),
+        )
 
     def values(self, given: Mapping[str, Any], where: str = "") -> dict[str, float | str]:
         """Every parameter's checked value: ``given`` over the defaults, in the family's order.
@@ -277,7 +300,9 @@ class Family:
         if missing:
             raise ParameterValueError(
                 f"{self.name}: expected values for {missing} (no default){where}, got {sorted(given)}. "
-                f"Give {', '.join(missing)}.", field=missing[0])
+                f"Give {', '.join(missing)}.",
+                field=missing[0],
+            )
         return {p.name: p.check(given.get(p.name, p.default), where) for p in self.parameters}
 
     def with_defaults(self, values: Mapping[str, Any]) -> Family:
@@ -287,8 +312,10 @@ class Family:
         {'c': 0.3}
         """
         checked = {k: self.parameter(k).check(x) for k, x in values.items()}
-        return replace(self, parameters=tuple(replace(p, default=checked[p.name]) if p.name in checked else p
-                                              for p in self.parameters))
+        return replace(
+            self,
+            parameters=tuple(replace(p, default=checked[p.name]) if p.name in checked else p for p in self.parameters),
+        )
 
     # ------------------------------------------------------------------ members
     def build(self, values: Mapping[str, Any]) -> Any:
@@ -342,7 +369,8 @@ class Family:
         so fitting, need).  A family without one raises :class:`~goursat_sym.errors.GradientError`."""
         raise GradientError(
             f"{self.name}: expected a family that states how its members move with its parameters (a motion), got "
-            "none. Vary h only, or give the family a motion(member) method (see docs/architecture.md).")
+            "none. Vary h only, or give the family a motion(member) method (see docs/architecture.md)."
+        )
 
     # --------------------------------------------------------------- quantities
     def quantity(self, name: str | Quantity | Callable[..., Any]) -> Quantity:
@@ -359,7 +387,8 @@ class Family:
         close = difflib.get_close_matches(str(name), names, n=1)
         raise ParameterValueError(
             f"{self.name} quantity: expected one of {names} or a callable(member, h), got {name!r}. "
-            + (f"Did you mean {close[0]!r}?" if close else "Pick one of those, or pass a callable."))
+            + (f"Did you mean {close[0]!r}?" if close else "Pick one of those, or pass a callable.")
+        )
 
     def quantity_names(self, gradient: bool = False) -> list[str]:
         """The quantities' names, then their aliases; with ``gradient``, only those with an exact gradient."""
@@ -370,20 +399,28 @@ class Family:
         """This family with one more quantity (a user's, from :func:`user_quantity`)."""
         return replace(self, quantities={**self.quantities, quantity.name: quantity})
 
-    def evaluate(self, member: Any, quantity: str | Quantity, h: float | None,
-                 options: Options | None = None) -> Values:
+    def evaluate(
+        self, member: Any, quantity: str | Quantity, h: float | None, options: Options | None = None
+    ) -> Values:
         """The values of ``quantity`` on ``member`` at ``h``."""
         q = self.quantity(quantity)
         return q.value(member, h if q.needs_h else None, options or Options())
 
-    def gradient(self, member: Any, quantity: str | Quantity, h: float | None, options: Options | None = None,
-                 wrt: Sequence[str] | None = None) -> Gradient:
+    def gradient(
+        self,
+        member: Any,
+        quantity: str | Quantity,
+        h: float | None,
+        options: Options | None = None,
+        wrt: Sequence[str] | None = None,
+    ) -> Gradient:
         """(value, d_dh, {p: d_dp}) of a one-column quantity, exact, over ``wrt`` (default: every differentiable
         parameter); a typed error where the model has no gradient."""
         q = self.quantity(quantity)
         if q.gradient is None:
             raise ParameterValueError(
                 f"{self.name} quantity {q.name}: expected one with an exact gradient, got one without. Quantities "
-                f"with gradients: {self.quantity_names(gradient=True)}.")
+                f"with gradients: {self.quantity_names(gradient=True)}."
+            )
         names = self.differentiable if wrt is None else tuple(wrt)
         return q.gradient(member, h if q.needs_h else None, options or Options(), names)

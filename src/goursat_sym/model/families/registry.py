@@ -33,8 +33,9 @@ def register(name: str, factory: Callable[[], Family]) -> None:
     if not isinstance(name, str) or not name.isidentifier():
         raise ParameterValueError(f"family name: expected an identifier such as 'shell', got {name!r}. Rename it.")
     if name in _FACTORIES and _FACTORIES[name] is not factory:
-        raise ParameterValueError(f"family name: expected a new name, got {name!r}, already registered. "
-                                  "Pick another name.")
+        raise ParameterValueError(
+            f"family name: expected a new name, got {name!r}, already registered. Pick another name."
+        )
     _FACTORIES[name] = factory
 
 
@@ -55,7 +56,8 @@ def family_of(x: Any) -> Family:
     close = difflib.get_close_matches(str(x), list(_FACTORIES), n=1) if isinstance(x, str) else []
     raise ParameterValueError(
         f"family: expected a registered name {list(_FACTORIES)}, a GoursatSurface with params or a Family, got "
-        f"{x!r}. " + (f"Did you mean {close[0]!r}?" if close else "Pass one of those."))
+        f"{x!r}. " + (f"Did you mean {close[0]!r}?" if close else "Pass one of those.")
+    )
 
 
 def member_family(x: Any) -> Family:
@@ -83,4 +85,5 @@ def member_family(x: Any) -> Family:
         return surface_family(s)
     raise ParameterValueError(
         f"member: expected a GoursatSurface or a family member (an object whose .surface is one), got "
-        f"{type(x).__name__}. Pass the surface, or the member its family built.")
+        f"{type(x).__name__}. Pass the surface, or the member its family built."
+    )

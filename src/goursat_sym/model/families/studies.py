@@ -47,8 +47,9 @@ class OpeningCurve:
         return int(np.argmax(self.dS_bar))
 
 
-def opening_curve(shell: Banana, n: int = 24, rtol: float = 1e-6, energies: bool = True,
-                  top: float = 0.995) -> OpeningCurve:
+def opening_curve(
+    shell: Banana, n: int = 24, rtol: float = 1e-6, energies: bool = True, top: float = 0.995
+) -> OpeningCurve:
     """Delta S / Vol^(2/3), 1 - lambda and the energies on h = top h_max t^2, t = linspace(0, 1, n)."""
     h = top * shell.h_max * np.linspace(0.0, 1.0, n) ** 2  # clustered at small h, where openings start
     vol23 = shell.volume() ** (2.0 / 3.0)
@@ -64,14 +65,18 @@ def opening_curve(shell: Banana, n: int = 24, rtol: float = 1e-6, energies: bool
 
 def vary_d(R1_values=R1_VALUES, b: float = 0.5, n: int = 24, rtol: float = 1e-6) -> list[OpeningCurve]:
     """Fig. 4a, b: d = 10 / R1^2 (constant Vol since Vol ~ R1^2 b c^2 d)."""
-    return [opening_curve(Banana(R1, ALPHA1, ALPHA2, b, C, 10.0 / R1**2, V0, fold="tangent"), n=n, rtol=rtol)
-            for R1 in R1_values]
+    return [
+        opening_curve(Banana(R1, ALPHA1, ALPHA2, b, C, 10.0 / R1**2, V0, fold="tangent"), n=n, rtol=rtol)
+        for R1 in R1_values
+    ]
 
 
 def vary_b(R1_values=R1_VALUES, d: float = 50.0, n: int = 24, rtol: float = 1e-6) -> list[OpeningCurve]:
     """Fig. 4c: b = 1 / R1^2 (constant Vol), d = 50."""
-    return [opening_curve(Banana(R1, ALPHA1, ALPHA2, 1.0 / R1**2, C, d, V0, fold="tangent"), n=n, rtol=rtol)
-            for R1 in R1_values]
+    return [
+        opening_curve(Banana(R1, ALPHA1, ALPHA2, 1.0 / R1**2, C, d, V0, fold="tangent"), n=n, rtol=rtol)
+        for R1 in R1_values
+    ]
 
 
 @dataclass(frozen=True)
@@ -105,8 +110,9 @@ RATIOS = tuple(np.linspace(0.1, 1.9, 10))
 _SCAN_A1 = tuple(np.linspace(0.06, 1.5, 13))
 
 
-def _residuals(R1: float, R10: float, b: float, d: float, h_star: float, dS0: float, vol_unit0: float,
-               a1: float, a2: float) -> np.ndarray:
+def _residuals(
+    R1: float, R10: float, b: float, d: float, h_star: float, dS0: float, vol_unit0: float, a1: float, a2: float
+) -> np.ndarray:
     if not (0 < a2 <= a1 < math.pi / 2):
         return np.array([1e3, 1e3])
     try:
@@ -117,14 +123,18 @@ def _residuals(R1: float, R10: float, b: float, d: float, h_star: float, dS0: fl
         return np.array([1e3, 1e3])
 
 
-def _scan_volume_curve(R1: float, R10: float, vol_unit0: float, res: Callable[[np.ndarray], np.ndarray]) -> tuple[bool, np.ndarray | None]:
+def _scan_volume_curve(
+    R1: float, R10: float, vol_unit0: float, res: Callable[[np.ndarray], np.ndarray]
+) -> tuple[bool, np.ndarray | None]:
     """Walk the constant-volume curve alpha2(alpha1) (brentq) and look for a sign change of the opening residual."""
     from scipy.optimize import brentq
 
     pts = []
     for a1 in _SCAN_A1:
+
         def vol(a2: float, a1: float = a1) -> float:
             return Banana(1.0, a1, a2, 1.0, 1.0, 1.0, V0, fold="tangent").volume() * R1**2 / (vol_unit0 * R10**2) - 1
+
         try:
             lo, hi = 1e-3, a1 * (1 - 1e-9)
             if vol(lo) * vol(hi) > 0:
@@ -196,5 +206,13 @@ def vary_R1_constant_opening(R10: float, ratios=RATIOS, b: float = 1.0, rtol: fl
     for k in range(len(ratios)):
         for key, val in zip(("R1", "a1", "a2", "W", "res", "ok"), rows[k]):
             out[key].append(val)
-    return ConstantOpeningStudy(R10, h_star, np.array(out["R1"]), np.array(out["a1"]), np.array(out["a2"]),
-                                np.array(out["W"]), np.array(out["res"]), np.array(out["ok"], dtype=bool))
+    return ConstantOpeningStudy(
+        R10,
+        h_star,
+        np.array(out["R1"]),
+        np.array(out["a1"]),
+        np.array(out["a2"]),
+        np.array(out["W"]),
+        np.array(out["res"]),
+        np.array(out["ok"], dtype=bool),
+    )

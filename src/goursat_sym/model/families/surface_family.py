@@ -85,19 +85,43 @@ def _isometry(s: GoursatSurface, h: float | None, o: Options) -> tuple[float, ..
 
 
 def _quantities(s: GoursatSurface) -> dict[str, Quantity]:
-    qs = [Quantity(n, (col,), *_energy(n), doc=doc) for n, col, doc in (
-        ("bending", "E_b", "bending energy"), ("fold", "E_fold", "fold energy"),
-        ("total", "W", "total energy, bending plus folds"))]
+    qs = [
+        Quantity(n, (col,), *_energy(n), doc=doc)
+        for n, col, doc in (
+            ("bending", "E_b", "bending energy"),
+            ("fold", "E_fold", "fold energy"),
+            ("total", "W", "total energy, bending plus folds"),
+        )
+    ]
     v_mid = 0.5 * (s.v_range[0] + s.v_range[1])
-    qs += [Quantity("force", ("dE_dh",), lambda m, h, o: (float(m.actuation_force(h, **o.energy())),),
-                    doc="actuation force dE_total/dh"),
-           Quantity("h_max", ("h_max",), lambda m, h, o: (float(m.h_max),), _h_max_gradient, needs_h=False,
-                    doc="largest deformation: V2'^2 - h V1'^2 >= 0 on v_range (its gradient: at the minimiser)"),
-           Quantity("isometry", ("max_edge", "max_area"), _isometry,
-                    doc="largest relative edge-length and triangle-area changes of a 64 x 64 mesh from h = 0"),
-           Quantity("fold_angles", tuple(f"alpha_{i}" for i in range(len(s.folds))),
-                    lambda m, h, o: tuple(float(m.fold_angle(i, v_mid, h)) for i in range(len(m.folds))),
-                    doc=f"angle between the one-sided normals at each fold, at v = {v_mid:g}")]
+    qs += [
+        Quantity(
+            "force",
+            ("dE_dh",),
+            lambda m, h, o: (float(m.actuation_force(h, **o.energy())),),
+            doc="actuation force dE_total/dh",
+        ),
+        Quantity(
+            "h_max",
+            ("h_max",),
+            lambda m, h, o: (float(m.h_max),),
+            _h_max_gradient,
+            needs_h=False,
+            doc="largest deformation: V2'^2 - h V1'^2 >= 0 on v_range (its gradient: at the minimiser)",
+        ),
+        Quantity(
+            "isometry",
+            ("max_edge", "max_area"),
+            _isometry,
+            doc="largest relative edge-length and triangle-area changes of a 64 x 64 mesh from h = 0",
+        ),
+        Quantity(
+            "fold_angles",
+            tuple(f"alpha_{i}" for i in range(len(s.folds))),
+            lambda m, h, o: tuple(float(m.fold_angle(i, v_mid, h)) for i in range(len(m.folds))),
+            doc=f"angle between the one-sided normals at each fold, at v = {v_mid:g}",
+        ),
+    ]
     return {q.name: q for q in qs}
 
 
@@ -124,6 +148,7 @@ class SurfaceFamily(Family):
 
 def surface_family(s: GoursatSurface) -> SurfaceFamily:
     """The family of a parametric surface (its ``params`` the parameters, their values the defaults)."""
-    params = tuple(Parameter(k, default=float(x), doc=f"parameter of {s.name or 'the surface'}")
-                   for k, x in s.params.items())
+    params = tuple(
+        Parameter(k, default=float(x), doc=f"parameter of {s.name or 'the surface'}") for k, x in s.params.items()
+    )
     return SurfaceFamily(s.name or "surface", params, _quantities(s), ALIASES, base=s)

@@ -7,10 +7,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+import goursat_sym as gs
+from goursat_sym.app import plots
 from goursat_sym.app import scene as sc
 from goursat_sym.app.cli import main
+
+#: The README's surface (the default of the plot commands).
+README_SURFACE = dict(
+    U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,)
+)
 
 
 def test_verify_general(capsys: pytest.CaptureFixture[str]) -> None:
@@ -180,3 +188,49 @@ def test_mesh_of_a_scene_without_field_outputs_writes_its_fields(
     m = meshio.read(out)
     assert m.points.shape == (64, 3) and set(m.point_data) >= {"K", "H", "k1", "k2"}
     assert all(bool((abs(x) < 1e300).all()) for x in m.point_data.values())
+
+
+def test_plot_energy_without_h_draws_a_range(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: dict[str, np.ndarray] = {}
+    real = plots.plot_energy
+
+    def spy(s: gs.GoursatSurface, hs: np.ndarray, **kw: float) -> object:
+        seen["hs"] = np.asarray(hs)
+        return real(s, hs[::10], **kw)  # draw a few: the point is the range asked for
+
+    monkeypatch.setattr(plots, "plot_energy", spy)
+    assert main(["plot", "energy", "--out", str(tmp_path / "e.png")]) == 0
+    s = gs.GoursatSurface(**README_SURFACE)
+    hs = seen["hs"]
+    assert hs.size == 50 and hs[0] == 0.0 and hs[-1] == pytest.approx(0.99 * s.h_max, rel=1e-12)
+    assert (tmp_path / "e.png").stat().st_size > 0
+
+
+def test_plot_shell_draws_one_panel_per_h(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    figs = []
+    real = plots.save_figure
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: (figs.append(fig), real(fig, path))[1])
+    assert (
+        main(["plot", "shell", "--h", "0.1", "0.4", "--n-u", "12", "--n-v", "8", "--out", str(tmp_path / "s.png")]) == 0
+    )
+    panels = [ax for ax in figs[0].axes if ax.name == "3d"]
+    assert [ax.get_title() for ax in panels] == ["K at h = 0.1", "K at h = 0.4"]
+    for ax in panels:  # equal axis scales
+        spans = [np.ptp(lim) for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
+        assert max(spans) == pytest.approx(min(spans), rel=1e-9)
+
+
+def test_run_into_an_unwritable_folder_is_an_output_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """EPERM on the staging folder (an immutable or read-only folder; root ignores plain modes)."""
+    import tempfile
+
+    def refuse(*args: object, **kwargs: object) -> str:
+        raise PermissionError(1, "Operation not permitted", str(tmp_path / ".scene-staging-x"))
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    assert main(["run", "shape_only", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "OutputError" in err and "expected a folder this process can write" in err and "--out" in err
+    assert list(tmp_path.iterdir()) == []

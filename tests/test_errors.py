@@ -8,6 +8,8 @@ import pytest
 
 import goursat_sym as gs
 from goursat_sym import errors as E
+from goursat_sym.errors import RenamedArgumentError
+from goursat_sym.model.renamed import RENAMED_WITH_POISSON, check_renamed
 
 BASE = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0.0, 2.0), v_range=(-1.0, 1.0))
 
@@ -107,3 +109,46 @@ def test_evaluation_errors(plain: gs.GoursatSurface, call, exc: type, fragment: 
         call(plain)
     msg = str(info.value)
     assert "expected" in msg and "got" in msg and fragment in msg, msg
+
+
+def test_nan_parameter_is_a_parameter_value_error() -> None:
+    with pytest.raises(E.ParameterValueError, match=r"params\['a'\]: expected a finite number, got nan"):
+        gs.GoursatSurface(
+            U1="a + cos(u)",
+            U2="sin(u)",
+            V1="cos(v)",
+            V2="sin(v)",
+            u_range=(0, 1),
+            v_range=(-1, 1),
+            params={"a": math.nan},
+        )
+    assert not issubclass(E.ParameterValueError, E.MissingParameterError)
+
+
+# --------------------------------------------------------------------------- renamed arguments
+@pytest.fixture(scope="module")
+def readme_banana() -> gs.GoursatSurface:
+    """The README's banana (two circular arcs, fold on the junction)."""
+    return gs.banana(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1").surface
+
+
+@pytest.mark.parametrize(("old", "new"), [("nu", "n_u"), ("nv", "n_v")])
+def test_check_renamed_names_the_new_spelling(old: str, new: str) -> None:
+    with pytest.raises(RenamedArgumentError) as info:
+        check_renamed("mesh", {old: 32})
+    msg = str(info.value)
+    assert msg.startswith(f"mesh: expected {new}=..., got {old}=32") and f"Write {new}=32." in msg
+    assert isinstance(info.value, TypeError)  # what a bad keyword raised before
+
+
+def test_check_renamed_unknown_and_poisson_spellings() -> None:
+    check_renamed("mesh", {})  # nothing to complain about
+    with pytest.raises(RenamedArgumentError, match=r"export: expected no argument 'colour', got colour='red'"):
+        check_renamed("export", {"colour": "red"})
+    with pytest.raises(RenamedArgumentError, match=r"expected nu=\.\.\., got poisson=0\.3"):
+        check_renamed("export", {"poisson": 0.3}, RENAMED_WITH_POISSON)
+
+
+def test_mesh_rejects_nu_as_a_grid_count(readme_banana: gs.GoursatSurface) -> None:
+    with pytest.raises(RenamedArgumentError, match=r"expected n_u=\.\.\., got nu=8"):
+        readme_banana.mesh(0.1, nu=8)

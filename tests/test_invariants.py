@@ -342,3 +342,11 @@ def test_flipped_eps_mirrors_the_shell(fold_u3):
     hv = 0.3 * fold_u3.h_max
     assert f.bending_energy(hv) == pytest.approx(fold_u3.bending_energy(hv), rel=1e-12)
     assert f.fold_energy(hv) == pytest.approx(fold_u3.fold_energy(hv), rel=1e-12)
+
+
+def test_curvatures_unpack_like_a_tuple(fold_u3) -> None:
+    s = fold_u3
+    K, H, k1, k2 = s.curvatures(1.5, 0.3, 0.5)
+    c = s.curvatures(1.5, 0.3, 0.5)
+    assert (K, H, k1, k2) == (c.K, c.H, c.k1, c.k2)
+    assert float(k1) >= float(k2) and math.isclose(float(k1 * k2), float(K), rel_tol=1e-12)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+ROOT = Path(__file__).resolve().parents[1]
 _HEAVY = ("numpy", "sympy", "numba", "scipy")
 
 _HELP = textwrap.dedent("""
@@ -309,3 +310,21 @@ def test_the_domain_checks_on_the_kernels_raise_what_the_lambdified_ones_raise(t
         on_kernels.startswith("piece 0: expected U1^2 + U2^2 > 0 on the domain, got ") and "at u=3.14159" in on_kernels
     )
     assert on_kernels == lambdified
+
+
+@pytest.mark.slow
+def test_quickstart_says_whether_the_cache_was_warm(tmp_path: Path) -> None:
+    env = {**os.environ, "GOURSAT_SYM_CACHE": str(tmp_path / "cache")}
+    runs = [
+        subprocess.run(
+            [sys.executable, str(ROOT / "scripts" / "quickstart.py")],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+        for _ in range(2)
+    ]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr[-500:]
+    assert "cold cache" in runs[0].stdout.splitlines()[-1]
+    assert "warm cache" in runs[1].stdout.splitlines()[-1]

@@ -292,3 +292,25 @@ def test_every_warning_of_the_package_goes_through_the_helper() -> None:
         if "warnings.warn(" in line
     ]
     assert not found, found
+
+
+def test_unused_parameter_warns_and_used_ones_do_not() -> None:
+    kw = dict(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="sin(v)", u_range=(0, 1), v_range=(-1, 1))
+    with pytest.warns(UnusedParameterWarning, match=r"\['aa'\].*no expression uses them"):
+        gs.GoursatSurface(**kw, params={"a": 2.0, "aa": 1.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnusedParameterWarning)
+        gs.GoursatSurface(**kw, params={"a": 2.0})
+        gs.banana(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94)  # built-ins: one parameter list for all modules
+
+
+def test_accuracy_warning_names_the_real_cause_at_small_h() -> None:
+    """At h = 1e-10 the budget runs out in the sqrt(h) layer at a zero of w, not near h_max (0.93)."""
+    s = gs.GoursatSurface(
+        U1="3 + cos(u)", U2="sin(u)", V1="cos(v)", V2="1.5*sin(v)", u_range=(0, 6), v_range=(-1, 1), folds="tangent"
+    )
+    assert s.h_max == pytest.approx(0.9276, abs=1e-4)
+    with pytest.warns(AccuracyWarning) as rec:
+        s.bending_energy(1e-10, rtol=1e-12)
+    msg = str(rec[0].message)
+    assert "zero of w" in msg and "sqrt(h)" in msg and "h_max" not in msg

@@ -2,7 +2,7 @@
 
     python scripts/measure_memory.py                 # every case at its default size (~2 minutes)
     python scripts/measure_memory.py points mesh     # the cases whose name starts with these
-    python scripts/measure_memory.py --scale 10 points   # 10x the points (10^7: the probe)
+    python scripts/measure_memory.py --scale 10 points   # 10x the points (10^7)
 
 Each case runs in a child process: it builds the surface, runs the request once at a small size (compile,
 cache load, first call), creates the inputs, resets the resident-memory high-water mark

@@ -1,4 +1,4 @@
-"""The catalogue of bad inputs behind docs/errors.md (issue 6): one row per case.
+"""The catalogue of bad inputs behind docs/errors.md: one row per case.
 
 Each :class:`Case` is run by ``tests/test_error_catalogue.py`` (one parametrised
 test per row) and by ``scripts/error_report.py``, which writes the table of
@@ -487,7 +487,7 @@ CASES: tuple[Case, ...] = (
         setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
         "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])",
     ),
-    # --- parser: expression strings are read by a grammar, never run as Python (issue 21) ---
+    # --- parser: expression strings are read by a grammar, never run as Python ---
     Case(
         "expr-code-injection",
         "API",
@@ -558,7 +558,7 @@ CASES: tuple[Case, ...] = (
         setup=_SCENE % ".replace('\"2 + cos(u)\"', '[' * 5000 + ']' * 5000)",
         writes="out",
     ),
-    # --- typed: bad numeric input that escaped untyped or gave a silent wrong number (issue 21, part 6) ---
+    # --- typed: bad numeric input that escaped untyped or gave a silent wrong number ---
     Case(
         "broadcast-mismatch",
         "API",
@@ -642,7 +642,7 @@ CASES: tuple[Case, ...] = (
         setup=_SCENE % ".replace('V1 = \"cos(v)\"', 'V1 = \"1\"').replace('0.5]', '\"0.5*h_max\"]')",
         writes="out/points.csv",
     ),
-    # --- cache: a kernel cache that is ours alone (issue 21, part 4) ---
+    # --- cache: a kernel cache that is ours alone ---
     Case(
         "cache-open-to-others",
         "API",
@@ -696,7 +696,7 @@ CASES: tuple[Case, ...] = (
         'e.parent.mkdir(); e.write_text(\'{"module": "%s", "inputs_sha256": "%s", "extra": {}}\' '
         "% (pb.name, codegen.inputs_hash(b.expression_set)))",
     ),
-    # --- memory: bounded memory (issue 21, part 6): a typed error naming the size, before allocating ---
+    # --- memory: bounded memory: a typed error naming the size, before allocating ---
     Case(
         "mesh-over-memory-budget",
         "API",
@@ -765,7 +765,7 @@ CASES: tuple[Case, ...] = (
         setup="os.environ['GOURSAT_SYM_MEMORY_BUDGET'] = '4G'",
         writes="m.vtu",
     ),
-    # --- sweepfam: sweeps of any family (issue 22, part 2) ---
+    # --- sweepfam: sweeps of any family ---
     Case(
         "sweep-unknown-family",
         "API",
@@ -800,7 +800,7 @@ CASES: tuple[Case, ...] = (
         "unknown parameter 'R1'",
         setup=_SCENE % "",
     ),
-    # --- fit: fitting a family to measured points (issue 22, part 4) ---
+    # --- fit: fitting a family to measured points ---
     Case(
         "fit-too-few-points",
         "API",
@@ -867,7 +867,7 @@ CASES: tuple[Case, ...] = (
         "expected an existing file",
         writes="out",
     ),
-    # --- designfam: the design of any family (issue 22, part 3) ---
+    # --- designfam: the design of any family ---
     Case(
         "design-quantity-no-gradient",
         "API",
@@ -903,7 +903,7 @@ CASES: tuple[Case, ...] = (
         E.DesignError,
         "h_max's gradient",
     ),
-    # --- scenefam: scenes declare a family (issue 22, part 5): --set and --h as a fraction of h_max ---
+    # --- scenefam: scenes declare a family: --set and --h as a fraction of h_max ---
     Case(
         "cli-set-unknown-name",
         "CLI",

@@ -1,4 +1,4 @@
-"""Random valid calls of every public numeric function, classified (issue 6: no silent NaN).
+"""Random valid calls of every public numeric function, classified: a result is never a silent NaN.
 
 Used by ``tests/test_properties.py`` (a bounded number of Hypothesis-drawn
 seeds) and by ``scripts/error_report.py`` (many seeds, reported in

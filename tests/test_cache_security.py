@@ -1,4 +1,4 @@
-"""A kernel cache that is ours alone (issue 21, part 4).
+"""A kernel cache that is ours alone: private modes, owner checks, index entries checked against headers.
 
 Whole-file hashes checked before import (a line slipped in before ``# end-of-header`` never runs),
 private folders and files whatever the umask, foreign or open cache folders refused, index entries

@@ -1,4 +1,4 @@
-"""The design of any family on its exact gradients (issue 22, part 3): user surfaces, their h_max, scenes and the CLI.
+"""The design of any family on its exact gradients: user surfaces, their h_max, scenes and the CLI.
 
 Every optimum is checked apart from the optimiser: a root of the plain actuation force (``brentq``), the
 Lagrange condition from Richardson central differences of the plain energies on ``with_params`` surfaces,
@@ -66,7 +66,7 @@ def _richardson(fn, x: float, t: float) -> float:
 
 # --------------------------------------------------------------------------- the README surface: h alone
 def test_readme_surface_energy_minimum_is_where_the_force_vanishes(readme: gs.GoursatSurface) -> None:
-    """The issue's example: min E(h) over h in [1.0, 1.5] is h* = 1.2516134552, the root of dE/dh."""
+    """The README's equilibrium: min E(h) over h in [1.0, 1.5] is h* = 1.2516134552, the root of dE/dh."""
     p = DesignProblem(
         family=readme, h=Variable("h", 1.0, 1.5), objective=Objective(Expr.parse("energy")), gradient_tol=1e-10
     )

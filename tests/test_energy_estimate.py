@@ -1,4 +1,4 @@
-"""The bending energy's error estimate and rtol, rung by rung (issue 14), and its building blocks.
+"""The bending energy's error estimate and rtol, rung by rung, and its building blocks.
 
 Sections: 1. the cubature (:mod:`goursat_sym.runtime.cubature`) against
 closed forms: exactness of the tensor rule, the blocks of new cells, splits,

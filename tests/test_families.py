@@ -12,7 +12,7 @@ import goursat_sym as gs
 from goursat_sym.errors import ParameterValueError, RangeError
 from goursat_sym.model.families import Family, Parameter, Quantity, banana_family, family_of, surface_family
 
-#: The issue's parametric surface (a user's own, one parameter).
+#: A parametric surface (a user's own, one parameter).
 USER = dict(
     U1="1.2 + c*cos(u)",
     U2="sin(u)*(1 + 0.2*cos(u))",

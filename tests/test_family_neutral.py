@@ -1,4 +1,4 @@
-"""Issue 22: the application layer asks the family and never names the banana; a user's surface hears its own words.
+"""The application layer asks the family and never names the banana; a user's surface hears its own words.
 
 * the guard: no module of the app layer outside the paper's figures and the benchmarks names the banana
   (a few folders are exceptions until their own change lands: :data:`TEMPORARY_EXCEPTIONS`);
@@ -38,7 +38,7 @@ ALLOWED = ("figures/", "bench/", "design/fig4d.py", "design/studies.py")
 #: removes an entry when its change is merged; the guard fails on an entry that no longer excuses anything.
 TEMPORARY_EXCEPTIONS: dict[str, str | None] = {}
 
-#: The issue's parametric user surface (one parameter, one fold).
+#: A parametric user surface (one parameter, one fold).
 USER = dict(
     U1="1.2 + c*cos(u)",
     U2="sin(u)*(1 + 0.2*cos(u))",

@@ -1,4 +1,4 @@
-"""Fitting a family to measured points (issue 22, part 4): exact shape derivatives, recovery of known parameters
+"""Fitting a family to measured points: exact shape derivatives, recovery of known parameters
 and h, clouds with and without a rigid motion and noise, scans from files, the CLI, the typed errors."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from goursat_sym.model.families import Family, Parameter, family_of
 from goursat_sym.runtime.motion import Motion
 from goursat_sym.runtime.shape_gradient import shape_sensitivity, tangents
 
-#: The issue's one-parameter surface (no fold, no zero of w on u_range).
+#: A one-parameter surface (no fold, no zero of w on u_range).
 SHELL = dict(
     U1="1.2 + c*cos(u)",
     U2="sin(u)*(1 + 0.2*cos(u))",

@@ -1,4 +1,4 @@
-"""The actuation force dE/dh (issue 15, phase 1): exact h-derivatives of the energies.
+"""The actuation force dE/dh: exact h-derivatives of the energies.
 
 Checked against independent computations: Richardson-extrapolated central differences of
 ``total_energy`` at rtol 1e-12, a 40-digit mpmath evaluation (and mpmath's own numerical

@@ -1,4 +1,4 @@
-"""Exact parameter gradients of the energies (issue 15): ``total_energy(h, grad=True)`` and its parts.
+"""Exact parameter gradients of the energies: ``total_energy(h, grad=True)`` and its parts.
 
 Checked against independent computations: Richardson-extrapolated central differences of the
 plain energies at rtol 1e-12 (surfaces rebuilt at the perturbed parameters, so every moving

@@ -1,4 +1,4 @@
-"""The expression grammar (issue 21): strings are parsed, never run; limits; decimals are exact rationals.
+"""The expression grammar: strings are parsed, never run; limits; decimals are exact rationals.
 
 Every payload goes through each string entry: the API (GoursatSurface, Piece, V1), a scene
 file parsed in-process and the CLI run on it.  Each raises ExpressionError (a SceneError

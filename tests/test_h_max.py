@@ -1,4 +1,4 @@
-"""h = h_max is a value users pass (issue 12, item 2).
+"""h = h_max is a value users pass: finite results or +inf with a warning, never NaN.
 
 At h = h_max, z'(v) = sqrt(V2'^2 - h V1'^2) vanishes at the v where V2'^2 / V1'^2 is
 smallest (the v ends here). The bending energy is +inf there (it grows like

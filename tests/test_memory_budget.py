@@ -1,4 +1,4 @@
-"""The memory budget (issue 21, part 6): size-proportional requests refuse early, points run in chunks.
+"""The memory budget: size-proportional requests refuse early, points run in chunks.
 
 Every probe sets a small budget through GOURSAT_SYM_MEMORY_BUDGET (or asks for sizes no machine holds), so
 nothing here allocates much; the peak of points on 10^7 points is measured in a child process (slow).
@@ -121,7 +121,7 @@ def test_small_requests_skip_the_system_call_unless_the_variable_is_set(monkeypa
         budget.check("x", 2048, "small", "fix")
 
 
-# ------------------------------------------------------------------ the issue's probes
+# ------------------------------------------------------------------ huge requests refuse fast
 def test_mesh_20000_squared_refuses_naming_the_size(plain, small_budget) -> None:
     text = _refuses_fast(
         lambda: plain.mesh(0.1, n_u=20000, n_v=20000), "20,000 x 20,000", "GiB", "64 MiB", "Pass smaller n_u, n_v"

@@ -1,4 +1,4 @@
-"""Property-based tests (Hypothesis, bounded example counts) over the banana space and random profiles (issue 6).
+"""Property-based tests (Hypothesis, bounded example counts) over the banana space and random profiles.
 
 Random user profiles are random members of ``nan_probe.RANDOM_FAMILY`` (a
 parametrised trigonometric profile with U3 = t u and 0-2 folds on grid lines),

@@ -1,4 +1,4 @@
-"""Generated files under crashes and concurrency (part of issue 6)."""
+"""Generated files under crashes and concurrency: never half-written, never used when damaged."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The rest shape is the entered profile, or a RestShapeWarning says why not (issue 12, item 3).
+"""The rest shape is the entered profile, or a RestShapeWarning says why not.
 
 At h = 0, theta_u = eps |w| / P with w = U1 U2' - U2 U1': past a sign change of w with no fold there the
 rest surface is the entered profile reflected.  ``folds="tangent"`` puts the folds at the sign changes (and
@@ -57,7 +57,7 @@ def test_example_warns_naming_both_points_and_the_fix():
 
 
 def test_example_rest_shape_is_reflected_without_folds():
-    """The numbers of the issue: S(3, 0.3, 0) = (1.578, 1.102, 0.443), the entered profile gives (1.920, 0.135, 0.443)."""
+    """A worked case: S(3, 0.3, 0) = (1.578, 1.102, 0.443), the entered profile gives (1.920, 0.135, 0.443)."""
     s, _ = build(**EXAMPLE)
     got = s.points(3.0, 0.3, 0.0)
     want = entered(lambda t: 3 + np.cos(t), np.sin, np.cos, lambda t: 1.5 * np.sin(t), 3.0, 0.3)

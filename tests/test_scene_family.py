@@ -1,4 +1,4 @@
-"""Scenes declare a family (issue 22, part 5): errors keyed by their field, one build, the schema, --set, --h, info."""
+"""Scenes declare a family: errors keyed by their field, one build, the schema, --set, --h, info."""
 
 from __future__ import annotations
 

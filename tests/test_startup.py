@@ -1,4 +1,4 @@
-"""First results without waiting (issue 13): what a process imports, what it derives, what it prints.
+"""First results without waiting: what a process imports, what it derives, what it prints.
 
 No timings are asserted: the tests check ``sys.modules`` of fresh processes, the files a call
 writes, and the progress line.  The numbers are in docs/benchmarks.md.

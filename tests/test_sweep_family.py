@@ -1,4 +1,4 @@
-"""Sweeps of any family (issue 22, part 2): a user's parametric surface swept serially, on processes, on an
+"""Sweeps of any family: a user's parametric surface swept serially, on processes, on an
 executor and on a Dask cluster whose workers share no file system with this process and never import SymPy."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from goursat_sym.app.sweep import Table, sweep
 from goursat_sym.errors import GoursatError, KernelError, SweepError
 from goursat_sym.model.kernel_bundle import KernelBundle, KernelFile, bundle_of, install
 
-#: One parameter (the issue's surface; the same text as tests/test_families.py, so one module for both).
+#: One parameter (the same text as tests/test_families.py, so one module for both).
 ONE = dict(
     U1="1.2 + c*cos(u)",
     U2="sin(u)*(1 + 0.2*cos(u))",

@@ -1,4 +1,4 @@
-"""Bad input that used to escape as a bare Python error or a silent wrong number (issue 21, part 6).
+"""Bad input gets a typed error, never a bare Python error or a silent wrong number.
 
 Empty arrays give empty results of the broadcast shape without running a kernel;
 shapes that do not broadcast, complex numbers, strings, None and bools are typed

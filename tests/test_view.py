@@ -1,4 +1,4 @@
-"""The interactive view (issue 16): one self-contained HTML file, frames, sizes, bad input (no browser here)."""
+"""The interactive view: one self-contained HTML file, frames, sizes, bad input (no browser here)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ plotly = pytest.importorskip("plotly")
 
 #: The README's banana (two arcs, a fold on the junction).
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
-#: The issue's bound: 24 frames of a 64 x 64 grid in <= 5 MB, plotly.js (its gl3d bundle, 1.75 MB) included.
+#: The size bound: 24 frames of a 64 x 64 grid in <= 5 MB, plotly.js (its gl3d bundle, 1.75 MB) included.
 DATA_BOUND = 5_000_000
 
 
@@ -73,7 +73,7 @@ def test_default_view_is_one_small_self_contained_file(default_views, mirror) ->
         f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s"
     )
     assert 0 < data <= DATA_BOUND
-    if not mirror:  # the issue's case: the whole file, plotly.js included (the mirror doubles the vertices)
+    if not mirror:  # the bound's case: the whole file, plotly.js included (the mirror doubles the vertices)
         assert sv.size <= DATA_BOUND
     assert sv.size <= DATA_BOUND + js
     # plotly.js is inlined; nothing is fetched (no script or stylesheet from the network, no MathJax).

@@ -1,4 +1,4 @@
-"""The interactive view in a real browser: headless Chromium driven by Selenium (issue 16).
+"""The interactive view in a real browser: headless Chromium driven by Selenium.
 
 Outside CI the test skips, with the reason, where Chromium, chromedriver or
 Selenium is missing; with the environment variable CI set it fails instead.

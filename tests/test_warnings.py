@@ -1,4 +1,4 @@
-"""Warnings (issue 21, item 7): each once, at the caller's line, in the words of the surface at hand.
+"""Warnings: each once, at the caller's line, in the words of the surface at hand.
 
 API warnings name the file and line of the call that led to them, whatever the path inside
 the package; the command line prints each once, as one line without a source, and not at

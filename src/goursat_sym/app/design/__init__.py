@@ -1,4 +1,4 @@
-"""Design with exact gradients: optimise any family of shells on its exact gradients (issues 15 and 22).
+"""Design with exact gradients: optimise any family of shells on its exact gradients.
 
 A :class:`DesignProblem` (frozen, checked when built) names a family (a registered name, the default one, a parametric
 ``GoursatSurface`` or a :class:`~goursat_sym.model.families.Family`), the free coordinates among

@@ -73,8 +73,7 @@ def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbo
     """``sympy.cse`` with canonical order and numbered symbols ``<prefix><i>`` (empty in, empty out).
 
     Cached by the expressions: the pieces of one U3 variant and the grid driver
-    share their jet-level outputs, so a family's CSE runs once per variant
-    (measured: 3 of the 5 s of SymPy behind the banana's ``bending_dp``).
+    share their jet-level outputs, so a family's CSE runs once per variant (the costliest step of deriving).
     """
     if not exprs:
         return [], []

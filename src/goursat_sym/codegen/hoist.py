@@ -6,8 +6,7 @@ Two transformations that let a point loop run near the machine's limit:
   (``p_R1/cos(p_alpha1)``, ``1/p_R1`` ...) becomes a symbol ``_c<i>``
   computed once per call, before the loop.  Inside a sum or a product the
   parameter-only terms (factors) are grouped into one constant.  LLVM does
-  not hoist such sin/cos calls out of the point loop by itself (measured:
-  5-8 libm calls per point, 79-100 % of the old kernel's time).
+  not hoist such sin/cos calls out of the point loop by itself.
 * :func:`stage_trig`: every ``sin(a)`` / ``cos(a)`` whose argument depends on
   the point becomes a pair of symbols computed by one vectorisable
   :func:`goursat_sym.runtime.vecmath.sincos` call on a named argument
@@ -136,8 +135,7 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
 
     After CSE every base is divided once: ``1/(V**4 W**2)``, ``1/V**2`` and
     ``1/sqrt(W)`` cost two divisions instead of three (the divider, not the
-    multipliers, bounds the vectorised loops: measured on the banana's
-    curvature kernel, 8 divisions and 6 square roots per point).  The printer
+    multipliers, bounds the vectorised loops).  The printer
     writes RECIP(x) as ``(1.0/(x))`` and RSQRT(x) as ``(1.0/math.sqrt(x))``.
     A base that also has a half-integer power gets only RSQRT (1/x = RSQRT(x)**2),
     and 1/|x| becomes |RECIP(x)|.

@@ -82,8 +82,7 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
     """Source of the driver ``<fname>``: blocks of points through the loop of their piece (``blocks[k]``).
 
     The loops are written into the driver (not called): LLVM would inline
-    separately compiled block functions and optimise them twice (measured:
-    twice the compile time).
+    separately compiled block functions and optimise them twice.
     """
     npieces = len(blocks)
     arrays = _arrays(fam)
@@ -183,7 +182,7 @@ def scalar_source(
     lines += [f"    {s} = {pycode(e)}" for s, e in zip(needed, jred)]
     lines += [f"    {s} = {pycode(e)}" for s, e in opairs]
     # each output a local first: Numba cannot build a long tuple display whose items branch (conditional
-    # expressions of Piecewise), measured at 42 outputs with numba 0.68
+    # expressions of Piecewise)
     lines += [f"    _r{q} = {pycode(e)}" for q, e in enumerate(ored)]
     lines.append(f"    return ({', '.join(f'_r{q}' for q in range(len(ored)))},)")
     return "\n".join(lines) + "\n", n_ops

@@ -5,10 +5,8 @@ K x K of the integrand on it and one error estimate per direction,
 |G x K - K x K| (u) and |K x G - K x K| (v): QUADPACK's Kronrod-Gauss
 difference, unscaled, of the integrand integrated over the other direction.
 It estimates the error of the Gauss rule, so it overstates the error of the
-Kronrod value returned: measured 2 to 10^7 times the true error on the
-energies' reference cases, below it only at the float64 floor of the density
-(the measurements and the sharper candidates rejected are in
-:func:`goursat_sym.runtime.energy._bending_once`).
+Kronrod value returned, except at the float64 floor of the density (the
+measurements and the sharper estimates rejected: ``docs/design-notes.md``).
 
 Refinement, "greedy to target": the 2 n directional estimates of the n cells
 are sorted and the largest are marked until the unmarked ones sum to at most
@@ -18,9 +16,7 @@ columns of a tensor mesh, so a point feature (the conical kink of the density
 at an umbilic) costs a few cells, and a line feature (the layer along a zero
 of w, the v ends near h_max) is refined only along the stretch where its
 error is.  One pass marks as much as the target needs, so few passes
-suffice (at rtol 1e-8 on the folded banana: 3 at h = 0.1 and 1 at h = 1e-4,
-against 5 and 5 for the rule used before, halving every tensor panel within
-1/4 of the largest error).
+suffice.
 
 Only new cells are evaluated, with few calls of the integrand: their u and v
 intervals get ids, the u intervals that need the same set of v intervals form
@@ -39,8 +35,7 @@ from .quadrature import gauss_kronrod
 
 __all__ = ["Cells", "Adaptive", "adapt", "adapt_many", "evaluate", "evaluate_tensor", "mark", "split", "GAMMA"]
 
-#: A pass marks estimates until the unmarked ones sum to at most GAMMA * target (0.25 and 0.1 measured: more
-#: nodes for the same passes on the banana at rtol 1e-6 ... 1e-10).
+#: A pass marks estimates until the unmarked ones sum to at most GAMMA * target (smaller values cost more nodes).
 GAMMA = 0.5
 #: Integrand values per cell (15 x 15 Kronrod nodes).
 NODES_PER_CELL = 225

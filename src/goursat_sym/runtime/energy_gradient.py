@@ -49,12 +49,9 @@ def _stencil(s: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[f
     At a junction or fold the piece and panel of that side give the limit: ((u, 1),).
     At a zero z of w the kernels see the sign of w, whose rounding decides the
     limit at z itself: the limit is extrapolated quadratically from
-    z -/+ d, 2 d, 3 d, 3 f(d) - 3 f(2 d) + f(3 d).  The step is a compromise,
-    measured on the banana at a pinned zero of w (u_jun,1): within ~1e-11 of the
-    zero the density is noisy (2e-3 relative at 1e-14, 1e-7 at 1e-10: w is
-    a difference of products there), and it varies on the scale h (the
-    sub-layer), so d = min(1e-6, 1e-3 h) L (at least the step that puts w on
-    the side's sign): error O((d / h)^3) ~ 1e-9 and noise ~1e-9.
+    z -/+ d, 2 d, 3 d, 3 f(d) - 3 f(2 d) + f(3 d), with d = min(1e-6, 1e-3 h) L (at least the step
+    that puts w on the side's sign): the density is noisy very near the zero and varies on the scale h, and
+    this step balances the two (error O((d / h)^3) ~ 1e-9; the measurements: ``docs/design-notes.md``).
     """
     L = s.u_range[1] - s.u_range[0]
     if not any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):

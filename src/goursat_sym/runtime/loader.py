@@ -38,9 +38,8 @@ _FREEZE_AT_EXIT: list[bool] = []
 def _freeze_at_exit() -> None:
     """Register ``gc.freeze`` at exit, once: the interpreter's last collections walk Numba's object graph.
 
-    Measured: 0.16-0.27 s of every exit of a process that loaded a kernel module, 0.02 s with the
-    objects frozen (they are left to the operating system, like the rest of the process's memory;
-    exit handlers registered after this one run before it, unchanged).
+    Frozen objects are left to the operating system, like the rest of the process's memory (exit handlers
+    registered after this one run before it, unchanged); the exit time saved: ``docs/design-notes.md``.
     """
     if not _FREEZE_AT_EXIT:
         _FREEZE_AT_EXIT.append(True)

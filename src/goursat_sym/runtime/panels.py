@@ -25,7 +25,7 @@ _NEAREST_NODE = 0.5 * (1.0 - 0.991455371120812639)
 
 _PROBES = "panels.tangency_probes"
 #: Coarsest grading ratio (rtol >= 2e-4): coarser panels next to a conical kink at an umbilic let the Kronrod-Gauss
-#: estimate fall below the error (measured 0.7x on one cell at rtol 1e-2, h = h_max (1 - 1e-3), ratio 0.14).
+#: estimate fall below the error.
 MIN_RATIO = 0.25
 
 
@@ -38,8 +38,7 @@ def grading_ratio(rtol: float | None) -> float:
     conservative stand-in for the layer's branch points near the real axis),
     the Gauss-7 error, which the Kronrod-Gauss estimate measures, is ~ rho^-14
     relative.  r is chosen so that rho^-14 = rtol: graded panels then need no
-    splitting to meet rtol (0.46 at rtol 1e-8, 0.64 at 1e-12; at rtol 1e-8 the
-    0.3 used before had every graded panel split once), and at least
+    splitting to meet rtol (0.46 at rtol 1e-8, 0.64 at 1e-12), and at least
     ``MIN_RATIO`` (rtol >= 2e-4).
     """
     if rtol is None:
@@ -93,14 +92,11 @@ def u_breaks(s: CompiledSurface, h: float, rtol: float | None = None) -> np.ndar
 
     The density has a second, narrower layer there: the kink of its u
     derivative at the zero of w is smoothed over a width ~h, with a relative
-    weight ~h in the energy (measured 0.2 h missed at h = 1e-8 on the tangent
-    shell).  With ``rtol < h`` the grading continues down to
-    ``SUBLAYER_WIDTH * h`` (halving toward it took 3-4 refinement passes at
-    h = 1e-4), and with ``rtol < 1e4 h`` when no node of the layer panel comes
-    within h of the zero of w (h < ~1e-5): the error estimate cannot see the
-    sub-layer then (measured: estimate 1.5x the error at h = 1e-8, rtol 1e-6,
-    where it is 10-1000x elsewhere).  The grading ratio is
-    :func:`grading_ratio` (rtol).
+    weight ~h in the energy.  With ``rtol < h`` the grading continues down to
+    ``SUBLAYER_WIDTH * h``, and with ``rtol < 1e4 h`` when no node of the layer
+    panel comes within h of the zero of w (h < ~1e-5), where the error estimate
+    cannot see the sub-layer.  The grading ratio is :func:`grading_ratio` (rtol).
+    Why graded a priori: ``docs/design-notes.md``.
     """
     br = s.structure.breaks
     L = s.u_range[1] - s.u_range[0]

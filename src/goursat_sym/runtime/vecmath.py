@@ -5,10 +5,9 @@ libm calls, so a kernel loop that needs a sine is not vectorised.  Numba vectori
 through Intel SVML, which needs an SVML-enabled llvmlite; the registry's llvmlite (0.50, with
 Numba 0.68) has none, and no library reachable from Numba offers a vectorisable sin/cos.  These
 functions are plain arithmetic and selects, which LLVM inlines into the caller's loop (not
-``inline="always"``: inlining at Numba-IR level re-types them at every call site and made the
-generated kernels' compilation 2-4x slower), so it sees straight-line code and emits packed
-(ymm/zmm) instructions: about 3 ns per (sin, cos) pair against 22 ns for ``math.sin`` +
-``math.cos`` (10**6 points, one thread, AVX-512 host).  A caller compiled with ``cache=True``
+``inline="always"``, which re-types them at every call site and slows compilation), so it sees
+straight-line code and emits packed (ymm/zmm) instructions (timings: ``docs/design-notes.md``).
+A caller compiled with ``cache=True``
 embeds this code, and Numba's cache does not see changes to this module: this file is one of
 the generator's sources (:data:`goursat_sym.codegen.expression_set.GENERATOR_SOURCES`), so
 editing it changes every generated module's inputs hash and the kernels are regenerated.

@@ -9,12 +9,9 @@ the host CPU, and AVX-512 Intel and AMD differ in the last bits, which move SLSQ
 :func:`lagrangian_gradient_error` estimates the error from the same problem evaluated a second time
 at a lower accuracy (energies at ``10 rtol``, :func:`~.solve.solve`): the difference of the two scaled
 Lagrangian gradients, with the same multipliers, is about the error of the less accurate one, so an
-upper estimate of the error at ``rtol`` (the error falls with ``rtol``).  Measured at the optimum of
-the ``opening_per_energy`` study (rtol 1e-10): 4.2e-11 against rtol 1e-9 (the estimate), 1.3e-11
-against rtol 1e-11, 3.6e-9 between 1e-9 and 1e-8.  A tighter reference is dearer and no better: at
-rtol 1e-12 the bending gradient's quadrature stops short of its rtol next to the zero of w (an
-``AccuracyWarning``) and differs from rtol 1e-11 by 1.5e-10.  A rounding floor (machine epsilon
-times the terms' size) keeps the estimate positive for closed forms.
+upper estimate of the error at ``rtol`` (the error falls with ``rtol``; why not a tighter reference:
+``docs/design-notes.md``).  A rounding floor (machine epsilon times the terms' size) keeps the estimate
+positive for closed forms.
 
 :func:`certified_tolerance` is the tolerance a result is judged by: the requested ``gradient_tol``
 when it is at least :data:`ACCURACY_FACTOR` times the estimated error (the computed projected

@@ -3,8 +3,8 @@
 SLSQP stops when the objective stops changing (``ftol``); near a minimum the change is
 ``|projected gradient|^2 / (2 lambda)``, so on an objective known to ``rtol`` (an energy) its line
 search cannot tell the last digits of stationarity apart and it stops at a projected gradient of
-about ``sqrt(ftol)`` (6e-8 on the ``opening_per_energy`` study here, 7e-9 on an AVX-512 Intel: where it
-stops depends on the last bits).  The gradients are more accurate than that (:mod:`.accuracy`), and
+about ``sqrt(ftol)``, where exactly depending on the last bits (``docs/design-notes.md``).  The gradients
+are more accurate than that (:mod:`.accuracy`), and
 a Newton step that compares no values takes the rest.
 
 :func:`newton_kkt_step`: on the variables off their active bounds, with the active constraint rows

@@ -20,7 +20,7 @@ from ..codegen.store import toolchain
 from ..errors import RangeError, in_field
 from .lazyexpr import ExprField, LazyExpr, raw_field
 from .parsing import parse_piece_field
-from .textkey import parser_fingerprint, text_of
+from .textkey import parser_fingerprint, text_of, texts_of
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -84,9 +84,9 @@ class Piece:
     cos(u) + 2
     """
 
-    U1: ExprLike = ExprField()  # type: ignore[assignment]
-    U2: ExprLike = ExprField()  # type: ignore[assignment]
-    U3: ExprLike = ExprField(0)  # type: ignore[assignment]
+    U1: ExprLike = ExprField()
+    U2: ExprLike = ExprField()
+    U3: ExprLike = ExprField(0)
     u_range: tuple[float, float] = (0.0, 1.0)
 
     def __post_init__(self) -> None:
@@ -109,8 +109,8 @@ class Piece:
 
 def piece_marker(raws: list[Any]) -> str | None:
     """The index key that marks the text of (U1, U2, U3) as parsed before; None when one has no text."""
-    texts = [text_of(x) for x in raws]
-    if any(t is None for t in texts):
+    texts = texts_of(raws)
+    if texts is None:
         return None
-    blob = "\n".join(["piece-marker 1", parser_fingerprint(), toolchain()[0], *texts])  # type: ignore[list-item]
+    blob = "\n".join(["piece-marker 1", parser_fingerprint(), toolchain()[0], *texts])
     return hashlib.sha256(blob.encode()).hexdigest()

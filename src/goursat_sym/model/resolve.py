@@ -149,7 +149,7 @@ def _cached_names(cls: type) -> set[str]:
 
 def surface_kernels(s: Surface) -> Kernels:
     """The surface's :class:`~goursat_sym.runtime.kernels.Kernels` (module loaded on first use)."""
-    source: SurfaceKernels = s._kernel_source  # type: ignore[attr-defined]
+    source: SurfaceKernels = s._kernel_source
     return Kernels(source.module, provide=source.provide, allowed=s.families)
 
 

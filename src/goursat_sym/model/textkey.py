@@ -92,6 +92,13 @@ def text_of(value: Any) -> str | None:
     return None
 
 
+def texts_of(values: Sequence[Any]) -> list[str] | None:
+    """The text of each of ``values`` (see :func:`text_of`), or None when one of them has no text."""
+    texts = [text_of(x) for x in values]
+    known = [t for t in texts if t is not None]
+    return known if len(known) == len(texts) else None
+
+
 def text_key(
     pieces: Sequence[tuple[Any, Any, Any]], V1: Any, V2: Any, param_names: Sequence[str], name: str | None
 ) -> str | None:
@@ -100,14 +107,15 @@ def text_key(
     ``pieces`` holds (U1, U2, U3) per piece as given; ``param_names`` the
     normalised (sorted) names; ``name`` the built-in module name or None.
     """
-    texts = [[text_of(x) for x in p] for p in pieces] + [[text_of(V1), text_of(V2)]]
-    if any(t is None for row in texts for t in row):
+    texts = [texts_of(p) for p in [*pieces, (V1, V2)]]
+    rows = [row for row in texts if row is not None]
+    if len(rows) < len(texts):
         return None
     parts = [
         f"text-key 1 generator {generator_fingerprint()} parser {parser_fingerprint()}",
         f"name={name or ''}",
         f"params={','.join(param_names)}",
     ]
-    parts += [f"piece{k}:" + "|".join(row) for k, row in enumerate(texts[:-1])]  # type: ignore[arg-type]
-    parts.append("V:" + "|".join(texts[-1]))  # type: ignore[arg-type]
+    parts += [f"piece{k}:" + "|".join(row) for k, row in enumerate(rows[:-1])]
+    parts.append("V:" + "|".join(rows[-1]))
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()

@@ -110,20 +110,20 @@ def _tol(a: float, b: float) -> float:
 
 def points(s: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
     """The driver inputs for (u, v, h) on ``s``, or None for the general path; typed errors for bad input."""
-    reals = [real_dtype(x) for x in (u, v, h)]
-    if any(r is None for r in reals):
+    reals = [r for x in (u, v, h) if (r := real_dtype(x)) is not None]
+    if len(reals) < 3:
         return None  # not real numbers (complex, str, None, bool, ...): the general path raises the typed error
-    arrs = [r.astype(np.float64, copy=False) for r in reals]  # type: ignore[union-attr]
+    arrs = [r.astype(np.float64, copy=False) for r in reals]
     if min(a.size for a in arrs) == 0:
         return None  # empty: the general path returns an empty result
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrs))
     except ValueError:
         return None
-    flat = [_flat(a, shape) for a in arrs]
-    if any(f is None for f in flat):
+    flat = [f for a in arrs if (f := _flat(a, shape)) is not None]
+    if len(flat) < 3:
         return None
-    fu, fv, fh = flat  # type: ignore[misc]
+    fu, fv, fh = flat
     st_ = s.structure
     rest_first = fh.shape[0] == 1 and fh[0] == 0.0
     loc = locator(s.junctions, st_.breaks, st_.tau if rest_first else st_.eps)

@@ -19,6 +19,7 @@ one chunk, results as from one call) after a check against the memory budget
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -38,8 +39,8 @@ _CACHE_SIZE = 64
 RTOL = 1e-14
 
 
-class _LRU(OrderedDict):
-    def get_or(self, key: float, make):  # type: ignore[no-untyped-def]
+class _LRU(OrderedDict[float, Any]):
+    def get_or(self, key: float, make: Callable[[], Any]) -> Any:
         if key in self:
             self.move_to_end(key)
             return self[key]

@@ -128,7 +128,7 @@ def _du(vec: Vec, rate: sp.Expr) -> Vec:
 
 
 def _dv(vec: Vec) -> Vec:
-    return tuple(sp.diff(x, v) for x in vec)  # type: ignore[return-value]
+    return tuple(sp.diff(x, v) for x in vec)
 
 
 def _dot(a: Vec, b: Vec) -> sp.Expr:
@@ -181,7 +181,7 @@ def derive_geometry(p: Profile, inp: FrameInputs) -> Geometry:
     f = inp.f
     f_u = sp.diff(f, u)
     Gamma: Vec = (f_u, f * T, sp.Integer(0))
-    S_u: Vec = tuple((p.V1 + p.U3) * x for x in Gamma)  # type: ignore[assignment]
+    S_u: Vec = tuple((p.V1 + p.U3) * x for x in Gamma)
     S_v: Vec = (f * sp.diff(p.V1, v), sp.Integer(0), inp.zp)
     S_uu = _du(S_u, T)
     S_uv = _dv(S_u)

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import ast
 from collections.abc import Callable, Mapping
+from typing import cast
 
 import sympy as sp
 
@@ -189,9 +190,10 @@ class _Builder:
     def chain(node: ast.BinOp, ops: tuple[type, ...]) -> list[ast.BinOp]:
         """The links of a left-leaning chain ``a + b - c ...`` (found iteratively: any length is safe), first first."""
         links = []
-        while isinstance(node, ast.BinOp) and isinstance(node.op, ops):
-            links.append(node)
-            node = node.left  # type: ignore[assignment]
+        link: ast.expr = node
+        while isinstance(link, ast.BinOp) and isinstance(link.op, ops):
+            links.append(link)
+            link = link.left
         return links[::-1]
 
     def build(self, node: ast.AST) -> sp.Expr:
@@ -215,7 +217,7 @@ class _Builder:
             x = self.build(node.operand)
             return -x if isinstance(node.op, ast.USub) else x
         if isinstance(node, ast.Call):
-            fn = FUNCTIONS[node.func.id][0]  # type: ignore[attr-defined]
+            fn = FUNCTIONS[cast(ast.Name, node.func).id][0]  # check_tree admits calls of a name only
             args = [self.build(a) for a in node.args]
             if all(a.is_number for a in args):
                 self.constant((fn, *args), node)

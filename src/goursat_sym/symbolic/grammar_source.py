@@ -72,15 +72,15 @@ class Source:
 
     def where(self, node: ast.AST) -> str:
         """``column C`` (1-based, in characters), with the line when the text has several."""
-        lineno = node.lineno  # type: ignore[attr-defined]
+        lineno, offset = node.lineno, node.col_offset  # type: ignore[attr-defined]  # an expression or a keyword
         line = self.lines[lineno - 1] if 0 < lineno <= len(self.lines) else b""
-        col = self.column(lineno, len(line[: node.col_offset].decode("utf-8", errors="ignore")))  # type: ignore[attr-defined]
+        col = self.column(lineno, len(line[:offset].decode("utf-8", errors="ignore")))
         return f"line {lineno}, column {col}" if len(self.lines) > 1 else f"column {col}"
 
     def segment(self, node: ast.AST) -> str:
         """The source text of a one-line node (a number)."""
-        line = self.lines[node.lineno - 1]  # type: ignore[attr-defined]
-        return line[node.col_offset : node.end_col_offset].decode("utf-8")  # type: ignore[attr-defined]
+        expr: ast.expr = node  # type: ignore[assignment]  # a number: an ast.Constant
+        return self.lines[expr.lineno - 1][expr.col_offset : expr.end_col_offset].decode("utf-8")
 
     def shown(self) -> str:
         return repr(self.text if len(self.text) <= 60 else self.text[:57] + "...")

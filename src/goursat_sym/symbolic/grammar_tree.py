@@ -13,6 +13,7 @@ import difflib
 import re
 import warnings
 from collections.abc import Iterator
+from typing import cast
 
 from ..errors import ExpressionError
 from .grammar_source import (
@@ -175,13 +176,15 @@ def canonical_text(text: str) -> str | None:
             out.append(f"({type(node.op).__name__}")
             stack += [")", node.operand]
         elif isinstance(node, ast.Call):
-            out.append(f"({node.func.id}")  # type: ignore[attr-defined]
+            out.append(f"({cast(ast.Name, node.func).id}")  # check_tree admits calls of a name only
             stack += [")", *reversed(node.args)]
         elif isinstance(node, ast.Name):
             out.append(node.id)
         else:  # a number (check_tree let only those through)
-            value = node.value  # type: ignore[attr-defined]
-            m, e = (value, 0) if isinstance(value, int) else decimal_parts(src.segment(node))[:2]  # type: ignore[index]
+            value = cast(ast.Constant, node).value
+            parts = (value, 0) if isinstance(value, int) else decimal_parts(src.segment(node))
+            assert parts is not None  # check_tree refused the numbers decimal_parts cannot split
+            m, e = parts[:2]
             while m and m % 10 == 0:
                 m, e = m // 10, e + 1
             out.append(f"{m}e{e if m else 0}")

@@ -171,7 +171,7 @@ class ShellEvaluator:
         b = self.quantity(point, e.denominator, grad)
         if not grad:
             return ratio((a[0], np.zeros(1)), (b[0], np.zeros(1)))[0], None
-        return ratio(a, b)  # type: ignore[arg-type]
+        return ratio(a, b)  # type: ignore[arg-type]  # grad=True: both gradients are arrays
 
     def h_max(self, point: Mapping[str, float], grad: bool = True) -> tuple[float, np.ndarray | None]:
         """(h_max, its gradient over the coordinates) of the point's member, from the family's ``h_max`` quantity.

@@ -356,7 +356,7 @@ class DesignProblem:
                 key="h",
             )
         if h is not None and not isinstance(h, Variable):
-            return variables, h  # type: ignore[return-value]  (checked against h_max below)
+            return variables, h  # checked against h_max below
         assert h_var is not None
         given = self.start.get("h") if isinstance(self.start, Mapping) else None
         return variables, 0.5 * (h_var.lower + h_var.upper) if given is None else given

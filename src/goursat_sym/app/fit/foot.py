@@ -81,7 +81,8 @@ def seeds(surface: Any, h: float, y: np.ndarray, per_panel: bool = False) -> tup
         if per_panel:  # a seed on a fold starts inside its own panel (the tangents there are that panel's)
             su = np.clip(su, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
         cols.append((su, vv[idx % vv.size], dist))
-    return tuple(np.stack([c[i] for c in cols], axis=1) for i in range(3))  # type: ignore[return-value]
+    su, sv, dist = (np.stack([c[i] for c in cols], axis=1) for i in range(3))
+    return su, sv, dist
 
 
 def _panels(compiled: Any) -> np.ndarray:

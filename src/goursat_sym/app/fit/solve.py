@@ -151,6 +151,7 @@ def fit(
     values["h"] = st.h
     k = 3 if isinstance(res, UVResiduals) else 1
     residuals = r.reshape(-1, 3) if k == 3 else r
+    u_fit, v_fit = res.points_uv()
     return FitResult(
         values=values,
         fitted=problem.names,
@@ -158,7 +159,7 @@ def fit(
         covariance=cov,
         residuals=residuals,
         rms=float(math.sqrt(np.mean(r * r))),
-        uv=tuple(np.array(a) for a in res.points_uv()),  # type: ignore[arg-type]
+        uv=(np.array(u_fit), np.array(v_fit)),
         rigid=RigidMotion(st.omega, st.translation) if problem.rigid else None,
         member=st.member,
         size=size,

@@ -187,7 +187,7 @@ def run_on_executor(
     payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any, executor: Executor
 ) -> list[list[PointResult]]:
     """The tasks on a :class:`concurrent.futures.Executor` (``submit`` / ``as_completed``); results in task order."""
-    results: list[list[PointResult] | None] = [None] * len(tasks)
+    results: dict[int, list[PointResult]] = {}
     futures = {executor.submit(run_task, payload, t): k for k, t in enumerate(tasks)}
     try:
         for f in as_completed(futures):
@@ -202,7 +202,7 @@ def run_on_executor(
         for f in futures:
             f.cancel()
         raise
-    return results  # type: ignore[return-value]
+    return [results[k] for k in range(len(tasks))]  # each future set its slot or raised
 
 
 def run_local_processes(

@@ -243,10 +243,8 @@ def _assemble_table(
     quantity: Any, names: tuple[str, ...], points: list[dict[str, Any]], results: list[list[PointResult]]
 ) -> Table:
     """The table in grid order; re-emits each point's warnings, and raises SweepError for failed points."""
-    per: list[PointResult] = [None] * len(points)  # type: ignore[list-item]
-    for res in results:
-        for rec in res:
-            per[rec[0]] = rec
+    by_index = {rec[0]: rec for res in results for rec in res}
+    per = [by_index[i] for i in range(len(points))]  # every point has its record
     failures = []
     for i, (_, h, h_max, _val, err, ws) in enumerate(per):
         where = describe_point(points[i]) + (f", h={h!r}" if h is not None and "h" not in points[i] else "")

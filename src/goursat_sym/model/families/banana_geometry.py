@@ -87,9 +87,9 @@ def meridian_field(field: str) -> Any:
 def lazy_fields(name: str) -> tuple[list[tuple[LazyExpr, LazyExpr, LazyExpr]], LazyExpr, LazyExpr]:
     """(U1, U2, U3) per piece and V1, V2 of the module ``name``, unparsed, with texts naming this file."""
     tag = f"builtin:{source_fingerprint(_SOURCE)}:{name}"
-    pieces = [
-        tuple(LazyExpr(f"{tag}:piece{k}:{f}", piece_field, name, k, f) for f in ("U1", "U2", "U3"))
-        for k in range(len(ARCS[name]))
-    ]
+    pieces = []
+    for k in range(len(ARCS[name])):
+        U1, U2, U3 = (LazyExpr(f"{tag}:piece{k}:{f}", piece_field, name, k, f) for f in ("U1", "U2", "U3"))
+        pieces.append((U1, U2, U3))
     V1, V2 = (LazyExpr(f"{tag}:{f}", meridian_field, f) for f in ("V1", "V2"))
-    return pieces, V1, V2  # type: ignore[return-value]
+    return pieces, V1, V2

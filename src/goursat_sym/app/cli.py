@@ -32,7 +32,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..constants import POISSON
 from ..errors import DeformationError, FitError, GoursatError, RenamedArgumentError, SweepError
@@ -303,7 +303,8 @@ def _parse_grid(items: Sequence[str]) -> dict[str, list[float | str]]:
 def _cmd_sweep(a: argparse.Namespace) -> int:
     from .sweep import sweep
 
-    quantity, grid, family = a.quantity, _parse_grid(a.grid) if a.grid else {}, {}
+    family: dict[str, Any] = {}
+    quantity, grid = a.quantity, _parse_grid(a.grid) if a.grid else {}
     if a.scene is not None:  # the scene's family, around its member; its [sweep] table under the command line's
         scene = _scene(a)
         family = {"family": scene.family.with_defaults(scene.values)}
@@ -317,13 +318,13 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
             f"sweep: expected a quantity and a grid (--grid NAME=v1,v2 or a scene's [sweep] table), got "
             f"quantity={quantity!r}, grid={grid!r}. Give both."
         )
-    table = sweep(quantity, grid, workers=a.workers, progress=not a.quiet and None, **family)
+    result = sweep(quantity, grid, workers=a.workers, progress=not a.quiet and None, **family)
     if a.out:
-        table.to_csv(Path(a.out))
+        result.to_csv(Path(a.out))
         print(f"wrote {a.out}")
     else:
-        print(",".join(table.columns))
-        for row in table.rows:
+        print(",".join(result.columns))
+        for row in result.rows:
             print(",".join(repr(x) if isinstance(x, float) else str(x) for x in row))
     return 0
 

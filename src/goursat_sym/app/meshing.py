@@ -245,9 +245,10 @@ def build_mesh(
             seams.append(i)
     if not seams:
         off = min(float(np.max(np.abs(rest_ends[i][:, 1]))) for i in (0, n_u - 1))
+        u0, u1 = s.u_range  # type: ignore[misc]  # not None once built
         raise MeshExportError(
             f"mirror: expected the rest contour to start or end on the x axis (|y| <= {SEAM_RTOL:g} * {scale:.6g} at "
-            f"u = {s.u_range[0]!r} or u = {s.u_range[1]!r}), got |y| up to {off:.3g} at both ends. "
+            f"u = {u0!r} or u = {u1!r}), got |y| up to {off:.3g} at both ends. "
             "Export without mirror=True (the mirror image would not join the surface)."
         )
     welded = [i for i in seams if float(np.max(np.abs(grid[i, :, 1]))) <= tol]
@@ -274,7 +275,8 @@ def build_mesh(
     if not caps:
         return V, T, S
 
-    centres, cap_tris = [], []
+    centres: list[list[float]] = []
+    cap_tris: list[np.ndarray] = []
     for j, top in ((0, False), (n_v - 1, True)):
         orig = np.arange(n_u) * n_v + j
         back = mapping[orig][::-1]
@@ -417,7 +419,7 @@ def gather_fields(grid: dict[str, np.ndarray], src: np.ndarray) -> dict[str, np.
     mirror vertices (after the grid, source >= 0) get the mirror image of
     their original's normal.
     """
-    out = {}
+    out: dict[str, np.ndarray] = {}
     m = src >= 0
     for name in FIELD_NAMES:
         vals = np.zeros(src.size)

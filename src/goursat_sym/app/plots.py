@@ -186,8 +186,8 @@ def plot_energy(surface: Any, hs: Any = None, ax: Any = None, force: bool = True
         raise PlotError(
             f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9)."
         )
-    bend_kw = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}
-    fold_kw = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}
+    bend_kw: dict[str, Any] = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}
+    fold_kw: dict[str, Any] = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}
     eb = np.asarray(s.bending_energy(hh, **bend_kw), dtype=np.float64)
     ef = np.asarray(s.fold_energy(hh, **fold_kw), dtype=np.float64)
     twin = ax is not None
@@ -271,8 +271,8 @@ def plot_traces(surface: Any, hs: Any, ax: Any = None, n: int = 400):
         raise PlotError(
             f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. [0, 0.1, 0.2]."
         )
-    va = float(np.clip(0.0, *s.v_range))
-    uu = np.linspace(*s.u_range, int(n))
+    va = float(np.clip(0.0, *s.v_range))  # type: ignore[misc]  # not None once built
+    uu = np.linspace(*s.u_range, int(n))  # type: ignore[call-overload, misc]  # not None once built
     fig, ax = _new_figure(ax)
     cmap = colormaps["plasma"]
     for k, hv in enumerate(hh):

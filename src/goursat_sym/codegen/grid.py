@@ -28,7 +28,9 @@ from .printer import pycode
 __all__ = ["grid_source"]
 
 
-def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol], v_atoms: set[sp.Symbol]):
+def _classify(
+    pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol], v_atoms: set[sp.Symbol]
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[tuple[sp.Symbol, sp.Expr]], list[tuple[sp.Symbol, sp.Expr]]]:
     """Split CSE replacements into u-only, v-only (incl. constant) and mixed, keeping order."""
     dep: dict[sp.Symbol, tuple[bool, bool]] = {}
 
@@ -44,7 +46,9 @@ def _classify(pairs: Sequence[tuple[sp.Symbol, sp.Expr]], u_atoms: set[sp.Symbol
                 du, dv = du or a, dv or b
         return du, dv
 
-    uo, vo, mx = [], [], []
+    uo: list[tuple[sp.Symbol, sp.Expr]] = []
+    vo: list[tuple[sp.Symbol, sp.Expr]] = []
+    mx: list[tuple[sp.Symbol, sp.Expr]] = []
     for sym, e in pairs:
         dep[sym] = deps(e)
         du, dv = dep[sym]

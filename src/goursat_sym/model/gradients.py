@@ -35,6 +35,7 @@ def select_variables(motion: Motion, wrt: Sequence[str] | str | None, what: str)
     """The rows of ``wrt`` (all for None), or a :class:`~goursat_sym.errors.GradientError` naming the free ones."""
     if wrt is None:
         return motion
+    names: tuple[Any, ...]  # checked below: anything but names is refused
     try:
         names = (wrt,) if isinstance(wrt, str) else tuple(wrt)
     except TypeError:  # not a name nor a sequence of names

@@ -217,7 +217,8 @@ def normalise_folds(folds: Any, u_range: tuple[float, float]) -> tuple[float, ..
 
 def used_params(pieces: Sequence[Piece], V1: Any, V2: Any, names: Sequence[str]) -> list[str]:
     """The parameters among ``names`` that some expression uses (parses)."""
-    used = {x.name for p in pieces for e in (p.U1, p.U2, p.U3) for x in e.free_symbols}
+    exprs: list[Any] = [e for p in pieces for e in (p.U1, p.U2, p.U3)]  # a Piece field reads as a SymPy expression
+    used = {x.name for e in exprs for x in e.free_symbols}
     used |= {x.name for e in (V1, V2) for x in e.free_symbols}
     return sorted(n for n in names if n in used)
 

@@ -77,8 +77,9 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
             with stage(f"deriving {family} kernels for {full.name} ({_pieces(len(full.pieces))})"):
                 path, source = ensure_family_source(full, main, family)
         fmod = import_family_module(path, sha, family, source=source)
-        if family in getattr(fmod, "OUTPUTS", {}):  # a sensitivity family's columns depend on the parameters
-            mod.OUTPUTS = {**getattr(mod, "OUTPUTS", {}), family: fmod.OUTPUTS[family]}
+        columns = getattr(fmod, "OUTPUTS", {})
+        if family in columns:  # a sensitivity family's columns depend on the parameters
+            mod.OUTPUTS = {**getattr(mod, "OUTPUTS", {}), family: columns[family]}  # type: ignore[attr-defined]  # module
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
         setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -88,7 +89,7 @@ def sign_changes(samples: Sequence[WSamples], w_of: Callable[[int, float], float
             changes.append(float(samples[prev[0]].u[-1]))  # w is 0 at, or jumps across, the junction after prev
         for j in np.flatnonzero(sg[:-1] != sg[1:]):
             lo, hi = float(s.u[idx[j]]), float(s.u[idx[j + 1]])
-            z = float(brentq(lambda x, k=k: w_of(k, x), lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+            z = float(brentq(partial(w_of, k), lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
             if not changes or z > changes[-1]:
                 changes.append(z)
         prev = (k, float(sg[-1]))

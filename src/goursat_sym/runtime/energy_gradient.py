@@ -68,7 +68,7 @@ def _limit(
     s: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str, v: np.ndarray
 ) -> np.ndarray:
     """The weighted bending density's one-sided limit on v nodes from its :func:`_stencil`."""
-    return sum(w * _density(s, h, coef, x, side, v) for x, w in stencil)
+    return sum(w * _density(s, h, coef, x, side, v) for x, w in stencil)  # type: ignore[return-value]  # never empty
 
 
 def _density(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, v: np.ndarray) -> np.ndarray:
@@ -155,13 +155,13 @@ def bending_gradient(
             lines.append((sign * motion.v_ends[:, e], _v_end_line(s, h, density, v, ub, rtol)))
     grad, err = np.zeros(n), np.zeros(n)
     if used:
-        q, e = surface_integrals(s, h, fn, ub, vb, rtol, "bending energy gradient")
+        q, q_err = surface_integrals(s, h, fn, ub, vb, rtol, "bending energy gradient")
         grad += motion.params[:, used] @ q
-        err += np.abs(motion.params[:, used]) @ e
+        err += np.abs(motion.params[:, used]) @ q_err
     for mv, line in lines:
-        val, e = line()
+        val, val_err = line()
         grad += mv * val
-        err += np.abs(mv) * e
+        err += np.abs(mv) * val_err
     return B * grad, B * err
 
 
@@ -227,7 +227,7 @@ def _v_end_line(
 
 
 # ------------------------------------------------------------------ folds
-def _fold_direction(val: tuple[np.ndarray, np.ndarray], der: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+def _fold_direction(val: tuple[np.ndarray, np.ndarray], der: tuple[np.ndarray, ...]) -> np.ndarray:
     """The derivative of g = (c - c0)^2 sqrt(G) along one direction, from values and derivatives of both sides.
 
     Rows of ``val`` and ``der``: n0 (3), dn = n - n0 (3), G.  c - c0 = N / D with
@@ -298,13 +298,11 @@ def fold_gradient(
 
         dirs: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
         for k in used:
-            p = s.param_names[k]
-            dirs.append(
-                (
-                    motion.params[:, k],
-                    lambda v, p=p: _fold_direction(parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1])),
-                )
-            )
+
+            def along(v: np.ndarray, p: str = s.param_names[k]) -> np.ndarray:
+                return _fold_direction(parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1]))
+
+            dirs.append((motion.params[:, k], along))
         if np.any(motion.folds[:, i] != 0):
             dirs.append(
                 (

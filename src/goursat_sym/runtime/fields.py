@@ -64,7 +64,7 @@ def evaluate_flat(
     de = ~rest
     if de.any():
         out[de] = s.kernels(family, s.param_values, uu[de], vv[de], hh[de], st.eps[k[de]], pid=pid[de])
-    bad = ~np.isfinite(out).all(axis=1)
+    bad = np.asarray(~np.isfinite(out).all(axis=1))  # a row mask (NumPy stubs also allow a scalar)
     if bad.any():
         _edge_or_raise(s, family, out, bad, uu, vv, hh, pid, st.eps[k], st.tau[k])
     return out

@@ -92,7 +92,8 @@ class KernelCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLo
     def from_function(cls, py_func: Callable[..., Any], py_file: str) -> KernelCacheLocator | None:
         if not str(getattr(py_func, "__module__", None) or "").startswith(_OURS) or not os.path.exists(py_file):
             return None
-        if config.CACHE_DIR and caching.UserProvidedCacheLocator.from_function(py_func, py_file) is not None:
+        user_dir = config.CACHE_DIR  # type: ignore[attr-defined]  # numba.core.config sets it at run time
+        if user_dir and caching.UserProvidedCacheLocator.from_function(py_func, py_file) is not None:
             return None  # the user's NUMBA_CACHE_DIR, and Numba can use it
         self = cls(py_func, py_file)
         check_tree(self._cache_path)  # an existing folder that others can write: CacheSecurityError
@@ -200,7 +201,7 @@ class _GuardedCache(caching._Cache):
 def guard(dispatcher: Any) -> Any:
     """Wrap the Numba cache of ``dispatcher`` (a ``cache=True`` dispatcher; anything else is returned as is)."""
     if isinstance(dispatcher, Dispatcher) and isinstance(getattr(dispatcher, "_cache", None), caching.Cache):
-        dispatcher._cache = _GuardedCache(dispatcher._cache)
+        dispatcher._cache = _GuardedCache(dispatcher._cache)  # type: ignore[attr-defined]  # Numba-private attribute
     return dispatcher
 
 

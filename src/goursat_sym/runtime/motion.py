@@ -146,7 +146,7 @@ def check_topology(s: CompiledSurface, motion: Motion, what: str) -> None:
         return
     a, b = s.u_range
     L = b - a
-    ends = [
+    ends: list[tuple[float, str, np.ndarray, tuple[str, ...]]] = [
         (a, "the start of u_range", motion.u_ends[:, 0], ("right",)),
         (b, "the end of u_range", motion.u_ends[:, 1], ("left",)),
     ]

@@ -37,7 +37,7 @@ def junctions_of(piece_ranges: PieceRanges) -> tuple[float, ...]:
 def piece_index(junctions: tuple[float, ...], uu: np.ndarray, side: str = "right") -> np.ndarray:
     """Index of the piece containing each u (junctions go to the piece on ``side``)."""
     j = np.asarray(junctions, dtype=float)
-    return np.searchsorted(j, uu, side=side).astype(np.int64)
+    return np.searchsorted(j, uu, side=side).astype(np.int64)  # type: ignore[call-overload]  # side: "left"/"right"
 
 
 def _profile_values(kernels: Kernels, params: np.ndarray, uu: np.ndarray, pid: np.ndarray) -> np.ndarray:
@@ -127,9 +127,9 @@ class ProfileStructure:
         pts = {a, b, *junctions, *folds, *tang}
         L = b - a
         br: list[float] = []
-        for x in sorted(pts):
-            if not br or x - br[-1] > 1e-12 * L:
-                br.append(float(x))
+        for point in sorted(pts):
+            if not br or point - br[-1] > 1e-12 * L:
+                br.append(float(point))
         br[-1] = b
         breaks = np.array(br)
         mids = 0.5 * (breaks[:-1] + breaks[1:])

@@ -96,7 +96,7 @@ def _dct2(vals: np.ndarray) -> np.ndarray:
 
 def cumulative(
     func: Callable[[np.ndarray], np.ndarray],
-    segments: Sequence[float],
+    segments: Sequence[float] | np.ndarray,
     rtol: float = 1e-14,
     n: int = N_NODES,
     what: str = "integrand",

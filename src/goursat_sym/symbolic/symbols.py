@@ -86,14 +86,13 @@ def to_expr(value: object, what: str, allowed: Iterable[sp.Symbol] | None, forbi
                 f"{what}: expected no {sorted(forbidden)} here, got {bad} in {expr}. "
                 f"{what} is a function of u (and parameters) only."
             )
-        unknown = []
     else:
         unknown = sorted(s.name for s in expr.free_symbols if s not in set(allowed))
-    if unknown:
-        raise UnknownSymbolError(
-            f"{what}: expected only the symbols {sorted(s.name for s in allowed)}, got {unknown} in {expr}. "
-            "Add the missing names to params=... with a value, or fix the expression."
-        )
+        if unknown:
+            raise UnknownSymbolError(
+                f"{what}: expected only the symbols {sorted(s.name for s in allowed)}, got {unknown} in {expr}. "
+                "Add the missing names to params=... with a value, or fix the expression."
+            )
     if expr.has(sp.I) or expr.has(sp.zoo) or expr.has(sp.nan) or expr.has(sp.oo):
         raise ExpressionError(f"{what}: expected a finite real expression, got {expr}. Remove I, oo or nan.")
     undefined = [f for f in expr.atoms(sp.Function) if isinstance(f.func, sp.core.function.UndefinedFunction)]

@@ -107,7 +107,9 @@ class _Residuals:
         return self._at(x, True)[1]
 
 
-def solve_angles(setup: Fig4dSetup, R1: float, guess: Sequence[float], ev: ShellEvaluator | None = None) -> Solve:
+def solve_angles(
+    setup: Fig4dSetup, R1: float, guess: Sequence[float] | np.ndarray, ev: ShellEvaluator | None = None
+) -> Solve:
     """(alpha1, alpha2) with the volume and opening of the reference at R1: ``fsolve`` with the exact ``fprime``."""
     from scipy.optimize import fsolve
 
@@ -156,7 +158,7 @@ def constant_opening_exact(
         if sol is None or not sol.converged:
             feasible, start = studies._scan_volume_curve(R1, R10, vol_unit0, res.value)
             if feasible:
-                sol = solve_angles(setup, R1, start, ev)
+                sol = solve_angles(setup, R1, start, ev)  # type: ignore[arg-type]  # feasible: start is set
             else:
                 infeasible_seen[side] = True
         if feasible and sol is not None and sol.converged:
@@ -169,4 +171,7 @@ def constant_opening_exact(
             resid = float(np.max(np.abs(res.value(guesses[side])))) if not feasible or sol is None else sol.residual
             rows[k] = (R1, math.nan, math.nan, math.nan, resid, float(feasible))
     cols = list(zip(*(rows[k] for k in range(len(ratios)))))
-    return ConstantOpeningStudy(R10, setup.h_star, *(np.array(c) for c in cols[:5]), np.array(cols[5], dtype=bool))
+    R1_col, a1_col, a2_col, W_col, res_col = (np.array(c) for c in cols[:5])
+    return ConstantOpeningStudy(
+        R10, setup.h_star, R1_col, a1_col, a2_col, W_col, res_col, np.array(cols[5], dtype=bool)
+    )

@@ -116,7 +116,7 @@ class _Memo:
         return self._seen[k]
 
 
-def _pair(f: _Memo | None, J: _Memo | None, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _pair(f: Fn | None, J: Fn | None, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(values, Jacobian) of a constraint block at x; empty (0,), (0, n) without one."""
     if f is None or J is None:
         return np.zeros(0), np.zeros((0, x.size))

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -537,7 +537,7 @@ class DesignProblem:
         point = {**{k: self.start[k] for k in self.shells.differentiable}, "h": self.h}
         return tuple(float(point[n]) for n in self.variable_names)
 
-    def point(self, x: tuple[float, ...] | list[float]) -> dict[str, float]:
+    def point(self, x: Iterable[float]) -> dict[str, float]:
         """Every coordinate (differentiable parameters, then h) with the variables set to ``x``."""
         out = {**self.fixed, **dict(zip(self.variable_names, map(float, x)))}
         return {k: out[k] for k in self.coordinates}

@@ -80,15 +80,17 @@ def build_nlp(
     rows = feasibility_rows(problem, ev)
     orders = [o for o in problem.shells.orders if o.name in rows]
     ih = coords.index("h")
-    m, sign = problem.margin, problem.objective.sign
+    objective = problem.objective
+    assert objective is not None  # DesignProblem refuses a missing objective
+    m, sign = problem.margin, objective.sign
     eqs = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind == "eq"]
     ins = [(c, t) for c, t in zip(problem.constraints, targets) if c.kind != "eq"]
 
     def fun(x: np.ndarray) -> float:
-        return sign * ev.expr(problem.point(x), problem.objective.expr, False)[0]
+        return sign * ev.expr(problem.point(x), objective.expr, False)[0]
 
     def grad(x: np.ndarray) -> np.ndarray:
-        return sign * _g(ev.expr(problem.point(x), problem.objective.expr))[idx]
+        return sign * _g(ev.expr(problem.point(x), objective.expr))[idx]
 
     def user(x: np.ndarray, cs: list[tuple[Constraint, float]], jac: bool) -> list[Any]:
         """Each constraint as ``+-(value - target) / |target|`` (>= 0 feasible), or its gradient row."""
@@ -173,7 +175,7 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
         problem=problem,
         x=dict(zip(problem.variable_names, x)),
         point=problem.point(x),
-        objective=problem.objective.sign * sol.fun,
+        objective=problem.objective.sign * sol.fun,  # type: ignore[union-attr]  # checked by DesignProblem
         values=_values(problem, ev, x),
         start_values=start_values,
         targets=targets,
@@ -186,6 +188,7 @@ def solve(problem: DesignProblem, evaluator: ShellEvaluator | None = None) -> De
 def _values(problem: DesignProblem, ev: ShellEvaluator, x: tuple[float, ...]) -> dict[str, float]:
     """Objective and constraint expressions at ``x`` (by their text) and h_max."""
     p = problem.point(x)
+    assert problem.objective is not None  # DesignProblem refuses a missing objective
     out = {
         str(e): float(ev.expr(p, e, False)[0]) for e in (problem.objective.expr, *(c.expr for c in problem.constraints))
     }

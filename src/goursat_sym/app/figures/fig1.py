@@ -28,7 +28,7 @@ def render(out: Output, quick: bool, bar: Any) -> dict[str, Any]:
         # coordinate lines through the saddle point: u (gray dashed, v = 0) and v (black dashed, u = 0)
         uu = u_grid(sh, 200)
         pu = sh.surface.points(uu, 0.0, h)
-        vv = np.linspace(*sh.surface.v_range, 200)
+        vv = np.linspace(*sh.surface.v_range, 200)  # type: ignore[call-overload, misc]  # not None once built
         pv = sh.surface.points(0.0, vv, h)
         for sign in (1.0, -1.0):
             ax.plot(pu[:, 0], sign * pu[:, 1], pu[:, 2], "--", color="0.45", lw=1.3, zorder=10)

@@ -18,7 +18,7 @@ from .geometry import closed, z0_trace
 __all__ = ["CONFIGS", "STEPS", "render"]
 
 #: (label, banana parameters R1, alpha1, alpha2, b, c, d, v0, fold) of the four rows.
-CONFIGS = (
+CONFIGS: tuple[tuple[str, tuple[float, float, float, float, float, float, float], str | float], ...] = (
     ("(1) eps = 1, no fold", (1, 0.7752, 0.7752, 1, 10, 10, 0.94), "none"),
     ("(2) fold at u_jun,1", (1, 0.7752, 0.7752, 1, 10, 10, 0.94), "jun1"),
     ("(3) fold at u = 1.5", (1, 0.7752, 0.7752, 1, 10, 10, 0.94), 1.5),
@@ -46,7 +46,7 @@ def _rest_panel(
     """(a) rest trace, with the Goursat (eps = 1) trace dashed on the same u range for the folded rows."""
     uu, xy = z0_trace(sh, 0.0, n)
     if fold != "none":
-        ug = uu[uu <= goursat.surface.u_range[1]]
+        ug = uu[uu <= goursat.surface.u_range[1]]  # type: ignore[index]  # not None once built
         xyg = goursat.surface.points(ug, 0.0, 0.0)[:, :2]
         c = closed(xyg)
         ax.plot(c[:, 0], c[:, 1], "--", color="tab:blue", lw=1.0, label="Goursat eps = 1")

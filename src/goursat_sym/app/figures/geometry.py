@@ -21,7 +21,7 @@ __all__ = ["u_grid", "z0_trace", "closed", "shell_mesh", "draw_shell", "mesh_csv
 
 def u_grid(sh: Banana, n: int) -> np.ndarray:
     """u on [0, u_cl0] with the junctions and folds included (the trace has corners there)."""
-    lo, hi = sh.surface.u_range
+    lo, hi = sh.surface.u_range  # type: ignore[misc]  # not None once built
     extra = [x for x in (sh.u_jun1, sh.u_jun2, *sh.folds) if lo < x < hi]
     return np.union1d(np.linspace(lo, hi, n), extra)
 
@@ -61,8 +61,8 @@ def draw_shell(
 
 def mesh_csv(out: Output, name: str, sh: Banana, h: float, n_u: int, n_v: int) -> None:
     """The shell's points on an n_u x n_v grid of (u, v) as a CSV with columns u, v, x, y, z."""
-    uu = np.linspace(*sh.surface.u_range, n_u)
-    vv = np.linspace(*sh.surface.v_range, n_v)
+    uu = np.linspace(*sh.surface.u_range, n_u)  # type: ignore[call-overload, misc]  # not None once built
+    vv = np.linspace(*sh.surface.v_range, n_v)  # type: ignore[call-overload, misc]  # not None once built
     U, V = np.meshgrid(uu, vv, indexing="ij")
     P = sh.surface.points(U.ravel(), V.ravel(), h)
     out.csv(name, {"u": U.ravel(), "v": V.ravel(), "x": P[:, 0], "y": P[:, 1], "z": P[:, 2]})

@@ -71,9 +71,11 @@ def describe(scene: Scene) -> str:
         f"zeros of w = U1 U2' - U2 U1' (tangency points): {_numbers(s.tangency_points())}; "
         f"sign changes: {_numbers(s.w_sign_changes)}"
     )
-    lines.append(f"v_range: [{s.v_range[0]!r}, {s.v_range[1]!r}]; V1 = {s.V1}, V2 = {s.V2}")
-    lines.append(f"u_range: [{s.u_range[0]!r}, {s.u_range[1]!r}]; {len(s.pieces)} piece{'s' * (len(s.pieces) != 1)}")
-    for k, p in enumerate(s.pieces):
+    (u0, u1), (v0, v1) = s.u_range, s.v_range  # type: ignore[misc]  # not None once built
+    pieces: tuple[Any, ...] = tuple(s.pieces)  # type: ignore[arg-type]  # not None once built
+    lines.append(f"v_range: [{v0!r}, {v1!r}]; V1 = {s.V1}, V2 = {s.V2}")
+    lines.append(f"u_range: [{u0!r}, {u1!r}]; {len(pieces)} piece{'s' * (len(pieces) != 1)}")
+    for k, p in enumerate(pieces):
         a, b = p.u_range
         lines.append(f"  [{k}] u in [{a!r}, {b!r}]: U1 = {p.U1}, U2 = {p.U2}, U3 = {p.U3}")
     return "\n".join(lines)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple, overload
 
 from ...errors import SceneError
 from ...model.families.family import Family
@@ -108,6 +108,12 @@ class _Parser:
             close = difflib.get_close_matches(str(k), allowed, n=1)
             fix = f"did you mean {close[0]!r}?" if close else f"remove it (allowed: {', '.join(allowed)})."
             raise self.error(key, f"one of the keys {list(allowed)}", k, fix)
+
+    @overload
+    def table(self, parent: dict, prefix: str, key: str, required: Literal[True] = True) -> dict: ...
+
+    @overload
+    def table(self, parent: dict, prefix: str, key: str, required: bool) -> dict | None: ...
 
     def table(self, parent: dict, prefix: str, key: str, required: bool = True) -> dict | None:
         full = f"{prefix}.{key}" if prefix else key

@@ -341,8 +341,9 @@ def _csv(columns: dict[str, np.ndarray]) -> str:
 
 
 def _grid(s: GoursatSurface, n_u: int, n_v: int, v: tuple[float, ...] | None) -> tuple[np.ndarray, np.ndarray]:
-    uu = np.linspace(*s.u_range, n_u)
-    vv = np.asarray(v, dtype=float) if v is not None else np.linspace(*s.v_range, n_v)
+    (u0, u1), (v0, v1) = s.u_range, s.v_range  # type: ignore[misc]  # not None once built
+    uu = np.linspace(u0, u1, n_u)
+    vv = np.asarray(v, dtype=float) if v is not None else np.linspace(v0, v1, n_v)
     U, V = np.meshgrid(uu, vv, indexing="ij")
     return U.ravel(), V.ravel()
 
@@ -356,7 +357,7 @@ def _stack(blocks: list[tuple[np.ndarray, ...]], names: tuple[str, ...]) -> str:
 
 def _points_csv(s: GoursatSurface, o: PointsOutput, hs: list[float]) -> str:
     U, V = _grid(s, o.n_u, o.n_v, o.v)
-    blocks = []
+    blocks: list[tuple[np.ndarray, ...]] = []
     for h in hs:
         P = s.points(U, V, h)
         blocks.append((np.full(U.shape, h), U, V, P[:, 0], P[:, 1], P[:, 2]))
@@ -365,7 +366,7 @@ def _points_csv(s: GoursatSurface, o: PointsOutput, hs: list[float]) -> str:
 
 def _curvature_csv(s: GoursatSurface, o: CurvatureOutput, hs: list[float]) -> str:
     U, V = _grid(s, o.n_u, o.n_v, None)
-    blocks = []
+    blocks: list[tuple[np.ndarray, ...]] = []
     for h in hs:
         c = s.curvatures(U, V, h)
         blocks.append((np.full(U.shape, h), U, V, c.K, c.H, c.k1, c.k2))
@@ -383,8 +384,8 @@ def _energy_csv(s: GoursatSurface, o: EnergyOutput, hs: list[float]) -> str:
 
 
 def _fold_angles_csv(s: GoursatSurface, o: FoldAnglesOutput, hs: list[float]) -> str:
-    vv = np.linspace(*s.v_range, o.n_v)
-    blocks = []
+    vv = np.linspace(*s.v_range, o.n_v)  # type: ignore[call-overload, misc]  # not None once built
+    blocks: list[tuple[np.ndarray, ...]] = []
     for i, uf in enumerate(s.folds):
         for h in hs:
             blocks.append(

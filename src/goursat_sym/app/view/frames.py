@@ -85,7 +85,7 @@ def _mirrored(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _fold_lines(s: GoursatSurface, h: float, n_v: int, mirror: bool) -> np.ndarray:
     """S(u_fold, v, h) for v on the grid's n_v values, per fold (and mirror copy), NaN rows between them."""
-    vv = np.linspace(*s.v_range, n_v)
+    vv = np.linspace(*s.v_range, n_v)  # type: ignore[call-overload, misc]  # not None once built
     pieces: list[np.ndarray] = []
     for uf in s.folds:
         p = s.points(float(uf), vv, h)

@@ -91,6 +91,7 @@ def banana_surface(
             )
         ucl = float(u_end)
     params = dict(R1=R1, alpha1=alpha1, alpha2=alpha2, b=b, c=c, d=d)
+    spans: tuple[tuple[float, float], ...]
     if uj2 > uj1:
         spans = ((0.0, uj1), (uj1, uj2), (uj2, ucl))
         name = "banana"
@@ -140,7 +141,7 @@ def builtin_expression_sets() -> list[ExpressionSet]:
 
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
     """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then Brent's method), or None."""
-    uu = np.linspace(*s.u_range, n + 1)[1:]
+    uu = np.linspace(*s.u_range, n + 1)[1:]  # type: ignore[call-overload, misc]  # u_range is set after init
     sn = np.sin(s.theta(uu, h))
     idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
     if idx.size == 0:
@@ -229,7 +230,9 @@ class Banana:
             ) from None
         return (x,)
 
-    def _closing_point(self, args: tuple, folds: tuple[float, ...]) -> float:
+    def _closing_point(
+        self, args: tuple[float, float, float, float, float, float, float], folds: tuple[float, ...]
+    ) -> float:
         """u_cl,0: the first u > 0 where the rest section returns to y = 0, sin theta^eps(u, 0) = 0 (ERRATA 12).
 
         It is the end of C2 when eps follows sign(w) (tangent folds); otherwise
@@ -245,7 +248,7 @@ class Banana:
         if u_cl is None:
             raise RangeError(
                 f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
-                f"u={ext.u_range[1]:.6g}. Choose another fold position.",
+                f"u={ext.u_range[1]:.6g}. Choose another fold position.",  # type: ignore[index]  # set after init
                 field="fold",
             )
         return u_cl
@@ -253,14 +256,14 @@ class Banana:
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
 
-        d = 1e-7 * (s.u_range[1] - s.u_range[0])
+        d = 1e-7 * (s.u_range[1] - s.u_range[0])  # type: ignore[index]  # u_range is set after init
         x = np.array([z - d, z + d])
         w = s.kernels("profile", s.param_values, x, pid=s.compiled.piece_index(x))[:, 4]
         return bool(w[0] * w[1] < 0)
 
     @property
     def folds(self) -> tuple[float, ...]:
-        return self.surface.folds
+        return self.surface.folds  # type: ignore[return-value]  # after init: the resolved positions
 
     def rest_fold_angles(self, v: float = 0.0) -> tuple[float, ...]:
         """Rest dihedral angle alpha_i(v, 0) of each fold (0 exactly on a tangency line)."""
@@ -339,7 +342,7 @@ class Banana:
         v = scalar(v, "trace v", DomainError, "Pass one v (call it once per section).")
         if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
             raise DomainError(f"trace n: expected an integer >= 2, got {n!r}. Pass e.g. n=400.")
-        uu = np.linspace(*self.surface.u_range, int(n))
+        uu = np.linspace(*self.surface.u_range, int(n))  # type: ignore[call-overload, misc]  # set after init
         p = self.surface.points(uu, v, h)
         x, y = p[:, 0], p[:, 1]
         if mirror:
@@ -351,7 +354,7 @@ class Banana:
         return tuple(float(self.surface.theta(f, 0.0)) for f in self.folds)
 
     # ---------------------------------------------------------- saddle
-    def saddle_curvatures(self, h: float) -> tuple[Any, Any]:
+    def saddle_curvatures(self, h: Any) -> tuple[Any, Any]:
         """(meridional, longitudinal) normal curvatures L/E, N/G at the saddle point (u, v) = (0, 0).
 
         F = 0 there (V1'(0) = 0), so these are the principal curvatures and their

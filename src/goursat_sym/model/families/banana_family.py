@@ -185,7 +185,7 @@ class BananaFamily(Family):
 
     def build(self, values: Mapping[str, Any]) -> Banana:
         v = self.values(values)
-        return Banana(*(v[n] for n in VARIABLES), fold=v["fold"])
+        return Banana(*(v[n] for n in VARIABLES), fold=v["fold"])  # type: ignore[misc, arg-type]  # the 7 numbers
 
     def expression_sets(self) -> tuple[Any, ...]:
         return tuple(builtin_expression_sets())

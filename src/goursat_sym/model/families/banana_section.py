@@ -59,7 +59,8 @@ def lambda_of(v0: float, c: float, d: float, h: float) -> float:
 def _volume(sh: Any) -> float:
     """Inner volume of the closed rest shell (see :meth:`.banana.Banana.volume`)."""
     s = sh.surface
-    breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(*s.u_range, 65)]))
+    u0, u1 = s.u_range
+    breaks = np.unique(np.concatenate([s.structure.breaks, np.linspace(u0, u1, 65)]))
     xn, wk, _ = kronrod_panels(breaks)
     uu = xn.ravel()
     w = s.kernels("profile", s.param_values, uu, pid=s.compiled.piece_index(uu))[:, 4]

@@ -19,7 +19,7 @@ the mesh isometry error (``isometry``: the largest relative edge-length and area
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -66,8 +66,17 @@ def energy_options(kind: str, o: Options) -> dict[str, Any]:
 def h_only_gradient(s: GoursatSurface, kind: str, h: float | None, o: Options) -> Gradient:
     """(E, dE/dh, {}) of the ``kind`` energy where only h varies: the value and the force, no sensitivity kernels."""
     opts = energy_options(kind, o)
-    force = {"bending": s.bending_force, "fold": s.fold_force, "total": s.actuation_force}[kind]
-    energy = {"bending": s.bending_energy, "fold": s.fold_energy, "total": s.total_energy}[kind]
+    forces: dict[str, Callable[..., Any]] = {
+        "bending": s.bending_force,
+        "fold": s.fold_force,
+        "total": s.actuation_force,
+    }
+    energies: dict[str, Callable[..., Any]] = {
+        "bending": s.bending_energy,
+        "fold": s.fold_energy,
+        "total": s.total_energy,
+    }
+    force, energy = forces[kind], energies[kind]
     return float(energy(h, **opts)), float(force(h, **opts)), {}
 
 
@@ -80,7 +89,7 @@ def _h_max_gradient(s: GoursatSurface, h: float | None, o: Options, wrt: tuple[s
 
 
 def _isometry(s: GoursatSurface, h: float | None, o: Options) -> tuple[float, ...]:
-    r = s.isometry_report(h)
+    r = s.isometry_report(h)  # type: ignore[arg-type]  # needs_h: h is a number
     return float(r.max_edge), float(r.max_area)
 
 
@@ -93,7 +102,7 @@ def _quantities(s: GoursatSurface) -> dict[str, Quantity]:
             ("total", "W", "total energy, bending plus folds"),
         )
     ]
-    v_mid = 0.5 * (s.v_range[0] + s.v_range[1])
+    v_mid = 0.5 * (s.v_range[0] + s.v_range[1])  # type: ignore[index]  # not None once built
     qs += [
         Quantity(
             "force",
@@ -135,7 +144,7 @@ class SurfaceFamily(Family):
         assert self.base is not None
         v = self.values(values)
         same = all(v[k] == self.base.params[k] for k in v)
-        return self.base if same else self.base.with_params(**v)
+        return self.base if same else self.base.with_params(**v)  # type: ignore[arg-type]  # numbers only
 
     def expression_sets(self) -> tuple[Any, ...]:
         assert self.base is not None

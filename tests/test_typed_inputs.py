@@ -311,3 +311,16 @@ def test_default_h_grid_is_finite_where_h_max_is_infinite() -> None:
     assert hs.size == 50 and np.all(np.isfinite(hs)) and hs[-1] == plots.DEFAULT_H_SPAN
     fin = gs.GoursatSurface(**FOLD_U3)
     assert plots.default_h_grid(fin)[-1] == pytest.approx(0.99 * fin.h_max, rel=1e-15)
+
+
+def test_a_cast_overflow_is_a_typed_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An array that cannot become float64 gets the caller's typed error, naming the input."""
+    from goursat_sym.runtime import validate
+
+    class Overflowing:
+        def astype(self, dtype: Any, copy: bool = True) -> Any:
+            raise OverflowError("too large")
+
+    monkeypatch.setattr(validate, "real_dtype", lambda x: Overflowing())
+    with pytest.raises(E.DomainError, match=r"u: expected numbers within the float range, got int 7\. Pass floats\."):
+        validate.as_real_array(7, "u")

@@ -94,15 +94,15 @@ def as_real_array(x: Any, what: str, error: type[GoursatError] = DomainError, fi
     arr = real_dtype(x)
     if arr is None:
         try:
-            shown = np.asarray(x) if not isinstance(x, (list, tuple)) else None
+            seen = np.asarray(x) if not isinstance(x, (list, tuple)) else None
         except (TypeError, ValueError, OverflowError):
-            shown = None
-        if isinstance(x, (complex, np.complexfloating)) or (shown is not None and shown.dtype.kind == "c"):
+            seen = None
+        if isinstance(x, (complex, np.complexfloating)) or (seen is not None and seen.dtype.kind == "c"):
             fix = (
                 "Pass real numbers: a complex value is refused, not cut to its real part (np.real(x) if that is meant)."
             )
         raise error(
-            f"{what}: expected real numbers (a float, an int or an array of them), got {_describe(x, shown)}. {fix}"
+            f"{what}: expected real numbers (a float, an int or an array of them), got {_describe(x, seen)}. {fix}"
         )
     try:
         return arr.astype(np.float64, copy=False)

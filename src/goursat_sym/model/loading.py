@@ -79,7 +79,8 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
         fmod = import_family_module(path, sha, family, source=source)
         columns = getattr(fmod, "OUTPUTS", {})
         if family in columns:  # a sensitivity family's columns depend on the parameters
-            mod.OUTPUTS = {**getattr(mod, "OUTPUTS", {}), family: columns[family]}  # type: ignore[attr-defined]  # module
+            merged = {**getattr(mod, "OUTPUTS", {}), family: columns[family]}
+            mod.OUTPUTS = merged  # type: ignore[attr-defined]  # a module attribute
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
         setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])

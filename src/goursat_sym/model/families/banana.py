@@ -141,7 +141,7 @@ def builtin_expression_sets() -> list[ExpressionSet]:
 
 def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
     """First u in (u0, u1] with sin theta(u, h) = 0 (scan of n points, then Brent's method), or None."""
-    uu = np.linspace(*s.u_range, n + 1)[1:]  # type: ignore[call-overload, misc]  # u_range is set after init
+    uu = np.linspace(*s.u_range, n + 1)[1:]  # type: ignore[call-overload, misc]  # not None once built
     sn = np.sin(s.theta(uu, h))
     idx = np.nonzero(np.sign(sn[:-1]) * np.sign(sn[1:]) <= 0)[0]
     if idx.size == 0:
@@ -248,7 +248,7 @@ class Banana:
         if u_cl is None:
             raise RangeError(
                 f"banana fold={self.fold!r}: expected the rest section to return to y = 0, got none before "
-                f"u={ext.u_range[1]:.6g}. Choose another fold position.",  # type: ignore[index]  # set after init
+                f"u={ext.u_range[1]:.6g}. Choose another fold position.",  # type: ignore[index]  # not None once built
                 field="fold",
             )
         return u_cl
@@ -256,7 +256,7 @@ class Banana:
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:
 
-        d = 1e-7 * (s.u_range[1] - s.u_range[0])  # type: ignore[index]  # u_range is set after init
+        d = 1e-7 * (s.u_range[1] - s.u_range[0])  # type: ignore[index]  # not None once built
         x = np.array([z - d, z + d])
         w = s.kernels("profile", s.param_values, x, pid=s.compiled.piece_index(x))[:, 4]
         return bool(w[0] * w[1] < 0)
@@ -342,7 +342,7 @@ class Banana:
         v = scalar(v, "trace v", DomainError, "Pass one v (call it once per section).")
         if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
             raise DomainError(f"trace n: expected an integer >= 2, got {n!r}. Pass e.g. n=400.")
-        uu = np.linspace(*self.surface.u_range, int(n))  # type: ignore[call-overload, misc]  # set after init
+        uu = np.linspace(*self.surface.u_range, int(n))  # type: ignore[call-overload, misc]  # not None once built
         p = self.surface.points(uu, v, h)
         x, y = p[:, 0], p[:, 1]
         if mirror:

@@ -50,7 +50,7 @@ no sqrt(w^2), so they stay finite on tangency lines.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .errors import KernelError
 
@@ -63,76 +63,303 @@ __all__ = [
     "SHAPE_FAMILIES",
     "USED_BY",
     "SENSITIVITY_FAMILIES",
+    "NEEDS",
+    "families_for",
     "family_outputs",
     "normalise_families",
 ]
 
 
+#: What a scene output (or any caller) can ask the kernels for: the keys of :attr:`Family.serves`.
+NEEDS: dict[str, str] = {
+    "curvatures": "K, H, k1, k2 at h > 0 and at h = 0",
+    "energy": "the bending energy and the forms of the fold lines",
+    "fold_energy": "the fold energy (surfaces with folds)",
+    "fold_angles": "the one-sided normals at a fold (surfaces with folds)",
+}
+
+_AXES = ("u", "v", "uv")
+_STATES = ("deformed", "rest")
+_WRT = ("params", "h", "u")
+
+
 @dataclass(frozen=True)
 class Family:
-    """A kernel family: one scalar function per piece plus a driver loop.
+    """A kernel family: one scalar function per piece plus a driver loop, declared once in :data:`FAMILIES`.
 
-    ``axis`` is ``"u"`` (piecewise, the driver takes the piece index ``pid``),
-    ``"v"`` (meridian only, no ``pid``) or ``"uv"`` (piecewise, ``pid``).
-    ``vectorised``: the driver runs SIMD block loops
-    (:mod:`goursat_sym.codegen.pointwise`); the others run point by point
-    with libm, which compiles in a third of the time: they serve the
-    structure of a surface (profile, theta, meridian), the rest state and
-    the fold energy, called on few points, where start-up matters more
-    than throughput.
+    Parameters
+    ----------
+    name, args, outputs : str, tuple of str, tuple of str
+        The driver's name, its scalar arguments, its output columns (in order).
+    axis : str
+        ``"u"`` (piecewise, the driver takes the piece index ``pid``), ``"v"``
+        (meridian only, no ``pid``) or ``"uv"`` (piecewise, ``pid``).
+    used_by : str
+        What asks for it (named in the error of a module that lacks it).
+    group : str
+        The expression builder in :mod:`goursat_sym.symbolic.expressions` that
+        derives its outputs (``@builder(group)``; default: ``name``; families of
+        one group share one derivation). Unused by sensitivity families.
+    state : str
+        ``"deformed"`` (arguments h, eps) or ``"rest"`` (tau = eps sign(w), no
+        sqrt(w^2): finite on tangency lines).
+    vectorised : bool
+        The driver runs SIMD block loops (:mod:`goursat_sym.codegen.pointwise`);
+        the others run point by point with libm, which compiles in a third of
+        the time: they serve the structure of a surface, the rest state and the
+        fold energy, called on few points, where start-up matters more than
+        throughput.
+    grid : bool
+        Also a tensor-grid driver ``<name>_grid`` (energies).
+    gradient : bool
+        Not part of a full model: derived and compiled on the first call that
+        asks for it (derivatives in h, u, the parameters, and their bases).
+    shape : bool
+        Every surface needs it (structure, theta, z, points): always generated.
+    serves : tuple of str
+        The :data:`NEEDS` it serves (:func:`families_for`: what a scene output asks for).
+    base, wrt : str, optional
+        A sensitivity family: the derivatives of the outputs of ``base`` with
+        respect to ``wrt`` (``"params"``, ``"h"`` or ``"u"``).
+
+    Raises
+    ------
+    KernelError
+        For an unknown axis, state, need or ``wrt``, or ``base`` without ``wrt``.
     """
 
     name: str
     args: tuple[str, ...]
     outputs: tuple[str, ...]
     axis: str
+    used_by: str = ""
+    group: str = ""
+    state: str = "deformed"
     vectorised: bool = False
+    grid: bool = False
+    gradient: bool = False
+    shape: bool = False
+    serves: tuple[str, ...] = ()
     base: str | None = None
     wrt: str | None = None
 
+    def __post_init__(self) -> None:
+        bad = [
+            (what, got, allowed)
+            for what, got, allowed in (
+                ("axis", self.axis, _AXES),
+                ("state", self.state, _STATES),
+                ("wrt", self.wrt, (None, *_WRT) if self.base is None else _WRT),
+                *(("serves", need, tuple(NEEDS)) for need in self.serves),
+            )
+            if got not in allowed
+        ]
+        if bad:
+            what, got, allowed = bad[0]
+            raise KernelError(
+                f"kernel family {self.name!r}: expected {what} among {list(allowed)}, got {got!r}. "
+                "Fix the declaration in kernelspec.FAMILIES (a sensitivity family sets base and wrt together)."
+            )
+        if not self.group and self.base is None:
+            object.__setattr__(self, "group", self.name)
 
-def _sens(name: str, base: str, wrt: str, args: tuple[str, ...], axis: str, outputs: tuple[str, ...]) -> Family:
-    """A sensitivity family: d(outputs of ``base``)/d(``wrt``); ``outputs`` are the base's (templates for params)."""
+
+_UV = ("u", "v", "h", "eps")
+_UV_REST = ("u", "v", "tau")
+
+
+def _sens(
+    name: str, base: str, wrt: str, args: tuple[str, ...], axis: str, outputs: tuple[str, ...], used_by: str
+) -> Family:
+    """A gradient family d(outputs of ``base``)/d(``wrt``); ``outputs`` are the base's (templates for params)."""
     names = outputs if wrt == "params" else tuple(f"{o}__{wrt}" for o in outputs)
-    return Family(name, args, names, axis, base=base, wrt=wrt)
+    return Family(name, args, names, axis, used_by, gradient=True, base=base, wrt=wrt)
 
 
+_FOLD_OUT = ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")
+_WITH_FOLDS = "total_energy(..., grad=True) with folds"
+
+#: Every kernel family, in canonical order: one declaration each (and, for a family of a new group, one
+#: ``@builder`` in :mod:`goursat_sym.symbolic.expressions`).
 FAMILIES: dict[str, Family] = {
     f.name: f
     for f in (
-        Family("profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u"),
-        Family("theta", ("u", "h"), ("dtheta_u", "f", "f_u", "f_theta_u_abs", "U3"), "u"),
-        Family("meridian", ("v", "h"), ("V1", "V2", "V1_1", "V2_1", "dz_v"), "v"),
-        Family("forms", ("u", "v", "h", "eps"), ("E", "F", "G", "L", "M", "N", "W"), "uv", vectorised=True),
-        Family("forms_rest", ("u", "v", "tau"), ("E", "F", "G", "L", "M", "N", "W"), "uv"),
-        Family("curvature", ("u", "v", "h", "eps"), ("K", "H", "k1", "k2"), "uv", vectorised=True),
-        Family("curvature_rest", ("u", "v", "tau"), ("K", "H", "k1", "k2"), "uv"),
-        Family("normal", ("u", "v", "h", "eps"), ("n_r", "n_t", "n_z"), "uv", vectorised=True),
-        Family("normal_rest", ("u", "v", "tau"), ("n_r", "n_t", "n_z"), "uv"),
-        Family("bending", ("u", "v", "h", "eps"), ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"), "uv", vectorised=True),
-        Family("normal_delta", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"), "uv"),
-        Family("bending_dh", ("u", "v", "h", "eps"), ("d_dH_sq_W", "d_ds_sq_W", "d_tr_AA_W", "d_trA_sq_W"), "uv"),
-        Family("normal_dh", ("u", "v", "h", "eps"), ("d_n_r", "d_n_t", "d_n_z"), "uv"),
-        Family("fold", ("u", "v", "h", "eps"), ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G"), "uv"),
-        _sens("bending_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("dH_sq_W", "ds_sq_W")),
-        _sens("koiter_dp", "bending", "params", ("u", "v", "h", "eps"), "uv", ("tr_AA_W", "trA_sq_W")),
-        _sens(
-            "fold_dp",
-            "fold",
-            "params",
-            ("u", "v", "h", "eps"),
+        Family(
+            "profile", ("u",), ("U1", "U2", "U1_1", "U2_1", "w", "P", "c2", "U3"), "u", "every evaluation", shape=True
+        ),
+        Family(
+            "theta",
+            ("u", "h"),
+            ("dtheta_u", "f", "f_u", "f_theta_u_abs", "U3"),
+            "u",
+            "theta(), points(), mesh()",
+            shape=True,
+        ),
+        Family(
+            "meridian",
+            ("v", "h"),
+            ("V1", "V2", "V1_1", "V2_1", "dz_v"),
+            "v",
+            "z(), points(), mesh(), energies",
+            shape=True,
+        ),
+        Family(
+            "forms",
+            _UV,
+            ("E", "F", "G", "L", "M", "N", "W"),
             "uv",
-            ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G"),
+            "first_form()/second_form()/area_element() at h > 0",
+            vectorised=True,
+            serves=("energy",),
+        ),
+        Family(
+            "forms_rest",
+            _UV_REST,
+            ("E", "F", "G", "L", "M", "N", "W"),
+            "uv",
+            "first_form(), area_element(), second_form() at h = 0, fold_energy()",
+            group="forms",
+            state="rest",
+            serves=("energy",),
+        ),
+        Family(
+            "curvature",
+            _UV,
+            ("K", "H", "k1", "k2"),
+            "uv",
+            "curvatures() at h > 0",
+            vectorised=True,
+            serves=("curvatures",),
+        ),
+        Family(
+            "curvature_rest",
+            _UV_REST,
+            ("K", "H", "k1", "k2"),
+            "uv",
+            "curvatures() at h = 0",
+            group="curvature",
+            state="rest",
+            serves=("curvatures",),
+        ),
+        Family(
+            "normal",
+            _UV,
+            ("n_r", "n_t", "n_z"),
+            "uv",
+            "normal(), fold_angle() at h > 0",
+            vectorised=True,
+            serves=("fold_angles",),
+        ),
+        Family(
+            "normal_rest",
+            _UV_REST,
+            ("n_r", "n_t", "n_z"),
+            "uv",
+            "normal(), fold_angle() at h = 0",
+            group="normal",
+            state="rest",
+            serves=("fold_angles",),
+        ),
+        Family(
+            "bending",
+            _UV,
+            ("dH_sq_W", "ds_sq_W", "tr_AA_W", "trA_sq_W"),
+            "uv",
+            "bending_energy(), total_energy()",
+            vectorised=True,
+            grid=True,
+            serves=("energy",),
+        ),
+        Family(
+            "normal_delta",
+            _UV,
+            ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z"),
+            "uv",
+            "fold_energy(), total_energy() with folds",
+            serves=("fold_energy",),
+        ),
+        Family(
+            "bending_dh",
+            _UV,
+            ("d_dH_sq_W", "d_ds_sq_W", "d_tr_AA_W", "d_trA_sq_W"),
+            "uv",
+            "actuation_force(), bending_force()",
+            grid=True,
+            gradient=True,
+        ),
+        Family(
+            "normal_dh",
+            _UV,
+            ("d_n_r", "d_n_t", "d_n_z"),
+            "uv",
+            "actuation_force(), fold_force() with folds",
+            gradient=True,
+        ),
+        Family("fold", _UV, _FOLD_OUT, "uv", "the sensitivities of the fold energy", gradient=True),
+        replace(
+            _sens(
+                "bending_dp",
+                "bending",
+                "params",
+                _UV,
+                "uv",
+                ("dH_sq_W", "ds_sq_W"),
+                "bending_energy(..., grad=True), total_energy(..., grad=True) (model='paper')",
+            ),
+            grid=True,
+        ),
+        replace(
+            _sens(
+                "koiter_dp",
+                "bending",
+                "params",
+                _UV,
+                "uv",
+                ("tr_AA_W", "trA_sq_W"),
+                "bending_energy(..., grad=True), total_energy(..., grad=True) (model='koiter')",
+            ),
+            grid=True,
+        ),
+        _sens("fold_dp", "fold", "params", _UV, "uv", _FOLD_OUT, f"fold_energy(..., grad=True), {_WITH_FOLDS}"),
+        _sens("fold_du", "fold", "u", _UV, "uv", _FOLD_OUT, "gradients with folds that move with the parameters"),
+        _sens(
+            "profile_dp",
+            "profile",
+            "params",
+            ("u",),
+            "u",
+            ("U1", "U2", "w", "P", "c2", "U3"),
+            "gradients with moving tangent folds, volume(grad=True), opening_area(grad=True), fit",
+        ),
+        _sens("profile_du", "profile", "u", ("u",), "u", ("w", "P", "c2"), "gradients with moving tangent folds"),
+        _sens(
+            "theta_dp",
+            "theta",
+            "params",
+            ("u", "h"),
+            "u",
+            ("f", "f_u", "f_theta_u_abs"),
+            "opening_area(grad=True), shape gradients in the parameters (fit)",
+        ),
+        _sens("theta_dh", "theta", "h", ("u", "h"), "u", ("f", "f_theta_u_abs"), "opening_area(grad=True)"),
+        _sens(
+            "meridian_dp",
+            "meridian",
+            "params",
+            ("v", "h"),
+            "v",
+            ("V1", "V2", "V2_1", "dz_v"),
+            "opening_area(grad=True), vertical_deformation(grad=True)",
         ),
         _sens(
-            "fold_du", "fold", "u", ("u", "v", "h", "eps"), "uv", ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")
+            "meridian_dh",
+            "meridian",
+            "h",
+            ("v", "h"),
+            "v",
+            ("dz_v",),
+            "opening_area(grad=True), vertical_deformation(grad=True)",
         ),
-        _sens("profile_dp", "profile", "params", ("u",), "u", ("U1", "U2", "w", "P", "c2", "U3")),
-        _sens("profile_du", "profile", "u", ("u",), "u", ("w", "P", "c2")),
-        _sens("theta_dp", "theta", "params", ("u", "h"), "u", ("f", "f_u", "f_theta_u_abs")),
-        _sens("theta_dh", "theta", "h", ("u", "h"), "u", ("f", "f_theta_u_abs")),
-        _sens("meridian_dp", "meridian", "params", ("v", "h"), "v", ("V1", "V2", "V2_1", "dz_v")),
-        _sens("meridian_dh", "meridian", "h", ("v", "h"), "v", ("dz_v",)),
     )
 }
 
@@ -151,49 +378,37 @@ def family_outputs(family: str, params: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(f"{o}__{p}" for p in params for o in fam.outputs)
 
 
+def families_for(need: str) -> tuple[str, ...]:
+    """The families that serve ``need`` (a key of :data:`NEEDS`), in canonical order.
+
+    >>> families_for("curvatures")
+    ('curvature', 'curvature_rest')
+
+    Raises :class:`~goursat_sym.errors.KernelError` for an unknown need.
+    """
+    if need not in NEEDS:
+        raise KernelError(f"need: expected one of {list(NEEDS)}, got {need!r}. Fix the name.")
+    return tuple(f.name for f in FAMILIES.values() if need in f.serves)
+
+
 #: Families that also get a tensor-grid driver ``<name>_grid`` (energies).
-GRID_FAMILIES: tuple[str, ...] = ("bending", "bending_dh", "bending_dp", "koiter_dp")
+GRID_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.grid)
 
 #: The families made by differentiating a base family (``base``, ``wrt`` set).
 SENSITIVITY_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.base is not None)
 
 #: Gradient kernels (derivatives in h, u and the parameters) and their bases: never in a full model, derived on
 #: the first call that needs them.
-GRADIENT_FAMILIES: tuple[str, ...] = ("bending_dh", "normal_dh", "fold", *SENSITIVITY_FAMILIES)
+GRADIENT_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.gradient)
 
 #: Every family of a full model, in canonical order (what ``families=None`` and the built-ins generate).
 ALL_FAMILIES: tuple[str, ...] = tuple(f for f in FAMILIES if f not in GRADIENT_FAMILIES)
 
 #: Families every surface needs (its structure, theta, z and points); always generated.
-SHAPE_FAMILIES: tuple[str, ...] = ("profile", "theta", "meridian")
+SHAPE_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.shape)
 
 #: What asks for each family (for error messages).
-USED_BY: dict[str, str] = {
-    "profile": "every evaluation",
-    "theta": "theta(), points(), mesh()",
-    "meridian": "z(), points(), mesh(), energies",
-    "forms": "first_form()/second_form()/area_element() at h > 0",
-    "forms_rest": "first_form(), area_element(), second_form() at h = 0, fold_energy()",
-    "curvature": "curvatures() at h > 0",
-    "curvature_rest": "curvatures() at h = 0",
-    "normal": "normal(), fold_angle() at h > 0",
-    "normal_rest": "normal(), fold_angle() at h = 0",
-    "bending": "bending_energy(), total_energy()",
-    "normal_delta": "fold_energy(), total_energy() with folds",
-    "bending_dh": "actuation_force(), bending_force()",
-    "normal_dh": "actuation_force(), fold_force() with folds",
-    "fold": "the sensitivities of the fold energy",
-    "bending_dp": "bending_energy(..., grad=True), total_energy(..., grad=True) (model='paper')",
-    "koiter_dp": "bending_energy(..., grad=True), total_energy(..., grad=True) (model='koiter')",
-    "fold_dp": "fold_energy(..., grad=True), total_energy(..., grad=True) with folds",
-    "fold_du": "gradients with folds that move with the parameters",
-    "profile_dp": "gradients with moving tangent folds, volume(grad=True), opening_area(grad=True), fit",
-    "profile_du": "gradients with moving tangent folds",
-    "theta_dp": "opening_area(grad=True), shape gradients in the parameters (fit)",
-    "theta_dh": "opening_area(grad=True)",
-    "meridian_dp": "opening_area(grad=True), vertical_deformation(grad=True)",
-    "meridian_dh": "opening_area(grad=True), vertical_deformation(grad=True)",
-}
+USED_BY: dict[str, str] = {f.name: f.used_by for f in FAMILIES.values()}
 
 
 def normalise_families(families: object) -> tuple[str, ...]:

@@ -8,116 +8,173 @@ so ``points`` derives the profile, theta and meridian outputs only (~0.05 s)
 and never the curvatures (``sympy.Max`` of their discriminant costs seconds).
 The gradient families (``bending_dh``, ``normal_dh``) are ``sympy.diff`` in h of
 the geometry (L, N, n), chained through the bending densities by hand.
+
+Each group has one builder, registered with ``@builder("group")``; a family
+(:data:`goursat_sym.kernelspec.FAMILIES`) names its group, so adding a family is
+one declaration there plus, for a new group, one builder here
+(``docs/architecture.md``, "Adding a kernel family").
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 from typing import Any
 
 import sympy as sp
 
+from ..errors import KernelError
 from ..kernelspec import ALL_FAMILIES, FAMILIES
 from . import derive, sensitivity
 from .difference import delta_triple
 from .symbols import eps, h
 
-__all__ = ["family_expressions", "base_outputs"]
+__all__ = ["BUILDERS", "Builder", "builder", "family_expressions", "base_outputs"]
 
 
-#: Which group of outputs each family's outputs come from (one cached derivation per group).
-_GROUP: dict[str, str] = {
-    "profile": "profile",
-    "theta": "theta",
-    "meridian": "meridian",
-    "forms": "forms",
-    "forms_rest": "forms",
-    "curvature": "curvature",
-    "curvature_rest": "curvature",
-    "normal": "normal",
-    "normal_rest": "normal",
-    "bending": "bending",
-    "normal_delta": "normal_delta",
-    "bending_dh": "bending_dh",
-    "normal_dh": "normal_dh",
-    "fold": "fold",
-}
+#: A group's builder: (u3_zero, state) -> its outputs by name, in jet symbols.
+Builder = Callable[[bool, str], dict[str, sp.Expr]]
+
+#: The registered builders by group (:func:`builder`); a family reads the group of its declaration.
+BUILDERS: dict[str, Builder] = {}
+
+
+def builder(group: str) -> Callable[[Builder], Builder]:
+    """Register the decorated function as the expression builder of ``group``.
+
+    ``fn(u3_zero, state)`` returns the outputs of every family of the group
+    (``kernelspec.Family.group``) by name; ``state`` is the family's
+    (``"deformed"`` or ``"rest"``).  Each builder repeats exactly the
+    operations of the derivation of every output at once, so the expressions,
+    and the generated text, do not depend on which families were asked for first.
+
+    Raises :class:`~goursat_sym.errors.KernelError` if ``group`` has a builder already.
+    """
+
+    def register(fn: Builder) -> Builder:
+        if group in BUILDERS:
+            raise KernelError(
+                f"expression builder: expected one builder per group, got a second for {group!r} "
+                f"({fn.__qualname__}; the first is {BUILDERS[group].__qualname__}). Name a new group."
+            )
+        BUILDERS[group] = fn
+        return fn
+
+    return register
 
 
 @cache
 def _group(name: str, u3_zero: bool, state: str = "deformed") -> dict[str, sp.Expr]:
-    """The outputs of one group, derived on first use (so points never derive the curvatures).
+    """The outputs of one group, derived on first use (so points never derive the curvatures)."""
+    fn = BUILDERS.get(name)
+    if fn is None:
+        raise KernelError(
+            f"expression builder: expected a registered group among {sorted(BUILDERS)}, got {name!r}. "
+            "Register one with @builder(group) in goursat_sym.symbolic.expressions, or fix the family's group."
+        )
+    return {k: _drop_even_sign_powers(e) for k, e in fn(u3_zero, state).items()}
 
-    Each group repeats exactly the operations of the derivation of every output
-    at once, so the expressions, and the generated text, do not depend on which
-    families were asked for first.
-    """
-    js = derive.jet_symbols()
-    U1, U2, U3 = js["U1"], js["U2"], js["U3"]
-    V1, V2 = js["V1"], js["V2"]
-    if name == "profile":
-        out: dict[str, sp.Expr] = {
-            "U1": U1[0],
-            "U2": U2[0],
-            "U1_1": U1[1],
-            "U2_1": U2[1],
-            "w": U1[0] * U2[1] - U2[0] * U1[1],
-            "P": U1[0] ** 2 + U2[0] ** 2,
-            "c2": U1[1] ** 2 + U2[1] ** 2,
-            "U3": sp.Integer(0) if u3_zero else U3[0],
-        }
-    elif name == "theta":
-        p = derive.general_profile(u3_zero)
-        rates = derive.jet_shape_rates(u3_zero)
-        out = {
-            "dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p),
-            "f": rates["f"],
-            "f_u": rates["f_u"],
-            "f_theta_u_abs": rates["ft"].subs(eps, 1),  # f |theta_u| = sqrt(Q)/f >= 0
-            "U3": sp.Integer(0) if u3_zero else U3[0],
-        }
-    elif name == "meridian":
-        p = derive.general_profile(u3_zero)
-        out = {
-            "V1": V1[0],
-            "V2": V2[0],
-            "V1_1": V1[1],
-            "V2_1": V2[1],
-            "dz_v": derive.to_jets(derive.z_rate_difference(p), p),
-        }
-    elif name == "forms":
-        g = derive.jet_geometry(u3_zero, state)
-        out = {k: g[k] for k in ("E", "F", "G", "L", "M", "N", "W")}
-    elif name == "normal":
-        g = derive.jet_geometry(u3_zero, state)
-        out = {k: g[k] for k in ("n_r", "n_t", "n_z")}
-    elif name == "curvature":
-        g = derive.jet_geometry(u3_zero, state)
-        W2 = g["W"] ** 2
-        K = (g["L"] * g["N"] - g["M"] ** 2) / W2
-        H = (g["L"] * g["G"] - 2 * g["M"] * g["F"] + g["N"] * g["E"]) / (2 * W2)
-        s = _sqrt_max0(H**2 - K)
-        out = {"K": K, "H": H, "k1": H + s, "k2": H - s}
-    elif name == "bending":
-        out = _bending_expressions(derive.jet_geometry(u3_zero, "deformed"))
-    elif name == "bending_dh":
-        out = _bending_dh_expressions(derive.jet_geometry(u3_zero, "deformed"))
-    elif name == "normal_dh":
-        g = derive.jet_geometry(u3_zero, "deformed")
-        out = {f"d_n_{c}": sp.diff(g[f"n_{c}"], h) for c in ("r", "t", "z")}
-    elif name == "fold":
-        g = derive.jet_geometry(u3_zero, "deformed")
-        out = {**_normal_delta_expressions(g), "G": g["G"]}
-    else:
-        out = _normal_delta_expressions(derive.jet_geometry(u3_zero, "deformed"))
-    return {k: _drop_even_sign_powers(e) for k, e in out.items()}
+
+def _u3(u3_zero: bool) -> sp.Expr:
+    """U3 in jets, 0 if the piece has none."""
+    return sp.Integer(0) if u3_zero else derive.jet_symbols()["U3"][0]
+
+
+@builder("profile")
+def _profile(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    U1, U2 = derive.jet_symbols()["U1"], derive.jet_symbols()["U2"]
+    return {
+        "U1": U1[0],
+        "U2": U2[0],
+        "U1_1": U1[1],
+        "U2_1": U2[1],
+        "w": U1[0] * U2[1] - U2[0] * U1[1],
+        "P": U1[0] ** 2 + U2[0] ** 2,
+        "c2": U1[1] ** 2 + U2[1] ** 2,
+        "U3": _u3(u3_zero),
+    }
+
+
+@builder("theta")
+def _theta(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    p = derive.general_profile(u3_zero)
+    rates = derive.jet_shape_rates(u3_zero)
+    return {
+        "dtheta_u": derive.to_jets(derive.theta_rate_difference(p), p),
+        "f": rates["f"],
+        "f_u": rates["f_u"],
+        "f_theta_u_abs": rates["ft"].subs(eps, 1),  # f |theta_u| = sqrt(Q)/f >= 0
+        "U3": _u3(u3_zero),
+    }
+
+
+@builder("meridian")
+def _meridian(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    p = derive.general_profile(u3_zero)
+    V1, V2 = derive.jet_symbols()["V1"], derive.jet_symbols()["V2"]
+    return {
+        "V1": V1[0],
+        "V2": V2[0],
+        "V1_1": V1[1],
+        "V2_1": V2[1],
+        "dz_v": derive.to_jets(derive.z_rate_difference(p), p),
+    }
+
+
+@builder("forms")
+def _forms(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    g = derive.jet_geometry(u3_zero, state)
+    return {k: g[k] for k in ("E", "F", "G", "L", "M", "N", "W")}
+
+
+@builder("normal")
+def _normal(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    g = derive.jet_geometry(u3_zero, state)
+    return {k: g[k] for k in ("n_r", "n_t", "n_z")}
+
+
+@builder("curvature")
+def _curvature(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    g = derive.jet_geometry(u3_zero, state)
+    W2 = g["W"] ** 2
+    K = (g["L"] * g["N"] - g["M"] ** 2) / W2
+    H = (g["L"] * g["G"] - 2 * g["M"] * g["F"] + g["N"] * g["E"]) / (2 * W2)
+    s = _sqrt_max0(H**2 - K)
+    return {"K": K, "H": H, "k1": H + s, "k2": H - s}
+
+
+@builder("bending")
+def _bending(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    return _bending_expressions(derive.jet_geometry(u3_zero, "deformed"))
+
+
+@builder("bending_dh")
+def _bending_dh(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    return _bending_dh_expressions(derive.jet_geometry(u3_zero, "deformed"))
+
+
+@builder("normal_dh")
+def _normal_dh(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    g = derive.jet_geometry(u3_zero, "deformed")
+    return {f"d_n_{c}": sp.diff(g[f"n_{c}"], h) for c in ("r", "t", "z")}
+
+
+@builder("fold")
+def _fold(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    g = derive.jet_geometry(u3_zero, "deformed")
+    return {**_normal_delta_expressions(g), "G": g["G"]}
+
+
+@builder("normal_delta")
+def _normal_delta(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    return _normal_delta_expressions(derive.jet_geometry(u3_zero, "deformed"))
 
 
 def _generic(u3_zero: bool) -> dict[str, sp.Expr]:
     """Every output of every family of a full model as an expression in jet symbols (``*_rest`` for the rest state)."""
     out: dict[str, sp.Expr] = {}
     for family in ALL_FAMILIES:
-        suffix = "_rest" if family.endswith("_rest") else ""
+        suffix = "_rest" if FAMILIES[family].state == "rest" else ""
         out.update({k + suffix: e for k, e in zip(FAMILIES[family].outputs, family_expressions(family, u3_zero))})
     return out
 
@@ -250,6 +307,5 @@ def family_expressions(family: str, u3_zero: bool) -> list[sp.Expr]:
         if fam.wrt == "u":
             return sensitivity.u_derivatives(exprs)
         return exprs
-    state = "rest" if family.endswith("_rest") else "deformed"
-    g = _group(_GROUP[family], u3_zero, state)
+    g = _group(fam.group, u3_zero, fam.state)
     return [g[o] for o in fam.outputs]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from ...constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
-from ...kernelspec import SHAPE_FAMILIES
+from ...kernelspec import SHAPE_FAMILIES, families_for
 from ...model.renamed import RENAMED, check_renamed
 from ..figures import FIGURES
 from . import build
@@ -357,7 +357,7 @@ class CurvatureOutput(Output):
     n_v: int = count(32)
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
-        return SHAPE_FAMILIES + ("curvature", "curvature_rest")
+        return SHAPE_FAMILIES + families_for("curvatures")
 
 
 @dataclass(frozen=True)
@@ -373,7 +373,7 @@ class EnergyOutput(Output):
     model: str = choice("paper", ("paper", "koiter"))
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
-        return SHAPE_FAMILIES + ("bending", "forms", "forms_rest") + (("normal_delta",) if has_folds else ())
+        return SHAPE_FAMILIES + _energy_families(has_folds)
 
 
 @dataclass(frozen=True)
@@ -385,7 +385,7 @@ class FoldAnglesOutput(Output):
     n_v: int = count(32, lo=1)
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
-        return SHAPE_FAMILIES + (("normal", "normal_rest") if has_folds else ())
+        return SHAPE_FAMILIES + (families_for("fold_angles") if has_folds else ())
 
 
 @dataclass(frozen=True)
@@ -409,7 +409,7 @@ class MeshOutput(Output):
     nu: float = poisson()
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
-        return SHAPE_FAMILIES + (("curvature", "curvature_rest") if self.fields else ())
+        return SHAPE_FAMILIES + (families_for("curvatures") if self.fields else ())
 
     def conflict(self, table: str, closed: bool) -> Conflict | None:
         if self.fields and self.format not in MESH_FIELD_FORMATS:
@@ -467,8 +467,12 @@ class ViewOutput(Output):
     energy: bool = flag(True)
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
-        energy = ("bending", "forms", "forms_rest") + (("normal_delta",) if has_folds else ()) if self.energy else ()
-        return SHAPE_FAMILIES + ("curvature", "curvature_rest") + energy
+        return SHAPE_FAMILIES + families_for("curvatures") + (_energy_families(has_folds) if self.energy else ())
+
+
+def _energy_families(has_folds: bool) -> tuple[str, ...]:
+    """The families of the energies (the fold energy's only with folds)."""
+    return families_for("energy") + (families_for("fold_energy") if has_folds else ())
 
 
 OUTPUT_KINDS: dict[str, type[Output]] = {

@@ -68,10 +68,11 @@ class Case:
 
 def namespace(tmp: Path) -> dict[str, Any]:
     """Names the API rows and setups may use."""
-    from goursat_sym import codegen, kernelfile
+    from goursat_sym import codegen, kernelfile, kernelspec
     from goursat_sym.app import design
     from goursat_sym.app.export import write_mesh
     from goursat_sym.model.loading import load_module
+    from goursat_sym.symbolic.expressions import builder
 
     return dict(
         gs=gs,
@@ -88,6 +89,8 @@ def namespace(tmp: Path) -> dict[str, Any]:
         os=os,
         D=design,
         kernelfile=kernelfile,
+        kernelspec=kernelspec,
+        builder=builder,
     )
 
 
@@ -946,6 +949,23 @@ CASES: tuple[Case, ...] = (
         "energy --h 0.5*hmax",
         E.DeformationError,
         '"<fraction>*h_max"',
+    ),
+    # --- kfam: a kernel family is one declaration plus one expression builder ---
+    Case(
+        "kernel-family-bad-axis",
+        "API",
+        "a kernel family declared with an axis other than u, v, uv",
+        "kernelspec.Family('metric_det', ('u', 'v', 'h', 'eps'), ('EG_F2',), 'w')",
+        E.KernelError,
+        "expected axis among ['u', 'v', 'uv']",
+    ),
+    Case(
+        "kernel-family-second-builder",
+        "API",
+        "a second expression builder for a group that has one",
+        "builder('curvature')(lambda u3_zero, state: {})",
+        E.KernelError,
+        "one builder per group",
     ),
 )
 

@@ -41,7 +41,7 @@ def registries(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def _declare_metric_det(monkeypatch: pytest.MonkeyPatch) -> None:
     """The whole of a new kernel family: one declaration, one builder."""
-    fam = Family("metric_det", ("u", "v", "h", "eps"), ("EG_F2",), "uv", "a test")
+    fam = Family("metric_det", ("u", "v", "h", "eps"), ("EG_F2",), "uv", "metric_det()")
     monkeypatch.setitem(kernelspec.FAMILIES, fam.name, fam)
 
     @builder("metric_det")

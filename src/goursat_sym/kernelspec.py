@@ -1,4 +1,9 @@
-"""The kernel families: names, arguments, outputs and who needs them (no SymPy, no Numba).
+"""The kernel families, each declared once (:data:`FAMILIES`): names, arguments, outputs, who needs them.
+
+No SymPy, no Numba.  Every list of families (grid, gradient, shape, what an
+output needs) is computed from the declarations; the expressions of a family
+come from the builder of its group (``@builder`` in
+:mod:`goursat_sym.symbolic.expressions`).
 
 This is the contract between :mod:`goursat_sym.codegen` (which writes one
 scalar function per piece and a driver loop for each family) and

@@ -65,6 +65,8 @@ __all__ = [
     "SENSITIVITY_FAMILIES",
     "family_outputs",
     "normalise_families",
+    "STATUS_LIBM",
+    "STATUS_MAYBE_NONFINITE",
 ]
 
 
@@ -194,6 +196,18 @@ USED_BY: dict[str, str] = {
     "meridian_dp": "opening_area(grad=True), vertical_deformation(grad=True)",
     "meridian_dh": "opening_area(grad=True), vertical_deformation(grad=True)",
 }
+
+
+# ------------------------------------------------------------------ driver status bits
+# What a driver returns (bits ORed); the printer of the drivers writes them and the runtime reads them.
+
+#: A sin/cos argument is beyond what the vectorised sin/cos covers (or not finite): rerun the range with the
+#: libm driver ``<family>_exact``.
+STATUS_LIBM: int = 1
+
+#: An output may be non-finite: the vectorised and grid drivers set it only when one is; the point-by-point
+#: drivers always (they do not screen their outputs), so a caller that sees it screens the rows itself.
+STATUS_MAYBE_NONFINITE: int = 2
 
 
 def normalise_families(families: object) -> tuple[str, ...]:

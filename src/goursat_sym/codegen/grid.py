@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import sympy as sp
 
+from ..kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE
 from ..symbolic.sensitivity import U_JET_NAMES, V_JET_NAMES
 from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
@@ -105,7 +106,7 @@ def _row_source(
     lines += ["        " + x for x in jc.body]
     lines += [f"        {x} = {pycode(e)}" for x, e in (*vo, *mx)]
     lines += ["        " + x for x in output_lines(outs, red, "j")]
-    lines.append("    return big + 2 * bad")
+    lines.append(f"    return big + {STATUS_MAYBE_NONFINITE} * bad")  # big: STATUS_LIBM (1)
     return "\n".join(lines) + "\n", n_ops
 
 
@@ -156,8 +157,8 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         DECOR,
         f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
         f'    """Outputs {", ".join(fam.outputs)} on the rows ilo..ihi-1 of the grid u x v: out[:, i * len(v) + j]. '
-        "Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if "
-        'an output is not finite."""',
+        f"Returns status bits: {STATUS_LIBM} if an argument of sin/cos needs libm (then use the pointwise exact "
+        f'driver), {STATUS_MAYBE_NONFINITE} if an output is not finite."""',
         "    nv = v.shape[0]",
         "    status = 0",
         "    for i in range(ilo, ihi):",

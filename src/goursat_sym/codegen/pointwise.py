@@ -15,17 +15,19 @@ For a family ``f`` flagged ``vectorised`` in :mod:`goursat_sym.kernelspec` the m
   length 1 is broadcast; with location tables (``loc_f``, ``loc_i``
   non-empty) the piece ids and panel signs are computed per block
   (:func:`goursat_sym.runtime.blocks.locate_block`) instead of read, so no
-  array of them is made.  Returns status bits: 1 when an argument of
+  array of them is made.  Returns the status bits of
+  :mod:`goursat_sym.kernelspec`: ``STATUS_LIBM`` when an argument of
   sin/cos needs libm (:func:`~goursat_sym.runtime.vecmath.needs_libm`:
-  beyond ``XMAX`` or not finite), 2 when an output is not finite (the
-  caller looks for the rows only then).
+  beyond ``XMAX`` or not finite), ``STATUS_MAYBE_NONFINITE`` when an
+  output is not finite (the caller looks for the rows only then).
 * ``_f_k(<scalars>, params)`` and ``f_exact(...)`` (same arguments as the
   driver): the same outputs point by point with libm, compiled only when a
   driver reports bit 1.
 
 A family that is not vectorised gets only the point-by-point driver, as
-``f`` and ``f_exact``.  The point-by-point drivers return 2 ("outputs not
-screened"), so a caller that cares checks them for non-finite values.
+``f`` and ``f_exact``.  The point-by-point drivers return
+``STATUS_MAYBE_NONFINITE`` ("outputs not screened"), so a caller that cares
+checks them for non-finite values (:meth:`goursat_sym.runtime.kernels.Kernels.rows` does).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from ..kernelspec import Family
+from ..kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE, Family
 from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
 from .hoist import shared_reciprocals
 from .jetcode import jet_code, output_lines
@@ -106,8 +108,8 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
             "and pid (and the sign argument) are not read. "
         )
     doc += (
-        f"Returns status bits: 1 if an argument of sin/cos needs libm (then run {fname}_exact), 2 if an output "
-        "is not finite."
+        f"Returns status bits: {STATUS_LIBM} if an argument of sin/cos needs libm (then run {fname}_exact), "
+        f"{STATUS_MAYBE_NONFINITE} if an output is not finite."
     )
     lines = [DECOR, head, f'    """{doc}"""']
     lines += [f"    b{j} = np.empty(BLOCK)" for j in range(len(arrays))]
@@ -165,7 +167,11 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
     lines += [f"                q{q} = bo[{q}, :cnt]" for q in range(n_out)]
     for k in range(pieces):
         lines += [f"            {'if' if k == 0 else 'elif'} k == {k}:", *blocks[k]]
-    lines += ["            if not run:", "                scatter(bo, out, c, idx, cnt)", "    return big + 2 * bad"]
+    lines += [
+        "            if not run:",
+        "                scatter(bo, out, c, idx, cnt)",
+        f"    return big + {STATUS_MAYBE_NONFINITE} * bad",
+    ]  # big: STATUS_LIBM (1)
     return "\n".join(lines) + "\n"
 
 
@@ -246,7 +252,7 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
 
 
 def _finish(lines: list[str], fname: str, fam: Family) -> str:
-    lines.append("    return 2  # outputs not screened: the caller checks them")
+    lines.append(f"    return {STATUS_MAYBE_NONFINITE}  # outputs not screened: the caller checks them")
     if not fam.vectorised:
         lines += ["", "", f"{fname}_exact = {fname}"]
     return "\n".join(lines) + "\n"

@@ -140,8 +140,6 @@ def _lean_edges(s: CompiledSurface, family: str, rows: np.ndarray, p: Points) ->
     """The lean path's non-finite rows: edge limits in place, or the general path's error."""
     out = rows.T
     bad = ~np.isfinite(out).all(axis=1)
-    if not bad.any():  # a driver that does not screen its outputs reports them all
-        return
     n = p.n
     uu, vv, hh = (np.broadcast_to(x, (n,)) for x in (p.u, p.v, p.h))
     st = s.structure

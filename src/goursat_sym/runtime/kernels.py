@@ -24,7 +24,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import KernelError
-from ..kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, USED_BY, family_outputs
+from ..kernelspec import (
+    ALL_FAMILIES,
+    FAMILIES,
+    GRADIENT_FAMILIES,
+    STATUS_LIBM,
+    STATUS_MAYBE_NONFINITE,
+    USED_BY,
+    family_outputs,
+)
 from ..progress import stage
 
 __all__ = ["Kernels"]
@@ -186,7 +194,7 @@ class Kernels:
                 uu.size,
                 chunks,
             )
-        if any(st & 1 for st in status):  # a sin/cos argument beyond vecmath.XMAX: the libm pointwise kernels
+        if any(st & STATUS_LIBM for st in status):  # a sin/cos argument beyond vecmath.XMAX: the libm kernels
             ui, vj = np.repeat(np.arange(uu.size), vv.size), np.tile(np.arange(vv.size), uu.size)
             self._driver(family, "_exact")(
                 pp[ui], uu[ui], vv[vj], np.array([float(h)]), ee[ui], params, out, 0, out.shape[1], *_NO_LOCATOR
@@ -216,7 +224,11 @@ class Kernels:
         threads: int = 1,
         locator: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, bool]:
-        """Like :meth:`__call__`, but the outputs as rows, shape (n_outputs, n), and whether any is not finite.
+        """``(rows, nonfinite)``: the outputs as rows, shape (n_outputs, n), and whether any is not finite.
+
+        ``nonfinite`` is exact: the ranges whose driver reports
+        :data:`~goursat_sym.kernelspec.STATUS_MAYBE_NONFINITE` without screening its outputs (the
+        point-by-point drivers) are screened here, so a caller takes its non-finite path only when needed.
 
         ``locator`` = (loc_f, loc_i), the tables of
         :func:`goursat_sym.runtime.blocks.locate_block`: the driver computes
@@ -245,7 +257,7 @@ class Kernels:
         if n == 0:
             return out, False
         chunks = max(1, min(int(threads), n // _MIN_CHUNK))
-        status = []
+        nonfinite: list[bool] = []
         loc = () if fam.axis == "v" else (locator if locator is not None else _NO_LOCATOR)
 
         def run(lo: int, hi: int) -> None:
@@ -256,13 +268,13 @@ class Kernels:
                     f"pid: expected piece ids in [0, {getattr(self.module, 'N_PIECES', '?')}), got "
                     f"{sorted(set(np.unique(arrays[0]).tolist()))[:8]}. Compute them with piece_index(...)."
                 ) from None
-            if st & 1:
+            if st & STATUS_LIBM:
                 st = int(self._driver(family, "_exact")(*arrays, params, out, lo, hi, *loc))
-            status.append(st)
+            nonfinite.append(bool(st & STATUS_MAYBE_NONFINITE) and not np.isfinite(out[:, lo:hi]).all())
 
         with self._first_call(fn, family):
             _run_ranges(run, n, chunks)
-        return out, any(st & 2 for st in status)
+        return out, any(nonfinite)
 
 
 def _check_threads(threads: Any) -> None:

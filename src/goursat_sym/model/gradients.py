@@ -18,10 +18,9 @@ import numpy as np
 
 from ..errors import GradientError
 from ..runtime.compiled import CompiledSurface
-from ..runtime.energy import check_material
 from ..runtime.energy_gradient import energy_and_gradient
-from ..runtime.force import check_below_max
 from ..runtime.motion import Motion, check_topology, fixed_motion
+from ..runtime.validate import check_below_max, check_material
 
 __all__ = ["surface_motion", "select_variables", "energy_gradient", "surface_gradient", "per_h"]
 

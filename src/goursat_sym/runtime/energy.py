@@ -45,11 +45,12 @@ from ..constants import SIGMA
 from ..errors import DivergenceWarning, EnergyError
 from ..warn import warn
 from .compiled import CompiledSurface
-from .fields import evaluate_flat
+from .fold_line import fold_parts
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .meridian import flat_at
 from .panels import u_breaks, v_breaks
-from .validate import check_h
+from .results import fold_out, shape_out
+from .validate import check_h, check_material, diverges_at
 
 __all__ = [
     "bending_energy",
@@ -57,39 +58,7 @@ __all__ = [
     "total_energy",
     "Integral",
     "density_weights",
-    "check_material",
-    "diverges_at",
-    "fold_parts",
-    "fold_rows",
-    "shape_out",
 ]
-
-
-# ------------------------------------------------------------------ checks
-#: ``check_material``'s default sigma: a call that takes no fold constant (None is a bad value, not "none").
-_NO_SIGMA: Any = object()
-
-
-def check_material(nu: float, B: float, rtol: float, sigma: Any = _NO_SIGMA) -> None:
-    """Typed errors (EnergyError) for material and accuracy arguments out of range or not real numbers (bools too)."""
-    given = (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not _NO_SIGMA else ())
-    for name, x in given:
-        if (
-            isinstance(x, (bool, np.bool_))
-            or not isinstance(x, (int, float, np.floating, np.integer))
-            or not math.isfinite(float(x))
-        ):
-            raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
-    if sigma is _NO_SIGMA:
-        sigma = None
-    if not -1.0 < nu <= 0.5:
-        raise EnergyError(f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3.")
-    if not B > 0:
-        raise EnergyError(f"B: expected a bending modulus > 0, got {B!r}. Pass e.g. B=1.0.")
-    if sigma is not None and not sigma > 0:
-        raise EnergyError(f"sigma: expected a fold constant > 0, got {sigma!r}. Pass e.g. sigma=2/sqrt(3).")
-    if not 1e-14 <= rtol <= 1e-1:
-        raise EnergyError(f"rtol: expected 1e-14 <= rtol <= 1e-1, got {rtol!r}. Pass e.g. rtol=1e-8.")
 
 
 # ------------------------------------------------------------- bending
@@ -224,73 +193,7 @@ def _flat_lines(s: CompiledSurface) -> str:
     )
 
 
-#: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.
-H_MAX_RTOL = 4e-16
-
-
-def diverges_at(s: CompiledSurface, h: float) -> bool:
-    """Whether the bending energy is infinite at h: h = h_max (to rounding), where z' vanishes on a u line."""
-    return math.isfinite(s.h_max) and s.h_max > 0 and h >= s.h_max * (1.0 - H_MAX_RTOL)
-
-
-def shape_out(vals: np.ndarray, errs: np.ndarray, ndim: int, return_error: bool):
-    if ndim == 0:
-        v, e = float(vals), float(errs)
-        return (v, e) if return_error else v
-    return (vals, errs) if return_error else vals
-
-
 # ----------------------------------------------------------------- folds
-def fold_rows(
-    s: CompiledSurface,
-    i: int,
-    v: np.ndarray,
-    h: float,
-    family: str,
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Rows of ``family`` (args u, v, h, eps) at fold i on v nodes, from the left and from the right, and whether
-    any value is not finite.
-
-    Every node has the same u, so the pieces and panel signs of each side are
-    scalars given to the drivers (no arrays of them).
-    """
-    uf = s.folds[i]
-    st = s.structure
-    x = np.array([uf])
-    k = int(st.interval(x)[0])
-    pid_l, pid_r = int(s.piece_index(x, side="left")[0]), int(s.piece_index(x)[0])
-    left, bad_l = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[max(k - 1, 0)]), pid=pid_l)
-    right, bad_r = s.kernels.rows(family, s.param_values, uf, v, h, float(st.eps[k]), pid=pid_r)
-    return left, right, bad_l or bad_r
-
-
-def fold_parts(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """At fold i on v nodes: c - c0 (cancellation-free), m = n- + n+ (rows, (3, n)) and sqrt(G).
-
-    c = cos(alpha/2) = |m| / 2.  The one-sided rows come from :func:`fold_rows`; a
-    non-finite value takes the general path (:func:`.fields.evaluate_flat`: edge
-    limits or the error).
-    """
-    uf = s.folds[i]
-    st = s.structure
-    k = int(st.interval(np.array([uf]))[0])
-    left, right, bad = fold_rows(s, i, v, h, "normal_delta")
-    forms, bad_g = s.kernels.rows(
-        "forms_rest", s.param_values, uf, v, float(st.tau[k]), pid=int(s.piece_index(np.array([uf]))[0])
-    )
-    if bad or bad_g:
-        uu, hh = np.full(v.shape, uf), np.full(v.shape, h)
-        left = evaluate_flat(s, "normal_delta", uu, v, hh, side=-1).T
-        right = evaluate_flat(s, "normal_delta", uu, v, hh).T
-        forms = evaluate_flat(s, "forms", uu, v, np.zeros_like(v)).T
-    m0 = left[:3] + right[:3]
-    dm = left[3:] + right[3:]
-    m = m0 + dm
-    den = np.sqrt((m * m).sum(axis=0)) + np.sqrt((m0 * m0).sum(axis=0))
-    dc = np.where(den > 0, (dm * (m + m0)).sum(axis=0) / np.where(den > 0, 2 * den, 1.0), 0.0)
-    return dc, m, np.sqrt(forms[s.kernels.column("forms_rest", "G")])
-
-
 def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
     dc, _, sqrt_g = fold_parts(s, i, v, h)
@@ -335,12 +238,7 @@ def fold_energy(
             r = _fold_once(s, i, float(hv), rtol)
             vals[idx + (i,)] = 0.5 * B * sigma * r.value
             errs[idx + (i,)] = 0.5 * B * sigma * r.error
-    if not per_fold:
-        vals, errs = vals.sum(axis=-1), errs.sum(axis=-1)
-        return shape_out(vals, errs, np.ndim(h), return_error)
-    if np.ndim(h) == 0:
-        return (vals[()], errs[()]) if return_error else vals[()]
-    return (vals, errs) if return_error else vals
+    return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 
 def total_energy(

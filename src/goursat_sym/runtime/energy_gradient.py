@@ -35,7 +35,8 @@ import numpy as np
 from ..errors import NonFiniteError
 from . import energy, force
 from .compiled import CompiledSurface
-from .energy import density_weights, fold_rows
+from .energy import density_weights
+from .fold_line import fold_sides
 from .integrals import grid_density, initial_size, line_integral, surface_integrals
 from .motion import Motion, profile_at, zero_motion
 from .panels import u_breaks, v_breaks
@@ -290,9 +291,9 @@ def fold_gradient(
                 if len(cache) > 32:
                     cache.clear()
                 cache[key] = (
-                    fold_rows(s, i, v, h, "fold")[:2],
-                    fold_rows(s, i, v, h, "fold_dp")[:2],
-                    fold_rows(s, i, v, h, "fold_du")[:2] if np.any(motion.folds[:, i] != 0) else None,
+                    fold_sides(s, i, v, h, "fold"),
+                    fold_sides(s, i, v, h, "fold_dp"),
+                    fold_sides(s, i, v, h, "fold_du") if np.any(motion.folds[:, i] != 0) else None,
                 )
             return cache[key]
 
@@ -319,7 +320,7 @@ def fold_gradient(
             err += np.abs(mv) * r.error
         for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
             if np.any(motion.v_ends[:, e] != 0):
-                g = float(_fold_value(fold_rows(s, i, np.array([v]), h, "fold")[:2])[0])
+                g = float(_fold_value(fold_sides(s, i, np.array([v]), h, "fold"))[0])
                 grad += sign * motion.v_ends[:, e] * g
     return 0.5 * B * sigma * grad, 0.5 * B * sigma * err
 

@@ -36,36 +36,17 @@ from typing import Any
 import numpy as np
 
 from ..constants import SIGMA
-from ..errors import DeformationError, DivergenceWarning
+from ..errors import DivergenceWarning
 from ..warn import warn
 from .compiled import CompiledSurface
-from .energy import check_material, density_weights, diverges_at, fold_parts, fold_rows, shape_out
-from .fields import evaluate_flat
+from .energy import density_weights
+from .fold_line import fold_parts, fold_sides
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .panels import u_breaks, v_breaks
-from .validate import check_h
+from .results import fold_out, shape_out
+from .validate import check_below_max, check_material
 
-__all__ = ["bending_force", "fold_force", "total_force", "check_below_max"]
-
-
-#: Why h = h_max is refused (the forces' and energy gradients' reason).
-WHY_BELOW_MAX = (
-    "the bending energy diverges like log(1/(h_max - h)) and its derivative like 1/(h_max - h): no "
-    "finite force holds the shell there"
-)
-
-
-def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
-    """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused (``why`` in the message)."""
-    hh = check_h(s, h)
-    at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
-    if at_max.any():
-        x = float(hh[at_max].ravel()[0])
-        raise DeformationError(
-            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max {why}. "
-            "Evaluate at h < h_max (e.g. 0.999 * h_max)."
-        )
-    return hh
+__all__ = ["bending_force", "fold_force", "total_force"]
 
 
 def bending_force(
@@ -127,10 +108,7 @@ def bending_force(
 def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """2 (c - c0) dc/dh sqrt(G) at fold i on v nodes (c = cos(alpha/2) = |n- + n+| / 2)."""
     dc, m, sqrt_g = fold_parts(s, i, v, h)
-    left, right, bad = fold_rows(s, i, v, h, "normal_dh")
-    if bad:  # the general path: edge limits, or the error that names the point
-        uu, hh = np.full(v.shape, s.folds[i]), np.full(v.shape, h)
-        left, right = (evaluate_flat(s, "normal_dh", uu, v, hh, side=sd).T for sd in (-1, None))
+    left, right = fold_sides(s, i, v, h, "normal_dh")
     mh = left + right
     nm = np.sqrt((m * m).sum(axis=0))
     ch = np.where(nm > 0, (m * mh).sum(axis=0) / np.where(nm > 0, 2 * nm, 1.0), 0.0)
@@ -168,11 +146,7 @@ def fold_force(
         for i in range(nf):
             r = _fold_once(s, i, float(hv), rtol)
             vals[idx + (i,)], errs[idx + (i,)] = 0.5 * B * sigma * r.value, 0.5 * B * sigma * r.error
-    if per_fold:
-        if np.ndim(h) == 0:
-            return (vals[()], errs[()]) if return_error else vals[()]
-        return (vals, errs) if return_error else vals
-    return shape_out(vals.sum(axis=-1), errs.sum(axis=-1), np.ndim(h), return_error)
+    return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 
 def total_force(

@@ -43,12 +43,11 @@ import numpy as np
 from ..errors import DeformationError
 from .compiled import CompiledSurface
 from .edge import z_slope
-from .force import check_below_max
 from .meridian import anchor
 from .motion import Motion, check_topology, rest_angle_gradient, zero_motion
 from .quadrature import PiecewiseChebyshev, cumulative
 from .shape import shape_of
-from .validate import check_u, check_v
+from .validate import check_below_max, check_u, check_v
 
 __all__ = ["Tangents", "tangents", "shape_sensitivity", "RTOL"]
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DeformationError, DomainError, GoursatError
+from ..errors import DeformationError, DomainError, EnergyError, GoursatError
 from .compiled import CompiledSurface
 
 __all__ = [
@@ -25,6 +25,10 @@ __all__ = [
     "check_h_scalar",
     "checked",
     "operands",
+    "H_MAX_RTOL",
+    "diverges_at",
+    "check_below_max",
+    "check_material",
 ]
 
 #: dtype kinds taken as real numbers: floats, signed and unsigned integers (bools, complex, strings are not).
@@ -207,3 +211,59 @@ def operands(surface: CompiledSurface, **named: Any) -> list[np.ndarray]:
     arrs = [_CHECKS[k](surface, x) for k, x in named.items()]
     broadcast_shape(tuple(named), arrs)
     return arrs
+
+
+# ------------------------------------------------------------ h near h_max
+#: h within this relative distance of h_max is h_max (its own rounding); h_max (1 - 1e-12) is finite.
+H_MAX_RTOL = 4e-16
+
+#: Why h = h_max is refused (the forces' and energy gradients' reason).
+WHY_BELOW_MAX = (
+    "the bending energy diverges like log(1/(h_max - h)) and its derivative like 1/(h_max - h): no "
+    "finite force holds the shell there"
+)
+
+
+def diverges_at(s: CompiledSurface, h: float) -> bool:
+    """Whether the bending energy is infinite at h: h = h_max (to rounding), where z' vanishes on a u line."""
+    return math.isfinite(s.h_max) and s.h_max > 0 and h >= s.h_max * (1.0 - H_MAX_RTOL)
+
+
+def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
+    """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused (``why`` in the message)."""
+    hh = check_h(s, h)
+    at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
+    if at_max.any():
+        x = float(hh[at_max].ravel()[0])
+        raise DeformationError(
+            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max {why}. "
+            "Evaluate at h < h_max (e.g. 0.999 * h_max)."
+        )
+    return hh
+
+
+# ------------------------------------------------------ material, accuracy
+#: ``check_material``'s default sigma: a call that takes no fold constant (None is a bad value, not "none").
+_NO_SIGMA: Any = object()
+
+
+def check_material(nu: float, B: float, rtol: float, sigma: Any = _NO_SIGMA) -> None:
+    """Typed errors (EnergyError) for material and accuracy arguments out of range or not real numbers (bools too)."""
+    given = (("nu", nu), ("B", B), ("rtol", rtol)) + ((("sigma", sigma),) if sigma is not _NO_SIGMA else ())
+    for name, x in given:
+        if (
+            isinstance(x, (bool, np.bool_))
+            or not isinstance(x, (int, float, np.floating, np.integer))
+            or not math.isfinite(float(x))
+        ):
+            raise EnergyError(f"{name}: expected a finite real number, got {x!r}. Pass a float.")
+    if sigma is _NO_SIGMA:
+        sigma = None
+    if not -1.0 < nu <= 0.5:
+        raise EnergyError(f"nu: expected Poisson's ratio in (-1, 0.5], got {nu!r}. Pass e.g. nu=0.3.")
+    if not B > 0:
+        raise EnergyError(f"B: expected a bending modulus > 0, got {B!r}. Pass e.g. B=1.0.")
+    if sigma is not None and not sigma > 0:
+        raise EnergyError(f"sigma: expected a fold constant > 0, got {sigma!r}. Pass e.g. sigma=2/sqrt(3).")
+    if not 1e-14 <= rtol <= 1e-1:
+        raise EnergyError(f"rtol: expected 1e-14 <= rtol <= 1e-1, got {rtol!r}. Pass e.g. rtol=1e-8.")

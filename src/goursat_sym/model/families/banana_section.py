@@ -23,11 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from ...runtime.force import check_below_max
 from ...runtime.motion import Motion
 from ...runtime.quadrature import kronrod_panels
 from ...runtime.section_gradient import lambda_gradient, normalised_opening_gradient, opening_gradient, volume_gradient
-from ...runtime.validate import check_h
+from ...runtime.validate import check_below_max, check_h
 from ..gradients import per_h
 from .banana_motion import VARIABLES, banana_motion
 

@@ -198,10 +198,11 @@ def test_no_folds_no_energy(plain, tmp_path) -> None:
 # ------------------------------------------------------------ the entry points
 def test_entry_points_and_shell_view(shell, plain, banana, tmp_path) -> None:
     assert gs.view is view
-    a = shell.view([0.1], out=tmp_path / "a.html", n_u=6, n_v=5, energy=False)
+    assert not hasattr(shell, "view") and not hasattr(plain, "view")  # one spelling: gs.view(shell, ...)
+    a = gs.view(shell, [0.1], out=tmp_path / "a.html", n_u=6, n_v=5, energy=False)
     b = gs.view(shell.surface, 0.1, out=tmp_path / "b.html", n_u=6, n_v=5, energy=False)
-    c = plain.view(0.1, out=tmp_path / "c.html", n_u=6, n_v=5, energy=False)
-    d = banana.view(0.1, out=tmp_path / "d.html", n_u=6, n_v=5, mirror=False, energy=False)
+    c = gs.view(plain, 0.1, out=tmp_path / "c.html", n_u=6, n_v=5, energy=False)
+    d = gs.view(banana, 0.1, out=tmp_path / "d.html", n_u=6, n_v=5, mirror=False, energy=False)
     assert isinstance(a, ShellView) and a.path == tmp_path / "a.html"
     assert [len(x.figure.data[0].x) for x in (a, b, c, d)] == [60, 60, 30, 30]  # mirror: Banana yes, plain no
     assert Path(a) == a.path and str(a) == str(a.path) and "<html>" in open(a, encoding="utf-8").read(100)

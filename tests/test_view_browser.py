@@ -113,7 +113,7 @@ def test_view_opens_moves_and_draws_in_chromium(driver, tmp_path) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gs.errors.RestShapeWarning)
         shell = gs.banana(**README_BANANA)
-    sv = shell.view(out=tmp_path / "shell.html")  # the default: 24 frames, 64 x 64, mirror, E(h) panel
+    sv = gs.view(shell, out=tmp_path / "shell.html")  # the default: 24 frames, 64 x 64, mirror, E(h) panel
     fig = sv.figure
     driver.get(sv.path.resolve().as_uri())
     # the plot, its 24 frames and the WebGL scene are there

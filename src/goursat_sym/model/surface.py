@@ -29,16 +29,14 @@ from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import MissingParameterError
 from ..kernelspec import ALL_FAMILIES
-from ..runtime import energy, fields, grid, mesh_isometry
+from ..runtime import energy, fields, force, grid, mesh_isometry
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
 from . import gradients
-from .forces import ActuationForces
 from .lazyexpr import ExprField, raw_field
 from .piece import ExprLike, Piece
-from .plugins import app_function
 from .renamed import check_renamed
 from .resolve import initialise, surface_kernels
 
@@ -49,7 +47,7 @@ __all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
 
 
 @dataclass(frozen=True, eq=False)
-class GoursatSurface(ActuationForces):
+class GoursatSurface:
     """A (folded) Goursat surface and its one-parameter isometric deformation.
 
     Parameters
@@ -466,15 +464,90 @@ class GoursatSurface(ActuationForces):
             threads=threads,
         )
 
+    # ---------------------------------------------------------------- forces
+    def actuation_force(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+    ) -> Any:
+        """The actuation force dE_total/dh: the generalised force needed to hold the shell at h.
+
+        The exact h-derivative of :meth:`total_energy` (bending plus folds), from
+        kernels SymPy derives for it (no finite differences), integrated like the
+        energies.  A positive force resists opening: E(h) = int_0^h F, so
+        E(h2) - E(h1) is the work done between two deformations.  The kernel families it
+        needs (``bending_dh``, and ``normal_dh`` with folds) are derived, written and
+        compiled on the first call, never before.
+
+        Parameters
+        ----------
+        h : float or array_like
+            Deformation(s), 0 <= h < h_max.
+        nu, sigma, B, model
+            As for :meth:`total_energy`.
+        rtol : float
+            Relative accuracy of the force, 1e-14 <= rtol <= 1e-1.
+        return_error : bool
+            Also return the error estimate(s).
+
+        Returns
+        -------
+        float or ndarray (shape of h), and the error estimate(s) if asked.
+            At h = 0: 0, or +inf with a :class:`~goursat_sym.errors.DivergenceWarning`
+            when w = U1 U2' - U2 U1' vanishes on u_range (E ~ sqrt(h) there).
+
+        Raises
+        ------
+        DeformationError
+            h < 0, h > h_max or not finite (as the energies), and h = h_max, where
+            the force diverges like 1/(h_max - h).
+
+        Examples
+        --------
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
+        >>> F = s.actuation_force([0.0, 0.1, 0.5])      # 0 at h = 0: w has no zero on [0, 2]
+        >>> [round(float(x), 9) for x in F]
+        [0.0, 1.941752112, 0.916641689]
+        """
+        return force.total_force(
+            self.compiled, h, nu=nu, sigma=sigma, B=B, rtol=rtol, model=model, return_error=return_error
+        )
+
+    def bending_force(
+        self,
+        h: Any,
+        nu: float = 0.3,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        model: str = "paper",
+        return_error: bool = False,
+    ) -> Any:
+        """dE_b/dh, see :func:`goursat_sym.runtime.force.bending_force`."""
+        return force.bending_force(self.compiled, h, nu=nu, B=B, rtol=rtol, model=model, return_error=return_error)
+
+    def fold_force(
+        self,
+        h: Any,
+        sigma: float = SIGMA,
+        B: float = 1.0,
+        rtol: float = 1e-8,
+        per_fold: bool = False,
+        return_error: bool = False,
+    ) -> Any:
+        """dE_fold/dh (per fold with ``per_fold=True``), see :func:`goursat_sym.runtime.force.fold_force`."""
+        return force.fold_force(
+            self.compiled, h, sigma=sigma, B=B, rtol=rtol, per_fold=per_fold, return_error=return_error
+        )
+
     def _gradient(self, kind: str, h: Any, wrt: Any, return_error: bool, **options: Any) -> Any:
         return gradients.surface_gradient(self.compiled, self.fold_rule, kind, h, wrt, return_error, **options)
-
-    def view(self, h: Any = None, **options: Any) -> Any:
-        """Interactive 3-D view with an h slider in one HTML file: ``gs.view(self, h, **options)``.
-
-        See :func:`goursat_sym.app.view.view` (looked up at call time, :mod:`goursat_sym.model.plugins`).
-        """
-        return app_function("view")(self, h, **options)
 
 
 def _from_inputs(inputs: dict[str, Any]) -> GoursatSurface:

@@ -8,9 +8,8 @@ inlines plotly.js, so it opens from disk with no server and no network.
 
 plotly is the optional extra ``view`` (``pip install 'goursat_sym[view]'``);
 without it :func:`view` raises :class:`~goursat_sym.errors.ExtraNotInstalledError`.
-The model classes reach this function through an explicit call-time lookup
-(:func:`goursat_sym.model.plugins.app_function`): ``GoursatSurface.view`` and the
-``view`` of a family's member are ``gs.view(self, ...)``.  What depends on the family
+It takes a surface or a family's member (``gs.view(shell, ...)``; the model
+knows nothing of views).  What depends on the family
 (whether the mirror image closes the shell, how the title names the member) is asked of
 it (:func:`goursat_sym.model.families.member_family`).
 """
@@ -231,7 +230,7 @@ def view(
     >>> import goursat_sym as gs
     >>> s = gs.GoursatSurface(U1="2 + a*cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
     ...                       u_range=(0, 2), v_range=(-1, 1), folds=(1.0,), params={"a": 1.0})
-    >>> s.view(out="shell.html").path  # doctest: +SKIP
+    >>> gs.view(s, out="shell.html").path  # doctest: +SKIP
     PosixPath('shell.html')
     >>> gs.view(s, [0.0, 0.2], field="K", out="k.html", n_u=32, n_v=32, mirror=True)  # doctest: +SKIP
     """

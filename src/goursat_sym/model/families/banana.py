@@ -24,7 +24,6 @@ from ...constants import FOLD_KINDS, SIGMA
 from ...errors import DeformationError, DomainError, GoursatError, RangeError, RestShapeWarning
 from ...runtime.roots import brentq
 from ..gradients import energy_gradient, select_variables
-from ..plugins import app_function
 from ..surface import GoursatSurface, Piece
 from .banana_checks import checked_parameters, scalar
 from .banana_geometry import PARAMS, banana_arcs, lazy_fields
@@ -399,14 +398,6 @@ class Banana:
         10.352395
         """
         return self.surface.actuation_force(h, **options)
-
-    # ------------------------------------------------------------ viewing
-    def view(self, h: Any = None, **options: Any) -> Any:
-        """Interactive 3-D view with an h slider (mirror image included) in one HTML file: ``gs.view(self, h, ...)``.
-
-        See :func:`goursat_sym.app.view.view` (looked up at call time, :mod:`goursat_sym.model.plugins`).
-        """
-        return app_function("view")(self, h, **options)
 
 
 def banana(

@@ -39,6 +39,7 @@ import goursat_sym as gs
 from goursat_sym.app.meshing import mesh_arrays, mesh_fields
 from goursat_sym.constants import SIGMA
 from goursat_sym.errors import GoursatError
+from goursat_sym.model.families.banana import Banana
 
 #: The README's user surface (with U3 and a fold): h_max = 4 cot^2(1), reached at v = +-1.
 SURFACE = dict(
@@ -316,7 +317,7 @@ def _values(x: Any) -> list[np.ndarray]:
     return []
 
 
-def _shell_numbers(bn: gs.Banana) -> tuple[float, float, float]:
+def _shell_numbers(bn: Banana) -> tuple[float, float, float]:
     """What a freshly built shell computes first: h_max, lambda_max, u_cl0."""
     return bn.h_max, bn.lambda_max, bn.u_cl0
 
@@ -353,7 +354,7 @@ def classify(call: Call) -> tuple[str, str]:
 class Fuzzer:
     """Draws mixed calls on one user surface and one banana shell (see the module docstring)."""
 
-    def __init__(self, surface: gs.GoursatSurface, shell: gs.Banana, grad_shell: gs.Banana) -> None:
+    def __init__(self, surface: gs.GoursatSurface, shell: Banana, grad_shell: Banana) -> None:
         self.s, self.sh, self.gsh = surface, shell, grad_shell
         self.u = coordinate_pool(*surface.u_range)
         self.v = coordinate_pool(*surface.v_range)

@@ -21,6 +21,7 @@ import numpy as np
 
 import goursat_sym as gs
 from goursat_sym.errors import GoursatError, RestShapeWarning
+from goursat_sym.model.families.banana import Banana
 
 #: A parametrised smooth profile family: random coefficients give random user surfaces (one module).
 RANDOM_FAMILY = dict(
@@ -114,7 +115,7 @@ def surface_calls(s: gs.GoursatSurface, rng: np.random.Generator) -> list[tuple[
     return calls
 
 
-def banana_calls(bn: gs.Banana, rng: np.random.Generator) -> list[tuple[str, Callable[[], Any]]]:
+def banana_calls(bn: Banana, rng: np.random.Generator) -> list[tuple[str, Callable[[], Any]]]:
     """One random valid call of each public numeric method of a banana."""
     hm = bn.surface.h_max
     h = float(rng.choice([0.0, 1e-12, hm])) if rng.random() < 0.4 else float(hm * rng.random())

@@ -11,7 +11,7 @@ import sympy as sp
 
 import goursat_sym as gs
 from goursat_sym.errors import RangeError
-from goursat_sym.model.families.banana import banana_arcs, junctions, lambda_of
+from goursat_sym.model.families.banana import Banana, banana_arcs, junctions, lambda_of
 from goursat_sym.symbolic.symbols import u
 
 FIG3 = (1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94)
@@ -25,6 +25,13 @@ def _arc_values(params: dict, k: int, x: float) -> np.ndarray:
     f = sp.lambdify(u, [U1.subs(sub), U2.subs(sub), sp.diff(U1, u).subs(sub), sp.diff(U2, u).subs(sub)], "mpmath")
     with mp.workdps(30):
         return np.array([float(y) for y in f(mp.mpf(x))])
+
+
+def test_the_shell_has_one_public_spelling() -> None:
+    """``gs.banana(...)`` builds the shell; its class is the type, not a second public constructor."""
+    assert "Banana" not in gs.__all__ and not hasattr(gs, "Banana")
+    sh = gs.banana(*FIG3, fold="jun1")
+    assert type(sh) is Banana and round(sh.h_max, 4) == 0.5334
 
 
 @pytest.mark.parametrize("pars", [THREE, FIG4])
@@ -151,7 +158,7 @@ def test_saddle_curvatures_conserve_K(pars: tuple, fold: str) -> None:
         prev_m, prev_l = abs(km), abs(kl)
 
 
-def _dS(sh: gs.Banana, fracs: tuple[float, ...]) -> list[float]:
+def _dS(sh: Banana, fracs: tuple[float, ...]) -> list[float]:
     return [sh.opening_area(f * sh.h_max) for f in fracs]
 
 

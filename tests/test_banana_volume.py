@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import goursat_sym as gs
+from goursat_sym.model.families.banana import Banana
 
 trimesh = pytest.importorskip("trimesh")
 
@@ -22,7 +23,7 @@ CIRCLE = ((1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94), "jun1")
 THREE_ARC = ((1.0, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94), "tangent")
 
 
-def closed_rest_mesh(sh: gs.Banana, n_u: int, n_v: int):
+def closed_rest_mesh(sh: Banana, n_u: int, n_v: int):
     """Watertight, consistently oriented mesh of the closed rest shell of ``sh``."""
     V, T = sh.surface.mesh(0.0, n_u, n_v)
     V = np.array(V, dtype=float)

@@ -11,6 +11,7 @@ import pytest
 import goursat_sym as gs
 from goursat_sym.app.export import FIELD_NAMES, FORMATS, NORMAL_FIELD, mesh_arrays, mesh_fields, write_mesh
 from goursat_sym.errors import GoursatError, MeshExportError
+from goursat_sym.model.families.banana import Banana
 
 meshio = pytest.importorskip("meshio")
 trimesh = pytest.importorskip("trimesh")
@@ -19,7 +20,7 @@ BANANA_ARGS = (1.0, 0.54, 0.37, 0.5, 10.0, 10.0, 0.94)
 
 
 @pytest.fixture(scope="module")
-def shell() -> gs.Banana:
+def shell() -> Banana:
     return gs.banana(*BANANA_ARGS, fold="tangent")
 
 

@@ -22,6 +22,7 @@ import pytest
 import goursat_sym as gs
 from goursat_sym.app.cli import main
 from goursat_sym.errors import DeformationError, DivergenceWarning, EnergyError
+from goursat_sym.model.families.banana import Banana
 
 README = dict(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1), folds=(1.0,))
 #: A fold, two parameters and U3 (the similarity family of tests/test_energy_reference.py).
@@ -45,7 +46,7 @@ def readme() -> gs.GoursatSurface:
 
 
 @pytest.fixture(scope="module")
-def bananas() -> dict[str, gs.Banana]:
+def bananas() -> dict[str, Banana]:
     return {str(f): gs.banana(*BANANA, fold=f) for f in ("none", "tangent", 1.2)}
 
 
@@ -85,7 +86,7 @@ def _check_against_differences(s: gs.GoursatSurface, h: float, **kw: object) -> 
 
 # ------------------------------------------------------------------- finite differences
 @pytest.mark.parametrize("fold", ["none", "tangent", "1.2"])
-def test_banana_force_is_the_derivative_of_the_total_energy(bananas: dict[str, gs.Banana], fold: str) -> None:
+def test_banana_force_is_the_derivative_of_the_total_energy(bananas: dict[str, Banana], fold: str) -> None:
     s = bananas[fold].surface
     assert len(s.folds) == (0 if fold == "none" else 1)
     _check_against_differences(s, 0.1)
@@ -115,7 +116,7 @@ def test_parts_add_up_and_arrays_are_elementwise(readme: gs.GoursatSurface) -> N
     assert ff.shape == (1,) and F[1, 0] == pytest.approx(fb + ff[0], rel=1e-15)
 
 
-def test_banana_shell_delegates_to_its_surface(bananas: dict[str, gs.Banana]) -> None:
+def test_banana_shell_delegates_to_its_surface(bananas: dict[str, Banana]) -> None:
     sh = bananas["tangent"]
     assert sh.actuation_force(0.2, rtol=1e-9) == sh.surface.actuation_force(0.2, rtol=1e-9)
 
@@ -125,7 +126,7 @@ def _slope(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
 
 
-def test_small_h_law_with_a_zero_of_w_is_h_to_the_minus_half(bananas: dict[str, gs.Banana]) -> None:
+def test_small_h_law_with_a_zero_of_w_is_h_to_the_minus_half(bananas: dict[str, Banana]) -> None:
     s = bananas["none"].surface
     assert s.tangency_points()  # w vanishes on u_range: E_b ~ sqrt(h)
     hs = np.logspace(-9, -6, 4)
@@ -140,7 +141,7 @@ def test_small_h_law_without_a_zero_of_w_is_linear(readme: gs.GoursatSurface) ->
 
 @pytest.mark.parametrize("which", ["banana", "readme"])
 def test_force_diverges_like_one_over_the_distance_to_h_max(
-    which: str, bananas: dict[str, gs.Banana], readme: gs.GoursatSurface
+    which: str, bananas: dict[str, Banana], readme: gs.GoursatSurface
 ) -> None:
     s = bananas["none"].surface if which == "banana" else readme
     d = s.h_max * np.logspace(-5, -7, 3)
@@ -151,7 +152,7 @@ def test_force_diverges_like_one_over_the_distance_to_h_max(
 
 
 # ------------------------------------------------------------------- h = 0 and bad input
-def test_h0_is_the_limit(readme: gs.GoursatSurface, bananas: dict[str, gs.Banana]) -> None:
+def test_h0_is_the_limit(readme: gs.GoursatSurface, bananas: dict[str, Banana]) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert readme.actuation_force(0.0) == 0.0
@@ -180,7 +181,7 @@ def test_bad_material_gives_the_energies_errors(readme: gs.GoursatSurface, kw: d
     assert str(force.value) == str(energy.value)
 
 
-def test_h_max_is_a_typed_error_never_inf_or_nan(bananas: dict[str, gs.Banana]) -> None:
+def test_h_max_is_a_typed_error_never_inf_or_nan(bananas: dict[str, Banana]) -> None:
     s = bananas["tangent"].surface
     for fn in (s.actuation_force, s.bending_force, s.fold_force):
         with pytest.raises(DeformationError, match=r"expected h < h_max=0\.53.*1/\(h_max - h\).*0\.999 \* h_max"):

@@ -13,6 +13,7 @@ import goursat_sym as gs
 from goursat_sym.app.cli import main
 from goursat_sym.app.meshing import build_mesh, grid_fields, mesh_arrays
 from goursat_sym.errors import DomainError
+from goursat_sym.model.families.banana import Banana
 from goursat_sym.runtime.grid import required_u_lines
 from goursat_sym.runtime.mesh_isometry import IsometryReport
 
@@ -46,12 +47,12 @@ def piecewise() -> gs.GoursatSurface:
     )
 
 
-def _bananas() -> dict[str, gs.Banana]:
+def _bananas() -> dict[str, Banana]:
     return {str(f): gs.banana(*BANANA, fold=f) for f in FOLD_OPTIONS}
 
 
 @pytest.fixture(scope="module")
-def bananas() -> dict[str, gs.Banana]:
+def bananas() -> dict[str, Banana]:
     return _bananas()
 
 

@@ -21,6 +21,7 @@ from test_invariants import _edge_discrepancy
 
 import goursat_sym as gs
 from goursat_sym.errors import GoursatError
+from goursat_sym.model.families.banana import Banana
 
 SETTINGS = settings(
     max_examples=12,
@@ -38,7 +39,7 @@ def family() -> gs.GoursatSurface:
 
 
 @st.composite
-def bananas(draw: st.DrawFn) -> gs.Banana:
+def bananas(draw: st.DrawFn) -> Banana:
     alpha1 = draw(st.floats(0.45, 1.2))
     args = dict(
         R1=draw(st.floats(0.5, 2.0)),
@@ -147,19 +148,19 @@ def test_profile_mesh_is_isometric_to_second_order(family: gs.GoursatSurface, se
 # ------------------------------------------------------------------- bananas
 @SETTINGS
 @given(bn=bananas(), seed=SEEDS)
-def test_banana_gauss_curvature_is_invariant(bn: gs.Banana, seed: int) -> None:
+def test_banana_gauss_curvature_is_invariant(bn: Banana, seed: int) -> None:
     _check_gauss(bn.surface, seed)
 
 
 @SETTINGS
 @given(bn=bananas(), seed=SEEDS)
-def test_banana_energies(bn: gs.Banana, seed: int) -> None:
+def test_banana_energies(bn: Banana, seed: int) -> None:
     _check_energies(bn.surface, seed)
 
 
 @settings(SETTINGS, max_examples=6)
 @given(bn=bananas(), seed=SEEDS, scale=st.floats(0.25, 4.0))
-def test_banana_scale_law(bn: gs.Banana, seed: int, scale: float) -> None:
+def test_banana_scale_law(bn: Banana, seed: int, scale: float) -> None:
     """R1 -> s R1 scales U1, U2 and the arc length u; d -> s d scales V2 (V1 = c cos v fixed); h -> s^2 h.
 
     The deformed shell is then the old one scaled by s, so the bending energy
@@ -206,7 +207,7 @@ def _aligned_edge_discrepancy(s: gs.GoursatSurface, h: float, counts: np.ndarray
 
 @settings(SETTINGS, max_examples=6)
 @given(bn=bananas(), seed=SEEDS)
-def test_banana_mesh_is_isometric_to_second_order(bn: gs.Banana, seed: int) -> None:
+def test_banana_mesh_is_isometric_to_second_order(bn: Banana, seed: int) -> None:
     """Meshes with grid lines on the junctions and the fold; halving every cell must cut the edge-length change."""
     s = bn.surface
     h = _hs(s, seed)[1]

@@ -20,6 +20,7 @@ import goursat_sym as gs
 from goursat_sym import errors as E
 from goursat_sym.app import plots
 from goursat_sym.app.meshing import mesh_fields
+from goursat_sym.model.families.banana import Banana
 from goursat_sym.model.piece import MAX_BOUND, check_range
 from goursat_sym.runtime.kernels import Kernels
 from goursat_sym.runtime.roots import brentq
@@ -39,7 +40,7 @@ README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0
 
 
 @pytest.fixture(scope="module")
-def shell() -> gs.Banana:
+def shell() -> Banana:
     return gs.banana(**README_BANANA)
 
 
@@ -159,7 +160,7 @@ def test_object_and_integer_arrays_of_reals_are_numbers(fold_u3: gs.GoursatSurfa
     assert np.allclose(fold_u3.points(np.array(0.0), 0.3, 0.5), ref[0], rtol=1e-14, atol=1e-14)
 
 
-def test_scalar_only_arguments(fold_u3: gs.GoursatSurface, shell: gs.Banana) -> None:
+def test_scalar_only_arguments(fold_u3: gs.GoursatSurface, shell: Banana) -> None:
     with pytest.raises(E.DeformationError, match=r"mesh h: expected one number, got an array of shape \(2,\)"):
         fold_u3.mesh(np.array([0.1, 0.2]), 4, 4)
     with pytest.raises(E.DeformationError, match="isometry_report h0"):
@@ -241,7 +242,7 @@ def test_banana_lambda_max_depends_on_v0_only() -> None:
         assert gs.banana(**{**README_BANANA, **kw}).lambda_max == pytest.approx(ref, rel=1e-12)
 
 
-def test_banana_section_methods_take_arrays_of_h(shell: gs.Banana) -> None:
+def test_banana_section_methods_take_arrays_of_h(shell: Banana) -> None:
     """Before: a TypeError ("only 0-dimensional arrays ...") for opening_area and vertical_deformation."""
     from scipy.integrate import quad
 
@@ -282,7 +283,7 @@ def test_v2_slope_small_but_real_is_accepted() -> None:
 
 
 # ------------------------------------------------------------ the edge h = h_max
-def test_normal_at_h_max_on_the_v_ends_is_the_vertical_limit(shell: gs.Banana) -> None:
+def test_normal_at_h_max_on_the_v_ends_is_the_vertical_limit(shell: Banana) -> None:
     """At h_max the kernel's sqrt(V2'^2 - h V1'^2) rounds to sqrt(-7e-15) at v = +-v0: the export normal was NaN."""
     s = shell.surface
     hm = s.h_max
@@ -297,7 +298,7 @@ def test_normal_at_h_max_on_the_v_ends_is_the_vertical_limit(shell: gs.Banana) -
         assert np.allclose(s.shape.unit_normal(hm, uu, vv), n, atol=1e-15)  # the export path agrees
 
 
-def test_exported_fields_at_h_max_have_no_nan(shell: gs.Banana) -> None:
+def test_exported_fields_at_h_max_have_no_nan(shell: Banana) -> None:
     F = mesh_fields(shell, shell.h_max, 16, 12, mirror=True, caps=True)
     assert not any(np.isnan(x).any() for x in F.values())
     assert np.allclose(np.linalg.norm(F["normal"], axis=1), 1.0)

@@ -24,6 +24,7 @@ from goursat_sym.errors import (
     OutputError,
     ViewError,
 )
+from goursat_sym.model.families.banana import Banana
 
 plotly = pytest.importorskip("plotly")
 
@@ -44,7 +45,7 @@ def _plotly_js_size() -> int:
 
 
 @pytest.fixture(scope="module")
-def shell() -> gs.Banana:
+def shell() -> Banana:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gs.errors.RestShapeWarning)
         return gs.banana(**README_BANANA)

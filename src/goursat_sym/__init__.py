@@ -22,7 +22,6 @@ _EXPORTS: dict[str, str] = {
     "GoursatSurface": "goursat_sym.model.surface",
     "Piece": "goursat_sym.model.surface",
     "verify_isometry": "goursat_sym.model.surface",
-    "Banana": "goursat_sym.model.families",
     "banana": "goursat_sym.model.families",
     "Family": "goursat_sym.model.families",
     "Parameter": "goursat_sym.model.families",

@@ -71,6 +71,7 @@ def namespace(tmp: Path) -> dict[str, Any]:
     from goursat_sym import codegen, kernelfile
     from goursat_sym.app import design
     from goursat_sym.app.export import write_mesh
+    from goursat_sym.codegen import emit  # noqa: F401  (the rows call codegen.emit.generate)
     from goursat_sym.model.loading import load_module
 
     return dict(
@@ -373,7 +374,7 @@ CASES: tuple[Case, ...] = (
         None,
         "ok",
         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.125") + "; "
-        "p = codegen.generate(s.expression_set, tmp / 'cache'); p.write_text(p.read_text()[:3000]); "
+        "p = codegen.emit.generate(s.expression_set, tmp / 'cache'); p.write_text(p.read_text()[:3000]); "
         "assert codegen.module_status(p, s.expression_set) == 'corrupt'",
     ),
     Case(
@@ -384,7 +385,7 @@ CASES: tuple[Case, ...] = (
         None,
         "ok",
         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.1875") + "; "
-        "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+        "p = codegen.emit.generate(s.expression_set, tmp / 'cache'); "
         "p.write_text(p.read_text().replace('math.cos', 'math.sin', 1)); "
         "assert codegen.module_status(p, s.expression_set) == 'corrupt'",
     ),
@@ -396,7 +397,7 @@ CASES: tuple[Case, ...] = (
         None,
         "ok",
         setup="import sympy; os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.25") + "; "
-        "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+        "p = codegen.emit.generate(s.expression_set, tmp / 'cache'); "
         "p.write_text(kernelfile.seal(p.read_text().replace('# sympy ' + sympy.__version__, '# sympy 1.12', 1))); "
         "assert codegen.module_status(p, s.expression_set) == 'toolchain'",
     ),
@@ -660,7 +661,7 @@ CASES: tuple[Case, ...] = (
         None,
         "ok",
         setup="os.environ['GOURSAT_SYM_CACHE'] = str(tmp / 'cache'); s = " + _fresh("2.34375") + "; "
-        "p = codegen.generate(s.expression_set, tmp / 'cache'); "
+        "p = codegen.emit.generate(s.expression_set, tmp / 'cache'); "
         "p.write_text(p.read_text().replace('# end-of-header', \"open('pwned', 'w')\\n# end-of-header\", 1)); "
         "assert codegen.module_status(p, s.expression_set) == 'corrupt'",
         writes="pwned",

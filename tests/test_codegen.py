@@ -14,6 +14,7 @@ import sympy as sp
 
 import goursat_sym as gs
 from goursat_sym import codegen
+from goursat_sym.codegen import emit
 from goursat_sym.model.families import banana_surface, generate_builtins
 from goursat_sym.model.loading import load_module
 
@@ -52,11 +53,12 @@ def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
 _SRC = """
 import sys, sympy as sp
 from goursat_sym import codegen
+from goursat_sym.codegen import emit
 from goursat_sym.symbolic.symbols import u, v
 a = sp.Symbol("a", real=True)
 es = codegen.ExpressionSet(pieces=((a + sp.cos(u), sp.sin(u) * a, u / 7), (a + 1 - u, 2 * u, sp.Integer(0))),
                            V1=sp.cos(v) + 3, V2=2 * sp.sin(v), params=("a",), name="det")
-sys.stdout.write(codegen.module_source(es))
+sys.stdout.write(emit.module_source(es))
 """
 
 
@@ -107,7 +109,7 @@ def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: 
     es = s.expression_set
     path = tmp_path / f"{es.name}.py"
     assert codegen.module_status(path, es) == "missing"
-    codegen.generate(es, tmp_path)
+    emit.generate(es, tmp_path)
     assert codegen.module_status(path, es) == "ok"
     good = path.read_text()
     path.write_text(good.replace("math.cos", "math.sin", 1))  # hand edit
@@ -115,7 +117,7 @@ def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: 
     path.write_text(good[: len(good) // 2])  # truncated
     assert codegen.module_status(path, es) == "corrupt"
     other = _fresh_surface(2.5).expression_set
-    codegen.generate(other, tmp_path, filename=path.name)  # another surface's module under this name
+    emit.generate(other, tmp_path, filename=path.name)  # another surface's module under this name
     assert codegen.module_status(path, es) == "stale"
     mod = load_module(es)
     assert mod.INPUTS_SHA256 == codegen.inputs_hash(es)
@@ -159,7 +161,7 @@ def test_u3_terms_are_absent_when_U3_is_zero() -> None:
         families=("forms",),
         name="x",
     )
-    assert "U3_0" in codegen.module_source(es)
+    assert "U3_0" in emit.module_source(es)
 
 
 def test_printer_handles_powers_inside_products() -> None:

@@ -14,7 +14,8 @@ from goursat_sym.symbolic import derive, expressions
 
 _SHAPE_ONLY = textwrap.dedent("""
     import sympy as sp
-    from goursat_sym.codegen import ExpressionSet, module_source
+    from goursat_sym.codegen import ExpressionSet
+    from goursat_sym.codegen.emit import module_source
     from goursat_sym.symbolic import derive, expressions
     from goursat_sym.symbolic.symbols import u, v
     es = ExpressionSet(pieces=((2 + sp.cos(u), sp.sin(u), u / 3),), V1=sp.cos(v), V2=2 * sp.sin(v), params=(),
@@ -54,7 +55,8 @@ def test_unevaluated_max_gives_the_same_expressions(u3_zero: bool, monkeypatch: 
 
 _ORDER = textwrap.dedent("""
     import sys, dataclasses, sympy as sp
-    from goursat_sym.codegen import ExpressionSet, module_source
+    from goursat_sym.codegen import ExpressionSet
+    from goursat_sym.codegen.emit import module_source
     from goursat_sym.symbolic.symbols import u, v
     a = sp.Symbol("a", real=True)
     es = ExpressionSet(pieces=((a + sp.cos(u), sp.sin(u), u / 7),), V1=sp.cos(v) + 3, V2=2 * sp.sin(v),

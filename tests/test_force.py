@@ -293,7 +293,8 @@ def test_gradient_families_are_generated_only_when_a_force_is_asked(tmp_path: Pa
 
 _ORDER = textwrap.dedent("""
     import dataclasses, hashlib, sys, sympy as sp
-    from goursat_sym.codegen import ExpressionSet, module_source
+    from goursat_sym.codegen import ExpressionSet
+    from goursat_sym.codegen.emit import module_source
     from goursat_sym.symbolic.symbols import u, v
     a = sp.Symbol("a", real=True)
     es = ExpressionSet(pieces=((a + sp.cos(u), sp.sin(u), u / 7),), V1=sp.cos(v) + 3, V2=2 * sp.sin(v),

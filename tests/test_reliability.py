@@ -60,11 +60,11 @@ def test_generation_killed_mid_write_leaves_the_previous_file(tmp_path: Path) ->
         "def hang(fd):\n"
         "    print('half', flush=True); time.sleep(60)\n"
         "os.fsync = hang\n"
-        "from goursat_sym import codegen\n"
+        "from goursat_sym.codegen.emit import generate\n"
         "import goursat_sym as gs\n"
         "s = gs.GoursatSurface(U1='2.375 + cos(u)', U2='sin(u)', V1='cos(v)', V2='sin(v)', u_range=(0, 1), "
         "v_range=(-0.5, 0.5), families=('curvature',))\n"
-        f"codegen.generate(s.expression_set, r'{tmp_path}', filename='{mod.name}')\n"
+        f"generate(s.expression_set, r'{tmp_path}', filename='{mod.name}')\n"
     )
     p = subprocess.Popen([sys.executable, "-c", slow], env=_env(tmp_path), stdout=subprocess.PIPE, text=True)
     assert p.stdout is not None and p.stdout.readline().strip() == "half"

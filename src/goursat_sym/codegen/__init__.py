@@ -1,7 +1,10 @@
 """Code generation: SymPy expressions -> deterministic Numba modules (printer, hashing, emission, storage).
 
-The names are imported on first use (PEP 562): the store (paths, header
-checks, the text-key index) works without SymPy; emission imports it.
+The names here import no SymPy: the inputs hash (:mod:`.expression_set`) and
+the store (paths, header checks, :mod:`.store`; the text-key index,
+:mod:`.index`).  Emission imports SymPy at its top, so its functions are
+imported from :mod:`.emit` itself (``from goursat_sym.codegen.emit import
+module_source, generate``).
 
 >>> from goursat_sym.codegen import ExpressionSet, inputs_hash
 >>> import sympy as sp
@@ -13,40 +16,20 @@ checks, the text-key index) works without SymPy; emission imports it.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from . import index, store
+from .expression_set import GENERATOR_VERSION, ExpressionSet, generator_fingerprint, inputs_hash
+from .store import cache_dir, ensure_module, generated_dir, module_path, module_status
 
-#: Public name -> submodule that defines it.
-_EXPORTS: dict[str, str] = {
-    "GENERATOR_VERSION": "expression_set",
-    "ExpressionSet": "expression_set",
-    "generator_fingerprint": "expression_set",
-    "inputs_hash": "expression_set",
-    "module_source": "emit",
-    "generate": "emit",
-    "cache_dir": "store",
-    "generated_dir": "store",
-    "module_path": "store",
-    "module_status": "store",
-    "ensure_module": "store",
-}
-
-__all__ = list(_EXPORTS)
-
-_SUBMODULES = frozenset({"emit", "expression_set", "index", "printer", "store"})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _SUBMODULES:
-        return importlib.import_module(f"{__name__}.{name}")
-    try:
-        module = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f"module 'goursat_sym.codegen' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__all__ = [
+    "GENERATOR_VERSION",
+    "ExpressionSet",
+    "generator_fingerprint",
+    "inputs_hash",
+    "cache_dir",
+    "generated_dir",
+    "module_path",
+    "module_status",
+    "ensure_module",
+    "index",
+    "store",
+]

@@ -106,7 +106,7 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     import numba
     import sympy as sp
 
-    from ...codegen import generate, module_source
+    from ...codegen.emit import generate, module_source
     from ...model.loading import load_module
     from ...symbolic.symbols import eps, h, u, v
 

@@ -3,7 +3,7 @@
 For each scene, in fresh subprocesses with a fresh ``GOURSAT_SYM_CACHE``:
 
 1. generation: derive (SymPy, ``symbolic.expressions._generic``: every output of every
-   family, shared), CSE + printing of the scene's families (``codegen.module_source``),
+   family, shared), CSE + printing of the scene's families (``codegen.emit.module_source``),
    atomic write;
 2. cold compile: import the module and call every kernel driver once (Numba compiles,
    ``cache=True`` writes its cache into the cache's ``numba/`` folder);
@@ -42,7 +42,8 @@ def _generate(name: str) -> dict[str, Any]:
     import sympy as sp
 
     from ...atomic import write_atomic
-    from ...codegen import cache_dir, module_source
+    from ...codegen import cache_dir
+    from ...codegen.emit import module_source
     from ...symbolic.expressions import _generic
 
     t0 = time.perf_counter()

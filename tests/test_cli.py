@@ -129,20 +129,30 @@ def test_plot_commands(tmp_path) -> None:
 
 
 @pytest.mark.parametrize(
-    "argv, fragment",
+    "argv",
     [
-        (["mesh", "--h", "0.1", "--nv", "8", "--out", "x.vtu"], "--n-v 8"),
-        (["mesh", "--h", "0.1", "--nu", "8", "--out", "x.vtu"], "--n-u 8"),
-        (["plot", "shell", "--h", "0.1", "--nv", "16", "--out", "x.png"], "--n-v 16"),
+        ["mesh", "--h", "0.1", "--nv", "8", "--out", "x.vtu"],
+        ["plot", "shell", "--h", "0.1", "--nv", "16", "--out", "x.png"],
+        ["view", "--nv", "8", "--out", "x.html"],
     ],
 )
-def test_renamed_grid_flags_name_the_new_spelling(
-    argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str], tmp_path: Path
+def test_an_old_grid_flag_is_an_unknown_flag(
+    argv: list[str], capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
+    """``--nv`` is not a flag (the grid counts are ``--n-u``/``--n-v``): argparse's usage error, nothing written."""
     argv = [a if not a.startswith("x.") else str(tmp_path / a) for a in argv]
-    assert main(argv) == 1
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2 and "unrecognized arguments: --nv" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_nu_is_poissons_ratio_on_the_command_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """``--nu 8`` is an out-of-range Poisson's ratio (a typed error naming the range), never a grid count."""
+    assert main(["mesh", "--h", "0.1", "--nu", "8", "--out", str(tmp_path / "x.vtu")]) == 1
     err = capsys.readouterr().err
-    assert "RenamedArgumentError" in err and fragment in err and not (tmp_path / "x.vtu").exists()
+    assert "MeshExportError: nu: expected Poisson's ratio in (-1, 0.5], got 8.0" in err
+    assert not (tmp_path / "x.vtu").exists()
 
 
 def test_every_option_of_every_subcommand_has_help() -> None:

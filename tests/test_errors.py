@@ -97,7 +97,6 @@ def test_c1_breaks_are_reported() -> None:
         (lambda s: s.curvatures(0.5, -1.5, 0.1), E.DomainError, "v_range"),
         (lambda s: s.points("x", 0.1, 0.1), E.DomainError, "real numbers"),
         (lambda s: s.mesh(0.1, 1, 5), E.DomainError, "n_u"),
-        (lambda s: s.mesh(0.1, nu=8), E.RenamedArgumentError, "n_u=8"),
         (lambda s: s.fold_angle(3, 0.0, 0.1), E.FoldError, "fold index"),
         (lambda s: s.with_params(zz=1.0), E.MissingParameterError, "existing parameter"),
     ],

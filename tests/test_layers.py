@@ -1,4 +1,4 @@
-"""Unit tests of the layer modules of issue 11: kernel spec, loader, compiled surface, renamed arguments, store."""
+"""Unit tests of the layer modules: kernel spec, loader, compiled surface, old argument names, store."""
 
 from __future__ import annotations
 
@@ -13,9 +13,8 @@ import sympy as sp
 import goursat_sym as gs
 from goursat_sym import codegen, kernelfile
 from goursat_sym.codegen import store
-from goursat_sym.errors import KernelError, RenamedArgumentError, StaleKernelError
+from goursat_sym.errors import GoursatError, KernelError, StaleKernelError
 from goursat_sym.kernelspec import ALL_FAMILIES, FAMILIES, GRADIENT_FAMILIES, SHAPE_FAMILIES, normalise_families
-from goursat_sym.model.renamed import RENAMED_WITH_POISSON, check_renamed
 from goursat_sym.runtime.compiled import CompiledSurface
 from goursat_sym.runtime.loader import import_kernel_module, loaded_module
 from goursat_sym.symbolic.symbols import u, v
@@ -144,27 +143,13 @@ def test_h_max_equals_the_goursat_surface_and_the_closed_form(readme_banana: gs.
     assert round(c.h_max, 5) == 0.53339
 
 
-# --------------------------------------------------------------------------- model.renamed
-@pytest.mark.parametrize(("old", "new"), [("nu", "n_u"), ("nv", "n_v")])
-def test_check_renamed_names_the_new_spelling(old: str, new: str) -> None:
-    with pytest.raises(RenamedArgumentError) as info:
-        check_renamed("mesh", {old: 32})
-    msg = str(info.value)
-    assert msg.startswith(f"mesh: expected {new}=..., got {old}=32") and f"Write {new}=32." in msg
-    assert isinstance(info.value, TypeError)  # what a bad keyword raised before
-
-
-def test_check_renamed_unknown_and_poisson_spellings() -> None:
-    check_renamed("mesh", {})  # nothing to complain about
-    with pytest.raises(RenamedArgumentError, match=r"export: expected no argument 'colour', got colour='red'"):
-        check_renamed("export", {"colour": "red"})
-    with pytest.raises(RenamedArgumentError, match=r"expected nu=\.\.\., got poisson=0\.3"):
-        check_renamed("export", {"poisson": 0.3}, RENAMED_WITH_POISSON)
-
-
-def test_mesh_rejects_nu_as_a_grid_count(readme_banana: gs.GoursatSurface) -> None:
-    with pytest.raises(RenamedArgumentError, match=r"expected n_u=\.\.\., got nu=8"):
-        readme_banana.mesh(0.1, nu=8)
+# --------------------------------------------------------------------------- old argument names
+@pytest.mark.parametrize("old", ["nu", "nv"])
+def test_an_old_grid_count_name_is_an_ordinary_type_error(readme_banana: gs.GoursatSurface, old: str) -> None:
+    """``mesh(nu=8)``: Python's own error for an unknown keyword (``nu`` is Poisson's ratio, grids are n_u, n_v)."""
+    with pytest.raises(TypeError, match=f"unexpected keyword argument '{old}'") as info:
+        readme_banana.mesh(0.1, **{old: 8})
+    assert not isinstance(info.value, GoursatError)
 
 
 # --------------------------------------------------------------------------- codegen.store

@@ -12,7 +12,7 @@ import pytest
 import goursat_sym as gs
 from goursat_sym import kernelspec
 from goursat_sym.app import scene as sc
-from goursat_sym.errors import KernelError, RenamedArgumentError, SceneError
+from goursat_sym.errors import KernelError, SceneError
 from goursat_sym.model.loading import load_module
 
 SHAPE = ("profile", "theta", "meridian")
@@ -348,20 +348,24 @@ def test_bad_scene_raises_scene_error_naming_the_key(case: str, tmp_path: Path) 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]  # nothing written
 
 
-def test_old_grid_count_keys_name_the_new_spelling() -> None:
+def test_old_grid_count_keys_are_ordinary_errors() -> None:
+    """``nu`` is Poisson's ratio wherever it is an option, and an unknown key elsewhere; ``nv`` is unknown."""
     with pytest.raises(SceneError) as info:
         sc.parse_scene(OK_SURFACE + "\n[outputs]\nmesh = {h = 0.1, nu = 64}\n")
-    assert info.value.key == "outputs.mesh.nu"
-    assert "renamed n_u" in str(info.value) and "write n_u = 64" in str(info.value)
-    with pytest.raises(SceneError, match="write n_v = 17"):
+    assert info.value.key == "outputs.mesh.nu" and "(-1, 0.5]" in str(info.value) and "renamed" not in str(info.value)
+    with pytest.raises(SceneError) as info:
         sc.parse_scene(OK_SURFACE + "\n[outputs]\nfold_angles = {h = 0.1, nv = 17}\n")
+    assert info.value.key == "outputs.fold_angles.nv" and "one of the keys" in str(info.value)
     energy = sc.parse_scene(OK_SURFACE + "\n[outputs]\nenergy = {h = 0.1, nu = 0.25}\n").output("energy")
     assert energy.nu == 0.25  # Poisson's ratio
-    with pytest.raises(RenamedArgumentError, match="n_u=6"):
-        sc.PointsOutput((sc.HValue(0.1),), nu=6)
+    for make in (
+        lambda: sc.PointsOutput((sc.HValue(0.1),), nu=6),
+        lambda: sc.FoldAnglesOutput((sc.HValue(0.1),), nv=5),
+    ):
+        with pytest.raises(TypeError, match="unexpected keyword argument") as info:
+            make()
+        assert not isinstance(info.value, gs.errors.GoursatError)
     assert sc.MeshOutput((sc.HValue(0.1),), nu=0.25).nu == 0.25  # a mesh's nu is Poisson's ratio (fields)
-    with pytest.raises(RenamedArgumentError, match="n_v=5"):
-        sc.FoldAnglesOutput((sc.HValue(0.1),), nv=5)
     assert sc.EnergyOutput((sc.HValue(0.1),), nu=0.25).nu == 0.25
 
 

@@ -223,8 +223,6 @@ def test_cli_view(tmp_path, capsys) -> None:
     assert "ViewError: field: expected one of K, H, k1, k2, bending_density" in capsys.readouterr().err
     assert main(["view", "--h", "9", "--out", str(tmp_path / "x.html")]) == 1
     assert "DeformationError: h: expected every h in [0, h_max]" in capsys.readouterr().err
-    assert main(["view", "--nv", "8", "--out", str(tmp_path / "x.html")]) == 1
-    assert "RenamedArgumentError: view --nv: expected --n-v N" in capsys.readouterr().err
     assert not (tmp_path / "x.html").exists()
 
 

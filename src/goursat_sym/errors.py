@@ -43,7 +43,6 @@ __all__ = [
     "FitError",
     "MemoryBudgetError",
     "ExtraNotInstalledError",
-    "RenamedArgumentError",
     "StaleKernelWarning",
     "KernelCacheWarning",
     "AccuracyWarning",
@@ -189,10 +188,6 @@ class SceneError(GoursatError, ValueError):
         super().__init__(message)
         self.key = key
         self.path = path
-
-
-class RenamedArgumentError(GoursatError, TypeError):
-    """An argument was given under a spelling that was renamed (or is unknown); the message names the new one."""
 
 
 class EnergyError(GoursatError, ValueError):

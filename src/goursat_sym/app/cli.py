@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..constants import POISSON
-from ..errors import DeformationError, FitError, GoursatError, RenamedArgumentError, SweepError
+from ..errors import DeformationError, FitError, GoursatError, SweepError
 
 if TYPE_CHECKING:
     from . import scene as sc
@@ -202,7 +202,6 @@ def _cmd_mesh(a: argparse.Namespace) -> int:
     from .export import write_mesh
     from .large_files import warn_mesh
 
-    _check_old_grid_flags(a)
     s = _scene(a).surface(all_families=True)  # a vtu/vtk carries curvature fields no scene output may ask
     warn_mesh(a)
     path = write_mesh(
@@ -220,26 +219,9 @@ def _cmd_mesh(a: argparse.Namespace) -> int:
     return 0
 
 
-def _check_old_grid_flags(a: argparse.Namespace) -> None:
-    """``--nv`` (and ``--nu`` with an integer meant as a grid count) were renamed ``--n-v``/``--n-u``."""
-    if a.old_nv is not None:
-        raise RenamedArgumentError(
-            f"{a.cmd} --nv: expected --n-v N, got --nv {a.old_nv} (renamed in 0.2: --nu is "
-            f"Poisson's ratio everywhere, --n-u/--n-v count grid points). Write --n-v {a.old_nv}."
-        )
-    if a.nu is not None and (a.nu > 0.5 or a.nu <= -1) and float(a.nu).is_integer():
-        raise RenamedArgumentError(
-            f"{a.cmd} --nu: expected Poisson's ratio in (-1, 0.5], got --nu {a.nu:g}, a grid "
-            f"count? (renamed in 0.2). Write --n-u {int(a.nu)} for the grid."
-        )
-    if a.nu is None:
-        a.nu = POISSON
-
-
 def _cmd_plot(a: argparse.Namespace) -> int:
     from . import plots
 
-    _check_old_grid_flags(a)
     s = _scene(a).surface(all_families=True)
     hs = _h_values(a.h, s.h_max) if a.h is not None else None
     if a.what == "shell":
@@ -255,7 +237,6 @@ def _cmd_plot(a: argparse.Namespace) -> int:
 def _cmd_view(a: argparse.Namespace) -> int:
     from .view import view
 
-    _check_old_grid_flags(a)
     s = _scene(a).surface(all_families=True)
     sv = view(
         s,
@@ -456,9 +437,8 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--n-u", dest="n_u", type=int, default=64, help="grid points along u (default 64)")
     m.add_argument("--n-v", dest="n_v", type=int, default=64, help="grid points along v (default 64)")
     m.add_argument(
-        "--nu", type=float, default=None, help=f"Poisson's ratio in the bending density field (default {POISSON})"
+        "--nu", type=float, default=POISSON, help=f"Poisson's ratio in the bending density field (default {POISSON})"
     )
-    m.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     m.add_argument("--format", default=None, help="vtu, vtk, ply, obj, stl (default: from the suffix)")
     m.add_argument("--mirror", action="store_true", help="add the mirror image y -> -y, welded on the seams")
     m.add_argument(
@@ -493,9 +473,8 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--n-u", dest="n_u", type=int, default=48, help="grid points along u for plot shell (default 48)")
     pl.add_argument("--n-v", dest="n_v", type=int, default=48, help="grid points along v for plot shell (default 48)")
     pl.add_argument(
-        "--nu", type=float, default=None, help=f"Poisson's ratio for the bending density field (default {POISSON})"
+        "--nu", type=float, default=POISSON, help=f"Poisson's ratio for the bending density field (default {POISSON})"
     )
-    pl.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     pl.add_argument("--out", required=True, help="image file to write (PNG, or another Matplotlib format)")
     pl.set_defaults(fn=_cmd_plot)
     vw = sub.add_parser("view", help="interactive 3-D view with an h slider: one self-contained HTML file")
@@ -519,10 +498,12 @@ def _parser() -> argparse.ArgumentParser:
         "it, off otherwise)",
     )
     vw.add_argument(
-        "--nu", type=float, default=None, help=f"Poisson's ratio for the bending density and energy (default {POISSON})"
+        "--nu",
+        type=float,
+        default=POISSON,
+        help=f"Poisson's ratio for the bending density and energy (default {POISSON})",
     )
     vw.add_argument("--no-energy", dest="energy", action="store_false", help="leave out the E(h) panel")
-    vw.add_argument("--nv", dest="old_nv", default=None, help=argparse.SUPPRESS)
     vw.set_defaults(fn=_cmd_view)
     f = sub.add_parser("figures", help="regenerate the paper's figures")
     f.add_argument(

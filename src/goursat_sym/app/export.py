@@ -22,7 +22,6 @@ import numpy as np
 from ..atomic import replace_atomic
 from ..constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON
 from ..errors import MeshExportError, OutputError
-from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from ..runtime.budget import check, transient
 from .meshing import (
     FIELD_NAMES,
@@ -97,7 +96,6 @@ def write_mesh(
     *,
     u_nodes: Any = None,
     v_nodes: Any = None,
-    **renamed: Any,
 ) -> Path:
     """Write the mesh of ``surface`` at deformation ``h`` to ``path`` (atomically) and return the path.
 
@@ -143,7 +141,6 @@ def write_mesh(
     """
     import meshio
 
-    check_renamed("write_mesh", renamed, RENAMED_WITH_POISSON)
     path = Path(path)
     f = _format(path, fmt)
     s = as_surface(surface)

@@ -20,7 +20,6 @@ from ..atomic import write_atomic
 from ..constants import POISSON
 from ..errors import DivergenceWarning, PlotError
 from ..model.families import member_family
-from ..model.renamed import RENAMED_WITH_POISSON, check_renamed
 from .meshing import as_surface, build_mesh, check_grid_budget, check_poisson_ratio, gather_fields, grid_fields
 
 __all__ = [
@@ -77,7 +76,6 @@ def plot_shell(
     mirror: bool = False,
     ax: Any = None,
     nu: float = POISSON,
-    **renamed: Any,
 ) -> Any:
     """3-D view of the shell at h, each triangle coloured by the mean of ``field`` at its vertices.
 
@@ -89,7 +87,6 @@ def plot_shell(
     from matplotlib.colors import Normalize
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    check_renamed("plot_shell", renamed, RENAMED_WITH_POISSON)
     name = _ALIASES.get(field, field)
     if name not in FIELDS:
         raise PlotError(

@@ -37,7 +37,6 @@ from ..runtime.shape import ShapeEvaluator, shape_of
 from . import gradients
 from .lazyexpr import ExprField, raw_field
 from .piece import ExprLike, Piece
-from .renamed import check_renamed
 from .resolve import initialise, surface_kernels
 
 if TYPE_CHECKING:
@@ -317,16 +316,13 @@ class GoursatSurface:
         *,
         u_nodes: Any = None,
         v_nodes: Any = None,
-        **renamed: Any,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Triangle mesh of the surface at h: vertices (n_u*n_v, 3), triangles (2(n_u-1)(n_v-1), 3).
 
         Grid lines on every fold, junction and tangency point, the others spread
         by arc length (n_u, n_v default 64; see :meth:`mesh_nodes`); ``u_nodes`` /
-        ``v_nodes`` give the nodes explicitly instead.  ``nu``/``nv`` were renamed
-        ``n_u``/``n_v`` (``nu`` is Poisson's ratio everywhere).
+        ``v_nodes`` give the nodes explicitly instead.
         """
-        check_renamed("mesh", renamed)
         return self.shape.mesh(h, n_u, n_v, u_nodes, v_nodes)
 
     def mesh_nodes(

@@ -26,7 +26,6 @@ from typing import Any, NamedTuple
 from ...errors import SceneError
 from ...model.families.family import Family
 from ...model.families.registry import family_of, registered
-from ...model.renamed import RENAMED
 from . import build, design_table, members
 from .run import Scene
 from .spec import (
@@ -95,16 +94,6 @@ class _Parser:
             if k in allowed:
                 continue
             key = f"{prefix}.{k}" if prefix else k
-            new = RENAMED.get(k)
-            if new in allowed:  # a grid count under its old name (nu is Poisson's ratio)
-                raise self.error(
-                    key,
-                    f"{new} = <grid points> (renamed {new} in 0.2: nu is Poisson's ratio everywhere, "
-                    "n_u and n_v count grid points)",
-                    f"{k} = {table[k]!r}",
-                    f"write {new} = {table[k]!r}.",
-                    raw=True,
-                )
             close = difflib.get_close_matches(str(k), allowed, n=1)
             fix = f"did you mean {close[0]!r}?" if close else f"remove it (allowed: {', '.join(allowed)})."
             raise self.error(key, f"one of the keys {list(allowed)}", k, fix)
@@ -327,15 +316,6 @@ class _Parser:
             return cls(**{opts[0].name: self.names(value, pre, opts[0].option)})
         if not isinstance(value, dict):
             raise self.error(pre, "a table", value, f"write {cls.kind} = {{h = [0.1]}}.")
-        for old, new in cls.renamed.items():
-            if old in value:
-                raise self.error(
-                    f"{pre}.{old}",
-                    f"{new} = <Poisson's ratio> (renamed {new} in 0.2: nu is Poisson's ratio everywhere)",
-                    f"{old} = {value[old]!r}",
-                    f"write {new} = {value[old]!r}.",
-                    raw=True,
-                )
         self.keys(value, pre, tuple(o.name for o in opts))
         for a, b in cls.exclusive:
             if a in value and b in value:
@@ -354,18 +334,7 @@ class _Parser:
             return self.h_values(t, pre)
         if opt.kind == "count":
             return self.integer(t, pre, name, o.default, lo=int(opt.lo or 0), hi=int(opt.hi or MAX_GRID), fix=fix)
-        if opt.kind == "poisson":
-            raw = t[name]
-            if isinstance(raw, int) and not isinstance(raw, bool) and raw > 0.5:
-                raise self.error(
-                    f"{pre}.{name}",
-                    "Poisson's ratio in (-1, 0.5] (the grid count was renamed n_u in 0.2)",
-                    f"{name} = {raw!r}",
-                    f"write n_u = {raw!r} for the grid, {name} = {o.default} for the material.",
-                    raw=True,
-                )
-            return self.checked(raw, f"{pre}.{name}", opt)
-        if opt.kind == "number":
+        if opt.kind in ("number", "poisson"):
             return self.checked(t[name], f"{pre}.{name}", opt)
         if opt.kind == "flag":
             if not isinstance(t[name], bool):

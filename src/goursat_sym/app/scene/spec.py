@@ -28,7 +28,6 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from ...constants import MESH_FIELD_FORMATS, MESH_FORMATS, POISSON, SIGMA
 from ...kernelspec import SHAPE_FAMILIES
-from ...model.renamed import RENAMED, check_renamed
 from ..figures import FIGURES
 from . import build
 
@@ -184,7 +183,7 @@ class Option:
 
     ``kind``: ``"h"`` (deformations: numbers >= 0 or ``"<fraction>*h_max"``), ``"count"`` (an
     integer in [lo, hi]), ``"number"`` (a finite number within the bounds), ``"poisson"``
-    (Poisson's ratio in (-1, 0.5]; an integer > 0.5 is taken for an old grid count),
+    (Poisson's ratio in (-1, 0.5]),
     ``"flag"`` (a boolean), ``"choice"`` (one of ``choices``), ``"v"`` (numbers inside the
     scene's v_range), ``"names"`` (a non-empty array of ``choices``).  ``fix`` may use
     ``{name}`` and ``{default}``.
@@ -309,21 +308,12 @@ class Conflict:
 class Output:
     """Base of the output specs; ``kind`` is the key in ``[outputs]``.
 
-    Grid counts are ``n_u``, ``n_v``; the old ``nu``/``nv`` raise
-    :class:`~goursat_sym.errors.RenamedArgumentError` naming the new spelling
-    (``nu`` is Poisson's ratio, a field of :class:`EnergyOutput` only).
-    ``exclusive``: pairs of options that may not both be given; ``renamed``: old option
-    names of this output and their new spelling (a scene naming one gets the new one).
+    Grid counts are ``n_u``, ``n_v`` (``nu`` is Poisson's ratio).
+    ``exclusive``: pairs of options that may not both be given.
     """
 
     kind: ClassVar[str] = ""
     exclusive: ClassVar[tuple[tuple[str, str], ...]] = ()
-    renamed: ClassVar[dict[str, str]] = {}
-
-    def __new__(cls, *args: Any, **kwargs: Any) -> Output:
-        names = {f.name for f in dataclasses.fields(cls)}
-        check_renamed(cls.__name__, {k: x for k, x in kwargs.items() if k in RENAMED and k not in names})
-        return super().__new__(cls)
 
     def families(self, has_folds: bool) -> tuple[str, ...]:
         """Kernel families this output needs (the shape families are always there)."""
@@ -398,7 +388,6 @@ class MeshOutput(Output):
     """
 
     kind: ClassVar[str] = "mesh"
-    renamed: ClassVar[dict[str, str]] = {"poisson": "nu"}
     h: tuple[HValue, ...] = h_list()
     n_u: int = count(64)
     n_v: int = count(64)

@@ -197,3 +197,19 @@ def test_ensure_module_generates_on_a_miss_and_reuses_on_a_hit(tmp_path: Path, m
     assert store.ensure_module(es) == path
     assert path.stat().st_mtime_ns == stat.st_mtime_ns
     assert sorted(p.name for p in cache.iterdir() if p.suffix == ".py") == [path.name]
+
+
+# --------------------------------------------------------------------------- the surface's own state
+def test_what_the_checks_find_is_declared_on_the_surface(readme_banana: gs.GoursatSurface) -> None:
+    """The kernel source and the domain facts are fields (not shown, not compared), set by the checks."""
+    import dataclasses
+
+    from goursat_sym.model.domain import DomainFacts
+    from goursat_sym.model.loading import SurfaceKernels
+
+    declared = {f.name: f for f in dataclasses.fields(gs.GoursatSurface)}
+    for name in ("_kernel_source", "_domain"):
+        assert not (declared[name].init or declared[name].repr or declared[name].compare), name
+    assert isinstance(readme_banana._kernel_source, SurfaceKernels)
+    assert isinstance(readme_banana._domain, DomainFacts)
+    assert readme_banana._kernel_source.expressions() is readme_banana.expression_set

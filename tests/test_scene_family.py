@@ -63,19 +63,19 @@ OUT = "[outputs]\npoints = {h = [0.1], n_u = 4, n_v = 3}\n"
 
 @pytest.fixture
 def builds(monkeypatch: pytest.MonkeyPatch) -> dict[str, int]:
-    """Counts of GoursatSurface constructions (every one runs resolve.initialise) and Banana constructions."""
+    """Counts of GoursatSurface constructions (every one runs resolve.check_inputs) and Banana constructions."""
     counts = {"surface": 0, "banana": 0}
-    initialise, banana_init = surface_module.initialise, Banana.__init__
+    check_inputs, banana_init = surface_module.check_inputs, Banana.__init__
 
-    def counted_initialise(s: object) -> None:
+    def counted_check_inputs(*args: object) -> object:
         counts["surface"] += 1
-        initialise(s)
+        return check_inputs(*args)
 
     def counted_banana(self: Banana, *args: object, **kwargs: object) -> None:
         counts["banana"] += 1
         banana_init(self, *args, **kwargs)
 
-    monkeypatch.setattr(surface_module, "initialise", counted_initialise)
+    monkeypatch.setattr(surface_module, "check_inputs", counted_check_inputs)
     monkeypatch.setattr(Banana, "__init__", counted_banana)
     return counts
 

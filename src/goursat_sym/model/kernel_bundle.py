@@ -125,7 +125,7 @@ def _files_of(surface: Any, root: Path) -> tuple[list[KernelFile], IndexEntry | 
     key = getattr(kernel_source, "text_key", None)
     entry = None
     if key and not builtin and not getattr(kernel_source, "builtin", False):
-        used = getattr(surface, "_used_params", None)
+        used = kernel_source.used_params
         entry = IndexEntry(key, main.name, sha, {"used_params": list(used)} if used is not None else {})
     return files, entry, tuple(getattr(kernel_source, "markers", ()))
 

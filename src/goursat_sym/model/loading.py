@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Any
 
 from ..codegen import index
 from ..codegen.expression_set import ExpressionSet, inputs_hash
@@ -94,22 +94,15 @@ def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
     return mod
 
 
-class _Owner(Protocol):
-    """What :class:`SurfaceKernels` reads of its surface."""
-
-    @property
-    def expression_set(self) -> ExpressionSet: ...
-
-
 @dataclass
 class SurfaceKernels:
     """The kernel module of one surface, loaded on first use, families added as calls need them.
 
     Attributes
     ----------
-    owner : GoursatSurface
-        Its ``expression_set`` (parses: SymPy) is read only when something
-        must be generated; its ``_used_params`` go into the index entry.
+    expressions : callable
+        The surface's expression set (parses: SymPy), called only when something
+        must be generated.
     builtin : bool
         Whether the surface is a built-in (``generated/`` first).
     known : (path, inputs hash), optional
@@ -118,13 +111,16 @@ class SurfaceKernels:
         Recorded in the cache index once the module is known (user surfaces).
     markers : tuple of str
         Piece markers recorded with it (:func:`goursat_sym.model.piece.piece_marker`).
+    used_params : list of str, optional
+        The parameters some expression uses (user surfaces), recorded in the index entry.
     """
 
-    owner: _Owner
+    expressions: Callable[[], ExpressionSet]
     builtin: bool
     known: tuple[Path, str] | None = None
     text_key: str | None = None
     markers: tuple[str, ...] = ()
+    used_params: list[str] | None = None
     _module: ModuleType | None = field(default=None, repr=False)
     _sha: str = field(default="", repr=False)
 
@@ -150,11 +146,11 @@ class SurfaceKernels:
             if mod is not None:
                 return mod, sha
             # the file changed since the text key found it: the SymPy route below
-        es = self.owner.expression_set
+        es = self.expressions()
         sha = inputs_hash(es)
         mod = loaded_module(sha) or _load_main(replace(es, families=SHAPE_FAMILIES), self.builtin)
         if self.text_key is not None and not self.builtin:
-            used = getattr(self.owner, "_used_params", None)
+            used = self.used_params
             index.record(
                 self.text_key, Path(mod.__file__ or ""), sha, {"used_params": used} if used is not None else None
             )
@@ -166,4 +162,4 @@ class SurfaceKernels:
         """Make ``module.<family>`` available: from its file, or derived and written first."""
         mod = self.module
         if getattr(mod, family, None) is None:
-            _attach(mod, family, lambda: self.owner.expression_set, self._sha)
+            _attach(mod, family, self.expressions, self._sha)

@@ -17,10 +17,11 @@ when first read, and only the families a call needs are derived and compiled
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,21 +29,26 @@ import numpy as np
 from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import MissingParameterError
-from ..kernelspec import ALL_FAMILIES
+from ..kernelspec import ALL_FAMILIES, normalise_families
 from ..runtime import energy, fields, force, grid, mesh_isometry
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
 from ..runtime.shape import ShapeEvaluator, shape_of
 from . import gradients
+from .domain import DomainFacts
 from .lazyexpr import ExprField, raw_field
+from .loading import SurfaceKernels
 from .piece import ExprLike, Piece
-from .resolve import initialise, surface_kernels
+from .resolve import check_inputs
 
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry"]
+__all__ = ["Piece", "GoursatSurface", "ExprLike", "verify_isometry", "with_families"]
+
+#: The fields holding expressions (:class:`~.lazyexpr.ExprField`): checked as stored, unparsed.
+_EXPR_FIELDS = ("U1", "U2", "U3", "V1", "V2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,9 +129,19 @@ class GoursatSurface:
     eps0: int | None = None
     #: "tangent" when the folds were chosen as the sign changes of w (``folds="tangent"``), else None.
     fold_rule: str | None = field(default=None, init=False)
+    #: Finds or makes the kernel module (set by the checks, :mod:`.resolve`).
+    _kernel_source: SurfaceKernels = field(init=False, repr=False, compare=False)
+    #: The sampled facts of the domain checks: sign changes of w, C1 breaks.
+    _domain: DomainFacts = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        initialise(self)  # checks in order; the text route or the SymPy route (:mod:`.resolve`)
+        """Check the inputs in order, by the text route or the SymPy route (:mod:`.resolve`), and keep the result."""
+        given = {f.name: raw_field(self, f.name) if f.name in _EXPR_FIELDS else getattr(self, f.name) for f in _INPUTS}
+        checked = check_inputs(given, partial(getattr, self, "expression_set"))
+        for name, value in checked.fields.items():  # a frozen dataclass normalises its own fields
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_kernel_source", checked.kernel_source)
+        object.__setattr__(self, "_domain", checked.domain)
 
     # ------------------------------------------------------------ properties
     @property
@@ -219,12 +235,12 @@ class GoursatSurface:
         >>> [round(x, 4) for x in s.w_sign_changes], s.folds == s.w_sign_changes, s.fold_rule, s.eps0
         ([1.9106, 4.3726], True, 'tangent', 1)
         """
-        return self._domain.w_sign_changes  # type: ignore[attr-defined]
+        return self._domain.w_sign_changes
 
     @property
     def c1_breaks(self) -> tuple[tuple[float, float], ...]:
         """Junctions where the profile is only C0: (u, tangent angle jump in radians)."""
-        return self._domain.c1_breaks  # type: ignore[attr-defined]
+        return self._domain.c1_breaks
 
     # ------------------------------------------------------- symbolic layer
     @cached_property
@@ -237,7 +253,7 @@ class GoursatSurface:
             params=self.param_names,
             families=ALL_FAMILIES if self.families is None else self.families,
             name=self.name or "surface",
-            text_key=self._kernel_source.text_key,  # type: ignore[attr-defined]
+            text_key=self._kernel_source.text_key,
         )
         if self.name is None:  # one module per inputs hash and text key: the index checks the key in its header
             key = f"_{es.text_key[:16]}" if es.text_key else ""
@@ -262,8 +278,9 @@ class GoursatSurface:
     @cached_property
     def compiled(self) -> CompiledSurface:
         """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
+        source = self._kernel_source
         return CompiledSurface.build(
-            surface_kernels(self),
+            Kernels(source.module, provide=source.provide, allowed=self.families),
             piece_ranges=tuple(p.u_range for p in self.pieces),
             v_range=self.v_range,
             folds=self.folds,
@@ -544,6 +561,30 @@ class GoursatSurface:
 
     def _gradient(self, kind: str, h: Any, wrt: Any, return_error: bool, **options: Any) -> Any:
         return gradients.surface_gradient(self.compiled, self.fold_rule, kind, h, wrt, return_error, **options)
+
+
+#: The fields ``__init__`` takes, in order.
+_INPUTS = tuple(f for f in dataclasses.fields(GoursatSurface) if f.init)
+
+
+def with_families(s: GoursatSurface, families: Sequence[str] | None) -> GoursatSurface:
+    """A copy of the checked surface ``s`` allowed only ``families`` (None: all), without checking it again.
+
+    The families decide what may be derived and called, not the module (the inputs hash
+    leaves them out), so the copy shares the inputs, the domain facts and the loaded module
+    of ``s``: its checks ran, and its warnings were given, once (a scene asks for both).
+    """
+    new = copy.copy(s)
+    for name in _cached_names(type(s)):  # expression_set, compiled: they hold the families
+        new.__dict__.pop(name, None)
+    object.__setattr__(new, "families", None if families is None else normalise_families(tuple(families)))
+    source = dataclasses.replace(s._kernel_source, expressions=partial(getattr, new, "expression_set"))
+    object.__setattr__(new, "_kernel_source", source)
+    return new
+
+
+def _cached_names(cls: type) -> set[str]:
+    return {n for k in cls.__mro__ for n, v in vars(k).items() if isinstance(v, cached_property)}
 
 
 def _from_inputs(inputs: dict[str, Any]) -> GoursatSurface:

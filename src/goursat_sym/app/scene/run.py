@@ -25,8 +25,7 @@ from ...errors import GoursatError, KernelError, MemoryBudgetError, SceneError
 from ...kernelspec import ALL_FAMILIES, SHAPE_FAMILIES, normalise_families
 from ...model.families.family import Family
 from ...model.families.registry import family_of
-from ...model.resolve import with_families
-from ...model.surface import GoursatSurface
+from ...model.surface import GoursatSurface, with_families
 from .. import export, figures
 from .. import view as shell_view
 from ..design.problem import DesignProblem

@@ -594,8 +594,8 @@ def test_view_output_writes_one_html_file(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "outputs, key, fragment",
     [
-        ("mesh = {h = 0.1, poisson = 0.3}", "outputs.mesh.poisson", "write nu = 0.3"),
-        ("mesh = {h = 0.1, nu = 64}", "outputs.mesh.nu", "write n_u = 64"),
+        ("mesh = {h = 0.1, poisson = 0.3}", "outputs.mesh.poisson", "one of the keys"),
+        ("mesh = {h = 0.1, nu = 64}", "outputs.mesh.nu", "(-1, 0.5]"),
         ('view = {field = "curl"}', "outputs.view.field", "curl"),
     ],
 )

@@ -61,3 +61,19 @@ def test_h_max_equals_the_goursat_surface_and_the_closed_form(readme_banana: gs.
     d, cc, v0 = 10.0, 10.0, 0.94  # h_max = d^2 / (c^2 tan^2 v0) = 0.53339 (README)
     assert abs(c.h_max - d**2 / (cc**2 * math.tan(v0) ** 2)) < 1e-14
     assert round(c.h_max, 5) == 0.53339
+
+
+# --------------------------------------------------------------------------- the surface's own state
+def test_what_the_checks_find_is_declared_on_the_surface(readme_banana: gs.GoursatSurface) -> None:
+    """The kernel source and the domain facts are fields (not shown, not compared), set by the checks."""
+    import dataclasses
+
+    from goursat_sym.model.domain import DomainFacts
+    from goursat_sym.model.loading import SurfaceKernels
+
+    declared = {f.name: f for f in dataclasses.fields(gs.GoursatSurface)}
+    for name in ("_kernel_source", "_domain"):
+        assert not (declared[name].init or declared[name].repr or declared[name].compare), name
+    assert isinstance(readme_banana._kernel_source, SurfaceKernels)
+    assert isinstance(readme_banana._domain, DomainFacts)
+    assert readme_banana._kernel_source.expressions() is readme_banana.expression_set

@@ -24,6 +24,7 @@ from goursat_sym.errors import (
     OutputError,
     ViewError,
 )
+from goursat_sym.model.families.banana import Banana
 
 plotly = pytest.importorskip("plotly")
 
@@ -44,7 +45,7 @@ def _plotly_js_size() -> int:
 
 
 @pytest.fixture(scope="module")
-def shell() -> gs.Banana:
+def shell() -> Banana:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gs.errors.RestShapeWarning)
         return gs.banana(**README_BANANA)
@@ -198,10 +199,11 @@ def test_no_folds_no_energy(plain, tmp_path) -> None:
 # ------------------------------------------------------------ the entry points
 def test_entry_points_and_shell_view(shell, plain, banana, tmp_path) -> None:
     assert gs.view is view
-    a = shell.view([0.1], out=tmp_path / "a.html", n_u=6, n_v=5, energy=False)
+    assert not hasattr(shell, "view") and not hasattr(plain, "view")  # one spelling: gs.view(shell, ...)
+    a = gs.view(shell, [0.1], out=tmp_path / "a.html", n_u=6, n_v=5, energy=False)
     b = gs.view(shell.surface, 0.1, out=tmp_path / "b.html", n_u=6, n_v=5, energy=False)
-    c = plain.view(0.1, out=tmp_path / "c.html", n_u=6, n_v=5, energy=False)
-    d = banana.view(0.1, out=tmp_path / "d.html", n_u=6, n_v=5, mirror=False, energy=False)
+    c = gs.view(plain, 0.1, out=tmp_path / "c.html", n_u=6, n_v=5, energy=False)
+    d = gs.view(banana, 0.1, out=tmp_path / "d.html", n_u=6, n_v=5, mirror=False, energy=False)
     assert isinstance(a, ShellView) and a.path == tmp_path / "a.html"
     assert [len(x.figure.data[0].x) for x in (a, b, c, d)] == [60, 60, 30, 30]  # mirror: Banana yes, plain no
     assert Path(a) == a.path and str(a) == str(a.path) and "<html>" in open(a, encoding="utf-8").read(100)
@@ -221,8 +223,6 @@ def test_cli_view(tmp_path, capsys) -> None:
     assert "ViewError: field: expected one of K, H, k1, k2, bending_density" in capsys.readouterr().err
     assert main(["view", "--h", "9", "--out", str(tmp_path / "x.html")]) == 1
     assert "DeformationError: h: expected every h in [0, h_max]" in capsys.readouterr().err
-    assert main(["view", "--nv", "8", "--out", str(tmp_path / "x.html")]) == 1
-    assert "RenamedArgumentError: view --nv: expected --n-v N" in capsys.readouterr().err
     assert not (tmp_path / "x.html").exists()
 
 

@@ -8,7 +8,7 @@ blocks of points (``forms(pid, u, v, h, eps, params, out, lo, hi)``), and the
 libm variants (``_forms_0`` ..., ``forms_exact``), see
 :mod:`.pointwise`; the families of
 :data:`~goursat_sym.kernelspec.GRID_FAMILIES` also get a tensor-grid driver
-(:mod:`.grid`).
+(:mod:`goursat_sym.codegen.grid`).
 
 The output is deterministic: fixed symbol order, fixed CSE naming
 (``sympy.cse(..., order="canonical")``), floats printed with ``repr``.  The

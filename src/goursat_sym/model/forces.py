@@ -37,7 +37,7 @@ class ActuationForces:
     ) -> Any:
         """The actuation force dE_total/dh: the generalised force needed to hold the shell at h.
 
-        The exact h-derivative of :meth:`total_energy` (bending plus folds), from
+        The exact h-derivative of :meth:`~goursat_sym.model.surface.GoursatSurface.total_energy` (bending plus folds), from
         kernels SymPy derives for it (no finite differences), integrated like the
         energies.  A positive force resists opening: E(h) = int_0^h F, so
         E(h2) - E(h1) is the work done between two deformations.
@@ -47,7 +47,7 @@ class ActuationForces:
         h : float or array_like
             Deformation(s), 0 <= h < h_max.
         nu, sigma, B, model
-            As for :meth:`total_energy`.
+            As for :meth:`~goursat_sym.model.surface.GoursatSurface.total_energy`.
         rtol : float
             Relative accuracy of the force, 1e-14 <= rtol <= 1e-1.
         return_error : bool

@@ -8,7 +8,7 @@ Bending (paper eq. 1.3.10, ``model="paper"``)::
 Dk_i = k_i(h) - k_i(0), s = sqrt(H^2 - K); or ``model="koiter"``:
 B [(1 - nu) tr((g^-1 DII)^2) + nu (tr g^-1 DII)^2] W with DII = II(h) - II(0).
 The kernels compute DL, DN in cancellation-free form
-(:mod:`goursat_sym.difference`), and DH, Ds from them (K is h-invariant), so
+(:mod:`goursat_sym.symbolic.difference`), and DH, Ds from them (K is h-invariant), so
 E_b/h^2 stays accurate down to h ~ 1e-12.  Rest-state values are formed
 inside the same kernel pass (never in a separate subtraction).
 

@@ -3,9 +3,9 @@
     S(u, v, h) = V1(v) f(u, h) e_r(theta) + int_{u0}^{u} U3 Gamma dt + z(v, h) e_z
 
 * theta^eps(u, h) = theta^eps(u, 0) + int_{u0}^{u} eps D(t, h) dt, where the
-  rest angle is exact (polar-angle increments, :mod:`goursat_sym.profile`)
+  rest angle is exact (polar-angle increments, :mod:`goursat_sym.runtime.profile`)
   and D = |theta_u(h)| - |theta_u(0)| is generated in a cancellation-free
-  form, integrated by :func:`goursat_sym.quadrature.cumulative` with
+  form, integrated by :func:`goursat_sym.runtime.quadrature.cumulative` with
   breakpoints at junctions, folds and zeros of w.
 * z(v, h) = V2(v) + int_{v_a}^{v} Dz, Dz = sqrt(V2'^2 - h V1'^2) - V2'.
 * The U3 term is computed only for pieces with U3 != 0.

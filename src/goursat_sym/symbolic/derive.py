@@ -144,7 +144,7 @@ class Geometry:
     """Derived expressions; vectors are (e_r, e_theta, e_z) components.
 
     ``E, F, G`` are as derived (they still contain h and eps until
-    simplified, see :mod:`goursat_sym.isometry`); ``L, M, N`` are the
+    simplified, see :mod:`goursat_sym.symbolic.isometry`); ``L, M, N`` are the
     determinants over ``W = sqrt(EG - F^2)`` with ``EG - F^2`` written as
     the squared norm of ``S_u x S_v``.
     """
@@ -298,7 +298,7 @@ def jet_geometry(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
         ``E F G W L M N`` and the unit normal ``n_r n_t n_z`` (frame
         components), plus the shape rates ``f f_u ft`` (ft = f theta_u).
         E, F, G are the h-free simplified forms (proved equal to the derived
-        ones by :func:`goursat_sym.isometry.verify_goursat_theorem`).
+        ones by :func:`goursat_sym.symbolic.isometry.verify_goursat_theorem`).
     """
     p = general_profile(u3_zero)
     inp = deformed_inputs(p) if state == "deformed" else rest_inputs(p)

@@ -392,7 +392,7 @@ class Banana:
 
     # ------------------------------------------------------------ forces
     def actuation_force(self, h: Any, **options: Any) -> Any:
-        """dE_total/dh of the shell: :meth:`GoursatSurface.actuation_force` of :attr:`surface` (same options).
+        """dE_total/dh of the shell: :meth:`GoursatSurface.actuation_force` of ``surface`` (same options).
 
         >>> sh = Banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent")
         >>> round(float(sh.actuation_force(0.1)), 6)

@@ -7,8 +7,8 @@ The application layer (sweeps, design, fitting, scenes, views, the CLI) works on
 :class:`Quantity` with its columns, its value and, where the model has one, its exact
 gradient in the family's differentiable parameters and h.
 
-Two kinds are registered (:mod:`.registry`): the banana seedpod (:mod:`.banana_family`) and any
-:class:`~goursat_sym.model.surface.GoursatSurface` with ``params`` (:mod:`.surface_family`).
+Two kinds are registered (:mod:`.registry`): the banana seedpod (:mod:`~goursat_sym.model.families.banana_family`) and any
+:class:`~goursat_sym.model.surface.GoursatSurface` with ``params`` (:mod:`~goursat_sym.model.families.surface_family`).
 A new family is a subclass that states its parameters and quantities and builds a member;
 ``docs/architecture.md`` shows one in a few lines.
 
@@ -98,14 +98,14 @@ class Parameter:
     def check(self, x: Any, where: str = "") -> float | str:
         """The value ``x`` normalised (a float or a choice), or a typed error saying what was expected.
 
+        Either error's ``field`` is the parameter's name.
+
         Raises
         ------
         ParameterValueError
             Not a number (nor a choice).
         RangeError
             A number outside the bounds, or a string that is not a choice.
-
-        Either error's ``field`` is the parameter's name.
         """
         if isinstance(x, str) and self.choices:
             if x in self.choices:
@@ -285,14 +285,14 @@ class Family:
     def values(self, given: Mapping[str, Any], where: str = "") -> dict[str, float | str]:
         """Every parameter's checked value: ``given`` over the defaults, in the family's order.
 
+        An error's ``field`` is the name of the parameter at fault.
+
         Raises
         ------
         ParameterValueError
             An unknown name, a required parameter left out, a value that is not a number.
         RangeError
             A value outside its bounds.
-
-        An error's ``field`` is the name of the parameter at fault.
         """
         for k in given:
             self.parameter(k)

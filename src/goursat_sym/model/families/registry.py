@@ -69,6 +69,8 @@ def member_family(x: Any) -> Family:
     ParameterValueError
         ``x`` is neither a ``GoursatSurface`` nor an object whose ``.surface`` is one.
 
+    Examples
+    --------
     >>> import goursat_sym as gs
     >>> s = gs.GoursatSurface(U1="2 + a*cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
     ...                       u_range=(0, 2), v_range=(-1, 1), params={"a": 1.0})

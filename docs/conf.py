@@ -84,14 +84,15 @@ PUBLIC_PLACEHOLDER = ".. goursat-sym-public-names::"
 
 def _public_table() -> str:
     """An autosummary table of the top-level names, each linking to where its object is documented."""
-    rows = []
+    rows, values = [], []
     for name, module in goursat_sym._EXPORTS.items():
         obj = getattr(goursat_sym, name)
         if isinstance(obj, type) or callable(obj) and hasattr(obj, "__qualname__"):
             rows.append(f"   ~{obj.__module__}.{obj.__qualname__}")
-        else:  # a value (the symbols u, v, h, eps): documented in the module that defines it
-            rows.append(f"   ~{module}.{name}")
-    return ".. autosummary::\n   :nosignatures:\n\n" + "\n".join(rows) + "\n"
+        else:  # a value (the SymPy symbols u, v, h, eps): named after the table, with the module defining it
+            values.append(f"``{name}`` (:mod:`{module}`)")
+    table = ".. autosummary::\n   :nosignatures:\n\n" + "\n".join(rows) + "\n"
+    return table + ("\nValues: " + ", ".join(values) + ".\n" if values else "")
 
 
 def _insert_public_names(app, docname: str, source: list[str]) -> None:

@@ -18,13 +18,9 @@ from .names import RESERVED, check_param_name
 
 __all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "check_param_name"]
 
-#: The profile coordinate (U1, U2, U3 are functions of it).
 u = sp.Symbol("u", real=True)
-#: The meridian coordinate (V1, V2 are functions of it).
 v = sp.Symbol("v", real=True)
-#: The deformation parameter, h >= 0.
 h = sp.Symbol("h", nonnegative=True)
-#: The fold sign epsilon = +-1 of the polar rotation.
 eps = sp.Symbol("eps", real=True)
 
 

@@ -13,7 +13,7 @@ costs nothing and a runtime-only process never imports SymPy.
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .constants import VERSION as __version__
 
@@ -43,6 +43,33 @@ _EXPORTS: dict[str, str] = {
     "h": "goursat_sym.symbolic.symbols",
     "eps": "goursat_sym.symbolic.symbols",
 }
+
+# The same names for type checkers, which do not run __getattr__ (tests/test_public_names.py keeps the two lists equal).
+if TYPE_CHECKING:  # "import x as x": an explicit re-export (PEP 484)
+    from . import errors as errors
+    from .app.fit import fit as fit
+    from .app.sweep import sweep as sweep
+    from .app.view import view as view
+    from .errors import AccuracyWarning as AccuracyWarning
+    from .errors import EnergyError as EnergyError
+    from .model.families import Banana as Banana
+    from .model.families import Family as Family
+    from .model.families import Options as Options
+    from .model.families import Parameter as Parameter
+    from .model.families import Quantity as Quantity
+    from .model.families import banana as banana
+    from .model.families import family_of as family_of
+    from .model.families import register_family as register_family
+    from .model.families import user_quantity as user_quantity
+    from .model.surface import GoursatSurface as GoursatSurface
+    from .model.surface import Piece as Piece
+    from .model.surface import verify_isometry as verify_isometry
+    from .runtime.fields import Curvatures as Curvatures
+    from .symbolic.isometry import verify_goursat_theorem as verify_goursat_theorem
+    from .symbolic.symbols import eps as eps
+    from .symbolic.symbols import h as h
+    from .symbolic.symbols import u as u
+    from .symbolic.symbols import v as v
 
 __all__ = [*_EXPORTS, "errors", "__version__"]
 

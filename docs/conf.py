@@ -185,6 +185,15 @@ NumpyDocstring._consume_inline_attribute = _consume_inline_attribute
 MODULE_PAGES = Path(__file__).parent / "api" / "_modules"
 
 
+def _package_modules() -> list[str]:
+    """Every module of the package (the benchmarks live in scripts/, not here)."""
+    import pkgutil
+
+    import goursat_sym
+
+    return [m.name for m in pkgutil.walk_packages(goursat_sym.__path__, "goursat_sym.")]
+
+
 def _write_module_pages(app) -> None:
     """Write a page (``automodule``) for every module a layer page lists as ``_modules/<module>``.
 
@@ -192,6 +201,9 @@ def _write_module_pages(app) -> None:
     function named like its module (``families.banana``) would get the function's page.
     """
     names = {m for page in MODULE_PAGES.parent.glob("*.rst") for m in re.findall(r"_modules/(\S+)", page.read_text())}
+    missing = sorted(set(_package_modules()) - names)
+    if missing:  # the API pages must match the tree: a new module is listed on its layer's page
+        raise RuntimeError(f"docs/api/*.rst: modules not listed: {missing}. Add each to its layer's page.")
     MODULE_PAGES.mkdir(exist_ok=True)
     for stale in MODULE_PAGES.glob("*.rst"):
         if stale.stem not in names:

@@ -25,9 +25,9 @@ lambdified integrands and a uniform trapezoid grid, and writes
 Every ratio is computed from numbers measured in the same run.  Every method's
 results are cross-checked (tolerances are stated in the document); if any
 check fails the document is still written, with the failure marked, and the
-exit status is 1.  The measurements live in ``goursat_sym.app.bench`` (one module
-per section); this script parses the options and calls
-:func:`goursat_sym.app.bench.run_benchmark`.
+exit status is 1.  The measurements live in ``scripts/benchmarks`` (one module per
+section, a package of this checkout that is not installed); this script parses the
+options and calls :func:`benchmarks.run_benchmark`.
 
 Usage
 -----
@@ -42,8 +42,8 @@ Usage
 Options: ``--quick``, ``--out PATH`` (default: docs/benchmarks.md of this checkout),
 ``--repeats N`` (timed rounds, best is reported; default 5, 1 with ``--quick``),
 ``--seed S``, ``--only start|gradients|design`` (measure that section alone and replace it in ``--out``,
-keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra (``pip install -e .[bench]``) for
-SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
+keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra
+(``pip install -e .[bench]``) for SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
 Nothing outside ``--out`` and temporary directories is written, except Numba's
 cache of the built-in banana kernels in ``generated/__pycache__`` if it is missing.
 """
@@ -54,8 +54,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from goursat_sym.app.bench import run_benchmark, run_only
-from goursat_sym.app.bench.suite import ONLY
+from benchmarks import run_benchmark, run_only
+from benchmarks.suite import ONLY
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 

@@ -5,7 +5,7 @@ K, H, k1, k2 on piece 0 of ``banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0
 by the generated kernel, ``sympy.lambdify`` (CSE) and SymEngine's LLVM ``Lambdify``,
 cross-checked against an independent derivation; plus code generation, cold compile
 and warm load times.  Prints the report; exit status 1 if the methods disagree.
-The measurement is :func:`goursat_sym.app.bench.run_kernel_report`.
+The measurement is :func:`benchmarks.run_kernel_report` (scripts/benchmarks).
 
 Usage::
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from goursat_sym.app.bench import run_kernel_report
+from benchmarks import run_kernel_report
 
 
 def main(argv: list[str] | None = None) -> int:

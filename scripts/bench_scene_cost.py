@@ -7,7 +7,7 @@
 Generation (derive, CSE + print, write), cold compile and warm load of each scene's
 kernels in fresh subprocesses with a fresh ``GOURSAT_SYM_CACHE``, then module and
 Numba cache sizes (user-surface scenes only).  The measurement is
-:func:`goursat_sym.app.bench.run_scene_cost`.
+:func:`benchmarks.run_scene_cost` (scripts/benchmarks).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from goursat_sym.app.bench import run_scene_cost
+from benchmarks import run_scene_cost
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,7 +3,7 @@
 
 The Fig. 4 banana family, 40 points (8 shells), total energy at rtol 1e-8; every
 parallel table is checked bit for bit against the serial one.  The measurement is
-:func:`goursat_sym.app.bench.run_sweep_bench`.
+:func:`benchmarks.run_sweep_bench` (scripts/benchmarks).
 
     python scripts/bench_sweep.py                 # ~1 min
     python scripts/bench_sweep.py --rtol 1e-10    # heavier points
@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from goursat_sym.app.bench import run_sweep_bench
+from benchmarks import run_sweep_bench
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,7 +5,7 @@ Writes docs/tradeoff.md and docs/tradeoff.png (``--out DIR``: elsewhere): goursa
 adaptive Gauss-Kronrod integrator at rtol = 1e-2 ... 1e-12 beside a uniform trapezoid
 grid and scipy.integrate.nquad on the same compiled density, for the folded three-arc
 banana at h = 0.1 and h = 1e-4.  The measurement is
-:func:`goursat_sym.app.bench.run_tradeoff`.
+:func:`benchmarks.run_tradeoff` (scripts/benchmarks).
 
     python scripts/bench_tradeoff.py            # full run (~2 min)
     python scripts/bench_tradeoff.py --quick    # fewer points
@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from goursat_sym.app.bench import run_tradeoff
+from benchmarks import run_tradeoff
 
 DEFAULT_DIR = Path(__file__).resolve().parents[1] / "docs"
 

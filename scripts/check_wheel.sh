@@ -2,7 +2,7 @@
 # Wheel check: build a wheel of this checkout, install it into a fresh virtual environment outside the
 # checkout and compute the README banana's energy with an empty kernel cache. It passes only if the
 # built-in kernel module comes from the wheel (goursat_sym.generated inside site-packages), nothing
-# is generated into the cache and the built-in scenes (package data) load.
+# is generated into the cache, the built-in scenes (package data) load and no benchmark module ships.
 #
 # Usage: scripts/check_wheel.sh            (PYTHON=python3.11 scripts/check_wheel.sh to pick the interpreter)
 set -euo pipefail
@@ -39,6 +39,19 @@ fi
     echo "check_wheel: building the wheel failed (log above)" >&2
     exit 1
 }
+
+# 2b. The benchmarks are scripts of the checkout (scripts/benchmarks), not part of the product.
+"$py" - "$tmp"/dist/*.whl <<'EOF'
+import sys
+import zipfile
+
+names = zipfile.ZipFile(sys.argv[1]).namelist()
+bench = [n for n in names if n.startswith(("goursat_sym/app/bench/", "benchmarks/"))]
+if bench:
+    raise SystemExit(f"check_wheel: expected no benchmark modules in the wheel, got {bench[:5]}")
+if "goursat_sym/app/quick_bench.py" not in names:
+    raise SystemExit("check_wheel: expected goursat_sym/app/quick_bench.py (goursat-sym bench) in the wheel")
+EOF
 
 # 3. A fresh environment with only the wheel (and its dependencies).
 "$py" -m venv "$tmp/venv"

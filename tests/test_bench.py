@@ -1,4 +1,7 @@
-"""goursat_sym.app.bench: the pure helpers, and the entry points on tiny sizes (the benchmarks time, tests don't)."""
+"""scripts/benchmarks (imported as ``benchmarks``): the pure helpers, and the entry points on tiny sizes.
+
+The benchmarks time; the tests do not.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from goursat_sym.app import bench
-from goursat_sym.app.bench.common import Report, max_rel_diff, run_python, splice_section, table
-from goursat_sym.app.bench.start_children import readme_script
+import benchmarks as bench
+from benchmarks.common import Report, max_rel_diff, run_python, splice_section, table
+from benchmarks.start_children import readme_script
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -59,7 +62,7 @@ def test_block_source_reads_a_piece_branch_of_the_driver(monkeypatch):
     """The driver layout: piece k's loop is the branch after its '# piece k:' comment, up to the next branch."""
     from types import ModuleType
 
-    import goursat_sym.app.bench.source as source
+    import benchmarks.source as source
 
     driver = (
         "def curvature(pid, u_a, params, out, lo, hi, loc_f, loc_i):\n"
@@ -93,7 +96,7 @@ def test_block_source_reads_a_piece_branch_of_the_driver(monkeypatch):
 
 
 def test_simd_limit_is_the_busier_of_the_ports_and_the_divider():
-    from goursat_sym.app.bench.kernels import simd_limit_ns
+    from benchmarks.kernels import simd_limit_ns
 
     m = {"simd_rate": 40e9, "sincos": {"vecmath_l1": 2.0}, "div_sqrt": {"div": 0.5, "sqrt": 1.25}}
     b = simd_limit_ns(90, 1, 4, 6, m)  # (90 - 10) / 40 GHz = 2 ns + 1 pair = 4 ns; divider 4 x 1.25 + 6 x 0.5 = 8 ns
@@ -101,7 +104,7 @@ def test_simd_limit_is_the_busier_of_the_ports_and_the_divider():
 
 
 def test_kernel_op_comments_agree_with_the_ops_table():
-    from goursat_sym.app.bench.source import block_source
+    from benchmarks.source import block_source
     from goursat_sym.model.families import banana_surface
 
     s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
@@ -118,7 +121,7 @@ def test_kernel_op_comments_agree_with_the_ops_table():
 
 
 def test_energy_target_rows_use_threads_only_where_total_energy_takes_them():
-    from goursat_sym.app.bench.energies import TARGET_HS, target_runs
+    from benchmarks.energies import TARGET_HS, target_runs
 
     class Threaded:
         def total_energy(self, h, rtol=1e-8, threads=1):
@@ -161,8 +164,8 @@ def test_run_python_returns_the_childs_json_and_its_wall_time():
 @pytest.mark.slow
 def test_lambdified_peers_agree_with_the_compiled_integrands():
     """The peers of section 2 integrate what goursat_sym integrates (density and fold to 1e-10)."""
-    from goursat_sym.app.bench.cases import folded_surface
-    from goursat_sym.app.bench.peers import build_peers, check_peers
+    from benchmarks.cases import folded_surface
+    from benchmarks.peers import build_peers, check_peers
 
     rep = Report()
     check_peers(build_peers(folded_surface()), 0.1, 1, rep)

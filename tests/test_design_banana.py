@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, fsolve
 
+from benchmarks.design import counting_calls
 from goursat_sym.app import scene as sc
-from goursat_sym.app.bench.design import counting_calls
 from goursat_sym.app.design import solve
 from goursat_sym.app.design.evaluate import ShellEvaluator
 from goursat_sym.model.families import Options
@@ -149,7 +149,7 @@ def test_opening_per_energy_study_is_a_kkt_point(ulps: int) -> None:
 
 @pytest.mark.slow
 def test_bench_design_section_splices_and_its_checks_pass(tmp_path) -> None:
-    from goursat_sym.app.bench import run_only
+    from benchmarks import run_only
 
     out = tmp_path / "b.md"
     out.write_text("# Benchmarks\n\n## 8. Gradients\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")

@@ -30,9 +30,10 @@ from goursat_sym.model.families import Family, Parameter, banana_family, member_
 APP = Path(__file__).resolve().parents[1] / "src" / "goursat_sym" / "app"
 #: How the app layer would name the banana.
 BANANA_WORD = re.compile(r"banana", re.IGNORECASE)
-#: Never checked: the paper's figures, its two design studies (Fig. 4d, maximal opening per energy) and the
-#: benchmarks are about the banana.
-ALLOWED = ("figures/", "bench/", "design/fig4d.py", "design/studies.py")
+#: Never checked: the paper's figures, its two design studies (Fig. 4d, maximal opening per energy) and
+#: ``goursat-sym bench`` (it times the benchmarked banana) are about the banana.  The full benchmarks are
+#: scripts outside the package (scripts/benchmarks).
+ALLOWED = ("figures/", "quick_bench.py", "design/fig4d.py", "design/studies.py")
 #: Temporary exceptions (path under app/ -> None for the whole folder or file, or a pattern of the lines excused).
 #: Each goes once the change that makes that part family-neutral lands: the design studies (app/design).  The lead
 #: removes an entry when its change is merged; the guard fails on an entry that no longer excuses anything.

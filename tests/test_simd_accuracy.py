@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from goursat_sym.app.bench.expressions import family_exprs
+from benchmarks.expressions import family_exprs
 from goursat_sym.kernelspec import FAMILIES
 from goursat_sym.model.families import banana_surface
 from goursat_sym.symbolic import derive
@@ -82,7 +82,7 @@ def family_exprs_any(s, k: int, family: str):
 
 
 def _rest_exprs(s, k, family):
-    from goursat_sym.app.bench.cases import param_symbols
+    from benchmarks.cases import param_symbols
     from goursat_sym.codegen.fragments import jet_definitions
     from goursat_sym.symbolic.expressions import family_expressions
 

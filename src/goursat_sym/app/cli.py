@@ -369,7 +369,7 @@ def _cmd_info(a: argparse.Namespace) -> int:
 
 
 def _cmd_bench(a: argparse.Namespace) -> int:
-    from .bench.quick import quick_benchmark
+    from .quick_bench import quick_benchmark
 
     for line in quick_benchmark(a.n):
         print(line)

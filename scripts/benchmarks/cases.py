@@ -1,8 +1,8 @@
 """The cases every benchmark measures: the banana surface and point set, the folded banana, its reference energy.
 
-The surface is ``banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)`` (three
-arcs); the kernels are timed on piece 0 at h = 0.3, eps = +1; the energies on the
-same surface with one fold at its second tangency point.
+The surface is ``banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)`` (three arcs;
+:data:`SURFACE_ARGS`, shared with ``goursat-sym bench``); the kernels are timed on piece 0 at
+h = 0.3, eps = +1; the energies on the same surface with one fold at its second tangency point.
 """
 
 from __future__ import annotations
@@ -12,11 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from ...constants import SIGMA
-from ...errors import AccuracyWarning
-from ...model.families import banana_surface
-from ...model.surface import GoursatSurface
-from ...runtime.profile import piece_index
+from goursat_sym.app.quick_bench import SURFACE_ARGS
+from goursat_sym.constants import SIGMA
+from goursat_sym.errors import AccuracyWarning
+from goursat_sym.model.families import banana_surface
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.runtime.profile import piece_index
 
 __all__ = [
     "SURFACE_ARGS",
@@ -32,8 +33,6 @@ __all__ = [
     "reference",
 ]
 
-#: R1, alpha1, alpha2, b, c, d, v0 of the benchmarked banana.
-SURFACE_ARGS = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
 #: The piece, h and eps of the kernel timings.
 PIECE = 0
 H_VALUE = 0.3

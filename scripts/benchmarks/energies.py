@@ -16,9 +16,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...errors import AccuracyWarning
-from ...model.surface import GoursatSurface
-from ...runtime.energy import _bending_once, _fold_once
+from goursat_sym.errors import AccuracyWarning
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.runtime.energy import _bending_once, _fold_once
+
 from .cases import NU, folded_surface, reference_total
 from .common import Config, Report, best_of_interleaved, best_time, fmt_ratio, table
 from .peers import Peers, build_peers, check_peers, nquad_energy, trapezoid_energy
@@ -214,7 +215,7 @@ def _write_section(
         "The three-arc banana of `bench_tradeoff.py` (R1=1, alpha1=0.7752, alpha2=0.5, b=1, c=d=10, v0=0.94) "
         f"with one tangent fold at u = {s.folds[0]:.6g}; total energy = bending (paper model, nu = {NU}, B = 1) "
         "+ fold (sigma = 2/sqrt(3)). Achieved error = |E - E_ref| / E_ref, E_ref from goursat_sym at the "
-        "tightest rtol that converges (bending, `goursat_sym.app.bench.cases.reference`) plus the fold at "
+        "tightest rtol that converges (bending, `reference` of scripts/benchmarks/cases.py) plus the fold at "
         "rtol 1e-14.",
         "",
         "* **goursat_sym**: `s.total_energy(h, rtol=...)` (adaptive tensor Gauss-Kronrod on the compiled "

@@ -81,9 +81,9 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
     """One row per feasible R1, same start: hybrd on today's residual, hybrd on the one-shell residual, hybrj exact."""
     from scipy.optimize import fsolve
 
-    from ...model.families import studies
-    from ...model.families.banana import Banana
-    from ..design.fig4d import _Residuals, evaluator, fig4d_setup, solve_angles
+    from goursat_sym.app.design.fig4d import _Residuals, evaluator, fig4d_setup, solve_angles
+    from goursat_sym.model.families import studies
+    from goursat_sym.model.families.banana import Banana
 
     setup = fig4d_setup(R10)
     vol_unit0 = Banana(1.0, studies.ALPHA1, studies.ALPHA2, 1.0, 1.0, 1.0, studies.V0, fold="tangent").volume()
@@ -131,8 +131,8 @@ def _per_solve(rep: Report, rounds: int, study: Any) -> list[list[str]]:
 
 def section_design(cfg: Config, rep: Report, tmp: str) -> None:
     """Measure the section and add its lines and checks to ``rep``."""
-    from ...model.families import studies
-    from ..design.fig4d import constant_opening_exact
+    from goursat_sym.app.design.fig4d import constant_opening_exact
+    from goursat_sym.model.families import studies
 
     rounds = 1 if cfg.quick else 3
     t0, load0 = time.perf_counter(), os.getloadavg()[0]

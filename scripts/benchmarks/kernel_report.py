@@ -89,8 +89,8 @@ def _independent(piece: Any, s: Any, pvals: dict[Any, Any], args: tuple[np.ndarr
     """K, H, k1, k2 from ``derive.derive_geometry`` (not via the jets), lambdified, on the points ``args``."""
     import sympy as sp
 
-    from ...symbolic import derive
-    from ...symbolic.symbols import eps, h, u, v
+    from goursat_sym.symbolic import derive
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     prof = derive.Profile(piece.U1, piece.U2, sp.Integer(0), s.V1, s.V2)
     g = derive.derive_geometry(prof, derive.deformed_inputs(prof))
@@ -106,9 +106,9 @@ def _report(n: int, repeats: int, seed: int, tmp: str, t_script: float) -> int:
     import numba
     import sympy as sp
 
-    from ...codegen import generate, module_source
-    from ...model.loading import load_module
-    from ...symbolic.symbols import eps, h, u, v
+    from goursat_sym.codegen import generate, module_source
+    from goursat_sym.model.loading import load_module
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     t_import = time.perf_counter() - t0
     try:

@@ -1,5 +1,10 @@
 """Benchmarks of goursat_sym against what users would otherwise write (``python scripts/bench*.py``).
 
+A plain package of the checkout's scripts, not installed with goursat_sym: ``scripts/bench*.py``
+import it as ``benchmarks`` (their folder is on ``sys.path``), and so do the tests (pytest's
+``pythonpath``).  It measures the installed package through its modules, private names included
+where the benchmark times an inner step.  ``goursat-sym bench`` is :mod:`goursat_sym.app.quick_bench`.
+
 * :func:`run_benchmark`: every peer in one run, written to docs/benchmarks.md; one
   module per section: ``kernels`` with ``kernel_profile`` (1), ``energies`` with ``peers`` (2), ``start``
   (3), ``scaling`` (4), ``memory`` (5), ``targets`` (6), ``startup`` with

@@ -21,6 +21,7 @@ import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,8 @@ __all__ = [
     "rel1d",
     "fresh_cache_env",
     "run_python",
+    "SCRIPTS_DIR",
+    "child_import",
     "render_document",
     "splice_section",
 ]
@@ -283,6 +286,19 @@ def fresh_cache_env(cache: str | os.PathLike[str], **extra: str) -> dict[str, st
     env.pop("NUMBA_CACHE_DIR", None)  # Numba's cache in <cache>/numba/ (runtime.jitcache)
     env.pop("NUMBA_DISABLE_JIT", None)
     return env
+
+
+#: The folder holding this package (``scripts/``): a child process puts it on ``sys.path`` to import ``benchmarks``.
+SCRIPTS_DIR = Path(__file__).resolve().parents[1]
+
+
+def child_import(module: str, name: str) -> str:
+    """The first lines of a ``python -c`` child that calls ``benchmarks.<module>.<name>`` (not an installed package).
+
+    >>> "from benchmarks.memory import child_rss" in child_import("memory", "child_rss")
+    True
+    """
+    return f"import sys\nsys.path.insert(0, {str(SCRIPTS_DIR)!r})\nfrom benchmarks.{module} import {name}\n"
 
 
 def run_python(

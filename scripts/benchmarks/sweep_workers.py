@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from ..sweep import close_pool, sweep
+from goursat_sym.app.sweep import close_pool, sweep
+
 from .common import best_time, timed
 
 __all__ = ["GRID", "run_sweep_bench"]

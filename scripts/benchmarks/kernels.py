@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from ...model.surface import GoursatSurface
-from ...runtime.profile import piece_index
-from ...symbolic.symbols import eps, h, u, v
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.runtime.profile import piece_index
+from goursat_sym.symbolic.symbols import eps, h, u, v
+
 from .cases import AGREE_TOL, EPS_VALUE, H_VALUE, PIECE, SURFACE_ARGS, curvature_surface
 from .common import Config, Report, best_of_interleaved, fmt_ratio, max_rel_diff, table, time_budget
 from .expressions import cse_ops, family_exprs, symengine_lambdify

@@ -16,7 +16,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ...runtime import vecmath
+from goursat_sym.runtime import vecmath
+
 from .common import Config, best_of_interleaved, table, timed
 
 __all__ = [

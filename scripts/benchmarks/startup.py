@@ -11,7 +11,7 @@ interpreter start (launch to the child's first statement), the child's own
 stages, and exit (last mark to the end of the process).
 
 ``python scripts/bench.py --only start`` measures this section alone and
-splices it into docs/benchmarks.md (:func:`goursat_sym.app.bench.run_only`).
+splices it into docs/benchmarks.md (:func:`benchmarks.run_only`).
 """
 
 from __future__ import annotations

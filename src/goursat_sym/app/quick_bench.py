@@ -1,7 +1,8 @@
-"""``goursat-sym bench``: a short kernel and energy benchmark on the benchmarked banana (:mod:`.cases`).
+"""``goursat-sym bench``: a short kernel and energy benchmark on the benchmarked banana.
 
-The full comparisons against peers are ``python scripts/bench_kernels.py`` and
-``python scripts/bench_tradeoff.py``.
+The full comparisons against peers are scripts outside the package (``python scripts/bench.py``,
+``scripts/bench_kernels.py``, ``scripts/bench_tradeoff.py``); they measure the same surface,
+:data:`SURFACE_ARGS`.
 """
 
 from __future__ import annotations
@@ -11,9 +12,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .cases import curvature_surface
+from ..model.families import banana_surface
 
-__all__ = ["quick_benchmark"]
+__all__ = ["SURFACE_ARGS", "quick_benchmark"]
+
+#: R1, alpha1, alpha2, b, c, d, v0 of the benchmarked banana (three arcs).
+SURFACE_ARGS = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
 
 
 def _timed(fn: Callable[[], object]) -> float:
@@ -24,7 +28,7 @@ def _timed(fn: Callable[[], object]) -> float:
 
 def quick_benchmark(n: int) -> list[str]:
     """The lines of ``goursat-sym bench``: the curvature kernel on ``n`` points of one arc, one bending energy."""
-    s = curvature_surface()
+    s = banana_surface(*SURFACE_ARGS)
     rng = np.random.default_rng(0)
     u = rng.uniform(0.0, s.junctions[0], n)
     v = rng.uniform(*s.v_range, n)

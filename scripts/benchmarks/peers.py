@@ -17,10 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from ...model.surface import GoursatSurface
-from ...runtime.energy import _fold_integrand
-from ...runtime.profile import piece_index
-from ...symbolic.symbols import eps, h, u, v
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.runtime.energy import _fold_integrand
+from goursat_sym.runtime.profile import piece_index
+from goursat_sym.symbolic.symbols import eps, h, u, v
+
 from .cases import NU, SIGMA, density
 from .common import Report, rel1d
 from .expressions import family_exprs

@@ -21,11 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from ...atomic import write_atomic
-from ...errors import AccuracyWarning
-from ...model.surface import GoursatSurface
-from ..figures.common import new_figure
-from ..plots import save_figure
+from goursat_sym.app.figures.common import new_figure
+from goursat_sym.app.plots import save_figure
+from goursat_sym.atomic import write_atomic
+from goursat_sym.errors import AccuracyWarning
+from goursat_sym.model.surface import GoursatSurface
+
 from .cases import density, folded_surface, reference
 from .common import best_time
 from .energies import bending_nodes

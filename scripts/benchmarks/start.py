@@ -9,7 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ...codegen import generated_dir
+from goursat_sym.codegen import generated_dir
+
 from .cases import SURFACE_ARGS
 from .common import Config, Report, fresh_cache_env, run_python, table, timed
 

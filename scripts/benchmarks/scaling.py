@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model.surface import GoursatSurface
-from ...runtime.profile import piece_index
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.runtime.profile import piece_index
+
 from .common import Config, Report, best_of_interleaved, fit_exponent, table, timed
 from .source import block_ops, kernel_source, loop_counts, row_kernel_name
 

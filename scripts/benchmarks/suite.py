@@ -15,7 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ...atomic import write_atomic
+from goursat_sym.atomic import write_atomic
+
 from .common import Config, Report, make_config, render_document, splice_section
 from .design import HEADING as DESIGN_HEADING
 from .design import section_design

@@ -24,15 +24,15 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .common import fresh_cache_env, run_python
+from .common import child_import, fresh_cache_env, run_python
 
 __all__ = ["measure", "run_scene_cost"]
 
-_CHILD = "import sys\nfrom goursat_sym.app.bench.scene_cost import child\nchild(sys.argv[1], sys.argv[2])\n"
+_CHILD = child_import("scene_cost", "child") + "child(sys.argv[1], sys.argv[2])\n"
 
 
 def _scene(name: str) -> Any:
-    from ..scene import builtin_scene, load_scene
+    from goursat_sym.app.scene import builtin_scene, load_scene
 
     return load_scene(name) if name.endswith(".toml") or os.path.exists(name) else builtin_scene(name)
 
@@ -41,9 +41,9 @@ def _scene(name: str) -> Any:
 def _generate(name: str) -> dict[str, Any]:
     import sympy as sp
 
-    from ...atomic import write_atomic
-    from ...codegen import cache_dir, module_source
-    from ...symbolic.expressions import _generic
+    from goursat_sym.atomic import write_atomic
+    from goursat_sym.codegen import cache_dir, module_source
+    from goursat_sym.symbolic.expressions import _generic
 
     t0 = time.perf_counter()
     s = _scene(name).surface()
@@ -72,7 +72,7 @@ def _kernel_calls(name: str) -> dict[str, Any]:
     """Call every driver of the module once; per-family wall times (compile on a cold Numba cache)."""
     import numpy as np
 
-    from ...kernelspec import FAMILIES, GRID_FAMILIES
+    from goursat_sym.kernelspec import FAMILIES, GRID_FAMILIES
 
     t0 = time.perf_counter()
     s = _scene(name).surface()
@@ -134,7 +134,7 @@ def run_scene_cost(
 
     Raises ValueError for a ``[banana]`` scene (its module is prebuilt).
     """
-    from ..scene import SurfaceSpec
+    from goursat_sym.app.scene import SurfaceSpec
 
     for name in scenes:
         if not isinstance(_scene(name).spec, SurfaceSpec):

@@ -8,10 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from ...codegen.fragments import jet_definitions as _jet_definitions
-from ...model.surface import GoursatSurface
-from ...symbolic.expressions import family_expressions
-from ...symbolic.symbols import eps, h, u, v
+from goursat_sym.codegen.fragments import jet_definitions as _jet_definitions
+from goursat_sym.model.surface import GoursatSurface
+from goursat_sym.symbolic.expressions import family_expressions
+from goursat_sym.symbolic.symbols import eps, h, u, v
+
 from .cases import param_symbols
 
 __all__ = ["family_exprs", "cse_ops", "symengine_lambdify"]

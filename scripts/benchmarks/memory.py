@@ -9,15 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import Config, Report, run_python, table
+from .common import Config, Report, child_import, run_python, table
 from .kernels import as_n4, build_kernel_case
 
 __all__ = ["child_rss", "section_memory"]
 
-_CHILD = (
-    "import sys\nfrom goursat_sym.app.bench.memory import child_rss\n"
-    "child_rss(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))\n"
-)
+_CHILD = child_import("memory", "child_rss") + "child_rss(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))\n"
 
 
 def _status_kib(key: str) -> int:

@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ...runtime import locate
-from ...runtime.profile import piece_index
+from goursat_sym.runtime import locate
+from goursat_sym.runtime.profile import piece_index
+
 from .cases import H_VALUE, PIECE
 from .common import Config, Report, best_of_interleaved, table
 from .kernels import KernelCase, simd_limit_ns

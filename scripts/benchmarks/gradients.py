@@ -27,7 +27,7 @@ H = 0.1
 
 
 def _fd_gradient(fold: str, rtol: float, step: float) -> dict[str, float]:
-    from ...model.families.banana import Banana
+    from goursat_sym.model.families.banana import Banana
 
     out = {}
     for name, x in SHELL.items():
@@ -56,7 +56,7 @@ def _timed(fn: Any) -> tuple[float, Any]:
 
 def section_gradients(cfg: Config, rep: Report, tmp: str = "") -> None:
     """Measure the section and add its lines (and checks) to ``rep``."""
-    from ...model.families.banana import Banana
+    from goursat_sym.model.families.banana import Banana
 
     fold = "tangent"
     sh = Banana(**SHELL, fold=fold)

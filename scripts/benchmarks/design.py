@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import importlib
 import math
 import os
 import time
@@ -43,7 +42,8 @@ _METHODS = ("__init__", "volume", "opening_area", "total_energy")
 @contextlib.contextmanager
 def counting_calls() -> Iterator[Counter[str]]:
     """Count Banana constructions and calls of its quantities (``name`` or ``name(grad)``) inside the block."""
-    banana = importlib.import_module("goursat_sym.model.families.banana").Banana
+    from goursat_sym.model.families.banana import Banana as banana
+
     counts: Counter[str] = Counter()
     saved = {m: banana.__dict__[m] for m in _METHODS if m in banana.__dict__}
 

@@ -51,15 +51,14 @@ if TYPE_CHECKING:  # "import x as x": an explicit re-export (PEP 484)
     from .app.view import view as view
     from .errors import AccuracyWarning as AccuracyWarning
     from .errors import EnergyError as EnergyError
-    from .model.families import Banana as Banana
     from .model.families import Family as Family
     from .model.families import Options as Options
     from .model.families import Parameter as Parameter
     from .model.families import Quantity as Quantity
-    from .model.families import banana as banana
     from .model.families import family_of as family_of
     from .model.families import register_family as register_family
     from .model.families import user_quantity as user_quantity
+    from .model.families.banana import banana as banana
     from .model.surface import GoursatSurface as GoursatSurface
     from .model.surface import Piece as Piece
     from .model.surface import verify_isometry as verify_isometry

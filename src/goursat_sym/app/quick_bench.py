@@ -31,7 +31,7 @@ def quick_benchmark(n: int) -> list[str]:
     s = banana_surface(*SURFACE_ARGS)
     rng = np.random.default_rng(0)
     u = rng.uniform(0.0, s.junctions[0], n)
-    v = rng.uniform(*s.v_range, n)
+    v = rng.uniform(*s.compiled.v_range, n)
     args = (u, v, np.full(n, 0.3), np.ones(n))
     pid = np.zeros(n, dtype=np.int64)
     s.kernels("curvature", s.param_values, *args, pid=pid)  # compile / load

@@ -81,7 +81,11 @@ def _lambdify_v(V1: sp.Expr, V2: sp.Expr, names: tuple[str, ...]) -> Any:
 
 
 def lambdified(
-    pieces: Sequence[Piece], V1: sp.Expr, V2: sp.Expr, param_names: tuple[str, ...], param_values: Sequence[float]
+    pieces: Sequence[Piece],
+    V1: sp.Expr,
+    V2: sp.Expr,
+    param_names: tuple[str, ...],
+    param_values: Sequence[float] | np.ndarray,
 ) -> tuple[PieceValues, MeridianValues]:
     """The check values from the expressions (SymPy's ``lambdify``)."""
     pv = list(param_values)

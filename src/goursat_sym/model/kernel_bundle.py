@@ -124,7 +124,7 @@ def _files_of(surface: Any, root: Path) -> tuple[list[KernelFile], IndexEntry | 
     kernel_source = getattr(surface, "_kernel_source", None)
     key = getattr(kernel_source, "text_key", None)
     entry = None
-    if key and not builtin and not getattr(kernel_source, "builtin", False):
+    if kernel_source is not None and key and not builtin and not getattr(kernel_source, "builtin", False):
         used = kernel_source.used_params
         entry = IndexEntry(key, main.name, sha, {"used_params": list(used)} if used is not None else {})
     return files, entry, tuple(getattr(kernel_source, "markers", ()))

@@ -22,7 +22,7 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, partial
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -114,11 +114,11 @@ class GoursatSurface:
     1.649132
     """
 
-    U1: ExprLike | None = ExprField(None)  # type: ignore[assignment]
-    U2: ExprLike | None = ExprField(None)  # type: ignore[assignment]
-    U3: ExprLike = ExprField(0)  # type: ignore[assignment]
-    V1: ExprLike | None = ExprField(None)  # type: ignore[assignment]
-    V2: ExprLike | None = ExprField(None)  # type: ignore[assignment]
+    U1: ExprLike | None = ExprField(None)
+    U2: ExprLike | None = ExprField(None)
+    U3: ExprLike = ExprField(0)
+    V1: ExprLike | None = ExprField(None)
+    V2: ExprLike | None = ExprField(None)
     u_range: tuple[float, float] | None = None
     v_range: tuple[float, float] | None = None
     folds: Sequence[float] | str = ()
@@ -145,6 +145,16 @@ class GoursatSurface:
 
     # ------------------------------------------------------------ properties
     @property
+    def _pieces(self) -> Sequence[Piece]:
+        """The pieces, typed as the checks leave them (never None once built)."""
+        return cast(Sequence[Piece], self.pieces)
+
+    @property
+    def _eps0(self) -> int:
+        """eps0, typed as the checks leave it (never None once built)."""
+        return cast(int, self.eps0)
+
+    @property
     def param_names(self) -> tuple[str, ...]:
         """Parameter names in kernel order (sorted)."""
         return tuple(self.params)
@@ -157,7 +167,7 @@ class GoursatSurface:
     @property
     def junctions(self) -> tuple[float, ...]:
         """u positions where one piece ends and the next begins."""
-        return tuple(p.u_range[1] for p in self.pieces[:-1])
+        return tuple(p.u_range[1] for p in self._pieces[:-1])
 
     def with_params(self, **values: float) -> GoursatSurface:
         """A copy with some parameter values changed (same kernel module).
@@ -189,9 +199,9 @@ class GoursatSurface:
         >>> s.flipped().eps0
         -1
         """
-        keep = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
+        keep: dict[str, Any] = {"folds": "tangent"} if self.fold_rule == "tangent" else {}
         return dataclasses.replace(
-            self, eps0=-self.eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(), **keep
+            self, eps0=-self._eps0, U1=None, U2=None, U3=0, u_range=None, **self._meridian(), **keep
         )
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -247,7 +257,7 @@ class GoursatSurface:
     def expression_set(self) -> ExpressionSet:
         """The symbolic inputs of this surface's kernel module."""
         es = ExpressionSet(
-            pieces=tuple((p.U1, p.U2, p.U3) for p in self.pieces),
+            pieces=tuple((p.U1, p.U2, p.U3) for p in self._pieces),
             V1=self.V1,
             V2=self.V2,
             params=self.param_names,
@@ -273,7 +283,7 @@ class GoursatSurface:
         """
         from ..symbolic import isometry
 
-        return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self.pieces], self.V1, self.V2)
+        return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self._pieces], self.V1, self.V2)
 
     @cached_property
     def compiled(self) -> CompiledSurface:
@@ -281,11 +291,11 @@ class GoursatSurface:
         source = self._kernel_source
         return CompiledSurface.build(
             Kernels(source.module, provide=source.provide, allowed=self.families),
-            piece_ranges=tuple(p.u_range for p in self.pieces),
-            v_range=self.v_range,
-            folds=self.folds,
-            eps0=self.eps0,
-            params=self.params,
+            piece_ranges=tuple(p.u_range for p in self._pieces),
+            v_range=cast(tuple[float, float], self.v_range),
+            folds=cast(tuple[float, ...], self.folds),
+            eps0=self._eps0,
+            params=dict(self.params),
         )
 
     @property

@@ -243,7 +243,7 @@ class Kernels:
         self._require(family)
         _check_threads(threads)
         fam = FAMILIES[family]
-        arrays = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
+        arrays: list[np.ndarray] = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
         if fam.axis != "v":
             if pid is None:
                 raise KernelError(f"pid: expected piece ids for family {family!r}, got None. Pass pid=...")

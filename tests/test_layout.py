@@ -53,6 +53,17 @@ def test_no_module_is_longer_than_the_limit() -> None:
     assert not offenders, f"split these modules by concept (more than {MAX_LINES} lines): {offenders}"
 
 
+def test_the_architecture_page_names_every_module() -> None:
+    """docs/architecture.md is the map of the tree: every module's name appears on it (a new module is placed)."""
+    import re
+
+    page = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    modules = [p for p in PACKAGE.rglob("*.py") if p.name != "__init__.py" and "__pycache__" not in p.parts]
+    assert len(modules) > 30
+    unnamed = sorted(str(p.relative_to(PACKAGE)) for p in modules if not re.search(rf"\b{p.stem}\b", page))
+    assert not unnamed, f"name these modules in docs/architecture.md (the layer tree): {unnamed}"
+
+
 def test_import_contracts_hold() -> None:
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which("lint-imports")
     if exe is None:

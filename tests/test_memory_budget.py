@@ -25,7 +25,7 @@ from goursat_sym.app.meshing import build_mesh, grid_fields, mesh_bytes
 from goursat_sym.app.scene import parse_scene
 from goursat_sym.app.scene.footprint import CSV_VALUE_BYTES
 from goursat_sym.errors import DomainError, GoursatError, MemoryBudgetError
-from goursat_sym.runtime import budget, chunks, grid
+from goursat_sym.runtime import budget, chunks, nodes
 from goursat_sym.runtime.budget import ENV
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -304,9 +304,9 @@ def test_allot_matches_the_one_at_a_time_greedy_rule() -> None:
         k = int(rng.integers(1, 7))
         lengths = rng.uniform(0.01, 3.0, k) if rng.random() < 0.5 else np.round(rng.uniform(0.1, 3.0, k), 1)
         cells = int(rng.integers(k, 400))
-        np.testing.assert_array_equal(grid._allot(lengths, cells), greedy(lengths, cells))
+        np.testing.assert_array_equal(nodes._allot(lengths, cells), greedy(lengths, cells))
     t = time.perf_counter()
-    assert grid._allot(np.array([1.0, 2.0, 0.5]), 10**8).sum() == 10**8  # no loop over the cells
+    assert nodes._allot(np.array([1.0, 2.0, 0.5]), 10**8).sum() == 10**8  # no loop over the cells
     assert time.perf_counter() - t < 0.1
 
 

@@ -1,4 +1,4 @@
-"""Mesh nodes follow the creases (runtime/grid.py): exact grid lines, arc-length spreading, explicit nodes,
+"""Mesh nodes follow the creases (runtime/nodes.py): exact grid lines, arc-length spreading, explicit nodes,
 second-order mesh isometry, and the isometry report (API and ``goursat-sym verify --mesh``)."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from goursat_sym.app.cli import main
 from goursat_sym.app.meshing import build_mesh, grid_fields, mesh_arrays
 from goursat_sym.errors import DomainError
 from goursat_sym.model.families.banana import Banana
-from goursat_sym.runtime.grid import required_u_lines
 from goursat_sym.runtime.mesh_isometry import IsometryReport
+from goursat_sym.runtime.nodes import required_u_lines
 
 README = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1))
 BANANA = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)

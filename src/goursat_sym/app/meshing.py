@@ -51,7 +51,7 @@ from ..errors import MeshExportError
 from ..model.families import member_family
 from ..model.surface import GoursatSurface
 from ..runtime.budget import MESH_NODE_BYTES, check, transient
-from ..runtime.grid import check_count, mesh_size
+from ..runtime.nodes import check_count, mesh_size
 from ..runtime.validate import check_h_scalar
 
 __all__ = [

@@ -30,7 +30,7 @@ from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import MissingParameterError
 from ..kernelspec import ALL_FAMILIES, normalise_families
-from ..runtime import energy, fields, force, grid, mesh_isometry
+from ..runtime import energy, fields, force, mesh_isometry, nodes
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
 from ..runtime.profile import ProfileStructure
@@ -355,7 +355,7 @@ class GoursatSurface:
     def mesh_nodes(
         self, n_u: int | None = None, n_v: int | None = None, *, u_nodes: Any = None, v_nodes: Any = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The (u, v) nodes of :meth:`mesh`, see :func:`goursat_sym.runtime.grid.mesh_nodes`.
+        """The (u, v) nodes of :meth:`mesh`, see :func:`goursat_sym.runtime.nodes.mesh_nodes`.
 
         >>> import goursat_sym as gs
         >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
@@ -364,7 +364,7 @@ class GoursatSurface:
         >>> 0.3137 in uu, uu.size, vv.size
         (True, 16, 8)
         """
-        return grid.mesh_nodes(self.compiled, n_u, n_v, u_nodes, v_nodes)
+        return nodes.mesh_nodes(self.compiled, n_u, n_v, u_nodes, v_nodes)
 
     def isometry_report(
         self,

@@ -1,7 +1,7 @@
 """How isometric a mesh is: edge-length and triangle-area changes between two deformations.
 
 The deformation is an isometry of the smooth surface, so a mesh whose grid
-lines follow the creases (:mod:`goursat_sym.runtime.grid`) changes its edge
+lines follow the creases (:mod:`goursat_sym.runtime.nodes`) changes its edge
 lengths by O(cell^2) only.  :func:`isometry_report` measures it on the
 structured mesh of :meth:`ShapeEvaluator.mesh` at h0 and h (same nodes, same
 triangles).
@@ -16,7 +16,7 @@ import numpy as np
 
 from .budget import ISOMETRY_NODE_BYTES, check_mesh
 from .compiled import CompiledSurface
-from .grid import mesh_nodes, mesh_size
+from .nodes import mesh_nodes, mesh_size
 from .shape import shape_of
 from .validate import check_h_scalar
 
@@ -87,7 +87,7 @@ def isometry_report(
     h, h0 : float
         The deformations compared, each in [0, h_max] (h0 default 0, the rest state).
     n_u, n_v, u_nodes, v_nodes
-        The grid, as in :func:`~goursat_sym.runtime.grid.mesh_nodes` (default 64 x 64).
+        The grid, as in :func:`~goursat_sym.runtime.nodes.mesh_nodes` (default 64 x 64).
     """
     h, h0 = check_h_scalar(cs, h, "isometry_report h"), check_h_scalar(cs, h0, "isometry_report h0")
     check_mesh("isometry report", *mesh_size(n_u, n_v, u_nodes, v_nodes), ISOMETRY_NODE_BYTES)

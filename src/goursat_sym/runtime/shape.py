@@ -28,8 +28,8 @@ from .budget import MESH_NODE_BYTES, check_mesh
 from .chunks import map_points
 from .compiled import CompiledSurface
 from .edge import z_slope
-from .grid import mesh_nodes, mesh_size
 from .meridian import anchor
+from .nodes import mesh_nodes, mesh_size
 from .quadrature import PiecewiseChebyshev, cumulative
 from .validate import check_h_scalar, check_u, check_v, operands
 
@@ -224,7 +224,7 @@ class ShapeEvaluator:
     def mesh(
         self, h: float, n_u: int | None = None, n_v: int | None = None, u_nodes: Any = None, v_nodes: Any = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Structured triangle mesh at deformation h on the nodes of :func:`~goursat_sym.runtime.grid.mesh_nodes`.
+        """Structured triangle mesh at deformation h on the nodes of :func:`~goursat_sym.runtime.nodes.mesh_nodes`.
 
         Grid lines lie on every fold, junction and tangency point; the other
         lines are spread by arc length (n_u, n_v default 64), or given

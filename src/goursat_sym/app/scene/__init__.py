@@ -75,7 +75,7 @@ from __future__ import annotations
 
 from .builtin import builtin_scene, list_builtin_scenes
 from .members import FamilyTable
-from .parse import load_scene, parse_scene
+from .reader import load_scene, parse_scene
 from .run import Scene
 from .spec import (
     OUTPUT_KINDS,

@@ -15,7 +15,7 @@ from importlib.resources.abc import Traversable
 from typing import Any
 
 from ...errors import SceneError
-from .parse import parse_scene
+from .reader import parse_scene
 from .run import Scene
 
 __all__ = ["builtin_scene", "list_builtin_scenes"]

@@ -57,7 +57,7 @@ _NONE = "nothing (the key is missing)"
 
 
 class ParserLike(Protocol):
-    """What :func:`parse_design` uses of the scene parser (:class:`goursat_sym.app.scene.parse._Parser`)."""
+    """What :func:`parse_design` uses of the scene parser (:class:`goursat_sym.app.scene.reader._Parser`)."""
 
     def error(self, key: str, expected: str, got: Any, fix: str, raw: bool = False) -> SceneError: ...
     def keys(self, table: dict, prefix: str, allowed: tuple[str, ...]) -> None: ...

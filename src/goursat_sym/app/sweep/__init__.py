@@ -36,8 +36,8 @@ persistent local processes), :mod:`.run` (:func:`sweep`).
 from __future__ import annotations
 
 from ...errors import SweepError
+from .dispatch import sweep
 from .pool import close_pool
-from .run import sweep
 from .table import Table
 
 __all__ = ["SweepError", "Table", "sweep", "close_pool"]

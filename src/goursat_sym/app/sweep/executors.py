@@ -27,7 +27,7 @@ from typing import Any
 
 from ...errors import SweepError
 from ...runtime.validate import check_h
-from .grid import describe_point
+from .parameter_grid import describe_point
 from .payload import Payload, open_payload
 from .pool import discard_pool, local_pool
 from .quantities import value_at

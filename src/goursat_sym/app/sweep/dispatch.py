@@ -25,7 +25,7 @@ from .executors import (
     run_on_executor,
     run_serial,
 )
-from .grid import describe_point, grid_points, member_values
+from .parameter_grid import describe_point, grid_points, member_values
 from .quantities import columns_of, needs_h, quantity_name, resolve
 from .table import Table
 

@@ -27,11 +27,8 @@ toward each zero of w down to the layer width (~ sqrt(h)) and, for tight rtol
 or small h, its sub-layer (~ h), at a ratio set by rtol; v panels graded toward
 the ends as h -> h_max.  Per cell the Kronrod-Gauss differences in u and in v
 estimate the error; the cells with the largest estimates are halved, each on
-its own, until the summed estimate is below rtol |Q| (the measured choices are
-in :func:`_bending_once`).  Why not ``scipy.integrate.cubature``: it bisects
-regions in both directions and needs ~10^4 subdivisions for the sqrt(h) line
-layer at h = 1e-4 (measured 18 s against milliseconds here); it serves as a
-reference in the tests instead.
+its own, until the summed estimate is below rtol |Q|.  ``scipy.integrate.cubature``, bisecting in
+both directions, is far slower on the sqrt(h) layer and serves as a test reference (docs/design-notes.md).
 """
 
 from __future__ import annotations
@@ -75,32 +72,8 @@ def density_weights(model: str, nu: float, prefix: str = "") -> dict[str, float]
 def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float, threads: int = 1) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on cells (:func:`.cubature.adapt`), from graded panels.
 
-    The error estimate is the unscaled Kronrod-Gauss difference per cell and
-    direction (:mod:`.cubature`): measured on 15 reference cases (sqrt(h)
-    layers at zeros of w, conical kinks at umbilics, h -> h_max, small h;
-    paper and Koiter densities; ``tests/test_energy_estimate.py`` runs a
-    subset) on the rungs rtol = 1e-2, 1e-4, ..., 1e-12 against the rtol 1e-14
-    value at 2.0x (fold_u3, h = 1.2, rtol 1e-2) to 10^7x the achieved error,
-    except at h = 1e-8, rtol 1e-12 on the tangent shell: 0.8x (paper) and
-    0.5x (Koiter) of an achieved 1.2e-12, where the density jitters by
-    1.5e-12 relative between neighbouring nodes (the old tensor-panel
-    integrator: 0.4x and 0.7x there).
-    Sharper estimates were measured and rejected because they understate the
-    error on some cells: QUADPACK's resasc (200 |K - G| / resasc)^1.5, per
-    cell or per line (20-80x more pessimistic in 2-D: cells where the density
-    varies strongly have large resasc); Berntsen-Espelid null rules (Legendre
-    coefficient decay, as DCUHRE): the conical kink at an umbilic gives
-    geometric decay on the coarse cell that holds it while |K - G| is the
-    error (true/|K - G| = 1.0 at a decay ratio 0.14), so no decay-based factor
-    below 1 is safe; a same-panel two-order estimate |Q_12 - Q_8| (40x
-    optimistic at h = 0.1: umbilic kinks make both orders agree while wrong).
-    The nodes come from the mesh instead: panels graded at
-    :func:`.panels.grading_ratio` (rtol) need no splitting, the sub-layer of
-    width ~h at a zero of w is graded a priori (:func:`.panels.u_breaks`), and
-    cells are split one by one (:func:`.cubature.mark`).  Measured on the
-    folded banana at rtol 1e-8: 36 450 nodes at h = 0.1 and 41 850 at
-    h = 1e-4, against 118 350 and 95 850 for tensor panels split within 1/4
-    of the largest error (same estimate, achieved error 1e-9 and 2e-10).
+    The grading, not a sharper error estimate, places the nodes (why and the measurements:
+    docs/design-notes.md, "The error estimate").
     """
     fn = grid_density(s, h, "bending", density_weights(model, nu), "bending density", threads)
     return surface_integral(s, h, fn, u_breaks(s, h, rtol), v_breaks(s, h), rtol, "bending energy")

@@ -78,7 +78,7 @@ def test_header_hash_versions_and_op_counts() -> None:
     assert "DO NOT EDIT" in text.splitlines()[0]
     assert f"# inputs-sha256: {codegen.inputs_hash(es)}" in text
     assert f"sympy {sp.__version__}" in text and "numba " in text
-    ops = [int(x) for x in re.findall(r"# ops: (\d+)", text)]
+    ops = [int(x) for x in re.findall(r"# Total ops: (\d+)\n    # Inputs", text)]
     n_kernels = len(re.findall(r"^def _\w+\(", text, re.M))
     assert len(ops) == n_kernels > 10 and min(ops) > 0
     assert codegen.module_status(ROOT / "generated" / "banana.py", es) == "ok"

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash"]
 
 #: Bump when the generated text changes for the same inputs.
-GENERATOR_VERSION = "3"
+GENERATOR_VERSION = "4"
 
 #: The files whose text determines the generated text (relative to the package).
 GENERATOR_SOURCES: tuple[str, ...] = (
@@ -38,6 +38,7 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "codegen/jetcode.py",
     "codegen/pointwise.py",
     "codegen/grid.py",
+    "codegen/layout.py",
     "runtime/blocks.py",
     "runtime/vecmath.py",
     "symbolic/derive.py",

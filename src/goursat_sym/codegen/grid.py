@@ -23,6 +23,7 @@ from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
 from .fragments import DECOR, concrete_family, cse_list, ops, param_lines, piece_inputs, rename_params, u3_zero
 from .jetcode import jet_code, output_lines
+from .layout import docstring
 from .printer import pycode
 
 __all__ = ["grid_source"]
@@ -65,10 +66,14 @@ def _part_source(
     jp, jr = sp.cse(
         [rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix), order="canonical"
     )
-    lines = [DECOR, f"def {signature}:", f"    # ops: {ops(jp, jr) + ops(repls, [])}"]
+    lines = [DECOR, f"def {signature}:", f"    # Total ops: {ops(jp, jr) + ops(repls, [])}"]
+    lines += ["    # Inputs: the parameters"]
     lines += param_lines([*jr, *(e for _, e in jp)], params)
+    lines += [f"    # Jets ({len(jp)} intermediate terms)"]
     lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
+    lines += [f"    # Intermediate terms ({len(repls)})"]
     lines += [f"    {a} = {pycode(e)}" for a, e in repls]
+    lines += ["    # Outputs: the values the row kernel reads (its argument a)"]
     lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
     return "\n".join(lines) + "\n"
 
@@ -98,12 +103,18 @@ def _row_source(
         DECOR,
         f"def {name}(a, v_a, h, params, {', '.join(outs)}):",
         f"    # ops: {n_ops} per grid node, {jc.pairs} sin/cos pairs",
+        f"    # Total ops: {n_ops + jc.hoisted_ops}",
+        f"    # Inputs (parameters) and hoisted constants ({jc.n_consts})",
     ]
     lines += ["    " + x for x in jc.pre]
+    lines += [f"    # Inputs: the values of the u node ({len(u_export)})"]
     lines += [f"    {x} = a[{i}]" for i, x in enumerate(u_export)]
     lines += ["    big = False", "    bad = False", "    for j in range(v_a.shape[0]):", "        v = v_a[j]"]
+    lines += [f"        # Jets ({jc.pairs} sin/cos pairs, {jc.n_terms} intermediate terms)"]
     lines += ["        " + x for x in jc.body]
+    lines += [f"        # Intermediate terms ({len(vo) + len(mx)})"]
     lines += [f"        {x} = {pycode(e)}" for x, e in (*vo, *mx)]
+    lines += ["        # Outputs: the rows o0, o1, ..."]
     lines += ["        " + x for x in output_lines(outs, red, "j")]
     lines.append("    return big + 2 * bad")
     return "\n".join(lines) + "\n", n_ops
@@ -151,13 +162,16 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
                 )
             )
     n_out = len(fam.outputs)
-    rows = ", ".join(f"out[{o}, i * nv:(i + 1) * nv]" for o in range(n_out))
+    rows = ", ".join(f"out[{o}, i * nv : (i + 1) * nv]" for o in range(n_out))
+    doc = (
+        f"Outputs {', '.join(fam.outputs)} on the rows ilo..ihi-1 of the grid u x v: out[:, i * len(v) + j]. "
+        "Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if "
+        "an output is not finite."
+    )
     lines = [
         DECOR,
         f"def {fname}_grid(pid, u, v, h, eps, params, out, ilo, ihi):",
-        f'    """Outputs {", ".join(fam.outputs)} on the rows ilo..ihi-1 of the grid u x v: out[:, i * len(v) + j]. '
-        "Returns status bits: 1 if an argument of sin/cos needs libm (then use the pointwise exact driver), 2 if "
-        'an output is not finite."""',
+        docstring(doc, 4),
         "    nv = v.shape[0]",
         "    status = 0",
         "    for i in range(ilo, ihi):",

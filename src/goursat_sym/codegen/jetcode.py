@@ -24,13 +24,18 @@ __all__ = ["JetCode", "jet_code", "output_lines"]
 
 @dataclass(frozen=True)
 class JetCode:
-    """Lines before the loop, lines of its body (both unindented), per-point op count, sin/cos pairs, hoisted ops."""
+    """Lines before the loop, lines of its body (both unindented), per-point op count, sin/cos pairs, hoisted ops.
+
+    ``n_consts``: hoisted constants and their shared terms; ``n_terms``: intermediate terms of the jets.
+    """
 
     pre: list[str]
     body: list[str]
     ops: int
     pairs: int
     hoisted_ops: int
+    n_consts: int = 0
+    n_terms: int = 0
 
 
 def jet_code(
@@ -54,7 +59,10 @@ def jet_code(
             body += [f"{t} = {pycode(e)}", f"big |= needs_libm({t})", f"{s}, {c} = sincos({t})"]
     body += [f"{s} = {pycode(e)}" for s, e in jpairs] + [f"{s} = {pycode(e)}" for s, e in zip(needed, jred)]
     n_ops = ops(jpairs, jred) + sum(ops(p, r) for (p, r), _ in staged)
-    return JetCode(pre, body, n_ops, sum(len(st) for st in stages), ops(cpairs, cred))
+    n_terms = len(jpairs) + sum(len(p) for (p, _), _ in staged)
+    return JetCode(
+        pre, body, n_ops, sum(len(st) for st in stages), ops(cpairs, cred), len(cpairs) + len(consts), n_terms
+    )
 
 
 def output_lines(outs: Sequence[str], exprs: Sequence[sp.Expr], index: str) -> list[str]:

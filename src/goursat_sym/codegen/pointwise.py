@@ -38,6 +38,7 @@ from ..kernelspec import Family
 from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
 from .hoist import shared_reciprocals
 from .jetcode import jet_code, output_lines
+from .layout import docstring
 from .printer import pycode
 
 __all__ = ["block_lines", "driver_source", "scalar_source", "exact_driver_source", "empty_family_source"]
@@ -69,11 +70,17 @@ def block_lines(
     per_point = jc.ops + ops(opairs, ored)
     i1, i2 = indent, indent + "    "
     lines = [f"{i1}# piece {k}: {per_point} ops per point, {jc.pairs} sin/cos pairs, {jc.hoisted_ops} per block"]
+    lines += [f"{i1}# Total ops: {per_point + jc.hoisted_ops}"]
+    lines += [f"{i1}# Inputs (parameters) and hoisted constants ({jc.n_consts})"]
     lines += [i1 + x for x in jc.pre]
     lines += [f"{i1}for i in range({arrays[0]}.shape[0]):"]
+    lines += [f"{i2}# Inputs: {', '.join(fam.args)}"]
     lines += [f"{i2}{a} = {arr}[i]" for a, arr in zip(fam.args, arrays)]
+    lines += [f"{i2}# Jets ({jc.pairs} sin/cos pairs, {jc.n_terms} intermediate terms)"]
     lines += [i2 + x for x in jc.body]
+    lines += [f"{i2}# Intermediate terms ({len(opairs)})"]
     lines += [f"{i2}{s} = {pycode(e)}" for s, e in opairs]
+    lines += [f"{i2}# Outputs: {', '.join(fam.outputs)}"]
     lines += [i2 + x for x in output_lines(outs, ored, "i")]
     return lines, per_point
 
@@ -109,7 +116,7 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
         f"Returns status bits: 1 if an argument of sin/cos needs libm (then run {fname}_exact), 2 if an output "
         "is not finite."
     )
-    lines = [DECOR, head, f'    """{doc}"""']
+    lines = [DECOR, head, docstring(doc, 4)]
     lines += [f"    b{j} = np.empty(BLOCK)" for j in range(len(arrays))]
     lines += [
         f"    bo = np.empty(({n_out}, BLOCK))",
@@ -160,7 +167,7 @@ def driver_source(fname: str, fam: Family, blocks: Sequence[list[str]]) -> str:
         else:
             lines.append(f"            x{j} = take({a}, c, m, idx, cnt, run, b{j})")
     lines += ["            if run:"]
-    lines += [f"                q{q} = out[{q}, c:c + m]" for q in range(n_out)]
+    lines += [f"                q{q} = out[{q}, c : c + m]" for q in range(n_out)]
     lines += ["            else:"]
     lines += [f"                q{q} = bo[{q}, :cnt]" for q in range(n_out)]
     for k in range(pieces):
@@ -177,11 +184,15 @@ def scalar_source(
     jpairs, jred = cse_list([rename_params(jets[s], params) for s in needed], "_j")
     opairs, ored = cse_list(outputs, "_x")
     n_ops = ops(jpairs, jred) + ops(opairs, ored)
-    lines = [DECOR, f"def _{fname}_{k}({', '.join(fam.args)}, params):", f"    # ops: {n_ops}"]
+    lines = [DECOR, f"def _{fname}_{k}({', '.join(fam.args)}, params):", f"    # Total ops: {n_ops}"]
+    lines += [f"    # Inputs: {', '.join(fam.args)} and the parameters"]
     lines += param_lines([*jred, *(x for _, x in jpairs)], params)
+    lines += [f"    # Jets of piece {k} ({len(jpairs)} intermediate terms)"]
     lines += [f"    {s} = {pycode(e)}" for s, e in jpairs]
     lines += [f"    {s} = {pycode(e)}" for s, e in zip(needed, jred)]
+    lines += [f"    # Intermediate terms ({len(opairs)})"]
     lines += [f"    {s} = {pycode(e)}" for s, e in opairs]
+    lines += [f"    # Outputs: {', '.join(fam.outputs)}"]
     # each output a local first: Numba cannot build a long tuple display whose items branch (conditional
     # expressions of Piecewise), measured at 42 outputs with numba 0.68
     lines += [f"    _r{q} = {pycode(e)}" for q, e in enumerate(ored)]

@@ -80,7 +80,7 @@ def kernel_source(mod: ModuleType, name: str) -> str:
 
 def kernel_ops(mod: ModuleType, family: str, piece: int) -> int:
     """The ``# ops: N`` comment of the libm scalar kernel ``_<family>_<piece>`` (checked against the OPS table)."""
-    m = re.search(r"# ops: (\d+)", kernel_source(mod, f"_{family}_{piece}"))
+    m = re.search(r"#(?: Total)? ops: (\d+)", kernel_source(mod, f"_{family}_{piece}"))
     if m is None:
         raise RuntimeError(f"expected a '# ops: N' comment in _{family}_{piece} of {mod.__file__}, got none")
     ops = int(m.group(1))

@@ -107,7 +107,7 @@ def test_the_file_hash_covers_every_byte_but_its_own_line() -> None:
     assert kernelfile.verified(data) == line.split()[-1].decode()
     for damaged in (
         data.replace(b"# module:", b"import os\n# module:", 1),  # a line in the header
-        data.replace(b"(generator 3)", b"(generator 4)", 1),  # a header comment edited
+        data.replace(b"DO NOT EDIT", b"do not edit", 1),  # a header comment edited
         data[:-1],
         data + b"\n",  # last byte removed, a byte appended
         data.replace(line, line + b"\n" + line, 1),

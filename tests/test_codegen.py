@@ -131,7 +131,7 @@ def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkey
     mod = s.kernels.module
     path = Path(mod.__file__)
     text = path.read_text()
-    assert path.parent == tmp_path and "FAMILIES = ('profile', 'theta', 'meridian')" in text
+    assert path.parent == tmp_path and 'FAMILIES = ("profile", "theta", "meridian")' in text
     for absent in ("def _curvature_", "def _forms_", "def _normal_", "def _bending_", "def bending_grid("):
         assert absent not in text  # points derived the shape families only
     assert mod.theta.signatures and mod.meridian.signatures and mod.profile.signatures
@@ -140,7 +140,7 @@ def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkey
     assert not list(families.glob("*.py"))
     s.curvatures(0.3, 0.1, 0.05)
     assert sorted(p.name for p in families.glob("*.py")) == ["curvature.py"]  # one file per later family
-    assert "FAMILIES = ('curvature',)" in (families / "curvature.py").read_text()
+    assert 'FAMILIES = ("curvature",)' in (families / "curvature.py").read_text()
     # a one-point call ran the libm driver (compiled now); the vectorised one waits for a large call
     assert mod.curvature_exact.signatures and not mod.curvature.signatures and getattr(mod, "forms", None) is None
     assert path.read_text() == text  # never rewritten: Numba's cache of the shape kernels stays valid

@@ -12,7 +12,7 @@ import sympy as sp
 
 from goursat_sym.codegen.emit import module_source
 from goursat_sym.codegen.expression_set import ExpressionSet
-from goursat_sym.codegen.layout import WIDTH, layout_statement
+from goursat_sym.codegen.layout import WIDTH, layout_lines, layout_statement
 from goursat_sym.codegen.printer import pycode
 from goursat_sym.symbolic.symbols import u, v
 
@@ -45,6 +45,14 @@ def test_layout_spaces_operators_and_drops_redundant_parentheses() -> None:
     assert layout_statement("q = out[0, c:c + m]") == "q = out[0, c : c + m]"
     assert layout_statement("return (_r0, _r1,)") == "return (_r0, _r1)"
     assert layout_statement("return (_r0,)") == "return (_r0,)"
+
+
+def test_layout_lines_keeps_trailing_comments_and_docstrings() -> None:
+    src = '    """Doc.\n\n    x = not code\n    """\n    return 2  # outputs not screened\n    y = (a*b)'
+    assert (
+        layout_lines(src)
+        == '    """Doc.\n\n    x = not code\n    """\n    return 2  # outputs not screened\n    y = a * b'
+    )
 
 
 def _ruff_diff(path: Path) -> str:

@@ -492,8 +492,25 @@ def layout_lines(source: str) -> str:
             out.append(line)
             continue
         indent = len(line) - len(body)
-        out.append(" " * indent + layout_statement(body, indent))
+        code, comment = _split_comment(body)
+        laid = layout_statement(code, indent)
+        if comment and "\n" not in laid and indent + len(laid) + 2 + len(comment) <= WIDTH:
+            laid += "  " + comment
+        elif comment:
+            raise NotImplementedError(f"layout: a trailing comment on a long statement: {body!r}")
+        out.append(" " * indent + laid)
     return "\n".join(out)
+
+
+def _split_comment(body: str) -> tuple[str, str]:
+    """A statement line's code and its trailing comment ('' if none)."""
+    import io
+    import tokenize
+
+    for tok in tokenize.generate_tokens(io.StringIO(body).readline):
+        if tok.type == tokenize.COMMENT:
+            return body[: tok.start[1]].rstrip(), tok.string
+    return body, ""
 
 
 def docstring(text: str, indent: int) -> str:

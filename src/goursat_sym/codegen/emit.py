@@ -8,7 +8,7 @@ blocks of points (``forms(pid, u, v, h, eps, params, out, lo, hi)``), and the
 libm variants (``_forms_0`` ..., ``forms_exact``), see
 :mod:`.pointwise`; the families of
 :data:`~goursat_sym.kernelspec.GRID_FAMILIES` also get a tensor-grid driver
-(:mod:`goursat_sym.codegen.grid`).
+(:mod:`goursat_sym.codegen.grid_driver`).
 
 The output is deterministic: fixed symbol order, fixed CSE naming
 (``sympy.cse(..., order="canonical")``), floats printed with ``repr``.  The
@@ -23,11 +23,9 @@ subset of the families (``FAMILIES``): the store writes the shape families
 first and each further family into a file of its own on first use.  Files
 are written atomically.
 
-Drivers are serial: measured on this 2-core machine with the OpenMP layer,
-a ``numba.prange`` driver cost ~6 ms of fixed overhead per call, and the
-energy integrator makes many small calls; threads are used one level up
-instead (:class:`goursat_sym.runtime.kernels.Kernels`: the drivers take a
-range ``lo, hi`` and are ``nogil``).
+Drivers are serial: a ``numba.prange`` driver's fixed cost per call outweighs its gain on the
+integrator's many small calls (docs/design-notes.md).  Threads are used one level up instead
+(:class:`goursat_sym.runtime.kernels.Kernels`: the drivers take a range ``lo, hi`` and are ``nogil``).
 """
 
 from __future__ import annotations
@@ -42,7 +40,7 @@ from ..kernelspec import GRID_FAMILIES, family_outputs
 from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
 from .fragments import concrete_family, piece_inputs
-from .grid import grid_source
+from .grid_driver import grid_source
 from .layout import layout_lines, layout_statement
 from .pointwise import block_lines, driver_source, empty_family_source, exact_driver_source, scalar_source
 

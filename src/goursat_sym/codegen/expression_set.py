@@ -37,7 +37,7 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "codegen/hoist.py",
     "codegen/jetcode.py",
     "codegen/pointwise.py",
-    "codegen/grid.py",
+    "codegen/grid_driver.py",
     "codegen/layout.py",
     "runtime/blocks.py",
     "runtime/vecmath.py",

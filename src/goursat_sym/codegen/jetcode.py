@@ -5,7 +5,7 @@
 body (sin/cos pairs from :func:`goursat_sym.runtime.vecmath.sincos` with the
 ``big`` flag, then the jets); :func:`output_lines` writes the outputs and ORs
 the ``bad`` flag.  Used by :mod:`.pointwise` (one loop per piece) and
-:mod:`goursat_sym.codegen.grid` (one loop per grid row).
+:mod:`goursat_sym.codegen.grid_driver` (one loop per grid row).
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ast
 from dataclasses import dataclass
+from typing import cast
 
 __all__ = ["WIDTH", "layout_statement", "layout_lines", "docstring"]
 
@@ -183,7 +184,7 @@ def _chain(e: ast.expr, level: int, out: list) -> None:
         out.append(e)
 
 
-def _join(items: list, sep: str, breakable: bool) -> object:
+def _join(items: list, sep: str | None, breakable: bool) -> object:
     """Operands separated by ``sep`` operators: breaks before the operators when breakable."""
     parts: list[object] = [items[0]]
     for op, x in zip(items[1::2], items[2::2]):
@@ -253,7 +254,7 @@ def _expr(e: ast.expr, breakable: bool) -> object:
     if isinstance(e, ast.Dict):
         if any(k is None for k in e.keys):
             raise NotImplementedError("layout: ** in a dict")
-        pairs = [(_expr(k, True), ": ", _expr(v, True)) for k, v in zip(e.keys, e.values)]
+        pairs = [(_expr(cast(ast.expr, k), True), ": ", _expr(v, True)) for k, v in zip(e.keys, e.values)]
         return _items(pairs, "{", "}", False, trailing=True)
     if isinstance(e, ast.Subscript):
         s = e.slice

@@ -59,7 +59,7 @@ every kernel family.
 
 Modules: :mod:`.spec` (the frozen specs and each output's schema), :mod:`.build` (the model,
 errors keyed), :mod:`.members` (the family's parameters, ``--set``, ``[sweep]``/``[fit]`` tables),
-:mod:`.parse` (TOML), :mod:`.design_table` (``[design]``), :mod:`.run` (:class:`Scene`, the files),
+:mod:`.reader` (TOML), :mod:`.design_table` (``[design]``), :mod:`.run` (:class:`Scene`, the files),
 :mod:`.info` (``goursat-sym info``), :mod:`.builtin` (shipped scenes).
 
 Examples

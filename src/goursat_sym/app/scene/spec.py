@@ -3,7 +3,7 @@
 Each output's options are stated once, here: a field of its dataclass made by :func:`count`,
 :func:`number`, :func:`flag`, :func:`choice`, :func:`poisson`, :func:`h_list` or
 :func:`v_values` carries its default and an :class:`Option` (its kind, bounds and the fix
-an error suggests); :func:`options` lists them.  The parser (:mod:`.parse`) reads this
+an error suggests); :func:`options` lists them.  The parser (:mod:`.reader`) reads this
 schema, checks each TOML value against it and builds the output by keyword; rules between
 options are the output's :meth:`Output.conflict`.  The values of a ``[surface]`` or of a
 family's table are checked by the model when it is built (:mod:`.build`).  Built directly, a

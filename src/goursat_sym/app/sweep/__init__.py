@@ -27,10 +27,10 @@ files travel with the tasks (:mod:`.payload`).  Warnings raised while evaluating
 :class:`~goursat_sym.errors.AccuracyWarning`) are collected in the worker and re-emitted by
 :func:`sweep`, in grid order, prefixed by the point.
 
-Modules: :mod:`.table` (the result), :mod:`.grid` (names, checked points, member values),
+Modules: :mod:`.table` (the result), :mod:`.parameter_grid` (names, checked points, member values),
 :mod:`.quantities` (what is evaluated), :mod:`.payload` (what tasks carry: family, quantity,
 options, kernel files), :mod:`.executors` (tasks and where they run), :mod:`.pool` (the
-persistent local processes), :mod:`.run` (:func:`sweep`).
+persistent local processes), :mod:`.dispatch` (:func:`sweep`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The ``[design]`` table of a scene and ``goursat-sym optimize``: parsing, keyed errors, the CLI's output and exit codes.
+"""The ``[design]`` table of a scene and ``goursat-sym optimize``: parsing, keyed errors, the CLI's output and
+exit codes.
 
 The CLI tests solve on :func:`design_stub.stub_family` registered as "banana" (the solver's wiring, not the
 banana's gradients: those are in tests/test_design_banana.py), so they take well under a second each

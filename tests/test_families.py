@@ -1,4 +1,6 @@
-"""Families: parameters with defaults and bounds, members, quantities with exact gradients; a new family in a few lines."""
+"""Families: parameters with defaults and bounds, members, quantities with exact gradients; a new family in a few
+lines.
+"""
 
 from __future__ import annotations
 

@@ -241,7 +241,8 @@ def test_cli_view(tmp_path, capsys) -> None:
         (
             dict(n_u=501, n_v=500, h=[0.0, 0.1, 0.2, 0.3]),
             ViewError,
-            f"expected at most {MAX_VERTEX_FRAMES:,} vertex-frames (vertices drawn x frames) for a browser, got 501 x 500 x "
+            f"expected at most {MAX_VERTEX_FRAMES:,} vertex-frames (vertices drawn x frames) "
+            "for a browser, got 501 x 500 x "
             "4 frames = 1,002,000",
         ),
     ],

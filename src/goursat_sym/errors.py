@@ -170,7 +170,9 @@ class CacheSecurityError(KernelError):
 
 
 class KernelCacheWarning(UserWarning):
-    """Numba's cache of a kernel could not be read (damaged: removed, compiled again) or saved (the call goes on uncached)."""
+    """Numba's cache of a kernel could not be read (damaged: removed, compiled again) or saved (the call goes on
+    uncached).
+    """
 
 
 class OutputError(GoursatError, OSError):
@@ -224,7 +226,9 @@ class MemoryBudgetError(GoursatError, MemoryError):
 
 
 class ExtraNotInstalledError(GoursatError, ImportError):
-    """An optional dependency is missing; the message names the extra to install (``pip install 'goursat_sym[...]'``)."""
+    """An optional dependency is missing; the message names the extra to install
+    (``pip install 'goursat_sym[...]'``).
+    """
 
 
 class SweepError(GoursatError, ValueError):

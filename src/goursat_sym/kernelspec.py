@@ -36,9 +36,10 @@ Outputs (columns of the driver's ``out`` array):
   column per output and free parameter p of the surface (``<output>__<p>``, parameter
   order of the module, so the columns depend on the surface: read them from the
   module's ``OUTPUTS``; ``bending_dp`` holds the outputs of the paper's density,
-  ``koiter_dp`` those of Koiter's, so a gradient computes only what its model needs), ``"h"`` the h-derivatives and ``"u"`` the u-derivatives along
-  one piece.  SymPy differentiates the base outputs in the jets, and the jets of each
-  piece in p (:mod:`goursat_sym.symbolic.sensitivity`).
+  ``koiter_dp`` those of Koiter's, so a gradient computes only what its model needs),
+  ``"h"`` the h-derivatives and ``"u"`` the u-derivatives along one piece.  SymPy
+  differentiates the base outputs in the jets, and the jets of each piece in p
+  (:mod:`goursat_sym.symbolic.sensitivity`).
 
 Gradient families (:data:`GRADIENT_FAMILIES`) are not part of a full model
 (:data:`ALL_FAMILIES`, what ``families=None`` generates): they are derived and

@@ -208,7 +208,9 @@ def file_bytes(n_nodes: int, fmt: str, mirror: bool = False, fields: bool = Fals
 
 
 def _write_atomic_mesh(meshio: Any, mesh: Any, path: Path, fmt: str, kwargs: dict[str, Any]) -> None:
-    """meshio writes the temporary file (its format from the suffix), :func:`~goursat_sym.atomic.replace_atomic` the rest."""
+    """meshio writes the temporary file (its format from the suffix), :func:`~goursat_sym.atomic.replace_atomic`
+    the rest.
+    """
     try:
         replace_atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format=fmt, **kwargs), suffix=f".tmp.{fmt}")
     except OutputError as exc:

@@ -45,7 +45,9 @@ def warn_large(cmd: str, files: Iterable[tuple[Path, int]], fix: str, stream: Te
 
 
 def warn_mesh(a: Any) -> int:
-    """``goursat-sym mesh``: the file of ``--out`` from ``--n-u``, ``--n-v``, ``--format`` (or the suffix), ``--mirror``."""
+    """``goursat-sym mesh``: the file of ``--out`` from ``--n-u``, ``--n-v``, ``--format`` (or the suffix),
+    ``--mirror``.
+    """
     fmt = str(a.format if a.format is not None else Path(a.out).suffix).lower().lstrip(".")
     if fmt not in MESH_FORMATS:
         return 0

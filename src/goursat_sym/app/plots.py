@@ -181,7 +181,8 @@ def plot_energy(surface: Any, hs: Any = None, ax: Any = None, force: bool = True
     hh = np.atleast_1d(np.asarray(default_h_grid(s) if hs is None else hs, dtype=np.float64))
     if hh.ndim != 1 or hh.size == 0:
         raise PlotError(
-            f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. Pass e.g. np.linspace(0, 0.2, 9)."
+            f"hs: expected a non-empty 1-D sequence of h values, got shape {hh.shape}. "
+            "Pass e.g. np.linspace(0, 0.2, 9)."
         )
     bend_kw: dict[str, Any] = {k: energy_kw[k] for k in ("nu", "B", "rtol", "model") if k in energy_kw}
     fold_kw: dict[str, Any] = {k: energy_kw[k] for k in ("sigma", "B", "rtol") if k in energy_kw}

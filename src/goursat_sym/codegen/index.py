@@ -106,7 +106,9 @@ def record(key: str, module: Path, sha: str, extra: dict[str, Any] | None = None
 
 
 def marked(key: str) -> bool:
-    """Whether :func:`mark` recorded ``key`` (an input text that parsed: see :func:`goursat_sym.model.piece.piece_marker`)."""
+    """Whether :func:`mark` recorded ``key`` (an input text that parsed: see
+    :func:`goursat_sym.model.piece.piece_marker`).
+    """
     try:
         return _read(entry_path(key)) == _MARK
     except (OSError, UnicodeDecodeError, ValueError):

@@ -156,7 +156,8 @@ def check_domain(
             if np.min(c2) <= 1e-24 * max(1.0, float(np.max(c2))):
                 i = int(np.argmin(c2))
                 raise DegenerateSurfaceError(
-                    f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} at u={float(uu[i])!r}. "
+                    f"piece {k}: expected U1'^2 + U2'^2 > 0 (a regular profile), got {c2[i]:.3g} "
+                    f"at u={float(uu[i])!r}. "
                     "Reparametrise the profile so that it never stops.",
                     field=paths[k] or None,
                 )

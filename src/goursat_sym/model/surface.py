@@ -422,7 +422,9 @@ class GoursatSurface:
         grad: bool = False,
         wrt: Any = None,
     ) -> Any:
-        """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`; ``grad=True``: see :meth:`total_energy`."""
+        """Bending energy, see :func:`goursat_sym.runtime.energy.bending_energy`; ``grad=True``: see
+        :meth:`total_energy`.
+        """
         if grad:
             return self._gradient("bending", h, wrt, return_error, nu=nu, B=B, rtol=rtol, model=model)
         return energy.bending_energy(

@@ -73,7 +73,8 @@ def select(pid, c, m, k, idx):
 
 @njit(**_OPTS)
 def take(src, c, m, idx, cnt, run, buf):
-    """The values of ``src`` for the call: ``src[c:c+m]`` when ``run``, else ``src[c + idx[:cnt]]`` gathered into ``buf``.
+    """The values of ``src`` for the call: ``src[c:c+m]`` when ``run``, else ``src[c + idx[:cnt]]`` gathered
+    into ``buf``.
 
     A ``src`` of length 1 is broadcast (``buf`` filled with its value).
     """

@@ -259,7 +259,9 @@ def _fold_value(val: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
 
 
 def _fold_scale(parts: Callable[[np.ndarray], tuple], vbr: np.ndarray) -> float:
-    """A size of the fold energy's derivatives: |g| summed over the initial v nodes, per unit length (absolute floor)."""
+    """A size of the fold energy's derivatives: |g| summed over the initial v nodes, per unit length (absolute
+    floor).
+    """
     return initial_size(lambda v: _fold_value(parts(v)[0]), vbr) / (vbr[-1] - vbr[0])
 
 

@@ -96,7 +96,8 @@ def surface_integral(
         warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
             f"(error estimate {err:.3g} for value {Q:.6g}, {err / max(abs(Q), 1e-300):.1e} relative); "
-            f"{_budget_cause(s, h, r.cells)} Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
+            f"{_budget_cause(s, h, r.cells)} "
+            f"Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
             AccuracyWarning,
         )
     elif r.status == "passes":

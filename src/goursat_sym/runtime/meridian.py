@@ -79,7 +79,8 @@ def h_max_gradient(
     ...                       v_range=(-1, 1), params={"a": 2.0})
     >>> c = s.compiled
     >>> hm, v, g = h_max_gradient(c.kernels, c.param_values, c.v_range)   # h_max = a^2 / tan(1)^2
-    >>> abs(v), round(hm, 12) == round(4 / math.tan(1) ** 2, 12), round(float(g[0]), 12) == round(4 / math.tan(1) ** 2, 12)
+    >>> (abs(v), round(hm, 12) == round(4 / math.tan(1) ** 2, 12),
+    ...  round(float(g[0]), 12) == round(4 / math.tan(1) ** 2, 12))
     (1.0, True, True)
     """
     hm, where = _minimum(kernels, params, v_range)

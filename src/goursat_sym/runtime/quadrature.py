@@ -290,7 +290,8 @@ _GK15 = _rule15()
 
 
 def gauss_kronrod(n: int = 15) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Kronrod nodes x (15,) ascending, Kronrod weights wk (15,), embedded Gauss weights wg (15,; 0 off the Gauss nodes).
+    """Kronrod nodes x (15,) ascending, Kronrod weights wk (15,), embedded Gauss weights wg (15,; 0 off the
+    Gauss nodes).
 
     The (7, 15) pair of QUADPACK (:data:`XGK15`, :data:`WGK15`, :data:`WG7`), read-only arrays; no SciPy
     import.  Only ``n = 15`` exists.

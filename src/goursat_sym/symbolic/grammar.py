@@ -54,10 +54,12 @@ its memory: a refusal comes in well under a second, a typical parse takes 0.05-0
 >>> u = sp.Symbol("u", real=True)
 >>> parse("2 + 0.3*cos(u)", "U1", {"u": u})
 3*cos(u)/10 + 2
->>> parse("2 + u.real", "U1", {"u": u})
+>>> parse("2 + u.real", "U1", {"u": u})  # doctest: +NORMALIZE_WHITESPACE
 Traceback (most recent call last):
 ...
-goursat_sym.errors.ExpressionError: U1: expected an expression of numbers, names, + - * / ** and the functions of goursat_sym.symbolic.grammar, got an attribute access at column 5 of '2 + u.real'. Fix: write plain names and calls of the listed functions only.
+goursat_sym.errors.ExpressionError: U1: expected an expression of numbers, names, + - * / ** and the functions
+of goursat_sym.symbolic.grammar, got an attribute access at column 5 of '2 + u.real'. Fix: write plain names and
+calls of the listed functions only.
 """
 
 from __future__ import annotations
@@ -160,7 +162,9 @@ def _digits(x: sp.Expr) -> int:
 
 
 def _exponent_constant(e: sp.Expr) -> sp.Expr:
-    """The rational part of an exponent that SymPy may compute with: ``e`` itself, or the constant of ``e = c + ...``."""
+    """The rational part of an exponent that SymPy may compute with: ``e`` itself, or the constant of
+    ``e = c + ...``.
+    """
     if e.is_Rational:
         return e
     if e.is_Add:
@@ -176,7 +180,9 @@ class _Builder:
         self.constants: set[tuple[object, ...]] = set()
 
     def constant(self, key: tuple[object, ...], node: ast.AST) -> None:
-        """Count a function value or fractional power of numbers (SymPy evaluates it in closed form); repeats are free."""
+        """Count a function value or fractional power of numbers (SymPy evaluates it in closed form); repeats are
+        free.
+        """
         self.constants.add(key)
         if len(self.constants) > MAX_CONSTANT_CALLS:
             raise self.src.error(

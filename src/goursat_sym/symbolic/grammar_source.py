@@ -41,7 +41,8 @@ MAX_LITERAL_EXPONENT = 100
 #: Most digits of a numerator or denominator in the result, and of a power of two numbers before it is computed.
 MAX_NUMBER_DIGITS = 300
 
-#: Most distinct function values and fractional powers of numbers only (SymPy looks for closed forms: up to 0.15 s each).
+#: Most distinct function values and fractional powers of numbers only (SymPy looks for closed forms: up to
+#: 0.15 s each).
 MAX_CONSTANT_CALLS = 12
 
 _LINES = re.compile(r"\r\n|\r|\n")  # the line ends of Python's tokenizer

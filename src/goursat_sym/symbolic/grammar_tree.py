@@ -83,7 +83,8 @@ _FLOAT_RE = re.compile(r"^(?P<int>[0-9_]*)(?:\.(?P<frac>[0-9_]*))?(?:[eE](?P<exp
 
 
 def decimal_parts(text: str) -> tuple[int, int, int, int] | None:
-    """(mantissa, exponent, digits written, exponent written) of a decimal literal: its value is mantissa * 10**exponent.
+    """(mantissa, exponent, digits written, exponent written) of a decimal literal: its value is
+    mantissa * 10**exponent.
 
     >>> decimal_parts("2.50e-3"), decimal_parts("5."), decimal_parts("1_000")
     ((250, -5, 3, -3), (5, 0, 1, 0), (1000, 0, 4, 0))
@@ -154,7 +155,8 @@ def canonical_text(text: str) -> str | None:
     tree is written in prefix form, each number as ``mantissa e exponent`` of its exact decimal
     value (never the float Python rounded it to).  Iterative: any accepted depth is safe.
 
-    >>> canonical_text("2+cos(u)") == canonical_text(" 2.0 + cos( u ) "), canonical_text("0.1") == canonical_text("0.10")
+    >>> (canonical_text("2+cos(u)") == canonical_text(" 2.0 + cos( u ) "),
+    ...  canonical_text("0.1") == canonical_text("0.10"))
     (True, True)
     >>> canonical_text("0.1") == canonical_text("0.1000000000000000055511151231257827"), canonical_text("u +")
     (False, None)

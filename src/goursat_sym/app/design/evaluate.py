@@ -192,7 +192,8 @@ class ShellEvaluator:
                 out = (h_max_value(self.family, sh), np.zeros(len(self.coordinates)))
             elif q is None or q.gradient is None:
                 raise DesignError(
-                    f"design h_max: expected the {self.family.name} family to give h_max's gradient in {list(self.wrt)} "
+                    f"design h_max: expected the {self.family.name} family to give h_max's gradient "
+                    f"in {list(self.wrt)} "
                     f"(an 'h_max' quantity with a gradient), got none, so h <= (1 - margin) h_max cannot be kept while "
                     "they vary. Fix: add an h_max quantity with a gradient to the family "
                     '(family.with_quantity(user_quantity("h_max", ..., gradient=...))), or fix those parameters.',

@@ -32,8 +32,9 @@ class KKTReport:
     ``multipliers_eq`` (free sign) and ``multipliers_ineq`` (>= 0, zero on inactive rows) are in
     the units of ``f`` over those of the constraints: ``grad f = J_eq^T lam + J_in^T mu`` on the
     free variables; ``multipliers_lower``/``multipliers_upper`` (>= 0, zero off the bound) are the
-    bounds', d f_min / d bound up to sign, in the units of ``f`` per unit of the variable.  ``active_lower``/``active_upper`` are indices of the variables at a bound,
-    ``active_ineq`` those of the active inequality rows.
+    bounds', d f_min / d bound up to sign, in the units of ``f`` per unit of the variable.
+    ``active_lower``/``active_upper`` are indices of the variables at a bound, ``active_ineq`` those
+    of the active inequality rows.
     """
 
     residual: float

@@ -142,12 +142,12 @@ def minimise(
     The answer must reach the scaled projected gradient of :func:`~.accuracy.certified_tolerance`:
     ``gradient_tol``, or 10 times the gradient's estimated error where that is larger (estimated at the
     first answer, and again at the last if it moved, against ``reference``: the same problem evaluated less
-    accurately; without one the gradients are taken as exact to rounding).  While it does not, the answer is polished by at most
-    ``polish_steps`` Newton steps on the active set (:func:`~.polish.newton_kkt_step`, gradients only: a
-    line search on values known to rtol cannot take the last digits), each kept only if it lowers the
-    projected gradient and keeps the constraint residual within ``residual_tol`` (or the residual before);
-    then the solver is restarted from there, at most ``restarts`` times and while that lowers the projected
-    gradient.  Counts and wall time add up over the runs.
+    accurately; without one the gradients are taken as exact to rounding).  While it does not, the answer
+    is polished by at most ``polish_steps`` Newton steps on the active set (:func:`~.polish.newton_kkt_step`,
+    gradients only: a line search on values known to rtol cannot take the last digits), each kept only if
+    it lowers the projected gradient and keeps the constraint residual within ``residual_tol`` (or the
+    residual before); then the solver is restarted from there, at most ``restarts`` times and while that
+    lowers the projected gradient.  Counts and wall time add up over the runs.
     """
     t0 = time.perf_counter()
     lo, hi = np.asarray(nlp.lower, dtype=float), np.asarray(nlp.upper, dtype=float)

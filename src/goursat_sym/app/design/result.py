@@ -75,7 +75,9 @@ class DesignResult:
 
     @property
     def criterion(self) -> str:
-        """``"gradient_tol"`` (the problem's tolerance) or ``"gradient accuracy"`` (the tolerance the gradient resolves)."""
+        """``"gradient_tol"`` (the problem's tolerance) or ``"gradient accuracy"`` (the tolerance the
+        gradient resolves).
+        """
         return "gradient_tol" if self.gradient_tol == self.problem.gradient_tol else "gradient accuracy"
 
     @property
@@ -234,7 +236,8 @@ class DesignResult:
             f"constraint residual {self.residual:.2e}, projected gradient {self.projected_gradient:.2e} "
             f"(scaled {self.projected_gradient_scaled:.2e})",
             f"{p.method}: {s.nit} iterations in {s.runs} run{'s' if s.runs > 1 else ''}, {s.polish_steps} Newton "
-            f"polishing step{'' if s.polish_steps == 1 else 's'}, objective at {s.nfev} points, its gradient at {s.ngev}, {s.restoration_steps} "
+            f"polishing step{'' if s.polish_steps == 1 else 's'}, objective at {s.nfev} points, "
+            f"its gradient at {s.ngev}, {s.restoration_steps} "
             f"restoration steps, {s.wall:.2f} s; {s.message}",
         ]
         return "\n".join(out)

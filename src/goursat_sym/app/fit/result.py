@@ -86,7 +86,8 @@ class FitResult:
             lines.append(f"{n:<{width}s} {self.value(n):22.15g} {se:10.3g}")
         d = self.distances
         lines.append(
-            f"rms {self.rms:.3g}, max distance {float(d.max(initial=0.0)):.3g} ({float(d.max(initial=0.0)) / max(self.size, 1e-300):.2g} "
+            f"rms {self.rms:.3g}, max distance {float(d.max(initial=0.0)):.3g} "
+            f"({float(d.max(initial=0.0)) / max(self.size, 1e-300):.2g} "
             f"of the surface's size {self.size:.4g}), {len(d)} points"
         )
         return "\n".join(lines)

@@ -70,7 +70,9 @@ def check_fit_budget(n: int, unknowns: int, what: str = "fit") -> None:
 
 
 def as_points(points: Any, what: str = "points") -> np.ndarray:
-    """``points`` as a finite float array (n, 3), or a :class:`~goursat_sym.errors.FitError` naming the first bad row."""
+    """``points`` as a finite float array (n, 3), or a :class:`~goursat_sym.errors.FitError` naming the first
+    bad row.
+    """
     try:
         arr = np.asarray(points, dtype=float)
     except (TypeError, ValueError) as exc:

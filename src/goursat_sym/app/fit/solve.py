@@ -271,7 +271,8 @@ def _check_rank(J: np.ndarray, names: tuple[str, ...], where: str) -> None:
         (f"the points do not move with {', '.join(zero)}" if zero else "")
         + ("; " if zero and combos else "")
         + (
-            f"they cannot see the change {'; '.join(combos[:2])}{f' (and {len(combos) - 2} more)' if len(combos) > 2 else ''}"
+            f"they cannot see the change {'; '.join(combos[:2])}"
+            f"{f' (and {len(combos) - 2} more)' if len(combos) > 2 else ''}"
             if combos
             else ""
         )

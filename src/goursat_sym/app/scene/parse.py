@@ -9,11 +9,13 @@ registered family, named after it) are checked by building the model once (:mod:
 :meth:`Scene.check` (:meth:`Scene.run` calls it first).  ``values`` (the command line's ``--set``)
 give some of the family's parameters new values before the member is built (:mod:`.members`).
 
->>> sc = parse_scene('[surface]\\nU1 = "2 + cos(u)"\\nU2 = "sin(u)"\\nV1 = "cos(v)"\\nV2 = "2*sin(v)"\\n'
-...                  'u_range = [0, 2]\\nv_range = [-1, 1]\\nfolds = [2.5]\\n[outputs]\\npoints = {h = 0.1}\\n')
+>>> text = ('[surface]\\nU1 = "2 + cos(u)"\\nU2 = "sin(u)"\\nV1 = "cos(v)"\\nV2 = "2*sin(v)"\\n'
+...         'u_range = [0, 2]\\nv_range = [-1, 1]\\nfolds = [2.5]\\n[outputs]\\npoints = {h = 0.1}\\n')
+>>> parse_scene(text)  # doctest: +NORMALIZE_WHITESPACE
 Traceback (most recent call last):
 ...
-goursat_sym.errors.SceneError: scene <scene>: surface.folds: expected positions strictly inside u_range=(0.0, 2.0), got 2.5. Move the fold inside the range or drop it.
+goursat_sym.errors.SceneError: scene <scene>: surface.folds: expected positions strictly inside u_range=(0.0, 2.0),
+got 2.5. Move the fold inside the range or drop it.
 """
 
 from __future__ import annotations

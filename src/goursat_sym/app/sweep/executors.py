@@ -139,7 +139,9 @@ def _run_task(payload: Payload, task: Task) -> list[PointResult]:
 
 
 def progress_bar(total: int, progress: bool | None) -> Any:
-    """A tqdm bar over ``total`` tasks, or None (``progress=None``: only when stderr is a terminal and tqdm is there)."""
+    """A tqdm bar over ``total`` tasks, or None (``progress=None``: only when stderr is a terminal and tqdm is
+    there).
+    """
     if progress is None:
         progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
         if not progress:

@@ -204,7 +204,9 @@ def _check_options(rtol: Any, workers: Any, chunk: Any) -> None:
 
 
 def _check_executor(executor: Any, client: Any, workers: Any) -> None:
-    """SweepError for an ``executor`` that is not a concurrent.futures.Executor, or given with ``client``/``workers``."""
+    """SweepError for an ``executor`` that is not a concurrent.futures.Executor, or given with
+    ``client``/``workers``.
+    """
     if executor is None:
         return
     if not isinstance(executor, Executor):

@@ -215,7 +215,8 @@ class Banana:
             if f == "jun2":
                 if self.u_jun2 <= self.u_jun1:
                     raise RangeError(
-                        f"banana fold='jun2': expected alpha2 < alpha1 (a C1r arc), got alpha1 = alpha2 = {self.alpha1!r}, "
+                        "banana fold='jun2': expected alpha2 < alpha1 (a C1r arc), "
+                        f"got alpha1 = alpha2 = {self.alpha1!r}, "
                         "where u_jun2 = u_jun1. Use fold='jun1'.",
                         field="fold",
                     )
@@ -270,7 +271,8 @@ class Banana:
         return tuple(float(self.surface.fold_angle(i, v, 0.0)) for i in range(len(self.folds)))
 
     def vertical_deformation(self, h: Any, grad: bool = False) -> Any:
-        """lambda(h) = z(v0, h) / z(v0, 0); ``grad=True``: ``(lambda, dlambda_dh, dlambda_dp)`` (:mod:`.banana_section`).
+        """lambda(h) = z(v0, h) / z(v0, 0); ``grad=True``: ``(lambda, dlambda_dh, dlambda_dp)``
+        (:mod:`.banana_section`).
 
         dlambda_dp is a dict over VARIABLES (R1, alpha1, alpha2, b entries 0: lambda reads the meridian only).
         """

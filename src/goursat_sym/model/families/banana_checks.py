@@ -40,7 +40,9 @@ def scalar(x: Any, what: str, error: type[GoursatError], fix: str) -> float:
 
 
 def checked_parameters(*values: Any) -> tuple[float, ...]:
-    """(R1, alpha1, alpha2, b, c, d, v0) as floats, checked: ParameterValueError for non-numbers, RangeError for the rest."""
+    """(R1, alpha1, alpha2, b, c, d, v0) as floats, checked: ParameterValueError for non-numbers, RangeError for
+    the rest.
+    """
     R1v, alpha1, alpha2, bv, cv, dv, v0 = (_number(n, x) for n, x in zip(_NAMES, values))
     for name, x in (("R1", R1v), ("b", bv), ("c", cv), ("d", dv)):
         if not (math.isfinite(x) and x > 0):

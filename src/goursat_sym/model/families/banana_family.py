@@ -211,7 +211,9 @@ class BananaFamily(Family):
         return super().describe(member)
 
     def motion(self, member: Banana) -> Motion:
-        """R1, alpha1, alpha2, b, c, d, v0: junctions, the closing point, folds and v ends move (:mod:`.banana_motion`)."""
+        """R1, alpha1, alpha2, b, c, d, v0: junctions, the closing point, folds and v ends move
+        (:mod:`.banana_motion`).
+        """
         return banana_motion(member)
 
 

@@ -123,7 +123,9 @@ def _each_h(h: Any, hh: np.ndarray, value: Callable[[float], float]) -> Any:
 
 
 def opening_area(sh: Any, h: Any, normalised: bool = False, grad: bool = False) -> Any:
-    """Delta S(h) (over Vol^(2/3) if ``normalised``), or ``(value, d_dh, d_dp)`` with ``grad``; arrays of h give arrays."""
+    """Delta S(h) (over Vol^(2/3) if ``normalised``), or ``(value, d_dh, d_dp)`` with ``grad``; arrays of h
+    give arrays.
+    """
     if not grad:
         hh = check_h(sh.surface.compiled, h)
         scale = _volume(sh) ** (2.0 / 3.0) if normalised else 1.0
@@ -155,7 +157,9 @@ def _meridian_motion(sh: Any) -> Motion:
 
 
 def vertical_deformation(sh: Any, h: Any, grad: bool = False) -> Any:
-    """lambda(h) = z(v0, h) / z(v0, 0), or ``(lambda, dlambda_dh, dlambda_dp)`` with ``grad``; arrays of h give arrays."""
+    """lambda(h) = z(v0, h) / z(v0, 0), or ``(lambda, dlambda_dh, dlambda_dp)`` with ``grad``; arrays of h
+    give arrays.
+    """
     s = sh.surface.compiled
     if not grad:
         return _each_h(h, check_h(s, h), lambda x: lambda_of(sh.v0, sh.c, sh.d, x))

@@ -7,10 +7,11 @@ The application layer (sweeps, design, fitting, scenes, views, the CLI) works on
 :class:`Quantity` with its columns, its value and, where the model has one, its exact
 gradient in the family's differentiable parameters and h.
 
-Two kinds are registered (:mod:`.registry`): the banana seedpod (:mod:`~goursat_sym.model.families.banana_family`) and any
-:class:`~goursat_sym.model.surface.GoursatSurface` with ``params`` (:mod:`~goursat_sym.model.families.surface_family`).
-A new family is a subclass that states its parameters and quantities and builds a member;
-``docs/architecture.md`` shows one in a few lines.
+Two kinds are registered (:mod:`.registry`): the banana seedpod
+(:mod:`~goursat_sym.model.families.banana_family`) and any
+:class:`~goursat_sym.model.surface.GoursatSurface` with ``params``
+(:mod:`~goursat_sym.model.families.surface_family`).  A new family is a subclass that states its
+parameters and quantities and builds a member; ``docs/architecture.md`` shows one in a few lines.
 
 Examples
 --------
@@ -223,7 +224,9 @@ class Order:
 
     A design keeps ``larger - smaller >= margin`` (a linear row named ``name``) while either is free.
 
-    >>> Order("alpha", "alpha2", "alpha1", "the middle arc vanishes at alpha1 = alpha2").holds({"alpha1": 0.7, "alpha2": 0.5})
+    >>> Order("alpha", "alpha2", "alpha1", "the middle arc vanishes at alpha1 = alpha2").holds(
+    ...     {"alpha1": 0.7, "alpha2": 0.5}
+    ... )
     True
     """
 

@@ -6,8 +6,8 @@ kernel module serves them all).  Quantities: the energies (``total``, ``bending`
 with exact gradients over the parameters), the actuation force (``force``, dE/dh), ``h_max``,
 the mesh isometry error (``isometry``: the largest relative edge-length and area changes of a
 64 x 64 mesh between h = 0 and h) and the fold angles at the middle of v_range
-(``fold_angles``); ``energy`` is another name of ``total``.  A user adds their own with :meth:`~.family.Family.with_quantity` and
-:func:`~.family.user_quantity`.
+(``fold_angles``); ``energy`` is another name of ``total``.  A user adds their own with
+:meth:`~.family.Family.with_quantity` and :func:`~.family.user_quantity`.
 
 >>> import goursat_sym as gs
 >>> s = gs.GoursatSurface(U1="1.2 + c*cos(u)", U2="sin(u)", V1="cos(v)", V2="1.5*sin(v)",

@@ -22,7 +22,7 @@ _EXPORTS: dict[str, str] = {
     "GoursatSurface": "goursat_sym.model.surface",
     "Piece": "goursat_sym.model.surface",
     "verify_isometry": "goursat_sym.model.surface",
-    "banana": "goursat_sym.model.families",
+    "banana": "goursat_sym.model.families.banana",
     "Family": "goursat_sym.model.families",
     "Parameter": "goursat_sym.model.families",
     "Quantity": "goursat_sym.model.families",

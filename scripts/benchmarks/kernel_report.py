@@ -33,7 +33,7 @@ from .expressions import family_exprs, symengine_lambdify
 
 __all__ = ["TARGET_LAMBDIFY", "TARGET_SYMENGINE", "run_kernel_report"]
 
-#: Issue 14's targets for the public ``s.curvatures`` call (per core).
+#: Targets for the public ``s.curvatures`` call (per core, N = 10^6).
 TARGET_LAMBDIFY = 10.0
 TARGET_SYMENGINE = 4.0
 
@@ -265,7 +265,7 @@ def _summary(
     print(f"| warm first call (load from Numba cache) | {warm['first_call']:.2f} s | | |")
     print(f"| warm import + load + first call | {warm['import'] + warm['load'] + warm['first_call']:.2f} s | | |")
     print(f"| max relative difference | {worst:.1e} | | |")
-    print("\nTargets (public s.curvatures, per core; issue 14 states them at N = 10^6):")
+    print("\nTargets (public s.curvatures, per core, at N = 10^6):")
     rl = lam / pub
     print(
         f"- >= {TARGET_LAMBDIFY:g}x sympy.lambdify with CSE: {rl:.2f}x -> "

@@ -1,6 +1,6 @@
 """Section 6: the targets, each measured value marked reached / not reached, and the measured profile of a miss.
 
-Issue 14's rows (the public ``curvatures`` call against ``lambdify(cse=True)``
+The rows (the public ``curvatures`` call against ``lambdify(cse=True)``
 and SymEngine LLVM at N = 10^6, per core; ``total_energy`` at rtol 1e-8 within
 5 ms per h value at h = 0.1 and 1e-4 on 1 and 2 threads; 100x nquad at equal
 achieved error in every matched row) and the earlier ones (warm start, linear

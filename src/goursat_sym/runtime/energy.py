@@ -42,7 +42,7 @@ from ..constants import SIGMA
 from ..errors import DivergenceWarning, EnergyError
 from ..warn import warn
 from .compiled import CompiledSurface
-from .fold_line import fold_parts
+from .fold_line import fold_integrals, fold_parts
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .meridian import flat_at
 from .panels import u_breaks, v_breaks
@@ -201,16 +201,7 @@ def fold_energy(
     """
     check_material(0.3, B, rtol, sigma)
     hh = check_h(s, h)
-    nf = len(s.folds)
-    vals = np.zeros(hh.shape + (nf,))
-    errs = np.zeros(hh.shape + (nf,))
-    for idx, hv in np.ndenumerate(hh):
-        if hv == 0.0:
-            continue
-        for i in range(nf):
-            r = _fold_once(s, i, float(hv), rtol)
-            vals[idx + (i,)] = 0.5 * B * sigma * r.value
-            errs[idx + (i,)] = 0.5 * B * sigma * r.error
+    vals, errs = fold_integrals(hh, len(s.folds), lambda i, hv: _fold_once(s, i, hv, rtol), 0.5 * B * sigma)
     return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 

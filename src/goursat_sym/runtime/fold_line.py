@@ -13,12 +13,32 @@ gradient all read the fold line through :func:`fold_sides`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .compiled import CompiledSurface
 from .fields import evaluate_flat
+from .integrals import Integral
 
-__all__ = ["fold_sides", "fold_parts"]
+__all__ = ["fold_sides", "fold_parts", "fold_integrals"]
+
+
+def fold_integrals(
+    hh: np.ndarray, n_folds: int, once: Callable[[int, float], Integral], scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Values and error estimates, shape ``hh.shape + (n_folds,)``, of ``scale * once(i, h)`` (0 at h = 0).
+
+    The loop that the fold energy and the fold force share: one line integral per fold and h.
+    """
+    vals, errs = np.zeros(hh.shape + (n_folds,)), np.zeros(hh.shape + (n_folds,))
+    for idx, hv in np.ndenumerate(hh):
+        if hv == 0.0:
+            continue
+        for i in range(n_folds):
+            r = once(i, float(hv))
+            vals[idx + (i,)], errs[idx + (i,)] = scale * r.value, scale * r.error
+    return vals, errs
 
 
 def fold_sides(s: CompiledSurface, i: int, v: np.ndarray, h: float, family: str) -> tuple[np.ndarray, np.ndarray]:

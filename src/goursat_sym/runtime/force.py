@@ -40,7 +40,7 @@ from ..errors import DivergenceWarning
 from ..warn import warn
 from .compiled import CompiledSurface
 from .energy import density_weights
-from .fold_line import fold_parts, fold_sides
+from .fold_line import fold_integrals, fold_parts, fold_sides
 from .integrals import Integral, grid_density, line_integral, surface_integral
 from .panels import u_breaks, v_breaks
 from .results import fold_out, shape_out
@@ -138,14 +138,7 @@ def fold_force(
     """
     check_material(0.3, B, rtol, sigma)
     hh = check_below_max(s, h, "fold force")
-    nf = len(s.folds)
-    vals, errs = np.zeros(hh.shape + (nf,)), np.zeros(hh.shape + (nf,))
-    for idx, hv in np.ndenumerate(hh):
-        if hv == 0.0:
-            continue
-        for i in range(nf):
-            r = _fold_once(s, i, float(hv), rtol)
-            vals[idx + (i,)], errs[idx + (i,)] = 0.5 * B * sigma * r.value, 0.5 * B * sigma * r.error
+    vals, errs = fold_integrals(hh, len(s.folds), lambda i, hv: _fold_once(s, i, hv, rtol), 0.5 * B * sigma)
     return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 

@@ -18,11 +18,14 @@ import difflib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from ...errors import SceneError
 from ...model.families.family import Family, Parameter
 from .build import scene_error, table_family
+
+if TYPE_CHECKING:
+    from .spec import MemberSpec, SurfaceSpec
 
 __all__ = ["FAMILY_TABLES", "FamilyTable", "parameter_names", "with_values", "parse_assignments"]
 
@@ -30,17 +33,7 @@ __all__ = ["FAMILY_TABLES", "FamilyTable", "parameter_names", "with_values", "pa
 FAMILY_TABLES: tuple[str, ...] = ("sweep", "fit")
 
 
-class SpecLike(Protocol):
-    """A scene's model spec (:class:`~.spec.SurfaceSpec` or :class:`~.spec.MemberSpec`)."""
-
-    @property
-    def table(self) -> str: ...
-    @property
-    def values(self) -> dict[str, Any]: ...
-    def with_values(self, values: Mapping[str, Any]) -> Any: ...
-
-
-def parameter_names(spec: SpecLike) -> tuple[str, ...]:
+def parameter_names(spec: SurfaceSpec | MemberSpec) -> tuple[str, ...]:
     """The names of the parameters of a scene's family, before its member is built.
 
     A ``[surface]``'s are its ``params``; a family member's those of the family its table names.
@@ -50,11 +43,11 @@ def parameter_names(spec: SpecLike) -> tuple[str, ...]:
     return table_family(spec.table).parameter_names
 
 
-def _where_set(spec: SpecLike) -> str:
+def _where_set(spec: SurfaceSpec | MemberSpec) -> str:
     return "surface.params" if spec.table == "surface" else spec.table
 
 
-def with_values(spec: SpecLike, values: Mapping[str, Any], where: str, source: str | None) -> Any:
+def with_values(spec: SurfaceSpec | MemberSpec, values: Mapping[str, Any], where: str, source: str | None) -> Any:
     """``spec`` with the parameters in ``values`` set (values are checked when the member is built).
 
     An unknown name raises :class:`~goursat_sym.errors.SceneError` (key ``surface.params``, or the

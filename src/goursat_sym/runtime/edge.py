@@ -35,11 +35,11 @@ LIMIT_FAMILIES = ("forms", "curvature", "normal")
 _INSIDE = 1e-9
 
 
-def at_edge(s: CompiledSurface, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
+def at_edge(cs: CompiledSurface, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
     """True where V2'^2 - h V1'^2 vanishes to rounding (flat arrays of one length)."""
-    m = s.kernels("meridian", s.param_values, vv, np.zeros_like(vv))
-    d1 = m[:, s.kernels.column("meridian", "V1_1")]
-    d2 = m[:, s.kernels.column("meridian", "V2_1")]
+    m = cs.kernels("meridian", cs.param_values, vv, np.zeros_like(vv))
+    d1 = m[:, cs.kernels.column("meridian", "V1_1")]
+    d2 = m[:, cs.kernels.column("meridian", "V2_1")]
     return (hh > 0) & (d2 * d2 - hh * d1 * d1 <= EDGE_RTOL * d2 * d2)
 
 

@@ -69,18 +69,18 @@ def density_weights(model: str, nu: float, prefix: str = "") -> dict[str, float]
     raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
 
 
-def _bending_once(s: CompiledSurface, h: float, rtol: float, model: str, nu: float, threads: int = 1) -> Integral:
+def _bending_once(cs: CompiledSurface, h: float, rtol: float, model: str, nu: float, threads: int = 1) -> Integral:
     """Adaptive tensor Gauss-Kronrod (7, 15) on cells (:func:`.cubature.adapt`), from graded panels.
 
     The grading, not a sharper error estimate, places the nodes (why and the measurements:
     docs/design-notes.md, "The error estimate").
     """
-    fn = grid_density(s, h, "bending", density_weights(model, nu), "bending density", threads)
-    return surface_integral(s, h, fn, u_breaks(s, h, rtol), v_breaks(s, h), rtol, "bending energy")
+    fn = grid_density(cs, h, "bending", density_weights(model, nu), "bending density", threads)
+    return surface_integral(cs, h, fn, u_breaks(cs, h, rtol), v_breaks(cs, h), rtol, "bending energy")
 
 
 def bending_energy(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     nu: float = 0.3,
     B: float = 1.0,
@@ -93,7 +93,7 @@ def bending_energy(
 
     Parameters
     ----------
-    s : CompiledSurface
+    cs : CompiledSurface
     h : float or array_like
         Deformation(s), 0 <= h <= h_max.
     nu : float
@@ -129,57 +129,57 @@ def bending_energy(
     check_material(nu, B, rtol)
     if model not in ("paper", "koiter"):
         raise EnergyError(f"model: expected 'paper' or 'koiter', got {model!r}. Pass model='paper'.")
-    hh = check_h(s, h)
+    hh = check_h(cs, h)
     vals = np.zeros(hh.shape)
     errs = np.zeros(hh.shape)
     for idx, hv in np.ndenumerate(hh):
         if hv == 0.0:
             continue
-        if diverges_at(s, float(hv)):
+        if diverges_at(cs, float(hv)):
             vals[idx] = math.inf
             continue
-        r = _bending_once(s, float(hv), rtol, model, nu, threads)
+        r = _bending_once(cs, float(hv), rtol, model, nu, threads)
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
         warn(
-            f"bending energy at h = h_max = {s.h_max!r}: +inf. {_flat_lines(s)} The other entries are unaffected; "
+            f"bending energy at h = h_max = {cs.h_max!r}: +inf. {_flat_lines(cs)} The other entries are unaffected; "
             "evaluate at h < h_max (e.g. 0.999 * h_max) for finite values.",
             DivergenceWarning,
         )
     return shape_out(vals, errs, np.ndim(h), return_error)
 
 
-def _flat_lines(s: CompiledSurface) -> str:
+def _flat_lines(cs: CompiledSurface) -> str:
     """Where z' = sqrt(V2'^2 - h V1'^2) vanishes at h_max and how the energy diverges, in the surface's own v."""
-    at = flat_at(s.kernels, s.param_values, s.v_range, s.h_max)
+    at = flat_at(cs.kernels, cs.param_values, cs.v_range, cs.h_max)
     where = " and ".join(f"v = {v:.6g}" for v in at)
-    if all(v in s.v_range for v in at):
+    if all(v in cs.v_range for v in at):
         ends = "the ends " if len(at) > 1 else "the end "
         return (
-            f"At h = h_max, V2'^2 - h V1'^2 vanishes at {ends}{where} of v_range={s.v_range!r}: the longitudinal "
+            f"At h = h_max, V2'^2 - h V1'^2 vanishes at {ends}{where} of v_range={cs.v_range!r}: the longitudinal "
             "curvature diverges like 1/sqrt(|v - v_end|) toward them, and E_b like log(1/delta) at "
             "h = h_max (1 - delta)."
         )
     return (
-        f"At h = h_max, V2'^2 - h V1'^2 vanishes at {where}, inside v_range={s.v_range!r}, where the longitudinal "
+        f"At h = h_max, V2'^2 - h V1'^2 vanishes at {where}, inside v_range={cs.v_range!r}, where the longitudinal "
         "curvature diverges."
     )
 
 
 # ----------------------------------------------------------------- folds
-def _fold_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+def _fold_integrand(cs: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """(cos(alpha/2) - cos(alpha0/2))^2 sqrt(G) at fold i, on v nodes."""
-    dc, _, sqrt_g = fold_parts(s, i, v, h)
+    dc, _, sqrt_g = fold_parts(cs, i, v, h)
     return dc**2 * sqrt_g
 
 
-def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
+def _fold_once(cs: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
     """Adaptive Gauss-Kronrod (7, 15) in v: the panels within 1/4 of the largest Kronrod-Gauss difference halved."""
-    return line_integral(lambda v: _fold_integrand(s, i, v, h), v_breaks(s, h), rtol, f"fold energy of fold {i}", h)
+    return line_integral(lambda v: _fold_integrand(cs, i, v, h), v_breaks(cs, h), rtol, f"fold energy of fold {i}", h)
 
 
 def fold_energy(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     sigma: float = SIGMA,
     B: float = 1.0,
@@ -200,13 +200,13 @@ def fold_energy(
     0.0
     """
     check_material(0.3, B, rtol, sigma)
-    hh = check_h(s, h)
-    vals, errs = fold_integrals(hh, len(s.folds), lambda i, hv: _fold_once(s, i, hv, rtol), 0.5 * B * sigma)
+    hh = check_h(cs, h)
+    vals, errs = fold_integrals(hh, len(cs.folds), lambda i, hv: _fold_once(cs, i, hv, rtol), 0.5 * B * sigma)
     return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 
 def total_energy(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     nu: float = 0.3,
     sigma: float = SIGMA,
@@ -217,6 +217,6 @@ def total_energy(
     threads: int = 1,
 ):
     """Bending plus the sum of fold energies (``threads``: see :func:`bending_energy`)."""
-    b, eb = bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True, threads=threads)
-    f, ef = fold_energy(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
+    b, eb = bending_energy(cs, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True, threads=threads)
+    f, ef = fold_energy(cs, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
     return (b + f, eb + ef) if return_error else b + f

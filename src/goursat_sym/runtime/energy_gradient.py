@@ -44,7 +44,7 @@ from .panels import u_breaks, v_breaks
 __all__ = ["bending_gradient", "fold_gradient", "energy_and_gradient"]
 
 
-def _stencil(s: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[float, float], ...]:
+def _stencil(cs: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[float, float], ...]:
     """(u_k, weight_k): the density's limit from ``side`` of u is sum_k weight_k f(u_k) (computed once per cut).
 
     At a junction or fold the piece and panel of that side give the limit: ((u, 1),).
@@ -54,61 +54,61 @@ def _stencil(s: CompiledSurface, h: float, u: float, side: str) -> tuple[tuple[f
     that puts w on the side's sign): the density is noisy very near the zero and varies on the scale h, and
     this step balances the two (error O((d / h)^3) ~ 1e-9; the measurements: ``docs/design-notes.md``).
     """
-    L = s.u_range[1] - s.u_range[0]
-    if not any(abs(u - z) <= 1e-12 * L for z in s.structure.tangency):
+    L = cs.u_range[1] - cs.u_range[0]
+    if not any(abs(u - z) <= 1e-12 * L for z in cs.structure.tangency):
         return ((u, 1.0),)
     sgn = -1.0 if side == "left" else 1.0
-    d = sgn * max(abs(_sign_step(s, u, side)), min(1e-6, 1e-3 * h) * L)
+    d = sgn * max(abs(_sign_step(cs, u, side)), min(1e-6, 1e-3 * h) * L)
     return ((u + d, 3.0), (u + 2 * d, -3.0), (u + 3 * d, 1.0))
 
 
 def _limit(
-    s: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str, v: np.ndarray
+    cs: CompiledSurface, h: float, coef: np.ndarray, stencil: tuple[tuple[float, float], ...], side: str, v: np.ndarray
 ) -> np.ndarray:
     """The weighted bending density's one-sided limit on v nodes from its :func:`_stencil`."""
-    return sum(w * _density(s, h, coef, x, side, v) for x, w in stencil)  # type: ignore[return-value]  # never empty
+    return sum(w * _density(cs, h, coef, x, side, v) for x, w in stencil)  # type: ignore[return-value]  # never empty
 
 
-def _density(s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, v: np.ndarray) -> np.ndarray:
+def _density(cs: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, v: np.ndarray) -> np.ndarray:
     """The weighted bending density at (u, v) from the piece and panel on ``side`` of u."""
-    st = s.structure
+    st = cs.structure
     x = np.array([u])
-    pid = s.piece_index(x, side=side)
+    pid = cs.piece_index(x, side=side)
     k = int(np.searchsorted(st.breaks, u, side="left" if side == "left" else "right")) - 1
     eps = np.array([float(st.eps[min(max(k, 0), len(st.eps) - 1)])])
-    out = s.kernels.grid("bending", s.param_values, pid, x, v, h, eps)
+    out = cs.kernels.grid("bending", cs.param_values, pid, x, v, h, eps)
     return out @ coef
 
 
-def _sign_step(s: CompiledSurface, z: float, side: str) -> float:
+def _sign_step(cs: CompiledSurface, z: float, side: str) -> float:
     """The smallest step d (signed toward ``side``) from the zero z of w with sign(w(z + d)) the side's own."""
-    L = s.u_range[1] - s.u_range[0]
+    L = cs.u_range[1] - cs.u_range[0]
     sgn = -1.0 if side == "left" else 1.0
     far = sgn * 1e-6 * L
-    want = np.sign(profile_at(s, "profile", z + far, side)["w"])
+    want = np.sign(profile_at(cs, "profile", z + far, side)["w"])
     d = 16 * np.finfo(float).eps * max(abs(z), L)
-    while d < abs(far) and np.sign(profile_at(s, "profile", z + sgn * d, side)["w"]) != want:
+    while d < abs(far) and np.sign(profile_at(cs, "profile", z + sgn * d, side)["w"]) != want:
         d *= 2
     return sgn * d
 
 
-def _cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
+def _cuts(cs: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
     """The interior cuts where the density may jump (junctions, folds) with their motion (n_variables,)."""
-    L = s.u_range[1] - s.u_range[0]
+    L = cs.u_range[1] - cs.u_range[0]
     cuts: list[tuple[float, np.ndarray]] = []
-    for i, f in enumerate(s.folds):
+    for i, f in enumerate(cs.folds):
         cuts.append((float(f), motion.folds[:, i]))
-    for i, j in enumerate(s.junctions):
+    for i, j in enumerate(cs.junctions):
         if not any(abs(j - c) <= 1e-12 * L for c, _ in cuts):
             cuts.append((float(j), motion.junctions[:, i]))
-    for z in s.structure.tangency:
+    for z in cs.structure.tangency:
         if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts):
-            cuts.append((float(z), zero_motion(s, motion, z)))
+            cuts.append((float(z), zero_motion(cs, motion, z)))
     return sorted(cuts, key=lambda c: c[0])
 
 
 def bending_gradient(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: float,
     motion: Motion,
     nu: float = 0.3,
@@ -122,38 +122,38 @@ def bending_gradient(
     """
     n = len(motion.names)
     weights = density_weights(model, nu)
-    base = np.array([weights.get(o, 0.0) for o in s.kernels.outputs("bending")])
+    base = np.array([weights.get(o, 0.0) for o in cs.kernels.outputs("bending")])
     family = "bending_dp" if model == "paper" else "koiter_dp"
-    cols = s.kernels.outputs(family)
-    ub, vb = u_breaks(s, h, rtol), v_breaks(s, h)
-    used = [k for k in range(len(s.param_names)) if np.any(motion.params[:, k] != 0)]
+    cols = cs.kernels.outputs(family)
+    ub, vb = u_breaks(cs, h, rtol), v_breaks(cs, h)
+    used = [k for k in range(len(cs.param_names)) if np.any(motion.params[:, k] != 0)]
     # the weights of the bending_dp columns per used parameter: (n_columns, m)
     coef = np.array(
         [
-            [weights.get(c.rsplit("__", 1)[0], 0.0) if c.endswith(f"__{s.param_names[k]}") else 0.0 for k in used]
+            [weights.get(c.rsplit("__", 1)[0], 0.0) if c.endswith(f"__{cs.param_names[k]}") else 0.0 for k in used]
             for c in cols
         ]
     )
 
     def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
-        raw = s.kernels.grid(family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf))
+        raw = cs.kernels.grid(family, cs.param_values, cs.piece_index(uf), uf, vf, h, cs.structure.eps_at(uf))
         return _checked(raw @ coef, "bending sensitivity density")
 
     lines: list[tuple[np.ndarray, Callable[[], tuple[float, float]]]] = []
-    a, b = s.u_range
-    for u, mv in _cuts(s, motion):
+    a, b = cs.u_range
+    for u, mv in _cuts(cs, motion):
         if np.any(mv != 0):
-            lines.append((mv, _jump(s, h, base, u, vb, rtol)))
+            lines.append((mv, _jump(cs, h, base, u, vb, rtol)))
     for e, (u, side, sign) in enumerate(((a, "right", -1.0), (b, "left", 1.0))):
         if np.any(motion.u_ends[:, e] != 0):
-            lines.append((sign * motion.u_ends[:, e], _side_line(s, h, base, u, side, vb, rtol)))
-    density = grid_density(s, h, "bending", weights, "bending density")
-    for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
+            lines.append((sign * motion.u_ends[:, e], _side_line(cs, h, base, u, side, vb, rtol)))
+    density = grid_density(cs, h, "bending", weights, "bending density")
+    for e, (v, sign) in enumerate(((cs.v_range[0], -1.0), (cs.v_range[1], 1.0))):
         if np.any(motion.v_ends[:, e] != 0):
-            lines.append((sign * motion.v_ends[:, e], _v_end_line(s, h, density, v, ub, rtol)))
+            lines.append((sign * motion.v_ends[:, e], _v_end_line(cs, h, density, v, ub, rtol)))
     grad, err = np.zeros(n), np.zeros(n)
     if used:
-        q, q_err = surface_integrals(s, h, fn, ub, vb, rtol, "bending energy gradient")
+        q, q_err = surface_integrals(cs, h, fn, ub, vb, rtol, "bending energy gradient")
         grad += motion.params[:, used] @ q
         err += np.abs(motion.params[:, used]) @ q_err
     for mv, line in lines:
@@ -171,15 +171,15 @@ def _checked(dens: np.ndarray, what: str) -> np.ndarray:
 
 
 def _jump(
-    s: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray, rtol: float
+    cs: CompiledSurface, h: float, coef: np.ndarray, u: float, vbr: np.ndarray, rtol: float
 ) -> Callable[[], tuple[float, float]]:
     """int (f(u-, v) - f(u+, v)) dv, to rtol of the larger of the jump and int |f(u+, v)| dv."""
-    left, right = _stencil(s, h, u, "left"), _stencil(s, h, u, "right")
+    left, right = _stencil(cs, h, u, "left"), _stencil(cs, h, u, "right")
 
     def run() -> tuple[float, float]:
-        size = initial_size(lambda v: _limit(s, h, coef, right, "right", v), vbr)
+        size = initial_size(lambda v: _limit(cs, h, coef, right, "right", v), vbr)
         r = line_integral(
-            lambda v: _limit(s, h, coef, left, "left", v) - _limit(s, h, coef, right, "right", v),
+            lambda v: _limit(cs, h, coef, left, "left", v) - _limit(cs, h, coef, right, "right", v),
             vbr,
             rtol,
             f"bending density jump at u={u!r}",
@@ -192,14 +192,14 @@ def _jump(
 
 
 def _side_line(
-    s: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray, rtol: float
+    cs: CompiledSurface, h: float, coef: np.ndarray, u: float, side: str, vbr: np.ndarray, rtol: float
 ) -> Callable[[], tuple[float, float]]:
     """int f(u, v) dv at an end u of u_range, the limit from inside."""
-    stencil = _stencil(s, h, u, side)
+    stencil = _stencil(cs, h, u, side)
 
     def run() -> tuple[float, float]:
         r = line_integral(
-            lambda v: _limit(s, h, coef, stencil, side, v), vbr, rtol, f"bending density at the end u={u!r}", h
+            lambda v: _limit(cs, h, coef, stencil, side, v), vbr, rtol, f"bending density at the end u={u!r}", h
         )
         return r.value, r.error
 
@@ -207,7 +207,7 @@ def _side_line(
 
 
 def _v_end_line(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: float,
     density: Callable[[np.ndarray, np.ndarray], np.ndarray],
     v: float,
@@ -272,16 +272,16 @@ def _select(rows: np.ndarray, cols: tuple[str, ...], suffix: str) -> np.ndarray:
 
 
 def fold_gradient(
-    s: CompiledSurface, h: float, motion: Motion, sigma: float, B: float = 1.0, rtol: float = 1e-8
+    cs: CompiledSurface, h: float, motion: Motion, sigma: float, B: float = 1.0, rtol: float = 1e-8
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sum over folds of dE_fo,i/dx for the variables of ``motion`` (shape (n,)) and its error estimate."""
     n = len(motion.names)
     grad, err = np.zeros(n), np.zeros(n)
-    used = [k for k in range(len(s.param_names)) if np.any(motion.params[:, k] != 0)]
-    vbr = v_breaks(s, h)
-    cols_p = s.kernels.outputs("fold_dp")
-    cols_u = s.kernels.outputs("fold_du")
-    for i in range(len(s.folds)):
+    used = [k for k in range(len(cs.param_names)) if np.any(motion.params[:, k] != 0)]
+    vbr = v_breaks(cs, h)
+    cols_p = cs.kernels.outputs("fold_dp")
+    cols_u = cs.kernels.outputs("fold_du")
+    for i in range(len(cs.folds)):
         cache: dict[bytes, tuple] = {}
 
         def parts(v: np.ndarray, i: int = i, cache: dict = cache) -> tuple:
@@ -290,16 +290,16 @@ def fold_gradient(
                 if len(cache) > 32:
                     cache.clear()
                 cache[key] = (
-                    fold_sides(s, i, v, h, "fold"),
-                    fold_sides(s, i, v, h, "fold_dp"),
-                    fold_sides(s, i, v, h, "fold_du") if np.any(motion.folds[:, i] != 0) else None,
+                    fold_sides(cs, i, v, h, "fold"),
+                    fold_sides(cs, i, v, h, "fold_dp"),
+                    fold_sides(cs, i, v, h, "fold_du") if np.any(motion.folds[:, i] != 0) else None,
                 )
             return cache[key]
 
         dirs: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
         for k in used:
 
-            def along(v: np.ndarray, p: str = s.param_names[k]) -> np.ndarray:
+            def along(v: np.ndarray, p: str = cs.param_names[k]) -> np.ndarray:
                 return _fold_direction(parts(v)[0], tuple(_select(r, cols_p, p) for r in parts(v)[1]))
 
             dirs.append((motion.params[:, k], along))
@@ -315,16 +315,16 @@ def fold_gradient(
             r = line_integral(fn, vbr, rtol, f"fold energy gradient of fold {i}", h, atol=atol)
             grad += mv * r.value
             err += np.abs(mv) * r.error
-        for e, (v, sign) in enumerate(((s.v_range[0], -1.0), (s.v_range[1], 1.0))):
+        for e, (v, sign) in enumerate(((cs.v_range[0], -1.0), (cs.v_range[1], 1.0))):
             if np.any(motion.v_ends[:, e] != 0):
-                g = float(_fold_value(fold_sides(s, i, np.array([v]), h, "fold"))[0])
+                g = float(_fold_value(fold_sides(cs, i, np.array([v]), h, "fold"))[0])
                 grad += sign * motion.v_ends[:, e] * g
     return 0.5 * B * sigma * grad, 0.5 * B * sigma * err
 
 
 # ------------------------------------------------------------------ public
 def energy_and_gradient(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     motion: Motion,
     h: float,
     kind: str,
@@ -348,13 +348,13 @@ def energy_and_gradient(
     grad = np.zeros(n)
     for part in parts:
         if part == "bending":
-            E += energy.bending_energy(s, h, nu=nu, B=B, rtol=rtol, model=model)
-            dh += force.bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model)
+            E += energy.bending_energy(cs, h, nu=nu, B=B, rtol=rtol, model=model)
+            dh += force.bending_force(cs, h, nu=nu, B=B, rtol=rtol, model=model)
             if h > 0 and n:
-                grad += bending_gradient(s, h, motion, nu=nu, B=B, rtol=rtol, model=model)[0]
-        elif s.folds:
-            E += energy.fold_energy(s, h, sigma=sigma, B=B, rtol=rtol)
-            dh += force.fold_force(s, h, sigma=sigma, B=B, rtol=rtol)
+                grad += bending_gradient(cs, h, motion, nu=nu, B=B, rtol=rtol, model=model)[0]
+        elif cs.folds:
+            E += energy.fold_energy(cs, h, sigma=sigma, B=B, rtol=rtol)
+            dh += force.fold_force(cs, h, sigma=sigma, B=B, rtol=rtol)
             if h > 0 and n:
-                grad += fold_gradient(s, h, motion, sigma, B=B, rtol=rtol)[0]
+                grad += fold_gradient(cs, h, motion, sigma, B=B, rtol=rtol)[0]
     return float(E), float(dh), grad

@@ -43,35 +43,35 @@ class Curvatures(NamedTuple):
 
 
 def evaluate_flat(
-    s: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray, side: int | None = None
+    cs: CompiledSurface, family: str, uu: np.ndarray, vv: np.ndarray, hh: np.ndarray, side: int | None = None
 ) -> np.ndarray:
     """Run ``family`` (or its rest variant where h == 0) on flat arrays.
 
     ``side=None``: piece, eps and tau of the interval containing u (half open);
     ``side=-1``: those of the interval just before a breakpoint u.
     """
-    st = s.structure
+    st = cs.structure
     if side == -1:
-        pid = s.piece_index(uu, side="left")
+        pid = cs.piece_index(uu, side="left")
         k = np.clip(st.interval(uu) - 1, 0, len(st.eps) - 1)
     else:
-        pid = s.piece_index(uu)
+        pid = cs.piece_index(uu)
         k = st.interval(uu)
-    out = np.empty((uu.size, len(s.kernels.outputs(family))))
+    out = np.empty((uu.size, len(cs.kernels.outputs(family))))
     rest = hh == 0.0
     if rest.any():
-        out[rest] = s.kernels(family + "_rest", s.param_values, uu[rest], vv[rest], st.tau[k[rest]], pid=pid[rest])
+        out[rest] = cs.kernels(family + "_rest", cs.param_values, uu[rest], vv[rest], st.tau[k[rest]], pid=pid[rest])
     de = ~rest
     if de.any():
-        out[de] = s.kernels(family, s.param_values, uu[de], vv[de], hh[de], st.eps[k[de]], pid=pid[de])
+        out[de] = cs.kernels(family, cs.param_values, uu[de], vv[de], hh[de], st.eps[k[de]], pid=pid[de])
     bad = np.asarray(~np.isfinite(out).all(axis=1))  # a row mask (NumPy stubs also allow a scalar)
     if bad.any():
-        _edge_or_raise(s, family, out, bad, uu, vv, hh, pid, st.eps[k], st.tau[k])
+        _edge_or_raise(cs, family, out, bad, uu, vv, hh, pid, st.eps[k], st.tau[k])
     return out
 
 
 def _edge_or_raise(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     family: str,
     out: np.ndarray,
     bad: np.ndarray,
@@ -85,7 +85,7 @@ def _edge_or_raise(
     """Replace non-finite rows on the edge V2'^2 = h V1'^2 by their limits (in place); raise for any other."""
     edge = np.zeros_like(bad)
     if family in LIMIT_FAMILIES:
-        edge[bad] = at_edge(s, vv[bad], hh[bad])
+        edge[bad] = at_edge(cs, vv[bad], hh[bad])
     other = bad & ~edge
     if other.any():
         i = int(np.argmax(other))
@@ -94,12 +94,12 @@ def _edge_or_raise(
             f"{float(vv[i])!r}, {float(hh[i])!r}). Check the surface's domain (degenerate points) or report it."
         )
     e = np.nonzero(edge)[0]
-    rest = s.kernels(family + "_rest", s.param_values, uu[e], vv[e], tau[e], pid=pid[e])
-    inside = s.kernels(family, s.param_values, uu[e], vv[e], inside_h(hh[e]), eps[e], pid=pid[e])
+    rest = cs.kernels(family + "_rest", cs.param_values, uu[e], vv[e], tau[e], pid=pid[e])
+    inside = cs.kernels(family, cs.param_values, uu[e], vv[e], inside_h(hh[e]), eps[e], pid=pid[e])
     out[e] = edge_limits(family, rest, inside)
 
 
-def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
+def evaluate(cs: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndarray:
     """Kernel ``family`` on broadcast (u, v, h); shape broadcast + (n_outputs,).
 
     The lean path (:func:`.locate.points`: one compiled pass checks and
@@ -109,42 +109,44 @@ def evaluate(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> np.ndar
     the (n_outputs,) + shape array of the driver: each output is contiguous.
     Checked against the memory budget first (:mod:`goursat_sym.runtime.budget`).
     """
-    _check_budget(s, family, u, v, h)
-    p = points(s, u, v, h)
+    _check_budget(cs, family, u, v, h)
+    p = points(cs, u, v, h)
     if p is None:
-        shape, (uu, vv, hh) = checked(s, u=u, v=v, h=h)
+        shape, (uu, vv, hh) = checked(cs, u=u, v=v, h=h)
         if uu.size == 0:
-            return np.empty(shape + (len(s.kernels.outputs(family)),))
-        out = evaluate_flat(s, family, uu, vv, hh)
+            return np.empty(shape + (len(cs.kernels.outputs(family)),))
+        out = evaluate_flat(cs, family, uu, vv, hh)
         return out.reshape(shape + (out.shape[1],))
     if p.rest:
-        rows, nonfinite = s.kernels.rows(family + "_rest", s.param_values, p.u, p.v, _ONE, pid=_PID0, locator=p.locator)
+        rows, nonfinite = cs.kernels.rows(
+            family + "_rest", cs.param_values, p.u, p.v, _ONE, pid=_PID0, locator=p.locator
+        )
     else:
-        rows, nonfinite = s.kernels.rows(family, s.param_values, p.u, p.v, p.h, _ONE, pid=_PID0, locator=p.locator)
+        rows, nonfinite = cs.kernels.rows(family, cs.param_values, p.u, p.v, p.h, _ONE, pid=_PID0, locator=p.locator)
     if nonfinite:
-        _lean_edges(s, family, rows, p)
+        _lean_edges(cs, family, rows, p)
     return np.moveaxis(rows.reshape((rows.shape[0],) + p.shape), 0, -1)
 
 
-def _check_budget(s: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> None:
+def _check_budget(cs: CompiledSurface, family: str, u: Any, v: Any, h: Any) -> None:
     """MemoryBudgetError when the outputs (and a general-path copy of the inputs) exceed the budget."""
     try:
         n = math.prod(np.broadcast_shapes(np.shape(u), np.shape(v), np.shape(h)))
     except ValueError:
         return  # the checks that follow name the mismatch
-    cols = len(s.kernels.outputs(family))
+    cols = len(cs.kernels.outputs(family))
     check_points(family, n, cols, copies=3 + cols)  # the general path: gathered inputs, a kernel output copy
 
 
-def _lean_edges(s: CompiledSurface, family: str, rows: np.ndarray, p: Points) -> None:
+def _lean_edges(cs: CompiledSurface, family: str, rows: np.ndarray, p: Points) -> None:
     """The lean path's non-finite rows: edge limits in place, or the general path's error."""
     out = rows.T
     bad = ~np.isfinite(out).all(axis=1)
     n = p.n
     uu, vv, hh = (np.broadcast_to(x, (n,)) for x in (p.u, p.v, p.h))
-    st = s.structure
+    st = cs.structure
     k = st.interval(uu)
-    _edge_or_raise(s, family, out, bad, uu, vv, hh, s.piece_index(uu), st.eps[k], st.tau[k])
+    _edge_or_raise(cs, family, out, bad, uu, vv, hh, cs.piece_index(uu), st.eps[k], st.tau[k])
 
 
 def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
@@ -152,17 +154,17 @@ def _frame_to_xyz(n: np.ndarray, th: np.ndarray) -> np.ndarray:
     return np.stack([n[:, 0] * c - n[:, 1] * si, n[:, 0] * si + n[:, 1] * c, n[:, 2]], axis=1)
 
 
-def normal(s: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
+def normal(cs: CompiledSurface, u: Any, v: Any, h: Any) -> np.ndarray:
     """Unit normal S_u x S_v / |S_u x S_v| in Cartesian coordinates, shape (..., 3), in chunks of points."""
     return map_points(
-        lambda uu, vv, hh: _frame_to_xyz(evaluate_flat(s, "normal", uu, vv, hh), shape_of(s).theta(uu, hh)),
-        operands(s, u=u, v=v, h=h),
+        lambda uu, vv, hh: _frame_to_xyz(evaluate_flat(cs, "normal", uu, vv, hh), shape_of(cs).theta(uu, hh)),
+        operands(cs, u=u, v=v, h=h),
         (3,),
         what="normal",
     )
 
 
-def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
+def fold_angle(cs: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
     """alpha_i(v, h) in [0, pi]: the angle between the normals on both sides of fold i.
 
     Both one-sided normals are taken at u = u_fold,i in the same moving frame
@@ -170,16 +172,18 @@ def fold_angle(s: CompiledSurface, i: int, v: Any, h: Any) -> np.ndarray:
     piece and eps before it, the side after uses those after it.
     alpha = atan2(|n- x n+|, n- . n+) is accurate for every angle.
     """
-    if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) or not 0 <= i < len(s.folds):
-        raise FoldError(f"fold index: expected an integer in [0, {len(s.folds)}), got {i!r}. Use 0 for the first fold.")
-    uf = s.folds[int(i)]
-    return map_points(lambda vv, hh: _fold_angle_flat(s, uf, vv, hh), operands(s, v=v, h=h), what="fold_angle")
+    if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) or not 0 <= i < len(cs.folds):
+        raise FoldError(
+            f"fold index: expected an integer in [0, {len(cs.folds)}), got {i!r}. Use 0 for the first fold."
+        )
+    uf = cs.folds[int(i)]
+    return map_points(lambda vv, hh: _fold_angle_flat(cs, uf, vv, hh), operands(cs, v=v, h=h), what="fold_angle")
 
 
-def _fold_angle_flat(s: CompiledSurface, uf: float, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
+def _fold_angle_flat(cs: CompiledSurface, uf: float, vv: np.ndarray, hh: np.ndarray) -> np.ndarray:
     uu = np.full(vv.shape, uf)
-    left = evaluate_flat(s, "normal", uu, vv, hh, side=-1)
-    right = evaluate_flat(s, "normal", uu, vv, hh)
+    left = evaluate_flat(cs, "normal", uu, vv, hh, side=-1)
+    right = evaluate_flat(cs, "normal", uu, vv, hh)
     cr = np.linalg.norm(np.cross(left, right), axis=1)
     dot = np.einsum("ij,ij->i", left, right)
     return np.arctan2(cr, dot)

@@ -50,7 +50,7 @@ __all__ = ["bending_force", "fold_force", "total_force"]
 
 
 def bending_force(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     nu: float = 0.3,
     B: float = 1.0,
@@ -62,7 +62,7 @@ def bending_force(
 
     Parameters
     ----------
-    s : CompiledSurface
+    cs : CompiledSurface
     h : float or array_like
         Deformation(s), 0 <= h < h_max.
     nu, B, rtol, model
@@ -83,21 +83,21 @@ def bending_force(
     """
     check_material(nu, B, rtol)
     weights = density_weights(model, nu, prefix="d_")
-    hh = check_below_max(s, h, "bending force")
+    hh = check_below_max(cs, h, "bending force")
     vals, errs = np.zeros(hh.shape), np.zeros(hh.shape)
     for idx, hv in np.ndenumerate(hh):
         if hv == 0.0:
-            vals[idx] = math.inf if s.structure.tangency else 0.0
+            vals[idx] = math.inf if cs.structure.tangency else 0.0
             continue
-        fn = grid_density(s, float(hv), "bending_dh", weights, "bending force density")
+        fn = grid_density(cs, float(hv), "bending_dh", weights, "bending force density")
         r = surface_integral(
-            s, float(hv), fn, u_breaks(s, float(hv), rtol), v_breaks(s, float(hv)), rtol, "bending force"
+            cs, float(hv), fn, u_breaks(cs, float(hv), rtol), v_breaks(cs, float(hv)), rtol, "bending force"
         )
         vals[idx], errs[idx] = B * r.value, B * r.error
     if np.isinf(vals).any():
         warn(
             f"bending force at h = 0: +inf. w = U1 U2' - U2 U1' vanishes at u = "
-            f"{', '.join(f'{z:.6g}' for z in s.structure.tangency)}, where theta_u changes across a layer of "
+            f"{', '.join(f'{z:.6g}' for z in cs.structure.tangency)}, where theta_u changes across a layer of "
             "width ~sqrt(h): E_b grows like sqrt(h) and dE_b/dh like h^(-1/2). The other entries are unaffected; "
             "evaluate at h > 0 for finite values.",
             DivergenceWarning,
@@ -105,24 +105,24 @@ def bending_force(
     return shape_out(vals, errs, np.ndim(h), return_error)
 
 
-def _fold_dh_integrand(s: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
+def _fold_dh_integrand(cs: CompiledSurface, i: int, v: np.ndarray, h: float) -> np.ndarray:
     """2 (c - c0) dc/dh sqrt(G) at fold i on v nodes (c = cos(alpha/2) = |n- + n+| / 2)."""
-    dc, m, sqrt_g = fold_parts(s, i, v, h)
-    left, right = fold_sides(s, i, v, h, "normal_dh")
+    dc, m, sqrt_g = fold_parts(cs, i, v, h)
+    left, right = fold_sides(cs, i, v, h, "normal_dh")
     mh = left + right
     nm = np.sqrt((m * m).sum(axis=0))
     ch = np.where(nm > 0, (m * mh).sum(axis=0) / np.where(nm > 0, 2 * nm, 1.0), 0.0)
     return 2 * dc * ch * sqrt_g
 
 
-def _fold_once(s: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
+def _fold_once(cs: CompiledSurface, i: int, h: float, rtol: float) -> Integral:
     return line_integral(
-        lambda v: _fold_dh_integrand(s, i, v, h), v_breaks(s, h), rtol, f"fold force density of fold {i}", h
+        lambda v: _fold_dh_integrand(cs, i, v, h), v_breaks(cs, h), rtol, f"fold force density of fold {i}", h
     )
 
 
 def fold_force(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     sigma: float = SIGMA,
     B: float = 1.0,
@@ -137,13 +137,13 @@ def fold_force(
     :class:`~goursat_sym.errors.DeformationError` at h = h_max, as :func:`bending_force`.
     """
     check_material(0.3, B, rtol, sigma)
-    hh = check_below_max(s, h, "fold force")
-    vals, errs = fold_integrals(hh, len(s.folds), lambda i, hv: _fold_once(s, i, hv, rtol), 0.5 * B * sigma)
+    hh = check_below_max(cs, h, "fold force")
+    vals, errs = fold_integrals(hh, len(cs.folds), lambda i, hv: _fold_once(cs, i, hv, rtol), 0.5 * B * sigma)
     return fold_out(vals, errs, np.ndim(h), per_fold, return_error)
 
 
 def total_force(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: Any,
     nu: float = 0.3,
     sigma: float = SIGMA,
@@ -153,7 +153,7 @@ def total_force(
     return_error: bool = False,
 ):
     """dE_total/dh = bending force + fold force: the actuation force (see the module docstring)."""
-    check_below_max(s, h, "actuation force")
-    b, eb = bending_force(s, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
-    f, ef = fold_force(s, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
+    check_below_max(cs, h, "actuation force")
+    b, eb = bending_force(cs, h, nu=nu, B=B, rtol=rtol, model=model, return_error=True)
+    f, ef = fold_force(cs, h, sigma=sigma, B=B, rtol=rtol, return_error=True)
     return (b + f, eb + ef) if return_error else b + f

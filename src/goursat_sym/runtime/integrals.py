@@ -54,14 +54,14 @@ class Integral:
 
 
 def grid_density(
-    s: CompiledSurface, h: float, family: str, weights: Mapping[str, float], what: str, threads: int = 1
+    cs: CompiledSurface, h: float, family: str, weights: Mapping[str, float], what: str, threads: int = 1
 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """``fn(u, v)``: sum of weights[name] x output ``name`` of ``family``'s grid driver on u x v (checked finite)."""
-    coef = np.array([weights.get(name, 0.0) for name in s.kernels.outputs(family)])
+    coef = np.array([weights.get(name, 0.0) for name in cs.kernels.outputs(family)])
 
     def fn(uf: np.ndarray, vf: np.ndarray) -> np.ndarray:
-        out = s.kernels.grid(
-            family, s.param_values, s.piece_index(uf), uf, vf, h, s.structure.eps_at(uf), threads=threads
+        out = cs.kernels.grid(
+            family, cs.param_values, cs.piece_index(uf), uf, vf, h, cs.structure.eps_at(uf), threads=threads
         )
         dens = out @ coef  # any memory layout of out; the result is contiguous
         if not math.isfinite(float(dens.sum())):
@@ -79,7 +79,7 @@ def grid_density(
 
 
 def surface_integral(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: float,
     fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
     ub: np.ndarray,
@@ -96,7 +96,7 @@ def surface_integral(
         warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {MAX_NODES} integrand evaluations "
             f"(error estimate {err:.3g} for value {Q:.6g}, {err / max(abs(Q), 1e-300):.1e} relative); "
-            f"{_budget_cause(s, h, r.cells)} "
+            f"{_budget_cause(cs, h, r.cells)} "
             f"Loosen rtol to {min(max(2 * err / max(abs(Q), 1e-300), 1e-14), 0.1):.0e} or more.",
             AccuracyWarning,
         )
@@ -109,7 +109,7 @@ def surface_integral(
 
 
 def surface_integrals(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: float,
     fn: Callable[[np.ndarray, np.ndarray], np.ndarray],
     ub: np.ndarray,
@@ -122,7 +122,7 @@ def surface_integrals(
     r, q, err = adapt_many(fn, ub, vb, rtol, MAX_NODES, MAX_ITER)
     if r.status != "ok":
         k = int(np.argmax(err / np.maximum(rtol * np.abs(q), 1e-300)))
-        cause = _budget_cause(s, h, Cells(r.cells.box, r.cells.q[:, k], r.cells.eu[:, k], r.cells.ev[:, k]))
+        cause = _budget_cause(cs, h, Cells(r.cells.box, r.cells.q[:, k], r.cells.eu[:, k], r.cells.ev[:, k]))
         warn(
             f"{what} at h={h!r}: rtol={rtol!r} not reached within {r.nodes} integrand evaluations (component {k}: "
             f"error estimate {err[k]:.3g} for value {q[k]:.6g}); {cause}",
@@ -170,18 +170,18 @@ def line_integral(
     return Integral(Q, err, nodes)
 
 
-def _budget_cause(s: CompiledSurface, h: float, cells: Cells) -> str:
+def _budget_cause(cs: CompiledSurface, h: float, cells: Cells) -> str:
     """Why the node budget ran out: where the largest cell error sits, and what makes it hard there."""
     ua, ub, va, vb = (float(x) for x in cells.box[int(np.argmax(cells.eu + cells.ev))])
     where = f"the largest error is in the cell u in [{ua:.6g}, {ub:.6g}], v in [{va:.6g}, {vb:.6g}]"
-    at_v_end = va <= s.v_range[0] or vb >= s.v_range[1]
-    if at_v_end and h > 0.5 * s.h_max:
+    at_v_end = va <= cs.v_range[0] or vb >= cs.v_range[1]
+    if at_v_end and h > 0.5 * cs.h_max:
         return (
-            f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={s.h_max:.6g}, "
+            f"{where}, at an end of v_range where V2'^2 - h V1'^2 is small: h is close to h_max={cs.h_max:.6g}, "
             "and the density there is only known to about eps / (V2'^2 - h V1'^2)."
         )
-    L = s.u_range[1] - s.u_range[0]
-    near = [z for z in s.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
+    L = cs.u_range[1] - cs.u_range[0]
+    near = [z for z in cs.structure.tangency if ua - 10 * math.sqrt(h) * L <= z <= ub + 10 * math.sqrt(h) * L]
     if near:
         return (
             f"{where}, next to the zero of w = U1 U2' - U2 U1' at u={near[0]:.6g}, where theta_u changes "

@@ -108,7 +108,7 @@ def _tol(a: float, b: float) -> float:
     return 1e-12 * max(1.0, abs(a), abs(b))
 
 
-def points(s: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
+def points(cs: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
     """The driver inputs for (u, v, h) on ``s``, or None for the general path; typed errors for bad input."""
     reals = [r for x in (u, v, h) if (r := real_dtype(x)) is not None]
     if len(reals) < 3:
@@ -124,16 +124,16 @@ def points(s: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
     if len(flat) < 3:
         return None
     fu, fv, fh = flat
-    st_ = s.structure
+    st_ = cs.structure
     rest_first = fh.shape[0] == 1 and fh[0] == 0.0
-    loc = locator(s.junctions, st_.breaks, st_.tau if rest_first else st_.eps)
+    loc = locator(cs.junctions, st_.breaks, st_.tau if rest_first else st_.eps)
     if loc is None:
         return None
-    (ua, ub), (va, vb) = s.u_range, s.v_range
-    hm = s.h_max if math.isfinite(s.h_max) else np.inf
+    (ua, ub), (va, vb) = cs.u_range, cs.v_range
+    hm = cs.h_max if math.isfinite(cs.h_max) else np.inf
     status = _scan(fu, fv, fh, ua, ub, va, vb, _tol(ua, ub), _tol(va, vb), hm)
     if status & _BAD:
-        check_u(s, u), check_v(s, v), check_h(s, h)  # raise with the general path's message
+        check_u(cs, u), check_v(cs, v), check_h(cs, h)  # raise with the general path's message
         return None
     if status & _CLIP or (status & _REST and status & _DEFORMED):
         return None

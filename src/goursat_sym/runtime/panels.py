@@ -48,25 +48,25 @@ def grading_ratio(rtol: float | None) -> float:
     return max(x / (2.0 + x), MIN_RATIO)
 
 
-def _profile(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
-    return s.kernels("profile", s.param_values, x, pid=s.piece_index(x))
+def _profile(cs: CompiledSurface, x: np.ndarray) -> np.ndarray:
+    return cs.kernels("profile", cs.param_values, x, pid=cs.piece_index(x))
 
 
-def _tangency_probes(s: CompiledSurface) -> tuple[tuple[float, float, tuple[tuple[np.ndarray, np.ndarray], ...]], ...]:
+def _tangency_probes(cs: CompiledSurface) -> tuple[tuple[float, float, tuple[tuple[np.ndarray, np.ndarray], ...]], ...]:
     """Per zero z of w: z, |U'|^2 at z, and per side the distances L 2^-k (k = 1 ... 54) inside u_range with |w| there.
 
     h-independent, so computed once per surface (``s.memo``) with one profile call.
     """
-    got = s.memo.get(_PROBES)
+    got = cs.memo.get(_PROBES)
     if got is not None:
         return got
-    L = s.u_range[1] - s.u_range[0]
+    L = cs.u_range[1] - cs.u_range[0]
     ks = L * 2.0 ** -np.arange(1, 55)
-    zs = np.asarray(s.structure.tangency, dtype=float)
+    zs = np.asarray(cs.structure.tangency, dtype=float)
     x = (zs[:, None, None] + np.array([1.0, -1.0])[None, :, None] * ks).reshape(-1)
-    inside = (x > s.u_range[0]) & (x < s.u_range[1])
+    inside = (x > cs.u_range[0]) & (x < cs.u_range[1])
     pts = np.concatenate([zs, x[inside]])
-    vals = _profile(s, pts) if pts.size else np.zeros((0, 7))
+    vals = _profile(cs, pts) if pts.size else np.zeros((0, 7))
     w = np.zeros(x.size)
     w[inside] = np.abs(vals[len(zs) :, 4])
     w, inside = w.reshape(len(zs), 2, ks.size), inside.reshape(len(zs), 2, ks.size)
@@ -74,7 +74,7 @@ def _tangency_probes(s: CompiledSurface) -> tuple[tuple[float, float, tuple[tupl
         (float(z), float(vals[i, 6]), tuple((ks[inside[i, j]], w[i, j][inside[i, j]]) for j in range(2)))
         for i, z in enumerate(zs)
     )
-    s.memo[_PROBES] = got
+    cs.memo[_PROBES] = got
     return got
 
 
@@ -87,7 +87,7 @@ def _sublayer_target(h: float, rtol: float | None, width: float) -> float | None
     return target if rtol < h or (not visible and rtol < 1e4 * h) else None
 
 
-def u_breaks(s: CompiledSurface, h: float, rtol: float | None = None) -> np.ndarray:
+def u_breaks(cs: CompiledSurface, h: float, rtol: float | None = None) -> np.ndarray:
     """u panels: breakpoints, then grading toward each zero of w down to its layer width.
 
     The density has a second, narrower layer there: the kink of its u
@@ -98,11 +98,11 @@ def u_breaks(s: CompiledSurface, h: float, rtol: float | None = None) -> np.ndar
     cannot see the sub-layer.  The grading ratio is :func:`grading_ratio` (rtol).
     Why graded a priori: ``docs/design-notes.md``.
     """
-    br = s.structure.breaks
-    L = s.u_range[1] - s.u_range[0]
+    br = cs.structure.breaks
+    L = cs.u_range[1] - cs.u_range[0]
     widths: dict[float, tuple[float, float | None]] = {}
     if h > 0:
-        for z, c2, sides in _tangency_probes(s):
+        for z, c2, sides in _tangency_probes(cs):
             thr = math.sqrt(h * c2)
             best = math.inf
             for d, w in sides:
@@ -119,13 +119,13 @@ def u_breaks(s: CompiledSurface, h: float, rtol: float | None = None) -> np.ndar
     return np.unique(np.array(pts))
 
 
-def v_breaks(s: CompiledSurface, h: float) -> np.ndarray:
+def v_breaks(cs: CompiledSurface, h: float) -> np.ndarray:
     """v panels: graded toward an end where V2'^2 - h V1'^2 is small (h near h_max)."""
-    a, b = s.v_range
+    a, b = cs.v_range
     L = b - a
     d = 1e-3 * L
     x = np.array([a, a + d, b - d, b])
-    m = s.kernels("meridian", s.param_values, x, np.zeros(4))
+    m = cs.kernels("meridian", cs.param_values, x, np.zeros(4))
     z2 = m[:, 3] ** 2 - h * m[:, 2] ** 2
     targets = []
     for e, i in ((0, 1), (3, 2)):

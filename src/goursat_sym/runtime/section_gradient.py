@@ -65,20 +65,20 @@ Rows = dict[str, np.ndarray]
 
 
 # ------------------------------------------------------------------ helpers
-def _rows(s: CompiledSurface, family: str, x: float | np.ndarray, *args: float, side: str = "right") -> Rows:
+def _rows(cs: CompiledSurface, family: str, x: float | np.ndarray, *args: float, side: str = "right") -> Rows:
     """The outputs of ``family`` at the points x (u or v), scalar extra arguments (h), by name."""
     xx = np.atleast_1d(np.asarray(x, dtype=float))
     extra = [np.array([float(a)]) for a in args]
     if family.startswith("meridian"):
-        rows, _ = s.kernels.rows(family, s.param_values, xx, *extra)
+        rows, _ = cs.kernels.rows(family, cs.param_values, xx, *extra)
     else:
-        rows, _ = s.kernels.rows(family, s.param_values, xx, *extra, pid=s.piece_index(xx, side=side))
-    return dict(zip(s.kernels.outputs(family), rows))
+        rows, _ = cs.kernels.rows(family, cs.param_values, xx, *extra, pid=cs.piece_index(xx, side=side))
+    return dict(zip(cs.kernels.outputs(family), rows))
 
 
-def _at(s: CompiledSurface, family: str, x: float, *args: float, side: str = "right") -> dict[str, float]:
+def _at(cs: CompiledSurface, family: str, x: float, *args: float, side: str = "right") -> dict[str, float]:
     """:func:`_rows` at one point, as floats (checked finite)."""
-    out = {k: float(v[0]) for k, v in _rows(s, family, x, *args, side=side).items()}
+    out = {k: float(v[0]) for k, v in _rows(cs, family, x, *args, side=side).items()}
     bad = [k for k, v in out.items() if not math.isfinite(v)]
     if bad:
         raise NonFiniteError(
@@ -88,24 +88,24 @@ def _at(s: CompiledSurface, family: str, x: float, *args: float, side: str = "ri
     return out
 
 
-def _signs(s: CompiledSurface, u: float, side: str) -> tuple[float, float]:
+def _signs(cs: CompiledSurface, u: float, side: str) -> tuple[float, float]:
     """(eps, tau) of the interval on ``side`` of the breakpoint (or end) u."""
-    st = s.structure
+    st = cs.structure
     k = int(np.argmin(np.abs(st.breaks - u)))
     i = min(max(k - 1 if side == "left" else k, 0), len(st.eps) - 1)
     return float(st.eps[i]), float(st.tau[i])
 
 
-def _cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
+def _cuts(cs: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
     """The interior u breaks (folds, junctions, zeros of w) with their motion (n_variables,)."""
-    L = s.u_range[1] - s.u_range[0]
-    cuts = [(float(f), motion.folds[:, i]) for i, f in enumerate(s.folds)]
-    for i, j in enumerate(s.junctions):
+    L = cs.u_range[1] - cs.u_range[0]
+    cuts = [(float(f), motion.folds[:, i]) for i, f in enumerate(cs.folds)]
+    for i, j in enumerate(cs.junctions):
         if not any(abs(j - c) <= 1e-12 * L for c, _ in cuts):
             cuts.append((float(j), motion.junctions[:, i]))
-    for z in s.structure.tangency:
-        if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts) and s.u_range[0] < z < s.u_range[1]:
-            cuts.append((float(z), zero_motion(s, motion, z)))
+    for z in cs.structure.tangency:
+        if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts) and cs.u_range[0] < z < cs.u_range[1]:
+            cuts.append((float(z), zero_motion(cs, motion, z)))
     return sorted(cuts, key=lambda c: c[0])
 
 
@@ -142,7 +142,7 @@ def _integrate(
 
 
 def _components(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     motion: Motion,
     density: Callable[[np.ndarray], np.ndarray],
     breaks: np.ndarray,
@@ -157,15 +157,15 @@ def _components(
     """
     fn = _memo(density)
     atol = max(0.5 * rtol * initial_size(fn, breaks), floor)
-    comp = np.zeros(len(s.param_names))
-    for k, p in enumerate(s.param_names):
+    comp = np.zeros(len(cs.param_names))
+    for k, p in enumerate(cs.param_names):
         if np.any(motion.params[:, k] != 0):
             comp[k] = _integrate(fn, k, breaks, rtol, f"{what} (d/d{p})", h, atol)
     return motion.params @ comp
 
 
 def _v_integral(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     motion: Motion,
     h: float,
     value: Callable[[Rows], np.ndarray],
@@ -178,19 +178,19 @@ def _v_integral(
 
     ``value`` and ``d_param`` read the merged rows of ``meridian`` and ``meridian_dp`` at h.
     """
-    va, vb = s.v_range
-    br = v_breaks(s, h)
+    va, vb = cs.v_range
+    br = v_breaks(cs, h)
     if lower is not None:
         br = np.unique(np.concatenate([[lower], br[br > lower]]))
 
     def rows(v: np.ndarray) -> Rows:
-        return {**_rows(s, "meridian", v, h), **_rows(s, "meridian_dp", v, h)}
+        return {**_rows(cs, "meridian", v, h), **_rows(cs, "meridian_dp", v, h)}
 
     total = _integrate(lambda v: value(rows(v)), None, br, rtol, what, h)
     grad = _components(
-        s,
+        cs,
         motion,
-        lambda v: np.array([d_param(m, p) for m in [rows(v)] for p in s.param_names]),
+        lambda v: np.array([d_param(m, p) for m in [rows(v)] for p in cs.param_names]),
         br,
         rtol,
         f"{what} gradient",
@@ -204,7 +204,7 @@ def _v_integral(
 
 
 def _v_plain(
-    s: CompiledSurface,
+    cs: CompiledSurface,
     h: float,
     value: Callable[[Rows], np.ndarray],
     rtol: float,
@@ -212,45 +212,45 @@ def _v_plain(
     lower: float | None = None,
 ) -> float:
     """int value dv over v_range (from ``lower``), value reading ``meridian`` and ``meridian_dh`` at h."""
-    br = v_breaks(s, h)
+    br = v_breaks(cs, h)
     if lower is not None:
         br = np.unique(np.concatenate([[lower], br[br > lower]]))
     return _integrate(
-        lambda v: value({**_rows(s, "meridian", v, h), **_rows(s, "meridian_dh", v, h)}), None, br, rtol, what, h
+        lambda v: value({**_rows(cs, "meridian", v, h), **_rows(cs, "meridian_dh", v, h)}), None, br, rtol, what, h
     )
 
 
 # ------------------------------------------------------------------ volume
-def rest_area_gradient(s: CompiledSurface, motion: Motion, rtol: float = RTOL) -> tuple[float, np.ndarray]:
+def rest_area_gradient(cs: CompiledSurface, motion: Motion, rtol: float = RTOL) -> tuple[float, np.ndarray]:
     """(A, dA/dx) of the signed rest area A = int_a^b tau w du (module docstring)."""
-    st = s.structure
-    a, b = s.u_range
-    br = u_breaks(s, 0.0, rtol)
+    st = cs.structure
+    a, b = cs.u_range
+    br = u_breaks(cs, 0.0, rtol)
 
     def tw(x: np.ndarray) -> np.ndarray:
-        return st.tau_at(x) * _rows(s, "profile", x)["w"]
+        return st.tau_at(x) * _rows(cs, "profile", x)["w"]
 
     def tw_p(x: np.ndarray) -> np.ndarray:
-        dp, tau = _rows(s, "profile_dp", x), st.tau_at(x)
-        return np.array([tau * dp[f"w__{p}"] for p in s.param_names])
+        dp, tau = _rows(cs, "profile_dp", x), st.tau_at(x)
+        return np.array([tau * dp[f"w__{p}"] for p in cs.param_names])
 
     def side(u: float, sd: str) -> float:
-        return _signs(s, u, sd)[1] * _at(s, "profile", u, side=sd)["w"]
+        return _signs(cs, u, sd)[1] * _at(cs, "profile", u, side=sd)["w"]
 
     A = _integrate(tw, None, br, rtol, "rest area", 0.0)
-    grad = _components(s, motion, tw_p, br, rtol, "rest area gradient", 0.0)
-    for c, mv in _cuts(s, motion):
+    grad = _components(cs, motion, tw_p, br, rtol, "rest area gradient", 0.0)
+    for c, mv in _cuts(cs, motion):
         grad = grad + (side(c, "left") - side(c, "right")) * mv
     grad = grad + side(b, "left") * motion.u_ends[:, 1] - side(a, "right") * motion.u_ends[:, 0]
     return A, grad
 
 
-def volume_gradient(s: CompiledSurface, motion: Motion, rtol: float = RTOL) -> tuple[float, np.ndarray]:
+def volume_gradient(cs: CompiledSurface, motion: Motion, rtol: float = RTOL) -> tuple[float, np.ndarray]:
     """(Vol, dVol/dx) of Vol = |A M|, M = int V1^2 V2' dv (h-free: no d/dh)."""
-    check_topology(s, motion, "volume gradient")
-    A, dA = rest_area_gradient(s, motion, rtol)
+    check_topology(cs, motion, "volume gradient")
+    A, dA = rest_area_gradient(cs, motion, rtol)
     M, dM = _v_integral(
-        s,
+        cs,
         motion,
         0.0,
         lambda m: m["V1"] ** 2 * m["V2_1"],
@@ -264,65 +264,67 @@ def volume_gradient(s: CompiledSurface, motion: Motion, rtol: float = RTOL) -> t
 
 # ------------------------------------------------------------------ closing angle
 def closing_angle_gradient(
-    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+    cs: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
 ) -> tuple[float, float, np.ndarray]:
     """(theta, d theta/dh, d theta/dx) of theta(b, h), b = u_range[1] moving (module docstring); 0 <= h < h_max.
 
     At h = 0 with a zero of w on u_range d theta/dh is infinite (:func:`log_coefficient`): refused.
     """
-    st = s.structure
-    a, b = s.u_range
-    names = s.param_names
-    if h == 0.0 and _zeros_inside(s):
+    st = cs.structure
+    a, b = cs.u_range
+    names = cs.param_names
+    if h == 0.0 and _zeros_inside(cs):
         raise DeformationError(
             f"closing angle gradient: expected h > 0 where w = U1 U2' - U2 U1' vanishes on "
-            f"u_range (at u={_zeros_inside(s)[0]!r}), got h=0.0: d theta/dh ~ C log(1/h) "
+            f"u_range (at u={_zeros_inside(cs)[0]!r}), got h=0.0: d theta/dh ~ C log(1/h) "
             "diverges there. Evaluate at h > 0."
         )
-    br = u_breaks(s, h, rtol)
-    theta = float(shape_of(s).theta(b, h))
-    d_rest, theta_u0 = rest_angle_gradient(s, motion, b)
+    br = u_breaks(cs, h, rtol)
+    theta = float(shape_of(cs).theta(b, h))
+    d_rest, theta_u0 = rest_angle_gradient(cs, motion, b)
 
     def rest_p(pr: Rows, dp: Rows, tau: np.ndarray) -> np.ndarray:  # d(tau w / P)/dp = eps d|theta_u(0)|/dp
         P, w = pr["P"], pr["w"]
         return np.array([tau * (dp[f"w__{p}"] * P - w * dp[f"P__{p}"]) / (P * P) for p in names])
 
     def eD_p(x: np.ndarray) -> np.ndarray:
-        pr, dp = _rows(s, "profile", x), _rows(s, "profile_dp", x)
-        th, tp = _rows(s, "theta", x, h), _rows(s, "theta_dp", x, h)
+        pr, dp = _rows(cs, "profile", x), _rows(cs, "profile_dp", x)
+        th, tp = _rows(cs, "theta", x, h), _rows(cs, "theta_dp", x, h)
         eps, f, F = st.eps_at(x), th["f"], th["f_theta_u_abs"]
         X_p = np.array([eps * (tp[f"f_theta_u_abs__{p}"] * f - F * tp[f"f__{p}"]) / (f * f) for p in names])
         return X_p - rest_p(pr, dp, st.tau_at(x))
 
     def eD_h(x: np.ndarray) -> np.ndarray:
-        th, tdh = _rows(s, "theta", x, h), _rows(s, "theta_dh", x, h)
+        th, tdh = _rows(cs, "theta", x, h), _rows(cs, "theta_dh", x, h)
         f = th["f"]
         return st.eps_at(x) * (tdh["f_theta_u_abs__h"] * f - th["f_theta_u_abs"] * tdh["f__h"]) / (f * f)
 
     def eD(u: float, sd: str) -> float:
-        return _signs(s, u, sd)[0] * _at(s, "theta", u, h, side=sd)["dtheta_u"]
+        return _signs(cs, u, sd)[0] * _at(cs, "theta", u, h, side=sd)["dtheta_u"]
 
     # eps D_p is a difference of O(1) terms: its rounding floor sets the smallest useful tolerance.
     floor = (
-        64 * _EPS * initial_size(lambda x: rest_p(_rows(s, "profile", x), _rows(s, "profile_dp", x), st.tau_at(x)), br)
+        64
+        * _EPS
+        * initial_size(lambda x: rest_p(_rows(cs, "profile", x), _rows(cs, "profile_dp", x), st.tau_at(x)), br)
     )
     grad = d_rest + theta_u0 * motion.u_ends[:, 1]  # total derivative of theta(b, 0)
     if h > 0:
-        grad = grad + _components(s, motion, eD_p, br, rtol, "closing angle gradient", h, floor)
-        for c, mv in _cuts(s, motion):
+        grad = grad + _components(cs, motion, eD_p, br, rtol, "closing angle gradient", h, floor)
+        for c, mv in _cuts(cs, motion):
             grad = grad + (eD(c, "left") - eD(c, "right")) * mv  # eps D jumps at folds only
         grad = grad + eD(b, "left") * motion.u_ends[:, 1] - eD(a, "right") * motion.u_ends[:, 0]
     d_h = _integrate(eD_h, None, br, rtol, "closing angle d/dh", h)
     return theta, d_h, grad
 
 
-def _zeros_inside(s: CompiledSurface) -> list[float]:
-    a, b = s.u_range
+def _zeros_inside(cs: CompiledSurface) -> list[float]:
+    a, b = cs.u_range
     L = b - a
-    return [z for z in s.structure.tangency if a + 1e-12 * L < z < b - 1e-12 * L]
+    return [z for z in cs.structure.tangency if a + 1e-12 * L < z < b - 1e-12 * L]
 
 
-def log_coefficient(s: CompiledSurface) -> float:
+def log_coefficient(cs: CompiledSurface) -> float:
     """C of d theta(b, h)/dh ~ C log(1/h) as h -> 0: sum over zeros z of w and their sides of eps c2 / (4 P |w_u|).
 
     Near a zero, f^2 theta_u^2 = w^2 / P + (U.U')^2 h / (P (P + h)) (isometry: f_u^2 + f^2 theta_u^2 = c2), so
@@ -330,16 +332,16 @@ def log_coefficient(s: CompiledSurface) -> float:
     eps c2 / (4 P |w_u|) log(1/h).  A tangent fold's two sides cancel (eps flips, |w_u| is continuous).
     """
     C = 0.0
-    for z in _zeros_inside(s):
+    for z in _zeros_inside(cs):
         for sd in ("left", "right"):
-            pr, du = _at(s, "profile", z, side=sd), _at(s, "profile_du", z, side=sd)
-            C += _signs(s, z, sd)[0] * pr["c2"] / (4 * pr["P"] * abs(du["w__u"]))
+            pr, du = _at(cs, "profile", z, side=sd), _at(cs, "profile_du", z, side=sd)
+            C += _signs(cs, z, sd)[0] * pr["c2"] / (4 * pr["P"] * abs(du["w__u"]))
     return C
 
 
 # ------------------------------------------------------------------ opening
-def _check_u3(s: CompiledSurface, what: str) -> None:
-    if s.has_u3:
+def _check_u3(cs: CompiledSurface, what: str) -> None:
+    if cs.has_u3:
         raise GradientError(
             f"{what}: expected a surface with U3 = 0 (y = V1 f sin theta at the closing line), got "
             "U3 != 0. The opening-area gradient covers U3 = 0 profiles only."
@@ -347,29 +349,29 @@ def _check_u3(s: CompiledSurface, what: str) -> None:
 
 
 def opening_gradient(
-    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+    cs: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
 ) -> tuple[float, float, np.ndarray]:
     """(Delta S, d Delta S/dh, d Delta S/dx) at 0 <= h < h_max (module docstring; U3 = 0).
 
     At h = 0 with a zero of w on u_range, Delta S ~ K h log(1/h) and d Delta S/dh = sign(K) inf, returned with
     a :class:`~goursat_sym.errors.DivergenceWarning` (K = f cos theta J C, :func:`log_coefficient`).
     """
-    _check_u3(s, "opening area gradient")
-    check_topology(s, motion, "opening area gradient")
-    b = s.u_range[1]
-    zero = h == 0.0 and bool(_zeros_inside(s))
-    pr, dp, du = (_at(s, fam, b, side="left") for fam in ("profile", "profile_dp", "profile_du"))
+    _check_u3(cs, "opening area gradient")
+    check_topology(cs, motion, "opening area gradient")
+    b = cs.u_range[1]
+    zero = h == 0.0 and bool(_zeros_inside(cs))
+    pr, dp, du = (_at(cs, fam, b, side="left") for fam in ("profile", "profile_dp", "profile_du"))
     f = math.sqrt(pr["P"] + h)
     if zero:
-        theta = float(shape_of(s).theta(b, 0.0))
-        d_rest, theta_u0 = rest_angle_gradient(s, motion, b)
+        theta = float(shape_of(cs).theta(b, 0.0))
+        d_rest, theta_u0 = rest_angle_gradient(cs, motion, b)
         th_h, th_x = 0.0, d_rest + theta_u0 * motion.u_ends[:, 1]  # th_h unused: d/dh is the divergent limit
     else:
-        theta, th_h, th_x = closing_angle_gradient(s, motion, h, rtol)
-    P_x = motion.params @ np.array([dp[f"P__{p}"] for p in s.param_names]) + du["P__u"] * motion.u_ends[:, 1]
+        theta, th_h, th_x = closing_angle_gradient(cs, motion, h, rtol)
+    P_x = motion.params @ np.array([dp[f"P__{p}"] for p in cs.param_names]) + du["P__u"] * motion.u_ends[:, 1]
     f_x, f_h = P_x / (2 * f), 1.0 / (2 * f)
     J, J_x = _v_integral(
-        s,
+        cs,
         motion,
         h,
         lambda m: m["V1"] * (m["V2_1"] + m["dz_v"]),
@@ -377,12 +379,12 @@ def opening_gradient(
         rtol,
         "opening meridian integral",
     )
-    J_h = _v_plain(s, h, lambda m: m["V1"] * m["dz_v__h"], rtol, "opening meridian integral d/dh")
-    sn, cs = math.sin(theta), math.cos(theta)
+    J_h = _v_plain(cs, h, lambda m: m["V1"] * m["dz_v__h"], rtol, "opening meridian integral d/dh")
+    sn, cn = math.sin(theta), math.cos(theta)
     y = f * sn
-    y_x = f_x * sn + f * cs * th_x
+    y_x = f_x * sn + f * cn * th_x
     if zero:
-        K = f * cs * J * log_coefficient(s)
+        K = f * cn * J * log_coefficient(cs)
         if K == 0.0:
             raise DeformationError(
                 "opening area gradient: expected h > 0, got h=0.0 where the log(1/h) terms of the "
@@ -392,35 +394,35 @@ def opening_gradient(
         warn(
             f"opening area gradient at h=0: d Delta S/dh = {'+' if K > 0 else '-'}inf: Delta S ~ K h log(1/h) "
             f"with K = {K:.6g}, from the ~sqrt(h) layers at the zeros of w at u="
-            f"{', '.join(f'{z:.6g}' for z in _zeros_inside(s))}. The other entries are finite; evaluate at "
+            f"{', '.join(f'{z:.6g}' for z in _zeros_inside(cs))}. The other entries are finite; evaluate at "
             "h > 0 for a finite d/dh.",
             DivergenceWarning,
         )
         return y * J, math.copysign(math.inf, K), y_x * J + y * J_x
-    y_h = f_h * sn + f * cs * th_h
+    y_h = f_h * sn + f * cn * th_h
     return y * J, y_h * J + y * J_h, y_x * J + y * J_x
 
 
 def normalised_opening_gradient(
-    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+    cs: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
 ) -> tuple[float, float, np.ndarray]:
     """(Delta S / Vol^(2/3), d/dh, d/dx): the quotient rule on :func:`opening_gradient` and :func:`volume_gradient`."""
-    S, S_h, S_x = opening_gradient(s, motion, h, rtol)
-    V, V_x = volume_gradient(s, motion, rtol)
+    S, S_h, S_x = opening_gradient(cs, motion, h, rtol)
+    V, V_x = volume_gradient(cs, motion, rtol)
     k = V ** (-2.0 / 3.0)
     return S * k, S_h * k, (S_x - (2.0 / 3.0) * S * V_x / V) * k
 
 
 # ------------------------------------------------------------------ lambda
 def lambda_gradient(
-    s: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
+    cs: CompiledSurface, motion: Motion, h: float, rtol: float = RTOL
 ) -> tuple[float, float, np.ndarray]:
     """(lambda, d lambda/dh, d lambda/dx) of lambda = (z(v1, h) - z(v_a, h)) / (V2(v1) - V2(v_a)), 0 <= h < h_max.
 
     v1 = v_range[1], v_a = :func:`.meridian.anchor` (fixed unless it is v_range[0]).
     """
-    va, vb = s.v_range
-    lo = anchor(s.v_range)
+    va, vb = cs.v_range
+    lo = anchor(cs.v_range)
     if not lo < vb:
         raise GradientError(
             f"lambda gradient: expected the z anchor {lo!r} below v_range[1]={vb!r}, got none. "
@@ -428,7 +430,7 @@ def lambda_gradient(
         )
     lower = None if lo == va else lo  # None: the anchor is the (moving) lower end of v_range
     Z, Z_x = _v_integral(
-        s,
+        cs,
         motion,
         h,
         lambda m: m["V2_1"] + m["dz_v"],
@@ -437,11 +439,11 @@ def lambda_gradient(
         "lambda meridian rise",
         lower=lower,
     )
-    Z_h = _v_plain(s, h, lambda m: m["dz_v__h"], rtol, "lambda meridian rise d/dh", lower=lower)
-    top, bot = _at(s, "meridian", vb, 0.0), _at(s, "meridian", lo, 0.0)
-    dtop, dbot = _at(s, "meridian_dp", vb, 0.0), _at(s, "meridian_dp", lo, 0.0)
+    Z_h = _v_plain(cs, h, lambda m: m["dz_v__h"], rtol, "lambda meridian rise d/dh", lower=lower)
+    top, bot = _at(cs, "meridian", vb, 0.0), _at(cs, "meridian", lo, 0.0)
+    dtop, dbot = _at(cs, "meridian_dp", vb, 0.0), _at(cs, "meridian_dp", lo, 0.0)
     H0 = top["V2"] - bot["V2"]
-    H0_x = motion.params @ np.array([dtop[f"V2__{p}"] - dbot[f"V2__{p}"] for p in s.param_names])
+    H0_x = motion.params @ np.array([dtop[f"V2__{p}"] - dbot[f"V2__{p}"] for p in cs.param_names])
     H0_x = H0_x + top["V2_1"] * motion.v_ends[:, 1] - (bot["V2_1"] * motion.v_ends[:, 0] if lo == va else 0.0)
     lam = Z / H0
     return lam, Z_h / H0, (Z_x - lam * H0_x) / H0

@@ -73,34 +73,34 @@ def _frame(theta: np.ndarray, a_r: np.ndarray, a_t: np.ndarray, a_z: np.ndarray 
     return np.stack([a_r * c - a_t * s, a_r * s + a_t * c, a_z], axis=-1)
 
 
-def _flat(s: CompiledSurface, u: Any, v: Any) -> tuple[np.ndarray, np.ndarray]:
-    uu, vv = check_u(s, u).ravel(), check_v(s, v).ravel()
+def _flat(cs: CompiledSurface, u: Any, v: Any) -> tuple[np.ndarray, np.ndarray]:
+    uu, vv = check_u(cs, u).ravel(), check_v(cs, v).ravel()
     if uu.shape != vv.shape:
         uu, vv = (x.ravel() for x in np.broadcast_arrays(uu, vv))
     return uu, vv
 
 
-def _rows(s: CompiledSurface, family: str, x: np.ndarray, *args: float, side: str = "right") -> dict[str, np.ndarray]:
+def _rows(cs: CompiledSurface, family: str, x: np.ndarray, *args: float, side: str = "right") -> dict[str, np.ndarray]:
     """``family``'s outputs by name at the points x (u or v), scalar extra arguments."""
     extra = [np.array([float(a)]) for a in args]
     if family.startswith("meridian"):
-        rows, _ = s.kernels.rows(family, s.param_values, x, *extra)
+        rows, _ = cs.kernels.rows(family, cs.param_values, x, *extra)
     else:
-        rows, _ = s.kernels.rows(family, s.param_values, x, *extra, pid=s.piece_index(x, side=side))
-    return dict(zip(s.kernels.outputs(family), rows))
+        rows, _ = cs.kernels.rows(family, cs.param_values, x, *extra, pid=cs.piece_index(x, side=side))
+    return dict(zip(cs.kernels.outputs(family), rows))
 
 
-def tangents(s: CompiledSurface, u: Any, v: Any, h: float) -> Tangents:
+def tangents(cs: CompiledSurface, u: Any, v: Any, h: float) -> Tangents:
     """S, S_u, S_v (and theta) at the flat points (u, v) at deformation h (module docstring).
 
     S_u is the one-sided tangent of the panel that holds u (a point on a fold belongs to the panel after it).
     """
-    uu, vv = _flat(s, u, v)
-    ev = shape_of(s)
-    th = _rows(s, "theta", uu, h)
-    m = _rows(s, "meridian", vv, h)
+    uu, vv = _flat(cs, u, v)
+    ev = shape_of(cs)
+    th = _rows(cs, "theta", uu, h)
+    m = _rows(cs, "meridian", vv, h)
     theta = np.atleast_1d(ev.theta(uu, h))
-    eps = s.structure.eps_at(uu)
+    eps = cs.structure.eps_at(uu)
     gamma = _frame(theta, th["f_u"], eps * th["f_theta_u_abs"])
     S_u = (m["V1"] + th["U3"])[:, None] * gamma
     S_v = _frame(theta, m["V1_1"] * th["f"], np.zeros_like(uu), z_slope(m["V1_1"], m["V2_1"], m["dz_v"], h))
@@ -112,8 +112,8 @@ def tangents(s: CompiledSurface, u: Any, v: Any, h: float) -> Tangents:
 class _Integrals:
     """The cumulative integrals of one compiled surface at one h (built on first use)."""
 
-    def __init__(self, s: CompiledSurface, h: float) -> None:
-        self.s, self.h = s, h
+    def __init__(self, cs: CompiledSurface, h: float) -> None:
+        self.s, self.h = cs, h
         self._made: dict[str, PiecewiseChebyshev | None] = {}
 
     def _get(self, key: str, make: Callable[[], PiecewiseChebyshev | None]) -> PiecewiseChebyshev | None:
@@ -245,102 +245,102 @@ class _Integrals:
         return self._get("u3_p", lambda: cumulative(g, st.breaks, rtol=RTOL, what="U3 Gamma_p"))
 
 
-def _integrals(s: CompiledSurface, h: float) -> _Integrals:
-    cache = s.memo.setdefault("shape_gradient", OrderedDict())
+def _integrals(cs: CompiledSurface, h: float) -> _Integrals:
+    cache = cs.memo.setdefault("shape_gradient", OrderedDict())
     if h in cache:
         cache.move_to_end(h)
         return cache[h]
-    cache[h] = out = _Integrals(s, h)
+    cache[h] = out = _Integrals(cs, h)
     if len(cache) > _CACHE:
         cache.popitem(last=False)
     return out
 
 
 # ---------------------------------------------------------------- the rest angle and the cuts
-def _phi_p(s: CompiledSurface, x: np.ndarray) -> np.ndarray:
+def _phi_p(cs: CompiledSurface, x: np.ndarray) -> np.ndarray:
     """d phi/dp = (U1 U2_p - U2 U1_p) / P of the profile's polar angle, shape (n_params, len(x))."""
-    if not s.param_names:
+    if not cs.param_names:
         return np.zeros((0, x.size))
-    pr, dp = _rows(s, "profile", x), _rows(s, "profile_dp", x)
-    return np.stack([(pr["U1"] * dp[f"U2__{p}"] - pr["U2"] * dp[f"U1__{p}"]) / pr["P"] for p in s.param_names])
+    pr, dp = _rows(cs, "profile", x), _rows(cs, "profile_dp", x)
+    return np.stack([(pr["U1"] * dp[f"U2__{p}"] - pr["U2"] * dp[f"U1__{p}"]) / pr["P"] for p in cs.param_names])
 
 
-def _turn_p(s: CompiledSurface, x: np.ndarray, h: float) -> np.ndarray:
+def _turn_p(cs: CompiledSurface, x: np.ndarray, h: float) -> np.ndarray:
     """The part of d theta(u, h)/dp that varies along an interval: tau phi_p + int eps D_p, (n_params, len(x)).
 
     d theta/dx = motion.params @ this + a constant per interval between breaks (:func:`_theta_x`).
     """
-    out = s.structure.tau_at(x) * _phi_p(s, x)
-    tp = _integrals(s, h).theta_p()
+    out = cs.structure.tau_at(x) * _phi_p(cs, x)
+    tp = _integrals(cs, h).theta_p()
     return out if tp is None else out + tp(x).T
 
 
-def _rest_theta_x(s: CompiledSurface, motion: Motion, uu: np.ndarray) -> np.ndarray:
+def _rest_theta_x(cs: CompiledSurface, motion: Motion, uu: np.ndarray) -> np.ndarray:
     """d theta(u, 0)/dx at fixed u, shape (n_var, n): per interval k a constant C_k plus tau_k phi_x(u)."""
-    st = s.structure
+    st = cs.structure
     M = motion.params
 
     def phi_x(x: np.ndarray) -> np.ndarray:  # (n_var, len(x)): phi_p through dp/dx
-        return M @ _phi_p(s, x) if s.param_names else np.zeros((len(motion.names), x.size))
+        return M @ _phi_p(cs, x) if cs.param_names else np.zeros((len(motion.names), x.size))
 
     mids = 0.5 * (st.breaks[:-1] + st.breaks[1:])
-    C = np.stack([rest_angle_gradient(s, motion, float(m))[0] for m in mids], axis=1) - st.tau * phi_x(mids)
+    C = np.stack([rest_angle_gradient(cs, motion, float(m))[0] for m in mids], axis=1) - st.tau * phi_x(mids)
     k = st.interval(uu)
     return C[:, k] + st.tau[k] * phi_x(uu)
 
 
-def _moving_cuts(s: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
+def _moving_cuts(cs: CompiledSurface, motion: Motion) -> list[tuple[float, np.ndarray]]:
     """The interior u breaks (folds, junctions, zeros of w) and their motion (n_var,)."""
-    L = s.u_range[1] - s.u_range[0]
-    cuts = [(float(f), motion.folds[:, i]) for i, f in enumerate(s.folds)]
-    for i, j in enumerate(s.junctions):
+    L = cs.u_range[1] - cs.u_range[0]
+    cuts = [(float(f), motion.folds[:, i]) for i, f in enumerate(cs.folds)]
+    for i, j in enumerate(cs.junctions):
         if not any(abs(j - c) <= 1e-12 * L for c, _ in cuts):
             cuts.append((float(j), motion.junctions[:, i]))
-    for z in s.structure.tangency:
-        if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts) and s.u_range[0] < z < s.u_range[1]:
-            cuts.append((float(z), zero_motion(s, motion, z)))
+    for z in cs.structure.tangency:
+        if not any(abs(z - c) <= 1e-12 * L for c, _ in cuts) and cs.u_range[0] < z < cs.u_range[1]:
+            cuts.append((float(z), zero_motion(cs, motion, z)))
     return cuts
 
 
-def _eps_side(s: CompiledSurface, u: float, side: str) -> float:
+def _eps_side(cs: CompiledSurface, u: float, side: str) -> float:
     """eps of the interval on ``side`` of the break u."""
-    st = s.structure
+    st = cs.structure
     k = int(np.argmin(np.abs(st.breaks - u)))
     return float(st.eps[min(max(k - 1 if side == "left" else k, 0), len(st.eps) - 1)])
 
 
-def _eD(s: CompiledSurface, u: float, h: float, side: str) -> float:
+def _eD(cs: CompiledSurface, u: float, h: float, side: str) -> float:
     """eps D at the break u on ``side`` (eps of the interval there)."""
-    return _eps_side(s, u, side) * float(_rows(s, "theta", np.array([u]), h, side=side)["dtheta_u"][0])
+    return _eps_side(cs, u, side) * float(_rows(cs, "theta", np.array([u]), h, side=side)["dtheta_u"][0])
 
 
-def _u3_gamma(s: CompiledSurface, u: float, h: float, side: str) -> np.ndarray:
+def _u3_gamma(cs: CompiledSurface, u: float, h: float, side: str) -> np.ndarray:
     """U3 Gamma (x, y) at the break u on ``side``."""
-    th = _rows(s, "theta", np.array([u]), h, side=side)
-    a_r, a_t = th["f_u"], _eps_side(s, u, side) * th["f_theta_u_abs"]
-    return th["U3"][0] * _frame(np.atleast_1d(shape_of(s).theta(np.array([u]), h)), a_r, a_t)[0, :2]
+    th = _rows(cs, "theta", np.array([u]), h, side=side)
+    a_r, a_t = th["f_u"], _eps_side(cs, u, side) * th["f_theta_u_abs"]
+    return th["U3"][0] * _frame(np.atleast_1d(shape_of(cs).theta(np.array([u]), h)), a_r, a_t)[0, :2]
 
 
-def _theta_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
+def _theta_x(cs: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
     """d theta(u, h)/dx at fixed u, shape (n_var, n)."""
-    out = _rest_theta_x(s, motion, uu)
-    tp = _integrals(s, h).theta_p()
+    out = _rest_theta_x(cs, motion, uu)
+    tp = _integrals(cs, h).theta_p()
     if tp is None:
         return out
     out = out + motion.params @ tp(uu).T
-    for c, mv in _moving_cuts(s, motion):
+    for c, mv in _moving_cuts(cs, motion):
         if np.any(mv != 0):
-            jump = _eD(s, c, h, "left") - _eD(s, c, h, "right")
+            jump = _eD(cs, c, h, "left") - _eD(cs, c, h, "right")
             out = out + np.outer(mv, np.where(uu >= c, jump, 0.0))
-    a = s.u_range[0]
+    a = cs.u_range[0]
     if np.any(motion.u_ends[:, 0] != 0):
-        out = out - np.outer(motion.u_ends[:, 0], np.full(uu.shape, _eD(s, a, h, "right")))
+        out = out - np.outer(motion.u_ends[:, 0], np.full(uu.shape, _eD(cs, a, h, "right")))
     return out
 
 
-def _u3_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
+def _u3_x(cs: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.ndarray:
     """d/dx int_{u0}^{u} U3 Gamma dt (x, y) at fixed u, shape (n_var, n, 2) (module docstring)."""
-    st, ig, M = s.structure, _integrals(s, h), motion.params
+    st, ig, M = cs.structure, _integrals(cs, h), motion.params
     out = np.zeros((len(motion.names), uu.size, 2))
     ip = ig.u3_p()
     if ip is not None:
@@ -348,7 +348,7 @@ def _u3_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.nd
     # theta_x = M @ _turn_p + A_k on interval k: A_k times int U3 dGamma/dtheta over [u0, u] interval by interval
     br = st.breaks
     mids = 0.5 * (br[:-1] + br[1:])
-    A = _theta_x(s, motion, mids, h) - (M @ _turn_p(s, mids, h) if s.param_names else 0.0)  # (n_var, n_int)
+    A = _theta_x(cs, motion, mids, h) - (M @ _turn_p(cs, mids, h) if cs.param_names else 0.0)  # (n_var, n_int)
     turn = ig.u3_turn()
     T = turn(br)  # (n_int + 1, 2)
     before = np.concatenate(
@@ -358,19 +358,19 @@ def _u3_x(s: CompiledSurface, motion: Motion, uu: np.ndarray, h: float) -> np.nd
     out += before[:, k] + A[:, k, None] * (turn(uu) - T[k])[None]
     # Leibniz: the moving lower end and the jumps of U3 Gamma at moving cuts before u
     if np.any(motion.u_ends[:, 0] != 0):
-        out -= motion.u_ends[:, 0, None, None] * _u3_gamma(s, s.u_range[0], h, "right")[None, None]
-    for c, mv in _moving_cuts(s, motion):
+        out -= motion.u_ends[:, 0, None, None] * _u3_gamma(cs, cs.u_range[0], h, "right")[None, None]
+    for c, mv in _moving_cuts(cs, motion):
         if np.any(mv != 0):
-            jump = _u3_gamma(s, c, h, "left") - _u3_gamma(s, c, h, "right")
+            jump = _u3_gamma(cs, c, h, "left") - _u3_gamma(cs, c, h, "right")
             out += mv[:, None, None] * np.where(uu >= c, 1.0, 0.0)[None, :, None] * jump[None, None]
     return out
 
 
 # ---------------------------------------------------------------- public
-def _check_h(s: CompiledSurface, h: float, what: str) -> float:
-    h = float(check_below_max(s, h, what, "z_h grows like (h_max - h)^(-1/2) at the v ends"))
-    L = s.u_range[1] - s.u_range[0]
-    inside = [z for z in s.structure.tangency if s.u_range[0] + 1e-12 * L < z < s.u_range[1] - 1e-12 * L]
+def _check_h(cs: CompiledSurface, h: float, what: str) -> float:
+    h = float(check_below_max(cs, h, what, "z_h grows like (h_max - h)^(-1/2) at the v ends"))
+    L = cs.u_range[1] - cs.u_range[0]
+    inside = [z for z in cs.structure.tangency if cs.u_range[0] + 1e-12 * L < z < cs.u_range[1] - 1e-12 * L]
     if h == 0.0 and inside:
         raise DeformationError(
             f"{what}: expected h > 0 where w = U1 U2' - U2 U1' vanishes on u_range (at "
@@ -380,7 +380,7 @@ def _check_h(s: CompiledSurface, h: float, what: str) -> float:
 
 
 def shape_sensitivity(
-    s: CompiledSurface, motion: Motion, u: Any, v: Any, h: float, what: str = "shape gradient"
+    cs: CompiledSurface, motion: Motion, u: Any, v: Any, h: float, what: str = "shape gradient"
 ) -> tuple[np.ndarray, np.ndarray]:
     """(dS/dh, dS/dx) at the flat points (u, v), fixed (u, v): shapes (n, 3) and (n_var, n, 3).
 
@@ -394,18 +394,18 @@ def shape_sensitivity(
     TopologyError
         A zero of w leaving a junction or an end as the variables change (one-sided derivative).
     """
-    uu, vv = _flat(s, u, v)
-    h = _check_h(s, h, what)
+    uu, vv = _flat(cs, u, v)
+    h = _check_h(cs, h, what)
     n_var = len(motion.names)
-    check_topology(s, motion, what)
-    ig = _integrals(s, h)
-    ev = shape_of(s)
+    check_topology(cs, motion, what)
+    ig = _integrals(cs, h)
+    ev = shape_of(cs)
     theta = np.atleast_1d(ev.theta(uu, h))
-    th, m = _rows(s, "theta", uu, h), _rows(s, "meridian", vv, 0.0)
+    th, m = _rows(cs, "theta", uu, h), _rows(cs, "meridian", vv, 0.0)
     f, V1 = th["f"], m["V1"]
-    va = np.array([anchor(s.v_range)])
+    va = np.array([anchor(cs.v_range)])
     # h
-    f_h = _rows(s, "theta_dh", uu, h)["f__h"]
+    f_h = _rows(cs, "theta_dh", uu, h)["f__h"]
     z_h = ig.z_h()(vv)[:, 0] - ig.z_h()(va)[0, 0]
     dS_dh = _frame(theta, V1 * f_h, V1 * f * ig.theta_h()(uu)[:, 0], z_h)
     i3 = ig.u3_h()
@@ -415,8 +415,8 @@ def shape_sensitivity(
         return dS_dh, np.zeros((0, uu.size, 3))
     # the variables
     M = motion.params
-    tp, mp = _rows(s, "theta_dp", uu, h), _rows(s, "meridian_dp", vv, h)
-    names = s.param_names
+    tp, mp = _rows(cs, "theta_dp", uu, h), _rows(cs, "meridian_dp", vv, h)
+    names = cs.param_names
     f_x = M @ np.stack([tp[f"f__{p}"] for p in names]) if names else np.zeros((n_var, uu.size))
     V1_x = M @ np.stack([mp[f"V1__{p}"] for p in names]) if names else np.zeros((n_var, uu.size))
     z_x = np.zeros((n_var, vv.size))
@@ -424,13 +424,13 @@ def shape_sensitivity(
         zp = ig.z_p()
         assert zp is not None
         z_x = M @ (np.stack([mp[f"V2__{p}"] for p in names]) + (zp(vv) - zp(va)[0]).T)
-    if anchor(s.v_range) == s.v_range[0] and np.any(motion.v_ends[:, 0] != 0):
-        dz_a = float(_rows(s, "meridian", va, h)["dz_v"][0])
+    if anchor(cs.v_range) == cs.v_range[0] and np.any(motion.v_ends[:, 0] != 0):
+        dz_a = float(_rows(cs, "meridian", va, h)["dz_v"][0])
         z_x = z_x - np.outer(motion.v_ends[:, 0], np.full(vv.shape, dz_a))
-    theta_x = _theta_x(s, motion, uu, h) if names or np.any(motion.folds != 0) else np.zeros((n_var, uu.size))
+    theta_x = _theta_x(cs, motion, uu, h) if names or np.any(motion.folds != 0) else np.zeros((n_var, uu.size))
     dS_dx = _frame(theta[None, :], V1_x * f + V1 * f_x, V1 * f * theta_x, z_x)
-    if s.has_u3:
-        dS_dx[:, :, :2] += _u3_x(s, motion, uu, h)
+    if cs.has_u3:
+        dS_dx[:, :, :2] += _u3_x(cs, motion, uu, h)
     if not np.all(np.isfinite(dS_dx)) or not np.all(np.isfinite(dS_dh)):
         raise DeformationError(
             f"{what}: expected finite derivatives, got a non-finite value at h={h!r}. Keep h "

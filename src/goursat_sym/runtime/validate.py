@@ -224,19 +224,19 @@ WHY_BELOW_MAX = (
 )
 
 
-def diverges_at(s: CompiledSurface, h: float) -> bool:
+def diverges_at(cs: CompiledSurface, h: float) -> bool:
     """Whether the bending energy is infinite at h: h = h_max (to rounding), where z' vanishes on a u line."""
-    return math.isfinite(s.h_max) and s.h_max > 0 and h >= s.h_max * (1.0 - H_MAX_RTOL)
+    return math.isfinite(cs.h_max) and cs.h_max > 0 and h >= cs.h_max * (1.0 - H_MAX_RTOL)
 
 
-def check_below_max(s: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
+def check_below_max(cs: CompiledSurface, h: Any, what: str, why: str = WHY_BELOW_MAX) -> np.ndarray:
     """h as for the energies (typed errors for h < 0, > h_max, NaN), and h = h_max refused (``why`` in the message)."""
-    hh = check_h(s, h)
-    at_max = np.array([diverges_at(s, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
+    hh = check_h(cs, h)
+    at_max = np.array([diverges_at(cs, float(x)) for x in hh.ravel()], dtype=bool).reshape(hh.shape)
     if at_max.any():
         x = float(hh[at_max].ravel()[0])
         raise DeformationError(
-            f"{what}: expected h < h_max={s.h_max!r}, got h={x!r}. At h_max {why}. "
+            f"{what}: expected h < h_max={cs.h_max!r}, got h={x!r}. At h_max {why}. "
             "Evaluate at h < h_max (e.g. 0.999 * h_max)."
         )
     return hh

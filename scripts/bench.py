@@ -20,7 +20,8 @@ lambdified integrands and a uniform trapezoid grid, and writes
    stage, and sweeps on local processes against serial (first and second call);
 8. gradients (``--only gradients``);
 9. design: Fig. 4d's constant-volume, constant-opening solve with exact Jacobians against fsolve on finite
-   differences (model calls, wall time, residuals).
+   differences (model calls, wall time, residuals);
+10. fold lines evaluated once (rows screened) against the double evaluation they replaced (``--only folds``).
 
 Every ratio is computed from numbers measured in the same run.  Every method's
 results are cross-checked (tolerances are stated in the document); if any
@@ -38,10 +39,11 @@ Usage
     python scripts/bench.py --only start            # section 7 alone (~5 min), spliced into docs/benchmarks.md
     python scripts/bench.py --only gradients        # section 8 alone (~1 min)
     python scripts/bench.py --only design           # section 9 alone, spliced likewise
+    python scripts/bench.py --only folds            # section 10 alone (~1 min), spliced likewise
 
 Options: ``--quick``, ``--out PATH`` (default: docs/benchmarks.md of this checkout),
 ``--repeats N`` (timed rounds, best is reported; default 5, 1 with ``--quick``),
-``--seed S``, ``--only start|gradients|design`` (measure that section alone and replace it in ``--out``,
+``--seed S``, ``--only start|gradients|design|folds`` (measure that section alone and replace it in ``--out``,
 keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra
 (``pip install -e .[bench]``) for SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
 Nothing outside ``--out`` and temporary directories is written, except Numba's

@@ -236,6 +236,21 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+@pytest.mark.slow
+def test_fold_section_finds_the_screened_and_unscreened_paths_bit_identical():
+    """Section 10 times the fold lines with the rows screened and with every row sent down the general path:
+    the general path gives the edge limits, so both must give the same doubles (a real check, not a timing)."""
+    from benchmarks.common import make_config
+    from benchmarks.folds import HEADING, section_folds
+
+    rep = Report()
+    section_folds(make_config(True, 1, 0), rep)
+    assert rep.lines[0] == HEADING and len(rep.checks) == 4
+    assert all(c.ok for c in rep.checks), [c.label for c in rep.checks if not c.ok]
+    rows = [line for line in rep.lines if line.startswith("| ") and "ms" not in line]
+    assert len(rows) == 4 and all(r.endswith("| yes |") for r in rows)
+
+
 def test_bench_script_rejects_an_unknown_section():
     proc = subprocess.run(
         [sys.executable, str(SCRIPTS / "bench.py"), "--only", "kernels"], capture_output=True, text=True, timeout=120

@@ -1,7 +1,7 @@
-"""The full benchmark in one run: sections 1-9 measured in order, then docs/benchmarks.md written atomically.
+"""The full benchmark in one run: sections 1-10 measured in order, then docs/benchmarks.md written atomically.
 
-:func:`run_only` measures one section (``"start"``, section 7, ``"gradients"``, section 8, or ``"design"``,
-section 9) and splices it into an existing document.
+:func:`run_only` measures one section (``"start"``, section 7, ``"gradients"``, section 8, ``"design"``,
+section 9, or ``"folds"``, section 10) and splices it into an existing document.
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ from .common import Config, Report, make_config, render_document, splice_section
 from .design import HEADING as DESIGN_HEADING
 from .design import section_design
 from .energies import energy_profile, section_energies
+from .folds import HEADING as FOLDS_HEADING
+from .folds import section_folds
 from .gradients import HEADING as GRADIENTS_HEADING
 from .gradients import section_gradients
 from .kernel_profile import kernel_profile
@@ -40,6 +42,7 @@ ONLY: dict[str, tuple[str, Callable[[Config, Report, str], None]]] = {
     "start": (STARTUP_HEADING, section_startup),
     "gradients": (GRADIENTS_HEADING, section_gradients),
     "design": (DESIGN_HEADING, section_design),
+    "folds": (FOLDS_HEADING, section_folds),
 }
 
 
@@ -72,6 +75,7 @@ def run_config(cfg: Config, out: str | os.PathLike[str], progress: bool = True) 
         step("7. start-up", lambda: section_startup(cfg, rep, tmp))
         step("8. gradients", lambda: section_gradients(cfg, rep, tmp))
         step("9. design", lambda: section_design(cfg, rep, tmp))
+        step("10. folds", lambda: section_folds(cfg, rep, tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     wall = time.perf_counter() - t_start

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import math
 import types
 from pathlib import Path
@@ -182,7 +183,12 @@ def test_shape_only_module_has_no_curvature_or_bending_kernel(shape_only: sc.Sce
     s = shape_only.surface()
     path, text = _module_text(s)
     assert path.parent == cold_cache  # generated here, not picked up from the user cache
-    assert f"FAMILIES = {SHAPE!r}" in text
+    (families,) = [
+        n.value
+        for n in ast.parse(text).body
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "FAMILIES"
+    ]
+    assert ast.literal_eval(families) == SHAPE
     for fam in SHAPE:
         assert f"def _{fam}_0(" in text
     for absent in (

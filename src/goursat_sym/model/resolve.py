@@ -134,9 +134,11 @@ def check_inputs(given: Mapping[str, Any], expressions: Callable[[], ExpressionS
     markers = tuple(m for r in raws if (m := piece_marker(list(r[:3]))) is not None)
     used: list[str] | None = None
     if name is None:  # built-in families keep one parameter list for all their modules
-        known = hit[1].get("used_params") if hit else None
-        V1, V2 = _value(out["V1"]), _value(out["V2"])
-        used = list(known) if isinstance(known, list) else used_params(pieces, V1, V2, names)
+        known = hit[1].get("used_params") if hit else None  # the text route: no expression parsed
+        if isinstance(known, list):
+            used = list(known)
+        else:
+            used = used_params(pieces, _value(out["V1"]), _value(out["V2"]), names)
     source = SurfaceKernels(
         expressions,
         builtin=name is not None,

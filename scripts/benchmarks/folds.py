@@ -11,11 +11,13 @@ must be bit-identical.
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
 from .common import Config, Report, table
+from .machine import cpu_model
 
 __all__ = ["HEADING", "section_folds"]
 
@@ -70,6 +72,7 @@ def section_folds(cfg: Config, rep: Report, tmp: str = "") -> None:
     calls = 20 if cfg.quick else 200
     rounds = max(cfg.repeats, 1)
     rows = []
+    load = os.getloadavg()[0]
     for label, fn in _cases():
         fn()  # compile and warm both paths before timing
         with _rows_unscreened():
@@ -92,7 +95,8 @@ def section_folds(cfg: Config, rep: Report, tmp: str = "") -> None:
         "The fold energy and the fold force (dE_fold/dh) with the rows screened by "
         "`Kernels.rows`, against the same calls with every row reported maybe not finite, the behaviour before "
         f"the screen (each fold line evaluated a second time through the general path). Best of {calls} calls, "
-        f"best of {rounds} interleaved rounds, in one process.",
+        f"best of {rounds} interleaved rounds, in one process; {cpu_model()}, load average {load:.1f} at the "
+        "start.",
         "",
         *table(("call", "once (ms)", "twice (ms)", "speed-up", "bit-identical"), rows),
     )

@@ -165,7 +165,8 @@ def test_a_changed_kernel_file_is_refused_and_nothing_is_written(
     one.total_energy(0.1, rtol=RTOL)
     bundle = bundle_of([one])
     names = sorted(Path(f.path).name for f in bundle.files)
-    assert names[-1].startswith("surface_") and {"bending.py", "forms_rest.py"} <= set(names)
+    # one main module, and the family files this process loaded for it (other tests may have loaded more)
+    assert sum(n.startswith("surface_") for n in names) == 1 and {"bending.py", "forms_rest.py"} <= set(names)
     assert len(bundle.entries) == 1 and bundle.entries[0].extra == {"used_params": ["c"]}
     first = bundle.files[0]
     bad = KernelBundle(

@@ -11,10 +11,34 @@ the cache directory ($GOURSAT_SYM_CACHE or ~/.cache/goursat_sym).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from pathlib import Path
 
-from goursat_sym.model.families import generate_builtins
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _installed_python() -> str | None:
+    """The checkout's virtual environment (``.venv``, then CI's ``.venv-ci``) when it is not this interpreter."""
+    for name in (".venv", ".venv-ci"):
+        python = ROOT / name / "bin" / "python"
+        if python.is_file() and Path(sys.prefix).resolve() != (ROOT / name).resolve():
+            return str(python)
+    return None
+
+
+try:
+    from goursat_sym.model.families import generate_builtins
+except ModuleNotFoundError as exc:  # run by an interpreter without the package (or its dependencies)
+    python = _installed_python()
+    if python is not None:
+        os.execv(python, [python, __file__, *sys.argv[1:]])
+    sys.exit(
+        f"generate_kernels: expected goursat_sym and its dependencies importable by {sys.executable}, got "
+        f"ModuleNotFoundError: {exc}. Install the checkout first (the README's first command, "
+        "`pip install -e .`, in a virtual environment such as .venv), then run the script with its python."
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

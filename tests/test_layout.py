@@ -64,6 +64,24 @@ def test_the_architecture_page_names_every_module() -> None:
     assert not unnamed, f"name these modules in docs/architecture.md (the layer tree): {unnamed}"
 
 
+def test_no_text_reaches_an_evaluator() -> None:
+    """No eval, no sympify of text: sympify only with strict=True (strings refused), exec only of verified kernels."""
+    import ast
+
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.Call):
+                continue
+            name = getattr(node.func, "id", getattr(node.func, "attr", ""))
+            strict = any(k.arg == "strict" and getattr(k.value, "value", None) is True for k in node.keywords)
+            if name == "eval" or (name in ("sympify", "S", "parse_expr") and not strict):
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {name}")
+            if name == "exec" and path.relative_to(PACKAGE).as_posix() != "runtime/loader.py":
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno} exec")
+    assert not found, f"text could reach an evaluator: {found} (parse text with symbolic.to_expr)"
+
+
 def test_import_contracts_hold() -> None:
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which("lint-imports")
     if exe is None:

@@ -39,7 +39,7 @@ from ..kernelfile import PLACEHOLDER, seal
 from ..kernelspec import GRID_FAMILIES, family_outputs
 from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
 from .expression_set import GENERATOR_VERSION, ExpressionSet, inputs_hash
-from .fragments import concrete_family, piece_inputs
+from .fragments import concrete_family, piece_inputs, u3_zero
 from .grid_driver import grid_source
 from .layout import layout_lines, layout_statement
 from .pointwise import block_lines, driver_source, empty_family_source, exact_driver_source, scalar_source
@@ -103,7 +103,7 @@ def module_source(es: ExpressionSet) -> str:
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
         layout_statement(f"PARAMS = {tuple(es.params)!r}"),
         f"N_PIECES = {len(es.pieces)}",
-        layout_statement(f"U3_ZERO = {tuple(bool(sp.sympify(p[2]) == 0) for p in es.pieces)!r}"),
+        layout_statement(f"U3_ZERO = {tuple(u3_zero(p) for p in es.pieces)!r}"),
         layout_statement(f"FAMILIES = {tuple(es.families)!r}"),
         layout_statement(f"OUTPUTS = { ({f: family_outputs(f, tuple(es.params)) for f in es.families})!r}"),
     ]

@@ -12,7 +12,7 @@ import sympy as sp
 from ..kernelspec import FAMILIES, Family, family_outputs
 from ..symbolic import derive, sensitivity
 from ..symbolic.expressions import family_expressions
-from ..symbolic.symbols import u, v
+from ..symbolic.symbols import as_sympy, u, v
 
 if TYPE_CHECKING:
     from .expression_set import ExpressionSet
@@ -89,7 +89,7 @@ def _cse(exprs: tuple[sp.Expr, ...], prefix: str) -> tuple[tuple[tuple[sp.Symbol
 
 def u3_zero(piece: tuple[sp.Expr, sp.Expr, sp.Expr]) -> bool:
     """Whether the piece has U3 = 0 (its kernels then carry no U3 terms)."""
-    return bool(sp.sympify(piece[2]) == 0)
+    return bool(as_sympy(piece[2]) == 0)
 
 
 def concrete_family(fname: str, params: tuple[str, ...]) -> Family:

@@ -35,6 +35,8 @@ from collections.abc import Iterable, Sequence
 
 import sympy as sp
 
+from ..symbolic.symbols import as_sympy
+
 __all__ = ["hoist_constants", "stage_trig", "shared_reciprocals", "RECIP", "RSQRT"]
 
 #: 1/x and 1/sqrt(x) as functions, so that CSE shares one division among all negative powers of x.
@@ -81,8 +83,8 @@ def hoist_constants(
             return e.func(*rest, evaluate=False)
         return e.func(*[visit(a) for a in e.args])
 
-    out = [visit(sp.sympify(e)) for e in exprs]
-    return order, [sp.sympify(e) for e in out]
+    out = [visit(as_sympy(e)) for e in exprs]
+    return order, [as_sympy(e) for e in out]
 
 
 def _innermost_trig(exprs: Sequence[sp.Expr], params: set[sp.Symbol]) -> list[sp.Expr]:
@@ -111,7 +113,7 @@ def stage_trig(
     ``cos(arg) -> c``.
     """
     P = set(params)
-    cur = [sp.sympify(e) for e in exprs]
+    cur = [as_sympy(e) for e in exprs]
     stages: list[list[tuple[sp.Symbol, sp.Expr, sp.Symbol, sp.Symbol]]] = []
     n = 0
     while True:
@@ -146,7 +148,7 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     >>> shared_reciprocals([1 / (x**2 * y), y / sp.sqrt(x) ** 3])
     [_recip(y)*_rsqrt(x)**4, y*_rsqrt(x)**3]
     """
-    out = [sp.sympify(e) for e in exprs]
+    out = [as_sympy(e) for e in exprs]
     halves = {p.base for e in out for p in e.atoms(sp.Pow) if p.exp.is_Rational and p.exp.is_negative and p.exp.q == 2}
 
     def rewrite(e: sp.Expr) -> sp.Expr:

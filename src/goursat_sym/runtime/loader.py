@@ -106,6 +106,8 @@ def _import(path: Path, sha: str, key: str, name: str, source: bytes | None) -> 
         jitcache.register_source(path, data)
         sys.modules[name] = mod
         try:
+            # Safe: ``code`` is compiled from ``data``, the bytes whose whole-file SHA-256 was just
+            # verified (``_checked``) in a folder only this user can write; no user text is executed.
             exec(code, mod.__dict__)
         except CacheSecurityError:
             del sys.modules[name]

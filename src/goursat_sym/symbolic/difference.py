@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .symbols import as_sympy
 from .symbols import h as h_sym
 
 __all__ = ["delta", "delta_triple"]
@@ -109,4 +110,4 @@ def delta(e: sp.Expr, h: sp.Symbol = h_sym) -> sp.Expr:
     >>> delta(sp.sqrt(w**2 + h_sym * c))
     c*h/(w + sqrt(c*h + w**2))
     """
-    return delta_triple(sp.sympify(e), h)[2]
+    return delta_triple(as_sympy(e), h)[2]

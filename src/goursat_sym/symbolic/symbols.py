@@ -16,12 +16,24 @@ from ..errors import ExpressionError, UnknownSymbolError
 from . import grammar
 from .names import RESERVED, check_param_name
 
-__all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "check_param_name"]
+__all__ = ["u", "v", "h", "eps", "RESERVED", "to_expr", "as_sympy", "check_param_name"]
 
 u = sp.Symbol("u", real=True)
 v = sp.Symbol("v", real=True)
 h = sp.Symbol("h", nonnegative=True)
 eps = sp.Symbol("eps", real=True)
+
+
+def as_sympy(value: object) -> sp.Basic:
+    """A SymPy object for an expression or a number the package built; never text.
+
+    ``sympy.sympify(value, strict=True)``: a string is refused (``SympifyError``), so no text reaches
+    SymPy's ``eval``-based parser here; the user's text goes through :func:`to_expr` (our grammar).
+
+    >>> as_sympy(0), as_sympy(u + 1)
+    (0, u + 1)
+    """
+    return sp.sympify(value, strict=True)
 
 
 def to_expr(value: object, what: str, allowed: Iterable[sp.Symbol] | None, forbidden: Iterable[str] = ()) -> sp.Expr:

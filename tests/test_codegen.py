@@ -143,8 +143,10 @@ def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkey
     s.curvatures(0.3, 0.1, 0.05)
     assert sorted(p.name for p in families.glob("*.py")) == ["curvature.py"]  # one file per later family
     assert 'FAMILIES = ("curvature",)' in (families / "curvature.py").read_text()
-    # a one-point call ran the libm driver (compiled now); the vectorised one waits for a large call
-    assert mod.curvature_exact.signatures and not mod.curvature.signatures and getattr(mod, "forms", None) is None
+    # a one-point call ran the libm driver (compiled now); the vectorised one is not even derived: it waits for a
+    # large call (its own file, curvature_simd.py)
+    assert mod.curvature_exact.signatures and getattr(mod, "curvature", None) is None
+    assert getattr(mod, "forms", None) is None
     assert path.read_text() == text  # never rewritten: Numba's cache of the shape kernels stays valid
     assert codegen.store.file_status(families / "curvature.py", codegen.inputs_hash(s.expression_set)) == "ok"
 

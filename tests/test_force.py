@@ -286,7 +286,8 @@ def test_gradient_families_are_generated_only_when_a_force_is_asked(tmp_path: Pa
     before, after = json.loads(res.stdout.splitlines()[-1])
     assert "bending" in before and "normal_delta" in before
     assert "bending_dh" not in before and "normal_dh" not in before
-    assert set(after) - set(before) == {"bending_dh", "normal_dh"}
+    # bending_dh and normal_dh come from the shared jet kernels: the surface generates only its jets
+    assert set(after) - set(before) == {"jets_u", "jets_v"}
     main_text = next(tmp_path.glob("surface_*.py")).read_text(encoding="utf-8")
     assert "def bending_dh" not in main_text and "def _bending_dh_" not in main_text
 

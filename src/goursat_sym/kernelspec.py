@@ -75,6 +75,12 @@ __all__ = [
     "normalise_families",
     "STATUS_LIBM",
     "STATUS_MAYBE_NONFINITE",
+    "JET_ORDER",
+    "U_JETS",
+    "V_JETS",
+    "CHAINED_FAMILIES",
+    "JET_FAMILIES",
+    "chain_jets_of",
 ]
 
 
@@ -172,6 +178,13 @@ class Family:
             object.__setattr__(self, "group", self.name)
 
 
+#: The highest derivative of each input function the kernels use: the jets U1_0 .. U1_3, ..., V2_0 .. V2_2.
+JET_ORDER: dict[str, int] = {"U1": 3, "U2": 3, "U3": 2, "V1": 2, "V2": 2}
+
+#: The jets of the profile (functions of u) and of the meridian (functions of v), by name.
+U_JETS: tuple[str, ...] = tuple(f"{n}_{k}" for n in ("U1", "U2", "U3") for k in range(JET_ORDER[n] + 1))
+V_JETS: tuple[str, ...] = tuple(f"{n}_{k}" for n in ("V1", "V2") for k in range(JET_ORDER[n] + 1))
+
 _UV = ("u", "v", "h", "eps")
 _UV_REST = ("u", "v", "tau")
 
@@ -186,6 +199,7 @@ def _sens(
 
 _FOLD_OUT = ("n0_r", "n0_t", "n0_z", "dn_r", "dn_t", "dn_z", "G")
 _WITH_FOLDS = "total_energy(..., grad=True) with folds"
+_CHAIN = "every derivative in the parameters (the chain rule through the jets)"
 
 #: Every kernel family, in canonical order: one declaration each (and, for a family of a new group, one
 #: ``@builder`` in :mod:`goursat_sym.symbolic.expressions`).
@@ -368,6 +382,10 @@ FAMILIES: dict[str, Family] = {
             ("dz_v",),
             "opening_area(grad=True), vertical_deformation(grad=True)",
         ),
+        Family("jets_u", ("u",), U_JETS, "u", _CHAIN, group="jets", gradient=True),
+        Family("jets_v", ("v",), V_JETS, "v", _CHAIN, group="jets", gradient=True),
+        _sens("jets_u_dp", "jets_u", "params", ("u",), "u", U_JETS, _CHAIN),
+        _sens("jets_v_dp", "jets_v", "params", ("v",), "v", V_JETS, _CHAIN),
     )
 }
 
@@ -414,6 +432,26 @@ ALL_FAMILIES: tuple[str, ...] = tuple(f for f in FAMILIES if f not in GRADIENT_F
 
 #: Families every surface needs (its structure, theta, z and points); always generated.
 SHAPE_FAMILIES: tuple[str, ...] = tuple(f.name for f in FAMILIES.values() if f.shape)
+
+#: The surface's jets and their sensitivities in the parameters: the only gradient kernels generated per surface.
+JET_FAMILIES: tuple[str, ...] = ("jets_u", "jets_v", "jets_u_dp", "jets_v_dp")
+
+#: Gradient families computed from the surface's jets (:mod:`goursat_sym.runtime.jet_chain`): their outputs
+#: are expressions in the jets, h and eps only, written once for every surface into one shipped module
+#: (``generated/jet_kernels.py``); those in the parameters by the chain rule d out/dp = sum_J (d out/d J)
+#: dJ/dp, the partials d out/d J from that module and dJ/dp from ``jets_u_dp`` / ``jets_v_dp``.
+CHAINED_FAMILIES: tuple[str, ...] = tuple(f for f in GRADIENT_FAMILIES if f not in JET_FAMILIES)
+
+
+def chain_jets_of(family: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(U jets, V jets) a chained family's partials may read: by its axis (``u``: U, ``v``: V, ``uv``: both).
+
+    >>> chain_jets_of("meridian_dp")
+    ((), ('V1_0', 'V1_1', 'V1_2', 'V2_0', 'V2_1', 'V2_2'))
+    """
+    axis = FAMILIES[family].axis
+    return (U_JETS if axis != "v" else ()), (V_JETS if axis != "u" else ())
+
 
 #: What asks for each family (for error messages).
 USED_BY: dict[str, str] = {f.name: f.used_by for f in FAMILIES.values()}

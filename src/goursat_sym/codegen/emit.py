@@ -35,6 +35,7 @@ from pathlib import Path
 import sympy as sp
 
 from ..atomic import write_atomic
+from ..errors import KernelError
 from ..kernelfile import PLACEHOLDER, seal
 from ..kernelspec import GRID_FAMILIES, family_outputs
 from ..symbolic.symbols import u, v  # noqa: F401  (the doctest's names)
@@ -52,7 +53,7 @@ _HEADER = """\
 # Regenerate: python scripts/generate_kernels.py   (user surfaces regenerate themselves)
 # inputs-sha256: {sha}
 {text_key}# sympy {sympy_v}, numba {numba_v}
-# module: {name}; pieces: {npieces}; params: {params}
+# module: {name}; pieces: {npieces}; params: {params}{part}
 # source: surface {name!r}: its pieces' U1, U2, U3 and V1, V2 (families: see the docstring)
 # file-sha256: {placeholder}
 # end-of-header
@@ -88,9 +89,19 @@ OPS holds each kernel's SymPy operation count (``sympy.count_ops`` at emission t
 '''
 
 
-def module_source(es: ExpressionSet) -> str:
-    """The full text of the generated module for ``es`` (deterministic)."""
+#: What a module file holds of its vectorised families: everything, the libm part (scalar kernels,
+#: ``<f>_exact``, grid drivers) or the vectorised drivers ``<f>`` only (a family file of their own,
+#: generated on the first call large enough to use them: deriving the SIMD loops costs SymPy seconds).
+PARTS = ("all", "libm", "simd")
+_PART_NAMES = {"libm": "the libm drivers", "simd": "the vectorised drivers"}
+
+
+def module_source(es: ExpressionSet, part: str = "all") -> str:
+    """The full text of the generated module for ``es`` (deterministic); ``part``: one of :data:`PARTS`."""
     import numba
+
+    if part not in PARTS:
+        raise KernelError(f"module part: expected one of {PARTS}, got {part!r}. Fix the call.")
 
     sha = inputs_hash(es)
     families = ", ".join(es.families)
@@ -111,6 +122,10 @@ def module_source(es: ExpressionSet) -> str:
     bodies: list[str] = []
     for fname in es.families:
         fam = concrete_family(fname, tuple(es.params))
+        if part == "simd" and not fam.vectorised:
+            raise KernelError(
+                f'module part simd: expected vectorised families, got {fname!r}. Generate it with part="libm".'
+            )
         if not fam.outputs:
             bodies.append(empty_family_source(fname, fam, fname in GRID_FAMILIES))
             op_items[fname] = (0,) * len(es.pieces)
@@ -122,15 +137,21 @@ def module_source(es: ExpressionSet) -> str:
         qs = [f"q{q}" for q in range(len(fam.outputs))]
         for k in targets:
             outputs, jets = piece_inputs(fname, es, k)
-            src, n_ops = scalar_source(fname, k, fam, outputs, jets, es.params)
-            bodies.append(src)
-            if fam.vectorised:
-                blocks.append(block_lines(k, fam, outputs, jets, es.params, xs, qs, " " * 16)[0])
-            counts.append(n_ops)
-        if fam.vectorised:
+            if part != "simd":
+                src, n_ops = scalar_source(fname, k, fam, outputs, jets, es.params)
+                bodies.append(src)
+                counts.append(n_ops)
+            if fam.vectorised and part != "libm":
+                block, n_ops = block_lines(k, fam, outputs, jets, es.params, xs, qs, " " * 16)
+                blocks.append(block)
+                if part == "simd":
+                    counts.append(n_ops)
+        if fam.vectorised and part != "libm":
             bodies.append(driver_source(fname, fam, blocks))
-        bodies.append(exact_driver_source(fname, fam, len(es.pieces)))
         op_items[fname] = tuple(counts)
+        if part == "simd":
+            continue
+        bodies.append(exact_driver_source(fname, fam, len(es.pieces)))
         if fname in GRID_FAMILIES:
             src, gops = grid_source(fname, es)
             bodies.append(src)
@@ -146,6 +167,9 @@ def module_source(es: ExpressionSet) -> str:
         name=es.name,
         npieces=len(es.pieces),
         params=", ".join(es.params) or "(none)",
+        part=""
+        if part == "all"
+        else f"; part: {part} (the {'vectorised drivers' if part == 'simd' else 'libm drivers'})",
         placeholder=PLACEHOLDER,
     )
     return seal(header + body)
@@ -158,7 +182,7 @@ def _wrapped(text: str) -> str:
     return "\n".join(textwrap.wrap(text, 100, break_on_hyphens=False))
 
 
-def generate(es: ExpressionSet, directory: str | Path, filename: str | None = None) -> Path:
+def generate(es: ExpressionSet, directory: str | Path, filename: str | None = None, part: str = "all") -> Path:
     """Write the module for ``es`` into ``directory`` atomically; return its path.
 
     Examples
@@ -170,5 +194,5 @@ def generate(es: ExpressionSet, directory: str | Path, filename: str | None = No
     'demo.py'
     """
     path = Path(directory) / (filename or f"{es.name}.py")
-    write_atomic(path, module_source(es))
+    write_atomic(path, module_source(es, part))
     return path

@@ -18,12 +18,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ExpressionError
-from ..kernelspec import ALL_FAMILIES
+from ..kernelspec import ALL_FAMILIES, CHAINED_FAMILIES, FAMILIES, JET_ORDER
 
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash"]
+__all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash", "chain_inputs_hash"]
 
 #: Bump when the generated text changes for the same inputs.
 GENERATOR_VERSION = "4"
@@ -38,6 +38,7 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "codegen/jetcode.py",
     "codegen/pointwise.py",
     "codegen/grid_driver.py",
+    "codegen/jet_kernels.py",
     "codegen/layout.py",
     "runtime/blocks.py",
     "runtime/vecmath.py",
@@ -121,3 +122,15 @@ def inputs_hash(es: ExpressionSet) -> str:
         parts.append(f"piece{k}:{sp.srepr(a)}|{sp.srepr(b)}|{sp.srepr(c)}")
     parts.append(f"V:{sp.srepr(es.V1)}|{sp.srepr(es.V2)}")
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+@cache
+def chain_inputs_hash() -> str:
+    """SHA-256 of what determines the shared jet kernels (:mod:`.jet_kernels`), without SymPy.
+
+    The generator (version and source, which holds the derivation) and the chained families'
+    declarations: their bases, outputs and the jets.
+    """
+    spec = [(f, FAMILIES[f].base, FAMILIES[f].wrt, FAMILIES[f].outputs, FAMILIES[f].axis) for f in CHAINED_FAMILIES]
+    text = f"jet-kernels\ngenerator={GENERATOR_VERSION}:{generator_fingerprint()}\njets={JET_ORDER!r}\n{spec!r}"
+    return hashlib.sha256(text.encode()).hexdigest()

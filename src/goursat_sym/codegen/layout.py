@@ -489,6 +489,9 @@ def layout_lines(source: str) -> str:
             if (quotes % 2 == 1) if not in_doc else quotes:
                 in_doc = not in_doc
             continue
+        if body.startswith("#") and len(line) > WIDTH:
+            out += _wrapped_comment(line)
+            continue
         if not body or body.startswith(_KEEP) or body.endswith(":"):
             out.append(line)
             continue
@@ -501,6 +504,18 @@ def layout_lines(source: str) -> str:
             raise NotImplementedError(f"layout: a trailing comment on a long statement: {body!r}")
         out.append(" " * indent + laid)
     return "\n".join(out)
+
+
+def _wrapped_comment(line: str) -> list[str]:
+    """A comment line over :data:`WIDTH` as several (continuations indented by two more spaces)."""
+    import textwrap
+
+    body = line.lstrip(" ")
+    pad = " " * (len(line) - len(body))
+    text = body[1:].strip()
+    width = WIDTH - len(pad) - 2
+    lines = textwrap.wrap(text, width, break_on_hyphens=False, break_long_words=False, subsequent_indent="  ")
+    return [f"{pad}# {x}" for x in lines]
 
 
 def _split_comment(body: str) -> tuple[str, str]:

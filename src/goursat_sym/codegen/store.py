@@ -210,7 +210,9 @@ def module_path(es: ExpressionSet, builtin: bool) -> Path:
     return cache_dir() / (f"{es.name}_{sha[:16]}.py" if builtin else f"{es.name}.py")
 
 
-def generate(es: ExpressionSet, directory: str | os.PathLike[str], filename: str | None = None) -> Path:
+def generate(
+    es: ExpressionSet, directory: str | os.PathLike[str], filename: str | None = None, part: str = "all"
+) -> Path:
     """Write the module for ``es`` (all of ``es.families``) into the cache folder ``directory``, privately.
 
     The folder is made with :func:`~goursat_sym.cachedir.private_dir` (0700), the file written atomically
@@ -219,13 +221,13 @@ def generate(es: ExpressionSet, directory: str | os.PathLike[str], filename: str
     from .emit import module_source
 
     path = private_dir(directory) / (filename or f"{es.name}.py")
-    write_atomic(path, module_source(es), mode=FILE_MODE)
+    write_atomic(path, module_source(es, part), mode=FILE_MODE)
     return path
 
 
-def _fresh(es: ExpressionSet, path: Path, sha: str) -> bytes:
+def _fresh(es: ExpressionSet, path: Path, sha: str, part: str = "all") -> bytes:
     """Generate ``es`` at ``path`` and return the bytes read back, checked (concurrent writers write the same)."""
-    generate(es, path.parent, filename=path.name)
+    generate(es, path.parent, filename=path.name, part=part)
     data = verified_source(path, sha)
     if data is None:
         raise KernelError(
@@ -266,22 +268,30 @@ def ensure_module(es: ExpressionSet, builtin: bool = False) -> Path:
     return ensure_module_source(es, builtin)[0]
 
 
-def family_path(module: Path, family: str) -> Path:
-    """The file of ``family`` for the module file ``module``: ``<stem>_families/<family>.py`` beside it."""
-    return module.parent / f"{module.stem}_families" / f"{family}.py"
+def family_path(module: Path, family: str, part: str = "libm") -> Path:
+    """The file of ``family`` for the module file ``module``: ``<stem>_families/<family>.py`` beside it.
+
+    ``part="simd"``: the file of its vectorised driver, ``<family>_simd.py``.
+    """
+    return module.parent / f"{module.stem}_families" / f"{family}{'_simd' if part == 'simd' else ''}.py"
 
 
-def ensure_family_source(es: ExpressionSet, module: Path, family: str) -> tuple[Path, bytes]:
-    """(path, checked bytes) of the file of one ``family`` of ``es`` beside ``module``, generated if not usable."""
+def ensure_family_source(es: ExpressionSet, module: Path, family: str, part: str = "libm") -> tuple[Path, bytes]:
+    """(path, checked bytes) of the file of one ``family`` of ``es`` beside ``module``, generated if not usable.
+
+    ``part``: ``"libm"`` (the scalar kernels, ``<family>_exact`` and the grid driver; every
+    driver of a family that is not vectorised) or ``"simd"`` (the vectorised driver, generated on
+    the first call large enough to use it).
+    """
     sha = inputs_hash(es)
-    path = family_path(module, family)
+    path = family_path(module, family, part)
     data = verified_source(path, sha)
-    return (path, data) if data is not None else (path, _fresh(replace(es, families=(family,)), path, sha))
+    return (path, data) if data is not None else (path, _fresh(replace(es, families=(family,)), path, sha, part))
 
 
-def ensure_family(es: ExpressionSet, module: Path, family: str) -> Path:
+def ensure_family(es: ExpressionSet, module: Path, family: str, part: str = "libm") -> Path:
     """The usable file of one ``family`` of ``es`` beside ``module`` (see :func:`ensure_family_source`)."""
-    return ensure_family_source(es, module, family)[0]
+    return ensure_family_source(es, module, family, part)[0]
 
 
 def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:

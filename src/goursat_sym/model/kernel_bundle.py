@@ -114,13 +114,17 @@ def _files_of(surface: Any, root: Path) -> tuple[list[KernelFile], IndexEntry | 
             files.append(KernelFile(rel, data, verified(data) or ""))
     own = set(getattr(mod, "FAMILIES", ()))
     for family in FAMILIES:
-        if family in own or getattr(mod, family, None) is None:
+        if family in own:
             continue
-        path = family_path(beside, family)
-        source = verified_source(path, sha)
-        rel = _relative(path, root)
-        if source is not None and rel is not None:
-            files.append(KernelFile(rel, source, verified(source) or ""))
+        held = (("libm", family + "_exact"), ("simd", family)) if FAMILIES[family].vectorised else (("libm", family),)
+        for part, name in held:
+            if getattr(mod, name, None) is None:
+                continue
+            path = family_path(beside, family, part)
+            source = verified_source(path, sha)
+            rel = _relative(path, root)
+            if source is not None and rel is not None:
+                files.append(KernelFile(rel, source, verified(source) or ""))
     kernel_source = getattr(surface, "_kernel_source", None)
     key = getattr(kernel_source, "text_key", None)
     entry = None

@@ -26,20 +26,23 @@ from types import ModuleType
 from typing import Any
 
 from ..codegen import index
-from ..codegen.expression_set import ExpressionSet, inputs_hash
+from ..codegen.expression_set import ExpressionSet, chain_inputs_hash, inputs_hash
 from ..codegen.store import (
     cache_dir,
     ensure_family_source,
     ensure_module_source,
     family_path,
+    file_status,
     generated_dir,
     verified_source,
 )
-from ..kernelspec import GRID_FAMILIES, SHAPE_FAMILIES
+from ..errors import KernelError, StaleKernelWarning
+from ..kernelspec import FAMILIES, GRID_FAMILIES, SHAPE_FAMILIES
 from ..progress import stage
 from ..runtime.loader import import_family_module, import_kernel_module, loaded_module
+from ..warn import warn
 
-__all__ = ["load_module", "SurfaceKernels"]
+__all__ = ["load_module", "SurfaceKernels", "jet_kernels_module"]
 
 _LOCK = threading.RLock()
 
@@ -62,37 +65,98 @@ def _load_main(es: ExpressionSet, builtin: bool) -> ModuleType:
         return mod
 
 
+def _family_file(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: str, part: str) -> ModuleType:
+    """The module of ``family``'s file (``part``: "libm" or "simd"), derived and written first if not usable."""
+    main = Path(mod.__file__ or "")
+    if main.parent == generated_dir():  # generated/ is never written: family files go to the cache
+        main = cache_dir() / f"{main.stem}_{sha[:16]}.py"
+    path = family_path(main, family, part)
+    source = verified_source(path, sha)
+    if source is None:
+        full = es()
+        what = f"{family} kernels" if part == "libm" else f"vectorised {family} loops"
+        with stage(f"deriving {what} for {full.name} ({_pieces(len(full.pieces))})"):
+            path, source = ensure_family_source(full, main, family, part)
+    return import_family_module(path, sha, family, source=source, part=part)
+
+
 def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: str) -> None:
-    """Load ``family`` from its own file (derived and written first if it is not usable) onto ``mod``."""
+    """Load ``family``'s libm part (its scalar kernels, ``_exact`` and grid drivers) from its own file onto ``mod``.
+
+    A vectorised family's driver ``<family>`` lives in a file of its own (:func:`_attach_simd`),
+    derived on the first call large enough to use it.
+    """
     with _LOCK:
-        if getattr(mod, family, None) is not None:
+        if getattr(mod, family + "_exact", None) is not None:
             return
-        main = Path(mod.__file__ or "")
-        if main.parent == generated_dir():  # generated/ is never written: family files go to the cache
-            main = cache_dir() / f"{main.stem}_{sha[:16]}.py"
-        path = family_path(main, family)
-        source = verified_source(path, sha)
-        if source is None:
-            full = es()
-            with stage(f"deriving {family} kernels for {full.name} ({_pieces(len(full.pieces))})"):
-                path, source = ensure_family_source(full, main, family)
-        fmod = import_family_module(path, sha, family, source=source)
+        fmod = _family_file(mod, family, es, sha, "libm")
         columns = getattr(fmod, "OUTPUTS", {})
         if family in columns:  # a sensitivity family's columns depend on the parameters
             merged = {**getattr(mod, "OUTPUTS", {}), family: columns[family]}
             mod.OUTPUTS = merged  # type: ignore[attr-defined]  # a module attribute
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
-        setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])
-        setattr(mod, family, fmod.__dict__[family])  # last: its presence means "attached"
+        if not FAMILIES[family].vectorised:
+            setattr(mod, family, fmod.__dict__[family])
+        setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])  # last: its presence means "attached"
+
+
+def _attach_simd(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: str) -> None:
+    """Load the vectorised driver ``<family>`` of a vectorised family from its own file onto ``mod``."""
+    with _LOCK:
+        if getattr(mod, family, None) is None:
+            setattr(mod, family, _family_file(mod, family, es, sha, "simd").__dict__[family])
+
+
+def jet_kernels_module() -> ModuleType:
+    """The surface-independent jet kernels (:mod:`goursat_sym.runtime.jet_chain`), imported once.
+
+    ``generated/jet_kernels.py`` when it is usable (no SymPy: its inputs hash is computed from the
+    generator's source and the declarations); otherwise a copy in the kernel cache, derived there
+    once (SymPy, tens of seconds) after a :class:`~goursat_sym.errors.StaleKernelWarning` naming
+    the fix.
+    """
+    sha = chain_inputs_hash()
+    mod = loaded_module(sha)
+    if mod is not None:
+        return mod
+    with _LOCK:
+        mod = loaded_module(sha)
+        if mod is not None:
+            return mod
+        shipped = generated_dir() / "jet_kernels.py"
+        cached = cache_dir() / f"jet_kernels_{sha[:16]}.py"
+        source = verified_source(shipped, sha)
+        if source is not None:
+            return import_kernel_module(shipped, sha, source=source)
+        status = file_status(shipped, sha)
+        if status != "missing":
+            warn(
+                f"{shipped} is {status} for this generator; using a copy in {cached.parent} (derived there once). "
+                "Run `python scripts/generate_kernels.py` to update generated/.",
+                StaleKernelWarning,
+            )
+        source = verified_source(cached, sha)
+        if source is not None:
+            return import_kernel_module(cached, sha, source=source)
+        from ..cachedir import FILE_MODE, private_dir
+        from ..codegen.jet_kernels import generate
+
+        with stage("deriving the shared gradient kernels in the jets (once per installation)"):
+            generate(private_dir(cached.parent), filename=cached.name, mode=FILE_MODE)
+        source = verified_source(cached, sha)
+        if source is None:  # pragma: no cover - another process rewrote it between the write and the read
+            raise KernelError(f"{cached}: expected the file just written to pass its checks, got another. Run again.")
+        return import_kernel_module(cached, sha, source=source)
 
 
 def load_module(es: ExpressionSet, builtin: bool = False) -> ModuleType:
     """The loaded kernel module for ``es`` with every family of ``es.families``, generated first where missing."""
     mod = _load_main(es, builtin)
     for family in es.families:
-        if getattr(mod, family, None) is None:
-            _attach(mod, family, lambda: es, inputs_hash(es))
+        _attach(mod, family, lambda: es, inputs_hash(es))
+        if FAMILIES[family].vectorised:
+            _attach_simd(mod, family, lambda: es, inputs_hash(es))
     return mod
 
 
@@ -160,8 +224,13 @@ class SurfaceKernels:
                 index.mark(key)
         return mod, sha
 
-    def provide(self, family: str) -> None:
-        """Make ``module.<family>`` available: from its file, or derived and written first."""
+    def provide(self, family: str, simd: bool = False) -> None:
+        """Make ``family``'s libm drivers (``simd``: its vectorised driver) available on the module.
+
+        From its file, or derived and written first.
+        """
         mod = self.module
-        if getattr(mod, family, None) is None:
+        if simd:
+            _attach_simd(mod, family, self.expressions, self._sha)
+        else:
             _attach(mod, family, self.expressions, self._sha)

@@ -38,7 +38,7 @@ from ..runtime.shape import ShapeEvaluator, shape_of
 from . import gradients
 from .domain import DomainFacts
 from .lazyexpr import ExprField, raw_field
-from .loading import SurfaceKernels
+from .loading import SurfaceKernels, jet_kernels_module
 from .piece import ExprLike, Piece
 from .resolve import check_inputs
 
@@ -290,7 +290,7 @@ class GoursatSurface:
         """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
         source = self._kernel_source
         return CompiledSurface.build(
-            Kernels(source.module, provide=source.provide, allowed=self.families),
+            Kernels(source.module, provide=source.provide, allowed=self.families, shared=jet_kernels_module),
             piece_ranges=tuple(p.u_range for p in self._pieces),
             v_range=cast(tuple[float, float], self.v_range),
             folds=cast(tuple[float, ...], self.folds),

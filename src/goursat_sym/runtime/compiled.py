@@ -78,7 +78,7 @@ class CompiledSurface:
         folds: tuple[float, ...],
         eps0: int,
         params: dict[str, float],
-        provide: Callable[[str], None] | None = None,
+        provide: Callable[..., None] | None = None,
         families: tuple[str, ...] | None = None,
     ) -> CompiledSurface:
         """Compute the profile structure and h_max of a surface whose kernels are ``module``.

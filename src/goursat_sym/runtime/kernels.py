@@ -26,6 +26,7 @@ import numpy as np
 from ..errors import KernelError
 from ..kernelspec import (
     ALL_FAMILIES,
+    CHAINED_FAMILIES,
     FAMILIES,
     GRADIENT_FAMILIES,
     STATUS_LIBM,
@@ -34,6 +35,7 @@ from ..kernelspec import (
     family_outputs,
 )
 from ..progress import stage
+from .jet_chain import chained_grid, chained_rows
 
 __all__ = ["Kernels"]
 
@@ -69,15 +71,22 @@ class Kernels:
     module : module
         The loaded module; families loaded later are set on it as attributes.
     provide : callable, optional
-        ``provide(family)`` makes ``module.<family>`` available (generating and
+        ``provide(family, simd=False)`` makes the libm drivers of ``family`` (``simd``: its
+        vectorised driver ``module.<family>``) available (generating and
         loading it); None: the module holds every family it offers.
     allowed : tuple of str, optional
         The families a caller may use (None: every family the module offers).
+    shared : callable, optional
+        ``shared()`` returns the loaded surface-independent jet kernels: the
+        :data:`~goursat_sym.kernelspec.CHAINED_FAMILIES` the module does not hold are computed
+        from them and the surface's jets (:mod:`.jet_chain`); None: those families raise
+        :class:`~goursat_sym.errors.KernelError`.
     """
 
     module: ModuleType
-    provide: Callable[[str], None] | None = None
+    provide: Callable[..., None] | None = None
     allowed: tuple[str, ...] | None = None
+    shared: Callable[[], ModuleType] | None = None
 
     def outputs(self, family: str) -> tuple[str, ...]:
         """The output columns of ``family`` (as the module was generated, or as specified if it was not).
@@ -108,10 +117,17 @@ class Kernels:
         return tuple(f for f in FAMILIES if f in held or getattr(self.module, f, None) is not None)
 
     def _driver(self, family: str, suffix: str = "") -> Any:
-        """The driver ``family + suffix``, provided first if the module does not hold it yet."""
+        """The driver ``family + suffix``, provided first if the module does not hold it yet.
+
+        A vectorised family's driver (``suffix=""``) is provided apart from its libm drivers: its
+        SIMD loops are derived and compiled only for the first call large enough to run them.
+        """
         fn = getattr(self.module, family + suffix, None)
         if fn is None and self.provide is not None:
-            self.provide(family)
+            if suffix == "" and FAMILIES[family].vectorised:
+                self.provide(family, simd=True)
+            else:
+                self.provide(family)
             fn = getattr(self.module, family + suffix, None)
         return fn
 
@@ -173,16 +189,26 @@ class Kernels:
         """
         self._require(family)
         _check_threads(threads)
+        params = _frozen(params)
+        if self._chains(family):
+            uu, vv = (_flat(x, np.float64) for x in (u, v))
+            pp = _flat(pid, np.int64)
+            ee = _flat(eps, np.float64)
+            if uu.size * vv.size == 0:
+                return np.empty((len(self.outputs(family)), 0)).T
+            self._check_pid(pp)
+            n_params = len(getattr(self.module, "PARAMS", ()))
+            return chained_grid(self.rows, self.module, self.shared, family, params, n_params, pp, uu, vv, h, ee).T
         driver = self._driver(family, "_grid")
         if driver is None:
             raise KernelError(
                 f"kernel family {family!r}: expected a tensor-grid driver, got none (only the families in "
                 "kernelspec.GRID_FAMILIES have one). Call the pointwise driver kernels(family, ...) instead."
             )
-        uu = np.ascontiguousarray(u, dtype=np.float64).reshape(-1)
-        vv = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
-        pp = np.ascontiguousarray(pid, dtype=np.int64).reshape(-1)
-        ee = np.ascontiguousarray(eps, dtype=np.float64).reshape(-1)
+        uu = _flat(u, np.float64)
+        vv = _flat(v, np.float64)
+        pp = _flat(pid, np.int64)
+        ee = _flat(eps, np.float64)
         out = np.empty((len(self.outputs(family)), uu.size * vv.size), dtype=np.float64)
         if out.size == 0:
             return out.T
@@ -242,13 +268,16 @@ class Kernels:
         """
         self._require(family)
         _check_threads(threads)
+        params = _frozen(params)
         fam = FAMILIES[family]
-        arrays: list[np.ndarray] = [np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in args]
+        arrays: list[np.ndarray] = [_flat(a, np.float64) for a in args]
         if fam.axis != "v":
             if pid is None:
                 raise KernelError(f"pid: expected piece ids for family {family!r}, got None. Pass pid=...")
-            arrays.insert(0, np.ascontiguousarray(pid, dtype=np.int64).reshape(-1))
+            arrays.insert(0, _flat(pid, np.int64))
         n = _common_length(arrays, family)
+        if self._chains(family):
+            return self._chained(family, params, arrays, n, locator)
         small = fam.vectorised and n < _VECTOR_MIN
         fn = self._driver(family, "_exact" if small else "")
         if fam.axis != "v" and (small or not fam.vectorised) and arrays[0].size:
@@ -275,6 +304,50 @@ class Kernels:
         with self._first_call(fn, family):
             _run_ranges(run, n, chunks)
         return out, any(nonfinite)
+
+    def _chains(self, family: str) -> bool:
+        """Whether ``family`` is computed by the chain rule (a chained family the module does not hold)."""
+        return family in CHAINED_FAMILIES and getattr(self.module, family, None) is None
+
+    def _chained(
+        self, family: str, params: np.ndarray, arrays: list[np.ndarray], n: int, locator: Any
+    ) -> tuple[np.ndarray, bool]:
+        """:meth:`rows` of a chained family (:mod:`.jet_chain`): the arrays broadcast to n points."""
+        if locator is not None:
+            raise KernelError(
+                f"kernel family {family!r}: expected piece ids and signs (pid, eps), got a locator; the chained "
+                "families read the jets point by point. Pass pid= and eps instead."
+            )
+        if n == 0:
+            return np.empty((len(self.outputs(family)), 0)), False
+        full = [np.broadcast_to(a, (n,)) if a.shape[0] == 1 else a for a in arrays]
+        fam = FAMILIES[family]
+        pid = None
+        if fam.axis != "v":
+            pid = np.ascontiguousarray(full.pop(0))
+            self._check_pid(pid)
+        named = {name: np.ascontiguousarray(a) for name, a in zip(fam.args, full)}
+        n_params = len(getattr(self.module, "PARAMS", ()))
+        return chained_rows(self.rows, self.module, self.shared, family, params, n_params, named, pid)
+
+
+def _flat(a: Any, dtype: type) -> np.ndarray:
+    """``a`` as a writable contiguous 1-D array of ``dtype``: one Numba signature per driver.
+
+    A read-only array (a cached node table) is a type of its own to Numba, whose first call with
+    it would compile the driver again (seconds); copying it costs microseconds.
+    """
+    out: np.ndarray = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
+    return out if out.flags.writeable else out.copy()
+
+
+def _frozen(params: np.ndarray) -> np.ndarray:
+    """The parameter values as a read-only float64 array (how a compiled surface holds them: one signature)."""
+    p = np.ascontiguousarray(params, dtype=np.float64)
+    if p.flags.writeable:
+        p = p.view()
+        p.setflags(write=False)
+    return p
 
 
 def _check_threads(threads: Any) -> None:

@@ -61,9 +61,15 @@ def import_kernel_module(path: Path, sha: str, source: bytes | None = None) -> M
     return _import(path, sha, sha, f"goursat_sym_generated.{path.stem}_{sha[:12]}", source)
 
 
-def import_family_module(path: Path, sha: str, family: str, source: bytes | None = None) -> ModuleType:
-    """Import the file of one kernel ``family`` (written for inputs hash ``sha``) once per process."""
-    mod = _import(path, sha, f"{sha}:{family}", f"goursat_sym_generated.{path.parent.name}_{sha[:12]}.{family}", source)
+def import_family_module(
+    path: Path, sha: str, family: str, source: bytes | None = None, part: str = "libm"
+) -> ModuleType:
+    """Import the file of one kernel ``family`` (written for inputs hash ``sha``) once per process.
+
+    ``part="simd"``: the file of its vectorised driver (``<family>_simd.py``), a module of its own.
+    """
+    tag = family + ("_simd" if part == "simd" else "")
+    mod = _import(path, sha, f"{sha}:{tag}", f"goursat_sym_generated.{path.parent.name}_{sha[:12]}.{tag}", source)
     if family not in getattr(mod, "FAMILIES", ()):
         raise KernelError(
             f"kernel family file {path}: expected the family {family!r}, got "

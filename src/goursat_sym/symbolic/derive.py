@@ -34,6 +34,7 @@ from functools import cache
 
 import sympy as sp
 
+from .. import kernelspec
 from .symbols import eps, h, u, v
 
 __all__ = [
@@ -244,7 +245,7 @@ def z_rate_difference(p: Profile) -> sp.Expr:
 # Jets: the derivation on undefined functions, with derivatives as symbols.
 # --------------------------------------------------------------------------
 
-JET_ORDER = {"U1": 3, "U2": 3, "U3": 2, "V1": 2, "V2": 2}
+JET_ORDER = kernelspec.JET_ORDER
 
 
 @cache

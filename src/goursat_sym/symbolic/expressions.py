@@ -121,6 +121,12 @@ def _meridian(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
     }
 
 
+@builder("jets")
+def _jets(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
+    """The jets themselves (what the chain rule through the jets reads, :mod:`goursat_sym.runtime.jet_chain`)."""
+    return {x.name: x for xs in derive.jet_symbols().values() for x in xs}
+
+
 @builder("forms")
 def _forms(u3_zero: bool, state: str) -> dict[str, sp.Expr]:
     g = derive.jet_geometry(u3_zero, state)

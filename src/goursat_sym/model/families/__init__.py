@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from ...atomic import write_atomic
-from ...codegen.store import generated_dir, module_status
+from ...codegen.store import file_status, generated_dir, module_status
 from .banana import Banana, banana, banana_surface, builtin_expression_sets
 from .banana_family import BananaFamily, banana_family
 from .family import Family, Options, Order, Parameter, Quantity, user_quantity
@@ -57,17 +57,20 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         "stale" (any other difference).
     """
     from ...codegen.emit import module_source
+    from ...codegen.jet_kernels import MODULE_NAME
+    from ...codegen.jet_kernels import module_source as chain_source
 
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()
-    for es in builtin_expression_sets():
-        path = d / f"{es.name}.py"
-        text = module_source(es)
+    items = [(es.name, lambda es=es: module_source(es), es) for es in builtin_expression_sets()]
+    for name, make, es in [*items, (MODULE_NAME, chain_source, None)]:
+        path = d / f"{name}.py"
+        text = make()
         old = path.read_text(encoding="utf-8") if path.exists() else None
         if old == text:
             out[str(path)] = "ok"
         elif check:
-            status = "missing" if old is None else module_status(path, es)
+            status = "missing" if old is None else module_status(path, es) if es else file_status(path, None)
             out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
         else:
             write_atomic(path, text)

@@ -15,6 +15,7 @@ import math
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ import numpy as np
 
 from ...constants import FOLD_KINDS, SIGMA
 from ...errors import DeformationError, DomainError, GoursatError, RangeError, RestShapeWarning
+from ...kernelspec import FAMILIES, JET_FAMILIES
 from ...runtime.roots import brentq
 from ..gradients import energy_gradient, select_variables
 from ..surface import GoursatSurface, Piece
@@ -126,11 +128,17 @@ def _fields(kept: dict[str, str]) -> Iterator[None]:
         raise
 
 
+#: The families written to ``generated/``: every family, the gradient families included, so that a fresh
+#: install derives nothing for the banana's gradients and runs its own (SIMD) kernels for them (a surface
+#: without them computes its gradient families from the shared jet kernels, :mod:`goursat_sym.runtime.jet_chain`).
+SHIPPED_FAMILIES: tuple[str, ...] = tuple(f for f in FAMILIES if f not in JET_FAMILIES)
+
+
 def builtin_expression_sets() -> list[ExpressionSet]:
     """The expression sets written to ``generated/`` by scripts/generate_kernels.py."""
     three = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).expression_set
     two = banana_surface(1.0, 0.7752, 0.7752, 1.0, 10.0, 10.0, 0.94).expression_set
-    return [three, two]
+    return [replace(es, families=SHIPPED_FAMILIES) for es in (three, two)]
 
 
 # --------------------------------------------------------------------------

@@ -1,0 +1,241 @@
+"""Gradient families from the surface's jets: shipped jet kernels, the chain rule for the parameters.
+
+Every gradient family (:data:`goursat_sym.kernelspec.CHAINED_FAMILIES`: ``bending_dh``, ``fold``,
+``bending_dp``, ``profile_du`` ...) is an expression in the jets J (U1, U1', ... V2''), h and eps
+only, so it is not generated per surface: the surface-independent module ``jet_kernels``
+(shipped in ``generated/``; :mod:`goursat_sym.codegen.jet_kernels`) holds it once for every
+surface.  Per surface only the jets and their sensitivities dJ/dp are generated (``jets_u``,
+``jets_v``, ``jets_u_dp``, ``jets_v_dp``: plain derivatives of the user's functions, small
+kernels), and this module evaluates the jets at the points, runs the shared kernel on them and,
+for a family in the parameters, contracts d out/dp = sum_J (d out/d J) dJ/dp.  So a new
+surface's first gradient derives no density and compiles no density kernel.
+
+A jet whose sensitivity is exactly 0 at a point adds nothing there, whatever its partial (a
+partial may be infinite where the density is not differentiable in that jet), as in a kernel
+that drops the vanishing terms.  The results are those of a per-surface kernel of the same
+expressions up to rounding (the order of the sums differs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from types import ModuleType
+from typing import Any
+
+import numba
+import numpy as np
+
+from ..errors import KernelError
+from ..kernelspec import FAMILIES, STATUS_MAYBE_NONFINITE, U_JETS
+
+__all__ = ["chained_rows", "chained_grid"]
+
+#: ``Kernels.rows``-like access to the surface's jets: (family, params, *args, pid=...) -> (rows, nonfinite).
+Rows = Callable[..., tuple[np.ndarray, bool]]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _contract(d, s, n_out, out):  # pragma: no cover - compiled
+    """out[p * n_out + o, i] = sum_j d[o * nl + j, i] s[p, j, i], the terms with s = 0 left out."""
+    n_p, nl, n = s.shape
+    for p in range(n_p):
+        for o in range(n_out):
+            r = p * n_out + o
+            for i in range(n):
+                out[r, i] = 0.0
+            for j in range(nl):
+                q = o * nl + j
+                for i in range(n):
+                    x = s[p, j, i]
+                    if x != 0.0:
+                        out[r, i] += d[q, i] * x
+    return 0
+
+
+def _module(kernels: Callable[[], ModuleType] | None, family: str) -> ModuleType:
+    if kernels is None:
+        raise KernelError(
+            f"kernel family {family!r}: expected the shared jet kernels to compute it from the surface's jets, "
+            "got kernels without them. Build the compiled surface from a GoursatSurface (s.compiled)."
+        )
+    return kernels()
+
+
+class _Jets:
+    """The jets (and, for a family in the parameters, their sensitivities) a family reads, at n points."""
+
+    def __init__(self, mod: ModuleType, family: str, n_params: int, n: int) -> None:
+        self.order = list(mod.JETS[family])
+        self.u_names = tuple(j for j in self.order if j in U_JETS)
+        self.v_names = tuple(j for j in self.order if j not in U_JETS)
+        self.chain = FAMILIES[family].wrt == "params"
+        self.values = np.empty((len(self.order), n))
+        self.sens = np.empty((n_params if self.chain else 0, len(self.order), n))
+        self.n_params = n_params
+
+    def fill(self, rows: Rows, params: np.ndarray, side: str, x: np.ndarray, pid: Any, spread: Callable) -> None:
+        """Evaluate the ``side`` ("u" or "v") jets at ``x`` and place them (``spread``: onto the points)."""
+        names = self.u_names if side == "u" else self.v_names
+        if not names:
+            return
+        fam = f"jets_{side}"
+        at = [self.order.index(j) for j in names]
+        vals, _ = rows(fam, params, x, pid=pid)
+        self.values[at] = spread(vals[[FAMILIES[fam].outputs.index(j) for j in names]])
+        if self.chain:
+            sens, _ = rows(fam + "_dp", params, x, pid=pid)
+            idx = [FAMILIES[fam].outputs.index(j) for j in names]
+            s3 = sens.reshape(self.n_params, len(FAMILIES[fam].outputs), -1)[:, idx, :]
+            self.sens[:, at] = spread(s3)
+
+
+def _evaluate(
+    mod: ModuleType, family: str, jets: _Jets, z: np.ndarray, h: np.ndarray, eps: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    """The shared kernel of ``family`` at the points (per U3 variant ``z``), contracted for a family in p."""
+    n = jets.values.shape[1]
+    d = np.empty((int(mod.COLUMNS[family]), n))
+    status = 0
+    for tag, flag in (("z", True), ("g", False)):
+        sel = z == flag
+        if not sel.any():
+            continue
+        fn = getattr(mod, f"{family}_{tag}")
+        if sel.all():
+            status |= int(fn(jets.values, h, eps, d, 0, n))
+            continue
+        idx = np.flatnonzero(sel)
+        part = np.empty((d.shape[0], idx.size))
+        hh = h if h.shape[0] == 1 else np.ascontiguousarray(h[idx])
+        ee = eps if eps.shape[0] == 1 else np.ascontiguousarray(eps[idx])
+        status |= int(fn(np.ascontiguousarray(jets.values[:, idx]), hh, ee, part, 0, idx.size))
+        d[:, idx] = part
+    if jets.chain:
+        n_out = len(FAMILIES[family].outputs)
+        out = np.empty((jets.n_params * n_out, n))
+        _contract(d, jets.sens, n_out, out)
+        d = out
+    return d, bool(status & STATUS_MAYBE_NONFINITE) and not np.isfinite(d).all()
+
+
+def _u3_zero(module: ModuleType, pid: np.ndarray | None, n: int) -> np.ndarray:
+    """Per point, whether its piece has U3 = 0 (axis-v families: the first piece's, as their kernels)."""
+    flags = np.asarray(getattr(module, "U3_ZERO", (False,)), dtype=bool)
+    return np.full(n, flags[0]) if pid is None else flags[pid]
+
+
+def chained_rows(
+    rows: Rows,
+    module: ModuleType,
+    kernels: Callable[[], ModuleType] | None,
+    family: str,
+    params: np.ndarray,
+    n_params: int,
+    arrays: dict[str, np.ndarray],
+    pid: np.ndarray | None,
+) -> tuple[np.ndarray, bool]:
+    """(rows, nonfinite) of the chained ``family`` at n points (``arrays``: its arguments by name, length n).
+
+    ``rows`` is the surface's ``Kernels.rows`` (for the jet families), ``module`` its main module
+    (``U3_ZERO``), ``kernels()`` the shared jet kernels.  Rows: shape (n_columns, n) as ``Kernels.rows``.
+    """
+    mod = _module(kernels, family)
+    n = next(iter(arrays.values())).shape[0]
+    jets = _Jets(mod, family, n_params, n)
+    jets.fill(rows, params, "u", arrays.get("u", np.zeros(1)), pid, lambda a: a)
+    jets.fill(rows, params, "v", arrays.get("v", np.zeros(1)), None, lambda a: a)
+    h = arrays.get("h", np.zeros(1))
+    eps = arrays.get("eps", np.ones(1))
+    return _evaluate(mod, family, jets, _u3_zero(module, pid, n), h, eps)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _contract_grid(d, su, sv, u_at, v_at, nl, n_out, nv, out):  # pragma: no cover - compiled
+    """out[p * n_out + o, i * nv + j] = sum over the U jets (su[p, k, i]) and V jets (sv[p, k, j]) of d's partials."""
+    n_p = su.shape[0]
+    nu = out.shape[1] // nv if nv else 0
+    for p in range(n_p):
+        for o in range(n_out):
+            r = p * n_out + o
+            for c in range(out.shape[1]):
+                out[r, c] = 0.0
+            for k in range(u_at.shape[0]):
+                q = o * nl + u_at[k]
+                for i in range(nu):
+                    x = su[p, k, i]
+                    if x != 0.0:
+                        for j in range(nv):
+                            out[r, i * nv + j] += d[q, i * nv + j] * x
+            for k in range(v_at.shape[0]):
+                q = o * nl + v_at[k]
+                for i in range(nu):
+                    for j in range(nv):
+                        x = sv[p, k, j]
+                        if x != 0.0:
+                            out[r, i * nv + j] += d[q, i * nv + j] * x
+    return 0
+
+
+def _side(
+    rows: Rows,
+    params: np.ndarray,
+    side: str,
+    names: tuple[str, ...],
+    x: np.ndarray,
+    pid: Any,
+    n_params: int,
+    chain: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(jets (len(names), n), sensitivities (n_params, len(names), n) or empty) of one side at its nodes x."""
+    fam = f"jets_{side}"
+    base = FAMILIES[fam].outputs
+    idx = [base.index(j) for j in names]
+    if not names:
+        return np.empty((0, x.size)), np.empty((n_params, 0, x.size))
+    vals, _ = rows(fam, params, x, pid=pid)
+    if not chain:
+        return np.ascontiguousarray(vals[idx]), np.empty((0, 0, x.size))
+    sens, _ = rows(fam + "_dp", params, x, pid=pid)
+    return np.ascontiguousarray(vals[idx]), np.ascontiguousarray(sens.reshape(n_params, len(base), -1)[:, idx, :])
+
+
+def chained_grid(
+    rows: Rows,
+    module: ModuleType,
+    kernels: Callable[[], ModuleType] | None,
+    family: str,
+    params: np.ndarray,
+    n_params: int,
+    pid: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    h: float,
+    eps: np.ndarray,
+) -> np.ndarray:
+    """Rows (n_columns, len(u) * len(v)) of the chained grid ``family`` on the tensor grid u x v (node i * nv + j).
+
+    The jets and their sensitivities are evaluated once per u node and once per v node; the shared
+    grid driver computes the terms of a u node once (``F_grid_<z|g>``).
+    """
+    mod = _module(kernels, family)
+    order = list(mod.JETS[family])
+    u_names = tuple(j for j in order if j in U_JETS)
+    v_names = tuple(j for j in order if j not in U_JETS)
+    chain = FAMILIES[family].wrt == "params"
+    uj, su = _side(rows, params, "u", u_names, u, pid, n_params, chain)
+    vj, sv = _side(rows, params, "v", v_names, v, None, n_params, chain)
+    nu, nv = u.size, v.size
+    d = np.empty((int(mod.COLUMNS[family]), nu * nv))
+    z = _u3_zero(module, pid, nu)
+    for tag, flag in (("z", True), ("g", False)):
+        sel = np.flatnonzero(z == flag)
+        if sel.size:
+            getattr(mod, f"{family}_grid_{tag}")(sel, uj, vj, eps, float(h), d)
+    if not chain:
+        return d
+    n_out = len(FAMILIES[family].outputs)
+    out = np.empty((n_params * n_out, nu * nv))
+    u_at = np.array([order.index(j) for j in u_names], dtype=np.int64)
+    v_at = np.array([order.index(j) for j in v_names], dtype=np.int64)
+    _contract_grid(d, su, sv, u_at, v_at, len(order), n_out, nv, out)
+    return out

@@ -22,6 +22,15 @@ Only new cells are evaluated, with few calls of the integrand: their u and v
 intervals get ids, the u intervals that need the same set of v intervals form
 a block, and each block is one call on the tensor grid of its nodes (the
 kernels' grid drivers do the u-only work once per u node).
+
+The bookkeeping of a pass (marking, halving, ids, blocks, storing the
+cells) runs in two tiers with the same results bit for bit: NumPy (the
+functions here) for the first :data:`HOT_PASSES` passes of a process, then
+the compiled functions of :mod:`.cubature_cells`, which do in one call what
+takes NumPy some fifty calls on small arrays (a pass of a few hundred cells:
+~25 against ~150 us).  Numba compiles those once per machine (seconds) and
+loads them from its cache afterwards (tens of ms), so a process that
+computes a few energies never waits for them.
 """
 
 from __future__ import annotations
@@ -31,14 +40,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import cubature_cells
 from .quadrature import gauss_kronrod
 
-__all__ = ["Cells", "Adaptive", "adapt", "adapt_many", "evaluate", "evaluate_tensor", "mark", "split", "GAMMA"]
+__all__ = [
+    "Cells",
+    "Adaptive",
+    "adapt",
+    "adapt_many",
+    "evaluate",
+    "evaluate_tensor",
+    "mark",
+    "split",
+    "GAMMA",
+    "HOT_PASSES",
+]
 
 #: A pass marks estimates until the unmarked ones sum to at most GAMMA * target (smaller values cost more nodes).
 GAMMA = 0.5
 #: Integrand values per cell (15 x 15 Kronrod nodes).
 NODES_PER_CELL = 225
+#: Refinement passes a process runs with the NumPy bookkeeping before the compiled one (:mod:`.cubature_cells`)
+#: takes over (for the rest of the process, tensor meshes included): enough that a process computing a few energies
+#: never compiles it, few enough that a sweep or a benchmark runs compiled after its first energies.
+HOT_PASSES = 64
+_passes = [0]  # refinement passes run by this process
 
 _X, _WK, _WG = gauss_kronrod()
 #: Rows: the Kronrod weights and the Kronrod - Gauss weights (on [-1, 1]).
@@ -130,7 +156,13 @@ def _block(fn: Integrand, ua: np.ndarray, ub: np.ndarray, va: np.ndarray, vb: np
 
 def evaluate_tensor(fn: Integrand, ub: np.ndarray, vb: np.ndarray) -> tuple[Cells, int]:
     """The cells of the tensor mesh with breakpoints ``ub`` x ``vb`` (one call), and the integrand values used."""
-    cells = _block(fn, ub[:-1], ub[1:], vb[:-1], vb[1:])
+    if _hot():
+        ua, ub, va, vb = (np.ascontiguousarray(x, dtype=np.float64) for x in (ub[:-1], ub[1:], vb[:-1], vb[1:]))
+        plan = (np.array([0, len(ua)]), np.array([0, len(va)]), ua, ub, va, vb, _nodes(ua, ub).reshape(-1))
+        arrays, flat = _store(fn, (*plan, _nodes(va, vb).reshape(-1)), 0, None)
+        cells = _cells(arrays, flat)
+    else:
+        cells = _block(fn, ub[:-1], ub[1:], vb[:-1], vb[1:])
     return cells, NODES_PER_CELL * len(cells)
 
 
@@ -179,6 +211,68 @@ def split(box: np.ndarray, mu: np.ndarray, mv: np.ndarray) -> np.ndarray:
     return np.concatenate(kids)
 
 
+def _hot() -> bool:
+    """Whether this process runs the compiled bookkeeping (after :data:`HOT_PASSES` passes)."""
+    return _passes[0] >= HOT_PASSES
+
+
+def _refined(
+    fn: Integrand, cells: Cells, eu: np.ndarray, ev: np.ndarray, target: float, most: int
+) -> tuple[Cells, int]:
+    """One pass: ``cells`` with the cells marked by the estimates ``eu``, ``ev`` (:func:`mark`) replaced by their
+    children (:func:`split`, :func:`evaluate`), after the unmarked ones; and the integrand values used."""
+    hot = _hot()
+    _passes[0] += 1
+    if not hot:
+        mu, mv = mark(Cells(cells.box, cells.q, eu, ev), target, most=most)
+        kids, n = evaluate(fn, split(cells.box, mu, mv))
+        return cells.select(~(mu | mv)).join(kids), n
+    n = len(cells)
+    arrays = [np.ascontiguousarray(cells.box, dtype=np.float64)]
+    arrays += [np.ascontiguousarray(a, dtype=np.float64).reshape(n, -1) for a in (cells.q, cells.eu, cells.ev)]
+    e = np.concatenate([eu, ev])
+    *new, kept, ro, co, ua, ub, va, vb, un, vn = cubature_cells.refine(
+        *arrays, e, np.argsort(e), float(e.sum()), float(target), int(most)
+    )
+    out, _ = _store(fn, (ro, co, ua, ub, va, vb, un, vn), kept, tuple(new))
+    return _cells(out, cells.q.ndim == 1), NODES_PER_CELL * (len(out[0]) - kept)
+
+
+def _store(
+    fn: Integrand, plan: tuple[np.ndarray, ...], start: int, arrays: tuple[np.ndarray, ...] | None
+) -> tuple[tuple[np.ndarray, ...], bool]:
+    """The compiled tier's :func:`_block`: the blocks of ``plan`` (:func:`.cubature_cells.refine`), one call of
+    ``fn`` each, stored into ``arrays`` (box, q, eu, ev; (n, m)) from row ``start``.
+
+    ``arrays=None``: arrays for exactly these cells, made after the first call
+    (m from its shape).  Returns the arrays and whether ``fn`` returned 1-D
+    values.
+    """
+    ro, co, ua, ub, va, vb, un, vn = plan
+    r, c = ro.tolist(), co.tolist()
+    at, flat = start, True
+    for b in range(len(r) - 1):
+        u0, u1, v0, v1 = r[b], r[b + 1], c[b], c[b + 1]
+        f = np.asarray(fn(un[15 * u0 : 15 * u1], vn[15 * v0 : 15 * v1]), dtype=np.float64)
+        if arrays is None:
+            n = sum((r[i + 1] - r[i]) * (c[i + 1] - c[i]) for i in range(len(r) - 1))
+            m = 1 if f.ndim == 1 else f.shape[1]
+            arrays = (np.empty((n, 4)), np.empty((n, m)), np.empty((n, m)), np.empty((n, m)))
+        nu, nv, flat = u1 - u0, v1 - v0, f.ndim == 1
+        for k, g in enumerate([f] if flat else [np.ascontiguousarray(f[:, k]) for k in range(f.shape[1])]):
+            t = np.matmul(_W, (g.reshape(-1, 15) @ _W.T).reshape(nu, 15, 2 * nv))  # as in _block
+            cubature_cells.put(t, ua[u0:u1], ub[u0:u1], va[v0:v1], vb[v0:v1], at, k, *arrays)
+        at += nu * nv
+    assert arrays is not None  # a plan has at least one block
+    return arrays, flat
+
+
+def _cells(arrays: tuple[np.ndarray, ...], flat: bool) -> Cells:
+    """:class:`Cells` of the arrays box, q, eu, ev ((n, m); ``flat``: their only column, shape (n,))."""
+    box, q, eu, ev = arrays
+    return Cells(box, q[:, 0], eu[:, 0], ev[:, 0]) if flat else Cells(box, q, eu, ev)
+
+
 @dataclass
 class Adaptive:
     """Result of :func:`adapt`: the cells, the integrand values used, the value, the estimate, and the outcome.
@@ -219,9 +313,8 @@ def adapt(
         room = (max_nodes - nodes) // (2 * NODES_PER_CELL)
         if room < 1:
             return Adaptive(cells, nodes, value, error, "budget")
-        mu, mv = mark(cells, GAMMA * max(rtol * abs(value), atol), most=room)
-        kids, n = evaluate(fn, split(cells.box, mu, mv))
-        cells, nodes = cells.select(~(mu | mv)).join(kids), nodes + n
+        cells, n = _refined(fn, cells, cells.eu, cells.ev, GAMMA * max(rtol * abs(value), atol), room)
+        nodes += n
     value, error = float(cells.q.sum()), float(cells.eu.sum() + cells.ev.sum())
     ok = error <= max(rtol * abs(value), atol) or value == 0.0
     return Adaptive(cells, nodes, value, error, "ok" if ok else "passes")
@@ -268,10 +361,8 @@ def adapt_many(
         if room < 1:
             status = "budget"
             break
-        norm = Cells(cells.box, cells.q[:, 0], (cells.eu / tol).sum(axis=1), (cells.ev / tol).sum(axis=1))
-        mu, mv = mark(norm, GAMMA, most=room)
-        kids, n = evaluate(fn, split(cells.box, mu, mv))
-        cells, nodes = cells.select(~(mu | mv)).join(kids), nodes + n
+        cells, n = _refined(fn, cells, (cells.eu / tol).sum(axis=1), (cells.ev / tol).sum(axis=1), GAMMA, room)
+        nodes += n
     else:
         q, err, tol = totals(cells)
         status = "ok" if np.all(err <= tol) else "passes"

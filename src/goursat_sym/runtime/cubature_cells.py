@@ -53,6 +53,8 @@ def refine(box, q, eu, ev, e, order, total, target, most):
     ends ``ua``, ``ub``, ``va``, ``vb`` and their Kronrod nodes ``un``,
     ``vn`` (NODES per interval, formed as NumPy forms them).
     """
+    # Allocations are np.empty of four kinds only, and there is no min, max, zeros, arange or copy: Numba compiles
+    # every distinct overload a function calls, and these dominate the time it takes to compile this one.
     n, m = box.shape[0], q.shape[1]
     # --- mark: the k largest estimates
     n2 = e.shape[0]
@@ -61,50 +63,58 @@ def refine(box, q, eu, ev, e, order, total, target, most):
     for i in range(n2):
         x = e[order[n2 - 1 - i]]
         c = x if i == 0 else c + x
-        a, b = -(total - c), -target
-        if not (a < b or (b != b and a == a)):  # NumPy's float order: NaN sorts last
+        nrest, ntarget = -(total - c), -target
+        if not (nrest < ntarget or (ntarget != ntarget and nrest == nrest)):  # NumPy's float order: NaN last
             k = i + 1
             break
     if most >= 0:
-        k = max(1, min(k, most))
-    marked = np.zeros(n2, dtype=np.bool_)
+        k = most if k > most else k
+        k = 1 if k < 1 else k
+    marked = np.empty(n2, dtype=np.bool_)
+    for i in range(n2):
+        marked[i] = False
     for i in range(k):
         marked[order[n2 - 1 - i]] = True
-    # --- halve: two u and two v intervals per marked cell (the cell's own twice where it is not halved)
+    # --- halve: two u and two v intervals per marked cell (the cell's own twice where it is not halved);
+    # direction d's intervals are lo[d * cnt : (d + 1) * cnt], hi[...]
     nsel = 0
     for i in range(n):
         nsel += marked[i] or marked[n + i]
-    lo = np.empty((2, 2 * nsel))  # rows: u, v
-    hi = np.empty((2, 2 * nsel))
+    cnt = 2 * nsel
+    lo, hi = np.empty(2 * cnt), np.empty(2 * cnt)
     p = 0
     for i in range(n):
         if not (marked[i] or marked[n + i]):
             continue
         for d in range(2):
-            a, b = box[i, 2 * d], box[i, 2 * d + 1]
-            mid = 0.5 * (a + b)
+            lo_, hi_ = box[i, 2 * d], box[i, 2 * d + 1]
+            mid = 0.5 * (lo_ + hi_)
             half = marked[d * n + i]
-            lo[d, p], hi[d, p] = a, mid if half else b
-            lo[d, nsel + p], hi[d, nsel + p] = mid if half else a, b
+            lo[d * cnt + p], hi[d * cnt + p] = lo_, mid if half else hi_
+            lo[d * cnt + nsel + p], hi[d * cnt + nsel + p] = mid if half else lo_, hi_
         p += 1
-    # --- ids: distinct intervals per direction, sorted by (lo, hi) (a bottom-up merge sort)
-    cnt = 2 * nsel
-    inv = np.empty((2, cnt), dtype=np.int64)
-    ends = np.empty((2, 2, cnt))  # direction, lo / hi, id
-    nids = np.zeros(2, dtype=np.int64)
+    # --- ids: distinct intervals per direction, sorted by (lo, hi) (a bottom-up merge sort); ends[(2 d + 0 / 1)
+    # * cnt + id] = lo / hi of interval id of direction d
+    inv = np.empty(2 * cnt, dtype=np.int64)
+    ends = np.empty(4 * cnt)
+    s0 = np.empty(cnt, dtype=np.int64)
+    s1 = np.empty(cnt, dtype=np.int64)
+    nu = nv = 0
     for d in range(2):
-        s0 = np.arange(cnt)
-        s1 = np.empty(cnt, dtype=np.int64)
+        o = d * cnt
+        for i in range(cnt):
+            s0[i] = i
         w = 1
         while w < cnt:
             for st in range(0, cnt, 2 * w):
-                mid_, en = min(st + w, cnt), min(st + 2 * w, cnt)
+                mid_ = st + w if st + w < cnt else cnt
+                en = st + 2 * w if st + 2 * w < cnt else cnt
                 i, j = st, mid_
                 for t in range(st, en):
                     take_i = i < mid_
                     if take_i and j < en:
-                        x, y = s0[i], s0[j]
-                        take_i = not (lo[d, y] < lo[d, x] or (lo[d, y] == lo[d, x] and hi[d, y] < hi[d, x]))
+                        si, sj = o + s0[i], o + s0[j]
+                        take_i = not (lo[sj] < lo[si] or (lo[sj] == lo[si] and hi[sj] < hi[si]))
                     if take_i:
                         s1[t] = s0[i]
                         i += 1
@@ -114,25 +124,29 @@ def refine(box, q, eu, ev, e, order, total, target, most):
             s0, s1 = s1, s0
             w *= 2
         g = -1
+        lo_at, hi_at = 2 * o, 2 * o + cnt
         for t in range(cnt):
-            i = s0[t]
-            if g < 0 or lo[d, i] != ends[d, 0, g] or hi[d, i] != ends[d, 1, g]:
+            i = o + s0[t]
+            if g < 0 or lo[i] != ends[lo_at + g] or hi[i] != ends[hi_at + g]:
                 g += 1
-                ends[d, 0, g], ends[d, 1, g] = lo[d, i], hi[d, i]
-            inv[d, i] = g
-        nids[d] = g + 1
-    nu, nv = nids[0], nids[1]
-    # --- blocks: the u intervals grouped by the set of v intervals they need
-    need = np.zeros((nu, nv), dtype=np.bool_)
+                ends[lo_at + g], ends[hi_at + g] = lo[i], hi[i]
+            inv[i] = g
+        if d == 0:
+            nu = g + 1
+        else:
+            nv = g + 1
+    # --- blocks: the u intervals grouped by the set of v intervals they need; need[i * nv + j]
+    need = np.empty(nu * nv, dtype=np.bool_)
+    for i in range(nu * nv):
+        need[i] = False
     for p in range(nsel):
-        for a in (p, nsel + p):
-            for b in (p, nsel + p):
-                need[inv[0, a], inv[1, b]] = True
+        iu0, iu1, iv0, iv1 = inv[p], inv[nsel + p], inv[cnt + p], inv[cnt + nsel + p]
+        need[iu0 * nv + iv0] = need[iu1 * nv + iv0] = need[iu0 * nv + iv1] = need[iu1 * nv + iv1] = True
     sig = np.empty(nu, dtype=np.int64)
     for i in range(nu):
         h = 0
         for j in range(nv):
-            if need[i, j]:
+            if need[i * nv + j]:
                 h = h * 1000003 + j + 1  # wraps: only a filter before the exact comparison
         sig[i] = h
     group = np.empty(nu, dtype=np.int64)
@@ -146,7 +160,7 @@ def refine(box, q, eu, ev, e, order, total, target, most):
                 continue
             same = True
             for j in range(nv):
-                if need[r, j] != need[i, j]:
+                if need[r * nv + j] != need[i * nv + j]:
                     same = False
                     break
             if same:
@@ -156,8 +170,10 @@ def refine(box, q, eu, ev, e, order, total, target, most):
             group[i] = ng
             rep[ng] = i
             ng += 1
-    ro = np.zeros(ng + 1, dtype=np.int64)
-    co = np.zeros(ng + 1, dtype=np.int64)
+    ro = np.empty(ng + 1, dtype=np.int64)
+    co = np.empty(ng + 1, dtype=np.int64)
+    for g in range(ng + 1):
+        ro[g] = co[g] = 0
     for i in range(nu):
         ro[group[i] + 1] += 1
     extra = 0
@@ -165,21 +181,23 @@ def refine(box, q, eu, ev, e, order, total, target, most):
         ro[g + 1] += ro[g]
         w = 0
         for j in range(nv):
-            w += need[rep[g], j]
+            w += need[rep[g] * nv + j]
         co[g + 1] = co[g] + w
         extra += (ro[g + 1] - ro[g]) * w
     ua, ub = np.empty(nu), np.empty(nu)
-    fill = ro[:-1].copy()
+    fill = np.empty(ng, dtype=np.int64)
+    for g in range(ng):
+        fill[g] = ro[g]
     for i in range(nu):
         p = fill[group[i]]
-        ua[p], ub[p] = ends[0, 0, i], ends[0, 1, i]
+        ua[p], ub[p] = ends[i], ends[cnt + i]
         fill[group[i]] += 1
     va, vb = np.empty(co[ng]), np.empty(co[ng])
     for g in range(ng):
         p = co[g]
         for j in range(nv):
-            if need[rep[g], j]:
-                va[p], vb[p] = ends[1, 0, j], ends[1, 1, j]
+            if need[rep[g] * nv + j]:
+                va[p], vb[p] = ends[2 * cnt + j], ends[3 * cnt + j]
                 p += 1
     un, vn = np.empty(NODES * nu), np.empty(NODES * co[ng])
     for i in range(nu):

@@ -178,7 +178,7 @@ class ProfileStructure:
     def interval(self, uu: np.ndarray) -> np.ndarray:
         """Index of the interval [b_i, b_{i+1}) containing each u (last one closed)."""
         i = np.searchsorted(self.breaks, uu, side="right") - 1
-        return np.clip(i, 0, len(self.eps) - 1)
+        return np.minimum(np.maximum(i, 0), len(self.eps) - 1)  # np.clip's dispatch costs ~5 us a call
 
     def eps_at(self, uu: np.ndarray) -> np.ndarray:
         return self.eps[self.interval(uu)]

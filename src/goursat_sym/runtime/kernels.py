@@ -134,7 +134,7 @@ class Kernels:
 
     def _first_call(self, fn: Any, family: str) -> Any:
         """A context for the call of ``fn``: a progress stage if Numba has not compiled or loaded it yet."""
-        if getattr(fn, "signatures", True):
+        if getattr(fn, "overloads", True):  # a dispatcher's compiled signatures (``signatures`` copies them)
             return _NO_STAGE
         where = Path(getattr(self.module, "__file__", "") or "kernels").stem
         return stage(f"loading {family} kernels for {where} (Numba compiles them on first use)")

@@ -26,11 +26,13 @@ kernels' grid drivers do the u-only work once per u node).
 The bookkeeping of a pass (marking, halving, ids, blocks, storing the
 cells) runs in two tiers with the same results bit for bit: NumPy (the
 functions here) for the first :data:`HOT_PASSES` passes of a process, then
-the compiled functions of :mod:`.cubature_cells`, which do in one call what
-takes NumPy some fifty calls on small arrays (a pass of a few hundred cells:
-~25 against ~150 us).  Numba compiles those once per machine (seconds) and
-loads them from its cache afterwards (tens of ms), so a process that
-computes a few energies never waits for them.
+:mod:`.cubature_cells`, compiled: a pass of a few hundred cells is one call
+of ~10 us and a block one of ~2 us, where NumPy makes some fifty calls on
+small arrays (the bending energy at rtol 1e-10: 12.6 -> 3.9 ns per node of
+bookkeeping, next to a 23 ns kernel).  Numba compiles the two functions in
+2-4 s of CPU, once per machine, and loads them from its cache in ~20-40 ms,
+so a process that computes a few energies never waits for them
+(``docs/design-notes.md``, "Two tiers of bookkeeping").
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@ A pass marks the largest directional estimates, halves the marked cells,
 gives the children's u and v intervals ids, groups the u intervals that need
 the same v intervals into blocks and stores each block's cells.  On the few
 hundred cells of an energy each of these steps is a handful of NumPy calls
-on small arrays, and together they cost as much as a third of the kernel;
-here the pass is one call (:func:`refine`) and each block one more
-(:func:`put`).
+on small arrays, and together they cost as much as half the kernel; here
+the pass is one call (:func:`refine`) and each block one more (:func:`put`).
+:mod:`.cubature` uses them after a process's first ``HOT_PASSES`` passes.
 
 The results are those of the NumPy functions of :mod:`.cubature` bit for
 bit: the elementwise arithmetic (midpoints, nodes ``m + r x``, cell scales)

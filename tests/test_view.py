@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import base64
+import json
 import re
+import shutil
+import subprocess
 import sys
 import time
 import warnings
@@ -17,6 +20,8 @@ from goursat_sym.app.cli import main
 from goursat_sym.app.meshing import mesh_arrays, mesh_fields
 from goursat_sym.app.view import DEFAULT_FRAMES, MAX_VERTEX_FRAMES, ShellView, view
 from goursat_sym.app.view.frames import ENERGY_RTOL
+from goursat_sym.app.view.mirror import mirror_arrays
+from goursat_sym.app.view.page import MIRROR_JS
 from goursat_sym.errors import (
     DeformationError,
     DomainError,
@@ -30,17 +35,18 @@ plotly = pytest.importorskip("plotly")
 
 #: The README's banana (two arcs, a fold on the junction).
 README_BANANA = dict(R1=1.0, alpha1=0.7752, alpha2=0.7752, b=1.0, c=10.0, d=10.0, v0=0.94, fold="jun1")
-#: The size bound: 24 frames of a 64 x 64 grid in <= 5 MB, plotly.js (its gl3d bundle, 1.75 MB) included.
+#: The size bound: 24 frames of a 64 x 64 grid, mirrored or not, in <= 5 MB, plotly.js (its gl3d bundle,
+#: 1.75 MB) included.
 DATA_BOUND = 5_000_000
 
 
 def _plotly_js_size() -> int:
     from plotly.offline import get_plotlyjs, get_plotlyjs_version
 
-    from goursat_sym.app.view import _GL3D, _GL3D_VERSION
+    from goursat_sym.app.view.page import GL3D, GL3D_VERSION
 
-    if get_plotlyjs_version() == _GL3D_VERSION:
-        return len(_GL3D.read_bytes())
+    if get_plotlyjs_version() == GL3D_VERSION:
+        return len(GL3D.read_bytes())
     return len(get_plotlyjs().encode("utf-8"))
 
 
@@ -58,6 +64,28 @@ def default_views(shell, tmp_path_factory) -> dict[bool, ShellView]:
     return {m: view(shell, out=out / f"shell_{m}.html", mirror=m) for m in (True, False)}
 
 
+_PAGE_FIGURE = re.compile(r'<script type="application/json" id="goursat-view-figure">(.*?)</script>', re.S)
+_FLIP = np.array([1.0, -1.0, 1.0])
+
+
+def _page_json(path: Path) -> dict:
+    """The figure the page holds: the JSON of its application/json element, parsed."""
+    (found,) = _PAGE_FIGURE.findall(path.read_text(encoding="utf-8"))
+    return json.loads(found)
+
+
+def _decode(a) -> np.ndarray:
+    """A plotly typed-array spec {dtype, bdata} (base64, little-endian) or a plain list, as an array."""
+    if isinstance(a, dict):
+        return np.frombuffer(base64.b64decode(a["bdata"]), dtype=np.dtype(a["dtype"]).newbyteorder("<"))
+    return np.asarray([np.nan if x is None else x for x in a])
+
+
+def _previous_mirror(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How the view drew the mirror before the page computed it: the image y -> -y, triangles reversed."""
+    return np.concatenate([V, V * _FLIP]), np.concatenate([T, T[:, ::-1] + V.shape[0]])
+
+
 def _leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if ".tmp" in p.name)
 
@@ -73,13 +101,11 @@ def test_default_view_is_one_small_self_contained_file(default_views, mirror) ->
         f"\nview 24 frames 64 x 64 mirror={mirror}: {sv.size / 1e6:.2f} MB (data {data / 1e6:.2f} MB, "
         f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s"
     )
-    assert 0 < data <= DATA_BOUND
-    if not mirror:  # the bound's case: the whole file, plotly.js included (the mirror doubles the vertices)
-        assert sv.size <= DATA_BOUND
-    assert sv.size <= DATA_BOUND + js
+    # the whole file, plotly.js included: the page computes the mirror image, the file holds each vertex once
+    assert 0 < data and sv.size <= DATA_BOUND
     # plotly.js is inlined; nothing is fetched (no script or stylesheet from the network, no MathJax).
     assert "<script src=" not in text and "<link " not in text
-    assert "Plotly.newPlot" in text and text.count("<script") <= 3
+    assert "Plotly.newPlot" in text and text.count("<script") == 5  # config, plotly.js, mirror.js, figure, run
     # float data as base64 typed arrays, with "/" unescaped inside them
     assert '"dtype":"f4"' in text and '"dtype":"u2"' in text
     bdata = re.findall(r'"bdata":"([^"]*)"', text)
@@ -127,6 +153,124 @@ def test_html_bdata_decodes_to_the_frame_arrays(default_views) -> None:
     want = np.asarray(sv.figure.frames[5].data[0].y, dtype=np.float32)
     blob = base64.b64encode(want.tobytes()).decode("ascii")
     assert f'"bdata":"{blob}"' in text
+
+
+def test_page_holds_one_half_and_the_mirror_rule_gives_the_previous_mesh(default_views, shell) -> None:
+    """The page's JSON, decoded here, plus the mirror rule applied here, is the mesh the view drew before."""
+    s, n = shell.surface, 64 * 64
+    page = _page_json(default_views[True].path)
+    assert page["mirror"] == [0, 1] and page["config"]["displaylogo"] is False
+    base = page["data"][0]
+    T = np.stack([_decode(base[c]).astype(np.int64) for c in "ijk"], axis=1)
+    assert T.shape == (2 * 63 * 63, 3) and base["i"]["dtype"] == "u2"
+    hs = np.linspace(0.0, 0.99 * s.h_max, DEFAULT_FRAMES)
+    lo, hi = default_views[True].figure.data[0].cmin, default_views[True].figure.data[0].cmax
+    for k in (0, 9, DEFAULT_FRAMES - 1):
+        mesh = page["frames"][k]["data"][0]
+        V = np.stack([_decode(mesh[c]) for c in "xyz"], axis=1)
+        assert V.dtype == np.float32 and V.shape == (n, 3)  # one half: each vertex once
+        V0, T0 = mesh_arrays(s, hs[k], 64, 64, False, False)
+        want_V, want_T = _previous_mirror(V0.astype(np.float32), T0)
+        got_V, got_T = _previous_mirror(V, T)
+        np.testing.assert_array_equal(got_V, want_V)
+        np.testing.assert_array_equal(got_T, want_T)
+        want_c = np.clip(mesh_fields(s, hs[k], 64, 64, False, False, 0.3)["H"], lo, hi)
+        np.testing.assert_allclose(_decode(mesh["intensity"]), want_c, rtol=1e-6, atol=1e-7)
+        # the fold line of the half; the page appends a gap and its image
+        fold = np.stack([_decode(page["frames"][k]["data"][1][c]) for c in "xyz"], axis=1)
+        P = s.points(s.folds[0], np.linspace(*s.v_range, 64), hs[k])
+        np.testing.assert_allclose(fold, P, rtol=1e-6, atol=1e-6)
+    # the base traces start at frame 0
+    np.testing.assert_array_equal(_decode(base["y"]), _decode(page["frames"][0]["data"][0]["y"]))
+    # every coordinate the page stores for the shell: x, y, z of n vertices per frame and the base
+    stored = sum(_decode(tr[c]).size for tr in [base] + [f["data"][0] for f in page["frames"]] for c in "xyz")
+    assert stored == 3 * n * (DEFAULT_FRAMES + 1)
+    # the drawn figure is the same rule, applied in Python
+    drawn = default_views[True].figure.frames[5].data[0]
+    V5 = np.stack([_decode(page["frames"][5]["data"][0][c]) for c in "xyz"], axis=1)
+    np.testing.assert_array_equal(np.stack([drawn.x, drawn.y, drawn.z], axis=1), _previous_mirror(V5, T)[0])
+
+
+def test_unmirrored_page_and_the_script_once(default_views) -> None:
+    page = _page_json(default_views[False].path)
+    assert page["mirror"] == [] and _decode(page["data"][0]["x"]).size == 64 * 64
+    script = MIRROR_JS.read_text(encoding="utf-8")
+    for sv in default_views.values():
+        text = sv.path.read_text(encoding="utf-8")
+        assert text.count(script) == 1 and text.count("var goursatView") == 1
+    assert default_views[False].figure is default_views[False].page  # nothing to complete
+    assert len(default_views[True].page.data[0].x) == 64 * 64 and default_views[True].mirrored == (0, 1)
+
+
+def test_mirror_rule_refuses_other_traces() -> None:
+    with pytest.raises(ViewError, match="mirror: expected a trace of type mesh3d or scatter3d, got 'scatter'"):
+        mirror_arrays("scatter", {"x": [0.0]})
+    out = mirror_arrays("scatter3d", {"x": [1.0, 2.0], "y": [3.0, 4.0]})
+    np.testing.assert_array_equal(out["y"], [3.0, 4.0, np.nan, -3.0, -4.0])
+    assert set(out) == {"x", "y"}
+
+
+def _node() -> str:
+    node = shutil.which("node") or shutil.which("nodejs")
+    if node is None:
+        pytest.skip("node is not installed: the page's script is checked in the browser test only")
+    return node
+
+
+#: Runs js/mirror.js on a page's figure with a stand-in Plotly; prints what Plotly.newPlot and addFrames got.
+_NODE_HARNESS = r"""
+const fs = require("fs"), vm = require("vm");
+const [script, figure] = process.argv.slice(2);
+const got = {};
+globalThis.Plotly = {
+  newPlot(id, data, layout, config) { Object.assign(got, {id, data, layout, config}); return Promise.resolve(); },
+  addFrames(id, frames) { got.frames = frames; return Promise.resolve(); },
+};
+vm.runInThisContext(fs.readFileSync(script, "utf8"));
+goursatView("goursat-view", JSON.parse(fs.readFileSync(figure, "utf8"))).then(() =>
+  process.stdout.write(JSON.stringify(got, (k, v) => (ArrayBuffer.isView(v) ? Array.from(v) : v))));
+"""
+
+
+@pytest.mark.slow
+def test_mirror_script_is_valid_javascript() -> None:
+    done = subprocess.run([_node(), "--check", str(MIRROR_JS)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.slow
+def test_mirror_script_draws_the_previous_mesh_in_every_frame(shell, tmp_path) -> None:
+    """The page's script (run by node, Plotly stubbed) hands plotly the mirrored mesh, in the base and each frame."""
+    s, hs = shell.surface, [0.0, 0.3 * shell.surface.h_max]
+    sv = view(shell, hs, out=tmp_path / "v.html", n_u=7, n_v=5, energy=False)
+    (tmp_path / "figure.json").write_text(json.dumps(_page_json(sv.path)), encoding="utf-8")
+    (tmp_path / "harness.js").write_text(_NODE_HARNESS, encoding="utf-8")
+    done = subprocess.run(
+        [_node(), str(tmp_path / "harness.js"), str(MIRROR_JS), str(tmp_path / "figure.json")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout)
+    assert got["id"] == "goursat-view" and len(got["frames"]) == 2 and got["config"]["responsive"] is True
+    vv = np.linspace(*s.v_range, 5)
+    for k, h in enumerate(hs):
+        V0, T0 = mesh_arrays(s, h, 7, 5, False, False)
+        want_V, want_T = _previous_mirror(V0.astype(np.float32), T0)
+        mesh, fold = got["frames"][k]["data"]
+        np.testing.assert_array_equal(np.stack([mesh[c] for c in "xyz"], axis=1), want_V)
+        assert len(mesh["intensity"]) == 70 and mesh["intensity"][:35] == mesh["intensity"][35:]
+        drawn = sv.figure.frames[k].data[0]  # the Python rule: the same arrays
+        np.testing.assert_array_equal(np.stack([drawn.x, drawn.y, drawn.z], axis=1), want_V)
+        P = s.points(s.folds[0], vv, h)
+        line = np.array([[np.nan if x is None else x for x in fold[c]] for c in "xyz"]).T
+        np.testing.assert_allclose(line, np.concatenate([P, np.full((1, 3), np.nan), P * _FLIP]), rtol=1e-6, atol=1e-6)
+    base = got["data"][0]
+    np.testing.assert_array_equal(np.stack([base[c] for c in "ijk"], axis=1), want_T)
+    np.testing.assert_array_equal(
+        np.stack([base[c] for c in "xyz"], axis=1), np.stack([got["frames"][0]["data"][0][c] for c in "xyz"], axis=1)
+    )
 
 
 def test_colour_scale_fixed_over_frames(default_views, shell) -> None:
@@ -186,7 +330,8 @@ def test_h_max_frame_is_finite_and_clipped(plain, tmp_path) -> None:
     marker = fig.frames[2].data[-1]
     assert marker.y[0] is None  # bending energy +inf: no marker drawn
     text = sv.path.read_text(encoding="utf-8")
-    assert "Infinity" not in text and "NaN" not in text.split("Plotly.newPlot", 1)[1]
+    figure_json = text.split('id="goursat-view-figure">', 1)[1].split("</script>", 1)[0]
+    assert "Infinity" not in figure_json and "NaN" not in figure_json
 
 
 def test_no_folds_no_energy(plain, tmp_path) -> None:

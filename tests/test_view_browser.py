@@ -128,6 +128,12 @@ def test_view_opens_moves_and_draws_in_chromium(driver, tmp_path) -> None:
     x_js = f"return Array.from({GD}._fullData[0].x);"
     before = driver.execute_script(x_js)
     np.testing.assert_array_equal(np.array(before, dtype=np.float32), fig.data[0].x)
+    # the file holds one half; the page's script drew the mirror image: y -> -y, triangles reversed
+    assert len(sv.page.data[0].x) == 64 * 64
+    ijk = driver.execute_script(f"var t = {GD}._fullData[0]; return [t.i, t.j, t.k].map(a => Array.from(a));")
+    np.testing.assert_array_equal(np.array(ijk), np.stack([fig.data[0].i, fig.data[0].j, fig.data[0].k]))
+    y_js = f"return Array.from({GD}._fullData[0].y);"
+    np.testing.assert_array_equal(np.array(driver.execute_script(y_js), dtype=np.float32), fig.data[0].y)
 
     # move the slider to its last step: click the right end of the rail, as a user would
     from selenium.webdriver.common.action_chains import ActionChains
@@ -140,6 +146,12 @@ def test_view_opens_moves_and_draws_in_chromium(driver, tmp_path) -> None:
     after = np.array(driver.execute_script(x_js), dtype=np.float32)
     assert not np.array_equal(after, np.array(before, dtype=np.float32))
     np.testing.assert_array_equal(after, fig.frames[-1].data[0].x)  # the last frame's vertices are drawn
+    y = np.array(driver.execute_script(y_js), dtype=np.float32)
+    np.testing.assert_array_equal(y, fig.frames[-1].data[0].y)  # with the mirror image
+    np.testing.assert_array_equal(y[64 * 64 :], -y[: 64 * 64])
+    fold_y = driver.execute_script(f"return Array.from({GD}._fullData[1].y);")
+    assert len(fold_y) == 2 * 64 + 1 and fold_y[64] is None  # the fold line, a gap, its image
+    np.testing.assert_allclose(np.array(fold_y[65:]), -np.array(fold_y[:64]), rtol=0, atol=0)
     marker_h = driver.execute_script(f"return {GD}._fullData[5].x[0];")
     assert marker_h == pytest.approx(0.99 * shell.h_max, rel=1e-12)  # the E(h) marker followed
 

@@ -249,7 +249,7 @@ def _cmd_view(a: argparse.Namespace) -> int:
         nu=a.nu,
         energy=a.energy,
     )
-    frames = len(sv.figure.frames)
+    frames = len(sv.page.frames)
     print(f"wrote {sv.path} ({sv.size / 1e6:.2f} MB, {frames} frame{'s' if frames != 1 else ''}, {sv.seconds:.1f} s)")
     return 0
 

@@ -5,6 +5,9 @@ k1, k2 or bending_density, one colour scale for every frame), one frame per
 h with a slider and a play button, the folds as lines, and a small E(h)
 panel (bending, fold, total) whose markers follow the slider.  The file
 inlines plotly.js, so it opens from disk with no server and no network.
+With the mirror image the file holds each vertex once: the page's script
+draws the image y -> -y (:mod:`~goursat_sym.app.view.page`,
+:mod:`~goursat_sym.app.view.mirror`).
 
 plotly is the optional extra ``view`` (``pip install 'goursat_sym[view]'``);
 without it :func:`view` raises :class:`~goursat_sym.errors.ExtraNotInstalledError`.
@@ -19,9 +22,9 @@ from __future__ import annotations
 import html
 import math
 import os
-import re
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -35,38 +38,48 @@ from ...model.surface import GoursatSurface
 from ...runtime.budget import check
 from ..meshing import FIELD_NAMES, as_surface, check_grid, check_poisson_ratio
 from ..plots import FIELDS
-from .figure import build_figure
+from .figure import build_figure, mirrored_traces
 from .frames import ViewFrames, compute_frames, view_bytes
+from .mirror import mirror_figure
+from .page import page_html
 
 __all__ = ["DEFAULT_FRAMES", "MAX_VERTEX_FRAMES", "ShellView", "view", "check_hs"]
 
 #: Frames when ``h`` is None: this many values evenly spaced in [0, 0.99 h_max].
 DEFAULT_FRAMES = 24
-#: Largest (vertices drawn, mirror included) x (frames).  Each vertex-frame costs 16 bytes of float32
-#: (x, y, z, intensity), 21.3 bytes once base64-encoded: 10^6 of them make about 21 MB of data next to
-#: plotly.js (4.8 MB); the browser keeps every frame decoded in memory and re-uploads the mesh to WebGL
-#: on each step.  The default view (64 x 64 grid, mirror, 24 frames) uses 196,608.
+#: Largest (vertices drawn, mirror included) x (frames).  Each vertex-frame stored costs 16 bytes of float32
+#: (x, y, z, intensity), 21.3 bytes once base64-encoded (a mirror vertex is computed by the page, not stored):
+#: 10^6 of them make up to 21 MB of data next to plotly.js (4.8 MB); the browser keeps every frame decoded in
+#: memory and re-uploads the mesh to WebGL on each step.  The default view (64 x 64 grid, mirror, 24 frames)
+#: uses 196,608.
 MAX_VERTEX_FRAMES = 1_000_000
-#: plotly escapes "/" as \u002f in its JSON (with "<" and ">", so no "</script>" can appear); base64 strings hold
-#: no "<", so their "/" go back to one byte (base64 has 1 "/" in 64 characters: the file is 7.8 % shorter).
-_BDATA = re.compile(r'"bdata":"[^"]*"')
 #: Longest member description in the title (longer ones end in "...").
 _TITLE_CHARS = 160
 
 
 @dataclass(frozen=True)
 class ShellView:
-    """The written view: ``path`` (the HTML file) and ``figure`` (the plotly Figure it holds).
+    """The written view: ``path`` (the HTML file), ``page`` (the plotly Figure it holds) and ``figure`` (as drawn).
 
-    It is path-like (``open(sv)``, ``Path(sv)``, ``str(sv)`` give the file) and
+    ``page`` stores the traces listed in ``mirrored`` as one half; ``figure``
+    is the figure the page draws, those traces completed by their image
+    y -> -y (:func:`~goursat_sym.app.view.mirror.mirror_figure`, built on
+    first use), so ``figure.show()`` shows the whole shell.  It is
+    path-like (``open(sv)``, ``Path(sv)``, ``str(sv)`` give the file) and
     displays itself in Jupyter: ``_repr_html_`` embeds the file in an iframe
     (``srcdoc``, so the notebook needs no server route and no network).
     ``seconds`` is the time it took to build and write the file.
     """
 
     path: Path
-    figure: Any = field(repr=False)
+    page: Any = field(repr=False)
+    mirrored: tuple[int, ...] = ()
     seconds: float = 0.0
+
+    @cached_property
+    def figure(self) -> Any:
+        """The plotly Figure as the page draws it (the mirror image included)."""
+        return mirror_figure(self.page, self.mirrored) if self.mirrored else self.page
 
     def __fspath__(self) -> str:
         return os.fspath(self.path)
@@ -83,31 +96,11 @@ class ShellView:
         try:
             doc = self.path.read_text(encoding="utf-8")
         except OSError:
-            doc = _html(self.figure)
+            doc = page_html(self.page, self.mirrored)
         return (
             f'<iframe srcdoc="{html.escape(doc, quote=True)}" style="width: 100%; height: 700px; border: 0;" '
             'sandbox="allow-scripts"></iframe>'
         )
-
-
-#: plotly.js's partial "gl3d" bundle (npm plotly.js-gl3d-dist-min, MIT licence, js/plotly-gl3d.LICENSE): scatter,
-#: scatter3d, mesh3d and the rest of what a view draws, in 1.75 MB instead of the full bundle's 4.8 MB.  Used when it
-#: is the plotly.js version of the installed plotly (the figure JSON then matches it), else the full bundle inlines.
-_GL3D = Path(__file__).with_name("js") / "plotly-gl3d.min.js"
-_GL3D_VERSION = "4.1.1"
-
-
-def _html(fig: Any) -> str:
-    """The figure as one self-contained HTML page, plotly.js inlined (the gl3d bundle when it matches)."""
-    from plotly.offline import get_plotlyjs_version
-
-    config = {"displaylogo": False, "responsive": True}
-    if get_plotlyjs_version() != _GL3D_VERSION or not _GL3D.is_file():
-        return fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False, div_id="goursat-view", config=config)
-    text = fig.to_html(include_plotlyjs=False, full_html=True, auto_play=False, div_id="goursat-view", config=config)
-    script = '<script type="text/javascript">' + _GL3D.read_text(encoding="utf-8") + "</script>"
-    head = text.index("<head>") + len("<head>")
-    return text[:head] + script + text[head:]
 
 
 def _plotly() -> Any:
@@ -126,10 +119,6 @@ def _plotly() -> Any:
             f"plotly {plotly.__version__}. Upgrade with pip install -U 'goursat_sym[view]'."
         )
     return go
-
-
-def _plain_slashes(m: re.Match[str]) -> str:
-    return m.group(0).replace("\\u002f", "/")
 
 
 def check_hs(h: Any, h_max: float) -> np.ndarray:
@@ -199,8 +188,9 @@ def view(
     n_u, n_v : int
         Grid points along u and v (:func:`goursat_sym.app.meshing.mesh_arrays`).
     mirror : bool or None
-        Append the mirror image y -> -y; None: when the member's family says it closes the shell
-        (:meth:`~goursat_sym.model.families.Family.closed_by_mirror`), else not.
+        Draw the mirror image y -> -y too (the page computes it: the file holds one half); None: when the
+        member's family says it closes the shell (:meth:`~goursat_sym.model.families.Family.closed_by_mirror`),
+        else not.
     nu : float
         Poisson's ratio (bending density and bending energy).
     energy : bool
@@ -209,7 +199,8 @@ def view(
     Returns
     -------
     ShellView
-        ``.path`` the file, ``.figure`` the plotly Figure; path-like, and shown inline by Jupyter.
+        ``.path`` the file, ``.figure`` the plotly Figure as drawn (``.page`` as stored: one half of a mirrored
+        shell); path-like, and shown inline by Jupyter.
 
     Raises
     ------
@@ -262,7 +253,7 @@ def view(
     )
     go = _plotly()
     frames: ViewFrames = compute_frames(s, hs, field, n_u, n_v, bool(mirror), p, bool(energy))
-    fig = build_figure(go, frames, FIELDS[field], _title(family, surface, s, field, n_u, n_v, bool(mirror)))
-    text = _html(fig)
-    path = write_atomic(Path(out), _BDATA.sub(_plain_slashes, text))
-    return ShellView(path=path, figure=fig, seconds=time.perf_counter() - t0)
+    page = build_figure(go, frames, FIELDS[field], _title(family, surface, s, field, n_u, n_v, bool(mirror)))
+    halves = mirrored_traces(frames)
+    path = write_atomic(Path(out), page_html(page, halves))
+    return ShellView(path=path, page=page, mirrored=halves, seconds=time.perf_counter() - t0)

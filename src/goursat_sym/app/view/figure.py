@@ -6,6 +6,10 @@ energies).  Each frame restyles the shell (x, y, z, intensity), the fold lines
 and the marker; the triangles (i, j, k), the colour scale and the curves are
 given once in the base figure.  Float arrays are float32 numpy arrays, which
 plotly >= 6 writes as base64 typed arrays (``{"dtype": "f4", "bdata": ...}``).
+
+With the mirror the shell and the fold lines hold one half
+(:func:`mirrored_traces` names them): the page appends the image y -> -y
+(:mod:`goursat_sym.app.view.mirror`); the scene box already spans it.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 
 from .frames import ViewFrames, colour_range
 
-__all__ = ["build_figure", "SHELL_DOMAIN"]
+__all__ = ["build_figure", "mirrored_traces", "triangle_dtype", "SHELL_DOMAIN"]
 
 #: Horizontal share of the 3-D scene; the E(h) panel sits to its right.
 SHELL_DOMAIN = (0.0, 0.66)
@@ -25,6 +29,18 @@ _CURVES = (
     ("fold", "fold", "#ff7f0e", "dash"),
     ("total", "total", "#222222", "solid"),
 )
+
+
+def triangle_dtype(n_vertices: int) -> type[np.integer[Any]]:
+    """The triangle indices' dtype for ``n_vertices`` vertices: uint16 ("u2", half the bytes) when they fit."""
+    return np.uint16 if n_vertices <= 1 << 16 else np.int32
+
+
+def mirrored_traces(fr: ViewFrames) -> tuple[int, ...]:
+    """The base traces the page completes by their mirror image: the shell and the fold lines (when drawn)."""
+    if not fr.mirror:
+        return ()
+    return (0, 1) if fr.folds.shape[1] else (0,)
 
 
 def _finite_or_none(x: np.ndarray) -> list[float | None]:
@@ -46,9 +62,11 @@ def _frame_traces(go: Any, fr: ViewFrames, k: int, lo: float, hi: float) -> list
 
 
 def _scene_box(fr: ViewFrames) -> dict[str, Any]:
-    """Fixed axis ranges over all frames (the shell moves inside a still box) with equal scales."""
+    """Fixed axis ranges over all frames and the mirror image (the shell moves inside a still box), equal scales."""
     V = fr.vertices.reshape(-1, 3).astype(np.float64)
     lo, hi = V.min(axis=0), V.max(axis=0)
+    if fr.mirror:  # the image y -> -y spans [-hi_y, -lo_y]
+        lo[1], hi[1] = min(lo[1], -hi[1]), max(hi[1], -lo[1])
     span = np.maximum(hi - lo, 1e-9 * max(float(np.max(np.abs(V))), 1.0))
     pad = 0.02 * float(span.max())
     lo, hi, span = lo - pad, hi + pad, span + 2 * pad
@@ -110,7 +128,7 @@ def build_figure(go: Any, fr: ViewFrames, field_label: str, title: str) -> Any:
     lo, hi = colour_range(fr.values)
     base = _frame_traces(go, fr, 0, lo, hi)
     shell = base.pop(0)
-    tri = fr.triangles.astype(np.uint16 if fr.vertices.shape[1] <= 1 << 16 else np.int32)  # "u2": half the bytes
+    tri = fr.triangles.astype(triangle_dtype(fr.vertices.shape[1]))
     shell.update(
         i=tri[:, 0],
         j=tri[:, 1],

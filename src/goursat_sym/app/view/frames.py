@@ -1,12 +1,11 @@
 """The numbers behind the interactive view: vertices, one field, fold lines and energies at each h (NumPy only).
 
 Every frame shares one triangulation: the structured (u, v) grid of
-:func:`~goursat_sym.app.meshing.mesh_arrays` (``mirror=False``, no caps) and,
-with ``mirror``, its image y -> -y appended with every triangle reversed.
-The mirror is not welded at the seams (unlike the exported mesh, whose
-welding depends on h: the closing seam of a closed shell opens for h > 0), so the
-vertex count and the triangles are the same in every frame and a frame only
-carries new coordinates and field values.
+:func:`~goursat_sym.app.meshing.mesh_arrays` (``mirror=False``, no caps), so
+a frame only carries new coordinates and field values.  The arrays hold that
+one half even with ``mirror``: the page draws the image y -> -y itself
+(:mod:`goursat_sym.app.view.mirror`), unwelded at the seams (unlike the exported mesh, whose
+welding depends on h: the closing seam of a closed shell opens for h > 0).
 """
 
 from __future__ import annotations
@@ -36,7 +35,6 @@ __all__ = [
 ENERGY_RTOL = 1e-6
 #: Points of the E(h) curve on [0, 0.99 h_max], besides the frames' own h values.
 ENERGY_CURVE_POINTS = 33
-_MIRROR = np.array([1.0, -1.0, 1.0])
 # Peak bytes of a view (:func:`view_bytes`), fitted to the resident-memory peaks of views of 1 frame of
 # 1000 x 1000 and 24 frames of 204 x 204 (scripts/measure_memory.py: 403 and 207 B), rounded up ~10 %.
 #: Per vertex drawn: one frame's mesh and fields being computed, the shared triangles in the figure and file.
@@ -46,7 +44,11 @@ VIEW_FRAME_BYTES = 232
 
 
 def view_bytes(n_nodes: int, frames: int, mirror: bool) -> int:
-    """Estimated peak bytes of a view of ``frames`` frames of an n_nodes grid (doubled by the mirror)."""
+    """Estimated peak bytes of a view of ``frames`` frames of an n_nodes grid (doubled by the mirror).
+
+    The file holds one half, but the figure as drawn (``ShellView.figure``, built on first use) holds
+    the image too: the estimate keeps counting it.
+    """
     drawn = n_nodes * (2 if mirror else 1)
     return drawn * (VIEW_VERTEX_BYTES + frames * VIEW_FRAME_BYTES) + transient(n_nodes)
 
@@ -59,13 +61,14 @@ class ViewFrames:
     ----------
     hs : (F,) float64
     triangles : (m, 3) int32, shared by every frame
-    vertices : (F, n, 3) float32
+    vertices : (F, n, 3) float32, the grid (without its mirror image)
     values : (F, n) float64, the field at each vertex (+-inf where it diverges at h = h_max)
-    folds : (F, L, 3) float32, the fold lines u = u_fold (and their mirror images) as one
-        polyline with NaN rows between the pieces; L = 0 without folds
+    folds : (F, L, 3) float32, the fold lines u = u_fold as one polyline with NaN rows
+        between the pieces; L = 0 without folds
     energy_h : (P,) float64, sorted h of the E(h) curve (includes every frame's h); empty without energies
     energies : dict "bending", "fold", "total" -> (P,) float64 (+inf where divergent); empty without energies
     frame_index : (F,) int, position of ``hs[k]`` in ``energy_h``
+    mirror : bool, whether the view draws the image y -> -y of the grid and the fold lines too
     """
 
     hs: np.ndarray
@@ -76,20 +79,13 @@ class ViewFrames:
     energy_h: np.ndarray
     energies: dict[str, np.ndarray]
     frame_index: np.ndarray
+    mirror: bool = False
 
 
-def _mirrored(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Append the image y -> -y of every vertex; mirror triangles reversed (a reflection flips orientation)."""
-    return np.concatenate([V, V * _MIRROR]), np.concatenate([T, T[:, ::-1] + V.shape[0]])
-
-
-def _fold_lines(s: GoursatSurface, h: float, n_v: int, mirror: bool) -> np.ndarray:
-    """S(u_fold, v, h) for v on the grid's n_v values, per fold (and mirror copy), NaN rows between them."""
+def _fold_lines(s: GoursatSurface, h: float, n_v: int) -> np.ndarray:
+    """S(u_fold, v, h) for v on the grid's n_v values, per fold, NaN rows between them."""
     vv = np.linspace(*s.v_range, n_v)  # type: ignore[call-overload, misc]  # not None once built
-    pieces: list[np.ndarray] = []
-    for uf in s.folds:
-        p = s.points(float(uf), vv, h)
-        pieces.extend([p, p * _MIRROR] if mirror else [p])
+    pieces = [s.points(float(uf), vv, h) for uf in s.folds]
     if not pieces:
         return np.zeros((0, 3), dtype=np.float32)
     gap = np.full((1, 3), np.nan)
@@ -127,13 +123,10 @@ def compute_frames(
                 f"mesh: expected one triangulation for every h, got a different one at h = {float(h)!r} "
                 f"({T.shape[0]} triangles, {T0.shape[0]} at h = {float(hs[0])!r}). Draw one h at a time."
             )
-        if mirror:
-            V, T = _mirrored(V, T)
-            f = np.concatenate([f, f])
         tri = T
         verts.append(V.astype(np.float32))
         vals.append(np.asarray(f, dtype=np.float64))
-        folds.append(_fold_lines(s, float(h), n_v, mirror))
+        folds.append(_fold_lines(s, float(h), n_v))
     if energy:
         eh, en, idx = _energies(s, hs, nu)
     else:
@@ -147,6 +140,7 @@ def compute_frames(
         energy_h=eh,
         energies=en,
         frame_index=idx,
+        mirror=mirror,
     )
 
 

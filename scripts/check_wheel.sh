@@ -51,6 +51,10 @@ if bench:
     raise SystemExit(f"check_wheel: expected no benchmark modules in the wheel, got {bench[:5]}")
 if "goursat_sym/app/quick_bench.py" not in names:
     raise SystemExit("check_wheel: expected goursat_sym/app/quick_bench.py (goursat-sym bench) in the wheel")
+# The view's page scripts are package data: the mirror script and the vendored plotly.js bundle.
+for script in ("goursat_sym/app/view/js/mirror.js", "goursat_sym/app/view/js/plotly-gl3d.min.js"):
+    if script not in names:
+        raise SystemExit(f"check_wheel: expected {script} (package data of the view) in the wheel")
 EOF
 
 # 3. A fresh environment with only the wheel (and its dependencies).

@@ -210,3 +210,17 @@ def test_chained_families_equal_kernels_generated_for_the_surface(u3: str, tmp_p
         scale = max(np.abs(w).max() for w in want.values())  # a column of rounding noise around 0 has no digits
         for name, w in want.items():
             np.testing.assert_allclose(got[name], w, rtol=1e-12, atol=1e-13 * scale + 1e-15, err_msg=family)
+
+
+@pytest.mark.slow
+def test_own_gradient_kernels_replace_the_shared_ones_with_equal_values() -> None:
+    s = gs.GoursatSurface(**{**PARAMS, "U2": "sin(u) + 0.02*b*u"})
+    shared = s.total_energy(0.3, grad=True)
+    assert s.own_gradient_kernels() == CHAINED_FAMILIES
+    mod = s.compiled.kernels.module
+    assert all(getattr(mod, f, None) is not None for f in CHAINED_FAMILIES)  # the surface's own now serve
+    own = s.total_energy(0.3, grad=True)
+    assert own[0] == shared[0]
+    assert abs(own[1] - shared[1]) <= 1e-12 * abs(shared[1])
+    for p, g in shared[2].items():
+        assert abs(own[2][p] - g) <= 1e-11 * max(abs(x) for x in shared[2].values()), p

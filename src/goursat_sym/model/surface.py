@@ -29,7 +29,7 @@ import numpy as np
 from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import MissingParameterError
-from ..kernelspec import ALL_FAMILIES, normalise_families
+from ..kernelspec import ALL_FAMILIES, CHAINED_FAMILIES, normalise_families
 from ..runtime import energy, fields, force, mesh_isometry, nodes
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
@@ -284,6 +284,27 @@ class GoursatSurface:
         from ..symbolic import isometry
 
         return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self._pieces], self.V1, self.V2)
+
+    def own_gradient_kernels(self) -> tuple[str, ...]:
+        """Derive and load this surface's own gradient kernels; returns the families derived.
+
+        By default a gradient family is computed from the shared jet kernels
+        (:mod:`goursat_sym.runtime.jet_chain`): nothing to derive, but warm it costs up to ~2x a
+        kernel of the surface's own (docs/design-notes.md). Before a long optimisation on one
+        surface, this trades SymPy and Numba seconds once for the faster warm gradients; the
+        values agree to rounding (~1e-15 relative).
+
+        >>> s = GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                    u_range=(0, 2), v_range=(-1, 1), params={"a": 2.0})
+        >>> "bending_dp" in s.own_gradient_kernels()  # doctest: +SKIP
+        True
+        """
+        kernels = self.compiled.kernels
+        if kernels.provide is None:
+            return ()
+        for family in CHAINED_FAMILIES:
+            kernels.provide(family)
+        return CHAINED_FAMILIES
 
     @cached_property
     def compiled(self) -> CompiledSurface:

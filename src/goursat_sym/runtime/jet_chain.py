@@ -31,7 +31,7 @@ from ..kernelspec import FAMILIES, STATUS_MAYBE_NONFINITE, U_JETS
 __all__ = ["chained_rows", "chained_grid"]
 
 #: ``Kernels.rows``-like access to the surface's jets: (family, params, *args, pid=...) -> (rows, nonfinite).
-Rows = Callable[..., tuple[np.ndarray, bool]]
+_Rows = Callable[..., tuple[np.ndarray, bool]]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -73,7 +73,7 @@ class _Jets:
         self.sens = np.empty((n_params if self.chain else 0, len(self.order), n))
         self.n_params = n_params
 
-    def fill(self, rows: Rows, params: np.ndarray, side: str, x: np.ndarray, pid: Any, spread: Callable) -> None:
+    def fill(self, rows: _Rows, params: np.ndarray, side: str, x: np.ndarray, pid: Any, spread: Callable) -> None:
         """Evaluate the ``side`` ("u" or "v") jets at ``x`` and place them (``spread``: onto the points)."""
         names = self.u_names if side == "u" else self.v_names
         if not names:
@@ -125,7 +125,7 @@ def _u3_zero(module: ModuleType, pid: np.ndarray | None, n: int) -> np.ndarray:
 
 
 def chained_rows(
-    rows: Rows,
+    rows: _Rows,
     module: ModuleType,
     kernels: Callable[[], ModuleType] | None,
     family: str,
@@ -137,7 +137,7 @@ def chained_rows(
     """(rows, nonfinite) of the chained ``family`` at n points (``arrays``: its arguments by name, length n).
 
     ``rows`` is the surface's ``Kernels.rows`` (for the jet families), ``module`` its main module
-    (``U3_ZERO``), ``kernels()`` the shared jet kernels.  Rows: shape (n_columns, n) as ``Kernels.rows``.
+    (``U3_ZERO``), ``kernels()`` the shared jet kernels.  _Rows: shape (n_columns, n) as ``Kernels.rows``.
     """
     mod = _module(kernels, family)
     n = next(iter(arrays.values())).shape[0]
@@ -177,7 +177,7 @@ def _contract_grid(d, su, sv, u_at, v_at, nl, n_out, nv, out):  # pragma: no cov
 
 
 def _side(
-    rows: Rows,
+    rows: _Rows,
     params: np.ndarray,
     side: str,
     names: tuple[str, ...],
@@ -200,7 +200,7 @@ def _side(
 
 
 def chained_grid(
-    rows: Rows,
+    rows: _Rows,
     module: ModuleType,
     kernels: Callable[[], ModuleType] | None,
     family: str,
@@ -212,7 +212,7 @@ def chained_grid(
     h: float,
     eps: np.ndarray,
 ) -> np.ndarray:
-    """Rows (n_columns, len(u) * len(v)) of the chained grid ``family`` on the tensor grid u x v (node i * nv + j).
+    """_Rows (n_columns, len(u) * len(v)) of the chained grid ``family`` on the tensor grid u x v (node i * nv + j).
 
     The jets and their sensitivities are evaluated once per u node and once per v node; the shared
     grid driver computes the terms of a u node once (``F_grid_<z|g>``).

@@ -61,39 +61,12 @@ def _module(kernels: Callable[[], ModuleType] | None, family: str) -> ModuleType
     return kernels()
 
 
-class _Jets:
-    """The jets (and, for a family in the parameters, their sensitivities) a family reads, at n points."""
-
-    def __init__(self, mod: ModuleType, family: str, n_params: int, n: int) -> None:
-        self.order = list(mod.JETS[family])
-        self.u_names = tuple(j for j in self.order if j in U_JETS)
-        self.v_names = tuple(j for j in self.order if j not in U_JETS)
-        self.chain = FAMILIES[family].wrt == "params"
-        self.values = np.empty((len(self.order), n))
-        self.sens = np.empty((n_params if self.chain else 0, len(self.order), n))
-        self.n_params = n_params
-
-    def fill(self, rows: _Rows, params: np.ndarray, side: str, x: np.ndarray, pid: Any, spread: Callable) -> None:
-        """Evaluate the ``side`` ("u" or "v") jets at ``x`` and place them (``spread``: onto the points)."""
-        names = self.u_names if side == "u" else self.v_names
-        if not names:
-            return
-        fam = f"jets_{side}"
-        at = [self.order.index(j) for j in names]
-        vals, _ = rows(fam, params, x, pid=pid)
-        self.values[at] = spread(vals[[FAMILIES[fam].outputs.index(j) for j in names]])
-        if self.chain:
-            sens, _ = rows(fam + "_dp", params, x, pid=pid)
-            idx = [FAMILIES[fam].outputs.index(j) for j in names]
-            s3 = sens.reshape(self.n_params, len(FAMILIES[fam].outputs), -1)[:, idx, :]
-            self.sens[:, at] = spread(s3)
-
-
 def _evaluate(
-    mod: ModuleType, family: str, jets: _Jets, z: np.ndarray, h: np.ndarray, eps: np.ndarray
+    mod: ModuleType, family: str, jets: np.ndarray, sens: np.ndarray, z: np.ndarray, h: np.ndarray, eps: np.ndarray
 ) -> tuple[np.ndarray, bool]:
-    """The shared kernel of ``family`` at the points (per U3 variant ``z``), contracted for a family in p."""
-    n = jets.values.shape[1]
+    """The shared kernel of ``family`` at the points (``jets``: (nl, n); per U3 variant ``z``), contracted with
+    ``sens`` (n_params, nl, n) for a family in the parameters."""
+    n = jets.shape[1]
     d = np.empty((int(mod.COLUMNS[family]), n))
     status = 0
     for tag, flag in (("z", True), ("g", False)):
@@ -102,18 +75,18 @@ def _evaluate(
             continue
         fn = getattr(mod, f"{family}_{tag}")
         if sel.all():
-            status |= int(fn(jets.values, h, eps, d, 0, n))
+            status |= int(fn(jets, h, eps, d, 0, n))
             continue
         idx = np.flatnonzero(sel)
         part = np.empty((d.shape[0], idx.size))
         hh = h if h.shape[0] == 1 else np.ascontiguousarray(h[idx])
         ee = eps if eps.shape[0] == 1 else np.ascontiguousarray(eps[idx])
-        status |= int(fn(np.ascontiguousarray(jets.values[:, idx]), hh, ee, part, 0, idx.size))
+        status |= int(fn(np.ascontiguousarray(jets[:, idx]), hh, ee, part, 0, idx.size))
         d[:, idx] = part
-    if jets.chain:
+    if FAMILIES[family].wrt == "params":
         n_out = len(FAMILIES[family].outputs)
-        out = np.empty((jets.n_params * n_out, n))
-        _contract(d, jets.sens, n_out, out)
+        out = np.empty((sens.shape[0] * n_out, n))
+        _contract(d, sens, n_out, out)
         d = out
     return d, bool(status & STATUS_MAYBE_NONFINITE) and not np.isfinite(d).all()
 
@@ -141,12 +114,25 @@ def chained_rows(
     """
     mod = _module(kernels, family)
     n = next(iter(arrays.values())).shape[0]
-    jets = _Jets(mod, family, n_params, n)
-    jets.fill(rows, params, "u", arrays.get("u", np.zeros(1)), pid, lambda a: a)
-    jets.fill(rows, params, "v", arrays.get("v", np.zeros(1)), None, lambda a: a)
+    order, u_names, v_names = _order(mod, family)
+    chain = FAMILIES[family].wrt == "params"
+    jets = np.empty((len(order), n))
+    sens = np.empty((n_params if chain else 0, len(order), n))
+    for side, names, piece in (("u", u_names, pid), ("v", v_names, None)):
+        if names:
+            at = [order.index(j) for j in names]
+            jets[at], s = _side(rows, params, side, names, arrays[side], piece, n_params, chain)
+            if chain:
+                sens[:, at] = s
     h = arrays.get("h", np.zeros(1))
     eps = arrays.get("eps", np.ones(1))
-    return _evaluate(mod, family, jets, _u3_zero(module, pid, n), h, eps)
+    return _evaluate(mod, family, jets, sens, _u3_zero(module, pid, n), h, eps)
+
+
+def _order(mod: ModuleType, family: str) -> tuple[list[str], tuple[str, ...], tuple[str, ...]]:
+    """The jets of ``family`` in the module's order, and those of them that are U jets and V jets."""
+    order = list(mod.JETS[family])
+    return order, tuple(j for j in order if j in U_JETS), tuple(j for j in order if j not in U_JETS)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -218,9 +204,7 @@ def chained_grid(
     grid driver computes the terms of a u node once (``F_grid_<z|g>``).
     """
     mod = _module(kernels, family)
-    order = list(mod.JETS[family])
-    u_names = tuple(j for j in order if j in U_JETS)
-    v_names = tuple(j for j in order if j not in U_JETS)
+    order, u_names, v_names = _order(mod, family)
     chain = FAMILIES[family].wrt == "params"
     uj, su = _side(rows, params, "u", u_names, u, pid, n_params, chain)
     vj, sv = _side(rows, params, "v", v_names, v, None, n_params, chain)

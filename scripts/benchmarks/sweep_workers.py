@@ -15,10 +15,20 @@ h_max) = 40 points, 8 shells; the quantity is the total energy W at rtol = 1e-8.
   sweep, so its start-up is paid once; printed separately).
 
 Every parallel table is checked bit for bit against the serial one.
+
+:func:`kept_pool_rounds` is the target row of issue 24: a 480-point banana sweep
+(:data:`GRID_480`: R1 (12) x d (4) x h (10 fractions of h_max) = 48 shells) in one
+process, serial against ``workers=2`` on the kept pool (its first call, which starts
+the pool, is timed apart), interleaved rounds, best of each; with the ideal
+(serial / 2) and the CPU time each side got, so that a machine shared with other
+sessions (Linux gives each session its fair share: another busy session leaves
+this one about one core, whatever its number of processes) can be told apart from
+the pool's own overhead.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import platform
 import time
@@ -30,13 +40,23 @@ from goursat_sym.app.sweep import close_pool, sweep
 
 from .common import best_time, timed
 
-__all__ = ["GRID", "run_sweep_bench"]
+__all__ = ["GRID", "GRID_480", "run_sweep_bench", "kept_pool_rounds", "kept_pool_lines"]
 
 GRID = {"R1": [0.71, 0.96, 1.23, 1.48], "b": [0.5], "d": [10.0, 20.0], "h_frac": [0.1, 0.3, 0.5, 0.7, 0.9]}
+#: 480 points, 48 shells: R1 (12 values) x d (4) x h_frac (10), b = 0.5, the Fig. 4 defaults otherwise.
+GRID_480 = {
+    "R1": [round(0.71 + 0.07 * k, 2) for k in range(12)],
+    "b": [0.5],
+    "d": [10.0, 13.0, 16.0, 20.0],
+    "h_frac": [round(0.05 + 0.1 * k, 2) for k in range(10)],
+}
 
 
-def run_sweep_bench(quantity: str = "total", rtol: float = 1e-8, repeat: int = 2, dask: bool = True) -> None:
-    """Print the timings (best of ``repeat``); raise RuntimeError if a parallel table differs from the serial one."""
+def run_sweep_bench(
+    quantity: str = "total", rtol: float = 1e-8, repeat: int = 2, dask: bool = True, kept_rounds: int = 5
+) -> None:
+    """Print the timings (best of ``repeat``), then the kept pool on :data:`GRID_480` (``kept_rounds`` interleaved
+    rounds; 0: not measured); raise RuntimeError if a parallel table differs from the serial one."""
     q = quantity
     n = int(np.prod([len(v) for v in GRID.values()]))
     print(
@@ -66,6 +86,9 @@ def run_sweep_bench(quantity: str = "total", rtol: float = 1e-8, repeat: int = 2
     print(f"  1 worker (in-process) : {t1:7.2f} s  ({1e3 * t1 / n:.1f} ms/point)")
     print(f"  2 workers             : {t2:7.2f} s  speed-up {t1 / t2:.2f}x  (identical: yes)")
     print(f"  pool start-up         : {t_up:7.2f} s  (the first 2-worker sweep, 2 points: spawn, imports, warm-up)")
+    if kept_rounds > 0:
+        print()
+        print("\n".join(kept_pool_lines(kept_pool_rounds(q, GRID_480, rtol, kept_rounds))))
     if not dask:
         return
 
@@ -119,3 +142,89 @@ def _dask_pass(label: str, q: str, rtol: float, repeat: int, ref: Any, t1: float
         f"  speed-up 2 vs 1 worker (warm): {times[1] / times[2]:.2f}x;  2 workers vs in-process serial: "
         f"{t1 / times[2]:.2f}x"
     )
+
+
+def _per_child_cpu() -> dict[int, float]:
+    """pid -> CPU seconds (user + system) so far of each live child process of this one (Linux /proc; none
+    elsewhere)."""
+    out = {}
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    for p in multiprocessing.active_children():
+        try:
+            with open(f"/proc/{p.pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[p.pid] = (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
+def kept_pool_rounds(
+    quantity: str = "total", grid: Any = None, rtol: float = 1e-8, rounds: int = 5, workers: int = 2
+) -> dict[str, Any]:
+    """Serial against ``workers`` processes on the kept pool, ``rounds`` interleaved rounds (after one untimed
+    serial call and the pool's first call, timed apart); raises RuntimeError if a table differs from the serial one.
+
+    Returns the best walls, every round's (wall, CPU) of both sides (the workers' CPU from /proc), the first pool
+    call and the load averages.
+    """
+    grid = GRID_480 if grid is None else grid
+    load0 = os.getloadavg()
+    ref = sweep(quantity, grid, workers=1, rtol=rtol, progress=False)  # kernels loaded here
+    close_pool()
+    t0 = time.perf_counter()
+    first = sweep(quantity, grid, workers=workers, rtol=rtol, progress=False)
+    t_first = time.perf_counter() - t0
+    if first.rows != ref.rows:
+        raise RuntimeError("sweep benchmark: expected the pool's table identical to the serial one, got a difference")
+    serial, pool = [], []
+    for _ in range(max(1, rounds)):
+        c0, t0 = time.process_time(), time.perf_counter()
+        a = sweep(quantity, grid, workers=1, rtol=rtol, progress=False)
+        serial.append((time.perf_counter() - t0, time.process_time() - c0))
+        w0, c0, t0 = _per_child_cpu(), time.process_time(), time.perf_counter()
+        b = sweep(quantity, grid, workers=workers, rtol=rtol, progress=False)
+        wall, parent = time.perf_counter() - t0, time.process_time() - c0
+        w1 = _per_child_cpu()
+        per_worker = sorted(w1[k] - w0.get(k, 0.0) for k in w1)
+        pool.append((wall, parent, per_worker))
+        if a.rows != ref.rows or b.rows != ref.rows:
+            raise RuntimeError("sweep benchmark: expected every table identical to the serial one, got a difference")
+    n = len(ref)
+    return {
+        "quantity": quantity,
+        "rtol": rtol,
+        "points": n,
+        "workers": workers,
+        "rounds": rounds,
+        "serial": serial,
+        "pool": pool,
+        "first": t_first,
+        "load": (load0, os.getloadavg()),
+    }
+
+
+def kept_pool_lines(m: dict[str, Any]) -> list[str]:
+    """The kept-pool measurement in words: best walls, their ratio, the ideal, and the CPU each side got."""
+    s_wall, s_cpu = min(m["serial"])
+    p_wall, p_parent, per_worker = min(m["pool"], key=lambda r: r[0])
+    w_cpu = sum(per_worker)
+    busiest = max(per_worker) if per_worker else float("nan")
+    paired = sorted(a[0] / b[0] for a, b in zip(m["serial"], m["pool"]))
+    n, w = m["points"], m["workers"]
+    return [
+        f"kept pool: {n} points, {m['quantity']!r} rtol={m['rtol']:g}, best of {m['rounds']} interleaved rounds; "
+        f"load average {m['load'][0][0]:.2f} -> {m['load'][1][0]:.2f} on {os.cpu_count()} CPUs",
+        f"  serial (in-process)    : {s_wall:7.3f} s  ({1e3 * s_wall / n:.2f} ms/point; CPU {s_cpu:.3f} s = "
+        f"{s_cpu / s_wall:.2f} cores obtained)",
+        f"  {w} workers, pool kept  : {p_wall:7.3f} s  speed-up {s_wall / p_wall:.2f}x  (identical: yes)",
+        f"  ideal (serial / {w})     : {s_wall / w:7.3f} s  speed-up {w:.2f}x",
+        f"  same-round ratios: best {paired[-1]:.2f}x, median {paired[len(paired) // 2]:.2f}x",
+        f"  best pool round: workers' CPU {' + '.join(f'{c:.3f}' for c in per_worker)} s over {p_wall:.3f} s "
+        f"(= {w_cpu / p_wall:.2f} cores obtained), planning/collecting process {p_parent:.3f} s; "
+        f"pool CPU / serial CPU {(w_cpu + p_parent) / s_cpu:.2f}; on {w} free cores the pool would take about its "
+        f"busiest worker's CPU: serial CPU / that = {s_cpu / busiest:.2f}x",
+        "  rounds (serial, pool) [s]: "
+        + ", ".join(f"({a[0]:.2f}, {b[0]:.2f})" for a, b in zip(m["serial"], m["pool"])),
+        f"  first call on a new pool: {m['first']:7.3f} s  (spawn, imports, kernel load in each worker)",
+    ]

@@ -17,19 +17,22 @@ family's parameters (checked by them; those left out take the family's defaults)
 deformation, given either as ``h`` or as ``h_frac`` (h = h_frac * h_max of that member).  The
 quantity is one of the family's (by name), a ``Quantity``, or a callable ``f(member, h)``.
 
-Work is split into chunks of grid points; a chunk builds each of its members once and
-evaluates all of its h values, one scalar h at a time, so that a point's value does not depend
-on the chunking: the serial path (``workers=1``), local processes, any executor and a Dask
-client return bit-identical tables.  Local worker processes form one pool that outlives a call
-(:mod:`.pool`): a second sweep pays no start-up.  Any :class:`concurrent.futures.Executor` can
+Work is split into tasks of whole members (:mod:`.plan`: large tasks first, small ones last); a
+task builds each of its members once and evaluates all of its h values, one scalar h at a time,
+so that a point's value does not depend on the tasks: the serial path (``workers=1``), local
+processes, any executor and a Dask client return bit-identical tables.  Local worker processes
+form one pool that outlives a call (:mod:`.pool`): a second sweep pays no start-up, and a family
+is warmed once for the pool (:mod:`.warm`: its kernels derived or compiled once here, loaded once
+in each worker).  Any :class:`concurrent.futures.Executor` can
 run the chunks instead (``executor=``).  A Dask cluster needs no shared file system: the kernel
 files travel with the tasks (:mod:`.payload`).  Warnings raised while evaluating a point (e.g.
 :class:`~goursat_sym.errors.AccuracyWarning`) are collected in the worker and re-emitted by
 :func:`sweep`, in grid order, prefixed by the point.
 
 Modules: :mod:`.table` (the result), :mod:`.parameter_grid` (names, checked points, member values),
-:mod:`.quantities` (what is evaluated), :mod:`.payload` (what tasks carry: family, quantity,
-options, kernel files), :mod:`.executors` (tasks and where they run), :mod:`.pool` (the
+:mod:`.quantities` (what is evaluated), :mod:`.plan` (points cut into tasks), :mod:`.payload` (what
+tasks carry: family, quantity, options, kernel files, warm-up samples), :mod:`.warm` (a family
+warmed here and in each worker), :mod:`.executors` (where tasks run), :mod:`.pool` (the
 persistent local processes), :mod:`.dispatch` (:func:`sweep`).
 """
 

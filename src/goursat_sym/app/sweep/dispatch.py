@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import numbers
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -16,9 +15,6 @@ from ...warn import warn
 from . import payload as pl
 from .executors import (
     PointResult,
-    Task,
-    deformation,
-    plan_tasks,
     progress_bar,
     run_local_processes,
     run_on_dask,
@@ -26,8 +22,10 @@ from .executors import (
     run_serial,
 )
 from .parameter_grid import describe_point, grid_points, member_values
+from .plan import chunk_rule, plan_tasks, samples
 from .quantities import columns_of, needs_h, quantity_name, resolve
 from .table import Table
+from .warm import warm_here, warm_samples
 
 __all__ = ["sweep"]
 
@@ -70,13 +68,19 @@ def sweep(
     workers : int, optional
         Local worker processes ("spawn"), default ``os.cpu_count()``; 1 evaluates in this process.
         The processes form one pool that outlives the call: later sweeps with the same count reuse
-        it (no start-up), a different count replaces it, and it is shut down at interpreter exit (or
-        by :func:`~goursat_sym.app.sweep.close_pool`).  They share this process's kernel cache.
+        it (no start-up), a different count (or kernel cache folder) replaces it, and it is shut down
+        at interpreter exit (or by :func:`~goursat_sym.app.sweep.close_pool`).  They share this
+        process's kernel cache: the first time the pool serves a family and quantity, they are
+        evaluated once here on a sample member (kernels derived or compiled once, while the workers
+        start), then once in each worker before its first task (kernels loaded).
     progress : bool, optional
-        A tqdm bar over chunks; default: only when stderr is a terminal.
+        A tqdm bar over the points; default: only when stderr is a terminal.
     chunk : int, optional
-        Points per task (default: about four tasks per worker).  A task builds each of its members
-        once and evaluates all of its h values.
+        Points per task.  A task builds each of its members once and evaluates all of its h values;
+        the points of one member stay in one task unless they are more than ``chunk``.  Default
+        (:func:`~.plan.chunk_rule`): on several workers, each task about a ``2 * workers``-th of the
+        points left, at least a ``12 * workers``-th of all (large tasks first, small ones last, so
+        the workers finish together); in this process eight equal tasks.
     family : str, GoursatSurface or Family, keyword only
         A registered name (default: the default family, :data:`~goursat_sym.model.families.DEFAULT_FAMILY`),
         a ``GoursatSurface`` with ``params`` (members ``s.with_params(...)``; one kernel module serves
@@ -108,25 +112,30 @@ def sweep(
     _check_options(opts.rtol, workers, chunk)
     _check_executor(executor, client, workers)
     n_workers = _worker_count(client, workers, executor)
-    if chunk is None:
-        chunk = max(1, math.ceil(len(points) / (4 * n_workers)))
-    tasks = plan_tasks(points, _members(fam, points), int(chunk))
+    tasks = plan_tasks(points, _members(fam, points), chunk_rule(len(points), n_workers) if chunk is None else chunk)
     local = executor is None and client is None and n_workers > 1 and len(tasks) > 1
+    processes = executor is not None and not isinstance(executor, ThreadPoolExecutor)
+    warm = warm_samples(fam, quantity, samples(tasks))
     if client is not None:
-        payload = _dask_payload(family, fam, quantity, opts, tasks)
-    elif local or (executor is not None and not isinstance(executor, ThreadPoolExecutor)):
-        payload = pl.packed(family, fam, quantity, opts)
+        payload = _dask_payload(family, fam, quantity, opts, samples(tasks), warm)
+    elif local or processes:
+        payload = pl.packed(family, fam, quantity, opts, warm=warm)
     else:
         payload = pl.local(fam, quantity, opts)
 
-    bar = progress_bar(len(tasks), progress)
+    def warm_this() -> None:
+        warm_here(fam, q, opts, warm)
+
+    bar = progress_bar(len(points), progress)
     try:
         if client is not None:
             results = run_on_dask(payload, tasks, points, bar, client)
         elif executor is not None:
+            if processes:
+                warm_this()  # the executor's processes may share this cache: derive what is missing once, here
             results = run_on_executor(payload, tasks, points, bar, executor)
         elif local:
-            results = run_local_processes(payload, tasks, points, bar, n_workers)
+            results = run_local_processes(payload, tasks, points, bar, n_workers, warm_this)
         else:
             results = run_serial(payload, tasks, bar)
     finally:
@@ -168,29 +177,13 @@ def _members(family: Family, points: list[dict[str, Any]]) -> list[dict[str, Any
     return out
 
 
-def _samples(tasks: list[Task]) -> list[tuple[dict[str, Any], list]]:
-    """Members to evaluate once before shipping kernels: the first, and the first of each other combination of the
-    parameters that are not numbers (a choice may change the pieces, hence the module), each with up to three jobs."""
-    picked: dict[tuple, tuple[dict[str, Any], list]] = {}
-    for task in tasks:
-        for values, jobs in task:
-            kind = tuple((k, v) for k, v in values.items() if isinstance(v, str))
-            picked.setdefault(kind, (values, jobs[:3]))
-    return list(picked.values())
-
-
-def _dask_payload(given: Any, family: Family, quantity: Any, options: Options, tasks: list[Task]) -> pl.Payload:
-    """The payload for Dask workers: pickled with cloudpickle, with the kernel files the quantity needs."""
+def _dask_payload(given: Any, family: Family, quantity: Any, options: Options, shipped: list, warm: list) -> pl.Payload:
+    """The payload for Dask workers: pickled with cloudpickle, with the kernel files the quantity needs (evaluated
+    here first on the sample members ``shipped``, whatever the quantity), and ``warm`` for each worker."""
     import cloudpickle
 
-    kernels = pl.kernels_for(
-        family,
-        quantity,
-        options,
-        _samples(tasks),
-        lambda member, job: deformation(family.h_max(member), job[1], job[2]),
-    )
-    return pl.packed(given, family, quantity, options, dumps=cloudpickle.dumps, kernels=kernels)
+    kernels = pl.kernels_for(family, quantity, options, shipped)
+    return pl.packed(given, family, quantity, options, dumps=cloudpickle.dumps, kernels=kernels, warm=warm)
 
 
 def _check_options(rtol: Any, workers: Any, chunk: Any) -> None:

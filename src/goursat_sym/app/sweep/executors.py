@@ -1,20 +1,16 @@
-"""Where a sweep runs: its points cut into tasks, evaluated in this process, on local processes, on any
+"""Where a sweep runs: its tasks (:mod:`.plan`) evaluated in this process, on local processes, on any
 :class:`concurrent.futures.Executor` or on Dask.
 
-A task is a list of segments ``(member values, [(index, kind, value), ...])``
-where ``kind`` is ``"h"``, ``"h_frac"`` or ``None`` (no deformation).
 :func:`run_task` opens the task's :class:`~.payload.Payload` (the family, the quantity, the
-options; kernel files to install first on a worker without this cache), builds each
-segment's member once and evaluates its points one scalar h at a time, so every executor
-returns the same bits.  Local processes are the persistent pool of :mod:`.pool`.  Threads
-of one process evaluate one task at a time (:data:`EVALUATING`): warning filters are
-process-wide, and the model sets them while it evaluates, so overlapping tasks would lose
-or swap each other's warnings (e.g. an AccuracyWarning); processes run in parallel.
-
->>> keys = [{"a": a} for a in (1.0, 2.0) for _ in range(2)]
->>> points = [{**k, "h_frac": f} for k, f in zip(keys, (0.1, 0.5, 0.1, 0.5))]
->>> [[(values["a"], [i for i, _, _ in pts]) for values, pts in task] for task in plan_tasks(points, keys, 3)]
-[[(1.0, [0, 1])], [(2.0, [2, 3])]]
+options; kernel files to install first on a worker without this cache), warms the family in a
+worker process the first time it serves it (:mod:`.warm`), builds each segment's member once
+and evaluates its points one scalar h at a time, so every executor returns the same bits.
+Local processes are the persistent pool of :mod:`.pool`; before a pool first serves a family,
+the family is warmed here (its kernels derived, compiled or loaded once, into the cache the
+workers share) while the workers start.  Threads of one process evaluate one task at a time
+(:data:`EVALUATING`): warning filters are process-wide, and the model sets them while it
+evaluates, so overlapping tasks would lose or swap each other's warnings (e.g. an
+AccuracyWarning); processes run in parallel.  Progress bars count points.
 """
 
 from __future__ import annotations
@@ -22,15 +18,18 @@ from __future__ import annotations
 import sys
 import threading
 import warnings
+from collections.abc import Callable
 from concurrent.futures import BrokenExecutor, Executor, as_completed
 from typing import Any
 
 from ...errors import SweepError
 from ...runtime.validate import check_h
 from .parameter_grid import describe_point
-from .payload import Payload, open_payload
-from .pool import discard_pool, local_pool
+from .payload import Payload, open_payload, payload_key
+from .plan import PointJob, Segment, Task, deformation, plan_tasks, task_size
+from .pool import discard_pool, local_pool, mark_served, serves, start_workers
 from .quantities import value_at
+from .warm import warm_in_worker
 
 __all__ = [
     "plan_tasks",
@@ -43,57 +42,21 @@ __all__ = [
     "error_text",
     "deformation",
     "Task",
+    "Segment",
+    "PointJob",
     "PointResult",
     "EVALUATING",
 ]
 
-#: (point index, "h" | "h_frac" | None, value of h or h_frac).
-PointJob = tuple[int, str | None, float]
-#: One member (its parameter values, every one) and the points evaluated on it.
-Segment = tuple[dict[str, Any], list[PointJob]]
-Task = list[Segment]
 #: (index, h, h_max, value or None, error text or None, [(warning category, message)]).
 PointResult = tuple[int, float | None, float | None, Any, str | None, list[tuple[type, str]]]
 #: Held while a task evaluates: one task at a time per process (uncontended in a worker process).
 EVALUATING = threading.RLock()
 
 
-def plan_tasks(points: list[dict[str, Any]], members: list[dict[str, Any]], chunk: int) -> list[Task]:
-    """Tasks of at most ``chunk`` points each; points of one member (``members[i]``: the values of point ``i``)
-    stay in one task unless they are more than ``chunk``."""
-    groups: dict[tuple, tuple[dict[str, Any], list[PointJob]]] = {}
-    for i, (p, values) in enumerate(zip(points, members)):
-        kind = "h" if "h" in p else "h_frac" if "h_frac" in p else None
-        job = (i, kind, p.get(kind, 0.0) if kind else 0.0)
-        groups.setdefault(tuple(values.items()), (values, []))[1].append(job)
-    tasks: list[Task] = []
-    current: Task = []
-    n = 0
-    for values, pts in groups.values():
-        if n and n + len(pts) > chunk and len(pts) <= chunk:
-            tasks.append(current)
-            current, n = [], 0
-        while pts:
-            take = min(len(pts), chunk - n)
-            current.append((values, pts[:take]))
-            pts = pts[take:]
-            n += take
-            if n == chunk:
-                tasks.append(current)
-                current, n = [], 0
-    if current:
-        tasks.append(current)
-    return tasks
-
-
 def error_text(e: BaseException) -> str:
     """``"TypeName: message"``: an exception as plain (picklable) text."""
     return f"{type(e).__name__}: {e}"
-
-
-def deformation(h_max: float, kind: str | None, x: float) -> float | None:
-    """The h of a point job: ``x`` itself, ``x * h_max`` (``h_frac``), or None (no deformation)."""
-    return x * h_max if kind == "h_frac" else x if kind == "h" else None
 
 
 def run_task(payload: Payload, task: Task) -> list[PointResult]:
@@ -109,6 +72,8 @@ def run_task(payload: Payload, task: Task) -> list[PointResult]:
 
 def _run_task(payload: Payload, task: Task) -> list[PointResult]:
     family, quantity, options = open_payload(payload)
+    if payload.blob is not None and payload.warm:  # another process: warm the family once there
+        warm_in_worker(payload_key(payload), family, quantity, options, payload.warm)
     out: list[PointResult] = []
     for values, pts in task:
         with warnings.catch_warnings(record=True) as caught:
@@ -139,7 +104,7 @@ def _run_task(payload: Payload, task: Task) -> list[PointResult]:
 
 
 def progress_bar(total: int, progress: bool | None) -> Any:
-    """A tqdm bar over ``total`` tasks, or None (``progress=None``: only when stderr is a terminal and tqdm is
+    """A tqdm bar over ``total`` points, or None (``progress=None``: only when stderr is a terminal and tqdm is
     there).
     """
     if progress is None:
@@ -160,7 +125,7 @@ def progress_bar(total: int, progress: bool | None) -> Any:
                 "sweep progress=True: expected tqdm to be installed, got ImportError. "
                 "pip install tqdm, or pass progress=False."
             ) from None
-    return tqdm(total=total, desc="sweep", unit="chunk", file=sys.stderr)
+    return tqdm(total=total, desc="sweep", unit="point", file=sys.stderr)
 
 
 def _worker_failure(task: Task, points: list[dict[str, Any]], e: BaseException) -> SweepError:
@@ -181,7 +146,7 @@ def run_serial(payload: Payload, tasks: list[Task], bar: Any) -> list[list[Point
     for task in tasks:
         results.append(run_task(payload, task))
         if bar is not None:
-            bar.update(1)
+            bar.update(task_size(task))
     return results
 
 
@@ -199,7 +164,7 @@ def run_on_executor(
             except Exception as e:  # the task as a whole: e.g. BrokenProcessPool, an unpicklable quantity
                 raise _worker_failure(tasks[k], points, e) from e
             if bar is not None:
-                bar.update(1)
+                bar.update(task_size(tasks[k]))
     except BaseException:
         for f in futures:
             f.cancel()
@@ -208,15 +173,28 @@ def run_on_executor(
 
 
 def run_local_processes(
-    payload: Payload, tasks: list[Task], points: list[dict[str, Any]], bar: Any, workers: int
+    payload: Payload,
+    tasks: list[Task],
+    points: list[dict[str, Any]],
+    bar: Any,
+    workers: int,
+    warm_here: Callable[[], Any] | None = None,
 ) -> list[list[PointResult]]:
     """The tasks on the persistent pool of ``workers`` local processes (:func:`.pool.local_pool`); in task order.
 
-    A pool that broke (a worker died) or whose sweep was interrupted is
-    discarded, so the next sweep starts a new one rather than queueing behind it.
+    The first time the pool serves this payload's family and quantity, ``warm_here()`` runs in this
+    process while the workers start (:func:`.pool.start_workers`): whatever kernels the quantity calls
+    are derived, compiled or loaded here once, so that each worker loads them from the shared cache
+    instead of deriving them with all the others.  A pool that broke (a worker died) or whose sweep was
+    interrupted is discarded, so the next sweep starts a new one rather than queueing behind it.
     """
     pool = local_pool(workers)
     try:
+        key = payload_key(payload)
+        if warm_here is not None and not serves(pool, key):
+            start_workers(pool, workers)
+            warm_here()
+            mark_served(pool, key)
         return run_on_executor(payload, tasks, points, bar, pool)
     except SweepError as e:
         if isinstance(e.__cause__, BrokenExecutor):
@@ -241,8 +219,9 @@ def run_on_dask(
         if bar is not None:
             from distributed import as_completed
 
-            for _ in as_completed(futures):
-                bar.update(1)
+            sizes = {f.key: task_size(t) for f, t in zip(futures, tasks)}
+            for f in as_completed(futures):
+                bar.update(sizes[f.key])
         try:
             return client.gather(futures)
         except Exception as e:  # a task (not a point) failed

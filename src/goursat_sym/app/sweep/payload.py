@@ -4,7 +4,9 @@ In this process (serial, threads) the payload holds the objects themselves.  For
 processes it holds them pickled (:func:`packed`): the family as a *reference* that rebuilds
 it there (:func:`family_reference`: a registered name, or a parametric ``GoursatSurface``,
 which pickles by its input text and params), the quantity by name (or the user's
-callable), opened once per worker process (:func:`open_payload`, kept by the blob's hash).
+callable), opened once per worker process (:func:`open_payload`, kept by the blob's hash:
+:func:`payload_key`).  It also names a few sample members (``warm``) that a worker evaluates
+once, the first time it serves that family and quantity (:mod:`.warm`).
 
 For workers that share no file system (Dask), the payload also carries the kernel files the
 quantity needs (:class:`~goursat_sym.model.kernel_bundle.KernelBundle`): :func:`kernels_for`
@@ -28,9 +30,10 @@ from ...errors import SweepError
 from ...model.families import Family, Options, SurfaceFamily, family_of, surface_family
 from ...model.kernel_bundle import KernelBundle, bundle_of, install
 from ...model.surface import GoursatSurface
-from .quantities import quantity_name, resolve, value_at
+from .quantities import quantity_name, resolve
+from .warm import Sample, warm_here
 
-__all__ = ["Payload", "local", "packed", "open_payload", "family_reference", "kernels_for"]
+__all__ = ["Payload", "local", "packed", "open_payload", "payload_key", "family_reference", "kernels_for"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,9 @@ class Payload:
         ``pickle`` of (family reference, quantity spec), opened after ``kernels`` are installed.
     kernels : KernelBundle, optional
         Kernel files to install into the worker's cache first (workers without this file system).
+    warm : tuple of (member values, point jobs)
+        Sample members a worker evaluates once per family and quantity before its first task of them
+        (:func:`~.warm.warm_in_worker`); empty: no warm-up.
     """
 
     family: Family | None = None
@@ -53,6 +59,7 @@ class Payload:
     options: Options = field(default_factory=Options)
     blob: bytes | None = field(default=None, repr=False)
     kernels: KernelBundle | None = None
+    warm: tuple[Sample, ...] = ()
 
 
 def local(family: Family, quantity: Any, options: Options) -> Payload:
@@ -86,9 +93,10 @@ def packed(
     options: Options,
     dumps: Callable[[Any], bytes] = pickle.dumps,
     kernels: KernelBundle | None = None,
+    warm: Sequence[Sample] = (),
 ) -> Payload:
     """A payload for other processes: (family reference, quantity) pickled with ``dumps``, or SweepError saying
-    which of the two does not pickle."""
+    which of the two does not pickle; ``warm``: the sample members a worker evaluates first."""
     ref = family_reference(given, family)
     try:
         dumps(quantity)
@@ -107,7 +115,13 @@ def packed(
             "the family's quantities at module top level, or run it in this process (workers=1, "
             "no executor)."
         ) from None
-    return Payload(None, None, options, blob, kernels)
+    return Payload(None, None, options, blob, kernels, tuple((dict(v), tuple(jobs)) for v, jobs in warm))
+
+
+def payload_key(payload: Payload) -> str:
+    """What names a payload's family and quantity across processes: the SHA-256 of its blob (``""`` for one of
+    this process)."""
+    return "" if payload.blob is None else hashlib.sha256(payload.blob).hexdigest()
 
 
 _OPENED: dict[str, tuple[Family, Any]] = {}
@@ -122,7 +136,7 @@ def open_payload(payload: Payload) -> tuple[Family, Any, Options]:
         return payload.family, resolve(payload.family, payload.quantity), payload.options
     if payload.kernels is not None:
         install(payload.kernels)
-    key = hashlib.sha256(payload.blob).hexdigest()
+    key = payload_key(payload)
     with _LOCK:
         opened = _OPENED.get(key)
         if opened is None:
@@ -137,33 +151,11 @@ def open_payload(payload: Payload) -> tuple[Family, Any, Options]:
     return opened[0], opened[1], payload.options
 
 
-def kernels_for(
-    family: Family,
-    quantity: Any,
-    options: Options,
-    samples: Sequence[tuple[dict, Sequence[Any]]],
-    h_of: Callable[[Any, Any], float | None],
-) -> KernelBundle:
+def kernels_for(family: Family, quantity: Any, options: Options, samples: Sequence[Sample]) -> KernelBundle:
     """The kernel files of the members at ``samples`` ((values, point jobs)) after evaluating the quantity once on
-    each, here, at its first job that succeeds (``h_of(member, job)`` its h): what a worker without this cache needs.
+    each, here (:func:`~.warm.warm_here`): what a worker without this cache needs.
 
     A member or a value that fails here is left to the worker (which reports it with its point);
     warnings are dropped (the workers' are reported).
     """
-    q = resolve(family, quantity)
-    surfaces = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for values, jobs in samples:
-            try:
-                member = family.build(values)
-                surfaces.append(family.surface(member))
-            except Exception:
-                continue  # the worker builds it again and reports the error with its points
-            for job in jobs:
-                try:
-                    value_at(family, q, member, h_of(member, job), options)
-                    break
-                except Exception:
-                    continue
-    return bundle_of(surfaces)
+    return bundle_of(warm_here(family, resolve(family, quantity), options, samples))

@@ -1,14 +1,17 @@
 """The local worker processes of sweeps: one pool, created on first use, reused by later sweeps, closed at exit.
 
-Starting a "spawn" worker costs an interpreter, the imports and the load of the
-kernel module; a pool that lives across :func:`~goursat_sym.app.sweep.sweep`
-calls pays that once.  :func:`local_pool` returns the pool for a worker count
-(a different count replaces it); each worker runs :func:`warm_worker` once, so
-its first task finds the model imported and the default family's kernels loaded
-(a worker keeps every module it loads: a second sweep of any family finds them).  :func:`close_pool` shuts the
-pool down (registered with :mod:`atexit`); a pool that broke (a worker died) or
-whose sweep was interrupted is discarded with :func:`discard_pool`, and the next
-sweep starts a new one.
+Starting a "spawn" worker costs an interpreter and the imports; a pool that lives
+across :func:`~goursat_sym.app.sweep.sweep` calls pays that once.  :func:`local_pool`
+returns the pool for a worker count and kernel cache folder (another count, or a
+changed ``GOURSAT_SYM_CACHE``, replaces it: workers read the cache folder they were
+started with).  Each worker runs :func:`warm_worker` once (the imports every task
+needs); a family is warmed when the pool first serves it (:mod:`.warm`: in the
+planning process while :func:`start_workers` starts the workers, then in each worker
+before its first task of that family), and the pool remembers which it served
+(:func:`serves`, :func:`mark_served`), so a second sweep pays neither.  :func:`close_pool` shuts the
+pool down (registered with :mod:`atexit`); a pool that broke (a worker died) or whose
+sweep was interrupted is discarded with :func:`discard_pool`, and the next sweep starts
+a new one.
 """
 
 from __future__ import annotations
@@ -19,32 +22,37 @@ import os
 import threading
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["warm_worker", "local_pool", "discard_pool", "close_pool"]
+from ...cachedir import cache_dir
+
+__all__ = ["warm_worker", "local_pool", "start_workers", "serves", "mark_served", "discard_pool", "close_pool"]
 
 _lock = threading.Lock()
 _pool: ProcessPoolExecutor | None = None
-_key: tuple[int, int] | None = None  # (workers, pid of the process that created the pool)
+_key: tuple[int, int, str] | None = None  # (workers, pid of the process that created the pool, cache folder)
+_served: set[str] = set()  # payload keys (family and quantity) the current pool has been warmed for
 
 
 def warm_worker() -> None:
-    """Initializer of a worker: import the model and load the default family's kernels once (its member at the
-    family's defaults, when every parameter has one; else the first member a task asks for loads them).
+    """Initializer of a worker: import what every task needs (NumPy and the model's families; unpickling this
+    function imported the sweep package, hence its tasks).
 
-    Imported here, not at the top: the pool module is imported by processes that never start one.
+    Imported here, not at the top: the pool module is imported by processes that never start one.  No member
+    is built: a family's kernels are loaded when the pool first serves it (:func:`~.warm.warm_in_worker`).
     """
     import numpy  # noqa: F401  (what every task uses)
 
-    from ...model.families import DEFAULT_FAMILY, family_of
+    from ...model import families  # noqa: F401  (every family's code)
 
-    family = family_of(DEFAULT_FAMILY)
-    if not any(p.required for p in family.parameters):
-        family.build({})
+
+def _pool_key(workers: int) -> tuple[int, int, str]:
+    return int(workers), os.getpid(), os.fspath(cache_dir())
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:
-    """The persistent pool of ``workers`` "spawn" processes (created, or re-created for another count, on demand)."""
+    """The persistent pool of ``workers`` "spawn" processes (created, or re-created for another count or cache
+    folder, on demand)."""
     global _pool, _key
-    key = (int(workers), os.getpid())
+    key = _pool_key(workers)
     with _lock:
         if _pool is not None and _key == key:
             return _pool
@@ -53,9 +61,33 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
             max_workers=key[0], mp_context=multiprocessing.get_context("spawn"), initializer=warm_worker
         )
         _key = key
+        _served.clear()
     if old is not None:
         old.shutdown(wait=False, cancel_futures=True)
     return _pool
+
+
+def start_workers(pool: ProcessPoolExecutor, workers: int) -> None:
+    """Have ``pool`` start its ``workers`` processes now (a no-op task each), without waiting for them.
+
+    A pool starts a process per task it cannot give to an idle one: ``workers`` no-ops start them all,
+    and their interpreters and imports run while this process goes on (warming the family here).
+    """
+    for _ in range(int(workers)):
+        pool.submit(int)
+
+
+def serves(pool: ProcessPoolExecutor, key: str) -> bool:
+    """Whether ``pool`` (the current pool) was warmed for the family and quantity ``key``."""
+    with _lock:
+        return pool is _pool and key in _served
+
+
+def mark_served(pool: ProcessPoolExecutor, key: str) -> None:
+    """Record that ``pool`` (if it is the current pool) has been warmed for ``key``."""
+    with _lock:
+        if pool is _pool:
+            _served.add(key)
 
 
 def discard_pool(pool: ProcessPoolExecutor) -> None:
@@ -64,6 +96,7 @@ def discard_pool(pool: ProcessPoolExecutor) -> None:
     with _lock:
         if _pool is pool:
             _pool, _key = None, None
+            _served.clear()
     pool.shutdown(wait=False, cancel_futures=True)
 
 
@@ -73,6 +106,7 @@ def close_pool() -> None:
     with _lock:
         pool = _pool if _key is not None and _key[1] == os.getpid() else None
         _pool, _key = None, None
+        _served.clear()
     if pool is not None:
         pool.shutdown(wait=True, cancel_futures=True)
 

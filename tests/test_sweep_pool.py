@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from goursat_sym.app.sweep import Table, close_pool, sweep
-from goursat_sym.app.sweep.plan import chunk_plan, chunk_rule, plan_tasks
+from goursat_sym.app.sweep.plan import chunk_plan, chunk_rule, largest_group, plan_tasks
 from goursat_sym.app.sweep.pool import local_pool
 from goursat_sym.app.sweep.warm import warmups
 from goursat_sym.model.families import Family, Options, Parameter, Quantity
@@ -93,15 +93,27 @@ def test_chunk_plan_is_guided_and_covers_every_point() -> None:
     assert chunk_plan(40, 1) == [5] * 8  # in this process: eight equal tasks pace the bar
 
 
+def _plan(n_members: int, per: int, workers: int) -> tuple[list[int], list[float]]:
+    """(points per task, the member of each segment in order) of the default plan of n_members x per points."""
+    members = [{"m": float(k)} for k in range(n_members) for _ in range(per)]
+    points = [{**m, "h_frac": (i % per) / per} for i, m in enumerate(members)]
+    tasks = plan_tasks(points, members, chunk_rule(len(points), workers, largest_group(members)))
+    assert [i for t in tasks for _, p in t for i, _, _ in p] == list(range(len(points)))  # every point once, in order
+    return [sum(len(p) for _, p in t) for t in tasks], [v["m"] for t in tasks for v, _ in t]
+
+
 def test_plan_keeps_each_member_in_one_task() -> None:
-    # 48 members x 10 points: every task holds whole members, sizes follow the rule by hand
-    members = [{"m": float(k)} for k in range(48) for _ in range(10)]
-    points = [{**m, "h_frac": 0.1 * (i % 10)} for i, m in enumerate(members)]
-    tasks = plan_tasks(points, members, chunk_rule(480, 2))
-    assert [sum(len(p) for _, p in t) for t in tasks] == [120, 90, 60, 50, 40, 30, 20, 20, 20, 20, 10]
-    segs = [v["m"] for t in tasks for v, _ in t]
-    assert segs == [float(k) for k in range(48)]  # each member once, in grid order: built once
-    assert [i for t in tasks for _, p in t for i, _, _ in p] == list(range(480))
+    # 48 members x 10 points on 2 workers: whole members, sizes by hand (ceil(left / 4), at least 20, whole members)
+    sizes, segments = _plan(48, 10, 2)
+    assert sizes == [120, 90, 60, 50, 40, 30, 20, 20, 20, 20, 10]
+    assert segments == [float(k) for k in range(48)]  # each member in one task: built once
+    # 8 members x 5 points: the floor is one member's points, so the tail never splits one
+    assert _plan(8, 5, 2) == ([10, 5, 5, 5, 5, 5, 5], [float(k) for k in range(8)])
+    # in this process: eight tasks of whole members; one large member is split only into quarters
+    assert _plan(48, 10, 1) == ([60] * 8, [float(k) for k in range(48)])
+    assert _plan(1, 480, 1)[0] == [120] * 4
+    # one member of 480 points on 2 workers: split, since it alone is more than a first task
+    assert _plan(1, 480, 2)[0] == [120] * 4
 
 
 def test_progress_bar_counts_points(capsys: pytest.CaptureFixture[str]) -> None:

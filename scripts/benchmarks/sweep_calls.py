@@ -84,7 +84,7 @@ def sweep_lines(measured: dict[str, Any], runs: int, workers: int, rep: Report) 
         "### Sweeps: serial against local processes",
         "",
         f"`sweep(q, grid, workers=1)` against `workers={workers}` on the {n_points}-point grid of "
-        "`scripts/bench_sweep.py` (R1 x d x h_frac = 4 x 2 x 5, 8 shells; default chunks: one shell per task), "
+        "`scripts/bench_sweep.py` (R1 x d x h_frac = 4 x 2 x 5, 8 shells; default tasks: whole shells, guided), "
         f"each call timed in a new process (medians of {runs}; serial and pool runs interleaved, after one untimed "
         "run that fills the kernel cache). The first call "
         "pays the start (serial: this process's imports and kernel load; processes: the pool's start, its "

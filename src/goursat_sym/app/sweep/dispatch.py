@@ -22,7 +22,7 @@ from .executors import (
     run_serial,
 )
 from .parameter_grid import describe_point, grid_points, member_values
-from .plan import chunk_rule, plan_tasks, samples
+from .plan import chunk_rule, largest_group, plan_tasks, samples
 from .quantities import columns_of, needs_h, quantity_name, resolve
 from .table import Table
 from .warm import warm_here, warm_samples
@@ -112,7 +112,9 @@ def sweep(
     _check_options(opts.rtol, workers, chunk)
     _check_executor(executor, client, workers)
     n_workers = _worker_count(client, workers, executor)
-    tasks = plan_tasks(points, _members(fam, points), chunk_rule(len(points), n_workers) if chunk is None else chunk)
+    members = _members(fam, points)
+    rule = chunk_rule(len(points), n_workers, largest_group(members)) if chunk is None else chunk
+    tasks = plan_tasks(points, members, rule)
     local = executor is None and client is None and n_workers > 1 and len(tasks) > 1
     processes = executor is not None and not isinstance(executor, ThreadPoolExecutor)
     warm = warm_samples(fam, quantity, samples(tasks))

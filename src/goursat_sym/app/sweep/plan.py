@@ -12,15 +12,18 @@ task of the Fig. 4 banana costs no more CPU per point in 48 tasks than in 2
 What costs wall time is the tail: the last task of one worker still running while
 the other has nothing left.  So the default plan (:func:`chunk_rule`) is guided:
 each task holds about a ``2 * workers``-th of the points not yet planned, never fewer
-than a ``12 * workers``-th of all points: few large tasks first, a few small ones
-last (480 points on 2 workers: 120, 90, 68, 51, 38, 29, 21, 20, 20, 20, 3).  In this
-process (one worker) tasks cost nothing and only pace the progress bar: eight
-equal tasks.  The progress bar counts points, whatever the tasks hold.
+than a ``12 * workers``-th of all points nor than one member's points: few large
+tasks first, a few small ones last (480 points on 2 workers: 120, 90, 68, 51, 38, 29,
+21, 20, 20, 20, 3; with 10 points per member, whole members: 120, 90, 60, 50, 40, 30,
+20, 20, 20, 20, 10).  In this process (one worker) tasks cost nothing and only pace the
+progress bar: eight equal tasks, of whole members where a member is at most a
+quarter of the points.  The progress bar counts points,
+whatever the tasks hold.
 
 >>> chunk_plan(480, 2)
 [120, 90, 68, 51, 38, 29, 21, 20, 20, 20, 3]
->>> chunk_plan(40, 1), chunk_plan(3, 2)
-([5, 5, 5, 5, 5, 5, 5, 5], [1, 1, 1])
+>>> chunk_plan(40, 1), chunk_plan(3, 2), chunk_plan(40, 2, group=5)
+([5, 5, 5, 5, 5, 5, 5, 5], [1, 1, 1], [10, 8, 6, 5, 5, 5, 1])
 >>> keys = [{"a": a} for a in (1.0, 2.0) for _ in range(2)]
 >>> points = [{**k, "h_frac": f} for k, f in zip(keys, (0.1, 0.5, 0.1, 0.5))]
 >>> [[(values["a"], [i for i, _, _ in pts]) for values, pts in task] for task in plan_tasks(points, keys, 3)]
@@ -39,6 +42,7 @@ __all__ = [
     "Task",
     "chunk_rule",
     "chunk_plan",
+    "largest_group",
     "plan_tasks",
     "task_size",
     "samples",
@@ -54,27 +58,40 @@ Task = list[Segment]
 ChunkRule = Callable[[int], int]
 
 
-def chunk_rule(n: int, workers: int) -> ChunkRule:
-    """The default points per task of an ``n``-point sweep on ``workers`` workers, given the points left to plan.
+def chunk_rule(n: int, workers: int, group: int = 1) -> ChunkRule:
+    """The default points per task of an ``n``-point sweep on ``workers`` workers, given the points left to plan;
+    ``group``: the most points of one member (a member split over tasks is built once per task).
 
-    One worker: ``ceil(n / 8)`` (eight tasks pace the progress bar).  More: ``max(ceil(left / (2 workers)),
-    ceil(n / (12 workers)))``, large tasks first and small ones last, so that workers finish together.
+    One worker: ``max(ceil(n / 8), min(group, ceil(n / 4)))`` (eight tasks pace the progress bar; a member is
+    split only where it alone is more than a quarter of the points, so the bar still moves).  More:
+    ``max(ceil(left / (2 workers)), floor)`` with ``floor = max(ceil(n / (12 workers)), min(group, ceil(n / (2
+    workers))))``: large tasks first and small ones last, so that workers finish together, and a member split
+    only where it alone is more than a first task.
     """
-    n, workers = max(1, int(n)), max(1, int(workers))
+    n, workers, group = max(1, int(n)), max(1, int(workers)), max(1, int(group))
     if workers == 1:
-        fixed = math.ceil(n / 8)
+        fixed = max(math.ceil(n / 8), min(group, math.ceil(n / 4)))
         return lambda left: fixed
-    floor = math.ceil(n / (12 * workers))
+    floor = max(math.ceil(n / (12 * workers)), min(group, math.ceil(n / (2 * workers))))
     return lambda left: max(floor, math.ceil(left / (2 * workers)))
 
 
-def chunk_plan(n: int, workers: int) -> list[int]:
-    """The task sizes of :func:`chunk_rule` for ``n`` points of ``n`` different members (nothing to keep together)."""
-    rule, sizes, left = chunk_rule(n, workers), [], int(n)
+def chunk_plan(n: int, workers: int, group: int = 1) -> list[int]:
+    """The task sizes of :func:`chunk_rule` for ``n`` points, were nothing kept together."""
+    rule, sizes, left = chunk_rule(n, workers, group), [], int(n)
     while left > 0:
         sizes.append(min(rule(left), left))
         left -= sizes[-1]
     return sizes
+
+
+def largest_group(members: list[dict[str, Any]]) -> int:
+    """The most points on one member (``members[i]``: the values of point ``i``)."""
+    counts: dict[tuple, int] = {}
+    for values in members:
+        key = tuple(values.items())
+        counts[key] = counts.get(key, 0) + 1
+    return max(counts.values(), default=1)
 
 
 def plan_tasks(points: list[dict[str, Any]], members: list[dict[str, Any]], chunk: int | ChunkRule) -> list[Task]:

@@ -159,14 +159,26 @@ def _per_child_cpu() -> dict[int, float]:
     return out
 
 
+def _machine_busy() -> float:
+    """CPU seconds the whole machine has been busy (all CPUs, Linux /proc/stat; NaN elsewhere)."""
+    try:
+        with open("/proc/stat") as fh:
+            fields = [int(x) for x in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return float("nan")
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    return (sum(fields) - fields[3] - fields[4]) / tick  # all but idle and iowait
+
+
 def kept_pool_rounds(
     quantity: str = "total", grid: Any = None, rtol: float = 1e-8, rounds: int = 5, workers: int = 2
 ) -> dict[str, Any]:
     """Serial against ``workers`` processes on the kept pool, ``rounds`` interleaved rounds (after one untimed
     serial call and the pool's first call, timed apart); raises RuntimeError if a table differs from the serial one.
 
-    Returns the best walls, every round's (wall, CPU) of both sides (the workers' CPU from /proc), the first pool
-    call and the load averages.
+    Each measurement records its wall time, the CPU time of this side (this process; the pool's workers from
+    /proc, and this process) and the cores the rest of the machine used meanwhile (``others``: its busy CPU time
+    from /proc/stat, less ours, over the wall time).
     """
     grid = GRID_480 if grid is None else grid
     load0 = os.getloadavg()
@@ -179,22 +191,23 @@ def kept_pool_rounds(
         raise RuntimeError("sweep benchmark: expected the pool's table identical to the serial one, got a difference")
     serial, pool = [], []
     for _ in range(max(1, rounds)):
-        c0, t0 = time.process_time(), time.perf_counter()
+        m0, c0, t0 = _machine_busy(), time.process_time(), time.perf_counter()
         a = sweep(quantity, grid, workers=1, rtol=rtol, progress=False)
-        serial.append((time.perf_counter() - t0, time.process_time() - c0))
-        w0, c0, t0 = _per_child_cpu(), time.process_time(), time.perf_counter()
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        serial.append({"wall": wall, "cpu": cpu, "others": (_machine_busy() - m0 - cpu) / wall})
+        w0, m0, c0, t0 = _per_child_cpu(), _machine_busy(), time.process_time(), time.perf_counter()
         b = sweep(quantity, grid, workers=workers, rtol=rtol, progress=False)
         wall, parent = time.perf_counter() - t0, time.process_time() - c0
-        w1 = _per_child_cpu()
+        busy, w1 = _machine_busy() - m0, _per_child_cpu()
         per_worker = sorted(w1[k] - w0.get(k, 0.0) for k in w1)
-        pool.append((wall, parent, per_worker))
+        others = (busy - parent - sum(per_worker)) / wall
+        pool.append({"wall": wall, "parent": parent, "workers": per_worker, "others": others})
         if a.rows != ref.rows or b.rows != ref.rows:
             raise RuntimeError("sweep benchmark: expected every table identical to the serial one, got a difference")
-    n = len(ref)
     return {
         "quantity": quantity,
         "rtol": rtol,
-        "points": n,
+        "points": len(ref),
         "workers": workers,
         "rounds": rounds,
         "serial": serial,
@@ -204,27 +217,45 @@ def kept_pool_rounds(
     }
 
 
-def kept_pool_lines(m: dict[str, Any]) -> list[str]:
-    """The kept-pool measurement in words: best walls, their ratio, the ideal, and the CPU each side got."""
-    s_wall, s_cpu = min(m["serial"])
-    p_wall, p_parent, per_worker = min(m["pool"], key=lambda r: r[0])
-    w_cpu = sum(per_worker)
-    busiest = max(per_worker) if per_worker else float("nan")
-    paired = sorted(a[0] / b[0] for a, b in zip(m["serial"], m["pool"]))
+def kept_pool_lines(m: dict[str, Any], quiet: float = 0.25) -> list[str]:
+    """The kept-pool measurement in words: best walls, their ratio, the ideal, the CPU each side got, and the
+    rounds in which the rest of the machine used less than ``quiet`` cores during both halves."""
+    ser = min(m["serial"], key=lambda r: r["wall"])
+    par = min(m["pool"], key=lambda r: r["wall"])
+    s_wall, s_cpu, p_wall = ser["wall"], ser["cpu"], par["wall"]
+    w_cpu = sum(par["workers"])
+    busiest = max(par["workers"]) if par["workers"] else float("nan")
+    paired = sorted(a["wall"] / b["wall"] for a, b in zip(m["serial"], m["pool"]))
+    calm = [
+        a["wall"] / b["wall"] for a, b in zip(m["serial"], m["pool"]) if a["others"] < quiet and b["others"] < quiet
+    ]
     n, w = m["points"], m["workers"]
-    return [
+    lines = [
         f"kept pool: {n} points, {m['quantity']!r} rtol={m['rtol']:g}, best of {m['rounds']} interleaved rounds; "
         f"load average {m['load'][0][0]:.2f} -> {m['load'][1][0]:.2f} on {os.cpu_count()} CPUs",
         f"  serial (in-process)    : {s_wall:7.3f} s  ({1e3 * s_wall / n:.2f} ms/point; CPU {s_cpu:.3f} s = "
-        f"{s_cpu / s_wall:.2f} cores obtained)",
+        f"{s_cpu / s_wall:.2f} cores; the rest of the machine {ser['others']:.2f} cores)",
         f"  {w} workers, pool kept  : {p_wall:7.3f} s  speed-up {s_wall / p_wall:.2f}x  (identical: yes)",
         f"  ideal (serial / {w})     : {s_wall / w:7.3f} s  speed-up {w:.2f}x",
         f"  same-round ratios: best {paired[-1]:.2f}x, median {paired[len(paired) // 2]:.2f}x",
-        f"  best pool round: workers' CPU {' + '.join(f'{c:.3f}' for c in per_worker)} s over {p_wall:.3f} s "
-        f"(= {w_cpu / p_wall:.2f} cores obtained), planning/collecting process {p_parent:.3f} s; "
-        f"pool CPU / serial CPU {(w_cpu + p_parent) / s_cpu:.2f}; on {w} free cores the pool would take about its "
-        f"busiest worker's CPU: serial CPU / that = {s_cpu / busiest:.2f}x",
-        "  rounds (serial, pool) [s]: "
-        + ", ".join(f"({a[0]:.2f}, {b[0]:.2f})" for a, b in zip(m["serial"], m["pool"])),
+        f"  best pool round: workers' CPU {' + '.join(f'{c:.3f}' for c in par['workers'])} s over {p_wall:.3f} s "
+        f"(= {w_cpu / p_wall:.2f} cores; the rest of the machine {par['others']:.2f} cores), planning/collecting "
+        f"process {par['parent']:.3f} s; pool CPU / serial CPU {(w_cpu + par['parent']) / s_cpu:.2f}; on {w} free "
+        f"cores the pool would take about its busiest worker's CPU: serial CPU / that = {s_cpu / busiest:.2f}x",
+        "  rounds (serial, pool) [s] (others' cores): "
+        + ", ".join(
+            f"({a['wall']:.2f}, {b['wall']:.2f}) ({a['others']:.1f}, {b['others']:.1f})"
+            for a, b in zip(m["serial"], m["pool"])
+        ),
         f"  first call on a new pool: {m['first']:7.3f} s  (spawn, imports, kernel load in each worker)",
     ]
+    if calm:
+        calm.sort()
+        lines.insert(
+            5,
+            f"  quiet rounds (the rest of the machine < {quiet:g} cores in both halves): {len(calm)} of "
+            f"{len(paired)}, ratio best {calm[-1]:.2f}x, median {calm[len(calm) // 2]:.2f}x",
+        )
+    else:
+        lines.insert(5, f"  quiet rounds (the rest of the machine < {quiet:g} cores in both halves): none")
+    return lines

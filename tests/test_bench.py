@@ -338,10 +338,36 @@ def test_bench_scene_cost_script_measures_a_user_surface():
 @pytest.mark.slow
 def test_bench_sweep_script_local_processes():
     proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench_sweep.py"), "--no-dask", "--repeat", "1"],
+        [sys.executable, str(SCRIPTS / "bench_sweep.py"), "--no-dask", "--repeat", "1", "--kept-rounds", "0"],
         capture_output=True,
         text=True,
         timeout=900,
     )
     assert proc.returncode == 0, proc.stderr
     assert "40 points, 8 shells" in proc.stdout and "(identical: yes)" in proc.stdout
+
+
+def test_kept_pool_report_gives_the_ratio_the_ideal_and_the_quiet_rounds():
+    from benchmarks.sweep_workers import kept_pool_lines
+
+    def pool(wall: float, others: float) -> dict:
+        return {"wall": wall, "parent": 0.01, "workers": [0.5, 0.6], "others": others}
+
+    m = {
+        "quantity": "total",
+        "rtol": 1e-8,
+        "points": 480,
+        "workers": 2,
+        "rounds": 3,
+        "serial": [{"wall": w, "cpu": 1.0, "others": o} for w, o in ((2.0, 0.1), (2.4, 1.5), (2.2, 0.0))],
+        "pool": [pool(1.6, 1.2), pool(2.0, 1.0), pool(1.1, 0.1)],
+        "first": 3.0,
+        "load": ((1.0, 1.0, 1.0), (2.0, 2.0, 2.0)),
+    }
+    text = "\n".join(kept_pool_lines(m))
+    assert "2 workers, pool kept  :   1.100 s  speed-up 1.82x" in text  # best serial 2.0 s / best pool 1.1 s
+    assert "ideal (serial / 2)     :   1.000 s" in text
+    assert "same-round ratios: best 2.00x, median 1.25x" in text  # 2.0/1.6, 2.4/2.0, 2.2/1.1
+    assert "quiet rounds (the rest of the machine < 0.25 cores in both halves): 1 of 3, ratio best 2.00x" in text
+    assert "(= 1.00 cores; the rest of the machine 0.10 cores)" in text  # 1.1 s of CPU over 1.1 s
+    assert "serial CPU / that = 1.67x" in text  # 1.0 s over the busiest worker's 0.6 s

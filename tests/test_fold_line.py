@@ -19,6 +19,7 @@ import goursat_sym as gs
 from goursat_sym.errors import NonFiniteError, RestShapeWarning
 from goursat_sym.kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE
 from goursat_sym.runtime import fold_line
+from goursat_sym.runtime.kernels import Kernels
 
 #: The surface of tests/test_gradients_energy.py with its fixed fold: two parameters, a zero of w inside u_range.
 TWO = dict(
@@ -61,7 +62,10 @@ def _nan_on_fold_lines(monkeypatch, s: gs.GoursatSurface, family: str) -> None:
     piece ids and gets the true values, so a result that reads the general path is unchanged.
     """
     module = s.compiled.kernels.module
-    real = getattr(module, family)
+    real = getattr(module, family, None)
+    if real is None:  # a family computed from the shared jet kernels (runtime.jet_chain)
+        _nan_on_chained_fold_lines(monkeypatch, family)
+        return
 
     def poisoned(pid, *rest):
         st = real(pid, *rest)
@@ -71,6 +75,22 @@ def _nan_on_fold_lines(monkeypatch, s: gs.GoursatSurface, family: str) -> None:
         return st
 
     monkeypatch.setattr(module, family, poisoned)
+
+
+def _nan_on_chained_fold_lines(monkeypatch, family: str) -> None:
+    """As :func:`_nan_on_fold_lines` for a chained family: NaN at the first point of its rows when the piece id
+    given is one scalar (the fold-line calls)."""
+    real = Kernels._chained
+
+    def poisoned(self, fam, params, arrays, n, locator):
+        rows, bad = real(self, fam, params, arrays, n, locator)
+        if fam == family and arrays[0].dtype == np.int64 and arrays[0].shape[0] == 1:
+            rows = rows.copy()
+            rows[:, 0] = np.nan
+            bad = True
+        return rows, bad
+
+    monkeypatch.setattr(Kernels, "_chained", poisoned)
 
 
 def test_status_bits_are_distinct_single_bits() -> None:

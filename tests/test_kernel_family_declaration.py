@@ -115,8 +115,18 @@ def test_derived_tuples_follow_the_declarations():
     fams = kernelspec.FAMILIES.values()
     assert kernelspec.GRID_FAMILIES == ("bending", "bending_dh", "bending_dp", "koiter_dp")
     assert kernelspec.SHAPE_FAMILIES == ("profile", "theta", "meridian")
-    assert set(kernelspec.GRADIENT_FAMILIES) == {"bending_dh", "normal_dh", "fold", *kernelspec.SENSITIVITY_FAMILIES}
-    assert all(f.group == f.name.removesuffix("_rest") for f in fams if f.base is None)
+    assert set(kernelspec.GRADIENT_FAMILIES) == {
+        "bending_dh",
+        "normal_dh",
+        "fold",
+        "jets_u",
+        "jets_v",
+        *kernelspec.SENSITIVITY_FAMILIES,
+    }
+    assert set(kernelspec.CHAINED_FAMILIES) == set(kernelspec.GRADIENT_FAMILIES) - set(kernelspec.JET_FAMILIES)
+    jets = ("jets_u", "jets_v")
+    assert all(f.group == f.name.removesuffix("_rest") for f in fams if f.base is None and f.name not in jets)
+    assert {kernelspec.FAMILIES[f].group for f in jets} == {"jets"}  # the jets themselves, one builder
     assert all(f.state == ("rest" if f.name.endswith("_rest") else "deformed") for f in fams)
     assert {f.group for f in fams if f.base is None} == set(expressions.BUILDERS)  # one builder per group, no spare
     assert kernelspec.families_for("energy") == ("forms", "forms_rest", "bending")

@@ -40,7 +40,7 @@ def test_four_processes_generate_and_compile_the_same_module(tmp_path: Path) -> 
     check = (
         _SURF + "from goursat_sym.codegen.store import module_status; from pathlib import Path; "
         f"print(module_status(Path(r'{mods[0]}'), s.expression_set)); s.curvatures(0.3, 0.1, 0.05); "
-        "m = s.kernels.module; print(sum(sum(f.stats.cache_hits.values()) for f in (m.curvature, m.curvature_exact)))"
+        "m = s.kernels.module; print(sum(m.curvature_exact.stats.cache_hits.values()))"
     )
     res = subprocess.run(
         [sys.executable, "-c", check], env=_env(tmp_path), capture_output=True, text=True, check=True, timeout=300

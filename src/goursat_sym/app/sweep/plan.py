@@ -7,7 +7,7 @@ than a task holds (a member split over two tasks is built twice).
 
 What a task costs besides its points is small: on the 2-core AMD EPYC of
 ``docs/benchmarks.md`` a round trip to a kept worker process is 0.1-0.2 ms and a
-task of the Fig. 4 banana costs no more CPU per point in 48 tasks than in 2
+task of a 480-point sweep costs no more CPU per point in 48 tasks than in 2
 (building a member, ~23 ms, is the cost that matters, hence whole members per task).
 What costs wall time is the tail: the last task of one worker still running while
 the other has nothing left.  So the default plan (:func:`chunk_rule`) is guided:

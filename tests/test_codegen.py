@@ -184,3 +184,48 @@ def test_threaded_driver_is_bit_identical_and_checks_threads() -> None:
     assert np.array_equal(one, three) and np.isfinite(one).all()
     with pytest.raises(gs.errors.KernelError, match="positive integer"):
         s.kernels("curvature", s.param_values, *args, pid=pid, threads=0)
+
+
+# ------------------------------------------------------------------ one square root per base
+def _sqrt_arguments(body: str) -> list[str]:
+    """The arguments of every ``math.sqrt(...)`` in ``body`` (balanced parentheses, blanks removed)."""
+    found = []
+    for m in re.finditer(r"math\.sqrt\(", body):
+        i = j = m.end()
+        depth = 1
+        while depth:
+            depth += {"(": 1, ")": -1}.get(body[j], 0)
+            j += 1
+        found.append(re.sub(r"\s+", "", body[i : j - 1]))
+    return found
+
+
+def test_shared_roots_keep_the_values_and_take_each_root_once() -> None:
+    from goursat_sym.codegen.fragments import cse_list
+
+    x, y = sp.symbols("x y", positive=True)
+    w = x**2 + y
+    exprs = [sp.sqrt(w) * x + y / sp.sqrt(w), w ** sp.Rational(3, 2) - x / w ** sp.Rational(3, 2), sp.sqrt(w) + 1 / w]
+    pairs, red = cse_list(exprs, "_x")
+    roots = [a for _, e in pairs for a in e.atoms(sp.Pow) if a.exp == sp.S.Half]
+    assert len(roots) == 1, pairs  # sqrt(w) once, four other powers read it
+    at = {x: sp.Float(0.7, 30), y: sp.Float(1.3, 30)}
+    for a, e in pairs:
+        at[a] = e.xreplace(at).evalf(30)
+    got = [float(e.xreplace(at).evalf(30)) for e in red]
+    want = [float(e.xreplace(at).evalf(30)) for e in exprs]
+    np.testing.assert_allclose(got, want, rtol=1e-15)
+
+
+def test_shipped_scalar_kernels_take_each_root_once() -> None:
+    """Every libm kernel of one piece (``_<family>_<k>``) computes each square root once (before: 1 in 3 twice)."""
+    text = (Path(__file__).parents[1] / "generated" / "banana.py").read_text()
+    checked = 0
+    for body in re.split(r"\n(?=@numba)", text):
+        m = re.search(r"\ndef (_[a-z_]+_\d)\(", body)
+        if m is None:
+            continue
+        args = _sqrt_arguments(body)
+        assert len(args) == len(set(args)), (m.group(1), sorted(a for a in args if args.count(a) > 1))
+        checked += 1
+    assert checked > 50

@@ -13,6 +13,7 @@ from ..kernelspec import FAMILIES, Family, family_outputs
 from ..symbolic import derive, sensitivity
 from ..symbolic.expressions import family_expressions
 from ..symbolic.symbols import as_sympy, u, v
+from .hoist import shared_roots
 
 if TYPE_CHECKING:
     from .expression_set import ExpressionSet
@@ -72,6 +73,8 @@ def needed_jets(outputs: Sequence[sp.Expr], jets: dict[sp.Symbol, sp.Expr]) -> l
 def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
     """``sympy.cse`` with canonical order and numbered symbols ``<prefix><i>`` (empty in, empty out).
 
+    Each square root of a base is computed once (:func:`.hoist.shared_roots`).
+
     Cached by the expressions: the pieces of one U3 variant and the grid driver
     share their jet-level outputs, so a family's CSE runs once per variant (the costliest step of deriving).
     """
@@ -84,6 +87,7 @@ def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbo
 @cache
 def _cse(exprs: tuple[sp.Expr, ...], prefix: str) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], tuple[sp.Expr, ...]]:
     pairs, red = sp.cse(list(exprs), symbols=sp.numbered_symbols(prefix), order="canonical")
+    pairs, red = shared_roots(pairs, red, prefix)
     return tuple(pairs), tuple(red)
 
 

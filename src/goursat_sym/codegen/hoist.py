@@ -31,13 +31,13 @@ _k0 + _s0
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 
 import sympy as sp
 
 from ..symbolic.symbols import as_sympy
 
-__all__ = ["hoist_constants", "stage_trig", "shared_reciprocals", "RECIP", "RSQRT"]
+__all__ = ["hoist_constants", "stage_trig", "shared_reciprocals", "shared_roots", "RECIP", "RSQRT"]
 
 #: 1/x and 1/sqrt(x) as functions, so that CSE shares one division among all negative powers of x.
 RECIP = sp.Function("_recip")
@@ -163,3 +163,78 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
         return bool(e.is_Pow and e.exp.is_Rational and e.exp.is_negative and (e.exp.q in (1, 2)))
 
     return [e.replace(is_neg_power, rewrite) for e in out]
+
+
+def _half_power(e: sp.Expr) -> tuple[sp.Symbol, sp.Rational] | None:
+    """(b, n) if ``e`` is b**n of a symbol b with n = k/2, k odd, else None."""
+    if e.is_Pow and e.base.is_Symbol and e.exp.is_Rational and e.exp.q == 2:
+        return e.base, e.exp
+    return None
+
+
+def _from_root(e: sp.Expr, b: sp.Symbol, n: sp.Rational, r: sp.Symbol) -> sp.Expr:
+    """``e`` = b**n (or RSQRT(b)) from r = sqrt(b), in the printer's own forms (the same bits).
+
+    sqrt(b) -> r, b**(3/2) -> b*r, 1/sqrt(b) -> 1/r, b**(-3/2) -> 1/(b*r), and
+    RSQRT(b) -> RECIP(r) (``1.0/math.sqrt(b)`` -> ``1.0/(r)``).
+    """
+    if isinstance(e, RSQRT):
+        return RECIP(r)
+    k = abs(n) - sp.S.Half
+    whole = r * b ** int(k) if k else r
+    return whole if n > 0 else 1 / whole
+
+
+def _roots_of(e: sp.Expr) -> Iterator[tuple[sp.Expr, sp.Symbol, sp.Rational]]:
+    """The half-integer powers of symbols in ``e``: (node, base, exponent); ``RSQRT(b)`` as b**(-1/2)."""
+    for node in sp.preorder_traversal(e):
+        if isinstance(node, RSQRT) and node.args[0].is_Symbol:
+            yield node, node.args[0], sp.Rational(-1, 2)
+        else:
+            hp = _half_power(node)
+            if hp is not None:
+                yield node, *hp
+
+
+def shared_roots(
+    pairs: Sequence[tuple[sp.Symbol, sp.Expr]], red: Sequence[sp.Expr], prefix: str
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
+    """CSE output with one square root per base: ``sqrt(x)``, ``1/sqrt(x)``, ``x**(3/2)`` read one ``<prefix>r<i>``.
+
+    CSE shares equal subexpressions, but ``sqrt(W)``, ``1/sqrt(W)`` and
+    ``W**(3/2)`` are different powers of W, each printed with its own
+    ``math.sqrt(W)``: the divider computes the same root two or three times.
+    For every base (a CSE symbol, since it is used more than once) with
+    half-integer powers of two exponents or more, a new replacement
+    ``<prefix>r<i> = sqrt(W)`` goes just before the first replacement that uses
+    a root of W, and the powers read it (:func:`_from_root`: the bits of the
+    printer's forms, ``1.0/math.sqrt(W)``, ``W*math.sqrt(W)``...).  Done on CSE's
+    output, not its input: the input expressions are trees too large to
+    traverse again (the gradient families).
+
+    >>> x, y, z = sp.symbols("x y z")
+    >>> shared_roots([(x, y + 1)], [sp.sqrt(x) + z / sp.sqrt(x), x ** sp.Rational(3, 2), sp.sqrt(y)], "_x")
+    ([(x, y + 1), (_xr0, sqrt(x))], [_xr0 + z/_xr0, _xr0*x, sqrt(y)])
+    """
+    exprs = [e for _, e in pairs] + list(red)
+    kinds: dict[sp.Symbol, set[sp.Rational]] = {}
+    first: dict[sp.Symbol, int] = {}
+    for i, e in enumerate(exprs):
+        for _, b, n in _roots_of(e):
+            kinds.setdefault(b, set()).add(n)
+            first.setdefault(b, i)
+    rooted = sorted((b for b, k in kinds.items() if len(k) > 1), key=lambda b: (first[b], b.name))
+    if not rooted:
+        return list(pairs), list(red)
+    roots = {b: sp.Symbol(f"{prefix}r{i}") for i, b in enumerate(rooted)}
+
+    def swap(e: sp.Expr) -> sp.Expr:
+        table = {node: _from_root(node, b, n, roots[b]) for node, b, n in _roots_of(e) if b in roots}
+        return e.xreplace(table) if table else e
+
+    new_pairs: list[tuple[sp.Symbol, sp.Expr]] = []
+    for i, (a, e) in enumerate(pairs):
+        new_pairs += [(roots[b], sp.sqrt(b)) for b in rooted if first[b] == i]
+        new_pairs.append((a, swap(e)))
+    new_pairs += [(roots[b], sp.sqrt(b)) for b in rooted if first[b] >= len(pairs)]
+    return new_pairs, [swap(e) for e in red]

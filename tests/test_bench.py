@@ -210,8 +210,18 @@ def test_bench_script_rejects_bad_repeats():
     assert proc.returncode == 2 and "--repeats must be >= 1" in proc.stderr
 
 
+def _section(text: str, heading: str) -> str:
+    """The text of the section ``heading`` of a benchmark document, up to the next ``## `` heading."""
+    return text.split(heading, 1)[1].split("\n## ", 1)[0]
+
+
 @pytest.mark.slow
 def test_bench_script_quick_writes_the_document(tmp_path: Path):
+    """One quick run of the whole benchmark (the real entry point): every section, every check passes.
+
+    The sections that can also run alone (``--only``) are checked here on the same document (one run of
+    each per test session); splicing a section into a document is checked on the cheapest one below.
+    """
     out = tmp_path / "b.md"
     proc = subprocess.run(
         [sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out)],
@@ -221,7 +231,7 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
     )
     text = out.read_text(encoding="utf-8")
     assert proc.returncode == 0, proc.stderr + text[-3000:]
-    for heading in (
+    headings = (
         "## 1. Curvatures",
         "## 2. Energies",
         "## 3. Cold start",
@@ -229,26 +239,25 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
         "## 5. Peak memory",
         "## 6. Targets",
         "## 7. Start-up",
+        "## 8. Gradients",
+        "## 9. Design",
+        "## 10. Fold lines",
         "## Cross-checks",
-    ):
-        assert heading in text, heading
+    )
+    assert [text.index(h) for h in headings] == sorted(text.index(h) for h in headings)
     assert "**FAILED**" not in text and "`generated/banana.py`" in text
     assert not list(tmp_path.glob(".*.tmp"))
-
-
-@pytest.mark.slow
-def test_fold_section_finds_the_screened_and_unscreened_paths_bit_identical():
-    """Section 10 times the fold lines with the rows screened and with every row sent down the general path:
-    the general path gives the edge limits, so both must give the same doubles (a real check, not a timing)."""
-    from benchmarks.common import make_config
-    from benchmarks.folds import HEADING, section_folds
-
-    rep = Report()
-    section_folds(make_config(True, 1, 0), rep)
-    assert rep.lines[0] == HEADING and len(rep.checks) == 4
-    assert all(c.ok for c in rep.checks), [c.label for c in rep.checks if not c.ok]
-    rows = [line for line in rep.lines if line.startswith("| ") and "ms" not in line]
-    assert len(rows) == 4 and all(r.endswith("| yes |") for r in rows)
+    # section 7 on its tiny sizes (one run per row)
+    section = _section(text, "## 7. Start-up")
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "---" not in line]
+    table_rows = rows[1:10]
+    assert len(table_rows) == 9 and all(r.split(" | ")[6] in ("**yes**", "**no**", "n/a") for r in table_rows)
+    assert "`goursat-sym --help`" in table_rows[0] and ">= 1.6x" in table_rows[-1]
+    assert "interpreter start" in table_rows[2] and "exit" in table_rows[2]  # stages of the energy CLI row
+    assert "| `opening` | second call |" in section and "| **NO** |" not in section
+    # section 9: Fig. 4d on exact Jacobians against fsolve on differences, the same feasible R1 values
+    section = _section(text, "## 9. Design")
+    assert "| fsolve with the exact Jacobian |" in section and "Same feasible R1 values: yes" in section
 
 
 def test_bench_script_rejects_an_unknown_section():
@@ -259,27 +268,24 @@ def test_bench_script_rejects_an_unknown_section():
 
 
 @pytest.mark.slow
-def test_bench_only_start_quick_splices_its_section(tmp_path: Path):
-    """The start-up section on its tiny sizes (one run per row), spliced into an existing document."""
+def test_bench_only_folds_quick_splices_its_section(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """``bench.py --only folds --quick`` (its main, in this process): section 10 spliced into an existing document.
+
+    Section 10 times the fold lines with the rows screened and with every row sent down the general path:
+    the general path gives the edge limits, so both must give the same doubles (a real check, not a timing).
+    """
+    import bench as script  # scripts/bench.py
+    from benchmarks.folds import HEADING
+
     out = tmp_path / "b.md"
-    out.write_text("# Benchmarks\n\n## 6. Targets\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench.py"), "--only", "start", "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
+    out.write_text("# Benchmarks\n\n## 9. Design\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")
+    assert script.main(["--only", "folds", "--quick", "--out", str(out)]) == 0
+    assert "; 4 checks, 0 failed" in capsys.readouterr().out
     text = out.read_text(encoding="utf-8")
-    assert proc.returncode == 0, proc.stderr + text[-3000:]
-    assert text.index("## 6. Targets") < text.index("## 7. Start-up") < text.index("## Cross-checks")
+    assert text.index("## 9. Design") < text.index(HEADING) < text.index("## Cross-checks")
     assert "kept\n" in text and text.endswith("kept too\n")
-    section = text.split("## 7. Start-up")[1].split("## Cross-checks")[0]
-    rows = [line for line in section.splitlines() if line.startswith("| ") and "---" not in line]
-    table_rows = rows[1:10]
-    assert len(table_rows) == 9 and all(r.split(" | ")[6] in ("**yes**", "**no**", "n/a") for r in table_rows)
-    assert "`goursat-sym --help`" in table_rows[0] and ">= 1.6x" in table_rows[-1]
-    assert "interpreter start" in table_rows[2] and "exit" in table_rows[2]  # stages of the energy CLI row
-    assert "| `opening` | second call |" in section and "| **NO** |" not in section
+    rows = [line for line in _section(text, HEADING).splitlines() if line.startswith("| ") and "ms" not in line]
+    assert len(rows) == 4 and all(r.endswith("| yes |") for r in rows)
     assert not list(tmp_path.glob(".*.tmp"))
 
 

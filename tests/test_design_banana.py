@@ -145,16 +145,3 @@ def test_opening_per_energy_study_is_a_kkt_point(ulps: int) -> None:
     # the bounds hold the optimum: into the box (b up, d down) the objective falls
     for k, step in (("b", 1.5e-3), ("d", -7e-3)):
         assert _opening_per_energy_on_the_volume({**res.point, k: res.point[k] + step}, h, V0) < f0, k
-
-
-@pytest.mark.slow
-def test_bench_design_section_splices_and_its_checks_pass(tmp_path) -> None:
-    from benchmarks import run_only
-
-    out = tmp_path / "b.md"
-    out.write_text("# Benchmarks\n\n## 8. Gradients\n\nkept\n\n## Cross-checks\n\nkept too\n", encoding="utf-8")
-    assert run_only("design", out, quick=True, progress=False) == 0
-    text = out.read_text(encoding="utf-8")
-    assert text.index("## 8. Gradients") < text.index("## 9. Design") < text.index("## Cross-checks")
-    section = text.split("## 9. Design")[1].split("## Cross-checks")[0]
-    assert "| fsolve with the exact Jacobian |" in section and "Same feasible R1 values: yes" in section

@@ -1,6 +1,17 @@
-"""Shared surfaces (one kernel module each, compiled once per test session)."""
+"""Shared surfaces (one kernel module each, compiled once per test session), and the suite's own rules.
+
+* The surfaces below are session fixtures: a test that needs one of them takes the fixture instead
+  of spelling the surface again (another spelling of the same text is another kernel module to
+  generate and compile, about a minute of a cold run).
+* :func:`seed_builtin_numba` fills a new kernel cache with this run's compiled runtime and built-in
+  kernels: for a test of a new process whose subject is not the first compile.
+"""
 
 from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
@@ -47,3 +58,37 @@ def banana() -> gs.GoursatSurface:
     """Three-arc banana (Fig. 3 parameters with alpha2 = 0.5), fold at the second tangency point."""
     s = banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
     return banana_surface(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, folds=(s.tangency_points()[1],))
+
+
+# ------------------------------------------------------------------ Numba's cache of the built-ins
+def _builtin_numba_folders() -> list[str]:
+    """The folders under ``<cache>/numba`` of the runtime's functions and of the built-in modules (fixed paths)."""
+    from goursat_sym import runtime
+    from goursat_sym.codegen.store import generated_dir
+    from goursat_sym.runtime.jitcache import KernelCacheLocator
+
+    folders = (Path(runtime.__file__).parent, generated_dir())
+    return [KernelCacheLocator.get_suitable_cache_subpath(str(d / "x.py")) for d in folders]
+
+
+@pytest.fixture(scope="session")
+def seed_builtin_numba() -> Callable[[Path], None]:
+    """``seed(cache)``: copy this run's Numba cache of the runtime and the built-in modules into a new kernel cache.
+
+    For a test that starts a process on an empty cache to check what it imports, finds or writes, not
+    how it compiles: the process then loads the machine code instead of compiling it again (10-15 s
+    of CPU each).  Call what the process will call in the test first (the same kernels, the same
+    argument types), so that this run's cache holds it.  Nothing else is copied: the modules, the
+    text-key index and the compiled code objects are the process's to find or write.  A test about
+    the cold path (a first compile, Numba's cache files) keeps its cache empty.
+    """
+    from goursat_sym.runtime.jitcache import numba_dir
+
+    def seed(cache: Path) -> None:
+        cache.mkdir(mode=0o700, parents=True, exist_ok=True)
+        (cache / "numba").mkdir(mode=0o700, exist_ok=True)
+        for name in _builtin_numba_folders():
+            if (numba_dir() / name).is_dir():  # Numba's files only, not a half-written one (``<file>.tmp.<id>``)
+                shutil.copytree(numba_dir() / name, cache / "numba" / name, ignore=shutil.ignore_patterns("*.tmp.*"))
+
+    return seed

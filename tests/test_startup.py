@@ -13,6 +13,7 @@ import select
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -75,8 +76,19 @@ _BANANA = textwrap.dedent("""
 
 
 @pytest.mark.parametrize("fold", ["jun1", "tangent", "none"])
-def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(fold: str, tmp_path: Path) -> None:
-    """The committed module is found by its text key; the 1-D solvers and the quadrature rule need no SciPy."""
+def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(
+    fold: str, tmp_path: Path, seed_builtin_numba: Callable[[Path], None]
+) -> None:
+    """The committed module is found by its text key; the 1-D solvers and the quadrature rule need no SciPy.
+
+    "jun1" starts from an empty cache (a fresh install: Numba compiles everything in the child, with the
+    same imports); the others from Numba's cache of this run (what is found and imported is the same).
+    """
+    if fold != "jun1":
+        import goursat_sym as gs
+
+        gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold=fold).surface.total_energy(0.1)  # what the child runs
+        seed_builtin_numba(tmp_path)
     res = _run(_BANANA.replace("FOLD", repr(fold)), env={"GOURSAT_SYM_CACHE": str(tmp_path)})
     assert float(res.stdout) > 0
     # nothing generated: only Numba's cache and compiled code, which live in the kernel cache

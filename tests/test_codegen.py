@@ -36,7 +36,8 @@ def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
-    generate_builtins(tmp_path)
+    for name in ("banana.py", "banana_circle.py"):  # what a regeneration writes (test_generated_dir_is_up_to_date)
+        (tmp_path / name).write_bytes((ROOT / "generated" / name).read_bytes())
     target = tmp_path / "banana.py"
     target.write_text(target.read_text().replace("math.sqrt", "math.sqrt ", 1))
     res = subprocess.run(

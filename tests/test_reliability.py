@@ -78,21 +78,34 @@ def test_generation_killed_mid_write_leaves_the_previous_file(tmp_path: Path) ->
     assert res.returncode == 0 and res.stdout.strip().endswith("ok")
 
 
+@pytest.fixture(scope="module")
+def regenerated_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The kernel cache of the damage cases: the first generates the built-in's replacement, the others find it."""
+    return tmp_path_factory.mktemp("cache")
+
+
 @pytest.mark.parametrize("damage", ["truncated", "edited", "other-sympy"])
-def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, damage: str) -> None:
-    """A damaged committed module is never used nor rewritten: a warning names the problem and the command."""
+def test_builtin_problems_warn_with_the_fix(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, damage: str, regenerated_cache: Path
+) -> None:
+    """A damaged committed module is never used nor rewritten: a warning names the problem and the command.
+
+    The committed file is copied and damaged (tests/test_codegen.py checks that a regeneration writes the
+    same bytes); the replacement lives in the kernel cache whether it was generated now or by another case.
+    """
     import sympy
 
     from goursat_sym import codegen, kernelfile
+    from goursat_sym.codegen.store import generated_dir
     from goursat_sym.errors import StaleKernelWarning
-    from goursat_sym.model.families import builtin_expression_sets, generate_builtins
+    from goursat_sym.model.families import builtin_expression_sets
     from goursat_sym.model.loading import load_module
 
     gen = tmp_path / "generated"
-    generate_builtins(gen)
+    gen.mkdir()
     es = next(e for e in builtin_expression_sets() if e.name == "banana_circle")
     path = gen / "banana_circle.py"
-    text = path.read_text()
+    text = (generated_dir() / "banana_circle.py").read_text()
     bad = {
         "truncated": text[: len(text) // 3],
         "edited": text.replace("math.sqrt", "math.fabs", 1),
@@ -104,10 +117,10 @@ def test_builtin_problems_warn_with_the_fix(tmp_path: Path, monkeypatch: pytest.
 
     monkeypatch.setattr(store, "generated_dir", lambda: gen)
     monkeypatch.setattr(loader, "_LOADED", {})
-    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(regenerated_cache))
     with pytest.warns(StaleKernelWarning, match=r"python scripts/generate_kernels\.py") as rec:
         mod = load_module(es, builtin=True)
     reason = {"truncated": "corrupt", "edited": "corrupt", "other-sympy": "sympy 1.12"}[damage]
     assert reason in str(rec[0].message)
-    assert mod.INPUTS_SHA256 == codegen.inputs_hash(es) and Path(mod.__file__).parent == tmp_path / "cache"
+    assert mod.INPUTS_SHA256 == codegen.inputs_hash(es) and Path(mod.__file__).parent == regenerated_cache
     assert path.read_text() == bad  # generated/ untouched

@@ -1,7 +1,7 @@
 """The memory budget: size-proportional requests refuse early, points run in chunks.
 
 Every probe sets a small budget through GOURSAT_SYM_MEMORY_BUDGET (or asks for sizes no machine holds), so
-nothing here allocates much; the peak of points on 10^7 points is measured in a child process (slow).
+nothing here allocates much; the peak of points on 10^6 points is measured in a child process (slow).
 """
 
 from __future__ import annotations
@@ -350,7 +350,7 @@ def test_file_size_estimates_are_within_a_quarter(banana, tmp_path, fmt: str) ->
         assert abs(est - p.stat().st_size) < 0.25 * p.stat().st_size, (mirror, est, p.stat().st_size)
 
 
-# ------------------------------------------------------------------ the peak of points on 10^7 points
+# ------------------------------------------------------------------ the peak of points on 10^6 points
 _PEAK = textwrap.dedent("""
     import gc, json, resource, sys
     from pathlib import Path
@@ -381,8 +381,9 @@ _PEAK = textwrap.dedent("""
 
 
 @pytest.mark.slow
-def test_points_on_1e7_points_peak_below_3_5_times_the_result() -> None:
-    n = 10**7
+def test_points_on_1e6_points_peak_below_3_5_times_the_result() -> None:
+    """61 chunks of CHUNK points: a peak that grows with n (22-27x, unchunked) fails here as it does at 10^7."""
+    n = 10**6
     env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536")  # freed arrays return their pages: live arrays only
     env.pop(ENV, None)
     out = subprocess.run(
@@ -390,7 +391,8 @@ def test_points_on_1e7_points_peak_below_3_5_times_the_result() -> None:
     )
     r = json.loads(out.stdout.strip().splitlines()[-1])
     assert r["result"] == n * 3 * 8
-    # measured here: 1.7x (the result, the checked copies of u and v, one chunk's temporaries); 22-27x before
+    # measured here: 2.0x at 10^6, 1.7x at 10^7 (the result, the checked copies of u and v, one chunk's
+    # temporaries); 22-27x before
     assert r["peak"] <= 3.5 * r["result"], r
 
 

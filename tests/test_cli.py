@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -110,7 +111,14 @@ def test_sweep_run_and_mesh(tmp_path, capsys: pytest.CaptureFixture[str]) -> Non
 def test_every_builtin_scene_runs_and_every_design_optimizes(
     name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A built-in scene must succeed wherever the package installs: `run` each, `optimize` each with a [design]."""
+    """A built-in scene must succeed wherever the package installs: `run` each, `optimize` each with a [design].
+
+    A scene's paper figures are rendered on their quick grids here: the full ones are
+    tests/test_figures.py::test_reproduce_figures_full (the same renderer; Fig. 4 alone is a minute).
+    """
+    from goursat_sym.app import figures
+
+    monkeypatch.setattr(figures, "render_figures", functools.partial(figures.render_figures, quick=True))
     monkeypatch.chdir(tmp_path)
     assert main(["run", name]) == 0
     csvs = sorted((tmp_path / "goursat_out").rglob("*.csv"))

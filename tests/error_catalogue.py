@@ -488,8 +488,8 @@ CASES: tuple[Case, ...] = (
         "generate --check --out gen",
         E.StaleKernelError,
         "corrupt",
-        setup="from goursat_sym.model.families import generate_builtins; generate_builtins('gen'); "
-        "p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])",
+        setup="import shutil; from goursat_sym.codegen.store import generated_dir; "
+        "shutil.copytree(generated_dir(), 'gen'); p = Path('gen/banana.py'); p.write_text(p.read_text()[:5000])",
     ),
     # --- parser: expression strings are read by a grammar, never run as Python ---
     Case(

@@ -5,6 +5,8 @@
   generate and compile, about a minute of a cold run).
 * :func:`seed_builtin_numba` fills a new kernel cache with this run's compiled runtime and built-in
   kernels: for a test of a new process whose subject is not the first compile.
+* :data:`LONGEST`: the longest tests, handed to the xdist workers first (see
+  :func:`pytest_collection_modifyitems`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import shutil
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -92,3 +95,98 @@ def seed_builtin_numba() -> Callable[[Path], None]:
                 shutil.copytree(numba_dir() / name, cache / "numba" / name, ignore=shutil.ignore_patterns("*.tmp.*"))
 
     return seed
+
+
+# ------------------------------------------------------------------ the order of a parallel run
+#: What pytest-xdist hands out first, longest first: a test id (the test alone, every parameter if the id has
+#: none) or a test file (its tests together).  Measured CPU seconds of a cold run, in CONTRIBUTING.md; a test
+#: started last that runs a minute is a minute with one core idle.  Names no longer collected are ignored.
+LONGEST: tuple[str, ...] = (
+    "tests/test_bench.py::test_bench_script_quick_writes_the_document",
+    "tests/test_design_banana.py::test_builtin_design_scene_is_a_kkt_point_whose_constraints_hold",
+    "tests/test_bad_input_fuzz.py::test_fuzz_fast",
+    "tests/test_figures.py::test_reproduce_figures_full",
+    "tests/test_gradients_energy.py::test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath",
+    "tests/test_sweep_family.py::test_dask_workers_without_the_cache_never_import_sympy",
+    "tests/test_bad_input_fuzz.py::test_fuzz_slow",
+    "tests/test_bench.py::test_bench_kernels_script_quick",
+    "tests/test_reliability.py::test_four_processes_generate_and_compile_the_same_module",
+    "tests/test_startup.py::test_a_user_surface_found_by_its_text_needs_no_sympy_and_gives_the_same_numbers",
+    "tests/test_families.py::test_a_user_surface_member_is_with_params_and_its_energy_gradient_is_exact",
+    "tests/test_design_family.py::test_two_parameters_with_an_equality_is_a_kkt_point_and_a_lagrange_point",
+    "tests/test_bench.py::test_lambdified_peers_agree_with_the_compiled_integrands",
+    "tests/test_error_catalogue.py::test_bad_input[cli-generated-corrupt]",
+    "tests/test_startup.py::test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise",
+    "tests/test_codegen.py::test_check_script_flags_an_edited_file",
+    "tests/test_force.py::test_kernels_against_40_digit_mpmath",
+    "tests/test_force.py::test_gradient_families_are_generated_only_when_a_force_is_asked",
+    "tests/test_codegen_families.py::test_every_family_is_valid_python",
+    "tests/test_bench.py::test_bench_scene_cost_script_measures_a_user_surface",
+    "tests/test_cache_security.py::test_damaged_numba_cache_files_are_removed_and_compiled_again",
+    "tests/test_startup.py::test_a_tampered_module_or_index_entry_found_by_text_is_not_used",
+    "tests/test_cache_security.py::test_read_only_home_and_site_packages_do_not_matter",
+    "tests/test_startup.py::test_quickstart_says_whether_the_cache_was_warm",
+    "tests/test_design_family.py::test_the_h_max_row_moves_with_the_meridian_parameters",
+    "tests/test_cli.py::test_every_builtin_scene_runs_and_every_design_optimizes",
+    "tests/test_cli.py::test_generate_check_passes_on_a_clean_tree",
+    "tests/test_sweep_family.py::test_an_unpickled_surface_finds_the_shipped_module_without_sympy",
+    # whole files, the heaviest first
+    "tests/test_force.py",
+    "tests/test_fit.py",
+    "tests/test_simd_accuracy.py",
+    "tests/test_energy_reference.py",
+    "tests/test_gradients_energy.py",
+    "tests/test_design_banana.py",
+    "tests/test_cache_security.py",
+    "tests/test_error_catalogue.py",
+    "tests/test_sweep_family.py",
+    "tests/test_startup.py",
+    "tests/test_reliability.py",
+    "tests/test_codegen.py",
+    "tests/test_design_family.py",
+    "tests/test_memory_budget.py",
+    "tests/test_rest_shape.py",
+    "tests/test_nonsmooth.py",
+    "tests/test_scene.py",
+)
+
+
+def _rank(nodeid: str) -> int:
+    """Position of a test in :data:`LONGEST` (its id, its id without parameters, or its file), else after all."""
+    for key in (nodeid, nodeid.split("[", 1)[0], nodeid.split("::", 1)[0]):
+        if key in _RANKS:
+            return _RANKS[key]
+    return len(_RANKS)
+
+
+_RANKS = {name: i for i, name in enumerate(LONGEST)}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """In a pytest-xdist worker: the tests of :data:`LONGEST` first, in its order (the rest keeps its order)."""
+    if hasattr(config, "workerinput"):
+        items.sort(key=lambda item: _rank(item.nodeid))
+
+
+def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
+    """``-n N`` (``--dist load``): whole test files to one worker at a time, the tests of :data:`LONGEST` alone first.
+
+    A file's module fixtures are then set up once, by one worker, and the long tests do not meet at the end
+    of the run.  Another ``--dist`` is pytest-xdist's own.
+    """
+    if config.getvalue("dist") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class LongestFirst(LoadScopeScheduling):
+        """Work units in the collection's order (the workers sort it: :func:`pytest_collection_modifyitems`)."""
+
+        def __init__(self, config: pytest.Config, log: Any = None) -> None:
+            super().__init__(config, log)
+            config.option.loadscopereorder = False  # keep that order (xdist would sort by the number of tests)
+
+        def _split_scope(self, nodeid: str) -> str:
+            key = nodeid.split("[", 1)[0]
+            return nodeid if nodeid in _RANKS or key in _RANKS else nodeid.split("::", 1)[0]
+
+    return LongestFirst(config, log)

@@ -124,8 +124,8 @@ def test_a_user_surface_found_by_its_text_needs_no_sympy_and_gives_the_same_numb
     assert first[1] == second[1] == "cos(u) + 37/16 sympy True"  # a decimal is the exact rational of its text
     (entry,) = _entries(tmp_path)
     assert '"module": "surface_' in entry.read_text()
-    warned = subprocess.run(
-        [sys.executable, "-c", _USER.replace("WARN", "True")],
+    warned = subprocess.run(  # construction warns: nothing computed (a new module for the new params)
+        [sys.executable, "-c", _USER.replace("WARN", "True").split("\np = ")[0]],
         capture_output=True,
         text=True,
         timeout=600,
@@ -298,16 +298,17 @@ def test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise(tmp_p
 
 
 _BAD = textwrap.dedent("""
-    import math
+    import math, sys
     import goursat_sym as gs
     kw = dict(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, math.pi), v_range=(-1, 1))
     if WARM:
-        gs.GoursatSurface(**kw, params={"a": 2.0}).points(0.5, 0.1, 0.1)  # the module, and its text key
+        gs.GoursatSurface(**kw, params={"a": 2.0}).kernels.module  # the module and its text key (nothing compiled)
     try:
         gs.GoursatSurface(**kw, params={"a": 1.0})  # U1^2 + U2^2 = 2 + 2 cos(u) vanishes at u = pi
         print("no error")
     except gs.errors.DegenerateSurfaceError as exc:
         print(exc)
+    print("sympy" in sys.modules)  # False: the text route, checked on the kernels
 """)
 
 
@@ -316,8 +317,13 @@ def test_the_domain_checks_on_the_kernels_raise_what_the_lambdified_ones_raise(t
     """A surface found by its text is checked on its kernels: same error, same message, for new values."""
     warm = {"GOURSAT_SYM_CACHE": str(tmp_path / "warm")}
     _run(_BAD.replace("WARM", "True"), env=warm)
-    on_kernels = _run(_BAD.replace("WARM", "False"), env=warm).stdout.strip()
-    lambdified = _run(_BAD.replace("WARM", "False"), env={"GOURSAT_SYM_CACHE": str(tmp_path / "cold")}).stdout.strip()
+    on_kernels, sympy_k = _run(_BAD.replace("WARM", "False"), env=warm).stdout.strip().rsplit("\n", 1)
+    lambdified, sympy_l = (
+        _run(_BAD.replace("WARM", "False"), env={"GOURSAT_SYM_CACHE": str(tmp_path / "cold")})
+        .stdout.strip()
+        .rsplit("\n", 1)
+    )
+    assert sympy_k == "False" and sympy_l == "True"  # found by its text / parsed
     assert (
         on_kernels.startswith("piece 0: expected U1^2 + U2^2 > 0 on the domain, got ") and "at u=3.14159" in on_kernels
     )

@@ -29,7 +29,7 @@ import numpy as np
 from ..codegen.expression_set import ExpressionSet, inputs_hash
 from ..constants import SIGMA
 from ..errors import MissingParameterError
-from ..kernelspec import ALL_FAMILIES, normalise_families
+from ..kernelspec import ALL_FAMILIES, CHAINED_FAMILIES, normalise_families
 from ..runtime import energy, fields, force, mesh_isometry, nodes
 from ..runtime.compiled import CompiledSurface
 from ..runtime.kernels import Kernels
@@ -38,7 +38,7 @@ from ..runtime.shape import ShapeEvaluator, shape_of
 from . import gradients
 from .domain import DomainFacts
 from .lazyexpr import ExprField, raw_field
-from .loading import SurfaceKernels
+from .loading import SurfaceKernels, jet_kernels_module
 from .piece import ExprLike, Piece
 from .resolve import check_inputs
 
@@ -285,12 +285,33 @@ class GoursatSurface:
 
         return isometry.verify_isometry([(p.U1, p.U2, p.U3) for p in self._pieces], self.V1, self.V2)
 
+    def own_gradient_kernels(self) -> tuple[str, ...]:
+        """Derive and load this surface's own gradient kernels; returns the families derived.
+
+        By default a gradient family is computed from the shared jet kernels
+        (:mod:`goursat_sym.runtime.jet_chain`): nothing to derive, but warm it costs up to ~2x a
+        kernel of the surface's own (docs/design-notes.md). Before a long optimisation on one
+        surface, this trades SymPy and Numba seconds once for the faster warm gradients; the
+        values agree to rounding (~1e-15 relative).
+
+        >>> s = GoursatSurface(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                    u_range=(0, 2), v_range=(-1, 1), params={"a": 2.0})
+        >>> "bending_dp" in s.own_gradient_kernels()  # doctest: +SKIP
+        True
+        """
+        kernels = self.compiled.kernels
+        if kernels.provide is None:
+            return ()
+        for family in CHAINED_FAMILIES:
+            kernels.provide(family)
+        return CHAINED_FAMILIES
+
     @cached_property
     def compiled(self) -> CompiledSurface:
         """The frozen runtime object (kernels loaded, profile structure, h_max) that numeric code takes."""
         source = self._kernel_source
         return CompiledSurface.build(
-            Kernels(source.module, provide=source.provide, allowed=self.families),
+            Kernels(source.module, provide=source.provide, allowed=self.families, shared=jet_kernels_module),
             piece_ranges=tuple(p.u_range for p in self._pieces),
             v_range=cast(tuple[float, float], self.v_range),
             folds=cast(tuple[float, ...], self.folds),

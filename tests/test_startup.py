@@ -13,6 +13,7 @@ import select
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -75,8 +76,19 @@ _BANANA = textwrap.dedent("""
 
 
 @pytest.mark.parametrize("fold", ["jun1", "tangent", "none"])
-def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(fold: str, tmp_path: Path) -> None:
-    """The committed module is found by its text key; the 1-D solvers and the quadrature rule need no SciPy."""
+def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(
+    fold: str, tmp_path: Path, seed_builtin_numba: Callable[[Path], None]
+) -> None:
+    """The committed module is found by its text key; the 1-D solvers and the quadrature rule need no SciPy.
+
+    "jun1" starts from an empty cache (a fresh install: Numba compiles everything in the child, with the
+    same imports); the others from Numba's cache of this run (what is found and imported is the same).
+    """
+    if fold != "jun1":
+        import goursat_sym as gs
+
+        gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold=fold).surface.total_energy(0.1)  # what the child runs
+        seed_builtin_numba(tmp_path)
     res = _run(_BANANA.replace("FOLD", repr(fold)), env={"GOURSAT_SYM_CACHE": str(tmp_path)})
     assert float(res.stdout) > 0
     # nothing generated: only Numba's cache and compiled code, which live in the kernel cache
@@ -112,8 +124,8 @@ def test_a_user_surface_found_by_its_text_needs_no_sympy_and_gives_the_same_numb
     assert first[1] == second[1] == "cos(u) + 37/16 sympy True"  # a decimal is the exact rational of its text
     (entry,) = _entries(tmp_path)
     assert '"module": "surface_' in entry.read_text()
-    warned = subprocess.run(
-        [sys.executable, "-c", _USER.replace("WARN", "True")],
+    warned = subprocess.run(  # construction warns: nothing computed (a new module for the new params)
+        [sys.executable, "-c", _USER.replace("WARN", "True").split("\np = ")[0]],
         capture_output=True,
         text=True,
         timeout=600,
@@ -286,16 +298,17 @@ def test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise(tmp_p
 
 
 _BAD = textwrap.dedent("""
-    import math
+    import math, sys
     import goursat_sym as gs
     kw = dict(U1="a + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, math.pi), v_range=(-1, 1))
     if WARM:
-        gs.GoursatSurface(**kw, params={"a": 2.0}).points(0.5, 0.1, 0.1)  # the module, and its text key
+        gs.GoursatSurface(**kw, params={"a": 2.0}).kernels.module  # the module and its text key (nothing compiled)
     try:
         gs.GoursatSurface(**kw, params={"a": 1.0})  # U1^2 + U2^2 = 2 + 2 cos(u) vanishes at u = pi
         print("no error")
     except gs.errors.DegenerateSurfaceError as exc:
         print(exc)
+    print("sympy" in sys.modules)  # False: the text route, checked on the kernels
 """)
 
 
@@ -304,8 +317,13 @@ def test_the_domain_checks_on_the_kernels_raise_what_the_lambdified_ones_raise(t
     """A surface found by its text is checked on its kernels: same error, same message, for new values."""
     warm = {"GOURSAT_SYM_CACHE": str(tmp_path / "warm")}
     _run(_BAD.replace("WARM", "True"), env=warm)
-    on_kernels = _run(_BAD.replace("WARM", "False"), env=warm).stdout.strip()
-    lambdified = _run(_BAD.replace("WARM", "False"), env={"GOURSAT_SYM_CACHE": str(tmp_path / "cold")}).stdout.strip()
+    on_kernels, sympy_k = _run(_BAD.replace("WARM", "False"), env=warm).stdout.strip().rsplit("\n", 1)
+    lambdified, sympy_l = (
+        _run(_BAD.replace("WARM", "False"), env={"GOURSAT_SYM_CACHE": str(tmp_path / "cold")})
+        .stdout.strip()
+        .rsplit("\n", 1)
+    )
+    assert sympy_k == "False" and sympy_l == "True"  # found by its text / parsed
     assert (
         on_kernels.startswith("piece 0: expected U1^2 + U2^2 > 0 on the domain, got ") and "at u=3.14159" in on_kernels
     )

@@ -28,12 +28,6 @@ def test_verify_general(capsys: pytest.CaptureFixture[str]) -> None:
     assert "isometric" in out and "E(h) - E(0) = 0" in out and "M = 0" in out
 
 
-@pytest.mark.slow
-def test_generate_check_passes_on_a_clean_tree(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["generate", "--check"]) == 0
-    assert "ok" in capsys.readouterr().out
-
-
 def test_usage_error_exits_2() -> None:
     with pytest.raises(SystemExit) as info:
         main(["no-such-command"])

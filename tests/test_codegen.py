@@ -35,6 +35,16 @@ def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_cli_generate_check_passes_on_the_committed_tree(capsys: pytest.CaptureFixture[str]) -> None:
+    """``goursat-sym generate --check`` on generated/ (beside the test above: its derivation is cached here)."""
+    from goursat_sym.app.cli import main
+
+    assert main(["generate", "--check"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("ok ") == len(list((ROOT / "generated").glob("[a-z]*.py"))) == 3
+
+
+@pytest.mark.slow
 def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
     for name in ("banana.py", "banana_circle.py"):  # what a regeneration writes (test_generated_dir_is_up_to_date)
         (tmp_path / name).write_bytes((ROOT / "generated" / name).read_bytes())

@@ -47,7 +47,9 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
     directory : path, optional
         Defaults to the repository's ``generated/``.
     check : bool
-        Only compare: nothing is written.
+        Only compare: nothing is written.  A file whose header is not current for its inputs
+        (missing, edited, other inputs or toolchain: :func:`~goursat_sym.codegen.store.file_status`)
+        is reported without deriving it; a current one is derived again and compared byte for byte.
 
     Returns
     -------
@@ -57,6 +59,7 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         "stale" (any other difference).
     """
     from ...codegen.emit import module_source
+    from ...codegen.expression_set import chain_inputs_hash
     from ...codegen.jet_kernels import MODULE_NAME
     from ...codegen.jet_kernels import module_source as chain_source
 
@@ -65,13 +68,17 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
     items = [(es.name, lambda es=es: module_source(es), es) for es in builtin_expression_sets()]
     for name, make, es in [*items, (MODULE_NAME, chain_source, None)]:
         path = d / f"{name}.py"
+        if check:  # a file that is not current for its inputs differs: said without deriving it
+            status = module_status(path, es) if es else file_status(path, chain_inputs_hash())
+            if status != "ok":
+                out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
+                continue
         text = make()
         old = path.read_text(encoding="utf-8") if path.exists() else None
         if old == text:
             out[str(path)] = "ok"
         elif check:
-            status = "missing" if old is None else module_status(path, es) if es else file_status(path, None)
-            out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
+            out[str(path)] = "stale"
         else:
             write_atomic(path, text)
             out[str(path)] = "written"

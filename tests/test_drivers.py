@@ -163,3 +163,31 @@ def test_energy_threads_are_bit_identical(banana) -> None:
         assert banana.total_energy(h, threads=2) == banana.total_energy(h)
     with pytest.raises(gs.errors.KernelError, match="positive integer"):
         banana.bending_energy(0.1, threads=0)
+
+
+@pytest.mark.parametrize("spread", [1e-3, 0.05, 3.0])
+def test_locate_block_is_the_searchsorted_rule_on_one_piece_and_mixed_blocks(spread: float) -> None:
+    """Piece ids = searchsorted(junctions, u, 'right'), signs of the panels [b_j, b_j+1) (the last one closed).
+
+    Blocks of points within ``spread`` of a centre: the smallest lie inside one piece and panel (the
+    one-range path), the widest straddle junctions and breakpoints; points exactly on them included.
+    """
+    from goursat_sym.runtime.blocks import BLOCK, locate_block
+    from goursat_sym.runtime.locate import locator
+
+    junctions = np.array([0.7, 1.9])
+    breaks = np.array([0.0, 0.4, 0.7, 1.3, 2.5, 3.0])  # panels between breakpoints
+    signs = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+    loc_f, loc_i = locator(junctions, breaks, signs)
+    rng = np.random.default_rng(7)
+    for centre in (0.2, 0.4, 0.69, 0.7, 1.0, 1.3, 2.2, 2.9):
+        u = np.clip(centre + spread * rng.uniform(-1, 1, 3 * BLOCK), 0.0, 3.0)
+        u[::97] = centre
+        pid, sign = np.empty(BLOCK, dtype=np.int64), np.empty(BLOCK)
+        for c in range(0, u.size, BLOCK):
+            m = min(BLOCK, u.size - c)
+            locate_block(u, c, m, loc_f, loc_i, pid, sign)
+            x = u[c : c + m]
+            panel = np.clip(np.searchsorted(breaks, x, "right") - 1, 0, signs.size - 1)
+            np.testing.assert_array_equal(pid[:m], np.searchsorted(junctions, x, "right"))
+            np.testing.assert_array_equal(sign[:m], signs[panel])

@@ -159,14 +159,14 @@ def loop_counts(src: str) -> dict[str, int]:
 
     ``sincos``: calls of the vectorisable ``sincos``; ``libm``: libm sin/cos
     calls inside the loop (0 in a vectorised kernel); ``sqrt`` and ``div``
-    in the loop (a quotient of two numbers, such as ``(1.0/2.0)``, is a
+    in the loop (a quotient of two numbers, such as ``(1.0 / 2.0)``, is a
     constant, not counted); ``libm_per_call``: libm sin/cos before the loop
     (hoisted, parameters only, once per call or block).
     """
     parts = re.split(r"^ *for \w+ in range\(", _code(src), maxsplit=1, flags=re.M)
     head, body = (parts[0], parts[1]) if len(parts) == 2 else (src, "")
     libm = r"math\.(?:sin|cos)\("
-    divs = re.sub(r"\d+\.\d+/\d+\.\d+", "", body).count("/")  # (1.0/2.0) is a constant, not a division
+    divs = re.sub(r"\d+\.\d+ */ *\d+\.\d+", "", body).count("/")  # (1.0 / 2.0) is a constant, not a division
     return {
         "sincos": len(re.findall(r"(?<![\w.])sincos\(", body)),
         "libm": len(re.findall(libm, body)),

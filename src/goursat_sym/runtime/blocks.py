@@ -99,6 +99,22 @@ def scatter(buf, out, c, idx, cnt):
 
 
 @njit(**_OPTS)
+def _counts(x, loc_f, loc_i):
+    """The junctions at or below x (its piece id) and the sign flips at or below x (see :func:`locate_block`)."""
+    p = 0
+    for j in range(PAD):
+        if loc_f[j] == np.inf:
+            break
+        p += x >= loc_f[j]
+    f = 0
+    for j in range(PAD):
+        if loc_f[PAD + j] == np.inf:
+            break
+        f += (loc_i[j] != 0) and x >= loc_f[PAD + j]
+    return p, f
+
+
+@njit(**_OPTS)
 def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     """Piece ids and panel signs of the points u[c:c+m] into ``pid[:m]``, ``sign[:m]`` (u of length 1: broadcast).
 
@@ -112,6 +128,20 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     """
     s0 = loc_f[2 * PAD]
     one = u.shape[0] == 1
+    lo = hi = u[0] if one else u[c]
+    if not one:
+        for t in range(m):  # the block's range (a vectorised pass)
+            x = u[c + t]
+            lo = min(lo, x)
+            hi = max(hi, x)
+    p_lo, f_lo = _counts(lo, loc_f, loc_i)
+    p_hi, f_hi = _counts(hi, loc_f, loc_i)
+    if p_lo == p_hi and f_lo == f_hi:  # no junction nor flip inside: one piece and one sign for the block
+        s = s0 * (1.0 - 2.0 * (f_lo % 2))
+        for t in range(m):
+            pid[t] = p_lo
+            sign[t] = s
+        return
     for t in range(m):
         pid[t] = 0
         sign[t] = 0.0  # the number of sign flips so far, as a float (no int/float aliasing in the loops)

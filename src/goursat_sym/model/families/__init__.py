@@ -4,7 +4,9 @@ and any parametric ``GoursatSurface``; :func:`family_of` turns a name or a surfa
 from __future__ import annotations
 
 import os
+from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...atomic import write_atomic
 from ...codegen.store import file_status, generated_dir, module_status
@@ -14,6 +16,9 @@ from .family import Family, Options, Order, Parameter, Quantity, user_quantity
 from .registry import DEFAULT_FAMILY, family_of, member_family, registered
 from .registry import register as register_family
 from .surface_family import SurfaceFamily, surface_family
+
+if TYPE_CHECKING:
+    from ...codegen.expression_set import ExpressionSet
 
 __all__ = [
     "Banana",
@@ -39,6 +44,22 @@ __all__ = [
 ]
 
 
+@cache
+def _builtin_source(es: ExpressionSet | None) -> str:
+    """The text of a built-in module (``None``: the shared jet kernels), derived once per process.
+
+    A check after a regeneration (or a second check) in one process compares with the same text
+    without deriving it again: the generator's output is a pure function of its inputs.
+    """
+    if es is None:
+        from ...codegen.jet_kernels import module_source as chain_source
+
+        return chain_source()
+    from ...codegen.emit import module_source
+
+    return module_source(es)
+
+
 def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bool = False) -> dict[str, str]:
     """Write (or, with ``check``, compare) the built-in modules in ``directory``.
 
@@ -58,22 +79,20 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         (edited or truncated), "toolchain" (written by another SymPy/Numba) or
         "stale" (any other difference).
     """
-    from ...codegen.emit import module_source
     from ...codegen.expression_set import chain_inputs_hash
     from ...codegen.jet_kernels import MODULE_NAME
-    from ...codegen.jet_kernels import module_source as chain_source
 
     out: dict[str, str] = {}
     d = Path(directory) if directory is not None else generated_dir()
-    items = [(es.name, lambda es=es: module_source(es), es) for es in builtin_expression_sets()]
-    for name, make, es in [*items, (MODULE_NAME, chain_source, None)]:
+    items: list[tuple[str, ExpressionSet | None]] = [(es.name, es) for es in builtin_expression_sets()]
+    for name, es in [*items, (MODULE_NAME, None)]:
         path = d / f"{name}.py"
         if check:  # a file that is not current for its inputs differs: said without deriving it
             status = module_status(path, es) if es else file_status(path, chain_inputs_hash())
             if status != "ok":
                 out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
                 continue
-        text = make()
+        text = _builtin_source(es)
         old = path.read_text(encoding="utf-8") if path.exists() else None
         if old == text:
             out[str(path)] = "ok"

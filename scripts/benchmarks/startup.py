@@ -37,7 +37,7 @@ from .sweep_calls import measure_sweep_calls, speedups, sweep_lines
 __all__ = ["HEADING", "StartConfig", "start_config", "section_startup"]
 
 HEADING = "## 7. Start-up"
-README = Path(__file__).resolve().parents[4] / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 @dataclass(frozen=True)

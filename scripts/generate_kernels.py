@@ -4,6 +4,9 @@
     python scripts/generate_kernels.py            # regenerate generated/*.py
     python scripts/generate_kernels.py --check    # exit 1 if generated/ is stale
 
+Run by an interpreter that cannot import goursat_sym, it runs again with the checkout's
+``.venv`` (or CI's ``.venv-ci``), installing the checkout into ``.venv`` first if there is none.
+
 User surfaces do not need this: their modules are generated on first use in
 the cache directory ($GOURSAT_SYM_CACHE or ~/.cache/goursat_sym).
 """
@@ -12,11 +15,15 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+_BOOTSTRAPPED = "GOURSAT_SYM_GENERATE_BOOTSTRAPPED"
 
 
 def _installed_python() -> str | None:
@@ -28,11 +35,46 @@ def _installed_python() -> str | None:
     return None
 
 
+def _imports_the_package(python: str) -> bool:
+    """Whether ``python`` can import goursat_sym's generator (a checkout's venv may predate the install)."""
+    probe = [python, "-c", "import goursat_sym.model.families"]
+    return subprocess.run(probe, capture_output=True, check=False).returncode == 0
+
+
+def _bootstrap(reason: str) -> str | None:
+    """Install the checkout into ``.venv`` (the README's first command) and return its python; None if that fails.
+
+    For an interpreter that has neither the package nor its dependencies (a bare ``python`` on a fresh
+    checkout) and no environment of the checkout to run in.  Said on stderr before it starts: it takes a
+    minute or two and needs the package index.
+    """
+    venv = ROOT / ".venv"
+    python = venv / "bin" / "python"
+    print(
+        f"generate_kernels: {sys.executable} cannot import goursat_sym ({reason}); installing the checkout "
+        f"into {venv} (`pip install -e .`) ...",
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        if not python.is_file():
+            subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "--quiet", "-e", str(ROOT)], check=True)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"generate_kernels: the install failed: {exc}", file=sys.stderr)
+        return None
+    return str(python)
+
+
 try:
     from goursat_sym.model.families import generate_builtins
 except ModuleNotFoundError as exc:  # run by an interpreter without the package (or its dependencies)
-    python = _installed_python()
+    first = not os.environ.get(_BOOTSTRAPPED)
+    python = _installed_python() if first else None
+    if first and (python is None or not _imports_the_package(python)):
+        python = _bootstrap(str(exc))
     if python is not None:
+        os.environ[_BOOTSTRAPPED] = "1"  # the environment run next does not install again
         os.execv(python, [python, __file__, *sys.argv[1:]])
     sys.exit(
         f"generate_kernels: expected goursat_sym and its dependencies importable by {sys.executable}, got "

@@ -240,3 +240,43 @@ def test_shipped_scalar_kernels_take_each_root_once() -> None:
         assert len(args) == len(set(args)), (m.group(1), sorted(a for a in args if args.count(a) > 1))
         checked += 1
     assert checked > 50
+
+
+def _shipped_functions() -> dict[str, tuple[str, str]]:
+    """name -> (decorator line, body) of every function of the shipped banana module."""
+    text = (ROOT / "generated" / "banana.py").read_text()
+    found = {}
+    for chunk in re.split(r"\n(?=@numba)", text):
+        m = re.match(r"(@numba[^\n]*)\ndef ([A-Za-z0-9_]+)\(", chunk)
+        if m:
+            found[m.group(2)] = (m.group(1), chunk)
+    return found
+
+
+def test_libm_drivers_locate_point_by_point_and_inline_their_kernels() -> None:
+    """What keeps a cold process's compilation short, read from the shipped module.
+
+    The libm drivers (``<family>_exact``, and the drivers of the families that are not vectorised)
+    locate each point with the scalar ``locate_point``, never the vectorised ``locate_block``
+    (~10^4 lines of LLVM IR at -O3, optimised again in every driver that links it); their
+    one-piece kernels and the grids' u parts are inlined by Numba (``inline="always"``: not
+    compiled a second time on their own); a grid driver calls each row kernel once, whatever its
+    number of pieces.
+    """
+    fns = _shipped_functions()
+    libm = [n for n, (_, body) in fns.items() if "loc_f, loc_i):" in body and "bo = np.empty" not in body]
+    assert len(libm) >= 10, libm
+    for name in libm:
+        body = fns[name][1]
+        assert "locate_point(" in body and "locate_block(" not in body, name
+    vectorised = [n for n, (_, body) in fns.items() if "bo = np.empty" in body]
+    assert vectorised and all("locate_block(" in fns[n][1] for n in vectorised)
+    kernels = [n for n in fns if re.fullmatch(r"_[a-z_]+_(\d|upart_\d)", n)]
+    assert len(kernels) > 50
+    for name in kernels:
+        assert 'inline="always"' in fns[name][0], name
+    grids = [n for n in fns if n.endswith("_grid")]
+    assert len(grids) >= 3
+    for name in grids:
+        rows = re.findall(r"\b(_[a-z_]+_row_[zg])\(", fns[name][1])
+        assert rows and len(rows) == len(set(rows)), (name, rows)

@@ -191,3 +191,31 @@ def test_locate_block_is_the_searchsorted_rule_on_one_piece_and_mixed_blocks(spr
             panel = np.clip(np.searchsorted(breaks, x, "right") - 1, 0, signs.size - 1)
             np.testing.assert_array_equal(pid[:m], np.searchsorted(junctions, x, "right"))
             np.testing.assert_array_equal(sign[:m], signs[panel])
+
+
+def test_locate_point_is_the_same_rule_and_its_interval_holds_one_answer() -> None:
+    """:func:`locate_point` gives each point the pid and sign of the searchsorted rule, and [lo, hi) around it
+    holds no junction nor breakpoint: its two ends (hi just below) locate to the same pair.  NaN: an empty
+    interval (the driver locates the next point again) and piece 0, as :func:`locate_block` gives it.
+    """
+    from goursat_sym.runtime.blocks import locate_block, locate_point
+    from goursat_sym.runtime.locate import locator
+
+    junctions = np.array([0.7, 1.9])
+    breaks = np.array([0.0, 0.4, 0.7, 1.3, 2.5, 3.0])
+    signs = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+    loc_f, loc_i = locator(junctions, breaks, signs)
+    u = np.concatenate([np.linspace(0.0, 3.0, 301), junctions, breaks, np.nextafter(breaks, -np.inf)[1:]])
+    panel = np.clip(np.searchsorted(breaks, u, "right") - 1, 0, signs.size - 1)
+    for x, p_want, s_want in zip(u, np.searchsorted(junctions, u, "right"), signs[panel]):
+        p, s, lo, hi = locate_point(x, loc_f, loc_i)
+        assert (p, s) == (p_want, s_want), x
+        assert lo <= x < hi, (x, lo, hi)
+        assert not np.any((junctions > lo) & (junctions < hi)) and not np.any((breaks > lo) & (breaks < hi))
+        for end in (lo, np.nextafter(hi, -np.inf)):
+            if np.isfinite(end):
+                assert locate_point(end, loc_f, loc_i)[:2] == (p, s), (x, end)
+    p, s, lo, hi = locate_point(np.nan, loc_f, loc_i)
+    pid, sign = np.empty(1, dtype=np.int64), np.empty(1)
+    locate_block(np.array([np.nan]), 0, 1, loc_f, loc_i, pid, sign)
+    assert (p, s) == (pid[0], sign[0]) and not lo < hi

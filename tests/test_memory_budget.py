@@ -398,6 +398,8 @@ def test_points_on_1e6_points_peak_below_3_5_times_the_result() -> None:
 
 def test_shell_plots_refuse_before_drawing(plain, small_budget) -> None:
     pytest.importorskip("matplotlib")
+    pytest.importorskip("matplotlib.backends.backend_agg")  # imported by plot_shells: not part of the timing
+    pytest.importorskip("matplotlib.figure")
     from goursat_sym.app.plots import plot_shells
 
     _refuses_fast(lambda: plot_shells(plain, [0.0, 0.1], n_u=300, n_v=300), "plot shell", "in 2 panels")

@@ -108,7 +108,7 @@ def module_source(es: ExpressionSet, part: str = "all") -> str:
     parts = [
         _DOCSTRING.format(name=es.name, families=_wrapped(families)),
         "import math\n\nimport numba\nimport numpy as np\n\n"
-        "from goursat_sym.runtime.blocks import BLOCK, block_piece, locate_block, scatter, select, take\n"
+        "from goursat_sym.runtime.blocks import BLOCK, block_piece, locate_block, locate_point, scatter, select, take\n"
         "from goursat_sym.runtime.vecmath import needs_libm, sincos\n",
         f'INPUTS_SHA256 = "{sha}"',
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DECOR",
+    "DECOR_INLINE",
     "jet_definitions",
     "rename_params",
     "ops",
@@ -33,6 +34,7 @@ __all__ = [
 
 #: ``nogil=True`` lets :meth:`goursat_sym.runtime.kernels.Kernels.__call__` run chunks on threads.
 DECOR = '@numba.njit(cache=True, nogil=True, error_model="numpy")'
+DECOR_INLINE = '@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")'
 
 
 def jet_definitions(piece: tuple[sp.Expr, sp.Expr, sp.Expr], V1: sp.Expr, V2: sp.Expr) -> dict[sp.Symbol, sp.Expr]:

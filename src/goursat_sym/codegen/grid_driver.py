@@ -22,7 +22,17 @@ from ..kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE
 from ..symbolic.sensitivity import U_JET_NAMES, V_JET_NAMES
 from ..symbolic.symbols import eps
 from .expression_set import ExpressionSet
-from .fragments import DECOR, concrete_family, cse_list, ops, param_lines, piece_inputs, rename_params, u3_zero
+from .fragments import (
+    DECOR,
+    DECOR_INLINE,
+    concrete_family,
+    cse_list,
+    ops,
+    param_lines,
+    piece_inputs,
+    rename_params,
+    u3_zero,
+)
 from .jetcode import jet_code, output_lines
 from .layout import docstring
 from .printer import pycode
@@ -71,7 +81,7 @@ def _part_source(
     jp, jr = sp.cse(
         [rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix), order="canonical"
     )
-    lines = [DECOR, f"def {signature}:", f"    # Total ops: {ops(jp, jr) + ops(repls, [])}"]
+    lines = [DECOR_INLINE, f"def {signature}:", f"    # Total ops: {ops(jp, jr) + ops(repls, [])}"]
     lines += ["    # Inputs: the parameters"]
     lines += param_lines([*jr, *(e for _, e in jp)], params)
     lines += [f"    # Jets ({len(jp)} intermediate terms)"]
@@ -182,13 +192,23 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         "    for i in range(ilo, ihi):",
         "        k = pid[i]",
     ]
-    for k, piece in enumerate(es.pieces):
-        tag = "z" if u3_zero(piece) else "g"
-        lines += [
-            f"        {'if' if k == 0 else 'elif'} k == {k}:",
-            f"            status |= _{fname}_row_{tag}(_{fname}_upart_{k}(u[i], h, eps[i], params), v, h, params, "
-            f"{rows})",
-        ]
+    # One call of each row kernel, after the pieces of its kind computed their u parts: LLVM then
+    # inlines (optimises, assembles) the row's SIMD loop once, not once per piece (the banana's
+    # bending_dp_grid, four pieces of one kind: 10.6 s of compilation before, ~6 s after).
+    for n, z in enumerate(variants):
+        tag = "z" if z else "g"
+        ks = [k for k, p in enumerate(es.pieces) if u3_zero(p) == z]
+        cond = " or ".join(f"k == {k}" for k in ks)
+        lines.append(f"        {'if' if n == 0 else 'elif'} {cond}:")
+        for j, k in enumerate(ks):
+            part = f"a_{tag} = _{fname}_upart_{k}(u[i], h, eps[i], params)"
+            if len(ks) == 1:
+                lines.append(f"            {part}")
+                continue
+            branch = "else:" if j == len(ks) - 1 else f"{'if' if j == 0 else 'elif'} k == {k}:"
+            lines.append(f"            {branch}")
+            lines.append(f"                {part}")
+        lines.append(f"            status |= _{fname}_row_{tag}(a_{tag}, v, h, params, {rows})")
     lines += ["        else:", "            for j in range(nv):"]
     lines += [f"                out[{o}, i * nv + j] = math.nan" for o in range(n_out)]
     lines.append("    return status")

@@ -22,7 +22,11 @@ For a family ``f`` flagged ``vectorised`` in :mod:`goursat_sym.kernelspec` the m
   output is not finite (the caller looks for the rows only then).
 * ``_f_k(<scalars>, params)`` and ``f_exact(...)`` (same arguments as the
   driver): the same outputs point by point with libm, compiled only when a
-  driver reports bit 1.
+  driver reports bit 1 or a call has fewer points than the vectorised loop
+  pays for.  ``f_exact`` locates a point (with tables) by
+  :func:`goursat_sym.runtime.blocks.locate_point` only when it leaves the
+  interval of the previous one, and ``_f_k`` is inlined by Numba
+  (``inline="always"``), so each kernel is compiled once, inside its driver.
 
 A family that is not vectorised gets only the point-by-point driver, as
 ``f`` and ``f_exact``.  The point-by-point drivers return
@@ -37,7 +41,7 @@ from collections.abc import Sequence
 import sympy as sp
 
 from ..kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE, Family
-from .fragments import DECOR, cse_list, needed_jets, ops, param_lines, rename_params
+from .fragments import DECOR, DECOR_INLINE, cse_list, needed_jets, ops, param_lines, rename_params
 from .hoist import shared_reciprocals
 from .jetcode import jet_code, output_lines
 from .layout import docstring
@@ -189,7 +193,7 @@ def scalar_source(
     jpairs, jred = cse_list([rename_params(jets[s], params) for s in needed], "_j")
     opairs, ored = cse_list(outputs, "_x")
     n_ops = ops(jpairs, jred) + ops(opairs, ored)
-    lines = [DECOR, f"def _{fname}_{k}({', '.join(fam.args)}, params):", f"    # Total ops: {n_ops}"]
+    lines = [DECOR_INLINE, f"def _{fname}_{k}({', '.join(fam.args)}, params):", f"    # Total ops: {n_ops}"]
     lines += [f"    # Inputs: {', '.join(fam.args)} and the parameters"]
     lines += param_lines([*jred, *(x for _, x in jpairs)], params)
     lines += [f"    # Jets of piece {k} ({len(jpairs)} intermediate terms)"]
@@ -231,33 +235,33 @@ def exact_driver_source(fname: str, fam: Family, npieces: int) -> str:
         f"def {name}(pid, {', '.join(arrays)}, params, out, lo, hi, loc_f, loc_i):",
         f'    """{fname} with libm sin/cos (any argument); unknown piece ids give NaN."""',
         "    located = loc_f.shape[0] > 0",
-        "    pb = np.empty(BLOCK, dtype=np.int64)",
-        "    sb = np.empty(BLOCK)",
-        "    for c in range(lo, hi, BLOCK):",
-        "        m = min(BLOCK, hi - c)",
-        "        if located:",
-        f"            locate_block({arrays[0]}, c, m, loc_f, loc_i, pb, sb)",
-        "        for t in range(m):",
-        "            i = c + t",
+        "    k_at, s_at, lo_at, hi_at = 0, 1.0, np.inf, -np.inf  # located: the last point's piece, sign, interval",
+        "    for i in range(lo, hi):",
     ]
     for a, arr in zip(fam.args, arrays):
-        get = f"{arr}[i if {arr}.shape[0] > 1 else 0]"
-        lines.append(
-            f"            {a} = sb[t] if located else {get}" if a in ("eps", "tau") else f"            {a} = {get}"
-        )
-    lines.append("            k = pb[t] if located else pid[i if pid.shape[0] > 1 else 0]")
+        lines.append(f"        {a} = {arr}[i if {arr}.shape[0] > 1 else 0]")
+    sign = next((a for a in fam.args if a in ("eps", "tau")), None)
+    lines += [
+        "        if located:",
+        f"            if not ({fam.args[0]} >= lo_at and {fam.args[0]} < hi_at):",
+        f"                k_at, s_at, lo_at, hi_at = locate_point({fam.args[0]}, loc_f, loc_i)",
+        "            k = k_at",
+        *([f"            {sign} = s_at"] if sign else []),
+        "        else:",
+        "            k = pid[i if pid.shape[0] > 1 else 0]",
+    ]
     for k in range(npieces):
         lines += [
-            f"            {'if' if k == 0 else 'elif'} k == {k}:",
-            f"                r = _{fname}_{k}({args}, params)",
+            f"        {'if' if k == 0 else 'elif'} k == {k}:",
+            f"            r = _{fname}_{k}({args}, params)",
         ]
     lines += [
-        "            else:",
-        f"                for q in range({n_out}):",
-        "                    out[q, i] = math.nan",
-        "                continue",
+        "        else:",
+        f"            for q in range({n_out}):",
+        "                out[q, i] = math.nan",
+        "            continue",
     ]
-    lines += [f"            out[{q}, i] = r[{q}]" for q in range(n_out)]
+    lines += [f"        out[{q}, i] = r[{q}]" for q in range(n_out)]
     return _finish(lines, fname, fam)
 
 

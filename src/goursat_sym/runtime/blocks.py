@@ -13,6 +13,10 @@ points costs no array).
 
 These are the only hand-written loops of the drivers: the gather / scatter
 have to run inside the compiled driver to avoid a Python call per block.
+The point-by-point libm drivers locate their points one at a time instead
+(:func:`locate_point`, the same rule): the vectorised passes of
+:func:`locate_block` would be optimised and assembled again in every driver
+that links them, which was most of a cold process's compilation.
 
 >>> import numpy as np
 >>> idx = np.empty(4, dtype=np.int64)
@@ -26,7 +30,7 @@ import numpy as np
 
 from .jitcache import njit
 
-__all__ = ["BLOCK", "PAD", "block_piece", "select", "take", "scatter", "locate_block"]
+__all__ = ["BLOCK", "PAD", "block_piece", "select", "take", "scatter", "locate_block", "locate_point"]
 
 #: Points per block: the buffers of a block stay in L2 (10 arrays x 1024 x 8 bytes = 80 kB) and the
 #: per-block overhead (a few branches, a call per piece) is below 1 % of the loop.
@@ -160,3 +164,37 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
                 sign[t] += (u[0] if one else u[c + t]) >= b
     for t in range(m):
         sign[t] = s0 * (1.0 - 2.0 * (sign[t] - 2.0 * np.floor(0.5 * sign[t])))
+
+
+@njit(**_OPTS)
+def locate_point(x, loc_f, loc_i):
+    """``(pid, sign, lo, hi)`` of the one point x: :func:`locate_block`'s rule, and the interval [lo, hi) around x.
+
+    ``pid`` and ``sign`` are what :func:`locate_block` gives x; every x' in
+    [lo, hi) has the same pair (no junction nor breakpoint lies in it; for x
+    not a number the interval is empty), so a point-by-point driver calls
+    this only when its point leaves the interval of the last one: once per
+    piece and panel for sorted input.  Scalar loops that stop at the first
+    table entry above x: nothing for LLVM to vectorise, so the ~100 lines of
+    LLVM IR it adds to every libm driver that inlines it stay ~100 lines
+    (:func:`locate_block`'s vectorised passes are ~10^4 lines at -O3, which
+    every driver linking it optimises and assembles again: ~0.8 s of
+    compilation per driver).
+    """
+    p = 0
+    while p < PAD and loc_f[p] != np.inf and x >= loc_f[p]:
+        p += 1
+    lo = loc_f[p - 1] if p > 0 else -np.inf
+    hi = loc_f[p] if p < PAD else np.inf
+    j = 0
+    f = 0
+    while j < PAD and loc_f[PAD + j] != np.inf and x >= loc_f[PAD + j]:
+        f += loc_i[j] != 0
+        j += 1
+    if j > 0:
+        lo = max(lo, loc_f[PAD + j - 1])
+    if j < PAD:
+        hi = min(hi, loc_f[PAD + j])
+    if not (x >= lo and x < hi):  # x not a number: an empty interval, so the next point locates again
+        lo, hi = np.inf, -np.inf
+    return p, loc_f[2 * PAD] * (1.0 - 2.0 * (f % 2)), lo, hi

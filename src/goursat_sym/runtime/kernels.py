@@ -258,8 +258,10 @@ class Kernels:
 
         ``locator`` = (loc_f, loc_i), the tables of
         :func:`goursat_sym.runtime.blocks.locate_block`: the driver computes
-        the piece ids and panel signs itself, block by block (``pid`` and the
-        eps / tau argument are then not read: pass scalars).  A range whose
+        the piece ids and panel signs itself, block by block (a vectorised
+        driver) or point by point (a libm driver,
+        :func:`~goursat_sym.runtime.blocks.locate_point`); ``pid`` and the
+        eps / tau argument are then not read: pass scalars.  A range whose
         sin/cos arguments exceed what the vectorised sin/cos covers
         (:data:`goursat_sym.runtime.vecmath.XMAX`, or not finite) is rerun
         with libm (``<family>_exact``); fewer than 4096 points run the libm

@@ -3,7 +3,7 @@
 :func:`points` turns the user's (u, v, h) into what a driver takes: flat
 arrays, or length-1 arrays for scalars (never broadcast copies), the tables
 from which the driver finds each point's piece and panel sign (eps for
-h > 0, tau at h = 0) block by block (no array of them is made: at 10^6
+h > 0, tau at h = 0) block by block or point by point (no array of them is made: at 10^6
 points two fresh 8 MB arrays cost ~5-8 ns per point in page faults and
 memory traffic, more than the rest of the call), and whether the rest
 kernels apply.  One read-only loop (:func:`_scan`) checks finiteness, the

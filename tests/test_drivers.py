@@ -111,6 +111,30 @@ def test_bad_piece_ids_and_lengths_are_typed_errors(banana) -> None:
         c.kernels("curvature", c.param_values, np.ones(3), np.zeros(3), 0.1, 1.0, pid=np.array([0, 5, 1]))
     with pytest.raises(gs.errors.KernelError, match="one length"):
         c.kernels("curvature", c.param_values, np.ones(3), np.zeros(4), 0.1, 1.0, pid=0)
+    n = 5000  # the vectorised driver: it checks the piece ids itself
+    with pytest.raises(gs.errors.KernelError, match="piece ids in"):
+        c.kernels("curvature", c.param_values, np.ones(n), np.zeros(n), 0.1, 1.0, pid=np.full(n, 7))
+
+
+def test_an_index_error_that_is_not_a_piece_id_reaches_the_caller() -> None:
+    """Only the drivers' piece-id check becomes the KernelError about pid; any other IndexError (from a
+    compilation, say) is raised as it was, not misreported as bad piece ids."""
+    from types import SimpleNamespace
+
+    from goursat_sym.runtime.kernels import Kernels
+
+    def driver(*args):
+        raise IndexError("tuple index out of range")
+
+    module = SimpleNamespace(
+        curvature=driver,
+        curvature_exact=driver,
+        N_PIECES=1,
+        FAMILIES=("curvature",),
+        OUTPUTS={"curvature": ("K", "H", "k1", "k2")},
+    )
+    with pytest.raises(IndexError, match="tuple index"):
+        Kernels(module).rows("curvature", np.empty(0), np.ones(5000), np.zeros(5000), 0.1, 1.0, pid=0)
 
 
 def test_grid_threads_are_bit_identical(banana) -> None:

@@ -215,6 +215,10 @@ def test_locate_block_is_the_searchsorted_rule_on_one_piece_and_mixed_blocks(spr
             panel = np.clip(np.searchsorted(breaks, x, "right") - 1, 0, signs.size - 1)
             np.testing.assert_array_equal(pid[:m], np.searchsorted(junctions, x, "right"))
             np.testing.assert_array_equal(sign[:m], signs[panel])
+        one = np.array([u[0]])  # a broadcast u: one value for the whole block
+        locate_block(one, 5, 100, loc_f, loc_i, pid, sign)
+        panel = np.clip(np.searchsorted(breaks, one, "right") - 1, 0, signs.size - 1)
+        assert (pid[:100] == np.searchsorted(junctions, one, "right")).all() and (sign[:100] == signs[panel]).all()
 
 
 def test_locate_point_is_the_same_rule_and_its_interval_holds_one_answer() -> None:

@@ -128,23 +128,25 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     ``searchsorted(junctions, u, "right")`` and the panel containing u (the
     last one closed).  One pass over the block per junction and per
     breakpoint that is not padding (the inner loops over the block
-    vectorise; the tables are short).
+    vectorise; the tables are short).  A broadcast u is settled before any
+    loop: a loop-invariant choice inside the loops would be unswitched by
+    LLVM into a second copy of every vectorised loop (a third more IR for
+    every vectorised driver that links this function).
     """
     s0 = loc_f[2 * PAD]
-    one = u.shape[0] == 1
-    lo = hi = u[0] if one else u[c]
-    if not one:
-        for t in range(m):  # the block's range (a vectorised pass)
-            x = u[c + t]
-            lo = min(lo, x)
-            hi = max(hi, x)
+    if u.shape[0] == 1:
+        p, f = _counts(u[0], loc_f, loc_i)
+        _fill(p, s0 * (1.0 - 2.0 * (f % 2)), m, pid, sign)
+        return
+    x = u[c : c + m]
+    lo = hi = x[0] if m > 0 else 0.0
+    for t in range(m):  # the block's range (a vectorised pass)
+        lo = min(lo, x[t])
+        hi = max(hi, x[t])
     p_lo, f_lo = _counts(lo, loc_f, loc_i)
     p_hi, f_hi = _counts(hi, loc_f, loc_i)
     if p_lo == p_hi and f_lo == f_hi:  # no junction nor flip inside: one piece and one sign for the block
-        s = s0 * (1.0 - 2.0 * (f_lo % 2))
-        for t in range(m):
-            pid[t] = p_lo
-            sign[t] = s
+        _fill(p_lo, s0 * (1.0 - 2.0 * (f_lo % 2)), m, pid, sign)
         return
     for t in range(m):
         pid[t] = 0
@@ -154,16 +156,24 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
         if b == np.inf:
             break
         for t in range(m):
-            pid[t] += (u[0] if one else u[c + t]) >= b
+            pid[t] += x[t] >= b
     for j in range(PAD):
         b = loc_f[PAD + j]
         if b == np.inf:
             break
         if loc_i[j] != 0:
             for t in range(m):
-                sign[t] += (u[0] if one else u[c + t]) >= b
+                sign[t] += x[t] >= b
     for t in range(m):
         sign[t] = s0 * (1.0 - 2.0 * (sign[t] - 2.0 * np.floor(0.5 * sign[t])))
+
+
+@njit(**_OPTS)
+def _fill(p, s, m, pid, sign):
+    """``pid[:m] = p``, ``sign[:m] = s``."""
+    for t in range(m):
+        pid[t] = p
+        sign[t] = s
 
 
 @njit(**_OPTS)

@@ -2,7 +2,13 @@
 """Write the built-in surfaces' Numba kernels into generated/ (or check them).
 
     python scripts/generate_kernels.py            # regenerate generated/*.py
-    python scripts/generate_kernels.py --check    # exit 1 if generated/ is stale
+    python scripts/generate_kernels.py --check    # exit 1 if generated/ is stale (headers: seconds)
+    python scripts/generate_kernels.py --check --derive   # also derive each file again, byte for byte (~1 min)
+
+``--check`` reads each file's header as the runtime does before it loads a shipped module: the
+inputs hash of the current sources and expressions, the SymPy and Numba versions, the file's own
+hash.  The test suite derives generated/ again and compares it byte for byte
+(tests/test_codegen.py), which ``--derive`` does here too.
 
 Run by an interpreter that cannot import goursat_sym, it runs again with the checkout's
 ``.venv`` (or CI's ``.venv-ci``), installing the checkout into ``.venv`` first if there is none.
@@ -86,14 +92,22 @@ except ModuleNotFoundError as exc:  # run by an interpreter without the package 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="compare only; exit 1 when a file differs")
+    ap.add_argument("--derive", action="store_true", help="with --check: derive each file and compare its text")
     ap.add_argument("--out", default=None, help="target directory (default: the repository's generated/)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    status = generate_builtins(args.out, check=args.check)
+    status = generate_builtins(args.out, check=args.check, derive=args.derive)
     bad = {p: s for p, s in status.items() if s not in ("ok", "written")}
     for path, s in status.items():
         print(f"{s:8s} {path}")
-    print(f"({time.perf_counter() - t0:.1f} s)")
+    what = (
+        ""
+        if not args.check
+        else " (derived and compared)"
+        if args.derive
+        else " (headers; --derive also compares the text)"
+    )
+    print(f"({time.perf_counter() - t0:.1f} s){what}")
     if bad:
         for path, s in bad.items():
             print(f"error: {path} is {s}; run `python scripts/generate_kernels.py` to update it.", file=sys.stderr)

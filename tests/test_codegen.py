@@ -61,6 +61,21 @@ def test_check_script_flags_an_edited_file(tmp_path: Path) -> None:
     assert "banana_circle.py" not in res.stderr
 
 
+def test_a_header_check_derives_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``generate_builtins(check=True, derive=False)`` (the script's ``--check``) passes on the committed tree
+    from the headers alone: with the derivation made to fail, it still reports every file ok."""
+    import goursat_sym.model.families as families
+
+    def no_derivation(es):
+        raise AssertionError("derived")
+
+    monkeypatch.setattr(families, "_builtin_source", no_derivation)
+    status = families.generate_builtins(check=True, derive=False)
+    assert set(status.values()) == {"ok"} and len(status) == 3
+    with pytest.raises(AssertionError, match="derived"):
+        families.generate_builtins(check=True)
+
+
 _SRC = """
 import sys, sympy as sp
 from goursat_sym import codegen

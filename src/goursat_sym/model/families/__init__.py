@@ -60,7 +60,9 @@ def _builtin_source(es: ExpressionSet | None) -> str:
     return module_source(es)
 
 
-def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bool = False) -> dict[str, str]:
+def generate_builtins(
+    directory: str | os.PathLike[str] | None = None, check: bool = False, derive: bool = True
+) -> dict[str, str]:
     """Write (or, with ``check``, compare) the built-in modules in ``directory``.
 
     Parameters
@@ -71,6 +73,10 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         Only compare: nothing is written.  A file whose header is not current for its inputs
         (missing, edited, other inputs or toolchain: :func:`~goursat_sym.codegen.store.file_status`)
         is reported without deriving it; a current one is derived again and compared byte for byte.
+    derive : bool
+        With ``check``: False stops at the header, the test the runtime applies before it loads a
+        shipped module (inputs hash of the current sources and expressions, SymPy and Numba
+        versions, the file's own hash): seconds instead of the ~50 s of SymPy a derivation takes.
 
     Returns
     -------
@@ -89,8 +95,8 @@ def generate_builtins(directory: str | os.PathLike[str] | None = None, check: bo
         path = d / f"{name}.py"
         if check:  # a file that is not current for its inputs differs: said without deriving it
             status = module_status(path, es) if es else file_status(path, chain_inputs_hash())
-            if status != "ok":
-                out[str(path)] = status if status in ("missing", "corrupt", "toolchain") else "stale"
+            if status != "ok" or not derive:
+                out[str(path)] = status if status in ("ok", "missing", "corrupt", "toolchain") else "stale"
                 continue
         text = _builtin_source(es)
         old = path.read_text(encoding="utf-8") if path.exists() else None

@@ -192,9 +192,9 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         "    for i in range(ilo, ihi):",
         "        k = pid[i]",
     ]
-    # One call of each row kernel, after the pieces of its kind computed their u parts: LLVM then
-    # inlines (optimises, assembles) the row's SIMD loop once, not once per piece (the banana's
-    # bending_dp_grid, four pieces of one kind: 10.6 s of compilation before, ~6 s after).
+    # One call of each row kernel, after the pieces of its kind computed their u parts: the row's SIMD
+    # loop stands once in the driver, not once per piece (for the banana's bending_dp_grid this made no
+    # measurable difference to its 11 s of compilation, which is Numba typing the row, not LLVM).
     for n, z in enumerate(variants):
         tag = "z" if z else "g"
         ks = [k for k, p in enumerate(es.pieces) if u3_zero(p) == z]

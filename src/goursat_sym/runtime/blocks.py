@@ -41,6 +41,9 @@ PAD = 16
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
+#: The message of the IndexError of :func:`block_piece` (a piece id outside [0, npieces)).
+BAD_PIECE = "piece id out of range"
+
 
 @njit(**_OPTS)
 def block_piece(pid, c, m, npieces):
@@ -51,7 +54,7 @@ def block_piece(pid, c, m, npieces):
     if pid.shape[0] == 1:
         k = pid[0]
         if k < 0 or k >= npieces:
-            raise IndexError("piece id out of range")
+            raise IndexError(BAD_PIECE)
         return k
     k = pid[c]
     same = True
@@ -61,7 +64,7 @@ def block_piece(pid, c, m, npieces):
         same &= x == k
         bad |= (x < 0) | (x >= npieces)
     if bad:
-        raise IndexError("piece id out of range")
+        raise IndexError(BAD_PIECE)
     return k if same else -1
 
 
@@ -104,18 +107,31 @@ def scatter(buf, out, c, idx, cnt):
 
 @njit(**_OPTS)
 def _counts(x, loc_f, loc_i):
-    """The junctions at or below x (its piece id) and the sign flips at or below x (see :func:`locate_block`)."""
+    """``(p, b, f)``: the junctions at or below x (its piece id), the breakpoints at or below x and the sign
+    flips among them: the one lookup of :func:`locate_block` and :func:`locate_point`.
+
+    Branch-free adds over the tables' entries up to their +inf padding (the tables are sorted).
+    """
     p = 0
     for j in range(PAD):
         if loc_f[j] == np.inf:
             break
         p += x >= loc_f[j]
+    b = 0
     f = 0
     for j in range(PAD):
         if loc_f[PAD + j] == np.inf:
             break
-        f += (loc_i[j] != 0) and x >= loc_f[PAD + j]
-    return p, f
+        below = x >= loc_f[PAD + j]
+        b += below
+        f += (loc_i[j] != 0) and below
+    return p, b, f
+
+
+@njit(**_OPTS)
+def _sign(loc_f, f):
+    """The panel sign after f flips: the first panel's sign, times -1 per flip."""
+    return loc_f[2 * PAD] * (1.0 - 2.0 * (f % 2))
 
 
 @njit(**_OPTS)
@@ -135,18 +151,18 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     """
     s0 = loc_f[2 * PAD]
     if u.shape[0] == 1:
-        p, f = _counts(u[0], loc_f, loc_i)
-        _fill(p, s0 * (1.0 - 2.0 * (f % 2)), m, pid, sign)
+        p, _, f = _counts(u[0], loc_f, loc_i)
+        _fill(p, _sign(loc_f, f), m, pid, sign)
         return
     x = u[c : c + m]
     lo = hi = x[0] if m > 0 else 0.0
     for t in range(m):  # the block's range (a vectorised pass)
         lo = min(lo, x[t])
         hi = max(hi, x[t])
-    p_lo, f_lo = _counts(lo, loc_f, loc_i)
-    p_hi, f_hi = _counts(hi, loc_f, loc_i)
+    p_lo, _, f_lo = _counts(lo, loc_f, loc_i)
+    p_hi, _, f_hi = _counts(hi, loc_f, loc_i)
     if p_lo == p_hi and f_lo == f_hi:  # no junction nor flip inside: one piece and one sign for the block
-        _fill(p_lo, s0 * (1.0 - 2.0 * (f_lo % 2)), m, pid, sign)
+        _fill(p_lo, _sign(loc_f, f_lo), m, pid, sign)
         return
     for t in range(m):
         pid[t] = 0
@@ -184,27 +200,17 @@ def locate_point(x, loc_f, loc_i):
     [lo, hi) has the same pair (no junction nor breakpoint lies in it; for x
     not a number the interval is empty), so a point-by-point driver calls
     this only when its point leaves the interval of the last one: once per
-    piece and panel for sorted input.  Scalar loops that stop at the first
-    table entry above x: nothing for LLVM to vectorise, so the ~100 lines of
+    piece and panel for sorted input.  The lookup is :func:`locate_block`'s
+    (``_counts``: scalar loops over the short tables), nothing for LLVM to
+    vectorise, so the ~100 lines of
     LLVM IR it adds to every libm driver that inlines it stay ~100 lines
     (:func:`locate_block`'s vectorised passes are ~10^4 lines at -O3, which
     every driver linking it optimises and assembles again: ~0.8 s of
     compilation per driver).
     """
-    p = 0
-    while p < PAD and loc_f[p] != np.inf and x >= loc_f[p]:
-        p += 1
-    lo = loc_f[p - 1] if p > 0 else -np.inf
-    hi = loc_f[p] if p < PAD else np.inf
-    j = 0
-    f = 0
-    while j < PAD and loc_f[PAD + j] != np.inf and x >= loc_f[PAD + j]:
-        f += loc_i[j] != 0
-        j += 1
-    if j > 0:
-        lo = max(lo, loc_f[PAD + j - 1])
-    if j < PAD:
-        hi = min(hi, loc_f[PAD + j])
+    p, b, f = _counts(x, loc_f, loc_i)
+    lo = max(loc_f[p - 1] if p > 0 else -np.inf, loc_f[PAD + b - 1] if b > 0 else -np.inf)
+    hi = min(loc_f[p] if p < PAD else np.inf, loc_f[PAD + b] if b < PAD else np.inf)
     if not (x >= lo and x < hi):  # x not a number: an empty interval, so the next point locates again
         lo, hi = np.inf, -np.inf
-    return p, loc_f[2 * PAD] * (1.0 - 2.0 * (f % 2)), lo, hi
+    return p, _sign(loc_f, f), lo, hi

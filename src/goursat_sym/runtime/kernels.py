@@ -35,15 +35,13 @@ from ..kernelspec import (
     family_outputs,
 )
 from ..progress import stage
+from .blocks import BAD_PIECE
 from .jet_chain import chained_grid, chained_rows
 
 __all__ = ["Kernels"]
 
 #: "No location tables": the drivers read pid and eps / tau.
 _NO_LOCATOR = (np.empty(0, dtype=np.float64), np.empty(0, dtype=np.int64))
-
-#: The message of the IndexError a driver raises for a piece id out of range (:func:`.blocks.block_piece`).
-_BAD_PIECE = "piece id out of range"
 
 #: Fewest points for the vectorised driver of a vectorised family: below it the libm point-by-point driver runs
 #: (it compiles in a third of the time, and on fewer points the SIMD loop would save under 0.3 ms), so a
@@ -298,7 +296,7 @@ class Kernels:
             try:
                 st = int(fn(*arrays, params, out, lo, hi, *loc))
             except IndexError as exc:
-                if _BAD_PIECE not in str(exc):
+                if BAD_PIECE not in str(exc):
                     raise  # not the drivers' piece-id check (blocks.block_piece): a real error, unchanged
                 raise KernelError(
                     f"pid: expected piece ids in [0, {getattr(self.module, 'N_PIECES', '?')}), got "

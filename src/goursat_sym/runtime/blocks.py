@@ -107,25 +107,18 @@ def scatter(buf, out, c, idx, cnt):
 
 @njit(**_OPTS)
 def _counts(x, loc_f, loc_i):
-    """``(p, b, f)``: the junctions at or below x (its piece id), the breakpoints at or below x and the sign
-    flips among them: the one lookup of :func:`locate_block` and :func:`locate_point`.
-
-    Branch-free adds over the tables' entries up to their +inf padding (the tables are sorted).
-    """
+    """The junctions at or below x (its piece id) and the sign flips at or below x (see :func:`locate_block`)."""
     p = 0
     for j in range(PAD):
         if loc_f[j] == np.inf:
             break
         p += x >= loc_f[j]
-    b = 0
     f = 0
     for j in range(PAD):
         if loc_f[PAD + j] == np.inf:
             break
-        below = x >= loc_f[PAD + j]
-        b += below
-        f += (loc_i[j] != 0) and below
-    return p, b, f
+        f += (loc_i[j] != 0) and x >= loc_f[PAD + j]
+    return p, f
 
 
 @njit(**_OPTS)
@@ -151,7 +144,7 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     """
     s0 = loc_f[2 * PAD]
     if u.shape[0] == 1:
-        p, _, f = _counts(u[0], loc_f, loc_i)
+        p, f = _counts(u[0], loc_f, loc_i)
         _fill(p, _sign(loc_f, f), m, pid, sign)
         return
     x = u[c : c + m]
@@ -159,8 +152,8 @@ def locate_block(u, c, m, loc_f, loc_i, pid, sign):
     for t in range(m):  # the block's range (a vectorised pass)
         lo = min(lo, x[t])
         hi = max(hi, x[t])
-    p_lo, _, f_lo = _counts(lo, loc_f, loc_i)
-    p_hi, _, f_hi = _counts(hi, loc_f, loc_i)
+    p_lo, f_lo = _counts(lo, loc_f, loc_i)
+    p_hi, f_hi = _counts(hi, loc_f, loc_i)
     if p_lo == p_hi and f_lo == f_hi:  # no junction nor flip inside: one piece and one sign for the block
         _fill(p_lo, _sign(loc_f, f_lo), m, pid, sign)
         return
@@ -200,17 +193,29 @@ def locate_point(x, loc_f, loc_i):
     [lo, hi) has the same pair (no junction nor breakpoint lies in it; for x
     not a number the interval is empty), so a point-by-point driver calls
     this only when its point leaves the interval of the last one: once per
-    piece and panel for sorted input.  The lookup is :func:`locate_block`'s
-    (``_counts``: scalar loops over the short tables), nothing for LLVM to
+    piece and panel for sorted input.  Its own scans stop at the first table
+    entry above x (``_counts``'s full passes cost twice as much per lookup on
+    random points: 45 against 24 ns), and there is nothing for LLVM to
     vectorise, so the ~100 lines of
     LLVM IR it adds to every libm driver that inlines it stay ~100 lines
     (:func:`locate_block`'s vectorised passes are ~10^4 lines at -O3, which
     every driver linking it optimises and assembles again: ~0.8 s of
     compilation per driver).
     """
-    p, b, f = _counts(x, loc_f, loc_i)
-    lo = max(loc_f[p - 1] if p > 0 else -np.inf, loc_f[PAD + b - 1] if b > 0 else -np.inf)
-    hi = min(loc_f[p] if p < PAD else np.inf, loc_f[PAD + b] if b < PAD else np.inf)
+    p = 0
+    while p < PAD and loc_f[p] != np.inf and x >= loc_f[p]:
+        p += 1
+    lo = loc_f[p - 1] if p > 0 else -np.inf
+    hi = loc_f[p] if p < PAD else np.inf
+    j = 0
+    f = 0
+    while j < PAD and loc_f[PAD + j] != np.inf and x >= loc_f[PAD + j]:
+        f += loc_i[j] != 0
+        j += 1
+    if j > 0:
+        lo = max(lo, loc_f[PAD + j - 1])
+    if j < PAD:
+        hi = min(hi, loc_f[PAD + j])
     if not (x >= lo and x < hi):  # x not a number: an empty interval, so the next point locates again
         lo, hi = np.inf, -np.inf
     return p, _sign(loc_f, f), lo, hi

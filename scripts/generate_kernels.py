@@ -95,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--derive", action="store_true", help="with --check: derive each file and compare its text")
     ap.add_argument("--out", default=None, help="target directory (default: the repository's generated/)")
     args = ap.parse_args(argv)
+    if args.derive and not args.check:
+        ap.error("--derive compares, so it needs --check; add --check")
     t0 = time.perf_counter()
     status = generate_builtins(args.out, check=args.check, derive=args.derive)
     bad = {p: s for p, s in status.items() if s not in ("ok", "written")}

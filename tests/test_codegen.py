@@ -36,12 +36,32 @@ def test_generated_dir_is_up_to_date(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_cli_generate_check_passes_on_the_committed_tree(capsys: pytest.CaptureFixture[str]) -> None:
-    """``goursat-sym generate --check`` on generated/ (beside the test above: its derivation is cached here)."""
+    """``goursat-sym generate --check --derive`` on generated/ (beside the test above: its derivation is cached)."""
     from goursat_sym.app.cli import main
 
-    assert main(["generate", "--check"]) == 0
+    assert main(["generate", "--check", "--derive"]) == 0
     out = capsys.readouterr().out
     assert out.count("ok ") == len(list((ROOT / "generated").glob("[a-z]*.py"))) == 3
+
+
+def test_cli_generate_check_reads_the_headers(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
+    """``goursat-sym generate --check`` stops at the headers (derivation made to fail: still ok); ``--derive``
+    alone is refused with exit 2, as the script refuses it."""
+    import goursat_sym.model.families as families
+    from goursat_sym.app.cli import main
+
+    def no_derivation(es):
+        raise AssertionError("derived")
+
+    monkeypatch.setattr(families, "_builtin_source", no_derivation)
+    assert main(["generate", "--check"]) == 0
+    assert capsys.readouterr().out.count("ok ") == 3
+    assert main(["generate", "--derive"]) == 2
+    assert "needs --check" in capsys.readouterr().err
+    script = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "generate_kernels.py"), "--derive"], capture_output=True, text=True
+    )
+    assert script.returncode == 2 and "needs --check" in script.stderr
 
 
 @pytest.mark.slow

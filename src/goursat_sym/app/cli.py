@@ -112,7 +112,10 @@ def _cmd_generate(a: argparse.Namespace) -> int:
         return 0
     from ..model.families import generate_builtins
 
-    status = generate_builtins(a.out, check=a.check)
+    if a.derive and not a.check:
+        print("goursat-sym generate: --derive compares, so it needs --check; add --check.", file=sys.stderr)
+        return 2
+    status = generate_builtins(a.out, check=a.check, derive=a.derive)
     bad = [(p, st) for p, st in status.items() if st not in ("ok", "written")]
     for p, st in status.items():
         print(f"{st:8s} {p}")
@@ -373,7 +376,14 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("generate", help="generate kernels (built-ins, or a scene's surface)")
     g.add_argument("scene", nargs="?", help="scene whose user surface to generate (default: the built-ins)")
-    g.add_argument("--check", action="store_true", help="exit 1 if generated/ is stale")
+    g.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if generated/ is stale, from each file's header (what the runtime checks before it loads one)",
+    )
+    g.add_argument(
+        "--derive", action="store_true", help="with --check: also derive each file again and compare its text (~1 min)"
+    )
     g.add_argument("--out", default=None, help="directory for the built-ins (default: generated/)")
     g.set_defaults(fn=_cmd_generate)
     v = sub.add_parser("verify", help="symbolic isometry proof (--mesh: edge/area changes of the mesh)")

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from types import ModuleType
 
+import numba
 import numpy as np
 import pytest
 
@@ -54,6 +56,19 @@ def _rows(k: Kernels, family: str, params: np.ndarray, x: dict[str, np.ndarray])
     kw = {} if fam.axis == "v" else {"pid": x["pid"]}
     rows, _ = k.rows(family, params, *(x[a] for a in fam.args), **kw)
     return dict(zip(k.outputs(family), rows))
+
+
+def _interpreted(path: Path, sha: str, family: str) -> ModuleType:
+    """The generated module at ``path`` run by the Python interpreter: ``numba.njit`` is off while it is imported.
+
+    A reference computed from the same source without Numba's compiler (and without the minute it takes to
+    compile a surface's gradient families); the runtime's own compiled helpers are called as they are.
+    """
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(numba.config, "DISABLE_JIT", True)
+        mod = loader.import_family_module(path, sha, family)
+    assert not hasattr(getattr(mod, family), "overloads")  # a Python function, not a dispatcher
+    return mod
 
 
 def _richardson(f, x0: float, step: float) -> np.ndarray:
@@ -202,7 +217,7 @@ def test_chained_families_equal_kernels_generated_for_the_surface(u3: str, tmp_p
     cs, x = s.compiled, _points(s)
     es = replace(s.expression_set, families=CHAINED_FAMILIES, name="reference")
     path = generate(es, tmp_path)
-    ref = Kernels(loader.import_family_module(path, inputs_hash(es), "bending_dp"))
+    ref = Kernels(_interpreted(path, inputs_hash(es), "bending_dp"))
     for family in CHAINED_FAMILIES:
         assert cs.kernels.outputs(family) == ref.outputs(family)
         got = _rows(cs.kernels, family, cs.param_values, x)

@@ -137,6 +137,29 @@ def test_a_line_before_end_of_header_in_generated_is_refused_without_running(
     assert not marker.exists()
 
 
+def test_a_builtin_found_again_is_not_hashed_again_and_an_edit_of_the_same_size_is_seen(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """find_builtin keeps its answer for the bytes it checked: the same bytes are not hashed again, and one
+    byte edited in place (same size, same second) is found corrupt: the bytes are compared, not the stat."""
+    gen = tmp_path / "generated"
+    gen.mkdir()
+    path = gen / "banana_circle.py"
+    shutil.copy(ROOT / "generated" / path.name, path)
+    key, sha = store.header_field(path.read_text(), "text-key"), store.header_field(path.read_text(), "inputs-sha256")
+    monkeypatch.setattr(store, "generated_dir", lambda: gen)
+    assert store.find_builtin("banana_circle", key) == (path, sha)
+    with monkeypatch.context() as m:
+        m.setattr(store, "_status_of", lambda data, sha: pytest.fail("hashed again"))
+        assert store.find_builtin("banana_circle", key) == (path, sha)
+    data = path.read_bytes()
+    path.write_bytes(data.replace(b"DO NOT EDIT", b"do not edit", 1))
+    assert path.stat().st_size == len(data)
+    assert store.find_builtin("banana_circle", key) is None
+    path.write_bytes(data)
+    assert store.find_builtin("banana_circle", key) == (path, sha)
+
+
 @pytest.mark.slow
 def test_a_payload_in_generated_is_replaced_by_a_regenerated_copy(
     tmp_path: Path, cache: Path, monkeypatch: pytest.MonkeyPatch

@@ -294,6 +294,10 @@ def ensure_family(es: ExpressionSet, module: Path, family: str, part: str = "lib
     return ensure_family_source(es, module, family, part)[0]
 
 
+#: find_builtin's answers: (path, text key) -> (the bytes it checked, the answer).
+_BUILTIN_FOUND: dict[tuple[str, str], tuple[bytes, tuple[Path, str] | None]] = {}
+
+
 def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:
     """(path, inputs hash) of ``generated/<name>.py`` if its header carries ``text_key`` and the file is usable.
 
@@ -302,9 +306,23 @@ def find_builtin(name: str, text_key: str) -> tuple[Path, str] | None:
     inputs hash is the one SymPy would compute; the file hash and the versions
     are checked as always.  Anything else: None (the caller takes the SymPy
     route, which warns about a damaged file as :func:`ensure_module` does).
+
+    The file is read on every call; bytes equal to those checked before get the same answer
+    without hashing them again (a family's sweep builds thousands of members of one built-in:
+    the SHA-256 of its ~0.7 MB was about 0.4 ms per member, the comparison is about 0.03 ms).
     """
     path = generated_dir() / f"{name}.py"
     data = _read(path)
+    kept = _BUILTIN_FOUND.get((str(path), text_key))
+    if kept is not None and data is not None and kept[0] == data:
+        return kept[1]
+    found = _found(path, data, text_key)
+    if data:
+        _BUILTIN_FOUND[(str(path), text_key)] = (data, found)
+    return found
+
+
+def _found(path: Path, data: bytes | None, text_key: str) -> tuple[Path, str] | None:
     if not data or header_field(data, "text-key") != text_key:
         return None
     sha = header_field(data, "inputs-sha256")

@@ -73,9 +73,8 @@ def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: Pie
             return float(_profile_values(kernels, params, np.array([x]), np.array([k]))[0, 4])
 
         s = np.where(tiny, 0.0, np.sign(w))
-        for i in range(_SCAN - 1):
-            if s[i] * s[i + 1] < 0:
-                zeros.append(brentq(wfun, uu[i], uu[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps))
+        for i in np.flatnonzero(s[:-1] * s[1:] < 0):
+            zeros.append(brentq(wfun, uu[i], uu[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps))
         prev_end = (b, float(w[-1]) if not tiny[-1] else 0.0)
     zeros.sort()
     out: list[float] = []

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import goursat_sym as gs
+from goursat_sym.errors import KernelError
 from goursat_sym.model.families import banana_surface
 from goursat_sym.runtime import fields
 from goursat_sym.runtime.locate import locator, points
@@ -135,6 +136,26 @@ def test_an_index_error_that_is_not_a_piece_id_reaches_the_caller() -> None:
     )
     with pytest.raises(IndexError, match="tuple index"):
         Kernels(module).rows("curvature", np.empty(0), np.ones(5000), np.zeros(5000), 0.1, 1.0, pid=0)
+
+
+def test_at_point_is_rows_at_one_point_bit_for_bit(banana) -> None:
+    """``Kernels.at_point`` (the root finders' one-point call) gives the doubles of ``rows``, for a family along u
+    (one closure per piece) and one along v; its arguments are checked once, when it is made."""
+    c = banana.compiled
+    k, p = c.kernels, c.param_values
+    for pid, (a, b) in enumerate(c.piece_ranges):
+        f = k.at_point("profile", p, pid=pid)
+        for x in np.linspace(a, b, 7):
+            assert np.array_equal(f(x), k.rows("profile", p, np.array([x]), pid=np.array([pid]))[0][:, 0])
+    g = k.at_point("meridian", p, 0.3)
+    for v in np.linspace(*c.v_range, 5):
+        assert np.array_equal(g(v), k.rows("meridian", p, np.array([v]), np.array([0.3]))[0][:, 0])
+    with pytest.raises(KernelError, match=r"piece ids in \[0, 3\)"):
+        k.at_point("profile", p, pid=3)
+    with pytest.raises(KernelError, match="expected a piece id"):
+        k.at_point("profile", p)
+    with pytest.raises(KernelError, match=r"expected values of \['h'\] after the point's 'v', got 0"):
+        k.at_point("meridian", p)
 
 
 def test_grid_threads_are_bit_identical(banana) -> None:

@@ -99,10 +99,17 @@ def from_kernels(kernels: Kernels, params: np.ndarray) -> tuple[PieceValues, Mer
     cols = [kernels.column("profile", c) for c in ("U1", "U2", "U3", "U1_1", "U2_1")]
     mcols = [kernels.column("meridian", c) for c in ("V1", "V2_1", "V2")]
 
+    at_point: dict[int, Callable[[float], np.ndarray]] = {}  # piece -> its one-point profile (root finders)
+
     def piece_values(k: int, x: Any) -> Sequence[Any]:
-        xx = np.atleast_1d(np.asarray(x, dtype=np.float64))
+        if np.ndim(x) == 0:
+            if k not in at_point:
+                at_point[k] = kernels.at_point("profile", params, pid=k)
+            row = at_point[k](float(x))
+            return [float(row[c]) for c in cols]
+        xx = np.asarray(x, dtype=np.float64)
         out = kernels("profile", params, xx, pid=np.full(xx.shape, k, dtype=np.int64))
-        return [out[:, c] if np.ndim(x) else float(out[0, c]) for c in cols]
+        return [out[:, c] for c in cols]
 
     def meridian_values(x: np.ndarray) -> Sequence[Any]:
         out = kernels("meridian", params, x, np.zeros_like(x))

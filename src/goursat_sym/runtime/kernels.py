@@ -242,6 +242,58 @@ class Kernels:
         """
         return self.rows(family, params, *args, pid=pid, threads=threads)[0].T
 
+    def at_point(
+        self, family: str, params: np.ndarray, *args: float, pid: int | None = None
+    ) -> Callable[[float], np.ndarray]:
+        """``f(x)``: the outputs of ``family`` at one point whose first argument is ``x``, shape (n_outputs,).
+
+        For scalar root finders, which call it about 10 times per root and 10^5 times in a family's
+        sweep: the arguments are checked and the arrays made once, and each call runs the libm driver
+        on them, about 1.5 us against about 13 us through :meth:`rows` (the same values, bit for bit).
+        ``args`` are the family's other arguments (fixed scalars), ``pid`` the piece (families along
+        u).  One caller at a time: ``f`` reuses its arrays.
+
+        Examples
+        --------
+        >>> import goursat_sym as gs
+        >>> cs = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94).surface.compiled
+        >>> w = cs.kernels.at_point("profile", cs.param_values, pid=0)
+        >>> bool(w(0.3)[cs.kernels.column("profile", "w")] == cs.kernels("profile", cs.param_values, 0.3, pid=0)[0, 4])
+        True
+        """
+        self._require(family)
+        fam = FAMILIES[family]
+        if self._chains(family):
+            raise KernelError(
+                f"at_point({family!r}): expected a family the module holds, got one computed by the chain rule. "
+                "Use rows(...) for it."
+            )
+        if len(args) != len(fam.args) - 1:
+            raise KernelError(
+                f"at_point({family!r}): expected values of {list(fam.args[1:])} after the point's "
+                f"{fam.args[0]!r}, got {len(args)} value(s). Pass them as scalars: at_point(family, params, ...)."
+            )
+        p = _frozen(params)
+        fn = self._driver(family, "_exact" if fam.vectorised else "")
+        x = np.zeros(1)
+        arrays = [x, *(np.full(1, a, dtype=np.float64) for a in args)]
+        loc: tuple[np.ndarray, ...] = ()
+        if fam.axis != "v":
+            if pid is None:
+                raise KernelError(f"pid: expected a piece id for family {family!r}, got None. Pass pid=...")
+            pids = np.full(1, pid, dtype=np.int64)
+            self._check_pid(pids)
+            arrays.insert(0, pids)
+            loc = _NO_LOCATOR
+        out = np.empty((len(self.outputs(family)), 1), dtype=np.float64)
+
+        def f(value: float) -> np.ndarray:
+            x[0] = value
+            fn(*arrays, p, out, 0, 1, *loc)
+            return out[:, 0].copy()
+
+        return f
+
     def rows(
         self,
         family: str,

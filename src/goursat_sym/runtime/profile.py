@@ -15,6 +15,7 @@ knots less than pi/2 apart.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,8 +70,10 @@ def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: Pie
         if prev_end is not None and not tiny[0] and prev_end[1] * w[0] < 0:
             zeros.append(a)
 
-        def wfun(x: float, k: int = k) -> float:
-            return float(_profile_values(kernels, params, np.array([x]), np.array([k]))[0, 4])
+        at = kernels.at_point("profile", params, pid=k)
+
+        def wfun(x: float, at: Callable[[float], np.ndarray] = at) -> float:
+            return float(at(x)[4])
 
         s = np.where(tiny, 0.0, np.sign(w))
         for i in np.flatnonzero(s[:-1] * s[1:] < 0):

@@ -276,7 +276,7 @@ class Kernels:
         p = _frozen(params)
         fn = self._driver(family, "_exact" if fam.vectorised else "")
         x = np.zeros(1)
-        arrays = [x, *(np.full(1, a, dtype=np.float64) for a in args)]
+        arrays: list[np.ndarray] = [x, *(np.full(1, a, dtype=np.float64) for a in args)]
         loc: tuple[np.ndarray, ...] = ()
         if fam.axis != "v":
             if pid is None:

@@ -49,6 +49,7 @@ from numba.core.dispatcher import Dispatcher
 from ..cachedir import FILE_MODE, cache_dir, check_tree, private_dir
 from ..errors import KernelCacheWarning
 from ..warn import warn
+from . import typing_memo
 
 __all__ = ["KernelCacheLocator", "install", "njit", "guard", "guard_module", "register_source", "numba_dir"]
 
@@ -101,7 +102,12 @@ class KernelCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLo
 
 
 def install() -> None:
-    """Put :class:`KernelCacheLocator` first in Numba's cache locators (once; it declines other functions)."""
+    """Put :class:`KernelCacheLocator` first in Numba's cache locators (once; it declines other functions).
+
+    Also installs :mod:`.typing_memo` (the typing of built-in scalar operations resolved once), so
+    that whatever compiles goursat_sym's kernels has it.
+    """
+    typing_memo.install()
     classes = caching.CacheImpl._locator_classes
     if KernelCacheLocator not in classes:
         classes.insert(0, KernelCacheLocator)

@@ -129,8 +129,6 @@ LONGEST: tuple[str, ...] = (
     "tests/test_cache_security.py::test_read_only_home_and_site_packages_do_not_matter",
     "tests/test_startup.py::test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize",
     "tests/test_bench.py::test_bench_scene_cost_script_measures_a_user_surface",
-    "tests/test_codegen.py::test_check_script_flags_an_edited_file",
-    "tests/test_error_catalogue.py::test_bad_input[cli-generated-corrupt]",
     "tests/test_jet_chain.py::test_a_new_surface_generates_only_its_jet_families",
     "tests/test_startup.py::test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise",
     "tests/test_startup.py::test_a_tampered_module_or_index_entry_found_by_text_is_not_used",

@@ -228,3 +228,32 @@ def test_saddle_curvatures_against_finite_differences_of_points() -> None:
         # one-sided second difference at the end has O(du) error: compare to 1e-3 relative
         assert abs(Suu @ n / (Su @ Su) - km) < 1e-3 * abs(km)
         assert abs(Svv @ n / (Sv @ Sv) - kl) < 1e-6 * abs(kl)
+
+
+@pytest.mark.parametrize("pars", [THREE, FIG4])
+def test_a_tangent_shell_closes_at_the_end_of_C2_on_one_surface_fewer(pars: tuple, monkeypatch) -> None:
+    """fold="tangent": the surface ending at C2's end is built first and is the shell's (2 surfaces, not 3);
+    the same u_cl0, folds and shape as the route that continues C2 past its end and checks there."""
+    import sys
+
+    module = sys.modules[Banana.__module__]
+    built: list[float | None] = []
+    make = module.banana_surface
+
+    def counted(*args, **kw):
+        built.append(kw.get("u_end"))
+        return make(*args, **kw)
+
+    monkeypatch.setattr(module, "banana_surface", counted)
+    sh = Banana(*pars, fold="tangent")
+    assert len(built) == 2 and sh.u_cl0 == sh.u_arc_end == built[1]
+    R2 = (2 * math.sin(sh.alpha1) / math.sin(sh.alpha2) - 1) * sh.R1
+    ext = make(*pars, folds=sh.folds, u_end=sh.u_arc_end + 0.999 * math.pi * R2)  # the continued profile
+    assert sh._closes_at_end(ext)
+    uu = np.linspace(0.0, sh.u_arc_end, 9)
+    assert np.array_equal(
+        sh.surface.points(uu, 0.3, 0.2), make(*pars, folds=sh.folds, u_end=sh.u_cl0).points(uu, 0.3, 0.2)
+    )
+    built.clear()
+    Banana(*pars, fold="jun1")
+    assert len(built) == 3  # other folds: C2 continued first, then the shell's surface

@@ -199,8 +199,8 @@ class Banana:
         self.fold = fold
         with _fields({"fold": "fold", "folds": "fold", "u_end": "fold"}):  # the folds and u_cl0 follow the fold
             folds = self._fold_positions(base)
-            self.u_cl0 = self._closing_point(args, folds)
-            self.surface = banana_surface(*args, folds=folds, u_end=self.u_cl0)
+            self.u_cl0, closed = self._closing_point(args, folds)
+            self.surface = closed if closed is not None else banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
 
     @cached_property
@@ -240,18 +240,23 @@ class Banana:
 
     def _closing_point(
         self, args: tuple[float, float, float, float, float, float, float], folds: tuple[float, ...]
-    ) -> float:
-        """u_cl,0: the first u > 0 where the rest section returns to y = 0, sin theta^eps(u, 0) = 0 (ERRATA 12).
+    ) -> tuple[float, GoursatSurface | None]:
+        """(u_cl,0, the surface on [0, u_cl,0] if it was built here, else None).
 
-        It is the end of C2 when eps follows sign(w) (tangent folds); otherwise
-        the profile is continued around C2 and the root found with brentq.
+        u_cl,0 is the first u > 0 where the rest section returns to y = 0, sin theta^eps(u, 0) = 0
+        (ERRATA 12). It is the end of C2 when eps follows sign(w) (tangent folds); otherwise
+        the profile is continued around C2 and the root found with brentq.  With tangent folds the
+        surface ending at C2's end is built first and checked: when the section closes there, it is
+        the shell's surface (one surface fewer to build than continuing C2 first).
         """
+        if self.fold == "tangent" and all(f < self.u_arc_end for f in folds):
+            at_end = banana_surface(*args, folds=folds, u_end=self.u_arc_end)
+            if self._closes_at_end(at_end):
+                return self.u_arc_end, at_end
         R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
         ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
-        if abs(math.sin(float(ext.theta(self.u_arc_end, 0.0)))) < 1e-12 and all(f < self.u_arc_end for f in folds):
-            first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
-            if np.all(np.abs(np.sin(ext.theta(first, 0.0))) > 1e-12):
-                return self.u_arc_end
+        if all(f < self.u_arc_end for f in folds) and self._closes_at_end(ext):
+            return self.u_arc_end, None
         u_cl = first_return(ext, 0.0, 8192)
         if u_cl is None:
             raise RangeError(
@@ -259,7 +264,14 @@ class Banana:
                 f"u={ext.u_range[1]:.6g}. Choose another fold position.",  # type: ignore[index]  # not None once built
                 field="fold",
             )
-        return u_cl
+        return u_cl, None
+
+    def _closes_at_end(self, s: GoursatSurface) -> bool:
+        """Whether the rest section of ``s`` is at y = 0 at C2's end and nowhere before (|sin theta| vs 1e-12)."""
+        if abs(math.sin(float(s.theta(self.u_arc_end, 0.0)))) >= 1e-12:
+            return False
+        first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
+        return bool(np.all(np.abs(np.sin(s.theta(first, 0.0))) > 1e-12))
 
     @staticmethod
     def _w_changes_sign(s: GoursatSurface, z: float) -> bool:

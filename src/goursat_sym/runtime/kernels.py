@@ -251,7 +251,9 @@ class Kernels:
         sweep: the arguments are checked and the arrays made once, and each call runs the libm driver
         on them, about 1.5 us against about 13 us through :meth:`rows` (the same values, bit for bit).
         ``args`` are the family's other arguments (fixed scalars), ``pid`` the piece (families along
-        u).  One caller at a time: ``f`` reuses its arrays.
+        u).  One caller at a time: ``f`` reuses its arrays.  Values are returned as the driver writes
+        them, non-finite ones included (:meth:`rows` reports those): a root finder's caller checks
+        what it needs.
 
         Examples
         --------

@@ -43,10 +43,11 @@ Usage
 
 Options: ``--quick``, ``--out PATH`` (default: docs/benchmarks.md of this checkout),
 ``--repeats N`` (timed rounds, best is reported; default 5, 1 with ``--quick``),
-``--seed S``, ``--only start|gradients|design|folds`` (measure that section alone and replace it in ``--out``,
-keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra
+``--seed S``, ``--cache DIR`` (the kernel cache of the in-process sections, kept; default a new
+temporary one, removed), ``--only start|gradients|design|folds`` (measure that section alone and
+replace it in ``--out``, keeping the rest of the file; with ``--quick``, one run per row).  Needs the ``bench`` extra
 (``pip install -e .[bench]``) for SymEngine; without it (or without its LLVM backend) the SymEngine column says "n/a".
-Nothing outside ``--out`` and temporary directories is written, except Numba's
+Nothing outside ``--out``, ``--cache`` and temporary directories is written, except Numba's
 cache of the built-in banana kernels in ``generated/__pycache__`` if it is missing.
 """
 
@@ -71,6 +72,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=None, help="timed rounds, best reported (default 5; quick 1)")
     ap.add_argument("--seed", type=int, default=12345)
     ap.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="kernel cache of the in-process sections, kept (default: a new temporary one, removed); "
+        "the cold-start rows use new empty caches either way",
+    )
+    ap.add_argument(
         "--only",
         choices=tuple(ONLY),
         default=None,
@@ -80,8 +88,10 @@ def main(argv: list[str] | None = None) -> int:
     if a.repeats is not None and a.repeats < 1:
         ap.error("--repeats must be >= 1")
     if a.only is not None:
+        if a.cache is not None:
+            ap.error("--cache is for the whole run; --only measures in the current GOURSAT_SYM_CACHE")
         return run_only(a.only, a.out, quick=a.quick)
-    return run_benchmark(a.out, quick=a.quick, repeats=a.repeats, seed=a.seed)
+    return run_benchmark(a.out, quick=a.quick, repeats=a.repeats, seed=a.seed, cache=a.cache)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -223,8 +224,9 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
     each per test session); splicing a section into a document is checked on the cheapest one below.
     """
     out = tmp_path / "b.md"
+    cache = os.environ["GOURSAT_SYM_CACHE"]  # the run's (conftest.py): kernels its other tests compiled are loaded
     proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out)],
+        [sys.executable, str(SCRIPTS / "bench.py"), "--quick", "--out", str(out), "--cache", cache],
         capture_output=True,
         text=True,
         timeout=1800,
@@ -255,6 +257,7 @@ def test_bench_script_quick_writes_the_document(tmp_path: Path):
     assert "`goursat-sym --help`" in table_rows[0] and ">= 1.6x" in table_rows[-1]
     assert "interpreter start" in table_rows[2] and "exit" in table_rows[2]  # stages of the energy CLI row
     assert "| `opening` | second call |" in section and "| **NO** |" not in section
+    assert "First exact call in the kernel cache given by `--cache`" in _section(text, "## 8. Gradients")
     # section 9: Fig. 4d on exact Jacobians against fsolve on differences, the same feasible R1 values
     section = _section(text, "## 9. Design")
     assert "| fsolve with the exact Jacobian |" in section and "Same feasible R1 values: yes" in section

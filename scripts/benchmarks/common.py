@@ -71,6 +71,9 @@ class Config:
     rss_n: int
     rss_methods: tuple[str, ...]
     profile_n: int
+    #: False when the in-process sections run in a kernel cache the caller gave (``--cache``), which may
+    #: hold compiled kernels already: the rows of first calls say so.
+    fresh_cache: bool = True
 
 
 def make_config(quick: bool, repeats: int | None, seed: int) -> Config:

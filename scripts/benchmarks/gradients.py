@@ -8,8 +8,8 @@ each evaluation on a shell rebuilt at the perturbed values (14 shells and
 energies per gradient, step 1e-5 times max(1, |x|)).  Both are measured in
 interleaved rounds at the same rtol; the reference is the Richardson
 extrapolation of central differences at rtol 1e-13 (steps 1e-4 and 2e-4).
-The first exact call in a fresh cache (deriving and compiling the sensitivity
-kernels) is reported apart.
+The first exact call (in a fresh cache: Numba compiling the shipped gradient
+kernels, nothing derived) is reported apart.
 """
 
 from __future__ import annotations
@@ -99,8 +99,12 @@ def section_gradients(cfg: Config, rep: Report, tmp: str = "") -> None:
         "differences at rtol 1e-13, relative to the largest component.",
         "",
         *table(("rtol", "exact (ms)", "exact error", "differences (ms)", "differences error", "speed-up"), rows),
-        f"First exact call in a fresh cache (SymPy derives and Numba compiles the `bending_dp`, `fold_dp`, "
-        f"`fold_du`, `profile_dp`, `profile_du` kernels): {first:.1f} s; later processes load them from the "
-        "cache.",
+        (
+            f"First exact call in a fresh cache (Numba compiles the shipped gradient kernels of "
+            f"`generated/banana.py`; nothing is derived): {first:.1f} s; later processes load them from the cache."
+            if cfg.fresh_cache
+            else f"First exact call in the kernel cache given by `--cache` (its kernels may be compiled there "
+            f"already): {first:.1f} s."
+        ),
         "",
     )

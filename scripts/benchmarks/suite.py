@@ -12,6 +12,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -126,6 +127,7 @@ def run_benchmark(
     repeats: int | None = None,
     seed: int = 12345,
     progress: bool = True,
+    cache: str | os.PathLike[str] | None = None,
 ) -> int:
     """Run the side-by-side benchmark of goursat_sym against its peers and write the markdown report.
 
@@ -141,6 +143,10 @@ def run_benchmark(
         Seed of the random points.
     progress : bool
         Print a line after each section.
+    cache : path, optional
+        The kernel cache of the in-process sections, kept afterwards (a test run passes its own, so
+        that kernels compiled by its other tests are loaded, not compiled again).  Default: a new
+        temporary one, removed at the end.  The cold-start rows use new empty caches either way.
 
     Returns
     -------
@@ -150,16 +156,18 @@ def run_benchmark(
     Notes
     -----
     The kernels are generated into a new temporary ``GOURSAT_SYM_CACHE`` (never the
-    user's cache), removed at the end; the variable is restored.  Nothing outside
-    ``out`` and temporary directories is written (Numba's cache of the built-in
-    banana kernels goes to the kernel cache's ``numba/`` folder).
+    user's cache), removed at the end, or into ``cache``; the variable is restored.
+    Nothing outside ``out``, ``cache`` and temporary directories is written (Numba's
+    cache of the built-in banana kernels goes to the kernel cache's ``numba/`` folder).
     """
     if repeats is not None and repeats < 1:
         raise ValueError(f"repeats: expected an integer >= 1, got {repeats!r}. Leave it out for the default.")
     cfg = make_config(quick, repeats, seed)
-    cache = tempfile.mkdtemp(prefix="goursat_bench_cache_")
+    if cache is not None:
+        cfg = replace(cfg, fresh_cache=False)
+    folder = str(cache) if cache is not None else tempfile.mkdtemp(prefix="goursat_bench_cache_")
     old = os.environ.get("GOURSAT_SYM_CACHE")
-    os.environ["GOURSAT_SYM_CACHE"] = cache
+    os.environ["GOURSAT_SYM_CACHE"] = folder
     try:
         return run_config(cfg, Path(out), progress=progress)
     finally:
@@ -167,4 +175,5 @@ def run_benchmark(
             os.environ.pop("GOURSAT_SYM_CACHE", None)
         else:
             os.environ["GOURSAT_SYM_CACHE"] = old
-        shutil.rmtree(cache, ignore_errors=True)
+        if cache is None:
+            shutil.rmtree(folder, ignore_errors=True)

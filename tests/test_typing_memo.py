@@ -46,10 +46,20 @@ def test_types_and_call_signatures_are_numbas_own(monkeypatch: pytest.MonkeyPatc
     with monkeypatch.context() as m:
         m.setattr(functions.BaseFunction, "get_call_type", typing_memo._ORIGINAL)
         plain, plain_types, plain_calls = _compiled()
-    before = typing_memo.memo_size()
+    monkeypatch.setattr(typing_memo, "_MEMO", {})  # an empty memo: this compile fills it
     memo, memo_types, memo_calls = _compiled()
-    _, again_types, again_calls = _compiled()  # now every scalar call is found in the memo
-    assert typing_memo.memo_size() >= before
+    kept = dict(typing_memo._MEMO)
+    assert any(f.typing_key is operator.mul and a == (types.float64, types.float64) for f, _, a in kept)
+    original, asked = typing_memo._ORIGINAL, []
+
+    def numba_typing(fnty, context, args, kws):
+        if typing_memo._memoisable(fnty, tuple(args), kws):
+            asked.append(args)
+        return original(fnty, context, args, kws)
+
+    monkeypatch.setattr(typing_memo, "_ORIGINAL", numba_typing)
+    _, again_types, again_calls = _compiled()  # every scalar call is answered by the memo
+    assert asked == [] and typing_memo._MEMO == kept
     assert plain_types == memo_types == again_types
     assert plain_calls == memo_calls == again_calls and len(plain_calls) > 10
     rng = np.random.default_rng(0)

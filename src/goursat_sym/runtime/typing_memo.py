@@ -9,12 +9,13 @@ fifth of their cold compile time.
 :func:`install` wraps ``BaseFunction.get_call_type`` so that a call of a built-in function (from
 the ``operator``, ``math`` or ``builtins`` modules) whose arguments are all plain scalars (float,
 integer or boolean types, no literal types) and no keywords returns the signature found the first
-time for the same function type, typing context and argument types.  Those functions' templates
-are Numba's own, registered when Numba starts, and the first match wins, so the answer cannot
-change within a process; every other call (arrays, literals, user overloads, dispatchers) goes
-through Numba as before.  ``_impl_keys``, which lowering reads, is set by Numba on the first
-resolution as usual.  ``tests/test_typing_memo.py`` checks that the types and call signatures of
-a compiled function are those of Numba alone.
+time for the same function type, typing context and argument types.  The answer cannot go stale:
+a function type's key is its typing key and its tuple of templates, and when more templates are
+registered for a function Numba makes a new type (``BaseFunction.augment``), so a new key.  Every
+other call (arrays, literals, keywords, dispatchers) goes through Numba as before.
+``_impl_keys``, which lowering reads, is set by Numba on the first resolution as usual.
+``tests/test_typing_memo.py`` checks that the types and call signatures of a compiled function are
+those of Numba alone, and that a second compile is answered by the memo.
 """
 
 from __future__ import annotations

@@ -249,13 +249,15 @@ class Banana:
         surface ending at C2's end is built first and checked: when the section closes there, it is
         the shell's surface (one surface fewer to build than continuing C2 first).
         """
-        if self.fold == "tangent" and all(f < self.u_arc_end for f in folds):
+        inside = all(f < self.u_arc_end for f in folds)
+        tangent = self.fold == "tangent"
+        if inside and tangent:
             at_end = banana_surface(*args, folds=folds, u_end=self.u_arc_end)
             if self._closes_at_end(at_end):
                 return self.u_arc_end, at_end
         R2 = (2 * math.sin(self.alpha1) / math.sin(self.alpha2) - 1) * self.R1
         ext = banana_surface(*args, folds=folds, u_end=self.u_arc_end + 0.999 * math.pi * R2)
-        if all(f < self.u_arc_end for f in folds) and self._closes_at_end(ext):
+        if inside and not tangent and self._closes_at_end(ext):  # a tangent shell was checked above
             return self.u_arc_end, None
         u_cl = first_return(ext, 0.0, 8192)
         if u_cl is None:

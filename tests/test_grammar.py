@@ -319,10 +319,13 @@ def _trees(leaves: st.SearchStrategy) -> st.SearchStrategy:
 
 
 def _atan2_max(p: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
-    """atan2(a, b) + Max(a, u); a plain sum where a subtree is zoo, nan or complex (SymPy's Max refuses to compare
-    them: "The argument 'zoo' is not comparable", raised while Hypothesis draws the example)."""
+    """atan2(a, b) + Max(a, u); a plain sum where a subtree is zoo, nan, complex or a number SymPy cannot compare
+    (``cbrt(-3)``, the principal root, has no I in it): SymPy's Max refuses those ("The argument '(-3)**(1/3)' is
+    not comparable", raised while Hypothesis draws the example)."""
     a, b = p
-    if a.has(sp.zoo, sp.nan, sp.I) or b.has(sp.zoo, sp.nan, sp.I):
+    if any(
+        x.has(sp.zoo, sp.nan, sp.I) or x.is_extended_real is False or (x.is_number and not x.is_comparable) for x in p
+    ):
         return a + b
     return sp.atan2(a, b) + sp.Max(a, u)
 

@@ -96,6 +96,39 @@ def test_a_builtin_banana_energy_imports_no_sympy_nor_scipy_optimize(
     assert not list(tmp_path.rglob("*.py")) and not list(tmp_path.rglob("*.json"))
 
 
+_WARM = textwrap.dedent("""
+    import sys
+    import numpy as np
+    import goursat_sym as gs
+    s = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent").surface
+    e = s.total_energy(0.1)
+    before = [m for m in ("numba.np.arraymath", "scipy.linalg") if m in sys.modules]
+    k = s.curvatures(np.linspace(0.5, 5.5, 5000), 0.3, 0.1).K  # a SIMD driver the cache does not hold
+    print(repr(e), before, "numba.np.arraymath" in sys.modules, repr(k.tolist()))
+""")
+
+
+@pytest.mark.slow
+def test_a_warm_process_loads_machine_code_without_numbas_refresh(
+    tmp_path: Path, seed_builtin_numba: Callable[[Path], None]
+) -> None:
+    """Cached kernels are rebuilt with the symbols they link, without Numba's lowering registries (scipy.linalg
+    among them); a compile later in the same process refreshes them and runs, and the values are this process's."""
+    import numpy as np
+
+    import goursat_sym as gs
+
+    s = gs.banana(1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94, fold="tangent").surface
+    e = s.total_energy(0.1)
+    k = s.curvatures(np.linspace(0.5, 5.5, 5000), 0.3, 0.1).K
+    seed_builtin_numba(tmp_path)
+    for path in tmp_path.glob("numba/*/banana.curvature-*.nb[ci]"):  # the SIMD driver: the child compiles it
+        path.unlink()
+    got = _run(_WARM, env={"GOURSAT_SYM_CACHE": str(tmp_path)}).stdout.split(" ", 3)
+    assert got[:3] == [repr(e), "[]", "True"]  # loaded without the registries; the compile imported them
+    assert got[3].strip() == repr(k.tolist())
+
+
 def _entries(cache: Path) -> list[Path]:
     """The text-key entries of the cache index (the other files there mark parsed pieces)."""
     return [p for p in (cache / "index").glob("*.json") if '"module"' in p.read_text()]

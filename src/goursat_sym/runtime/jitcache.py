@@ -28,7 +28,9 @@ calls :func:`guard_module` on each generated module it executes.  The loader
 also records the bytes it executed (:func:`register_source`), which give
 Numba's source stamp, so the stamp is that of the code that runs.  A healthy
 load or save gains a ``try`` and a ``chmod`` per file saved; a damaged file
-costs one failed unpickle, then the usual compile.
+costs one failed unpickle, then the usual compile.  A load registers only the
+symbols the machine code links (:func:`_link_symbols`), not Numba's whole
+lowering registry, which a compile refreshes itself.
 """
 
 from __future__ import annotations
@@ -43,8 +45,10 @@ from types import ModuleType
 from typing import Any
 
 import numba
+import numba.cpython.hashing  # registers the hash secret's symbols (see _link_symbols)
 from numba.core import caching, config
 from numba.core.dispatcher import Dispatcher
+from numba.core.runtime import rtsys
 
 from ..cachedir import FILE_MODE, cache_dir, check_tree, private_dir
 from ..errors import KernelCacheWarning
@@ -135,6 +139,26 @@ def _files(inner: caching.Cache) -> list[Path]:
         return []
 
 
+_LINKED: list[bool] = []
+
+
+def _link_symbols(target_context: Any) -> None:
+    """Register the symbols that cached machine code links, once: what loading needs of Numba's refresh.
+
+    Numba's own ``Cache.load_overload`` refreshes the target context first: it imports and
+    registers every lowering module (scipy.linalg among them), ~0.4 s of a warm process's first
+    call.  Rebuilding cached code needs only the symbols it links: Numba's C helpers and libm
+    (registered when the context is made), the runtime's (NRT, registered here) and the hash
+    secret (``numba.cpython.hashing``, imported here).  Whatever compiles later refreshes then.
+    """
+    if _LINKED:
+        return
+    with _LOCK:
+        if not _LINKED:
+            rtsys.initialize(target_context)
+            _LINKED.append(True)
+
+
 class _GuardedCache(caching._Cache):
     """A dispatcher's Numba cache whose load and save never raise (see the module docstring)."""
 
@@ -159,7 +183,9 @@ class _GuardedCache(caching._Cache):
 
     def load_overload(self, sig: Any, target_context: Any) -> Any:
         try:
-            return self._inner.load_overload(sig, target_context)
+            _link_symbols(target_context)
+            with self._inner._guard_against_spurious_io_errors():
+                return self._inner._load_overload(sig, target_context)
         except Exception as exc:
             removed, kept = [], []
             for path in _files(self._inner):

@@ -102,6 +102,11 @@ def test_default_view_is_one_small_self_contained_file(default_views, mirror) ->
         f"plotly.js {js / 1e6:.2f} MB), {sv.seconds:.2f} s"
     )
     # the whole file, plotly.js included: the page computes the mirror image, the file holds each vertex once
+    from plotly.offline import get_plotlyjs_version
+
+    from goursat_sym.app.view.page import GL3D_VERSION
+
+    assert get_plotlyjs_version() == GL3D_VERSION, "the installed plotly inlines another plotly.js: see pyproject's pin"
     assert 0 < data and sv.size <= DATA_BOUND
     # plotly.js is inlined; nothing is fetched (no script or stylesheet from the network, no MathJax).
     assert "<script src=" not in text and "<link " not in text

@@ -156,6 +156,11 @@ LONGEST: tuple[str, ...] = (
 )
 
 
+#: Tests of :data:`LONGEST` whose parameters share a module fixture that costs more than a case (the first
+#: case derives what the others find): one work unit, all its cases on one worker, instead of one unit a case.
+TOGETHER: frozenset[str] = frozenset({"tests/test_reliability.py::test_builtin_problems_warn_with_the_fix"})
+
+
 def _rank(nodeid: str) -> int:
     """Position of a test in :data:`LONGEST` (its id, its id without parameters, or its file), else after all."""
     for key in (nodeid, nodeid.split("[", 1)[0], nodeid.split("::", 1)[0]):
@@ -192,6 +197,8 @@ def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
 
         def _split_scope(self, nodeid: str) -> str:
             key = nodeid.split("[", 1)[0]
+            if key in TOGETHER:
+                return key
             return nodeid if nodeid in _RANKS or key in _RANKS else nodeid.split("::", 1)[0]
 
     return LongestFirst(config, log)

@@ -8,7 +8,8 @@ d = 10 / R1,0^2, tangent fold, h* = the reference's maximal opening):
   :func:`goursat_sym.app.design.fig4d.constant_opening_exact` (``hybrj`` with the exact Jacobian from
   ``volume(grad=True)`` and ``opening_area(h*, grad=True)``, one shell per point), both with
   the same walk over R1 and the same scan where a solve fails; best wall time of the rounds,
-  and the model calls of one round, counted by wrapping the Banana's methods;
+  and the model calls of one round, counted by wrapping the Banana's methods (``--quick``: one
+  round, the counted one);
 * one solve per feasible R1, from the same start (the previous R1's solution): ``hybrd`` on today's
   two-shell residual, ``hybrd`` on the same residual from one shell (what the exact path evaluates),
   and ``hybrj``: MINPACK's residual and Jacobian calls, wall time (best of the rounds), final residual.
@@ -71,6 +72,15 @@ def _best(fn: Callable[[], Any], rounds: int) -> tuple[float, Any]:
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def _counted(fn: Callable[[], Any]) -> tuple[float, Any, Counter[str]]:
+    """(seconds, result, calls) of one run of ``fn`` under :func:`counting_calls`."""
+    with counting_calls() as counts:
+        t0 = time.perf_counter()
+        out = fn()
+        seconds = time.perf_counter() - t0
+    return seconds, out, counts
 
 
 def _calls(c: Counter[str]) -> str:
@@ -137,12 +147,11 @@ def section_design(cfg: Config, rep: Report, tmp: str) -> None:
     rounds = 1 if cfg.quick else 3
     t0, load0 = time.perf_counter(), os.getloadavg()[0]
     studies.vary_R1_constant_opening(R10)  # warm-up: kernels compiled, caches filled, for both paths
-    with counting_calls() as c_fd:
-        studies.vary_R1_constant_opening(R10)
-    with counting_calls() as c_ex:
-        constant_opening_exact(R10)
-    t_fd, fd = _best(lambda: studies.vary_R1_constant_opening(R10), rounds)
-    t_ex, ex = _best(lambda: constant_opening_exact(R10), rounds)
+    t_fd, fd, c_fd = _counted(lambda: studies.vary_R1_constant_opening(R10))
+    t_ex, ex, c_ex = _counted(lambda: constant_opening_exact(R10))
+    if not cfg.quick:  # quick: the counted runs are the timed ones (the counter adds ~1 us a call)
+        t_fd, fd = _best(lambda: studies.vary_R1_constant_opening(R10), rounds)
+        t_ex, ex = _best(lambda: constant_opening_exact(R10), rounds)
     ok = fd.feasible & ex.feasible
     same = bool(np.array_equal(fd.feasible, ex.feasible))
     d_alpha = float(max(np.max(np.abs(fd.alpha1[ok] - ex.alpha1[ok])), np.max(np.abs(fd.alpha2[ok] - ex.alpha2[ok]))))

@@ -103,10 +103,10 @@ def seed_builtin_numba() -> Callable[[Path], None]:
 #: started last that runs a minute is a minute with one core idle.  Names no longer collected are ignored.
 LONGEST: tuple[str, ...] = (
     "tests/test_bench.py::test_bench_script_quick_writes_the_document",
+    "tests/test_jet_chain.py::test_own_gradient_kernels_replace_the_shared_ones_with_equal_values",
     "tests/test_figures.py::test_reproduce_figures_full",
     "tests/test_cli.py::test_every_builtin_scene_runs_and_every_design_optimizes",
     "tests/test_jet_chain.py::test_chained_families_equal_kernels_generated_for_the_surface",
-    "tests/test_jet_chain.py::test_own_gradient_kernels_replace_the_shared_ones_with_equal_values",
     "tests/test_reliability.py::test_builtin_problems_warn_with_the_fix",
     "tests/test_simd_accuracy.py::test_vectorised_driver_matches_libm_kernel_or_mpmath",
     "tests/test_bad_input_fuzz.py::test_fuzz_fast",

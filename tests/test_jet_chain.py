@@ -209,31 +209,46 @@ def test_read_only_arrays_compile_no_second_signature(surface: gs.GoursatSurface
     assert len(cs.kernels.driver("jets_u").signatures) == 1
 
 
+def _assert_rows_equal(got: dict[str, np.ndarray], want: dict[str, np.ndarray], family: str) -> None:
+    scale = max(np.abs(w).max() for w in want.values())  # a column of rounding noise around 0 has no digits
+    for name, w in want.items():
+        np.testing.assert_allclose(got[name], w, rtol=1e-12, atol=1e-13 * scale + 1e-15, err_msg=family)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("u3", ["c*u", "0"])
-def test_chained_families_equal_kernels_generated_for_the_surface(u3: str, tmp_path: Path) -> None:
-    """Every chained family equals the same family generated into the surface's own module (old route)."""
-    s = gs.GoursatSurface(**{**PARAMS, "U3": u3})
+def test_chained_families_equal_kernels_generated_for_the_surface(tmp_path: Path) -> None:
+    """Every chained family equals the same family generated into the surface's own module (old route), U3 = 0.
+
+    The U3 = c u variant is compared the same way, with the surface's own kernels compiled, in
+    :func:`test_own_gradient_kernels_replace_the_shared_ones_with_equal_values`.
+    """
+    s = gs.GoursatSurface(**{**PARAMS, "U3": "0"})
     cs, x = s.compiled, _points(s)
     es = replace(s.expression_set, families=CHAINED_FAMILIES, name="reference")
     path = generate(es, tmp_path)
     ref = Kernels(_interpreted(path, inputs_hash(es), "bending_dp"))
     for family in CHAINED_FAMILIES:
         assert cs.kernels.outputs(family) == ref.outputs(family)
-        got = _rows(cs.kernels, family, cs.param_values, x)
-        want = _rows(ref, family, cs.param_values, x)
-        scale = max(np.abs(w).max() for w in want.values())  # a column of rounding noise around 0 has no digits
-        for name, w in want.items():
-            np.testing.assert_allclose(got[name], w, rtol=1e-12, atol=1e-13 * scale + 1e-15, err_msg=family)
+        _assert_rows_equal(
+            _rows(cs.kernels, family, cs.param_values, x), _rows(ref, family, cs.param_values, x), family
+        )
 
 
 @pytest.mark.slow
 def test_own_gradient_kernels_replace_the_shared_ones_with_equal_values() -> None:
+    """The surface's own gradient kernels (U3 = c u, U2 with a parameter too) give the shared route's rows and
+    energies: every chained family at 40 points, then the total energy and its gradient."""
     s = gs.GoursatSurface(**{**PARAMS, "U2": "sin(u) + 0.02*b*u"})
+    cs, x = s.compiled, _points(s)
+    mod = cs.kernels.module
+    assert all(getattr(mod, f, None) is None for f in CHAINED_FAMILIES)  # the shared route serves them
+    chained = {f: _rows(cs.kernels, f, cs.param_values, x) for f in CHAINED_FAMILIES}
     shared = s.total_energy(0.3, grad=True)
     assert s.own_gradient_kernels() == CHAINED_FAMILIES
-    mod = s.compiled.kernels.module
     assert all(getattr(mod, f, None) is not None for f in CHAINED_FAMILIES)  # the surface's own now serve
+    for family in CHAINED_FAMILIES:
+        assert cs.kernels.outputs(family) == tuple(chained[family])
+        _assert_rows_equal(_rows(cs.kernels, family, cs.param_values, x), chained[family], family)
     own = s.total_energy(0.3, grad=True)
     assert own[0] == shared[0]
     assert abs(own[1] - shared[1]) <= 1e-12 * abs(shared[1])

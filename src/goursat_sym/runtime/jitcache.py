@@ -139,24 +139,18 @@ def _files(inner: caching.Cache) -> list[Path]:
         return []
 
 
-_LINKED: list[bool] = []
-
-
 def _link_symbols(target_context: Any) -> None:
-    """Register the symbols that cached machine code links, once: what loading needs of Numba's refresh.
+    """Register the symbols that cached machine code links: what loading needs of Numba's refresh.
 
     Numba's own ``Cache.load_overload`` refreshes the target context first: it imports and
     registers every lowering module (scipy.linalg among them), ~0.4 s of a warm process's first
     call.  Rebuilding cached code needs only the symbols it links: Numba's C helpers and libm
-    (registered when the context is made), the runtime's (NRT, registered here) and the hash
-    secret (``numba.cpython.hashing``, imported here).  Whatever compiles later refreshes then.
+    (registered when the context is made), the runtime's (NRT: ``rtsys.initialize``, which does
+    its work once and returns at once afterwards; loads run under Numba's compiler lock) and the
+    hash secret (registered by importing ``numba.cpython.hashing``, at the top of this module).
+    Whatever compiles later refreshes then.
     """
-    if _LINKED:
-        return
-    with _LOCK:
-        if not _LINKED:
-            rtsys.initialize(target_context)
-            _LINKED.append(True)
+    rtsys.initialize(target_context)
 
 
 class _GuardedCache(caching._Cache):

@@ -44,6 +44,8 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "runtime/vecmath.py",
     "symbolic/derive.py",
     "symbolic/difference.py",
+    "symbolic/differentiate.py",
+    "symbolic/treewalk.py",
     "symbolic/expressions.py",
     "symbolic/sensitivity.py",
 )

@@ -13,6 +13,7 @@ from ..kernelspec import FAMILIES, Family, family_outputs
 from ..symbolic import derive, sensitivity
 from ..symbolic.expressions import family_expressions
 from ..symbolic.symbols import as_sympy, u, v
+from ..symbolic.treewalk import free_symbols
 from .hoist import shared_roots
 
 if TYPE_CHECKING:
@@ -69,7 +70,7 @@ def param_lines(exprs: Sequence[sp.Expr], params: tuple[str, ...], indent: str =
 
 def needed_jets(outputs: Sequence[sp.Expr], jets: dict[sp.Symbol, sp.Expr]) -> list[sp.Symbol]:
     """The jet symbols the outputs use, in name order."""
-    return sorted({s for e in outputs for s in e.free_symbols if s in jets}, key=lambda s: s.name)
+    return sorted((s for s in free_symbols(outputs) if s in jets), key=lambda s: s.name)
 
 
 def cse_list(exprs: Sequence[sp.Expr], prefix: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:

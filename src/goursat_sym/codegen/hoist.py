@@ -34,8 +34,10 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Sequence
 
 import sympy as sp
+from sympy.functions.elementary.miscellaneous import MinMaxBase
 
 from ..symbolic.symbols import as_sympy
+from ..symbolic.treewalk import replace
 
 __all__ = ["hoist_constants", "stage_trig", "shared_reciprocals", "shared_roots", "RECIP", "RSQRT"]
 
@@ -162,7 +164,12 @@ def shared_reciprocals(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     def is_neg_power(e: sp.Expr) -> bool:
         return bool(e.is_Pow and e.exp.is_Rational and e.exp.is_negative and (e.exp.q in (1, 2)))
 
-    return [e.replace(is_neg_power, rewrite) for e in out]
+    def rebuild(node: sp.Basic, args: tuple[sp.Basic, ...]) -> sp.Basic:
+        # Max/Min as they are: CSE's rebuild already compared their arguments (factor_terms of each
+        # difference, the dearest step here), and RECIP/RSQRT make no sign known that was not.
+        return node.func(*args, evaluate=False) if isinstance(node, MinMaxBase) else node.func(*args)
+
+    return [replace(e, is_neg_power, rewrite, rebuild) for e in out]
 
 
 def _half_power(e: sp.Expr) -> tuple[sp.Symbol, sp.Rational] | None:

@@ -32,6 +32,7 @@ from ..kernelfile import PLACEHOLDER, seal
 from ..kernelspec import CHAINED_FAMILIES, FAMILIES, GRID_FAMILIES, STATUS_MAYBE_NONFINITE, U_JETS, chain_jets_of
 from ..symbolic import sensitivity
 from ..symbolic.expressions import family_expressions
+from ..symbolic.treewalk import free_symbols
 from .expression_set import GENERATOR_VERSION, chain_inputs_hash
 from .fragments import DECOR, cse_list, ops
 from .grid_driver import _classify
@@ -89,7 +90,7 @@ def family_jets(family: str) -> tuple[str, ...]:
         if FAMILIES[family].wrt == "params":
             used |= {J.name for part in sensitivity.jet_partials(exprs) for J in part}
         else:
-            used |= {s.name for e in exprs for s in e.free_symbols}
+            used |= {s.name for s in free_symbols(exprs)}
     return tuple(sorted(used & allowed))
 
 

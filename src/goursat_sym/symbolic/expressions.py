@@ -28,6 +28,7 @@ from ..kernelspec import ALL_FAMILIES, FAMILIES
 from . import derive, sensitivity
 from .difference import delta_triple
 from .symbols import eps, h
+from .treewalk import replace
 
 __all__ = ["BUILDERS", "Builder", "builder", "family_expressions", "base_outputs"]
 
@@ -284,7 +285,8 @@ def _sqrt_max0(a: sp.Expr) -> sp.Expr:
 
 def _drop_even_sign_powers(expr: sp.Expr) -> sp.Expr:
     """eps**2 = tau**2 = 1, without expanding."""
-    return expr.replace(
+    return replace(
+        expr,
         lambda e: e.is_Pow and e.base in (eps, derive.tau) and e.exp.is_Integer and int(e.exp) % 2 == 0,
         lambda e: sp.Integer(1),
     )

@@ -29,7 +29,9 @@ from functools import cache
 import sympy as sp
 
 from . import derive
+from .differentiate import partial, partials
 from .symbols import h
+from .treewalk import free_symbols, replace
 
 __all__ = [
     "jet_partials",
@@ -55,7 +57,8 @@ class _sqrt_pos(sp.Function):
 
 def _protect(expr: sp.Expr) -> sp.Expr:
     """sqrt(Max(a, 0)) -> _sqrt_pos(a)."""
-    return expr.replace(
+    return replace(
+        expr,
         lambda e: (
             e.is_Pow
             and e.exp == sp.Rational(1, 2)
@@ -69,8 +72,8 @@ def _protect(expr: sp.Expr) -> sp.Expr:
 
 def _restore(expr: sp.Expr) -> sp.Expr:
     """_sqrt_pos(a) -> sqrt(Max(a, 0)) (unevaluated, as :mod:`.expressions` builds it)."""
-    return expr.replace(
-        lambda e: isinstance(e, _sqrt_pos), lambda e: sp.sqrt(sp.Max(e.args[0], sp.Integer(0), evaluate=False))
+    return replace(
+        expr, lambda e: isinstance(e, _sqrt_pos), lambda e: sp.sqrt(sp.Max(e.args[0], sp.Integer(0), evaluate=False))
     )
 
 
@@ -85,8 +88,8 @@ def _partials(outputs: tuple[sp.Expr, ...]) -> tuple[dict[sp.Symbol, sp.Expr], .
     res = []
     for e in outputs:
         pe = _protect(e)
-        used = sorted((s for s in pe.free_symbols if s in jets), key=lambda s: s.name)
-        res.append({J: _restore(sp.diff(pe, J)) for J in used})
+        used = sorted((s for s in free_symbols([pe]) if s in jets), key=lambda s: s.name)
+        res.append({J: _restore(d) for J, d in partials(pe, used).items()})
     return tuple(res)
 
 
@@ -97,7 +100,7 @@ def jet_partials(outputs: Sequence[sp.Expr]) -> tuple[dict[sp.Symbol, sp.Expr], 
 
 def h_derivatives(outputs: Sequence[sp.Expr]) -> list[sp.Expr]:
     """d output / dh at fixed jets (the jets do not depend on h)."""
-    return [_restore(sp.diff(_protect(e), h)) for e in outputs]
+    return [_restore(partial(_protect(e), h)) for e in outputs]
 
 
 def _next_jet(J: sp.Symbol) -> sp.Symbol:

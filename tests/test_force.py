@@ -14,6 +14,7 @@ import subprocess
 import sys
 import textwrap
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -218,17 +219,21 @@ def test_cli_energy_prints_the_force(readme: gs.GoursatSurface, capsys: pytest.C
 
 
 # ------------------------------------------------------------------- mpmath
-def _exact_exprs(s: gs.GoursatSurface, family: str) -> list:
-    """``family``'s outputs on piece 0 in u, v, h, eps, every number an exact rational (the float's value).
+def _exact_function(s: gs.GoursatSurface, family: str) -> Callable[..., list]:
+    """``family``'s outputs on piece 0 as an mpmath function of (u, v, h, eps), every number exact.
 
+    The jets are evaluated from their own expressions, every number an exact rational (the
+    float's value), and passed to the family's expressions in the jets, as the kernels do.
     Floats (parameter values, the 0.3 of U3) would be multiplied out in float precision by
     SymPy, in different ways in different terms: the expressions would then disagree with
-    their own derivative at 1e-16.
+    their own derivative at 1e-16.  (Substituting the jets into the expressions instead
+    gives the same function, but SymPy takes ~4 s a family to rebuild the trees.)
     """
     import sympy as sp
 
     from goursat_sym.codegen.fragments import jet_definitions
     from goursat_sym.symbolic.expressions import family_expressions
+    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     def exact(e: sp.Expr) -> sp.Expr:
         e = e.xreplace({sp.Symbol(n, real=True): sp.Rational(x) for n, x in s.params.items()})
@@ -236,7 +241,11 @@ def _exact_exprs(s: gs.GoursatSurface, family: str) -> list:
 
     piece = s.pieces[0]
     jets = {j: exact(e) for j, e in jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2).items()}
-    return [e.xreplace(jets) for e in family_expressions(family, u3_zero=False)]
+    outputs = family_expressions(family, u3_zero=False)
+    assert {x for e in outputs for x in e.free_symbols} <= {*jets, h, eps}
+    jet_values = sp.lambdify((u, v), list(jets.values()), modules="mpmath")
+    values = sp.lambdify((*jets, h, eps), outputs, modules="mpmath")
+    return lambda uu, vv, hh, ee: values(*jet_values(uu, vv), hh, ee)
 
 
 @pytest.mark.slow
@@ -244,19 +253,23 @@ def _exact_exprs(s: gs.GoursatSurface, family: str) -> list:
 def test_kernels_against_40_digit_mpmath(point: tuple[float, ...]) -> None:
     """bending_dh / normal_dh at (u, v, h, eps) against mpmath on the SymPy expressions, those against mp.diff."""
     import mpmath as mp
-    import sympy as sp
-
-    from goursat_sym.symbolic.symbols import eps, h, u, v
 
     s = _scaled()
     mp.mp.dps = 40
     P = [mp.mpf(x) for x in point]
     args = [np.array([x]) for x in point]
     for family, base in (("bending_dh", "bending"), ("normal_dh", "normal")):
-        exact = sp.lambdify((u, v, h, eps), _exact_exprs(s, family), modules="mpmath")(*P)
-        plain = sp.lambdify((u, v, h, eps), _exact_exprs(s, base), modules="mpmath")
+        exact = _exact_function(s, family)(*P)
+        plain = _exact_function(s, base)
+        at: dict[mp.mpf, list[mp.mpf]] = {}  # every output at each of mp.diff's nodes, evaluated once
+
+        def outputs(x: mp.mpf, at: dict = at, plain: Callable[..., list] = plain) -> list[mp.mpf]:
+            if x not in at:
+                at[x] = plain(P[0], P[1], x, P[3])
+            return at[x]
+
         for k, ref in enumerate(exact):  # the chain rule of expressions.py is the derivative
-            num = mp.diff(lambda x, k=k, f=plain: f(P[0], P[1], x, P[3])[k], P[2])
+            num = mp.diff(lambda x, k=k, outputs=outputs: outputs(x)[k], P[2])
             assert abs(ref - num) <= mp.mpf(10) ** -30 * abs(ref)
         got = s.kernels(family, s.param_values, *args, pid=np.zeros(1, dtype=np.int64))[0]
         for g, ref in zip(got, exact):

@@ -108,9 +108,20 @@ def test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath() -> None:
     jets = jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2)
     syms = [sp.Symbol(n, real=True) for n in ("a", "c")]
     args = [np.array([float(x)]) for x in point]
+    fns: dict = {}  # base -> its lambdified outputs (bending serves two families)
+    at: dict[tuple[str, int, mp.mpf], list[mp.mpf]] = {}  # every output at each of mp.diff's nodes, once
+
+    def outputs(base: str, j: int, x: mp.mpf) -> list[mp.mpf]:
+        if (base, j, x) not in at:
+            vv = [mp.mpf("1.25"), mp.mpf("0.75")]
+            vv[j] = x
+            at[base, j, x] = fns[base](*point, *vv)
+        return at[base, j, x]
+
     for family, base in (("bending_dp", "bending"), ("koiter_dp", "bending"), ("fold_dp", "fold")):
-        exprs = [e.xreplace(jets) for e in family_expressions(base, u3_zero=False)]
-        fn = sp.lambdify((u, v, h, eps, *syms), exprs, modules="mpmath")
+        if base not in fns:
+            exprs = [e.xreplace(jets) for e in family_expressions(base, u3_zero=False)]
+            fns[base] = sp.lambdify((u, v, h, eps, *syms), exprs, modules="mpmath")
         got = s.kernels(family, s.param_values, *args, pid=np.zeros(1, dtype=np.int64))[0]
         names = s.kernels.outputs(family)
         outs = s.kernels.outputs(base)
@@ -120,12 +131,7 @@ def test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath() -> None:
                 if f"{o}__{p}" not in names:
                     continue
 
-                def f(x, k=k, j=j, fn=fn, vals=vals):
-                    vv = list(vals)
-                    vv[j] = x
-                    return fn(*point, *vv)[k]
-
-                ref = mp.diff(f, vals[j])
+                ref = mp.diff(lambda x, k=k, j=j, base=base: outputs(base, j, x)[k], vals[j])
                 g = got[names.index(f"{o}__{p}")]
                 assert abs(g - float(ref)) <= 1e-12 * max(abs(float(ref)), 1e-3), (family, o, p, g, ref)
 

@@ -108,6 +108,7 @@ def test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath() -> None:
     jets = jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2)
     syms = [sp.Symbol(n, real=True) for n in ("a", "c")]
     args = [np.array([float(x)]) for x in point]
+    jet_values = sp.lambdify((u, v, *syms), list(jets.values()), modules="mpmath")
     fns: dict = {}  # base -> its lambdified outputs (bending serves two families)
     at: dict[tuple[str, int, mp.mpf], list[mp.mpf]] = {}  # every output at each of mp.diff's nodes, once
 
@@ -119,9 +120,10 @@ def test_one_point_of_the_sensitivity_kernels_against_30_digit_mpmath() -> None:
         return at[base, j, x]
 
     for family, base in (("bending_dp", "bending"), ("koiter_dp", "bending"), ("fold_dp", "fold")):
-        if base not in fns:
-            exprs = [e.xreplace(jets) for e in family_expressions(base, u3_zero=False)]
-            fns[base] = sp.lambdify((u, v, h, eps, *syms), exprs, modules="mpmath")
+        if base not in fns:  # the jets evaluated from their expressions, then the densities in the jets
+            exprs = family_expressions(base, u3_zero=False)
+            in_jets = sp.lambdify((*jets, h, eps), exprs, modules="mpmath")
+            fns[base] = lambda uu, vv, hh, ee, *pv, f=in_jets: f(*jet_values(uu, vv, *pv), hh, ee)
         got = s.kernels(family, s.param_values, *args, pid=np.zeros(1, dtype=np.int64))[0]
         names = s.kernels.outputs(family)
         outs = s.kernels.outputs(base)

@@ -31,7 +31,7 @@ import sympy as sp
 from . import derive
 from .differentiate import partial, partials
 from .symbols import h
-from .treewalk import free_symbols, replace
+from .treewalk import replace
 
 __all__ = [
     "jet_partials",
@@ -84,18 +84,14 @@ def _jets() -> list[sp.Symbol]:
 
 @cache
 def _partials(outputs: tuple[sp.Expr, ...]) -> tuple[dict[sp.Symbol, sp.Expr], ...]:
-    jets = set(_jets())
-    res = []
-    for e in outputs:
-        pe = _protect(e)
-        used = sorted((s for s in free_symbols([pe]) if s in jets), key=lambda s: s.name)
-        res.append({J: _restore(d) for J, d in partials(pe, used).items()})
-    return tuple(res)
+    """Every nonzero d output / d J, in the jets' name order (``partials`` finds which jets each output uses)."""
+    jets = sorted(_jets(), key=lambda s: s.name)
+    return tuple({J: _restore(d) for J, d in partials(_protect(e), jets).items() if d != 0} for e in outputs)
 
 
 def jet_partials(outputs: Sequence[sp.Expr]) -> tuple[dict[sp.Symbol, sp.Expr], ...]:
     """For each output, {jet J: d output / d J} over the jets it uses (zero partials dropped)."""
-    return tuple({J: d for J, d in p.items() if d != 0} for p in _partials(tuple(outputs)))
+    return tuple(dict(p) for p in _partials(tuple(outputs)))
 
 
 def h_derivatives(outputs: Sequence[sp.Expr]) -> list[sp.Expr]:

@@ -14,16 +14,16 @@ from goursat_sym.runtime.jitcache import numba_dir
 
 
 def _cache_state(s: gs.GoursatSurface) -> str:
-    """Whether this surface's kernels were already generated and compiled (before anything runs)."""
+    """Whether this surface's kernels were already generated (and compiled), before anything runs.
+
+    The calls below are on single points: a driver that is not compiled yet runs its interpreted
+    twin (``goursat_sym.runtime.interpreted``) instead of compiling.
+    """
     path = module_path(s.expression_set, builtin=False)
     if module_status(path, s.expression_set) != "ok":
-        return "including kernel generation and compilation (cold cache)"
+        return "including kernel generation (cold cache)"
     compiled = any(numba_dir().rglob(f"{path.stem}.*.nbi"))  # Numba's cache of the module's kernels
-    return (
-        "warm cache: generated and compiled kernels loaded from " + str(path.parent)
-        if compiled
-        else "including compilation of the cached kernel module"
-    )
+    return "warm cache: kernels loaded from " + str(path.parent) + (" (compiled ones too)" if compiled else "")
 
 
 def main() -> None:

@@ -40,9 +40,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """A fresh kernel cache folder (not created yet) as GOURSAT_SYM_CACHE."""
+    """A fresh kernel cache folder (not created yet) as GOURSAT_SYM_CACHE; every call compiled.
+
+    Numba's cache is the subject here, so small calls compile and save as large ones do (not
+    their interpreted twins: ``runtime/interpreted.py``); child processes inherit both settings.
+    """
     path = tmp_path / "cache"
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(path))
+    monkeypatch.setenv("GOURSAT_SYM_INTERPRET", "0")
     return path
 
 

@@ -174,6 +174,7 @@ def test_stale_and_corrupt_modules_are_regenerated(tmp_path: Path, monkeypatch: 
 @pytest.mark.slow
 def test_families_are_derived_and_compiled_only_when_used(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
+    monkeypatch.setenv("GOURSAT_SYM_INTERPRET", "0")  # small calls compile too (tests/test_interpreted.py: their twins)
     s = _fresh_surface(2.75)
     s.points([0.2, 0.5], 0.1, 0.05)
     mod = s.kernels.module

@@ -198,7 +198,10 @@ def test_a_damaged_shipped_module_warns_and_a_cache_copy_serves(tmp_path: Path, 
     assert tuple(mod.FAMILIES) == CHAINED_FAMILIES
 
 
-def test_read_only_arrays_compile_no_second_signature(surface: gs.GoursatSurface) -> None:
+def test_read_only_arrays_compile_no_second_signature(
+    surface: gs.GoursatSurface, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("GOURSAT_SYM_INTERPRET", "0")  # compiled on the first call (not its Python twin)
     cs = surface.compiled
     u = np.linspace(0.1, 1.9, 5)
     frozen = u.copy()

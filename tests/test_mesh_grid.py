@@ -15,7 +15,7 @@ from goursat_sym.app.meshing import build_mesh, grid_fields, mesh_arrays
 from goursat_sym.errors import DomainError
 from goursat_sym.model.families.banana import Banana
 from goursat_sym.runtime.mesh_isometry import IsometryReport
-from goursat_sym.runtime.nodes import required_u_lines
+from goursat_sym.runtime.nodes import mesh_nodes, required_u_lines
 
 README = dict(U1="2 + cos(u)", U2="sin(u)", U3="0.3*u", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1))
 BANANA = (1.0, 0.7752, 0.5, 1.0, 10.0, 10.0, 0.94)
@@ -239,3 +239,12 @@ def test_cli_verify_mesh(capsys):
     assert 0 < max_edge < 1e-3
     assert main(["verify", "--mesh", "--n-u", "2"]) == 1
     assert "at least 3 grid points" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("h", [0.0, 0.3])
+def test_mesh_vertices_are_the_points_of_the_grid(fold_u3, h):
+    """The mesh evaluates u and v functions once per node line; its vertices are points() on the grid."""
+    V, _ = fold_u3.mesh(h=h, n_u=90, n_v=70)  # 6300 vertices: points() takes the vectorised drivers there
+    U, W = mesh_nodes(fold_u3.compiled, 90, 70, None, None)
+    want = fold_u3.points(U[:, None], W[None, :], h).reshape(-1, 3)
+    np.testing.assert_allclose(V, want, rtol=0, atol=1e-14 * np.abs(want).max())

@@ -21,7 +21,8 @@ _SURF = (
 
 
 def _env(cache: Path) -> dict[str, str]:
-    return dict(os.environ, GOURSAT_SYM_CACHE=str(cache))
+    """A new cache, and every call compiled (the processes race to generate, compile and save)."""
+    return dict(os.environ, GOURSAT_SYM_CACHE=str(cache), GOURSAT_SYM_INTERPRET="0")
 
 
 def test_four_processes_generate_and_compile_the_same_module(tmp_path: Path) -> None:

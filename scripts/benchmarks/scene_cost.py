@@ -6,7 +6,8 @@ For each scene, in fresh subprocesses with a fresh ``GOURSAT_SYM_CACHE``:
    family, shared), CSE + printing of the scene's families (``codegen.emit.module_source``),
    atomic write;
 2. cold compile: import the module and call every kernel driver once (Numba compiles,
-   ``cache=True`` writes its cache into the cache's ``numba/`` folder);
+   ``cache=True`` writes its cache into the cache's ``numba/`` folder; ``GOURSAT_SYM_INTERPRET=0``,
+   since a call on one point would otherwise run the driver's interpreted twin);
 3. warm load: a third process loads the same kernels from Numba's cache.
 
 Then the module's size, its Numba cache size and the kernel counts.  Built-in family
@@ -119,7 +120,7 @@ def _sizes(module: Path) -> dict[str, int]:
 def measure(name: str) -> dict[str, Any]:
     """Generation, cold compile and warm load of scene ``name`` in three fresh processes sharing a new cache."""
     with tempfile.TemporaryDirectory(prefix="goursat_bench_") as d:
-        env = fresh_cache_env(d)
+        env = fresh_cache_env(d, GOURSAT_SYM_INTERPRET="0")  # one point per driver: compiled, not interpreted
         steps = {}
         for key, step in (("generate", "generate"), ("cold", "compile"), ("warm", "compile")):
             steps[key] = run_python(_CHILD, step, name, env=env, what=f"scene cost: the {step} step of {name}")

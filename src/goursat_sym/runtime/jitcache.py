@@ -55,7 +55,16 @@ from ..errors import KernelCacheWarning
 from ..warn import warn
 from . import typing_memo
 
-__all__ = ["KernelCacheLocator", "install", "njit", "guard", "guard_module", "register_source", "numba_dir"]
+__all__ = [
+    "KernelCacheLocator",
+    "install",
+    "njit",
+    "guard",
+    "guard_module",
+    "register_source",
+    "numba_dir",
+    "has_saved",
+]
 
 _OURS = ("goursat_sym.", "goursat_sym_generated.")
 _STAMPS: dict[str, bytes] = {}
@@ -222,6 +231,18 @@ class _GuardedCache(caching._Cache):
             f"the next process: free disk space or point GOURSAT_SYM_CACHE ({cache_dir()}) at a writable "
             "folder.",
         )
+
+
+def has_saved(dispatcher: Any) -> bool:
+    """Whether Numba's cache holds saved machine code of ``dispatcher`` (its index file exists).
+
+    False for a function without a cache (``cache=False``, or one Numba cannot place); a stale index
+    (another source) counts as saved: loading it finds out, and compiles.
+    """
+    inner = getattr(dispatcher, "_cache", None)
+    inner = getattr(inner, "_inner", inner)  # a guarded cache (:func:`guard`)
+    index = getattr(getattr(inner, "_cache_file", None), "_index_path", None)
+    return isinstance(index, str) and os.path.exists(index)
 
 
 def guard(dispatcher: Any) -> Any:

@@ -2,7 +2,9 @@
 
 Numba compiles each kernel family on its first call (``cache=True`` keeps
 the machine code next to the module), so a caller that only asks for points
-never compiles the curvature kernels; a first call that takes over a second
+never compiles the curvature kernels; until then, small calls of a driver
+that is not saved in the cache run its Python twin (:mod:`.interpreted`:
+the same operations, no compilation to wait for).  A first call that takes over a second
 (compiling, or loading a large cache) shows one line
 (:func:`goursat_sym.progress.stage`).  A family the module does not hold yet
 is asked of ``provide`` (the model derives and loads it; the runtime never
@@ -35,6 +37,7 @@ from ..kernelspec import (
     family_outputs,
 )
 from ..progress import stage
+from . import interpreted
 from .blocks import BAD_PIECE
 from .jet_chain import chained_grid, chained_rows
 
@@ -288,10 +291,17 @@ class Kernels:
             arrays.insert(0, pids)
             loc = _NO_LOCATOR
         out = np.empty((len(self.outputs(family)), 1), dtype=np.float64)
+        call = (*arrays, p, out, 0, 1, *loc)
+        compiled = bool(getattr(fn, "overloads", True)) or not interpreted.enabled()
 
         def f(value: float) -> np.ndarray:
+            nonlocal compiled
             x[0] = value
-            fn(*arrays, p, out, 0, 1, *loc)
+            if compiled:
+                fn(*call)
+            else:  # the driver's first evaluations by the interpreter, until they add up to a compilation
+                interpreted.run(fn, family, 1, call, out, 0, 1)
+                compiled = bool(fn.overloads)  # compiled (or loaded) once the budget is spent
             return out[:, 0].copy()
 
         return f
@@ -348,7 +358,7 @@ class Kernels:
 
         def run(lo: int, hi: int) -> None:
             try:
-                st = int(fn(*arrays, params, out, lo, hi, *loc))
+                st = int(interpreted.run(fn, family, hi - lo, (*arrays, params, out, lo, hi, *loc), out, lo, hi))
             except IndexError as exc:
                 if BAD_PIECE not in str(exc):
                     raise  # not the drivers' piece-id check (blocks.block_piece): a real error, unchanged

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from . import interpreted
 from .blocks import PAD
 from .compiled import CompiledSurface
 from .jitcache import njit
@@ -131,7 +132,8 @@ def points(cs: CompiledSurface, u: Any, v: Any, h: Any) -> Points | None:
         return None
     (ua, ub), (va, vb) = cs.u_range, cs.v_range
     hm = cs.h_max if math.isfinite(cs.h_max) else np.inf
-    status = _scan(fu, fv, fh, ua, ub, va, vb, _tol(ua, ub), _tol(va, vb), hm)
+    work = 4 * (fu.shape[0] + fv.shape[0] + fh.shape[0])  # a few comparisons per value
+    status = interpreted.call(_scan, work, fu, fv, fh, ua, ub, va, vb, _tol(ua, ub), _tol(va, vb), hm)
     if status & _BAD:
         check_u(cs, u), check_v(cs, v), check_h(cs, h)  # raise with the general path's message
         return None

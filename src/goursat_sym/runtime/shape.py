@@ -246,5 +246,26 @@ class ShapeEvaluator:
         h = check_h_scalar(self.s, h, "mesh h")
         check_mesh("mesh", *mesh_size(n_u, n_v, u_nodes, v_nodes), MESH_NODE_BYTES)
         uu, vv = mesh_nodes(self.s, n_u, n_v, u_nodes, v_nodes)
-        verts = self.points(uu[:, None], vv[None, :], h).reshape(-1, 3)
-        return verts, grid_triangles(uu.size, vv.size)
+        return self.grid_points(h, uu, vv).reshape(-1, 3), grid_triangles(uu.size, vv.size)
+
+    def grid_points(self, h: float, uu: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        """S(u_i, v_j, h) on the tensor grid uu x vv, shape (len(uu), len(vv), 3).
+
+        The functions of u (f, theta, the U3 integral) are evaluated once per u node and those of
+        v (V1, z) once per v node: n_u + n_v kernel points instead of n_u n_v, with each vertex
+        computed by the arithmetic of :meth:`points` (``V1 f cos(theta)``, ...).  The caller checks
+        the nodes and the memory (:meth:`mesh`).
+        """
+        pid = self.s.piece_index(uu)
+        f = self._kernel("theta", uu, np.full(uu.shape, h), pid=pid)[:, 1]
+        th = self._theta_raw(uu, h)
+        V1 = self._kernel("meridian", vv, np.zeros_like(vv))[:, 0]
+        out = np.empty((uu.size, vv.size, 3))
+        r = V1[None, :] * f[:, None]
+        np.multiply(r, np.cos(th)[:, None], out=out[:, :, 0])
+        np.multiply(r, np.sin(th)[:, None], out=out[:, :, 1])
+        out[:, :, 2] = self._z_raw(vv, h)[None, :]
+        I3 = self.u3_integral(h)
+        if I3 is not None:
+            out[:, :, :2] += I3(uu)[:, None, :]
+        return out

@@ -1,0 +1,197 @@
+"""Drivers run by the interpreter: a first small call that does not wait for Numba to compile.
+
+A generated driver is plain Python (``math`` calls, arithmetic, array indexing and loops) that
+Numba compiles on its first call in a process whose kernel cache does not hold it yet: 0.2-1.5 s
+per driver.  The same source run by the interpreter costs 40-75 ns per operation, so a call on a
+few points (the README's ``curvatures(1.5, 0.3, 0.5)``, a root finder's evaluations, the input
+scan of a pointwise call) is answered in well under a millisecond by the driver's *twin*: its
+Python function, with every Numba function it calls replaced by that function's own twin
+(:func:`twin`).  A driver is interpreted only while
+
+* it is neither compiled in this process nor saved in Numba's cache (loading saved machine code
+  takes milliseconds: a warm process runs compiled code, as before),
+* the call is small (:data:`CALL_OPS`), and
+* the driver's interpreted work in this process stays under :data:`BUDGET_OPS`, a fraction of a
+  compilation; then it compiles, and later calls run compiled.
+
+The work is counted in operations (points x the family's ``OPS``, the kernels' SymPy operation
+counts, + :data:`POINT_OPS`), not timed, so which calls are interpreted does not depend on the
+machine's load.
+
+The twin runs the compiled driver's operations in the same order on IEEE doubles: the printed
+kernels have no integer powers (products instead), Numba compiles them without ``fastmath``,
+and ``math.sin``, ``math.exp`` and ``math.sqrt`` are the C library's and the CPU's in both.  The
+results agree to the last bit where both call the same C library (tests compare them).  Where
+the two would differ, the twin's result is not used: Python raises on a division by zero, the
+square root of a negative number or an overflowing ``exp`` where the compiled code gives inf or
+NaN, so an arithmetic error, or a non-finite value written by a driver, reruns the range
+compiled (:func:`run`), and the compiled driver's own screening reports it as before.
+
+``GOURSAT_SYM_INTERPRET=0`` turns the twins off: every call compiled, as before them (for
+benchmarks of the compiled code and tests about compilation).  Numba's own
+``NUMBA_DISABLE_JIT`` cannot choose per call: it makes the whole process interpreted, at import.
+A twin's module globals are copied when it is made: the generated modules and the runtime's
+helpers never rebind theirs.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import types
+import weakref
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numba.core.dispatcher import Dispatcher
+
+from .jitcache import has_saved
+
+__all__ = ["CALL_OPS", "BUDGET_OPS", "POINT_OPS", "BUDGET", "Budget", "enabled", "family_ops", "twin", "call", "run"]
+
+#: Most work one call may interpret, in operations: about 10 ms of the interpreter.
+CALL_OPS = 200_000
+
+#: Most work one driver interprets in a process before it compiles: about 0.2 s of the
+#: interpreter, less than the 0.2-1.5 s of a driver's compilation.
+BUDGET_OPS = 4_000_000
+
+#: A driver's own work per point (its loop, indexing and stores), in operations of a kernel.
+POINT_OPS = 12
+
+_LOCK = threading.RLock()  # twins are made recursively (a driver's, then its callees')
+_TWINS: weakref.WeakKeyDictionary[Any, Callable[..., Any]] = weakref.WeakKeyDictionary()
+_GLOBALS: dict[int, tuple[dict[str, Any], dict[str, Any]]] = {}
+
+
+def enabled() -> bool:
+    """Whether small first calls may be interpreted (``GOURSAT_SYM_INTERPRET`` is not ``0``)."""
+    return os.environ.get("GOURSAT_SYM_INTERPRET", "1").strip() != "0"
+
+
+def _twin_globals(module_globals: dict[str, Any]) -> dict[str, Any]:
+    """A copy of a module's globals with every Numba dispatcher replaced by its twin (one copy per module)."""
+    held = _GLOBALS.get(id(module_globals))
+    if held is not None and held[0] is module_globals:
+        return held[1]
+    copy = dict(module_globals)
+    _GLOBALS[id(module_globals)] = (module_globals, copy)  # first: functions of one module calling each other
+    for name, value in module_globals.items():
+        if isinstance(value, Dispatcher):
+            copy[name] = twin(value)
+    return copy
+
+
+def twin(dispatcher: Any) -> Callable[..., Any]:
+    """The Python function of a Numba dispatcher, calling the twins of the dispatchers it calls.
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        A ``numba.njit`` function: a generated driver or kernel, or a runtime helper.
+
+    Returns
+    -------
+    callable
+        The same code as a plain function, run by the interpreter (made once per dispatcher).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from goursat_sym.runtime.locate import _scan
+    >>> u, v, h = np.array([0.5, 1.5]), np.array([0.1]), np.array([0.0])
+    >>> int(twin(_scan)(u, v, h, 0.0, 2.0, -1.0, 1.0, 1e-12, 1e-12, 1.0))   # bit 4: some h == 0
+    4
+    """
+    with _LOCK:
+        found = _TWINS.get(dispatcher)
+        if found is not None:
+            return found
+        py = dispatcher.py_func
+        names = _twin_globals(py.__globals__)
+        fn = types.FunctionType(py.__code__, names, py.__name__, py.__defaults__, py.__closure__)
+        fn.__kwdefaults__ = py.__kwdefaults__
+        fn.__qualname__ = py.__qualname__
+        fn.__doc__ = py.__doc__
+        _TWINS[dispatcher] = fn
+        return fn
+
+
+class Budget:
+    """The work each driver has had interpreted in this process (operations)."""
+
+    def __init__(self) -> None:
+        self._spent: weakref.WeakKeyDictionary[Any, int] = weakref.WeakKeyDictionary()
+        self._cold: weakref.WeakKeyDictionary[Any, bool] = weakref.WeakKeyDictionary()
+        self._lock = threading.Lock()
+
+    def take(self, dispatcher: Any, work: int) -> bool:
+        """Whether ``work`` more operations of ``dispatcher`` may be interpreted (they are counted if so).
+
+        No for anything but a Numba dispatcher, one compiled or loaded in this process, one saved in
+        Numba's cache when first asked about, a call over :data:`CALL_OPS`, or when the driver's
+        interpreted work would pass :data:`BUDGET_OPS`.
+        """
+        if work > CALL_OPS or not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
+            return False
+        with self._lock:
+            cold = self._cold.get(dispatcher)
+            if cold is None:
+                cold = self._cold[dispatcher] = not has_saved(dispatcher)
+            spent = self._spent.get(dispatcher, 0)
+            if not cold or spent + work > BUDGET_OPS:
+                return False
+            self._spent[dispatcher] = spent + work
+            return True
+
+    def spent(self, dispatcher: Any) -> int:
+        """The operations of ``dispatcher`` interpreted so far in this process."""
+        with self._lock:
+            return self._spent.get(dispatcher, 0)
+
+
+#: The process's budget.
+BUDGET = Budget()
+
+
+def family_ops(dispatcher: Any, family: str) -> int:
+    """The most operations per point of ``family`` in the driver's module (its ``OPS``), 1000 if it has none."""
+    table = getattr(getattr(dispatcher, "py_func", None), "__globals__", {}).get("OPS", {})
+    counts = table.get(family)
+    return int(max(counts)) if counts else 1000
+
+
+def call(dispatcher: Any, work: int, *args: Any) -> Any:
+    """``dispatcher(*args)``, by its twin while ``work`` fits the budget (:class:`Budget`).
+
+    For the runtime's helpers that return flags or indices and write no array: an arithmetic
+    error of the twin runs the compiled function instead.
+    """
+    if not getattr(dispatcher, "overloads", True) and BUDGET.take(dispatcher, work):
+        try:
+            with np.errstate(all="ignore"):
+                return twin(dispatcher)(*args)
+        except (ArithmeticError, ValueError):
+            pass
+    return dispatcher(*args)
+
+
+def run(dispatcher: Any, family: str, n: int, args: tuple[Any, ...], out: np.ndarray, lo: int, hi: int) -> Any:
+    """A driver's ``dispatcher(*args)`` on n points, by its twin while the work fits the budget.
+
+    ``out`` is the (n_outputs, N) array the driver writes in columns ``lo:hi``.  The compiled
+    driver reruns the range when the twin raises an arithmetic error or writes a non-finite
+    value (so non-finite results are always the compiled driver's).  Returns the driver's status.
+    """
+    if not getattr(dispatcher, "overloads", True) and BUDGET.take(
+        dispatcher, n * (family_ops(dispatcher, family) + POINT_OPS)
+    ):
+        try:
+            with np.errstate(all="ignore"):
+                status = twin(dispatcher)(*args)
+            if np.isfinite(out[:, lo:hi]).all():
+                return status
+        except (ArithmeticError, ValueError):
+            pass
+    return dispatcher(*args)

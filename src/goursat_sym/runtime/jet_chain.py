@@ -8,7 +8,9 @@ surface.  Per surface only the jets and their sensitivities dJ/dp are generated 
 ``jets_v``, ``jets_u_dp``, ``jets_v_dp``: plain derivatives of the user's functions, small
 kernels), and this module evaluates the jets at the points, runs the shared kernel on them and,
 for a family in the parameters, contracts d out/dp = sum_J (d out/d J) dJ/dp.  So a new
-surface's first gradient derives no density and compiles no density kernel.
+surface's first gradient derives no density and compiles no density kernel; the pointwise
+calls (along a fold line, at a few points) run the shared drivers' interpreted twins while
+those are not compiled (:mod:`.interpreted`).
 
 A jet whose sensitivity is exactly 0 at a point adds nothing there, whatever its partial (a
 partial may be infinite where the density is not differentiable in that jet), as in a kernel
@@ -27,6 +29,7 @@ import numpy as np
 
 from ..errors import KernelError
 from ..kernelspec import FAMILIES, STATUS_MAYBE_NONFINITE, U_JETS
+from . import interpreted
 
 __all__ = ["chained_rows", "chained_grid"]
 
@@ -75,18 +78,19 @@ def _evaluate(
             continue
         fn = getattr(mod, f"{family}_{tag}")
         if sel.all():
-            status |= int(fn(jets, h, eps, d, 0, n))
+            status |= int(interpreted.run(fn, family, n, (jets, h, eps, d, 0, n), d, 0, n))
             continue
         idx = np.flatnonzero(sel)
         part = np.empty((d.shape[0], idx.size))
         hh = h if h.shape[0] == 1 else np.ascontiguousarray(h[idx])
         ee = eps if eps.shape[0] == 1 else np.ascontiguousarray(eps[idx])
-        status |= int(fn(np.ascontiguousarray(jets[:, idx]), hh, ee, part, 0, idx.size))
+        args = (np.ascontiguousarray(jets[:, idx]), hh, ee, part, 0, idx.size)
+        status |= int(interpreted.run(fn, family, idx.size, args, part, 0, idx.size))
         d[:, idx] = part
     if FAMILIES[family].wrt == "params":
         n_out = len(FAMILIES[family].outputs)
         out = np.empty((sens.shape[0] * n_out, n))
-        _contract(d, sens, n_out, out)
+        interpreted.call(_contract, 3 * sens.size * n_out, d, sens, n_out, out)  # a multiply-add per term
         d = out
     return d, bool(status & STATUS_MAYBE_NONFINITE) and not np.isfinite(d).all()
 

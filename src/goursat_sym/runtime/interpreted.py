@@ -53,9 +53,12 @@ __all__ = ["CALL_OPS", "BUDGET_OPS", "POINT_OPS", "BUDGET", "Budget", "enabled",
 #: Most work one call may interpret, in operations: about 10 ms of the interpreter.
 CALL_OPS = 200_000
 
-#: Most work one driver interprets in a process before it compiles: about 0.2 s of the
-#: interpreter, less than the 0.2-1.5 s of a driver's compilation.
-BUDGET_OPS = 4_000_000
+#: Most work one driver interprets in a process before it compiles (and saves its machine code):
+#: about 25 ms of the interpreter, a few times what loading saved machine code costs.  The README's
+#: statements and a new surface's first energy and gradient interpret at most 0.15 million
+#: operations of any driver; a process that would interpret more compiles, so that the processes
+#: after it load (a sweep's workers, a script run again).
+BUDGET_OPS = 500_000
 
 #: A driver's own work per point (its loop, indexing and stores), in operations of a kernel.
 POINT_OPS = 12

@@ -171,7 +171,15 @@ def test_a_plain_function_is_called_as_it_is() -> None:
 def test_a_cold_surface_answers_small_calls_and_compiles_for_large_ones(
     tmp_path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A new surface in an empty cache: its closed-form profile by the interpreter, then compiled for 10^4 points."""
+    """A new surface in an empty cache: its closed-form profile by the interpreter, then compiled for 10^4 points.
+
+    Only the compiling call opens a progress stage (a timer thread: more than an interpreted call costs).
+    """
+    import goursat_sym.runtime.kernels as kernels_module
+
+    stages: list[str] = []
+    real_stage = kernels_module.stage
+    monkeypatch.setattr(kernels_module, "stage", lambda what: stages.append(what) or real_stage(what))
     monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
     c = 2.0 + float(np.random.default_rng().integers(1, 10**6)) / 2**20  # a module no run has compiled
     s = gs.GoursatSurface(
@@ -184,7 +192,8 @@ def test_a_cold_surface_answers_small_calls_and_compiles_for_large_ones(
     assert not k.driver("profile").signatures and interpreted.BUDGET.spent(k.driver("profile")) > 0
     at = k.at_point("profile", s.compiled.param_values, pid=0)  # a root finder's evaluations
     assert [at(x)[0] for x in u] == got[:, 0].tolist() and not k.driver("profile").signatures
+    assert not [w for w in stages if "profile" in w]
     big = np.linspace(0.0, 2.0, 20_000)
     got = k("profile", s.compiled.param_values, big, pid=np.zeros(big.size, dtype=np.int64))
     np.testing.assert_allclose(got[:, 0], c + np.cos(big), rtol=1e-15)
-    assert k.driver("profile").signatures
+    assert k.driver("profile").signatures and len([w for w in stages if "profile" in w]) == 1

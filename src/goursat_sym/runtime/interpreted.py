@@ -48,7 +48,19 @@ from numba.core.dispatcher import Dispatcher
 
 from .jitcache import has_saved
 
-__all__ = ["CALL_OPS", "BUDGET_OPS", "POINT_OPS", "BUDGET", "Budget", "enabled", "family_ops", "twin", "call", "run"]
+__all__ = [
+    "CALL_OPS",
+    "BUDGET_OPS",
+    "POINT_OPS",
+    "BUDGET",
+    "Budget",
+    "enabled",
+    "family_ops",
+    "driver_work",
+    "twin",
+    "call",
+    "run",
+]
 
 #: Most work one call may interpret, in operations: about 10 ms of the interpreter.
 CALL_OPS = 200_000
@@ -136,6 +148,13 @@ class Budget:
         Numba's cache when first asked about, a call over :data:`CALL_OPS`, or when the driver's
         interpreted work would pass :data:`BUDGET_OPS`.
         """
+        return self._decide(dispatcher, work, count=True)
+
+    def allows(self, dispatcher: Any, work: int) -> bool:
+        """What :meth:`take` would answer, without counting the work."""
+        return self._decide(dispatcher, work, count=False)
+
+    def _decide(self, dispatcher: Any, work: int, count: bool) -> bool:
         if work > CALL_OPS or not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
             return False
         with self._lock:
@@ -145,7 +164,8 @@ class Budget:
             spent = self._spent.get(dispatcher, 0)
             if not cold or spent + work > BUDGET_OPS:
                 return False
-            self._spent[dispatcher] = spent + work
+            if count:
+                self._spent[dispatcher] = spent + work
             return True
 
     def spent(self, dispatcher: Any) -> int:
@@ -163,6 +183,11 @@ def family_ops(dispatcher: Any, family: str) -> int:
     table = getattr(getattr(dispatcher, "py_func", None), "__globals__", {}).get("OPS", {})
     counts = table.get(family)
     return int(max(counts)) if counts else 1000
+
+
+def driver_work(dispatcher: Any, family: str, n: int) -> int:
+    """The operations of a driver's call on n points: n x (the family's ``OPS`` + :data:`POINT_OPS`)."""
+    return n * (family_ops(dispatcher, family) + POINT_OPS)
 
 
 def call(dispatcher: Any, work: int, *args: Any) -> Any:
@@ -187,9 +212,7 @@ def run(dispatcher: Any, family: str, n: int, args: tuple[Any, ...], out: np.nda
     driver reruns the range when the twin raises an arithmetic error or writes a non-finite
     value (so non-finite results are always the compiled driver's).  Returns the driver's status.
     """
-    if not getattr(dispatcher, "overloads", True) and BUDGET.take(
-        dispatcher, n * (family_ops(dispatcher, family) + POINT_OPS)
-    ):
+    if not getattr(dispatcher, "overloads", True) and BUDGET.take(dispatcher, driver_work(dispatcher, family, n)):
         try:
             with np.errstate(all="ignore"):
                 status = twin(dispatcher)(*args)

@@ -152,9 +152,15 @@ class Kernels:
         self._require(family)
         return self._driver(family, "_exact" if exact else "")
 
-    def _first_call(self, fn: Any, family: str) -> Any:
-        """A context for the call of ``fn``: a progress stage if Numba has not compiled or loaded it yet."""
+    def _first_call(self, fn: Any, family: str, n: int | None = None) -> Any:
+        """A context for the call of ``fn``: a progress stage if Numba has not compiled or loaded it yet.
+
+        None when a call on ``n`` points will run the driver's interpreted twin (a stage's timer
+        thread would cost more than the call: ~0.25 ms).
+        """
         if getattr(fn, "overloads", True):  # a dispatcher's compiled signatures (``signatures`` copies them)
+            return _NO_STAGE
+        if n is not None and interpreted.BUDGET.allows(fn, interpreted.driver_work(fn, family, n)):
             return _NO_STAGE
         where = Path(getattr(self.module, "__file__", "") or "kernels").stem
         return stage(f"loading {family} kernels for {where} (Numba compiles them on first use)")
@@ -370,7 +376,7 @@ class Kernels:
                 st = int(self._driver(family, "_exact")(*arrays, params, out, lo, hi, *loc))
             nonfinite.append(bool(st & STATUS_MAYBE_NONFINITE) and not np.isfinite(out[:, lo:hi]).all())
 
-        with self._first_call(fn, family):
+        with self._first_call(fn, family, n if chunks == 1 else None):
             _run_ranges(run, n, chunks)
         return out, any(nonfinite)
 

@@ -127,8 +127,9 @@ def test_header_hash_versions_and_op_counts() -> None:
     assert f"# inputs-sha256: {codegen.inputs_hash(es)}" in text
     assert f"sympy {sp.__version__}" in text and "numba " in text
     ops = [int(x) for x in re.findall(r"# Total ops: (\d+)\n    # Inputs", text)]
-    n_kernels = len(re.findall(r"^def _\w+\(", text, re.M))
+    n_kernels = len(re.findall(r"^def _\w+(?<!_np)\(", text, re.M))  # the compiled ones (not the array twins)
     assert len(ops) == n_kernels > 10 and min(ops) > 0
+    assert len(re.findall(r"^def \w+_grid_np\(", text, re.M)) == len(re.findall(r"^def \w+_grid\(", text, re.M))
     assert codegen.module_status(ROOT / "generated" / "banana.py", es) == "ok"
 
 

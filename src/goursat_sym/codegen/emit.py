@@ -108,8 +108,9 @@ def module_source(es: ExpressionSet, part: str = "all") -> str:
     parts = [
         _DOCSTRING.format(name=es.name, families=_wrapped(families)),
         "import math\n\nimport numba\nimport numpy as np\n\n"
+        "from goursat_sym.runtime import libm_arrays as libm\n"
         "from goursat_sym.runtime.blocks import BLOCK, block_piece, locate_block, locate_point, scatter, select, take\n"
-        "from goursat_sym.runtime.vecmath import needs_libm, sincos\n",
+        "from goursat_sym.runtime.vecmath import needs_libm, sincos, sincos_arrays\n",
         f'INPUTS_SHA256 = "{sha}"',
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
         layout_statement(f"PARAMS = {tuple(es.params)!r}"),

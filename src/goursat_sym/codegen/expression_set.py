@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["GENERATOR_VERSION", "ExpressionSet", "generator_fingerprint", "inputs_hash", "chain_inputs_hash"]
 
 #: Bump when the generated text changes for the same inputs.
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 
 #: The files whose text determines the generated text (relative to the package).
 GENERATOR_SOURCES: tuple[str, ...] = (
@@ -38,10 +38,12 @@ GENERATOR_SOURCES: tuple[str, ...] = (
     "codegen/jetcode.py",
     "codegen/pointwise.py",
     "codegen/grid_driver.py",
+    "codegen/arrays.py",
     "codegen/jet_kernels.py",
     "codegen/layout.py",
     "runtime/blocks.py",
     "runtime/vecmath.py",
+    "runtime/libm_arrays.py",
     "symbolic/derive.py",
     "symbolic/difference.py",
     "symbolic/differentiate.py",

@@ -21,6 +21,7 @@ import sympy as sp
 from ..kernelspec import STATUS_LIBM, STATUS_MAYBE_NONFINITE
 from ..symbolic.sensitivity import U_JET_NAMES, V_JET_NAMES
 from ..symbolic.symbols import eps
+from .arrays import UnsupportedForArrays, assignments, with_dels
 from .expression_set import ExpressionSet
 from .fragments import (
     DECOR,
@@ -35,7 +36,7 @@ from .fragments import (
 )
 from .jetcode import jet_code, output_lines
 from .layout import docstring
-from .printer import pycode
+from .printer import arraycode, pycode
 
 __all__ = ["grid_source"]
 
@@ -76,11 +77,24 @@ def _part_source(
     export: list[sp.Symbol],
     params: tuple[str, ...],
     prefix: str,
+    arrays: bool = False,
 ) -> str:
-    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values."""
+    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values.
+
+    ``arrays``: its array twin (``<name>_np``, :mod:`.arrays`: u of shape (n, 1), a tuple of arrays returned).
+    """
     jp, jr = sp.cse(
         [rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix), order="canonical"
     )
+    if arrays:
+        name, _, args = signature.partition("(")
+        body = [*param_lines([*jr, *(e for _, e in jp)], params, indent=""), *assignments(jp)]
+        body += assignments(list(zip(need, jr))) + assignments(repls)
+        body = with_dels(body, keep=[*map(str, export), "u", "h", "eps", "params"])
+        lines = [f"def {name}_np({args}:", "    # Array twin of the part above (NumPy)"]
+        lines += ["    " + x for x in body]
+        lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
+        return "\n".join(lines) + "\n"
     lines = [DECOR_INLINE, f"def {signature}:", f"    # Total ops: {ops(jp, jr) + ops(repls, [])}"]
     lines += ["    # Inputs: the parameters"]
     lines += param_lines([*jr, *(e for _, e in jp)], params)
@@ -90,6 +104,29 @@ def _part_source(
     lines += [f"    {a} = {pycode(e)}" for a, e in repls]
     lines += ["    # Outputs: the values the row kernel reads (its argument a)"]
     lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
+    return "\n".join(lines) + "\n"
+
+
+def _row_twin_source(
+    name: str,
+    u_export: list[sp.Symbol],
+    vjets: dict[sp.Symbol, sp.Expr],
+    need_v: list[sp.Symbol],
+    rest: Sequence[tuple[sp.Symbol, sp.Expr]],
+    red: Sequence[sp.Expr],
+    params: tuple[str, ...],
+) -> str:
+    """The array twin of a row kernel: ``a`` the u parts' values ((n, 1) each), ``v`` of shape (1, n_v).
+
+    Returns the outputs as a tuple of arrays (n, n_v) (or broadcastable to it).
+    """
+    jc = jet_code(need_v, vjets, params, "_k", arrays=True)
+    body = [*jc.pre, *(f"{x} = a[{i}]" for i, x in enumerate(u_export)), *jc.body, *assignments(rest)]
+    body += [f"_r{q} = {arraycode(e)}" for q, e in enumerate(red)]
+    outs = [f"_r{q}" for q in range(len(red))]
+    lines = [f"def {name}_np(a, v, h, params):", "    # Array twin of the row kernel above (NumPy)"]
+    lines += ["    " + x for x in with_dels(body, keep=[*outs, "a", "v", "h", "params"])]
+    lines.append(f"    return ({', '.join(outs)},)")
     return "\n".join(lines) + "\n"
 
 
@@ -147,6 +184,7 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     variants = sorted({u3_zero(p) for p in es.pieces}, reverse=True)
     vjets = inputs[0][1]
     ops_out: list[int] = []
+    twins: list[str] | None = []  # the array twins (None: a term has no NumPy counterpart)
     for z in variants:
         tag = "z" if z else "g"
         first = next(k for k, p in enumerate(es.pieces) if u3_zero(p) == z)
@@ -164,6 +202,13 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
         src, n_ops = _row_source(f"_{fname}_row_{tag}", u_export, vjets, need_v, vo, mx, red, es.params)
         bodies.append(src)
         ops_out.append(n_ops)
+        if twins is not None:
+            try:
+                twins.append(
+                    _row_twin_source(f"_{fname}_row_{tag}", u_export, vjets, need_v, [*vo, *mx], red, es.params)
+                )
+            except UnsupportedForArrays:
+                twins = None
         for k, piece in enumerate(es.pieces):
             if u3_zero(piece) != z:
                 continue
@@ -171,11 +216,13 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
                 {x for _, e in uo for x in e.free_symbols if x in U_jets} | {x for x in u_export if x in U_jets},
                 key=lambda q: q.name,
             )
-            bodies.append(
-                _part_source(
-                    f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1], need_u, uo, u_export, es.params, "_j"
-                )
-            )
+            part_args = (f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1], need_u, uo, u_export, es.params, "_j")
+            bodies.append(_part_source(*part_args))
+            if twins is not None:
+                try:
+                    twins.append(_part_source(*part_args, arrays=True))
+                except UnsupportedForArrays:
+                    twins = None
     n_out = len(fam.outputs)
     rows = ", ".join(f"out[{o}, i * nv : (i + 1) * nv]" for o in range(n_out))
     doc = (
@@ -213,4 +260,39 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
     lines += [f"                out[{o}, i * nv + j] = math.nan" for o in range(n_out)]
     lines.append("    return status")
     bodies.append("\n".join(lines) + "\n")
+    if twins is not None:
+        bodies += [*twins, _driver_twin_source(fname, es, variants, n_out)]
     return "\n\n".join(bodies), tuple(ops_out)
+
+
+def _driver_twin_source(fname: str, es: ExpressionSet, variants: list[bool], n_out: int) -> str:
+    """``<fname>_grid_np(pid, u, v, h, eps, params, o)``: the grid driver on arrays, all u nodes of a piece at once.
+
+    ``o`` is the output viewed as (n_outputs, n_u, n_v).  Status 0: NumPy's sin/cos need no libm
+    rerun; the caller screens the outputs.
+    """
+    doc = (
+        f"Array twin of ``{fname}_grid`` (NumPy, for its first calls while Numba has not compiled it): the same "
+        "values in ``o[q, i, j]`` (``o``: the output as (n_outputs, len(u), len(v))) for every u node."
+    )
+    lines = [f"def {fname}_grid_np(pid, u, v, h, eps, params, o):", docstring(doc, 4), "    vv = v.reshape(1, -1)"]
+    for z in variants:
+        tag = "z" if z else "g"
+        for k, piece in enumerate(es.pieces):
+            if u3_zero(piece) != z:
+                continue
+            lines += [
+                f"    sel = np.flatnonzero(pid == {k})",
+                "    if sel.size:",
+                f"        a = _{fname}_upart_{k}_np(u[sel].reshape(-1, 1), h, eps[sel].reshape(-1, 1), params)",
+                f"        r = _{fname}_row_{tag}_np(a, vv, h, params)",
+                f"        for q in range({n_out}):",
+                "            o[q, sel] = r[q]",
+            ]
+    lines += [
+        f"    sel = np.flatnonzero(np.logical_or(pid < 0, pid >= {len(es.pieces)}))",
+        "    if sel.size:",
+        "        o[:, sel] = math.nan",
+        "    return 0",
+    ]
+    return "\n".join(lines) + "\n"

@@ -33,11 +33,12 @@ from ..kernelspec import CHAINED_FAMILIES, FAMILIES, GRID_FAMILIES, STATUS_MAYBE
 from ..symbolic import sensitivity
 from ..symbolic.expressions import family_expressions
 from ..symbolic.treewalk import free_symbols
+from .arrays import UnsupportedForArrays, assignments, with_dels
 from .expression_set import GENERATOR_VERSION, chain_inputs_hash
 from .fragments import DECOR, cse_list, ops
 from .grid_driver import _classify
-from .layout import layout_lines, layout_statement
-from .printer import pycode
+from .layout import docstring, layout_lines, layout_statement
+from .printer import arraycode, pycode
 
 __all__ = ["MODULE_NAME", "family_jets", "module_source", "generate"]
 
@@ -118,10 +119,11 @@ def _kernel_source(family: str, tag: str, exprs: list[sp.Expr], jets: tuple[str,
 
 
 def _grid_source(family: str, tag: str, exprs: list[sp.Expr], jets: tuple[str, ...]) -> tuple[str, int]:
-    """The tensor-grid driver of one variant: the u-only terms once per u node, the rest per node.
+    """The tensor-grid driver of one variant and its array twin: the u-only terms once per u node, the rest per node.
 
     The CSE replacements are split as in :mod:`.grid_driver`: those of the U jets, eps and h
-    (u-only) before the loop over v, the others inside it.
+    (u-only) before the loop over v, the others inside it.  The twin ``F_grid_<tag>_np`` computes
+    the same statements on arrays (:mod:`.arrays`; none when a term has no NumPy counterpart).
     """
     pairs, red = cse_list(exprs, "_x")
     syms = {s.name: s for e in (*red, *(x for _, x in pairs)) for s in e.free_symbols}
@@ -150,7 +152,44 @@ def _grid_source(family: str, tag: str, exprs: list[sp.Expr], jets: tuple[str, .
     lines += ["            # Outputs", "            c = i * nv + j"]
     lines += [f"            out[{q}, c] = {pycode(e)}" for q, e in enumerate(red)]
     lines.append(f"    return {STATUS_MAYBE_NONFINITE}")
-    return "\n".join(lines) + "\n", ops([*vo, *mx], red)
+    src = "\n".join(lines) + "\n"
+    try:
+        src += "\n\n" + _grid_twin_source(family, tag, syms, u_jets, v_jets, uo, [*vo, *mx], red)
+    except UnsupportedForArrays:
+        pass
+    return src, ops([*vo, *mx], red)
+
+
+def _grid_twin_source(
+    family: str,
+    tag: str,
+    syms: dict[str, sp.Symbol],
+    u_jets: list[str],
+    v_jets: list[str],
+    uo: list[tuple[sp.Symbol, sp.Expr]],
+    rest: list[tuple[sp.Symbol, sp.Expr]],
+    red: list[sp.Expr],
+) -> str:
+    """``F_grid_<tag>_np(rows, uj, vj, eps_a, h, o)``: the grid driver's statements on arrays.
+
+    ``o`` is the output viewed as (n_columns, n_u, n_v); u values are columns (len(rows), 1), v
+    values rows (1, n_v).  Returns the same status as the driver.
+    """
+    body = ["eps = eps_a[rows].reshape(-1, 1)"] * ("eps" in syms)
+    body += [f"{name} = uj[{k}, rows].reshape(-1, 1)" for k, name in enumerate(u_jets) if name in syms]
+    body += assignments(uo)
+    body += [f"{name} = vj[{k}].reshape(1, -1)" for k, name in enumerate(v_jets) if name in syms]
+    body += assignments(rest)
+    for q, e in enumerate(red):
+        body += [f"_r{q} = {arraycode(e)}", f"o[{q}, rows] = _r{q}"]
+    doc = (
+        f"Array twin of ``{family}_grid_{tag}`` (NumPy, for its first calls while Numba has not compiled it): "
+        "the same values in ``o[q, i, j]`` (``o``: the output as (n_columns, n_u, n_v)) for the u nodes ``rows``."
+    )
+    lines = [f"def {family}_grid_{tag}_np(rows, uj, vj, eps_a, h, o):", docstring(doc, 4)]
+    lines += ["    " + x for x in with_dels(body, keep=("rows", "uj", "vj", "eps_a", "h", "o"))]
+    lines.append(f"    return {STATUS_MAYBE_NONFINITE}")
+    return "\n".join(lines) + "\n"
 
 
 def module_source() -> str:
@@ -174,7 +213,7 @@ def module_source() -> str:
         op_items[f] = (counts[0], counts[1])
     parts = [
         _DOCSTRING.format(families="\n".join(textwrap.wrap(", ".join(CHAINED_FAMILIES), 100))),
-        "import math\n\nimport numba\n",
+        "import math\n\nimport numba\nimport numpy as np\n\nfrom goursat_sym.runtime import libm_arrays as libm\n",
         f'INPUTS_SHA256 = "{chain_inputs_hash()}"',
         f'GENERATOR_VERSION = "{GENERATOR_VERSION}"',
         layout_statement(f"FAMILIES = {CHAINED_FAMILIES!r}"),

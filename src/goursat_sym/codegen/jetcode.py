@@ -17,7 +17,7 @@ import sympy as sp
 
 from .fragments import cse_list, ops, param_lines, rename_params
 from .hoist import hoist_constants, stage_trig
-from .printer import pycode
+from .printer import arraycode, pycode
 
 __all__ = ["JetCode", "jet_code", "output_lines"]
 
@@ -39,9 +39,19 @@ class JetCode:
 
 
 def jet_code(
-    needed: Sequence[sp.Symbol], jets: dict[sp.Symbol, sp.Expr], params: tuple[str, ...], prefix: str
+    needed: Sequence[sp.Symbol],
+    jets: dict[sp.Symbol, sp.Expr],
+    params: tuple[str, ...],
+    prefix: str,
+    arrays: bool = False,
 ) -> JetCode:
-    """The code computing the jets ``needed`` per point (CSE symbols ``<prefix><i>``)."""
+    """The code computing the jets ``needed`` per point (CSE symbols ``<prefix><i>``).
+
+    ``arrays``: the same statements for NumPy arrays (:func:`~.printer.arraycode`;
+    :func:`~goursat_sym.runtime.vecmath.sincos_arrays` for the pairs, NaN beyond its range, no
+    ``big`` flag: a non-finite output makes the caller compute compiled).
+    """
+    code = arraycode if arrays else pycode
     psyms = {sp.Symbol(f"p_{n}") for n in params}
     consts, jet_exprs = hoist_constants([rename_params(jets[s], params) for s in needed], psyms)
     stages, jet_exprs = stage_trig(jet_exprs, psyms)
@@ -51,13 +61,16 @@ def jet_code(
     every = [*cred, *(e for _, e in cpairs), *jred, *(e for _, e in jpairs)]
     every += [e for (p, r), _ in staged for e in (*r, *(x for _, x in p))]
     pre = [x.strip() for x in param_lines(every, params)]
-    pre += [f"{s} = {pycode(e)}" for s, e in cpairs] + [f"{s} = {pycode(e)}" for (s, _), e in zip(consts, cred)]
+    pre += [f"{s} = {code(e)}" for s, e in cpairs] + [f"{s} = {code(e)}" for (s, _), e in zip(consts, cred)]
     body: list[str] = []
     for (apairs, ared), st in staged:
-        body += [f"{s} = {pycode(e)}" for s, e in apairs]
+        body += [f"{s} = {code(e)}" for s, e in apairs]
         for (t, _, s, c), e in zip(st, ared):
-            body += [f"{t} = {pycode(e)}", f"big |= needs_libm({t})", f"{s}, {c} = sincos({t})"]
-    body += [f"{s} = {pycode(e)}" for s, e in jpairs] + [f"{s} = {pycode(e)}" for s, e in zip(needed, jred)]
+            if arrays:
+                body += [f"{t} = {code(e)}", f"{s}, {c} = sincos_arrays({t})"]
+            else:
+                body += [f"{t} = {code(e)}", f"big |= needs_libm({t})", f"{s}, {c} = sincos({t})"]
+    body += [f"{s} = {code(e)}" for s, e in jpairs] + [f"{s} = {code(e)}" for s, e in zip(needed, jred)]
     n_ops = ops(jpairs, jred) + sum(ops(p, r) for (p, r), _ in staged)
     n_terms = len(jpairs) + sum(len(p) for (p, _), _ in staged)
     return JetCode(

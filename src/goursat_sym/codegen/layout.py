@@ -470,7 +470,7 @@ def _target(t: ast.expr) -> object:
     return _expr(t, False)
 
 
-_KEEP = ("def ", "for ", "if ", "elif ", "else:", "while ", "@", "#", "pass", "continue", "break")
+_KEEP = ("def ", "for ", "if ", "elif ", "else:", "while ", "@", "#", "pass", "continue", "break", "del ")
 
 
 def layout_lines(source: str) -> str:

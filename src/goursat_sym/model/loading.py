@@ -96,6 +96,8 @@ def _attach(mod: ModuleType, family: str, es: Callable[[], ExpressionSet], sha: 
             mod.OUTPUTS = merged  # type: ignore[attr-defined]  # a module attribute
         if family in GRID_FAMILIES:
             setattr(mod, family + "_grid", fmod.__dict__[family + "_grid"])
+            if family + "_grid_np" in fmod.__dict__:  # its array twin (none where a term has no NumPy form)
+                setattr(mod, family + "_grid_np", fmod.__dict__[family + "_grid_np"])
         if not FAMILIES[family].vectorised:
             setattr(mod, family, fmod.__dict__[family])
         setattr(mod, family + "_exact", fmod.__dict__[family + "_exact"])  # last: its presence means "attached"

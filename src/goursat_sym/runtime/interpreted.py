@@ -1,4 +1,4 @@
-"""Drivers run by the interpreter: a first small call that does not wait for Numba to compile.
+"""Drivers run without Numba: a first small call by the interpreter, a first grid by NumPy, no compile to wait for.
 
 A generated driver is plain Python (``math`` calls, arithmetic, array indexing and loops) that
 Numba compiles on its first call in a process whose kernel cache does not hold it yet: 0.2-1.5 s
@@ -27,8 +27,20 @@ square root of a negative number or an overflowing ``exp`` where the compiled co
 NaN, so an arithmetic error, or a non-finite value written by a driver, reruns the range
 compiled (:func:`run`), and the compiled driver's own screening reports it as before.
 
+The energies' grid drivers are called on tens of thousands of nodes, too many for the
+interpreter; they have *array twins* instead (``<driver>_np``, printed beside the driver by
+:mod:`goursat_sym.codegen.arrays`): the same statements on NumPy arrays, u nodes along axis 0
+and v nodes along axis 1, about 1 ns per operation and node against 0.3-2.5 s of compilation
+per driver.  The C library's functions are called elementwise
+(:mod:`.libm_arrays`) and the vectorised sin/cos is ported operation for operation
+(:func:`.vecmath.sincos_arrays`), so an array twin writes the compiled driver's bits
+(tests/test_array_twins.py).  :func:`run_arrays` runs one while its driver is cold and its work
+(operations x nodes, :data:`ARRAY_CALL_NODES` per block included) fits
+:data:`ARRAY_BUDGET_OPS`; a non-finite value or an arithmetic error reruns the call compiled.
+
 ``GOURSAT_SYM_INTERPRET=0`` turns the twins off: every call compiled, as before them (for
-benchmarks of the compiled code and tests about compilation).  Numba's own
+benchmarks of the compiled code and tests about compilation); :func:`compiled_calls` does the
+same for the calls of one thread (a sweep's warm-up, whose drivers its workers will load).  Numba's own
 ``NUMBA_DISABLE_JIT`` cannot choose per call: it makes the whole process interpreted, at import.
 A twin's module globals are copied when it is made: the generated modules and the runtime's
 helpers never rebind theirs.
@@ -36,11 +48,13 @@ helpers never rebind theirs.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import threading
 import types
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -60,6 +74,12 @@ __all__ = [
     "twin",
     "call",
     "run",
+    "ARRAY_BUDGET_OPS",
+    "ARRAY_BLOCK",
+    "ARRAY_CALL_NODES",
+    "ARRAY_BUDGET",
+    "compiled_calls",
+    "run_arrays",
 ]
 
 #: Most work one call may interpret, in operations: about 10 ms of the interpreter.
@@ -80,9 +100,31 @@ _TWINS: weakref.WeakKeyDictionary[Any, Callable[..., Any]] = weakref.WeakKeyDict
 _GLOBALS: dict[int, tuple[dict[str, Any], dict[str, Any]]] = {}
 
 
+_COMPILED: contextvars.ContextVar[bool] = contextvars.ContextVar("goursat_sym_compiled_calls", default=False)
+
+
 def enabled() -> bool:
-    """Whether small first calls may be interpreted (``GOURSAT_SYM_INTERPRET`` is not ``0``)."""
-    return os.environ.get("GOURSAT_SYM_INTERPRET", "1").strip() != "0"
+    """Whether first calls may run twins (``GOURSAT_SYM_INTERPRET`` is not ``0``, not in :func:`compiled_calls`)."""
+    return not _COMPILED.get() and os.environ.get("GOURSAT_SYM_INTERPRET", "1").strip() != "0"
+
+
+@contextlib.contextmanager
+def compiled_calls() -> Iterator[None]:
+    """A context (this thread) in which every call runs compiled: for warming kernels that many calls will use.
+
+    A sweep warms a family before its workers load it (``goursat_sym.app.sweep.warm``): the
+    drivers it calls are compiled and saved, so the workers load machine code instead of each
+    running twins.
+
+    >>> with compiled_calls():
+    ...     enabled()
+    False
+    """
+    token = _COMPILED.set(True)
+    try:
+        yield
+    finally:
+        _COMPILED.reset(token)
 
 
 def _twin_globals(module_globals: dict[str, Any]) -> dict[str, Any]:
@@ -134,9 +176,14 @@ def twin(dispatcher: Any) -> Callable[..., Any]:
 
 
 class Budget:
-    """The work each driver has had interpreted in this process (operations)."""
+    """The work each driver has had interpreted in this process (operations).
 
-    def __init__(self) -> None:
+    ``limits()`` gives (most work of one call or None, most work per driver in a process), read
+    at each decision (the module's constants).
+    """
+
+    def __init__(self, limits: Callable[[], tuple[int | None, int]] = lambda: (CALL_OPS, BUDGET_OPS)) -> None:
+        self._limits = limits
         self._spent: weakref.WeakKeyDictionary[Any, int] = weakref.WeakKeyDictionary()
         self._cold: weakref.WeakKeyDictionary[Any, bool] = weakref.WeakKeyDictionary()
         self._lock = threading.Lock()
@@ -155,14 +202,17 @@ class Budget:
         return self._decide(dispatcher, work, count=False)
 
     def _decide(self, dispatcher: Any, work: int, count: bool) -> bool:
-        if work > CALL_OPS or not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
+        per_call, per_driver = self._limits()
+        if per_call is not None and work > per_call:
+            return False
+        if not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
             return False
         with self._lock:
             cold = self._cold.get(dispatcher)
             if cold is None:
                 cold = self._cold[dispatcher] = not has_saved(dispatcher)
             spent = self._spent.get(dispatcher, 0)
-            if not cold or spent + work > BUDGET_OPS:
+            if not cold or spent + work > per_driver:
                 return False
             if count:
                 self._spent[dispatcher] = spent + work
@@ -176,6 +226,22 @@ class Budget:
 
 #: The process's budget.
 BUDGET = Budget()
+
+#: Most work (operations x grid nodes, :data:`ARRAY_CALL_NODES` included) the array twins of one
+#: grid driver evaluate in a process before it compiles: about 0.6 s of NumPy, a fraction of the
+#: driver's compilation (0.3-2.5 s).  A new surface's first gradient is about 0.3 billion of its
+#: largest driver (the shared ``bending_dp_grid``).
+ARRAY_BUDGET_OPS = 1_000_000_000
+
+#: The grid nodes of one call of an array twin (its temporaries stay in the CPU's caches).
+ARRAY_BLOCK = 8192
+
+#: What one NumPy operation costs beyond its nodes, in nodes (about 1 us against 0.5 ns per node):
+#: a call's work is ops x (its nodes + this per block), so the budget is about time, small grids included.
+ARRAY_CALL_NODES = 2000
+
+#: The process's budget of the array twins.
+ARRAY_BUDGET = Budget(lambda: (None, ARRAY_BUDGET_OPS))
 
 
 def family_ops(dispatcher: Any, family: str) -> int:
@@ -221,3 +287,45 @@ def run(dispatcher: Any, family: str, n: int, args: tuple[Any, ...], out: np.nda
         except (ArithmeticError, ValueError):
             pass
     return dispatcher(*args)
+
+
+def run_arrays(
+    dispatcher: Any,
+    ops: int,
+    n_rows: int,
+    nv: int,
+    block: Callable[[int, int], Any] | None,
+    written: Callable[[], np.ndarray],
+) -> bool:
+    """Whether a grid driver's array twin computed the call (else the caller runs ``dispatcher``).
+
+    ``block(lo, hi)`` runs the twin on the u nodes lo..hi-1 of the call (``n_rows`` of them,
+    ``nv`` v nodes each; ``ops`` operations per node), in blocks of about :data:`ARRAY_BLOCK`
+    nodes; ``written()`` is what it wrote.  The twin runs while the driver is cold and its
+    work fits :data:`ARRAY_BUDGET` (:class:`Budget`), under ``np.errstate(all="ignore")``; an
+    arithmetic error or a non-finite value written returns False (the compiled driver then
+    computes the call and reports its non-finite values as it does).
+
+    Examples
+    --------
+    >>> import numba
+    >>> import numpy as np
+    >>> fill = numba.njit(lambda out: out.fill(1.0))   # a driver not compiled yet
+    >>> out = np.zeros((1, 6))
+    >>> def block(lo, hi):
+    ...     out[0, lo * 3 : hi * 3] = 1.0
+    >>> run_arrays(fill, 1, 2, 3, block, lambda: out), float(out.sum()), fill.signatures
+    (True, 6.0, [])
+    """
+    if block is None or getattr(dispatcher, "overloads", True):
+        return False
+    step = max(1, ARRAY_BLOCK // max(nv, 1))
+    if not ARRAY_BUDGET.take(dispatcher, ops * (n_rows * nv + ARRAY_CALL_NODES * -(-n_rows // step))):
+        return False
+    try:
+        with np.errstate(all="ignore"):
+            for lo in range(0, n_rows, step):
+                block(lo, min(n_rows, lo + step))
+            return bool(np.isfinite(written()).all())
+    except (ArithmeticError, ValueError):
+        return False

@@ -217,7 +217,7 @@ def chained_grid(
     z = _u3_zero(module, pid, nu)
     for tag, flag in (("z", True), ("g", False)):
         sel = np.flatnonzero(z == flag)
-        if sel.size:
+        if sel.size and not _grid_twin(mod, f"{family}_grid_{tag}", family, sel, uj, vj, eps, float(h), d):
             getattr(mod, f"{family}_grid_{tag}")(sel, uj, vj, eps, float(h), d)
     if not chain:
         return d
@@ -225,5 +225,57 @@ def chained_grid(
     out = np.empty((n_params * n_out, nu * nv))
     u_at = np.array([order.index(j) for j in u_names], dtype=np.int64)
     v_at = np.array([order.index(j) for j in v_names], dtype=np.int64)
-    _contract_grid(d, su, sv, u_at, v_at, len(order), n_out, nv, out)
+    args = (d, su, sv, u_at, v_at, len(order), n_out, nv, out)
+    ops = 2 * n_params * n_out * (u_at.size + v_at.size)  # a multiply-add per term and node
+    if not interpreted.run_arrays(_contract_grid, ops, 1, nu * nv, lambda lo, hi: _contract_arrays(*args), lambda: out):
+        _contract_grid(*args)
     return out
+
+
+def _grid_twin(
+    mod: ModuleType,
+    name: str,
+    family: str,
+    rows: np.ndarray,
+    uj: np.ndarray,
+    vj: np.ndarray,
+    eps: np.ndarray,
+    h: float,
+    d: np.ndarray,
+) -> bool:
+    """Whether the shared grid driver ``name``'s array twin filled the u nodes ``rows`` of ``d`` (while it is cold)."""
+    driver = getattr(mod, name)
+    twin: Any = getattr(mod, name + "_np", None)
+    nv = vj.shape[1]
+    o = d.reshape(d.shape[0], -1, nv)  # a view: ``d`` is a new C-ordered array
+
+    def block(lo: int, hi: int) -> None:
+        twin(rows[lo:hi], uj, vj, eps, h, o)
+
+    ops = interpreted.family_ops(driver, family)
+    return interpreted.run_arrays(driver, ops, rows.size, nv, block if twin else None, lambda: o[:, rows])
+
+
+def _contract_arrays(d, su, sv, u_at, v_at, nl, n_out, nv, out):  # the arguments of _contract_grid
+    """:func:`_contract_grid` on arrays (NumPy): the same sums in the same order, for its cold calls.
+
+    A term whose sensitivity is 0 adds +0.0 (the compiled loop skips it: the same value, but for
+    the sign of a zero).
+    """
+    n_p = su.shape[0]
+    nu = out.shape[1] // nv if nv else 0
+    d3 = d.reshape(d.shape[0], nu, nv)
+    o3 = out.reshape(out.shape[0], nu, nv)
+    for p in range(n_p):
+        for o in range(n_out):
+            r = o3[p * n_out + o]
+            r[...] = 0.0
+            for k in range(u_at.shape[0]):
+                x = su[p, k].reshape(-1, 1)
+                if x.any():
+                    r += np.where(x != 0.0, d3[o * nl + u_at[k]] * x, 0.0)
+            for k in range(v_at.shape[0]):
+                x = sv[p, k].reshape(1, -1)
+                if x.any():
+                    r += np.where(x != 0.0, d3[o * nl + v_at[k]] * x, 0.0)
+    return 0

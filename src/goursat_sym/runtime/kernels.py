@@ -222,6 +222,8 @@ class Kernels:
         out = np.empty((len(self.outputs(family)), uu.size * vv.size), dtype=np.float64)
         if out.size == 0:
             return out.T
+        if self._grid_twin(driver, family, pp, uu, vv, float(h), ee, params, out):
+            return out.T
         chunks = max(1, min(int(threads), (uu.size * vv.size) // _MIN_CHUNK, uu.size))
         status = []
         with self._first_call(driver, family):
@@ -236,6 +238,28 @@ class Kernels:
                 pp[ui], uu[ui], vv[vj], np.array([float(h)]), ee[ui], params, out, 0, out.shape[1], *_NO_LOCATOR
             )
         return out.T
+
+    def _grid_twin(
+        self,
+        driver: Any,
+        family: str,
+        pid: np.ndarray,
+        u: np.ndarray,
+        v: np.ndarray,
+        h: float,
+        eps: np.ndarray,
+        params: np.ndarray,
+        out: np.ndarray,
+    ) -> bool:
+        """Whether the grid driver's array twin filled ``out`` (while it is cold: :func:`.interpreted.run_arrays`)."""
+        twin: Any = getattr(self.module, family + "_grid_np", None)
+        o = out.reshape(out.shape[0], u.size, v.size)  # a view: ``out`` is a new C-ordered array
+
+        def block(lo: int, hi: int) -> None:
+            twin(pid[lo:hi], u[lo:hi], v, h, eps[lo:hi], params, o[:, lo:hi])
+
+        ops = interpreted.family_ops(driver, family + "_grid")
+        return interpreted.run_arrays(driver, ops, u.size, v.size, block if twin else None, lambda: out)
 
     def __call__(self, family: str, params: np.ndarray, *args: Any, pid: Any = None, threads: int = 1) -> np.ndarray:
         """Run the driver of ``family`` on n points; returns shape (n, n_outputs).

@@ -50,7 +50,7 @@ import numpy as np
 
 from .jitcache import njit
 
-__all__ = ["XMAX", "sincos", "sin", "cos", "needs_libm"]
+__all__ = ["XMAX", "sincos", "sincos_arrays", "sin", "cos", "needs_libm"]
 
 #: Largest |x| of the fast path: just below (2**20 - 1/2) pi/2 = 1647098.54, so |n| <= 2**20 - 1.
 XMAX = 1647098.5
@@ -104,7 +104,12 @@ def _reduce(x: float) -> tuple[float, float, float]:
 
     Out of range (see :func:`needs_libm`) x is replaced by nan, so everything after is nan.
     """
-    x = x if abs(x) <= XMAX else np.nan
+    return _cody_waite(x if abs(x) <= XMAX else np.nan)
+
+
+@_jit
+def _cody_waite(x: float) -> tuple[float, float, float]:
+    """:func:`_reduce` after its range check: arithmetic only (so its Python function takes arrays too)."""
     fn = (x * _INV_PIO2 + _SHIFT) - _SHIFT
     r1 = x - fn * _P1  # exact
     w2 = fn * _P2  # exact
@@ -173,6 +178,34 @@ def sincos(x: float) -> tuple[float, float]:
     cs = s if odd else c
     sn = -sn if q >= 2.0 else sn
     cs = -cs if (q == 1.0) | (q == 2.0) else cs
+    return sn, cs
+
+
+def sincos_arrays(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`sincos` on every element of an array: the same operations, so the same bits.
+
+    For the array twins of the grid drivers (:mod:`goursat_sym.codegen.arrays`), which compute
+    on NumPy arrays what a compiled row kernel computes per node: the Python functions of the
+    reduction and the two polynomials run on whole arrays, the selects are ``np.where``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.array([0.0, -0.0, 1.0, 2.5, 1e6, float("inf")])
+    >>> s, c = sincos_arrays(x)
+    >>> all(tuple(map(float, p)) == sincos(float(v)) or np.isnan(p).all() for v, p in zip(x, zip(s, c)))
+    True
+    """
+    x = np.asarray(x, dtype=np.float64)
+    y, t, q = _cody_waite.py_func(np.where(np.abs(x) <= XMAX, x, np.nan))
+    z = y * y
+    s = _kernel_sin.py_func(y, t, z)
+    c = _kernel_cos.py_func(y, t, z)
+    odd = (q == 1.0) | (q == 3.0)
+    sn = np.where(odd, c, s)
+    cs = np.where(odd, s, c)
+    sn = np.where(q >= 2.0, -sn, sn)
+    cs = np.where((q == 1.0) | (q == 2.0), -cs, cs)
     return sn, cs
 
 

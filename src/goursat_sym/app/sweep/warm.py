@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ...model.families import Family, Options
+from ...runtime.interpreted import compiled_calls
 from .plan import PointJob, deformation
 from .quantities import value_at
 
@@ -54,7 +55,7 @@ def warm_here(family: Family, quantity: Any, options: Options, samples: Sequence
     A member or value that fails is skipped (its task reports it); warnings are dropped.
     """
     surfaces = []
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), compiled_calls():  # compiled and saved: the workers load machine code
         warnings.simplefilter("ignore")
         for values, jobs in samples:
             try:

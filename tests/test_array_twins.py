@@ -273,3 +273,50 @@ def test_a_new_surfaces_first_gradient_compiles_no_grid_driver_and_agrees_with_t
     assert not [n for n in cold if "grid" in n], cold
     assert {"bending_grid", "bending_dp_grid_z"} <= set(after)
     assert twin_values == compiled_values
+
+
+def test_a_sweeps_tasks_and_warm_up_run_compiled(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A sweep is many calls of the same kernels: no twins in its tasks or its warm-up (the next process loads them)."""
+    from goursat_sym.app.sweep import executors, warm
+
+    seen: list[bool] = []
+    monkeypatch.setattr(executors, "_run_task", lambda payload, task: seen.append(interpreted.enabled()) or [])
+    assert interpreted.enabled()
+    executors.run_task(None, [])  # type: ignore[arg-type]  # the task runner only
+    monkeypatch.setattr(warm, "value_at", lambda *a: seen.append(interpreted.enabled()))
+    shell = dict(R1=1.0, alpha1=0.7752, alpha2=0.5, b=1.0, c=10.0, d=10.0, v0=0.94)
+    warm.warm_here(gs.family_of("banana"), "total", gs.Options(), [(shell, [(0, None, None)])])
+    assert seen == [False, False] and interpreted.enabled()
+
+
+def test_the_twins_work_is_counted_across_processes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each process adds its twins' work to a tally beside the driver's index; a later one has the rest."""
+    fn = _fresh()
+    tally = tmp_path / "numba" / "driver.nbi.arrays"  # its folder is made by the first write
+    monkeypatch.setattr(interpreted, "tally_path", lambda d, kind: str(tally) if d is fn else None)
+    monkeypatch.setattr(interpreted, "ARRAY_BUDGET_OPS", 5 * (100 + interpreted.ARRAY_CALL_NODES))
+    first = interpreted.Budget(lambda: (None, interpreted.ARRAY_BUDGET_OPS), tally="arrays")
+    assert [first.take(fn, 100 + interpreted.ARRAY_CALL_NODES) for _ in range(3)] == [True] * 3
+    first.save()  # what the process does when it exits
+    first.save()  # twice: the same number
+    assert int(tally.read_text()) == 3 * (100 + interpreted.ARRAY_CALL_NODES)
+    second = interpreted.Budget(lambda: (None, interpreted.ARRAY_BUDGET_OPS), tally="arrays")  # a later process
+    assert [second.take(fn, 100 + interpreted.ARRAY_CALL_NODES) for _ in range(3)] == [True, True, False]
+    second.save()
+    assert int(tally.read_text()) == 5 * (100 + interpreted.ARRAY_CALL_NODES)
+    tally.write_text("garbage")  # an unreadable tally is no work done (never an error)
+    third = interpreted.Budget(lambda: (None, interpreted.ARRAY_BUDGET_OPS), tally="arrays")
+    assert third.take(fn, 100 + interpreted.ARRAY_CALL_NODES)
+
+
+def test_a_tally_beside_numbas_index(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from goursat_sym.runtime import jitcache
+
+    monkeypatch.setenv("GOURSAT_SYM_CACHE", str(tmp_path))
+    s = gs.GoursatSurface(U1="2.75 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)", u_range=(0, 2), v_range=(-1, 1))
+    driver = s.compiled.kernels._driver("bending", "_grid")
+    path = jitcache.tally_path(driver, "arrays")
+    assert path is not None and path.endswith(".nbi.arrays") and path.startswith(str(tmp_path))
+    jitcache.write_tally(path, 1234)
+    assert jitcache.read_tally(path) == 1234 and oct(os.stat(path).st_mode & 0o777) == "0o600"
+    assert jitcache.read_tally(path + ".missing") == 0 and jitcache.tally_path(_fresh(), "arrays") is None

@@ -11,8 +11,9 @@ Python function, with every Numba function it calls replaced by that function's 
 * it is neither compiled in this process nor saved in Numba's cache (loading saved machine code
   takes milliseconds: a warm process runs compiled code, as before),
 * the call is small (:data:`CALL_OPS`), and
-* the driver's interpreted work in this process stays under :data:`BUDGET_OPS`, a fraction of a
-  compilation; then it compiles, and later calls run compiled.
+* the driver's interpreted work stays under :data:`BUDGET_OPS`, a fraction of a compilation,
+  counted over the processes of the kernel cache (a tally beside Numba's index); then it
+  compiles, and later calls, and later processes, run compiled.
 
 The work is counted in operations (points x the family's ``OPS``, the kernels' SymPy operation
 counts, + :data:`POINT_OPS`), not timed, so which calls are interpreted does not depend on the
@@ -48,6 +49,7 @@ helpers never rebind theirs.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import contextvars
 import os
@@ -60,7 +62,7 @@ from typing import Any
 import numpy as np
 from numba.core.dispatcher import Dispatcher
 
-from .jitcache import has_saved
+from .jitcache import has_saved, read_tally, tally_path, write_tally
 
 __all__ = [
     "CALL_OPS",
@@ -85,11 +87,11 @@ __all__ = [
 #: Most work one call may interpret, in operations: about 10 ms of the interpreter.
 CALL_OPS = 200_000
 
-#: Most work one driver interprets in a process before it compiles (and saves its machine code):
-#: about 25 ms of the interpreter, a few times what loading saved machine code costs.  The README's
-#: statements and a new surface's first energy and gradient interpret at most 0.15 million
-#: operations of any driver; a process that would interpret more compiles, so that the processes
-#: after it load (a sweep's workers, a script run again).
+#: Most work one driver interprets before it compiles (and saves its machine code), over the
+#: processes of one kernel cache (:class:`Budget`): about 25 ms of the interpreter, a few times
+#: what loading saved machine code costs.  The README's statements and a new surface's first
+#: energy and gradient interpret at most 0.15 million operations of any driver; the process that
+#: would pass the budget compiles, so that the processes after it load (a script run again).
 BUDGET_OPS = 500_000
 
 #: A driver's own work per point (its loop, indexing and stores), in operations of a kernel.
@@ -176,17 +178,37 @@ def twin(dispatcher: Any) -> Callable[..., Any]:
 
 
 class Budget:
-    """The work each driver has had interpreted in this process (operations).
+    """The work each driver's twins have done, in this process and in earlier ones (operations).
 
-    ``limits()`` gives (most work of one call or None, most work per driver in a process), read
-    at each decision (the module's constants).
+    ``limits()`` gives (most work of one call or None, most work per driver), read at each
+    decision (the module's constants).  With ``tally`` (a name), the work is also counted across
+    processes: each process adds its work to a file beside the driver's Numba index when it exits
+    (:func:`.jitcache.write_tally`), and a driver's budget is what earlier processes have not
+    spent.  So a driver that many processes use compiles once, in the process that spends the
+    rest of the budget, and every process after it loads the machine code; one used rarely is
+    never compiled.
     """
 
-    def __init__(self, limits: Callable[[], tuple[int | None, int]] = lambda: (CALL_OPS, BUDGET_OPS)) -> None:
+    def __init__(
+        self, limits: Callable[[], tuple[int | None, int]] = lambda: (CALL_OPS, BUDGET_OPS), tally: str | None = None
+    ) -> None:
         self._limits = limits
+        self._tally = tally
         self._spent: weakref.WeakKeyDictionary[Any, int] = weakref.WeakKeyDictionary()
+        self._before: weakref.WeakKeyDictionary[Any, int] = weakref.WeakKeyDictionary()
         self._cold: weakref.WeakKeyDictionary[Any, bool] = weakref.WeakKeyDictionary()
         self._lock = threading.Lock()
+        if tally is not None:
+            atexit.register(self.save)
+
+    def save(self) -> None:
+        """Write each driver's work (earlier processes' and this one's) to its tally (at exit; idempotent)."""
+        if self._tally is None:
+            return
+        with self._lock:
+            items = [(d, spent, self._before.get(d, 0)) for d, spent in self._spent.items() if spent]
+        for dispatcher, spent, before in items:
+            write_tally(tally_path(dispatcher, self._tally), before + spent)
 
     def take(self, dispatcher: Any, work: int) -> bool:
         """Whether ``work`` more operations of ``dispatcher`` may be interpreted (they are counted if so).
@@ -211,26 +233,28 @@ class Budget:
             cold = self._cold.get(dispatcher)
             if cold is None:
                 cold = self._cold[dispatcher] = not has_saved(dispatcher)
-            spent = self._spent.get(dispatcher, 0)
+                if cold and self._tally is not None:
+                    self._before[dispatcher] = read_tally(tally_path(dispatcher, self._tally))
+            spent = self._spent.get(dispatcher, 0) + self._before.get(dispatcher, 0)
             if not cold or spent + work > per_driver:
                 return False
             if count:
-                self._spent[dispatcher] = spent + work
+                self._spent[dispatcher] = self._spent.get(dispatcher, 0) + work
             return True
 
     def spent(self, dispatcher: Any) -> int:
-        """The operations of ``dispatcher`` interpreted so far in this process."""
+        """The operations of ``dispatcher``'s twins so far in this process."""
         with self._lock:
             return self._spent.get(dispatcher, 0)
 
 
-#: The process's budget.
-BUDGET = Budget()
+#: The budget of the drivers' twins (counted across processes: ``<index>.twins``).
+BUDGET = Budget(tally="twins")
 
 #: Most work (operations x grid nodes, :data:`ARRAY_CALL_NODES` included) the array twins of one
-#: grid driver evaluate in a process before it compiles: about 0.6 s of NumPy, a fraction of the
-#: driver's compilation (0.3-2.5 s).  A new surface's first gradient is about 0.3 billion of its
-#: largest driver (the shared ``bending_dp_grid``).
+#: grid driver evaluate before it compiles, over the processes of one kernel cache: about 0.6 s
+#: of NumPy, a fraction of the driver's compilation (0.3-2.5 s).  A new surface's first gradient
+#: is about 0.3 billion of its largest driver (the shared ``bending_dp_grid``).
 ARRAY_BUDGET_OPS = 1_000_000_000
 
 #: The grid nodes of one call of an array twin (its temporaries stay in the CPU's caches).
@@ -240,8 +264,8 @@ ARRAY_BLOCK = 8192
 #: a call's work is ops x (its nodes + this per block), so the budget is about time, small grids included.
 ARRAY_CALL_NODES = 2000
 
-#: The process's budget of the array twins.
-ARRAY_BUDGET = Budget(lambda: (None, ARRAY_BUDGET_OPS))
+#: The budget of the array twins (counted across processes: ``<index>.arrays``).
+ARRAY_BUDGET = Budget(lambda: (None, ARRAY_BUDGET_OPS), tally="arrays")
 
 
 def family_ops(dispatcher: Any, family: str) -> int:

@@ -35,6 +35,7 @@ lowering registry, which a compile refreshes itself.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import tempfile
@@ -64,6 +65,9 @@ __all__ = [
     "register_source",
     "numba_dir",
     "has_saved",
+    "tally_path",
+    "read_tally",
+    "write_tally",
 ]
 
 _OURS = ("goursat_sym.", "goursat_sym_generated.")
@@ -233,16 +237,64 @@ class _GuardedCache(caching._Cache):
         )
 
 
+def _index_path(dispatcher: Any) -> str | None:
+    """The path of Numba's index file for ``dispatcher`` (None without a cache)."""
+    inner = getattr(dispatcher, "_cache", None)
+    inner = getattr(inner, "_inner", inner)  # a guarded cache (:func:`guard`)
+    index = getattr(getattr(inner, "_cache_file", None), "_index_path", None)
+    return index if isinstance(index, str) else None
+
+
 def has_saved(dispatcher: Any) -> bool:
     """Whether Numba's cache holds saved machine code of ``dispatcher`` (its index file exists).
 
     False for a function without a cache (``cache=False``, or one Numba cannot place); a stale index
     (another source) counts as saved: loading it finds out, and compiles.
     """
-    inner = getattr(dispatcher, "_cache", None)
-    inner = getattr(inner, "_inner", inner)  # a guarded cache (:func:`guard`)
-    index = getattr(getattr(inner, "_cache_file", None), "_index_path", None)
-    return isinstance(index, str) and os.path.exists(index)
+    index = _index_path(dispatcher)
+    return index is not None and os.path.exists(index)
+
+
+def tally_path(dispatcher: Any, kind: str) -> str | None:
+    """Where the work of ``dispatcher``'s twins of ``kind`` in earlier processes is kept (beside its index).
+
+    None for a function without a cache.  The file holds one decimal integer
+    (:func:`read_tally`, :func:`write_tally`).
+    """
+    index = _index_path(dispatcher)
+    return None if index is None else f"{index}.{kind}"
+
+
+def read_tally(path: str | None) -> int:
+    """The integer in ``path``; 0 if there is none (no file, unreadable, not a small non-negative integer)."""
+    if path is None:
+        return 0
+    try:
+        with open(path, "rb") as f:
+            text = f.read(24)
+        return max(0, int(text.decode("ascii")))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return 0
+
+
+def write_tally(path: str | None, value: int) -> None:
+    """Replace ``path`` by ``value`` (best effort: a tally is advice, so a failed write is dropped, not raised).
+
+    Written to a private temporary file and renamed (readers see the old or the new number), without
+    the fsync of :func:`goursat_sym.atomic.write_atomic`: a tally lost in a crash only delays a compile.
+    """
+    if path is None:
+        return
+    tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
+    try:
+        os.makedirs(os.path.dirname(path), mode=0o700, exist_ok=True)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, FILE_MODE)
+        with os.fdopen(fd, "w") as f:
+            f.write(str(int(value)))
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
 
 
 def guard(dispatcher: Any) -> Any:

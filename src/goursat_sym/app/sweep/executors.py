@@ -7,10 +7,10 @@ worker process the first time it serves it (:mod:`.warm`), builds each segment's
 and evaluates its points one scalar h at a time, so every executor returns the same bits.
 Local processes are the persistent pool of :mod:`.pool`; before a pool first serves a family,
 the family is warmed here (its kernels derived, compiled or loaded once, into the cache the
-workers share) while the workers start.  Threads of one process evaluate one task at a time
-(:data:`EVALUATING`): warning filters are process-wide, and the model sets them while it
-evaluates, so overlapping tasks would lose or swap each other's warnings (e.g. an
-AccuracyWarning); processes run in parallel.  Progress bars count points.
+workers share) while the workers start.  Tasks run compiled kernels (no twins: a sweep is many
+calls).  Threads of one process evaluate one task at a time (:data:`EVALUATING`): warning
+filters are process-wide, and the model sets them while it evaluates, so overlapping tasks would
+lose or swap each other's warnings (e.g. an AccuracyWarning); processes run in parallel.  Progress bars count points.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from concurrent.futures import BrokenExecutor, Executor, as_completed
 from typing import Any
 
 from ...errors import SweepError
+from ...runtime.interpreted import compiled_calls
 from ...runtime.validate import check_h
 from .parameter_grid import describe_point
 from .payload import Payload, open_payload, payload_key
@@ -64,9 +65,11 @@ def run_task(payload: Payload, task: Task) -> list[PointResult]:
 
     Top level (picklable by reference) for "spawn" worker processes and Dask.
     Errors are caught per point and returned as text, so a failing point never
-    loses the rest of the task and nothing unpicklable crosses processes.
+    loses the rest of the task and nothing unpicklable crosses processes.  A sweep is many
+    calls of the same kernels: they run compiled (and are saved for the next process), never
+    by their twins (:func:`goursat_sym.runtime.interpreted.compiled_calls`).
     """
-    with EVALUATING:
+    with EVALUATING, compiled_calls():
         return _run_task(payload, task)
 
 

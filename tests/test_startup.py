@@ -314,10 +314,11 @@ def test_the_cli_shows_each_slow_step_on_a_terminal_and_is_quiet_otherwise(tmp_p
         )
         for ln in lines
     ), err
-    assert any(
-        re.match(r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} .*\.\.\. \d+\.\d s$", ln)
-        for ln in lines
-    ), err
+    loading = r"goursat_sym: loading bending kernels for surface_[0-9a-f]{16}_[0-9a-f]{16} .*\.\.\. \d+\.\d s$"
+    assert not any(re.match(loading, ln) for ln in lines), err  # the energy's grid by its array twin: no compile
+    compiled = {**env, "GOURSAT_SYM_CACHE": str(tmp_path / "compiled"), "GOURSAT_SYM_INTERPRET": "0"}
+    err = _cli_on_a_terminal(["energy", str(scene), "--h", "0.1"], compiled)
+    assert any(re.match(loading, ln) for ln in err.splitlines()), err  # Numba compiling it: a step of its own
     quiet = _cli_on_a_terminal(["--quiet", "energy", str(scene), "--h", "0.1"], env)
     assert "goursat_sym:" not in quiet
     piped = subprocess.run(

@@ -45,6 +45,20 @@ WILD = dict(
 )
 
 
+#: The grammar's other functions: tanh, atan, Max (a step in its derivative), cbrt (a general power),
+#: asinh and Abs (sign in its derivative: np.where and copysign in the twin).
+GRAMMAR = dict(
+    U1="2 + cos(u) + 0.1*tanh(u) + 0.01*Max(u, 1)",
+    U2="sin(u) + 0.05*atan(u)",
+    U3="0.1*cbrt(u + 1)",
+    V1="cos(v)*exp(-v**2/9)",
+    V2="2*sin(v) + 0.1*asinh(v) + 0.01*Abs(v)",
+    u_range=(0.0, 2.0),
+    v_range=(-1.0, 1.0),
+    folds=(1.1,),
+)
+
+
 @pytest.fixture(autouse=True)
 def _enabled(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("GOURSAT_SYM_INTERPRET", raising=False)
@@ -104,6 +118,15 @@ def test_the_banana_grid_twins_are_the_drivers_bit_for_bit(banana: gs.GoursatSur
 def test_a_user_surfaces_grid_twin_is_its_driver_bit_for_bit(wild: gs.GoursatSurface, h: float) -> None:
     assert "bending" in _module_grid_families(wild)
     _compare_module(wild, "bending", h)
+
+
+def test_the_grammars_functions_have_twins_with_the_drivers_bits() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RestShapeWarning)
+        s = gs.GoursatSurface(**GRAMMAR)
+    _compare_module(s, "bending", 0.3)
+    source = Path(s.compiled.kernels.module.bending_grid_np.__code__.co_filename).read_text()
+    assert all(f in source for f in ("np.where", "libm.pow", "libm.tanh", "libm.atan", "np.copysign"))
 
 
 @pytest.mark.parametrize("family", [f for f in GRID_FAMILIES if f.endswith(("_dp", "_dh"))])

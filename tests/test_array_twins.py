@@ -343,3 +343,11 @@ def test_a_tally_beside_numbas_index(tmp_path: Path, monkeypatch: pytest.MonkeyP
     jitcache.write_tally(path, 1234)
     assert jitcache.read_tally(path) == 1234 and oct(os.stat(path).st_mode & 0o777) == "0o600"
     assert jitcache.read_tally(path + ".missing") == 0 and jitcache.tally_path(_fresh(), "arrays") is None
+
+
+def test_every_libm_name_the_array_printer_writes_is_a_libm_arrays_function() -> None:
+    from goursat_sym.codegen.printer import _LIBM_NAMES
+    from goursat_sym.runtime import libm_arrays
+
+    assert set(_LIBM_NAMES) == set(libm_arrays.__all__)
+    assert all(callable(getattr(libm_arrays, n)) for n in _LIBM_NAMES)

@@ -69,7 +69,7 @@ def _classify(
     return uo, vo, mx
 
 
-def _part_source(
+def _part_sources(
     signature: str,
     jets: dict[sp.Symbol, sp.Expr],
     need: list[sp.Symbol],
@@ -77,24 +77,14 @@ def _part_source(
     export: list[sp.Symbol],
     params: tuple[str, ...],
     prefix: str,
-    arrays: bool = False,
-) -> str:
-    """A one-sided part of a grid kernel: the needed jets (own CSE), its replacements, the exported values.
-
-    ``arrays``: its array twin (``<name>_np``, :mod:`.arrays`: u of shape (n, 1), a tuple of arrays returned).
-    """
+) -> tuple[str, str | None]:
+    """A one-sided part of a grid kernel (the needed jets with their own CSE, its replacements, the
+    exported values) and its array twin ``<name>_np`` (:mod:`.arrays`: u of shape (n, 1), a tuple of
+    arrays returned; None where a term has no elementwise form), from one CSE."""
     jp, jr = sp.cse(
         [rename_params(jets[x], params) for x in need], symbols=sp.numbered_symbols(prefix), order="canonical"
     )
-    if arrays:
-        name, _, args = signature.partition("(")
-        body = [*param_lines([*jr, *(e for _, e in jp)], params, indent=""), *assignments(jp)]
-        body += assignments(list(zip(need, jr))) + assignments(repls)
-        body = with_dels(body, keep=[*map(str, export), "u", "h", "eps", "params"])
-        lines = [f"def {name}_np({args}:", "    # Array twin of the part above (NumPy)"]
-        lines += ["    " + x for x in body]
-        lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
-        return "\n".join(lines) + "\n"
+    ret = f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)"
     lines = [DECOR_INLINE, f"def {signature}:", f"    # Total ops: {ops(jp, jr) + ops(repls, [])}"]
     lines += ["    # Inputs: the parameters"]
     lines += param_lines([*jr, *(e for _, e in jp)], params)
@@ -102,9 +92,16 @@ def _part_source(
     lines += [f"    {a} = {pycode(e)}" for a, e in jp] + [f"    {a} = {pycode(e)}" for a, e in zip(need, jr)]
     lines += [f"    # Intermediate terms ({len(repls)})"]
     lines += [f"    {a} = {pycode(e)}" for a, e in repls]
-    lines += ["    # Outputs: the values the row kernel reads (its argument a)"]
-    lines.append(f"    return ({', '.join(map(str, export))},)" if export else "    return (0.0,)")
-    return "\n".join(lines) + "\n"
+    lines += ["    # Outputs: the values the row kernel reads (its argument a)", ret]
+    try:
+        body = [*param_lines([*jr, *(e for _, e in jp)], params, indent=""), *assignments(jp)]
+        body += assignments(list(zip(need, jr))) + assignments(repls)
+    except UnsupportedForArrays:
+        return "\n".join(lines) + "\n", None
+    name, _, args = signature.partition("(")
+    twin = [f"def {name}_np({args}:", "    # Array twin of the part above (NumPy)"]
+    twin += ["    " + x for x in with_dels(body, keep=[*map(str, export), "u", "h", "eps", "params"])]
+    return "\n".join(lines) + "\n", "\n".join([*twin, ret]) + "\n"
 
 
 def _row_twin_source(
@@ -217,12 +214,10 @@ def grid_source(fname: str, es: ExpressionSet) -> tuple[str, tuple[int, ...]]:
                 key=lambda q: q.name,
             )
             part_args = (f"_{fname}_upart_{k}(u, h, eps, params)", inputs[k][1], need_u, uo, u_export, es.params, "_j")
-            bodies.append(_part_source(*part_args))
+            part, part_twin = _part_sources(*part_args)
+            bodies.append(part)
             if twins is not None:
-                try:
-                    twins.append(_part_source(*part_args, arrays=True))
-                except UnsupportedForArrays:
-                    twins = None
+                twins = None if part_twin is None else [*twins, part_twin]
     n_out = len(fam.outputs)
     rows = ", ".join(f"out[{o}, i * nv : (i + 1) * nv]" for o in range(n_out))
     doc = (

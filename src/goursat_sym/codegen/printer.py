@@ -42,10 +42,18 @@ class KernelPrinter(PythonCodePrinter):
         # (a kink inside a piece is a line of measure zero; split the piece there for energies across it)
         return "0.0"
 
+    def _where(self, cond: str, yes: str, no: str) -> str:
+        """``yes`` where ``cond`` holds, else ``no`` (a Python conditional; ``np.where`` for arrays)."""
+        return f"({yes} if {cond} else {no})"
+
     def _print_Heaviside(self, expr: sp.Expr) -> str:
         x = self._print(expr.args[0])
         at0 = self._print(expr.args[1]) if len(expr.args) > 1 else "0.5"
-        return f"(1.0 if {x} > 0.0 else (0.0 if {x} < 0.0 else {at0}))"
+        return self._where(f"{x} > 0.0", "1.0", self._where(f"{x} < 0.0", "0.0", at0))
+
+    def _print_sign(self, expr: sp.Expr) -> str:
+        x = self._print(expr.args[0])  # SymPy's text, +0.0 at -0.0
+        return self._where(f"{x} == 0", "0.0", f"{self._module_format('math.copysign')}(1, {x})")
 
     def _print_Function(self, expr: sp.Expr) -> str:
         name = type(expr).__name__
@@ -136,15 +144,6 @@ class ArrayPrinter(KernelPrinter):
 
     def _print_ITE(self, expr: sp.Expr) -> str:
         return self._where(*(self._print(a) for a in expr.args))
-
-    def _print_Heaviside(self, expr: sp.Expr) -> str:
-        x = self._print(expr.args[0])
-        at0 = self._print(expr.args[1]) if len(expr.args) > 1 else "0.5"
-        return self._where(f"{x} > 0.0", "1.0", self._where(f"{x} < 0.0", "0.0", at0))
-
-    def _print_sign(self, expr: sp.Expr) -> str:
-        x = self._print(expr.args[0])
-        return self._where(f"{x} == 0", "0.0", f"np.copysign(1, {x})")  # as the kernel printer: +0.0 at -0.0
 
     def _fold(self, ufunc: str, args: tuple[sp.Expr, ...]) -> str:
         out = self._print(args[0])

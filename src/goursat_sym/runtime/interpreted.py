@@ -224,10 +224,10 @@ class Budget:
         return self._decide(dispatcher, work, count=False)
 
     def _decide(self, dispatcher: Any, work: int, count: bool) -> bool:
+        if not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
+            return False  # first: a warm call decides on one attribute
         per_call, per_driver = self._limits()
         if per_call is not None and work > per_call:
-            return False
-        if not isinstance(dispatcher, Dispatcher) or dispatcher.overloads or not enabled():
             return False
         with self._lock:
             cold = self._cold.get(dispatcher)
@@ -280,18 +280,27 @@ def driver_work(dispatcher: Any, family: str, n: int) -> int:
     return n * (family_ops(dispatcher, family) + POINT_OPS)
 
 
+def _attempt(twin_call: Callable[[], Any], written: Callable[[], np.ndarray] | None) -> tuple[bool, Any]:
+    """(whether the twin's result stands, its return value): not after an arithmetic error or, with
+    ``written``, a non-finite value written (the compiled function then computes the call)."""
+    try:
+        with np.errstate(all="ignore"):
+            value = twin_call()
+            return written is None or bool(np.isfinite(written()).all()), value
+    except (ArithmeticError, ValueError):
+        return False, None
+
+
 def call(dispatcher: Any, work: int, *args: Any) -> Any:
     """``dispatcher(*args)``, by its twin while ``work`` fits the budget (:class:`Budget`).
 
     For the runtime's helpers that return flags or indices and write no array: an arithmetic
     error of the twin runs the compiled function instead.
     """
-    if not getattr(dispatcher, "overloads", True) and BUDGET.take(dispatcher, work):
-        try:
-            with np.errstate(all="ignore"):
-                return twin(dispatcher)(*args)
-        except (ArithmeticError, ValueError):
-            pass
+    if BUDGET.take(dispatcher, work):
+        ok, value = _attempt(lambda: twin(dispatcher)(*args), None)
+        if ok:
+            return value
     return dispatcher(*args)
 
 
@@ -302,14 +311,10 @@ def run(dispatcher: Any, family: str, n: int, args: tuple[Any, ...], out: np.nda
     driver reruns the range when the twin raises an arithmetic error or writes a non-finite
     value (so non-finite results are always the compiled driver's).  Returns the driver's status.
     """
-    if not getattr(dispatcher, "overloads", True) and BUDGET.take(dispatcher, driver_work(dispatcher, family, n)):
-        try:
-            with np.errstate(all="ignore"):
-                status = twin(dispatcher)(*args)
-            if np.isfinite(out[:, lo:hi]).all():
-                return status
-        except (ArithmeticError, ValueError):
-            pass
+    if BUDGET.take(dispatcher, driver_work(dispatcher, family, n)):
+        ok, status = _attempt(lambda: twin(dispatcher)(*args), lambda: out[:, lo:hi])
+        if ok:
+            return status
     return dispatcher(*args)
 
 
@@ -341,15 +346,14 @@ def run_arrays(
     >>> run_arrays(fill, 1, 2, 3, block, lambda: out), float(out.sum()), fill.signatures
     (True, 6.0, [])
     """
-    if block is None or getattr(dispatcher, "overloads", True):
+    if block is None:
         return False
     step = max(1, ARRAY_BLOCK // max(nv, 1))
     if not ARRAY_BUDGET.take(dispatcher, ops * (n_rows * nv + ARRAY_CALL_NODES * -(-n_rows // step))):
         return False
-    try:
-        with np.errstate(all="ignore"):
-            for lo in range(0, n_rows, step):
-                block(lo, min(n_rows, lo + step))
-            return bool(np.isfinite(written()).all())
-    except (ArithmeticError, ValueError):
-        return False
+
+    def blocks() -> None:
+        for lo in range(0, n_rows, step):
+            block(lo, min(n_rows, lo + step))
+
+    return _attempt(blocks, written)[0]

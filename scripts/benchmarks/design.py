@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from goursat_sym.memo import forget_all
+
 from .common import Config, Report, table
 
 __all__ = ["HEADING", "section_design", "counting_calls"]
@@ -66,8 +68,10 @@ def counting_calls() -> Iterator[Counter[str]]:
 
 
 def _best(fn: Callable[[], Any], rounds: int) -> tuple[float, Any]:
+    """(best seconds, result) of ``rounds`` runs, each with the memos emptied (every round computes all)."""
     best, out = math.inf, None
     for _ in range(rounds):
+        forget_all()
         t0 = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
@@ -75,7 +79,8 @@ def _best(fn: Callable[[], Any], rounds: int) -> tuple[float, Any]:
 
 
 def _counted(fn: Callable[[], Any]) -> tuple[float, Any, Counter[str]]:
-    """(seconds, result, calls) of one run of ``fn`` under :func:`counting_calls`."""
+    """(seconds, result, calls) of one run of ``fn`` under :func:`counting_calls`, the memos emptied first."""
+    forget_all()
     with counting_calls() as counts:
         t0 = time.perf_counter()
         out = fn()
@@ -145,13 +150,16 @@ def section_design(cfg: Config, rep: Report, tmp: str) -> None:
     from goursat_sym.model.families import studies
 
     rounds = 1 if cfg.quick else 3
+    # quick: three R1 values (two feasible, one not: both paths of the study), no warm-up run
+    ratios = (0.5, 0.9, 1.1) if cfg.quick else studies.RATIOS
     t0, load0 = time.perf_counter(), os.getloadavg()[0]
-    studies.vary_R1_constant_opening(R10)  # warm-up: kernels compiled, caches filled, for both paths
-    t_fd, fd, c_fd = _counted(lambda: studies.vary_R1_constant_opening(R10))
-    t_ex, ex, c_ex = _counted(lambda: constant_opening_exact(R10))
+    if not cfg.quick:
+        studies.vary_R1_constant_opening(R10, ratios)  # warm-up: kernels compiled, for both paths
+    t_fd, fd, c_fd = _counted(lambda: studies.vary_R1_constant_opening(R10, ratios))
+    t_ex, ex, c_ex = _counted(lambda: constant_opening_exact(R10, ratios))
     if not cfg.quick:  # quick: the counted runs are the timed ones (the counter adds ~1 us a call)
-        t_fd, fd = _best(lambda: studies.vary_R1_constant_opening(R10), rounds)
-        t_ex, ex = _best(lambda: constant_opening_exact(R10), rounds)
+        t_fd, fd = _best(lambda: studies.vary_R1_constant_opening(R10, ratios), rounds)
+        t_ex, ex = _best(lambda: constant_opening_exact(R10, ratios), rounds)
     ok = fd.feasible & ex.feasible
     same = bool(np.array_equal(fd.feasible, ex.feasible))
     d_alpha = float(max(np.max(np.abs(fd.alpha1[ok] - ex.alpha1[ok])), np.max(np.abs(fd.alpha2[ok] - ex.alpha2[ok]))))
@@ -173,7 +181,10 @@ def section_design(cfg: Config, rep: Report, tmp: str) -> None:
         "differences: MINPACK `hybrd` (`fsolve`, forward differences, two shells per residual: the unit shape's "
         "volume and the shell's opening). Exact: `hybrj` (`fsolve` with `fprime`) on the Jacobian from "
         "`volume(grad=True)` and `opening_area(h*, grad=True)` of one shell per point (value and Jacobian at "
-        f"one point computed once). Wall times: best of {rounds} round(s), after a warm-up run.",
+        f"one point computed once). Wall times: best of {rounds} round(s)"
+        + (", no warm-up run" if cfg.quick else ", after a warm-up run")
+        + ", each round with the process's memos emptied (`goursat_sym.memo.forget_all`: every shell "
+        "built as in a new study).",
         "",
         *table(
             ("the whole study", "wall [s]", "model calls (one round)", "max residual (feasible R1)"),

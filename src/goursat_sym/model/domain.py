@@ -140,16 +140,17 @@ def check_domain(
         warnings.simplefilter("ignore", RuntimeWarning)  # numeric noise only: a KernelCacheWarning still shows
         for k, (a, b) in enumerate(piece_ranges):
             uu = np.linspace(a, b, CHECK_SAMPLES)
-            vals = [np.broadcast_to(np.asarray(x, dtype=complex), uu.shape) for x in piece_values(k, uu)]
-            for name, x in zip(("U1", "U2", "U3", "U1'", "U2'"), vals):
-                bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
-                if bad.any():
+            vals = []
+            for name, x in zip(("U1", "U2", "U3", "U1'", "U2'"), piece_values(k, uu)):
+                real, bad = _real_samples(x, uu.shape)
+                if bad is not None:
                     raise ExpressionError(
                         f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
-                        f"{x[bad][0]} at u={float(uu[bad][0])!r}. Restrict u_range or fix the expression.",
+                        f"{bad} at u={float(uu[real][0])!r}. Restrict u_range or fix the expression.",
                         field=join_field(paths[k], name.rstrip("'")),
                     )
-            U1, U2, U3, d1, d2 = (x.real for x in vals)
+                vals.append(real)
+            U1, U2, U3, d1, d2 = vals
             P = U1**2 + U2**2
             scale = max(1.0, float(np.max(P)))
             if np.min(P) <= 1e-24 * scale:
@@ -176,16 +177,17 @@ def check_domain(
         c1_breaks = _check_junctions(piece_ranges, ends, paths)
         changes, sign0 = _w_sign_changes(piece_values, w_samples)
         vv = np.linspace(*v_range, CHECK_SAMPLES)
-        V1, dV2, V2 = (np.broadcast_to(np.asarray(x, dtype=complex), vv.shape) for x in meridian_values(vv))
-        for name, x in (("V1", V1), ("V2'", dV2), ("V2", V2)):
-            bad = ~np.isfinite(x) | (np.abs(x.imag) > 0)
-            if bad.any():
+        mvals = []
+        for name, x in zip(("V1", "V2'", "V2"), meridian_values(vv)):
+            real, bad = _real_samples(x, vv.shape)
+            if bad is not None:
                 raise ExpressionError(
-                    f"{name}: expected real finite values on v_range={v_range!r}, got {x[bad][0]} at "
-                    f"v={vv[bad][0]!r}. Restrict v_range or fix the expression.",
+                    f"{name}: expected real finite values on v_range={v_range!r}, got {bad} at "
+                    f"v={vv[real][0]!r}. Restrict v_range or fix the expression.",
                     field=name.rstrip("'"),
                 )
-        V1, dV2 = V1.real, dV2.real
+            mvals.append(real)
+        V1, dV2 = mvals[0], mvals[1]
     _check_meridian_slope(dV2, vv, v_range)
     lo, hi = float(V1.min()), float(V1.max())
     if -U3_max <= hi and -U3_min >= lo:
@@ -194,6 +196,28 @@ def check_domain(
             f"[{-U3_max:.6g}, {-U3_min:.6g}], which overlap. The surface degenerates where V1 = -U3: shift V1 or U3."
         )  # V1 and U3 together: no one field
     return DomainFacts(c1_breaks=c1_breaks, w_sign_changes=changes, w_sign0=sign0)
+
+
+def _real_samples(x: Any, shape: tuple[int, ...]) -> tuple[np.ndarray, Any]:
+    """``(values, None)``: the samples as real floats of ``shape``; or ``(mask, first bad value)``.
+
+    The mask marks the samples that are not real and finite.  Real arrays (the kernels' columns,
+    most lambdified functions) are checked as they are; complex or object ones (an expression
+    with ``I`` in it) for a zero imaginary part as well.
+    """
+    a = np.asarray(x)
+    if a.dtype.kind in "fiub":
+        real = np.broadcast_to(a.astype(np.float64, copy=False), shape)
+        bad = ~np.isfinite(real)
+    else:
+        z = np.broadcast_to(np.asarray(a, dtype=complex), shape)
+        real = z.real
+        bad = ~np.isfinite(z) | (np.abs(z.imag) > 0)
+        if bad.any():
+            return bad, z[bad][0]
+    if bad.any():
+        return bad, real[bad][0]
+    return real, None
 
 
 #: V2' at most this fraction of its largest value counts as zero (rounding: cos(pi/2) = 6e-17).

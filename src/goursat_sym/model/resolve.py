@@ -32,6 +32,7 @@ from ..codegen.expression_set import ExpressionSet
 from ..codegen.store import find_builtin
 from ..errors import ExpressionError, FoldError, RangeError, RestShapeWarning, in_field
 from ..kernelspec import normalise_families
+from ..memo import LRU
 from ..progress import stage
 from ..runtime.kernels import Kernels
 from ..warn import warn
@@ -53,6 +54,11 @@ from .rest_shape import rest_shape_message, unfolded
 from .textkey import text_key
 
 __all__ = ["Checked", "check_inputs"]
+
+#: The sampled domain facts of the surfaces checked last, by text key, route, parameter values and
+#: ranges (everything the samples depend on): a family's member built twice with the same numbers,
+#: a :class:`~.families.banana.Banana`'s helper surface and its shell, is sampled once.
+_DOMAIN: LRU[DomainFacts] = LRU(256)
 
 
 @dataclass(frozen=True)
@@ -148,11 +154,19 @@ def check_inputs(given: Mapping[str, Any], expressions: Callable[[], ExpressionS
         used_params=used,
     )
     values = np.array([params[n] for n in names], dtype=np.float64)
-    if lazy:
-        checks = from_kernels(Kernels(source.module, provide=source.provide, allowed=families), values)
+
+    def sampled() -> DomainFacts:
+        if lazy:
+            checks = from_kernels(Kernels(source.module, provide=source.provide, allowed=families), values)
+        else:
+            checks = lambdified(pieces, _value(out["V1"]), _value(out["V2"]), names, values)
+        return check_domain(tuple(p.u_range for p in pieces), v_range, checks, paths)
+
+    if key is None:  # SymPy objects as inputs: nothing names them but themselves
+        facts = sampled()
     else:
-        checks = lambdified(pieces, _value(out["V1"]), _value(out["V2"]), names, values)
-    facts = check_domain(tuple(p.u_range for p in pieces), v_range, checks, paths)
+        ranges = np.array([p.u_range for p in pieces] + [v_range], dtype=np.float64).tobytes()
+        facts = _DOMAIN.get_or((key, lazy, names, values.tobytes(), ranges, tuple(paths)), sampled)
     if used is not None:
         warn_unused_params(params, used)
     if tangent:

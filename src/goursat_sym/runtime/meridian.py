@@ -8,12 +8,16 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..memo import PerOwner
 from .kernels import Kernels
 from .roots import minimize_bounded
 
 __all__ = ["h_max", "h_max_gradient", "flat_at", "anchor"]
 
 _SAMPLES = 4097
+
+#: h_max's minima by kernel module, then by the numbers (see :func:`_minimum`).
+_MINIMA: PerOwner[tuple[float, float]] = PerOwner(256)
 
 
 def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> float:
@@ -38,7 +42,15 @@ def h_max(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) ->
 
 
 def _minimum(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> tuple[float, float]:
-    """(min over v_range of V2'^2 / V1'^2, the v where it is reached): :func:`h_max`'s search."""
+    """(min over v_range of V2'^2 / V1'^2, the v where it is reached): :func:`h_max`'s search.
+
+    Kept per kernel module for the bits of ``params`` and ``v_range``, as the tangency points are.
+    """
+    key = (np.asarray(params, dtype=np.float64).tobytes(), np.asarray(v_range, dtype=np.float64).tobytes())
+    return _MINIMA.of(kernels.module).get_or(key, lambda: _search(kernels, params, v_range))
+
+
+def _search(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> tuple[float, float]:
     ratio = _ratio(kernels, params)
     a, b = v_range
     vv = np.linspace(a, b, _SAMPLES)

@@ -20,12 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..memo import PerOwner
 from .kernels import Kernels
 from .roots import brentq
 
 __all__ = ["ProfileStructure", "find_tangency_points", "piece_index", "junctions_of"]
 
 _SCAN = 1025
+
+#: Tangency points by kernel module, then by the numbers: a family's member whose helper surface has
+#: the same functions and values (a :class:`~goursat_sym.model.families.banana.Banana`) finds them once.
+_TANGENCY: PerOwner[tuple[float, ...]] = PerOwner(256)
 
 PieceRanges = tuple[tuple[float, float], ...]
 
@@ -54,7 +59,15 @@ def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: Pie
     both sides): a fold there still has rest angle 0, because the mirror
     plane is tangent to the surface.  Interior double zeros (w touching 0
     inside a piece without crossing) are not detected.
+
+    Kept per kernel module for the bits of ``params`` and ``piece_ranges`` (the answer is a function
+    of those alone), the 256 most recent.
     """
+    key = (np.asarray(params, dtype=np.float64).tobytes(), np.asarray(piece_ranges, dtype=np.float64).tobytes())
+    return _TANGENCY.of(kernels.module).get_or(key, lambda: _tangency_points(kernels, params, piece_ranges))
+
+
+def _tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges) -> tuple[float, ...]:
     zeros: list[float] = []
     prev_end: tuple[float, float] | None = None
     for k, (a, b) in enumerate(piece_ranges):

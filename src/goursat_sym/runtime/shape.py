@@ -18,12 +18,11 @@ one chunk, results as from one call) after a check against the memory budget
 
 from __future__ import annotations
 
-from collections import OrderedDict
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from ..memo import LRU
 from .budget import MESH_NODE_BYTES, check_mesh
 from .chunks import map_points
 from .compiled import CompiledSurface
@@ -37,18 +36,6 @@ __all__ = ["ShapeEvaluator", "shape_of", "grid_triangles"]
 
 _CACHE_SIZE = 64
 RTOL = 1e-14
-
-
-class _LRU(OrderedDict[float, Any]):
-    def get_or(self, key: float, make: Callable[[], Any]) -> Any:
-        if key in self:
-            self.move_to_end(key)
-            return self[key]
-        val = make()
-        self[key] = val
-        if len(self) > _CACHE_SIZE:
-            self.popitem(last=False)
-        return val
 
 
 def grid_triangles(n_u: int, n_v: int) -> np.ndarray:
@@ -83,9 +70,9 @@ class ShapeEvaluator:
 
     def __init__(self, surface: CompiledSurface) -> None:
         self.s = surface
-        self._theta = _LRU()
-        self._u3 = _LRU()
-        self._z = _LRU()
+        self._theta: LRU[Any] = LRU(_CACHE_SIZE)
+        self._u3: LRU[Any] = LRU(_CACHE_SIZE)
+        self._z: LRU[Any] = LRU(_CACHE_SIZE)
         self.has_u3 = surface.has_u3
 
     # ---------------------------------------------------------------- theta

@@ -33,7 +33,6 @@ At h = 0 with a zero of w on u_range theta_h diverges like log(1/h), and at h_ma
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -41,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DeformationError
+from ..memo import LRU
 from .compiled import CompiledSurface
 from .edge import z_slope
 from .meridian import anchor
@@ -246,14 +246,10 @@ class _Integrals:
 
 
 def _integrals(cs: CompiledSurface, h: float) -> _Integrals:
-    cache = cs.memo.setdefault("shape_gradient", OrderedDict())
-    if h in cache:
-        cache.move_to_end(h)
-        return cache[h]
-    cache[h] = out = _Integrals(cs, h)
-    if len(cache) > _CACHE:
-        cache.popitem(last=False)
-    return out
+    cache: LRU[_Integrals] | None = cs.memo.get("shape_gradient")
+    if cache is None:
+        cache = cs.memo.setdefault("shape_gradient", LRU(_CACHE))
+    return cache.get_or(h, lambda: _Integrals(cs, h))
 
 
 # ---------------------------------------------------------------- the rest angle and the cuts

@@ -77,3 +77,23 @@ def test_what_the_checks_find_is_declared_on_the_surface(readme_banana: gs.Gours
     assert isinstance(readme_banana._kernel_source, SurfaceKernels)
     assert isinstance(readme_banana._domain, DomainFacts)
     assert readme_banana._kernel_source.expressions() is readme_banana.expression_set
+
+
+@pytest.mark.parametrize("which", ["banana", "spiral"])
+def test_rest_angle_knots_hold_the_profile_there(which: str, readme_banana: gs.GoursatSurface) -> None:
+    """The knots' U (computed with the first samples and each refinement, in few calls) are the profile's U
+    at the knots, bit for bit, and consecutive knots are less than pi/4 apart in polar angle.
+
+    The spiral turns 20 rad in one interval: its 16 first knot intervals are split (into 64).
+    """
+    s = readme_banana
+    if which == "spiral":
+        s = gs.GoursatSurface(U1="cos(u)", U2="sin(u)", V1="2 + cos(v)", V2="sin(v)", u_range=(0, 20), v_range=(-1, 1))
+    c = s.compiled
+    st = c.structure
+    U = c.kernels("profile", c.param_values, st.knots, pid=c.piece_index(st.knots))[:, :2]
+    np.testing.assert_array_equal(st.knot_U, U)
+    turn = np.abs(np.diff(np.unwrap(np.arctan2(U[:, 1], U[:, 0]))))
+    assert turn.max() < math.pi / 4
+    if which == "spiral":
+        assert len(st.knots) == 65 and st.knot_theta[-1] == pytest.approx(20.0, abs=1e-12)

@@ -27,6 +27,8 @@ from .roots import brentq
 __all__ = ["ProfileStructure", "find_tangency_points", "piece_index", "junctions_of"]
 
 _SCAN = 1025
+#: Knot intervals of each break interval before any is split further (:meth:`ProfileStructure.build`).
+_FIRST_KNOTS = 16
 
 #: Tangency points by kernel module, then by the numbers: a family's member whose helper surface has
 #: the same functions and values (a :class:`~goursat_sym.model.families.banana.Banana`) finds them once.
@@ -147,37 +149,44 @@ class ProfileStructure:
                 br.append(float(point))
         br[-1] = b
         breaks = np.array(br)
+        m = len(breaks) - 1
         mids = 0.5 * (breaks[:-1] + breaks[1:])
         nfold = np.searchsorted(np.asarray(folds, dtype=float), mids)
         eps = eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
-        w_mid = values(mids)[:, 4]
-        tau = eps * np.where(w_mid < 0, -1.0, 1.0)
+        # One call for the midpoints and every interval's first 17 knots (``profile`` is computed point
+        # by point: the values do not depend on what else is in the call).
+        grids = [np.linspace(breaks[i], breaks[i + 1], _FIRST_KNOTS + 1) for i in range(m)]
+        first = values(np.concatenate([mids, *grids]))
+        tau = eps * np.where(first[:m, 4] < 0, -1.0, 1.0)
         # Knots: split each interval until the polar angle moves < pi/2 between knots.
-        knots: list[float] = []
-        ktau: list[float] = []
-        for i in range(len(breaks) - 1):
-            lo, hi = breaks[i], breaks[i + 1]
-            n = 16
+        knots: list[np.ndarray] = []
+        knot_U: list[np.ndarray] = []
+        ktau: list[np.ndarray] = []
+        for i in range(m):
+            n, x = _FIRST_KNOTS, grids[i]
+            U = first[m + i * (n + 1) : m + (i + 1) * (n + 1), :2]
             while True:
-                x = np.linspace(lo, hi, n + 1)
-                U = values(x)[:, :2]
                 # consecutive angle increments, exact atan2
                 d = np.arctan2(U[:-1, 0] * U[1:, 1] - U[:-1, 1] * U[1:, 0], np.einsum("ij,ij->i", U[:-1], U[1:]))
                 if np.max(np.abs(d)) < math.pi / 4 or n > 2**16:
                     break
                 n *= 4
-            knots.extend(x[:-1])
-            ktau.extend([tau[i]] * n)
-        knots.append(b)
-        ktau.append(tau[-1])
-        K = np.array(knots)
-        # U at the knots, each from the piece of its own interval (C0 makes the side irrelevant).
-        KU = values(K)[:, :2]
+                x = np.linspace(breaks[i], breaks[i + 1], n + 1)
+                U = values(x)[:, :2]
+            knots.append(x[:-1])
+            # U at the knots, each from the piece of its own interval (C0 makes the side irrelevant)
+            knot_U.append(U[:-1] if i < m - 1 else U)
+            ktau.append(np.full(n, tau[i]))
+        knots.append(np.array([b]))
+        ktau.append(np.array([tau[-1]]))
+        K = np.concatenate(knots)
+        KU = np.concatenate(knot_U)
         inc = np.arctan2(KU[:-1, 0] * KU[1:, 1] - KU[:-1, 1] * KU[1:, 0], np.einsum("ij,ij->i", KU[:-1], KU[1:]))
         theta0 = float(math.atan2(KU[0, 1], KU[0, 0]))
         kt = np.empty_like(K)
         kt[0] = theta0
-        kt[1:] = theta0 + np.cumsum(np.asarray(ktau[:-1]) * inc)
+        KT = np.concatenate(ktau)
+        kt[1:] = theta0 + np.cumsum(KT[:-1] * inc)
         return cls(
             breaks=breaks,
             eps=eps,
@@ -186,7 +195,7 @@ class ProfileStructure:
             knots=K,
             knot_theta=kt,
             knot_U=KU,
-            knot_tau=np.asarray(ktau),
+            knot_tau=KT,
             theta0=theta0,
         )
 

@@ -90,10 +90,12 @@ def counted(monkeypatch: pytest.MonkeyPatch) -> Counter[str]:
     calls: Counter[str] = Counter()
     resolve._DOMAIN.clear()
     monkeypatch.setattr(profile, "_TANGENCY", PerOwner(256))
+    monkeypatch.setattr(profile, "_KNOTS", PerOwner(256))
     monkeypatch.setattr(meridian, "_MINIMA", PerOwner(256))
     for mod, name, label in (
         (resolve, "check_domain", "domain"),
         (profile, "_tangency_points", "tangency"),
+        (profile, "_knot_samples", "knots"),
         (meridian, "_search", "h_max"),
     ):
         fn = getattr(mod, name)
@@ -110,11 +112,15 @@ def counted(monkeypatch: pytest.MonkeyPatch) -> Counter[str]:
 def test_a_banana_samples_its_domain_and_finds_its_tangency_points_once(counted: Counter[str]) -> None:
     sh = Banana(*ARGS, fold="tangent")
     assert sh.surface.u_range[1] == sh.u_arc_end  # the shell ends at C2's end: helper and shell, same pieces
-    assert counted == Counter(domain=1, tangency=1, h_max=1)
+    assert set(sh.folds) <= set(sh.tangency)  # and the same breaks: the knots are the helper's
+    assert counted == Counter(domain=1, tangency=1, knots=1, h_max=1)
     Banana(*ARGS[:-1], 0.9, fold="tangent")  # another v0: the profile's answers are kept, the meridian's not
-    assert counted == Counter(domain=2, tangency=1, h_max=2)
+    assert counted == Counter(domain=2, tangency=1, knots=1, h_max=2)
     Banana(1.01 * ARGS[0], *ARGS[1:], fold="tangent")  # another R1: everything again, once
-    assert counted == Counter(domain=3, tangency=2, h_max=3)
+    assert counted == Counter(domain=3, tangency=2, knots=2, h_max=3)
+    jun1 = Banana(*ARGS, fold="jun1")  # the first helper again (kept), then two shells of other u ranges
+    assert jun1.surface.u_range[1] < jun1.u_arc_end  # its section closes before C2's end: found on a longer one
+    assert counted == Counter(domain=5, tangency=4, knots=4, h_max=3)
 
 
 def test_kept_answers_are_the_bits_of_a_fresh_computation(counted: Counter[str]) -> None:
@@ -122,16 +128,15 @@ def test_kept_answers_are_the_bits_of_a_fresh_computation(counted: Counter[str])
     kept = first.surface
     resolve._DOMAIN.clear()
     profile._TANGENCY = PerOwner(256)
+    profile._KNOTS = PerOwner(256)
     meridian._MINIMA = PerOwner(256)
     fresh = Banana(*ARGS, fold="tangent").surface
-    assert counted == Counter(domain=2, tangency=2, h_max=2)
+    assert counted == Counter(domain=2, tangency=2, knots=2, h_max=2)
     assert kept.folds == fresh.folds and kept.tangency_points() == fresh.tangency_points()
     assert kept.h_max == fresh.h_max and kept.eps0 == fresh.eps0
-    for a, b in zip(
-        (kept.structure.breaks, kept.structure.knots, kept.structure.knot_theta),
-        (fresh.structure.breaks, fresh.structure.knots, fresh.structure.knot_theta),
-    ):
-        np.testing.assert_array_equal(a, b)
+    for name in ("breaks", "eps", "tau", "knots", "knot_theta", "knot_U", "knot_tau"):
+        np.testing.assert_array_equal(getattr(kept.structure, name), getattr(fresh.structure, name), err_msg=name)
+    assert not kept.structure.knots.flags.writeable  # shared between the structures built on them
     assert first.total_energy(0.01) == Banana(*ARGS, fold="tangent").total_energy(0.01)
 
 
@@ -147,7 +152,7 @@ def test_a_compiled_surface_built_again_finds_the_kept_tangency_points(counted: 
         eps0=1,
         params=dict(zip(c.param_names, c.param_values)),
     )
-    assert counted == before  # the same module and numbers: nothing computed
+    assert counted == before  # the same module, numbers and breaks (no fold): nothing computed
     assert again.structure.tangency == c.structure.tangency and again.h_max == c.h_max
     other = CompiledSurface.build(
         c.kernels.module,

@@ -33,6 +33,9 @@ _FIRST_KNOTS = 16
 #: Tangency points by kernel module, then by the numbers: a family's member whose helper surface has
 #: the same functions and values (a :class:`~goursat_sym.model.families.banana.Banana`) finds them once.
 _TANGENCY: PerOwner[tuple[float, ...]] = PerOwner(256)
+#: The rest angle's knot samples by kernel module, then by the numbers and the breaks: a shell whose
+#: folds are tangency points (breaks of its helper already) takes its helper's.
+_KNOTS: PerOwner[_KnotSamples] = PerOwner(256)
 
 PieceRanges = tuple[tuple[float, float], ...]
 
@@ -104,6 +107,61 @@ def _tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: PieceRa
 
 
 @dataclass(frozen=True)
+class _KnotSamples:
+    """What the rest angle's knots need of the profile between given breaks (read-only arrays).
+
+    ``w_mid``: w at each interval's midpoint, shape (m,); ``knots``, ``U``: the knots and U there,
+    shape (k,) and (k, 2); ``counts``: knots per interval (the last interval's end is one more);
+    ``increments``: the polar-angle increments between consecutive knots, shape (k - 1,).
+    """
+
+    w_mid: np.ndarray
+    knots: np.ndarray
+    U: np.ndarray
+    counts: np.ndarray
+    increments: np.ndarray
+
+
+def _knot_samples(values: Callable[[np.ndarray], np.ndarray], breaks: np.ndarray) -> _KnotSamples:
+    """Knots splitting each interval of ``breaks`` until the polar angle moves < pi/4 between two knots.
+
+    One call of ``values`` (the profile) for the midpoints and every interval's first 17 knots, one per
+    refinement: ``profile`` is computed point by point, so its values do not depend on what else is in
+    the call.  U at the knots is what those calls returned, each from the piece of its own interval
+    (C0 makes the side irrelevant).
+    """
+    m = len(breaks) - 1
+    mids = 0.5 * (breaks[:-1] + breaks[1:])
+    grids = [np.linspace(breaks[i], breaks[i + 1], _FIRST_KNOTS + 1) for i in range(m)]
+    first = values(np.concatenate([mids, *grids]))
+    knots: list[np.ndarray] = []
+    knot_U: list[np.ndarray] = []
+    counts = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        n, x = _FIRST_KNOTS, grids[i]
+        U = first[m + i * (n + 1) : m + (i + 1) * (n + 1), :2]
+        while True:
+            # consecutive angle increments, exact atan2
+            d = np.arctan2(U[:-1, 0] * U[1:, 1] - U[:-1, 1] * U[1:, 0], np.einsum("ij,ij->i", U[:-1], U[1:]))
+            if np.max(np.abs(d)) < math.pi / 4 or n > 2**16:
+                break
+            n *= 4
+            x = np.linspace(breaks[i], breaks[i + 1], n + 1)
+            U = values(x)[:, :2]
+        knots.append(x[:-1])
+        knot_U.append(U[:-1] if i < m - 1 else U)
+        counts[i] = n
+    knots.append(breaks[-1:])
+    K = np.concatenate(knots)
+    KU = np.concatenate(knot_U)
+    inc = np.arctan2(KU[:-1, 0] * KU[1:, 1] - KU[:-1, 1] * KU[1:, 0], np.einsum("ij,ij->i", KU[:-1], KU[1:]))
+    out = _KnotSamples(w_mid=np.ascontiguousarray(first[:m, 4]), knots=K, U=KU, counts=counts, increments=inc)
+    for a in (out.w_mid, out.knots, out.U, out.counts, out.increments):
+        a.setflags(write=False)  # kept (:data:`_KNOTS`) and shared by the structures built on them
+    return out
+
+
+@dataclass(frozen=True)
 class ProfileStructure:
     """Breakpoints and signs along u, and the exact rest angle theta^eps(u, 0).
 
@@ -149,52 +207,26 @@ class ProfileStructure:
                 br.append(float(point))
         br[-1] = b
         breaks = np.array(br)
-        m = len(breaks) - 1
         mids = 0.5 * (breaks[:-1] + breaks[1:])
         nfold = np.searchsorted(np.asarray(folds, dtype=float), mids)
         eps = eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
-        # One call for the midpoints and every interval's first 17 knots (``profile`` is computed point
-        # by point: the values do not depend on what else is in the call).
-        grids = [np.linspace(breaks[i], breaks[i + 1], _FIRST_KNOTS + 1) for i in range(m)]
-        first = values(np.concatenate([mids, *grids]))
-        tau = eps * np.where(first[:m, 4] < 0, -1.0, 1.0)
-        # Knots: split each interval until the polar angle moves < pi/2 between knots.
-        knots: list[np.ndarray] = []
-        knot_U: list[np.ndarray] = []
-        ktau: list[np.ndarray] = []
-        for i in range(m):
-            n, x = _FIRST_KNOTS, grids[i]
-            U = first[m + i * (n + 1) : m + (i + 1) * (n + 1), :2]
-            while True:
-                # consecutive angle increments, exact atan2
-                d = np.arctan2(U[:-1, 0] * U[1:, 1] - U[:-1, 1] * U[1:, 0], np.einsum("ij,ij->i", U[:-1], U[1:]))
-                if np.max(np.abs(d)) < math.pi / 4 or n > 2**16:
-                    break
-                n *= 4
-                x = np.linspace(breaks[i], breaks[i + 1], n + 1)
-                U = values(x)[:, :2]
-            knots.append(x[:-1])
-            # U at the knots, each from the piece of its own interval (C0 makes the side irrelevant)
-            knot_U.append(U[:-1] if i < m - 1 else U)
-            ktau.append(np.full(n, tau[i]))
-        knots.append(np.array([b]))
-        ktau.append(np.array([tau[-1]]))
-        K = np.concatenate(knots)
-        KU = np.concatenate(knot_U)
-        inc = np.arctan2(KU[:-1, 0] * KU[1:, 1] - KU[:-1, 1] * KU[1:, 0], np.einsum("ij,ij->i", KU[:-1], KU[1:]))
-        theta0 = float(math.atan2(KU[0, 1], KU[0, 0]))
-        kt = np.empty_like(K)
+        ranges = np.asarray(piece_ranges, dtype=np.float64)
+        key = (np.asarray(params, dtype=np.float64).tobytes(), ranges.tobytes(), breaks.tobytes())
+        s = _KNOTS.of(kernels.module).get_or(key, lambda: _knot_samples(values, breaks))
+        tau = eps * np.where(s.w_mid < 0, -1.0, 1.0)
+        KT = np.append(np.repeat(tau, s.counts), tau[-1])
+        theta0 = float(math.atan2(s.U[0, 1], s.U[0, 0]))
+        kt = np.empty_like(s.knots)
         kt[0] = theta0
-        KT = np.concatenate(ktau)
-        kt[1:] = theta0 + np.cumsum(KT[:-1] * inc)
+        kt[1:] = theta0 + np.cumsum(KT[:-1] * s.increments)
         return cls(
             breaks=breaks,
             eps=eps,
             tau=tau,
             tangency=tang,
-            knots=K,
+            knots=s.knots,
             knot_theta=kt,
-            knot_U=KU,
+            knot_U=s.U,
             knot_tau=KT,
             theta0=theta0,
         )

@@ -189,9 +189,9 @@ def test_real_samples_check_the_imaginary_part_of_complex_values() -> None:
     assert bad is None and real.dtype == np.float64
     real, bad = domain._real_samples(2, shape)  # a constant expression lambdifies to a number
     assert bad is None and real.tolist() == [2.0, 2.0, 2.0]
-    mask, bad = domain._real_samples(np.array([1.0, 2.0 + 1e-3j, 3.0]), shape)
-    assert bad == 2.0 + 1e-3j and mask.tolist() == [False, True, False]
-    mask, bad = domain._real_samples(np.array([1.0, np.inf, np.nan]), shape)
-    assert bad == np.inf and mask.tolist() == [False, True, True]
-    mask, bad = domain._real_samples(np.array([1, 1j, 2], dtype=object), shape)
-    assert bad == 1j and mask.tolist() == [False, True, False]
+    _, bad = domain._real_samples(np.array([1.0, 2.0 + 1e-3j, 3.0]), shape)
+    assert bad == (1, 2.0 + 1e-3j)
+    _, bad = domain._real_samples(np.array([1.0, np.inf, np.nan]), shape)
+    assert bad == (1, np.inf)
+    _, bad = domain._real_samples(np.array([1, 1j, 2], dtype=object), shape)
+    assert bad == (1, 1j)

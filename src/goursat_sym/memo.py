@@ -24,9 +24,21 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, Generic, TypeVar
 
-__all__ = ["LRU", "PerOwner", "forget_all"]
+import numpy as np
+
+__all__ = ["LRU", "PerOwner", "forget_all", "bits"]
 
 V = TypeVar("V")
+
+
+def bits(*values: Any) -> tuple[bytes, ...]:
+    """Key parts for numbers: each value's float64 bytes (``-0.0`` and ``0.0`` differ, as answers may).
+
+    >>> bits((0.0, 1.0), 2) == bits([0.0, 1.0], 2.0), bits(0.0) == bits(-0.0)
+    (True, False)
+    """
+    return tuple(np.asarray(v, dtype=np.float64).tobytes() for v in values)
+
 
 #: Every memo made, for :func:`forget_all` (weakly: a memo goes with its owner).
 _ALL: weakref.WeakSet[Any] = weakref.WeakSet()

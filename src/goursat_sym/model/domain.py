@@ -146,7 +146,7 @@ def check_domain(
                 if bad is not None:
                     raise ExpressionError(
                         f"piece {k} {name}: expected real finite values on u_range=({a!r}, {b!r}), got "
-                        f"{bad} at u={float(uu[real][0])!r}. Restrict u_range or fix the expression.",
+                        f"{bad[1]} at u={float(uu[bad[0]])!r}. Restrict u_range or fix the expression.",
                         field=join_field(paths[k], name.rstrip("'")),
                     )
                 vals.append(real)
@@ -182,8 +182,8 @@ def check_domain(
             real, bad = _real_samples(x, vv.shape)
             if bad is not None:
                 raise ExpressionError(
-                    f"{name}: expected real finite values on v_range={v_range!r}, got {bad} at "
-                    f"v={vv[real][0]!r}. Restrict v_range or fix the expression.",
+                    f"{name}: expected real finite values on v_range={v_range!r}, got {bad[1]} at "
+                    f"v={vv[bad[0]]!r}. Restrict v_range or fix the expression.",
                     field=name.rstrip("'"),
                 )
             mvals.append(real)
@@ -198,26 +198,23 @@ def check_domain(
     return DomainFacts(c1_breaks=c1_breaks, w_sign_changes=changes, w_sign0=sign0)
 
 
-def _real_samples(x: Any, shape: tuple[int, ...]) -> tuple[np.ndarray, Any]:
-    """``(values, None)``: the samples as real floats of ``shape``; or ``(mask, first bad value)``.
+def _real_samples(x: Any, shape: tuple[int, ...]) -> tuple[np.ndarray, tuple[int, Any] | None]:
+    """The samples as real floats of ``shape``, and ``(index, value)`` of the first that is not real and finite.
 
-    The mask marks the samples that are not real and finite.  Real arrays (the kernels' columns,
-    most lambdified functions) are checked as they are; complex or object ones (an expression
-    with ``I`` in it) for a zero imaginary part as well.
+    Real arrays (the kernels' columns, most lambdified functions) are checked as they are; complex
+    or object ones (an expression with ``I`` in it) for a zero imaginary part as well.
     """
     a = np.asarray(x)
     if a.dtype.kind in "fiub":
-        real = np.broadcast_to(a.astype(np.float64, copy=False), shape)
-        bad = ~np.isfinite(real)
+        vals = np.broadcast_to(a.astype(np.float64, copy=False), shape)
+        bad = ~np.isfinite(vals)
     else:
-        z = np.broadcast_to(np.asarray(a, dtype=complex), shape)
-        real = z.real
-        bad = ~np.isfinite(z) | (np.abs(z.imag) > 0)
-        if bad.any():
-            return bad, z[bad][0]
+        vals = np.broadcast_to(np.asarray(a, dtype=complex), shape)
+        bad = ~np.isfinite(vals) | (np.abs(vals.imag) > 0)
     if bad.any():
-        return bad, real[bad][0]
-    return real, None
+        i = int(np.argmax(bad))
+        return vals.real, (i, vals[i])
+    return vals.real, None
 
 
 #: V2' at most this fraction of its largest value counts as zero (rounding: cos(pi/2) = 6e-17).

@@ -32,7 +32,7 @@ from ..codegen.expression_set import ExpressionSet
 from ..codegen.store import find_builtin
 from ..errors import ExpressionError, FoldError, RangeError, RestShapeWarning, in_field
 from ..kernelspec import normalise_families
-from ..memo import LRU
+from ..memo import LRU, bits
 from ..progress import stage
 from ..runtime.kernels import Kernels
 from ..warn import warn
@@ -165,8 +165,8 @@ def check_inputs(given: Mapping[str, Any], expressions: Callable[[], ExpressionS
     if key is None:  # SymPy objects as inputs: nothing names them but themselves
         facts = sampled()
     else:
-        ranges = np.array([p.u_range for p in pieces] + [v_range], dtype=np.float64).tobytes()
-        facts = _DOMAIN.get_or((key, lazy, names, values.tobytes(), ranges, tuple(paths)), sampled)
+        numbers = bits(values, [p.u_range for p in pieces], v_range)
+        facts = _DOMAIN.get_or((key, lazy, names, *numbers, tuple(paths)), sampled)
     if used is not None:
         warn_unused_params(params, used)
     if tangent:

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..memo import PerOwner
+from ..memo import PerOwner, bits
 from .kernels import Kernels
 from .roots import minimize_bounded
 
@@ -46,8 +46,7 @@ def _minimum(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float])
 
     Kept per kernel module for the bits of ``params`` and ``v_range``, as the tangency points are.
     """
-    key = (np.asarray(params, dtype=np.float64).tobytes(), np.asarray(v_range, dtype=np.float64).tobytes())
-    return _MINIMA.of(kernels.module).get_or(key, lambda: _search(kernels, params, v_range))
+    return _MINIMA.of(kernels.module).get_or(bits(params, v_range), lambda: _search(kernels, params, v_range))
 
 
 def _search(kernels: Kernels, params: np.ndarray, v_range: tuple[float, float]) -> tuple[float, float]:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..memo import PerOwner
+from ..memo import PerOwner, bits
 from .kernels import Kernels
 from .roots import brentq
 
@@ -68,8 +68,9 @@ def find_tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: Pie
     Kept per kernel module for the bits of ``params`` and ``piece_ranges`` (the answer is a function
     of those alone), the 256 most recent.
     """
-    key = (np.asarray(params, dtype=np.float64).tobytes(), np.asarray(piece_ranges, dtype=np.float64).tobytes())
-    return _TANGENCY.of(kernels.module).get_or(key, lambda: _tangency_points(kernels, params, piece_ranges))
+    return _TANGENCY.of(kernels.module).get_or(
+        bits(params, piece_ranges), lambda: _tangency_points(kernels, params, piece_ranges)
+    )
 
 
 def _tangency_points(kernels: Kernels, params: np.ndarray, piece_ranges: PieceRanges) -> tuple[float, ...]:
@@ -210,8 +211,7 @@ class ProfileStructure:
         mids = 0.5 * (breaks[:-1] + breaks[1:])
         nfold = np.searchsorted(np.asarray(folds, dtype=float), mids)
         eps = eps0 * np.where(nfold % 2 == 0, 1.0, -1.0)
-        ranges = np.asarray(piece_ranges, dtype=np.float64)
-        key = (np.asarray(params, dtype=np.float64).tobytes(), ranges.tobytes(), breaks.tobytes())
+        key = bits(params, piece_ranges, breaks)
         s = _KNOTS.of(kernels.module).get_or(key, lambda: _knot_samples(values, breaks))
         tau = eps * np.where(s.w_mid < 0, -1.0, 1.0)
         KT = np.append(np.repeat(tau, s.counts), tau[-1])

@@ -8,13 +8,23 @@ import sympy as sp
 import goursat_sym as gs
 from goursat_sym.errors import IsometryError
 from goursat_sym.symbolic import derive
-from goursat_sym.symbolic.isometry import isometry_differences, verify_isometry
+from goursat_sym.symbolic.isometry import isometry_differences, simplify_zero, verify_isometry
 from goursat_sym.symbolic.symbols import eps, h, u, v
 
 
 @pytest.mark.parametrize("u3_zero", [False, True])
 def test_general_theorem(u3_zero: bool) -> None:
     assert gs.verify_goursat_theorem(u3_zero=u3_zero) == {"E": 0, "F": 0, "G": 0, "M": 0}
+
+
+def test_simplify_zero_uses_eps_squared_one_and_keeps_what_does_not_vanish() -> None:
+    """Zero where the numerator vanishes with eps^2 = 1 (the denominator's eps^2 too), else the difference."""
+    x = sp.Symbol("x", positive=True)
+    assert simplify_zero((eps**2 - 1) / (x + eps**2)) == 0
+    assert simplify_zero(eps**3 / (x + 1) - eps / (x + eps**2)) == 0  # numerator eps^3 (x + eps^2) - eps (x + 1)
+    assert simplify_zero(sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1) == 0  # the numerator needs simplify
+    kept = simplify_zero((eps - 1) / (x + 1))
+    assert kept != 0 and sp.simplify(kept - (eps - 1) / (x + 1)) == 0
 
 
 def test_first_form_closed_forms() -> None:

@@ -25,8 +25,15 @@ Rule = Callable[[derive.Profile], derive.FrameInputs]
 
 
 def simplify_zero(expr: sp.Expr) -> sp.Expr:
-    """Simplify an expression expected to vanish: eps^2 = 1, common denominator, expand, then simplify."""
-    e = derive.reduce_eps(sp.together(expr))
+    """Simplify an expression expected to vanish: eps^2 = 1, common denominator, expand, then simplify.
+
+    First the numerator of the common fraction alone, with eps^2 = 1: when it vanishes, so does the
+    expression, and the denominator is never expanded (seconds on a banana's arcs).
+    """
+    t = sp.together(expr)
+    if derive.reduce_eps(sp.numer(t)) == 0:
+        return sp.Integer(0)
+    e = derive.reduce_eps(t)
     num = sp.expand(sp.numer(sp.together(e)))
     num = derive.reduce_eps(num)
     if num == 0:

@@ -19,10 +19,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from benchmarks.expressions import family_exprs
+from benchmarks.cases import param_symbols
+from goursat_sym.codegen.fragments import jet_definitions
 from goursat_sym.kernelspec import FAMILIES
 from goursat_sym.model.families import banana_surface
 from goursat_sym.symbolic import derive
+from goursat_sym.symbolic.expressions import family_expressions
 from goursat_sym.symbolic.symbols import eps, h, u, v
 
 _NO_LOC = (np.empty(0), np.empty(0, dtype=np.int64))
@@ -69,27 +71,19 @@ _MP: dict = {}
 
 
 def _mp_values(s, family: str, k: int, point: dict) -> list:
+    """The family's outputs at ``point`` in 40-digit mpmath: the jets of piece k evaluated from their
+    expressions, then the family's expressions in the jets (substituting the jets instead gives the
+    same function, but lambdify then prints each piece's whole tree)."""
     if (family, k) not in _MP:
-        _MP[family, k] = sp.lambdify((u, v, h, eps, derive.tau), family_exprs_any(s, k, family), "mpmath")
+        piece = s.pieces[k]
+        pv = param_symbols(s)
+        jets = {j: e.xreplace(pv) for j, e in jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2).items()}
+        outputs = family_expressions(family, u3_zero=bool(sp.sympify(piece.U3) == 0))
+        assert {x for e in outputs for x in e.free_symbols} <= {*jets, h, eps, derive.tau}
+        jet_values = sp.lambdify((u, v), list(jets.values()), "mpmath")
+        values = sp.lambdify((*jets, h, eps, derive.tau), outputs, "mpmath")
+        _MP[family, k] = lambda uu, vv, hh, ee, tt: values(*jet_values(uu, vv), hh, ee, tt)
     return _MP[family, k](*(mp.mpf(point.get(x, 0.0)) for x in ("u", "v", "h", "eps", "tau")))
-
-
-def family_exprs_any(s, k: int, family: str):
-    """family_exprs, also for the rest families (their sign symbol is tau)."""
-    if family.endswith("_rest"):
-        return _rest_exprs(s, k, family)
-    return family_exprs(s, k, family)
-
-
-def _rest_exprs(s, k, family):
-    from benchmarks.cases import param_symbols
-    from goursat_sym.codegen.fragments import jet_definitions
-    from goursat_sym.symbolic.expressions import family_expressions
-
-    piece = s.pieces[k]
-    pv = param_symbols(s)
-    jets = {j: e.xreplace(pv) for j, e in jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2).items()}
-    return [e.xreplace(jets) for e in family_expressions(family, bool(sp.sympify(piece.U3) == 0))]
 
 
 # the sensitivity families in the parameters: tests/test_gradients_energy.py (their expressions need the chain rule)

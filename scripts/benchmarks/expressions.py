@@ -15,7 +15,7 @@ from goursat_sym.symbolic.symbols import eps, h, u, v
 
 from .cases import param_symbols
 
-__all__ = ["family_exprs", "cse_ops", "symengine_lambdify"]
+__all__ = ["family_exprs", "substituted", "cse_ops", "symengine_lambdify"]
 
 
 def family_exprs(s: GoursatSurface, k: int, family: str) -> list[Any]:
@@ -32,11 +32,27 @@ def family_exprs(s: GoursatSurface, k: int, family: str) -> list[Any]:
     jets = _jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2)
     jets = {j: e.xreplace(pvals) for j, e in jets.items()}
     u3_zero = bool(sp.sympify(piece.U3) == 0)  # piece.U3 is a parsed SymPy expression, never a string
-    exprs = [e.xreplace(jets) for e in family_expressions(family, u3_zero=u3_zero)]
+    exprs = [substituted(e, jets) for e in family_expressions(family, u3_zero=u3_zero)]
     extra = set().union(*(e.free_symbols for e in exprs)) - {u, v, h, eps}
     if extra:
         raise RuntimeError(f"{family}: expected expressions in u, v, h, eps only, got also {sorted(map(str, extra))}")
     return exprs
+
+
+def substituted(expr: Any, jets: dict[Any, Any]) -> Any:
+    """``expr.xreplace(jets)`` with its ``Max`` nodes rebuilt unevaluated.
+
+    An evaluated ``sympy.Max`` of the substituted discriminant searches for a
+    proof that one argument dominates (``factor_terms``: seconds per piece) and
+    finds none, as in ``symbolic.expressions._sqrt_max0``; holding each Max as an
+    undefined function through the substitution gives the same expression.
+    """
+    import sympy as sp
+
+    held = sp.Function("_held_max")
+    maxes = {m: held(*m.args) for m in expr.atoms(sp.Max)}
+    out = expr.xreplace(maxes).xreplace(jets)
+    return out.replace(held, lambda *args: sp.Max(*args, evaluate=False)) if maxes else out
 
 
 def cse_ops(exprs: list[Any]) -> tuple[int, int]:

@@ -108,7 +108,8 @@ def _sincos_lines(v: dict[str, Any]) -> list[str]:
         *table(("arguments", "vecmath.sincos", "libm math.sin + math.cos", "np.sin + np.cos"), rows),
     ]
     if ka is None:
-        lines += ["The kernel loop's machine code could not be inspected (fresh compile failed).", ""]
+        why = "not inspected in a quick run" if v.get("kernel_asm_skipped") else "could not be inspected"
+        lines += [f"The kernel loop's machine code {why} (it takes a fresh compile of the driver).", ""]
         return lines
     wide = {8: "zmm (8 lanes)", 4: "ymm (4 lanes)", 2: "xmm (2 lanes)", 1: "none: scalar code"}[kl]
     lines += [

@@ -178,9 +178,9 @@ def _loop_asm(kc: KernelCase) -> tuple[str, dict[str, int] | None]:
 
 def _machine(cfg: Config, kc: KernelCase) -> dict[str, Any]:
     """The machine's packed and scalar rates, the sin/cos pair, division and sqrt costs, and the kernel loop's
-    vector width (machine code of a fresh compile)."""
+    vector width (machine code of a fresh compile; not in a quick run)."""
     simd_asm = simd_loop_asm()
-    where, kern_asm = _loop_asm(kc)
+    where, kern_asm = ("curvature", None) if cfg.quick else _loop_asm(kc)  # the fresh compile: ~10 s
     return {
         "flop_rate": flop_rate(cfg.repeats),
         "simd_rate": simd_flop_rate(cfg.repeats),
@@ -189,6 +189,7 @@ def _machine(cfg: Config, kc: KernelCase) -> dict[str, Any]:
         "simd_asm": simd_asm,
         "kernel_asm": kern_asm,
         "kernel_asm_fn": where,
+        "kernel_asm_skipped": cfg.quick,
         "simd_lanes": None if simd_asm is None else lanes(simd_asm),
         "kernel_lanes": None if kern_asm is None else lanes(kern_asm),
         "cpu_lanes": simd_width(),

@@ -306,6 +306,22 @@ def test_theta_tends_to_rest(request, name):
     assert diffs[0] < diffs[1] < diffs[2], f"{name}: theta(u, h) - theta(u, 0) does not shrink with h: {diffs}"
 
 
+@pytest.mark.parametrize("name", ["fold_u3", "tangent", "banana"])
+def test_theta_at_one_point_is_theta_bit_for_bit(request, name):
+    """``shape.theta_at`` (the root finders' scalar path) gives what ``theta`` gives at that one point.
+
+    At h = 0 also what ``theta`` gives on a whole array; at h > 0 the Chebyshev sums of an array may
+    differ in the last bits from those of one point (NumPy's einsum), so the reference is the scalar call.
+    """
+    s = request.getfixturevalue(name)
+    rng = np.random.default_rng(3)
+    uu = np.concatenate([rng.uniform(*s.u_range, 40), s.structure.breaks])
+    assert np.array_equal([s.shape.theta_at(x, 0.0) for x in uu], s.theta(uu, 0.0))
+    for hv in (0.0, 1e-12, 0.3 * s.h_max, s.h_max):
+        ref = [float(s.theta(x, hv)) for x in uu]
+        assert [s.shape.theta_at(x, hv) for x in uu] == ref, (name, hv)
+
+
 @pytest.mark.parametrize("hv", [1e-12, 1e-6, 0.5])
 def test_theta_tangent_against_mpmath(tangent, hv):
     """theta(u, h) = int_0^u sqrt(w^2 + h |U'|^2) / (|U|^2 + h), split at the sqrt(h) layer around u*.

@@ -152,6 +152,23 @@ class ShapeEvaluator:
         """theta^eps(u, h), shape broadcast(u, h)."""
         return map_points(lambda hv, x: self._theta_raw(x, hv), operands(self.s, u=u, h=h), group=1, what="theta")
 
+    def theta_at(self, u: float, h: float) -> float:
+        """theta^eps(u, h) at one u as :meth:`theta` computes it, without its input checks.
+
+        For callers that call it many times and know their inputs valid: u inside ``u_range`` and
+        0 <= h <= h_max (a root finder inside a bracket that :meth:`theta` has scanned at that h).
+        The same bits as :meth:`theta` of that one point.
+
+        Examples
+        --------
+        >>> import goursat_sym as gs
+        >>> s = gs.GoursatSurface(U1="2 + cos(u)", U2="sin(u)", V1="cos(v)", V2="2*sin(v)",
+        ...                       u_range=(0, 2), v_range=(-1, 1))
+        >>> s.shape.theta_at(1.5, 0.2) == float(s.theta(1.5, 0.2))
+        True
+        """
+        return float(self._theta_raw(np.array([float(u)]), float(h))[0])
+
     def z(self, v: Any, h: Any) -> np.ndarray:
         """z(v, h), shape broadcast(v, h)."""
         return map_points(lambda hv, x: self._z_raw(x, hv), operands(self.s, v=v, h=h), group=1, what="z")

@@ -156,7 +156,8 @@ def first_return(s: GoursatSurface, h: float, n: int) -> float | None:
     i = int(idx[0])
     if sn[i + 1] == 0.0:
         return float(uu[i + 1])
-    return float(brentq(lambda x: math.sin(float(s.theta(x, h))), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16))
+    at = s.shape.theta_at  # the scan above checked h; Brent's method stays inside the bracket
+    return float(brentq(lambda x: math.sin(at(x, h)), uu[i], uu[i + 1], xtol=1e-15, rtol=8.9e-16))
 
 
 class Banana:
@@ -270,7 +271,7 @@ class Banana:
 
     def _closes_at_end(self, s: GoursatSurface) -> bool:
         """Whether the rest section of ``s`` is at y = 0 at C2's end and nowhere before (|sin theta| vs 1e-12)."""
-        if abs(math.sin(float(s.theta(self.u_arc_end, 0.0)))) >= 1e-12:
+        if abs(math.sin(s.shape.theta_at(self.u_arc_end, 0.0))) >= 1e-12:  # C2's end: inside u_range
             return False
         first = np.linspace(0.0, self.u_arc_end, 2049)[1:-1]
         return bool(np.all(np.abs(np.sin(s.theta(first, 0.0))) > 1e-12))

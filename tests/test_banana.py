@@ -255,5 +255,6 @@ def test_a_tangent_shell_closes_at_the_end_of_C2_on_one_surface_fewer(pars: tupl
         sh.surface.points(uu, 0.3, 0.2), make(*pars, folds=sh.folds, u_end=sh.u_cl0).points(uu, 0.3, 0.2)
     )
     built.clear()
-    Banana(*pars, fold="jun1")
-    assert len(built) == 3  # other folds: C2 continued first, then the shell's surface
+    other = Banana(*pars, fold="jun1")
+    assert built == [ext.u_range[1], other.u_cl0]  # other folds: C2 continued first, then the shell's surface
+    assert other.tangency == sh.tangency and len(built) == 3  # the helper surface only when asked

@@ -195,21 +195,40 @@ class Banana:
         )
         self.u_jun1, self.u_jun2, self.u_arc_end = junctions(self.R1, self.alpha1, self.alpha2)
         args = (self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
-        base = banana_surface(*args)
-        self.tangency = base.tangency_points()
         self.fold = fold
+        base = self._helper() if isinstance(fold, str) and fold == "tangent" else None
+        if base is not None:  # the folds are where w changes sign on the helper surface
+            self.__dict__["tangency"] = base.tangency_points()  # the cached_property's value
         with _fields({"fold": "fold", "folds": "fold", "u_end": "fold"}):  # the folds and u_cl0 follow the fold
-            folds = self._fold_positions(base)
+            folds = self._tangent_folds(base) if base is not None else self._fold_positions()
             self.u_cl0, closed = self._closing_point(args, folds)
             self.surface = closed if closed is not None else banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
+
+    def _helper(self) -> GoursatSurface:
+        """The three-arc surface on [0, C2's end] without folds (its tangency points)."""
+        return banana_surface(self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
+
+    @cached_property
+    def tangency(self) -> tuple[float, ...]:
+        """The zeros of w on the three-arc profile [0, C2's end] (sorted): the tangency points.
+
+        Found when the shell is built with ``fold="tangent"`` (its folds are among them), else on
+        first use (a shell with other folds does not need them).
+        """
+        return self._helper().tangency_points()
 
     @cached_property
     def lambda_max(self) -> float:
         """lambda(h_max) = z(v0, h_max) / z(v0, 0), the smallest vertical deformation (computed on first use)."""
         return lambda_of(self.v0, self.c, self.d, self.h_max)
 
-    def _fold_positions(self, base: GoursatSurface) -> tuple[float, ...]:
+    def _tangent_folds(self, base: GoursatSurface) -> tuple[float, ...]:
+        """The tangency points of the helper surface ``base`` where w changes sign."""
+        return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
+
+    def _fold_positions(self) -> tuple[float, ...]:
+        """The fold positions ``fold`` names."""
         f = self.fold
         if isinstance(f, str):
             if f not in FOLD_KINDS:
@@ -230,7 +249,7 @@ class Banana:
                         field="fold",
                     )
                 return (self.u_jun2,)
-            return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
+            return self._tangent_folds(self._helper())
         try:
             x = float(f)
         except (TypeError, ValueError):

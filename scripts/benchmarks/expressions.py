@@ -15,7 +15,7 @@ from goursat_sym.symbolic.symbols import eps, h, u, v
 
 from .cases import param_symbols
 
-__all__ = ["family_exprs", "substituted", "cse_ops", "symengine_lambdify"]
+__all__ = ["family_exprs", "cse_ops", "symengine_lambdify"]
 
 
 def family_exprs(s: GoursatSurface, k: int, family: str) -> list[Any]:
@@ -32,14 +32,14 @@ def family_exprs(s: GoursatSurface, k: int, family: str) -> list[Any]:
     jets = _jet_definitions((piece.U1, piece.U2, piece.U3), s.V1, s.V2)
     jets = {j: e.xreplace(pvals) for j, e in jets.items()}
     u3_zero = bool(sp.sympify(piece.U3) == 0)  # piece.U3 is a parsed SymPy expression, never a string
-    exprs = [substituted(e, jets) for e in family_expressions(family, u3_zero=u3_zero)]
+    exprs = [_substituted(e, jets) for e in family_expressions(family, u3_zero=u3_zero)]
     extra = set().union(*(e.free_symbols for e in exprs)) - {u, v, h, eps}
     if extra:
         raise RuntimeError(f"{family}: expected expressions in u, v, h, eps only, got also {sorted(map(str, extra))}")
     return exprs
 
 
-def substituted(expr: Any, jets: dict[Any, Any]) -> Any:
+def _substituted(expr: Any, jets: dict[Any, Any]) -> Any:
     """``expr.xreplace(jets)`` with its ``Max`` nodes rebuilt unevaluated.
 
     An evaluated ``sympy.Max`` of the substituted discriminant searches for a

@@ -84,10 +84,10 @@ def kernel_profile(cfg: Config, kc: KernelCase, rep: Report) -> None:
         v[f"profile_{key}"] = pp_mix
     prof = {"ns": ns, "pieces": pp, "n": n, "reps": reps, "part_reps": part_reps}
     v["profile"] = prof
-    rep.add(*_sincos_lines(v), *_piece_lines(v, prof, len(pp)), *_public_lines(prof))
+    rep.add(*_sincos_lines(v, cfg.quick), *_piece_lines(v, prof, len(pp)), *_public_lines(prof))
 
 
-def _sincos_lines(v: dict[str, Any]) -> list[str]:
+def _sincos_lines(v: dict[str, Any], quick: bool) -> list[str]:
     sc = v["sincos"]
     ka, cpu, kl = v["kernel_asm"], v["cpu_lanes"], v["kernel_lanes"]
     rows = [
@@ -108,7 +108,7 @@ def _sincos_lines(v: dict[str, Any]) -> list[str]:
         *table(("arguments", "vecmath.sincos", "libm math.sin + math.cos", "np.sin + np.cos"), rows),
     ]
     if ka is None:
-        why = "not inspected in a quick run" if v.get("kernel_asm_skipped") else "could not be inspected"
+        why = "not inspected in a quick run" if quick else "could not be inspected"
         lines += [f"The kernel loop's machine code {why} (it takes a fresh compile of the driver).", ""]
         return lines
     wide = {8: "zmm (8 lanes)", 4: "ymm (4 lanes)", 2: "xmm (2 lanes)", 1: "none: scalar code"}[kl]

@@ -189,7 +189,6 @@ def _machine(cfg: Config, kc: KernelCase) -> dict[str, Any]:
         "simd_asm": simd_asm,
         "kernel_asm": kern_asm,
         "kernel_asm_fn": where,
-        "kernel_asm_skipped": cfg.quick,
         "simd_lanes": None if simd_asm is None else lanes(simd_asm),
         "kernel_lanes": None if kern_asm is None else lanes(kern_asm),
         "cpu_lanes": simd_width(),

@@ -196,11 +196,8 @@ class Banana:
         self.u_jun1, self.u_jun2, self.u_arc_end = junctions(self.R1, self.alpha1, self.alpha2)
         args = (self.R1, self.alpha1, self.alpha2, self.b, self.c, self.d, self.v0)
         self.fold = fold
-        base = self._helper() if isinstance(fold, str) and fold == "tangent" else None
-        if base is not None:  # the folds are where w changes sign on the helper surface
-            self.__dict__["tangency"] = base.tangency_points()  # the cached_property's value
         with _fields({"fold": "fold", "folds": "fold", "u_end": "fold"}):  # the folds and u_cl0 follow the fold
-            folds = self._tangent_folds(base) if base is not None else self._fold_positions()
+            folds = self._fold_positions()
             self.u_cl0, closed = self._closing_point(args, folds)
             self.surface = closed if closed is not None else banana_surface(*args, folds=folds, u_end=self.u_cl0)
         self.h_max = self.surface.h_max
@@ -222,10 +219,6 @@ class Banana:
     def lambda_max(self) -> float:
         """lambda(h_max) = z(v0, h_max) / z(v0, 0), the smallest vertical deformation (computed on first use)."""
         return lambda_of(self.v0, self.c, self.d, self.h_max)
-
-    def _tangent_folds(self, base: GoursatSurface) -> tuple[float, ...]:
-        """The tangency points of the helper surface ``base`` where w changes sign."""
-        return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
 
     def _fold_positions(self) -> tuple[float, ...]:
         """The fold positions ``fold`` names."""
@@ -249,7 +242,9 @@ class Banana:
                         field="fold",
                     )
                 return (self.u_jun2,)
-            return self._tangent_folds(self._helper())
+            base = self._helper()  # "tangent": the tangency points where w changes sign
+            self.tangency = base.tangency_points()  # the cached property's value, found here
+            return tuple(z for z in self.tangency if self._w_changes_sign(base, z))
         try:
             x = float(f)
         except (TypeError, ValueError):

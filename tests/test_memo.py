@@ -52,8 +52,9 @@ def test_lru_keeps_the_most_recent_and_stores_no_failure() -> None:
     m.clear()
     assert len(m) == 0
     for bad in (0, -1, 1.5, True):
-        with pytest.raises(ValueError, match="expected an integer >= 1"):
-            LRU(bad)  # type: ignore[arg-type]
+        for memo in (LRU, PerOwner):
+            with pytest.raises(ValueError, match="expected an integer >= 1"):
+                memo(bad)  # type: ignore[arg-type]
 
 
 def test_lru_shared_between_threads_stays_bounded_and_consistent() -> None:

@@ -40,6 +40,12 @@ def bits(*values: Any) -> tuple[bytes, ...]:
     return tuple(np.asarray(v, dtype=np.float64).tobytes() for v in values)
 
 
+def _checked_size(size: int) -> int:
+    if not isinstance(size, int) or isinstance(size, bool) or size < 1:
+        raise ValueError(f"size: expected an integer >= 1, got {size!r}. Give how many answers to keep.")
+    return size
+
+
 #: Every memo made, for :func:`forget_all` (weakly: a memo goes with its owner).
 _ALL: weakref.WeakSet[Any] = weakref.WeakSet()
 
@@ -73,9 +79,7 @@ class LRU(Generic[V]):
     """
 
     def __init__(self, size: int) -> None:
-        if not isinstance(size, int) or isinstance(size, bool) or size < 1:
-            raise ValueError(f"size: expected an integer >= 1, got {size!r}. Give how many answers to keep.")
-        self.size = size
+        self.size = _checked_size(size)
         self._items: OrderedDict[Hashable, V] = OrderedDict()
         self._lock = threading.Lock()
         _ALL.add(self)
@@ -124,8 +128,7 @@ class PerOwner(Generic[V]):
     """
 
     def __init__(self, size: int) -> None:
-        LRU(size)  # the same check of size
-        self.size = size
+        self.size = _checked_size(size)
         self._lrus: weakref.WeakKeyDictionary[Any, LRU[V]] = weakref.WeakKeyDictionary()
         self._lock = threading.Lock()
         _ALL.add(self)
